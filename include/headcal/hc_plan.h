@@ -1,0 +1,71 @@
+/* The planner: where on a base axis (x0 or y0) to put the end-link axis for the rotation
+ * measurement, under joint limits and margins (METHOD.md). Init-time work (allocates, may run
+ * NLopt); never on the real-time path. */
+#ifndef HC_PLAN_H
+#define HC_PLAN_H
+
+#include <headcal/hc_robot.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define HC_PLAN_MAX_EQUIV 16
+#define HC_PLAN_TEXT_MAX 256
+
+/* One candidate pose on the axis. */
+struct hc_station {
+	double s;                   /* signed coordinate of the end-link axis on the base axis, m */
+	int elbow;                  /* scara: sign of q3 (+1/-1); dh: 0 */
+	double q[HC_MAX_JOINTS];    /* every joint, rad or m, within its limits */
+	double error;               /* the metric's error along the axis, m */
+	int singular;               /* a singular pose or on the reach boundary (no margin) */
+	char decided_by[HC_PLAN_TEXT_MAX]; /* the constraint or analytic point that fixes it */
+};
+
+struct hc_axis_plan {
+	enum hc_axis axis;
+	int reachable;
+	char reason[HC_PLAN_TEXT_MAX]; /* when unreachable: which limits or margins exclude it */
+	struct hc_station optimum;  /* the least error; one of equivalent[] */
+	int n_equivalent;           /* every optimum tying with it (mirror elbow, half axes) */
+	struct hc_station equivalent[HC_PLAN_MAX_EQUIV];
+	struct hc_station worst;    /* the largest error on the admissible set */
+	/* SCARA analytic points (METHOD.md), as distances |s| along the axis. */
+	int has_analytic;
+	int n_zeros;
+	double zeros[2];            /* folded |l2-l3| (omitted when l2 = l3), stretched l2+l3 */
+	int zero_admissible[2];
+	double worst_analytic;      /* sqrt(|l3^2 - l2^2|) */
+	int worst_admissible;
+	/* Admissible stretches of s (m), for plots and middle stations: [lo, hi] pairs. */
+	int n_intervals;
+	double interval[16][2];
+	int interval_elbow[16];
+};
+
+/* Plan one axis for either kind (SCARA: exact; DH: NLopt). 0, or a negative errno with err
+ * set on bad input; an unreachable axis is a successful plan with reachable = 0. */
+int hc_plan_axis(const struct hc_robot *r, const struct hc_planner_cfg *cfg, enum hc_axis axis,
+		 struct hc_axis_plan *out, struct hc_error *err);
+
+/* The exact SCARA planner: candidates from constraint boundaries and analytic zeros
+ * (METHOD.md care point 4). */
+int hc_plan_scara(const struct hc_robot *r, const struct hc_planner_cfg *cfg, enum hc_axis axis,
+		  struct hc_axis_plan *out, struct hc_error *err);
+
+/* The numerical planner for any chain (NLopt, multistart). Works for a SCARA written as DH. */
+int hc_plan_chain(const struct hc_robot *r, const struct hc_planner_cfg *cfg, enum hc_axis axis,
+		  struct hc_axis_plan *out, struct hc_error *err);
+
+/* SCARA pose with the end-link axis at s on the axis, on one elbow branch: fills q (q1 from
+ * cfg->height, q4 so the end-link angle q2+q3+q4 is 0 when admissible), the error, and
+ * whether every limit and margin holds (*why names the first that fails). 0 or -EDOM. */
+int hc_scara_station(const struct hc_robot *r, const struct hc_planner_cfg *cfg,
+		     enum hc_axis axis, double s, int elbow, struct hc_station *st, int *admissible,
+		     char *why, size_t whylen);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

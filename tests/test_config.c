@@ -1,0 +1,253 @@
+/* Config parsing: the INI layer (lines, duplicates, junk) and the robot/planner tables. */
+#include <check.h>
+#include <errno.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <headcal/hc_ini.h>
+#include <headcal/hc_robot.h>
+
+#define DEG (M_PI / 180.0)
+
+static const char *example =
+	"[robot]\n"
+	"name = scara1\n"
+	"kinematics = scara          ; scara | dh\n"
+	"l2_m = 0.30\n"
+	"l3_m = 0.20\n"
+	"\n"
+	"[joint q2]\n"
+	"min_deg = -140\n"
+	"max_deg = 140\n"
+	"error_deg = 0.01\n"
+	"\n"
+	"[joint q3]\n"
+	"min_deg = -150\n"
+	"max_deg = 150\n"
+	"error_deg = 0.01\n"
+	"\n"
+	"[planner]\n"
+	"metric = patent\n"
+	"singularity_margin_deg = 5\n"
+	"reach_margin_m = 0\n";
+
+/* Parse text as a whole config (robot tables, then the unknown-key check). */
+static int parse_text(const char *text, struct hc_robot *r, struct hc_planner_cfg *p,
+		      struct hc_error *err)
+{
+	struct hc_ini *ini;
+	int rc;
+
+	hc_error_clear(err);
+	ini = hc_ini_parse("t.conf", text, strlen(text), err);
+	if (!ini)
+		return err->code ? err->code : -EINVAL;
+	rc = hc_robot_parse(ini, r, p, err);
+	if (rc == 0)
+		rc = hc_ini_check_all_used(ini, err);
+	hc_ini_destroy(ini);
+	return rc;
+}
+
+/* Replace the first occurrence of from with to in the example. */
+static char *edit(const char *from, const char *to)
+{
+	const char *at = strstr(example, from);
+	size_t n = strlen(example) - strlen(from) + strlen(to) + 1;
+	char *out = malloc(n);
+
+	ck_assert_ptr_nonnull(at);
+	memcpy(out, example, (size_t)(at - example));
+	strcpy(out + (at - example), to);
+	strcat(out, at + strlen(from));
+	return out;
+}
+
+static void expect_error(const char *text, const char *needle)
+{
+	struct hc_robot r;
+	struct hc_planner_cfg p;
+	struct hc_error err;
+	int rc = parse_text(text, &r, &p, &err);
+
+	ck_assert_int_lt(rc, 0);
+	ck_assert_msg(strstr(err.msg, needle) != NULL, "error '%s' lacks '%s'", err.msg, needle);
+}
+
+START_TEST(example_parses)
+{
+	struct hc_robot r;
+	struct hc_planner_cfg p;
+	struct hc_error err;
+
+	ck_assert_int_eq(parse_text(example, &r, &p, &err), 0);
+	ck_assert_str_eq(r.name, "scara1");
+	ck_assert_int_eq(r.kind, HC_KIN_SCARA);
+	ck_assert_int_eq(r.n_joints, 4);
+	ck_assert_double_eq_tol(r.l2, 0.30, 1e-15);
+	ck_assert_double_eq_tol(r.l3, 0.20, 1e-15);
+	ck_assert_double_eq_tol(r.joint[HC_Q2].min, -140 * DEG, 1e-15);
+	ck_assert_double_eq_tol(r.joint[HC_Q3].max, 150 * DEG, 1e-15);
+	ck_assert_double_eq_tol(r.joint[HC_Q3].error, 0.01 * DEG, 1e-18);
+	ck_assert_int_eq(r.joint[HC_Q2].line, 7);
+	/* joints and keys left out: no limit, zero error */
+	ck_assert(isinf(r.joint[HC_Q4].min) && r.joint[HC_Q4].min < 0);
+	ck_assert(isinf(r.joint[HC_Q1].max));
+	ck_assert_double_eq(r.joint[HC_Q4].error, 0);
+	ck_assert_int_eq(r.joint[HC_Q1].type, HC_JOINT_PRISMATIC);
+	ck_assert_int_eq(p.metric, HC_METRIC_PATENT);
+	ck_assert_double_eq_tol(p.singularity_margin, 5 * DEG, 1e-15);
+	ck_assert_double_eq(p.reach_margin, 0);
+}
+END_TEST
+
+START_TEST(errors_name_file_and_line)
+{
+	char *t;
+
+	t = edit("l2_m = 0.30", "l2_m = -0.30");
+	expect_error(t, "t.conf:4: [robot] l2_m = -0.3 is out of range");
+	free(t);
+	t = edit("l2_m = 0.30", "l2_m = 0.3x");
+	expect_error(t, "t.conf:4: [robot] l2_m: '0.3x' is not a finite number");
+	free(t);
+	t = edit("max_deg = 140", "max_deg = -150");
+	expect_error(t, "t.conf:9: [joint q2] max_deg = -150 is below min_deg = -140");
+	free(t);
+	t = edit("metric = patent", "metric = best");
+	expect_error(t, "t.conf:18: [planner] metric: 'best' is not one of patent|worst|rms");
+	free(t);
+	t = edit("reach_margin_m = 0", "reach_margin_m = 0\nspeed = 3");
+	expect_error(t, "t.conf:21: [planner] unknown key 'speed'");
+	free(t);
+	t = edit("[planner]", "[planer]");
+	expect_error(t, "t.conf:17: unknown section [planer]");
+	free(t);
+	t = edit("l2_m = 0.30\n", "");
+	expect_error(t, "t.conf:1: [robot] missing required key 'l2_m'");
+	free(t);
+	t = edit("min_deg = -140", "min_m = -140");
+	expect_error(t, "t.conf:8: [joint q2] min_m is for prismatic joints");
+	free(t);
+	t = edit("error_deg = 0.01", "error_deg = 0.01\nerror_deg = 0.02");
+	expect_error(t, "t.conf:11: [joint q2] key 'error_deg' given twice (first at line 10");
+	free(t);
+	t = edit("[joint q3]", "[joint q2]");
+	expect_error(t, "t.conf:12: section [joint q2] given twice (first at line 7)");
+	free(t);
+	t = edit("kinematics = scara", "kinematics = delta");
+	expect_error(t, "t.conf:3: [robot] kinematics: 'delta' is not one of scara|dh");
+	free(t);
+	t = edit("name = scara1", "name = scara 1/../x");
+	expect_error(t, "t.conf:2: [robot] name 'scara 1/../x'");
+	free(t);
+	t = edit("[joint q3]", "[joint q5]");
+	expect_error(t, "t.conf:12: unknown section [joint q5]");
+	free(t);
+	t = edit("l3_m = 0.20", "l3_m = 1e999");
+	expect_error(t, "t.conf:5: [robot] l3_m: '1e999' is not a finite number");
+	free(t);
+}
+END_TEST
+
+START_TEST(syntax_and_junk)
+{
+	char junk[64];
+	char longline[400];
+	struct hc_error err;
+	struct hc_ini *ini;
+
+	expect_error("[robot]\nname = a\nthis line has no equals\n", "t.conf:3: syntax error");
+	expect_error("name = a\n", "t.conf:1: key 'name' outside a [section]");
+	expect_error("[robot\nname = a\n", "t.conf:1: section header without ']'");
+	expect_error("", "missing section [robot]");
+	memcpy(junk, "[robot]\nname = \0\x01\x02\xff\n", 20);
+	hc_error_clear(&err);
+	ini = hc_ini_parse("t.conf", junk, 20, &err);
+	ck_assert_ptr_null(ini);
+	ck_assert_msg(strstr(err.msg, "t.conf:2: line contains a NUL byte") != NULL, "%s", err.msg);
+	memset(longline, 'a', sizeof(longline));
+	memcpy(longline, "[robot]\nname = ", 15);
+	longline[sizeof(longline) - 1] = '\0';
+	expect_error(longline, "t.conf:2: line is too long");
+}
+END_TEST
+
+START_TEST(dh_chain)
+{
+	const char *text = "[robot]\nname = arm\nkinematics = dh\n"
+			   "[joint 1]\ntype = prismatic\nmin_m = 0\nmax_m = 0.2\nerror_m = 1e-6\n"
+			   "[joint 2]\ntype = revolute\na_m = 0.3\nmin_deg = -140\nmax_deg = 140\n"
+			   "[joint 3]\ntype = revolute\na_m = 0.2\nalpha_deg = 180\n"
+			   "[joint 4]\ntype = revolute\n"
+			   "[planner]\nheight_m = 0.1\n";
+	struct hc_robot r;
+	struct hc_planner_cfg p;
+	struct hc_error err;
+	char *t;
+
+	ck_assert_int_eq(parse_text(text, &r, &p, &err), 0);
+	ck_assert_int_eq(r.kind, HC_KIN_DH);
+	ck_assert_int_eq(r.n_joints, 4);
+	ck_assert_int_eq(r.joint[0].type, HC_JOINT_PRISMATIC);
+	ck_assert_double_eq_tol(r.joint[0].max, 0.2, 1e-15);
+	ck_assert_double_eq_tol(r.joint[2].alpha, M_PI, 1e-15);
+	ck_assert_double_eq_tol(r.joint[1].a, 0.3, 1e-15);
+	ck_assert_double_eq_tol(p.height, 0.1, 1e-15);
+	t = strdup(text);
+	*strstr(t, "type = revolute\na_m = 0.3") = 'T';
+	expect_error(t, "t.conf:9: [joint 2] missing required key 'type'");
+	free(t);
+	expect_error("[robot]\nname = arm\nkinematics = dh\nl2_m = 0.3\n[joint 1]\ntype = revolute\n"
+		     "[joint 2]\ntype = revolute\n",
+		     "t.conf:4: [robot] unknown key 'l2_m'");
+	expect_error("[robot]\nname = arm\nkinematics = dh\n[joint 1]\ntype = revolute\n"
+		     "min_m = 0\n[joint 2]\ntype = revolute\n",
+		     "t.conf:6: [joint 1] min_m is for prismatic joints; this joint is revolute");
+}
+END_TEST
+
+START_TEST(wrapped_limits)
+{
+	struct hc_joint j = {.type = HC_JOINT_REVOLUTE, .min = 100 * DEG, .max = 260 * DEG};
+
+	ck_assert(hc_joint_admissible(&j, 180 * DEG, 0));
+	ck_assert(hc_joint_admissible(&j, -180 * DEG, 0));
+	ck_assert(hc_joint_admissible(&j, -100 * DEG, 0)); /* = 260 */
+	ck_assert(hc_joint_admissible(&j, 100 * DEG, 0));
+	ck_assert(!hc_joint_admissible(&j, 0, 0));
+	ck_assert(!hc_joint_admissible(&j, -99 * DEG, 0));
+	ck_assert(!hc_joint_admissible(&j, 99.999 * DEG, 0));
+	ck_assert(hc_joint_admissible(&j, 99.999 * DEG, 0.002 * DEG));
+	ck_assert_double_eq_tol(hc_joint_wrap(&j, -170 * DEG), 190 * DEG, 1e-12);
+	j.min = -200 * DEG;
+	j.max = 200 * DEG;
+	ck_assert(hc_joint_admissible(&j, 0, 0) && hc_joint_admissible(&j, M_PI, 0));
+	j.type = HC_JOINT_PRISMATIC;
+	j.min = 0;
+	j.max = 0.2;
+	ck_assert(hc_joint_admissible(&j, 0.1, 0));
+	ck_assert(!hc_joint_admissible(&j, 0.2 + 2 * M_PI, 0));
+}
+END_TEST
+
+int main(void)
+{
+	Suite *s = suite_create("config");
+	TCase *tc = tcase_create("core");
+	SRunner *sr;
+	int failed;
+
+	tcase_add_test(tc, example_parses);
+	tcase_add_test(tc, errors_name_file_and_line);
+	tcase_add_test(tc, syntax_and_junk);
+	tcase_add_test(tc, dh_chain);
+	tcase_add_test(tc, wrapped_limits);
+	suite_add_tcase(s, tc);
+	sr = srunner_create(s);
+	srunner_run_all(sr, CK_ENV);
+	failed = srunner_ntests_failed(sr);
+	srunner_free(sr);
+	return failed ? EXIT_FAILURE : EXIT_SUCCESS;
+}
