@@ -1,0 +1,33 @@
+/* The daemon's whole config file: every module's sections, read in one pass. Each module
+ * parses its own sections from the shared struct hc_ini; whatever no module claimed is an
+ * error naming file:line. Init only. */
+#ifndef HC_CONFIG_H
+#define HC_CONFIG_H
+
+#include <stdio.h>
+
+#include <headcal/hc_error.h>
+#include <headcal/hc_robot.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define HC_DEFAULT_CONFIG HEADCAL_SYSCONFDIR "/headcald.conf"
+
+struct hc_config {
+	char path[4096];
+	struct hc_robot robot;
+	struct hc_planner_cfg planner;
+};
+
+/* Load and validate path into cfg. 0, or a negative errno with err naming file:line. */
+int hc_config_load(const char *path, struct hc_config *cfg, struct hc_error *err);
+
+/* Print the effective configuration (every key, defaults included) in config syntax. */
+void hc_config_print(FILE *out, const struct hc_config *cfg);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

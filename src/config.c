@@ -1,0 +1,30 @@
+#include <headcal/hc_config.h>
+#include <headcal/hc_ini.h>
+
+#include <errno.h>
+#include <stdlib.h>
+#include <string.h>
+
+int hc_config_load(const char *path, struct hc_config *cfg, struct hc_error *err)
+{
+	struct hc_ini *ini;
+	int rc;
+
+	memset(cfg, 0, sizeof(*cfg));
+	snprintf(cfg->path, sizeof(cfg->path), "%s", path);
+	ini = hc_ini_load(path, err);
+	if (!ini)
+		return err && err->code ? err->code : -EINVAL;
+	/* every module reads its sections here, in dependency order */
+	rc = hc_robot_parse(ini, &cfg->robot, &cfg->planner, err);
+	if (rc == 0)
+		rc = hc_ini_check_all_used(ini, err);
+	hc_ini_destroy(ini);
+	return rc;
+}
+
+void hc_config_print(FILE *out, const struct hc_config *cfg)
+{
+	fprintf(out, "# effective configuration of %s\n", cfg->path);
+	hc_robot_print(out, &cfg->robot, &cfg->planner);
+}
