@@ -81,6 +81,13 @@ endif()
 
 install(DIRECTORY examples/ DESTINATION ${CMAKE_INSTALL_DATADIR}/headcal/examples)
 
+# Man pages, the systemd unit and other installed data bring their own rules.
+foreach(dir docs/man systemd)
+  if(EXISTS ${PROJECT_SOURCE_DIR}/${dir}/CMakeLists.txt)
+    add_subdirectory(${dir})
+  endif()
+endforeach()
+
 if(HEADCAL_TESTS)
   enable_testing()
   pkg_check_modules(CHECK REQUIRED IMPORTED_TARGET check)

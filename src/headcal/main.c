@@ -1,0 +1,45 @@
+/* headcal: the command-line front end. Only wiring: each subcommand lives in src/cli_*.c. */
+#include <headcal/hc_cli.h>
+
+#include <stdio.h>
+#include <string.h>
+
+static const struct hc_cli_command commands[] = {
+	/* one line per subcommand, in the order `headcal --help` lists them */
+	{NULL, NULL, NULL},
+};
+
+static void usage(FILE *out)
+{
+	const struct hc_cli_command *c;
+
+	fprintf(out, "usage: headcal COMMAND [OPTIONS]\n\n"
+		     "Plan and run rotation calibrations of a robot's measuring head (BY 5419 C1).\n\n"
+		     "commands:\n");
+	for (c = commands; c->name; c++)
+		fprintf(out, "  %-10s %s\n", c->name, c->summary);
+	fprintf(out, "\n'headcal COMMAND --help' describes each command. See headcal(1).\n");
+}
+
+int main(int argc, char **argv)
+{
+	const struct hc_cli_command *c;
+
+	if (argc < 2) {
+		usage(stderr);
+		return HC_EXIT_USAGE;
+	}
+	if (!strcmp(argv[1], "--help") || !strcmp(argv[1], "-h") || !strcmp(argv[1], "help")) {
+		usage(stdout);
+		return HC_EXIT_OK;
+	}
+	if (!strcmp(argv[1], "--version")) {
+		printf("headcal %s\n", HEADCAL_VERSION);
+		return HC_EXIT_OK;
+	}
+	for (c = commands; c->name; c++)
+		if (!strcmp(argv[1], c->name))
+			return c->run(argc - 1, argv + 1);
+	fprintf(stderr, "headcal: unknown command '%s'; 'headcal --help' lists them\n", argv[1]);
+	return HC_EXIT_USAGE;
+}
