@@ -21,6 +21,8 @@ struct hc_station {
 	double error;               /* the metric's error along the axis, m */
 	int singular;               /* a singular pose or on the reach boundary (no margin) */
 	char decided_by[HC_PLAN_TEXT_MAX]; /* the constraint or analytic point that fixes it */
+	double q_turned; /* the end link's joint for the second reading: q[last] +- pi, the
+			  * representative within its limits (the direction of the turn) */
 };
 
 struct hc_axis_plan {
@@ -50,7 +52,9 @@ int hc_plan_axis(const struct hc_robot *r, const struct hc_planner_cfg *cfg, enu
 		 struct hc_axis_plan *out, struct hc_error *err);
 
 /* The exact SCARA planner: candidates from constraint boundaries and analytic zeros
- * (METHOD.md care point 4). */
+ * (METHOD.md care point 4; docs/planner.md). Fills every field of out: equivalent[] in the
+ * order of preference (positive half axis, elbow +1, larger |s|), optimum = equivalent[0];
+ * interval[] by elbow (+1 first), then s ascending. Allocation-free; any thread. */
 int hc_plan_scara(const struct hc_robot *r, const struct hc_planner_cfg *cfg, enum hc_axis axis,
 		  struct hc_axis_plan *out, struct hc_error *err);
 
@@ -58,9 +62,13 @@ int hc_plan_scara(const struct hc_robot *r, const struct hc_planner_cfg *cfg, en
 int hc_plan_chain(const struct hc_robot *r, const struct hc_planner_cfg *cfg, enum hc_axis axis,
 		  struct hc_axis_plan *out, struct hc_error *err);
 
-/* SCARA pose with the end-link axis at s on the axis, on one elbow branch: fills q (q1 from
- * cfg->height, q4 so the end-link angle q2+q3+q4 is 0 when admissible), the error, and
- * whether every limit and margin holds (*why names the first that fails). 0 or -EDOM. */
+/* SCARA pose with the end-link axis at s on the axis, on one elbow branch (elbow < 0: q3 <= 0,
+ * else q3 >= 0): fills q (q1 from cfg->height; q2, q3 within their limits when admissible;
+ * q4 so the end-link angle q2+q3+q4 is 0 when the 180-degree turn allows it, else the
+ * admissible q4 nearest to that) and q_turned, the error (cfg->metric, through the Jacobian),
+ * singular, and whether every limit and margin holds (*why, when given, names the first that
+ * fails). decided_by is left empty. 0, -EDOM when |s| is out of reach, -EINVAL on bad input.
+ * Any thread. */
 int hc_scara_station(const struct hc_robot *r, const struct hc_planner_cfg *cfg,
 		     enum hc_axis axis, double s, int elbow, struct hc_station *st, int *admissible,
 		     char *why, size_t whylen);
