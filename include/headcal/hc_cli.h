@@ -17,6 +17,9 @@ struct hc_cli_command {
 	const char *summary;
 };
 
+/* headcal accuracy: the Monte Carlo predictor of a calibration's accuracy (issue 6). */
+int hc_cli_accuracy(int argc, char **argv);
+
 #ifdef __cplusplus
 }
 #endif

@@ -6,6 +6,7 @@
 
 #include <stdio.h>
 
+#include <headcal/hc_accuracy.h>
 #include <headcal/hc_error.h>
 #include <headcal/hc_robot.h>
 
@@ -19,6 +20,7 @@ struct hc_config {
 	char path[4096];
 	struct hc_robot robot;
 	struct hc_planner_cfg planner;
+	struct hc_accuracy_cfg accuracy; /* [accuracy]: the error model of headcal accuracy */
 };
 
 /* Load and validate path into cfg. 0, or a negative errno with err naming file:line. */

@@ -6,6 +6,7 @@
 
 static const struct hc_cli_command commands[] = {
 	/* one line per subcommand, in the order `headcal --help` lists them */
+	{"accuracy", hc_cli_accuracy, "predict a calibration's accuracy by Monte Carlo"},
 	{NULL, NULL, NULL},
 };
 

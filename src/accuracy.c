@@ -1,0 +1,634 @@
+/* The Monte Carlo engine of `headcal accuracy`. The simulated truth runs through the robot's
+ * kinematics; the readings go through the daemon's own evaluation (hc_eval_run), so that what
+ * is predicted is what the daemon will compute from the same readings. */
+#include <headcal/hc_accuracy.h>
+#include <headcal/hc_eval.h>
+#include <headcal/hc_kin.h>
+
+#include <errno.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define DEG (M_PI / 180.0)
+
+/* --- Random numbers: xoshiro256** (Blackman and Vigna), seeded through splitmix64, and
+ * Gaussians by Marsaglia's polar method. Every (seed, stream, trial) has its own generator, so a
+ * trial's numbers do not depend on the order of the work or on the other rows. --- */
+
+struct rng {
+	uint64_t s[4];
+	int have_spare;
+	double spare;
+};
+
+static uint64_t splitmix64(uint64_t *x)
+{
+	uint64_t z = (*x += 0x9e3779b97f4a7c15ull);
+	z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+	z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+	return z ^ (z >> 31);
+}
+
+static void rng_seed(struct rng *g, uint64_t seed, uint64_t stream, uint64_t trial)
+{
+	uint64_t x = seed, k;
+	int i;
+
+	k = splitmix64(&x) ^ (stream * 0xd1b54a32d192ed03ull);
+	x = k;
+	k = splitmix64(&x) ^ (trial * 0x8cb92ba72f3d8dd7ull);
+	x = k;
+	for (i = 0; i < 4; i++)
+		g->s[i] = splitmix64(&x);
+	g->have_spare = 0;
+	g->spare = 0;
+}
+
+static inline uint64_t rotl(uint64_t x, int k)
+{
+	return (x << k) | (x >> (64 - k));
+}
+
+static uint64_t rng_next(struct rng *g)
+{
+	uint64_t *s = g->s;
+	const uint64_t result = rotl(s[1] * 5, 7) * 9;
+	const uint64_t t = s[1] << 17;
+
+	s[2] ^= s[0];
+	s[3] ^= s[1];
+	s[1] ^= s[2];
+	s[0] ^= s[3];
+	s[2] ^= t;
+	s[3] = rotl(s[3], 45);
+	return result;
+}
+
+/* Uniform in [0, 1). */
+static double rng_uniform(struct rng *g)
+{
+	return (double)(rng_next(g) >> 11) * 0x1.0p-53;
+}
+
+static double rng_gauss(struct rng *g)
+{
+	double u, v, s, f;
+
+	if (g->have_spare) {
+		g->have_spare = 0;
+		return g->spare;
+	}
+	do {
+		u = 2.0 * rng_uniform(g) - 1.0;
+		v = 2.0 * rng_uniform(g) - 1.0;
+		s = u * u + v * v;
+	} while (s >= 1.0 || s == 0.0);
+	f = sqrt(-2.0 * log(s) / s);
+	g->spare = v * f;
+	g->have_spare = 1;
+	return u * f;
+}
+
+/* --- The measurement model --- */
+
+enum { STREAM_ROBOT = 0, STREAM_ROWS = 1, STREAM_FOUR_POINT = 1 + HC_ACC_N_ROTATION_ROWS };
+
+const char *hc_acc_station_name(enum hc_acc_station s)
+{
+	static const char *const names[] = {"optimum", "worst", "middle"};
+	return s >= 0 && s < HC_ACC_N_STATIONS ? names[s] : "?";
+}
+
+const char *hc_acc_mode_name(enum hc_acc_mode m)
+{
+	static const char *const names[] = {"hold", "reapproach"};
+	return m >= 0 && m < HC_ACC_N_MODES ? names[m] : "?";
+}
+
+static double encoder_lsb(const struct hc_accuracy_cfg *m)
+{
+	return m->encoder_bits > 0 ? 2 * M_PI / ldexp(1.0, m->encoder_bits) : 0.0;
+}
+
+/* A fresh per-move error on q2, q3, q4 (q1, the z slide, is not modelled). */
+static void draw_move(struct rng *g, const struct hc_accuracy_cfg *m, double e[4])
+{
+	e[HC_Q1] = 0;
+	e[HC_Q2] = m->move_sigma[0] * rng_gauss(g);
+	e[HC_Q3] = m->move_sigma[1] * rng_gauss(g);
+	e[HC_Q4] = m->move_sigma[2] * rng_gauss(g);
+}
+
+/* The link is at the commanded pose plus what the encoders do not see (the per-move error
+ * and the constant offset); the encoders read the rest, quantised. */
+static void true_and_encoder(struct rng *g, const struct hc_accuracy_cfg *m, const double qc[4],
+			     const double e[4], const double off[4], double qt[4], double qe[4])
+{
+	const double lsb = encoder_lsb(m);
+	int j;
+
+	for (j = 0; j < 4; j++) {
+		qt[j] = qc[j] + e[j] + off[j];
+		qe[j] = qt[j] - e[j] - off[j];
+		if (j != HC_Q1 && lsb > 0)
+			qe[j] += lsb * (rng_uniform(g) - 0.5);
+	}
+}
+
+static double sensor_read(struct rng *g, const struct hc_accuracy_cfg *m, double x)
+{
+	double v = x + m->sensor_noise * rng_gauss(g);
+
+	if (m->sensor_resolution > 0)
+		v = m->sensor_resolution * nearbyint(v / m->sensor_resolution);
+	return v;
+}
+
+/* The commanded pose of the second reading: q4 turned by half a turn, either way, inside the
+ * q4 limits. 0 or -EDOM. */
+static int turned(const struct hc_robot *r, const double q[4], double q2[4])
+{
+	const struct hc_joint *j4 = &r->joint[HC_Q4];
+
+	memcpy(q2, q, 4 * sizeof(double));
+	if (hc_joint_admissible(j4, q[HC_Q4] + M_PI, 1e-9)) {
+		q2[HC_Q4] = q[HC_Q4] + M_PI;
+		return 0;
+	}
+	if (hc_joint_admissible(j4, q[HC_Q4] - M_PI, 1e-9)) {
+		q2[HC_Q4] = q[HC_Q4] - M_PI;
+		return 0;
+	}
+	return -EDOM;
+}
+
+/* The pair of readings as the daemon gets it: the sensor value as a coordinate along +a, and
+ * the end-link angle and nominal axis coordinate from the encoders. */
+static void reading(struct rng *g, const struct hc_robot *r, const struct hc_accuracy_cfg *m, int a,
+		    const double qc[4], const double e[4], const double off[4], double sensor_zero,
+		    struct hc_eval_pair *p, int i)
+{
+	double qt[4], qe[4], head[3], xy[2];
+
+	true_and_encoder(g, m, qc, e, off, qt, qe);
+	hc_scara_head(r, qt, head);
+	p->u[i] = hc_eval_axis_coord(sensor_read(g, m, head[a] - sensor_zero), 1, 1.0);
+	p->theta[i] = qe[HC_Q2] + qe[HC_Q3] + qe[HC_Q4];
+	hc_scara_axis(r, qe, xy);
+	p->axis[i] = xy[a];
+}
+
+/* One rotation measurement on axis a at commanded pose qc. */
+static void measure_axis(struct rng *g, const struct hc_robot *r, const struct hc_accuracy_cfg *m,
+			 enum hc_acc_mode mode, int a, const double qc[4], const double off[4],
+			 struct hc_eval_pair *p, double *axis_nominal, double *sensor_zero)
+{
+	double qc2[4], e1[4], e2[4], xy[2];
+
+	hc_scara_axis(r, qc, xy);
+	*axis_nominal = xy[a];
+	/* The sensor's zero is somewhere within one step of the nominal head position: that
+	 * dithers the rounding as a real mounting does. */
+	*sensor_zero = xy[a] + m->sensor_resolution * rng_uniform(g);
+
+	draw_move(g, m, e1);
+	reading(g, r, m, a, qc, e1, off, *sensor_zero, p, 0);
+	turned(r, qc, qc2); /* checked when the stations were made */
+	if (mode == HC_ACC_HOLD) {
+		/* only q4 moved: the arm's error stays, the end link's is new */
+		memcpy(e2, e1, sizeof(e2));
+		e2[HC_Q4] = m->move_sigma[2] * rng_gauss(g);
+	} else {
+		draw_move(g, m, e2);
+	}
+	reading(g, r, m, a, qc2, e2, off, *sensor_zero, p, 1);
+}
+
+/* --- Stations --- */
+
+static int set_end_link_angle(const struct hc_robot *r, double angle, struct hc_station *st,
+			      const char *what, struct hc_error *err)
+{
+	const struct hc_joint *j4 = &r->joint[HC_Q4];
+	double q4 = hc_joint_wrap(j4, angle - st->q[HC_Q2] - st->q[HC_Q3]);
+	double q2[4];
+
+	if (!hc_joint_admissible(j4, q4, 1e-9))
+		return hc_error_set(err, -EDOM,
+				    "%s: q4 = %.3f deg for end-link angle %.3f deg is outside the "
+				    "q4 limits",
+				    what, q4 / DEG, angle / DEG);
+	st->q[HC_Q4] = q4;
+	if (turned(r, st->q, q2) < 0)
+		return hc_error_set(err, -EDOM,
+				    "%s: the q4 limits do not allow the half turn from %.3f deg",
+				    what, q4 / DEG);
+	return 0;
+}
+
+static int middle_station(const struct hc_robot *r, const struct hc_planner_cfg *plan,
+			  const struct hc_axis_plan *p, struct hc_station *out,
+			  struct hc_error *err)
+{
+	const struct hc_station *o = &p->optimum;
+	char why[HC_PLAN_TEXT_MAX] = "";
+	int i, best = -1, admissible = 0, rc;
+	double dist = INFINITY;
+
+	/* The stretch on the optimum's branch that holds it (or, at a boundary shared by two
+	 * stretches, the nearest). */
+	for (i = 0; i < p->n_intervals; i++) {
+		double lo = p->interval[i][0], hi = p->interval[i][1], d;
+
+		if (p->interval_elbow[i] != o->elbow)
+			continue;
+		d = o->s < lo ? lo - o->s : o->s > hi ? o->s - hi : 0;
+		if (d < dist) {
+			dist = d;
+			best = i;
+		}
+	}
+	if (best < 0 || dist > 1e-6)
+		return hc_error_set(err, -EINVAL,
+				    "%s0 axis: the planner gave no admissible stretch that holds "
+				    "the optimum s = %.6f m",
+				    hc_axis_name(p->axis), o->s);
+	rc = hc_scara_station(r, plan, p->axis, 0.5 * (p->interval[best][0] + p->interval[best][1]),
+			      o->elbow, out, &admissible, why, sizeof(why));
+	if (rc < 0 || !admissible)
+		return hc_error_set(err, rc < 0 ? rc : -EDOM,
+				    "%s0 axis: the middle of [%.6f, %.6f] m is not admissible: %s",
+				    hc_axis_name(p->axis), p->interval[best][0],
+				    p->interval[best][1], why);
+	snprintf(out->decided_by, sizeof(out->decided_by),
+		 "middle of the admissible stretch [%.6f, %.6f] m", p->interval[best][0],
+		 p->interval[best][1]);
+	return 0;
+}
+
+/* The 4-point poses: the head at P from end-link angles 0, 90, 180, 270 deg, on the branch of
+ * the middle x0 station, or the other one when that leaves the limits. */
+static int four_point_pose(const struct hc_robot *r, const double P[2], const double w[2],
+			   double phi, int elbow, double height, double q[4])
+{
+	const double *t = r->tool;
+	double c[2], q23[2];
+
+	c[0] = P[0] + w[0] - (cos(phi) * t[0] - sin(phi) * t[1]);
+	c[1] = P[1] + w[1] - (sin(phi) * t[0] + cos(phi) * t[1]);
+	if (hc_scara_ik(r, c[0], c[1], elbow, q23) < 0)
+		return -EDOM;
+	q[HC_Q1] = height;
+	q[HC_Q2] = hc_joint_wrap(&r->joint[HC_Q2], q23[0]);
+	q[HC_Q3] = hc_joint_wrap(&r->joint[HC_Q3], q23[1]);
+	q[HC_Q4] = hc_joint_wrap(&r->joint[HC_Q4], phi - q[HC_Q2] - q[HC_Q3]);
+	return 0;
+}
+
+static int four_point_elbow(const struct hc_robot *r, const double P[2], int elbow, double height)
+{
+	static const double zero[2] = {0, 0};
+	int tries[2] = {elbow, -elbow}, k, j, i;
+
+	for (k = 0; k < 2; k++) {
+		int ok = 1;
+		for (i = 0; i < 4 && ok; i++) {
+			double q[4];
+			if (four_point_pose(r, P, zero, i * M_PI / 2, tries[k], height, q) < 0) {
+				ok = 0;
+				break;
+			}
+			for (j = HC_Q2; j <= HC_Q4; j++)
+				ok = ok && hc_joint_admissible(&r->joint[j], q[j], 1e-9);
+		}
+		if (ok)
+			return tries[k];
+	}
+	return 0;
+}
+
+int hc_accuracy_stations(const struct hc_robot *r, const struct hc_planner_cfg *plan,
+			 const struct hc_accuracy_cfg *model, struct hc_acc_stations *out,
+			 struct hc_error *err)
+{
+	struct hc_axis_plan *p;
+	int a, rc = 0;
+	double xy[2];
+
+	memset(out, 0, sizeof(*out));
+	if (r->kind != HC_KIN_SCARA)
+		return hc_error_set(err, -EINVAL,
+				    "accuracy: only kinematics = scara is modelled (robot '%s')",
+				    r->name);
+	p = calloc(1, sizeof(*p));
+	if (!p)
+		return hc_error_set(err, -ENOMEM, "accuracy: out of memory");
+	for (a = 0; a < 2 && rc == 0; a++) {
+		char what[64];
+
+		rc = hc_plan_scara(r, plan, (enum hc_axis)a, p, err);
+		if (rc < 0)
+			break;
+		if (!p->reachable) {
+			rc = hc_error_set(err, -EDOM, "%s0 axis unreachable: %s",
+					  hc_axis_name((enum hc_axis)a), p->reason);
+			break;
+		}
+		out->st[HC_ACC_OPTIMUM][a] = p->optimum;
+		out->st[HC_ACC_WORST][a] = p->worst;
+		rc = middle_station(r, plan, p, &out->st[HC_ACC_MIDDLE][a], err);
+		for (int k = 0; k < HC_ACC_N_STATIONS && rc == 0; k++) {
+			snprintf(what, sizeof(what), "%s0 axis, %s station",
+				 hc_axis_name((enum hc_axis)a), hc_acc_station_name(k));
+			rc = set_end_link_angle(r, model->angle[a], &out->st[k][a], what, err);
+		}
+	}
+	free(p);
+	if (rc < 0)
+		return rc;
+	hc_scara_axis(r, out->st[HC_ACC_MIDDLE][HC_AXIS_X].q, xy);
+	out->four_point[0] = xy[0];
+	out->four_point[1] = xy[1];
+	if (!four_point_elbow(r, out->four_point, out->st[HC_ACC_MIDDLE][HC_AXIS_X].elbow,
+			      out->st[HC_ACC_MIDDLE][HC_AXIS_X].q[HC_Q1]))
+		return hc_error_set(
+		    err, -EDOM,
+		    "4-point method: the point (%.6f, %.6f) m cannot be touched from "
+		    "end-link angles 0, 90, 180, 270 deg within the joint limits",
+		    xy[0], xy[1]);
+	return 0;
+}
+
+/* --- The 4-point solve: c_i + R(theta_i) t = P in least squares, unknowns (tx, ty, Px, Py).
+ * The normal equations are 4x4 and well conditioned whenever the angles differ. --- */
+
+int hc_four_point_solve(int n, const double (*c)[2], const double *theta, double t[2], double P[2])
+{
+	double A[4][5] = {{0}};
+	int i, j, k, col;
+
+	if (n < 2)
+		return -EDOM;
+	for (i = 0; i < n; i++) {
+		const double cs = cos(theta[i]), sn = sin(theta[i]);
+		/* rows of the design matrix for x and y, with right-hand side -c */
+		const double rows[2][5] = {{cs, -sn, -1, 0, -c[i][0]}, {sn, cs, 0, -1, -c[i][1]}};
+		for (k = 0; k < 2; k++)
+			for (j = 0; j < 4; j++)
+				for (col = 0; col < 5; col++)
+					A[j][col] += rows[k][j] * rows[k][col];
+	}
+	/* Gaussian elimination with partial pivoting */
+	for (col = 0; col < 4; col++) {
+		int piv = col;
+		for (j = col + 1; j < 4; j++)
+			if (fabs(A[j][col]) > fabs(A[piv][col]))
+				piv = j;
+		if (fabs(A[piv][col]) < 1e-9 * n)
+			return -EDOM;
+		if (piv != col)
+			for (k = 0; k < 5; k++) {
+				double tmp = A[col][k];
+				A[col][k] = A[piv][k];
+				A[piv][k] = tmp;
+			}
+		for (j = col + 1; j < 4; j++) {
+			double f = A[j][col] / A[col][col];
+			for (k = col; k < 5; k++)
+				A[j][k] -= f * A[col][k];
+		}
+	}
+	for (col = 3; col >= 0; col--) {
+		double s = A[col][4];
+		for (k = col + 1; k < 4; k++)
+			s -= A[col][k] * A[k][4];
+		A[col][4] = s / A[col][col];
+	}
+	t[0] = A[0][4];
+	t[1] = A[1][4];
+	P[0] = A[2][4];
+	P[1] = A[3][4];
+	return 0;
+}
+
+/* --- Statistics --- */
+
+struct samples {
+	double *head, *axis, *hd, *point; /* head[n], axis[2n] (x then y), hd[2n], point[n] */
+};
+
+static int cmp_double(const void *a, const void *b)
+{
+	double x = *(const double *)a, y = *(const double *)b;
+	return x < y ? -1 : x > y;
+}
+
+/* mean, p95 (nearest rank), max of |v|; bias and sd of v. scratch holds n doubles. */
+static void stat_of(const double *v, int n, double *scratch, struct hc_acc_stat *s)
+{
+	double sum = 0, sum_abs = 0, m, ss = 0;
+	int i, rank;
+
+	memset(s, 0, sizeof(*s));
+	s->n = n;
+	if (n <= 0)
+		return;
+	for (i = 0; i < n; i++) {
+		sum += v[i];
+		scratch[i] = fabs(v[i]);
+		sum_abs += scratch[i];
+	}
+	m = sum / n;
+	for (i = 0; i < n; i++)
+		ss += (v[i] - m) * (v[i] - m);
+	qsort(scratch, (size_t)n, sizeof(double), cmp_double);
+	rank = (int)ceil(0.95 * n);
+	s->mean = sum_abs / n;
+	s->p95 = scratch[(rank < 1 ? 1 : rank) - 1];
+	s->max = scratch[n - 1];
+	s->bias = m;
+	s->sd = n > 1 ? sqrt(ss / (n - 1)) : 0;
+}
+
+/* --- The run --- */
+
+static int rotation_trial(const struct hc_robot *r, const struct hc_accuracy_cfg *m,
+			  const struct hc_acc_stations *st, uint64_t seed, int trial, int row,
+			  const double off[4], struct hc_eval_input *in, struct hc_eval_result *res,
+			  struct samples *smp, int n, struct hc_error *err)
+{
+	const int k = row / HC_ACC_N_MODES, mode = row % HC_ACC_N_MODES;
+	double nominal[2], zero[2];
+	struct rng g;
+	int a, rc;
+
+	rng_seed(&g, seed, STREAM_ROWS + (uint64_t)row, (uint64_t)trial);
+	in->mode = mode == HC_ACC_HOLD ? HC_EVAL_HOLD : HC_EVAL_REAPPROACH;
+	for (a = 0; a < 2; a++) {
+		in->axis[a].n_pairs = 1;
+		measure_axis(&g, r, m, (enum hc_acc_mode)mode, a, st->st[k][a].q, off,
+			     &in->axis[a].pair[0], &nominal[a], &zero[a]);
+	}
+	rc = hc_eval_run(in, res, err);
+	if (rc < 0)
+		return rc;
+	for (a = 0; a < 2; a++) {
+		/* the quantity each half-difference measures, at the commanded end-link angle */
+		const double *q = st->st[k][a].q;
+		const double th = q[HC_Q2] + q[HC_Q3] + q[HC_Q4];
+		const double truth = a == 0 ? cos(th) * r->tool[0] - sin(th) * r->tool[1]
+					    : sin(th) * r->tool[0] + cos(th) * r->tool[1];
+
+		smp->axis[a * n + trial] = res->axis[a].half_sum.mean + zero[a] - nominal[a];
+		smp->hd[a * n + trial] = res->axis[a].half_diff.mean - truth;
+	}
+	smp->head[trial] = hypot(res->t[0] - r->tool[0], res->t[1] - r->tool[1]);
+	return 0;
+}
+
+static void four_point_trial(const struct hc_robot *r, const struct hc_accuracy_cfg *m,
+			     const struct hc_acc_stations *st, int elbow, uint64_t seed, int trial,
+			     const double off[4], struct samples *smp)
+{
+	const double *P = st->four_point;
+	const double height = st->st[HC_ACC_MIDDLE][HC_AXIS_X].q[HC_Q1];
+	double c[4][2], theta[4], t[2] = {0, 0}, Pe[2] = {0, 0};
+	struct rng g;
+	int i;
+
+	rng_seed(&g, seed, STREAM_FOUR_POINT, (uint64_t)trial);
+	for (i = 0; i < 4; i++) {
+		double w[2], qt[4], qe[4], qc[4], e[4];
+		int j;
+
+		w[0] = m->touch * rng_gauss(&g);
+		w[1] = m->touch * rng_gauss(&g);
+		/* the operator brings the real tip to the point: the true pose touches it */
+		four_point_pose(r, P, w, i * M_PI / 2, elbow, height, qt);
+		draw_move(&g, m, e);
+		/* the encoders read the true joints minus what they do not see */
+		for (j = 0; j < 4; j++)
+			qc[j] = qt[j] - e[j] - off[j];
+		true_and_encoder(&g, m, qc, e, off, qt, qe);
+		hc_scara_axis(r, qe, c[i]);
+		theta[i] = qe[HC_Q2] + qe[HC_Q3] + qe[HC_Q4];
+	}
+	hc_four_point_solve(4, (const double(*)[2])c, theta, t, Pe);
+	smp->head[trial] = hypot(t[0] - r->tool[0], t[1] - r->tool[1]);
+	smp->point[trial] = hypot(Pe[0] - P[0], Pe[1] - P[1]);
+}
+
+int hc_accuracy_simulate(const struct hc_robot *r, const struct hc_accuracy_cfg *m,
+			 const struct hc_acc_stations *st, int trials, uint64_t seed,
+			 hc_accuracy_progress_fn progress, void *user,
+			 struct hc_accuracy_result *out, struct hc_error *err)
+{
+	struct samples smp[HC_ACC_MAX_ROWS];
+	double *buf = NULL, *scratch = NULL;
+	struct hc_eval_input *in = NULL;
+	struct hc_eval_result *res = NULL;
+	const size_t n = (size_t)trials;
+	const size_t per_row = 6 * n; /* head n, axis 2n, hd 2n, point n */
+	int elbow, i, row, a, rc = 0;
+	const int step = trials >= 100 ? trials / 100 : 1;
+
+	memset(out, 0, sizeof(*out));
+	if (trials < 1)
+		return hc_error_set(err, -EINVAL, "accuracy: trials must be at least 1 (got %d)",
+				    trials);
+	if (r->kind != HC_KIN_SCARA)
+		return hc_error_set(err, -EINVAL, "accuracy: only kinematics = scara is modelled");
+	elbow = four_point_elbow(r, st->four_point, st->st[HC_ACC_MIDDLE][HC_AXIS_X].elbow,
+				 st->st[HC_ACC_MIDDLE][HC_AXIS_X].q[HC_Q1]);
+	if (!elbow)
+		return hc_error_set(err, -EDOM, "4-point method: the point cannot be touched");
+	buf = malloc(sizeof(double) * per_row * HC_ACC_MAX_ROWS);
+	scratch = malloc(sizeof(double) * 2 * n);
+	in = calloc(1, sizeof(*in));
+	res = calloc(1, sizeof(*res));
+	if (!buf || !scratch || !in || !res) {
+		rc = hc_error_set(err, -ENOMEM, "accuracy: no memory for %d trials", trials);
+		goto out;
+	}
+	in->tool_prior[0] = r->tool[0];
+	in->tool_prior[1] = r->tool[1];
+	for (row = 0; row < HC_ACC_MAX_ROWS; row++) {
+		double *b = buf + per_row * (size_t)row;
+		smp[row].head = b;
+		smp[row].axis = b + n;
+		smp[row].hd = b + 3 * n;
+		smp[row].point = b + 5 * n;
+	}
+
+	for (i = 0; i < trials; i++) {
+		double off[4] = {0, 0, 0, 0};
+		struct rng g;
+
+		/* one robot per trial: its constant offsets are shared by every row */
+		rng_seed(&g, seed, STREAM_ROBOT, (uint64_t)i);
+		for (a = HC_Q2; a <= HC_Q4; a++)
+			off[a] = m->offset_sigma * rng_gauss(&g);
+		for (row = 0; row < HC_ACC_N_ROTATION_ROWS && rc == 0; row++)
+			rc = rotation_trial(r, m, st, seed, i, row, off, in, res, &smp[row], trials,
+					    err);
+		if (rc < 0)
+			goto out;
+		four_point_trial(r, m, st, elbow, seed, i, off, &smp[HC_ACC_FOUR_POINT_ROW]);
+		if (progress && ((i + 1) % step == 0 || i + 1 == trials) &&
+		    progress(user, i + 1, trials)) {
+			rc = hc_error_set(err, -ECANCELED, "accuracy: stopped after %d trials",
+					  i + 1);
+			goto out;
+		}
+	}
+
+	out->trials = trials;
+	out->seed = seed;
+	out->model = *m;
+	out->stations = *st;
+	out->n_rows = HC_ACC_MAX_ROWS;
+	for (row = 0; row < HC_ACC_MAX_ROWS; row++) {
+		struct hc_acc_row *o = &out->row[row];
+		struct samples *s = &smp[row];
+
+		if (row == HC_ACC_FOUR_POINT_ROW) {
+			o->method = HC_ACC_FOUR_POINT;
+			o->station = HC_ACC_MIDDLE;
+			o->mode = HC_ACC_HOLD;
+			stat_of(s->head, trials, scratch, &o->head_offset);
+			stat_of(s->point, trials, scratch, &o->point);
+			continue;
+		}
+		o->method = HC_ACC_ROTATION;
+		o->station = (enum hc_acc_station)(row / HC_ACC_N_MODES);
+		o->mode = (enum hc_acc_mode)(row % HC_ACC_N_MODES);
+		stat_of(s->head, trials, scratch, &o->head_offset);
+		stat_of(s->axis, 2 * trials, scratch, &o->axis_position);
+		for (a = 0; a < 2; a++) {
+			stat_of(s->axis + (size_t)a * n, trials, scratch, &o->axis[a]);
+			stat_of(s->hd + (size_t)a * n, trials, scratch, &o->half_diff[a]);
+		}
+	}
+out:
+	free(buf);
+	free(scratch);
+	free(in);
+	free(res);
+	return rc;
+}
+
+int hc_accuracy_run(const struct hc_robot *r, const struct hc_planner_cfg *plan,
+		    const struct hc_accuracy_cfg *model, int trials, uint64_t seed,
+		    hc_accuracy_progress_fn progress, void *user, struct hc_accuracy_result *out,
+		    struct hc_error *err)
+{
+	struct hc_acc_stations st;
+	int rc = hc_accuracy_stations(r, plan, model, &st, err);
+
+	if (rc < 0) {
+		memset(out, 0, sizeof(*out));
+		return rc;
+	}
+	return hc_accuracy_simulate(r, model, &st, trials, seed, progress, user, out, err);
+}

@@ -1,0 +1,526 @@
+/* The accuracy predictor: determinism, exactness without errors, the patent's point against the
+ * worst one, statistics against their analytic values, the 4-point solve, [accuracy] config,
+ * the JSON shape, and the CLI's exit codes. */
+#include <check.h>
+#include <errno.h>
+#include <json-c/json.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include <headcal/hc_accuracy.h>
+#include <headcal/hc_cli.h>
+#include <headcal/hc_ini.h>
+#include <headcal/hc_kin.h>
+#include <headcal/hc_robot.h>
+
+#define DEG (M_PI / 180.0)
+#define UM  1e-6
+
+/* The worked example of METHOD.md. */
+static const char *worked =
+    "[robot]\nname = scara1\nkinematics = scara\nl2_m = 0.30\nl3_m = 0.20\n"
+    "[joint q2]\nmin_deg = -140\nmax_deg = 140\nerror_deg = 0.01\n"
+    "[joint q3]\nmin_deg = -150\nmax_deg = 150\nerror_deg = 0.01\n"
+    "[planner]\nmetric = patent\nsingularity_margin_deg = 5\nreach_margin_m = 0\n"
+    "[tool]\nx_m = 0.030\ny_m = 0.010\n";
+
+struct setup {
+	struct hc_robot r;
+	struct hc_planner_cfg p;
+	struct hc_accuracy_cfg m;
+};
+
+static int parse(const char *text, struct setup *s, struct hc_error *err)
+{
+	struct hc_ini *ini;
+	int rc;
+
+	hc_error_clear(err);
+	ini = hc_ini_parse("t.conf", text, strlen(text), err);
+	if (!ini)
+		return err->code ? err->code : -EINVAL;
+	rc = hc_robot_parse(ini, &s->r, &s->p, err);
+	if (rc == 0)
+		rc = hc_accuracy_parse(ini, &s->m, err);
+	if (rc == 0)
+		rc = hc_ini_check_all_used(ini, err);
+	hc_ini_destroy(ini);
+	return rc;
+}
+
+static void load(const char *text, struct setup *s)
+{
+	struct hc_error err;
+	ck_assert_msg(parse(text, s, &err) == 0, "%s", err.msg);
+}
+
+static struct hc_accuracy_result *run(const struct setup *s, int trials, uint64_t seed)
+{
+	struct hc_accuracy_result *res = calloc(1, sizeof(*res));
+	struct hc_error err;
+	int rc;
+
+	hc_error_clear(&err);
+	rc = hc_accuracy_run(&s->r, &s->p, &s->m, trials, seed, NULL, NULL, res, &err);
+	ck_assert_msg(rc == 0, "run: %d %s", rc, err.msg);
+	ck_assert_int_eq(res->n_rows, HC_ACC_MAX_ROWS);
+	return res;
+}
+
+static const struct hc_acc_row *row(const struct hc_accuracy_result *res, enum hc_acc_station st,
+				    enum hc_acc_mode mode)
+{
+	const struct hc_acc_row *r = &res->row[st * HC_ACC_N_MODES + mode];
+	ck_assert_int_eq(r->method, HC_ACC_ROTATION);
+	ck_assert_int_eq(r->station, st);
+	ck_assert_int_eq(r->mode, mode);
+	return r;
+}
+
+static void no_errors(struct hc_accuracy_cfg *m)
+{
+	memset(m->move_sigma, 0, sizeof(m->move_sigma));
+	m->encoder_bits = 0;
+	m->offset_sigma = 0;
+	m->sensor_noise = 0;
+	m->sensor_resolution = 0;
+	m->touch = 0;
+}
+
+START_TEST(same_seed_same_numbers)
+{
+	struct setup s;
+	struct hc_accuracy_result *a, *b, *c;
+	int i;
+
+	load(worked, &s);
+	s.m.offset_sigma = 0.01 * DEG;
+	a = run(&s, 300, 7);
+	b = run(&s, 300, 7);
+	c = run(&s, 300, 8);
+	for (i = 0; i < a->n_rows; i++) {
+		ck_assert(memcmp(&a->row[i], &b->row[i], sizeof(a->row[i])) == 0);
+		ck_assert(a->row[i].head_offset.mean != c->row[i].head_offset.mean);
+	}
+	/* a trial's numbers depend only on (seed, trial): the first 100 of 300 are the 100 */
+	free(c);
+	c = run(&s, 100, 7);
+	ck_assert(c->row[0].head_offset.max <= a->row[0].head_offset.max);
+	free(a);
+	free(b);
+	free(c);
+}
+END_TEST
+
+START_TEST(exact_without_errors)
+{
+	static const double angles[][2] = {{0, 0}, {30, -20}, {-90, 45}};
+	struct setup s;
+	size_t k;
+	int i;
+
+	for (k = 0; k < sizeof(angles) / sizeof(angles[0]); k++) {
+		struct hc_accuracy_result *res;
+
+		load(worked, &s);
+		no_errors(&s.m);
+		s.m.angle[0] = angles[k][0] * DEG;
+		s.m.angle[1] = angles[k][1] * DEG;
+		res = run(&s, 50, 3);
+		for (i = 0; i < res->n_rows; i++) {
+			ck_assert_msg(res->row[i].head_offset.max < 1e-12, "row %d head %g", i,
+				      res->row[i].head_offset.max);
+			if (res->row[i].method == HC_ACC_ROTATION) {
+				ck_assert_msg(res->row[i].axis_position.max < 1e-12,
+					      "row %d axis %g", i, res->row[i].axis_position.max);
+				ck_assert(res->row[i].half_diff[0].max < 1e-12);
+				ck_assert(res->row[i].half_diff[1].max < 1e-12);
+			} else {
+				ck_assert(res->row[i].point.max < 1e-12);
+			}
+		}
+		/* the stations carry the configured end-link angle */
+		for (i = 0; i < HC_ACC_N_STATIONS; i++) {
+			const double *q = res->stations.st[i][1].q;
+			ck_assert_double_eq_tol(
+			    remainder(q[1] + q[2] + q[3] - s.m.angle[1], 2 * M_PI), 0, 1e-12);
+		}
+		free(res);
+	}
+}
+END_TEST
+
+/* METHOD.md care point 6: the point choice buys the axis position; the head offset does not
+ * care in hold mode and does in reapproach mode. Default error model. */
+START_TEST(optimum_beats_worst)
+{
+	struct setup s;
+	struct hc_accuracy_result *res;
+	const struct hc_acc_row *oh, *wh, *mh, *orp, *wr;
+
+	load(worked, &s);
+	res = run(&s, 4000, 1);
+	oh = row(res, HC_ACC_OPTIMUM, HC_ACC_HOLD);
+	wh = row(res, HC_ACC_WORST, HC_ACC_HOLD);
+	mh = row(res, HC_ACC_MIDDLE, HC_ACC_HOLD);
+	orp = row(res, HC_ACC_OPTIMUM, HC_ACC_REAPPROACH);
+	wr = row(res, HC_ACC_WORST, HC_ACC_REAPPROACH);
+	/* the stations are the planner's: the optimum at x* = 0.499543 m */
+	ck_assert_double_eq_tol(fabs(res->stations.st[HC_ACC_OPTIMUM][0].s), 0.499543, 1e-6);
+	ck_assert_double_eq_tol(fabs(res->stations.st[HC_ACC_WORST][0].s), 0.22361, 1e-5);
+	ck_assert_msg(wh->axis_position.mean > 5 * oh->axis_position.mean, "axis %g vs %g um",
+		      wh->axis_position.mean / UM, oh->axis_position.mean / UM);
+	ck_assert(wh->axis_position.p95 > 5 * oh->axis_position.p95);
+	ck_assert(mh->axis_position.mean > 2 * oh->axis_position.mean);
+	/* hold: the head offset hardly depends on the station */
+	ck_assert_msg(wh->head_offset.mean < 1.3 * oh->head_offset.mean, "hold %g vs %g um",
+		      wh->head_offset.mean / UM, oh->head_offset.mean / UM);
+	/* reapproach: it does */
+	ck_assert_msg(wr->head_offset.mean > 4 * orp->head_offset.mean, "reapproach %g vs %g um",
+		      wr->head_offset.mean / UM, orp->head_offset.mean / UM);
+	/* and the 4-point method is far worse than the rotation at the optimum */
+	ck_assert(res->row[HC_ACC_FOUR_POINT_ROW].head_offset.mean > 3 * oh->head_offset.mean);
+	free(res);
+}
+END_TEST
+
+/* Only sensor noise sigma: each half-difference and half-sum has spread sigma/sqrt(2); the
+ * head offset error |t_est - t| at end-link angles 0 is Rayleigh with that scale. */
+START_TEST(sensor_noise_statistics)
+{
+	const int n = 20000;
+	const double sigma = 0.3 * UM, sh = sigma / sqrt(2);
+	struct setup s;
+	struct hc_accuracy_result *res;
+	int k, a;
+
+	load(worked, &s);
+	no_errors(&s.m);
+	s.m.sensor_noise = sigma;
+	res = run(&s, n, 11);
+	for (k = 0; k < HC_ACC_N_ROTATION_ROWS; k++) {
+		const struct hc_acc_row *r = &res->row[k];
+		for (a = 0; a < 2; a++) {
+			/* the sd of a sample sd is sd / sqrt(2 (n - 1)): 0.5 %; allow 4 of those */
+			ck_assert_msg(fabs(r->half_diff[a].sd / sh - 1) < 4 / sqrt(2.0 * n),
+				      "row %d axis %d: sd %g um, expected %g um", k, a,
+				      r->half_diff[a].sd / UM, sh / UM);
+			ck_assert(fabs(r->half_diff[a].bias) < 4 * sh / sqrt(n));
+			ck_assert(fabs(r->axis[a].sd / sh - 1) < 4 / sqrt(2.0 * n));
+		}
+		/* Rayleigh mean sh sqrt(pi/2); its relative sd is 0.52 / sqrt(n) */
+		ck_assert_msg(fabs(r->head_offset.mean / (sh * sqrt(M_PI / 2)) - 1) <
+				  4 * 0.523 / sqrt(n),
+			      "row %d: mean %g um", k, r->head_offset.mean / UM);
+		/* and its 95th percentile sh sqrt(-2 ln 0.05) */
+		ck_assert(fabs(r->head_offset.p95 / (sh * sqrt(-2 * log(0.05))) - 1) < 0.03);
+	}
+	free(res);
+}
+END_TEST
+
+/* Only the q3 per-move error: in hold mode the half-sum's spread on x0 is the analytic on-axis
+ * error l2 l3 |sin q3| / x * sigma at each station (METHOD.md care point 1). */
+START_TEST(axis_error_is_the_analytic_one)
+{
+	const int n = 20000;
+	const double sigma = 0.005 * DEG;
+	struct setup s;
+	struct hc_accuracy_result *res;
+	int k;
+
+	load(worked, &s);
+	no_errors(&s.m);
+	s.m.move_sigma[1] = sigma;
+	res = run(&s, n, 5);
+	for (k = 0; k < HC_ACC_N_STATIONS; k++) {
+		const struct hc_acc_row *r = row(res, k, HC_ACC_HOLD);
+		const struct hc_acc_row *rr = row(res, k, HC_ACC_REAPPROACH);
+		const struct hc_station *st = &res->stations.st[k][0];
+		double expect = hc_scara_axis_error_at(&s.r, fabs(st->s), sigma);
+
+		ck_assert_msg(fabs(r->axis[0].sd / expect - 1) < 4 / sqrt(2.0 * n),
+			      "%s: sd %g um, expected %g um", hc_acc_station_name(k),
+			      r->axis[0].sd / UM, expect / UM);
+		/* reapproach averages two independent arm errors, and the turn is no longer exact:
+		 * q3 turns the end link too, which moves the half-sum on x0 by ty (e3' - e3) / 2;
+		 * the cross terms cancel, leaving (k^2 + ty^2) sigma^2 / 2 */
+		expect = sqrt((expect * expect + pow(s.r.tool[1] * sigma, 2)) / 2);
+		ck_assert_msg(fabs(rr->axis[0].sd / expect - 1) < 4 / sqrt(2.0 * n),
+			      "%s reapproach: sd %g um, expected %g um", hc_acc_station_name(k),
+			      rr->axis[0].sd / UM, expect / UM);
+		/* hold cancels the arm's position error in the half-difference: what is left is
+		 * the end link's orientation error e3 seen through the head, ty e3 on x0 */
+		ck_assert_msg(fabs(r->half_diff[0].sd / (s.r.tool[1] * sigma) - 1) <
+				  4 / sqrt(2.0 * n),
+			      "%s hold: half-difference sd %g um", hc_acc_station_name(k),
+			      r->half_diff[0].sd / UM);
+	}
+	free(res);
+}
+END_TEST
+
+START_TEST(four_point_solve)
+{
+	const double t[2] = {0.03, -0.012}, P[2] = {0.31, 0.07};
+	double c[4][2], th[4], te[2], Pe[2];
+	int i;
+
+	for (i = 0; i < 4; i++) {
+		th[i] = 0.3 + i * M_PI / 2;
+		c[i][0] = P[0] - (cos(th[i]) * t[0] - sin(th[i]) * t[1]);
+		c[i][1] = P[1] - (sin(th[i]) * t[0] + cos(th[i]) * t[1]);
+	}
+	ck_assert_int_eq(hc_four_point_solve(4, (const double(*)[2])c, th, te, Pe), 0);
+	ck_assert_double_eq_tol(te[0], t[0], 1e-14);
+	ck_assert_double_eq_tol(te[1], t[1], 1e-14);
+	ck_assert_double_eq_tol(Pe[0], P[0], 1e-14);
+	ck_assert_double_eq_tol(Pe[1], P[1], 1e-14);
+	/* a flange error e at one pose moves the estimate by e / 4 per coordinate of P */
+	c[0][0] += 4e-6;
+	ck_assert_int_eq(hc_four_point_solve(4, (const double(*)[2])c, th, te, Pe), 0);
+	ck_assert_double_eq_tol(Pe[0] - P[0], 1e-6, 1e-12);
+	for (i = 0; i < 4; i++)
+		th[i] = 0.3;
+	ck_assert_int_eq(hc_four_point_solve(4, (const double(*)[2])c, th, te, Pe), -EDOM);
+}
+END_TEST
+
+START_TEST(config_section)
+{
+	struct setup s;
+	struct hc_error err;
+	char text[2048];
+
+	load(worked, &s);
+	ck_assert_double_eq_tol(s.m.move_sigma[0], 0.005 * DEG, 1e-18);
+	ck_assert_double_eq_tol(s.m.move_sigma[2], 0.005 * DEG, 1e-18);
+	ck_assert_int_eq(s.m.encoder_bits, 20);
+	ck_assert_double_eq_tol(s.m.sensor_noise, 0.3e-6, 1e-18);
+	ck_assert_double_eq_tol(s.m.sensor_resolution, 1e-6, 1e-18);
+	ck_assert_double_eq(s.m.offset_sigma, 0);
+	ck_assert_double_eq(s.m.angle[0], 0);
+	ck_assert_int_eq(s.m.trials, 20000);
+	ck_assert_int_eq(s.m.seed, 1);
+	{
+		struct hc_accuracy_cfg d;
+		hc_accuracy_defaults(&d);
+		ck_assert(memcmp(&d, &s.m, sizeof(d)) == 0);
+	}
+	snprintf(text, sizeof(text),
+		 "%s[accuracy]\nmove_sigma_q3_deg = 0.002\nsensor_noise_um = 0.1\n"
+		 "angle_y_deg = 90\ntrials = 500\n",
+		 worked);
+	load(text, &s);
+	ck_assert_double_eq_tol(s.m.move_sigma[1], 0.002 * DEG, 1e-18);
+	ck_assert_double_eq_tol(s.m.sensor_noise, 0.1e-6, 1e-18);
+	ck_assert_double_eq_tol(s.m.angle[1], M_PI / 2, 1e-15);
+	ck_assert_int_eq(s.m.trials, 500);
+	snprintf(text, sizeof(text), "%s[accuracy]\nsensor_noise_um = -1\n", worked);
+	ck_assert_int_lt(parse(text, &s, &err), 0);
+	ck_assert_msg(strstr(err.msg, "t.conf:22: [accuracy] sensor_noise_um = -1 is out of range"),
+		      "%s", err.msg);
+	snprintf(text, sizeof(text), "%s[accuracy]\nnoise = 1\n", worked);
+	ck_assert_int_lt(parse(text, &s, &err), 0);
+	ck_assert_msg(strstr(err.msg, "t.conf:22: [accuracy] unknown key 'noise'"), "%s", err.msg);
+}
+END_TEST
+
+static json_object *get(json_object *o, const char *key, json_type type)
+{
+	json_object *v = NULL;
+
+	ck_assert_msg(json_object_object_get_ex(o, key, &v), "no key '%s'", key);
+	ck_assert_msg(json_object_is_type(v, type), "key '%s' has type %s", key,
+		      json_type_to_name(json_object_get_type(v)));
+	return v;
+}
+
+static void stat_shape(json_object *o)
+{
+	ck_assert(json_object_get_double(get(o, "mean", json_type_double)) >= 0);
+	ck_assert(json_object_get_double(get(o, "p95", json_type_double)) >=
+		  json_object_get_double(get(o, "mean", json_type_double)) * 0.5);
+}
+
+START_TEST(json_shape)
+{
+	static const char *const stations[] = {"optimum", "worst", "middle"};
+	static const char *const modes[] = {"hold", "reapproach"};
+	struct setup s;
+	struct hc_accuracy_result *res;
+	struct hc_error err;
+	char *buf = NULL;
+	size_t len = 0;
+	FILE *f;
+	json_object *root, *rows;
+	int i, seen[3][2] = {{0}}, four = 0;
+
+	load(worked, &s);
+	res = run(&s, 200, 42);
+	f = open_memstream(&buf, &len);
+	ck_assert_int_eq(hc_accuracy_write_json(f, &s.r, res, &err), 0);
+	fclose(f);
+	root = json_tokener_parse(buf);
+	ck_assert_ptr_nonnull(root);
+	ck_assert_int_eq(json_object_get_int(get(root, "trials", json_type_int)), 200);
+	ck_assert_int_eq(json_object_get_int(get(root, "seed", json_type_int)), 42);
+	rows = get(root, "rows", json_type_array);
+	ck_assert_int_eq(json_object_array_length(rows), 7);
+	for (i = 0; i < 7; i++) {
+		json_object *r = json_object_array_get_idx(rows, i);
+		const char *method = json_object_get_string(get(r, "method", json_type_string));
+
+		stat_shape(get(r, "head_offset_um", json_type_object));
+		if (!strcmp(method, "four_point")) {
+			four++;
+			ck_assert_double_eq_tol(
+			    json_object_get_double(get(get(r, "head_offset_um", json_type_object),
+						       "mean", json_type_double)),
+			    res->row[HC_ACC_FOUR_POINT_ROW].head_offset.mean / UM, 1e-4);
+			continue;
+		}
+		ck_assert_str_eq(method, "rotation");
+		stat_shape(get(r, "axis_position_um", json_type_object));
+		for (int k = 0; k < 3; k++)
+			for (int m = 0; m < 2; m++)
+				if (!strcmp(
+					json_object_get_string(get(r, "station", json_type_string)),
+					stations[k]) &&
+				    !strcmp(
+					json_object_get_string(get(r, "mode", json_type_string)),
+					modes[m]))
+					seen[k][m]++;
+	}
+	ck_assert_int_eq(four, 1);
+	for (i = 0; i < 3; i++)
+		ck_assert(seen[i][0] == 1 && seen[i][1] == 1);
+	json_object_put(root);
+	free(buf);
+	free(res);
+}
+END_TEST
+
+START_TEST(unreachable_axis)
+{
+	/* the arm only ever points between 30 and 90 deg: no x0 axis */
+	static const char *text =
+	    "[robot]\nname = r\nkinematics = scara\nl2_m = 0.30\nl3_m = 0.20\n"
+	    "[joint q2]\nmin_deg = 30\nmax_deg = 60\n[joint q3]\nmin_deg = 10\nmax_deg = 30\n";
+	struct setup s;
+	struct hc_accuracy_result res;
+	struct hc_error err;
+
+	load(text, &s);
+	hc_error_clear(&err);
+	ck_assert_int_eq(hc_accuracy_run(&s.r, &s.p, &s.m, 10, 1, NULL, NULL, &res, &err), -EDOM);
+	ck_assert_msg(strstr(err.msg, "x0 axis unreachable"), "%s", err.msg);
+}
+END_TEST
+
+/* The subcommand as a user runs it: exit codes, JSON on stdout, the plot file. */
+static char dir[] = "/tmp/test_accuracy.XXXXXX";
+
+static void write_file(const char *path, const char *text)
+{
+	FILE *f = fopen(path, "w");
+	ck_assert_ptr_nonnull(f);
+	fputs(text, f);
+	fclose(f);
+}
+
+static int cli(const char *out, const char *a1, const char *a2, const char *a3, const char *a4,
+	       const char *a5, const char *a6)
+{
+	char *argv[8] = {"accuracy", (char *)a1, (char *)a2, (char *)a3,
+			 (char *)a4, (char *)a5, (char *)a6, NULL};
+	int argc = 1, rc;
+
+	while (argc < 7 && argv[argc])
+		argc++;
+	fflush(stdout);
+	ck_assert_ptr_nonnull(freopen(out, "w", stdout));
+	rc = hc_cli_accuracy(argc, argv);
+	fflush(stdout);
+	return rc;
+}
+
+START_TEST(cli_exit_codes)
+{
+	char conf[256], bad[256], unreach[256], png[256], out[256], text[2048];
+	unsigned char magic[8];
+	FILE *f;
+
+	ck_assert_ptr_nonnull(mkdtemp(dir));
+	snprintf(conf, sizeof(conf), "%s/good.conf", dir);
+	snprintf(bad, sizeof(bad), "%s/bad.conf", dir);
+	snprintf(unreach, sizeof(unreach), "%s/unreach.conf", dir);
+	snprintf(png, sizeof(png), "%s/acc.png", dir);
+	snprintf(out, sizeof(out), "%s/stdout", dir);
+	write_file(conf, worked);
+	snprintf(text, sizeof(text), "%s[accuracy]\nencoder_bits = 99\n", worked);
+	write_file(bad, text);
+	write_file(unreach, "[robot]\nname = r\nkinematics = scara\nl2_m = 0.3\nl3_m = 0.2\n"
+			    "[joint q2]\nmin_deg = 30\nmax_deg = 60\n"
+			    "[joint q3]\nmin_deg = 10\nmax_deg = 30\n");
+
+	ck_assert_int_eq(cli(out, "--config", conf, "--trials", "300", "--json", NULL), 0);
+	{
+		json_object *root = json_object_from_file(out);
+		ck_assert_ptr_nonnull(root);
+		ck_assert_int_eq(json_object_get_int(get(root, "trials", json_type_int)), 300);
+		json_object_put(root);
+	}
+	ck_assert_int_eq(cli(out, "--config", conf, "--trials", "300", "--plot", png), 0);
+	f = fopen(png, "rb");
+	ck_assert_ptr_nonnull(f);
+	ck_assert_int_eq(fread(magic, 1, 8, f), 8);
+	fclose(f);
+	ck_assert(memcmp(magic, "\x89PNG\r\n\x1a\n", 8) == 0);
+	ck_assert_int_eq(cli(out, "--config", conf, "--trials", "300", "--offsets-deg", "0.01"), 0);
+
+	ck_assert_int_eq(cli(out, "--config", bad, NULL, NULL, NULL, NULL), HC_EXIT_USAGE);
+	ck_assert_int_eq(cli(out, "--config", "/nonexistent/x.conf", NULL, NULL, NULL, NULL),
+			 HC_EXIT_USAGE);
+	ck_assert_int_eq(cli(out, "--config", conf, "--trials", "0", NULL, NULL), HC_EXIT_USAGE);
+	ck_assert_int_eq(cli(out, "--config", conf, "--plot", "x.svg", NULL, NULL), HC_EXIT_USAGE);
+	ck_assert_int_eq(cli(out, "--bogus", NULL, NULL, NULL, NULL, NULL), HC_EXIT_USAGE);
+	ck_assert_int_eq(cli(out, "--config", unreach, "--trials", "10", NULL, NULL),
+			 HC_EXIT_UNREACHABLE);
+	unlink(conf);
+	unlink(bad);
+	unlink(unreach);
+	unlink(png);
+	unlink(out);
+	rmdir(dir);
+}
+END_TEST
+
+int main(void)
+{
+	Suite *s = suite_create("accuracy");
+	TCase *tc = tcase_create("core");
+	SRunner *sr;
+	int failed;
+
+	tcase_set_timeout(tc, 120);
+	tcase_add_test(tc, same_seed_same_numbers);
+	tcase_add_test(tc, exact_without_errors);
+	tcase_add_test(tc, optimum_beats_worst);
+	tcase_add_test(tc, sensor_noise_statistics);
+	tcase_add_test(tc, axis_error_is_the_analytic_one);
+	tcase_add_test(tc, four_point_solve);
+	tcase_add_test(tc, config_section);
+	tcase_add_test(tc, json_shape);
+	tcase_add_test(tc, unreachable_axis);
+	tcase_add_test(tc, cli_exit_codes);
+	suite_add_tcase(s, tc);
+	sr = srunner_create(s);
+	srunner_run_all(sr, CK_ENV);
+	failed = srunner_ntests_failed(sr);
+	srunner_free(sr);
+	return failed ? EXIT_FAILURE : EXIT_SUCCESS;
+}
