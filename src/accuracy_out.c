@@ -144,6 +144,12 @@ static const struct hc_acc_row *find_row(const struct hc_accuracy_result *res,
 	return NULL;
 }
 
+/* For printing: no "-0.0000" for a value that is zero to the digits shown. */
+static double clean(double v, double resolution)
+{
+	return fabs(v) < 0.5 * resolution ? 0.0 : v;
+}
+
 static double ratio(double a, double b)
 {
 	return b > 0 ? a / b : INFINITY;
@@ -172,13 +178,13 @@ void hc_accuracy_write_table(FILE *out, const struct hc_robot *r,
 		for (a = 0; a < 2; a++) {
 			const struct hc_station *st = &res->stations.st[i][a];
 			fprintf(out, "  %s = %+.4f m (q2 %+8.3f, q3 %+8.3f)",
-				hc_axis_name((enum hc_axis)a), st->s, st->q[HC_Q2] / DEG,
-				st->q[HC_Q3] / DEG);
+				hc_axis_name((enum hc_axis)a), clean(st->s, 1e-4),
+				clean(st->q[HC_Q2] / DEG, 1e-3), clean(st->q[HC_Q3] / DEG, 1e-3));
 		}
 		fputc('\n', out);
 	}
 	fprintf(out, "  4-point  the point P = (%.4f, %.4f) m, touched from 0, 90, 180, 270 deg\n",
-		res->stations.four_point[0], res->stations.four_point[1]);
+		clean(res->stations.four_point[0], 1e-4), clean(res->stations.four_point[1], 1e-4));
 
 	fprintf(out, "\n%-11s %-8s %-11s %21s   %21s\n", "", "", "", "head offset |t_est-t|",
 		"axis position (x, y)");
