@@ -415,7 +415,8 @@ int hc_four_point_solve(int n, const double (*c)[2], const double *theta, double
 /* --- Statistics --- */
 
 struct samples {
-	double *head, *axis, *hd, *point; /* head[n], axis[2n] (x then y), hd[2n], point[n] */
+	/* head[n], axis[2n] (x then y), hd[2n], t[2n] (tx then ty), point[n] */
+	double *head, *axis, *hd, *t, *point;
 };
 
 static int cmp_double(const void *a, const void *b)
@@ -484,12 +485,14 @@ static int rotation_trial(const struct hc_robot *r, const struct hc_accuracy_cfg
 		smp->hd[a * n + trial] = res->axis[a].half_diff.mean - truth;
 	}
 	smp->head[trial] = hypot(res->t[0] - r->tool[0], res->t[1] - r->tool[1]);
+	smp->t[trial] = res->t[0] - r->tool[0];
+	smp->t[n + trial] = res->t[1] - r->tool[1];
 	return 0;
 }
 
 static void four_point_trial(const struct hc_robot *r, const struct hc_accuracy_cfg *m,
 			     const struct hc_acc_stations *st, int elbow, uint64_t seed, int trial,
-			     const double off[4], struct samples *smp)
+			     const double off[4], struct samples *smp, int n)
 {
 	const double *P = st->four_point;
 	const double height = st->st[HC_ACC_MIDDLE][HC_AXIS_X].q[HC_Q1];
@@ -517,6 +520,44 @@ static void four_point_trial(const struct hc_robot *r, const struct hc_accuracy_
 	hc_four_point_solve(4, (const double(*)[2])c, theta, t, Pe);
 	smp->head[trial] = hypot(t[0] - r->tool[0], t[1] - r->tool[1]);
 	smp->point[trial] = hypot(Pe[0] - P[0], Pe[1] - P[1]);
+	smp->t[trial] = t[0] - r->tool[0];
+	smp->t[n + trial] = t[1] - r->tool[1];
+}
+
+/* The daemon's predicted uncertainty for a row, from the same model: the robot's joint errors
+ * replaced by the per-move sigmas, a reading's noise with its rounding (step^2 / 12). */
+static void predict(const struct hc_robot *r, const struct hc_accuracy_cfg *m,
+		    const struct hc_acc_stations *st, struct hc_acc_row *o)
+{
+	static const double zero[3] = {0, 0, 0};
+	const double sigma_u = sqrt(m->sensor_noise * m->sensor_noise +
+				    m->sensor_resolution * m->sensor_resolution / 12.0);
+	struct hc_eval_station es[2];
+	struct hc_eval_prediction pr;
+	struct hc_robot rm = *r;
+	const int n_pairs[2] = {1, 1};
+	double theta[2], Ja[12], Jh[12];
+	int a;
+
+	for (a = HC_Q2; a <= HC_Q4; a++)
+		rm.joint[a].error = m->move_sigma[a - HC_Q2];
+	rm.joint[HC_Q1].error = 0;
+	for (a = 0; a < 2; a++) {
+		const double *q = st->st[o->station][a].q;
+		const double dir[3] = {a == 0, a == 1, 0};
+
+		hc_scara_jacobian(&rm, q, zero, Ja);
+		hc_scara_jacobian(&rm, q, rm.tool, Jh);
+		hc_eval_station_fill(&es[a], &rm, Ja, Jh, dir, sigma_u);
+		theta[a] = q[HC_Q2] + q[HC_Q3] + q[HC_Q4];
+	}
+	hc_eval_predict(o->mode == HC_ACC_HOLD ? HC_EVAL_HOLD : HC_EVAL_REAPPROACH, es, n_pairs,
+			theta, &pr);
+	for (a = 0; a < 2; a++) {
+		o->predicted_t[a] = pr.t[a];
+		o->predicted_axis[a] = pr.zero[a];
+		o->predicted_half_diff[a] = pr.offset[a];
+	}
 }
 
 int hc_accuracy_simulate(const struct hc_robot *r, const struct hc_accuracy_cfg *m,
@@ -529,7 +570,7 @@ int hc_accuracy_simulate(const struct hc_robot *r, const struct hc_accuracy_cfg 
 	struct hc_eval_input *in = NULL;
 	struct hc_eval_result *res = NULL;
 	const size_t n = (size_t)trials;
-	const size_t per_row = 6 * n; /* head n, axis 2n, hd 2n, point n */
+	const size_t per_row = 8 * n; /* head n, axis 2n, hd 2n, t 2n, point n */
 	int elbow, i, row, a, rc = 0;
 	const int step = trials >= 100 ? trials / 100 : 1;
 
@@ -558,7 +599,8 @@ int hc_accuracy_simulate(const struct hc_robot *r, const struct hc_accuracy_cfg 
 		smp[row].head = b;
 		smp[row].axis = b + n;
 		smp[row].hd = b + 3 * n;
-		smp[row].point = b + 5 * n;
+		smp[row].t = b + 5 * n;
+		smp[row].point = b + 7 * n;
 	}
 
 	for (i = 0; i < trials; i++) {
@@ -574,7 +616,8 @@ int hc_accuracy_simulate(const struct hc_robot *r, const struct hc_accuracy_cfg 
 					    err);
 		if (rc < 0)
 			goto out;
-		four_point_trial(r, m, st, elbow, seed, i, off, &smp[HC_ACC_FOUR_POINT_ROW]);
+		four_point_trial(r, m, st, elbow, seed, i, off, &smp[HC_ACC_FOUR_POINT_ROW],
+				 trials);
 		if (progress && ((i + 1) % step == 0 || i + 1 == trials) &&
 		    progress(user, i + 1, trials)) {
 			rc = hc_error_set(err, -ECANCELED, "accuracy: stopped after %d trials",
@@ -598,6 +641,8 @@ int hc_accuracy_simulate(const struct hc_robot *r, const struct hc_accuracy_cfg 
 			o->mode = HC_ACC_HOLD;
 			stat_of(s->head, trials, scratch, &o->head_offset);
 			stat_of(s->point, trials, scratch, &o->point);
+			for (a = 0; a < 2; a++)
+				stat_of(s->t + (size_t)a * n, trials, scratch, &o->t[a]);
 			continue;
 		}
 		o->method = HC_ACC_ROTATION;
@@ -608,7 +653,9 @@ int hc_accuracy_simulate(const struct hc_robot *r, const struct hc_accuracy_cfg 
 		for (a = 0; a < 2; a++) {
 			stat_of(s->axis + (size_t)a * n, trials, scratch, &o->axis[a]);
 			stat_of(s->hd + (size_t)a * n, trials, scratch, &o->half_diff[a]);
+			stat_of(s->t + (size_t)a * n, trials, scratch, &o->t[a]);
 		}
+		predict(r, m, st, o);
 	}
 out:
 	free(buf);

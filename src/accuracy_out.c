@@ -105,6 +105,8 @@ int hc_accuracy_write_json(FILE *out, const struct hc_robot *r,
 			json_object_object_add(o, "station", json_object_new_string("middle"));
 			json_object_object_add(o, "head_offset_um", stat_um(&row->head_offset, 0));
 			json_object_object_add(o, "point_um", stat_um(&row->point, 0));
+			json_object_object_add(o, "tx_um", stat_um(&row->t[0], 1));
+			json_object_object_add(o, "ty_um", stat_um(&row->t[1], 1));
 		} else {
 			json_object_object_add(o, "method", json_object_new_string("rotation"));
 			json_object_object_add(
@@ -119,6 +121,25 @@ int hc_accuracy_write_json(FILE *out, const struct hc_robot *r,
 			json_object_object_add(o, "axis_y_um", stat_um(&row->axis[1], 1));
 			json_object_object_add(o, "half_diff_x_um", stat_um(&row->half_diff[0], 1));
 			json_object_object_add(o, "half_diff_y_um", stat_um(&row->half_diff[1], 1));
+			json_object_object_add(o, "tx_um", stat_um(&row->t[0], 1));
+			json_object_object_add(o, "ty_um", stat_um(&row->t[1], 1));
+			{
+				json_object *pr = json_object_new_object();
+				json_object_object_add(pr, "tx_um",
+						       num(row->predicted_t[0] / UM, 6));
+				json_object_object_add(pr, "ty_um",
+						       num(row->predicted_t[1] / UM, 6));
+				json_object_object_add(pr, "axis_x_um",
+						       num(row->predicted_axis[0] / UM, 6));
+				json_object_object_add(pr, "axis_y_um",
+						       num(row->predicted_axis[1] / UM, 6));
+				json_object_object_add(pr, "half_diff_x_um",
+						       num(row->predicted_half_diff[0] / UM, 6));
+				json_object_object_add(pr, "half_diff_y_um",
+						       num(row->predicted_half_diff[1] / UM, 6));
+				/* the daemon's 1-sigma prediction, to set beside the sd above */
+				json_object_object_add(o, "predicted_sd", pr);
+			}
 		}
 		json_object_array_add(rows, o);
 	}
@@ -202,6 +223,25 @@ void hc_accuracy_write_table(FILE *out, const struct hc_robot *r,
 			hc_acc_station_name(row->station), hc_acc_mode_name(row->mode),
 			row->head_offset.mean / UM, row->head_offset.p95 / UM,
 			row->axis_position.mean / UM, row->axis_position.p95 / UM);
+	}
+
+	fprintf(out, "\nthe daemon's predicted 1 sigma (hc_eval) / the Monte Carlo's sd, um:\n");
+	fprintf(out, "%-8s %-11s %15s %15s %15s %15s\n", "station", "mode", "tx", "ty", "axis x",
+		"axis y");
+	for (i = 0; i < res->n_rows; i++) {
+		const struct hc_acc_row *row = &res->row[i];
+		if (row->method != HC_ACC_ROTATION)
+			continue;
+		fprintf(out, "%-8s %-11s", hc_acc_station_name(row->station),
+			hc_acc_mode_name(row->mode));
+		for (a = 0; a < 4; a++) {
+			char cell[64];
+			snprintf(cell, sizeof(cell), "%.3f/%.3f",
+				 (a < 2 ? row->predicted_t[a] : row->predicted_axis[a - 2]) / UM,
+				 (a < 2 ? row->t[a].sd : row->axis[a - 2].sd) / UM);
+			fprintf(out, " %15s", cell);
+		}
+		fputc('\n', out);
 	}
 
 	oh = find_row(res, HC_ACC_OPTIMUM, HC_ACC_HOLD);

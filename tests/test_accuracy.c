@@ -263,6 +263,34 @@ START_TEST(axis_error_is_the_analytic_one)
 }
 END_TEST
 
+/* The daemon's own predicted uncertainty (hc_eval_predict) describes the same measurement: with
+ * no constant offsets the Monte Carlo's spreads agree with it at every station and mode. What
+ * the prediction leaves out (encoder quantisation, rounding as noise, second-order terms) stays
+ * within a few per cent for these errors. */
+START_TEST(agrees_with_the_daemons_prediction)
+{
+	struct setup s;
+	struct hc_accuracy_result *res;
+	int k, a;
+
+	load(worked, &s);
+	res = run(&s, 20000, 9);
+	for (k = 0; k < HC_ACC_N_ROTATION_ROWS; k++) {
+		const struct hc_acc_row *r = &res->row[k];
+		for (a = 0; a < 2; a++) {
+			ck_assert_msg(fabs(r->t[a].sd / r->predicted_t[a] - 1) < 0.06,
+				      "row %d t%c: MC %g um, predicted %g um", k, "xy"[a],
+				      r -> t[a].sd / UM, r->predicted_t[a] / UM);
+			ck_assert_msg(fabs(r->axis[a].sd / r->predicted_axis[a] - 1) < 0.06,
+				      "row %d axis %c: MC %g um, predicted %g um", k, "xy"[a],
+				      r -> axis[a].sd / UM, r->predicted_axis[a] / UM);
+			ck_assert(fabs(r->half_diff[a].sd / r->predicted_half_diff[a] - 1) < 0.06);
+		}
+	}
+	free(res);
+}
+END_TEST
+
 START_TEST(four_point_solve)
 {
 	const double t[2] = {0.03, -0.012}, P[2] = {0.31, 0.07};
@@ -512,6 +540,7 @@ int main(void)
 	tcase_add_test(tc, optimum_beats_worst);
 	tcase_add_test(tc, sensor_noise_statistics);
 	tcase_add_test(tc, axis_error_is_the_analytic_one);
+	tcase_add_test(tc, agrees_with_the_daemons_prediction);
 	tcase_add_test(tc, four_point_solve);
 	tcase_add_test(tc, config_section);
 	tcase_add_test(tc, json_shape);

@@ -81,7 +81,15 @@ struct hc_acc_row {
 	struct hc_acc_stat axis[2];	  /* rotation: signed half-sum error on x, on y */
 	struct hc_acc_stat half_diff[2];  /* rotation: signed error of the half-difference on x, y
 					     against its true value (R(theta) t)_a */
+	struct hc_acc_stat t[2];	  /* signed error of tx, ty (both methods) */
 	struct hc_acc_stat point;	  /* four_point: |P_est - P| */
+	/* rotation: the daemon's own predicted 1-sigma uncertainty (hc_eval_predict) for this
+	 * station and mode, with the model's per-move errors and sensor noise and rounding: the
+	 * Monte Carlo's t[].sd, axis[].sd and half_diff[].sd should agree with it when there
+	 * are no constant offsets. */
+	double predicted_t[2];	       /* tx, ty, m */
+	double predicted_axis[2];      /* half-sum (registration) on x, y, m */
+	double predicted_half_diff[2]; /* corrected half-difference on x, y, m */
 };
 
 /* The stations the rows were simulated at (commanded joints, end-link angle set). */
