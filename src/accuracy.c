@@ -415,8 +415,9 @@ int hc_four_point_solve(int n, const double (*c)[2], const double *theta, double
 /* --- Statistics --- */
 
 struct samples {
-	/* head[n], axis[2n] (x then y), hd[2n], t[2n] (tx then ty), point[n] */
-	double *head, *axis, *hd, *t, *point;
+	/* head[n], axis[2n] (x then y), hd[2n], t[2n] (tx then ty), point[n]; float keeps a
+	 * million trials in 224 MB and is exact to 1e-7 relative, far below the spread */
+	float *head, *axis, *hd, *t, *point;
 };
 
 static int cmp_double(const void *a, const void *b)
@@ -426,7 +427,7 @@ static int cmp_double(const void *a, const void *b)
 }
 
 /* mean, p95 (nearest rank), max of |v|; bias and sd of v. scratch holds n doubles. */
-static void stat_of(const double *v, int n, double *scratch, struct hc_acc_stat *s)
+static void stat_of(const float *v, int n, double *scratch, struct hc_acc_stat *s)
 {
 	double sum = 0, sum_abs = 0, m, ss = 0;
 	int i, rank;
@@ -566,7 +567,8 @@ int hc_accuracy_simulate(const struct hc_robot *r, const struct hc_accuracy_cfg 
 			 struct hc_accuracy_result *out, struct hc_error *err)
 {
 	struct samples smp[HC_ACC_MAX_ROWS];
-	double *buf = NULL, *scratch = NULL;
+	float *buf = NULL;
+	double *scratch = NULL;
 	struct hc_eval_input *in = NULL;
 	struct hc_eval_result *res = NULL;
 	const size_t n = (size_t)trials;
@@ -575,16 +577,16 @@ int hc_accuracy_simulate(const struct hc_robot *r, const struct hc_accuracy_cfg 
 	const int step = trials >= 100 ? trials / 100 : 1;
 
 	memset(out, 0, sizeof(*out));
-	if (trials < 1)
-		return hc_error_set(err, -EINVAL, "accuracy: trials must be at least 1 (got %d)",
-				    trials);
+	if (trials < 1 || trials > HC_ACC_MAX_TRIALS)
+		return hc_error_set(err, -EINVAL, "accuracy: trials must be in [1, %d] (got %d)",
+				    HC_ACC_MAX_TRIALS, trials);
 	if (r->kind != HC_KIN_SCARA)
 		return hc_error_set(err, -EINVAL, "accuracy: only kinematics = scara is modelled");
 	elbow = four_point_elbow(r, st->four_point, st->st[HC_ACC_MIDDLE][HC_AXIS_X].elbow,
 				 st->st[HC_ACC_MIDDLE][HC_AXIS_X].q[HC_Q1]);
 	if (!elbow)
 		return hc_error_set(err, -EDOM, "4-point method: the point cannot be touched");
-	buf = malloc(sizeof(double) * per_row * HC_ACC_MAX_ROWS);
+	buf = malloc(sizeof(float) * per_row * HC_ACC_MAX_ROWS);
 	scratch = malloc(sizeof(double) * 2 * n);
 	in = calloc(1, sizeof(*in));
 	res = calloc(1, sizeof(*res));
@@ -595,7 +597,7 @@ int hc_accuracy_simulate(const struct hc_robot *r, const struct hc_accuracy_cfg 
 	in->tool_prior[0] = r->tool[0];
 	in->tool_prior[1] = r->tool[1];
 	for (row = 0; row < HC_ACC_MAX_ROWS; row++) {
-		double *b = buf + per_row * (size_t)row;
+		float *b = buf + per_row * (size_t)row;
 		smp[row].head = b;
 		smp[row].axis = b + n;
 		smp[row].hd = b + 3 * n;

@@ -116,7 +116,7 @@ int hc_cli_accuracy(int argc, char **argv)
 			config = optarg;
 			break;
 		case 'n':
-			if (parse_count("--trials", optarg, 1, 1000000, &trials) < 0)
+			if (parse_count("--trials", optarg, 1, HC_ACC_MAX_TRIALS, &trials) < 0)
 				return HC_EXIT_USAGE;
 			break;
 		case 's':

@@ -18,6 +18,8 @@
 extern "C" {
 #endif
 
+#define HC_ACC_MAX_TRIALS 1000000 /* about 224 MB of samples */
+
 /* The error model: config section [accuracy]. Units inside: metres and radians. */
 struct hc_accuracy_cfg {
 	double move_sigma[3];	  /* 1 sigma of the per-move error on q2, q3, q4 that the
