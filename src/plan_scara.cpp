@@ -159,6 +159,17 @@ bool choose_q4(const struct hc_joint &j4, double q23, double *q4, double *turned
 	return true;
 }
 
+// The representative of q inside the limits, with the admissibility tolerance (so that a
+// value admitted within the tolerance is reported next to its limit, not 2 pi away).
+double wrap_into(const struct hc_joint &j, double q)
+{
+	if (!limited(j))
+		return hc_joint_wrap(&j, q);
+	const double k = std::ceil((j.min - kTolAngle - q) / (2.0 * M_PI));
+	const double v = q + k * 2.0 * M_PI;
+	return v <= j.max + kTolAngle ? v : q;
+}
+
 void fmt_limits(char *buf, size_t n, const struct hc_joint &j, const char *what)
 {
 	const double sc = j.type == HC_JOINT_REVOLUTE ? kDeg : 1.0;
@@ -326,8 +337,8 @@ bool station(const ctx &c, int sigma, int elbow, double t, double r, unsigned ma
 #undef FAIL
 
 	if (ok) {
-		st->q[HC_Q2] = hc_joint_wrap(&j2, q2);
-		st->q[HC_Q3] = hc_joint_wrap(&j3, q3);
+		st->q[HC_Q2] = wrap_into(j2, q2);
+		st->q[HC_Q3] = wrap_into(j3, q3);
 	}
 	return ok;
 }
@@ -469,44 +480,44 @@ bool reachable_with(const ctx &c, unsigned mask, bool *cut)
 	return any;
 }
 
+// Names the smallest sets of constraints that, on their own, already exclude the axis (every
+// smaller set leaves some admissible pose): the constraints to relax.
 void explain_unreachable(const ctx &c, char *buf, size_t n)
 {
-	unsigned critical = 0, cutting = 0;
+	unsigned excl[1u << kNumConstraints];
+	int n_excl = 0, best = kNumConstraints + 1;
 	bool cut;
-	for (int k = 0; k < kNumConstraints; k++) {
-		const unsigned bit = 1u << k;
-		if (reachable_with(c, C_ALL & ~bit, &cut))
-			critical |= bit;
-		reachable_with(c, bit, &cut);
-		if (cut)
-			cutting |= bit;
+
+	for (unsigned set = 1; set <= C_ALL; set++) {
+		const int k = __builtin_popcount(set);
+		if (k > best || reachable_with(c, set, &cut))
+			continue;
+		if (k < best) {
+			best = k;
+			n_excl = 0;
+		}
+		excl[n_excl++] = set;
 	}
-	const unsigned named = critical ? critical : cutting;
-	const int count = __builtin_popcount(named);
 	size_t used = (size_t)std::snprintf(
 	    buf, n, "no admissible pose on the %s axis: excluded by ", hc_axis_name(c.axis));
-	int i = 0;
-	for (int k = 0; k < kNumConstraints && used < n; k++) {
-		const unsigned bit = 1u << k;
-		char name[HC_PLAN_TEXT_MAX];
-		if (!(named & bit))
-			continue;
-		constraint_name(c, bit, name, sizeof(name));
-		const char *sep = i == 0 ? "" : critical ? " together with " : ", ";
-		int w = std::snprintf(buf + used, n - used, "%s%s", sep, name);
+	for (int e = 0; e < n_excl && used < n; e++) {
+		const char *lead = e == 0      ? ""
+				   : best == 1 ? ", and on its own also by "
+					       : ", or by ";
+		int w = std::snprintf(buf + used, n - used, "%s", lead);
 		used += w > 0 ? (size_t)w : 0;
-		i++;
-	}
-	if (used < n) {
-		if (critical)
-			std::snprintf(buf + used, n - used,
-				      count > 1 ? " (dropping any one of them "
-						  "makes it reachable)"
-						: " (dropping it makes it "
-						  "reachable)");
-		else
-			std::snprintf(buf + used, n - used,
-				      " (their combination; no single one of them alone)");
+		int i = 0;
+		for (int k = 0; k < kNumConstraints && used < n; k++) {
+			const unsigned bit = 1u << k;
+			char name[HC_PLAN_TEXT_MAX];
+			if (!(excl[e] & bit))
+				continue;
+			constraint_name(c, bit, name, sizeof(name));
+			w = std::snprintf(buf + used, n - used, "%s%s", i ? " together with " : "",
+					  name);
+			used += w > 0 ? (size_t)w : 0;
+			i++;
+		}
 	}
 }
 
