@@ -161,13 +161,13 @@ bool choose_q4(const struct hc_joint &j4, double q23, double *q4, double *turned
 
 // The representative of q inside the limits, with the admissibility tolerance (so that a
 // value admitted within the tolerance is reported next to its limit, not 2 pi away).
-double wrap_into(const struct hc_joint &j, double q)
+double wrap_into(const struct hc_joint &j, double q, double tol = kTolAngle)
 {
 	if (!limited(j))
 		return hc_joint_wrap(&j, q);
-	const double k = std::ceil((j.min - kTolAngle - q) / (2.0 * M_PI));
+	const double k = std::ceil((j.min - tol - q) / (2.0 * M_PI));
 	const double v = q + k * 2.0 * M_PI;
-	return v <= j.max + kTolAngle ? v : q;
+	return v <= j.max + tol ? v : q;
 }
 
 void fmt_limits(char *buf, size_t n, const struct hc_joint &j, const char *what)
@@ -456,11 +456,15 @@ int scan_branch(const ctx &c, const branch &b, unsigned mask, branch_scan *out, 
 	}
 	// Every constraint is closed: the ends of an admissible stretch are admissible (this
 	// only absorbs rounding at a boundary, e.g. where a q2 limit is tangent to the branch).
-	for (int i = 0; i + 1 < out->n; i++)
-		if (out->seg_ok[i]) {
+	for (int i = 0; i < out->n; i++) {
+		const bool closure = (i > 0 && out->seg_ok[i - 1]) || out->seg_ok[i];
+		if (closure && !out->point_ok[i]) {
+			struct hc_station &st = out->st[i];
 			out->point_ok[i] = true;
-			out->point_ok[i + 1] = true;
+			st.q[HC_Q2] = wrap_into(c.r->joint[HC_Q2], st.q[HC_Q2], 1e-6);
+			st.q[HC_Q3] = wrap_into(c.r->joint[HC_Q3], st.q[HC_Q3], 1e-6);
 		}
+	}
 	for (int i = 0; i < out->n; i++) {
 		good += out->point_ok[i] + (i + 1 < out->n && out->seg_ok[i]);
 		if (!out->point_ok[i] || (i + 1 < out->n && !out->seg_ok[i]))
