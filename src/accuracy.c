@@ -420,16 +420,44 @@ struct samples {
 	float *head, *axis, *hd, *t, *point;
 };
 
-static int cmp_double(const void *a, const void *b)
+/* The k-th smallest of v[0..n-1] (0-based), partly reordering v: Hoare's selection with a
+ * median-of-three pivot, linear on average; the percentiles do not need a full sort. */
+static double select_kth(double *v, int n, int k)
 {
-	double x = *(const double *)a, y = *(const double *)b;
-	return x < y ? -1 : x > y;
+	int lo = 0, hi = n - 1;
+
+	while (lo < hi) {
+		int mid = lo + (hi - lo) / 2, i = lo, j = hi;
+		double a = v[lo], b = v[mid], c = v[hi], pivot;
+
+		pivot = a < b ? (b < c ? b : (a < c ? c : a)) : (a < c ? a : (b < c ? c : b));
+		while (i <= j) {
+			while (v[i] < pivot)
+				i++;
+			while (v[j] > pivot)
+				j--;
+			if (i <= j) {
+				double t = v[i];
+				v[i] = v[j];
+				v[j] = t;
+				i++;
+				j--;
+			}
+		}
+		if (k <= j)
+			hi = j;
+		else if (k >= i)
+			lo = i;
+		else
+			break;
+	}
+	return v[k];
 }
 
 /* mean, p95 (nearest rank), max of |v|; bias and sd of v. scratch holds n doubles. */
 static void stat_of(const float *v, int n, double *scratch, struct hc_acc_stat *s)
 {
-	double sum = 0, sum_abs = 0, m, ss = 0;
+	double sum = 0, sum_abs = 0, m, ss = 0, mx = 0;
 	int i, rank;
 
 	memset(s, 0, sizeof(*s));
@@ -440,15 +468,15 @@ static void stat_of(const float *v, int n, double *scratch, struct hc_acc_stat *
 		sum += v[i];
 		scratch[i] = fabs(v[i]);
 		sum_abs += scratch[i];
+		mx = scratch[i] > mx ? scratch[i] : mx;
 	}
 	m = sum / n;
 	for (i = 0; i < n; i++)
 		ss += (v[i] - m) * (v[i] - m);
-	qsort(scratch, (size_t)n, sizeof(double), cmp_double);
 	rank = (int)ceil(0.95 * n);
 	s->mean = sum_abs / n;
-	s->p95 = scratch[(rank < 1 ? 1 : rank) - 1];
-	s->max = scratch[n - 1];
+	s->p95 = select_kth(scratch, n, (rank < 1 ? 1 : rank) - 1);
+	s->max = mx;
 	s->bias = m;
 	s->sd = n > 1 ? sqrt(ss / (n - 1)) : 0;
 }
