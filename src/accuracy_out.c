@@ -264,12 +264,13 @@ void hc_accuracy_write_table(FILE *out, const struct hc_robot *r,
 
 /* --- The chart: two panels of grouped bars (mean and p95) on a log scale. --- */
 
+/* PLplot ends the process on a fatal error (plexit), whatever the handler returns; the handler
+ * only sets the status, which is then the CLI's "runtime failure". The output file is checked
+ * beforehand so that the common failure is reported properly instead. */
 static int plot_exit_handler(const char *msg)
 {
-	/* PLplot would exit the process on a fatal error; refuse that (the caller checked the
-	 * output file beforehand, so this is only a last resort). */
 	(void)msg;
-	return 1;
+	return 1; /* HC_EXIT_FAIL */
 }
 
 static void bar(double x0, double x1, double y0, double y1, int colour)

@@ -449,6 +449,37 @@ START_TEST(unreachable_axis)
 }
 END_TEST
 
+static int stop_at_half(void *user, int done, int total)
+{
+	int *calls = user;
+
+	ck_assert(done >= 1 && done <= total);
+	(*calls)++;
+	return done >= total / 2;
+}
+
+START_TEST(progress_and_other_kinematics)
+{
+	struct setup s;
+	struct hc_accuracy_result *res = calloc(1, sizeof(*res));
+	struct hc_error err;
+	int calls = 0;
+
+	load(worked, &s);
+	hc_error_clear(&err);
+	ck_assert_int_eq(
+	    hc_accuracy_run(&s.r, &s.p, &s.m, 1000, 1, stop_at_half, &calls, res, &err),
+	    -ECANCELED);
+	ck_assert_int_eq(calls, 50); /* every 1 % */
+	ck_assert_int_eq(hc_accuracy_run(&s.r, &s.p, &s.m, 0, 1, NULL, NULL, res, &err), -EINVAL);
+	s.r.kind = HC_KIN_DH;
+	hc_error_clear(&err);
+	ck_assert_int_eq(hc_accuracy_run(&s.r, &s.p, &s.m, 10, 1, NULL, NULL, res, &err), -EINVAL);
+	ck_assert_msg(strstr(err.msg, "only kinematics = scara"), "%s", err.msg);
+	free(res);
+}
+END_TEST
+
 /* The subcommand as a user runs it: exit codes, JSON on stdout, the plot file. */
 static char dir[] = "/tmp/test_accuracy.XXXXXX";
 
@@ -545,6 +576,7 @@ int main(void)
 	tcase_add_test(tc, config_section);
 	tcase_add_test(tc, json_shape);
 	tcase_add_test(tc, unreachable_axis);
+	tcase_add_test(tc, progress_and_other_kinematics);
 	tcase_add_test(tc, cli_exit_codes);
 	suite_add_tcase(s, tc);
 	sr = srunner_create(s);
