@@ -321,6 +321,13 @@ int hc_accuracy_stations(const struct hc_robot *r, const struct hc_planner_cfg *
 		return hc_error_set(err, -EINVAL,
 				    "accuracy: only kinematics = scara is modelled (robot '%s')",
 				    r->name);
+	if (fabs(cos(model->angle[0] - model->angle[1])) < HC_EVAL_DEFAULT_MIN_CONDITIONING)
+		return hc_error_set(err, -EINVAL,
+				    "accuracy: end-link angles %.3f deg (x) and %.3f deg (y) make "
+				    "both axes read the same component of the head offset; the "
+				    "daemon cannot solve it (keep |cos(difference)| >= %.2f)",
+				    model->angle[0] / DEG, model->angle[1] / DEG,
+				    HC_EVAL_DEFAULT_MIN_CONDITIONING);
 	p = calloc(1, sizeof(*p));
 	if (!p)
 		return hc_error_set(err, -ENOMEM, "accuracy: out of memory");

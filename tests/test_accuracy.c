@@ -472,6 +472,11 @@ START_TEST(progress_and_other_kinematics)
 	    -ECANCELED);
 	ck_assert_int_eq(calls, 50); /* every 1 % */
 	ck_assert_int_eq(hc_accuracy_run(&s.r, &s.p, &s.m, 0, 1, NULL, NULL, res, &err), -EINVAL);
+	s.m.angle[1] = 90 * DEG; /* both axes would read tx */
+	hc_error_clear(&err);
+	ck_assert_int_eq(hc_accuracy_run(&s.r, &s.p, &s.m, 10, 1, NULL, NULL, res, &err), -EINVAL);
+	ck_assert_msg(strstr(err.msg, "cannot solve"), "%s", err.msg);
+	s.m.angle[1] = 0;
 	s.r.kind = HC_KIN_DH;
 	hc_error_clear(&err);
 	ck_assert_int_eq(hc_accuracy_run(&s.r, &s.p, &s.m, 10, 1, NULL, NULL, res, &err), -EINVAL);
