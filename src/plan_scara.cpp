@@ -437,9 +437,8 @@ struct branch_scan {
 	struct hc_station st[kMaxCand];
 };
 
-// Returns the number of admissible points and open stretches; *cut is set when some point or
-// stretch is not admissible.
-int scan_branch(const ctx &c, const branch &b, unsigned mask, branch_scan *out, bool *cut)
+// Returns the number of admissible points and open stretches.
+int scan_branch(const ctx &c, const branch &b, unsigned mask, branch_scan *out)
 {
 	int good = 0;
 	out->n = candidates(c, b, out->c);
@@ -465,23 +464,18 @@ int scan_branch(const ctx &c, const branch &b, unsigned mask, branch_scan *out, 
 			st.q[HC_Q3] = wrap_into(c.r->joint[HC_Q3], st.q[HC_Q3], 1e-6);
 		}
 	}
-	for (int i = 0; i < out->n; i++) {
-		good += out->point_ok[i] + (i + 1 < out->n && out->seg_ok[i]);
-		if (!out->point_ok[i] || (i + 1 < out->n && !out->seg_ok[i]))
-			*cut = true;
-	}
+	for (int i = 0; i < out->n; i++)
+		good += out->point_ok[i] + out->seg_ok[i];
 	return good;
 }
 
-bool reachable_with(const ctx &c, unsigned mask, bool *cut)
+bool reachable_with(const ctx &c, unsigned mask)
 {
 	branch_scan bs;
-	bool any = false, dummy = false;
-	*cut = false;
 	for (const branch &b : kBranches)
-		if (scan_branch(c, b, mask, &bs, cut ? cut : &dummy) > 0)
-			any = true;
-	return any;
+		if (scan_branch(c, b, mask, &bs) > 0)
+			return true;
+	return false;
 }
 
 // Names the smallest sets of constraints that, on their own, already exclude the axis (every
@@ -490,11 +484,10 @@ void explain_unreachable(const ctx &c, char *buf, size_t n)
 {
 	unsigned excl[1u << kNumConstraints];
 	int n_excl = 0, best = kNumConstraints + 1;
-	bool cut;
 
 	for (unsigned set = 1; set <= C_ALL; set++) {
 		const int k = __builtin_popcount(set);
-		if (k > best || reachable_with(c, set, &cut))
+		if (k > best || reachable_with(c, set))
 			continue;
 		if (k < best) {
 			best = k;
@@ -607,9 +600,9 @@ extern "C" int hc_plan_scara(const struct hc_robot *r, const struct hc_planner_c
 	out->worst_analytic = std::sqrt(std::fabs(c.l3 * c.l3 - c.l2 * c.l2));
 
 	branch_scan scans[4];
-	bool cut = false, any = false;
+	bool any = false;
 	for (int k = 0; k < 4; k++)
-		if (scan_branch(c, kBranches[k], C_ALL, &scans[k], &cut) > 0)
+		if (scan_branch(c, kBranches[k], C_ALL, &scans[k]) > 0)
 			any = true;
 	if (!any) {
 		explain_unreachable(c, out->reason, sizeof(out->reason));

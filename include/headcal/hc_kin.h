@@ -22,8 +22,8 @@ void hc_scara_axis(const struct hc_robot *r, const double q[4], double xy[2]);
 void hc_scara_head(const struct hc_robot *r, const double q[4], double p[3]);
 
 /* Inverse kinematics of the end-link axis for one elbow branch (elbow = +1: q3 >= 0,
- * -1: q3 <= 0). Writes q2, q3 (principal values); 0, or -EDOM when (x, y) is out of reach.
- * Real-time safe. */
+ * -1: q3 <= 0). Writes q2 in (-pi, pi] and q3 in [0, pi] or [-pi, 0]; 0, or -EDOM when (x, y)
+ * is out of reach (a relative 1e-12 of slack admits the boundary itself). Real-time safe. */
 int hc_scara_ik(const struct hc_robot *r, double x, double y, int elbow, double q23[2]);
 
 /* Position Jacobian (3 x 4, column-major: J[3*j + row]) of the point with offset p_end
