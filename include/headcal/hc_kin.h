@@ -41,9 +41,19 @@ void hc_dh_fk(const struct hc_robot *r, const double *q, double T[16]);
  * Real-time safe. */
 void hc_dh_jacobian(const struct hc_robot *r, const double *q, const double p_end[3], double *J);
 
+/* Every frame's z axis and origin in the base frame, frames 0..n (z and o hold 3(n+1)
+ * doubles): joint i turns about, or slides along, z_i through o_i. Real-time safe. */
+void hc_dh_axes(const struct hc_robot *r, const double *q, double *z, double *o);
+
+/* The SCARA r written as a standard DH chain: joint 1 prismatic z (d = q1), joints 2..4
+ * revolute about z with a = l2, l3, 0; limits, errors, tool and names kept. Any thread. */
+void hc_scara_as_dh(const struct hc_robot *scara, struct hc_robot *dh);
+
 /* --- Either kind --- */
 
-/* Flange (end-link axis point) position in the base frame. Real-time safe. */
+/* Flange (end-link axis point) position in the base frame. SCARA: (hc_scara_axis, q1);
+ * DH: the last joint's axis point at the end of the chain, o_n - a_n x_n (o_n when a_n = 0).
+ * Real-time safe. */
 void hc_robot_flange(const struct hc_robot *r, const double *q, double p[3]);
 /* Jacobian of the flange (3 x n_joints, column-major). Real-time safe. */
 void hc_robot_jacobian(const struct hc_robot *r, const double *q, double *J);
