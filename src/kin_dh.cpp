@@ -21,7 +21,8 @@ extern "C" void hc_dh_jacobian(const struct hc_robot *r, const double *q, const 
 	hc::DhFrames<double> f;
 
 	hc::dh_frames(r, q, f);
-	const Eigen::Vector3d p = f.o[f.n] + f.R[f.n] * Eigen::Vector3d(p_end[0], p_end[1], p_end[2]);
+	const Eigen::Vector3d p =
+	    f.o[f.n] + f.R[f.n] * Eigen::Vector3d(p_end[0], p_end[1], p_end[2]);
 	for (int i = 0; i < f.n; i++)
 		Eigen::Map<Eigen::Vector3d>(J + 3 * i) = hc::dh_column(r, f, i, p);
 }

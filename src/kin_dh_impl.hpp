@@ -9,7 +9,8 @@
 #include <Eigen/Dense>
 #include <cmath>
 
-namespace hc {
+namespace hc
+{
 
 template <typename S> using Vec3 = Eigen::Matrix<S, 3, 1>;
 template <typename S> using Mat3 = Eigen::Matrix<S, 3, 3>;
