@@ -1,0 +1,828 @@
+// The numerical planner for any chain (docs/planner-chain.md has the full reasoning).
+//
+// Unknowns: every joint but the last. The last joint turns the end link about its own axis,
+// which passes through the flange, so it moves neither the flange nor the flange's error; it is
+// set afterwards so that the 180-degree turn stays inside its limits.
+//
+// Constraints (NLopt SLSQP, exact gradients by forward-mode automatic differentiation of the
+// same DH code the real-time path runs):
+//   equalities   flange on the axis (x axis: p_y = 0, y axis: p_x = 0), p_z = height, and, when
+//                the chain does not keep it so by construction, the end-link axis parallel to
+//                base z (z_x = z_y = 0: either sign), so the 180-degree turn keeps the head on
+//                the measuring plane;
+//   bounds       joint limits (a revolute joint with an open side: [-pi, pi]);
+//   margins      for each revolute joint j whose axis is parallel to the nearest previous
+//                revolute joint i's axis ("elbow" pairs), with zhat the common axis direction,
+//                u1 = (I - zhat zhat^T)(o_j - o_i) and u2 = (I - zhat zhat^T)(p - o_j), both
+//                non-zero:
+//                  singularity  sigma (u1 x u2).zhat / (|u1||u2|) >= sin(margin)
+//                  reach        (|u1| + |u2|) - |u1 + u2| >= reach_margin   (from full reach)
+//                               |u1 + u2| - ||u1| - |u2|| >= reach_margin   (from the hole)
+//                For a SCARA u1 = l2 (cos q2, sin q2), u2 = l3 (cos(q2+q3), sin(q2+q3)): the
+//                sine is sin q3 and the reach terms are (l2 + l3) - |s| and |s| - |l2 - l3|,
+//                exactly the SCARA planner's margins. The branch sign sigma (the elbow) is
+//                fixed per start from the start's own sign, which keeps the constraint smooth;
+//                the multistart visits both branches.
+//
+// Objective: the metrics are non-smooth (absolute values), so each is written as a smooth
+// problem with the same minimisers: patent |sum c_j| -> epigraph min t, -t <= sum c_j <= t;
+// worst sum |c_j| -> min sum t_j, -t_j <= c_j <= t_j; rms -> min sum c_j^2. SLSQP then meets
+// active constraints (margins, limits) to rounding, which the 10 um / 0.001 deg agreement with
+// the exact SCARA planner needs. The worst point maximises the metric: per start the signs of
+// the terms are fixed from the start (a smooth linear combination) and re-fixed from the result
+// until they agree. Every distinct local optimum is polished with tight tolerances.
+#include "kin_dh_impl.hpp"
+
+#include <headcal/hc_kin.h>
+#include <headcal/hc_plan.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <nlopt.h>
+#include <random>
+#include <string>
+#include <unsupported/Eigen/AutoDiff>
+#include <vector>
+
+namespace
+{
+
+constexpr int NMAX = HC_MAX_JOINTS;
+using Der = Eigen::Matrix<double, NMAX, 1>;
+using AD = Eigen::AutoDiffScalar<Der>;
+using V3 = hc::Vec3<AD>;
+
+constexpr double FEAS_TOL = 1e-9;   // m (scaled: relative to the chain's length) and sines
+constexpr double ACTIVE_TOL = 1e-7; // a constraint within this is reported as deciding
+constexpr double RAD_TOL = 1e-6;    // two optima are the same pose within this (rad, m)
+
+enum Mode { MINIMISE, MAXIMISE };
+
+struct Pair {
+	int i, j; // joint indices (0-based): j's axis is parallel to i's
+};
+
+struct Eval {
+	double x[NMAX];
+	bool valid = false;
+	AD c[NMAX];    // a.J_k e_k, the error terms
+	AD eq[4];      // equality residuals (scaled)
+	AD sing[NMAX]; // sigma w - sin(margin) >= 0 per pair
+	AD rout[NMAX], rin[NMAX];
+	double w[NMAX];   // the pair's signed sine
+	bool live[NMAX];  // u1 and u2 both non-zero here
+	double p[3];
+};
+
+struct Problem {
+	const struct hc_robot *r;
+	const struct hc_planner_cfg *cfg;
+	enum hc_axis axis;
+	int n, m;      // joints, optimised joints (n - 1)
+	double lo[NMAX], hi[NMAX];
+	bool limited[NMAX]; // a real limit (not the [-pi, pi] stand-in)
+	bool use_limits, use_sing, use_reach, vertical;
+	int npairs;
+	Pair pair[NMAX];
+	double sigma[NMAX];
+	double lscale, escale;
+	Mode mode;
+	double sgn[NMAX + 1]; // MAXIMISE: fixed signs of the terms
+	int nt;               // epigraph variables
+	int neq;
+	Eval ev;
+};
+
+double axis_sel(const Problem &P, int k)
+{
+	// unit vector of the measured axis
+	return (P.axis == HC_AXIS_X) ? (k == 0 ? 1.0 : 0.0) : (k == 1 ? 1.0 : 0.0);
+}
+
+void evaluate(Problem &P, const double *x)
+{
+	Eval &E = P.ev;
+	if (E.valid && std::memcmp(E.x, x, sizeof(double) * P.m) == 0)
+		return;
+	std::memcpy(E.x, x, sizeof(double) * P.m);
+	E.valid = true;
+
+	AD q[NMAX];
+	for (int k = 0; k < P.n; k++)
+		q[k] = k < P.m ? AD(x[k], Der::Unit(k)) : AD(0.0);
+	hc::DhFrames<AD> f;
+	hc::dh_frames(P.r, q, f);
+	const V3 p = hc::dh_flange(P.r, f);
+	for (int k = 0; k < 3; k++)
+		E.p[k] = p[k].value();
+
+	for (int k = 0; k < P.m; k++) {
+		const V3 col = hc::dh_column(P.r, f, k, p);
+		AD c = col[0] * axis_sel(P, 0) + col[1] * axis_sel(P, 1);
+		E.c[k] = c * (P.r->joint[k].error / P.escale);
+	}
+	const double L = P.lscale;
+	E.eq[0] = (P.axis == HC_AXIS_X ? p[1] : p[0]) / L;
+	E.eq[1] = (p[2] - P.cfg->height) / L;
+	if (P.vertical) {
+		E.eq[2] = f.R[P.n - 1](0, 2);
+		E.eq[3] = f.R[P.n - 1](1, 2);
+	}
+	for (int k = 0; k < P.npairs; k++) {
+		const int i = P.pair[k].i, j = P.pair[k].j;
+		const V3 zh = f.R[j].col(2);
+		const V3 v1 = f.o[j] - f.o[i], v2 = p - f.o[j];
+		const V3 u1 = v1 - zh * zh.dot(v1), u2 = v2 - zh * zh.dot(v2);
+		const AD n1 = u1.norm(), n2 = u2.norm();
+		E.live[k] = n1.value() > 1e-12 * L && n2.value() > 1e-12 * L;
+		if (!E.live[k]) {
+			// the brief's "when both are non-zero": no requirement there
+			E.w[k] = 0.0;
+			E.sing[k] = AD(1.0);
+			E.rout[k] = AD(1.0);
+			E.rin[k] = AD(1.0);
+			continue;
+		}
+		const AD w = u1.cross(u2).dot(zh) / (n1 * n2);
+		E.w[k] = w.value();
+		E.sing[k] = P.sigma[k] * w - std::sin(P.cfg->singularity_margin);
+		const AD ns = (u1 + u2).norm();
+		AD dn = n1 - n2;
+		if (dn.value() < 0)
+			dn = -dn;
+		E.rout[k] = ((n1 + n2) - ns - P.cfg->reach_margin) / L;
+		E.rin[k] = (ns - dn - P.cfg->reach_margin) / L;
+	}
+}
+
+int dim(const Problem &P)
+{
+	return P.m + P.nt;
+}
+
+void put_grad(const Problem &P, const AD &a, double sign, double *g)
+{
+	for (int k = 0; k < P.m; k++)
+		g[k] = sign * a.derivatives()[k];
+	for (int k = P.m; k < dim(P); k++)
+		g[k] = 0.0;
+}
+
+double objective(unsigned, const double *x, double *grad, void *data)
+{
+	Problem &P = *static_cast<Problem *>(data);
+	evaluate(P, x);
+	const int D = dim(P);
+	if (grad)
+		std::fill(grad, grad + D, 0.0);
+	double v = 0.0;
+	if (P.mode == MINIMISE && P.cfg->metric != HC_METRIC_RMS) {
+		for (int k = 0; k < P.nt; k++) {
+			v += x[P.m + k];
+			if (grad)
+				grad[P.m + k] = 1.0;
+		}
+		return v;
+	}
+	for (int k = 0; k < P.m; k++) {
+		const AD &c = P.ev.c[k];
+		double s;
+		if (P.cfg->metric == HC_METRIC_RMS) {
+			v += c.value() * c.value();
+			s = 2 * c.value();
+		} else {
+			const double sg = P.cfg->metric == HC_METRIC_WORST ? P.sgn[k] : P.sgn[NMAX];
+			v += sg * c.value();
+			s = sg;
+		}
+		if (grad)
+			for (int l = 0; l < P.m; l++)
+				grad[l] += s * c.derivatives()[l];
+	}
+	if (P.mode == MAXIMISE) {
+		if (grad)
+			for (int l = 0; l < D; l++)
+				grad[l] = -grad[l];
+		return -v;
+	}
+	return v;
+}
+
+void equalities(unsigned, double *res, unsigned, const double *x, double *grad, void *data)
+{
+	Problem &P = *static_cast<Problem *>(data);
+	evaluate(P, x);
+	for (int k = 0; k < P.neq; k++) {
+		res[k] = P.ev.eq[k].value();
+		if (grad)
+			put_grad(P, P.ev.eq[k], 1.0, grad + k * dim(P));
+	}
+}
+
+// The inequality list: epigraph rows first, then the margins, all as g(x) <= 0.
+int n_ineq(const Problem &P)
+{
+	int n = 0;
+	if (P.mode == MINIMISE && P.cfg->metric != HC_METRIC_RMS)
+		n += 2 * P.nt;
+	if (P.use_sing)
+		n += P.npairs;
+	if (P.use_reach)
+		n += 2 * P.npairs;
+	return n;
+}
+
+void inequalities(unsigned, double *res, unsigned, const double *x, double *grad, void *data)
+{
+	Problem &P = *static_cast<Problem *>(data);
+	evaluate(P, x);
+	const int D = dim(P);
+	int row = 0;
+	auto emit = [&](const AD &a, double sign, double extra, int tcol) {
+		res[row] = sign * a.value() + extra;
+		if (grad) {
+			put_grad(P, a, sign, grad + row * D);
+			if (tcol >= 0)
+				grad[row * D + tcol] = -1.0;
+		}
+		row++;
+	};
+	if (P.mode == MINIMISE && P.cfg->metric != HC_METRIC_RMS) {
+		if (P.cfg->metric == HC_METRIC_PATENT) {
+			AD f = P.ev.c[0];
+			for (int k = 1; k < P.m; k++)
+				f += P.ev.c[k];
+			emit(f, 1.0, -x[P.m], P.m);
+			emit(f, -1.0, -x[P.m], P.m);
+		} else {
+			for (int k = 0; k < P.m; k++) {
+				emit(P.ev.c[k], 1.0, -x[P.m + k], P.m + k);
+				emit(P.ev.c[k], -1.0, -x[P.m + k], P.m + k);
+			}
+		}
+	}
+	if (P.use_sing)
+		for (int k = 0; k < P.npairs; k++)
+			emit(P.ev.sing[k], -1.0, 0.0, -1);
+	if (P.use_reach)
+		for (int k = 0; k < P.npairs; k++) {
+			emit(P.ev.rout[k], -1.0, 0.0, -1);
+			emit(P.ev.rin[k], -1.0, 0.0, -1);
+		}
+}
+
+// Largest violation of the equalities and margins at x (scaled units), bounds excluded.
+double violation(Problem &P, const double *x)
+{
+	evaluate(P, x);
+	double v = 0.0;
+	for (int k = 0; k < P.neq; k++)
+		v = std::max(v, std::fabs(P.ev.eq[k].value()));
+	for (int k = 0; k < P.npairs; k++) {
+		if (P.use_sing)
+			v = std::max(v, -P.ev.sing[k].value());
+		if (P.use_reach)
+			v = std::max(v, std::max(-P.ev.rout[k].value(), -P.ev.rin[k].value()));
+	}
+	return v;
+}
+
+// The metric's real value at x (through the public Jacobian and hc_axis_error).
+double metric_at(const Problem &P, const double *x)
+{
+	double q[NMAX] = {0}, J[3 * NMAX];
+	const double a[3] = {axis_sel(P, 0), axis_sel(P, 1), 0.0};
+	std::copy(x, x + P.m, q);
+	hc_robot_jacobian(P.r, q, J);
+	return hc_axis_error(P.r, J, a, P.cfg->metric);
+}
+
+struct Local {
+	double q[NMAX];
+	double sigma[NMAX];
+	double error;
+};
+
+// One local solve from x (length m); the epigraph variables are started at their least
+// feasible values. Returns true when the result is feasible; x is overwritten.
+bool solve(Problem &P, double *x, bool polish)
+{
+	const int D = dim(P);
+	double xx[2 * NMAX + 1], lb[2 * NMAX + 1], ub[2 * NMAX + 1];
+	std::copy(x, x + P.m, xx);
+	for (int k = 0; k < P.m; k++) {
+		lb[k] = P.lo[k];
+		ub[k] = P.hi[k];
+		xx[k] = std::min(std::max(xx[k], lb[k]), ub[k]);
+	}
+	P.ev.valid = false;
+	evaluate(P, xx);
+	if (P.mode == MINIMISE && P.cfg->metric != HC_METRIC_RMS) {
+		double fsum = 0.0;
+		for (int k = 0; k < P.m; k++)
+			fsum += P.ev.c[k].value();
+		for (int k = 0; k < P.nt; k++) {
+			const double v =
+			    P.cfg->metric == HC_METRIC_PATENT ? fsum : P.ev.c[k].value();
+			xx[P.m + k] = std::fabs(v) * 1.01 + 1e-9;
+			lb[P.m + k] = 0.0;
+			ub[P.m + k] = HUGE_VAL;
+		}
+	}
+
+	nlopt_opt opt = nlopt_create(NLOPT_LD_SLSQP, (unsigned)D);
+	if (!opt)
+		return false;
+	const double tol_eq[4] = {1e-14, 1e-14, 1e-14, 1e-14};
+	std::vector<double> tol_in((size_t)std::max(1, n_ineq(P)), 1e-14);
+	nlopt_set_lower_bounds(opt, lb);
+	nlopt_set_upper_bounds(opt, ub);
+	nlopt_set_min_objective(opt, objective, &P);
+	nlopt_add_equality_mconstraint(opt, (unsigned)P.neq, equalities, &P, tol_eq);
+	if (n_ineq(P) > 0)
+		nlopt_add_inequality_mconstraint(opt, (unsigned)n_ineq(P), inequalities, &P,
+						 tol_in.data());
+	nlopt_set_xtol_rel(opt, polish ? 1e-15 : 1e-10);
+	nlopt_set_ftol_abs(opt, polish ? 1e-18 : 1e-13);
+	nlopt_set_maxeval(opt, polish ? 400 : 300);
+	double fval = 0.0;
+	nlopt_result rc = nlopt_optimize(opt, xx, &fval);
+	nlopt_destroy(opt);
+	P.ev.valid = false;
+	std::copy(xx, xx + P.m, x);
+	if (rc < 0 && rc != NLOPT_ROUNDOFF_LIMITED)
+		return violation(P, x) < FEAS_TOL && rc != NLOPT_INVALID_ARGS;
+	return violation(P, x) < FEAS_TOL;
+}
+
+double wrapdiff(const struct hc_joint &j, double a, double b)
+{
+	return j.type == HC_JOINT_REVOLUTE ? std::remainder(a - b, 2 * M_PI) : a - b;
+}
+
+bool same_pose(const Problem &P, const double *a, const double *b)
+{
+	for (int k = 0; k < P.m; k++)
+		if (std::fabs(wrapdiff(P.r->joint[k], a[k], b[k])) > RAD_TOL)
+			return false;
+	return true;
+}
+
+void add_distinct(const Problem &P, std::vector<Local> &v, const Local &l)
+{
+	for (auto &e : v)
+		if (same_pose(P, e.q, l.q)) {
+			if (l.error < e.error)
+				e = l;
+			return;
+		}
+	v.push_back(l);
+}
+
+// Multistart: every start uniform in the bounds, branch signs taken from the start. Returns
+// the distinct feasible local optima, polished.
+std::vector<Local> multistart(Problem &P, int starts, unsigned seed)
+{
+	std::mt19937_64 rng(seed);
+	std::vector<Local> found;
+	for (int s = 0; s < starts; s++) {
+		double x[NMAX];
+		for (int k = 0; k < P.m; k++)
+			x[k] = std::uniform_real_distribution<double>(P.lo[k], P.hi[k])(rng);
+		P.ev.valid = false;
+		evaluate(P, x);
+		for (int k = 0; k < P.npairs; k++)
+			P.sigma[k] = P.ev.w[k] >= 0 ? 1.0 : -1.0;
+		if (P.mode == MAXIMISE) {
+			double fsum = 0.0;
+			for (int k = 0; k < P.m; k++) {
+				P.sgn[k] = P.ev.c[k].value() >= 0 ? 1.0 : -1.0;
+				fsum += P.ev.c[k].value();
+			}
+			P.sgn[NMAX] = fsum >= 0 ? 1.0 : -1.0;
+		}
+		bool ok = solve(P, x, false);
+		if (!ok)
+			continue;
+		if (P.mode == MAXIMISE) {
+			// re-fix the term signs from the result until they agree (max |.| = max over
+			// sign patterns of the smooth sums)
+			for (int it = 0; it < 4; it++) {
+				P.ev.valid = false;
+				evaluate(P, x);
+				bool change = false;
+				double fsum = 0.0;
+				for (int k = 0; k < P.m; k++) {
+					const double sg = P.ev.c[k].value() >= 0 ? 1.0 : -1.0;
+					fsum += P.ev.c[k].value();
+					if (P.cfg->metric == HC_METRIC_WORST && sg != P.sgn[k] &&
+					    std::fabs(P.ev.c[k].value()) > 1e-12) {
+						P.sgn[k] = sg;
+						change = true;
+					}
+				}
+				const double sg = fsum >= 0 ? 1.0 : -1.0;
+				if (P.cfg->metric == HC_METRIC_PATENT && sg != P.sgn[NMAX]) {
+					P.sgn[NMAX] = sg;
+					change = true;
+				}
+				if (!change)
+					break;
+				double y[NMAX];
+				std::copy(x, x + P.m, y);
+				if (solve(P, y, false))
+					std::copy(y, y + P.m, x);
+			}
+		}
+		ok = solve(P, x, true);
+		if (!ok)
+			continue;
+		Local l;
+		std::copy(x, x + P.m, l.q);
+		std::copy(P.sigma, P.sigma + P.npairs, l.sigma);
+		l.error = metric_at(P, x);
+		add_distinct(P, found, l);
+	}
+	return found;
+}
+
+// The last joint: the end-link angle (x of the last frame against base x) 0 when admissible,
+// with the 180-degree turn (q_n + pi or q_n - pi) inside the limits too. false when its range
+// is narrower than the turn.
+bool choose_last(const Problem &P, double *q)
+{
+	const struct hc_joint &j = P.r->joint[P.n - 1];
+	double T[16];
+	q[P.n - 1] = 0.0;
+	hc_dh_fk(P.r, q, T);
+	const double theta0 = std::atan2(T[1], T[0]);
+	const double sz = T[10] >= 0 ? 1.0 : -1.0;
+	const double target = -sz * theta0;
+	if (!std::isfinite(j.min) || !std::isfinite(j.max) || j.max - j.min >= 2 * M_PI) {
+		q[P.n - 1] = std::remainder(target, 2 * M_PI);
+		return true;
+	}
+	if (j.max - j.min < M_PI - 1e-12)
+		return false;
+	// admissible set with the turn: [min, max - pi] and [min + pi, max]
+	const double iv[2][2] = {{j.min, j.max - M_PI}, {j.min + M_PI, j.max}};
+	double best = 0.0, bestd = HUGE_VAL;
+	for (const auto &I : iv) {
+		// the representative of target nearest to the interval, then clamped into it
+		double t = target + 2 * M_PI * std::round((0.5 * (I[0] + I[1]) - target) / (2 * M_PI));
+		const double c = std::min(std::max(t, I[0]), I[1]);
+		const double d = std::fabs(std::remainder(c - target, 2 * M_PI));
+		if (d < bestd) {
+			bestd = d;
+			best = c;
+		}
+	}
+	q[P.n - 1] = best;
+	return true;
+}
+
+void fill_station(Problem &P, const Local &l, struct hc_station *st)
+{
+	std::memset(st, 0, sizeof(*st));
+	std::copy(l.q, l.q + P.m, st->q);
+	choose_last(P, st->q);
+	std::copy(l.sigma, l.sigma + P.npairs, P.sigma);
+	P.ev.valid = false;
+	evaluate(P, st->q);
+	st->s = P.axis == HC_AXIS_X ? P.ev.p[0] : P.ev.p[1];
+	st->elbow = 0;
+	st->error = l.error;
+	st->singular = 0;
+	std::string why;
+	auto add = [&](const std::string &s) {
+		if (!why.empty())
+			why += ", ";
+		why += s;
+	};
+	for (int k = 0; k < P.npairs; k++) {
+		const auto jn = std::string("joint ") + P.r->joint[P.pair[k].j].name;
+		if (std::fabs(P.ev.w[k]) < 1e-6 ||
+		    (P.ev.live[k] && (P.ev.rout[k].value() * P.lscale + P.cfg->reach_margin < 1e-9 ||
+				      P.ev.rin[k].value() * P.lscale + P.cfg->reach_margin < 1e-9)))
+			st->singular = 1;
+		if (P.use_sing && std::fabs(P.ev.sing[k].value()) < ACTIVE_TOL)
+			add("singularity margin (" + jn + ")");
+		if (P.use_reach && std::fabs(P.ev.rout[k].value()) < ACTIVE_TOL)
+			add("reach margin from full reach (" + jn + ")");
+		if (P.use_reach && std::fabs(P.ev.rin[k].value()) < ACTIVE_TOL)
+			add("reach margin from the inner hole (" + jn + ")");
+	}
+	for (int k = 0; k < P.m; k++) {
+		if (!P.limited[k])
+			continue;
+		const auto jn = std::string("joint ") + P.r->joint[k].name;
+		const double sc = P.r->joint[k].type == HC_JOINT_REVOLUTE ? 1.0 : P.lscale;
+		if (std::fabs(st->q[k] - P.lo[k]) < ACTIVE_TOL * sc)
+			add(jn + " lower limit");
+		if (std::fabs(st->q[k] - P.hi[k]) < ACTIVE_TOL * sc)
+			add(jn + " upper limit");
+	}
+	if (why.empty()) {
+		double esum = 0.0;
+		for (int k = 0; k < P.m; k++)
+			esum += P.r->joint[k].error;
+		if (st->error <= 1e-9 * esum * P.lscale + 1e-15)
+			why = st->singular ? "zero of the axis error (singular pose)"
+					   : "zero of the axis error";
+		else
+			why = "stationary point of the axis error";
+	}
+	std::snprintf(st->decided_by, sizeof(st->decided_by), "%s", why.c_str());
+}
+
+bool structurally_vertical(const struct hc_robot *r, std::mt19937_64 &rng)
+{
+	for (int t = 0; t < 8; t++) {
+		double q[NMAX], T[16];
+		for (int k = 0; k < r->n_joints; k++)
+			q[k] = std::uniform_real_distribution<double>(-M_PI, M_PI)(rng);
+		hc_dh_fk(r, q, T);
+		if (std::hypot(T[8], T[9]) > 1e-12)
+			return false;
+	}
+	return true;
+}
+
+// Elbow pairs: revolute j (not the last: its u2 is zero) parallel to the nearest previous
+// revolute i, with non-zero u1 and u2 somewhere.
+void find_pairs(Problem &P, std::mt19937_64 &rng)
+{
+	P.npairs = 0;
+	const struct hc_robot *r = P.r;
+	for (int j = 1; j < P.n; j++) {
+		if (r->joint[j].type != HC_JOINT_REVOLUTE)
+			continue;
+		int i = j - 1;
+		while (i >= 0 && r->joint[i].type != HC_JOINT_REVOLUTE)
+			i--;
+		if (i < 0)
+			continue;
+		bool parallel = true, live = false;
+		for (int t = 0; t < 8; t++) {
+			double q[NMAX], z[3 * (NMAX + 1)], o[3 * (NMAX + 1)], p[3];
+			for (int k = 0; k < P.n; k++)
+				q[k] = std::uniform_real_distribution<double>(-M_PI, M_PI)(rng) *
+				       (r->joint[k].type == HC_JOINT_REVOLUTE ? 1.0 : 0.1);
+			hc_dh_axes(r, q, z, o);
+			hc_robot_flange(r, q, p);
+			const Eigen::Map<Eigen::Vector3d> zi(z + 3 * i), zj(z + 3 * j);
+			const Eigen::Map<Eigen::Vector3d> oi(o + 3 * i), oj(o + 3 * j);
+			if (zi.cross(zj).norm() > 1e-9)
+				parallel = false;
+			const Eigen::Vector3d v1 = oj - oi, v2 = Eigen::Vector3d(p[0], p[1], p[2]) - oj;
+			const Eigen::Vector3d u1 = v1 - zj * zj.dot(v1), u2 = v2 - zj * zj.dot(v2);
+			if (u1.norm() > 1e-9 * P.lscale && u2.norm() > 1e-9 * P.lscale)
+				live = true;
+		}
+		if (parallel && live)
+			P.pair[P.npairs++] = Pair{i, j};
+	}
+}
+
+void set_bounds(Problem &P)
+{
+	for (int k = 0; k < P.m; k++) {
+		const struct hc_joint &j = P.r->joint[k];
+		const bool fin = std::isfinite(j.min) && std::isfinite(j.max);
+		P.limited[k] = P.use_limits && fin;
+		if (j.type == HC_JOINT_REVOLUTE) {
+			if (P.limited[k]) {
+				P.lo[k] = j.min;
+				P.hi[k] = j.max;
+			} else {
+				P.lo[k] = -M_PI;
+				P.hi[k] = M_PI;
+			}
+		} else {
+			const double wide = 2 * P.lscale + std::fabs(P.cfg->height) + 1.0;
+			P.lo[k] = P.use_limits && std::isfinite(j.min) ? j.min : -wide;
+			P.hi[k] = P.use_limits && std::isfinite(j.max) ? j.max : wide;
+			P.limited[k] = P.use_limits && (std::isfinite(j.min) || std::isfinite(j.max));
+		}
+	}
+}
+
+int configure(Problem &P, const struct hc_robot *r, const struct hc_planner_cfg *cfg,
+	      enum hc_axis axis, unsigned seed)
+{
+	P.r = r;
+	P.cfg = cfg;
+	P.axis = axis;
+	P.n = r->n_joints;
+	P.m = P.n - 1;
+	double L = 0.0, esum = 0.0;
+	for (int k = 0; k < P.n; k++)
+		L += std::fabs(r->joint[k].a) + std::fabs(r->joint[k].d);
+	P.lscale = std::max(L, 1e-3);
+	for (int k = 0; k < P.m; k++)
+		esum += r->joint[k].error * (r->joint[k].type == HC_JOINT_REVOLUTE ? P.lscale : 1.0);
+	P.escale = esum > 0 ? esum : 1.0;
+	P.use_limits = P.use_sing = P.use_reach = true;
+	std::mt19937_64 rng(seed ^ 0x5bd1e995u);
+	P.vertical = !structurally_vertical(r, rng);
+	P.neq = P.vertical ? 4 : 2;
+	find_pairs(P, rng);
+	return 0;
+}
+
+void apply_flags(Problem &P, bool limits, bool sing, bool reach)
+{
+	P.use_limits = limits;
+	P.use_sing = sing && P.cfg->singularity_margin > 0 && P.npairs > 0;
+	P.use_reach = reach && P.cfg->reach_margin > 0 && P.npairs > 0;
+	set_bounds(P);
+}
+
+void set_mode(Problem &P, Mode mode)
+{
+	P.mode = mode;
+	P.nt = 0;
+	if (mode == MINIMISE)
+		P.nt = P.cfg->metric == HC_METRIC_PATENT ? 1
+		       : P.cfg->metric == HC_METRIC_WORST ? P.m
+							  : 0;
+}
+
+bool feasible_with(Problem &P, bool limits, bool sing, bool reach, int starts, unsigned seed)
+{
+	apply_flags(P, limits, sing, reach);
+	set_mode(P, MINIMISE);
+	return !multistart(P, starts, seed).empty();
+}
+
+// Why nothing admissible meets the axis: relax the constraint families in turn.
+void diagnose(Problem &P, int starts, unsigned seed, char *reason, size_t len)
+{
+	const double h = P.cfg->height;
+	const char *axn = hc_axis_name(P.axis);
+	const char *vert = P.vertical ? " with the end-link axis vertical" : "";
+	if (!feasible_with(P, false, false, false, starts, seed)) {
+		std::snprintf(reason, len,
+			      "the %s axis at height %g m lies outside the arm's reach%s, whatever "
+			      "the joint limits",
+			      axn, h, vert);
+		return;
+	}
+	if (!feasible_with(P, true, false, false, starts, seed)) {
+		std::string names;
+		for (int k = 0; k < P.m; k++) {
+			const struct hc_joint &j = P.r->joint[k];
+			if (!std::isfinite(j.min) && !std::isfinite(j.max))
+				continue;
+			// relax only joint k
+			const double lo = j.min, hi = j.max;
+			struct hc_robot rr = *P.r;
+			rr.joint[k].min = -INFINITY;
+			rr.joint[k].max = INFINITY;
+			Problem Q = P;
+			Q.r = &rr;
+			apply_flags(Q, true, false, false);
+			set_mode(Q, MINIMISE);
+			(void)lo;
+			(void)hi;
+			if (!multistart(Q, starts, seed).empty()) {
+				if (!names.empty())
+					names += ", ";
+				names += std::string("joint ") + j.name;
+			}
+		}
+		if (names.empty())
+			std::snprintf(reason, len,
+				      "the joint limits together exclude the %s axis at height %g m%s "
+				      "(no single joint's limits alone)",
+				      axn, h, vert);
+		else
+			std::snprintf(reason, len,
+				      "the %s limits exclude the %s axis at height %g m%s "
+				      "(without them it is reachable)",
+				      names.c_str(), axn, h, vert);
+		return;
+	}
+	const bool sing = P.cfg->singularity_margin > 0 && P.npairs > 0;
+	const bool reach = P.cfg->reach_margin > 0 && P.npairs > 0;
+	const bool ok_sing = sing && feasible_with(P, true, true, false, starts, seed);
+	const bool ok_reach = reach && feasible_with(P, true, false, true, starts, seed);
+	if (sing && !ok_sing)
+		std::snprintf(reason, len,
+			      "the singularity margin (%g deg) excludes every pose on the %s axis "
+			      "that the joint limits allow",
+			      P.cfg->singularity_margin * 180.0 / M_PI, axn);
+	else if (reach && !ok_reach)
+		std::snprintf(reason, len,
+			      "the reach margin (%g m) excludes every pose on the %s axis that the "
+			      "joint limits allow",
+			      P.cfg->reach_margin, axn);
+	else
+		std::snprintf(reason, len,
+			      "the singularity margin (%g deg) and the reach margin (%g m) together "
+			      "exclude every pose on the %s axis that the joint limits allow",
+			      P.cfg->singularity_margin * 180.0 / M_PI, P.cfg->reach_margin, axn);
+}
+
+int plan_chain(const struct hc_robot *rin, const struct hc_planner_cfg *cfg, enum hc_axis axis,
+	       struct hc_axis_plan *out, struct hc_error *err)
+{
+	struct hc_robot dh;
+	const bool scara = rin->kind == HC_KIN_SCARA;
+	if (scara)
+		hc_scara_as_dh(rin, &dh);
+	else
+		dh = *rin;
+	const struct hc_robot *r = &dh;
+
+	std::memset(out, 0, sizeof(*out));
+	out->axis = axis;
+	if (r->n_joints < 2 || r->n_joints > HC_MAX_JOINTS)
+		return hc_error_set(err, -EINVAL, "planner: a chain needs 2 to %d joints, not %d",
+				    HC_MAX_JOINTS, r->n_joints);
+	if (r->joint[r->n_joints - 1].type != HC_JOINT_REVOLUTE)
+		return hc_error_set(err, -EINVAL,
+				    "planner: the last joint (%s) must be revolute: it turns the "
+				    "end link 180 degrees",
+				    r->joint[r->n_joints - 1].name);
+
+	const int starts = cfg->starts > 0 ? cfg->starts : 24;
+	const unsigned seed = (unsigned)cfg->seed;
+	Problem P{};
+	configure(P, r, cfg, axis, seed);
+
+	const struct hc_joint &last = r->joint[r->n_joints - 1];
+	if (std::isfinite(last.min) && std::isfinite(last.max) && last.max - last.min < M_PI - 1e-12) {
+		out->reachable = 0;
+		std::snprintf(out->reason, sizeof(out->reason),
+			      "the limits of joint %s (the end link) are narrower than the "
+			      "180-degree turn",
+			      last.name);
+		return 0;
+	}
+
+	apply_flags(P, true, true, true);
+	set_mode(P, MINIMISE);
+	std::vector<Local> best = multistart(P, starts, seed);
+	if (best.empty()) {
+		out->reachable = 0;
+		diagnose(P, starts, seed, out->reason, sizeof(out->reason));
+		return 0;
+	}
+	out->reachable = 1;
+	std::sort(best.begin(), best.end(),
+		  [](const Local &a, const Local &b) { return a.error < b.error; });
+	const double e0 = best.front().error;
+	double esum = 0.0;
+	for (int k = 0; k < P.m; k++)
+		esum += r->joint[k].error * (r->joint[k].type == HC_JOINT_REVOLUTE ? P.lscale : 1.0);
+	const double tie = std::max(1e-6 * e0, 1e-10 * esum + 1e-16);
+	for (const auto &l : best) {
+		if (l.error > e0 + tie || out->n_equivalent >= HC_PLAN_MAX_EQUIV)
+			break;
+		fill_station(P, l, &out->equivalent[out->n_equivalent++]);
+	}
+	out->optimum = out->equivalent[0];
+
+	set_mode(P, MAXIMISE);
+	std::vector<Local> worst = multistart(P, starts, seed + 1);
+	if (!worst.empty()) {
+		const Local *w = &worst.front();
+		for (const auto &l : worst)
+			if (l.error > w->error)
+				w = &l;
+		fill_station(P, *w, &out->worst);
+	} else {
+		out->worst = out->optimum;
+	}
+
+	if (scara) {
+		auto elbow = [](struct hc_station *st) { st->elbow = st->q[HC_Q3] >= 0 ? 1 : -1; };
+		elbow(&out->optimum);
+		elbow(&out->worst);
+		for (int k = 0; k < out->n_equivalent; k++)
+			elbow(&out->equivalent[k]);
+	}
+	out->has_analytic = 0;
+	out->n_intervals = 0;
+	return 0;
+}
+
+} // namespace
+
+extern "C" int hc_plan_chain(const struct hc_robot *r, const struct hc_planner_cfg *cfg,
+			     enum hc_axis axis, struct hc_axis_plan *out, struct hc_error *err)
+{
+	if (!r || !cfg || !out || (axis != HC_AXIS_X && axis != HC_AXIS_Y))
+		return hc_error_set(err, -EINVAL, "planner: bad arguments");
+	try {
+		return plan_chain(r, cfg, axis, out, err);
+	} catch (const std::bad_alloc &) {
+		return hc_error_set(err, -ENOMEM, "planner: out of memory");
+	} catch (...) {
+		return hc_error_set(err, -EFAULT, "planner: internal error");
+	}
+}
