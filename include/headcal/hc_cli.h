@@ -17,6 +17,9 @@ struct hc_cli_command {
 	const char *summary;
 };
 
+int hc_cli_plan(int argc, char **argv);
+int hc_cli_map(int argc, char **argv);
+
 #ifdef __cplusplus
 }
 #endif

@@ -1,0 +1,40 @@
+/* Presenting plans: the JSON form of `headcal plan --json`, the human report, the error plot
+ * along an axis and the workspace map. Init only (allocates; PLplot and json-c). */
+#ifndef HC_PLAN_OUT_H
+#define HC_PLAN_OUT_H
+
+#include <stdio.h>
+
+#include <headcal/hc_plan.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+struct json_object;
+
+/* One station as {"s_m", "elbow", "q": {name: deg|m}, "error_m", ...}. */
+struct json_object *hc_station_json(const struct hc_robot *r, const struct hc_station *st);
+/* One axis plan as in `headcal plan --json` ("axis", "reachable", "optimum", "equivalent",
+ * "worst", "analytic", or "reason" when unreachable). */
+struct json_object *hc_axis_plan_json(const struct hc_robot *r, const struct hc_axis_plan *p);
+
+/* The human report of one axis plan. */
+void hc_axis_plan_print(FILE *out, const struct hc_robot *r, const struct hc_planner_cfg *cfg,
+			const struct hc_axis_plan *p);
+
+/* Plot the error along each planned axis (both elbow branches, admissible stretches marked,
+ * optimum, worst point and zeros annotated) to a PNG or SVG chosen by the file's extension.
+ * SCARA robots. 0 or a negative errno with err set. */
+int hc_plan_plot(const char *path, const struct hc_robot *r, const struct hc_planner_cfg *cfg,
+		 const struct hc_axis_plan *plans, int nplans, struct hc_error *err);
+
+/* Map of the error along x0 and along y0 over the reachable workspace (the best admissible
+ * elbow at each point), to a PNG or SVG. SCARA robots. 0 or a negative errno. */
+int hc_map_plot(const char *path, const struct hc_robot *r, const struct hc_planner_cfg *cfg,
+		int grid, struct hc_error *err);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

@@ -1,0 +1,316 @@
+/* `headcal plan` and `headcal map` end to end through their entry points: the JSON contract,
+ * exit statuses, error messages, and the plots. */
+#include <check.h>
+#include <fcntl.h>
+#include <json-c/json.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include <headcal/hc_cli.h>
+
+static const char *example = "[robot]\nname = scara1\nkinematics = scara\nl2_m = 0.30\n"
+			     "l3_m = 0.20\n[joint q2]\nmin_deg = -140\nmax_deg = 140\n"
+			     "error_deg = 0.01\n[joint q3]\nmin_deg = -150\nmax_deg = 150\n"
+			     "error_deg = 0.01\n[planner]\nmetric = patent\n"
+			     "singularity_margin_deg = 5\nreach_margin_m = 0\n";
+
+static char dir[64];
+
+static void write_file(const char *path, const char *text)
+{
+	FILE *f = fopen(path, "w");
+	ck_assert_ptr_nonnull(f);
+	fputs(text, f);
+	fclose(f);
+}
+
+static char *slurp(const char *path)
+{
+	FILE *f = fopen(path, "rb");
+	char *buf;
+	long n;
+
+	ck_assert_ptr_nonnull(f);
+	fseek(f, 0, SEEK_END);
+	n = ftell(f);
+	fseek(f, 0, SEEK_SET);
+	buf = calloc(1, (size_t)n + 1);
+	ck_assert_int_eq(fread(buf, 1, (size_t)n, f), n);
+	fclose(f);
+	return buf;
+}
+
+/* Run a subcommand with stdout and stderr captured into *out and *err. */
+static int run(int (*cmd)(int, char **), char **out, char **err, int argc, ...)
+{
+	char *argv[16], opath[128], epath[128];
+	int so = dup(1), se = dup(2), fo, fe, rc, i;
+	va_list ap;
+
+	va_start(ap, argc);
+	for (i = 0; i < argc; i++)
+		argv[i] = va_arg(ap, char *);
+	va_end(ap);
+	argv[argc] = NULL;
+	snprintf(opath, sizeof(opath), "%s/out", dir);
+	snprintf(epath, sizeof(epath), "%s/err", dir);
+	fflush(stdout);
+	fflush(stderr);
+	fo = open(opath, O_WRONLY | O_CREAT | O_TRUNC, 0644);
+	fe = open(epath, O_WRONLY | O_CREAT | O_TRUNC, 0644);
+	dup2(fo, 1);
+	dup2(fe, 2);
+	rc = cmd(argc, argv);
+	fflush(stdout);
+	fflush(stderr);
+	dup2(so, 1);
+	dup2(se, 2);
+	close(fo);
+	close(fe);
+	close(so);
+	close(se);
+	*out = slurp(opath);
+	*err = slurp(epath);
+	return rc;
+}
+
+static void setup(void)
+{
+	snprintf(dir, sizeof(dir), "/tmp/hc-cli-XXXXXX");
+	ck_assert_ptr_nonnull(mkdtemp(dir));
+}
+
+static void teardown(void)
+{
+	char cmd[128];
+	snprintf(cmd, sizeof(cmd), "rm -rf %s", dir);
+	ck_assert_int_eq(system(cmd), 0);
+}
+
+static double num(struct json_object *o, const char *path)
+{
+	char buf[128], *tok, *save = NULL;
+	struct json_object *cur = o;
+
+	snprintf(buf, sizeof(buf), "%s", path);
+	for (tok = strtok_r(buf, ".", &save); tok; tok = strtok_r(NULL, ".", &save)) {
+		struct json_object *next;
+		if (json_object_is_type(cur, json_type_array))
+			next = json_object_array_get_idx(cur, (size_t)atoi(tok));
+		else
+			ck_assert_msg(json_object_object_get_ex(cur, tok, &next), "no key %s in %s",
+				      tok, path);
+		ck_assert_ptr_nonnull(next);
+		cur = next;
+	}
+	return json_object_get_double(cur);
+}
+
+START_TEST(worked_example_json)
+{
+	char path[128], *out, *err;
+	struct json_object *root, *axes, *x, *eq, *v;
+	int rc, i, mirror = 0, self = 0;
+
+	snprintf(path, sizeof(path), "%s/scara1.conf", dir);
+	write_file(path, example);
+	rc = run(hc_cli_plan, &out, &err, 4, "plan", "--config", path, "--json");
+	ck_assert_msg(rc == 0, "exit %d, stderr: %s", rc, err);
+	root = json_tokener_parse(out);
+	ck_assert_ptr_nonnull(root);
+	ck_assert(json_object_object_get_ex(root, "robot", &v));
+	ck_assert_str_eq(json_object_get_string(v), "scara1");
+	ck_assert(json_object_object_get_ex(root, "metric", &v));
+	ck_assert_str_eq(json_object_get_string(v), "patent");
+	ck_assert(json_object_object_get_ex(root, "axes", &axes));
+	ck_assert_int_eq(json_object_array_length(axes), 2);
+	x = json_object_array_get_idx(axes, 0);
+	ck_assert(json_object_object_get_ex(x, "axis", &v));
+	ck_assert_str_eq(json_object_get_string(v), "x");
+	ck_assert(json_object_object_get_ex(x, "reachable", &v) && json_object_get_boolean(v));
+	ck_assert_double_eq_tol(num(x, "optimum.s_m"), 0.499543, 1e-6);
+	ck_assert_int_eq((int)num(x, "optimum.elbow"), 1);
+	ck_assert_double_eq_tol(num(x, "optimum.q.q2"), -2.000, 1e-3);
+	ck_assert_double_eq_tol(num(x, "optimum.q.q3"), 5.000, 1e-3);
+	ck_assert_double_eq_tol(num(x, "optimum.error_m"), 1.827e-6, 1e-9);
+	ck_assert_double_eq_tol(num(x, "worst.s_m"), 0.22361, 1e-5);
+	ck_assert_double_eq_tol(num(x, "worst.q.q2"), -41.810, 1e-3);
+	ck_assert_double_eq_tol(num(x, "worst.q.q3"), 131.810, 1e-3);
+	ck_assert_double_eq_tol(num(x, "worst.error_m"), 3.491e-5, 1e-8);
+	ck_assert_double_eq_tol(num(x, "analytic.zeros_m.0"), 0.1, 1e-12);
+	ck_assert_double_eq_tol(num(x, "analytic.zeros_m.1"), 0.5, 1e-12);
+	ck_assert_double_eq_tol(num(x, "analytic.worst_m"), 0.22361, 1e-5);
+	ck_assert(json_object_object_get_ex(x, "equivalent", &eq));
+	for (i = 0; i < (int)json_object_array_length(eq); i++) {
+		struct json_object *e = json_object_array_get_idx(eq, (size_t)i);
+		if (fabs(num(e, "q.q2") - 2.0) < 1e-3 && fabs(num(e, "q.q3") + 5.0) < 1e-3 &&
+		    num(e, "elbow") == -1)
+			mirror = 1;
+		if (fabs(num(e, "q.q2") + 2.0) < 1e-3 && fabs(num(e, "q.q3") - 5.0) < 1e-3)
+			self = 1;
+		ck_assert_double_eq_tol(num(e, "error_m"), num(x, "optimum.error_m"), 1e-15);
+	}
+	ck_assert_msg(mirror && self, "equivalent lacks the mirror pose or the optimum: %s", out);
+	/* y axis: same distance, q2 = 88 */
+	ck_assert_double_eq_tol(num(axes, "1.optimum.s_m"), 0.499543, 1e-6);
+	ck_assert_double_eq_tol(num(axes, "1.optimum.q.q2"), 88.000, 1e-3);
+	ck_assert_double_eq_tol(num(axes, "1.optimum.q.q3"), 5.000, 1e-3);
+	json_object_put(root);
+	free(out);
+	free(err);
+
+	rc = run(hc_cli_plan, &out, &err, 6, "plan", "--config", path, "--axis", "y", "--json");
+	ck_assert_int_eq(rc, 0);
+	root = json_tokener_parse(out);
+	ck_assert(json_object_object_get_ex(root, "axes", &axes));
+	ck_assert_int_eq(json_object_array_length(axes), 1);
+	ck_assert(json_object_object_get_ex(json_object_array_get_idx(axes, 0), "axis", &v));
+	ck_assert_str_eq(json_object_get_string(v), "y");
+	json_object_put(root);
+	free(out);
+	free(err);
+}
+END_TEST
+
+START_TEST(human_output)
+{
+	char path[128], *out, *err;
+	int rc;
+
+	snprintf(path, sizeof(path), "%s/scara1.conf", dir);
+	write_file(path, example);
+	rc = run(hc_cli_plan, &out, &err, 3, "plan", "--config", path);
+	ck_assert_int_eq(rc, 0);
+	ck_assert_msg(strstr(out, "s = +0.499543 m") && strstr(out, "error 1.827 um"), "%s", out);
+	ck_assert_msg(strstr(out, "q2 = -2.000 deg") && strstr(out, "q3 = 5.000 deg"), "%s", out);
+	ck_assert_msg(strstr(out, "decided by: "), "%s", out);
+	ck_assert_msg(strstr(out, "0.100000 m (not admissible)"), "%s", out);
+	free(out);
+	free(err);
+}
+END_TEST
+
+START_TEST(unreachable_exits_3)
+{
+	char path[128], *out, *err, *text;
+	struct json_object *root, *axes, *v;
+	int rc;
+
+	snprintf(path, sizeof(path), "%s/narrow.conf", dir);
+	/* q3 within +-2 deg but the margin asks |q3| >= 5 deg: nothing admissible */
+	text = strdup(example);
+	memcpy(strstr(text, "min_deg = -150"), "min_deg = -002", 14);
+	memcpy(strstr(text, "max_deg = 150"), "max_deg = 002", 13);
+	write_file(path, text);
+	free(text);
+	rc = run(hc_cli_plan, &out, &err, 4, "plan", "--config", path, "--json");
+	ck_assert_int_eq(rc, 3);
+	root = json_tokener_parse(out);
+	ck_assert_ptr_nonnull(root);
+	ck_assert(json_object_object_get_ex(root, "axes", &axes));
+	ck_assert(json_object_object_get_ex(json_object_array_get_idx(axes, 0), "reachable", &v));
+	ck_assert(!json_object_get_boolean(v));
+	ck_assert(json_object_object_get_ex(json_object_array_get_idx(axes, 0), "reason", &v));
+	ck_assert_msg(strlen(json_object_get_string(v)) > 10, "empty reason");
+	ck_assert(!json_object_object_get_ex(json_object_array_get_idx(axes, 0), "optimum", &v));
+	json_object_put(root);
+	free(out);
+	free(err);
+}
+END_TEST
+
+START_TEST(usage_and_config_errors_exit_2)
+{
+	char path[128], *out, *err, *text;
+	int rc;
+
+	rc = run(hc_cli_plan, &out, &err, 3, "plan", "--config", "/nonexistent/h.conf");
+	ck_assert_int_eq(rc, 2);
+	ck_assert_msg(strstr(err, "/nonexistent/h.conf: cannot open"), "%s", err);
+	free(out);
+	free(err);
+	snprintf(path, sizeof(path), "%s/bad.conf", dir);
+	text = strdup(example);
+	memcpy(strstr(text, "l2_m = 0.30"), "l2_m = -.30", 11);
+	write_file(path, text);
+	free(text);
+	rc = run(hc_cli_plan, &out, &err, 3, "plan", "--config", path);
+	ck_assert_int_eq(rc, 2);
+	ck_assert_msg(strstr(err, "bad.conf:4: [robot] l2_m"), "%s", err);
+	ck_assert_str_eq(out, "");
+	free(out);
+	free(err);
+	rc = run(hc_cli_plan, &out, &err, 5, "plan", "--config", path, "--axis", "z");
+	ck_assert_int_eq(rc, 2);
+	free(out);
+	free(err);
+	rc = run(hc_cli_plan, &out, &err, 1, "plan");
+	ck_assert_int_eq(rc, 2);
+	free(out);
+	free(err);
+}
+END_TEST
+
+static void assert_png(const char *path)
+{
+	char *data = slurp(path);
+	ck_assert_msg(!memcmp(data, "\x89PNG", 4), "%s is not a PNG", path);
+	free(data);
+}
+
+START_TEST(plots)
+{
+	char path[128], png[128], svg[160], map[128], *out, *err, *data;
+	int rc;
+
+	snprintf(path, sizeof(path), "%s/scara1.conf", dir);
+	snprintf(png, sizeof(png), "%s/plan.png", dir);
+	snprintf(svg, sizeof(svg), "%s/plan.svg", dir);
+	snprintf(map, sizeof(map), "%s/map.png", dir);
+	write_file(path, example);
+	rc = run(hc_cli_plan, &out, &err, 5, "plan", "--config", path, "--plot", png);
+	ck_assert_msg(rc == 0, "%s", err);
+	assert_png(png);
+	free(out);
+	free(err);
+	rc =
+	    run(hc_cli_plan, &out, &err, 7, "plan", "--config", path, "--axis", "x", "--plot", svg);
+	ck_assert_msg(rc == 0, "%s", err);
+	data = slurp(svg);
+	ck_assert(strstr(data, "<svg") != NULL);
+	free(data);
+	free(out);
+	free(err);
+	rc = run(hc_cli_map, &out, &err, 7, "map", "--config", path, "--plot", map, "--grid", "60");
+	ck_assert_msg(rc == 0, "%s", err);
+	assert_png(map);
+	free(out);
+	free(err);
+}
+END_TEST
+
+int main(void)
+{
+	Suite *s = suite_create("cli_plan");
+	TCase *tc = tcase_create("core");
+	SRunner *sr;
+	int failed;
+
+	tcase_add_checked_fixture(tc, setup, teardown);
+	tcase_set_timeout(tc, 60);
+	tcase_add_test(tc, worked_example_json);
+	tcase_add_test(tc, human_output);
+	tcase_add_test(tc, unreachable_exits_3);
+	tcase_add_test(tc, usage_and_config_errors_exit_2);
+	tcase_add_test(tc, plots);
+	suite_add_tcase(s, tc);
+	sr = srunner_create(s);
+	srunner_run_all(sr, CK_ENV);
+	failed = srunner_ntests_failed(sr);
+	srunner_free(sr);
+	return failed ? EXIT_FAILURE : EXIT_SUCCESS;
+}
