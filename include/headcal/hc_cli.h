@@ -17,6 +17,8 @@ struct hc_cli_command {
 	const char *summary;
 };
 
+int hc_cli_plan(int argc, char **argv);
+int hc_cli_map(int argc, char **argv);
 /* headcal accuracy: the Monte Carlo predictor of a calibration's accuracy (issue 6). */
 int hc_cli_accuracy(int argc, char **argv);
 
