@@ -8,6 +8,7 @@
 
 #include <headcal/hc_error.h>
 #include <headcal/hc_robot.h>
+#include <headcal/hc_sensor.h>
 
 #ifdef __cplusplus
 extern "C" {
@@ -19,6 +20,7 @@ struct hc_config {
 	char path[4096];
 	struct hc_robot robot;
 	struct hc_planner_cfg planner;
+	struct hc_sensors_cfg sensors; /* [modbus NAME], [sensor NAME] */
 };
 
 /* Load and validate path into cfg. 0, or a negative errno with err naming file:line. */

@@ -45,7 +45,6 @@ enum hc_sensor_fault {
 	HC_SENSOR_E_STROKE,    /* the reading is outside the sensor's stroke */
 	HC_SENSOR_E_NOT_IN_RANGE, /* the in-range discrete input says the reading is not valid */
 	HC_SENSOR_E_SPREAD,    /* max - min of the readings exceeds spread_limit_m */
-	HC_SENSOR_E_CANCELLED, /* the bus was shut down before the request ran */
 };
 
 struct hc_modbus_request {
