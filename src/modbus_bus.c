@@ -14,16 +14,16 @@
 #include <unistd.h>
 
 static const char *const exception_names[] = {
-	[1] = "illegal function",
-	[2] = "illegal data address",
-	[3] = "illegal data value",
-	[4] = "server device failure",
-	[5] = "acknowledge",
-	[6] = "server device busy",
-	[7] = "negative acknowledge",
-	[8] = "memory parity error",
-	[10] = "gateway path unavailable",
-	[11] = "gateway target device failed to respond",
+    [1] = "illegal function",
+    [2] = "illegal data address",
+    [3] = "illegal data value",
+    [4] = "server device failure",
+    [5] = "acknowledge",
+    [6] = "server device busy",
+    [7] = "negative acknowledge",
+    [8] = "memory parity error",
+    [10] = "gateway path unavailable",
+    [11] = "gateway target device failed to respond",
 };
 
 const char *hc_modbus_exception_name(int code)
@@ -45,15 +45,15 @@ int hc_modbus_errno_exception(int errnum)
 const char *hc_sensor_fault_name(enum hc_sensor_fault fault)
 {
 	static const char *const names[] = {
-		[HC_SENSOR_OK] = "ok",
-		[HC_SENSOR_E_CONNECT] = "connect",
-		[HC_SENSOR_E_TIMEOUT] = "timeout",
-		[HC_SENSOR_E_EXCEPTION] = "exception",
-		[HC_SENSOR_E_PROTOCOL] = "protocol",
-		[HC_SENSOR_E_INVALID] = "invalid",
-		[HC_SENSOR_E_STROKE] = "stroke",
-		[HC_SENSOR_E_NOT_IN_RANGE] = "not-in-range",
-		[HC_SENSOR_E_SPREAD] = "spread",
+	    [HC_SENSOR_OK] = "ok",
+	    [HC_SENSOR_E_CONNECT] = "connect",
+	    [HC_SENSOR_E_TIMEOUT] = "timeout",
+	    [HC_SENSOR_E_EXCEPTION] = "exception",
+	    [HC_SENSOR_E_PROTOCOL] = "protocol",
+	    [HC_SENSOR_E_INVALID] = "invalid",
+	    [HC_SENSOR_E_STROKE] = "stroke",
+	    [HC_SENSOR_E_NOT_IN_RANGE] = "not-in-range",
+	    [HC_SENSOR_E_SPREAD] = "spread",
 	};
 	return (unsigned)fault <= HC_SENSOR_E_SPREAD ? names[fault] : "?";
 }
@@ -63,7 +63,7 @@ const char *hc_modbus_op_name(enum hc_modbus_op op)
 	return op == HC_MODBUS_SAMPLE	 ? "sample"
 	       : op == HC_MODBUS_EXTEND	 ? "extend"
 	       : op == HC_MODBUS_RETRACT ? "retract"
-				       : "?";
+					 : "?";
 }
 
 static void now(struct timespec *t)
@@ -124,7 +124,7 @@ struct job {
 };
 
 static int fail(struct job *j, enum hc_sensor_fault fault, int status, const char *fmt, ...)
-	__attribute__((format(printf, 4, 5)));
+    __attribute__((format(printf, 4, 5)));
 
 static int fail(struct job *j, enum hc_sensor_fault fault, int status, const char *fmt, ...)
 {
@@ -195,10 +195,12 @@ static int open_ctx(struct hc_modbus_bus *b, const char **step)
 			return -errno;
 		*step = "cannot set the RTS mode";
 		if (c->rts != HC_RTS_NONE) {
-			if (modbus_rtu_set_rts(b->ctx, c->rts == HC_RTS_UP ? MODBUS_RTU_RTS_UP
-									   : MODBUS_RTU_RTS_DOWN) < 0)
+			if (modbus_rtu_set_rts(b->ctx, c->rts == HC_RTS_UP
+							   ? MODBUS_RTU_RTS_UP
+							   : MODBUS_RTU_RTS_DOWN) < 0)
 				return -errno;
-			if (c->rts_delay_us >= 0 && modbus_rtu_set_rts_delay(b->ctx, c->rts_delay_us) < 0)
+			if (c->rts_delay_us >= 0 &&
+			    modbus_rtu_set_rts_delay(b->ctx, c->rts_delay_us) < 0)
 				return -errno;
 		}
 	}
@@ -226,11 +228,11 @@ static int bus_connect(struct job *j)
 		bus_close(b);
 		now(&b->next_connect);
 		add_ms(&b->next_connect, b->backoff_ms);
-		fail(j, HC_SENSOR_E_CONNECT, rc, "%s: %s: %s (next attempt in %d ms)", j->what, step,
-		     modbus_strerror(-rc), b->backoff_ms);
+		fail(j, HC_SENSOR_E_CONNECT, rc, "%s: %s: %s (next attempt in %d ms)", j->what,
+		     step, modbus_strerror(-rc), b->backoff_ms);
 		b->backoff_ms = b->backoff_ms * 2 > b->cfg.reconnect_backoff_max_ms
-					? b->cfg.reconnect_backoff_max_ms
-					: b->backoff_ms * 2;
+				    ? b->cfg.reconnect_backoff_max_ms
+				    : b->backoff_ms * 2;
 		stats_add(b, &b->stats.connect_failures);
 		return rc;
 	}
@@ -265,9 +267,9 @@ static int transact(struct job *j, enum xfer_kind kind, int addr, int n, uint16_
 		stats_add(b, &b->stats.transactions);
 		switch (kind) {
 		case XFER_REGS:
-			rc = j->s->reg == HC_REG_HOLDING ? modbus_read_registers(b->ctx, addr, n, regs)
-							 : modbus_read_input_registers(b->ctx, addr,
-											n, regs);
+			rc = j->s->reg == HC_REG_HOLDING
+				 ? modbus_read_registers(b->ctx, addr, n, regs)
+				 : modbus_read_input_registers(b->ctx, addr, n, regs);
 			break;
 		case XFER_INPUT_BIT:
 			rc = modbus_read_input_bits(b->ctx, addr, 1, bit);
@@ -287,8 +289,8 @@ static int transact(struct job *j, enum xfer_kind kind, int addr, int n, uint16_
 		if (exc) {
 			stats_add(b, &b->stats.exceptions);
 			j->res->exception = exc;
-			fail(j, HC_SENSOR_E_EXCEPTION, -e, "%s: exception %d (%s): %s", j->what, exc,
-			     hc_modbus_exception_name(exc), modbus_strerror(e));
+			fail(j, HC_SENSOR_E_EXCEPTION, -e, "%s: exception %d (%s): %s", j->what,
+			     exc, hc_modbus_exception_name(exc), modbus_strerror(e));
 			/* "busy" and "acknowledge" say: ask again later */
 			if (exc == MODBUS_EXCEPTION_SLAVE_OR_SERVER_BUSY ||
 			    exc == MODBUS_EXCEPTION_ACKNOWLEDGE)

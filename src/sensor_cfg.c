@@ -22,56 +22,136 @@ static const char *const axis_names[] = {"x", "y", NULL};
 #define BUS(f) offsetof(struct hc_modbus_bus_cfg, f)
 
 static const struct hc_cfg_key bus_keys[] = {
-	{.name = "type", .type = HC_CFG_ENUM, .offset = BUS(type), .choices = bus_type_names,
-	 .required = 1, .present_offset = NOKEY, .help = "tcp | rtu"},
-	{.name = "response_timeout_ms", .type = HC_CFG_INT, .offset = BUS(response_timeout_ms),
-	 .def = 1000, .min = 1, .max = 60000, .present_offset = NOKEY,
-	 .help = "wait for a reply, ms (libmodbus's own default of 500 is too short for many "
-		 "gauges)"},
-	{.name = "byte_timeout_ms", .type = HC_CFG_INT, .offset = BUS(byte_timeout_ms), .def = 100,
-	 .min = 0, .max = 60000, .present_offset = NOKEY,
-	 .help = "wait between bytes of a reply, ms; 0: the whole reply within the response "
-		 "timeout"},
-	{.name = "retries", .type = HC_CFG_INT, .offset = BUS(retries), .def = 2, .min = 0,
-	 .max = 100, .present_offset = NOKEY,
-	 .help = "extra attempts of a transaction after a timeout or I/O error"},
-	{.name = "reconnect_backoff_ms", .type = HC_CFG_INT, .offset = BUS(reconnect_backoff_ms),
-	 .def = 100, .min = 1, .max = 600000, .present_offset = NOKEY,
-	 .help = "first wait before reopening a lost connection, ms (doubles each failure)"},
-	{.name = "reconnect_backoff_max_ms", .type = HC_CFG_INT,
-	 .offset = BUS(reconnect_backoff_max_ms), .def = 5000, .min = 1, .max = 600000,
-	 .present_offset = NOKEY, .help = "largest wait between reconnect attempts, ms"},
+    {.name = "type",
+     .type = HC_CFG_ENUM,
+     .offset = BUS(type),
+     .choices = bus_type_names,
+     .required = 1,
+     .present_offset = NOKEY,
+     .help = "tcp | rtu"},
+    {.name = "response_timeout_ms",
+     .type = HC_CFG_INT,
+     .offset = BUS(response_timeout_ms),
+     .def = 1000,
+     .min = 1,
+     .max = 60000,
+     .present_offset = NOKEY,
+     .help = "wait for a reply, ms (libmodbus's own default of 500 is too short for many "
+	     "gauges)"},
+    {.name = "byte_timeout_ms",
+     .type = HC_CFG_INT,
+     .offset = BUS(byte_timeout_ms),
+     .def = 100,
+     .min = 0,
+     .max = 60000,
+     .present_offset = NOKEY,
+     .help = "wait between bytes of a reply, ms; 0: the whole reply within the response "
+	     "timeout"},
+    {.name = "retries",
+     .type = HC_CFG_INT,
+     .offset = BUS(retries),
+     .def = 2,
+     .min = 0,
+     .max = 100,
+     .present_offset = NOKEY,
+     .help = "extra attempts of a transaction after a timeout or I/O error"},
+    {.name = "reconnect_backoff_ms",
+     .type = HC_CFG_INT,
+     .offset = BUS(reconnect_backoff_ms),
+     .def = 100,
+     .min = 1,
+     .max = 600000,
+     .present_offset = NOKEY,
+     .help = "first wait before reopening a lost connection, ms (doubles each failure)"},
+    {.name = "reconnect_backoff_max_ms",
+     .type = HC_CFG_INT,
+     .offset = BUS(reconnect_backoff_max_ms),
+     .def = 5000,
+     .min = 1,
+     .max = 600000,
+     .present_offset = NOKEY,
+     .help = "largest wait between reconnect attempts, ms"},
 };
 
 static const struct hc_cfg_key tcp_keys[] = {
-	{.name = "host", .type = HC_CFG_STRING, .offset = BUS(host), .size = 256, .required = 1,
-	 .present_offset = NOKEY, .help = "address or name of the Modbus TCP device or gateway"},
-	{.name = "port", .type = HC_CFG_INT, .offset = BUS(port), .def = 502, .min = 1,
-	 .max = 65535, .present_offset = NOKEY, .help = "TCP port"},
+    {.name = "host",
+     .type = HC_CFG_STRING,
+     .offset = BUS(host),
+     .size = 256,
+     .required = 1,
+     .present_offset = NOKEY,
+     .help = "address or name of the Modbus TCP device or gateway"},
+    {.name = "port",
+     .type = HC_CFG_INT,
+     .offset = BUS(port),
+     .def = 502,
+     .min = 1,
+     .max = 65535,
+     .present_offset = NOKEY,
+     .help = "TCP port"},
 };
 
 static const struct hc_cfg_key rtu_keys[] = {
-	{.name = "device", .type = HC_CFG_STRING, .offset = BUS(device), .size = 256,
-	 .required = 1, .present_offset = NOKEY, .help = "serial device, e.g. /dev/ttyUSB0"},
-	{.name = "baud", .type = HC_CFG_INT, .offset = BUS(baud), .def = 19200, .min = 50,
-	 .max = 4000000, .present_offset = NOKEY, .help = "bit rate"},
-	{.name = "parity", .type = HC_CFG_ENUM, .offset = BUS(parity), .choices = parity_names,
-	 .def = HC_PARITY_EVEN, .present_offset = NOKEY,
-	 .help = "none | even | odd (Modbus's default is even)"},
-	{.name = "data_bits", .type = HC_CFG_INT, .offset = BUS(data_bits), .def = 8, .min = 5,
-	 .max = 8, .present_offset = NOKEY, .help = "5..8 (RTU uses 8)"},
-	{.name = "stop_bits", .type = HC_CFG_INT, .offset = BUS(stop_bits), .def = 1, .min = 1,
-	 .max = 2, .present_offset = NOKEY, .help = "1 | 2"},
-	{.name = "rs485", .type = HC_CFG_BOOL, .offset = BUS(rs485), .def = 0,
-	 .present_offset = NOKEY,
-	 .help = "put the port in RS-485 mode (the driver drives the transmitter)"},
-	{.name = "rts", .type = HC_CFG_ENUM, .offset = BUS(rts), .choices = rts_names,
-	 .def = HC_RTS_NONE, .present_offset = NOKEY,
-	 .help = "none | up | down: RTS level libmodbus sets while sending (adapters without "
-		 "automatic direction control)"},
-	{.name = "rts_delay_us", .type = HC_CFG_INT, .offset = BUS(rts_delay_us), .def = -1,
-	 .min = -1, .max = 1000000, .present_offset = NOKEY,
-	 .help = "delay before and after the RTS change, us; -1: one character time"},
+    {.name = "device",
+     .type = HC_CFG_STRING,
+     .offset = BUS(device),
+     .size = 256,
+     .required = 1,
+     .present_offset = NOKEY,
+     .help = "serial device, e.g. /dev/ttyUSB0"},
+    {.name = "baud",
+     .type = HC_CFG_INT,
+     .offset = BUS(baud),
+     .def = 19200,
+     .min = 50,
+     .max = 4000000,
+     .present_offset = NOKEY,
+     .help = "bit rate"},
+    {.name = "parity",
+     .type = HC_CFG_ENUM,
+     .offset = BUS(parity),
+     .choices = parity_names,
+     .def = HC_PARITY_EVEN,
+     .present_offset = NOKEY,
+     .help = "none | even | odd (Modbus's default is even)"},
+    {.name = "data_bits",
+     .type = HC_CFG_INT,
+     .offset = BUS(data_bits),
+     .def = 8,
+     .min = 5,
+     .max = 8,
+     .present_offset = NOKEY,
+     .help = "5..8 (RTU uses 8)"},
+    {.name = "stop_bits",
+     .type = HC_CFG_INT,
+     .offset = BUS(stop_bits),
+     .def = 1,
+     .min = 1,
+     .max = 2,
+     .present_offset = NOKEY,
+     .help = "1 | 2"},
+    {.name = "rs485",
+     .type = HC_CFG_BOOL,
+     .offset = BUS(rs485),
+     .def = 0,
+     .present_offset = NOKEY,
+     .help = "put the port in RS-485 mode (the driver drives the transmitter)"},
+    {.name = "rts",
+     .type = HC_CFG_ENUM,
+     .offset = BUS(rts),
+     .choices = rts_names,
+     .def = HC_RTS_NONE,
+     .present_offset = NOKEY,
+     .help = "none | up | down: RTS level libmodbus sets while sending (adapters without "
+	     "automatic direction control)"},
+    {.name = "rts_delay_us",
+     .type = HC_CFG_INT,
+     .offset = BUS(rts_delay_us),
+     .def = -1,
+     .min = -1,
+     .max = 1000000,
+     .present_offset = NOKEY,
+     .help = "delay before and after the RTS change, us; -1: one character time"},
 };
 
 /* Sensor keys go into this staging struct, then are checked and copied. */
@@ -90,52 +170,145 @@ struct sensor_stage {
 #define SEN(f) offsetof(struct sensor_stage, f)
 
 static const struct hc_cfg_key sensor_keys[] = {
-	{.name = "bus", .type = HC_CFG_STRING, .offset = SEN(bus), .size = HC_SENSOR_NAME_MAX,
-	 .required = 1, .present_offset = NOKEY, .help = "name of a [modbus NAME] section"},
-	{.name = "unit_id", .type = HC_CFG_INT, .offset = SEN(unit_id), .def = 1, .min = 0,
-	 .max = 255, .present_offset = NOKEY, .help = "Modbus unit (slave) id; rtu: 1..247"},
-	{.name = "register", .type = HC_CFG_ENUM, .offset = SEN(reg), .choices = reg_kind_names,
-	 .def = HC_REG_HOLDING, .present_offset = NOKEY, .help = "holding | input"},
-	{.name = "address", .type = HC_CFG_INT, .offset = SEN(address), .min = 0, .max = 65535,
-	 .required = 1, .present_offset = NOKEY,
-	 .help = "0-based protocol address of the first register (40001 in a manual is 0)"},
-	{.name = "type", .type = HC_CFG_ENUM, .offset = SEN(type), .choices = reg_type_names,
-	 .required = 1, .present_offset = NOKEY, .help = "int16 | uint16 | int32 | uint32 | float32"},
-	{.name = "word_order", .type = HC_CFG_ENUM, .offset = SEN(order), .choices = order_names,
-	 .def = HC_ORDER_ABCD, .present_offset = SEN(has_order),
-	 .help = "32-bit types: ABCD (big: high word first) | CDAB (little) | BADC | DCBA"},
-	{.name = "scale", .type = HC_CFG_DOUBLE, .offset = SEN(scale), .min = -1e6, .max = 1e6,
-	 .required = 1, .present_offset = NOKEY, .help = "metres per count (per unit for float32)"},
-	{.name = "offset_m", .type = HC_CFG_DOUBLE, .offset = SEN(offset), .def = 0, .min = -100,
-	 .max = 100, .present_offset = NOKEY, .help = "added to the scaled value, m"},
-	{.name = "axis", .type = HC_CFG_ENUM, .offset = SEN(axis), .choices = axis_names,
-	 .required = 1, .present_offset = NOKEY, .help = "base axis the sensor measures along"},
-	{.name = "direction", .type = HC_CFG_INT, .offset = SEN(direction), .def = 1, .min = -1,
-	 .max = 1, .present_offset = NOKEY,
-	 .help = "1: the reading grows along +axis; -1: against it"},
-	{.name = "stroke_m", .type = HC_CFG_DOUBLE, .offset = SEN(stroke), .min = 1e-6, .max = 10,
-	 .required = 1, .present_offset = NOKEY, .help = "measuring travel, m"},
-	{.name = "stroke_min_m", .type = HC_CFG_DOUBLE, .offset = SEN(stroke_min), .def = 0,
-	 .min = -10, .max = 10, .present_offset = NOKEY,
-	 .help = "scaled reading (before offset_m) at the start of travel, m"},
-	{.name = "extend_coil", .type = HC_CFG_INT, .offset = SEN(extend_coil), .def = -1,
-	 .min = 0, .max = 65535, .present_offset = NOKEY,
-	 .help = "coil address that extends the probe; leave out when there is none"},
-	{.name = "extend_settle_ms", .type = HC_CFG_INT, .offset = SEN(extend_settle_ms), .def = 0,
-	 .min = 0, .max = 60000, .present_offset = NOKEY,
-	 .help = "wait after moving the probe before reading, ms"},
-	{.name = "in_range_input", .type = HC_CFG_INT, .offset = SEN(in_range_input), .def = -1,
-	 .min = 0, .max = 65535, .present_offset = NOKEY,
-	 .help = "discrete input that is 1 while the reading is valid; leave out when none"},
-	{.name = "samples", .type = HC_CFG_INT, .offset = SEN(samples), .def = 1, .min = 1,
-	 .max = HC_SENSOR_SAMPLES_MAX, .present_offset = NOKEY,
-	 .help = "readings averaged per measurement"},
-	{.name = "spread_limit_m", .type = HC_CFG_DOUBLE, .offset = SEN(spread_limit), .def = 0,
-	 .min = 1e-9, .max = 1, .present_offset = SEN(has_spread),
-	 .help = "largest max - min of the readings, m (required when samples > 1)"},
-	{.name = "sample_interval_ms", .type = HC_CFG_INT, .offset = SEN(sample_interval_ms),
-	 .def = 0, .min = 0, .max = 60000, .present_offset = NOKEY,
-	 .help = "pause between the readings of one measurement, ms"},
+    {.name = "bus",
+     .type = HC_CFG_STRING,
+     .offset = SEN(bus),
+     .size = HC_SENSOR_NAME_MAX,
+     .required = 1,
+     .present_offset = NOKEY,
+     .help = "name of a [modbus NAME] section"},
+    {.name = "unit_id",
+     .type = HC_CFG_INT,
+     .offset = SEN(unit_id),
+     .def = 1,
+     .min = 0,
+     .max = 255,
+     .present_offset = NOKEY,
+     .help = "Modbus unit (slave) id; rtu: 1..247"},
+    {.name = "register",
+     .type = HC_CFG_ENUM,
+     .offset = SEN(reg),
+     .choices = reg_kind_names,
+     .def = HC_REG_HOLDING,
+     .present_offset = NOKEY,
+     .help = "holding | input"},
+    {.name = "address",
+     .type = HC_CFG_INT,
+     .offset = SEN(address),
+     .min = 0,
+     .max = 65535,
+     .required = 1,
+     .present_offset = NOKEY,
+     .help = "0-based protocol address of the first register (40001 in a manual is 0)"},
+    {.name = "type",
+     .type = HC_CFG_ENUM,
+     .offset = SEN(type),
+     .choices = reg_type_names,
+     .required = 1,
+     .present_offset = NOKEY,
+     .help = "int16 | uint16 | int32 | uint32 | float32"},
+    {.name = "word_order",
+     .type = HC_CFG_ENUM,
+     .offset = SEN(order),
+     .choices = order_names,
+     .def = HC_ORDER_ABCD,
+     .present_offset = SEN(has_order),
+     .help = "32-bit types: ABCD (big: high word first) | CDAB (little) | BADC | DCBA"},
+    {.name = "scale",
+     .type = HC_CFG_DOUBLE,
+     .offset = SEN(scale),
+     .min = -1e6,
+     .max = 1e6,
+     .required = 1,
+     .present_offset = NOKEY,
+     .help = "metres per count (per unit for float32)"},
+    {.name = "offset_m",
+     .type = HC_CFG_DOUBLE,
+     .offset = SEN(offset),
+     .def = 0,
+     .min = -100,
+     .max = 100,
+     .present_offset = NOKEY,
+     .help = "added to the scaled value, m"},
+    {.name = "axis",
+     .type = HC_CFG_ENUM,
+     .offset = SEN(axis),
+     .choices = axis_names,
+     .required = 1,
+     .present_offset = NOKEY,
+     .help = "base axis the sensor measures along"},
+    {.name = "direction",
+     .type = HC_CFG_INT,
+     .offset = SEN(direction),
+     .def = 1,
+     .min = -1,
+     .max = 1,
+     .present_offset = NOKEY,
+     .help = "1: the reading grows along +axis; -1: against it"},
+    {.name = "stroke_m",
+     .type = HC_CFG_DOUBLE,
+     .offset = SEN(stroke),
+     .min = 1e-6,
+     .max = 10,
+     .required = 1,
+     .present_offset = NOKEY,
+     .help = "measuring travel, m"},
+    {.name = "stroke_min_m",
+     .type = HC_CFG_DOUBLE,
+     .offset = SEN(stroke_min),
+     .def = 0,
+     .min = -10,
+     .max = 10,
+     .present_offset = NOKEY,
+     .help = "scaled reading (before offset_m) at the start of travel, m"},
+    {.name = "extend_coil",
+     .type = HC_CFG_INT,
+     .offset = SEN(extend_coil),
+     .def = -1,
+     .min = 0,
+     .max = 65535,
+     .present_offset = NOKEY,
+     .help = "coil address that extends the probe; leave out when there is none"},
+    {.name = "extend_settle_ms",
+     .type = HC_CFG_INT,
+     .offset = SEN(extend_settle_ms),
+     .def = 0,
+     .min = 0,
+     .max = 60000,
+     .present_offset = NOKEY,
+     .help = "wait after moving the probe before reading, ms"},
+    {.name = "in_range_input",
+     .type = HC_CFG_INT,
+     .offset = SEN(in_range_input),
+     .def = -1,
+     .min = 0,
+     .max = 65535,
+     .present_offset = NOKEY,
+     .help = "discrete input that is 1 while the reading is valid; leave out when none"},
+    {.name = "samples",
+     .type = HC_CFG_INT,
+     .offset = SEN(samples),
+     .def = 1,
+     .min = 1,
+     .max = HC_SENSOR_SAMPLES_MAX,
+     .present_offset = NOKEY,
+     .help = "readings averaged per measurement"},
+    {.name = "spread_limit_m",
+     .type = HC_CFG_DOUBLE,
+     .offset = SEN(spread_limit),
+     .def = 0,
+     .min = 1e-9,
+     .max = 1,
+     .present_offset = SEN(has_spread),
+     .help = "largest max - min of the readings, m (required when samples > 1)"},
+    {.name = "sample_interval_ms",
+     .type = HC_CFG_INT,
+     .offset = SEN(sample_interval_ms),
+     .def = 0,
+     .min = 0,
+     .max = 60000,
+     .present_offset = NOKEY,
+     .help = "pause between the readings of one measurement, ms"},
 };
 
 static int key_line(struct hc_ini *ini, int sec, const char *key)
@@ -154,16 +327,17 @@ static int check_name(struct hc_ini *ini, int sec, const char *kind, const char 
 		return hc_error_set(err, -EINVAL, "%s:%d: [%s] needs a name: [%s NAME]",
 				    hc_ini_name(ini), hc_ini_section_line(ini, sec), kind, kind);
 	if (strlen(name) >= HC_SENSOR_NAME_MAX)
-		return hc_error_set(err, -EINVAL, "%s:%d: [%s %s]: name is longer than %d characters",
+		return hc_error_set(err, -EINVAL,
+				    "%s:%d: [%s %s]: name is longer than %d characters",
 				    hc_ini_name(ini), hc_ini_section_line(ini, sec), kind, name,
 				    HC_SENSOR_NAME_MAX - 1);
 	for (p = name; *p; p++)
 		if (!isalnum((unsigned char)*p) && *p != '_' && *p != '-')
-			return hc_error_set(err, -EINVAL,
-					    "%s:%d: [%s %s]: use letters, digits, '_' or '-' in the "
-					    "name",
-					    hc_ini_name(ini), hc_ini_section_line(ini, sec), kind,
-					    name);
+			return hc_error_set(
+			    err, -EINVAL,
+			    "%s:%d: [%s %s]: use letters, digits, '_' or '-' in the "
+			    "name",
+			    hc_ini_name(ini), hc_ini_section_line(ini, sec), kind, name);
 	return 0;
 }
 
@@ -178,9 +352,10 @@ static int wrong_type_keys(struct hc_ini *ini, int sec, const char *secname, int
 	for (k = 0; k < n; k++) {
 		int line;
 		if (hc_ini_get(ini, sec, other[k].name, &line))
-			return hc_error_set(err, -EINVAL, "%s:%d: [%s] %s is for %s buses; this bus is %s",
-					    hc_ini_name(ini), line, secname, other[k].name,
-					    type == HC_BUS_TCP ? "rtu" : "tcp", bus_type_names[type]);
+			return hc_error_set(
+			    err, -EINVAL, "%s:%d: [%s] %s is for %s buses; this bus is %s",
+			    hc_ini_name(ini), line, secname, other[k].name,
+			    type == HC_BUS_TCP ? "rtu" : "tcp", bus_type_names[type]);
 	}
 	return 0;
 }
@@ -206,21 +381,23 @@ static int parse_bus(struct hc_ini *ini, int sec, const char *name, struct hc_mo
 	if (b->type == HC_BUS_TCP) {
 		rc = hc_cfg_apply(ini, sec, secname, tcp_keys, N(tcp_keys), b, err);
 		if (rc == 0 && !b->host[0])
-			rc = hc_error_set(err, -EINVAL, "%s:%d: [%s] host is empty", hc_ini_name(ini),
-					  key_line(ini, sec, "host"), secname);
+			rc = hc_error_set(err, -EINVAL, "%s:%d: [%s] host is empty",
+					  hc_ini_name(ini), key_line(ini, sec, "host"), secname);
 	} else {
 		rc = hc_cfg_apply(ini, sec, secname, rtu_keys, N(rtu_keys), b, err);
 		if (rc == 0 && !b->device[0])
 			rc = hc_error_set(err, -EINVAL, "%s:%d: [%s] device is empty",
 					  hc_ini_name(ini), key_line(ini, sec, "device"), secname);
 		if (rc == 0 && b->data_bits != 8 && b->data_bits != 7)
-			rc = hc_error_set(err, -EINVAL,
-					  "%s:%d: [%s] data_bits = %d: Modbus RTU uses 8 (7 only on "
-					  "odd devices)",
-					  hc_ini_name(ini), key_line(ini, sec, "data_bits"), secname,
-					  b->data_bits);
+			rc =
+			    hc_error_set(err, -EINVAL,
+					 "%s:%d: [%s] data_bits = %d: Modbus RTU uses 8 (7 only on "
+					 "odd devices)",
+					 hc_ini_name(ini), key_line(ini, sec, "data_bits"), secname,
+					 b->data_bits);
 		for (i = 0; rc == 0 && i < out->n_buses; i++)
-			if (out->bus[i].type == HC_BUS_RTU && !strcmp(out->bus[i].device, b->device))
+			if (out->bus[i].type == HC_BUS_RTU &&
+			    !strcmp(out->bus[i].device, b->device))
 				rc = hc_error_set(err, -EINVAL,
 						  "%s:%d: [%s] device %s is already bus '%s' (line "
 						  "%d); put its sensors on that bus",
@@ -234,8 +411,9 @@ static int parse_bus(struct hc_ini *ini, int sec, const char *name, struct hc_mo
 		return hc_error_set(err, -EINVAL,
 				    "%s:%d: [%s] reconnect_backoff_max_ms = %d is below "
 				    "reconnect_backoff_ms = %d",
-				    hc_ini_name(ini), key_line(ini, sec, "reconnect_backoff_max_ms"),
-				    secname, b->reconnect_backoff_max_ms, b->reconnect_backoff_ms);
+				    hc_ini_name(ini),
+				    key_line(ini, sec, "reconnect_backoff_max_ms"), secname,
+				    b->reconnect_backoff_max_ms, b->reconnect_backoff_ms);
 	return 0;
 }
 
@@ -260,10 +438,11 @@ static int parse_sensor(struct hc_ini *ini, int sec, const char *name, struct hc
 				    file, key_line(ini, sec, "bus"), secname, c.bus, c.bus);
 	b = &out->bus[s->bus];
 	if (b->type == HC_BUS_RTU && (c.unit_id < 1 || c.unit_id > 247))
-		return hc_error_set(err, -ERANGE,
-				    "%s:%d: [%s] unit_id = %d: an RTU device has an id in 1..247 (0 "
-				    "is broadcast, which never answers)",
-				    file, key_line(ini, sec, "unit_id"), secname, c.unit_id);
+		return hc_error_set(
+		    err, -ERANGE,
+		    "%s:%d: [%s] unit_id = %d: an RTU device has an id in 1..247 (0 "
+		    "is broadcast, which never answers)",
+		    file, key_line(ini, sec, "unit_id"), secname, c.unit_id);
 	words = hc_reg_type_words(c.type);
 	if (c.has_order && words == 1)
 		return hc_error_set(err, -EINVAL, "%s:%d: [%s] word_order means nothing for %s",
@@ -361,20 +540,21 @@ int hc_sensor_cfg_parse(struct hc_ini *ini, struct hc_sensors_cfg *out, struct h
 		/* the cycle reads one sensor per base axis */
 		for (j = 0; j < out->n_sensors; j++)
 			if (out->sensor[j].axis == s->axis)
-				return hc_error_set(err, -EINVAL,
-						    "%s:%d: [sensor %s] axis = %s: sensor '%s' (line "
-						    "%d) already measures that axis",
-						    hc_ini_name(ini), key_line(ini, sec, "axis"),
-						    s->name, hc_axis_name(s->axis),
-						    out->sensor[j].name, out->sensor[j].line);
+				return hc_error_set(
+				    err, -EINVAL,
+				    "%s:%d: [sensor %s] axis = %s: sensor '%s' (line "
+				    "%d) already measures that axis",
+				    hc_ini_name(ini), key_line(ini, sec, "axis"), s->name,
+				    hc_axis_name(s->axis), out->sensor[j].name,
+				    out->sensor[j].line);
 		used[s->bus] = 1;
 		out->n_sensors++;
 	}
 	for (i = 0; i < out->n_buses; i++)
 		if (!used[i])
-			return hc_error_set(err, -EINVAL, "%s:%d: [modbus %s] has no sensor (bus = %s)",
-					    hc_ini_name(ini), out->bus[i].line, out->bus[i].name,
-					    out->bus[i].name);
+			return hc_error_set(
+			    err, -EINVAL, "%s:%d: [modbus %s] has no sensor (bus = %s)",
+			    hc_ini_name(ini), out->bus[i].line, out->bus[i].name, out->bus[i].name);
 	return 0;
 }
 

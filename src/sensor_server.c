@@ -51,8 +51,8 @@ static int take_fault(struct hc_sensor_server *srv, unsigned mask, int addr, int
 	for (i = 0; i < srv->nfaults; i++) {
 		struct hc_sensor_server_fault *f = &srv->faults[i];
 		int at = f->address < 0 ? srv->cfg.sensor.address : f->address;
-		int value_fault = f->kind == HC_SRV_FAULT_OUT_OF_STROKE ||
-				  f->kind == HC_SRV_FAULT_INVALID;
+		int value_fault =
+		    f->kind == HC_SRV_FAULT_OUT_OF_STROKE || f->kind == HC_SRV_FAULT_INVALID;
 
 		if (!(mask & (1u << f->kind)))
 			continue;
@@ -81,15 +81,16 @@ static double reading(struct hc_sensor_server *srv, int out_of_stroke, int *vali
 	if (out_of_stroke)
 		m = s->stroke_min + 1.25 * s->stroke + s->fmt.offset;
 	dev = m - s->fmt.offset;
-	*valid = isfinite(m) && dev >= s->stroke_min - 1e-9 && dev <= s->stroke_min + s->stroke + 1e-9;
+	*valid =
+	    isfinite(m) && dev >= s->stroke_min - 1e-9 && dev <= s->stroke_min + s->stroke + 1e-9;
 	return m;
 }
 
 static void refresh_register(struct hc_sensor_server *srv, int out_of_stroke)
 {
 	const struct hc_sensor_cfg *s = &srv->cfg.sensor;
-	uint16_t *tab = s->reg == HC_REG_HOLDING ? srv->map->tab_registers
-						 : srv->map->tab_input_registers;
+	uint16_t *tab =
+	    s->reg == HC_REG_HOLDING ? srv->map->tab_registers : srv->map->tab_input_registers;
 	int valid;
 	double m = reading(srv, out_of_stroke, &valid);
 	int rc = hc_sensor_encode(&s->fmt, m, tab + s->address);
@@ -132,7 +133,7 @@ static void handle(struct hc_sensor_server *srv, const uint8_t *q, int len, int 
 	}
 	if (take_fault(srv,
 		       1u << HC_SRV_FAULT_DELAY | 1u << HC_SRV_FAULT_EXCEPTION |
-			       1u << HC_SRV_FAULT_CLOSE | 1u << HC_SRV_FAULT_SILENT,
+			   1u << HC_SRV_FAULT_CLOSE | 1u << HC_SRV_FAULT_SILENT,
 		       addr, n, &f)) {
 		struct pollfd p = {.fd = srv->stop_fd, .events = POLLIN};
 		switch (f.kind) {
@@ -152,8 +153,8 @@ static void handle(struct hc_sensor_server *srv, const uint8_t *q, int len, int 
 	}
 	if ((fn == 3 && s->reg == HC_REG_HOLDING) || (fn == 4 && s->reg == HC_REG_INPUT)) {
 		if (overlaps(addr, n, s->address, words))
-			refresh_register(srv, take_fault(srv, 1u << HC_SRV_FAULT_OUT_OF_STROKE,
-							 addr, n, &f));
+			refresh_register(
+			    srv, take_fault(srv, 1u << HC_SRV_FAULT_OUT_OF_STROKE, addr, n, &f));
 	}
 	if (fn == 2 && s->in_range_input >= 0 && overlaps(addr, n, s->in_range_input, 1)) {
 		int valid;
@@ -411,8 +412,8 @@ int hc_sensor_server_extended(struct hc_sensor_server *srv)
 
 int hc_sensor_server_parse_fault(const char *text, struct hc_sensor_server_fault *f)
 {
-	static const char *const kinds[] = {"delay", "exception", "close",
-					    "silent", "stroke", "invalid"};
+	static const char *const kinds[] = {"delay",  "exception", "close",
+					    "silent", "stroke",	   "invalid"};
 	char buf[128], *field[4] = {0}, *save = NULL, *p;
 	int i, nf = 0;
 	long v;

@@ -44,27 +44,27 @@ enum hc_sensor_fault {
 	HC_SENSOR_E_INVALID,   /* the value is NaN/infinite (float "no reading") */
 	HC_SENSOR_E_STROKE,    /* the reading is outside the sensor's stroke */
 	HC_SENSOR_E_NOT_IN_RANGE, /* the in-range discrete input says the reading is not valid */
-	HC_SENSOR_E_SPREAD,    /* max - min of the readings exceeds spread_limit_m */
+	HC_SENSOR_E_SPREAD,	  /* max - min of the readings exceeds spread_limit_m */
 };
 
 struct hc_modbus_request {
-	int sensor;           /* index into the config's sensor[] */
+	int sensor; /* index into the config's sensor[] */
 	enum hc_modbus_op op;
-	int samples;          /* HC_MODBUS_SAMPLE: readings, 0 = the sensor's configured count */
-	uint64_t tag;         /* returned unchanged in the result */
+	int samples;  /* HC_MODBUS_SAMPLE: readings, 0 = the sensor's configured count */
+	uint64_t tag; /* returned unchanged in the result */
 };
 
 struct hc_modbus_result {
 	uint64_t tag;
 	int sensor;
 	enum hc_modbus_op op;
-	int status;                /* 0 or a negative errno (libmodbus codes included) */
+	int status; /* 0 or a negative errno (libmodbus codes included) */
 	enum hc_sensor_fault fault;
-	int exception;             /* Modbus exception code (1..11) when fault is EXCEPTION */
-	int transactions;          /* Modbus requests sent for this, retries included */
+	int exception;			/* Modbus exception code (1..11) when fault is EXCEPTION */
+	int transactions;		/* Modbus requests sent for this, retries included */
 	struct hc_sensor_sample sample; /* HC_MODBUS_SAMPLE (filled as far as readings go) */
 	struct timespec t_start, t_end; /* CLOCK_MONOTONIC: when the bus took it up and finished */
-	char msg[HC_ERROR_MSG_MAX];     /* status < 0: one line naming sensor, bus and cause */
+	char msg[HC_ERROR_MSG_MAX];	/* status < 0: one line naming sensor, bus and cause */
 };
 
 /* Counters of one bus (any thread; a consistent snapshot under the bus lock). */

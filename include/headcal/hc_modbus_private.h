@@ -25,7 +25,7 @@ struct hc_modbus_bus {
 	int connected;
 	int backoff_ms;
 	struct timespec next_connect; /* CLOCK_MONOTONIC: no connect attempt before this */
-	char endpoint[300];           /* "tcp 10.0.0.5:502" or "rtu /dev/ttyUSB0" for messages */
+	char endpoint[300];	      /* "tcp 10.0.0.5:502" or "rtu /dev/ttyUSB0" for messages */
 	struct hc_modbus_bus_stats stats;
 };
 

@@ -20,8 +20,8 @@
 extern "C" {
 #endif
 
-#define HC_MODBUS_BUS_MAX     8    /* [modbus NAME] sections */
-#define HC_SENSOR_MAX         16   /* [sensor NAME] sections */
+#define HC_MODBUS_BUS_MAX     8	   /* [modbus NAME] sections */
+#define HC_SENSOR_MAX	      16   /* [sensor NAME] sections */
 #define HC_SENSOR_SAMPLES_MAX 1000 /* readings per sample request */
 #define HC_SENSOR_NAME_MAX    32
 
@@ -56,10 +56,10 @@ struct hc_sensor_format {
 
 /* One decoded reading. */
 struct hc_sensor_reading {
-	double raw;      /* the register value as a number (count, or the float) */
+	double raw;	 /* the register value as a number (count, or the float) */
 	double device_m; /* raw * scale: the device's own reading, checked against the stroke */
-	double m;        /* device_m + offset: the sensor reading, metres */
-	double axis_m;   /* direction * m: the reading along the base axis, metres */
+	double m;	 /* device_m + offset: the sensor reading, metres */
+	double axis_m;	 /* direction * m: the reading along the base axis, metres */
 };
 
 /* Registers a type spans: 1 or 2. Real-time safe. */
@@ -86,17 +86,17 @@ struct hc_modbus_bus_cfg {
 	char name[HC_SENSOR_NAME_MAX];
 	enum hc_bus_type type;
 	char host[256]; /* tcp: address or name; a server binds it */
-	int port;       /* tcp: 1..65535 (a simulated server may use 0: any free port) */
+	int port;	/* tcp: 1..65535 (a simulated server may use 0: any free port) */
 	char device[256];
 	int baud;
 	enum hc_parity parity;
 	int data_bits, stop_bits;
-	int rs485;                /* rtu: put the line in RS-485 mode (TIOCSRS485) */
-	enum hc_rts rts;          /* rtu: RTS driven by libmodbus around each send */
-	int rts_delay_us;         /* rtu: delay around RTS changes, -1: libmodbus's default */
-	int response_timeout_ms;  /* wait for the first byte of a reply */
-	int byte_timeout_ms;      /* wait between bytes of a reply (0: off) */
-	int retries;              /* extra attempts of one transaction after a timeout or I/O error */
+	int rs485;		 /* rtu: put the line in RS-485 mode (TIOCSRS485) */
+	enum hc_rts rts;	 /* rtu: RTS driven by libmodbus around each send */
+	int rts_delay_us;	 /* rtu: delay around RTS changes, -1: libmodbus's default */
+	int response_timeout_ms; /* wait for the first byte of a reply */
+	int byte_timeout_ms;	 /* wait between bytes of a reply (0: off) */
+	int retries; /* extra attempts of one transaction after a timeout or I/O error */
 	int reconnect_backoff_ms; /* first wait before a reconnect, doubled up to the max */
 	int reconnect_backoff_max_ms;
 	int line; /* config line of the section header */
@@ -111,14 +111,14 @@ struct hc_sensor_cfg {
 	int address; /* 0-based protocol (PDU) address of the first register */
 	struct hc_sensor_format fmt;
 	enum hc_axis axis;
-	int direction;        /* +1: reading grows with the base axis, -1: against it */
-	double stroke_min;    /* m: device_m at one end of travel */
-	double stroke;        /* m: travel; device_m must lie in [stroke_min, stroke_min + stroke] */
-	int extend_coil;      /* coil that extends the probe, -1 when none */
-	int extend_settle_ms; /* wait after switching the coil before reading */
-	int in_range_input;   /* discrete input that is 1 while the reading is valid, -1: none */
-	int samples;          /* readings per sample request */
-	double spread_limit;  /* m: a sample is refused when max - min exceeds it */
+	int direction;	   /* +1: reading grows with the base axis, -1: against it */
+	double stroke_min; /* m: device_m at one end of travel */
+	double stroke;	   /* m: travel; device_m must lie in [stroke_min, stroke_min + stroke] */
+	int extend_coil;   /* coil that extends the probe, -1 when none */
+	int extend_settle_ms;	/* wait after switching the coil before reading */
+	int in_range_input;	/* discrete input that is 1 while the reading is valid, -1: none */
+	int samples;		/* readings per sample request */
+	double spread_limit;	/* m: a sample is refused when max - min exceeds it */
 	int sample_interval_ms; /* pause between readings of one sample */
 	int line;
 };
@@ -141,7 +141,7 @@ int hc_sensor_decode(const struct hc_sensor_cfg *s, const uint16_t *regs,
 struct hc_sensor_sample {
 	int n;
 	double mean, min, max, spread, stddev; /* m (sensor reading .m) */
-	double axis_m;                          /* direction * mean */
+	double axis_m;			       /* direction * mean */
 };
 
 /* Fill out from n readings (metres, .m). 0; -ERANGE when spread > limit (out still filled);

@@ -40,12 +40,12 @@ struct hc_sensor_server_cfg {
 };
 
 enum hc_sensor_server_fault_kind {
-	HC_SRV_FAULT_DELAY = 0,     /* reply after param ms (beyond the client's timeout) */
-	HC_SRV_FAULT_EXCEPTION = 1, /* reply with Modbus exception code param */
-	HC_SRV_FAULT_CLOSE = 2,     /* close the TCP connection (rtu: no reply) */
-	HC_SRV_FAULT_SILENT = 3,    /* swallow the request, never reply */
+	HC_SRV_FAULT_DELAY = 0,		/* reply after param ms (beyond the client's timeout) */
+	HC_SRV_FAULT_EXCEPTION = 1,	/* reply with Modbus exception code param */
+	HC_SRV_FAULT_CLOSE = 2,		/* close the TCP connection (rtu: no reply) */
+	HC_SRV_FAULT_SILENT = 3,	/* swallow the request, never reply */
 	HC_SRV_FAULT_OUT_OF_STROKE = 4, /* the register reads beyond the end of the stroke */
-	HC_SRV_FAULT_INVALID = 5,   /* the in-range input reads 0 (the reading stays right) */
+	HC_SRV_FAULT_INVALID = 5,	/* the in-range input reads 0 (the reading stays right) */
 };
 
 struct hc_sensor_server_fault {
