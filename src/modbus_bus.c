@@ -242,6 +242,18 @@ static int bus_connect(struct job *j)
 	return 0;
 }
 
+/* Discard what the line carries until it has been quiet for one response timeout: a device
+ * that answers late (or a reply broken by noise) must not be read as the next reply. */
+static void rtu_drain(struct hc_modbus_bus *b)
+{
+	struct pollfd p = {.fd = modbus_get_socket(b->ctx), .events = POLLIN};
+	uint8_t junk[256];
+
+	while (poll(&p, 1, b->cfg.response_timeout_ms) > 0)
+		if (read(p.fd, junk, sizeof(junk)) <= 0)
+			break;
+}
+
 enum xfer_kind { XFER_REGS, XFER_INPUT_BIT, XFER_WRITE_COIL };
 
 /* One Modbus transaction with retries. regs/bit receive the answer. */
@@ -263,6 +275,8 @@ static int transact(struct job *j, enum xfer_kind kind, int addr, int n, uint16_
 		if (rc < 0)
 			continue;
 		modbus_set_slave(b->ctx, j->s->unit_id);
+		if (b->cfg.type == HC_BUS_RTU)
+			modbus_flush(b->ctx); /* stray bytes since the last reply */
 		j->res->transactions++;
 		stats_add(b, &b->stats.transactions);
 		switch (kind) {
@@ -303,11 +317,11 @@ static int transact(struct job *j, enum xfer_kind kind, int addr, int n, uint16_
 			     "%s: no reply within %d ms (response_timeout_ms) after %d attempt%s",
 			     j->what, b->cfg.response_timeout_ms, a + 1, a ? "s" : "");
 			/* A late reply must not be taken for the next one: TCP drops the
-			 * connection, RTU waits for the line to go quiet and flushes it. */
+			 * connection, RTU waits for the line to go quiet. */
 			if (b->cfg.type == HC_BUS_TCP)
 				bus_close(b);
 			else
-				modbus_flush(b->ctx);
+				rtu_drain(b);
 			continue;
 		}
 		if (e >= EMBBADCRC && e <= EMBBADSLAVE) {
@@ -316,7 +330,7 @@ static int transact(struct job *j, enum xfer_kind kind, int addr, int n, uint16_
 			if (b->cfg.type == HC_BUS_TCP)
 				bus_close(b);
 			else
-				modbus_flush(b->ctx);
+				rtu_drain(b);
 			continue;
 		}
 		/* the connection broke (reset, closed by the peer, port gone): reopen at once */

@@ -1,0 +1,15 @@
+# Modbus against real peers: pymodbus (TCP, and RTU over a socat pty pair), mbpoll, and our
+# own simulated sensor. Label: modbus. Every peer binds port 0 and reports the port it got,
+# so these tests run side by side with each other and with other suites.
+add_library(modbus_peer STATIC peer.c)
+target_link_libraries(modbus_peer PUBLIC headcal_core PkgConfig::CHECK)
+
+foreach(name test_modbus_pymodbus test_modbus_server)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${name}.c)
+    add_executable(${name} ${name}.c)
+    target_link_libraries(${name} PRIVATE modbus_peer)
+    add_test(NAME ${name} COMMAND ${name})
+    set_tests_properties(${name} PROPERTIES LABELS "modbus" TIMEOUT 300 ENVIRONMENT
+                         "CK_VERBOSITY=normal;CK_FORK=yes;HEADCAL_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+  endif()
+endforeach()
