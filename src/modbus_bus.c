@@ -104,6 +104,16 @@ static int sleep_until(struct hc_modbus_bus *b, const struct timespec *t)
 	return rc;
 }
 
+static int stopping(struct hc_modbus_bus *b)
+{
+	int stop;
+
+	pthread_mutex_lock(&b->owner->lock);
+	stop = b->owner->stop;
+	pthread_mutex_unlock(&b->owner->lock);
+	return stop;
+}
+
 static int sleep_ms(struct hc_modbus_bus *b, int ms)
 {
 	struct timespec t;
@@ -267,8 +277,12 @@ static int transact(struct job *j, enum xfer_kind kind, int addr, int n, uint16_
 	for (a = 0; a < attempts; a++) {
 		int e, exc;
 
-		if (a > 0)
+		if (a > 0) {
+			if (stopping(b))
+				return fail(j, HC_SENSOR_E_CONNECT, -ECANCELED, "%s: shutting down",
+					    j->what);
 			stats_add(b, &b->stats.retries);
+		}
 		rc = bus_connect(j);
 		if (rc == -ECANCELED)
 			return rc;

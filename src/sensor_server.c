@@ -106,6 +106,15 @@ static void refresh_register(struct hc_sensor_server *srv, int out_of_stroke)
 	}
 }
 
+static void set_extended(struct hc_sensor_server *srv, int on)
+{
+	pthread_mutex_lock(&srv->lock);
+	srv->extended = on;
+	pthread_mutex_unlock(&srv->lock);
+	if (srv->cfg.on_coil)
+		srv->cfg.on_coil(srv->cfg.user, on);
+}
+
 static void handle(struct hc_sensor_server *srv, const uint8_t *q, int len, int *close_client)
 {
 	const struct hc_sensor_cfg *s = &srv->cfg.sensor;
@@ -163,16 +172,25 @@ static void handle(struct hc_sensor_server *srv, const uint8_t *q, int len, int 
 			valid = 0;
 		srv->map->tab_input_bits[s->in_range_input] = (uint8_t)valid;
 	}
+	/* The probe moves before the reply goes out: a client that sees the write confirmed
+	 * must find the probe (and the cell's state) already changed. */
 	prev_coil = s->extend_coil >= 0 ? srv->map->tab_bits[s->extend_coil] : 0;
-	modbus_reply(srv->ctx, q, len, srv->map);
-	if (s->extend_coil >= 0 && srv->map->tab_bits[s->extend_coil] != prev_coil) {
-		int on = srv->map->tab_bits[s->extend_coil] != 0;
-		pthread_mutex_lock(&srv->lock);
-		srv->extended = on;
-		pthread_mutex_unlock(&srv->lock);
-		if (srv->cfg.on_coil)
-			srv->cfg.on_coil(srv->cfg.user, on);
+	if (s->extend_coil >= 0) {
+		int on = -1, v = q[hdr + 3] << 8 | q[hdr + 4];
+		if (fn == 5 && addr == s->extend_coil && (v == 0xFF00 || v == 0))
+			on = v != 0;
+		else if (fn == 15 && overlaps(addr, n, s->extend_coil, 1) &&
+			 len > hdr + 6 + (s->extend_coil - addr) / 8)
+			on = q[hdr + 6 + (s->extend_coil - addr) / 8] >>
+				 ((s->extend_coil - addr) % 8) &
+			     1;
+		if (on >= 0 && on != prev_coil)
+			set_extended(srv, on);
 	}
+	modbus_reply(srv->ctx, q, len, srv->map);
+	if (s->extend_coil >= 0 && srv->map->tab_bits[s->extend_coil] != prev_coil &&
+	    hc_sensor_server_extended(srv) != srv->map->tab_bits[s->extend_coil])
+		set_extended(srv, srv->map->tab_bits[s->extend_coil] != 0);
 }
 
 static void serve_fd(struct hc_sensor_server *srv, int fd, int *close_client)

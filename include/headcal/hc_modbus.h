@@ -80,8 +80,8 @@ struct hc_modbus;
  * NULL with err set on failure. Init only. */
 struct hc_modbus *hc_modbus_create(const struct hc_sensors_cfg *cfg, struct hc_error *err);
 
-/* Stop the threads (a transaction in progress ends within its timeout), close the buses.
- * Requests not yet taken up are dropped. Accepts NULL. Init only. */
+/* Stop the threads (a transaction in progress ends within its timeout; no retry follows),
+ * close the buses. Requests not yet taken up are dropped. Accepts NULL. Init only. */
 void hc_modbus_destroy(struct hc_modbus *m);
 
 /* The completion eventfd: readable while results wait. Any thread. */

@@ -153,7 +153,7 @@ int hc_sensor_stats(const double *m, int n, int direction, double spread_limit,
  * fine (no sensors). 0 or a negative errno with err naming file:line. Init only. */
 int hc_sensor_cfg_parse(struct hc_ini *ini, struct hc_sensors_cfg *out, struct hc_error *err);
 
-/* Print the effective [modbus ...] and [sensor ...] sections in config syntax. */
+/* Print the effective [modbus ...] and [sensor ...] sections in config syntax. Init only. */
 void hc_sensor_cfg_print(FILE *out, const struct hc_sensors_cfg *cfg);
 
 /* Index of the sensor or bus with this name, or -1. Any thread. */

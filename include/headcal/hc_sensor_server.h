@@ -62,7 +62,7 @@ struct hc_sensor_server;
 struct hc_sensor_server *hc_sensor_server_create(const struct hc_sensor_server_cfg *cfg,
 						 struct hc_error *err);
 
-/* Stop the thread and close everything. Accepts NULL. */
+/* Stop the thread and close everything. Accepts NULL. Init only. */
 void hc_sensor_server_destroy(struct hc_sensor_server *srv);
 
 /* The TCP port actually bound (useful with port 0), or 0 for rtu. Any thread. */
@@ -82,7 +82,8 @@ unsigned long hc_sensor_server_requests(struct hc_sensor_server *srv);
 int hc_sensor_server_extended(struct hc_sensor_server *srv);
 
 /* Parse "kind:address:param:count" (kind: delay|exception|close|silent|stroke|invalid;
- * address may be "sensor"; param and count may be left out) into f. 0 or -EINVAL. */
+ * address may be "sensor"; param and count may be left out) into f. 0 or -EINVAL. Any
+ * thread. */
 int hc_sensor_server_parse_fault(const char *text, struct hc_sensor_server_fault *f);
 
 #ifdef __cplusplus
