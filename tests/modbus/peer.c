@@ -40,6 +40,8 @@ int peer_start(struct peer *p, char *const argv[])
 		dup2(fds[1], 1);
 		dup2(fds[1], 2);
 		execvp(argv[0], argv);
+		fprintf(stderr, "cannot run %s: %s (is its Debian package installed?)\n", argv[0],
+			strerror(errno));
 		_exit(127);
 	}
 	close(fds[1]);
