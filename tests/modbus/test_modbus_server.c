@@ -142,6 +142,68 @@ START_TEST(every_type_and_order_round_trips)
 }
 END_TEST
 
+/* pymodbus's own decoder reads what the simulated sensor encodes, in every type and order. */
+START_TEST(pymodbus_client_decodes_it)
+{
+	static const char *const types[] = {"int16", "uint16", "int32", "uint32", "float32"};
+	static const char *const orders[] = {"ABCD", "CDAB", "BADC", "DCBA"};
+	char script[4200];
+	int t, o;
+
+	snprintf(script, sizeof(script), "%s/pymodbus_client.py", peer_script_dir());
+	for (t = 0; t < 5; t++)
+		for (o = 0; o < (t < 2 ? 1 : 4); o++) {
+			struct hc_sensors_cfg cfg;
+			struct hc_sensor_server *srv;
+			char extra[256], port_s[16], out[4096], *at;
+			double raw, want;
+			int rc;
+
+			snprintf(extra, sizeof(extra),
+				 "[sensor gy]\nbus = gw\nregister = input\naddress = 40\ntype = "
+				 "%s\n%s%s\nscale = 1e-6\naxis = y\nstroke_m = 0.1\n"
+				 "stroke_min_m = -0.05\n",
+				 types[t], t < 2 ? "" : "word_order = ", t < 2 ? "" : orders[o]);
+			make_cfg(&cfg, 0, "", extra);
+			cfg.sensor[0] = cfg.sensor[1];
+			cfg.n_sensors = 1;
+			srv = serve(&cfg, 0);
+			/* signed types get a negative reading, unsigned ones a large one */
+			want = t == 0	? -12345
+			       : t == 1 ? 54321
+			       : t == 2 ? -1234567
+			       : t == 3 ? 3456789
+					: -2345.675;
+			atomic_store(&position, want * 1e-6);
+			if (t == 4)
+				want = (double)(float)(want * 1e-6 / 1e-6);
+			snprintf(port_s, sizeof(port_s), "%d", hc_sensor_server_port(srv));
+			{
+				char *argv[] = {"/usr/bin/python3",
+						script,
+						"--tcp",
+						port_s,
+						"--table",
+						"input",
+						"--address",
+						"40",
+						"--type",
+						(char *)types[t],
+						"--order",
+						(char *)orders[o],
+						NULL};
+				rc = run_capture(argv, out, sizeof(out), 20000);
+			}
+			ck_assert_msg(rc == 0 && (at = strstr(out, "VALUE ")), "%s %s: %s",
+				      types[t], orders[o], out);
+			raw = strtod(at + 6, NULL);
+			ck_assert_msg(fabs(raw - want) <= fabs(want) * 1e-7, "%s %s: %.9g vs %.9g",
+				      types[t], orders[o], raw, want);
+			hc_sensor_server_destroy(srv);
+		}
+}
+END_TEST
+
 START_TEST(bare_libmodbus_and_mbpoll_read_it)
 {
 	struct hc_sensors_cfg cfg;
@@ -527,6 +589,7 @@ int main(void)
 	tcase_set_timeout(tc, 60);
 	tcase_add_test(tc, every_type_and_order_round_trips);
 	tcase_add_test(tc, bare_libmodbus_and_mbpoll_read_it);
+	tcase_add_test(tc, pymodbus_client_decodes_it);
 	tcase_add_test(tc, delay_beyond_timeout_is_retried);
 	tcase_add_test(tc, exceptions_by_name);
 	tcase_add_test(tc, closed_and_silent_connections);
