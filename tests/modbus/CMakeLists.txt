@@ -13,3 +13,11 @@ foreach(name test_modbus_pymodbus test_modbus_server)
                          "CK_VERBOSITY=normal;CK_FORK=yes;HEADCAL_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
   endif()
 endforeach()
+
+# The simulated sensor as a program (for trying a config with mbpoll or the daemon), and its
+# test driven by mbpoll from a Python script.
+add_executable(modbus_sensor_sim modbus_sensor_sim.c)
+target_link_libraries(modbus_sensor_sim PRIVATE headcal_core)
+add_test(NAME test_sensor_sim COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_sensor_sim.py
+         $<TARGET_FILE:modbus_sensor_sim>)
+set_tests_properties(test_sensor_sim PROPERTIES LABELS "modbus" TIMEOUT 120)

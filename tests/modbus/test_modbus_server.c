@@ -75,6 +75,7 @@ static struct hc_modbus *pair(struct hc_sensor_server **srv, struct hc_sensors_c
 	struct hc_error err;
 	struct hc_modbus *m;
 
+	atomic_store(&position, 0.001666); /* tests may also run in one process (CK_FORK=no) */
 	make_cfg(cfg, 0, bus_extra, sensor_extra);
 	*srv = serve(cfg, 0);
 	make_cfg(cfg, hc_sensor_server_port(*srv), bus_extra, sensor_extra);
