@@ -4,7 +4,7 @@
  * Rounds alternate between the modes; the median of each is reported, and the ratio.
  * Also resident memory before and after the layer is created and used.
  *
- *   bench_modbus [reads-per-round [rounds]]      (default 20000, 5) */
+ *   bench_modbus [reads-per-round [rounds]]      (default 2000, 25) */
 #include <errno.h>
 #include <math.h>
 #include <poll.h>
@@ -189,7 +189,7 @@ static double median(double *v, int n)
 }
 
 #define MODES  4
-#define ROUNDS 32
+#define ROUNDS 200
 
 int main(int argc, char **argv)
 {
@@ -199,9 +199,9 @@ int main(int argc, char **argv)
 	    "layer, 1 reading/request, 32 queued",
 	    "layer, 100 readings/request",
 	};
-	int n = argc > 1 ? atoi(argv[1]) : 20000;
-	int rounds = argc > 2 ? atoi(argv[2]) : 5;
-	double rate[MODES][ROUNDS], med[MODES];
+	int n = argc > 1 ? atoi(argv[1]) : 2000;
+	int rounds = argc > 2 ? atoi(argv[2]) : 25;
+	double rate[MODES][ROUNDS], med[MODES], best[MODES];
 	struct hc_sensors_cfg cfg;
 	struct hc_error err = {0};
 	struct hc_modbus *m;
@@ -237,12 +237,23 @@ int main(int argc, char **argv)
 	}
 	rss2 = rss_kb("VmRSS:");
 	printf("Modbus TCP reads/s, 127.0.0.1, simulated sensor in another process, %d reads x %d "
-	       "rounds (median)\n",
+	       "rounds\n",
 	       n, rounds);
+	/* The machine is shared: a ratio is taken within each round (modes run back to back),
+	 * and the median of those is the figure; the best round of each mode is shown too. */
+	printf("  %-42s %9s %9s %13s %11s\n", "mode", "median/s", "best/s", "median ratio",
+	       "best ratio");
 	for (i = 0; i < MODES; i++) {
-		med[i] = median(rate[i], rounds);
-		printf("  %-42s %9.0f /s   ratio to bare %.3f\n", names[i], med[i],
-		       med[i] / med[0]);
+		double ratio[ROUNDS];
+		for (k = 0; k < rounds; k++)
+			ratio[k] = rate[i][k] / rate[0][k];
+		med[i] = median(ratio, rounds);
+		best[i] = rate[i][0];
+		for (k = 1; k < rounds; k++)
+			if (rate[i][k] > best[i])
+				best[i] = rate[i][k];
+		printf("  %-42s %9.0f %9.0f %13.3f %11.3f\n", names[i], median(rate[i], rounds),
+		       best[i], med[i], best[i] / best[0]);
 	}
 	printf("resident memory: %ld kB before hc_modbus_create, %ld kB after (+%ld), %ld kB after "
 	       "the runs (+%ld); peak %ld kB\n",
