@@ -309,6 +309,7 @@ static int transact(struct job *j, enum xfer_kind kind, int addr, int n, uint16_
 		if (rc >= 0) {
 			j->res->status = 0;
 			j->res->fault = HC_SENSOR_OK;
+			j->res->exception = 0;
 			j->res->msg[0] = '\0';
 			return 0;
 		}
@@ -319,10 +320,15 @@ static int transact(struct job *j, enum xfer_kind kind, int addr, int n, uint16_
 			j->res->exception = exc;
 			fail(j, HC_SENSOR_E_EXCEPTION, -e, "%s: exception %d (%s): %s", j->what,
 			     exc, hc_modbus_exception_name(exc), modbus_strerror(e));
-			/* "busy" and "acknowledge" say: ask again later */
-			if (exc == MODBUS_EXCEPTION_SLAVE_OR_SERVER_BUSY ||
-			    exc == MODBUS_EXCEPTION_ACKNOWLEDGE)
+			/* "busy" and "acknowledge" say: ask again later (after the first
+			 * reconnect backoff, a pause the user has already chosen) */
+			if ((exc == MODBUS_EXCEPTION_SLAVE_OR_SERVER_BUSY ||
+			     exc == MODBUS_EXCEPTION_ACKNOWLEDGE) &&
+			    a + 1 < attempts) {
+				if (sleep_ms(b, b->cfg.reconnect_backoff_ms) < 0)
+					return -ECANCELED;
 				continue;
+			}
 			return -e;
 		}
 		if (e == ETIMEDOUT) {
@@ -352,7 +358,7 @@ static int transact(struct job *j, enum xfer_kind kind, int addr, int n, uint16_
 		     modbus_strerror(e), a + 1);
 		bus_close(b);
 	}
-	return rc < 0 ? rc : -EIO;
+	return j->res->status < 0 ? j->res->status : -EIO;
 }
 
 static void do_sample(struct job *j, int samples)
