@@ -508,6 +508,50 @@ START_TEST(eventfd_completions_and_full_queue)
 }
 END_TEST
 
+/* Buses run in parallel: a slow device on one bus does not hold up another bus. */
+START_TEST(buses_run_in_parallel)
+{
+	struct hc_sensors_cfg cfg;
+	struct hc_sensor_server *slow, *fast;
+	struct hc_modbus_result r;
+	struct hc_modbus *m;
+	struct hc_error err;
+	char text[2048];
+	int got[2] = {0}, order[2], n = 0;
+
+	make_cfg(&cfg, 0, "", "");
+	slow = serve(&cfg, 0);
+	fast = serve(&cfg, 0);
+	add_fault(slow, "delay:sensor:1500");
+	snprintf(
+	    text, sizeof(text),
+	    "[modbus a]\ntype = tcp\nhost = 127.0.0.1\nport = %d\nresponse_timeout_ms = 5000\n\n"
+	    "[modbus b]\ntype = tcp\nhost = 127.0.0.1\nport = %d\n\n"
+	    "[sensor sa]\nbus = a\naddress = 100\ntype = int32\nword_order = CDAB\n"
+	    "scale = 1e-6\noffset_m = -0.005\naxis = x\nstroke_m = 0.01\n\n"
+	    "[sensor sb]\nbus = b\naddress = 100\ntype = int32\nword_order = CDAB\n"
+	    "scale = 1e-6\noffset_m = -0.005\naxis = y\nstroke_m = 0.01\n",
+	    hc_sensor_server_port(slow), hc_sensor_server_port(fast));
+	ck_assert_msg(cfg_from_text(text, &cfg, &err) == 0, "%s", err.msg);
+	m = hc_modbus_create(&cfg, &err);
+	ck_assert_ptr_nonnull(m);
+	ck_assert_int_eq(hc_modbus_submit(m, &(struct hc_modbus_request){.sensor = 0}), 0);
+	ck_assert_int_eq(hc_modbus_submit(m, &(struct hc_modbus_request){.sensor = 1}), 0);
+	while (n < 2) {
+		ck_assert_int_eq(hc_modbus_wait(m, &r, 10000), 1);
+		ck_assert_msg(r.status == 0, "%s", r.msg);
+		got[r.sensor]++;
+		order[n++] = r.sensor;
+	}
+	ck_assert_int_eq(got[0], 1);
+	ck_assert_int_eq(got[1], 1);
+	ck_assert_int_eq(order[0], 1); /* the fast bus finished first */
+	hc_modbus_destroy(m);
+	hc_sensor_server_destroy(slow);
+	hc_sensor_server_destroy(fast);
+}
+END_TEST
+
 START_TEST(rtu_on_pty)
 {
 	struct ptypair pp;
@@ -598,6 +642,7 @@ int main(void)
 	tcase_add_test(tc, probe_coil_and_settle);
 	tcase_add_test(tc, reconnect_backoff_grows_and_resets);
 	tcase_add_test(tc, eventfd_completions_and_full_queue);
+	tcase_add_test(tc, buses_run_in_parallel);
 	tcase_add_test(tc, rtu_on_pty);
 	tcase_add_test(tc, fault_strings);
 	suite_add_tcase(s, tc);
