@@ -257,12 +257,12 @@ START_TEST(delay_beyond_timeout_is_retried)
 	struct hc_sensor_server *srv;
 	struct hc_modbus_result r;
 	struct hc_modbus_bus_stats st;
-	struct hc_modbus *m = pair(&srv, &cfg, "response_timeout_ms = 200\nretries = 1\n", "");
+	struct hc_modbus *m = pair(&srv, &cfg, "response_timeout_ms = 400\nretries = 1\n", "");
 
-	/* The device is busy 300 ms with the first read; the retry, sent at 200 ms on a new
+	/* The device is busy 600 ms with the first read; the retry, sent at 400 ms on a new
 	 * connection, is answered when it is free again. */
 	atomic_store(&position, 0.001666);
-	add_fault(srv, "delay:sensor:300:1");
+	add_fault(srv, "delay:sensor:600:1");
 	ck_assert_int_eq(mb_run(m, 0, HC_MODBUS_SAMPLE, 0, &r), 0);
 	ck_assert_msg(r.status == 0, "%s", r.msg);
 	ck_assert_int_eq(r.transactions, 3); /* the in-range input, the slow read, its retry */
@@ -272,10 +272,10 @@ START_TEST(delay_beyond_timeout_is_retried)
 	ck_assert_int_eq(st.retries, 1);
 	ck_assert_int_eq(st.connects, 2); /* TCP drops the connection after a timeout */
 	/* a device that stays slow fails after retries + 1 attempts */
-	add_fault(srv, "delay:sensor:300");
+	add_fault(srv, "delay:sensor:600");
 	ck_assert_int_eq(mb_run(m, 0, HC_MODBUS_SAMPLE, 0, &r), 0);
 	ck_assert_int_eq(r.fault, HC_SENSOR_E_TIMEOUT);
-	ck_assert_msg(strstr(r.msg, "read holding registers 100-101: no reply within 200 ms "
+	ck_assert_msg(strstr(r.msg, "read holding registers 100-101: no reply within 400 ms "
 				    "(response_timeout_ms) after 2 attempts"),
 		      "%s", r.msg);
 	hc_modbus_destroy(m);
