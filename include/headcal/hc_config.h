@@ -9,6 +9,7 @@
 #include <headcal/hc_accuracy.h>
 #include <headcal/hc_error.h>
 #include <headcal/hc_robot.h>
+#include <headcal/hc_sensor.h>
 
 #ifdef __cplusplus
 extern "C" {
@@ -21,6 +22,7 @@ struct hc_config {
 	struct hc_robot robot;
 	struct hc_planner_cfg planner;
 	struct hc_accuracy_cfg accuracy; /* [accuracy]: the error model of headcal accuracy */
+	struct hc_sensors_cfg sensors; /* [modbus NAME], [sensor NAME] */
 };
 
 /* Load and validate path into cfg. 0, or a negative errno with err naming file:line. */
