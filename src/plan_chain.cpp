@@ -59,7 +59,7 @@ constexpr double FEAS_TOL = 1e-9;   // m (scaled: relative to the chain's length
 constexpr double ACTIVE_TOL = 1e-7; // a constraint within this is reported as deciding
 constexpr double RAD_TOL = 1e-6;    // two optima are the same pose within this (rad, m)
 
-enum Mode { MINIMISE, MAXIMISE };
+enum Mode { MINIMISE, MAXIMISE, FEASIBILITY };
 
 struct Pair {
 	int i, j; // joint indices (0-based): j's axis is parallel to i's
@@ -72,8 +72,8 @@ struct Eval {
 	AD eq[4];      // equality residuals (scaled)
 	AD sing[NMAX]; // sigma w - sin(margin) >= 0 per pair
 	AD rout[NMAX], rin[NMAX];
-	double w[NMAX];   // the pair's signed sine
-	bool live[NMAX];  // u1 and u2 both non-zero here
+	double w[NMAX];	 // the pair's signed sine
+	bool live[NMAX]; // u1 and u2 both non-zero here
 	double p[3];
 };
 
@@ -81,7 +81,7 @@ struct Problem {
 	const struct hc_robot *r;
 	const struct hc_planner_cfg *cfg;
 	enum hc_axis axis;
-	int n, m;      // joints, optimised joints (n - 1)
+	int n, m; // joints, optimised joints (n - 1)
 	double lo[NMAX], hi[NMAX];
 	bool limited[NMAX]; // a real limit (not the [-pi, pi] stand-in)
 	bool use_limits, use_sing, use_reach, vertical;
@@ -91,7 +91,7 @@ struct Problem {
 	double lscale, escale;
 	Mode mode;
 	double sgn[NMAX + 1]; // MAXIMISE: fixed signs of the terms
-	int nt;               // epigraph variables
+	int nt;		      // epigraph variables
 	int neq;
 	Eval ev;
 };
@@ -179,6 +179,16 @@ double objective(unsigned, const double *x, double *grad, void *data)
 	if (grad)
 		std::fill(grad, grad + D, 0.0);
 	double v = 0.0;
+	if (P.mode == FEASIBILITY) {
+		for (int k = 0; k < P.neq; k++) {
+			const AD &e = P.ev.eq[k];
+			v += e.value() * e.value();
+			if (grad)
+				for (int l = 0; l < P.m; l++)
+					grad[l] += 2 * e.value() * e.derivatives()[l];
+		}
+		return v;
+	}
 	if (P.mode == MINIMISE && P.cfg->metric != HC_METRIC_RMS) {
 		for (int k = 0; k < P.nt; k++) {
 			v += x[P.m + k];
@@ -308,7 +318,7 @@ struct Local {
 
 // One local solve from x (length m); the epigraph variables are started at their least
 // feasible values. Returns true when the result is feasible; x is overwritten.
-bool solve(Problem &P, double *x, bool polish)
+bool solve_once(Problem &P, double *x, bool polish)
 {
 	const int D = dim(P);
 	double xx[2 * NMAX + 1], lb[2 * NMAX + 1], ub[2 * NMAX + 1];
@@ -328,7 +338,9 @@ bool solve(Problem &P, double *x, bool polish)
 			const double v =
 			    P.cfg->metric == HC_METRIC_PATENT ? fsum : P.ev.c[k].value();
 			xx[P.m + k] = std::fabs(v) * 1.01 + 1e-9;
-			lb[P.m + k] = 0.0;
+			// no t >= 0 bound: t >= |f| implies it, and the bound would make the active
+			// set degenerate at a zero of the error (three constraints on one line)
+			lb[P.m + k] = -HUGE_VAL;
 			ub[P.m + k] = HUGE_VAL;
 		}
 	}
@@ -341,12 +353,13 @@ bool solve(Problem &P, double *x, bool polish)
 	nlopt_set_lower_bounds(opt, lb);
 	nlopt_set_upper_bounds(opt, ub);
 	nlopt_set_min_objective(opt, objective, &P);
-	nlopt_add_equality_mconstraint(opt, (unsigned)P.neq, equalities, &P, tol_eq);
+	if (P.mode != FEASIBILITY)
+		nlopt_add_equality_mconstraint(opt, (unsigned)P.neq, equalities, &P, tol_eq);
 	if (n_ineq(P) > 0)
 		nlopt_add_inequality_mconstraint(opt, (unsigned)n_ineq(P), inequalities, &P,
 						 tol_in.data());
 	nlopt_set_xtol_rel(opt, polish ? 1e-15 : 1e-10);
-	nlopt_set_ftol_abs(opt, polish ? 1e-18 : 1e-13);
+	// no ftol: SLSQP would stop on a small objective change while still off the constraints
 	nlopt_set_maxeval(opt, polish ? 400 : 300);
 	double fval = 0.0;
 	nlopt_result rc = nlopt_optimize(opt, xx, &fval);
@@ -356,6 +369,25 @@ bool solve(Problem &P, double *x, bool polish)
 	if (rc < 0 && rc != NLOPT_ROUNDOFF_LIMITED)
 		return violation(P, x) < FEAS_TOL && rc != NLOPT_INVALID_ARGS;
 	return violation(P, x) < FEAS_TOL;
+}
+
+// A local solve from x: first onto the constraint set (least squares of the equalities under
+// the bounds and margins), then the objective from that feasible point.
+bool solve(Problem &P, double *x, bool polish)
+{
+	P.ev.valid = false;
+	if (violation(P, x) > FEAS_TOL) {
+		const Mode mode = P.mode;
+		const int nt = P.nt;
+		P.mode = FEASIBILITY;
+		P.nt = 0;
+		solve_once(P, x, true);
+		P.mode = mode;
+		P.nt = nt;
+		if (violation(P, x) > 1e-6)
+			return false;
+	}
+	return solve_once(P, x, polish);
 }
 
 double wrapdiff(const struct hc_joint &j, double a, double b)
@@ -384,14 +416,32 @@ void add_distinct(const Problem &P, std::vector<Local> &v, const Local &l)
 
 // Multistart: every start uniform in the bounds, branch signs taken from the start. Returns
 // the distinct feasible local optima, polished.
-std::vector<Local> multistart(Problem &P, int starts, unsigned seed)
+std::vector<Local> multistart(Problem &P, int starts, unsigned seed,
+			      const std::vector<Local> *extra = nullptr)
 {
 	std::mt19937_64 rng(seed);
 	std::vector<Local> found;
-	for (int s = 0; s < starts; s++) {
+	// Latin hypercube: each joint's range cut into `starts` strata, each stratum used once,
+	// so that few starts still cover every joint's whole range
+	std::vector<int> strata((size_t)starts * P.m);
+	for (int k = 0; k < P.m; k++) {
+		int *st = strata.data() + (size_t)k * starts;
+		for (int s = 0; s < starts; s++)
+			st[s] = s;
+		std::shuffle(st, st + starts, rng);
+	}
+	const int n_extra = extra ? (int)extra->size() : 0;
+	for (int s = 0; s < starts + n_extra; s++) {
 		double x[NMAX];
-		for (int k = 0; k < P.m; k++)
-			x[k] = std::uniform_real_distribution<double>(P.lo[k], P.hi[k])(rng);
+		for (int k = 0; k < P.m; k++) {
+			if (s >= starts) {
+				x[k] = (*extra)[(size_t)(s - starts)].q[k];
+				continue;
+			}
+			const double u = std::uniform_real_distribution<double>(0.0, 1.0)(rng);
+			x[k] = P.lo[k] +
+			       (P.hi[k] - P.lo[k]) * (strata[(size_t)k * starts + s] + u) / starts;
+		}
 		P.ev.valid = false;
 		evaluate(P, x);
 		for (int k = 0; k < P.npairs; k++)
@@ -408,8 +458,8 @@ std::vector<Local> multistart(Problem &P, int starts, unsigned seed)
 		if (!ok)
 			continue;
 		if (P.mode == MAXIMISE) {
-			// re-fix the term signs from the result until they agree (max |.| = max over
-			// sign patterns of the smooth sums)
+			// re-fix the term signs from the result until they agree (max |.| = max
+			// over sign patterns of the smooth sums)
 			for (int it = 0; it < 4; it++) {
 				P.ev.valid = false;
 				evaluate(P, x);
@@ -449,10 +499,11 @@ std::vector<Local> multistart(Problem &P, int starts, unsigned seed)
 	return found;
 }
 
-// The last joint: the end-link angle (x of the last frame against base x) 0 when admissible,
-// with the 180-degree turn (q_n + pi or q_n - pi) inside the limits too. false when its range
-// is narrower than the turn.
-bool choose_last(const Problem &P, double *q)
+// The last joint: the end-link angle (x of the last frame against base x) 0 when the turn
+// allows it, else the nearest value that does; the 180-degree turn (q_n + pi or q_n - pi) inside
+// the limits too, in *turned (the SCARA planner's rule). false when the range is narrower than
+// the turn.
+bool choose_last(const Problem &P, double *q, double *turned)
 {
 	const struct hc_joint &j = P.r->joint[P.n - 1];
 	double T[16];
@@ -462,7 +513,16 @@ bool choose_last(const Problem &P, double *q)
 	const double sz = T[10] >= 0 ? 1.0 : -1.0;
 	const double target = -sz * theta0;
 	if (!std::isfinite(j.min) || !std::isfinite(j.max) || j.max - j.min >= 2 * M_PI) {
-		q[P.n - 1] = std::remainder(target, 2 * M_PI);
+		const double v = hc_joint_wrap(&j, target);
+		q[P.n - 1] = v;
+		if (std::isfinite(j.max) && !std::isfinite(j.min))
+			*turned = v + M_PI <= j.max ? v + M_PI : v - M_PI;
+		else if (std::isfinite(j.min) && !std::isfinite(j.max))
+			*turned = v - M_PI >= j.min ? v - M_PI : v + M_PI;
+		else if (std::isfinite(j.max))
+			*turned = v + M_PI <= j.max ? v + M_PI : v - M_PI;
+		else
+			*turned = v <= 0 ? v + M_PI : v - M_PI;
 		return true;
 	}
 	if (j.max - j.min < M_PI - 1e-12)
@@ -470,25 +530,40 @@ bool choose_last(const Problem &P, double *q)
 	// admissible set with the turn: [min, max - pi] and [min + pi, max]
 	const double iv[2][2] = {{j.min, j.max - M_PI}, {j.min + M_PI, j.max}};
 	double best = 0.0, bestd = HUGE_VAL;
-	for (const auto &I : iv) {
+	int which = 0;
+	for (int k = 0; k < 2; k++) {
+		const auto &I = iv[k];
 		// the representative of target nearest to the interval, then clamped into it
-		double t = target + 2 * M_PI * std::round((0.5 * (I[0] + I[1]) - target) / (2 * M_PI));
+		double t =
+		    target + 2 * M_PI * std::round((0.5 * (I[0] + I[1]) - target) / (2 * M_PI));
 		const double c = std::min(std::max(t, I[0]), I[1]);
 		const double d = std::fabs(std::remainder(c - target, 2 * M_PI));
-		if (d < bestd) {
+		if (d < bestd - 1e-15) {
 			bestd = d;
 			best = c;
+			which = k;
 		}
 	}
 	q[P.n - 1] = best;
+	*turned = which == 0 ? best + M_PI : best - M_PI;
 	return true;
+}
+
+std::string fmt_limit(const struct hc_joint &j, double v)
+{
+	char b[64];
+	if (j.type == HC_JOINT_REVOLUTE)
+		std::snprintf(b, sizeof(b), "%g deg", v * 180.0 / M_PI);
+	else
+		std::snprintf(b, sizeof(b), "%g m", v);
+	return b;
 }
 
 void fill_station(Problem &P, const Local &l, struct hc_station *st)
 {
 	std::memset(st, 0, sizeof(*st));
 	std::copy(l.q, l.q + P.m, st->q);
-	choose_last(P, st->q);
+	choose_last(P, st->q, &st->q_turned);
 	std::copy(l.sigma, l.sigma + P.npairs, P.sigma);
 	P.ev.valid = false;
 	evaluate(P, st->q);
@@ -503,13 +578,16 @@ void fill_station(Problem &P, const Local &l, struct hc_station *st)
 		why += s;
 	};
 	for (int k = 0; k < P.npairs; k++) {
-		const auto jn = std::string("joint ") + P.r->joint[P.pair[k].j].name;
+		const auto jn = std::string("joints ") + P.r->joint[P.pair[k].i].name + "-" +
+				P.r->joint[P.pair[k].j].name;
 		if (std::fabs(P.ev.w[k]) < 1e-6 ||
-		    (P.ev.live[k] && (P.ev.rout[k].value() * P.lscale + P.cfg->reach_margin < 1e-9 ||
-				      P.ev.rin[k].value() * P.lscale + P.cfg->reach_margin < 1e-9)))
+		    (P.ev.live[k] &&
+		     (P.ev.rout[k].value() * P.lscale + P.cfg->reach_margin < 1e-9 ||
+		      P.ev.rin[k].value() * P.lscale + P.cfg->reach_margin < 1e-9)))
 			st->singular = 1;
 		if (P.use_sing && std::fabs(P.ev.sing[k].value()) < ACTIVE_TOL)
-			add("singularity margin (" + jn + ")");
+			add("singularity margin (" + jn + ": |sin| >= sin " +
+			    fmt_limit(P.r->joint[P.pair[k].j], P.cfg->singularity_margin) + ")");
 		if (P.use_reach && std::fabs(P.ev.rout[k].value()) < ACTIVE_TOL)
 			add("reach margin from full reach (" + jn + ")");
 		if (P.use_reach && std::fabs(P.ev.rin[k].value()) < ACTIVE_TOL)
@@ -521,9 +599,9 @@ void fill_station(Problem &P, const Local &l, struct hc_station *st)
 		const auto jn = std::string("joint ") + P.r->joint[k].name;
 		const double sc = P.r->joint[k].type == HC_JOINT_REVOLUTE ? 1.0 : P.lscale;
 		if (std::fabs(st->q[k] - P.lo[k]) < ACTIVE_TOL * sc)
-			add(jn + " lower limit");
+			add(jn + " lower limit " + fmt_limit(P.r->joint[k], P.lo[k]));
 		if (std::fabs(st->q[k] - P.hi[k]) < ACTIVE_TOL * sc)
-			add(jn + " upper limit");
+			add(jn + " upper limit " + fmt_limit(P.r->joint[k], P.hi[k]));
 	}
 	if (why.empty()) {
 		double esum = 0.0;
@@ -577,7 +655,8 @@ void find_pairs(Problem &P, std::mt19937_64 &rng)
 			const Eigen::Map<Eigen::Vector3d> oi(o + 3 * i), oj(o + 3 * j);
 			if (zi.cross(zj).norm() > 1e-9)
 				parallel = false;
-			const Eigen::Vector3d v1 = oj - oi, v2 = Eigen::Vector3d(p[0], p[1], p[2]) - oj;
+			const Eigen::Vector3d v1 = oj - oi,
+					      v2 = Eigen::Vector3d(p[0], p[1], p[2]) - oj;
 			const Eigen::Vector3d u1 = v1 - zj * zj.dot(v1), u2 = v2 - zj * zj.dot(v2);
 			if (u1.norm() > 1e-9 * P.lscale && u2.norm() > 1e-9 * P.lscale)
 				live = true;
@@ -605,7 +684,8 @@ void set_bounds(Problem &P)
 			const double wide = 2 * P.lscale + std::fabs(P.cfg->height) + 1.0;
 			P.lo[k] = P.use_limits && std::isfinite(j.min) ? j.min : -wide;
 			P.hi[k] = P.use_limits && std::isfinite(j.max) ? j.max : wide;
-			P.limited[k] = P.use_limits && (std::isfinite(j.min) || std::isfinite(j.max));
+			P.limited[k] =
+			    P.use_limits && (std::isfinite(j.min) || std::isfinite(j.max));
 		}
 	}
 }
@@ -623,7 +703,8 @@ int configure(Problem &P, const struct hc_robot *r, const struct hc_planner_cfg 
 		L += std::fabs(r->joint[k].a) + std::fabs(r->joint[k].d);
 	P.lscale = std::max(L, 1e-3);
 	for (int k = 0; k < P.m; k++)
-		esum += r->joint[k].error * (r->joint[k].type == HC_JOINT_REVOLUTE ? P.lscale : 1.0);
+		esum +=
+		    r->joint[k].error * (r->joint[k].type == HC_JOINT_REVOLUTE ? P.lscale : 1.0);
 	P.escale = esum > 0 ? esum : 1.0;
 	P.use_limits = P.use_sing = P.use_reach = true;
 	std::mt19937_64 rng(seed ^ 0x5bd1e995u);
@@ -646,7 +727,7 @@ void set_mode(Problem &P, Mode mode)
 	P.mode = mode;
 	P.nt = 0;
 	if (mode == MINIMISE)
-		P.nt = P.cfg->metric == HC_METRIC_PATENT ? 1
+		P.nt = P.cfg->metric == HC_METRIC_PATENT  ? 1
 		       : P.cfg->metric == HC_METRIC_WORST ? P.m
 							  : 0;
 }
@@ -695,10 +776,11 @@ void diagnose(Problem &P, int starts, unsigned seed, char *reason, size_t len)
 			}
 		}
 		if (names.empty())
-			std::snprintf(reason, len,
-				      "the joint limits together exclude the %s axis at height %g m%s "
-				      "(no single joint's limits alone)",
-				      axn, h, vert);
+			std::snprintf(
+			    reason, len,
+			    "the joint limits together exclude the %s axis at height %g m%s "
+			    "(no single joint's limits alone)",
+			    axn, h, vert);
 		else
 			std::snprintf(reason, len,
 				      "the %s limits exclude the %s axis at height %g m%s "
@@ -721,10 +803,11 @@ void diagnose(Problem &P, int starts, unsigned seed, char *reason, size_t len)
 			      "joint limits allow",
 			      P.cfg->reach_margin, axn);
 	else
-		std::snprintf(reason, len,
-			      "the singularity margin (%g deg) and the reach margin (%g m) together "
-			      "exclude every pose on the %s axis that the joint limits allow",
-			      P.cfg->singularity_margin * 180.0 / M_PI, P.cfg->reach_margin, axn);
+		std::snprintf(
+		    reason, len,
+		    "the singularity margin (%g deg) and the reach margin (%g m) together "
+		    "exclude every pose on the %s axis that the joint limits allow",
+		    P.cfg->singularity_margin * 180.0 / M_PI, P.cfg->reach_margin, axn);
 }
 
 int plan_chain(const struct hc_robot *rin, const struct hc_planner_cfg *cfg, enum hc_axis axis,
@@ -755,7 +838,8 @@ int plan_chain(const struct hc_robot *rin, const struct hc_planner_cfg *cfg, enu
 	configure(P, r, cfg, axis, seed);
 
 	const struct hc_joint &last = r->joint[r->n_joints - 1];
-	if (std::isfinite(last.min) && std::isfinite(last.max) && last.max - last.min < M_PI - 1e-12) {
+	if (std::isfinite(last.min) && std::isfinite(last.max) &&
+	    last.max - last.min < M_PI - 1e-12) {
 		out->reachable = 0;
 		std::snprintf(out->reason, sizeof(out->reason),
 			      "the limits of joint %s (the end link) are narrower than the "
@@ -778,17 +862,43 @@ int plan_chain(const struct hc_robot *rin, const struct hc_planner_cfg *cfg, enu
 	const double e0 = best.front().error;
 	double esum = 0.0;
 	for (int k = 0; k < P.m; k++)
-		esum += r->joint[k].error * (r->joint[k].type == HC_JOINT_REVOLUTE ? P.lscale : 1.0);
+		esum +=
+		    r->joint[k].error * (r->joint[k].type == HC_JOINT_REVOLUTE ? P.lscale : 1.0);
 	const double tie = std::max(1e-6 * e0, 1e-10 * esum + 1e-16);
+	// the SCARA planner's order of preference among ties: positive half axis, elbow +1 (for
+	// a chain: the first elbow pair's sine >= 0), larger |s|
+	struct Tied {
+		struct hc_station st;
+		int branch;
+	};
+	std::vector<Tied> tied;
 	for (const auto &l : best) {
-		if (l.error > e0 + tie || out->n_equivalent >= HC_PLAN_MAX_EQUIV)
+		if (l.error > e0 + tie)
 			break;
-		fill_station(P, l, &out->equivalent[out->n_equivalent++]);
+		Tied t;
+		fill_station(P, l, &t.st);
+		t.branch = P.npairs > 0 && P.ev.w[0] < 0 ? -1 : 1;
+		if (scara)
+			t.st.elbow = t.st.q[HC_Q3] >= 0 ? 1 : -1;
+		tied.push_back(t);
 	}
+	std::stable_sort(tied.begin(), tied.end(), [](const Tied &a, const Tied &b) {
+		const bool pa = a.st.s > 0, pb = b.st.s > 0;
+		if (pa != pb)
+			return pa;
+		if (a.branch != b.branch)
+			return a.branch > b.branch;
+		return std::fabs(a.st.s) > std::fabs(b.st.s) + 1e-9;
+	});
+	for (const auto &t : tied)
+		if (out->n_equivalent < HC_PLAN_MAX_EQUIV)
+			out->equivalent[out->n_equivalent++] = t.st;
 	out->optimum = out->equivalent[0];
 
 	set_mode(P, MAXIMISE);
-	std::vector<Local> worst = multistart(P, starts, seed + 1);
+	// the worst point: fresh starts, plus every local minimum found above (they lie on every
+	// branch of the admissible set the first pass met)
+	std::vector<Local> worst = multistart(P, 2 * starts, seed + 1, &best);
 	if (!worst.empty()) {
 		const Local *w = &worst.front();
 		for (const auto &l : worst)
@@ -801,10 +911,7 @@ int plan_chain(const struct hc_robot *rin, const struct hc_planner_cfg *cfg, enu
 
 	if (scara) {
 		auto elbow = [](struct hc_station *st) { st->elbow = st->q[HC_Q3] >= 0 ? 1 : -1; };
-		elbow(&out->optimum);
 		elbow(&out->worst);
-		for (int k = 0; k < out->n_equivalent; k++)
-			elbow(&out->equivalent[k]);
 	}
 	out->has_analytic = 0;
 	out->n_intervals = 0;

@@ -1,0 +1,525 @@
+/* The numerical planner for any chain: the SCARA written as DH against the exact SCARA planner
+ * (the worked example and random robots), the six-joint arm against a dense random sampling of
+ * its admissible poses, unreachable axes, the singular stretched pose, and hc_plan_axis. */
+#include <check.h>
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <headcal/hc_config.h>
+#include <headcal/hc_kin.h>
+#include <headcal/hc_plan.h>
+#include <headcal/hc_robot.h>
+
+#define DEG   (M_PI / 180.0)
+#define S_TOL 10e-6	    /* m: the agreement required with the exact planner */
+#define Q_TOL (0.001 * DEG) /* rad */
+
+static unsigned long long rng_state;
+
+static double urand(double lo, double hi)
+{
+	rng_state ^= rng_state >> 12;
+	rng_state ^= rng_state << 25;
+	rng_state ^= rng_state >> 27;
+	return lo + (hi - lo) * (double)((rng_state * 2685821657736338717ULL) >> 11) * 0x1.0p-53;
+}
+
+static void load(const char *name, struct hc_config *c)
+{
+	const char *top = getenv("HEADCAL_SOURCE_DIR");
+	char path[4096];
+	struct hc_error err = {0};
+
+	snprintf(path, sizeof(path), "%s/examples/%s", top ? top : HEADCAL_SOURCE_DIR, name);
+	ck_assert_msg(hc_config_load(path, c, &err) == 0, "%s: %s", path, err.msg);
+}
+
+static double qdiff(const struct hc_joint *j, double a, double b)
+{
+	return j->type == HC_JOINT_REVOLUTE ? remainder(a - b, 2 * M_PI) : a - b;
+}
+
+static int same_station(const struct hc_robot *r, const struct hc_station *a,
+			const struct hc_station *b)
+{
+	if (fabs(a->s - b->s) > S_TOL)
+		return 0;
+	for (int k = 0; k < r->n_joints; k++)
+		if (fabs(qdiff(&r->joint[k], a->q[k], b->q[k])) >
+		    (r->joint[k].type == HC_JOINT_REVOLUTE ? Q_TOL : S_TOL))
+			return 0;
+	return 1;
+}
+
+static void print_station(const char *what, const struct hc_station *st, int n)
+{
+	fprintf(stderr, "  %s s %.9f error %.6g um q", what, st->s, st->error * 1e6);
+	for (int k = 0; k < n; k++)
+		fprintf(stderr, " %.6f", st->q[k] / DEG);
+	fprintf(stderr, " [%s]\n", st->decided_by);
+}
+
+/* The chain planner on the SCARA written as DH must give the exact planner's optimum and the
+ * same set of equivalent optima. */
+static void compare_with_exact(const struct hc_robot *scara, const struct hc_planner_cfg *cfg,
+			       enum hc_axis axis, const char *label)
+{
+	struct hc_robot dh;
+	struct hc_axis_plan ex, nu;
+	struct hc_error err = {0};
+
+	hc_scara_as_dh(scara, &dh);
+	ck_assert_int_eq(hc_plan_scara(scara, cfg, axis, &ex, &err), 0);
+	ck_assert_msg(hc_plan_chain(&dh, cfg, axis, &nu, &err) == 0, "%s: %s", label, err.msg);
+	ck_assert_msg(nu.reachable == ex.reachable,
+		      "%s axis %s: chain reachable %d (%s), exact %d (%s)", label,
+		      hc_axis_name(axis), nu.reachable, nu.reason, ex.reachable, ex.reason);
+	if (!ex.reachable) {
+		ck_assert_msg(nu.reason[0] != '\0', "%s: no reason", label);
+		return;
+	}
+	const int ok = same_station(&dh, &nu.optimum, &ex.optimum) &&
+		       fabs(nu.optimum.error - ex.optimum.error) <= 1e-6 * ex.optimum.error + 1e-13;
+	if (!ok || nu.n_equivalent != ex.n_equivalent) {
+		fprintf(stderr, "%s axis %s: l2 %g l3 %g metric %s\n", label, hc_axis_name(axis),
+			scara->l2, scara->l3, hc_metric_name(cfg->metric));
+		for (int k = 0; k < ex.n_equivalent; k++)
+			print_station("exact", &ex.equivalent[k], 4);
+		for (int k = 0; k < nu.n_equivalent; k++)
+			print_station("chain", &nu.equivalent[k], 4);
+	}
+	ck_assert_msg(ok, "%s axis %s: optimum differs", label, hc_axis_name(axis));
+	ck_assert_int_eq(nu.n_equivalent, ex.n_equivalent);
+	for (int k = 0; k < ex.n_equivalent; k++) {
+		int found = 0;
+		for (int m = 0; m < nu.n_equivalent; m++)
+			found |= same_station(&dh, &ex.equivalent[k], &nu.equivalent[m]);
+		ck_assert_msg(found, "%s axis %s: exact equivalent %d not found", label,
+			      hc_axis_name(axis), k);
+	}
+	ck_assert_int_eq(nu.optimum.elbow, 0);
+	ck_assert_int_eq(nu.has_analytic, 0);
+	/* the worst point: the same largest error */
+	ck_assert_msg(fabs(nu.worst.error - ex.worst.error) <= 1e-6 * ex.worst.error + 1e-13,
+		      "%s axis %s: worst %.9g vs exact %.9g", label, hc_axis_name(axis),
+		      nu.worst.error, ex.worst.error);
+}
+
+START_TEST(worked_example_matches_exact_planner)
+{
+	struct hc_config sc, dc;
+	struct hc_robot dh;
+	struct hc_axis_plan p;
+	struct hc_error err = {0};
+
+	load("scara1.conf", &sc);
+	load("scara1-dh.conf", &dc);
+	compare_with_exact(&sc.robot, &sc.planner, HC_AXIS_X, "worked example");
+	compare_with_exact(&sc.robot, &sc.planner, HC_AXIS_Y, "worked example");
+
+	/* the example file is the same robot as hc_scara_as_dh gives */
+	hc_scara_as_dh(&sc.robot, &dh);
+	ck_assert_int_eq(dc.robot.n_joints, 4);
+	for (int k = 0; k < 4; k++) {
+		ck_assert_int_eq(dc.robot.joint[k].type, dh.joint[k].type);
+		ck_assert_double_eq_tol(dc.robot.joint[k].a, dh.joint[k].a, 1e-15);
+		ck_assert_double_eq_tol(dc.robot.joint[k].error, dh.joint[k].error, 1e-15);
+	}
+	/* METHOD.md's published figures */
+	ck_assert_int_eq(hc_plan_chain(&dc.robot, &dc.planner, HC_AXIS_X, &p, &err), 0);
+	ck_assert_int_eq(p.reachable, 1);
+	ck_assert_double_eq_tol(p.optimum.s, 0.499543, 1e-6);
+	ck_assert_double_eq_tol(p.optimum.q[1] / DEG, -2.000, 0.001);
+	ck_assert_double_eq_tol(p.optimum.q[2] / DEG, 5.000, 0.001);
+	ck_assert_double_eq_tol(p.optimum.error, 1.827e-6, 1e-9);
+	ck_assert_int_eq(p.n_equivalent, 2);
+	ck_assert_ptr_nonnull(strstr(p.optimum.decided_by, "singularity margin"));
+	ck_assert_int_eq(p.optimum.singular, 0);
+	ck_assert_double_eq_tol(fabs(p.worst.s), 0.22361, 1e-5);
+	ck_assert_double_eq_tol(p.worst.error, 34.91e-6, 0.01e-6);
+	ck_assert_int_eq(hc_plan_chain(&dc.robot, &dc.planner, HC_AXIS_Y, &p, &err), 0);
+	ck_assert_double_eq_tol(p.optimum.s, 0.499543, 1e-6);
+	ck_assert_double_eq_tol(p.optimum.q[1] / DEG, 88.000, 0.001);
+	ck_assert_double_eq_tol(p.optimum.q[2] / DEG, 5.000, 0.001);
+}
+END_TEST
+
+static void random_scara(struct hc_robot *r, struct hc_planner_cfg *cfg, int trial)
+{
+	memset(r, 0, sizeof(*r));
+	memset(cfg, 0, sizeof(*cfg));
+	r->kind = HC_KIN_SCARA;
+	snprintf(r->name, sizeof(r->name), "random%d", trial);
+	do {
+		r->l2 = urand(0.15, 0.6);
+		r->l3 = urand(0.1, 0.5);
+	} while (fabs(r->l2 - r->l3) < 0.02);
+	r->n_joints = 4;
+	for (int i = 0; i < 4; i++) {
+		struct hc_joint *j = &r->joint[i];
+		snprintf(j->name, sizeof(j->name), "q%d", i + 1);
+		j->type = i == HC_Q1 ? HC_JOINT_PRISMATIC : HC_JOINT_REVOLUTE;
+		j->min = -INFINITY;
+		j->max = INFINITY;
+	}
+	r->joint[HC_Q2].min = -urand(60, 175) * DEG;
+	r->joint[HC_Q2].max = urand(60, 175) * DEG;
+	r->joint[HC_Q3].min = -urand(100, 175) * DEG;
+	r->joint[HC_Q3].max = urand(100, 175) * DEG;
+	if (trial % 2) {
+		r->joint[HC_Q4].min = -200 * DEG;
+		r->joint[HC_Q4].max = 200 * DEG;
+	}
+	r->joint[HC_Q2].error = urand(0.002, 0.02) * DEG;
+	r->joint[HC_Q3].error = urand(0.002, 0.02) * DEG;
+	r->joint[HC_Q4].error = 0.01 * DEG;
+	cfg->metric = (enum hc_metric)(trial % 3);
+	cfg->singularity_margin = urand(1, 10) * DEG;
+	cfg->reach_margin = trial % 4 < 2 ? 0.0 : urand(0.001, 0.03);
+	cfg->height = 0;
+	cfg->starts = 32;
+	cfg->seed = trial + 1;
+}
+
+START_TEST(random_scaras_match_exact_planner)
+{
+	rng_state = 0x1234567ULL;
+	for (int trial = 0; trial < 20; trial++) {
+		struct hc_robot r;
+		struct hc_planner_cfg cfg;
+		char label[32];
+
+		random_scara(&r, &cfg, trial);
+		snprintf(label, sizeof(label), "random robot %d", trial);
+		compare_with_exact(&r, &cfg, HC_AXIS_X, label);
+		compare_with_exact(&r, &cfg, HC_AXIS_Y, label);
+	}
+}
+END_TEST
+
+/* Without a singularity margin, and with a q3 range that keeps the folded zero out, the optimum
+ * is the stretched pose: zero error, singular, on the reach boundary. */
+START_TEST(no_margin_gives_singular_stretched_pose)
+{
+	struct hc_config c;
+	struct hc_axis_plan p;
+	struct hc_error err = {0};
+
+	load("scara1-dh.conf", &c);
+	c.planner.singularity_margin = 0;
+	ck_assert_int_eq(hc_plan_chain(&c.robot, &c.planner, HC_AXIS_X, &p, &err), 0);
+	ck_assert_int_eq(p.reachable, 1);
+	ck_assert_double_eq_tol(fabs(p.optimum.s), 0.5, 1e-7);
+	ck_assert_double_le_tol(p.optimum.error, 0.0, 1e-12);
+	ck_assert_int_eq(p.optimum.singular, 1);
+	ck_assert_ptr_nonnull(strstr(p.optimum.decided_by, "singular"));
+	load("scara1.conf", &c);
+	c.planner.singularity_margin = 0;
+	compare_with_exact(&c.robot, &c.planner, HC_AXIS_X, "no margin");
+	compare_with_exact(&c.robot, &c.planner, HC_AXIS_Y, "no margin");
+}
+END_TEST
+
+/* --- the six-joint arm --- */
+
+static double norm3(const double v[3])
+{
+	return sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+}
+
+/* Sine and reach terms of the elbow pair (i, j) at q, computed from the axes. */
+static void pair_terms(const struct hc_robot *r, const double *q, int i, int j, double *w,
+		       double *rout, double *rin)
+{
+	double z[3 * (HC_MAX_JOINTS + 1)], o[3 * (HC_MAX_JOINTS + 1)], p[3], u1[3], u2[3], us[3];
+	hc_dh_axes(r, q, z, o);
+	hc_robot_flange(r, q, p);
+	const double *zh = z + 3 * j;
+	double v1[3], v2[3], d1 = 0, d2 = 0;
+	for (int k = 0; k < 3; k++) {
+		v1[k] = o[3 * j + k] - o[3 * i + k];
+		v2[k] = p[k] - o[3 * j + k];
+		d1 += zh[k] * v1[k];
+		d2 += zh[k] * v2[k];
+	}
+	for (int k = 0; k < 3; k++) {
+		u1[k] = v1[k] - d1 * zh[k];
+		u2[k] = v2[k] - d2 * zh[k];
+		us[k] = u1[k] + u2[k];
+	}
+	const double c[3] = {u1[1] * u2[2] - u1[2] * u2[1], u1[2] * u2[0] - u1[0] * u2[2],
+			     u1[0] * u2[1] - u1[1] * u2[0]};
+	const double n1 = norm3(u1), n2 = norm3(u2), ns = norm3(us);
+	*w = (c[0] * zh[0] + c[1] * zh[1] + c[2] * zh[2]) / (n1 * n2);
+	*rout = n1 + n2 - ns;
+	*rin = ns - fabs(n1 - n2);
+}
+
+static int admissible(const struct hc_robot *r, const struct hc_planner_cfg *cfg, double *q,
+		      double tol)
+{
+	double w, ro, ri;
+	for (int k = 0; k < r->n_joints - 1; k++) {
+		q[k] = hc_joint_wrap(&r->joint[k], q[k]);
+		if (!hc_joint_admissible(&r->joint[k], q[k], tol))
+			return 0;
+	}
+	pair_terms(r, q, 1, 2, &w, &ro, &ri);
+	return fabs(w) >= sin(cfg->singularity_margin) - tol && ro >= cfg->reach_margin - tol &&
+	       ri >= cfg->reach_margin - tol;
+}
+
+/* The four conditions of a station (flange on the axis at the height, end-link axis vertical)
+ * and their Jacobian with respect to q[0..n-2]. */
+static void residual(const struct hc_robot *r, const struct hc_planner_cfg *cfg, enum hc_axis ax,
+		     const double *q, double res[4], double Jr[4][HC_MAX_JOINTS])
+{
+	double p[3], J[3 * HC_MAX_JOINTS], z[3 * (HC_MAX_JOINTS + 1)], o[3 * (HC_MAX_JOINTS + 1)];
+	const int n = r->n_joints, off = ax == HC_AXIS_X ? 1 : 0;
+	hc_robot_flange(r, q, p);
+	hc_robot_jacobian(r, q, J);
+	hc_dh_axes(r, q, z, o);
+	const double *ze = z + 3 * (n - 1);
+	res[0] = p[off];
+	res[1] = p[2] - cfg->height;
+	res[2] = ze[0];
+	res[3] = ze[1];
+	for (int k = 0; k < n - 1; k++) {
+		const double *zk = z + 3 * k; /* d ze / d q_k = z_k x ze (revolute) */
+		Jr[0][k] = J[3 * k + off];
+		Jr[1][k] = J[3 * k + 2];
+		Jr[2][k] = zk[1] * ze[2] - zk[2] * ze[1];
+		Jr[3][k] = zk[2] * ze[0] - zk[0] * ze[2];
+	}
+}
+
+/* Gauss-Newton projection onto the station manifold (minimum-norm steps). */
+static int project(const struct hc_robot *r, const struct hc_planner_cfg *cfg, enum hc_axis ax,
+		   double *q)
+{
+	const int m = r->n_joints - 1;
+	for (int it = 0; it < 40; it++) {
+		double res[4], Jr[4][HC_MAX_JOINTS], A[4][5];
+		residual(r, cfg, ax, q, res, Jr);
+		if (fabs(res[0]) + fabs(res[1]) + fabs(res[2]) + fabs(res[3]) < 1e-13)
+			return 1;
+		for (int a = 0; a < 4; a++) {
+			for (int b = 0; b < 4; b++) {
+				A[a][b] = 0;
+				for (int k = 0; k < m; k++)
+					A[a][b] += Jr[a][k] * Jr[b][k];
+			}
+			A[a][4] = res[a];
+		}
+		for (int c = 0; c < 4; c++) { /* Gauss-Jordan with partial pivoting */
+			int pv = c;
+			for (int a = c + 1; a < 4; a++)
+				if (fabs(A[a][c]) > fabs(A[pv][c]))
+					pv = a;
+			if (fabs(A[pv][c]) < 1e-14)
+				return 0;
+			for (int b = 0; b < 5; b++) {
+				const double t = A[c][b];
+				A[c][b] = A[pv][b];
+				A[pv][b] = t;
+			}
+			for (int a = 0; a < 4; a++)
+				if (a != c) {
+					const double f = A[a][c] / A[c][c];
+					for (int b = c; b < 5; b++)
+						A[a][b] -= f * A[c][b];
+				}
+		}
+		for (int k = 0; k < m; k++) {
+			double d = 0;
+			for (int a = 0; a < 4; a++)
+				d += Jr[a][k] * A[a][4] / A[a][a];
+			q[k] -= d;
+		}
+	}
+	return 0;
+}
+
+static double error_at(const struct hc_robot *r, const struct hc_planner_cfg *cfg, enum hc_axis ax,
+		       const double *q)
+{
+	double J[3 * HC_MAX_JOINTS];
+	const double a[3] = {ax == HC_AXIS_X, ax == HC_AXIS_Y, 0};
+	hc_robot_jacobian(r, q, J);
+	return hc_axis_error(r, J, a, cfg->metric);
+}
+
+static void check_station(const struct hc_robot *r, const struct hc_planner_cfg *cfg,
+			  enum hc_axis ax, const struct hc_station *st)
+{
+	double p[3], z[3 * (HC_MAX_JOINTS + 1)], o[3 * (HC_MAX_JOINTS + 1)], q[HC_MAX_JOINTS];
+	const int n = r->n_joints;
+
+	memcpy(q, st->q, sizeof(q));
+	hc_robot_flange(r, q, p);
+	ck_assert_double_le_tol(fabs(p[ax == HC_AXIS_X ? 1 : 0]), 0.0, 1e-9);
+	ck_assert_double_eq_tol(p[ax == HC_AXIS_X ? 0 : 1], st->s, 1e-12);
+	ck_assert_double_eq_tol(p[2], cfg->height, 1e-9);
+	hc_dh_axes(r, q, z, o);
+	ck_assert_double_le_tol(hypot(z[3 * (n - 1)], z[3 * (n - 1) + 1]), 0.0, 1e-9);
+	for (int k = 0; k < n; k++)
+		ck_assert_msg(q[k] >= r->joint[k].min - 1e-12 && q[k] <= r->joint[k].max + 1e-12,
+			      "joint %d = %g deg outside its limits", k + 1, q[k] / DEG);
+	ck_assert_msg(st->q_turned >= r->joint[n - 1].min && st->q_turned <= r->joint[n - 1].max &&
+			  fabs(fabs(st->q_turned - q[n - 1]) - M_PI) < 1e-12,
+		      "the turn leaves joint %d's limits", n);
+	ck_assert(admissible(r, cfg, q, 1e-9));
+	ck_assert_double_eq_tol(error_at(r, cfg, ax, q), st->error, 1e-15);
+	ck_assert_int_eq(st->elbow, 0);
+	ck_assert(st->decided_by[0] != '\0');
+}
+
+START_TEST(arm6_plan_beats_dense_sampling)
+{
+	struct hc_config c;
+	const enum hc_axis ax = (enum hc_axis)(_i % 2);
+	struct hc_axis_plan p;
+	struct hc_error err = {0};
+	double best = INFINITY, worst = 0;
+	int feasible = 0;
+
+	load("arm6.conf", &c);
+	c.planner.metric = (enum hc_metric)(_i / 2);
+	const struct hc_robot *r = &c.robot;
+	ck_assert_int_eq(r->n_joints, 6);
+	ck_assert_int_eq(hc_plan_chain(r, &c.planner, ax, &p, &err), 0);
+	ck_assert_msg(p.reachable, "%s", p.reason);
+	check_station(r, &c.planner, ax, &p.optimum);
+	check_station(r, &c.planner, ax, &p.worst);
+	for (int k = 0; k < p.n_equivalent; k++)
+		check_station(r, &c.planner, ax, &p.equivalent[k]);
+
+	rng_state = 0xfeedULL + (unsigned)_i;
+	for (int t = 0; t < 20000; t++) {
+		double q[HC_MAX_JOINTS] = {0};
+		for (int k = 0; k < r->n_joints - 1; k++)
+			q[k] = urand(r->joint[k].min, r->joint[k].max);
+		if (!project(r, &c.planner, ax, q) || !admissible(r, &c.planner, q, 0))
+			continue;
+		const double e = error_at(r, &c.planner, ax, q);
+		feasible++;
+		best = fmin(best, e);
+		worst = fmax(worst, e);
+	}
+	fprintf(
+	    stderr,
+	    "arm6 axis %s metric %s: plan %.6g um (worst %.6g um), sampling %.6g um (worst %.6g) "
+	    "over %d admissible poses\n",
+	    hc_axis_name(ax), hc_metric_name(c.planner.metric), p.optimum.error * 1e6,
+	    p.worst.error * 1e6, best * 1e6, worst * 1e6, feasible);
+	ck_assert_int_gt(feasible, 1000);
+	ck_assert_double_le(p.optimum.error, best + 1e-12);
+	ck_assert_double_ge(p.worst.error, worst - 1e-12);
+}
+END_TEST
+
+START_TEST(unreachable_axis_has_a_reason)
+{
+	struct hc_config c;
+	struct hc_axis_plan p;
+	struct hc_error err = {0};
+
+	/* the measuring plane above the arm's reach */
+	load("arm6.conf", &c);
+	c.planner.height = 2.5;
+	ck_assert_int_eq(hc_plan_chain(&c.robot, &c.planner, HC_AXIS_X, &p, &err), 0);
+	ck_assert_int_eq(p.reachable, 0);
+	ck_assert_ptr_nonnull(strstr(p.reason, "reach"));
+
+	/* the SCARA as DH with a shoulder range that never lets the arm reach the x axis */
+	load("scara1-dh.conf", &c);
+	c.robot.joint[1].min = 100 * DEG;
+	c.robot.joint[1].max = 150 * DEG;
+	c.robot.joint[2].min = -30 * DEG;
+	c.robot.joint[2].max = 30 * DEG;
+	ck_assert_int_eq(hc_plan_chain(&c.robot, &c.planner, HC_AXIS_X, &p, &err), 0);
+	ck_assert_int_eq(p.reachable, 0);
+	ck_assert_msg(strstr(p.reason, "joint 2") || strstr(p.reason, "joint limits"), "%s",
+		      p.reason);
+
+	/* the elbow limited to the stretched neighbourhood: the singularity margin excludes it */
+	load("scara1-dh.conf", &c);
+	c.robot.joint[2].min = -3 * DEG;
+	c.robot.joint[2].max = 3 * DEG;
+	ck_assert_int_eq(hc_plan_chain(&c.robot, &c.planner, HC_AXIS_X, &p, &err), 0);
+	ck_assert_int_eq(p.reachable, 0);
+	ck_assert_msg(strstr(p.reason, "singularity margin"), "%s", p.reason);
+
+	/* an end link that cannot turn 180 degrees */
+	load("scara1-dh.conf", &c);
+	c.robot.joint[3].min = -60 * DEG;
+	c.robot.joint[3].max = 60 * DEG;
+	ck_assert_int_eq(hc_plan_chain(&c.robot, &c.planner, HC_AXIS_X, &p, &err), 0);
+	ck_assert_int_eq(p.reachable, 0);
+	ck_assert_msg(strstr(p.reason, "180-degree turn"), "%s", p.reason);
+}
+END_TEST
+
+START_TEST(plan_axis_dispatches_on_kind)
+{
+	struct hc_config sc, dc;
+	struct hc_axis_plan a, b;
+	struct hc_error err = {0};
+
+	load("scara1.conf", &sc);
+	load("scara1-dh.conf", &dc);
+	ck_assert_int_eq(hc_plan_axis(&sc.robot, &sc.planner, HC_AXIS_X, &a, &err), 0);
+	ck_assert_int_eq(hc_plan_scara(&sc.robot, &sc.planner, HC_AXIS_X, &b, &err), 0);
+	ck_assert_int_eq(a.has_analytic, 1);
+	ck_assert_mem_eq(&a.optimum, &b.optimum, sizeof(a.optimum));
+	ck_assert_int_eq(hc_plan_axis(&dc.robot, &dc.planner, HC_AXIS_Y, &a, &err), 0);
+	ck_assert_int_eq(hc_plan_chain(&dc.robot, &dc.planner, HC_AXIS_Y, &b, &err), 0);
+	ck_assert_int_eq(a.has_analytic, 0);
+	ck_assert_mem_eq(&a.optimum, &b.optimum, sizeof(a.optimum));
+	ck_assert_int_eq(hc_plan_axis(&dc.robot, &dc.planner, (enum hc_axis)7, &a, &err), -EINVAL);
+}
+END_TEST
+
+START_TEST(bad_chains_are_refused)
+{
+	struct hc_config c;
+	struct hc_axis_plan p;
+	struct hc_error err = {0};
+
+	load("scara1-dh.conf", &c);
+	c.robot.joint[3].type = HC_JOINT_PRISMATIC;
+	ck_assert_int_eq(hc_plan_chain(&c.robot, &c.planner, HC_AXIS_X, &p, &err), -EINVAL);
+	ck_assert_ptr_nonnull(strstr(err.msg, "revolute"));
+}
+END_TEST
+
+static Suite *plan_chain_suite(void)
+{
+	Suite *s = suite_create("plan_chain");
+	TCase *tc = tcase_create("core");
+
+	tcase_set_timeout(tc, 60);
+	tcase_add_test(tc, worked_example_matches_exact_planner);
+	tcase_add_test(tc, random_scaras_match_exact_planner);
+	tcase_add_test(tc, no_margin_gives_singular_stretched_pose);
+	tcase_add_loop_test(tc, arm6_plan_beats_dense_sampling, 0, 6); /* 2 axes x 3 metrics */
+	tcase_add_test(tc, unreachable_axis_has_a_reason);
+	tcase_add_test(tc, plan_axis_dispatches_on_kind);
+	tcase_add_test(tc, bad_chains_are_refused);
+	suite_add_tcase(s, tc);
+	return s;
+}
+
+int main(void)
+{
+	SRunner *sr = srunner_create(plan_chain_suite());
+	int failed;
+
+	srunner_run_all(sr, CK_ENV);
+	failed = srunner_ntests_failed(sr);
+	srunner_free(sr);
+	return failed ? EXIT_FAILURE : EXIT_SUCCESS;
+}
