@@ -559,6 +559,29 @@ std::string fmt_limit(const struct hc_joint &j, double v)
 	return b;
 }
 
+// Is the pose (evaluated in P.ev) an end of the axis? s cannot move to first order while the
+// equalities hold: the gradient of s lies in the row space of the equalities' Jacobian.
+bool at_axis_end(const Problem &P)
+{
+	Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 4, NMAX> A(P.neq, P.m);
+	Eigen::Matrix<double, Eigen::Dynamic, 1, 0, NMAX, 1> g(P.m);
+	double J[3 * NMAX], q[NMAX] = {0};
+	std::copy(P.ev.x, P.ev.x + P.m, q);
+	hc_robot_jacobian(P.r, q, J);
+	for (int k = 0; k < P.m; k++) {
+		g[k] = J[3 * k + (P.axis == HC_AXIS_X ? 0 : 1)];
+		for (int e = 0; e < P.neq; e++)
+			A(e, k) = P.ev.eq[e].derivatives()[k];
+	}
+	const double gn = g.norm();
+	if (gn == 0.0)
+		return true;
+	// least-squares fit of g by the rows of A; the residual is s's free direction
+	const Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 4, 1> y =
+	    A.transpose().colPivHouseholderQr().solve(g);
+	return (A.transpose() * y - g).norm() < 1e-7 * gn;
+}
+
 void fill_station(Problem &P, const Local &l, struct hc_station *st)
 {
 	std::memset(st, 0, sizeof(*st));
@@ -592,6 +615,10 @@ void fill_station(Problem &P, const Local &l, struct hc_station *st)
 			add("reach margin from full reach (" + jn + ")");
 		if (P.use_reach && std::fabs(P.ev.rin[k].value()) < ACTIVE_TOL)
 			add("reach margin from the inner hole (" + jn + ")");
+	}
+	if (at_axis_end(P)) {
+		st->singular = 1;
+		add("reach boundary along the axis (singular: the admissible set folds back)");
 	}
 	for (int k = 0; k < P.m; k++) {
 		if (!P.limited[k])
@@ -732,6 +759,51 @@ void set_mode(Problem &P, Mode mode)
 							  : 0;
 }
 
+// A revolute joint whose axis is the base z line turns the whole arm about it: a half turn
+// maps a station at s onto one at -s on the same axis with the same error. Every local
+// minimum's half-turned image is solved too, so the other half axis is never missed.
+void add_half_turns(Problem &P, std::vector<Local> &found)
+{
+	std::mt19937_64 rng(7);
+	int base[NMAX], nb = 0;
+	for (int k = 0; k < P.m; k++) {
+		if (P.r->joint[k].type != HC_JOINT_REVOLUTE)
+			continue;
+		bool on = true;
+		for (int t = 0; t < 4 && on; t++) {
+			double q[NMAX], z[3 * (NMAX + 1)], o[3 * (NMAX + 1)];
+			for (int i = 0; i < P.n; i++)
+				q[i] = std::uniform_real_distribution<double>(-1.0, 1.0)(rng);
+			hc_dh_axes(P.r, q, z, o);
+			on = std::hypot(z[3 * k], z[3 * k + 1]) < 1e-12 &&
+			     std::hypot(o[3 * k], o[3 * k + 1]) < 1e-12;
+		}
+		if (on)
+			base[nb++] = k;
+	}
+	const size_t n0 = found.size();
+	for (int b = 0; b < nb; b++)
+		for (size_t i = 0; i < n0; i++) {
+			double x[NMAX];
+			const int k = base[b];
+			std::copy(found[i].q, found[i].q + P.m, x);
+			double v = x[k] + M_PI;
+			if (v > P.hi[k])
+				v -= 2 * M_PI;
+			if (v < P.lo[k] || v > P.hi[k])
+				continue;
+			x[k] = v;
+			std::copy(found[i].sigma, found[i].sigma + P.npairs, P.sigma);
+			if (!solve(P, x, true))
+				continue;
+			Local l;
+			std::copy(x, x + P.m, l.q);
+			std::copy(P.sigma, P.sigma + P.npairs, l.sigma);
+			l.error = metric_at(P, x);
+			add_distinct(P, found, l);
+		}
+}
+
 bool feasible_with(Problem &P, bool limits, bool sing, bool reach, int starts, unsigned seed)
 {
 	apply_flags(P, limits, sing, reach);
@@ -851,6 +923,7 @@ int plan_chain(const struct hc_robot *rin, const struct hc_planner_cfg *cfg, enu
 	apply_flags(P, true, true, true);
 	set_mode(P, MINIMISE);
 	std::vector<Local> best = multistart(P, starts, seed);
+	add_half_turns(P, best);
 	if (best.empty()) {
 		out->reachable = 0;
 		diagnose(P, starts, seed, out->reason, sizeof(out->reason));

@@ -1,0 +1,229 @@
+/* Planner timing (bench/planner.md): both axes of the worked-example SCARA (exact planner) and
+ * of the six-joint arm (NLopt), against a brute-force scan of each axis at 1 um spacing.
+ *
+ *   build/bench_plan [examples dir] [repeats]
+ *
+ * SCARA scan: hc_scara_station (IK plus every limit and margin check) at every 1 um step of
+ * both half axes, on both elbow branches. Arm scan: Newton continuation of the station pose
+ * (flange on the axis at the height, end-link axis vertical) at 1 um steps along the branches
+ * through the planner's optimum and worst poses, each way until the branch ends (Newton fails:
+ * reach boundary or singular pose) or 2 m. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include <headcal/hc_config.h>
+#include <headcal/hc_kin.h>
+#include <headcal/hc_plan.h>
+
+static double now(void)
+{
+	struct timespec ts;
+	clock_gettime(CLOCK_MONOTONIC, &ts);
+	return ts.tv_sec + ts.tv_nsec * 1e-9;
+}
+
+static int load(const char *dir, const char *name, struct hc_config *c)
+{
+	char path[4096];
+	struct hc_error err = {0};
+	snprintf(path, sizeof(path), "%s/%s", dir, name);
+	if (hc_config_load(path, c, &err) < 0) {
+		fprintf(stderr, "%s\n", err.msg);
+		return -1;
+	}
+	return 0;
+}
+
+/* Median wall time of planning both axes, repeats times. */
+static double time_plan(const struct hc_config *c, int repeats, struct hc_axis_plan out[2])
+{
+	double *t = calloc((size_t)repeats, sizeof(double)), med;
+	for (int k = 0; k < repeats; k++) {
+		const double t0 = now();
+		for (int ax = 0; ax < 2; ax++) {
+			struct hc_error err = {0};
+			if (hc_plan_axis(&c->robot, &c->planner, (enum hc_axis)ax, &out[ax], &err) <
+			    0) {
+				fprintf(stderr, "plan: %s\n", err.msg);
+				exit(1);
+			}
+		}
+		t[k] = now() - t0;
+	}
+	for (int i = 1; i < repeats; i++) /* insertion sort: repeats is small */
+		for (int j = i; j > 0 && t[j] < t[j - 1]; j--) {
+			const double x = t[j];
+			t[j] = t[j - 1];
+			t[j - 1] = x;
+		}
+	med = t[repeats / 2];
+	free(t);
+	return med;
+}
+
+static double scara_scan(const struct hc_config *c, double best[2], long *steps)
+{
+	const struct hc_robot *r = &c->robot;
+	const double rmin = fabs(r->l2 - r->l3), rmax = r->l2 + r->l3;
+	const double t0 = now();
+	*steps = 0;
+	for (int ax = 0; ax < 2; ax++) {
+		best[ax] = INFINITY;
+		for (int sg = -1; sg <= 1; sg += 2)
+			for (int elbow = -1; elbow <= 1; elbow += 2)
+				for (long i = 0;; i++) {
+					const double d = rmin + i * 1e-6;
+					struct hc_station st;
+					int ok = 0;
+					if (d > rmax)
+						break;
+					(*steps)++;
+					if (hc_scara_station(r, &c->planner, (enum hc_axis)ax,
+							     sg * d, elbow, &st, &ok, NULL,
+							     0) == 0 &&
+					    ok && st.error < best[ax])
+						best[ax] = st.error;
+				}
+	}
+	return now() - t0;
+}
+
+/* One Newton solve of the square station system in q[0..n-2] at axis coordinate s. */
+static int newton(const struct hc_robot *r, const struct hc_planner_cfg *cfg, int ax, double s,
+		  double *q)
+{
+	const int m = r->n_joints - 1;
+	if (m != 5)
+		return -1;
+	for (int it = 0; it < 8; it++) {
+		double p[3], J[3 * HC_MAX_JOINTS], z[3 * (HC_MAX_JOINTS + 1)],
+		    o[3 * (HC_MAX_JOINTS + 1)];
+		double A[5][6];
+		hc_robot_flange(r, q, p);
+		hc_robot_jacobian(r, q, J);
+		hc_dh_axes(r, q, z, o);
+		const double *ze = z + 3 * m;
+		const double res[5] = {p[ax] - s, p[1 - ax], p[2] - cfg->height, ze[0], ze[1]};
+		if (fabs(res[0]) + fabs(res[1]) + fabs(res[2]) + fabs(res[3]) + fabs(res[4]) <
+		    1e-12)
+			return 0;
+		for (int k = 0; k < m; k++) {
+			const double *zk = z + 3 * k;
+			A[0][k] = J[3 * k + ax];
+			A[1][k] = J[3 * k + 1 - ax];
+			A[2][k] = J[3 * k + 2];
+			A[3][k] = zk[1] * ze[2] - zk[2] * ze[1];
+			A[4][k] = zk[2] * ze[0] - zk[0] * ze[2];
+		}
+		for (int a = 0; a < 5; a++)
+			A[a][5] = res[a];
+		for (int col = 0; col < 5; col++) {
+			int pv = col;
+			for (int a = col + 1; a < 5; a++)
+				if (fabs(A[a][col]) > fabs(A[pv][col]))
+					pv = a;
+			if (fabs(A[pv][col]) < 1e-12)
+				return -1;
+			for (int b = 0; b < 6; b++) {
+				const double t = A[col][b];
+				A[col][b] = A[pv][b];
+				A[pv][b] = t;
+			}
+			for (int a = 0; a < 5; a++)
+				if (a != col) {
+					const double f = A[a][col] / A[col][col];
+					for (int b = col; b < 6; b++)
+						A[a][b] -= f * A[col][b];
+				}
+		}
+		for (int k = 0; k < 5; k++)
+			q[k] -= A[k][5] / A[k][k];
+	}
+	return -1;
+}
+
+/* Continuation from a station at 1 um steps, `steps` each way; returns the wall time and the
+ * number of steps done (a branch can end early at the reach or a singularity). */
+static double arm_scan(const struct hc_config *c, int ax, const struct hc_station *seed, long steps,
+		       long *done, double *best)
+{
+	const double t0 = now();
+	const double a[3] = {ax == 0, ax == 1, 0};
+	for (int dir = -1; dir <= 1; dir += 2) {
+		double q[HC_MAX_JOINTS];
+		memcpy(q, seed->q, sizeof(q));
+		for (long i = 1; i <= steps; i++) {
+			double J[3 * HC_MAX_JOINTS];
+			double qs[HC_MAX_JOINTS];
+			int rc = -1;
+			memcpy(qs, q, sizeof(qs));
+			/* at a fold of the branch (d s / d q along it = 0) Newton's matrix is
+			 * singular: retry from a slightly moved pose before calling it the end */
+			for (int t = 0; t < 4 && rc < 0; t++) {
+				memcpy(q, qs, sizeof(qs));
+				for (int k = 0; k < c->robot.n_joints - 1 && t > 0; k++)
+					q[k] += 1e-4 * t * ((k + t) % 2 ? 1 : -1);
+				rc =
+				    newton(&c->robot, &c->planner, ax, seed->s + dir * i * 1e-6, q);
+			}
+			if (rc < 0)
+				break;
+			(*done)++;
+			int ok = 1;
+			for (int k = 0; k < c->robot.n_joints - 1; k++)
+				ok &= hc_joint_admissible(&c->robot.joint[k], q[k], 0);
+			hc_robot_jacobian(&c->robot, q, J);
+			const double e = hc_axis_error(&c->robot, J, a, c->planner.metric);
+			if (ok && e < *best)
+				*best = e;
+		}
+	}
+	return now() - t0;
+}
+
+int main(int argc, char **argv)
+{
+	const char *dir = argc > 1 ? argv[1] : HEADCAL_SOURCE_DIR "/examples";
+	const int repeats = argc > 2 ? atoi(argv[2]) : 21;
+	struct hc_config sc, arm;
+	struct hc_axis_plan ps[2], pa[2];
+	double best[2];
+	long steps;
+
+	if (load(dir, "scara1.conf", &sc) < 0 || load(dir, "arm6.conf", &arm) < 0)
+		return 1;
+
+	const double t_sc = time_plan(&sc, repeats, ps);
+	const double t_scan = scara_scan(&sc, best, &steps);
+	printf("SCARA %s, exact planner, both axes: %.3f ms (median of %d)\n", sc.robot.name,
+	       t_sc * 1e3, repeats);
+	printf("  optimum x %.6f m %.4f um, y %.6f m %.4f um\n", ps[0].optimum.s,
+	       ps[0].optimum.error * 1e6, ps[1].optimum.s, ps[1].optimum.error * 1e6);
+	printf("  1 um scan: %ld stations (2 axes x 2 half axes x 2 elbows) in %.3f s; best x %.4f "
+	       "um, y %.4f um; scan / planner = %.0f\n",
+	       steps, t_scan, best[0] * 1e6, best[1] * 1e6, t_scan / t_sc);
+
+	const int rep_arm = repeats > 5 ? 5 : repeats;
+	const double t_arm = time_plan(&arm, rep_arm, pa);
+	printf("arm %s (%d joints), NLopt planner (%d starts), both axes: %.1f ms (median of %d)\n",
+	       arm.robot.name, arm.robot.n_joints, arm.planner.starts, t_arm * 1e3, rep_arm);
+	double t_cont = 0, best_arm[2] = {INFINITY, INFINITY};
+	long done = 0;
+	const long stretch = 2000000; /* 2 m each way from each seed, or the branch's end */
+	for (int ax = 0; ax < 2; ax++) {
+		printf("  optimum %s %.6f m %.4f um (%d equivalent), worst %.4f um\n",
+		       hc_axis_name((enum hc_axis)ax), pa[ax].optimum.s, pa[ax].optimum.error * 1e6,
+		       pa[ax].n_equivalent, pa[ax].worst.error * 1e6);
+		t_cont += arm_scan(&arm, ax, &pa[ax].optimum, stretch, &done, &best_arm[ax]);
+		t_cont += arm_scan(&arm, ax, &pa[ax].worst, stretch, &done, &best_arm[ax]);
+	}
+	printf("  1 um continuation scan along the seeded branches: %ld steps in %.2f s (%.2f us "
+	       "per step); scan / planner = %.0f\n",
+	       done, t_cont, t_cont / (double)done * 1e6, t_cont / t_arm);
+	printf("  scan's best admissible (limits only): x %.4f um, y %.4f um\n", best_arm[0] * 1e6,
+	       best_arm[1] * 1e6);
+	return 0;
+}
