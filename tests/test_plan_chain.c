@@ -54,6 +54,17 @@ static int same_station(const struct hc_robot *r, const struct hc_station *a,
 	return 1;
 }
 
+/* largest deviation seen from the exact planner's optima (reported by the random test) */
+static double max_ds, max_dq;
+
+static void track(const struct hc_robot *r, const struct hc_station *a, const struct hc_station *b)
+{
+	max_ds = fmax(max_ds, fabs(a->s - b->s));
+	for (int k = 0; k < r->n_joints; k++)
+		if (r->joint[k].type == HC_JOINT_REVOLUTE)
+			max_dq = fmax(max_dq, fabs(qdiff(&r->joint[k], a->q[k], b->q[k])));
+}
+
 static void print_station(const char *what, const struct hc_station *st, int n)
 {
 	fprintf(stderr, "  %s s %.9f error %.6g um q", what, st->s, st->error * 1e6);
@@ -93,10 +104,14 @@ static void compare_with_exact(const struct hc_robot *scara, const struct hc_pla
 	}
 	ck_assert_msg(ok, "%s axis %s: optimum differs", label, hc_axis_name(axis));
 	ck_assert_int_eq(nu.n_equivalent, ex.n_equivalent);
+	track(&dh, &nu.optimum, &ex.optimum);
 	for (int k = 0; k < ex.n_equivalent; k++) {
 		int found = 0;
 		for (int m = 0; m < nu.n_equivalent; m++)
-			found |= same_station(&dh, &ex.equivalent[k], &nu.equivalent[m]);
+			if (same_station(&dh, &ex.equivalent[k], &nu.equivalent[m])) {
+				found = 1;
+				track(&dh, &ex.equivalent[k], &nu.equivalent[m]);
+			}
 		ck_assert_msg(found, "%s axis %s: exact equivalent %d not found", label,
 			      hc_axis_name(axis), k);
 	}
@@ -179,6 +194,21 @@ static void random_scara(struct hc_robot *r, struct hc_planner_cfg *cfg, int tri
 	cfg->metric = (enum hc_metric)(trial % 3);
 	cfg->singularity_margin = urand(1, 10) * DEG;
 	cfg->reach_margin = trial % 4 < 2 ? 0.0 : urand(0.001, 0.03);
+	switch (trial % 5) {
+	case 1: /* the elbow folds past 180 deg and no singularity margin: both zeros admissible */
+		r->joint[HC_Q3].min = -urand(185, 220) * DEG;
+		r->joint[HC_Q3].max = urand(185, 220) * DEG;
+		cfg->singularity_margin = 0;
+		break;
+	case 2: /* a narrow shoulder range: limits decide, or exclude a half axis or the axis */
+		r->joint[HC_Q2].min = urand(-60, 20) * DEG;
+		r->joint[HC_Q2].max = r->joint[HC_Q2].min + urand(20, 60) * DEG;
+		break;
+	case 3: /* limits beyond +-180 deg that do not contain 0 */
+		r->joint[HC_Q2].min = urand(100, 150) * DEG;
+		r->joint[HC_Q2].max = urand(250, 300) * DEG;
+		break;
+	}
 	cfg->height = 0;
 	cfg->starts = 32;
 	cfg->seed = trial + 1;
@@ -197,6 +227,10 @@ START_TEST(random_scaras_match_exact_planner)
 		compare_with_exact(&r, &cfg, HC_AXIS_X, label);
 		compare_with_exact(&r, &cfg, HC_AXIS_Y, label);
 	}
+	fprintf(stderr,
+		"random SCARAs: largest deviation from the exact planner %.3g m in s, "
+		"%.3g deg in the joints\n",
+		max_ds, max_dq / DEG);
 }
 END_TEST
 
