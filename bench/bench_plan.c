@@ -188,12 +188,13 @@ int main(int argc, char **argv)
 {
 	const char *dir = argc > 1 ? argv[1] : HEADCAL_SOURCE_DIR "/examples";
 	const int repeats = argc > 2 ? atoi(argv[2]) : 21;
-	struct hc_config sc, arm;
+	struct hc_config sc, scdh, arm;
 	struct hc_axis_plan ps[2], pa[2];
 	double best[2];
 	long steps;
 
-	if (load(dir, "scara1.conf", &sc) < 0 || load(dir, "arm6.conf", &arm) < 0)
+	if (load(dir, "scara1.conf", &sc) < 0 || load(dir, "scara1-dh.conf", &scdh) < 0 ||
+	    load(dir, "arm6.conf", &arm) < 0)
 		return 1;
 
 	const double t_sc = time_plan(&sc, repeats, ps);
@@ -207,6 +208,12 @@ int main(int argc, char **argv)
 	       steps, t_scan, best[0] * 1e6, best[1] * 1e6, t_scan / t_sc);
 
 	const int rep_arm = repeats > 5 ? 5 : repeats;
+	struct hc_axis_plan pd[2];
+	const double t_dh = time_plan(&scdh, rep_arm, pd);
+	printf("the same SCARA as a DH chain (%s), NLopt planner (%d starts), both axes: %.1f ms "
+	       "(median of %d); optimum x %.6f m %.4f um\n",
+	       scdh.robot.name, scdh.planner.starts, t_dh * 1e3, rep_arm, pd[0].optimum.s,
+	       pd[0].optimum.error * 1e6);
 	const double t_arm = time_plan(&arm, rep_arm, pa);
 	printf("arm %s (%d joints), NLopt planner (%d starts), both axes: %.1f ms (median of %d)\n",
 	       arm.robot.name, arm.robot.n_joints, arm.planner.starts, t_arm * 1e3, rep_arm);
