@@ -843,7 +843,7 @@ void diagnose(Problem &P, int starts, unsigned seed, char *reason, size_t len)
 			(void)hi;
 			if (!multistart(Q, starts, seed).empty()) {
 				if (!names.empty())
-					names += ", ";
+					names += " or ";
 				names += std::string("joint ") + j.name;
 			}
 		}
@@ -855,9 +855,11 @@ void diagnose(Problem &P, int starts, unsigned seed, char *reason, size_t len)
 			    axn, h, vert);
 		else
 			std::snprintf(reason, len,
-				      "the %s limits exclude the %s axis at height %g m%s "
-				      "(without them it is reachable)",
-				      names.c_str(), axn, h, vert);
+				      "the limits of %s exclude the %s axis at height %g m%s "
+				      "(freeing %s makes it reachable)",
+				      names.c_str(), axn, h, vert,
+				      names.find(" or ") == std::string::npos ? "them"
+									      : "any one of them");
 		return;
 	}
 	const bool sing = P.cfg->singularity_margin > 0 && P.npairs > 0;
