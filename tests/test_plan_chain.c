@@ -517,6 +517,21 @@ START_TEST(plan_axis_dispatches_on_kind)
 }
 END_TEST
 
+/* The multistart is seeded: the same seed gives the same plan, bit for bit. */
+START_TEST(plan_is_deterministic)
+{
+	struct hc_config c;
+	struct hc_axis_plan a, b;
+	struct hc_error err = {0};
+
+	load("arm6.conf", &c);
+	c.planner.starts = 12;
+	ck_assert_int_eq(hc_plan_chain(&c.robot, &c.planner, HC_AXIS_Y, &a, &err), 0);
+	ck_assert_int_eq(hc_plan_chain(&c.robot, &c.planner, HC_AXIS_Y, &b, &err), 0);
+	ck_assert_mem_eq(&a, &b, sizeof(a));
+}
+END_TEST
+
 START_TEST(bad_chains_are_refused)
 {
 	struct hc_config c;
@@ -542,6 +557,7 @@ static Suite *plan_chain_suite(void)
 	tcase_add_loop_test(tc, arm6_plan_beats_dense_sampling, 0, 6); /* 2 axes x 3 metrics */
 	tcase_add_test(tc, unreachable_axis_has_a_reason);
 	tcase_add_test(tc, plan_axis_dispatches_on_kind);
+	tcase_add_test(tc, plan_is_deterministic);
 	tcase_add_test(tc, bad_chains_are_refused);
 	suite_add_tcase(s, tc);
 	return s;
