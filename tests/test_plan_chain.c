@@ -550,7 +550,8 @@ static Suite *plan_chain_suite(void)
 	Suite *s = suite_create("plan_chain");
 	TCase *tc = tcase_create("core");
 
-	tcase_set_timeout(tc, 60);
+	tcase_set_timeout(
+	    tc, 600); /* a guard against hangs: the suite takes seconds, minutes under ASan */
 	tcase_add_test(tc, worked_example_matches_exact_planner);
 	tcase_add_test(tc, random_scaras_match_exact_planner);
 	tcase_add_test(tc, no_margin_gives_singular_stretched_pose);
