@@ -1,0 +1,226 @@
+/* The shared front of the CAN backends: filters, the send retry queue, error-frame
+ * accounting, link state and reopening. The backends only move single frames. */
+#include <headcal/hc_can.h>
+#include <headcal/hc_can_private.h>
+
+#include <errno.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include <linux/can/error.h>
+
+#define REOPEN_INTERVAL_NS 200000000LL /* retry a vanished interface 5 times a second */
+
+int64_t hc_can_now_mono_ns(void)
+{
+	struct timespec ts;
+
+	clock_gettime(CLOCK_MONOTONIC, &ts);
+	return (int64_t)ts.tv_sec * 1000000000LL + ts.tv_nsec;
+}
+
+const char *hc_can_backend_name(enum hc_can_backend b)
+{
+	return b == HC_CAN_SOCKETCAN ? "socketcan" : b == HC_CAN_LOCAL ? "local" : "?";
+}
+
+static int copy_filters(struct hc_can *can, const struct can_filter *f, int count)
+{
+	if (count < 0 || count > HC_CAN_MAX_FILTERS)
+		return -EINVAL;
+	if (count)
+		memcpy(can->filters, f, sizeof(*f) * (size_t)count);
+	can->nfilters = count;
+	return 0;
+}
+
+struct hc_can *hc_can_open(const struct hc_can_opts *opts, const struct can_filter *filters,
+			   int count, struct hc_error *err)
+{
+	struct hc_can *can;
+
+	can = calloc(1, sizeof(*can));
+	if (!can) {
+		hc_error_set(err, -ENOMEM, "CAN: out of memory");
+		return NULL;
+	}
+	can->opts = *opts;
+	can->fd = -1;
+	can->dirfd = -1;
+	if (copy_filters(can, filters, count) < 0) {
+		hc_error_set(err, -EINVAL, "CAN %s: %d filters (at most %d)", opts->name, count,
+			     HC_CAN_MAX_FILTERS);
+		free(can);
+		return NULL;
+	}
+	switch (opts->backend) {
+	case HC_CAN_SOCKETCAN:
+		can->ops = &hc_can_socketcan_ops;
+		break;
+	case HC_CAN_LOCAL:
+		can->ops = &hc_can_local_ops;
+		break;
+	default:
+		hc_error_set(err, -EINVAL, "CAN: unknown backend %d", (int)opts->backend);
+		free(can);
+		return NULL;
+	}
+	if (can->ops->open(can, err) < 0) {
+		can->ops->close(can);
+		free(can);
+		return NULL;
+	}
+	can->stats.up = 1;
+	return can;
+}
+
+void hc_can_close(struct hc_can *can)
+{
+	if (!can)
+		return;
+	if (can->ops)
+		can->ops->close(can);
+	free(can);
+}
+
+int hc_can_set_filters(struct hc_can *can, const struct can_filter *filters, int count)
+{
+	int rc = copy_filters(can, filters, count);
+
+	if (rc < 0)
+		return rc;
+	return can->fd >= 0 ? can->ops->set_filters(can) : 0;
+}
+
+int hc_can_fd(const struct hc_can *can)
+{
+	return can->fd;
+}
+
+void hc_can_account_error(struct hc_can *can, const struct can_frame *f)
+{
+	if (f->can_id & CAN_ERR_BUSOFF)
+		can->stats.bus_off++;
+	if (f->can_id & CAN_ERR_CRTL)
+		can->stats.ctrl_errors++;
+}
+
+/* The interface vanished (ENODEV): close now, reopen later from recv/send. */
+static void lost(struct hc_can *can)
+{
+	can->ops->close(can);
+	can->fd = -1;
+	can->stats.up = 0;
+	can->next_reopen_ns = hc_can_now_mono_ns() + REOPEN_INTERVAL_NS;
+}
+
+static int try_reopen(struct hc_can *can)
+{
+	int64_t now = hc_can_now_mono_ns();
+
+	if (now < can->next_reopen_ns)
+		return -ENETDOWN;
+	if (can->ops->reopen(can) < 0) {
+		can->next_reopen_ns = now + REOPEN_INTERVAL_NS;
+		return -ENETDOWN;
+	}
+	can->stats.reopens++;
+	can->stats.up = 1;
+	return 0;
+}
+
+int hc_can_recv(struct hc_can *can, struct hc_can_rx *rx)
+{
+	int rc;
+
+	if (can->fd < 0 && try_reopen(can) < 0)
+		return -ENETDOWN;
+	rc = can->ops->recv(can, rx);
+	if (rc == 1) {
+		can->stats.up = 1;
+		if (rx->frame.can_id & CAN_ERR_FLAG) {
+			rx->flags |= HC_CAN_RX_ERR;
+			can->stats.rx_err_frames++;
+			hc_can_account_error(can, &rx->frame);
+		} else {
+			can->stats.rx_frames++;
+		}
+		return 1;
+	}
+	if (rc == -ENETDOWN) {
+		can->stats.link_down++;
+		can->stats.up = 0;
+	} else if (rc == -ENODEV || rc == -ENXIO) {
+		can->stats.link_down++;
+		lost(can);
+		return -ENETDOWN;
+	}
+	return rc;
+}
+
+static int send_now(struct hc_can *can, const struct can_frame *f)
+{
+	int rc;
+
+	if (can->fd < 0 && try_reopen(can) < 0)
+		return -ENETDOWN;
+	rc = can->ops->send(can, f);
+	if (rc == 0) {
+		can->stats.tx_frames++;
+		can->stats.up = 1;
+	} else if (rc == -ENETDOWN) {
+		can->stats.up = 0;
+	} else if (rc == -ENODEV || rc == -ENXIO) {
+		lost(can);
+		rc = -ENETDOWN;
+	}
+	return rc;
+}
+
+int hc_can_flush(struct hc_can *can)
+{
+	while (can->txq_len) {
+		int rc = send_now(can, &can->txq[can->txq_head]);
+		if (rc == -ENOBUFS || rc == -EAGAIN)
+			break;
+		if (rc < 0)
+			can->stats.tx_dropped++; /* down or refused: a stale frame is not kept */
+		can->txq_head = (can->txq_head + 1) % HC_CAN_TXQ_LEN;
+		can->txq_len--;
+	}
+	can->stats.txq_len = can->txq_len;
+	return can->txq_len;
+}
+
+static int enqueue(struct hc_can *can, const struct can_frame *f)
+{
+	if (can->txq_len == HC_CAN_TXQ_LEN) {
+		can->stats.tx_dropped++;
+		return -ENOSPC;
+	}
+	can->txq[(can->txq_head + can->txq_len) % HC_CAN_TXQ_LEN] = *f;
+	can->txq_len++;
+	can->stats.tx_queued++;
+	can->stats.txq_len = can->txq_len;
+	return 0;
+}
+
+int hc_can_send(struct hc_can *can, const struct can_frame *f)
+{
+	int rc;
+
+	if (hc_can_flush(can) > 0)
+		return enqueue(can, f); /* keep the order */
+	rc = send_now(can, f);
+	if (rc == -ENOBUFS || rc == -EAGAIN)
+		return enqueue(can, f);
+	if (rc == -ENETDOWN)
+		can->stats.tx_dropped++;
+	return rc;
+}
+
+void hc_can_get_stats(const struct hc_can *can, struct hc_can_stats *out)
+{
+	*out = can->stats;
+}
