@@ -162,6 +162,10 @@ int hc_canopen_rx(struct hc_canopen *co, const struct hc_can_rx *rx, int64_t mon
  * safe. */
 void hc_canopen_tick(struct hc_canopen *co, int64_t mono_ns);
 
+/* A frame the master wants sent now (an NMT start for a node that rebooted after start-up):
+ * 1 with *out filled, or 0. Call after feeding frames. Real-time safe. */
+int hc_canopen_next_tx(struct hc_canopen *co, struct can_frame *out);
+
 /* 1 when every SYNC-driven joint has answered the latest SYNC. Real-time safe. */
 int hc_canopen_all_fresh(const struct hc_canopen *co);
 

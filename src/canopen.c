@@ -1,0 +1,434 @@
+/* The CANopen master: preallocated per-joint state fed by frames; the acquisition thread
+ * drives it (sync_sent, rx, tick), start-up uses the blocking SDO helper. */
+#include <headcal/hc_canopen.h>
+
+#include <errno.h>
+#include <math.h>
+#include <poll.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include <linux/can/error.h>
+
+#define MS 1000000LL
+
+struct co_joint {
+	struct hc_encoder_cfg cfg;
+	struct hc_enc_state es;
+	struct hc_joint_state st;
+	int64_t last_hb_mono;
+	int64_t last_sample_mono;
+	int hb_seen;
+	int have_sample;
+	int awaiting; /* a SYNC is waiting for this joint's TPDO */
+};
+
+struct hc_canopen {
+	struct hc_can_cfg cfg;
+	int n;
+	struct co_joint j[HC_CAN_MAX_ENCODERS];
+	struct hc_canopen_bus bus;
+	uint32_t sync;
+	int64_t start_mono;
+	int64_t period_ns;
+	int started;               /* start-up done: a boot-up now means a reboot */
+	uint8_t restart[128];      /* nodes waiting for an NMT start */
+	/* the one SDO transfer of start-up */
+	int sdo_node, sdo_pending, sdo_done;
+	uint16_t sdo_index;
+	uint8_t sdo_sub;
+	struct hc_sdo_answer sdo_ans;
+};
+
+static int64_t now_mono(void)
+{
+	struct timespec ts;
+
+	clock_gettime(CLOCK_MONOTONIC, &ts);
+	return (int64_t)ts.tv_sec * 1000000000LL + ts.tv_nsec;
+}
+
+struct hc_canopen *hc_canopen_create(const struct hc_can_cfg *cfg, struct hc_error *err)
+{
+	struct hc_canopen *co;
+	int i;
+
+	co = calloc(1, sizeof(*co));
+	if (!co) {
+		hc_error_set(err, -ENOMEM, "CANopen: out of memory");
+		return NULL;
+	}
+	co->cfg = *cfg;
+	co->n = cfg->n_encoders;
+	co->period_ns = (int64_t)(cfg->sync_period_ms * 1e6);
+	co->start_mono = now_mono();
+	for (i = 0; i < co->n; i++) {
+		struct co_joint *j = &co->j[i];
+		j->cfg = cfg->enc[i];
+		j->st.nmt_state = j->cfg.kind == HC_ENC_CANOPEN ? HC_NMT_UNKNOWN
+								: HC_NMT_OPERATIONAL;
+		if (j->cfg.counts_per_unit <= 0 || (j->cfg.direction != 1 && j->cfg.direction != -1)) {
+			hc_error_set(err, -EINVAL, "CANopen: encoder %s: bad scale or direction",
+				     j->cfg.joint);
+			free(co);
+			return NULL;
+		}
+	}
+	return co;
+}
+
+void hc_canopen_destroy(struct hc_canopen *co)
+{
+	free(co);
+}
+
+static int add_filter(struct can_filter *out, int max, int *n, canid_t id)
+{
+	canid_t mask = (id & CAN_EFF_FLAG) ? CAN_EFF_MASK : CAN_SFF_MASK;
+	int i;
+
+	for (i = 0; i < *n; i++)
+		if (out[i].can_id == id)
+			return 0;
+	if (*n == max)
+		return -ENOSPC;
+	out[*n].can_id = id;
+	out[*n].can_mask = mask | CAN_EFF_FLAG | CAN_RTR_FLAG;
+	(*n)++;
+	return 0;
+}
+
+int hc_canopen_filters(const struct hc_canopen *co, struct can_filter *out, int max)
+{
+	int n = 0, i;
+
+	for (i = 0; i < co->n; i++) {
+		const struct hc_encoder_cfg *c = &co->j[i].cfg;
+		if (add_filter(out, max, &n, c->map.can_id) < 0)
+			return -ENOSPC;
+		if (c->kind != HC_ENC_CANOPEN)
+			continue;
+		if (add_filter(out, max, &n, HC_CO_HB(c->node_id)) < 0 ||
+		    add_filter(out, max, &n, HC_CO_SDO_TX(c->node_id)) < 0 ||
+		    add_filter(out, max, &n, HC_CO_EMCY(c->node_id)) < 0)
+			return -ENOSPC;
+	}
+	return n;
+}
+
+void hc_canopen_sync_sent(struct hc_canopen *co, uint32_t sync, int64_t mono_ns)
+{
+	int i;
+
+	(void)mono_ns;
+	co->sync = sync;
+	for (i = 0; i < co->n; i++) {
+		struct co_joint *j = &co->j[i];
+		if (j->cfg.kind != HC_ENC_CANOPEN)
+			continue;
+		if (j->awaiting && j->st.nmt_state == HC_NMT_OPERATIONAL)
+			j->st.missed++;
+		j->awaiting = 1;
+		j->st.flags &= ~HC_JS_FRESH;
+	}
+}
+
+static void sample(struct hc_canopen *co, struct co_joint *j, const struct hc_can_rx *rx,
+		   int64_t mono_ns)
+{
+	int64_t raw, ts = (int64_t)rx->ts.tv_sec * 1000000000LL + rx->ts.tv_nsec;
+	double pos;
+
+	if (hc_raw_extract(&j->cfg.map, &rx->frame, &raw) < 0) {
+		j->st.garbled++;
+		return;
+	}
+	pos = hc_enc_update(&j->cfg, &j->es, raw);
+	if (j->have_sample) {
+		int64_t dt = ts - j->st.ts_ns;
+		if (dt <= 0)
+			dt = mono_ns - j->st.mono_ns;
+		j->st.vel = dt > 0 ? (pos - j->st.pos) / ((double)dt * 1e-9) : 0.0;
+	}
+	j->have_sample = 1;
+	j->st.pos = pos;
+	j->st.raw = raw;
+	j->st.ts_ns = ts;
+	j->st.mono_ns = mono_ns;
+	j->st.sync = co->sync;
+	j->st.samples++;
+	j->last_sample_mono = mono_ns;
+	j->awaiting = 0;
+	j->st.flags |= HC_JS_FRESH | HC_JS_VALID;
+	if (j->es.out_of_range)
+		j->st.flags |= HC_JS_OUT_OF_RANGE;
+	else
+		j->st.flags &= ~HC_JS_OUT_OF_RANGE;
+	if (j->cfg.kind == HC_ENC_RAW) {
+		j->last_hb_mono = mono_ns; /* frames are the raw encoder's sign of life */
+		j->hb_seen = 1;
+		j->st.flags |= HC_JS_HEARTBEAT | HC_JS_OPERATIONAL;
+	}
+}
+
+int hc_canopen_rx(struct hc_canopen *co, const struct hc_can_rx *rx, int64_t mono_ns)
+{
+	const struct can_frame *f = &rx->frame;
+	int i, node, state;
+
+	if (f->can_id & CAN_ERR_FLAG) {
+		co->bus.err_frames++;
+		hc_can_err_decode(f, &co->bus.last_err);
+		if (co->bus.last_err.bus_off)
+			co->bus.bus_off++;
+		return -1;
+	}
+	for (i = 0; i < co->n; i++)
+		if (!(f->can_id & CAN_RTR_FLAG) && co->j[i].cfg.map.can_id == (f->can_id & (CAN_EFF_FLAG | CAN_EFF_MASK))) {
+			sample(co, &co->j[i], rx, mono_ns);
+			return i;
+		}
+	if (f->can_id & (CAN_EFF_FLAG | CAN_RTR_FLAG)) {
+		co->bus.unexpected++;
+		return -1;
+	}
+	if (hc_co_heartbeat_parse(f, &node, &state) == 0) {
+		int found = 0;
+		for (i = 0; i < co->n; i++) {
+			struct co_joint *j = &co->j[i];
+			if (j->cfg.kind != HC_ENC_CANOPEN || j->cfg.node_id != node)
+				continue;
+			found = 1;
+			j->st.nmt_state = state;
+			j->last_hb_mono = mono_ns;
+			j->hb_seen = 1;
+			j->st.flags |= HC_JS_HEARTBEAT;
+			if (state == HC_NMT_OPERATIONAL)
+				j->st.flags |= HC_JS_OPERATIONAL;
+			else
+				j->st.flags &= ~(HC_JS_OPERATIONAL | HC_JS_VALID);
+			if (state == HC_NMT_BOOTUP && co->started && co->cfg.nmt_start)
+				co->restart[node] = 1;
+		}
+		if (!found)
+			co->bus.unexpected++;
+		return -1;
+	}
+	if (f->can_id >= HC_CO_SDO_TX(1) && f->can_id <= HC_CO_SDO_TX(127)) {
+		struct hc_sdo_answer a;
+		if (co->sdo_pending && hc_co_sdo_parse(f, &a) == 0 && a.node == co->sdo_node &&
+		    (a.aborted || (a.index == co->sdo_index && a.sub == co->sdo_sub))) {
+			co->sdo_ans = a;
+			co->sdo_done = 1;
+			co->sdo_pending = 0;
+		}
+		return -1;
+	}
+	if (f->can_id > HC_CO_SYNC && f->can_id <= HC_CO_EMCY(127)) {
+		node = (int)(f->can_id - HC_CO_SYNC);
+		for (i = 0; i < co->n; i++) {
+			struct co_joint *j = &co->j[i];
+			if (j->cfg.kind != HC_ENC_CANOPEN || j->cfg.node_id != node || f->can_dlc < 2)
+				continue;
+			j->st.emcy_code = (uint16_t)(f->data[0] | f->data[1] << 8);
+			if (j->st.emcy_code)
+				j->st.flags |= HC_JS_EMCY;
+			else
+				j->st.flags &= ~HC_JS_EMCY;
+		}
+		return -1;
+	}
+	co->bus.unexpected++;
+	return -1;
+}
+
+void hc_canopen_tick(struct hc_canopen *co, int64_t mono_ns)
+{
+	int i;
+
+	for (i = 0; i < co->n; i++) {
+		struct co_joint *j = &co->j[i];
+		int64_t tmo = (int64_t)j->cfg.heartbeat_timeout_ms * MS;
+		int alive = j->hb_seen && mono_ns - j->last_hb_mono <= tmo;
+
+		if (!alive && (j->st.flags & HC_JS_HEARTBEAT))
+			j->st.hb_losses++;
+		if (alive)
+			j->st.flags |= HC_JS_HEARTBEAT;
+		else
+			j->st.flags &= ~HC_JS_HEARTBEAT;
+		if (j->cfg.kind == HC_ENC_RAW && co->period_ns > 0 &&
+		    mono_ns - j->last_sample_mono > co->period_ns)
+			j->st.flags &= ~HC_JS_FRESH;
+		if (!j->have_sample || !alive || !(j->st.flags & HC_JS_OPERATIONAL) ||
+		    mono_ns - j->last_sample_mono > tmo)
+			j->st.flags &= ~HC_JS_VALID;
+		else
+			j->st.flags |= HC_JS_VALID;
+	}
+}
+
+int hc_canopen_next_tx(struct hc_canopen *co, struct can_frame *out)
+{
+	int i;
+
+	for (i = 0; i < co->n; i++) {
+		int node = co->j[i].cfg.node_id;
+		if (co->j[i].cfg.kind == HC_ENC_CANOPEN && co->restart[node]) {
+			co->restart[node] = 0;
+			hc_co_nmt_frame(out, HC_NMT_START, node);
+			return 1;
+		}
+	}
+	return 0;
+}
+
+int hc_canopen_all_fresh(const struct hc_canopen *co)
+{
+	int i;
+
+	for (i = 0; i < co->n; i++)
+		if (co->j[i].cfg.kind == HC_ENC_CANOPEN && co->j[i].awaiting &&
+		    co->j[i].st.nmt_state == HC_NMT_OPERATIONAL)
+			return 0;
+	return 1;
+}
+
+int hc_canopen_joint_count(const struct hc_canopen *co)
+{
+	return co->n;
+}
+
+void hc_canopen_joint(const struct hc_canopen *co, int i, struct hc_joint_state *out)
+{
+	*out = co->j[i].st;
+}
+
+int hc_canopen_joint_index(const struct hc_canopen *co, int i)
+{
+	return co->j[i].cfg.joint_index;
+}
+
+const char *hc_canopen_joint_name(const struct hc_canopen *co, int i)
+{
+	return co->j[i].cfg.joint;
+}
+
+void hc_canopen_bus(const struct hc_canopen *co, struct hc_canopen_bus *out)
+{
+	*out = co->bus;
+}
+
+int hc_canopen_sdo_upload(struct hc_canopen *co, struct hc_can *can, int node, uint16_t index,
+			  uint8_t sub, int timeout_ms, uint32_t *value, uint32_t *abort)
+{
+	struct can_frame req;
+	int64_t deadline = now_mono() + (int64_t)timeout_ms * MS;
+	int rc;
+
+	hc_co_sdo_upload_request(&req, node, index, sub);
+	co->sdo_node = node;
+	co->sdo_index = index;
+	co->sdo_sub = sub;
+	co->sdo_done = 0;
+	co->sdo_pending = 1;
+	rc = hc_can_send(can, &req);
+	if (rc < 0) {
+		co->sdo_pending = 0;
+		return rc;
+	}
+	while (!co->sdo_done) {
+		struct pollfd pfd = {.fd = hc_can_fd(can), .events = POLLIN};
+		struct hc_can_rx rx;
+		int64_t left = deadline - now_mono();
+
+		if (left <= 0)
+			break;
+		hc_can_flush(can);
+		if (pfd.fd >= 0 && poll(&pfd, 1, (int)((left + MS - 1) / MS)) < 0 && errno != EINTR)
+			break;
+		while ((rc = hc_can_recv(can, &rx)) == 1)
+			hc_canopen_rx(co, &rx, now_mono());
+	}
+	co->sdo_pending = 0;
+	if (!co->sdo_done)
+		return -ETIMEDOUT;
+	if (co->sdo_ans.aborted) {
+		if (abort)
+			*abort = co->sdo_ans.abort_code;
+		return -EPROTO;
+	}
+	*value = co->sdo_ans.value;
+	return 0;
+}
+
+static int check_object(struct hc_canopen *co, struct hc_can *can, const struct hc_encoder_cfg *c,
+			uint16_t index, uint64_t want, const char *what, const char *key,
+			struct hc_error *err)
+{
+	uint32_t v = 0, abort = 0;
+	int rc = hc_canopen_sdo_upload(co, can, c->node_id, index, 0, co->cfg.sdo_timeout_ms, &v,
+				       &abort);
+
+	if (rc == -ETIMEDOUT)
+		return hc_error_set(err, rc,
+				    "encoder %s (node %d): no SDO answer to the upload of %04Xh:00 "
+				    "(%s) within %d ms: is the node on the bus with that node id?",
+				    c->joint, c->node_id, index, what, co->cfg.sdo_timeout_ms);
+	if (rc == -EPROTO)
+		return hc_error_set(err, rc,
+				    "encoder %s (node %d): SDO upload of %04Xh:00 (%s) aborted, "
+				    "code 0x%08X: %s",
+				    c->joint, c->node_id, index, what, abort,
+				    hc_co_sdo_abort_name(abort));
+	if (rc < 0)
+		return hc_error_set(err, rc, "encoder %s (node %d): SDO upload of %04Xh:00: %s",
+				    c->joint, c->node_id, index, strerror(-rc));
+	if (v != want)
+		return hc_error_set(err, -EINVAL,
+				    "encoder %s (node %d): %s %04Xh = %u, but the config (line %d) "
+				    "says %s = %llu",
+				    c->joint, c->node_id, what, index, v, c->line, key,
+				    (unsigned long long)want);
+	return 0;
+}
+
+int hc_canopen_startup(struct hc_canopen *co, struct hc_can *can, struct hc_error *err)
+{
+	int i, rc;
+
+	for (i = 0; i < co->n; i++) {
+		const struct hc_encoder_cfg *c = &co->j[i].cfg;
+		if (c->kind != HC_ENC_CANOPEN || !c->check_sdo)
+			continue;
+		rc = check_object(co, can, c, HC_CO_OBJ_RESOLUTION, (uint64_t)c->counts_per_unit,
+				  "resolution (counts per revolution)", "counts_per_rev", err);
+		if (rc < 0)
+			return rc;
+		if (c->range <= UINT32_MAX) {
+			rc = check_object(co, can, c, HC_CO_OBJ_RANGE, c->range,
+					  "total measuring range (counts)",
+					  "counts_per_rev * multiturn", err);
+			if (rc < 0)
+				return rc;
+		}
+	}
+	if (co->cfg.nmt_start)
+		for (i = 0; i < co->n; i++) {
+			struct can_frame f;
+			if (co->j[i].cfg.kind != HC_ENC_CANOPEN)
+				continue;
+			hc_co_nmt_frame(&f, HC_NMT_START, co->j[i].cfg.node_id);
+			rc = hc_can_send(can, &f);
+			if (rc < 0)
+				return hc_error_set(err, rc,
+						    "encoder %s (node %d): sending NMT start: %s",
+						    co->j[i].cfg.joint, co->j[i].cfg.node_id,
+						    strerror(-rc));
+		}
+	hc_can_flush(can);
+	co->started = 1;
+	co->start_mono = now_mono();
+	return 0;
+}
