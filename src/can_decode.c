@@ -184,6 +184,9 @@ void hc_raw_insert(const struct hc_raw_map *m, struct can_frame *f, int64_t valu
 	uint64_t v = (uint64_t)value;
 	int n = map_bytes(m), i;
 
+	if (m->width_bits < 64)
+		v &= (UINT64_C(1) << m->width_bits) - 1;
+
 	f->can_id = m->can_id;
 	if (f->can_dlc < m->byte_offset + n)
 		f->can_dlc = (uint8_t)(m->byte_offset + n);
@@ -207,7 +210,9 @@ double hc_enc_update(const struct hc_encoder_cfg *c, struct hc_enc_state *s, int
 		s->have = 1;
 		s->last = raw;
 		v = c->direction * (double)s->acc / c->counts_per_unit * unit + c->offset;
-		if (!c->prismatic && c->unwrap) {
+		/* a single-turn encoder does not know the turn: take the one inside the limits
+		 * ((-pi, pi] without limits); a multi-turn one counts turns, keep them */
+		if (!c->prismatic && c->unwrap && c->multiturn <= 1) {
 			struct hc_joint j = {.type = HC_JOINT_REVOLUTE, .min = c->min, .max = c->max};
 			double w = hc_joint_wrap(&j, v);
 			s->shift = w - v;

@@ -18,6 +18,8 @@ int hc_config_load(const char *path, struct hc_config *cfg, struct hc_error *err
 	/* every module reads its sections here, in dependency order */
 	rc = hc_robot_parse(ini, &cfg->robot, &cfg->planner, err);
 	if (rc == 0)
+		rc = hc_can_cfg_parse(ini, &cfg->robot, &cfg->can, err);
+	if (rc == 0)
 		rc = hc_ini_check_all_used(ini, err);
 	hc_ini_destroy(ini);
 	return rc;
@@ -27,4 +29,5 @@ void hc_config_print(FILE *out, const struct hc_config *cfg)
 {
 	fprintf(out, "# effective configuration of %s\n", cfg->path);
 	hc_robot_print(out, &cfg->robot, &cfg->planner);
+	hc_can_cfg_print(out, &cfg->can);
 }

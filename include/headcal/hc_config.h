@@ -6,6 +6,7 @@
 
 #include <stdio.h>
 
+#include <headcal/hc_encoder_cfg.h>
 #include <headcal/hc_error.h>
 #include <headcal/hc_robot.h>
 
@@ -19,6 +20,7 @@ struct hc_config {
 	char path[4096];
 	struct hc_robot robot;
 	struct hc_planner_cfg planner;
+	struct hc_can_cfg can; /* [can], [encoder <joint>] */
 };
 
 /* Load and validate path into cfg. 0, or a negative errno with err naming file:line. */
