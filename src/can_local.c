@@ -79,6 +79,27 @@ static void rescan(struct hc_can *can)
 	can->npeers = np;
 }
 
+/* Did an endpoint come or go? Directory times are kept at the kernel's coarse clock tick, so
+ * a change within the tick of the last scan could hide behind an unchanged time: while the
+ * time is that recent, look again anyway. */
+static int dir_changed(struct hc_can *can)
+{
+	struct stat st;
+	struct timespec now;
+	int64_t m, n;
+
+	if (fstat(can->dirfd, &st) < 0)
+		return 0;
+	m = (int64_t)st.st_mtim.tv_sec * 1000000000LL + st.st_mtim.tv_nsec;
+	clock_gettime(CLOCK_REALTIME_COARSE, &now);
+	n = (int64_t)now.tv_sec * 1000000000LL + now.tv_nsec;
+	if (m != can->dir_mtime_ns || n - m < 20000000LL) {
+		can->dir_mtime_ns = m;
+		return 1;
+	}
+	return 0;
+}
+
 static int lo_set_filters(struct hc_can *can)
 {
 	(void)can; /* software filters: applied at receive from can->filters */
@@ -131,6 +152,7 @@ static int lo_open(struct hc_can *can, struct hc_error *err)
 		setsockopt(can->fd, SOL_SOCKET, SO_RCVBUF, &can->opts.rcvbuf,
 			   sizeof(can->opts.rcvbuf));
 	setsockopt(can->fd, SOL_SOCKET, SO_TIMESTAMPNS, &one, sizeof(one));
+	dir_changed(can);
 	rescan(can);
 	return 0;
 }
@@ -211,7 +233,7 @@ static int lo_send(struct hc_can *can, const struct can_frame *f)
 	int i;
 
 	d.frame = *f;
-	if (hc_can_now_mono_ns() - can->peers_checked_ns > RESCAN_NS)
+	if (dir_changed(can) || hc_can_now_mono_ns() - can->peers_checked_ns > RESCAN_NS)
 		rescan(can);
 	for (i = 0; i < can->npeers; i++) {
 		struct sockaddr_un a;

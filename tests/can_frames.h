@@ -8,6 +8,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include <check.h>
+
 #include <linux/can.h>
 
 static inline int hexval(int c)
@@ -42,6 +44,16 @@ static inline struct can_frame frame_of(const char *s)
 		d += 2;
 	}
 	return f;
+}
+
+/* Assert that f equals the recorded frame rec. */
+static inline void expect_frame(const struct can_frame *f, const char *rec)
+{
+	struct can_frame w = frame_of(rec);
+
+	ck_assert_msg(f->can_id == w.can_id && f->can_dlc == w.can_dlc &&
+			      !memcmp(f->data, w.data, w.can_dlc),
+		      "frame %03X dlc %d differs from %s", f->can_id, f->can_dlc, rec);
 }
 
 #endif

@@ -46,6 +46,7 @@ struct hc_can {
 	uint32_t tx_seq;
 	char self_name[64];
 	int64_t peers_checked_ns;
+	int64_t dir_mtime_ns;
 	struct hc_local_peer peers[HC_LOCAL_MAX_PEERS];
 	int npeers;
 	struct hc_local_peer senders[HC_LOCAL_MAX_PEERS]; /* receive side sequence tracking */

@@ -1,0 +1,672 @@
+/* The CANopen master against recorded frames (NMT, SYNC, TPDO, heartbeat, EMCY, error
+ * frames), its start-up (SDO checks, NMT start) against the CiA 406 node emulator on a local
+ * bus, the emulator itself, and the [can]/[encoder] config errors with file:line. */
+#include <check.h>
+#include <errno.h>
+#include <math.h>
+#include <poll.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include <linux/can/error.h>
+
+#include <headcal/hc_can.h>
+#include <headcal/hc_canopen.h>
+#include <headcal/hc_canopen_node.h>
+#include <headcal/hc_encoder_cfg.h>
+#include <headcal/hc_ini.h>
+#include <headcal/hc_robot.h>
+
+#include "can_frames.h"
+#include "can_node_thread.h"
+
+#define DEG (M_PI / 180.0)
+#define MS 1000000LL
+
+static int64_t mono(void)
+{
+	struct timespec t;
+
+	clock_gettime(CLOCK_MONOTONIC, &t);
+	return (int64_t)t.tv_sec * 1000000000LL + t.tv_nsec;
+}
+
+/* q2: node 2, 4096 counts single-turn; q3: node 3, 8192 x 16 turns, direction -1. */
+static void two_encoders(struct hc_can_cfg *c)
+{
+	memset(c, 0, sizeof(*c));
+	c->present = 1;
+	c->backend = HC_CAN_LOCAL;
+	c->sync_period_ms = 10;
+	c->heartbeat_timeout_ms = 100;
+	c->sdo_timeout_ms = 500;
+	c->nmt_start = 1;
+	c->n_encoders = 2;
+	hc_encoder_canopen_defaults(&c->enc[0], "q2", 2, 4096, 1);
+	c->enc[0].joint_index = 1;
+	c->enc[0].min = -140 * DEG;
+	c->enc[0].max = 140 * DEG;
+	hc_encoder_canopen_defaults(&c->enc[1], "q3", 3, 8192, 16);
+	c->enc[1].joint_index = 2;
+	c->enc[1].direction = -1;
+	c->enc[1].heartbeat_timeout_ms = 50;
+}
+
+static void feed(struct hc_canopen *co, const char *rec, int64_t t_ns)
+{
+	struct hc_can_rx rx = {.frame = frame_of(rec)};
+
+	rx.ts.tv_sec = t_ns / 1000000000LL;
+	rx.ts.tv_nsec = t_ns % 1000000000LL;
+	hc_canopen_rx(co, &rx, t_ns);
+}
+
+START_TEST(recorded_session)
+{
+	struct hc_can_cfg c;
+	struct hc_error err = {0};
+	struct hc_canopen *co;
+	struct hc_joint_state q2, q3;
+	struct hc_canopen_bus bus;
+	struct can_filter f[16];
+	struct can_frame tx;
+	int n;
+
+	two_encoders(&c);
+	co = hc_canopen_create(&c, &err);
+	ck_assert_msg(co != NULL, "%s", err.msg);
+	n = hc_canopen_filters(co, f, 16);
+	ck_assert_int_eq(n, 8); /* TPDO, heartbeat, SDO answer, EMCY for two nodes */
+	ck_assert_uint_eq(f[0].can_id, 0x182);
+	ck_assert_uint_eq(f[1].can_id, 0x702);
+	ck_assert_uint_eq(f[2].can_id, 0x582);
+	ck_assert_uint_eq(f[3].can_id, 0x082);
+	ck_assert_int_eq(hc_canopen_filters(co, f, 3), -ENOSPC);
+
+	/* a recorded start: boot-up, pre-operational heartbeats, then operational */
+	feed(co, "702#00", 1 * MS);
+	feed(co, "703#00", 1 * MS);
+	feed(co, "702#7F", 5 * MS);
+	hc_canopen_tick(co, 6 * MS);
+	hc_canopen_joint(co, 0, &q2);
+	ck_assert_int_eq(q2.nmt_state, HC_NMT_PREOPERATIONAL);
+	ck_assert(q2.flags & HC_JS_HEARTBEAT);
+	ck_assert(!(q2.flags & HC_JS_VALID));
+	feed(co, "702#05", 10 * MS);
+	feed(co, "703#05", 10 * MS);
+
+	/* SYNC 1: both answer */
+	hc_canopen_sync_sent(co, 1, 20 * MS);
+	ck_assert(!hc_canopen_all_fresh(co));
+	feed(co, "182#000C0000", 20 * MS + 200000); /* 3072 counts = 270 deg -> -90 deg */
+	ck_assert(!hc_canopen_all_fresh(co));
+	feed(co, "183#00400100", 20 * MS + 300000); /* 81920 = 10 turns, direction -1 */
+	ck_assert(hc_canopen_all_fresh(co));
+	hc_canopen_tick(co, 21 * MS);
+	hc_canopen_joint(co, 0, &q2);
+	hc_canopen_joint(co, 1, &q3);
+	ck_assert_double_eq_tol(q2.pos, -90 * DEG, 1e-12);
+	ck_assert_int_eq(q2.raw, 3072);
+	ck_assert_uint_eq(q2.sync, 1);
+	ck_assert_uint_eq(q2.flags & (HC_JS_VALID | HC_JS_FRESH | HC_JS_HEARTBEAT | HC_JS_OPERATIONAL),
+			  HC_JS_VALID | HC_JS_FRESH | HC_JS_HEARTBEAT | HC_JS_OPERATIONAL);
+	ck_assert_double_eq_tol(q3.pos, -10 * 2 * M_PI, 1e-9);
+
+	/* SYNC 2: q2 crosses its wrap forward (4000 -> 100 would be the short way), 10 ms later */
+	hc_canopen_sync_sent(co, 2, 30 * MS);
+	feed(co, "182#00100000", 30 * MS + 200000); /* 4096 = 0 counts (wrap) */
+	feed(co, "183#00400100", 30 * MS + 300000);
+	hc_canopen_joint(co, 0, &q2);
+	ck_assert_double_eq_tol(q2.pos, 0.0, 1e-12); /* 3072 -> 0 is +1024 counts, forward */
+	ck_assert_int_eq(q2.flags & HC_JS_OUT_OF_RANGE, HC_JS_OUT_OF_RANGE); /* 4096 >= range */
+	feed(co, "182#00040000", 30 * MS + 400000);
+	hc_canopen_joint(co, 0, &q2);
+	ck_assert_double_eq_tol(q2.pos, 90 * DEG, 1e-12);
+	/* velocity from the kernel timestamps: +1024 counts in 0.2 ms */
+	ck_assert_double_eq_tol(q2.vel, (M_PI / 2) / 0.0002, 1e-6);
+
+	/* SYNC 3: q3 stays silent -> a miss when SYNC 4 goes out */
+	hc_canopen_sync_sent(co, 3, 40 * MS);
+	feed(co, "182#00040000", 40 * MS + 200000);
+	hc_canopen_sync_sent(co, 4, 50 * MS);
+	hc_canopen_joint(co, 1, &q3);
+	ck_assert_uint_eq(q3.missed, 1);
+	ck_assert(!(q3.flags & HC_JS_FRESH));
+
+	/* a garbled TPDO (dlc 2) is counted, the position kept */
+	feed(co, "182#0004", 50 * MS + 100000);
+	hc_canopen_joint(co, 0, &q2);
+	ck_assert_uint_eq(q2.garbled, 1);
+	ck_assert_double_eq_tol(q2.pos, 90 * DEG, 1e-12);
+
+	/* q3's heartbeat (timeout 50 ms, last at 10 ms) lapses at 61 ms; q2's (100 ms) holds */
+	feed(co, "702#05", 55 * MS);
+	hc_canopen_tick(co, 59 * MS);
+	hc_canopen_joint(co, 1, &q3);
+	ck_assert(q3.flags & HC_JS_HEARTBEAT);
+	hc_canopen_tick(co, 61 * MS);
+	hc_canopen_joint(co, 0, &q2);
+	hc_canopen_joint(co, 1, &q3);
+	ck_assert(!(q3.flags & HC_JS_HEARTBEAT));
+	ck_assert(!(q3.flags & HC_JS_VALID));
+	ck_assert_uint_eq(q3.hb_losses, 1);
+	ck_assert(q2.flags & HC_JS_HEARTBEAT);
+	hc_canopen_tick(co, 70 * MS); /* a loss is counted once */
+	hc_canopen_joint(co, 1, &q3);
+	ck_assert_uint_eq(q3.hb_losses, 1);
+
+	/* EMCY 0x7300 (sensor) from node 2, then its reset */
+	feed(co, "082#0073110000000000", 71 * MS);
+	hc_canopen_joint(co, 0, &q2);
+	ck_assert(q2.flags & HC_JS_EMCY);
+	ck_assert_uint_eq(q2.emcy_code, 0x7300);
+	feed(co, "082#0000000000000000", 72 * MS);
+	hc_canopen_joint(co, 0, &q2);
+	ck_assert(!(q2.flags & HC_JS_EMCY));
+
+	/* error frames: bus-off and controller problems */
+	feed(co, "20000040#0000000000000000", 73 * MS);
+	feed(co, "20000004#0004000000000000", 74 * MS);
+	hc_canopen_bus(co, &bus);
+	ck_assert_uint_eq(bus.err_frames, 2);
+	ck_assert_uint_eq(bus.bus_off, 1);
+	ck_assert_int_eq(bus.last_err.warning, 1);
+
+	/* a frame nobody configured */
+	feed(co, "184#00000000", 75 * MS);
+	hc_canopen_bus(co, &bus);
+	ck_assert_uint_eq(bus.unexpected, 1);
+
+	/* no boot-up restart before start-up; nothing to send */
+	ck_assert_int_eq(hc_canopen_next_tx(co, &tx), 0);
+	hc_canopen_destroy(co);
+}
+END_TEST
+
+START_TEST(reboot_after_startup_restarts_node)
+{
+	char *bus = make_bus();
+	struct hc_can_cfg c;
+	struct hc_can_opts o = {.backend = HC_CAN_LOCAL};
+	struct hc_error err = {0};
+	struct hc_canopen *co;
+	struct hc_can *can;
+	struct can_frame tx;
+
+	two_encoders(&c);
+	c.enc[0].check_sdo = c.enc[1].check_sdo = 0;
+	co = hc_canopen_create(&c, &err);
+	snprintf(o.name, sizeof(o.name), "%s", bus);
+	can = hc_can_open(&o, NULL, 0, &err);
+	ck_assert_msg(can != NULL, "%s", err.msg);
+	ck_assert_int_eq(hc_canopen_startup(co, can, &err), 0); /* NMT start to nobody: fine */
+	feed(co, "703#00", 100 * MS);
+	ck_assert_int_eq(hc_canopen_next_tx(co, &tx), 1);
+	ck_assert_uint_eq(tx.can_id, 0x000);
+	ck_assert_int_eq(tx.data[0], HC_NMT_START);
+	ck_assert_int_eq(tx.data[1], 3);
+	ck_assert_int_eq(hc_canopen_next_tx(co, &tx), 0);
+	hc_can_close(can);
+	hc_canopen_destroy(co);
+	remove_bus(bus);
+}
+END_TEST
+
+static struct hc_co_node *node(int id, uint32_t res, uint32_t range, int hb_ms)
+{
+	struct hc_co_node_cfg nc = {
+		.node_id = id, .tpdo = 1, .resolution = res, .range = range, .heartbeat_ms = hb_ms};
+	struct hc_co_node *n = hc_co_node_create(&nc);
+
+	ck_assert_ptr_nonnull(n);
+	return n;
+}
+
+/* Master endpoint first, then the nodes; start-up over the local bus. */
+struct setup {
+	char *bus;
+	struct hc_can *can;
+	struct hc_canopen *co;
+	struct node_thread nt;
+};
+
+static void setup_open(struct setup *s, struct hc_can_cfg *c)
+{
+	struct hc_can_opts o = {.backend = HC_CAN_LOCAL};
+	struct hc_error err = {0};
+	struct can_filter f[32];
+	int n;
+
+	s->bus = make_bus();
+	s->co = hc_canopen_create(c, &err);
+	ck_assert_msg(s->co != NULL, "%s", err.msg);
+	n = hc_canopen_filters(s->co, f, 32);
+	ck_assert_int_gt(n, 0);
+	snprintf(o.name, sizeof(o.name), "%s", s->bus);
+	s->can = hc_can_open(&o, f, n, &err);
+	ck_assert_msg(s->can != NULL, "%s", err.msg);
+}
+
+static void setup_close(struct setup *s)
+{
+	ck_assert_int_eq(node_thread_stop(&s->nt), 0);
+	hc_can_close(s->can);
+	hc_canopen_destroy(s->co);
+	remove_bus(s->bus);
+}
+
+START_TEST(startup_checks_and_starts)
+{
+	struct hc_can_cfg c;
+	struct setup s = {0};
+	struct hc_error err = {0};
+	int64_t deadline;
+	struct hc_joint_state q2, q3;
+
+	two_encoders(&c);
+	setup_open(&s, &c);
+	s.nt.node[0] = node(2, 4096, 4096, 20);
+	s.nt.node[1] = node(3, 8192, 8192 * 16, 20);
+	s.nt.n = 2;
+	node_thread_start(&s.nt, s.bus);
+	ck_assert_msg(hc_canopen_startup(s.co, s.can, &err) == 0, "%s", err.msg);
+	/* both nodes report operational in their heartbeats */
+	deadline = mono() + 5000 * MS;
+	do {
+		struct pollfd p = {.fd = hc_can_fd(s.can), .events = POLLIN};
+		struct hc_can_rx rx;
+		poll(&p, 1, 100);
+		while (hc_can_recv(s.can, &rx) == 1)
+			hc_canopen_rx(s.co, &rx, mono());
+		hc_canopen_joint(s.co, 0, &q2);
+		hc_canopen_joint(s.co, 1, &q3);
+	} while ((q2.nmt_state != HC_NMT_OPERATIONAL || q3.nmt_state != HC_NMT_OPERATIONAL) &&
+		 mono() < deadline);
+	ck_assert_int_eq(q2.nmt_state, HC_NMT_OPERATIONAL);
+	ck_assert_int_eq(q3.nmt_state, HC_NMT_OPERATIONAL);
+	setup_close(&s);
+}
+END_TEST
+
+START_TEST(startup_resolution_mismatch_named)
+{
+	struct hc_can_cfg c;
+	struct setup s = {0};
+	struct hc_error err = {0};
+
+	two_encoders(&c);
+	c.enc[0].line = 12;
+	setup_open(&s, &c);
+	s.nt.node[0] = node(2, 8192, 8192, 20); /* the config says 4096 */
+	s.nt.node[1] = node(3, 8192, 8192 * 16, 20);
+	s.nt.n = 2;
+	node_thread_start(&s.nt, s.bus);
+	ck_assert_int_eq(hc_canopen_startup(s.co, s.can, &err), -EINVAL);
+	ck_assert_msg(strstr(err.msg, "encoder q2 (node 2): resolution (counts per revolution) "
+				      "6001h = 8192, but the config (line 12) says counts_per_rev "
+				      "= 4096"),
+		      "%s", err.msg);
+	setup_close(&s);
+}
+END_TEST
+
+START_TEST(startup_range_mismatch_named)
+{
+	struct hc_can_cfg c;
+	struct setup s = {0};
+	struct hc_error err = {0};
+
+	two_encoders(&c);
+	setup_open(&s, &c);
+	s.nt.node[0] = node(2, 4096, 4096, 20);
+	s.nt.node[1] = node(3, 8192, 8192 * 4096u, 20); /* a 4096-turn encoder; config: 16 */
+	s.nt.n = 2;
+	node_thread_start(&s.nt, s.bus);
+	ck_assert_int_eq(hc_canopen_startup(s.co, s.can, &err), -EINVAL);
+	ck_assert_msg(strstr(err.msg, "encoder q3 (node 3): total measuring range (counts) 6002h "
+				      "= 33554432") &&
+			      strstr(err.msg, "counts_per_rev * multiturn = 131072"),
+		      "%s", err.msg);
+	setup_close(&s);
+}
+END_TEST
+
+START_TEST(startup_silent_node_times_out)
+{
+	struct hc_can_cfg c;
+	struct setup s = {0};
+	struct hc_error err = {0};
+
+	two_encoders(&c);
+	c.sdo_timeout_ms = 100;
+	setup_open(&s, &c);
+	s.nt.node[0] = node(2, 4096, 4096, 20);
+	hc_co_node_set_faults(s.nt.node[0], HC_NODE_FAULT_NO_SDO);
+	s.nt.n = 1;
+	node_thread_start(&s.nt, s.bus);
+	ck_assert_int_eq(hc_canopen_startup(s.co, s.can, &err), -ETIMEDOUT);
+	ck_assert_msg(strstr(err.msg, "encoder q2 (node 2): no SDO answer to the upload of "
+				      "6001h:00") &&
+			      strstr(err.msg, "within 100 ms"),
+		      "%s", err.msg);
+	setup_close(&s);
+}
+END_TEST
+
+START_TEST(sdo_abort_code_named)
+{
+	struct hc_can_cfg c;
+	struct setup s = {0};
+	uint32_t v = 0, abort = 0;
+
+	two_encoders(&c);
+	setup_open(&s, &c);
+	s.nt.node[0] = node(2, 4096, 4096, 0);
+	s.nt.n = 1;
+	node_thread_start(&s.nt, s.bus);
+	ck_assert_int_eq(hc_canopen_sdo_upload(s.co, s.can, 2, 0x6003, 0, 2000, &v, &abort),
+			 -EPROTO);
+	ck_assert_uint_eq(abort, HC_SDO_ABORT_NO_OBJECT);
+	ck_assert_int_eq(hc_canopen_sdo_upload(s.co, s.can, 2, 0x6001, 1, 2000, &v, &abort),
+			 -EPROTO);
+	ck_assert_uint_eq(abort, HC_SDO_ABORT_NO_SUBINDEX);
+	ck_assert_int_eq(hc_canopen_sdo_upload(s.co, s.can, 2, 0x6001, 0, 2000, &v, &abort), 0);
+	ck_assert_uint_eq(v, 4096);
+	setup_close(&s);
+}
+END_TEST
+
+START_TEST(node_emulator_frames)
+{
+	struct hc_co_node *n = node(5, 4096, 4096 * 4, 50);
+	struct can_frame in, out[4];
+
+	ck_assert_int_eq(hc_co_node_boot(n, 0, out, 4), 1);
+	expect_frame(&out[0], "705#00");
+	ck_assert_int_eq(hc_co_node_state(n), HC_NMT_PREOPERATIONAL);
+	in = frame_of("080#");
+	ck_assert_int_eq(hc_co_node_handle(n, &in, out, 4), 0); /* no TPDO in pre-op */
+	in = frame_of("000#0105");
+	ck_assert_int_eq(hc_co_node_handle(n, &in, out, 4), 0);
+	ck_assert_int_eq(hc_co_node_state(n), HC_NMT_OPERATIONAL);
+	hc_co_node_set_position(n, 4096 * 4 + 0x1234); /* reduced modulo the range */
+	in = frame_of("080#");
+	ck_assert_int_eq(hc_co_node_handle(n, &in, out, 4), 1);
+	expect_frame(&out[0], "185#34120000");
+	hc_co_node_set_faults(n, HC_NODE_FAULT_GARBLE);
+	ck_assert_int_eq(hc_co_node_handle(n, &in, out, 4), 1);
+	expect_frame(&out[0], "185#3412");
+	hc_co_node_set_faults(n, HC_NODE_FAULT_NO_TPDO);
+	ck_assert_int_eq(hc_co_node_handle(n, &in, out, 4), 0);
+	ck_assert_uint_eq(hc_co_node_syncs(n), 4);
+	/* heartbeat every 50 ms with the NMT state */
+	ck_assert_int_eq(hc_co_node_tick(n, 49 * MS, out, 4), 0);
+	ck_assert_int_eq(hc_co_node_tick(n, 50 * MS, out, 4), 1);
+	expect_frame(&out[0], "705#05");
+	ck_assert(hc_co_node_next_due(n) == 100 * MS);
+	hc_co_node_set_faults(n, HC_NODE_FAULT_NO_HEARTBEAT);
+	ck_assert_int_eq(hc_co_node_tick(n, 100 * MS, out, 4), 0);
+	/* SDO: upload answers, write refused, unknown object, other node ignored */
+	in = frame_of("605#4002600000000000");
+	ck_assert_int_eq(hc_co_node_handle(n, &in, out, 4), 1);
+	expect_frame(&out[0], "585#4302600000400000");
+	in = frame_of("605#2301600000100000");
+	hc_co_node_handle(n, &in, out, 4);
+	expect_frame(&out[0], "585#8001600002000106");
+	in = frame_of("605#4000200000000000");
+	hc_co_node_handle(n, &in, out, 4);
+	expect_frame(&out[0], "585#8000200000000206");
+	in = frame_of("606#4001600000000000");
+	ck_assert_int_eq(hc_co_node_handle(n, &in, out, 4), 0);
+	/* NMT stop (broadcast): no SDO either; reset: boot-up again */
+	in = frame_of("000#0200");
+	hc_co_node_handle(n, &in, out, 4);
+	ck_assert_int_eq(hc_co_node_state(n), HC_NMT_STOPPED);
+	in = frame_of("605#4001600000000000");
+	ck_assert_int_eq(hc_co_node_handle(n, &in, out, 4), 0);
+	in = frame_of("000#8105");
+	ck_assert_int_eq(hc_co_node_handle(n, &in, out, 4), 1);
+	expect_frame(&out[0], "705#00");
+	hc_co_node_destroy(n);
+}
+END_TEST
+
+/* ---- config ---- */
+
+static const char *conf =
+	"[robot]\n"                  /* 1 */
+	"name = scara1\n"            /* 2 */
+	"kinematics = scara\n"       /* 3 */
+	"l2_m = 0.30\n"              /* 4 */
+	"l3_m = 0.20\n"              /* 5 */
+	"[joint q2]\n"               /* 6 */
+	"min_deg = -140\n"           /* 7 */
+	"max_deg = 140\n"            /* 8 */
+	"[can]\n"                    /* 9 */
+	"interface = can0\n"         /* 10 */
+	"sync_period_ms = 2\n"       /* 11 */
+	"[encoder q2]\n"             /* 12 */
+	"node_id = 2\n"              /* 13 */
+	"counts_per_rev = 4096\n"    /* 14 */
+	"offset_deg = -12.5\n"       /* 15 */
+	"[encoder q1]\n"             /* 16 */
+	"can_id = 0x1a0\n"           /* 17 */
+	"width_bits = 24\n"          /* 18 */
+	"endian = big\n"             /* 19 */
+	"signed = yes\n"             /* 20 */
+	"counts_per_m = 1e5\n"       /* 21 */
+	"direction = -1\n";          /* 22 */
+
+static int parse_conf(const char *text, struct hc_can_cfg *c, struct hc_error *err)
+{
+	struct hc_robot r;
+	struct hc_planner_cfg p;
+	struct hc_ini *ini;
+	int rc;
+
+	hc_error_clear(err);
+	ini = hc_ini_parse("t.conf", text, strlen(text), err);
+	if (!ini)
+		return err->code ? err->code : -EINVAL;
+	rc = hc_robot_parse(ini, &r, &p, err);
+	ck_assert_msg(rc == 0, "%s", err->msg);
+	rc = hc_can_cfg_parse(ini, &r, c, err);
+	if (rc == 0)
+		rc = hc_ini_check_all_used(ini, err);
+	hc_ini_destroy(ini);
+	return rc;
+}
+
+static char *edit(const char *from, const char *to)
+{
+	const char *at = strstr(conf, from);
+	char *out;
+
+	ck_assert_ptr_nonnull(at);
+	out = malloc(strlen(conf) + strlen(to) + 1);
+	memcpy(out, conf, (size_t)(at - conf));
+	strcpy(out + (at - conf), to);
+	strcat(out, at + strlen(from));
+	return out;
+}
+
+static void expect_error(const char *from, const char *to, const char *needle)
+{
+	struct hc_can_cfg c;
+	struct hc_error err;
+	char *t = edit(from, to);
+	int rc = parse_conf(t, &c, &err);
+
+	ck_assert_int_lt(rc, 0);
+	ck_assert_msg(strstr(err.msg, needle) != NULL, "error '%s' lacks '%s'", err.msg, needle);
+	free(t);
+}
+
+START_TEST(config_parses)
+{
+	struct hc_can_cfg c;
+	struct hc_error err;
+	const struct hc_encoder_cfg *e;
+
+	ck_assert_msg(parse_conf(conf, &c, &err) == 0, "%s", err.msg);
+	ck_assert_int_eq(c.present, 1);
+	ck_assert_int_eq(c.backend, HC_CAN_SOCKETCAN);
+	ck_assert_str_eq(c.interface, "can0");
+	ck_assert_double_eq(c.sync_period_ms, 2);
+	ck_assert_int_eq(c.heartbeat_timeout_ms, 100);
+	ck_assert_int_eq(c.n_encoders, 2);
+	e = &c.enc[0];
+	ck_assert_str_eq(e->joint, "q2");
+	ck_assert_int_eq(e->joint_index, HC_Q2);
+	ck_assert_int_eq(e->kind, HC_ENC_CANOPEN);
+	ck_assert_uint_eq(e->map.can_id, 0x182);
+	ck_assert_int_eq(e->map.width_bits, 32);
+	ck_assert_uint_eq(e->range, 4096);
+	ck_assert_double_eq_tol(e->offset, -12.5 * DEG, 1e-15);
+	ck_assert_double_eq_tol(e->max, 140 * DEG, 1e-15);
+	ck_assert_int_eq(e->line, 12);
+	e = &c.enc[1];
+	ck_assert_int_eq(e->kind, HC_ENC_RAW);
+	ck_assert_int_eq(e->prismatic, 1);
+	ck_assert_uint_eq(e->map.can_id, 0x1a0);
+	ck_assert_int_eq(e->map.big_endian, 1);
+	ck_assert_int_eq(e->map.is_signed, 1);
+	ck_assert_int_eq(e->direction, -1);
+	ck_assert_uint_eq(e->range, 0);
+	ck_assert_int_eq(e->check_sdo, 0);
+}
+END_TEST
+
+START_TEST(config_local_backend)
+{
+	struct hc_can_cfg c;
+	struct hc_error err;
+	char *t = edit("interface = can0", "backend = local\nbus = /run/headcal/bus");
+
+	ck_assert_msg(parse_conf(t, &c, &err) == 0, "%s", err.msg);
+	ck_assert_int_eq(c.backend, HC_CAN_LOCAL);
+	ck_assert_str_eq(c.bus, "/run/headcal/bus");
+	free(t);
+}
+END_TEST
+
+START_TEST(config_errors_name_file_and_line)
+{
+	expect_error("interface = can0\n", "", "t.conf:9: [can] missing 'interface'");
+	expect_error("interface = can0", "backend = local",
+		     "t.conf:10: [can] backend = local needs 'bus'");
+	expect_error("interface = can0", "interface = can0\nbus = /tmp/b",
+		     "t.conf:11: [can] bus is for backend = local");
+	expect_error("sync_period_ms = 2", "sync_period_ms = 0.01",
+		     "t.conf:11: [can] sync_period_ms = 0.01: below 0.1 ms");
+	expect_error("sync_period_ms = 2", "sync_period_ms = 2\nbitrate = 1000000",
+		     "t.conf:12: [can] unknown key 'bitrate'");
+	expect_error("node_id = 2", "node_id = 2\ncan_id = 0x182",
+		     "t.conf:14: [encoder q2]: give node_id (a CANopen encoder) or can_id (a raw "
+		     "mapping), not both");
+	expect_error("node_id = 2\n", "", "t.conf:12: [encoder q2]: give node_id");
+	expect_error("node_id = 2", "node_id = 128", "t.conf:13: [encoder q2] node_id = 128 is "
+						     "out of range [1, 127]");
+	expect_error("node_id = 2", "node_id = 2\nwidth_bits = 16",
+		     "t.conf:14: [encoder q2] width_bits belongs to a raw mapping");
+	expect_error("[encoder q2]", "[encoder q7]",
+		     "t.conf:12: [encoder q7]: the robot has no joint 'q7' (its joints: q1 q2 q3 "
+		     "q4)");
+	expect_error("counts_per_rev = 4096", "counts_per_m = 4096",
+		     "t.conf:14: [encoder q2] counts_per_m is for linear encoders; joint q2 is "
+		     "revolute");
+	expect_error("counts_per_rev = 4096\n", "",
+		     "t.conf:12: [encoder q2] missing required key 'counts_per_rev'");
+	expect_error("counts_per_rev = 4096", "counts_per_rev = 4096.5",
+		     "t.conf:14: [encoder q2] counts_per_rev = 4096.5 is not a whole number");
+	expect_error("counts_per_rev = 4096", "counts_per_rev = 4096\nmultiturn = 2000000",
+		     "t.conf:15: [encoder q2] counts_per_rev * multiturn = 8192000000 exceeds");
+	expect_error("counts_per_m = 1e5", "counts_per_m = 1e5\nmultiturn = 2",
+		     "t.conf:22: [encoder q1] multiturn is for rotary encoders; joint q1 is "
+		     "prismatic");
+	expect_error("direction = -1", "direction = 0",
+		     "t.conf:22: [encoder q1] direction must be 1 or -1");
+	expect_error("width_bits = 24", "width_bits = 24\nbyte_offset = 6",
+		     "t.conf:18: [encoder q1] byte_offset 6 + width_bits 24 runs past");
+	expect_error("can_id = 0x1a0", "can_id = 0x1a0\nextended = no\ncan_id = 1",
+		     "t.conf:19: [encoder q1] key 'can_id' given twice (first at line 17)");
+	expect_error("can_id = 0x1a0", "can_id = 0x12345\nextended = no",
+		     "t.conf:17: [encoder q1] can_id = 0x12345 does not fit 11 bits");
+	expect_error("can_id = 0x1a0", "can_id = 0x182",
+		     "t.conf:16: [encoder q1]: CAN id 0x182 is already used by [encoder q2] (line "
+		     "12)");
+	expect_error("[encoder q1]\ncan_id = 0x1a0", "[encoder q3]\nnode_id = 2",
+		     "node_id = 2 is already used by [encoder q2] (line 12)");
+	expect_error("endian = big", "endian = middle",
+		     "t.conf:19: [encoder q1] endian: 'middle' is not one of little|big");
+}
+END_TEST
+
+START_TEST(config_raw_range_must_fit_width)
+{
+	struct hc_can_cfg c;
+	struct hc_error err;
+	char *t = edit("[encoder q1]\ncan_id = 0x1a0\nwidth_bits = 24\nendian = big\nsigned = "
+		       "yes\ncounts_per_m = 1e5\ndirection = -1\n",
+		       "[encoder q3]\ncan_id = 0x1a0\nwidth_bits = 12\ncounts_per_rev = 8192\n");
+
+	ck_assert_int_lt(parse_conf(t, &c, &err), 0);
+	ck_assert_msg(strstr(err.msg, "t.conf:16: [encoder q3] counts_per_rev * multiturn = 8192 "
+				      "does not fit width_bits = 12"),
+		      "%s", err.msg);
+	free(t);
+}
+END_TEST
+
+START_TEST(config_encoder_without_can)
+{
+	struct hc_can_cfg c;
+	struct hc_error err;
+	char *t = edit("[can]\ninterface = can0\nsync_period_ms = 2\n", "");
+
+	ck_assert_int_lt(parse_conf(t, &c, &err), 0);
+	ck_assert_msg(strstr(err.msg, "t.conf:9: [encoder q2] needs a [can] section"), "%s",
+		      err.msg);
+	free(t);
+}
+END_TEST
+
+static Suite *suite(void)
+{
+	Suite *s = suite_create("canopen");
+	TCase *t = tcase_create("master");
+	TCase *b = tcase_create("bus");
+	TCase *cfg = tcase_create("config");
+
+	tcase_add_test(t, recorded_session);
+	tcase_add_test(t, node_emulator_frames);
+	tcase_add_test(b, reboot_after_startup_restarts_node);
+	tcase_add_test(b, startup_checks_and_starts);
+	tcase_add_test(b, startup_resolution_mismatch_named);
+	tcase_add_test(b, startup_range_mismatch_named);
+	tcase_add_test(b, startup_silent_node_times_out);
+	tcase_add_test(b, sdo_abort_code_named);
+	tcase_set_timeout(b, 30);
+	tcase_add_test(cfg, config_parses);
+	tcase_add_test(cfg, config_local_backend);
+	tcase_add_test(cfg, config_errors_name_file_and_line);
+	tcase_add_test(cfg, config_raw_range_must_fit_width);
+	tcase_add_test(cfg, config_encoder_without_can);
+	suite_add_tcase(s, t);
+	suite_add_tcase(s, b);
+	suite_add_tcase(s, cfg);
+	return s;
+}
+
+int main(void)
+{
+	SRunner *sr = srunner_create(suite());
+	int failed;
+
+	srunner_run_all(sr, CK_ENV);
+	failed = srunner_ntests_failed(sr);
+	srunner_free(sr);
+	return failed ? 1 : 0;
+}
