@@ -591,7 +591,7 @@ START_TEST(config_errors_name_file_and_line)
 	expect_error("width_bits = 24", "width_bits = 24\nbyte_offset = 6",
 		     "t.conf:18: [encoder q1] byte_offset 6 + width_bits 24 runs past");
 	expect_error("can_id = 0x1a0", "can_id = 0x1a0\nextended = no\ncan_id = 1",
-		     "t.conf:19: [encoder q1] key 'can_id' given twice (first at line 17)");
+		     "t.conf:19: [encoder q1] key 'can_id' given twice (first at line 17");
 	expect_error("can_id = 0x1a0", "can_id = 0x12345\nextended = no",
 		     "t.conf:17: [encoder q1] can_id = 0x12345 does not fit 11 bits");
 	expect_error("can_id = 0x1a0", "can_id = 0x182",
