@@ -597,8 +597,11 @@ START_TEST(config_errors_name_file_and_line)
 	expect_error("can_id = 0x1a0", "can_id = 0x182",
 		     "t.conf:16: [encoder q1]: CAN id 0x182 is already used by [encoder q2] (line "
 		     "12)");
-	expect_error("[encoder q1]\ncan_id = 0x1a0", "[encoder q3]\nnode_id = 2",
-		     "node_id = 2 is already used by [encoder q2] (line 12)");
+	expect_error("[encoder q1]\ncan_id = 0x1a0\nwidth_bits = 24\nendian = big\nsigned = "
+		     "yes\ncounts_per_m = 1e5\ndirection = -1\n",
+		     "[encoder q3]\nnode_id = 2\ncounts_per_rev = 4096\n",
+		     "t.conf:17: [encoder q3] node_id = 2 is already used by [encoder q2] (line "
+		     "12)");
 	expect_error("endian = big", "endian = middle",
 		     "t.conf:19: [encoder q1] endian: 'middle' is not one of little|big");
 }
