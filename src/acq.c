@@ -17,8 +17,8 @@
 #include <time.h>
 #include <unistd.h>
 
-#define NS 1000000000LL
-#define HIST_BINS 20000 /* 1 us bins: wake-up latency up to 20 ms */
+#define NS	       1000000000LL
+#define HIST_BINS      20000 /* 1 us bins: wake-up latency up to 20 ms */
 #define STACK_PREFAULT (64 * 1024)
 
 struct hc_acq {
@@ -189,9 +189,11 @@ static void *rt_main(void *arg)
 		sync++;
 		sync_mono = wake;
 		if (a->cfg.send_sync) {
+			struct timespec rt;
+			clock_gettime(CLOCK_REALTIME, &rt);
+			hc_canopen_sync_sent(a->co, sync, wake, ts_ns(&rt));
 			hc_co_sync_frame(&f);
 			hc_can_send(a->can, &f);
-			hc_canopen_sync_sent(a->co, sync, wake);
 		}
 		deadline = next + window;
 		for (;;) {
@@ -274,9 +276,9 @@ int hc_acq_start(struct hc_acq *a, struct hc_acq_rt *rt, struct hc_error *err)
 				       "e.g. LimitMEMLOCK=infinity, or grant CAP_IPC_LOCK)",
 				       at ? "; " : "", strerror(-r.mlock));
 	if (r.affinity && at < sizeof(r.msg))
-		at += (size_t)snprintf(r.msg + at, sizeof(r.msg) - at,
-				       "%snot pinned to CPU %d (%s)", at ? "; " : "", a->cfg.cpu,
-				       strerror(-r.affinity));
+		at +=
+		    (size_t)snprintf(r.msg + at, sizeof(r.msg) - at, "%snot pinned to CPU %d (%s)",
+				     at ? "; " : "", a->cfg.cpu, strerror(-r.affinity));
 	if (at && at < sizeof(r.msg))
 		snprintf(r.msg + at, sizeof(r.msg) - at,
 			 "; the acquisition thread runs anyway, with weaker timing");

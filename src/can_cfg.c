@@ -8,9 +8,9 @@
 #include <stdio.h>
 #include <string.h>
 
-#define DEG (M_PI / 180.0)
+#define DEG   (M_PI / 180.0)
 #define NOKEY -1
-#define N(a) (sizeof(a) / sizeof((a)[0]))
+#define N(a)  (sizeof(a) / sizeof((a)[0]))
 
 static const char *const backend_names[] = {"socketcan", "local", NULL};
 static const char *const endian_names[] = {"little", "big", NULL};
@@ -21,46 +21,93 @@ struct can_stage {
 };
 
 static const struct hc_cfg_key can_keys[] = {
-	{.name = "backend", .type = HC_CFG_ENUM, .offset = offsetof(struct can_stage, c.backend),
-	 .choices = backend_names, .def = HC_CAN_SOCKETCAN,
-	 .present_offset = offsetof(struct can_stage, has_backend),
-	 .help = "socketcan (a kernel CAN interface) | local (a directory bus for simulation)"},
-	{.name = "interface", .type = HC_CFG_STRING,
-	 .offset = offsetof(struct can_stage, c.interface), .size = 16,
-	 .present_offset = offsetof(struct can_stage, has_interface),
-	 .help = "SocketCAN interface, e.g. can0"},
-	{.name = "bus", .type = HC_CFG_STRING, .offset = offsetof(struct can_stage, c.bus),
-	 .size = 84, .present_offset = offsetof(struct can_stage, has_bus),
-	 .help = "local backend: bus directory, e.g. /run/headcal/bus"},
-	{.name = "sync_period_ms", .type = HC_CFG_DOUBLE,
-	 .offset = offsetof(struct can_stage, c.sync_period_ms), .def = 10, .min = 0, .max = 1000,
-	 .present_offset = NOKEY, .help = "SYNC period, ms (0: no SYNC; encoders send by themselves)"},
-	{.name = "heartbeat_timeout_ms", .type = HC_CFG_INT,
-	 .offset = offsetof(struct can_stage, c.heartbeat_timeout_ms), .def = 100, .min = 1,
-	 .max = 60000, .present_offset = NOKEY,
-	 .help = "default heartbeat timeout of the encoders, ms"},
-	{.name = "rx_buffer_bytes", .type = HC_CFG_INT,
-	 .offset = offsetof(struct can_stage, c.rcvbuf), .def = 262144, .min = 0, .max = 67108864,
-	 .present_offset = NOKEY, .help = "socket receive buffer (SO_RCVBUF), bytes; 0: default"},
-	{.name = "rt_priority", .type = HC_CFG_INT,
-	 .offset = offsetof(struct can_stage, c.rt_priority), .def = 50, .min = 0, .max = 99,
-	 .present_offset = NOKEY,
-	 .help = "SCHED_FIFO priority of the acquisition thread (0: no real-time)"},
-	{.name = "cpu", .type = HC_CFG_INT, .offset = offsetof(struct can_stage, c.cpu), .def = -1,
-	 .min = -1, .max = 1023, .present_offset = NOKEY,
-	 .help = "pin the acquisition thread to this CPU (-1: any)"},
-	{.name = "rx_window_pct", .type = HC_CFG_INT,
-	 .offset = offsetof(struct can_stage, c.rx_window_pct), .def = 80, .min = 10, .max = 95,
-	 .present_offset = NOKEY, .help = "share of the SYNC period to wait for the TPDOs, %"},
-	{.name = "sdo_timeout_ms", .type = HC_CFG_INT,
-	 .offset = offsetof(struct can_stage, c.sdo_timeout_ms), .def = 200, .min = 1,
-	 .max = 10000, .present_offset = NOKEY, .help = "start-up SDO answer timeout, ms"},
-	{.name = "nmt_start", .type = HC_CFG_BOOL,
-	 .offset = offsetof(struct can_stage, c.nmt_start), .def = 1, .present_offset = NOKEY,
-	 .help = "send NMT start to the configured nodes at start-up"},
-	{.name = "error_frames", .type = HC_CFG_BOOL,
-	 .offset = offsetof(struct can_stage, c.error_frames), .def = 1, .present_offset = NOKEY,
-	 .help = "receive and report CAN error frames"},
+    {.name = "backend",
+     .type = HC_CFG_ENUM,
+     .offset = offsetof(struct can_stage, c.backend),
+     .choices = backend_names,
+     .def = HC_CAN_SOCKETCAN,
+     .present_offset = offsetof(struct can_stage, has_backend),
+     .help = "socketcan (a kernel CAN interface) | local (a directory bus for simulation)"},
+    {.name = "interface",
+     .type = HC_CFG_STRING,
+     .offset = offsetof(struct can_stage, c.interface),
+     .size = 16,
+     .present_offset = offsetof(struct can_stage, has_interface),
+     .help = "SocketCAN interface, e.g. can0"},
+    {.name = "bus",
+     .type = HC_CFG_STRING,
+     .offset = offsetof(struct can_stage, c.bus),
+     .size = 84,
+     .present_offset = offsetof(struct can_stage, has_bus),
+     .help = "local backend: bus directory, e.g. /run/headcal/bus"},
+    {.name = "sync_period_ms",
+     .type = HC_CFG_DOUBLE,
+     .offset = offsetof(struct can_stage, c.sync_period_ms),
+     .def = 10,
+     .min = 0,
+     .max = 1000,
+     .present_offset = NOKEY,
+     .help = "SYNC period, ms (0: no SYNC; encoders send by themselves)"},
+    {.name = "heartbeat_timeout_ms",
+     .type = HC_CFG_INT,
+     .offset = offsetof(struct can_stage, c.heartbeat_timeout_ms),
+     .def = 100,
+     .min = 1,
+     .max = 60000,
+     .present_offset = NOKEY,
+     .help = "default heartbeat timeout of the encoders, ms"},
+    {.name = "rx_buffer_bytes",
+     .type = HC_CFG_INT,
+     .offset = offsetof(struct can_stage, c.rcvbuf),
+     .def = 262144,
+     .min = 0,
+     .max = 67108864,
+     .present_offset = NOKEY,
+     .help = "socket receive buffer (SO_RCVBUF), bytes; 0: default"},
+    {.name = "rt_priority",
+     .type = HC_CFG_INT,
+     .offset = offsetof(struct can_stage, c.rt_priority),
+     .def = 50,
+     .min = 0,
+     .max = 99,
+     .present_offset = NOKEY,
+     .help = "SCHED_FIFO priority of the acquisition thread (0: no real-time)"},
+    {.name = "cpu",
+     .type = HC_CFG_INT,
+     .offset = offsetof(struct can_stage, c.cpu),
+     .def = -1,
+     .min = -1,
+     .max = 1023,
+     .present_offset = NOKEY,
+     .help = "pin the acquisition thread to this CPU (-1: any)"},
+    {.name = "rx_window_pct",
+     .type = HC_CFG_INT,
+     .offset = offsetof(struct can_stage, c.rx_window_pct),
+     .def = 80,
+     .min = 10,
+     .max = 95,
+     .present_offset = NOKEY,
+     .help = "share of the SYNC period to wait for the TPDOs, %"},
+    {.name = "sdo_timeout_ms",
+     .type = HC_CFG_INT,
+     .offset = offsetof(struct can_stage, c.sdo_timeout_ms),
+     .def = 200,
+     .min = 1,
+     .max = 10000,
+     .present_offset = NOKEY,
+     .help = "start-up SDO answer timeout, ms"},
+    {.name = "nmt_start",
+     .type = HC_CFG_BOOL,
+     .offset = offsetof(struct can_stage, c.nmt_start),
+     .def = 1,
+     .present_offset = NOKEY,
+     .help = "send NMT start to the configured nodes at start-up"},
+    {.name = "error_frames",
+     .type = HC_CFG_BOOL,
+     .offset = offsetof(struct can_stage, c.error_frames),
+     .def = 1,
+     .present_offset = NOKEY,
+     .help = "receive and report CAN error frames"},
 };
 
 struct enc_stage {
@@ -73,61 +120,125 @@ struct enc_stage {
 };
 
 static const struct hc_cfg_key enc_keys[] = {
-	{.name = "node_id", .type = HC_CFG_INT, .offset = offsetof(struct enc_stage, node_id),
-	 .min = 1, .max = 127, .present_offset = offsetof(struct enc_stage, has_node),
-	 .help = "CANopen node id (CiA 406 encoder)"},
-	{.name = "tpdo", .type = HC_CFG_INT, .offset = offsetof(struct enc_stage, tpdo), .def = 1,
-	 .min = 1, .max = 4, .present_offset = NOKEY,
-	 .help = "TPDO carrying 6004h at byte 0 (1: COB-ID 0x180 + node)"},
-	{.name = "check_sdo", .type = HC_CFG_BOOL, .offset = offsetof(struct enc_stage, check_sdo),
-	 .def = 1, .present_offset = NOKEY,
-	 .help = "check 6001h/6002h against counts_per_rev/multiturn at start-up"},
-	{.name = "can_id", .type = HC_CFG_INT, .offset = offsetof(struct enc_stage, can_id),
-	 .min = 0, .max = 0x1fffffff, .present_offset = offsetof(struct enc_stage, has_can_id),
-	 .help = "raw encoder: CAN id of the frame carrying the position"},
-	{.name = "extended", .type = HC_CFG_BOOL, .offset = offsetof(struct enc_stage, extended),
-	 .present_offset = offsetof(struct enc_stage, has_extended),
-	 .help = "raw encoder: 29-bit id (default: yes when can_id > 0x7ff)"},
-	{.name = "byte_offset", .type = HC_CFG_INT,
-	 .offset = offsetof(struct enc_stage, byte_offset), .def = 0, .min = 0, .max = 7,
-	 .present_offset = offsetof(struct enc_stage, has_raw[0]),
-	 .help = "raw encoder: first data byte of the value"},
-	{.name = "width_bits", .type = HC_CFG_INT, .offset = offsetof(struct enc_stage, width_bits),
-	 .def = 32, .min = 1, .max = 64, .present_offset = offsetof(struct enc_stage, has_raw[1]),
-	 .help = "raw encoder: bits of the value"},
-	{.name = "endian", .type = HC_CFG_ENUM, .offset = offsetof(struct enc_stage, endian),
-	 .choices = endian_names, .def = 0,
-	 .present_offset = offsetof(struct enc_stage, has_raw[2]),
-	 .help = "raw encoder: byte order, little | big"},
-	{.name = "signed", .type = HC_CFG_BOOL, .offset = offsetof(struct enc_stage, is_signed),
-	 .def = 0, .present_offset = offsetof(struct enc_stage, has_raw[3]),
-	 .help = "raw encoder: two's complement value"},
-	{.name = "counts_per_rev", .type = HC_CFG_DOUBLE, .offset = offsetof(struct enc_stage, cpr),
-	 .min = 1, .max = 1e12, .present_offset = offsetof(struct enc_stage, has_cpr),
-	 .help = "rotary: counts per revolution (6001h)"},
-	{.name = "counts_per_m", .type = HC_CFG_DOUBLE, .offset = offsetof(struct enc_stage, cpm),
-	 .min = 1e-3, .max = 1e15, .present_offset = offsetof(struct enc_stage, has_cpm),
-	 .help = "linear: counts per metre"},
-	{.name = "multiturn", .type = HC_CFG_INT, .offset = offsetof(struct enc_stage, multiturn),
-	 .def = 1, .min = 1, .max = 1 << 24,
-	 .present_offset = offsetof(struct enc_stage, has_multiturn),
-	 .help = "rotary: revolutions counted before the value wraps (1: single-turn)"},
-	{.name = "offset_deg", .type = HC_CFG_DOUBLE,
-	 .offset = offsetof(struct enc_stage, offset_deg), .min = -36000, .max = 36000,
-	 .present_offset = offsetof(struct enc_stage, has_offset_deg),
-	 .help = "rotary: added after scale and direction, deg"},
-	{.name = "offset_m", .type = HC_CFG_DOUBLE, .offset = offsetof(struct enc_stage, offset_m),
-	 .min = -1000, .max = 1000, .present_offset = offsetof(struct enc_stage, has_offset_m),
-	 .help = "linear: added after scale and direction, m"},
-	{.name = "direction", .type = HC_CFG_INT, .offset = offsetof(struct enc_stage, direction),
-	 .def = 1, .min = -1, .max = 1, .present_offset = NOKEY, .help = "1 or -1"},
-	{.name = "unwrap", .type = HC_CFG_BOOL, .offset = offsetof(struct enc_stage, unwrap),
-	 .def = 1, .present_offset = NOKEY,
-	 .help = "continuous value across the encoder's wrap"},
-	{.name = "heartbeat_timeout_ms", .type = HC_CFG_INT,
-	 .offset = offsetof(struct enc_stage, hb), .min = 1, .max = 60000,
-	 .present_offset = offsetof(struct enc_stage, has_hb),
-	 .help = "heartbeat timeout (raw: frame age before stale), ms; default from [can]"},
+    {.name = "node_id",
+     .type = HC_CFG_INT,
+     .offset = offsetof(struct enc_stage, node_id),
+     .min = 1,
+     .max = 127,
+     .present_offset = offsetof(struct enc_stage, has_node),
+     .help = "CANopen node id (CiA 406 encoder)"},
+    {.name = "tpdo",
+     .type = HC_CFG_INT,
+     .offset = offsetof(struct enc_stage, tpdo),
+     .def = 1,
+     .min = 1,
+     .max = 4,
+     .present_offset = NOKEY,
+     .help = "TPDO carrying 6004h at byte 0 (1: COB-ID 0x180 + node)"},
+    {.name = "check_sdo",
+     .type = HC_CFG_BOOL,
+     .offset = offsetof(struct enc_stage, check_sdo),
+     .def = 1,
+     .present_offset = NOKEY,
+     .help = "check 6001h/6002h against counts_per_rev/multiturn at start-up"},
+    {.name = "can_id",
+     .type = HC_CFG_INT,
+     .offset = offsetof(struct enc_stage, can_id),
+     .min = 0,
+     .max = 0x1fffffff,
+     .present_offset = offsetof(struct enc_stage, has_can_id),
+     .help = "raw encoder: CAN id of the frame carrying the position"},
+    {.name = "extended",
+     .type = HC_CFG_BOOL,
+     .offset = offsetof(struct enc_stage, extended),
+     .present_offset = offsetof(struct enc_stage, has_extended),
+     .help = "raw encoder: 29-bit id (default: yes when can_id > 0x7ff)"},
+    {.name = "byte_offset",
+     .type = HC_CFG_INT,
+     .offset = offsetof(struct enc_stage, byte_offset),
+     .def = 0,
+     .min = 0,
+     .max = 7,
+     .present_offset = offsetof(struct enc_stage, has_raw[0]),
+     .help = "raw encoder: first data byte of the value"},
+    {.name = "width_bits",
+     .type = HC_CFG_INT,
+     .offset = offsetof(struct enc_stage, width_bits),
+     .def = 32,
+     .min = 1,
+     .max = 64,
+     .present_offset = offsetof(struct enc_stage, has_raw[1]),
+     .help = "raw encoder: bits of the value"},
+    {.name = "endian",
+     .type = HC_CFG_ENUM,
+     .offset = offsetof(struct enc_stage, endian),
+     .choices = endian_names,
+     .def = 0,
+     .present_offset = offsetof(struct enc_stage, has_raw[2]),
+     .help = "raw encoder: byte order, little | big"},
+    {.name = "signed",
+     .type = HC_CFG_BOOL,
+     .offset = offsetof(struct enc_stage, is_signed),
+     .def = 0,
+     .present_offset = offsetof(struct enc_stage, has_raw[3]),
+     .help = "raw encoder: two's complement value"},
+    {.name = "counts_per_rev",
+     .type = HC_CFG_DOUBLE,
+     .offset = offsetof(struct enc_stage, cpr),
+     .min = 1,
+     .max = 1e12,
+     .present_offset = offsetof(struct enc_stage, has_cpr),
+     .help = "rotary: counts per revolution (6001h)"},
+    {.name = "counts_per_m",
+     .type = HC_CFG_DOUBLE,
+     .offset = offsetof(struct enc_stage, cpm),
+     .min = 1e-3,
+     .max = 1e15,
+     .present_offset = offsetof(struct enc_stage, has_cpm),
+     .help = "linear: counts per metre"},
+    {.name = "multiturn",
+     .type = HC_CFG_INT,
+     .offset = offsetof(struct enc_stage, multiturn),
+     .def = 1,
+     .min = 1,
+     .max = 1 << 24,
+     .present_offset = offsetof(struct enc_stage, has_multiturn),
+     .help = "rotary: revolutions counted before the value wraps (1: single-turn)"},
+    {.name = "offset_deg",
+     .type = HC_CFG_DOUBLE,
+     .offset = offsetof(struct enc_stage, offset_deg),
+     .min = -36000,
+     .max = 36000,
+     .present_offset = offsetof(struct enc_stage, has_offset_deg),
+     .help = "rotary: added after scale and direction, deg"},
+    {.name = "offset_m",
+     .type = HC_CFG_DOUBLE,
+     .offset = offsetof(struct enc_stage, offset_m),
+     .min = -1000,
+     .max = 1000,
+     .present_offset = offsetof(struct enc_stage, has_offset_m),
+     .help = "linear: added after scale and direction, m"},
+    {.name = "direction",
+     .type = HC_CFG_INT,
+     .offset = offsetof(struct enc_stage, direction),
+     .def = 1,
+     .min = -1,
+     .max = 1,
+     .present_offset = NOKEY,
+     .help = "1 or -1"},
+    {.name = "unwrap",
+     .type = HC_CFG_BOOL,
+     .offset = offsetof(struct enc_stage, unwrap),
+     .def = 1,
+     .present_offset = NOKEY,
+     .help = "continuous value across the encoder's wrap"},
+    {.name = "heartbeat_timeout_ms",
+     .type = HC_CFG_INT,
+     .offset = offsetof(struct enc_stage, hb),
+     .min = 1,
+     .max = 60000,
+     .present_offset = offsetof(struct enc_stage, has_hb),
+     .help = "heartbeat timeout (raw: frame age before stale), ms; default from [can]"},
 };
 
 static int key_line(struct hc_ini *ini, int sec, const char *key)
@@ -160,8 +271,10 @@ static int parse_encoder(struct hc_ini *ini, int sec, const struct hc_robot *rob
 		for (i = 0; i < robot->n_joints && at < sizeof(list); i++)
 			at += (size_t)snprintf(list + at, sizeof(list) - at, "%s%s", i ? " " : "",
 					       robot->joint[i].name);
-		return hc_error_set(err, -EINVAL, "%s:%d: [%s]: the robot has no joint '%s' "
-				    "(its joints: %s)", file, secline, secname, jname, list);
+		return hc_error_set(err, -EINVAL,
+				    "%s:%d: [%s]: the robot has no joint '%s' "
+				    "(its joints: %s)",
+				    file, secline, secname, jname, list);
 	}
 	rc = hc_cfg_apply(ini, sec, secname, enc_keys, N(enc_keys), &s, err);
 	if (rc < 0)
@@ -174,11 +287,12 @@ static int parse_encoder(struct hc_ini *ini, int sec, const struct hc_robot *rob
 	e->max = j->max;
 
 	if (s.has_node == s.has_can_id)
-		return hc_error_set(err, -EINVAL,
-				    "%s:%d: [%s]: give node_id (a CANopen encoder) or can_id (a raw "
-				    "mapping), %s",
-				    file, s.has_node ? key_line(ini, sec, "can_id") : secline,
-				    secname, s.has_node ? "not both" : "one of them");
+		return hc_error_set(
+		    err, -EINVAL,
+		    "%s:%d: [%s]: give node_id (a CANopen encoder) or can_id (a raw "
+		    "mapping), %s",
+		    file, s.has_node ? key_line(ini, sec, "can_id") : secline, secname,
+		    s.has_node ? "not both" : "one of them");
 	if (s.has_node) {
 		static const char *const raw_keys[] = {"byte_offset", "width_bits", "endian",
 						       "signed"};
@@ -191,9 +305,9 @@ static int parse_encoder(struct hc_ini *ini, int sec, const struct hc_robot *rob
 						    file, key_line(ini, sec, raw_keys[k]), secname,
 						    raw_keys[k]);
 		if (s.has_extended)
-			return hc_error_set(err, -EINVAL,
-					    "%s:%d: [%s] extended belongs to a raw mapping (can_id)",
-					    file, key_line(ini, sec, "extended"), secname);
+			return hc_error_set(
+			    err, -EINVAL, "%s:%d: [%s] extended belongs to a raw mapping (can_id)",
+			    file, key_line(ini, sec, "extended"), secname);
 		e->kind = HC_ENC_CANOPEN;
 		e->node_id = s.node_id;
 		e->tpdo = s.tpdo;
@@ -208,18 +322,19 @@ static int parse_encoder(struct hc_ini *ini, int sec, const struct hc_robot *rob
 					    "extended = yes",
 					    file, key_line(ini, sec, "can_id"), secname, s.can_id);
 		if (s.byte_offset + (s.width_bits + 7) / 8 > 8)
-			return hc_error_set(err, -EINVAL,
-					    "%s:%d: [%s] byte_offset %d + width_bits %d runs past the "
-					    "8 data bytes",
-					    file, key_line(ini, sec, "width_bits"), secname,
-					    s.byte_offset, s.width_bits);
+			return hc_error_set(
+			    err, -EINVAL,
+			    "%s:%d: [%s] byte_offset %d + width_bits %d runs past the "
+			    "8 data bytes",
+			    file, key_line(ini, sec, "width_bits"), secname, s.byte_offset,
+			    s.width_bits);
 		e->kind = HC_ENC_RAW;
 		e->map = (struct hc_raw_map){
-			.can_id = (canid_t)s.can_id | (ext ? CAN_EFF_FLAG : 0),
-			.byte_offset = s.byte_offset,
-			.width_bits = s.width_bits,
-			.big_endian = s.endian == 1,
-			.is_signed = s.is_signed,
+		    .can_id = (canid_t)s.can_id | (ext ? CAN_EFF_FLAG : 0),
+		    .byte_offset = s.byte_offset,
+		    .width_bits = s.width_bits,
+		    .big_endian = s.endian == 1,
+		    .is_signed = s.is_signed,
 		};
 	}
 
@@ -229,11 +344,12 @@ static int parse_encoder(struct hc_ini *ini, int sec, const struct hc_robot *rob
 					    "%s:%d: [%s] %s is for rotary encoders; joint %s is "
 					    "prismatic (use counts_per_m, offset_m)",
 					    file,
-					    key_line(ini, sec, s.has_cpr ? "counts_per_rev"
-							       : s.has_offset_deg ? "offset_deg"
-										  : "multiturn"),
+					    key_line(ini, sec,
+						     s.has_cpr		? "counts_per_rev"
+						     : s.has_offset_deg ? "offset_deg"
+									: "multiturn"),
 					    secname,
-					    s.has_cpr ? "counts_per_rev"
+					    s.has_cpr	       ? "counts_per_rev"
 					    : s.has_offset_deg ? "offset_deg"
 							       : "multiturn",
 					    j->name);
@@ -248,20 +364,21 @@ static int parse_encoder(struct hc_ini *ini, int sec, const struct hc_robot *rob
 		e->range = 0;
 	} else {
 		if (s.has_cpm || s.has_offset_m)
-			return hc_error_set(err, -EINVAL,
-					    "%s:%d: [%s] %s is for linear encoders; joint %s is "
-					    "revolute (use counts_per_rev, offset_deg)",
-					    file, key_line(ini, sec, s.has_cpm ? "counts_per_m" : "offset_m"),
-					    secname, s.has_cpm ? "counts_per_m" : "offset_m", j->name);
+			return hc_error_set(
+			    err, -EINVAL,
+			    "%s:%d: [%s] %s is for linear encoders; joint %s is "
+			    "revolute (use counts_per_rev, offset_deg)",
+			    file, key_line(ini, sec, s.has_cpm ? "counts_per_m" : "offset_m"),
+			    secname, s.has_cpm ? "counts_per_m" : "offset_m", j->name);
 		if (!s.has_cpr)
 			return hc_error_set(err, -EINVAL,
 					    "%s:%d: [%s] missing required key 'counts_per_rev' "
 					    "(joint %s is revolute)",
 					    file, secline, secname, j->name);
 		if (s.cpr != floor(s.cpr))
-			return hc_error_set(err, -EINVAL,
-					    "%s:%d: [%s] counts_per_rev = %g is not a whole number",
-					    file, key_line(ini, sec, "counts_per_rev"), secname, s.cpr);
+			return hc_error_set(
+			    err, -EINVAL, "%s:%d: [%s] counts_per_rev = %g is not a whole number",
+			    file, key_line(ini, sec, "counts_per_rev"), secname, s.cpr);
 		e->counts_per_unit = s.cpr;
 		e->offset = s.offset_deg * DEG;
 		e->multiturn = (uint32_t)s.multiturn;
@@ -274,11 +391,12 @@ static int parse_encoder(struct hc_ini *ini, int sec, const struct hc_robot *rob
 					    (unsigned long long)e->range);
 		if (e->kind == HC_ENC_RAW && e->map.width_bits < 64 &&
 		    e->range > (UINT64_C(1) << e->map.width_bits))
-			return hc_error_set(err, -EINVAL,
-					    "%s:%d: [%s] counts_per_rev * multiturn = %llu does not "
-					    "fit width_bits = %d",
-					    file, secline, secname, (unsigned long long)e->range,
-					    e->map.width_bits);
+			return hc_error_set(
+			    err, -EINVAL,
+			    "%s:%d: [%s] counts_per_rev * multiturn = %llu does not "
+			    "fit width_bits = %d",
+			    file, secline, secname, (unsigned long long)e->range,
+			    e->map.width_bits);
 	}
 	if (s.direction == 0)
 		return hc_error_set(err, -EINVAL, "%s:%d: [%s] direction must be 1 or -1", file,
@@ -313,24 +431,26 @@ int hc_can_cfg_parse(struct hc_ini *ini, const struct hc_robot *robot, struct hc
 	if (rc < 0)
 		return rc;
 	if (s.c.backend == HC_CAN_SOCKETCAN && !s.has_interface)
-		return hc_error_set(err, -EINVAL,
-				    "%s:%d: [can] missing 'interface' (e.g. can0), or set backend = "
-				    "local with a bus directory",
-				    file, hc_ini_section_line(ini, sec));
+		return hc_error_set(
+		    err, -EINVAL,
+		    "%s:%d: [can] missing 'interface' (e.g. can0), or set backend = "
+		    "local with a bus directory",
+		    file, hc_ini_section_line(ini, sec));
 	if (s.c.backend == HC_CAN_SOCKETCAN && s.has_bus)
-		return hc_error_set(err, -EINVAL,
-				    "%s:%d: [can] bus is for backend = local; this one is socketcan",
-				    file, key_line(ini, sec, "bus"));
+		return hc_error_set(
+		    err, -EINVAL, "%s:%d: [can] bus is for backend = local; this one is socketcan",
+		    file, key_line(ini, sec, "bus"));
 	if (s.c.backend == HC_CAN_LOCAL && !s.has_bus)
 		return hc_error_set(err, -EINVAL,
 				    "%s:%d: [can] backend = local needs 'bus' (a directory, e.g. "
 				    "/run/headcal/bus)",
 				    file, key_line(ini, sec, "backend"));
 	if (s.c.backend == HC_CAN_LOCAL && s.has_interface)
-		return hc_error_set(err, -EINVAL,
-				    "%s:%d: [can] interface is for backend = socketcan; this one is "
-				    "local",
-				    file, key_line(ini, sec, "interface"));
+		return hc_error_set(
+		    err, -EINVAL,
+		    "%s:%d: [can] interface is for backend = socketcan; this one is "
+		    "local",
+		    file, key_line(ini, sec, "interface"));
 	if (s.c.sync_period_ms > 0 && s.c.sync_period_ms < 0.1)
 		return hc_error_set(err, -EINVAL,
 				    "%s:%d: [can] sync_period_ms = %g: below 0.1 ms the bus cannot "
@@ -364,14 +484,15 @@ int hc_can_cfg_parse(struct hc_ini *ini, const struct hc_robot *robot, struct hc
 				return hc_error_set(err, -EINVAL,
 						    "%s:%d: [%s] node_id = %d is already used by "
 						    "[encoder %s] (line %d)",
-						    file, key_line(ini, i, "node_id"), name, e->node_id,
-						    o->joint, o->line);
+						    file, key_line(ini, i, "node_id"), name,
+						    e->node_id, o->joint, o->line);
 			if (o->map.can_id == e->map.can_id)
 				return hc_error_set(err, -EINVAL,
 						    "%s:%d: [%s]: CAN id 0x%x is already used by "
 						    "[encoder %s] (line %d)",
-						    file, e->line, name, e->map.can_id & CAN_EFF_MASK,
-						    o->joint, o->line);
+						    file, e->line, name,
+						    e->map.can_id & CAN_EFF_MASK, o->joint,
+						    o->line);
 		}
 		out->n_encoders++;
 	}

@@ -17,8 +17,7 @@ int hc_can_filter_match(const struct can_filter *f, canid_t id)
 	return (f->can_id & CAN_INV_FILTER) ? !m : m;
 }
 
-int hc_can_filters_match(const struct can_filter *f, int count, can_err_mask_t err_mask,
-			 canid_t id)
+int hc_can_filters_match(const struct can_filter *f, int count, can_err_mask_t err_mask, canid_t id)
 {
 	int i;
 
@@ -79,26 +78,26 @@ char *hc_can_err_describe(const struct hc_can_err *e, char *buf, size_t len)
 		uint8_t bit;
 		const char *what;
 	} ctrl[] = {
-		{CAN_ERR_CRTL_RX_OVERFLOW, "controller: rx buffer overflow"},
-		{CAN_ERR_CRTL_TX_OVERFLOW, "controller: tx buffer overflow"},
-		{CAN_ERR_CRTL_RX_WARNING, "controller: rx error warning"},
-		{CAN_ERR_CRTL_TX_WARNING, "controller: tx error warning"},
-		{CAN_ERR_CRTL_RX_PASSIVE, "controller: rx error passive"},
-		{CAN_ERR_CRTL_TX_PASSIVE, "controller: tx error passive"},
-		{CAN_ERR_CRTL_ACTIVE, "controller: back to error active"},
+	    {CAN_ERR_CRTL_RX_OVERFLOW, "controller: rx buffer overflow"},
+	    {CAN_ERR_CRTL_TX_OVERFLOW, "controller: tx buffer overflow"},
+	    {CAN_ERR_CRTL_RX_WARNING, "controller: rx error warning"},
+	    {CAN_ERR_CRTL_TX_WARNING, "controller: tx error warning"},
+	    {CAN_ERR_CRTL_RX_PASSIVE, "controller: rx error passive"},
+	    {CAN_ERR_CRTL_TX_PASSIVE, "controller: tx error passive"},
+	    {CAN_ERR_CRTL_ACTIVE, "controller: back to error active"},
 	};
 	static const struct {
 		uint8_t bit;
 		const char *what;
 	} prot[] = {
-		{CAN_ERR_PROT_BIT, "protocol: single bit error"},
-		{CAN_ERR_PROT_FORM, "protocol: frame format error"},
-		{CAN_ERR_PROT_STUFF, "protocol: bit stuffing error"},
-		{CAN_ERR_PROT_BIT0, "protocol: unable to send dominant bit"},
-		{CAN_ERR_PROT_BIT1, "protocol: unable to send recessive bit"},
-		{CAN_ERR_PROT_OVERLOAD, "protocol: bus overload"},
-		{CAN_ERR_PROT_ACTIVE, "protocol: active error announcement"},
-		{CAN_ERR_PROT_TX, "protocol: error on transmission"},
+	    {CAN_ERR_PROT_BIT, "protocol: single bit error"},
+	    {CAN_ERR_PROT_FORM, "protocol: frame format error"},
+	    {CAN_ERR_PROT_STUFF, "protocol: bit stuffing error"},
+	    {CAN_ERR_PROT_BIT0, "protocol: unable to send dominant bit"},
+	    {CAN_ERR_PROT_BIT1, "protocol: unable to send recessive bit"},
+	    {CAN_ERR_PROT_OVERLOAD, "protocol: bus overload"},
+	    {CAN_ERR_PROT_ACTIVE, "protocol: active error announcement"},
+	    {CAN_ERR_PROT_TX, "protocol: error on transmission"},
 	};
 	size_t at = 0, i;
 	char tmp[64];
@@ -160,7 +159,8 @@ int hc_raw_extract(const struct hc_raw_map *m, const struct can_frame *f, int64_
 
 	if (f->can_id & (CAN_ERR_FLAG | CAN_RTR_FLAG))
 		return -EINVAL;
-	if ((f->can_id & (CAN_EFF_FLAG | CAN_EFF_MASK)) != (m->can_id & (CAN_EFF_FLAG | CAN_EFF_MASK)))
+	if ((f->can_id & (CAN_EFF_FLAG | CAN_EFF_MASK)) !=
+	    (m->can_id & (CAN_EFF_FLAG | CAN_EFF_MASK)))
 		return -EINVAL;
 	if (m->width_bits < 1 || m->width_bits > 64 || m->byte_offset < 0 ||
 	    m->byte_offset + n > 8 || f->can_dlc < m->byte_offset + n)
@@ -213,7 +213,8 @@ double hc_enc_update(const struct hc_encoder_cfg *c, struct hc_enc_state *s, int
 		/* a single-turn encoder does not know the turn: take the one inside the limits
 		 * ((-pi, pi] without limits); a multi-turn one counts turns, keep them */
 		if (!c->prismatic && c->unwrap && c->multiturn <= 1) {
-			struct hc_joint j = {.type = HC_JOINT_REVOLUTE, .min = c->min, .max = c->max};
+			struct hc_joint j = {
+			    .type = HC_JOINT_REVOLUTE, .min = c->min, .max = c->max};
 			double w = hc_joint_wrap(&j, v);
 			s->shift = w - v;
 			v = w;
@@ -386,42 +387,42 @@ const char *hc_co_sdo_abort_name(uint32_t code)
 		uint32_t code;
 		const char *what;
 	} t[] = {
-		{0x05030000, "toggle bit not alternated"},
-		{0x05040000, "SDO protocol timed out"},
-		{0x05040001, "client/server command specifier not valid or unknown"},
-		{0x05040002, "invalid block size"},
-		{0x05040003, "invalid sequence number"},
-		{0x05040004, "CRC error"},
-		{0x05040005, "out of memory"},
-		{0x06010000, "unsupported access to an object"},
-		{0x06010001, "attempt to read a write only object"},
-		{0x06010002, "attempt to write a read only object"},
-		{0x06020000, "object does not exist in the object dictionary"},
-		{0x06040041, "object cannot be mapped to the PDO"},
-		{0x06040042, "the number and length of the objects to be mapped would exceed PDO "
-			     "length"},
-		{0x06040043, "general parameter incompatibility reason"},
-		{0x06040047, "general internal incompatibility in the device"},
-		{0x06060000, "access failed due to a hardware error"},
-		{0x06070010, "data type does not match, length of service parameter does not "
-			     "match"},
-		{0x06070012, "data type does not match, length of service parameter too high"},
-		{0x06070013, "data type does not match, length of service parameter too low"},
-		{0x06090011, "sub-index does not exist"},
-		{0x06090030, "invalid value for parameter (download only)"},
-		{0x06090031, "value of parameter written too high (download only)"},
-		{0x06090032, "value of parameter written too low (download only)"},
-		{0x06090036, "maximum value is less than minimum value"},
-		{0x060a0023, "resource not available: SDO connection"},
-		{0x08000000, "general error"},
-		{0x08000020, "data cannot be transferred or stored to the application"},
-		{0x08000021, "data cannot be transferred or stored to the application because of "
-			     "local control"},
-		{0x08000022, "data cannot be transferred or stored to the application because of "
-			     "the present device state"},
-		{0x08000023, "object dictionary dynamic generation fails or no object dictionary "
-			     "is present"},
-		{0x08000024, "no data available"},
+	    {0x05030000, "toggle bit not alternated"},
+	    {0x05040000, "SDO protocol timed out"},
+	    {0x05040001, "client/server command specifier not valid or unknown"},
+	    {0x05040002, "invalid block size"},
+	    {0x05040003, "invalid sequence number"},
+	    {0x05040004, "CRC error"},
+	    {0x05040005, "out of memory"},
+	    {0x06010000, "unsupported access to an object"},
+	    {0x06010001, "attempt to read a write only object"},
+	    {0x06010002, "attempt to write a read only object"},
+	    {0x06020000, "object does not exist in the object dictionary"},
+	    {0x06040041, "object cannot be mapped to the PDO"},
+	    {0x06040042, "the number and length of the objects to be mapped would exceed PDO "
+			 "length"},
+	    {0x06040043, "general parameter incompatibility reason"},
+	    {0x06040047, "general internal incompatibility in the device"},
+	    {0x06060000, "access failed due to a hardware error"},
+	    {0x06070010, "data type does not match, length of service parameter does not "
+			 "match"},
+	    {0x06070012, "data type does not match, length of service parameter too high"},
+	    {0x06070013, "data type does not match, length of service parameter too low"},
+	    {0x06090011, "sub-index does not exist"},
+	    {0x06090030, "invalid value for parameter (download only)"},
+	    {0x06090031, "value of parameter written too high (download only)"},
+	    {0x06090032, "value of parameter written too low (download only)"},
+	    {0x06090036, "maximum value is less than minimum value"},
+	    {0x060a0023, "resource not available: SDO connection"},
+	    {0x08000000, "general error"},
+	    {0x08000020, "data cannot be transferred or stored to the application"},
+	    {0x08000021, "data cannot be transferred or stored to the application because of "
+			 "local control"},
+	    {0x08000022, "data cannot be transferred or stored to the application because of "
+			 "the present device state"},
+	    {0x08000023, "object dictionary dynamic generation fails or no object dictionary "
+			 "is present"},
+	    {0x08000024, "no data available"},
 	};
 	size_t i;
 

@@ -20,9 +20,9 @@
 #include <time.h>
 #include <unistd.h>
 
-#define LOCAL_MAGIC    0x48434331u /* "HCC1" */
-#define RESCAN_NS      100000000LL /* look for new endpoints at least every 100 ms */
-#define LOCAL_PREFIX   "ep-"
+#define LOCAL_MAGIC  0x48434331u /* "HCC1" */
+#define RESCAN_NS    100000000LL /* look for new endpoints at least every 100 ms */
+#define LOCAL_PREFIX "ep-"
 
 struct local_dgram {
 	uint32_t magic;
@@ -70,7 +70,8 @@ static void rescan(struct hc_can *can)
 				continue;
 			if (!can->opts.recv_own && strcmp(d->d_name, can->self_name) == 0)
 				continue;
-			if (np == HC_LOCAL_MAX_PEERS || strlen(d->d_name) >= sizeof(can->peers[0].name))
+			if (np == HC_LOCAL_MAX_PEERS ||
+			    strlen(d->d_name) >= sizeof(can->peers[0].name))
 				continue;
 			snprintf(can->peers[np].name, sizeof(can->peers[np].name), "%s", d->d_name);
 			np++;
@@ -260,11 +261,11 @@ static int lo_send(struct hc_can *can, const struct can_frame *f)
 }
 
 const struct hc_can_backend_ops hc_can_local_ops = {
-	.name = "local",
-	.open = lo_open,
-	.close = lo_close,
-	.set_filters = lo_set_filters,
-	.recv = lo_recv,
-	.send = lo_send,
-	.reopen = lo_reopen,
+    .name = "local",
+    .open = lo_open,
+    .close = lo_close,
+    .set_filters = lo_set_filters,
+    .recv = lo_recv,
+    .send = lo_send,
+    .reopen = lo_reopen,
 };

@@ -38,10 +38,11 @@ static int sc_setup(struct hc_can *can, struct hc_error *err)
 
 	can->fd = socket(PF_CAN, SOCK_RAW | SOCK_NONBLOCK | SOCK_CLOEXEC, CAN_RAW);
 	if (can->fd < 0)
-		return hc_error_set(err, -errno,
-				    "CAN %s: socket(PF_CAN, SOCK_RAW, CAN_RAW): %s (is the can-raw "
-				    "module loaded? use backend = local where the kernel has no CAN)",
-				    name, strerror(errno));
+		return hc_error_set(
+		    err, -errno,
+		    "CAN %s: socket(PF_CAN, SOCK_RAW, CAN_RAW): %s (is the can-raw "
+		    "module loaded? use backend = local where the kernel has no CAN)",
+		    name, strerror(errno));
 	if (strlen(name) >= IFNAMSIZ)
 		return hc_error_set(err, -EINVAL, "CAN %s: interface name longer than %d", name,
 				    IFNAMSIZ - 1);
@@ -110,10 +111,8 @@ static int sc_recv(struct hc_can *can, struct hc_can_rx *rx)
 {
 	char ctrl[CMSG_SPACE(sizeof(struct timespec)) + CMSG_SPACE(sizeof(uint32_t))];
 	struct iovec iov = {.iov_base = &rx->frame, .iov_len = sizeof(rx->frame)};
-	struct msghdr msg = {.msg_iov = &iov,
-			     .msg_iovlen = 1,
-			     .msg_control = ctrl,
-			     .msg_controllen = sizeof(ctrl)};
+	struct msghdr msg = {
+	    .msg_iov = &iov, .msg_iovlen = 1, .msg_control = ctrl, .msg_controllen = sizeof(ctrl)};
 	struct cmsghdr *c;
 	ssize_t n;
 
@@ -165,11 +164,11 @@ static int sc_send(struct hc_can *can, const struct can_frame *f)
 }
 
 const struct hc_can_backend_ops hc_can_socketcan_ops = {
-	.name = "socketcan",
-	.open = sc_open,
-	.close = sc_close,
-	.set_filters = sc_set_filters,
-	.recv = sc_recv,
-	.send = sc_send,
-	.reopen = sc_reopen,
+    .name = "socketcan",
+    .open = sc_open,
+    .close = sc_close,
+    .set_filters = sc_set_filters,
+    .recv = sc_recv,
+    .send = sc_send,
+    .reopen = sc_reopen,
 };

@@ -21,7 +21,8 @@ struct co_joint {
 	int64_t last_sample_mono;
 	int hb_seen;
 	int have_sample;
-	int awaiting; /* a SYNC is waiting for this joint's TPDO */
+	int64_t t_sample; /* when the position was taken: its SYNC, or its receive time */
+	int awaiting;	  /* a SYNC is waiting for this joint's TPDO */
 };
 
 struct hc_canopen {
@@ -30,10 +31,12 @@ struct hc_canopen {
 	struct co_joint j[HC_CAN_MAX_ENCODERS];
 	struct hc_canopen_bus bus;
 	uint32_t sync;
+	int64_t sync_real_ns;		   /* CLOCK_REALTIME just before the latest SYNC */
+	int64_t sync_mono, prev_sync_mono; /* CLOCK_MONOTONIC of the latest two SYNCs */
 	int64_t start_mono;
 	int64_t period_ns;
-	int started;               /* start-up done: a boot-up now means a reboot */
-	uint8_t restart[128];      /* nodes waiting for an NMT start */
+	int started;	      /* start-up done: a boot-up now means a reboot */
+	uint8_t restart[128]; /* nodes waiting for an NMT start */
 	/* the one SDO transfer of start-up */
 	int sdo_node, sdo_pending, sdo_done;
 	uint16_t sdo_index;
@@ -66,9 +69,10 @@ struct hc_canopen *hc_canopen_create(const struct hc_can_cfg *cfg, struct hc_err
 	for (i = 0; i < co->n; i++) {
 		struct co_joint *j = &co->j[i];
 		j->cfg = cfg->enc[i];
-		j->st.nmt_state = j->cfg.kind == HC_ENC_CANOPEN ? HC_NMT_UNKNOWN
-								: HC_NMT_OPERATIONAL;
-		if (j->cfg.counts_per_unit <= 0 || (j->cfg.direction != 1 && j->cfg.direction != -1)) {
+		j->st.nmt_state =
+		    j->cfg.kind == HC_ENC_CANOPEN ? HC_NMT_UNKNOWN : HC_NMT_OPERATIONAL;
+		if (j->cfg.counts_per_unit <= 0 ||
+		    (j->cfg.direction != 1 && j->cfg.direction != -1)) {
 			hc_error_set(err, -EINVAL, "CANopen: encoder %s: bad scale or direction",
 				     j->cfg.joint);
 			free(co);
@@ -117,12 +121,14 @@ int hc_canopen_filters(const struct hc_canopen *co, struct can_filter *out, int 
 	return n;
 }
 
-void hc_canopen_sync_sent(struct hc_canopen *co, uint32_t sync, int64_t mono_ns)
+void hc_canopen_sync_sent(struct hc_canopen *co, uint32_t sync, int64_t mono_ns, int64_t real_ns)
 {
 	int i;
 
-	(void)mono_ns;
+	co->prev_sync_mono = co->sync_mono;
+	co->sync_mono = mono_ns;
 	co->sync = sync;
+	co->sync_real_ns = real_ns;
 	for (i = 0; i < co->n; i++) {
 		struct co_joint *j = &co->j[i];
 		if (j->cfg.kind != HC_ENC_CANOPEN)
@@ -137,35 +143,52 @@ void hc_canopen_sync_sent(struct hc_canopen *co, uint32_t sync, int64_t mono_ns)
 static void sample(struct hc_canopen *co, struct co_joint *j, const struct hc_can_rx *rx,
 		   int64_t mono_ns)
 {
-	int64_t raw, ts = (int64_t)rx->ts.tv_sec * 1000000000LL + rx->ts.tv_nsec;
+	int64_t raw, t, ts = (int64_t)rx->ts.tv_sec * 1000000000LL + rx->ts.tv_nsec;
 	double pos;
+	int late;
 
 	if (hc_raw_extract(&j->cfg.map, &rx->frame, &raw) < 0) {
 		j->st.garbled++;
 		return;
 	}
 	pos = hc_enc_update(&j->cfg, &j->es, raw);
+	late = j->cfg.kind == HC_ENC_CANOPEN && co->sync && (rx->flags & HC_CAN_RX_KERNTS) &&
+	       ts < co->sync_real_ns;
+	/* a CiA 406 encoder latches its position at the SYNC it answers: time the sample by
+	 * that SYNC, so a late frame does not fake a speed; free-running ones by receive time */
+	t = j->cfg.kind == HC_ENC_CANOPEN && co->sync ? (late ? co->prev_sync_mono : co->sync_mono)
+						      : ts;
 	if (j->have_sample) {
-		int64_t dt = ts - j->st.ts_ns;
-		if (dt <= 0)
-			dt = mono_ns - j->st.mono_ns;
-		j->st.vel = dt > 0 ? (pos - j->st.pos) / ((double)dt * 1e-9) : 0.0;
+		int64_t dt = t - j->t_sample;
+		j->st.vel = dt > 0 ? (pos - j->st.pos) / ((double)dt * 1e-9) : j->st.vel;
 	}
+	j->t_sample = t;
 	j->have_sample = 1;
 	j->st.pos = pos;
 	j->st.raw = raw;
 	j->st.ts_ns = ts;
 	j->st.mono_ns = mono_ns;
-	j->st.sync = co->sync;
 	j->st.samples++;
 	j->last_sample_mono = mono_ns;
-	j->awaiting = 0;
-	j->st.flags |= HC_JS_FRESH | HC_JS_VALID;
+	j->st.flags |= HC_JS_VALID;
+	if (late) {
+		j->st.sync = co->sync - 1; /* it arrived before the latest SYNC went out */
+		j->st.late++;
+	} else {
+		j->st.sync = co->sync;
+		j->awaiting = 0;
+		j->st.flags |= HC_JS_FRESH;
+	}
 	if (j->es.out_of_range)
 		j->st.flags |= HC_JS_OUT_OF_RANGE;
 	else
 		j->st.flags &= ~HC_JS_OUT_OF_RANGE;
-	if (j->cfg.kind == HC_ENC_RAW) {
+	if (j->cfg.kind == HC_ENC_CANOPEN) {
+		/* PDOs flow in operational state only (CiA 301): the TPDO says so before the
+		 * next heartbeat does */
+		j->st.nmt_state = HC_NMT_OPERATIONAL;
+		j->st.flags |= HC_JS_OPERATIONAL;
+	} else {
 		j->last_hb_mono = mono_ns; /* frames are the raw encoder's sign of life */
 		j->hb_seen = 1;
 		j->st.flags |= HC_JS_HEARTBEAT | HC_JS_OPERATIONAL;
@@ -185,7 +208,8 @@ int hc_canopen_rx(struct hc_canopen *co, const struct hc_can_rx *rx, int64_t mon
 		return -1;
 	}
 	for (i = 0; i < co->n; i++)
-		if (!(f->can_id & CAN_RTR_FLAG) && co->j[i].cfg.map.can_id == (f->can_id & (CAN_EFF_FLAG | CAN_EFF_MASK))) {
+		if (!(f->can_id & CAN_RTR_FLAG) &&
+		    co->j[i].cfg.map.can_id == (f->can_id & (CAN_EFF_FLAG | CAN_EFF_MASK))) {
 			sample(co, &co->j[i], rx, mono_ns);
 			return i;
 		}
@@ -229,7 +253,8 @@ int hc_canopen_rx(struct hc_canopen *co, const struct hc_can_rx *rx, int64_t mon
 		node = (int)(f->can_id - HC_CO_SYNC);
 		for (i = 0; i < co->n; i++) {
 			struct co_joint *j = &co->j[i];
-			if (j->cfg.kind != HC_ENC_CANOPEN || j->cfg.node_id != node || f->can_dlc < 2)
+			if (j->cfg.kind != HC_ENC_CANOPEN || j->cfg.node_id != node ||
+			    f->can_dlc < 2)
 				continue;
 			j->st.emcy_code = (uint16_t)(f->data[0] | f->data[1] << 8);
 			if (j->st.emcy_code)
@@ -422,10 +447,9 @@ int hc_canopen_startup(struct hc_canopen *co, struct hc_can *can, struct hc_erro
 			hc_co_nmt_frame(&f, HC_NMT_START, co->j[i].cfg.node_id);
 			rc = hc_can_send(can, &f);
 			if (rc < 0)
-				return hc_error_set(err, rc,
-						    "encoder %s (node %d): sending NMT start: %s",
-						    co->j[i].cfg.joint, co->j[i].cfg.node_id,
-						    strerror(-rc));
+				return hc_error_set(
+				    err, rc, "encoder %s (node %d): sending NMT start: %s",
+				    co->j[i].cfg.joint, co->j[i].cfg.node_id, strerror(-rc));
 		}
 	hc_can_flush(can);
 	co->started = 1;

@@ -9,7 +9,7 @@
 #include <time.h>
 #include <unistd.h>
 
-#define MS 1000000LL
+#define MS	     1000000LL
 #define NODE_MAX_OUT 8
 
 struct hc_co_node {
@@ -97,9 +97,8 @@ static int sdo(struct hc_co_node *n, const struct can_frame *in, struct can_fram
 		return 0;
 	if (ccs == 4)
 		return 0; /* the client aborted: nothing to answer */
-	if (ccs == 1) { /* initiate download */
-		hc_co_sdo_abort_frame(out, n->cfg.node_id, 1, index, sub,
-				      HC_SDO_ABORT_READ_ONLY);
+	if (ccs == 1) {	  /* initiate download */
+		hc_co_sdo_abort_frame(out, n->cfg.node_id, 1, index, sub, HC_SDO_ABORT_READ_ONLY);
 		return 1;
 	}
 	if (ccs != 2) {
@@ -124,8 +123,7 @@ static int sdo(struct hc_co_node *n, const struct can_frame *in, struct can_fram
 		return 1;
 	}
 	if (sub != 0) {
-		hc_co_sdo_abort_frame(out, n->cfg.node_id, 1, index, sub,
-				      HC_SDO_ABORT_NO_SUBINDEX);
+		hc_co_sdo_abort_frame(out, n->cfg.node_id, 1, index, sub, HC_SDO_ABORT_NO_SUBINDEX);
 		return 1;
 	}
 	hc_co_sdo_upload_answer(out, n->cfg.node_id, index, sub, v, 4);

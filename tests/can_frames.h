@@ -52,7 +52,7 @@ static inline void expect_frame(const struct can_frame *f, const char *rec)
 	struct can_frame w = frame_of(rec);
 
 	ck_assert_msg(f->can_id == w.can_id && f->can_dlc == w.can_dlc &&
-			      !memcmp(f->data, w.data, w.can_dlc),
+			  !memcmp(f->data, w.data, w.can_dlc),
 		      "frame %03X dlc %d differs from %s", f->can_id, f->can_dlc, rec);
 }
 

@@ -100,7 +100,9 @@ START_TEST(raw_all_widths)
 							       .is_signed = sgn};
 					int nb = (bits + 7) / 8, i;
 					uint64_t mask = bits == 64 ? ~0ull : (1ull << bits) - 1;
-					uint64_t u = (0x9e3779b97f4a7c15ull * (uint64_t)(bits * 4 + big * 2 + sgn + 1)) & mask;
+					uint64_t u = (0x9e3779b97f4a7c15ull *
+						      (uint64_t)(bits * 4 + big * 2 + sgn + 1)) &
+						     mask;
 					int64_t want = (int64_t)u, got;
 					struct can_frame f;
 
@@ -111,11 +113,13 @@ START_TEST(raw_all_widths)
 					ck_assert_int_eq(f.can_dlc, off + nb);
 					for (i = 0; i < nb; i++) {
 						int sh = big ? 8 * (nb - 1 - i) : 8 * i;
-						ck_assert_int_eq(f.data[off + i], (uint8_t)(u >> sh));
+						ck_assert_int_eq(f.data[off + i],
+								 (uint8_t)(u >> sh));
 					}
 					ck_assert_int_eq(hc_raw_extract(&m, &f, &got), 0);
-					ck_assert_msg(got == want, "bits %d big %d signed %d off %d",
-						      bits, big, sgn, off);
+					ck_assert_msg(got == want,
+						      "bits %d big %d signed %d off %d", bits, big,
+						      sgn, off);
 				}
 }
 END_TEST
@@ -209,8 +213,8 @@ END_TEST
 START_TEST(filters)
 {
 	struct can_filter f[] = {
-		{.can_id = 0x182, .can_mask = CAN_SFF_MASK | CAN_EFF_FLAG | CAN_RTR_FLAG},
-		{.can_id = 0x700, .can_mask = 0x780}, /* all heartbeats */
+	    {.can_id = 0x182, .can_mask = CAN_SFF_MASK | CAN_EFF_FLAG | CAN_RTR_FLAG},
+	    {.can_id = 0x700, .can_mask = 0x780}, /* all heartbeats */
 	};
 	struct can_filter inv = {.can_id = 0x080 | CAN_INV_FILTER, .can_mask = CAN_SFF_MASK};
 

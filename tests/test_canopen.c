@@ -23,7 +23,7 @@
 #include "can_node_thread.h"
 
 #define DEG (M_PI / 180.0)
-#define MS 1000000LL
+#define MS  1000000LL
 
 static int64_t mono(void)
 {
@@ -56,7 +56,7 @@ static void two_encoders(struct hc_can_cfg *c)
 
 static void feed(struct hc_canopen *co, const char *rec, int64_t t_ns)
 {
-	struct hc_can_rx rx = {.frame = frame_of(rec)};
+	struct hc_can_rx rx = {.frame = frame_of(rec), .flags = HC_CAN_RX_KERNTS};
 
 	rx.ts.tv_sec = t_ns / 1000000000LL;
 	rx.ts.tv_nsec = t_ns % 1000000000LL;
@@ -98,7 +98,7 @@ START_TEST(recorded_session)
 	feed(co, "703#05", 10 * MS);
 
 	/* SYNC 1: both answer */
-	hc_canopen_sync_sent(co, 1, 20 * MS);
+	hc_canopen_sync_sent(co, 1, 20 * MS, 20 * MS);
 	ck_assert(!hc_canopen_all_fresh(co));
 	feed(co, "182#000C0000", 20 * MS + 200000); /* 3072 counts = 270 deg -> -90 deg */
 	ck_assert(!hc_canopen_all_fresh(co));
@@ -110,36 +110,43 @@ START_TEST(recorded_session)
 	ck_assert_double_eq_tol(q2.pos, -90 * DEG, 1e-12);
 	ck_assert_int_eq(q2.raw, 3072);
 	ck_assert_uint_eq(q2.sync, 1);
-	ck_assert_uint_eq(q2.flags & (HC_JS_VALID | HC_JS_FRESH | HC_JS_HEARTBEAT | HC_JS_OPERATIONAL),
+	ck_assert_uint_eq(q2.flags &
+			      (HC_JS_VALID | HC_JS_FRESH | HC_JS_HEARTBEAT | HC_JS_OPERATIONAL),
 			  HC_JS_VALID | HC_JS_FRESH | HC_JS_HEARTBEAT | HC_JS_OPERATIONAL);
 	ck_assert_double_eq_tol(q3.pos, -10 * 2 * M_PI, 1e-9);
 
 	/* SYNC 2: q2 crosses its wrap forward (4000 -> 100 would be the short way), 10 ms later */
-	hc_canopen_sync_sent(co, 2, 30 * MS);
+	hc_canopen_sync_sent(co, 2, 30 * MS, 30 * MS);
 	feed(co, "182#00100000", 30 * MS + 200000); /* 4096 = 0 counts (wrap) */
 	feed(co, "183#00400100", 30 * MS + 300000);
 	hc_canopen_joint(co, 0, &q2);
 	ck_assert_double_eq_tol(q2.pos, 0.0, 1e-12); /* 3072 -> 0 is +1024 counts, forward */
 	ck_assert_int_eq(q2.flags & HC_JS_OUT_OF_RANGE, HC_JS_OUT_OF_RANGE); /* 4096 >= range */
-	feed(co, "182#00040000", 30 * MS + 400000);
-	hc_canopen_joint(co, 0, &q2);
-	ck_assert_double_eq_tol(q2.pos, 90 * DEG, 1e-12);
-	/* velocity from the kernel timestamps: +1024 counts in 0.2 ms */
-	ck_assert_double_eq_tol(q2.vel, (M_PI / 2) / 0.0002, 1e-6);
+	/* velocity from the SYNCs the samples answer: +1024 counts (90 deg) in 10 ms */
+	ck_assert_double_eq_tol(q2.vel, (M_PI / 2) / 0.010, 1e-9);
 
 	/* SYNC 3: q3 stays silent -> a miss when SYNC 4 goes out */
-	hc_canopen_sync_sent(co, 3, 40 * MS);
+	hc_canopen_sync_sent(co, 3, 40 * MS, 40 * MS);
 	feed(co, "182#00040000", 40 * MS + 200000);
-	hc_canopen_sync_sent(co, 4, 50 * MS);
+	hc_canopen_sync_sent(co, 4, 50 * MS, 50 * MS);
 	hc_canopen_joint(co, 1, &q3);
 	ck_assert_uint_eq(q3.missed, 1);
 	ck_assert(!(q3.flags & HC_JS_FRESH));
+
+	/* q3's answer to SYNC 3 arrives (kernel time) before SYNC 4 went out: late, not fresh */
+	feed(co, "183#00400100", 49 * MS);
+	hc_canopen_joint(co, 1, &q3);
+	ck_assert_uint_eq(q3.late, 1);
+	ck_assert_uint_eq(q3.sync, 3);
+	ck_assert(!(q3.flags & HC_JS_FRESH));
+	ck_assert(!hc_canopen_all_fresh(co));
 
 	/* a garbled TPDO (dlc 2) is counted, the position kept */
 	feed(co, "182#0004", 50 * MS + 100000);
 	hc_canopen_joint(co, 0, &q2);
 	ck_assert_uint_eq(q2.garbled, 1);
 	ck_assert_double_eq_tol(q2.pos, 90 * DEG, 1e-12);
+	ck_assert_double_eq_tol(q2.vel, (M_PI / 2) / 0.010, 1e-9); /* 0 -> 1024 in SYNC 2..3 */
 
 	/* q3's heartbeat (timeout 50 ms, last at 10 ms) lapses at 61 ms; q2's (100 ms) holds */
 	feed(co, "702#05", 55 * MS);
@@ -217,7 +224,7 @@ END_TEST
 static struct hc_co_node *node(int id, uint32_t res, uint32_t range, int hb_ms)
 {
 	struct hc_co_node_cfg nc = {
-		.node_id = id, .tpdo = 1, .resolution = res, .range = range, .heartbeat_ms = hb_ms};
+	    .node_id = id, .tpdo = 1, .resolution = res, .range = range, .heartbeat_ms = hb_ms};
 	struct hc_co_node *n = hc_co_node_create(&nc);
 
 	ck_assert_ptr_nonnull(n);
@@ -327,7 +334,7 @@ START_TEST(startup_range_mismatch_named)
 	ck_assert_int_eq(hc_canopen_startup(s.co, s.can, &err), -EINVAL);
 	ck_assert_msg(strstr(err.msg, "encoder q3 (node 3): total measuring range (counts) 6002h "
 				      "= 33554432") &&
-			      strstr(err.msg, "counts_per_rev * multiturn = 131072"),
+			  strstr(err.msg, "counts_per_rev * multiturn = 131072"),
 		      "%s", err.msg);
 	setup_close(&s);
 }
@@ -349,7 +356,7 @@ START_TEST(startup_silent_node_times_out)
 	ck_assert_int_eq(hc_canopen_startup(s.co, s.can, &err), -ETIMEDOUT);
 	ck_assert_msg(strstr(err.msg, "encoder q2 (node 2): no SDO answer to the upload of "
 				      "6001h:00") &&
-			      strstr(err.msg, "within 100 ms"),
+			  strstr(err.msg, "within 100 ms"),
 		      "%s", err.msg);
 	setup_close(&s);
 }
@@ -435,29 +442,28 @@ END_TEST
 
 /* ---- config ---- */
 
-static const char *conf =
-	"[robot]\n"                  /* 1 */
-	"name = scara1\n"            /* 2 */
-	"kinematics = scara\n"       /* 3 */
-	"l2_m = 0.30\n"              /* 4 */
-	"l3_m = 0.20\n"              /* 5 */
-	"[joint q2]\n"               /* 6 */
-	"min_deg = -140\n"           /* 7 */
-	"max_deg = 140\n"            /* 8 */
-	"[can]\n"                    /* 9 */
-	"interface = can0\n"         /* 10 */
-	"sync_period_ms = 2\n"       /* 11 */
-	"[encoder q2]\n"             /* 12 */
-	"node_id = 2\n"              /* 13 */
-	"counts_per_rev = 4096\n"    /* 14 */
-	"offset_deg = -12.5\n"       /* 15 */
-	"[encoder q1]\n"             /* 16 */
-	"can_id = 0x1a0\n"           /* 17 */
-	"width_bits = 24\n"          /* 18 */
-	"endian = big\n"             /* 19 */
-	"signed = yes\n"             /* 20 */
-	"counts_per_m = 1e5\n"       /* 21 */
-	"direction = -1\n";          /* 22 */
+static const char *conf = "[robot]\n"		    /* 1 */
+			  "name = scara1\n"	    /* 2 */
+			  "kinematics = scara\n"    /* 3 */
+			  "l2_m = 0.30\n"	    /* 4 */
+			  "l3_m = 0.20\n"	    /* 5 */
+			  "[joint q2]\n"	    /* 6 */
+			  "min_deg = -140\n"	    /* 7 */
+			  "max_deg = 140\n"	    /* 8 */
+			  "[can]\n"		    /* 9 */
+			  "interface = can0\n"	    /* 10 */
+			  "sync_period_ms = 2\n"    /* 11 */
+			  "[encoder q2]\n"	    /* 12 */
+			  "node_id = 2\n"	    /* 13 */
+			  "counts_per_rev = 4096\n" /* 14 */
+			  "offset_deg = -12.5\n"    /* 15 */
+			  "[encoder q1]\n"	    /* 16 */
+			  "can_id = 0x1a0\n"	    /* 17 */
+			  "width_bits = 24\n"	    /* 18 */
+			  "endian = big\n"	    /* 19 */
+			  "signed = yes\n"	    /* 20 */
+			  "counts_per_m = 1e5\n"    /* 21 */
+			  "direction = -1\n";	    /* 22 */
 
 static int parse_conf(const char *text, struct hc_can_cfg *c, struct hc_error *err)
 {
@@ -567,8 +573,9 @@ START_TEST(config_errors_name_file_and_line)
 		     "t.conf:14: [encoder q2]: give node_id (a CANopen encoder) or can_id (a raw "
 		     "mapping), not both");
 	expect_error("node_id = 2\n", "", "t.conf:12: [encoder q2]: give node_id");
-	expect_error("node_id = 2", "node_id = 128", "t.conf:13: [encoder q2] node_id = 128 is "
-						     "out of range [1, 127]");
+	expect_error("node_id = 2", "node_id = 128",
+		     "t.conf:13: [encoder q2] node_id = 128 is "
+		     "out of range [1, 127]");
 	expect_error("node_id = 2", "node_id = 2\nwidth_bits = 16",
 		     "t.conf:14: [encoder q2] width_bits belongs to a raw mapping");
 	expect_error("[encoder q2]", "[encoder q7]",

@@ -116,6 +116,7 @@ struct hc_joint_state {
 	uint16_t emcy_code; /* last EMCY error code */
 	uint64_t samples;   /* samples decoded */
 	uint64_t missed;    /* SYNCs left unanswered */
+	uint64_t late;	    /* TPDOs that arrived after the next SYNC went out */
 	uint64_t hb_losses; /* heartbeat timeouts seen */
 	uint64_t garbled;   /* frames on the id that did not decode (short dlc, RTR) */
 };
@@ -150,9 +151,11 @@ int hc_canopen_startup(struct hc_canopen *co, struct hc_can *can, struct hc_erro
 int hc_canopen_sdo_upload(struct hc_canopen *co, struct hc_can *can, int node, uint16_t index,
 			  uint8_t sub, int timeout_ms, uint32_t *value, uint32_t *abort);
 
-/* A SYNC went out at mono_ns carrying counter sync; joints still waiting for the previous one
- * count a miss. Real-time safe. */
-void hc_canopen_sync_sent(struct hc_canopen *co, uint32_t sync, int64_t mono_ns);
+/* SYNC number sync is about to go out; mono_ns and real_ns are the clocks read just before
+ * sending it (CLOCK_MONOTONIC, CLOCK_REALTIME). Joints still waiting for the previous one count
+ * a miss; a TPDO whose kernel receive time is earlier than real_ns answers an older SYNC and
+ * is counted late, not fresh. Real-time safe. */
+void hc_canopen_sync_sent(struct hc_canopen *co, uint32_t sync, int64_t mono_ns, int64_t real_ns);
 
 /* Feed one received frame (data or error) handled at mono_ns. Returns the joint index whose
  * position it updated, or -1. Real-time safe. */
