@@ -1,0 +1,531 @@
+/* The CAN layer and the CANopen master on the real kernel CAN stack (vcan0, vcan1), run by
+ * tests/vcan/run-in-vm. Peers are other sockets and another process (can_node); interface
+ * changes go through ip(8). Usage: vcan_can_test PATH-TO-can_node. CK_RUN_CASE=layer|master
+ * selects a part. */
+#include <check.h>
+#include <errno.h>
+#include <math.h>
+#include <poll.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/wait.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <linux/can/error.h>
+
+#include <headcal/hc_acq.h>
+#include <headcal/hc_can.h>
+#include <headcal/hc_canopen.h>
+
+#define MS 1000000LL
+#define DEG (M_PI / 180.0)
+
+static const char *node_prog;
+
+static int64_t mono(void)
+{
+	struct timespec t;
+
+	clock_gettime(CLOCK_MONOTONIC, &t);
+	return (int64_t)t.tv_sec * 1000000000LL + t.tv_nsec;
+}
+
+static int64_t real_ns(void)
+{
+	struct timespec t;
+
+	clock_gettime(CLOCK_REALTIME, &t);
+	return (int64_t)t.tv_sec * 1000000000LL + t.tv_nsec;
+}
+
+static void sh(const char *cmd)
+{
+	int rc = system(cmd);
+
+	ck_assert_msg(rc == 0, "'%s' exited with %d", cmd, rc);
+}
+
+static struct hc_can *open_if(const char *ifname, const struct can_filter *f, int n,
+			      can_err_mask_t em, int rcvbuf)
+{
+	struct hc_can_opts o = {.backend = HC_CAN_SOCKETCAN, .err_mask = em, .rcvbuf = rcvbuf};
+	struct hc_error err = {0};
+	struct hc_can *c;
+
+	snprintf(o.name, sizeof(o.name), "%s", ifname);
+	c = hc_can_open(&o, f, n, &err);
+	ck_assert_msg(c != NULL, "%s", err.msg);
+	return c;
+}
+
+/* Next frame within timeout_ms (poll, then read): 1, or 0 on timeout; other results of
+ * hc_can_recv (-ENETDOWN) are returned as they are. */
+static int recv_wait(struct hc_can *c, struct hc_can_rx *rx, int timeout_ms)
+{
+	int64_t deadline = mono() + timeout_ms * MS;
+
+	for (;;) {
+		struct pollfd p = {.fd = hc_can_fd(c), .events = POLLIN};
+		int64_t left = (deadline - mono()) / MS;
+		int rc = hc_can_recv(c, rx);
+		if (rc != 0)
+			return rc;
+		if (left <= 0)
+			return 0;
+		poll(&p, p.fd >= 0 ? 1 : 0, (int)(left < 200 ? left : 200));
+	}
+}
+
+static struct can_frame data_frame(canid_t id, uint8_t tag)
+{
+	struct can_frame f = {.can_id = id, .can_dlc = 4, .data = {tag, 2, 3, 4}};
+	return f;
+}
+
+static void send_all(struct hc_can *c, const struct can_frame *f)
+{
+	int64_t deadline = mono() + 30000 * MS;
+
+	ck_assert_int_eq(hc_can_send(c, f), 0);
+	while (hc_can_flush(c) > 0 && mono() < deadline) {
+		struct pollfd p = {.fd = hc_can_fd(c), .events = POLLOUT};
+		poll(&p, 1, 10);
+	}
+	ck_assert_int_eq(hc_can_flush(c), 0);
+}
+
+START_TEST(kernel_filters_and_timestamps)
+{
+	struct can_filter f = {.can_id = 0x182, .can_mask = CAN_SFF_MASK | CAN_EFF_FLAG | CAN_RTR_FLAG};
+	struct hc_can *a = open_if("vcan0", &f, 1, 0, 0);
+	struct hc_can *b = open_if("vcan0", NULL, 0, 0, 0);
+	struct can_frame fr;
+	struct hc_can_rx rx;
+	struct hc_can_stats st;
+	int64_t before = real_ns();
+
+	fr = data_frame(0x183, 1);
+	send_all(b, &fr);
+	fr = data_frame(0x182 | CAN_EFF_FLAG, 2);
+	send_all(b, &fr);
+	fr = data_frame(0x182, 3);
+	send_all(b, &fr);
+	fr = data_frame(0x182, 0xee); /* end marker */
+	send_all(b, &fr);
+	ck_assert_int_eq(recv_wait(a, &rx, 30000), 1);
+	ck_assert_uint_eq(rx.frame.can_id, 0x182);
+	ck_assert_int_eq(rx.frame.data[0], 3); /* 0x183 and the 29-bit 0x182 were filtered */
+	ck_assert(rx.flags & HC_CAN_RX_KERNTS);
+	{
+		int64_t ts = (int64_t)rx.ts.tv_sec * 1000000000LL + rx.ts.tv_nsec;
+		ck_assert(ts >= before && ts <= real_ns());
+	}
+	ck_assert_int_eq(recv_wait(a, &rx, 30000), 1);
+	ck_assert_int_eq(rx.frame.data[0], 0xee);
+	hc_can_get_stats(a, &st);
+	ck_assert_uint_eq(st.rx_frames, 2);
+	ck_assert_uint_eq(st.rx_drops, 0);
+	hc_can_close(a);
+	hc_can_close(b);
+}
+END_TEST
+
+START_TEST(error_frames_reported)
+{
+	struct hc_can *a = open_if("vcan0", NULL, 0, CAN_ERR_MASK, 0);
+	struct hc_can *quiet = open_if("vcan0", NULL, 0, 0, 0);
+	struct hc_can *inj = open_if("vcan0", NULL, 0, 0, 0);
+	struct can_frame busoff = {.can_id = CAN_ERR_FLAG | CAN_ERR_BUSOFF, .can_dlc = CAN_ERR_DLC};
+	struct can_frame ctrl = {.can_id = CAN_ERR_FLAG | CAN_ERR_CRTL | CAN_ERR_CNT,
+				 .can_dlc = CAN_ERR_DLC,
+				 .data = {0, CAN_ERR_CRTL_RX_PASSIVE, 0, 0, 0, 0, 12, 130}};
+	struct can_frame end = data_frame(0x100, 0xee);
+	struct hc_can_rx rx;
+	struct hc_can_stats st;
+	struct hc_can_err e;
+	char buf[256];
+
+	/* vcan carries what a raw socket sends, CAN_ERR_FLAG frames included: that stands in
+	 * for a controller's error reports, which vcan cannot produce itself */
+	send_all(inj, &busoff);
+	send_all(inj, &ctrl);
+	send_all(inj, &end);
+	ck_assert_int_eq(recv_wait(a, &rx, 30000), 1);
+	ck_assert(rx.flags & HC_CAN_RX_ERR);
+	ck_assert_int_eq(hc_can_err_decode(&rx.frame, &e), 0);
+	ck_assert_ptr_nonnull(strstr(hc_can_err_describe(&e, buf, sizeof(buf)), "bus-off"));
+	ck_assert_int_eq(recv_wait(a, &rx, 30000), 1);
+	ck_assert_int_eq(hc_can_err_decode(&rx.frame, &e), 0);
+	hc_can_err_describe(&e, buf, sizeof(buf));
+	ck_assert_msg(strstr(buf, "rx error passive") && strstr(buf, "tx 12 rx 130"), "%s", buf);
+	ck_assert_int_eq(recv_wait(a, &rx, 30000), 1);
+	ck_assert_int_eq(rx.frame.data[0], 0xee);
+	hc_can_get_stats(a, &st);
+	ck_assert_uint_eq(st.rx_err_frames, 2);
+	ck_assert_uint_eq(st.bus_off, 1);
+	ck_assert_uint_eq(st.ctrl_errors, 1);
+	/* a socket without an error mask sees only the data frame */
+	ck_assert_int_eq(recv_wait(quiet, &rx, 30000), 1);
+	ck_assert_int_eq(rx.frame.data[0], 0xee);
+	hc_can_close(a);
+	hc_can_close(quiet);
+	hc_can_close(inj);
+}
+END_TEST
+
+START_TEST(drops_counted)
+{
+	struct hc_can *a = open_if("vcan0", NULL, 0, 0, 1); /* the kernel's smallest buffer */
+	struct hc_can *b = open_if("vcan0", NULL, 0, 0, 0);
+	struct hc_can_rx rx;
+	struct hc_can_stats st;
+	const int n = 1000;
+	int i, got = 0;
+	struct can_frame f;
+
+	for (i = 0; i < n; i++) {
+		f = data_frame(0x200, (uint8_t)i);
+		send_all(b, &f);
+	}
+	while (hc_can_recv(a, &rx) == 1)
+		got++;
+	/* the drop count rides on the next frame queued: send one and read it */
+	f = data_frame(0x201, 0xee);
+	send_all(b, &f);
+	ck_assert_int_eq(recv_wait(a, &rx, 30000), 1);
+	ck_assert_uint_eq(rx.frame.can_id, 0x201);
+	hc_can_get_stats(a, &st);
+	ck_assert_msg(st.rx_drops > 0, "no drop with a minimal receive buffer (%d read)", got);
+	ck_assert_msg(got + (int)st.rx_drops == n, "read %d + dropped %llu != sent %d", got,
+		      (unsigned long long)st.rx_drops, n);
+	hc_can_close(a);
+	hc_can_close(b);
+}
+END_TEST
+
+START_TEST(interface_down_up_survived)
+{
+	struct hc_can *a = open_if("vcan0", NULL, 0, 0, 0);
+	struct hc_can *b;
+	struct hc_can_rx rx;
+	struct hc_can_stats st;
+	struct can_frame f = data_frame(0x300, 1);
+	int rc;
+
+	sh("ip link set vcan0 down");
+	rc = recv_wait(a, &rx, 30000);
+	ck_assert_int_eq(rc, -ENETDOWN);
+	ck_assert_int_eq(hc_can_send(a, &f), -ENETDOWN);
+	hc_can_get_stats(a, &st);
+	ck_assert_int_eq(st.up, 0);
+	ck_assert_uint_ge(st.link_down, 1);
+	ck_assert_uint_ge(st.tx_dropped, 1);
+	sh("ip link set vcan0 up");
+	b = open_if("vcan0", NULL, 0, 0, 0);
+	f = data_frame(0x300, 2);
+	send_all(b, &f);
+	ck_assert_int_eq(recv_wait(a, &rx, 30000), 1); /* the same socket, working again */
+	ck_assert_int_eq(rx.frame.data[0], 2);
+	f = data_frame(0x301, 3);
+	ck_assert_int_eq(hc_can_send(a, &f), 0);
+	ck_assert_int_eq(recv_wait(b, &rx, 30000), 1);
+	ck_assert_uint_eq(rx.frame.can_id, 0x301);
+	hc_can_get_stats(a, &st);
+	ck_assert_int_eq(st.up, 1);
+	ck_assert_uint_eq(st.reopens, 0);
+	hc_can_close(a);
+	hc_can_close(b);
+}
+END_TEST
+
+START_TEST(interface_removed_and_recreated)
+{
+	struct hc_can *a = open_if("vcan1", NULL, 0, 0, 0);
+	struct hc_can *b;
+	struct hc_can_rx rx;
+	struct hc_can_stats st;
+	struct can_frame f = data_frame(0x310, 7);
+	int64_t deadline;
+
+	sh("ip link del vcan1");
+	ck_assert_int_eq(recv_wait(a, &rx, 30000), -ENETDOWN);
+	ck_assert_int_eq(hc_can_fd(a), -1); /* closed; reopened from recv/send later */
+	sh("ip link add vcan1 type vcan && ip link set vcan1 txqueuelen 1000 up");
+	deadline = mono() + 60000 * MS;
+	do {
+		recv_wait(a, &rx, 100);
+		hc_can_get_stats(a, &st);
+	} while (st.reopens == 0 && mono() < deadline);
+	ck_assert_uint_eq(st.reopens, 1);
+	b = open_if("vcan1", NULL, 0, 0, 0);
+	send_all(b, &f);
+	ck_assert_int_eq(recv_wait(a, &rx, 30000), 1);
+	ck_assert_int_eq(rx.frame.data[0], 7);
+	hc_can_close(a);
+	hc_can_close(b);
+}
+END_TEST
+
+/* ---- the master against can_node in another process ---- */
+
+struct proc {
+	pid_t pid;
+};
+
+static struct proc spawn_node(const char *const *args)
+{
+	int p[2];
+	struct proc pr;
+	char line[64] = "";
+	FILE *in;
+
+	ck_assert_int_eq(pipe(p), 0);
+	pr.pid = fork();
+	ck_assert_int_ge(pr.pid, 0);
+	if (pr.pid == 0) {
+		const char *argv[32];
+		int i = 0;
+		argv[i++] = node_prog;
+		while (*args && i < 31)
+			argv[i++] = *args++;
+		argv[i] = NULL;
+		dup2(p[1], 1);
+		close(p[0]);
+		execv(node_prog, (char *const *)argv);
+		_exit(127);
+	}
+	close(p[1]);
+	in = fdopen(p[0], "r");
+	ck_assert_msg(fgets(line, sizeof(line), in) && !strncmp(line, "READY", 5),
+		      "can_node did not start ('%s')", line);
+	fclose(in); /* the node writes nothing more */
+	return pr;
+}
+
+static void stop_node(struct proc *pr)
+{
+	int st;
+
+	kill(pr->pid, SIGTERM);
+	ck_assert_int_eq(waitpid(pr->pid, &st, 0), pr->pid);
+	ck_assert_msg(WIFEXITED(st) && WEXITSTATUS(st) == 0, "can_node status 0x%x", st);
+}
+
+static void vcan_cfg(struct hc_can_cfg *c, int hb_ms)
+{
+	memset(c, 0, sizeof(*c));
+	c->present = 1;
+	c->backend = HC_CAN_SOCKETCAN;
+	snprintf(c->interface, sizeof(c->interface), "vcan0");
+	c->sync_period_ms = 10;
+	c->heartbeat_timeout_ms = hb_ms;
+	c->sdo_timeout_ms = 10000; /* a slow VM */
+	c->nmt_start = 1;
+	c->rcvbuf = 1 << 20;
+	c->n_encoders = 2;
+	hc_encoder_canopen_defaults(&c->enc[0], "q2", 2, 4096, 1);
+	c->enc[0].joint_index = 1;
+	c->enc[0].min = -140 * DEG;
+	c->enc[0].max = 140 * DEG;
+	c->enc[0].heartbeat_timeout_ms = hb_ms;
+	hc_encoder_canopen_defaults(&c->enc[1], "q3", 3, 8192, 16);
+	c->enc[1].joint_index = 2;
+	c->enc[1].direction = -1;
+	c->enc[1].heartbeat_timeout_ms = hb_ms;
+}
+
+struct master {
+	struct hc_canopen *co;
+	struct hc_can *can;
+	struct hc_acq *acq;
+};
+
+static int master_open(struct master *m, const struct hc_can_cfg *c, struct hc_error *err)
+{
+	struct can_filter f[32];
+	int n;
+	struct hc_can_opts o = {.backend = HC_CAN_SOCKETCAN, .err_mask = CAN_ERR_MASK,
+				.rcvbuf = c->rcvbuf};
+
+	m->co = hc_canopen_create(c, err);
+	ck_assert_msg(m->co != NULL, "%s", err->msg);
+	n = hc_canopen_filters(m->co, f, 32);
+	snprintf(o.name, sizeof(o.name), "%s", c->interface);
+	m->can = hc_can_open(&o, f, n, err);
+	ck_assert_msg(m->can != NULL, "%s", err->msg);
+	return hc_canopen_startup(m->co, m->can, err);
+}
+
+static void master_run(struct master *m, const struct hc_can_cfg *c)
+{
+	struct hc_acq_cfg a;
+	struct hc_error err = {0};
+	struct hc_acq_rt rt;
+
+	hc_acq_cfg_from_can(&a, c);
+	a.rt_priority = 0;
+	a.lock_memory = 0;
+	m->acq = hc_acq_create(&a, m->can, m->co, &err);
+	ck_assert_msg(m->acq != NULL, "%s", err.msg);
+	ck_assert_msg(hc_acq_start(m->acq, &rt, &err) == 0, "%s", err.msg);
+}
+
+static void master_close(struct master *m)
+{
+	hc_acq_destroy(m->acq);
+	hc_can_close(m->can);
+	hc_canopen_destroy(m->co);
+}
+
+static int next_snapshot(struct master *m, struct hc_acq_snapshot *s)
+{
+	struct pollfd p = {.fd = hc_acq_eventfd(m->acq), .events = POLLIN};
+	uint64_t v;
+
+	if (poll(&p, 1, 10000) != 1 || read(p.fd, &v, sizeof(v)) != sizeof(v))
+		return -ETIMEDOUT;
+	return hc_acq_snapshot(m->acq, s);
+}
+
+START_TEST(positions_exact_from_another_process)
+{
+	const char *args[] = {"--if", "vcan0", "--hb", "50", "--node", "2:4096:4096:1000:3",
+			      "--node", "3:8192:131072:50000:101", NULL};
+	struct proc node = spawn_node(args);
+	struct hc_can_cfg c;
+	struct master m = {0};
+	struct hc_error err = {0};
+	struct hc_acq_snapshot s;
+	int exact[2] = {0, 0};
+	int64_t deadline;
+
+	vcan_cfg(&c, 2000);
+	ck_assert_msg(master_open(&m, &c, &err) == 0, "%s", err.msg); /* SDO 6001h/6002h, NMT */
+	master_run(&m, &c);
+	deadline = mono() + 240000 * MS;
+	while ((exact[0] < 100 || exact[1] < 100) && mono() < deadline) {
+		int i;
+		if (next_snapshot(&m, &s) < 0)
+			continue;
+		for (i = 0; i < 2; i++) {
+			const struct hc_joint_state *j = &s.joint[i];
+			uint32_t want;
+			if (!(j->flags & HC_JS_FRESH) || j->sync != s.sync)
+				continue;
+			want = i == 0 ? 1000 + 3 * j->sync : 50000 + 101 * j->sync;
+			ck_assert_msg(j->raw == want, "joint %d sync %u: raw %lld, want %u", i,
+				      j->sync, (long long)j->raw, want);
+			ck_assert_double_eq_tol(j->pos,
+						i == 0 ? want / 4096.0 * 2 * M_PI
+						       : -(want / 8192.0) * 2 * M_PI,
+						1e-12);
+			ck_assert(j->ts_ns > 0);
+			exact[i]++;
+		}
+	}
+	master_close(&m);
+	stop_node(&node);
+	ck_assert_int_ge(exact[0], 100);
+	ck_assert_int_ge(exact[1], 100);
+	ck_assert_uint_eq(s.can.rx_drops, 0);
+}
+END_TEST
+
+START_TEST(heartbeat_loss_detected_within_timeout)
+{
+	const char *args[] = {"--if", "vcan0", "--hb", "50", "--node", "2:4096:4096:1000:3",
+			      "--node", "3:8192:131072:50000:101", "--stop-heartbeat", "3:50", NULL};
+	struct proc node = spawn_node(args);
+	struct hc_can_cfg c;
+	struct master m = {0};
+	struct hc_error err = {0};
+	struct hc_acq_snapshot s;
+	int64_t deadline, t_sync50 = 0, detected = 0;
+	const int timeout_ms = 500;
+
+	vcan_cfg(&c, timeout_ms);
+	ck_assert_msg(master_open(&m, &c, &err) == 0, "%s", err.msg);
+	master_run(&m, &c);
+	deadline = mono() + 240000 * MS;
+	while (!detected && mono() < deadline) {
+		if (next_snapshot(&m, &s) < 0)
+			continue;
+		if (!t_sync50 && s.sync >= 50)
+			t_sync50 = s.sync_mono_ns; /* the node stops when it sees SYNC 50 */
+		if (t_sync50 && !(s.joint[1].flags & HC_JS_HEARTBEAT))
+			detected = s.pub_mono_ns;
+	}
+	master_close(&m);
+	stop_node(&node);
+	ck_assert_msg(detected, "the loss of node 3's heartbeat was not seen");
+	ck_assert_uint_eq(s.joint[1].hb_losses, 1);
+	ck_assert(s.joint[0].flags & HC_JS_HEARTBEAT);
+	/* its last heartbeat was at most 50 ms (+ slow-VM slack) before SYNC 50 */
+	ck_assert_msg(detected - t_sync50 >= (timeout_ms - 50 - 100) * MS &&
+			      detected - t_sync50 <= (timeout_ms + 1000) * MS,
+		      "detected %.0f ms after SYNC 50 (timeout %d ms)",
+		      (detected - t_sync50) / 1e6, timeout_ms);
+}
+END_TEST
+
+START_TEST(startup_mismatch_over_vcan)
+{
+	const char *args[] = {"--if", "vcan0", "--node", "2:8192:8192:0:1", "--node",
+			      "3:8192:131072:0:1", NULL};
+	struct proc node = spawn_node(args);
+	struct hc_can_cfg c;
+	struct master m = {0};
+	struct hc_error err = {0};
+
+	vcan_cfg(&c, 2000);
+	ck_assert_int_eq(master_open(&m, &c, &err), -EINVAL);
+	ck_assert_msg(strstr(err.msg, "encoder q2 (node 2): resolution (counts per revolution) "
+				      "6001h = 8192") &&
+			      strstr(err.msg, "counts_per_rev = 4096"),
+		      "%s", err.msg);
+	hc_can_close(m.can);
+	hc_canopen_destroy(m.co);
+	stop_node(&node);
+}
+END_TEST
+
+static Suite *suite(void)
+{
+	Suite *s = suite_create("vcan");
+	TCase *l = tcase_create("layer");
+	TCase *m = tcase_create("master");
+
+	tcase_add_test(l, kernel_filters_and_timestamps);
+	tcase_add_test(l, error_frames_reported);
+	tcase_add_test(l, drops_counted);
+	tcase_add_test(l, interface_down_up_survived);
+	tcase_add_test(l, interface_removed_and_recreated);
+	tcase_set_timeout(l, 300);
+	tcase_add_test(m, positions_exact_from_another_process);
+	tcase_add_test(m, heartbeat_loss_detected_within_timeout);
+	tcase_add_test(m, startup_mismatch_over_vcan);
+	tcase_set_timeout(m, 600);
+	suite_add_tcase(s, l);
+	suite_add_tcase(s, m);
+	return s;
+}
+
+int main(int argc, char **argv)
+{
+	SRunner *sr;
+	int failed;
+
+	if (argc != 2) {
+		fprintf(stderr, "usage: vcan_can_test PATH-TO-can_node\n");
+		return 2;
+	}
+	node_prog = argv[1];
+	sr = srunner_create(suite());
+	srunner_run_all(sr, CK_ENV);
+	failed = srunner_ntests_failed(sr);
+	srunner_free(sr);
+	return failed ? 1 : 0;
+}
