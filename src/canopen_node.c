@@ -11,6 +11,7 @@
 
 #define MS	     1000000LL
 #define NODE_MAX_OUT 8
+#define NODE_MAX_IN  64
 
 struct hc_co_node {
 	struct hc_co_node_cfg cfg;
@@ -229,8 +230,8 @@ int hc_co_node_run(struct hc_co_node **nodes, int n, struct hc_can *can, int sto
 		struct pollfd pfd[2] = {{.fd = hc_can_fd(can), .events = POLLIN},
 					{.fd = stop_fd, .events = POLLIN}};
 		int64_t due = INT64_MAX, now = mono();
-		int timeout;
-		struct hc_can_rx rx;
+		int timeout, nin, last_sync;
+		struct hc_can_rx in[NODE_MAX_IN];
 
 		for (i = 0; i < n; i++)
 			if (hc_co_node_next_due(nodes[i]) < due)
@@ -245,16 +246,33 @@ int hc_co_node_run(struct hc_co_node **nodes, int n, struct hc_can *can, int sto
 			return -errno;
 		if (stop_fd >= 0 && (pfd[1].revents & (POLLIN | POLLHUP)))
 			return 0;
-		while ((rc = hc_can_recv(can, &rx)) == 1) {
-			if (rx.frame.can_id == HC_CO_SYNC && on_sync)
-				for (i = 0; i < n; i++)
-					on_sync(ctx, nodes[i], hc_co_node_syncs(nodes[i]) + 1);
+		/* Read what is waiting first: a real encoder samples at the SYNC it sees and has
+		 * no backlog, so of several queued SYNCs (this process was not scheduled in time)
+		 * only the last is answered; the others are counted. */
+		nin = 0;
+		while (nin < NODE_MAX_IN && (rc = hc_can_recv(can, &in[nin])) == 1)
+			nin++;
+		last_sync = -1;
+		for (k = 0; k < nin; k++)
+			if (in[k].frame.can_id == HC_CO_SYNC)
+				last_sync = k;
+		for (k = 0; k < nin; k++) {
+			int is_sync = in[k].frame.can_id == HC_CO_SYNC;
 			for (i = 0; i < n; i++) {
-				k = hc_co_node_handle(nodes[i], &rx.frame, out, NODE_MAX_OUT);
-				if ((rc = send_all(can, out, k)) < 0)
+				int m;
+				if (is_sync && on_sync)
+					on_sync(ctx, nodes[i], hc_co_node_syncs(nodes[i]) + 1);
+				if (is_sync && k != last_sync) {
+					nodes[i]->syncs++;
+					continue;
+				}
+				m = hc_co_node_handle(nodes[i], &in[k].frame, out, NODE_MAX_OUT);
+				if ((rc = send_all(can, out, m)) < 0)
 					return rc;
 			}
 		}
+		if (nin == NODE_MAX_IN)
+			rc = 0;
 		if (rc < 0 && rc != -ENETDOWN)
 			return rc;
 		now = mono();

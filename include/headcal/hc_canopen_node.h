@@ -65,8 +65,10 @@ int64_t hc_co_node_next_due(const struct hc_co_node *node);
 typedef void (*hc_co_node_sync_fn)(void *ctx, struct hc_co_node *node, uint32_t sync_count);
 
 /* Boot the nodes, then serve them on can until stop_fd becomes readable (an eventfd or a
- * pipe; -1: forever). 0 on stop, negative errno on a CAN failure other than a link going
- * down. Blocking; runs on its own thread or process. */
+ * pipe; -1: forever). Of several SYNCs found waiting at once only the last is answered (a
+ * real encoder has no backlog; a late answer would be taken for the next SYNC's). 0 on stop,
+ * negative errno on a CAN failure other than a link going down. Blocking; runs on its own thread or
+ * process. */
 int hc_co_node_run(struct hc_co_node **nodes, int n, struct hc_can *can, int stop_fd,
 		   hc_co_node_sync_fn on_sync, void *ctx);
 

@@ -6,8 +6,10 @@
  *   can_node [--local BUSDIR | --if IFACE] [--hb MS] [--autostart]
  *            --node ID:RESOLUTION:RANGE:BASE:STEP [--node ...]
  *            [--stop-heartbeat NODE:SYNC] [--stop-tpdo NODE:SYNC] [--garble NODE:SYNC]
+ *            [--rt PRIO]   (SCHED_FIFO, best effort: real encoders answer in microseconds)
  */
 #include <errno.h>
+#include <sched.h>
 #include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -107,18 +109,21 @@ int main(int argc, char **argv)
 			snprintf(o.name, sizeof(o.name), "%s", v);
 		} else if (!strcmp(a, "--if")) {
 			snprintf(o.name, sizeof(o.name), "%s", v);
+		} else if (!strcmp(a, "--rt")) {
+			struct sched_param sp = {.sched_priority = atoi(v)};
+			if (sched_setscheduler(0, SCHED_FIFO, &sp) < 0)
+				fprintf(stderr, "can_node: SCHED_FIFO %s: %s (running without)\n",
+					v, strerror(errno));
 		} else if (!strcmp(a, "--hb")) {
 			hb = atoi(v);
 		} else if (!strcmp(a, "--node")) {
 			struct plan *p = &plans[nplans];
 			unsigned res, range;
-			if (nplans == MAX_NODES ||
-			    sscanf(v, "%d:%u:%u:%u:%u", &p->id, &res, &range, &p->base, &p->step) != 5)
+			if (nplans == MAX_NODES || sscanf(v, "%d:%u:%u:%u:%u", &p->id, &res, &range,
+							  &p->base, &p->step) != 5)
 				return usage();
-			nc[nplans] = (struct hc_co_node_cfg){.node_id = p->id,
-							     .tpdo = 1,
-							     .resolution = res,
-							     .range = range};
+			nc[nplans] = (struct hc_co_node_cfg){
+			    .node_id = p->id, .tpdo = 1, .resolution = res, .range = range};
 			nplans++;
 		} else if (!strcmp(a, "--stop-heartbeat")) {
 			if (fault_arg(v, 0) < 0)

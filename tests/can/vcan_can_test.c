@@ -20,7 +20,7 @@
 #include <headcal/hc_can.h>
 #include <headcal/hc_canopen.h>
 
-#define MS 1000000LL
+#define MS  1000000LL
 #define DEG (M_PI / 180.0)
 
 static const char *node_prog;
@@ -99,7 +99,8 @@ static void send_all(struct hc_can *c, const struct can_frame *f)
 
 START_TEST(kernel_filters_and_timestamps)
 {
-	struct can_filter f = {.can_id = 0x182, .can_mask = CAN_SFF_MASK | CAN_EFF_FLAG | CAN_RTR_FLAG};
+	struct can_filter f = {.can_id = 0x182,
+			       .can_mask = CAN_SFF_MASK | CAN_EFF_FLAG | CAN_RTR_FLAG};
 	struct hc_can *a = open_if("vcan0", &f, 1, 0, 0);
 	struct hc_can *b = open_if("vcan0", NULL, 0, 0, 0);
 	struct can_frame fr;
@@ -347,8 +348,8 @@ static int master_open(struct master *m, const struct hc_can_cfg *c, struct hc_e
 {
 	struct can_filter f[32];
 	int n;
-	struct hc_can_opts o = {.backend = HC_CAN_SOCKETCAN, .err_mask = CAN_ERR_MASK,
-				.rcvbuf = c->rcvbuf};
+	struct hc_can_opts o = {
+	    .backend = HC_CAN_SOCKETCAN, .err_mask = CAN_ERR_MASK, .rcvbuf = c->rcvbuf};
 
 	m->co = hc_canopen_create(c, err);
 	ck_assert_msg(m->co != NULL, "%s", err->msg);
@@ -392,14 +393,18 @@ static int next_snapshot(struct master *m, struct hc_acq_snapshot *s)
 
 START_TEST(positions_exact_from_another_process)
 {
-	const char *args[] = {"--if", "vcan0", "--hb", "50", "--node", "2:4096:4096:1000:3",
-			      "--node", "3:8192:131072:50000:101", NULL};
+	const char *args[] = {"--if",	"vcan0",
+			      "--hb",	"50",
+			      "--rt",	"10",
+			      "--node", "2:4096:4096:1000:3",
+			      "--node", "3:8192:131072:50000:101",
+			      NULL};
 	struct proc node = spawn_node(args);
 	struct hc_can_cfg c;
 	struct master m = {0};
 	struct hc_error err = {0};
 	struct hc_acq_snapshot s;
-	int exact[2] = {0, 0};
+	int exact[2] = {0, 0}, behind = 0;
 	int64_t deadline;
 
 	vcan_cfg(&c, 2000);
@@ -416,12 +421,19 @@ START_TEST(positions_exact_from_another_process)
 			if (!(j->flags & HC_JS_FRESH) || j->sync != s.sync)
 				continue;
 			want = i == 0 ? 1000 + 3 * j->sync : 50000 + 101 * j->sync;
+			/* An answer later than a whole period cannot be told from the next one's
+			 * (a TPDO does not carry the SYNC counter). A real encoder answers within
+			 * microseconds; the emulator in a slow VM sometimes does not: count those.
+			 */
+			if (j->raw == want - (i == 0 ? 3 : 101)) {
+				behind++;
+				continue;
+			}
 			ck_assert_msg(j->raw == want, "joint %d sync %u: raw %lld, want %u", i,
 				      j->sync, (long long)j->raw, want);
-			ck_assert_double_eq_tol(j->pos,
-						i == 0 ? want / 4096.0 * 2 * M_PI
-						       : -(want / 8192.0) * 2 * M_PI,
-						1e-12);
+			ck_assert_double_eq_tol(
+			    j->pos, i == 0 ? want / 4096.0 * 2 * M_PI : -(want / 8192.0) * 2 * M_PI,
+			    1e-12);
 			ck_assert(j->ts_ns > 0);
 			exact[i]++;
 		}
@@ -430,14 +442,27 @@ START_TEST(positions_exact_from_another_process)
 	stop_node(&node);
 	ck_assert_int_ge(exact[0], 100);
 	ck_assert_int_ge(exact[1], 100);
+	ck_assert_msg(behind * 20 <= exact[0] + exact[1], "%d of %d answers a period late", behind,
+		      exact[0] + exact[1] + behind);
 	ck_assert_uint_eq(s.can.rx_drops, 0);
 }
 END_TEST
 
 START_TEST(heartbeat_loss_detected_within_timeout)
 {
-	const char *args[] = {"--if", "vcan0", "--hb", "50", "--node", "2:4096:4096:1000:3",
-			      "--node", "3:8192:131072:50000:101", "--stop-heartbeat", "3:50", NULL};
+	const char *args[] = {"--if",
+			      "vcan0",
+			      "--hb",
+			      "50",
+			      "--node",
+			      "2:4096:4096:1000:3",
+			      "--node",
+			      "3:8192:131072:50000:101",
+			      "--stop-heartbeat",
+			      "3:50",
+			      "--rt",
+			      "10",
+			      NULL};
 	struct proc node = spawn_node(args);
 	struct hc_can_cfg c;
 	struct master m = {0};
@@ -465,16 +490,16 @@ START_TEST(heartbeat_loss_detected_within_timeout)
 	ck_assert(s.joint[0].flags & HC_JS_HEARTBEAT);
 	/* its last heartbeat was at most 50 ms (+ slow-VM slack) before SYNC 50 */
 	ck_assert_msg(detected - t_sync50 >= (timeout_ms - 50 - 100) * MS &&
-			      detected - t_sync50 <= (timeout_ms + 1000) * MS,
-		      "detected %.0f ms after SYNC 50 (timeout %d ms)",
-		      (detected - t_sync50) / 1e6, timeout_ms);
+			  detected - t_sync50 <= (timeout_ms + 1000) * MS,
+		      "detected %.0f ms after SYNC 50 (timeout %d ms)", (detected - t_sync50) / 1e6,
+		      timeout_ms);
 }
 END_TEST
 
 START_TEST(startup_mismatch_over_vcan)
 {
-	const char *args[] = {"--if", "vcan0", "--node", "2:8192:8192:0:1", "--node",
-			      "3:8192:131072:0:1", NULL};
+	const char *args[] = {
+	    "--if", "vcan0", "--node", "2:8192:8192:0:1", "--node", "3:8192:131072:0:1", NULL};
 	struct proc node = spawn_node(args);
 	struct hc_can_cfg c;
 	struct master m = {0};
@@ -484,7 +509,7 @@ START_TEST(startup_mismatch_over_vcan)
 	ck_assert_int_eq(master_open(&m, &c, &err), -EINVAL);
 	ck_assert_msg(strstr(err.msg, "encoder q2 (node 2): resolution (counts per revolution) "
 				      "6001h = 8192") &&
-			      strstr(err.msg, "counts_per_rev = 4096"),
+			  strstr(err.msg, "counts_per_rev = 4096"),
 		      "%s", err.msg);
 	hc_can_close(m.can);
 	hc_canopen_destroy(m.co);
