@@ -149,9 +149,13 @@ static int lo_open(struct hc_can *can, struct hc_error *err)
 	if (bind(can->fd, (struct sockaddr *)&a, sizeof(a)) < 0)
 		return hc_error_set(err, -errno, "CAN local bus %s: bind %s: %s", dir, a.sun_path,
 				    strerror(errno));
-	if (can->opts.rcvbuf > 0)
+	/* a unix datagram stays charged to its sender's buffer until it is read: size both */
+	if (can->opts.rcvbuf > 0) {
 		setsockopt(can->fd, SOL_SOCKET, SO_RCVBUF, &can->opts.rcvbuf,
 			   sizeof(can->opts.rcvbuf));
+		setsockopt(can->fd, SOL_SOCKET, SO_SNDBUF, &can->opts.rcvbuf,
+			   sizeof(can->opts.rcvbuf));
+	}
 	setsockopt(can->fd, SOL_SOCKET, SO_TIMESTAMPNS, &one, sizeof(one));
 	dir_changed(can);
 	rescan(can);
