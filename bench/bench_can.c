@@ -119,7 +119,13 @@ static void throughput(void)
 	double best_got = 0;
 
 	r.can = open_can(f, 2, 262144); /* the [can] rx_buffer_bytes default */
-	pthread_create(&th, NULL, rx_main, &r);
+	{
+		pthread_attr_t at;
+		pthread_attr_init(&at);
+		pthread_attr_setstacksize(&at, 256 * 1024);
+		pthread_create(&th, &at, rx_main, &r);
+		pthread_attr_destroy(&at);
+	}
 	printf("throughput: paced sender -> hc_can_recv on %s, %.1f s per rate, rcvbuf 262144\n",
 	       ifname, seconds);
 	printf("%10s %10s %10s %10s %12s\n", "rate/s", "sent", "received", "dropped", "achieved/s");
@@ -166,17 +172,22 @@ static void throughput(void)
 			double achieved = (double)got / ((double)(t1 - t0) / NS);
 			printf("%10ld %10lld %10lld %10llu %12.0f\n", rate, sent, got, drops, achieved);
 			fflush(stdout);
-			if (drops == 0 && got == sent && sent >= (long long)(0.95 * rate * seconds)) {
+			if (drops != 0 || got != sent)
+				break;
+			if (achieved > best_got) {
 				best = rate;
 				best_got = achieved;
-			} else {
+			}
+			if (sent < (long long)(0.95 * rate * seconds)) {
+				printf("(the sender cannot go faster: the receive path kept up with "
+				       "all it sent)\n");
 				break;
 			}
 		}
 	}
-	printf("throughput: highest drop-free rate %ld frames/s (achieved %.0f/s); a saturated "
-	       "1 Mbit/s bus carries about 8000 frames/s (ratio %.1f)\n",
-	       best, best_got, best_got / 8000.0);
+	printf("throughput: highest drop-free rate achieved %.0f frames/s (asked %ld/s); a "
+	       "saturated 1 Mbit/s bus carries about 8000 frames/s (ratio %.1f)\n",
+	       best_got, best, best_got / 8000.0);
 	atomic_store(&r.stop, 1);
 	pthread_join(th, NULL);
 	hc_can_close(r.can);
@@ -335,7 +346,13 @@ static void jitter(void)
 	nt.n[1] = hc_co_node_create(&n3);
 	nt.can = open_can(NULL, 0, 262144);
 	nt.stop = eventfd(0, 0);
-	pthread_create(&th, NULL, nodes_main, &nt);
+	{
+		pthread_attr_t at;
+		pthread_attr_init(&at);
+		pthread_attr_setstacksize(&at, 256 * 1024);
+		pthread_create(&th, &at, nodes_main, &nt);
+		pthread_attr_destroy(&at);
+	}
 	if (hc_canopen_startup(co, can, &err) < 0) {
 		fprintf(stderr, "bench_can: %s\n", err.msg);
 		exit(1);

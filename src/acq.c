@@ -20,6 +20,7 @@
 #define NS	       1000000000LL
 #define HIST_BINS      20000 /* 1 us bins: wake-up latency up to 20 ms */
 #define STACK_PREFAULT (64 * 1024)
+#define ACQ_STACK (256 * 1024)
 
 struct hc_acq {
 	struct hc_acq_cfg cfg;
@@ -232,6 +233,7 @@ static void *rt_main(void *arg)
 int hc_acq_start(struct hc_acq *a, struct hc_acq_rt *rt, struct hc_error *err)
 {
 	struct hc_acq_rt r = {0};
+	pthread_attr_t attr;
 	size_t at = 0;
 	int rc;
 
@@ -240,7 +242,11 @@ int hc_acq_start(struct hc_acq *a, struct hc_acq_rt *rt, struct hc_error *err)
 	if (a->cfg.lock_memory && mlockall(MCL_CURRENT | MCL_FUTURE) < 0)
 		r.mlock = -errno;
 	atomic_store(&a->stop, 0);
-	rc = pthread_create(&a->thread, NULL, rt_main, a);
+	/* a small stack: with mlockall the default 8 MiB would all be locked resident */
+	pthread_attr_init(&attr);
+	pthread_attr_setstacksize(&attr, ACQ_STACK);
+	rc = pthread_create(&a->thread, &attr, rt_main, a);
+	pthread_attr_destroy(&attr);
 	if (rc)
 		return hc_error_set(err, -rc, "acquisition: pthread_create: %s", strerror(rc));
 	a->running = 1;
