@@ -7,7 +7,8 @@
  *     right after with the same priority, period and loop count, as a ratio;
  *  3. resident memory.
  * --local DIR runs the same on the local backend (a directory bus), natively anywhere.
- * usage: bench_can [--if vcan0 | --local DIR] [--seconds 2] [--period-us 1000] [--prio 80] [--loops 20000]
+ * usage: bench_can [--if vcan0 | --local DIR] [--seconds 2] [--period-us 1000] [--prio 80] [--loops
+ * 20000]
  *                  [--cyclictest /usr/bin/cyclictest] [--max-rate 2560000] */
 #define _GNU_SOURCE
 #include <errno.h>
@@ -27,7 +28,7 @@
 #include <headcal/hc_canopen.h>
 #include <headcal/hc_canopen_node.h>
 
-#define NS 1000000000LL
+#define NS     1000000000LL
 #define MARKER 0x7ff
 
 static const char *ifname = "vcan0";
@@ -110,8 +111,8 @@ static void *rx_main(void *arg)
 static void throughput(void)
 {
 	struct can_filter f[2] = {
-		{.can_id = 0x181, .can_mask = CAN_SFF_MASK | CAN_EFF_FLAG | CAN_RTR_FLAG},
-		{.can_id = MARKER, .can_mask = CAN_SFF_MASK | CAN_EFF_FLAG | CAN_RTR_FLAG}};
+	    {.can_id = 0x181, .can_mask = CAN_SFF_MASK | CAN_EFF_FLAG | CAN_RTR_FLAG},
+	    {.can_id = MARKER, .can_mask = CAN_SFF_MASK | CAN_EFF_FLAG | CAN_RTR_FLAG}};
 	struct rx_thread r = {0};
 	struct hc_can *tx = open_can(NULL, 0, 0);
 	pthread_t th;
@@ -170,7 +171,8 @@ static void throughput(void)
 			long long got = atomic_load(&r.frames) - f0;
 			unsigned long long drops = st.rx_drops - st0.rx_drops;
 			double achieved = (double)got / ((double)(t1 - t0) / NS);
-			printf("%10ld %10lld %10lld %10llu %12.0f\n", rate, sent, got, drops, achieved);
+			printf("%10ld %10lld %10lld %10llu %12.0f\n", rate, sent, got, drops,
+			       achieved);
 			fflush(stdout);
 			if (drops != 0 || got != sent)
 				break;
@@ -179,8 +181,9 @@ static void throughput(void)
 				best_got = achieved;
 			}
 			if (sent < (long long)(0.95 * rate * seconds)) {
-				printf("(the sender cannot go faster: the receive path kept up with "
-				       "all it sent)\n");
+				printf(
+				    "(the sender cannot go faster: the receive path kept up with "
+				    "all it sent)\n");
 				break;
 			}
 		}
@@ -269,7 +272,8 @@ static int run_cyclictest(struct lat *out)
 	memset(hist, 0, sizeof(hist));
 	while (getline(&line, &cap, p) > 0) {
 		long b, c;
-		if (line[0] != '#' && sscanf(line, "%ld %ld", &b, &c) == 2 && b >= 0 && b <= 20000) {
+		if (line[0] != '#' && sscanf(line, "%ld %ld", &b, &c) == 2 && b >= 0 &&
+		    b <= 20000) {
 			hist[b] += c;
 			total += c;
 		}
@@ -315,10 +319,10 @@ static void jitter(void)
 	struct hc_acq_timing tm;
 	struct hc_acq_snapshot s;
 	struct nodes_thread nt = {0};
-	struct hc_co_node_cfg n2 = {.node_id = 2, .tpdo = 1, .resolution = 4096, .range = 4096,
-				    .heartbeat_ms = 100};
-	struct hc_co_node_cfg n3 = {.node_id = 3, .tpdo = 1, .resolution = 8192,
-				    .range = 8192 * 16, .heartbeat_ms = 100};
+	struct hc_co_node_cfg n2 = {
+	    .node_id = 2, .tpdo = 1, .resolution = 4096, .range = 4096, .heartbeat_ms = 100};
+	struct hc_co_node_cfg n3 = {
+	    .node_id = 3, .tpdo = 1, .resolution = 8192, .range = 8192 * 16, .heartbeat_ms = 100};
 	struct can_filter f[32];
 	pthread_t th;
 	struct lat cy = {0};
@@ -416,8 +420,7 @@ int main(int argc, char **argv)
 		else if (!strcmp(argv[i], "--local")) {
 			ifname = argv[i + 1];
 			backend = HC_CAN_LOCAL;
-		}
-		else if (!strcmp(argv[i], "--seconds"))
+		} else if (!strcmp(argv[i], "--seconds"))
 			seconds = atof(argv[i + 1]);
 		else if (!strcmp(argv[i], "--period-us"))
 			period_us = atoi(argv[i + 1]);

@@ -20,7 +20,7 @@
 #define NS	       1000000000LL
 #define HIST_BINS      20000 /* 1 us bins: wake-up latency up to 20 ms */
 #define STACK_PREFAULT (64 * 1024)
-#define ACQ_STACK (256 * 1024)
+#define ACQ_STACK      (256 * 1024)
 
 struct hc_acq {
 	struct hc_acq_cfg cfg;

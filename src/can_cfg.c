@@ -541,3 +541,13 @@ void hc_can_cfg_print(FILE *out, const struct hc_can_cfg *c)
 			e->direction, e->unwrap ? "yes" : "no", e->heartbeat_timeout_ms);
 	}
 }
+
+void hc_can_opts_from_cfg(struct hc_can_opts *o, const struct hc_can_cfg *c)
+{
+	memset(o, 0, sizeof(*o));
+	o->backend = c->backend;
+	snprintf(o->name, sizeof(o->name), "%s",
+		 c->backend == HC_CAN_LOCAL ? c->bus : c->interface);
+	o->rcvbuf = c->rcvbuf;
+	o->err_mask = c->error_frames ? CAN_ERR_MASK : 0;
+}

@@ -17,6 +17,10 @@
 #define SO_RXQ_OVFL 40
 #endif
 
+/* Messages only when asked: a reopen from the real-time thread passes err = NULL and must not
+ * format (strerror may load translations). Arguments are evaluated only when err is set. */
+#define FAIL(code, ...) (err ? hc_error_set(err, code, __VA_ARGS__) : (code))
+
 static int sc_set_filters(struct hc_can *can)
 {
 	static const struct can_filter all = {.can_id = 0, .can_mask = 0};
@@ -38,47 +42,41 @@ static int sc_setup(struct hc_can *can, struct hc_error *err)
 
 	can->fd = socket(PF_CAN, SOCK_RAW | SOCK_NONBLOCK | SOCK_CLOEXEC, CAN_RAW);
 	if (can->fd < 0)
-		return hc_error_set(
-		    err, -errno,
-		    "CAN %s: socket(PF_CAN, SOCK_RAW, CAN_RAW): %s (is the can-raw "
-		    "module loaded? use backend = local where the kernel has no CAN)",
-		    name, strerror(errno));
+		return FAIL(-errno,
+			    "CAN %s: socket(PF_CAN, SOCK_RAW, CAN_RAW): %s (is the can-raw "
+			    "module loaded? use backend = local where the kernel has no CAN)",
+			    name, strerror(errno));
 	if (strlen(name) >= IFNAMSIZ)
-		return hc_error_set(err, -EINVAL, "CAN %s: interface name longer than %d", name,
-				    IFNAMSIZ - 1);
+		return FAIL(-EINVAL, "CAN %s: interface name longer than %d", name, IFNAMSIZ - 1);
 	memset(&ifr, 0, sizeof(ifr));
 	strcpy(ifr.ifr_name, name);
 	if (ioctl(can->fd, SIOCGIFINDEX, &ifr) < 0)
-		return hc_error_set(err, -errno, "CAN %s: no such interface: %s", name,
-				    strerror(errno));
+		return FAIL(-errno, "CAN %s: no such interface: %s", name, strerror(errno));
 	addr.can_ifindex = ifr.ifr_ifindex;
 	rc = sc_set_filters(can);
 	if (rc < 0)
-		return hc_error_set(err, rc, "CAN %s: setsockopt CAN_RAW_FILTER: %s", name,
-				    strerror(-rc));
+		return FAIL(rc, "CAN %s: setsockopt CAN_RAW_FILTER: %s", name, strerror(-rc));
 	if (em && setsockopt(can->fd, SOL_CAN_RAW, CAN_RAW_ERR_FILTER, &em, sizeof(em)) < 0)
-		return hc_error_set(err, -errno, "CAN %s: setsockopt CAN_RAW_ERR_FILTER: %s", name,
-				    strerror(errno));
+		return FAIL(-errno, "CAN %s: setsockopt CAN_RAW_ERR_FILTER: %s", name,
+			    strerror(errno));
 	if (can->opts.recv_own &&
 	    setsockopt(can->fd, SOL_CAN_RAW, CAN_RAW_RECV_OWN_MSGS, &one, sizeof(one)) < 0)
-		return hc_error_set(err, -errno, "CAN %s: setsockopt CAN_RAW_RECV_OWN_MSGS: %s",
-				    name, strerror(errno));
+		return FAIL(-errno, "CAN %s: setsockopt CAN_RAW_RECV_OWN_MSGS: %s", name,
+			    strerror(errno));
 	if (can->opts.rcvbuf > 0) {
 		int sz = can->opts.rcvbuf;
 		/* SO_RCVBUFFORCE passes net.core.rmem_max with CAP_NET_ADMIN; else capped */
 		if (setsockopt(can->fd, SOL_SOCKET, SO_RCVBUFFORCE, &sz, sizeof(sz)) < 0 &&
 		    setsockopt(can->fd, SOL_SOCKET, SO_RCVBUF, &sz, sizeof(sz)) < 0)
-			return hc_error_set(err, -errno, "CAN %s: setsockopt SO_RCVBUF %d: %s",
-					    name, sz, strerror(errno));
+			return FAIL(-errno, "CAN %s: setsockopt SO_RCVBUF %d: %s", name, sz,
+				    strerror(errno));
 	}
 	if (setsockopt(can->fd, SOL_SOCKET, SO_TIMESTAMPNS, &one, sizeof(one)) < 0)
-		return hc_error_set(err, -errno, "CAN %s: setsockopt SO_TIMESTAMPNS: %s", name,
-				    strerror(errno));
+		return FAIL(-errno, "CAN %s: setsockopt SO_TIMESTAMPNS: %s", name, strerror(errno));
 	if (setsockopt(can->fd, SOL_SOCKET, SO_RXQ_OVFL, &one, sizeof(one)) < 0)
-		return hc_error_set(err, -errno, "CAN %s: setsockopt SO_RXQ_OVFL: %s", name,
-				    strerror(errno));
+		return FAIL(-errno, "CAN %s: setsockopt SO_RXQ_OVFL: %s", name, strerror(errno));
 	if (bind(can->fd, (struct sockaddr *)&addr, sizeof(addr)) < 0)
-		return hc_error_set(err, -errno, "CAN %s: bind: %s", name, strerror(errno));
+		return FAIL(-errno, "CAN %s: bind: %s", name, strerror(errno));
 	can->last_ovfl = 0; /* a new socket counts from zero */
 	return 0;
 }
@@ -97,11 +95,10 @@ static int sc_open(struct hc_can *can, struct hc_error *err)
 
 static int sc_reopen(struct hc_can *can)
 {
-	struct hc_error err;
 	int rc;
 
 	sc_close(can);
-	rc = sc_setup(can, &err);
+	rc = sc_setup(can, NULL);
 	if (rc < 0)
 		sc_close(can);
 	return rc;

@@ -274,12 +274,13 @@ START_TEST(exact_positions_no_allocation)
 			/* the node set its position for this SYNC: decoded exactly */
 			want = i == 0 ? q2_counts(j->sync) : q3_counts(j->sync);
 			pos = i == 0 ? want / 4096.0 * 2 * M_PI : -(want / 8192.0) * 2 * M_PI;
-			ck_assert_msg(j->raw == want, "joint %d sync %u raw %lld want %u", i, j->sync,
-				      (long long)j->raw, want);
+			ck_assert_msg(j->raw == want, "joint %d sync %u raw %lld want %u", i,
+				      j->sync, (long long)j->raw, want);
 			ck_assert_double_eq_tol(j->pos, pos, 1e-12);
 			ck_assert_int_eq(j->nmt_state, HC_NMT_OPERATIONAL);
 			/* valid while the heartbeat holds (a loaded host may stall the node) */
-			ck_assert_int_eq(!!(j->flags & HC_JS_VALID), !!(j->flags & HC_JS_HEARTBEAT));
+			ck_assert_int_eq(!!(j->flags & HC_JS_VALID),
+					 !!(j->flags & HC_JS_HEARTBEAT));
 			if (i == 0)
 				exact++;
 			/* velocity: the position step over the time between the two SYNCs */

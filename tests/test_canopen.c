@@ -542,6 +542,14 @@ START_TEST(config_parses)
 	ck_assert_int_eq(e->direction, -1);
 	ck_assert_uint_eq(e->range, 0);
 	ck_assert_int_eq(e->check_sdo, 0);
+	{
+		struct hc_can_opts o;
+		hc_can_opts_from_cfg(&o, &c);
+		ck_assert_int_eq(o.backend, HC_CAN_SOCKETCAN);
+		ck_assert_str_eq(o.name, "can0");
+		ck_assert_int_eq(o.rcvbuf, 262144);
+		ck_assert_uint_eq(o.err_mask, CAN_ERR_MASK);
+	}
 }
 END_TEST
 

@@ -91,6 +91,10 @@ struct hc_can_cfg {
 int hc_can_cfg_parse(struct hc_ini *ini, const struct hc_robot *robot, struct hc_can_cfg *out,
 		     struct hc_error *err);
 
+/* The backend options for cfg: backend, interface or bus, receive buffer, and every error
+ * class when error_frames is on. Any thread. */
+void hc_can_opts_from_cfg(struct hc_can_opts *o, const struct hc_can_cfg *cfg);
+
 /* Print the effective [can] and [encoder] sections in config syntax. Init only. */
 void hc_can_cfg_print(FILE *out, const struct hc_can_cfg *cfg);
 
