@@ -205,11 +205,21 @@ static void drain_rate(void)
 	struct can_filter f = {.can_id = 0x181,
 			       .can_mask = CAN_SFF_MASK | CAN_EFF_FLAG | CAN_RTR_FLAG};
 	struct hc_can *rx = open_can(&f, 1, 64 << 20);
-	struct hc_can *tx = open_can(NULL, 0, 0);
+	struct hc_can *tx = open_can(NULL, 0, 64 << 20);
 	struct can_frame fr = {.can_id = 0x181, .can_dlc = 4};
 	struct hc_can_rx r;
 	struct hc_can_stats st;
-	const long n = 50000;
+	long n = 50000;
+	FILE *q;
+
+	/* a unix datagram queue holds net.unix.max_dgram_qlen frames (per network namespace:
+	 * raise it there, see bench/can.md) */
+	if (backend == HC_CAN_LOCAL && (q = fopen("/proc/sys/net/unix/max_dgram_qlen", "r"))) {
+		long qlen = 0;
+		if (fscanf(q, "%ld", &qlen) == 1 && qlen - 1 < n)
+			n = qlen - 1;
+		fclose(q);
+	}
 	long i, got = 0;
 	int64_t t0, t1;
 
@@ -438,8 +448,7 @@ int main(int argc, char **argv)
 		}
 	}
 	rss("at start");
-	if (backend == HC_CAN_SOCKETCAN)
-		drain_rate(); /* a unix datagram queue holds net.unix.max_dgram_qlen frames only */
+	drain_rate();
 	throughput();
 	rss("after throughput");
 	jitter();

@@ -151,10 +151,11 @@ static int lo_open(struct hc_can *can, struct hc_error *err)
 				    strerror(errno));
 	/* a unix datagram stays charged to its sender's buffer until it is read: size both */
 	if (can->opts.rcvbuf > 0) {
-		setsockopt(can->fd, SOL_SOCKET, SO_RCVBUF, &can->opts.rcvbuf,
-			   sizeof(can->opts.rcvbuf));
-		setsockopt(can->fd, SOL_SOCKET, SO_SNDBUF, &can->opts.rcvbuf,
-			   sizeof(can->opts.rcvbuf));
+		const int *b = &can->opts.rcvbuf;
+		if (setsockopt(can->fd, SOL_SOCKET, SO_RCVBUFFORCE, b, sizeof(*b)) < 0)
+			setsockopt(can->fd, SOL_SOCKET, SO_RCVBUF, b, sizeof(*b));
+		if (setsockopt(can->fd, SOL_SOCKET, SO_SNDBUFFORCE, b, sizeof(*b)) < 0)
+			setsockopt(can->fd, SOL_SOCKET, SO_SNDBUF, b, sizeof(*b));
 	}
 	setsockopt(can->fd, SOL_SOCKET, SO_TIMESTAMPNS, &one, sizeof(one));
 	dir_changed(can);

@@ -192,6 +192,86 @@ START_TEST(recorded_session)
 }
 END_TEST
 
+static struct hc_can *local(const char *bus, const struct can_filter *f, int n,
+			    can_err_mask_t em)
+{
+	struct hc_can_opts o = {.backend = HC_CAN_LOCAL, .err_mask = em};
+	struct hc_error err = {0};
+	struct hc_can *c;
+
+	snprintf(o.name, sizeof(o.name), "%s", bus);
+	c = hc_can_open(&o, f, n, &err);
+	ck_assert_msg(c != NULL, "%s", err.msg);
+	return c;
+}
+
+static int recv_within(struct hc_can *c, struct hc_can_rx *rx, int ms)
+{
+	int64_t deadline = mono() + ms * MS;
+	int rc;
+
+	while ((rc = hc_can_recv(c, rx)) == 0 && mono() < deadline) {
+		struct pollfd p = {.fd = hc_can_fd(c), .events = POLLIN};
+		poll(&p, 1, 50);
+	}
+	return rc;
+}
+
+/* The local backend behaves as a bus: everyone but the sender hears a frame, filters and the
+ * error mask as in CAN_RAW, receive timestamps, losses counted from sequence gaps. */
+START_TEST(local_bus_semantics)
+{
+	char *bus = make_bus();
+	struct can_filter only182 = {.can_id = 0x182,
+				     .can_mask = CAN_SFF_MASK | CAN_EFF_FLAG | CAN_RTR_FLAG};
+	struct hc_can *a = local(bus, NULL, 0, 0);
+	struct hc_can *b = local(bus, NULL, 0, CAN_ERR_BUSOFF);
+	struct hc_can *c = local(bus, &only182, 1, 0);
+	struct can_frame f = frame_of("183#01");
+	struct can_frame e = frame_of("20000040#0000000000000000");
+	struct hc_can_rx rx;
+	struct hc_can_stats st;
+	int i, got = 0;
+
+	ck_assert_int_eq(hc_can_send(a, &f), 0);
+	f = frame_of("182#02");
+	ck_assert_int_eq(hc_can_send(a, &f), 0);
+	ck_assert_int_eq(hc_can_send(a, &e), 0);
+	ck_assert_int_eq(recv_within(b, &rx, 5000), 1);
+	expect_frame(&rx.frame, "183#01");
+	ck_assert(rx.flags & HC_CAN_RX_KERNTS);
+	ck_assert_int_eq(recv_within(b, &rx, 5000), 1);
+	expect_frame(&rx.frame, "182#02");
+	ck_assert_int_eq(recv_within(b, &rx, 5000), 1);
+	ck_assert(rx.flags & HC_CAN_RX_ERR);
+	ck_assert_int_eq(recv_within(c, &rx, 5000), 1);
+	expect_frame(&rx.frame, "182#02"); /* 0x183 filtered, error frame not wanted */
+	ck_assert_int_eq(hc_can_recv(c, &rx), 0);
+	ck_assert_int_eq(hc_can_recv(a, &rx), 0); /* not its own */
+	hc_can_get_stats(b, &st);
+	ck_assert_uint_eq(st.bus_off, 1);
+	/* 100 frames to a reader that does not read: its queue overflows, it counts the gap */
+	for (i = 0; i < 100; i++) {
+		f = frame_of("200#00");
+		f.data[0] = (uint8_t)i;
+		hc_can_send(a, &f);
+	}
+	while (hc_can_recv(b, &rx) == 1)
+		got++;
+	f = frame_of("201#FF");
+	hc_can_send(a, &f);
+	ck_assert_int_eq(recv_within(b, &rx, 5000), 1);
+	expect_frame(&rx.frame, "201#FF");
+	hc_can_get_stats(b, &st);
+	ck_assert_msg(st.rx_drops > 0 && got + (int)st.rx_drops == 100, "read %d dropped %llu",
+		      got, (unsigned long long)st.rx_drops);
+	hc_can_close(a);
+	hc_can_close(b);
+	hc_can_close(c);
+	remove_bus(bus);
+}
+END_TEST
+
 START_TEST(reboot_after_startup_restarts_node)
 {
 	char *bus = make_bus();
@@ -660,6 +740,7 @@ static Suite *suite(void)
 
 	tcase_add_test(t, recorded_session);
 	tcase_add_test(t, node_emulator_frames);
+	tcase_add_test(b, local_bus_semantics);
 	tcase_add_test(b, reboot_after_startup_restarts_node);
 	tcase_add_test(b, startup_checks_and_starts);
 	tcase_add_test(b, startup_resolution_mismatch_named);
