@@ -106,6 +106,15 @@ void hc_can_account_error(struct hc_can *can, const struct can_frame *f)
 		can->stats.ctrl_errors++;
 }
 
+/* The socket's pending ENETDOWN is reported once, to whichever of recv or send comes first:
+ * count the transition, not the call. */
+static void went_down(struct hc_can *can)
+{
+	if (can->stats.up)
+		can->stats.link_down++;
+	can->stats.up = 0;
+}
+
 /* The interface vanished (ENODEV): close now, reopen later from recv/send. */
 static void lost(struct hc_can *can)
 {
@@ -149,10 +158,9 @@ int hc_can_recv(struct hc_can *can, struct hc_can_rx *rx)
 		return 1;
 	}
 	if (rc == -ENETDOWN) {
-		can->stats.link_down++;
-		can->stats.up = 0;
+		went_down(can);
 	} else if (rc == -ENODEV || rc == -ENXIO) {
-		can->stats.link_down++;
+		went_down(can);
 		lost(can);
 		return -ENETDOWN;
 	}
@@ -170,8 +178,9 @@ static int send_now(struct hc_can *can, const struct can_frame *f)
 		can->stats.tx_frames++;
 		can->stats.up = 1;
 	} else if (rc == -ENETDOWN) {
-		can->stats.up = 0;
+		went_down(can);
 	} else if (rc == -ENODEV || rc == -ENXIO) {
+		went_down(can);
 		lost(can);
 		rc = -ENETDOWN;
 	}

@@ -58,7 +58,7 @@ struct hc_can_stats {
 	uint64_t tx_frames;	/* frames handed to the kernel */
 	uint64_t tx_queued;	/* sends that hit ENOBUFS/EAGAIN and went to the retry queue */
 	uint64_t tx_dropped;	/* frames given up (retry queue full, or interface down) */
-	uint64_t link_down;	/* ENETDOWN events seen */
+	uint64_t link_down;	/* the link was seen going down (ENETDOWN, ENODEV) */
 	uint64_t reopens;	/* the socket was opened again (interface gone and back) */
 	uint64_t bus_off;	/* bus-off error frames */
 	uint64_t ctrl_errors;	/* controller problem error frames */

@@ -270,6 +270,57 @@ START_TEST(interface_removed_and_recreated)
 }
 END_TEST
 
+/* A raw (non-CANopen) linear encoder driven by can-utils' cansend: an independent peer. */
+START_TEST(raw_encoder_from_cansend)
+{
+	struct hc_can_cfg c;
+	struct hc_error err = {0};
+	struct hc_canopen *co;
+	struct hc_can *a;
+	struct can_filter f[4];
+	struct hc_can_rx rx;
+	struct hc_joint_state j;
+	static const struct {
+		const char *cmd;
+		int64_t counts;
+	} steps[] = {
+	    {"cansend vcan0 1A0#AA55FFFFFE", -2}, /* bytes 2..4 big-endian, signed */
+	    {"cansend vcan0 1A0#AA55012345", 0x012345},
+	    {"cansend vcan0 1A0#AA55800000", -8388608},
+	};
+	size_t i;
+	int n;
+
+	memset(&c, 0, sizeof(c));
+	c.present = 1;
+	c.n_encoders = 1;
+	c.heartbeat_timeout_ms = 1000;
+	hc_encoder_canopen_defaults(&c.enc[0], "q1", 1, 1, 1);
+	c.enc[0].kind = HC_ENC_RAW;
+	c.enc[0].prismatic = 1;
+	c.enc[0].counts_per_unit = 200000; /* 5 um */
+	c.enc[0].offset = 0.125;
+	c.enc[0].range = 0;
+	c.enc[0].map = (struct hc_raw_map){
+	    .can_id = 0x1a0, .byte_offset = 2, .width_bits = 24, .big_endian = 1, .is_signed = 1};
+	co = hc_canopen_create(&c, &err);
+	ck_assert_msg(co != NULL, "%s", err.msg);
+	n = hc_canopen_filters(co, f, 4);
+	ck_assert_int_eq(n, 1);
+	a = open_if("vcan0", f, n, 0, 0);
+	for (i = 0; i < sizeof(steps) / sizeof(steps[0]); i++) {
+		sh(steps[i].cmd);
+		ck_assert_int_eq(recv_wait(a, &rx, 30000), 1);
+		ck_assert_int_eq(hc_canopen_rx(co, &rx, mono()), 0);
+		hc_canopen_joint(co, 0, &j);
+		ck_assert_int_eq(j.raw, steps[i].counts);
+		ck_assert_double_eq_tol(j.pos, steps[i].counts / 200000.0 + 0.125, 1e-15);
+	}
+	hc_can_close(a);
+	hc_canopen_destroy(co);
+}
+END_TEST
+
 /* ---- the master against can_node in another process ---- */
 
 struct proc {
@@ -496,6 +547,61 @@ START_TEST(heartbeat_loss_detected_within_timeout)
 }
 END_TEST
 
+/* The acquisition thread keeps going while vcan0 is down and decodes again when it is up. */
+START_TEST(acquisition_survives_interface_down_up)
+{
+	const char *args[] = {"--if",	"vcan0",
+			      "--hb",	"50",
+			      "--rt",	"10",
+			      "--node", "2:4096:4096:1000:3",
+			      "--node", "3:8192:131072:50000:101",
+			      NULL};
+	struct proc node = spawn_node(args);
+	struct hc_can_cfg c;
+	struct master m = {0};
+	struct hc_error err = {0};
+	struct hc_acq_snapshot s;
+	int64_t deadline;
+	int phase = 0, fresh_after = 0;
+	uint32_t down_sync = 0;
+	int64_t first_off = 0;
+
+	vcan_cfg(&c, 1000);
+	ck_assert_msg(master_open(&m, &c, &err) == 0, "%s", err.msg);
+	master_run(&m, &c);
+	deadline = mono() + 300000 * MS;
+	while (phase < 3 && mono() < deadline) {
+		if (next_snapshot(&m, &s) < 0)
+			continue;
+		if (phase == 0 && (s.joint[0].flags & HC_JS_FRESH) && s.sync > 20) {
+			sh("ip link set vcan0 down");
+			phase = 1;
+		} else if (phase == 1 && s.can.link_down == 1 && !s.can.up) {
+			down_sync = s.sync;
+			sh("ip link set vcan0 up");
+			phase = 2;
+		} else if (phase == 2 && s.sync > down_sync && (s.joint[0].flags & HC_JS_FRESH) &&
+			   s.joint[0].sync == s.sync) {
+			/* the node missed the SYNCs sent while the link was down, so its count is
+			 * behind ours by a constant: 3 counts per SYNC again, from one offset */
+			int64_t off = s.joint[0].raw - 3 * (int64_t)s.sync;
+			if (!fresh_after)
+				first_off = off;
+			else
+				ck_assert_int_eq(off, first_off);
+			if (++fresh_after >= 10)
+				phase = 3;
+		}
+	}
+	master_close(&m);
+	stop_node(&node);
+	ck_assert_msg(phase == 3, "stopped in phase %d (link_down %llu, up %d)", phase,
+		      (unsigned long long)s.can.link_down, s.can.up);
+	ck_assert_uint_ge(s.can.tx_dropped, 1); /* SYNCs while it was down */
+	ck_assert_int_eq(s.can.up, 1);
+}
+END_TEST
+
 START_TEST(startup_mismatch_over_vcan)
 {
 	const char *args[] = {
@@ -517,6 +623,14 @@ START_TEST(startup_mismatch_over_vcan)
 }
 END_TEST
 
+/* A failed test may leave an interface down or gone: every test starts with both up. */
+static void links_up(void)
+{
+	if (system("ip link show vcan1 >/dev/null 2>&1 || ip link add vcan1 type vcan; "
+		   "ip link set vcan0 up && ip link set vcan1 up") != 0)
+		fprintf(stderr, "vcan_can_test: could not bring vcan0/vcan1 up\n");
+}
+
 static Suite *suite(void)
 {
 	Suite *s = suite_create("vcan");
@@ -528,9 +642,13 @@ static Suite *suite(void)
 	tcase_add_test(l, drops_counted);
 	tcase_add_test(l, interface_down_up_survived);
 	tcase_add_test(l, interface_removed_and_recreated);
+	tcase_add_test(l, raw_encoder_from_cansend);
 	tcase_set_timeout(l, 300);
+	tcase_add_checked_fixture(l, links_up, NULL);
+	tcase_add_checked_fixture(m, links_up, NULL);
 	tcase_add_test(m, positions_exact_from_another_process);
 	tcase_add_test(m, heartbeat_loss_detected_within_timeout);
+	tcase_add_test(m, acquisition_survives_interface_down_up);
 	tcase_add_test(m, startup_mismatch_over_vcan);
 	tcase_set_timeout(m, 600);
 	suite_add_tcase(s, l);
