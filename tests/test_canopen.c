@@ -731,6 +731,39 @@ START_TEST(config_encoder_without_can)
 }
 END_TEST
 
+/* examples/can.conf.example, after a robot section, is a valid config. */
+START_TEST(config_example_parses)
+{
+	const char *top = getenv("HEADCAL_SOURCE_DIR");
+	const char *robot = "[robot]\nname = scara1\nkinematics = scara\nl2_m = 0.3\nl3_m = 0.2\n"
+			    "[joint q1]\nmin_m = 0\nmax_m = 0.3\n";
+	char path[4096], *text;
+	struct hc_can_cfg c;
+	struct hc_error err;
+	FILE *f;
+	long n;
+
+	ck_assert_ptr_nonnull(top);
+	snprintf(path, sizeof(path), "%s/examples/can.conf.example", top);
+	f = fopen(path, "r");
+	ck_assert_ptr_nonnull(f);
+	fseek(f, 0, SEEK_END);
+	n = ftell(f);
+	rewind(f);
+	text = calloc(1, strlen(robot) + (size_t)n + 1);
+	strcpy(text, robot);
+	ck_assert_int_eq(fread(text + strlen(robot), 1, (size_t)n, f), n);
+	fclose(f);
+	ck_assert_msg(parse_conf(text, &c, &err) == 0, "%s", err.msg);
+	ck_assert_int_eq(c.n_encoders, 3);
+	ck_assert_uint_eq(c.enc[0].range, 131072ull * 4096);
+	ck_assert_int_eq(c.enc[1].direction, -1);
+	ck_assert_int_eq(c.enc[2].kind, HC_ENC_RAW);
+	ck_assert_double_eq_tol(c.enc[2].offset, 0.125, 1e-15);
+	free(text);
+}
+END_TEST
+
 static Suite *suite(void)
 {
 	Suite *s = suite_create("canopen");
@@ -750,6 +783,7 @@ static Suite *suite(void)
 	tcase_set_timeout(b, 30);
 	tcase_add_test(cfg, config_parses);
 	tcase_add_test(cfg, config_local_backend);
+	tcase_add_test(cfg, config_example_parses);
 	tcase_add_test(cfg, config_errors_name_file_and_line);
 	tcase_add_test(cfg, config_raw_range_must_fit_width);
 	tcase_add_test(cfg, config_encoder_without_can);
