@@ -26,13 +26,9 @@
 
 #define MS 1000000LL
 
-/* ---- allocation counting: glibc's own entry points do the work ---- */
-extern void *__libc_malloc(size_t);
-extern void *__libc_calloc(size_t, size_t);
-extern void *__libc_realloc(void *, size_t);
-extern void __libc_free(void *);
-extern void *__libc_memalign(size_t, size_t);
-
+/* ---- allocation counting ----
+ * Normally malloc and friends are interposed here and forward to glibc's own entry points.
+ * Under AddressSanitizer (which owns malloc) its allocator hooks count instead. */
 static __thread volatile int counting; /* volatile: malloc is known not to read it */
 static atomic_long counted;
 
@@ -41,6 +37,43 @@ static void count(void)
 	if (counting)
 		atomic_fetch_add(&counted, 1);
 }
+
+#if defined(__SANITIZE_ADDRESS__)
+#define HC_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define HC_ASAN 1
+#endif
+#endif
+
+#ifdef HC_ASAN
+/* from <sanitizer/allocator_interface.h>, which GCC's packages do not ship */
+int __sanitizer_install_malloc_and_free_hooks(void (*m)(const volatile void *, size_t),
+					      void (*f)(const volatile void *));
+
+static void on_malloc(const volatile void *p, size_t n)
+{
+	(void)p;
+	(void)n;
+	count();
+}
+
+static void on_free(const volatile void *p)
+{
+	if (p)
+		count();
+}
+
+__attribute__((constructor)) static void install_hooks(void)
+{
+	__sanitizer_install_malloc_and_free_hooks(on_malloc, on_free);
+}
+#else
+extern void *__libc_malloc(size_t);
+extern void *__libc_calloc(size_t, size_t);
+extern void *__libc_realloc(void *, size_t);
+extern void __libc_free(void *);
+extern void *__libc_memalign(size_t, size_t);
 
 void *malloc(size_t n)
 {
@@ -85,6 +118,7 @@ int posix_memalign(void **out, size_t a, size_t n)
 	*out = __libc_memalign(a, n);
 	return *out ? 0 : ENOMEM;
 }
+#endif
 
 static atomic_int hook_enter, hook_leave;
 
@@ -369,12 +403,14 @@ START_TEST(missing_rt_rights_reported_and_runs)
 	a.lock_memory = 1;
 	cell_start(&c, &a, &rt);
 	ck_assert_int_eq(rt.sched, -EPERM);
-	ck_assert_int_ne(rt.mlock, 0);
 	ck_assert_msg(strstr(rt.msg, "no real-time scheduling (SCHED_FIFO priority 50: "
 				     "Operation not permitted") &&
-			  strstr(rt.msg, "memory not locked (mlockall: ") &&
 			  strstr(rt.msg, "runs anyway"),
 		      "%s", rt.msg);
+#ifndef HC_ASAN /* AddressSanitizer turns mlockall into a no-op that succeeds */
+	ck_assert_int_ne(rt.mlock, 0);
+	ck_assert_msg(strstr(rt.msg, "memory not locked (mlockall: "), "%s", rt.msg);
+#endif
 	deadline = mono() + 60000 * MS;
 	while (got < 10 && mono() < deadline)
 		if (next_snapshot(&c, &s, 5000) == 0 && (s.joint[0].flags & HC_JS_FRESH))

@@ -1,5 +1,6 @@
-/* The CAN backend vtable (as libmodbus's modbus-private.h): hc_can.c-level shared code in
- * can_socketcan.c calls through it; each backend fills one. Private to src/. */
+/* The CAN backend vtable and handle (as libmodbus's modbus-private.h): the shared front in
+ * src/can.c calls through it; src/can_socketcan.c and src/can_local.c each fill one. For the
+ * library's own files only: users go through hc_can.h. */
 #ifndef HC_CAN_PRIVATE_H
 #define HC_CAN_PRIVATE_H
 
