@@ -489,6 +489,20 @@ START_TEST(positions_exact_from_another_process)
 			exact[i]++;
 		}
 	}
+	/* a controller's bus-off report (injected: vcan has no controller) reaches the snapshot */
+	{
+		struct hc_can *inj = open_if("vcan0", NULL, 0, 0, 0);
+		struct can_frame bo = {.can_id = CAN_ERR_FLAG | CAN_ERR_BUSOFF,
+				       .can_dlc = CAN_ERR_DLC};
+		send_all(inj, &bo);
+		deadline = mono() + 60000 * MS;
+		while (mono() < deadline && (next_snapshot(&m, &s) < 0 || s.bus.bus_off == 0))
+			;
+		hc_can_close(inj);
+		ck_assert_uint_eq(s.bus.bus_off, 1);
+		ck_assert_uint_eq(s.can.bus_off, 1);
+		ck_assert_int_eq(s.bus.last_err.bus_off, 1);
+	}
 	master_close(&m);
 	stop_node(&node);
 	ck_assert_int_ge(exact[0], 100);
