@@ -22,6 +22,8 @@ int hc_config_load(const char *path, struct hc_config *cfg, struct hc_error *err
 	if (rc == 0)
 		rc = hc_sensor_cfg_parse(ini, &cfg->sensors, err);
 	if (rc == 0)
+		rc = hc_can_cfg_parse(ini, &cfg->robot, &cfg->can, err);
+	if (rc == 0)
 		rc = hc_ini_check_all_used(ini, err);
 	hc_ini_destroy(ini);
 	return rc;
@@ -33,4 +35,5 @@ void hc_config_print(FILE *out, const struct hc_config *cfg)
 	hc_robot_print(out, &cfg->robot, &cfg->planner);
 	hc_accuracy_print(out, &cfg->accuracy);
 	hc_sensor_cfg_print(out, &cfg->sensors);
+	hc_can_cfg_print(out, &cfg->can);
 }

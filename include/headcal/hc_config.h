@@ -7,6 +7,7 @@
 #include <stdio.h>
 
 #include <headcal/hc_accuracy.h>
+#include <headcal/hc_encoder_cfg.h>
 #include <headcal/hc_error.h>
 #include <headcal/hc_robot.h>
 #include <headcal/hc_sensor.h>
@@ -23,6 +24,7 @@ struct hc_config {
 	struct hc_planner_cfg planner;
 	struct hc_accuracy_cfg accuracy; /* [accuracy]: the error model of headcal accuracy */
 	struct hc_sensors_cfg sensors; /* [modbus NAME], [sensor NAME] */
+	struct hc_can_cfg can; /* [can], [encoder <joint>] */
 };
 
 /* Load and validate path into cfg. 0, or a negative errno with err naming file:line. */
