@@ -145,6 +145,7 @@ static bool recv_frame(int s, struct rx *rx, int ms)
 	rx->flags = msg.msg_flags;
 	rx->have_stamp = false;
 	rx->have_ovfl = false;
+	rx->ovfl = 0; /* the kernel adds SO_RXQ_OVFL only once the count is not zero */
 	for (c = CMSG_FIRSTHDR(&msg); c; c = CMSG_NXTHDR(&msg, c)) {
 		if (c->cmsg_level != SOL_SOCKET)
 			continue;
@@ -300,12 +301,12 @@ static void test_own_and_filters(const char *ifname)
 		flag_ok = flag_ok && (rx.flags & MSG_CONFIRM);
 		stamp_ok = stamp_ok && rx.have_stamp && tv_us(&rx.stamp) >= t0 - 1 &&
 			   tv_us(&rx.stamp) <= t1 + 1;
-		ovfl_ok = ovfl_ok && rx.have_ovfl && rx.ovfl == 0;
+		ovfl_ok = ovfl_ok && rx.ovfl == 0;
 	}
 	check(own_ok, "CAN_RAW_RECV_OWN_MSGS: all %zu frames come back, unchanged, in order", n);
 	check(flag_ok, "own messages carry MSG_CONFIRM");
 	check(stamp_ok, "own messages carry an SO_TIMESTAMP between send and receive");
-	check(ovfl_ok, "own messages carry SO_RXQ_OVFL = 0");
+	check(ovfl_ok, "own messages report no drops (no SO_RXQ_OVFL, or 0)");
 
 	own_ok = flag_ok = stamp_ok = ovfl_ok = true;
 	size_t got = 0;
@@ -321,14 +322,14 @@ static void test_own_and_filters(const char *ifname)
 		flag_ok = flag_ok && !(rx.flags & MSG_CONFIRM);
 		stamp_ok = stamp_ok && rx.have_stamp && tv_us(&rx.stamp) >= t_sent[i] - 1 &&
 			   tv_us(&rx.stamp) <= now_us() + 1;
-		ovfl_ok = ovfl_ok && rx.have_ovfl && rx.ovfl == 0;
+		ovfl_ok = ovfl_ok && rx.ovfl == 0;
 	}
 	check(own_ok && got == 3, "kernel filters: the 3 matching frames of %zu arrive in order",
 	      n);
 	check(!recv_frame(rxs, &rx, 0), "kernel filters: nothing else is queued");
 	check(flag_ok, "frames from another socket carry no MSG_CONFIRM");
 	check(stamp_ok, "received frames carry an SO_TIMESTAMP after their send");
-	check(ovfl_ok, "received frames carry SO_RXQ_OVFL = 0 while nothing was dropped");
+	check(ovfl_ok, "received frames report no drops while nothing was dropped");
 	close(tx);
 	close(rxs);
 }
@@ -344,7 +345,7 @@ static void test_overflow(const char *ifname)
 	int tx = sock_open(ifname, false, false);
 	int rxs = sock_open(ifname, false, true);
 	int tiny = 1;
-	bool order_ok = true, count_ok = true;
+	bool order_ok = true, count_ok = true, any_ovfl = false;
 	uint32_t kept = 0, last_seq = 0;
 	struct rx rx;
 
@@ -352,27 +353,33 @@ static void test_overflow(const char *ifname)
 	set_filters(rxs, &only, 1);
 	if (setsockopt(rxs, SOL_SOCKET, SO_RCVBUF, &tiny, sizeof(tiny)) < 0)
 		die("SO_RCVBUF");
+	/* Four bursts, drained in between: later bursts' kept frames follow earlier drops. */
 	for (uint32_t seq = 0; seq < total; seq++) {
 		struct can_frame f = frame(0x300, 4, NULL);
 
 		memcpy(f.data, &seq, sizeof(seq));
 		send_frame(tx, &f);
-	}
-	while (recv_frame(rxs, &rx, 0)) {
-		uint32_t seq;
+		if ((seq + 1) % (total / 4) != 0)
+			continue;
+		while (recv_frame(rxs, &rx, 0)) {
+			uint32_t got;
 
-		memcpy(&seq, rx.f.data, sizeof(seq));
-		order_ok = order_ok && (kept == 0 || seq > last_seq) && seq < total;
-		/* Frames dropped before this one = its sequence number - frames kept before it. */
-		count_ok = count_ok && rx.have_ovfl && rx.ovfl == seq - kept;
-		last_seq = seq;
-		kept++;
+			memcpy(&got, rx.f.data, sizeof(got));
+			order_ok = order_ok && (kept == 0 || got > last_seq) && got <= seq;
+			/* Frames dropped before this one = its number - frames kept before it. */
+			count_ok = count_ok && rx.ovfl == got - kept;
+			any_ovfl = any_ovfl || (rx.have_ovfl && rx.ovfl > 0);
+			last_seq = got;
+			kept++;
+		}
 	}
 	check(kept > 0 && kept < total,
 	      "flood of %" PRIu32 " frames: %" PRIu32 " kept, %" PRIu32
-	      " dropped by the small receive buffer",
+	      " dropped by the small receive buffer (4 bursts)",
 	      total, kept, total - kept);
 	check(order_ok, "kept frames are in order");
+	check(any_ovfl,
+	      "kept frames after drops carry an SO_RXQ_OVFL control message with the count");
 	check(count_ok, "each kept frame's SO_RXQ_OVFL = frames dropped before it");
 
 	/* After draining, one more frame is kept and carries the total drop count. */
