@@ -3,11 +3,11 @@
 # vcan, otherwise in a QEMU VM booting Debian's stock kernel (docs/vcan.md).
 #
 # Other folders register their vcan tests like this (the fixture builds the VM cache once):
-#   add_test(NAME can_x COMMAND ${HEADCAL_VCAN_RUN} --timeout 600 $<TARGET_FILE:t> ARGS)
+#   add_test(NAME can_x COMMAND ${PROJECT_SOURCE_DIR}/tests/vcan/run-in-vm --timeout 600
+#                               $<TARGET_FILE:t> ARGS)
 #   set_tests_properties(can_x PROPERTIES LABELS vcan FIXTURES_REQUIRED vcan_cache TIMEOUT 700)
-# (or the path ${PROJECT_SOURCE_DIR}/tests/vcan/run-in-vm, which does not depend on the order in
-# which the folders are added).
-set(HEADCAL_VCAN_RUN ${CMAKE_CURRENT_SOURCE_DIR}/run-in-vm CACHE INTERNAL "tests/vcan/run-in-vm")
+# The path, not a variable of this folder: tests/can is added before tests/vcan.
+set(HEADCAL_VCAN_RUN ${CMAKE_CURRENT_SOURCE_DIR}/run-in-vm)
 
 add_executable(vcan_smoke vcan_smoke.c)
 
