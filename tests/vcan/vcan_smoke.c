@@ -32,7 +32,7 @@
 #define SO_RXQ_OVFL 40
 #endif
 
-/* Generous: guest code under TCG runs 10-20 times slower than on the host. */
+/* Generous: guest code under TCG runs 7-25 times slower than on the host (docs/vcan.md). */
 #define WAIT_MS 20000
 
 static int failures;
