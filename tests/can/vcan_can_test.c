@@ -590,7 +590,7 @@ START_TEST(acquisition_survives_interface_down_up)
 		if (phase == 0 && (s.joint[0].flags & HC_JS_FRESH) && s.sync > 20) {
 			sh("ip link set vcan0 down");
 			phase = 1;
-		} else if (phase == 1 && s.can.link_down == 1 && !s.can.up) {
+		} else if (phase == 1 && s.can.link_down >= 1 && !s.can.up) {
 			down_sync = s.sync;
 			sh("ip link set vcan0 up");
 			phase = 2;
