@@ -1,0 +1,287 @@
+/* [cycle] and [motion]: the measurement cycle's keys, in the user's units. */
+#include <headcal/hc_cycle.h>
+
+#include <errno.h>
+#include <math.h>
+#include <stddef.h>
+#include <string.h>
+
+#define DEG   (M_PI / 180.0)
+#define NOKEY -1
+#define N(a)  (sizeof(a) / sizeof((a)[0]))
+
+static const char *const mode_names[] = {"hold", "reapproach", NULL};
+static const char *const motion_names[] = {"lcm", "manual", NULL};
+
+/* Staging struct: seconds as doubles, converted to ns after the table is applied. */
+struct cycle_user {
+	int mode, repeats, samples, read_retries;
+	double max_spread, tol_rad, tol_m, speed_rad, speed_m, settle_s;
+	double plan_s, settle_timeout_s, probe_s, read_s, compute_s;
+	int motion;
+	double move_s, confirm_s, manual_tol_rad, manual_tol_m, approach_m;
+};
+
+#define D(field) offsetof(struct cycle_user, field)
+
+static const struct hc_cfg_key cycle_keys[] = {
+    {.name = "mode",
+     .type = HC_CFG_ENUM,
+     .offset = D(mode),
+     .choices = mode_names,
+     .def = HC_EVAL_HOLD,
+     .present_offset = NOKEY,
+     .help = "hold (only the end link turns) | reapproach (the arm moves away and back)"},
+    {.name = "repeats",
+     .type = HC_CFG_INT,
+     .offset = D(repeats),
+     .def = 3,
+     .min = 1,
+     .max = HC_EVAL_MAX_PAIRS,
+     .present_offset = NOKEY,
+     .help = "pairs of readings per axis"},
+    {.name = "samples",
+     .type = HC_CFG_INT,
+     .offset = D(samples),
+     .def = 10,
+     .min = 1,
+     .max = 1000,
+     .present_offset = NOKEY,
+     .help = "sensor samples averaged per reading"},
+    {.name = "read_retries",
+     .type = HC_CFG_INT,
+     .offset = D(read_retries),
+     .def = 2,
+     .min = 0,
+     .max = 20,
+     .present_offset = NOKEY,
+     .help = "further attempts when a reading is rejected"},
+    {.name = "max_spread_um",
+     .type = HC_CFG_DOUBLE,
+     .offset = D(max_spread),
+     .def = 5,
+     .min = 0,
+     .max = 1e5,
+     .scale = 1e-6,
+     .present_offset = NOKEY,
+     .help = "a reading whose samples spread more (max - min) is rejected, um"},
+    {.name = "settle_tolerance_deg",
+     .type = HC_CFG_DOUBLE,
+     .offset = D(tol_rad),
+     .def = 0.01,
+     .min = 1e-6,
+     .max = 10,
+     .scale = DEG,
+     .present_offset = NOKEY,
+     .help = "settled: every revolute joint within this of the target, deg"},
+    {.name = "settle_tolerance_mm",
+     .type = HC_CFG_DOUBLE,
+     .offset = D(tol_m),
+     .def = 0.01,
+     .min = 1e-6,
+     .max = 100,
+     .scale = 1e-3,
+     .present_offset = NOKEY,
+     .help = "settled: every prismatic joint within this of the target, mm"},
+    {.name = "settle_speed_deg_s",
+     .type = HC_CFG_DOUBLE,
+     .offset = D(speed_rad),
+     .def = 0.05,
+     .min = 1e-6,
+     .max = 100,
+     .scale = DEG,
+     .present_offset = NOKEY,
+     .help = "settled: every revolute joint slower than this, deg/s"},
+    {.name = "settle_speed_mm_s",
+     .type = HC_CFG_DOUBLE,
+     .offset = D(speed_m),
+     .def = 0.05,
+     .min = 1e-6,
+     .max = 1000,
+     .scale = 1e-3,
+     .present_offset = NOKEY,
+     .help = "settled: every prismatic joint slower than this, mm/s"},
+    {.name = "settle_time_s",
+     .type = HC_CFG_DOUBLE,
+     .offset = D(settle_s),
+     .def = 0.3,
+     .min = 0,
+     .max = 60,
+     .present_offset = NOKEY,
+     .help = "settled: position and speed held this long, s"},
+    {.name = "plan_timeout_s",
+     .type = HC_CFG_DOUBLE,
+     .offset = D(plan_s),
+     .def = 30,
+     .min = 0.01,
+     .max = 3600,
+     .present_offset = NOKEY,
+     .help = "planning may take this, s"},
+    {.name = "settle_timeout_s",
+     .type = HC_CFG_DOUBLE,
+     .offset = D(settle_timeout_s),
+     .def = 20,
+     .min = 0.01,
+     .max = 3600,
+     .present_offset = NOKEY,
+     .help = "the robot must settle within this after a move, s"},
+    {.name = "probe_timeout_s",
+     .type = HC_CFG_DOUBLE,
+     .offset = D(probe_s),
+     .def = 5,
+     .min = 0.01,
+     .max = 600,
+     .present_offset = NOKEY,
+     .help = "the probe coil must report within this, s"},
+    {.name = "read_timeout_s",
+     .type = HC_CFG_DOUBLE,
+     .offset = D(read_s),
+     .def = 10,
+     .min = 0.01,
+     .max = 600,
+     .present_offset = NOKEY,
+     .help = "sampling a sensor may take this, s"},
+    {.name = "compute_timeout_s",
+     .type = HC_CFG_DOUBLE,
+     .offset = D(compute_s),
+     .def = 10,
+     .min = 0.01,
+     .max = 600,
+     .present_offset = NOKEY,
+     .help = "computing and storing the result may take this, s"},
+};
+
+static const struct hc_cfg_key motion_keys[] = {
+    {.name = "mode",
+     .type = HC_CFG_ENUM,
+     .offset = D(motion),
+     .choices = motion_names,
+     .def = HC_MOTION_LCM,
+     .present_offset = NOKEY,
+     .help = "lcm (move requests to the controller) | manual (the operator jogs and "
+	     "confirms)"},
+    {.name = "move_timeout_s",
+     .type = HC_CFG_DOUBLE,
+     .offset = D(move_s),
+     .def = 60,
+     .min = 0.01,
+     .max = 3600,
+     .present_offset = NOKEY,
+     .help = "a move request must be done within this, s"},
+    {.name = "confirm_timeout_s",
+     .type = HC_CFG_DOUBLE,
+     .offset = D(confirm_s),
+     .def = 600,
+     .min = 0.01,
+     .max = 86400,
+     .present_offset = NOKEY,
+     .help = "manual: the operator must confirm within this, s"},
+    {.name = "confirm_tolerance_deg",
+     .type = HC_CFG_DOUBLE,
+     .offset = D(manual_tol_rad),
+     .def = 0.05,
+     .min = 1e-6,
+     .max = 30,
+     .scale = DEG,
+     .present_offset = NOKEY,
+     .help = "manual: a confirm is accepted with every revolute joint this close, deg"},
+    {.name = "confirm_tolerance_mm",
+     .type = HC_CFG_DOUBLE,
+     .offset = D(manual_tol_m),
+     .def = 0.05,
+     .min = 1e-6,
+     .max = 1000,
+     .scale = 1e-3,
+     .present_offset = NOKEY,
+     .help = "manual: a confirm is accepted with every prismatic joint this close, mm"},
+    {.name = "approach_mm",
+     .type = HC_CFG_DOUBLE,
+     .offset = D(approach_m),
+     .def = 10,
+     .min = -1000,
+     .max = 1000,
+     .scale = 1e-3,
+     .present_offset = NOKEY,
+     .help = "the approach pose lies this far from the station along the axis, towards "
+	     "the base (negative: away from it), mm"},
+};
+
+static int64_t ns(double s)
+{
+	return (int64_t)llround(s * 1e9);
+}
+
+int hc_cycle_cfg_parse(struct hc_ini *ini, const struct hc_robot *r, struct hc_cycle_cfg *cfg,
+		       struct hc_error *err)
+{
+	struct cycle_user u;
+	int rc, j;
+
+	memset(&u, 0, sizeof(u));
+	memset(cfg, 0, sizeof(*cfg));
+	rc = hc_cfg_apply(ini, hc_ini_find_section(ini, "cycle"), "cycle", cycle_keys,
+			  N(cycle_keys), &u, err);
+	if (rc == 0)
+		rc = hc_cfg_apply(ini, hc_ini_find_section(ini, "motion"), "motion", motion_keys,
+				  N(motion_keys), &u, err);
+	if (rc < 0)
+		return rc;
+	cfg->motion = (enum hc_motion_mode)u.motion;
+	cfg->mode = (enum hc_eval_mode)u.mode;
+	cfg->repeats = u.repeats;
+	cfg->samples = u.samples;
+	cfg->read_retries = u.read_retries;
+	cfg->max_spread = u.max_spread;
+	cfg->tol_rad = u.tol_rad;
+	cfg->tol_m = u.tol_m;
+	cfg->speed_rad = u.speed_rad;
+	cfg->speed_m = u.speed_m;
+	cfg->settle_ns = ns(u.settle_s);
+	cfg->manual_tol_rad = u.manual_tol_rad;
+	cfg->manual_tol_m = u.manual_tol_m;
+	cfg->plan_timeout_ns = ns(u.plan_s);
+	cfg->move_timeout_ns = ns(u.move_s);
+	cfg->settle_timeout_ns = ns(u.settle_timeout_s);
+	cfg->confirm_timeout_ns = ns(u.confirm_s);
+	cfg->probe_timeout_ns = ns(u.probe_s);
+	cfg->read_timeout_ns = ns(u.read_s);
+	cfg->compute_timeout_ns = ns(u.compute_s);
+	cfg->approach_m = u.approach_m;
+	cfg->n_joints = r->n_joints;
+	for (j = 0; j < r->n_joints && j < HC_MAX_JOINTS; j++) {
+		if (r->joint[j].type == HC_JOINT_PRISMATIC)
+			cfg->prismatic_mask |= 1u << j;
+		cfg->encoder_mask |= 1u << j;
+	}
+	return 0;
+}
+
+void hc_cycle_cfg_print(FILE *out, const struct hc_cycle_cfg *cfg)
+{
+	struct cycle_user u = {
+	    .mode = cfg->mode,
+	    .repeats = cfg->repeats,
+	    .samples = cfg->samples,
+	    .read_retries = cfg->read_retries,
+	    .max_spread = cfg->max_spread,
+	    .tol_rad = cfg->tol_rad,
+	    .tol_m = cfg->tol_m,
+	    .speed_rad = cfg->speed_rad,
+	    .speed_m = cfg->speed_m,
+	    .settle_s = cfg->settle_ns / 1e9,
+	    .plan_s = cfg->plan_timeout_ns / 1e9,
+	    .settle_timeout_s = cfg->settle_timeout_ns / 1e9,
+	    .probe_s = cfg->probe_timeout_ns / 1e9,
+	    .read_s = cfg->read_timeout_ns / 1e9,
+	    .compute_s = cfg->compute_timeout_ns / 1e9,
+	    .motion = cfg->motion,
+	    .move_s = cfg->move_timeout_ns / 1e9,
+	    .confirm_s = cfg->confirm_timeout_ns / 1e9,
+	    .manual_tol_rad = cfg->manual_tol_rad,
+	    .manual_tol_m = cfg->manual_tol_m,
+	    .approach_m = cfg->approach_m,
+	};
+
+	hc_cfg_print(out, "cycle", cycle_keys, N(cycle_keys), &u);
+	hc_cfg_print(out, "motion", motion_keys, N(motion_keys), &u);
+}

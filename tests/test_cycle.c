@@ -1,0 +1,1235 @@
+/* The measurement cycle's state machine: every transition, driven by events written here and
+ * checked through the actions it returns. No threads, sockets or clocks. */
+#include <check.h>
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <headcal/hc_cycle.h>
+
+#define DEG (M_PI / 180.0)
+#define MS  1000000LL
+
+static struct hc_cycle_cfg base_cfg(void)
+{
+	struct hc_cycle_cfg c;
+
+	memset(&c, 0, sizeof(c));
+	c.motion = HC_MOTION_LCM;
+	c.mode = HC_EVAL_HOLD;
+	c.repeats = 2;
+	c.samples = 8;
+	c.read_retries = 1;
+	c.max_spread = 5e-6;
+	c.tol_rad = 0.01 * DEG;
+	c.tol_m = 1e-5;
+	c.speed_rad = 0.05 * DEG;
+	c.speed_m = 5e-5;
+	c.settle_ns = 300 * MS;
+	c.manual_tol_rad = 0.05 * DEG;
+	c.manual_tol_m = 5e-5;
+	c.plan_timeout_ns = 30000 * MS;
+	c.move_timeout_ns = 60000 * MS;
+	c.settle_timeout_ns = 20000 * MS;
+	c.confirm_timeout_ns = 600000 * MS;
+	c.probe_timeout_ns = 5000 * MS;
+	c.read_timeout_ns = 10000 * MS;
+	c.compute_timeout_ns = 10000 * MS;
+	c.has_probe[HC_AXIS_X] = 1;
+	c.n_joints = 4;
+	c.prismatic_mask = 1u; /* q1 */
+	c.encoder_mask = 0xfu;
+	return c;
+}
+
+/* The runner, simulated: it keeps what the cycle asked for and answers on request. */
+struct sim {
+	struct hc_cycle *c;
+	int64_t now;
+	double q[HC_MAX_JOINTS], qd[HC_MAX_JOINTS];
+	unsigned valid;
+	/* outstanding requests */
+	int plan, compute, store, sample, probe, move;
+	unsigned plan_axes;
+	uint32_t sample_id, probe_id, token;
+	int probe_extend, timer_armed;
+	int64_t timer_timeout;
+	struct hc_cycle_action last_move;
+	int n_stop, n_status, n_publish;
+	/* replies */
+	int replies, reply_ok;
+	char reply_msg[HC_CYCLE_MSG_MAX];
+	char trace[8192];
+};
+
+static void trace(struct sim *s, const char *t)
+{
+	size_t n = strlen(s->trace);
+	snprintf(s->trace + n, sizeof(s->trace) - n, "%s%s", n ? " " : "", t);
+}
+
+static void process(struct sim *s, const struct hc_cycle_actions *out)
+{
+	static const char *const kinds[] = {"approach", "station", "turn", "depart"};
+	char buf[64];
+	int i;
+
+	ck_assert_int_le(out->n, HC_CYCLE_MAX_ACTIONS);
+	for (i = 0; i < out->n; i++) {
+		const struct hc_cycle_action *a = &out->a[i];
+		switch (a->type) {
+		case HC_ACT_REPLY:
+			s->replies++;
+			s->reply_ok = a->u.reply.ok;
+			snprintf(s->reply_msg, sizeof(s->reply_msg), "%s", a->msg);
+			break;
+		case HC_ACT_STATUS:
+			s->n_status++;
+			break;
+		case HC_ACT_PLAN:
+			s->plan = 1;
+			s->plan_axes = a->u.plan.axes;
+			trace(s, "plan");
+			break;
+		case HC_ACT_MOVE:
+			s->move = 1;
+			s->last_move = *a;
+			snprintf(buf, sizeof(buf), "%s:%s", kinds[a->u.move.kind],
+				 hc_axis_name(a->axis));
+			trace(s, buf);
+			break;
+		case HC_ACT_STOP_MOTION:
+			s->n_stop++;
+			s->move = 0;
+			trace(s, "stop");
+			break;
+		case HC_ACT_PROBE:
+			s->probe = 1;
+			s->probe_id = a->u.probe.id;
+			s->probe_extend = a->u.probe.extend;
+			trace(s, a->u.probe.extend ? "extend" : "retract");
+			break;
+		case HC_ACT_SAMPLE:
+			s->sample = 1;
+			s->sample_id = a->u.sample.id;
+			ck_assert_int_eq(a->u.sample.n, 8);
+			trace(s, "read");
+			break;
+		case HC_ACT_TIMER:
+			s->timer_armed = 1;
+			s->token = a->u.timer.token;
+			s->timer_timeout = a->u.timer.timeout_ns;
+			break;
+		case HC_ACT_TIMER_CANCEL:
+			s->timer_armed = 0;
+			break;
+		case HC_ACT_COMPUTE:
+			s->compute = 1;
+			trace(s, "compute");
+			break;
+		case HC_ACT_PUBLISH_RESULT:
+			s->n_publish++;
+			trace(s, "publish");
+			break;
+		case HC_ACT_STORE:
+			s->store = 1;
+			trace(s, "store");
+			break;
+		case HC_ACT_COUNT:
+			ck_abort_msg("bad action");
+		}
+	}
+}
+
+static int feed(struct sim *s, struct hc_cycle_event *ev)
+{
+	struct hc_cycle_actions out;
+	int changed;
+
+	ev->now_ns = s->now;
+	changed = hc_cycle_step(s->c, ev, &out);
+	process(s, &out);
+	return changed;
+}
+
+static void joints(struct sim *s)
+{
+	struct hc_cycle_event ev = {.type = HC_EV_JOINTS};
+
+	ev.u.joints.n = 4;
+	ev.u.joints.valid_mask = s->valid;
+	memcpy(ev.u.joints.q, s->q, sizeof(s->q));
+	memcpy(ev.u.joints.qd, s->qd, sizeof(s->qd));
+	feed(s, &ev);
+}
+
+static enum hc_cycle_state state(const struct sim *s)
+{
+	struct hc_cycle_status st;
+	hc_cycle_get_status(s->c, &st);
+	return st.state;
+}
+
+static struct hc_cycle_status status(const struct sim *s)
+{
+	struct hc_cycle_status st;
+	hc_cycle_get_status(s->c, &st);
+	return st;
+}
+
+static void sim_init(struct sim *s, const struct hc_cycle_cfg *cfg)
+{
+	struct hc_error err;
+
+	memset(s, 0, sizeof(*s));
+	hc_error_clear(&err);
+	s->c = hc_cycle_create(cfg, &err);
+	ck_assert_msg(s->c != NULL, "%s", err.msg);
+	s->now = 1000 * MS;
+	s->valid = 0xf;
+	s->q[0] = 0.1, s->q[1] = 0.2, s->q[2] = 0.3, s->q[3] = 0.4;
+	joints(s);
+}
+
+static void start(struct sim *s, unsigned axes, int repeats, int mode, int64_t id)
+{
+	struct hc_cycle_event ev = {.type = HC_EV_START};
+
+	ev.u.start.axes = axes;
+	ev.u.start.repeats = repeats;
+	ev.u.start.mode = mode;
+	ev.u.start.request_id = id;
+	feed(s, &ev);
+}
+
+static void command(struct sim *s, enum hc_cycle_event_type t, int64_t id)
+{
+	struct hc_cycle_event ev = {.type = t};
+	ev.u.command.request_id = id;
+	feed(s, &ev);
+}
+
+static struct hc_cycle_axis_plan plan_of(int axis)
+{
+	struct hc_cycle_axis_plan p;
+	int j;
+
+	memset(&p, 0, sizeof(p));
+	p.reachable = 1;
+	p.station_s = 0.4995;
+	for (j = 0; j < 4; j++) {
+		p.q_approach[j] = 0.01 * (axis + 1) + 0.1 * j;
+		p.q_station[0][j] = 0.02 * (axis + 1) + 0.1 * j;
+		p.q_station[1][j] = p.q_station[0][j] + (j == 3 ? M_PI : 0);
+	}
+	return p;
+}
+
+static void answer_plan(struct sim *s)
+{
+	struct hc_cycle_event ev = {.type = HC_EV_PLANNED};
+
+	ck_assert(s->plan);
+	s->plan = 0;
+	ev.u.planned.ok = 1;
+	ev.u.planned.axis[0] = plan_of(0);
+	ev.u.planned.axis[1] = plan_of(1);
+	feed(s, &ev);
+}
+
+static void move_status(struct sim *s, uint32_t seq, enum hc_move_status st, const char *msg)
+{
+	struct hc_cycle_event ev = {.type = HC_EV_MOVE_STATUS};
+	ev.u.move.seq = seq;
+	ev.u.move.status = st;
+	snprintf(ev.msg, sizeof(ev.msg), "%s", msg);
+	feed(s, &ev);
+}
+
+/* The robot arrives at the target of the last move request. */
+static void arrive(struct sim *s)
+{
+	memcpy(s->q, s->last_move.u.move.q, sizeof(s->q));
+	memset(s->qd, 0, sizeof(s->qd));
+}
+
+static void answer_move(struct sim *s)
+{
+	uint32_t seq = s->last_move.u.move.seq;
+
+	ck_assert(s->move);
+	s->move = 0;
+	move_status(s, seq, HC_MOVE_ACCEPTED, "");
+	ck_assert_int_eq(state(s), HC_CS_MOVING);
+	move_status(s, seq, HC_MOVE_MOVING, "");
+	arrive(s);
+	joints(s);
+	move_status(s, seq, HC_MOVE_DONE, "");
+}
+
+/* Feed encoder snapshots every 20 ms until the state leaves settling (at most max_ms). */
+static void settle(struct sim *s, int max_ms)
+{
+	int t;
+
+	for (t = 0; t <= max_ms && state(s) == HC_CS_SETTLING; t += 20) {
+		s->now += 20 * MS;
+		joints(s);
+	}
+}
+
+static void answer_probe(struct sim *s, int ok)
+{
+	struct hc_cycle_event ev = {.type = HC_EV_PROBE_DONE};
+	ck_assert(s->probe);
+	s->probe = 0;
+	ev.u.probe.id = s->probe_id;
+	ev.u.probe.ok = ok;
+	ev.u.probe.extended = ok ? s->probe_extend : !s->probe_extend;
+	feed(s, &ev);
+}
+
+static double value_for(int axis, int pair, int side)
+{
+	return 0.001 * (axis + 1) + 1e-5 * pair + (side ? -0.03 : 0.03);
+}
+
+static void answer_sample(struct sim *s, int ok, double spread)
+{
+	struct hc_cycle_event ev = {.type = HC_EV_READING};
+	struct hc_cycle_status st = status(s);
+
+	ck_assert(s->sample);
+	s->sample = 0;
+	ev.u.reading.id = s->sample_id;
+	ev.u.reading.ok = ok;
+	ev.u.reading.value = value_for(st.axis, st.pair - 1, st.side);
+	ev.u.reading.spread = spread;
+	ev.u.reading.n = 8;
+	if (!ok)
+		snprintf(ev.msg, sizeof(ev.msg), "out of stroke");
+	feed(s, &ev);
+}
+
+static void answer_done(struct sim *s, enum hc_cycle_event_type t, int ok, const char *msg)
+{
+	struct hc_cycle_event ev = {.type = t};
+	ev.u.done.ok = ok;
+	snprintf(ev.msg, sizeof(ev.msg), "%s", msg);
+	feed(s, &ev);
+}
+
+static void timeout(struct sim *s, uint32_t token)
+{
+	struct hc_cycle_event ev = {.type = HC_EV_TIMEOUT};
+	ev.u.timeout.token = token;
+	feed(s, &ev);
+}
+
+/* Answer everything the cycle asks until it is idle (manual moves: jog and confirm). */
+static void run_to_idle(struct sim *s)
+{
+	int guard;
+
+	for (guard = 0; guard < 1000 && state(s) != HC_CS_IDLE; guard++) {
+		switch (state(s)) {
+		case HC_CS_PLANNING:
+			answer_plan(s);
+			break;
+		case HC_CS_MOVING:
+			answer_move(s);
+			break;
+		case HC_CS_WAIT_CONFIRM:
+			s->move = 0;
+			arrive(s);
+			joints(s);
+			command(s, HC_EV_CONFIRM, 7);
+			ck_assert_msg(s->reply_ok, "%s", s->reply_msg);
+			break;
+		case HC_CS_SETTLING:
+			settle(s, 2000);
+			break;
+		case HC_CS_EXTENDING:
+		case HC_CS_RETRACTING:
+		case HC_CS_ABORTING:
+			answer_probe(s, 1);
+			break;
+		case HC_CS_READING:
+			answer_sample(s, 1, 1e-6);
+			break;
+		case HC_CS_COMPUTING:
+			ck_assert(s->compute);
+			s->compute = 0;
+			answer_done(s, HC_EV_COMPUTED, 1, "");
+			break;
+		case HC_CS_STORING:
+			ck_assert(s->store);
+			s->store = 0;
+			answer_done(s, HC_EV_STORED, 1, "id 42");
+			break;
+		default:
+			ck_abort_msg("stuck in %s", hc_cycle_state_name(state(s)));
+		}
+	}
+	ck_assert_int_eq(state(s), HC_CS_IDLE);
+}
+
+START_TEST(hold_two_axes)
+{
+	struct hc_cycle_cfg cfg = base_cfg();
+	struct sim s;
+	const struct hc_cycle_record *r;
+	struct hc_cycle_status st;
+	int a, k, side;
+
+	sim_init(&s, &cfg);
+	start(&s, 0, 0, -1, 11);
+	ck_assert(s.reply_ok);
+	ck_assert_int_eq(state(&s), HC_CS_PLANNING);
+	ck_assert_uint_eq(s.plan_axes, HC_AXES_ALL);
+	run_to_idle(&s);
+	ck_assert_str_eq(s.trace,
+			 "plan approach:x station:x extend read retract turn:x extend read "
+			 "retract turn:x extend read retract turn:x extend read retract depart:x "
+			 "approach:y station:y read turn:y read turn:y read turn:y read depart:y "
+			 "compute publish store");
+	st = status(&s);
+	ck_assert(st.last_ok);
+	ck_assert_int_eq(st.fault, HC_FAULT_NONE);
+	ck_assert_double_eq(st.progress, 1.0);
+	ck_assert_int_eq(st.readings_done, 8);
+	ck_assert_ptr_nonnull(strstr(st.msg, "id 42"));
+	ck_assert(!s.timer_armed);
+	r = hc_cycle_record(s.c);
+	ck_assert_int_eq(r->request_id, 11);
+	ck_assert_int_eq(r->repeats, 2);
+	for (a = 0; a < 2; a++) {
+		ck_assert_int_eq(r->n_pairs[a], 2);
+		for (k = 0; k < 2; k++)
+			for (side = 0; side < 2; side++) {
+				const struct hc_cycle_reading *rd = &r->reading[a][k][side];
+				ck_assert_double_eq(rd->value, value_for(a, k, side));
+				ck_assert_double_eq_tol(rd->q[3], plan_of(a).q_station[side][3],
+							1e-12);
+			}
+	}
+	/* the next calibration runs without a restart */
+	memset(s.trace, 0, sizeof(s.trace));
+	start(&s, HC_AXIS_MASK(HC_AXIS_Y), 1, HC_EVAL_HOLD, 12);
+	ck_assert(s.reply_ok);
+	run_to_idle(&s);
+	ck_assert_str_eq(s.trace, "plan approach:y station:y read turn:y read depart:y compute "
+				  "publish store");
+	hc_cycle_destroy(s.c);
+}
+END_TEST
+
+START_TEST(reapproach_mode)
+{
+	struct hc_cycle_cfg cfg = base_cfg();
+	struct sim s;
+
+	cfg.has_probe[0] = 0;
+	sim_init(&s, &cfg);
+	start(&s, HC_AXIS_MASK(HC_AXIS_X), 2, HC_EVAL_REAPPROACH, 1);
+	ck_assert(s.reply_ok);
+	ck_assert_ptr_nonnull(strstr(s.reply_msg, "reapproach"));
+	run_to_idle(&s);
+	ck_assert_str_eq(s.trace, "plan approach:x station:x read approach:x turn:x read "
+				  "approach:x station:x read approach:x turn:x read depart:x "
+				  "compute publish store");
+	ck_assert_int_eq(hc_cycle_record(s.c)->mode, HC_EVAL_REAPPROACH);
+	hc_cycle_destroy(s.c);
+}
+END_TEST
+
+START_TEST(manual_mode)
+{
+	struct hc_cycle_cfg cfg = base_cfg();
+	struct sim s;
+	int replies;
+
+	cfg.motion = HC_MOTION_MANUAL;
+	sim_init(&s, &cfg);
+	start(&s, HC_AXIS_MASK(HC_AXIS_X), 1, -1, 1);
+	answer_plan(&s);
+	ck_assert_int_eq(state(&s), HC_CS_WAIT_CONFIRM);
+	ck_assert(s.last_move.u.move.manual);
+	ck_assert_ptr_nonnull(strstr(s.last_move.msg, "jog"));
+	ck_assert_int_eq(s.timer_timeout, cfg.confirm_timeout_ns);
+	/* move status has no say in manual mode */
+	move_status(&s, s.last_move.u.move.seq, HC_MOVE_DONE, "");
+	ck_assert_int_eq(state(&s), HC_CS_WAIT_CONFIRM);
+	/* far from the target: refused with the joint and the distance */
+	replies = s.replies;
+	command(&s, HC_EV_CONFIRM, 5);
+	ck_assert_int_eq(s.replies, replies + 1);
+	ck_assert(!s.reply_ok);
+	ck_assert_msg(strstr(s.reply_msg, "from the target") != NULL, "%s", s.reply_msg);
+	ck_assert_int_eq(state(&s), HC_CS_WAIT_CONFIRM);
+	/* just outside the tolerance on joint 3 */
+	arrive(&s);
+	s.q[2] += 0.06 * DEG;
+	joints(&s);
+	command(&s, HC_EV_CONFIRM, 6);
+	ck_assert(!s.reply_ok);
+	ck_assert_msg(strstr(s.reply_msg, "joint 3 is 0.06") != NULL, "%s", s.reply_msg);
+	/* an invalid encoder: refused */
+	arrive(&s);
+	s.valid = 0x7;
+	joints(&s);
+	command(&s, HC_EV_CONFIRM, 6);
+	ck_assert(!s.reply_ok);
+	ck_assert_ptr_nonnull(strstr(s.reply_msg, "no valid position"));
+	s.valid = 0xf;
+	/* within: accepted, and the next manual step is the station */
+	arrive(&s);
+	s.q[2] += 0.04 * DEG;
+	joints(&s);
+	command(&s, HC_EV_CONFIRM, 7);
+	ck_assert_msg(s.reply_ok, "%s", s.reply_msg);
+	ck_assert_int_eq(state(&s), HC_CS_WAIT_CONFIRM);
+	ck_assert_int_eq(s.last_move.u.move.kind, HC_MOVE_STATION);
+	run_to_idle(&s);
+	ck_assert_str_eq(s.trace, "plan approach:x station:x extend read retract turn:x extend "
+				  "read retract depart:x compute publish store");
+	ck_assert(status(&s).last_ok);
+	hc_cycle_destroy(s.c);
+}
+END_TEST
+
+START_TEST(commands_rejected)
+{
+	struct hc_cycle_cfg cfg = base_cfg();
+	struct sim s;
+	struct hc_cycle_event ev;
+
+	sim_init(&s, &cfg);
+	command(&s, HC_EV_ABORT, 1);
+	ck_assert(!s.reply_ok);
+	ck_assert_str_eq(s.reply_msg, "no calibration is running");
+	command(&s, HC_EV_CONFIRM, 2);
+	ck_assert(!s.reply_ok);
+	ck_assert_ptr_nonnull(strstr(s.reply_msg, "no manual step is waiting"));
+	start(&s, 0x4, 0, -1, 3);
+	ck_assert(!s.reply_ok);
+	ck_assert_ptr_nonnull(strstr(s.reply_msg, "unknown axes"));
+	start(&s, 0, HC_EVAL_MAX_PAIRS + 1, -1, 3);
+	ck_assert(!s.reply_ok);
+	ck_assert_ptr_nonnull(strstr(s.reply_msg, "repeats"));
+	start(&s, 0, -2, -1, 3);
+	ck_assert(!s.reply_ok);
+	start(&s, 0, 0, 7, 3);
+	ck_assert(!s.reply_ok);
+	ck_assert_ptr_nonnull(strstr(s.reply_msg, "measuring mode"));
+	ck_assert_int_eq(state(&s), HC_CS_IDLE);
+
+	start(&s, 0, 0, -1, 4);
+	ck_assert(s.reply_ok);
+	start(&s, 0, 0, -1, 5);
+	ck_assert(!s.reply_ok);
+	ck_assert_ptr_nonnull(strstr(s.reply_msg, "already running (planning)"));
+	command(&s, HC_EV_CONFIRM, 6); /* lcm mode: no manual step ever */
+	ck_assert(!s.reply_ok);
+	ck_assert_int_eq(state(&s), HC_CS_PLANNING);
+	ck_assert_int_eq(status(&s).request_id, 4);
+	{
+		struct hc_error err;
+		hc_error_clear(&err);
+		ck_assert_int_eq(hc_cycle_reconfigure(s.c, &cfg, &err), -EBUSY);
+	}
+	/* a fault reported by the runner while idle changes nothing */
+	command(&s, HC_EV_ABORT, 8);
+	ck_assert(s.reply_ok);
+	memset(&ev, 0, sizeof(ev));
+	ev.type = HC_EV_FAULT;
+	ev.u.fault.code = HC_FAULT_ENCODER;
+	ck_assert_int_eq(feed(&s, &ev), 0);
+	ck_assert_int_eq(status(&s).fault, HC_FAULT_ABORTED);
+	hc_cycle_destroy(s.c);
+}
+END_TEST
+
+START_TEST(start_needs_encoders)
+{
+	struct hc_cycle_cfg cfg = base_cfg();
+	struct hc_error err;
+	struct sim s;
+
+	memset(&s, 0, sizeof(s));
+	hc_error_clear(&err);
+	s.c = hc_cycle_create(&cfg, &err);
+	start(&s, 0, 0, -1, 1);
+	ck_assert(!s.reply_ok);
+	ck_assert_ptr_nonnull(strstr(s.reply_msg, "encoders have not answered"));
+	s.valid = 0xd; /* joint 2 invalid */
+	joints(&s);
+	start(&s, 0, 0, -1, 1);
+	ck_assert(!s.reply_ok);
+	/* a joint without an encoder is not asked for */
+	cfg.encoder_mask = 0xd;
+	ck_assert_int_eq(hc_cycle_reconfigure(s.c, &cfg, &err), 0);
+	start(&s, 0, 0, -1, 1);
+	ck_assert(s.reply_ok);
+	hc_cycle_destroy(s.c);
+}
+END_TEST
+
+/* Drive a fresh two-axis hold cycle up to the given state (x has a probe). */
+static void drive_to(struct sim *s, enum hc_cycle_state target)
+{
+	int guard;
+
+	start(s, 0, 0, -1, 1);
+	for (guard = 0; guard < 100 && state(s) != target; guard++) {
+		switch (state(s)) {
+		case HC_CS_PLANNING:
+			answer_plan(s);
+			break;
+		case HC_CS_MOVING:
+			answer_move(s);
+			break;
+		case HC_CS_SETTLING:
+			settle(s, 2000);
+			break;
+		case HC_CS_EXTENDING:
+		case HC_CS_RETRACTING:
+			answer_probe(s, 1);
+			break;
+		case HC_CS_READING:
+			answer_sample(s, 1, 0);
+			break;
+		case HC_CS_COMPUTING:
+			s->compute = 0;
+			answer_done(s, HC_EV_COMPUTED, 1, "");
+			break;
+		default:
+			ck_abort_msg("stuck in %s", hc_cycle_state_name(state(s)));
+		}
+	}
+	ck_assert_int_eq(state(s), target);
+}
+
+START_TEST(abort_everywhere)
+{
+	static const enum hc_cycle_state states[] = {
+	    HC_CS_PLANNING, HC_CS_MOVING,     HC_CS_SETTLING,  HC_CS_EXTENDING,
+	    HC_CS_READING,  HC_CS_RETRACTING, HC_CS_COMPUTING, HC_CS_STORING};
+	size_t i;
+
+	for (i = 0; i < sizeof(states) / sizeof(states[0]); i++) {
+		struct hc_cycle_cfg cfg = base_cfg();
+		struct sim s;
+		int probe_out = states[i] == HC_CS_EXTENDING || states[i] == HC_CS_READING ||
+				states[i] == HC_CS_RETRACTING;
+		uint32_t probe_id;
+
+		sim_init(&s, &cfg);
+		drive_to(&s, states[i]);
+		s.probe = 0;
+		s.trace[0] = 0;
+		command(&s, HC_EV_ABORT, 99);
+		ck_assert_msg(s.reply_ok, "%s", s.reply_msg);
+		ck_assert_int_eq(status(&s).fault, HC_FAULT_ABORTED);
+		ck_assert_ptr_nonnull(strstr(status(&s).msg, hc_cycle_state_name(states[i])));
+		if (!probe_out) {
+			ck_assert_str_eq(s.trace, "stop");
+			ck_assert_int_eq(state(&s), HC_CS_IDLE);
+			ck_assert(!s.timer_armed);
+		} else {
+			ck_assert_str_eq(s.trace, "stop retract");
+			ck_assert_int_eq(state(&s), HC_CS_ABORTING);
+			ck_assert(s.timer_armed);
+			command(&s, HC_EV_ABORT, 100);
+			ck_assert(!s.reply_ok);
+			ck_assert_str_eq(s.reply_msg, "already aborting");
+			/* a stale probe answer does not end it */
+			probe_id = s.probe_id;
+			s.probe_id = probe_id - 1;
+			answer_probe(&s, 1);
+			ck_assert_int_eq(state(&s), HC_CS_ABORTING);
+			s.probe = 1;
+			s.probe_id = probe_id;
+			answer_probe(&s, 1);
+			ck_assert_int_eq(state(&s), HC_CS_IDLE);
+			ck_assert(!s.timer_armed);
+		}
+		ck_assert(!status(&s).last_ok);
+		/* and the cycle works again */
+		s.trace[0] = 0;
+		run_to_idle(&s);
+		start(&s, 0, 1, -1, 2);
+		run_to_idle(&s);
+		ck_assert(status(&s).last_ok);
+		hc_cycle_destroy(s.c);
+	}
+}
+END_TEST
+
+START_TEST(timeouts)
+{
+	static const struct {
+		enum hc_cycle_state st;
+		enum hc_fault fault;
+		const char *words;
+	} cases[] = {
+	    {HC_CS_PLANNING, HC_FAULT_PLAN, "planner did not answer in 30.0 s"},
+	    {HC_CS_MOVING, HC_FAULT_MOVE_TIMEOUT, "controller did not answer"},
+	    {HC_CS_SETTLING, HC_FAULT_SETTLE_TIMEOUT, "did not settle"},
+	    {HC_CS_EXTENDING, HC_FAULT_PROBE, "probe of axis x did not answer"},
+	    {HC_CS_READING, HC_FAULT_READ, "sensor of axis x did not answer"},
+	    {HC_CS_RETRACTING, HC_FAULT_PROBE, "did not answer"},
+	    {HC_CS_COMPUTING, HC_FAULT_COMPUTE, "computing did not finish"},
+	    {HC_CS_STORING, HC_FAULT_STORE, "storing did not finish"},
+	};
+	size_t i;
+
+	for (i = 0; i < sizeof(cases) / sizeof(cases[0]); i++) {
+		struct hc_cycle_cfg cfg = base_cfg();
+		struct sim s;
+		uint32_t tok;
+
+		sim_init(&s, &cfg);
+		drive_to(&s, cases[i].st);
+		ck_assert(s.timer_armed);
+		tok = s.token;
+		timeout(&s, tok - 1); /* stale: ignored */
+		ck_assert_int_eq(state(&s), cases[i].st);
+		timeout(&s, tok);
+		ck_assert_int_eq(status(&s).fault, cases[i].fault);
+		ck_assert_msg(strstr(status(&s).msg, cases[i].words) != NULL, "%s", status(&s).msg);
+		ck_assert(s.n_stop > 0);
+		if (state(&s) == HC_CS_ABORTING) {
+			/* the probe never answers either: idle all the same, and said so */
+			timeout(&s, s.token);
+			ck_assert_int_eq(state(&s), HC_CS_IDLE);
+			ck_assert_ptr_nonnull(strstr(status(&s).msg, "retraction unconfirmed"));
+		}
+		ck_assert_int_eq(state(&s), HC_CS_IDLE);
+		hc_cycle_destroy(s.c);
+	}
+}
+END_TEST
+
+START_TEST(confirm_timeout)
+{
+	struct hc_cycle_cfg cfg = base_cfg();
+	struct sim s;
+
+	cfg.motion = HC_MOTION_MANUAL;
+	sim_init(&s, &cfg);
+	start(&s, 0, 0, -1, 1);
+	answer_plan(&s);
+	ck_assert_int_eq(state(&s), HC_CS_WAIT_CONFIRM);
+	timeout(&s, s.token);
+	ck_assert_int_eq(state(&s), HC_CS_IDLE);
+	ck_assert_int_eq(status(&s).fault, HC_FAULT_MOVE_TIMEOUT);
+	ck_assert_ptr_nonnull(strstr(status(&s).msg, "operator"));
+	hc_cycle_destroy(s.c);
+}
+END_TEST
+
+START_TEST(move_failed_and_stale_status)
+{
+	struct hc_cycle_cfg cfg = base_cfg();
+	struct sim s;
+	uint32_t seq;
+
+	sim_init(&s, &cfg);
+	start(&s, 0, 0, -1, 1);
+	answer_plan(&s);
+	ck_assert_int_eq(state(&s), HC_CS_MOVING);
+	seq = s.last_move.u.move.seq;
+	ck_assert_uint_eq(status(&s).move_seq, seq);
+	move_status(&s, seq - 1, HC_MOVE_DONE, ""); /* an old request's answer */
+	move_status(&s, seq + 1, HC_MOVE_FAILED, "");
+	ck_assert_int_eq(state(&s), HC_CS_MOVING);
+	move_status(&s, seq, HC_MOVE_FAILED, "joint 2 limit");
+	ck_assert_int_eq(state(&s), HC_CS_IDLE);
+	ck_assert_int_eq(status(&s).fault, HC_FAULT_MOVE_FAILED);
+	ck_assert_ptr_nonnull(strstr(status(&s).msg, "joint 2 limit"));
+	ck_assert_uint_eq(status(&s).move_seq, 0);
+	/* sequence numbers keep growing across cycles */
+	start(&s, 0, 0, -1, 2);
+	answer_plan(&s);
+	ck_assert_uint_gt(s.last_move.u.move.seq, seq);
+	hc_cycle_destroy(s.c);
+}
+END_TEST
+
+START_TEST(settling_rules)
+{
+	struct hc_cycle_cfg cfg = base_cfg();
+	struct sim s;
+	int i;
+
+	cfg.has_probe[0] = 0;
+	sim_init(&s, &cfg);
+	start(&s, 0, 0, -1, 1);
+	answer_plan(&s);
+	answer_move(&s); /* approach */
+	ck_assert_int_eq(state(&s), HC_CS_MOVING);
+	answer_move(&s); /* station */
+	ck_assert_int_eq(state(&s), HC_CS_SETTLING);
+	/* in position but held only 280 ms of the 300 */
+	for (i = 0; i < 15; i++) {
+		s.now += 20 * MS;
+		joints(&s);
+	}
+	ck_assert_int_eq(state(&s), HC_CS_SETTLING);
+	/* a joint still moving resets the clock */
+	s.qd[1] = 0.1 * DEG;
+	s.now += 20 * MS;
+	joints(&s);
+	s.qd[1] = 0;
+	for (i = 0; i < 15; i++) {
+		s.now += 20 * MS;
+		joints(&s);
+	}
+	ck_assert_int_eq(state(&s), HC_CS_SETTLING);
+	/* overshoot outside the tolerance resets it too */
+	s.q[3] += 0.02 * DEG;
+	s.now += 20 * MS;
+	joints(&s);
+	s.q[3] -= 0.02 * DEG;
+	for (i = 0; i < 15; i++) {
+		s.now += 20 * MS;
+		joints(&s);
+	}
+	ck_assert_int_eq(state(&s), HC_CS_SETTLING);
+	/* an invalid encoder: not settled */
+	s.valid = 0xe;
+	s.now += 200 * MS;
+	joints(&s);
+	ck_assert_int_eq(state(&s), HC_CS_SETTLING);
+	s.valid = 0xf;
+	s.now += 20 * MS;
+	joints(&s);
+	s.now += 300 * MS;
+	joints(&s);
+	ck_assert_int_eq(state(&s), HC_CS_READING);
+	/* a prismatic joint is judged in metres, a revolute one modulo 2 pi */
+	hc_cycle_destroy(s.c);
+
+	cfg.settle_ns = 0;
+	sim_init(&s, &cfg);
+	start(&s, 0, 0, -1, 1);
+	answer_plan(&s);
+	answer_move(&s);
+	answer_move(&s);
+	s.q[3] += 2 * M_PI;
+	s.q[0] += 0.5e-5;
+	joints(&s);
+	ck_assert_int_eq(state(&s), HC_CS_READING);
+	hc_cycle_destroy(s.c);
+}
+END_TEST
+
+START_TEST(settle_timeout_names_joint)
+{
+	struct hc_cycle_cfg cfg = base_cfg();
+	struct sim s;
+
+	sim_init(&s, &cfg);
+	start(&s, 0, 0, -1, 1);
+	answer_plan(&s);
+	answer_move(&s);
+	answer_move(&s);
+	s.q[2] += 0.5 * DEG; /* never gets there */
+	joints(&s);
+	timeout(&s, s.token);
+	ck_assert_int_eq(status(&s).fault, HC_FAULT_SETTLE_TIMEOUT);
+	ck_assert_msg(strstr(status(&s).msg, "joint 3 is 0.5000 deg") != NULL, "%s",
+		      status(&s).msg);
+	hc_cycle_destroy(s.c);
+}
+END_TEST
+
+START_TEST(read_retries_and_rejection)
+{
+	struct hc_cycle_cfg cfg = base_cfg();
+	struct sim s;
+	uint32_t id;
+
+	sim_init(&s, &cfg);
+	drive_to(&s, HC_CS_READING);
+	/* spread too large: read again once (read_retries = 1) */
+	answer_sample(&s, 1, 9e-6);
+	ck_assert_int_eq(state(&s), HC_CS_READING);
+	ck_assert(s.sample);
+	ck_assert_ptr_nonnull(strstr(status(&s).msg, "spread 9.00 um"));
+	/* a stale answer to the first sample is ignored */
+	id = s.sample_id;
+	s.sample_id = id - 1;
+	answer_sample(&s, 1, 0);
+	ck_assert_int_eq(state(&s), HC_CS_READING);
+	s.sample = 1;
+	s.sample_id = id;
+	answer_sample(&s, 1, 1e-6);
+	ck_assert_int_eq(state(&s), HC_CS_RETRACTING);
+	answer_probe(&s, 1);
+	ck_assert_int_eq(state(&s), HC_CS_MOVING); /* the turn */
+	answer_move(&s);
+	settle(&s, 1000);
+	answer_probe(&s, 1);
+	ck_assert_int_eq(state(&s), HC_CS_READING);
+	/* the sensor fails twice: rejected, fault, probe retracted */
+	answer_sample(&s, 0, 0);
+	ck_assert_int_eq(state(&s), HC_CS_READING);
+	s.trace[0] = 0;
+	answer_sample(&s, 0, 0);
+	ck_assert_int_eq(status(&s).fault, HC_FAULT_READ);
+	ck_assert_msg(strstr(status(&s).msg, "axis x pair 1 reading 2 rejected: out of stroke"),
+		      "%s", status(&s).msg);
+	ck_assert_str_eq(s.trace, "stop retract");
+	ck_assert_int_eq(state(&s), HC_CS_ABORTING);
+	answer_probe(&s, 0); /* the retraction fails too: idle, and said */
+	ck_assert_int_eq(state(&s), HC_CS_IDLE);
+	ck_assert_ptr_nonnull(strstr(status(&s).msg, "probe retraction failed"));
+	hc_cycle_destroy(s.c);
+}
+END_TEST
+
+START_TEST(non_finite_reading)
+{
+	struct hc_cycle_cfg cfg = base_cfg();
+	struct hc_cycle_event ev = {.type = HC_EV_READING};
+	struct sim s;
+
+	cfg.read_retries = 0;
+	sim_init(&s, &cfg);
+	drive_to(&s, HC_CS_READING);
+	ev.u.reading.id = s.sample_id;
+	ev.u.reading.ok = 1;
+	ev.u.reading.value = NAN;
+	feed(&s, &ev);
+	ck_assert_int_eq(status(&s).fault, HC_FAULT_READ);
+	ck_assert_ptr_nonnull(strstr(status(&s).msg, "non-finite"));
+	hc_cycle_destroy(s.c);
+}
+END_TEST
+
+START_TEST(moved_during_read)
+{
+	struct hc_cycle_cfg cfg = base_cfg();
+	struct sim s;
+
+	sim_init(&s, &cfg);
+	drive_to(&s, HC_CS_READING);
+	s.q[1] += 0.005 * DEG; /* within the tolerance: fine */
+	joints(&s);
+	ck_assert_int_eq(state(&s), HC_CS_READING);
+	s.q[1] += 0.01 * DEG;
+	joints(&s);
+	ck_assert_int_eq(status(&s).fault, HC_FAULT_MOVED_DURING_READ);
+	ck_assert_ptr_nonnull(strstr(status(&s).msg, "joint 2 is 0.0150 deg"));
+	ck_assert_int_eq(state(&s), HC_CS_ABORTING);
+	hc_cycle_destroy(s.c);
+
+	sim_init(&s, &cfg);
+	drive_to(&s, HC_CS_READING);
+	s.valid = 0x7;
+	joints(&s);
+	ck_assert_int_eq(status(&s).fault, HC_FAULT_ENCODER);
+	hc_cycle_destroy(s.c);
+}
+END_TEST
+
+START_TEST(plan_outcomes)
+{
+	struct hc_cycle_cfg cfg = base_cfg();
+	struct hc_cycle_event ev;
+	struct sim s;
+
+	sim_init(&s, &cfg);
+	start(&s, 0, 0, -1, 1);
+	memset(&ev, 0, sizeof(ev));
+	ev.type = HC_EV_PLANNED;
+	ev.u.planned.ok = 1;
+	ev.u.planned.axis[0] = plan_of(0);
+	ev.u.planned.axis[1] = plan_of(1);
+	ev.u.planned.axis[1].reachable = 0;
+	snprintf(ev.u.planned.axis[1].reason, sizeof(ev.u.planned.axis[1].reason),
+		 "q3 limit excludes every point");
+	feed(&s, &ev);
+	ck_assert_int_eq(state(&s), HC_CS_IDLE);
+	ck_assert_int_eq(status(&s).fault, HC_FAULT_UNREACHABLE);
+	ck_assert_str_eq(status(&s).msg, "axis y is unreachable: q3 limit excludes every point");
+
+	/* only x asked: y's reachability does not matter */
+	start(&s, HC_AXIS_MASK(HC_AXIS_X), 0, -1, 2);
+	feed(&s, &ev);
+	ck_assert_int_eq(state(&s), HC_CS_MOVING);
+	command(&s, HC_EV_ABORT, 3);
+
+	start(&s, 0, 0, -1, 4);
+	ev.u.planned.axis[1] = plan_of(1);
+	ev.u.planned.axis[1].q_station[1][2] = NAN;
+	feed(&s, &ev);
+	ck_assert_int_eq(status(&s).fault, HC_FAULT_PLAN);
+
+	start(&s, 0, 0, -1, 5);
+	ev.u.planned.ok = 0;
+	snprintf(ev.msg, sizeof(ev.msg), "NLopt failed");
+	feed(&s, &ev);
+	ck_assert_int_eq(status(&s).fault, HC_FAULT_PLAN);
+	ck_assert_str_eq(status(&s).msg, "planning failed: NLopt failed");
+	/* a plan that comes when nobody asked is ignored */
+	ck_assert_int_eq(feed(&s, &ev), 0);
+	hc_cycle_destroy(s.c);
+}
+END_TEST
+
+START_TEST(runner_faults)
+{
+	struct hc_cycle_cfg cfg = base_cfg();
+	struct hc_cycle_event ev;
+	struct sim s;
+
+	sim_init(&s, &cfg);
+	drive_to(&s, HC_CS_SETTLING);
+	memset(&ev, 0, sizeof(ev));
+	ev.type = HC_EV_FAULT;
+	ev.u.fault.code = HC_FAULT_ENCODER;
+	snprintf(ev.msg, sizeof(ev.msg), "encoder node 3: heartbeat lost");
+	feed(&s, &ev);
+	ck_assert_int_eq(state(&s), HC_CS_IDLE);
+	ck_assert_int_eq(status(&s).fault, HC_FAULT_ENCODER);
+	ck_assert_str_eq(status(&s).msg, "encoder node 3: heartbeat lost");
+
+	drive_to(&s, HC_CS_EXTENDING);
+	ev.u.fault.code = 1000; /* nonsense code: internal */
+	feed(&s, &ev);
+	ck_assert_int_eq(status(&s).fault, HC_FAULT_INTERNAL);
+	ck_assert_int_eq(state(&s), HC_CS_ABORTING);
+	/* faults while aborting do not restart the abort */
+	ev.u.fault.code = HC_FAULT_SENSOR_BUS;
+	ck_assert_int_eq(feed(&s, &ev), 0);
+	ck_assert_int_eq(status(&s).fault, HC_FAULT_INTERNAL);
+	hc_cycle_destroy(s.c);
+}
+END_TEST
+
+START_TEST(probe_failures)
+{
+	struct hc_cycle_cfg cfg = base_cfg();
+	struct sim s;
+
+	sim_init(&s, &cfg);
+	drive_to(&s, HC_CS_EXTENDING);
+	answer_probe(&s, 0);
+	ck_assert_int_eq(status(&s).fault, HC_FAULT_PROBE);
+	ck_assert_ptr_nonnull(strstr(status(&s).msg, "did not extend"));
+	ck_assert_int_eq(state(&s), HC_CS_ABORTING); /* retract it anyway */
+	answer_probe(&s, 1);
+	ck_assert_int_eq(state(&s), HC_CS_IDLE);
+
+	drive_to(&s, HC_CS_RETRACTING);
+	answer_probe(&s, 0);
+	ck_assert_ptr_nonnull(strstr(status(&s).msg, "did not retract"));
+	ck_assert_int_eq(state(&s), HC_CS_ABORTING);
+	hc_cycle_destroy(s.c);
+}
+END_TEST
+
+START_TEST(compute_and_store_failures)
+{
+	struct hc_cycle_cfg cfg = base_cfg();
+	struct sim s;
+
+	sim_init(&s, &cfg);
+	drive_to(&s, HC_CS_COMPUTING);
+	s.trace[0] = 0;
+	answer_done(&s, HC_EV_COMPUTED, 0, "singular");
+	ck_assert_int_eq(status(&s).fault, HC_FAULT_COMPUTE);
+	ck_assert_ptr_nonnull(strstr(status(&s).msg, "singular"));
+	ck_assert_str_eq(s.trace, "stop");
+
+	drive_to(&s, HC_CS_STORING);
+	ck_assert_int_eq(s.n_publish, 1);
+	answer_done(&s, HC_EV_STORED, 0, "No space left on device");
+	ck_assert_int_eq(state(&s), HC_CS_IDLE);
+	ck_assert_int_eq(status(&s).fault, HC_FAULT_STORE);
+	ck_assert_str_eq(status(&s).msg,
+			 "the result was published but not stored: No space left on device");
+	ck_assert(!status(&s).last_ok);
+	/* late answers are ignored */
+	ck_assert_int_eq(0, (answer_done(&s, HC_EV_STORED, 1, ""), state(&s)));
+	ck_assert(!status(&s).last_ok);
+	hc_cycle_destroy(s.c);
+}
+END_TEST
+
+START_TEST(status_and_progress)
+{
+	struct hc_cycle_cfg cfg = base_cfg();
+	struct hc_cycle_status st;
+	struct sim s;
+	int statuses;
+
+	sim_init(&s, &cfg);
+	st = status(&s);
+	ck_assert_int_eq(st.state, HC_CS_IDLE);
+	ck_assert_int_eq(st.axis, -1);
+	ck_assert_str_eq(hc_cycle_state_name(HC_CS_WAIT_CONFIRM), "wait-confirm");
+	ck_assert_str_eq(hc_fault_name(HC_FAULT_MOVED_DURING_READ), "moved-during-read");
+	ck_assert_str_eq(hc_fault_name(HC_FAULT_COUNT), "?");
+	ck_assert_str_eq(hc_motion_mode_name(HC_MOTION_MANUAL), "manual");
+	drive_to(&s, HC_CS_MOVING);
+	statuses = s.n_status;
+	/* an encoder snapshot that changes nothing publishes no status */
+	joints(&s);
+	ck_assert_int_eq(s.n_status, statuses);
+	drive_to(&s, HC_CS_READING);
+	st = status(&s);
+	ck_assert_int_eq(st.axis, HC_AXIS_X);
+	ck_assert_int_eq(st.pair, 1);
+	ck_assert_int_eq(st.repeats, 2);
+	ck_assert_int_eq(st.readings_total, 8);
+	ck_assert_double_eq(st.progress, 0);
+	answer_sample(&s, 1, 0);
+	ck_assert_int_eq(status(&s).readings_done, 0); /* the probe is still out */
+	answer_probe(&s, 1);
+	st = status(&s);
+	ck_assert_int_eq(st.readings_done, 1);
+	ck_assert_double_eq(st.progress, 1.0 / 8);
+	ck_assert_int_eq(st.side, 1);
+	ck_assert_int_gt(s.n_status, statuses);
+	hc_cycle_destroy(s.c);
+}
+END_TEST
+
+START_TEST(bad_config)
+{
+	struct hc_cycle_cfg cfg = base_cfg();
+	struct hc_error err;
+
+	hc_error_clear(&err);
+	cfg.n_joints = 0;
+	ck_assert_ptr_null(hc_cycle_create(&cfg, &err));
+	ck_assert_ptr_nonnull(strstr(err.msg, "joints"));
+	cfg = base_cfg();
+	cfg.read_timeout_ns = 0;
+	hc_error_clear(&err);
+	ck_assert_ptr_null(hc_cycle_create(&cfg, &err));
+	ck_assert_ptr_nonnull(strstr(err.msg, "timeout"));
+	cfg = base_cfg();
+	cfg.tol_rad = NAN;
+	hc_error_clear(&err);
+	ck_assert_ptr_null(hc_cycle_create(&cfg, &err));
+	hc_cycle_destroy(NULL);
+}
+END_TEST
+
+static int parse(const char *text, struct hc_cycle_cfg *cfg, struct hc_error *err)
+{
+	struct hc_robot r;
+	struct hc_ini *ini;
+	int rc;
+
+	memset(&r, 0, sizeof(r));
+	r.n_joints = 4;
+	r.joint[0].type = HC_JOINT_PRISMATIC;
+	hc_error_clear(err);
+	ini = hc_ini_parse("c.conf", text, strlen(text), err);
+	ck_assert_ptr_nonnull(ini);
+	rc = hc_cycle_cfg_parse(ini, &r, cfg, err);
+	if (rc == 0)
+		rc = hc_ini_check_all_used(ini, err);
+	hc_ini_destroy(ini);
+	return rc;
+}
+
+START_TEST(config_sections)
+{
+	struct hc_cycle_cfg cfg;
+	struct hc_error err;
+	char *buf = NULL;
+	size_t len = 0;
+	FILE *f;
+
+	ck_assert_int_eq(parse("", &cfg, &err), 0);
+	ck_assert_int_eq(cfg.repeats, 3);
+	ck_assert_int_eq(cfg.mode, HC_EVAL_HOLD);
+	ck_assert_int_eq(cfg.motion, HC_MOTION_LCM);
+	ck_assert_int_eq(cfg.settle_ns, 300 * MS);
+	ck_assert_double_eq_tol(cfg.approach_m, 0.010, 1e-15);
+	ck_assert_uint_eq(cfg.prismatic_mask, 1);
+	ck_assert_uint_eq(cfg.encoder_mask, 0xf);
+	hc_error_clear(&err);
+	{
+		struct hc_cycle *c = hc_cycle_create(&cfg, &err);
+		ck_assert_msg(c != NULL, "defaults must make a valid cycle: %s", err.msg);
+		hc_cycle_destroy(c);
+	}
+
+	ck_assert_int_eq(parse("[cycle]\nmode = reapproach\nrepeats = 5\nmax_spread_um = 2\n"
+			       "[motion]\nmode = manual\nconfirm_timeout_s = 1.5\n",
+			       &cfg, &err),
+			 0);
+	ck_assert_int_eq(cfg.mode, HC_EVAL_REAPPROACH);
+	ck_assert_int_eq(cfg.motion, HC_MOTION_MANUAL);
+	ck_assert_int_eq(cfg.repeats, 5);
+	ck_assert_double_eq_tol(cfg.max_spread, 2e-6, 1e-18);
+	ck_assert_int_eq(cfg.confirm_timeout_ns, 1500 * MS);
+
+	f = open_memstream(&buf, &len);
+	hc_cycle_cfg_print(f, &cfg);
+	fclose(f);
+	ck_assert_ptr_nonnull(strstr(buf, "[motion]\nmode = manual\n"));
+	ck_assert_ptr_nonnull(strstr(buf, "repeats = 5\n"));
+	/* what it prints parses back to the same values */
+	{
+		struct hc_cycle_cfg again;
+		ck_assert_int_eq(parse(buf, &again, &err), 0);
+		ck_assert_int_eq(again.confirm_timeout_ns, cfg.confirm_timeout_ns);
+		ck_assert_double_eq_tol(again.max_spread, cfg.max_spread, 1e-18);
+	}
+	free(buf);
+
+	ck_assert_int_lt(parse("[cycle]\nrepeats = 0\n", &cfg, &err), 0);
+	ck_assert_str_eq(err.msg, "c.conf:2: [cycle] repeats = 0 is out of range [1, 100]");
+	ck_assert_int_lt(parse("[motion]\n\nmode = robot\n", &cfg, &err), 0);
+	ck_assert_str_eq(err.msg, "c.conf:3: [motion] mode: 'robot' is not one of lcm|manual");
+	ck_assert_int_lt(parse("[cycle]\nsettle_time = 1\n", &cfg, &err), 0);
+	ck_assert_str_eq(err.msg, "c.conf:2: [cycle] unknown key 'settle_time'");
+}
+END_TEST
+
+int main(void)
+{
+	Suite *s = suite_create("cycle");
+	TCase *tc = tcase_create("core");
+	SRunner *sr;
+	int failed;
+
+	tcase_add_test(tc, hold_two_axes);
+	tcase_add_test(tc, reapproach_mode);
+	tcase_add_test(tc, manual_mode);
+	tcase_add_test(tc, commands_rejected);
+	tcase_add_test(tc, start_needs_encoders);
+	tcase_add_test(tc, abort_everywhere);
+	tcase_add_test(tc, timeouts);
+	tcase_add_test(tc, confirm_timeout);
+	tcase_add_test(tc, move_failed_and_stale_status);
+	tcase_add_test(tc, settling_rules);
+	tcase_add_test(tc, settle_timeout_names_joint);
+	tcase_add_test(tc, read_retries_and_rejection);
+	tcase_add_test(tc, non_finite_reading);
+	tcase_add_test(tc, moved_during_read);
+	tcase_add_test(tc, plan_outcomes);
+	tcase_add_test(tc, runner_faults);
+	tcase_add_test(tc, probe_failures);
+	tcase_add_test(tc, compute_and_store_failures);
+	tcase_add_test(tc, status_and_progress);
+	tcase_add_test(tc, bad_config);
+	tcase_add_test(tc, config_sections);
+	suite_add_tcase(s, tc);
+	sr = srunner_create(s);
+	srunner_run_all(sr, CK_ENV);
+	failed = srunner_ntests_failed(sr);
+	srunner_free(sr);
+	return failed ? EXIT_FAILURE : EXIT_SUCCESS;
+}
