@@ -1,0 +1,89 @@
+headcald(8)
+
+# NAME
+
+headcald - robot measuring-head calibration daemon (BY 5419 C1)
+
+# SYNOPSIS
+
+*headcald* [*--config* _FILE_]
+
+*headcald* *--check-config* [_FILE_]
+
+*headcald* *--version*
+
+# DESCRIPTION
+
+*headcald* calibrates the measuring head of a robot: it plans, for each base axis asked, the
+station where the robot's own joint errors do not move the head along that axis, drives the
+robot there, reads a linear displacement sensor, turns the end link 180 degrees and reads again.
+The half-difference of the two readings is the head's offset from the end-link axis; the
+half-sum is the position of that axis relative to the sensor, that is the registration of the
+robot to the equipment the sensors are fixed to.
+
+It reads the joint encoders over CAN (SocketCAN, CANopen CiA 406), the sensors over Modbus
+(libmodbus, TCP or RTU), and publishes the joint state, the sensor readings, the cycle status,
+the plan and the result over LCM. Commands (start, abort, confirm) arrive over LCM, for
+example from *headcal*(1). Each result is also stored as one JSON file in the state directory.
+
+*headcald* is normally started by systemd (*headcald.service*). It logs to standard error with
+syslog level prefixes, which journald reads: *journalctl -u headcald*.
+
+# OPTIONS
+
+*--config* _FILE_
+	Read the configuration from _FILE_ (default: _/etc/headcal/headcald.conf_).
+	See *headcald.conf*(5).
+
+*--check-config* [_FILE_]
+	Validate the configuration (_FILE_, or the one given with *--config*), print the
+	effective configuration with every default filled in, and exit: 0 when it is valid,
+	2 when it is not. Every error names the file and line.
+
+*--version*
+	Print the version and exit.
+
+# SIGNALS
+
+*SIGTERM*, *SIGINT*
+	Abort a running cycle safely (retract the probe, stop motion requests), then exit.
+
+*SIGHUP*
+	Reload the configuration when idle; refused, with a log line, during a cycle.
+
+# SERVICE MANAGER
+
+With *Type=notify*, *headcald* sends READY=1 once the buses are up and the encoders answer,
+STATUS= with the cycle state, WATCHDOG=1 while its event loop and its acquisition thread are
+alive, and STOPPING=1 on shutdown. Its acquisition thread runs with SCHED_FIFO and locked
+memory: the unit grants CAP_SYS_NICE and CAP_IPC_LOCK and raises LimitRTPRIO and LimitMEMLOCK
+for that, and nothing more.
+
+# EXIT STATUS
+
+*0*
+	Success.
+
+*1*
+	A runtime failure (a bus could not be opened, a fatal fault).
+
+*2*
+	A usage or configuration error.
+
+# FILES
+
+_/etc/headcal/headcald.conf_
+	The configuration.
+
+_/var/lib/headcal/_
+	The state directory: one JSON file per calibration.
+
+_/lib/systemd/system/headcald.service_
+	The hardened unit. Local changes belong in a drop-in: *systemctl edit headcald*.
+
+_/usr/share/headcal/examples/_
+	Example configurations.
+
+# SEE ALSO
+
+*headcal*(1), *headcald.conf*(5), *headcal-spy*(1), *systemd.exec*(5), *journalctl*(1)
