@@ -19,6 +19,7 @@ int hc_config_load(const char *path, struct hc_config *cfg, struct hc_error *err
 	rc = hc_robot_parse(ini, &cfg->robot, &cfg->planner, err);
 	if (rc == 0)
 		rc = hc_can_cfg_parse(ini, &cfg->robot, &cfg->can, err);
+	if (rc == 0)
 		rc = hc_sensor_cfg_parse(ini, &cfg->sensors, err);
 	if (rc == 0)
 		rc = hc_ini_check_all_used(ini, err);
