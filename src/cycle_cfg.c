@@ -15,8 +15,8 @@ static const char *const motion_names[] = {"lcm", "manual", NULL};
 
 /* Staging struct: seconds as doubles, converted to ns after the table is applied. */
 struct cycle_user {
-	int mode, repeats, samples, read_retries;
-	double max_spread, tol_rad, tol_m, speed_rad, speed_m, settle_s;
+	int mode, repeats, read_retries;
+	double sensor_sigma, tol_rad, tol_m, speed_rad, speed_m, settle_s;
 	double plan_s, settle_timeout_s, probe_s, read_s, compute_s;
 	int motion;
 	double move_s, confirm_s, manual_tol_rad, manual_tol_m, approach_m;
@@ -40,14 +40,6 @@ static const struct hc_cfg_key cycle_keys[] = {
      .max = HC_EVAL_MAX_PAIRS,
      .present_offset = NOKEY,
      .help = "pairs of readings per axis"},
-    {.name = "samples",
-     .type = HC_CFG_INT,
-     .offset = D(samples),
-     .def = 10,
-     .min = 1,
-     .max = 1000,
-     .present_offset = NOKEY,
-     .help = "sensor samples averaged per reading"},
     {.name = "read_retries",
      .type = HC_CFG_INT,
      .offset = D(read_retries),
@@ -56,15 +48,15 @@ static const struct hc_cfg_key cycle_keys[] = {
      .max = 20,
      .present_offset = NOKEY,
      .help = "further attempts when a reading is rejected"},
-    {.name = "max_spread_um",
+    {.name = "sensor_sigma_um",
      .type = HC_CFG_DOUBLE,
-     .offset = D(max_spread),
-     .def = 5,
+     .offset = D(sensor_sigma),
+     .def = 0.5,
      .min = 0,
-     .max = 1e5,
+     .max = 1e4,
      .scale = 1e-6,
      .present_offset = NOKEY,
-     .help = "a reading whose samples spread more (max - min) is rejected, um"},
+     .help = "noise of one averaged sensor reading (1 sigma), for the predicted uncertainty, um"},
     {.name = "settle_tolerance_deg",
      .type = HC_CFG_DOUBLE,
      .offset = D(tol_rad),
@@ -229,9 +221,11 @@ int hc_cycle_cfg_parse(struct hc_ini *ini, const struct hc_robot *r, struct hc_c
 	cfg->motion = (enum hc_motion_mode)u.motion;
 	cfg->mode = (enum hc_eval_mode)u.mode;
 	cfg->repeats = u.repeats;
-	cfg->samples = u.samples;
+	/* the sensor module samples and applies each sensor's own spread limit */
+	cfg->samples = 1;
+	cfg->max_spread = INFINITY;
 	cfg->read_retries = u.read_retries;
-	cfg->max_spread = u.max_spread;
+	cfg->sensor_sigma = u.sensor_sigma;
 	cfg->tol_rad = u.tol_rad;
 	cfg->tol_m = u.tol_m;
 	cfg->speed_rad = u.speed_rad;
@@ -261,9 +255,8 @@ void hc_cycle_cfg_print(FILE *out, const struct hc_cycle_cfg *cfg)
 	struct cycle_user u = {
 	    .mode = cfg->mode,
 	    .repeats = cfg->repeats,
-	    .samples = cfg->samples,
 	    .read_retries = cfg->read_retries,
-	    .max_spread = cfg->max_spread,
+	    .sensor_sigma = cfg->sensor_sigma,
 	    .tol_rad = cfg->tol_rad,
 	    .tol_m = cfg->tol_m,
 	    .speed_rad = cfg->speed_rad,

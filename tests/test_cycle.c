@@ -1165,14 +1165,14 @@ START_TEST(config_sections)
 		hc_cycle_destroy(c);
 	}
 
-	ck_assert_int_eq(parse("[cycle]\nmode = reapproach\nrepeats = 5\nmax_spread_um = 2\n"
+	ck_assert_int_eq(parse("[cycle]\nmode = reapproach\nrepeats = 5\nsensor_sigma_um = 2\n"
 			       "[motion]\nmode = manual\nconfirm_timeout_s = 1.5\n",
 			       &cfg, &err),
 			 0);
 	ck_assert_int_eq(cfg.mode, HC_EVAL_REAPPROACH);
 	ck_assert_int_eq(cfg.motion, HC_MOTION_MANUAL);
 	ck_assert_int_eq(cfg.repeats, 5);
-	ck_assert_double_eq_tol(cfg.max_spread, 2e-6, 1e-18);
+	ck_assert_double_eq_tol(cfg.sensor_sigma, 2e-6, 1e-18);
 	ck_assert_int_eq(cfg.confirm_timeout_ns, 1500 * MS);
 
 	f = open_memstream(&buf, &len);
@@ -1185,7 +1185,7 @@ START_TEST(config_sections)
 		struct hc_cycle_cfg again;
 		ck_assert_int_eq(parse(buf, &again, &err), 0);
 		ck_assert_int_eq(again.confirm_timeout_ns, cfg.confirm_timeout_ns);
-		ck_assert_double_eq_tol(again.max_spread, cfg.max_spread, 1e-18);
+		ck_assert_double_eq_tol(again.sensor_sigma, cfg.sensor_sigma, 1e-18);
 	}
 	free(buf);
 

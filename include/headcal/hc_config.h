@@ -6,6 +6,8 @@
 
 #include <stdio.h>
 
+#include <headcal/hc_cycle.h>
+#include <headcal/hc_daemon.h>
 #include <headcal/hc_encoder_cfg.h>
 #include <headcal/hc_error.h>
 #include <headcal/hc_robot.h>
@@ -23,6 +25,8 @@ struct hc_config {
 	struct hc_planner_cfg planner;
 	struct hc_can_cfg can; /* [can], [encoder <joint>] */
 	struct hc_sensors_cfg sensors; /* [modbus NAME], [sensor NAME] */
+	struct hc_cycle_cfg cycle;     /* [cycle], [motion] */
+	struct hc_daemon_cfg daemon;   /* [daemon], [lcm] */
 };
 
 /* Load and validate path into cfg. 0, or a negative errno with err naming file:line. */

@@ -29,7 +29,7 @@
 extern "C" {
 #endif
 
-#define HC_CYCLE_MSG_MAX     160
+#define HC_CYCLE_MSG_MAX     256
 #define HC_CYCLE_MAX_ACTIONS 12
 #define HC_AXIS_MASK(a)	     (1u << (a))
 #define HC_AXES_ALL	     (HC_AXIS_MASK(HC_AXIS_X) | HC_AXIS_MASK(HC_AXIS_Y))
@@ -80,7 +80,8 @@ struct hc_cycle_cfg {
 	enum hc_motion_mode motion;
 	enum hc_eval_mode mode;	   /* default measuring mode */
 	int repeats;		   /* default pairs per axis */
-	int samples;		   /* sensor samples averaged per reading */
+	int samples;		   /* sensor samples per reading (0 in the sample action: the
+				    * sensor's own count) */
 	int read_retries;	   /* further attempts when a reading is rejected */
 	double max_spread;	   /* m: a reading whose samples spread more is rejected */
 	double tol_rad, tol_m;	   /* settled: every joint within this of the target */
@@ -91,6 +92,7 @@ struct hc_cycle_cfg {
 	int64_t probe_timeout_ns, read_timeout_ns, compute_timeout_ns;
 	int has_probe[2];  /* the axis's sensor has a probe-extend coil */
 	double approach_m; /* the runner's: approach pose this far from the station, m */
+	double sensor_sigma; /* the runner's: 1 sigma of an averaged reading, m */
 	/* from the robot */
 	int n_joints;
 	unsigned prismatic_mask; /* bit j: joint j is prismatic */

@@ -1,0 +1,60 @@
+/* headcald: the runner that executes the measurement cycle's actions against the field I/O
+ * (CAN encoders through the acquisition thread, Modbus sensors, LCM), in one poll loop over a
+ * fixed set of fds: the acquisition eventfd, the cycle timerfd, a periodic timerfd (live
+ * state, watchdog), a signalfd, lcm_get_fileno() and the Modbus completion eventfd. LCM
+ * messages are encoded into the slots of a preallocated ring and sent by a publisher thread;
+ * nothing on the real-time thread touches LCM. */
+#ifndef HC_DAEMON_H
+#define HC_DAEMON_H
+
+#include <stdio.h>
+
+#include <headcal/hc_error.h>
+#include <headcal/hc_ini.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define HC_DAEMON_PATH_MAX 512
+
+/* [daemon] and [lcm]. */
+struct hc_daemon_cfg {
+	char state_dir[HC_DAEMON_PATH_MAX]; /* results, one JSON file each */
+	int log_level;                      /* 3 err .. 7 debug */
+	double joints_hz, status_hz;        /* live state rates */
+	double encoder_timeout_s;           /* READY waits this long for the encoders */
+	double stall_ms;                    /* the acquisition thread is stalled past this */
+	char lcm_url[256];                  /* empty: LCM_DEFAULT_URL or LCM's default */
+	int lcm_ttl;                        /* multicast TTL (0: this host only) */
+	int lcm_ttl_given;
+	int ring_slots;                     /* publisher ring: messages in flight */
+};
+
+/* Read [daemon] and [lcm] (claiming them). 0 or -EINVAL with err naming file:line. */
+int hc_daemon_cfg_parse(struct hc_ini *ini, struct hc_daemon_cfg *cfg, struct hc_error *err);
+void hc_daemon_cfg_print(FILE *out, const struct hc_daemon_cfg *cfg);
+
+/* The LCM URL the daemon and the tools use: the configured one, or LCM_DEFAULT_URL, with the
+ * TTL applied when it was configured. Any thread. */
+void hc_daemon_lcm_url(const struct hc_daemon_cfg *cfg, char *out, size_t len);
+
+/* Channel names: HEADCAL_<ROBOT>_<what>, the robot name in upper case ('-' becomes '_'). */
+void hc_channel(char *out, size_t len, const char *robot, const char *what);
+
+struct hc_config;
+struct hcd;
+
+/* Create the daemon from a loaded config: buses up, encoders started, LCM joined. NULL with
+ * err. Init only. */
+struct hcd *hcd_create(const struct hc_config *cfg, struct hc_error *err);
+/* Run the poll loop until SIGTERM/SIGINT (after a safe abort). 0, or a negative errno on a
+ * fatal error. */
+int hcd_run(struct hcd *d);
+/* Accepts NULL. */
+void hcd_destroy(struct hcd *d);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

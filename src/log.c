@@ -1,0 +1,94 @@
+#include <headcal/hc_log.h>
+
+#include <stdarg.h>
+#include <stdatomic.h>
+#include <stdio.h>
+#include <string.h>
+#include <time.h>
+
+static atomic_int log_level = HC_LOG_INFO;
+static atomic_int log_prefix = 1;
+
+static const char *const names[] = {"emerg", "alert", "crit",	"err",
+				    "warning", "notice", "info", "debug"};
+
+void hc_log_set_level(int level)
+{
+	atomic_store(&log_level, level);
+}
+
+int hc_log_get_level(void)
+{
+	return atomic_load(&log_level);
+}
+
+void hc_log_set_prefix(int on)
+{
+	atomic_store(&log_prefix, on);
+}
+
+const char *hc_log_level_name(int level)
+{
+	return level >= 0 && level <= 7 ? names[level] : "?";
+}
+
+int hc_log_level_parse(const char *name)
+{
+	int i;
+
+	for (i = 0; i < 8; i++)
+		if (!strcmp(name, names[i]))
+			return i;
+	return -1;
+}
+
+static void vlog(int level, const char *fmt, va_list ap)
+{
+	char line[1024];
+	int n = 0;
+
+	if (atomic_load(&log_prefix))
+		n = snprintf(line, sizeof(line), "<%d>", level);
+	vsnprintf(line + n, sizeof(line) - (size_t)n, fmt, ap);
+	/* one write per line, so lines of different threads do not interleave */
+	fprintf(stderr, "%s\n", line);
+}
+
+void hc_log(int level, const char *fmt, ...)
+{
+	va_list ap;
+
+	if (level > atomic_load(&log_level))
+		return;
+	va_start(ap, fmt);
+	vlog(level, fmt, ap);
+	va_end(ap);
+}
+
+void hc_log_limited(struct hc_ratelimit *rl, int level, const char *fmt, ...)
+{
+	struct timespec ts;
+	int64_t now;
+	va_list ap;
+
+	if (level > atomic_load(&log_level))
+		return;
+	clock_gettime(CLOCK_MONOTONIC, &ts);
+	now = (int64_t)ts.tv_sec * 1000000000LL + ts.tv_nsec;
+	if (rl->begin_ns == 0 || now - rl->begin_ns >= rl->interval_ns) {
+		if (rl->suppressed)
+			hc_log(HC_LOG_WARNING, "%llu similar messages suppressed",
+			       (unsigned long long)rl->suppressed);
+		rl->begin_ns = now;
+		rl->printed = 0;
+		rl->suppressed = 0;
+	}
+	if (rl->printed >= rl->burst) {
+		rl->suppressed++;
+		return;
+	}
+	rl->printed++;
+	va_start(ap, fmt);
+	vlog(level, fmt, ap);
+	va_end(ap);
+}
