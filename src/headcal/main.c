@@ -6,6 +6,14 @@
 
 static const struct hc_cli_command commands[] = {
 	/* one line per subcommand, in the order `headcal --help` lists them */
+	{"start", hc_cli_start, "ask headcald for a calibration"},
+	{"abort", hc_cli_abort, "stop the running calibration safely"},
+	{"confirm", hc_cli_confirm, "confirm a manual jog (checked against the encoders)"},
+	{"status", hc_cli_status, "the cycle's state, once"},
+	{"watch", hc_cli_watch, "follow a calibration with a progress bar"},
+	{"results", hc_cli_results, "list the stored calibrations"},
+	{"show", hc_cli_show, "show one stored calibration (ID or latest)"},
+	{"sim", hc_cli_sim, "run a simulated cell (CANopen, Modbus, LCM controller)"},
 	{NULL, NULL, NULL},
 };
 
