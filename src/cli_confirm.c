@@ -1,4 +1,5 @@
-/* headcal confirm: tell headcald the robot is where the manual step asked (it checks the encoders). */
+/* headcal confirm: tell headcald the robot is where the manual step asked (it checks the encoders).
+ */
 #include <headcal/hc_cli.h>
 #include <headcal/hc_config.h>
 

@@ -68,8 +68,8 @@ static void on_status(const lcm_recv_buf_t *rbuf, const char *ch, const headcal_
 		snprintf(a->msg, sizeof(a->msg), "%s", m->message);
 		return;
 	}
-	if (m->message && (!strncmp(m->message, "accepted:", 9) ||
-			   !strncmp(m->message, "rejected:", 9)))
+	if (m->message &&
+	    (!strncmp(m->message, "accepted:", 9) || !strncmp(m->message, "rejected:", 9)))
 		return; /* somebody else's answer */
 	if (m->state != HEADCAL_CYCLE_STATUS_T_STATE_IDLE) {
 		if (!a->request_id || m->request_id == a->request_id)
@@ -156,8 +156,9 @@ int hc_cli_command(const struct hc_config *cfg, int command, int repeats, int mo
 	if (request_id)
 		*request_id = a.request_id;
 	if (!a.got) {
-		fprintf(stderr, "headcal: no answer from headcald for robot %s within %.1f s (is it "
-				"running? same LCM URL?)\n",
+		fprintf(stderr,
+			"headcal: no answer from headcald for robot %s within %.1f s (is it "
+			"running? same LCM URL?)\n",
 			cfg->robot.name, timeout_ms / 1000.0);
 		return HC_EXIT_FAIL;
 	}

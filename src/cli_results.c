@@ -21,8 +21,8 @@ static double num(struct json_object *o, const char *path)
 			return NAN;
 	return v && (json_object_is_type(v, json_type_double) ||
 		     json_object_is_type(v, json_type_int))
-		       ? json_object_get_double(v)
-		       : NAN;
+		   ? json_object_get_double(v)
+		   : NAN;
 }
 
 static const char *str(struct json_object *o, const char *key)
@@ -39,8 +39,7 @@ static void on_skip(void *ctx, const char *file, const char *why)
 }
 
 /* Parse --config/--state-dir; open the store. */
-static struct hc_store *open_store(int argc, char **argv, const char *usage, int *rc,
-				   int *json)
+static struct hc_store *open_store(int argc, char **argv, const char *usage, int *rc, int *json)
 {
 	static const struct option opts[] = {{"config", required_argument, NULL, 'c'},
 					     {"state-dir", required_argument, NULL, 's'},
@@ -135,9 +134,10 @@ int hc_cli_show(int argc, char **argv)
 	int rc, json = 0;
 	size_t i;
 
-	s = open_store(argc, argv,
-		       "usage: headcal show [--config FILE | --state-dir DIR] [--json] [ID|latest]\n",
-		       &rc, &json);
+	s = open_store(
+	    argc, argv,
+	    "usage: headcal show [--config FILE | --state-dir DIR] [--json] [ID|latest]\n", &rc,
+	    &json);
 	if (!s)
 		return rc < 0 ? HC_EXIT_OK : rc;
 	id = optind < argc ? argv[optind] : "latest";
@@ -149,8 +149,8 @@ int hc_cli_show(int argc, char **argv)
 		return HC_EXIT_FAIL;
 	}
 	if (json) {
-		printf("%s\n", json_object_to_json_string_ext(o, JSON_C_TO_STRING_PRETTY |
-								      JSON_C_TO_STRING_NOSLASHESCAPE));
+		printf("%s\n", json_object_to_json_string_ext(
+				   o, JSON_C_TO_STRING_PRETTY | JSON_C_TO_STRING_NOSLASHESCAPE));
 		json_object_put(o);
 		return HC_EXIT_OK;
 	}

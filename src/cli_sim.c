@@ -39,9 +39,9 @@
 #include <time.h>
 #include <unistd.h>
 
-#define DEG (M_PI / 180.0)
+#define DEG   (M_PI / 180.0)
 #define NOKEY -1
-#define N(a) (sizeof(a) / sizeof((a)[0]))
+#define N(a)  (sizeof(a) / sizeof((a)[0]))
 
 struct sim_cfg {
 	char daemon_config[512];
@@ -58,6 +58,7 @@ struct sim_cfg {
 	int seed;
 };
 
+/* clang-format off */
 static const struct hc_cfg_key sim_keys[] = {
 	{.name = "daemon_config", .type = HC_CFG_STRING, .offset = offsetof(struct sim_cfg, daemon_config),
 	 .size = 512, .required = 1, .present_offset = NOKEY,
@@ -112,6 +113,7 @@ static const struct hc_cfg_key sim_keys[] = {
 	{.name = "seed", .type = HC_CFG_INT, .offset = offsetof(struct sim_cfg, seed), .def = 1,
 	 .min = 0, .max = 2147483647, .present_offset = NOKEY, .help = "seed of every random draw"},
 };
+/* clang-format on */
 
 struct sim {
 	struct sim_cfg sc;
@@ -252,8 +254,11 @@ static void *can_main(void *arg)
 
 static void send_status(struct sim *s, int64_t seq, int8_t status, const char *msg)
 {
-	headcal_move_status_t m = {.utime = 0, .robot = s->cfg.robot.name, .seq = seq,
-				   .status = status, .message = (char *)msg};
+	headcal_move_status_t m = {.utime = 0,
+				   .robot = s->cfg.robot.name,
+				   .seq = seq,
+				   .status = status,
+				   .message = (char *)msg};
 	struct timespec ts;
 
 	clock_gettime(CLOCK_REALTIME, &ts);
@@ -339,7 +344,8 @@ static void step_motion(struct sim *s)
 	}
 	pthread_mutex_unlock(&s->lock);
 	if (done_seq)
-		send_status(s, done_seq, HEADCAL_MOVE_STATUS_T_DONE, ""); /* overshoot still decays */
+		send_status(s, done_seq, HEADCAL_MOVE_STATUS_T_DONE,
+			    ""); /* overshoot still decays */
 }
 
 static int write_truth(struct sim *s, const char *path)
@@ -403,7 +409,8 @@ static int load(struct sim *s, const char *path, struct hc_error *err)
 		s->zero[a] = s->sc.zero[a];
 		if (!s->sc.zero_given[a]) {
 			hc_error_clear(err);
-			if (hc_plan_axis(&s->cfg.robot, &s->cfg.planner, (enum hc_axis)a, &p, err) == 0 &&
+			if (hc_plan_axis(&s->cfg.robot, &s->cfg.planner, (enum hc_axis)a, &p,
+					 err) == 0 &&
 			    p.reachable)
 				s->zero[a] = p.optimum.s;
 			else
@@ -516,8 +523,10 @@ int hc_cli_sim(int argc, char **argv)
 			break;
 		case 'h':
 			printf("usage: headcal sim --config SIM.conf [--truth FILE]\n\n"
-			       "Run a simulated cell: CANopen encoders on the daemon's CAN bus, Modbus\n"
-			       "sensors, and a robot controller on LCM. Stops on SIGTERM or SIGINT.\n");
+			       "Run a simulated cell: CANopen encoders on the daemon's CAN bus, "
+			       "Modbus\n"
+			       "sensors, and a robot controller on LCM. Stops on SIGTERM or "
+			       "SIGINT.\n");
 			return HC_EXIT_OK;
 		default:
 			return HC_EXIT_USAGE;

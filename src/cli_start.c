@@ -16,7 +16,7 @@ static int parse_axes(const char *s, int *axes)
 
 	snprintf(buf, sizeof(buf), "%s", s);
 	for (tok = strtok_r(buf, ",", &save); tok; tok = strtok_r(NULL, ",", &save)) {
-		int a = !strcmp(tok, "x") ? HEADCAL_COMMAND_T_AXIS_X
+		int a = !strcmp(tok, "x")   ? HEADCAL_COMMAND_T_AXIS_X
 			: !strcmp(tok, "y") ? HEADCAL_COMMAND_T_AXIS_Y
 					    : -1;
 		if (a < 0 || n == 2 || (n == 1 && axes[0] == a))
@@ -28,11 +28,13 @@ static int parse_axes(const char *s, int *axes)
 
 int hc_cli_start(int argc, char **argv)
 {
-	static const struct option opts[] = {
-		{"config", required_argument, NULL, 'c'}, {"axes", required_argument, NULL, 'a'},
-		{"repeats", required_argument, NULL, 'n'}, {"mode", required_argument, NULL, 'm'},
-		{"wait", no_argument, NULL, 'w'},	   {"help", no_argument, NULL, 'h'},
-		{NULL, 0, NULL, 0}};
+	static const struct option opts[] = {{"config", required_argument, NULL, 'c'},
+					     {"axes", required_argument, NULL, 'a'},
+					     {"repeats", required_argument, NULL, 'n'},
+					     {"mode", required_argument, NULL, 'm'},
+					     {"wait", no_argument, NULL, 'w'},
+					     {"help", no_argument, NULL, 'h'},
+					     {NULL, 0, NULL, 0}};
 	static struct hc_config cfg;
 	const char *path = NULL;
 	int c, axes[2], n_axes = 0, repeats = 0, mode = HEADCAL_COMMAND_T_MODE_DEFAULT, wait = 0;
@@ -73,10 +75,11 @@ int hc_cli_start(int argc, char **argv)
 			wait = 1;
 			break;
 		case 'h':
-			printf("usage: headcal start [--config FILE] [--axes x,y] [--repeats N]\n"
-			       "                     [--mode hold|reapproach] [--wait]\n\n"
-			       "Ask headcald for a calibration; --wait follows it to the end (exit 0\n"
-			       "when a result was stored).\n");
+			printf(
+			    "usage: headcal start [--config FILE] [--axes x,y] [--repeats N]\n"
+			    "                     [--mode hold|reapproach] [--wait]\n\n"
+			    "Ask headcald for a calibration; --wait follows it to the end (exit 0\n"
+			    "when a result was stored).\n");
 			return HC_EXIT_OK;
 		default:
 			return HC_EXIT_USAGE;

@@ -24,7 +24,8 @@ int hc_cli_watch(int argc, char **argv)
 			timeout = atof(optarg);
 		} else if (c == 'h') {
 			printf("usage: headcal watch [--config FILE] [--timeout S]\n\n"
-			       "Follow the running (or the next) calibration to its end: exit 0 when it\n"
+			       "Follow the running (or the next) calibration to its end: exit 0 "
+			       "when it\n"
 			       "stored a result, 1 when it stopped on a fault.\n");
 			return HC_EXIT_OK;
 		} else {

@@ -12,14 +12,14 @@
 #include <systemd/sd-daemon.h>
 #include <unistd.h>
 
-#define LCM_WRAP(T)                                                                          \
-	static int T##_enc(void *b, int o, int m, const void *p)                             \
-	{                                                                                    \
-		return T##_encode(b, o, m, (const T *)p);                                    \
-	}                                                                                    \
-	static int T##_sz(const void *p)                                                     \
-	{                                                                                    \
-		return T##_encoded_size((const T *)p);                                       \
+#define LCM_WRAP(T)                                                                                \
+	static int T##_enc(void *b, int o, int m, const void *p)                                   \
+	{                                                                                          \
+		return T##_encode(b, o, m, (const T *)p);                                          \
+	}                                                                                          \
+	static int T##_sz(const void *p)                                                           \
+	{                                                                                          \
+		return T##_encoded_size((const T *)p);                                             \
 	}
 LCM_WRAP(headcal_cycle_status_t)
 LCM_WRAP(headcal_joint_state_t)
@@ -50,7 +50,7 @@ static int8_t status_state(const struct hcd *d, enum hc_cycle_state s)
 		return HEADCAL_CYCLE_STATUS_T_STATE_PLANNING;
 	case HC_CS_MOVING:
 		return d->target_kind == HC_MOVE_APPROACH ? HEADCAL_CYCLE_STATUS_T_STATE_APPROACH
-		       : d->target_kind == HC_MOVE_TURN   ? HEADCAL_CYCLE_STATUS_T_STATE_TURNING
+		       : d->target_kind == HC_MOVE_TURN	  ? HEADCAL_CYCLE_STATUS_T_STATE_TURNING
 							  : HEADCAL_CYCLE_STATUS_T_STATE_MOVING;
 	case HC_CS_WAIT_CONFIRM:
 		return HEADCAL_CYCLE_STATUS_T_STATE_WAIT_CONFIRM;
@@ -116,7 +116,7 @@ static void publish_status(struct hcd *d, int64_t request_id, const char *messag
 	msg.request_id = message ? request_id : st.request_id;
 	msg.state = status_state(d, st.state);
 	msg.state_name = (char *)hc_cycle_state_name(st.state);
-	msg.step = st.state == HC_CS_IDLE ? 0
+	msg.step = st.state == HC_CS_IDLE		  ? 0
 		   : st.readings_done < st.readings_total ? st.readings_done + 1
 							  : st.readings_total;
 	msg.num_steps = st.readings_total;
@@ -153,8 +153,8 @@ static void notify_status(struct hcd *d)
 			 st.fault ? st.msg : "");
 	else
 		snprintf(line, sizeof(line), "%s, axis %s, reading %d of %d",
-			 hc_cycle_state_name(st.state), hc_axis_name(st.axis),
-			 st.readings_done + 1, st.readings_total);
+			 hc_cycle_state_name(st.state), hc_axis_name(st.axis), st.readings_done + 1,
+			 st.readings_total);
 	if (strcmp(line, d->last_status_line)) {
 		snprintf(d->last_status_line, sizeof(d->last_status_line), "%s", line);
 		sd_notifyf(0, "STATUS=%s", line);
@@ -185,8 +185,8 @@ static void publish_joints(struct hcd *d)
 	msg.position = d->q;
 	msg.velocity = d->qd;
 	msg.valid = valid;
-	hc_lcmpub_publish(d->pub, d->ch_joints, headcal_joint_state_t_enc,
-			  headcal_joint_state_t_sz, &msg);
+	hc_lcmpub_publish(d->pub, d->ch_joints, headcal_joint_state_t_enc, headcal_joint_state_t_sz,
+			  &msg);
 }
 
 /* --- actions --- */
@@ -203,10 +203,10 @@ static void do_move(struct hcd *d, const struct hc_cycle_action *a)
 		char buf[256];
 		size_t n = 0;
 		for (j = 0; j < r->n_joints && n < sizeof(buf); j++)
-			n += (size_t)snprintf(buf + n, sizeof(buf) - n, " %s=%.4f", r->joint[j].name,
-					      r->joint[j].type == HC_JOINT_REVOLUTE
-						      ? a->u.move.q[j] * 180 / M_PI
-						      : a->u.move.q[j] * 1e3);
+			n += (size_t)snprintf(
+			    buf + n, sizeof(buf) - n, " %s=%.4f", r->joint[j].name,
+			    r->joint[j].type == HC_JOINT_REVOLUTE ? a->u.move.q[j] * 180 / M_PI
+								  : a->u.move.q[j] * 1e3);
 		hc_log(HC_LOG_NOTICE, "%s:%s (deg/mm); then 'headcal confirm'", a->msg, buf);
 		return;
 	}
@@ -249,7 +249,7 @@ static void do_modbus(struct hcd *d, const struct hc_cycle_action *a)
 
 	if (sensor >= 0 && d->mb) {
 		req.sensor = sensor;
-		req.op = !probe ? HC_MODBUS_SAMPLE
+		req.op = !probe		     ? HC_MODBUS_SAMPLE
 			 : a->u.probe.extend ? HC_MODBUS_EXTEND
 					     : HC_MODBUS_RETRACT;
 		req.samples = 0;
@@ -315,8 +315,8 @@ static void execute(struct hcd *d, const struct hc_cycle_actions *out)
 		switch (a->type) {
 		case HC_ACT_REPLY: {
 			char msg[HC_CYCLE_MSG_MAX + 16];
-			snprintf(msg, sizeof(msg), "%s: %s", a->u.reply.ok ? "accepted" : "rejected",
-				 a->msg);
+			snprintf(msg, sizeof(msg), "%s: %s",
+				 a->u.reply.ok ? "accepted" : "rejected", a->msg);
 			hc_log(a->u.reply.ok ? HC_LOG_INFO : HC_LOG_NOTICE, "command %lld %s",
 			       (long long)a->u.reply.request_id, msg);
 			publish_status(d, a->u.reply.request_id, msg);
@@ -329,7 +329,8 @@ static void execute(struct hcd *d, const struct hc_cycle_actions *out)
 				hc_log(HC_LOG_ERR, "calibration stopped (%s): %s",
 				       hc_fault_name(st.fault), st.msg);
 			else
-				hc_log(HC_LOG_DEBUG, "%s: %s", hc_cycle_state_name(st.state), st.msg);
+				hc_log(HC_LOG_DEBUG, "%s: %s", hc_cycle_state_name(st.state),
+				       st.msg);
 			publish_status(d, 0, NULL);
 			notify_status(d);
 			break;
@@ -429,8 +430,8 @@ static void reject(struct hcd *d, int64_t id, const char *why)
 	publish_status(d, id, msg);
 }
 
-static void on_command(const lcm_recv_buf_t *rbuf, const char *channel,
-		       const headcal_command_t *m, void *user)
+static void on_command(const lcm_recv_buf_t *rbuf, const char *channel, const headcal_command_t *m,
+		       void *user)
 {
 	struct hcd *d = user;
 	struct hc_cycle_event ev;
@@ -454,7 +455,8 @@ static void on_command(const lcm_recv_buf_t *rbuf, const char *channel,
 		ev.type = HC_EV_START;
 		ev.u.start.request_id = m->request_id;
 		if (m->repeats < 0 || m->repeats > HC_EVAL_MAX_PAIRS) {
-			reject(d, m->request_id, "repeats out of range (0 for the default, 1..100)");
+			reject(d, m->request_id,
+			       "repeats out of range (0 for the default, 1..100)");
 			return;
 		}
 		ev.u.start.repeats = m->repeats;
@@ -531,8 +533,8 @@ static void on_move_status(const lcm_recv_buf_t *rbuf, const char *channel,
 	ev.u.move.seq = (uint32_t)m->seq;
 	ev.u.move.status = m->status == HEADCAL_MOVE_STATUS_T_ACCEPTED ? HC_MOVE_ACCEPTED
 			   : m->status == HEADCAL_MOVE_STATUS_T_MOVING ? HC_MOVE_MOVING
-			   : m->status == HEADCAL_MOVE_STATUS_T_DONE	? HC_MOVE_DONE
-									: HC_MOVE_FAILED;
+			   : m->status == HEADCAL_MOVE_STATUS_T_DONE   ? HC_MOVE_DONE
+								       : HC_MOVE_FAILED;
 	snprintf(ev.msg, sizeof(ev.msg), "%.150s", m->message ? m->message : "");
 	feed(d, &ev);
 }
@@ -607,8 +609,8 @@ static void on_modbus(struct hcd *d)
 			ev.type = HC_EV_PROBE_DONE;
 			ev.u.probe.id = (uint32_t)res.tag;
 			ev.u.probe.ok = res.status == 0;
-			ev.u.probe.extended = res.op == HC_MODBUS_EXTEND ? res.status == 0
-									 : res.status != 0;
+			ev.u.probe.extended =
+			    res.op == HC_MODBUS_EXTEND ? res.status == 0 : res.status != 0;
 		} else {
 			const struct hc_sensor_cfg *s = &d->cfg.sensors.sensor[res.sensor];
 			headcal_sensor_reading_t m;
@@ -625,9 +627,9 @@ static void on_modbus(struct hcd *d)
 			m.axis = (int8_t)s->axis;
 			m.value = res.sample.mean;
 			m.valid = res.status == 0;
-			m.raw = s->fmt.scale != 0 ? llround((res.sample.mean - s->fmt.offset) /
-							    s->fmt.scale)
-						  : 0;
+			m.raw = s->fmt.scale != 0
+				    ? llround((res.sample.mean - s->fmt.offset) / s->fmt.scale)
+				    : 0;
 			hc_lcmpub_publish(d->pub, d->ch_sensors, headcal_sensor_reading_t_enc,
 					  headcal_sensor_reading_t_sz, &m);
 		}
@@ -677,9 +679,8 @@ static void reload(struct hcd *d)
 		free(nc);
 		return;
 	}
-	d->cfg.robot.n_joints = nc->robot.n_joints == d->cfg.robot.n_joints
-					? nc->robot.n_joints
-					: d->cfg.robot.n_joints;
+	d->cfg.robot.n_joints = nc->robot.n_joints == d->cfg.robot.n_joints ? nc->robot.n_joints
+									    : d->cfg.robot.n_joints;
 	if (nc->robot.n_joints == d->cfg.robot.n_joints && nc->robot.kind == d->cfg.robot.kind) {
 		char name[HC_NAME_MAX];
 		memcpy(name, d->cfg.robot.name, sizeof(name));
@@ -739,8 +740,9 @@ static void on_tick(struct hcd *d)
 	if (d->ready) {
 		int stalled = now - d->last_snap_mono > (int64_t)(d->cfg.daemon.stall_ms * 1e6);
 		if (stalled && !d->stalled) {
-			hc_log(HC_LOG_ERR, "the acquisition thread has published nothing for %.0f ms; "
-					   "the watchdog is no longer fed",
+			hc_log(HC_LOG_ERR,
+			       "the acquisition thread has published nothing for %.0f ms; "
+			       "the watchdog is no longer fed",
 			       (now - d->last_snap_mono) / 1e6);
 			if (hc_cycle_busy(d->cycle)) {
 				struct hc_cycle_event ev = {.type = HC_EV_FAULT};
@@ -796,8 +798,8 @@ int hcd_run(struct hcd *d)
 			sd_notify(0, "STOPPING=1\nSTATUS=stopping");
 			return 0;
 		}
-		if (!d->ready &&
-		    hcd_mono_ns() - d->start_mono > (int64_t)(d->cfg.daemon.encoder_timeout_s * 1e9)) {
+		if (!d->ready && hcd_mono_ns() - d->start_mono >
+				     (int64_t)(d->cfg.daemon.encoder_timeout_s * 1e9)) {
 			hc_log(HC_LOG_ERR, "the encoders did not answer within %.1f s",
 			       d->cfg.daemon.encoder_timeout_s);
 			return -ETIMEDOUT;
@@ -855,8 +857,7 @@ static int open_can(struct hcd *d, struct hc_error *err)
 	if (n < 0)
 		return hc_error_set(err, n, "too many CAN filters");
 	o.backend = c->backend;
-	snprintf(o.name, sizeof(o.name), "%s",
-		 c->backend == HC_CAN_LOCAL ? c->bus : c->interface);
+	snprintf(o.name, sizeof(o.name), "%s", c->backend == HC_CAN_LOCAL ? c->bus : c->interface);
 	o.rcvbuf = c->rcvbuf;
 	o.err_mask = c->error_frames ? CAN_ERR_MASK : 0;
 	d->can = hc_can_open(&o, f, n, err);
@@ -930,8 +931,8 @@ struct hcd *hcd_create(const struct hc_config *cfg, struct hc_error *err)
 				break;
 			}
 		d->cfg.cycle.has_probe[i] =
-			d->sensor_of_axis[i] >= 0 &&
-			cfg->sensors.sensor[d->sensor_of_axis[i]].extend_coil >= 0;
+		    d->sensor_of_axis[i] >= 0 &&
+		    cfg->sensors.sensor[d->sensor_of_axis[i]].extend_coil >= 0;
 	}
 	d->cfg.cycle.encoder_mask = 0;
 	for (i = 0; i < cfg->can.n_encoders; i++)
@@ -946,7 +947,8 @@ struct hcd *hcd_create(const struct hc_config *cfg, struct hc_error *err)
 		goto fail;
 	d->lcm = lcm_create(d->url);
 	if (!d->lcm) {
-		hc_error_set(err, -EIO, "cannot join LCM at %s (is there a multicast route?)", d->url);
+		hc_error_set(err, -EIO, "cannot join LCM at %s (is there a multicast route?)",
+			     d->url);
 		goto fail;
 	}
 	d->sub_cmd = headcal_command_t_subscribe(d->lcm, d->ch_command, on_command, d);
@@ -970,8 +972,7 @@ struct hcd *hcd_create(const struct hc_config *cfg, struct hc_error *err)
 	}
 	hc_log(HC_LOG_INFO, "robot %s: LCM %s, state in %s, motion %s, %d sensor(s), %d encoder(s)",
 	       cfg->robot.name, d->url, cfg->daemon.state_dir,
-	       hc_motion_mode_name(cfg->cycle.motion), cfg->sensors.n_sensors,
-	       cfg->can.n_encoders);
+	       hc_motion_mode_name(cfg->cycle.motion), cfg->sensors.n_sensors, cfg->can.n_encoders);
 	return d;
 fail:
 	hcd_destroy(d);

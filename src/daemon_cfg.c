@@ -9,11 +9,12 @@
 #include <string.h>
 
 #define NOKEY -1
-#define N(a) (sizeof(a) / sizeof((a)[0]))
+#define N(a)  (sizeof(a) / sizeof((a)[0]))
 
-static const char *const level_names[] = {"emerg", "alert", "crit", "err",
-					  "warning", "notice", "info", "debug", NULL};
+static const char *const level_names[] = {"emerg",  "alert", "crit",  "err", "warning",
+					  "notice", "info",  "debug", NULL};
 
+/* clang-format off */
 static const struct hc_cfg_key daemon_keys[] = {
 	{.name = "state_dir", .type = HC_CFG_STRING, .offset = offsetof(struct hc_daemon_cfg, state_dir),
 	 .size = HC_DAEMON_PATH_MAX, .def_str = HC_STORE_DEFAULT_DIR, .present_offset = NOKEY,
@@ -39,7 +40,9 @@ static const struct hc_cfg_key daemon_keys[] = {
 	 .offset = offsetof(struct hc_daemon_cfg, ring_slots), .def = 64, .min = 4, .max = 4096,
 	 .present_offset = NOKEY, .help = "LCM messages queued for the publisher thread"},
 };
+/* clang-format on */
 
+/* clang-format off */
 static const struct hc_cfg_key lcm_keys[] = {
 	{.name = "url", .type = HC_CFG_STRING, .offset = offsetof(struct hc_daemon_cfg, lcm_url),
 	 .size = 256, .def_str = "", .present_offset = NOKEY,
@@ -49,6 +52,7 @@ static const struct hc_cfg_key lcm_keys[] = {
 	 .present_offset = offsetof(struct hc_daemon_cfg, lcm_ttl_given),
 	 .help = "multicast TTL: 0 keeps the messages on this host"},
 };
+/* clang-format on */
 
 int hc_daemon_cfg_parse(struct hc_ini *ini, struct hc_daemon_cfg *cfg, struct hc_error *err)
 {
@@ -63,7 +67,8 @@ int hc_daemon_cfg_parse(struct hc_ini *ini, struct hc_daemon_cfg *cfg, struct hc
 	if (rc == 0 && cfg->state_dir[0] != '/') {
 		int line = 0;
 		hc_ini_get(ini, hc_ini_find_section(ini, "daemon"), "state_dir", &line);
-		return hc_error_set(err, -EINVAL, "%s:%d: [daemon] state_dir must be an absolute path",
+		return hc_error_set(err, -EINVAL,
+				    "%s:%d: [daemon] state_dir must be an absolute path",
 				    hc_ini_name(ini), line);
 	}
 	if (rc == 0 && cfg->log_level < 3)

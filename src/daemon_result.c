@@ -10,14 +10,14 @@
 
 #define DEG (M_PI / 180.0)
 
-#define LCM_WRAP(T)                                                                          \
-	static int T##_enc(void *b, int o, int m, const void *p)                             \
-	{                                                                                    \
-		return T##_encode(b, o, m, (const T *)p);                                    \
-	}                                                                                    \
-	static int T##_sz(const void *p)                                                     \
-	{                                                                                    \
-		return T##_encoded_size((const T *)p);                                       \
+#define LCM_WRAP(T)                                                                                \
+	static int T##_enc(void *b, int o, int m, const void *p)                                   \
+	{                                                                                          \
+		return T##_encode(b, o, m, (const T *)p);                                          \
+	}                                                                                          \
+	static int T##_sz(const void *p)                                                           \
+	{                                                                                          \
+		return T##_encoded_size((const T *)p);                                             \
 	}
 LCM_WRAP(headcal_result_t)
 LCM_WRAP(headcal_plan_t)
@@ -97,7 +97,8 @@ void hcd_plan(struct hcd *d, unsigned axes, struct hc_cycle_event *ev)
 		rc = hc_plan_axis(r, &d->cfg.planner, (enum hc_axis)a, p, &err);
 		if (rc < 0) {
 			ev->u.planned.ok = 0;
-			snprintf(ev->msg, sizeof(ev->msg), "axis %s: %.180s", hc_axis_name(a), err.msg);
+			snprintf(ev->msg, sizeof(ev->msg), "axis %s: %.180s", hc_axis_name(a),
+				 err.msg);
 			return;
 		}
 		d->have_plan[a] = 1;
@@ -235,7 +236,8 @@ int hcd_compute(struct hcd *d, struct hc_error *err)
 			const double *q0 = rec->reading[a][0][0].q;
 			hc_robot_jacobian(r, q0, Ja);
 			head_jacobian(r, q0, Jh);
-			hc_eval_station_fill(&ax->station, r, Ja, Jh, av, d->cfg.cycle.sensor_sigma);
+			hc_eval_station_fill(&ax->station, r, Ja, Jh, av,
+					     d->cfg.cycle.sensor_sigma);
 		}
 	}
 	hc_error_clear(err);
@@ -255,11 +257,10 @@ int hcd_compute(struct hcd *d, struct hc_error *err)
 	json_object_object_add(o, "version", json_object_new_string(HEADCAL_VERSION));
 	json_object_object_add(o, "frame", json_object_new_string("robot-nominal"));
 	json_object_object_add(o, "frame_note", json_object_new_string(HC_EVAL_FRAME_NOTE));
-	json_object_object_add(o, "duration_s",
-			       json_object_new_double((rec->finished_ns ? rec->finished_ns
-									: hcd_mono_ns()) /
-							      1e9 -
-						      rec->started_ns / 1e9));
+	json_object_object_add(
+	    o, "duration_s",
+	    json_object_new_double((rec->finished_ns ? rec->finished_ns : hcd_mono_ns()) / 1e9 -
+				   rec->started_ns / 1e9));
 	off = json_object_new_object();
 	json_object_object_add(off, "solved", json_object_new_boolean(res->t_solved));
 	json_object_object_add(off, "tx_m", jd(res->t[0]));
@@ -283,7 +284,8 @@ int hcd_compute(struct hcd *d, struct hc_error *err)
 				n += rec->n_pairs[a];
 			}
 		json_object_object_add(o, "residual_max_m", json_object_new_double(rmax));
-		json_object_object_add(o, "residual_mean_m", json_object_new_double(n ? rsum / n : 0));
+		json_object_object_add(o, "residual_mean_m",
+				       json_object_new_double(n ? rsum / n : 0));
 	}
 	axes = json_object_new_array();
 	for (a = 0; a < 2; a++) {
@@ -294,7 +296,8 @@ int hcd_compute(struct hcd *d, struct hc_error *err)
 		ao = json_object_new_object();
 		json_object_object_add(ao, "axis", json_object_new_string(hc_axis_name(a)));
 		json_object_object_add(ao, "sensor", json_object_new_string(sensor_name(d, a)));
-		json_object_object_add(ao, "station_m", json_object_new_double(rec->plan[a].station_s));
+		json_object_object_add(ao, "station_m",
+				       json_object_new_double(rec->plan[a].station_s));
 		json_object_object_add(ao, "planned_error_m",
 				       json_object_new_double(rec->plan[a].predicted_error));
 		json_object_object_add(ao, "q_station", jq(r, rec->plan[a].q_station[0]));
@@ -302,14 +305,16 @@ int hcd_compute(struct hcd *d, struct hc_error *err)
 		json_object_object_add(ao, "axis_nominal_m", jd(x->axis_nominal));
 		json_object_object_add(ao, "half_difference_m", jd(x->half_diff.mean));
 		json_object_object_add(ao, "offset_component_m", jd(x->offset.mean));
-		json_object_object_add(ao, "offset_component_sigma_m", jd(res->predicted.offset[a]));
+		json_object_object_add(ao, "offset_component_sigma_m",
+				       jd(res->predicted.offset[a]));
 		json_object_object_add(ao, "offset_component_scatter_m", jd(x->offset.std));
 		json_object_object_add(ao, "half_sum_m", jd(x->half_sum.mean));
 		json_object_object_add(ao, "half_sum_scatter_m", jd(x->half_sum.std));
 		json_object_object_add(ao, "sensor_zero_m", jd(x->sensor_zero.mean));
 		json_object_object_add(ao, "sensor_zero_sigma_m", jd(res->predicted.zero[a]));
 		json_object_object_add(ao, "sensor_zero_scatter_m", jd(x->sensor_zero.std));
-		json_object_object_add(ao, "sensor_zero_max_residual_m", jd(x->sensor_zero.max_resid));
+		json_object_object_add(ao, "sensor_zero_max_residual_m",
+				       jd(x->sensor_zero.max_resid));
 		json_object_object_add(ao, "fit_residual_max_m", jd(x->fit_resid_max));
 		json_object_object_add(ao, "fit_residual_mean_m", jd(x->fit_resid_mean));
 		json_object_object_add(ao, "turn_error_max_deg", jd(x->turn_error_max / DEG));
@@ -326,10 +331,10 @@ int hcd_compute(struct hcd *d, struct hc_error *err)
 				json_object_object_add(p, key, json_object_new_double(c->spread));
 				snprintf(key, sizeof(key), "theta%d_rad", s + 1);
 				json_object_object_add(
-					p, key, json_object_new_double(in.axis[a].pair[k].theta[s]));
+				    p, key, json_object_new_double(in.axis[a].pair[k].theta[s]));
 				snprintf(key, sizeof(key), "axis%d_m", s + 1);
 				json_object_object_add(
-					p, key, json_object_new_double(in.axis[a].pair[k].axis[s]));
+				    p, key, json_object_new_double(in.axis[a].pair[k].axis[s]));
 				snprintf(key, sizeof(key), "q%d", s + 1);
 				json_object_object_add(p, key, jq(r, c->q));
 			}
@@ -367,8 +372,8 @@ void hcd_publish_result(struct hcd *d)
 	msg.motion = rec->motion == HC_MOTION_LCM ? HEADCAL_RESULT_T_MOTION_LCM
 						  : HEADCAL_RESULT_T_MOTION_MANUAL;
 	msg.ok = 1;
-	msg.message = res->t_solved ? "head offset and registration"
-				    : "registration only: one axis measured";
+	msg.message =
+	    res->t_solved ? "head offset and registration" : "registration only: one axis measured";
 	msg.tx = res->t[0];
 	msg.ty = res->t[1];
 	msg.tx_sigma = res->predicted.t[0];

@@ -9,7 +9,7 @@
 static atomic_int log_level = HC_LOG_INFO;
 static atomic_int log_prefix = 1;
 
-static const char *const names[] = {"emerg", "alert", "crit",	"err",
+static const char *const names[] = {"emerg",   "alert",	 "crit", "err",
 				    "warning", "notice", "info", "debug"};
 
 void hc_log_set_level(int level)

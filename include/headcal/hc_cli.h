@@ -37,8 +37,7 @@ int hc_cli_command(const struct hc_config *cfg, int command, int repeats, int mo
 		   const int *axes, int timeout_ms, long long *request_id);
 /* Follow the cycle status, drawing a progress line, until a cycle ends (request_id 0: any).
  * Exit status: 0 the cycle stored a result, 1 it faulted or the daemon went silent. */
-int hc_cli_follow(const struct hc_config *cfg, long long request_id, int quiet,
-		  double timeout_s);
+int hc_cli_follow(const struct hc_config *cfg, long long request_id, int quiet, double timeout_s);
 
 #ifdef __cplusplus
 }

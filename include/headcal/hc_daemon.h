@@ -21,14 +21,14 @@ extern "C" {
 /* [daemon] and [lcm]. */
 struct hc_daemon_cfg {
 	char state_dir[HC_DAEMON_PATH_MAX]; /* results, one JSON file each */
-	int log_level;                      /* 3 err .. 7 debug */
-	double joints_hz, status_hz;        /* live state rates */
-	double encoder_timeout_s;           /* READY waits this long for the encoders */
-	double stall_ms;                    /* the acquisition thread is stalled past this */
-	char lcm_url[256];                  /* empty: LCM_DEFAULT_URL or LCM's default */
-	int lcm_ttl;                        /* multicast TTL (0: this host only) */
+	int log_level;			    /* 3 err .. 7 debug */
+	double joints_hz, status_hz;	    /* live state rates */
+	double encoder_timeout_s;	    /* READY waits this long for the encoders */
+	double stall_ms;		    /* the acquisition thread is stalled past this */
+	char lcm_url[256];		    /* empty: LCM_DEFAULT_URL or LCM's default */
+	int lcm_ttl;			    /* multicast TTL (0: this host only) */
 	int lcm_ttl_given;
-	int ring_slots;                     /* publisher ring: messages in flight */
+	int ring_slots; /* publisher ring: messages in flight */
 };
 
 /* Read [daemon] and [lcm] (claiming them). 0 or -EINVAL with err naming file:line. */

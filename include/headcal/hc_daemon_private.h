@@ -27,7 +27,7 @@
 #include <lcmtypes/headcal_result_t.h>
 #include <lcmtypes/headcal_sensor_reading_t.h>
 
-#define HCD_EVQ 32
+#define HCD_EVQ	     32
 #define HCD_SEEN_IDS 16
 
 struct hcd {

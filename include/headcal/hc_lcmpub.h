@@ -15,7 +15,7 @@
 extern "C" {
 #endif
 
-#define HC_LCMPUB_SLOT_BYTES 65536
+#define HC_LCMPUB_SLOT_BYTES  65536
 #define HC_LCMPUB_CHANNEL_MAX 96
 
 struct hc_lcmpub;

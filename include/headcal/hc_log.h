@@ -31,7 +31,7 @@ struct hc_ratelimit {
 };
 
 void hc_log_limited(struct hc_ratelimit *rl, int level, const char *fmt, ...)
-	__attribute__((format(printf, 3, 4)));
+    __attribute__((format(printf, 3, 4)));
 
 /* "err", "warning", ... for a level; the level for a name, or -1. */
 const char *hc_log_level_name(int level);

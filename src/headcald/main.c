@@ -10,22 +10,23 @@
 
 static void usage(FILE *out)
 {
-	fprintf(out, "usage: headcald [--config FILE] [--check-config [FILE]] [--version]\n\n"
-		     "  -c, --config FILE     configuration (default %s)\n"
-		     "  -t, --check-config    validate, print the effective configuration, exit 0\n"
-		     "                        (valid) or 2 (not)\n"
-		     "  -V, --version         print the version\n\nSee headcald(8).\n",
+	fprintf(out,
+		"usage: headcald [--config FILE] [--check-config [FILE]] [--version]\n\n"
+		"  -c, --config FILE     configuration (default %s)\n"
+		"  -t, --check-config    validate, print the effective configuration, exit 0\n"
+		"                        (valid) or 2 (not)\n"
+		"  -V, --version         print the version\n\nSee headcald(8).\n",
 		HC_DEFAULT_CONFIG);
 }
 
 int main(int argc, char **argv)
 {
 	static const struct option opts[] = {
-		{"config", required_argument, NULL, 'c'},
-		{"check-config", optional_argument, NULL, 't'},
-		{"version", no_argument, NULL, 'V'},
-		{"help", no_argument, NULL, 'h'},
-		{NULL, 0, NULL, 0},
+	    {"config", required_argument, NULL, 'c'},
+	    {"check-config", optional_argument, NULL, 't'},
+	    {"version", no_argument, NULL, 'V'},
+	    {"help", no_argument, NULL, 'h'},
+	    {NULL, 0, NULL, 0},
 	};
 	const char *path = HC_DEFAULT_CONFIG;
 	static struct hc_config cfg;

@@ -1,0 +1,601 @@
+/* End to end: headcald against headcal sim, each a real process that tells its readiness
+ * over its own notify socket (READY=1), in the network namespace ctest makes. The daemon must
+ * recover the sim's true head offset within 3 of its own predicted sigmas, in both motion
+ * modes and both measuring modes; results survive a restart; SIGTERM mid-cycle ends in a safe
+ * abort and STOPPING=1. Processes are stopped by PID. */
+#include <check.h>
+#include <errno.h>
+#include <fcntl.h>
+#include <math.h>
+#include <poll.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/prctl.h>
+#include <sys/socket.h>
+#include <sys/stat.h>
+#include <sys/un.h>
+#include <sys/wait.h>
+#include <pthread.h>
+#include <stdatomic.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <json-c/json.h>
+#include <lcm/lcm.h>
+#include <lcmtypes/headcal_cycle_status_t.h>
+#include <lcmtypes/headcal_move_request_t.h>
+
+#include <headcal/hc_daemon.h>
+#include <headcal/hc_kin.h>
+#include <headcal/hc_store.h>
+
+static const char *bin_dir(void)
+{
+	const char *b = getenv("HEADCAL_BIN_DIR");
+	return b ? b : ".";
+}
+
+static double now_s(void)
+{
+	struct timespec ts;
+	clock_gettime(CLOCK_MONOTONIC, &ts);
+	return (double)ts.tv_sec + ts.tv_nsec * 1e-9;
+}
+
+struct proc {
+	pid_t pid;
+	int notify_fd;
+	char notify_path[100];
+	char log[256];
+	/* what came over the notify socket (a reader thread drains it at once, as systemd
+	 * does: a full datagram queue would block the sender) */
+	atomic_int ready, stopping, messages;
+	int exit_status; /* when notify_wait reaped it */
+};
+
+static struct proc *procs[8];
+static atomic_int n_procs;
+
+static void *notify_reader(void *arg)
+{
+	(void)arg;
+	for (;;) {
+		struct pollfd pfd[8];
+		int i, n = atomic_load(&n_procs);
+
+		for (i = 0; i < n; i++)
+			pfd[i] = (struct pollfd){.fd = procs[i]->notify_fd, .events = POLLIN};
+		if (poll(pfd, (nfds_t)n, 50) <= 0)
+			continue;
+		for (i = 0; i < n; i++) {
+			char buf[1024];
+			ssize_t r;
+			if (!(pfd[i].revents & POLLIN))
+				continue;
+			r = recv(procs[i]->notify_fd, buf, sizeof(buf) - 1, MSG_DONTWAIT);
+			if (r <= 0)
+				continue;
+			buf[r] = '\0';
+			atomic_fetch_add(&procs[i]->messages, 1);
+			if (strstr(buf, "READY=1"))
+				atomic_store(&procs[i]->ready, atomic_load(&procs[i]->ready) + 1);
+			if (strstr(buf, "STOPPING=1"))
+				atomic_store(&procs[i]->stopping, 1);
+		}
+	}
+	return NULL;
+}
+
+struct cell {
+	char dir[128];
+	char dconf[256], sconf[256], truth[256], state[256];
+	struct proc sim, daemon;
+};
+
+static char *slurp(const char *path)
+{
+	FILE *f = fopen(path, "r");
+	char *buf;
+	long n;
+
+	ck_assert_msg(f != NULL, "%s: %s", path, strerror(errno));
+	fseek(f, 0, SEEK_END);
+	n = ftell(f);
+	rewind(f);
+	buf = calloc(1, (size_t)n + 1);
+	ck_assert_int_eq(fread(buf, 1, (size_t)n, f), (size_t)n);
+	fclose(f);
+	return buf;
+}
+
+/* Write text to path with every "from" replaced by "to" (pairs, NULL-terminated). */
+static void write_edited(const char *path, const char *text, const char *const *subst)
+{
+	char *cur = strdup(text);
+	FILE *f;
+	int i;
+
+	for (i = 0; subst[i]; i += 2) {
+		char *at = strstr(cur, subst[i]), *next;
+		ck_assert_msg(at != NULL, "'%s' not in the example", subst[i]);
+		next = malloc(strlen(cur) + strlen(subst[i + 1]) + 1);
+		memcpy(next, cur, (size_t)(at - cur));
+		strcpy(next + (at - cur), subst[i + 1]);
+		strcat(next, at + strlen(subst[i]));
+		free(cur);
+		cur = next;
+	}
+	f = fopen(path, "w");
+	ck_assert_ptr_nonnull(f);
+	fputs(cur, f);
+	fclose(f);
+	free(cur);
+}
+
+static void make_cell(struct cell *c, const char *motion, const char *mode)
+{
+	char src[512], bus[256], state_line[300], bus_line[300], motion_line[64], mode_line[64];
+	char *dtext, *stext;
+
+	snprintf(c->dir, sizeof(c->dir), "/tmp/hc-e2e-XXXXXX");
+	ck_assert_ptr_nonnull(mkdtemp(c->dir));
+	snprintf(bus, sizeof(bus), "%s/bus", c->dir);
+	ck_assert_int_eq(mkdir(bus, 0700), 0);
+	snprintf(c->state, sizeof(c->state), "%s/state", c->dir);
+	snprintf(c->dconf, sizeof(c->dconf), "%s/headcald.conf", c->dir);
+	snprintf(c->sconf, sizeof(c->sconf), "%s/sim.conf", c->dir);
+	snprintf(c->truth, sizeof(c->truth), "%s/truth.json", c->dir);
+	snprintf(src, sizeof(src), "%s/examples/sim/headcald.conf", getenv("HEADCAL_SOURCE_DIR"));
+	dtext = slurp(src);
+	snprintf(bus_line, sizeof(bus_line), "bus = %s", bus);
+	snprintf(state_line, sizeof(state_line), "state_dir = %s", c->state);
+	snprintf(motion_line, sizeof(motion_line), "[motion]\nmode = %s", motion);
+	snprintf(mode_line, sizeof(mode_line), "[cycle]\nmode = %s", mode);
+	{
+		const char *const subst[] = {"bus = /tmp/headcal-sim-bus",
+					     bus_line,
+					     "state_dir = /tmp/headcal-sim-state",
+					     state_line,
+					     "[motion]\nmode = lcm",
+					     motion_line,
+					     "[cycle]\nmode = hold",
+					     mode_line,
+					     NULL};
+		write_edited(c->dconf, dtext, subst);
+	}
+	free(dtext);
+	snprintf(src, sizeof(src), "%s/examples/sim/sim.conf", getenv("HEADCAL_SOURCE_DIR"));
+	stext = slurp(src);
+	{
+		const char *const subst[] = {NULL};
+		write_edited(c->sconf, stext, subst);
+	}
+	free(stext);
+}
+
+static void notify_open(struct proc *p, const char *dir, const char *name)
+{
+	struct sockaddr_un sa = {.sun_family = AF_UNIX};
+
+	snprintf(p->notify_path, sizeof(p->notify_path), "%s/%s.notify", dir, name);
+	snprintf(p->log, sizeof(p->log), "%s/%s.log", dir, name);
+	snprintf(sa.sun_path, sizeof(sa.sun_path), "%s", p->notify_path);
+	p->notify_fd = socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+	ck_assert_int_ge(p->notify_fd, 0);
+	ck_assert_int_eq(bind(p->notify_fd, (struct sockaddr *)&sa, sizeof(sa)), 0);
+	procs[atomic_load(&n_procs)] = p;
+	if (atomic_fetch_add(&n_procs, 1) == 0) {
+		pthread_t th;
+		ck_assert_int_eq(pthread_create(&th, NULL, notify_reader, NULL), 0);
+	}
+}
+
+/* Wait until the process has sent READY=1 (the count-th time) or STOPPING=1; 1 when seen, 0
+ * on timeout or when it exited. */
+static int notify_wait(struct proc *p, const char *word, double timeout_s, int count)
+{
+	double t0 = now_s();
+
+	while (now_s() - t0 < timeout_s) {
+		int st;
+		if (!strcmp(word, "READY=1") ? atomic_load(&p->ready) >= count
+					     : atomic_load(&p->stopping) != 0)
+			return 1;
+		if (p->pid > 0 && waitpid(p->pid, &st, WNOHANG) == p->pid) {
+			p->pid = 0;
+			p->exit_status = st;
+			return !strcmp(word, "STOPPING=1") && atomic_load(&p->stopping);
+		}
+		poll(NULL, 0, 20);
+	}
+	return 0;
+}
+
+static pid_t spawn(const char *log, const char *notify, char *const argv[])
+{
+	pid_t pid = fork();
+
+	ck_assert_int_ge(pid, 0);
+	if (pid == 0) {
+		int fd = open(log, O_WRONLY | O_CREAT | O_APPEND, 0644);
+		prctl(PR_SET_PDEATHSIG, SIGKILL); /* a failed test leaves nothing running */
+		if (fd >= 0) {
+			dup2(fd, STDERR_FILENO);
+			dup2(fd, STDOUT_FILENO);
+		}
+		if (notify)
+			setenv("NOTIFY_SOCKET", notify, 1);
+		else
+			unsetenv("NOTIFY_SOCKET");
+		execv(argv[0], argv);
+		_exit(127);
+	}
+	return pid;
+}
+
+static void start_sim(struct cell *c)
+{
+	char exe[512];
+	char *argv[] = {exe, "sim", "--config", c->sconf, "--truth", c->truth, NULL};
+
+	snprintf(exe, sizeof(exe), "%s/headcal", bin_dir());
+	notify_open(&c->sim, c->dir, "sim");
+	c->sim.pid = spawn(c->sim.log, c->sim.notify_path, argv);
+	ck_assert_msg(notify_wait(&c->sim, "READY=1", 30, 1), "the sim did not get ready; see %s",
+		      c->sim.log);
+}
+
+static void start_daemon(struct cell *c)
+{
+	char exe[512];
+	char *argv[] = {exe, "--config", c->dconf, NULL};
+
+	snprintf(exe, sizeof(exe), "%s/headcald", bin_dir());
+	int ready;
+
+	if (c->daemon.notify_fd <= 0)
+		notify_open(&c->daemon, c->dir, "headcald");
+	ready = atomic_load(&c->daemon.ready);
+	atomic_store(&c->daemon.stopping, 0);
+	c->daemon.pid = spawn(c->daemon.log, c->daemon.notify_path, argv);
+	ck_assert_msg(notify_wait(&c->daemon, "READY=1", 60, ready + 1),
+		      "headcald did not get ready; see %s", c->daemon.log);
+}
+
+/* SIGTERM and wait; returns the exit status (-1 when it had to be killed). */
+static int stop(struct proc *p, double timeout_s)
+{
+	double t0 = now_s();
+	int st;
+
+	if (p->pid <= 0)
+		return -2;
+	kill(p->pid, SIGTERM);
+	while (now_s() - t0 < timeout_s) {
+		if (waitpid(p->pid, &st, WNOHANG) == p->pid) {
+			p->pid = 0;
+			return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+		}
+		poll(NULL, 0, 20);
+	}
+	kill(p->pid, SIGKILL);
+	waitpid(p->pid, &st, 0);
+	p->pid = 0;
+	return -1;
+}
+
+static int run_cli(struct cell *c, double timeout_s, const char *a1, const char *a2, const char *a3,
+		   const char *a4)
+{
+	char exe[512], log[300];
+	char *argv[] = {exe,	    (char *)a1, "--config", c->dconf,
+			(char *)a2, (char *)a3, (char *)a4, NULL};
+	double t0 = now_s();
+	pid_t pid;
+	int st;
+
+	snprintf(exe, sizeof(exe), "%s/headcal", bin_dir());
+	snprintf(log, sizeof(log), "%s/cli.log", c->dir);
+	pid = spawn(log, NULL, argv);
+	while (now_s() - t0 < timeout_s) {
+		if (waitpid(pid, &st, WNOHANG) == pid)
+			return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+		poll(NULL, 0, 20);
+	}
+	kill(pid, SIGKILL);
+	waitpid(pid, &st, 0);
+	return -1;
+}
+
+static void cleanup(struct cell *c)
+{
+	char cmd[300];
+
+	if (c->daemon.pid > 0)
+		stop(&c->daemon, 20);
+	if (c->sim.pid > 0)
+		stop(&c->sim, 10);
+	if (c->daemon.notify_fd > 0)
+		close(c->daemon.notify_fd);
+	if (c->sim.notify_fd > 0)
+		close(c->sim.notify_fd);
+	if (!getenv("HEADCAL_KEEP")) {
+		snprintf(cmd, sizeof(cmd), "rm -rf '%s'", c->dir);
+		if (system(cmd) != 0)
+			fprintf(stderr, "could not remove %s\n", c->dir);
+	}
+}
+
+static double jnum(struct json_object *o, const char *a, const char *b)
+{
+	struct json_object *v;
+
+	ck_assert_msg(json_object_object_get_ex(o, a, &v), "no %s", a);
+	if (b)
+		ck_assert_msg(json_object_object_get_ex(v, b, &v), "no %s.%s", a, b);
+	return json_object_get_double(v);
+}
+
+/* The stored result against the sim's truth: t within 3 predicted sigmas. */
+static void check_result(struct cell *c, int expect_results)
+{
+	struct hc_store_entry e[8];
+	struct hc_error err;
+	struct hc_store *s;
+	struct json_object *r, *t;
+	double tx, ty, sx, sy, txt, tyt;
+
+	hc_error_clear(&err);
+	s = hc_store_open(c->state, &err);
+	ck_assert_msg(s != NULL, "%s", err.msg);
+	ck_assert_int_eq(hc_store_list(s, e, 8, NULL, NULL, &err), expect_results);
+	r = hc_store_load(s, "latest", &err);
+	ck_assert_msg(r != NULL, "%s", err.msg);
+	t = json_object_from_file(c->truth);
+	ck_assert_ptr_nonnull(t);
+	tx = jnum(r, "offset", "tx_m");
+	ty = jnum(r, "offset", "ty_m");
+	sx = jnum(r, "offset", "tx_sigma_m");
+	sy = jnum(r, "offset", "ty_sigma_m");
+	txt = jnum(t, "tx_m", NULL);
+	tyt = jnum(t, "ty_m", NULL);
+	fprintf(stderr, "tx %.7f (true %.7f, sigma %.2g), ty %.7f (true %.7f, sigma %.2g)\n", tx,
+		txt, sx, ty, tyt, sy);
+	ck_assert_msg(sx > 0 && sx < 20e-6 && sy > 0 && sy < 20e-6, "sigmas %g %g", sx, sy);
+	ck_assert_msg(fabs(tx - txt) <= 3 * sx, "tx %.7f m, true %.7f m, 3 sigma %.3g m", tx, txt,
+		      3 * sx);
+	ck_assert_msg(fabs(ty - tyt) <= 3 * sy, "ty %.7f m, true %.7f m, 3 sigma %.3g m", ty, tyt,
+		      3 * sy);
+	json_object_put(r);
+	json_object_put(t);
+	hc_store_close(s);
+}
+
+static void lcm_calibration(const char *mode)
+{
+	struct cell c;
+
+	memset(&c, 0, sizeof(c));
+	make_cell(&c, "lcm", mode);
+	start_sim(&c);
+	start_daemon(&c);
+	ck_assert_int_eq(run_cli(&c, 240, "start", "--wait", NULL, NULL), 0);
+	check_result(&c, 1);
+	/* a restart keeps the result, and the next calibration works */
+	ck_assert_int_eq(stop(&c.daemon, 20), 0);
+	start_daemon(&c);
+	ck_assert_int_eq(run_cli(&c, 10, "show", "latest", NULL, NULL), 0);
+	ck_assert_int_eq(run_cli(&c, 240, "start", "--wait", "--axes", "x"), 0);
+	{
+		struct hc_store_entry e[4];
+		struct hc_store *s = hc_store_open(c.state, NULL);
+		ck_assert_int_eq(hc_store_list(s, e, 4, NULL, NULL, NULL), 2);
+		hc_store_close(s);
+	}
+	cleanup(&c);
+}
+
+START_TEST(lcm_hold)
+{
+	lcm_calibration("hold");
+}
+END_TEST
+
+START_TEST(lcm_reapproach)
+{
+	lcm_calibration("reapproach");
+}
+END_TEST
+
+/* The operator: jog the sim's robot to the targets the daemon publishes, then confirm. */
+struct operator
+{
+	lcm_t *lcm;
+	char ch_req[96];
+	int64_t seq;
+	int waiting;
+	double target[8];
+	int n;
+	char robot[64];
+};
+
+static void on_status(const lcm_recv_buf_t *rb, const char *ch, const headcal_cycle_status_t *m,
+		      void *user)
+{
+	struct operator* o = user;
+	int j;
+
+	(void)rb;
+	(void)ch;
+	if (m->message &&
+	    (!strncmp(m->message, "accepted:", 9) || !strncmp(m->message, "rejected:", 9)))
+		return;
+	o->waiting = m->state == HEADCAL_CYCLE_STATUS_T_STATE_WAIT_CONFIRM && m->num_joints > 0;
+	if (!o->waiting)
+		return;
+	for (j = 0; j < m->num_joints && j < 8; j++)
+		o->target[j] = m->target[j];
+	o->n = m->num_joints;
+}
+
+static void jog(struct operator* o)
+{
+	char *names[8] = {"q1", "q2", "q3", "q4", "", "", "", ""};
+	headcal_move_request_t m = {.robot = o->robot,
+				    .seq = 1000000 + ++o->seq,
+				    .num_joints = o->n,
+				    .joint_name = names,
+				    .target = o->target};
+	headcal_move_request_t_publish(o->lcm, o->ch_req, &m);
+}
+
+START_TEST(manual_hold)
+{
+	struct cell c;
+	struct operator o;
+	double t0;
+	int confirms = 0, done = 0;
+	pid_t watch;
+	char exe[512], log[300];
+
+	memset(&c, 0, sizeof(c));
+	memset(&o, 0, sizeof(o));
+	make_cell(&c, "manual", "hold");
+	start_sim(&c);
+	start_daemon(&c);
+	o.lcm = lcm_create(NULL);
+	ck_assert_ptr_nonnull(o.lcm);
+	snprintf(o.robot, sizeof(o.robot), "scara1");
+	hc_channel(o.ch_req, sizeof(o.ch_req), "scara1", "MOVE_REQUEST");
+	{
+		char ch[96];
+		hc_channel(ch, sizeof(ch), "scara1", "STATUS");
+		headcal_cycle_status_t_subscribe(o.lcm, ch, on_status, &o);
+	}
+	ck_assert_int_eq(run_cli(&c, 10, "confirm", NULL, NULL, NULL), 1); /* nothing pending */
+	ck_assert_int_eq(run_cli(&c, 10, "start", NULL, NULL, NULL), 0);
+	{
+		char *argv[] = {exe, "watch", "--config", c.dconf, NULL};
+		snprintf(exe, sizeof(exe), "%s/headcal", bin_dir());
+		snprintf(log, sizeof(log), "%s/watch.log", c.dir);
+		watch = spawn(log, NULL, argv);
+	}
+	t0 = now_s();
+	while (!done && now_s() - t0 < 240) {
+		int st;
+		lcm_handle_timeout(o.lcm, 100);
+		if (o.waiting) {
+			jog(&o);
+			/* the operator confirms once the robot has stopped; a refusal (still
+			 * overshooting) is answered by trying again */
+			while (o.waiting && now_s() - t0 < 240) {
+				lcm_handle_timeout(o.lcm, 200);
+				if (run_cli(&c, 10, "confirm", NULL, NULL, NULL) == 0) {
+					confirms++;
+					o.waiting = 0;
+				}
+			}
+		}
+		if (waitpid(watch, &st, WNOHANG) == watch) {
+			ck_assert_msg(WIFEXITED(st) && WEXITSTATUS(st) == 0,
+				      "the calibration failed; see %s", c.daemon.log);
+			done = 1;
+		}
+	}
+	ck_assert(done);
+	/* per axis: approach, station, 5 turns, depart */
+	ck_assert_int_eq(confirms, 16);
+	check_result(&c, 1);
+	lcm_destroy(o.lcm);
+	cleanup(&c);
+}
+END_TEST
+
+static void on_state(const lcm_recv_buf_t *rb, const char *ch, const headcal_cycle_status_t *m,
+		     void *user)
+{
+	int *state = user;
+
+	(void)rb;
+	(void)ch;
+	if (!m->message ||
+	    (strncmp(m->message, "accepted:", 9) && strncmp(m->message, "rejected:", 9)))
+		*state = m->state;
+}
+
+START_TEST(sigterm_mid_cycle)
+{
+	struct cell c;
+	lcm_t *l;
+	char ch[96];
+	int state = -1;
+	double t0;
+
+	memset(&c, 0, sizeof(c));
+	make_cell(&c, "lcm", "hold");
+	start_sim(&c);
+	start_daemon(&c);
+	l = lcm_create(NULL);
+	ck_assert_ptr_nonnull(l);
+	hc_channel(ch, sizeof(ch), "scara1", "STATUS");
+	headcal_cycle_status_t_subscribe(l, ch, on_state, &state);
+	ck_assert_int_eq(run_cli(&c, 10, "start", NULL, NULL, NULL), 0);
+	/* a second start while running is refused, an abort is not */
+	ck_assert_int_eq(run_cli(&c, 10, "start", NULL, NULL, NULL), 1);
+	ck_assert_int_eq(run_cli(&c, 10, "status", NULL, NULL, NULL), 0);
+	/* stop it with the probe out: a safe abort (probe back), STOPPING=1, exit 0 */
+	t0 = now_s();
+	while (state != HEADCAL_CYCLE_STATUS_T_STATE_READING && now_s() - t0 < 60)
+		lcm_handle_timeout(l, 100);
+	ck_assert_int_eq(state, HEADCAL_CYCLE_STATUS_T_STATE_READING);
+	kill(c.daemon.pid, SIGTERM);
+	{
+		pid_t pid = c.daemon.pid;
+		int st;
+		ck_assert_msg(notify_wait(&c.daemon, "STOPPING=1", 30, 0), "no STOPPING=1; see %s",
+			      c.daemon.log);
+		if (c.daemon.pid > 0)
+			ck_assert_int_eq(waitpid(pid, &st, 0), pid);
+		else
+			st = c.daemon.exit_status;
+		ck_assert(WIFEXITED(st) && WEXITSTATUS(st) == 0);
+		c.daemon.pid = 0;
+	}
+	lcm_destroy(l);
+	{
+		char *log = slurp(c.daemon.log);
+		ck_assert_msg(strstr(log, "aborting the calibration safely") != NULL, "%s", log);
+		ck_assert_msg(strstr(log, "calibration stopped (aborted)") != NULL, "%s", log);
+		ck_assert_msg(strstr(log, "probe retraction") == NULL, "%s", log);
+		free(log);
+	}
+	/* nothing was stored; the daemon starts clean and calibrates */
+	start_daemon(&c);
+	ck_assert_int_eq(run_cli(&c, 10, "abort", NULL, NULL, NULL), 1); /* nothing runs */
+	ck_assert_int_eq(run_cli(&c, 240, "start", "--wait", NULL, NULL), 0);
+	check_result(&c, 1);
+	cleanup(&c);
+}
+END_TEST
+
+int main(void)
+{
+	Suite *s = suite_create("daemon_e2e");
+	TCase *tc = tcase_create("e2e");
+	SRunner *sr;
+	int failed;
+
+	tcase_set_timeout(tc, 300);
+	tcase_add_test(tc, lcm_hold);
+	tcase_add_test(tc, lcm_reapproach);
+	tcase_add_test(tc, manual_hold);
+	tcase_add_test(tc, sigterm_mid_cycle);
+	suite_add_tcase(s, tc);
+	sr = srunner_create(s);
+	srunner_run_all(sr, CK_ENV);
+	failed = srunner_ntests_failed(sr);
+	srunner_free(sr);
+	return failed ? EXIT_FAILURE : EXIT_SUCCESS;
+}
