@@ -158,3 +158,8 @@ void hc_lcmpub_get_stats(const struct hc_lcmpub *p, struct hc_lcmpub_stats *out)
 	out->dropped = atomic_load(&((struct hc_lcmpub *)p)->dropped);
 	out->failed = atomic_load(&((struct hc_lcmpub *)p)->failed);
 }
+
+lcm_t *hc_lcmpub_lcm(struct hc_lcmpub *p)
+{
+	return p->lcm;
+}

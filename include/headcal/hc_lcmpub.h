@@ -34,6 +34,10 @@ typedef int (*hc_lcmpub_size_fn)(const void *msg);
 int hc_lcmpub_publish(struct hc_lcmpub *p, const char *channel, hc_lcmpub_encode_fn encode,
 		      hc_lcmpub_size_fn size, const void *msg);
 
+/* The publisher's own lcm_t (tests subscribe on it with the memq:// provider). */
+struct _lcm_t;
+struct _lcm_t *hc_lcmpub_lcm(struct hc_lcmpub *p);
+
 struct hc_lcmpub_stats {
 	uint64_t queued, sent, dropped, failed;
 };

@@ -51,7 +51,7 @@ struct proc {
 	char log[256];
 	/* what came over the notify socket (a reader thread drains it at once, as systemd
 	 * does: a full datagram queue would block the sender) */
-	atomic_int ready, stopping, messages;
+	atomic_int ready, stopping, messages, watchdog;
 	int exit_status; /* when notify_wait reaped it */
 };
 
@@ -81,6 +81,8 @@ static void *notify_reader(void *arg)
 			atomic_fetch_add(&procs[i]->messages, 1);
 			if (strstr(buf, "READY=1"))
 				atomic_store(&procs[i]->ready, atomic_load(&procs[i]->ready) + 1);
+			if (strstr(buf, "WATCHDOG=1"))
+				atomic_fetch_add(&procs[i]->watchdog, 1);
 			if (strstr(buf, "STOPPING=1"))
 				atomic_store(&procs[i]->stopping, 1);
 		}
@@ -227,6 +229,8 @@ static pid_t spawn(const char *log, const char *notify, char *const argv[])
 		}
 		if (notify)
 			setenv("NOTIFY_SOCKET", notify, 1);
+		if (notify && strstr(notify, "headcald"))
+			setenv("WATCHDOG_USEC", "400000", 1); /* as systemd gives WatchdogSec */
 		else
 			unsetenv("NOTIFY_SOCKET");
 		execv(argv[0], argv);
@@ -383,6 +387,8 @@ static void lcm_calibration(const char *mode)
 	start_daemon(&c);
 	ck_assert_int_eq(run_cli(&c, 240, "start", "--wait", NULL, NULL), 0);
 	check_result(&c, 1);
+	/* the watchdog was fed while the loop and the acquisition thread ran */
+	ck_assert_int_gt(atomic_load(&c.daemon.watchdog), 5);
 	/* a restart keeps the result, and the next calibration works */
 	ck_assert_int_eq(stop(&c.daemon, 20), 0);
 	start_daemon(&c);
@@ -541,8 +547,13 @@ START_TEST(sigterm_mid_cycle)
 	ck_assert_ptr_nonnull(l);
 	hc_channel(ch, sizeof(ch), "scara1", "STATUS");
 	headcal_cycle_status_t_subscribe(l, ch, on_state, &state);
+	/* SIGHUP when idle reloads */
+	kill(c.daemon.pid, SIGHUP);
+	ck_assert_int_eq(run_cli(&c, 10, "status", NULL, NULL, NULL), 0);
 	ck_assert_int_eq(run_cli(&c, 10, "start", NULL, NULL, NULL), 0);
-	/* a second start while running is refused, an abort is not */
+	/* mid-cycle it is refused with a log line */
+	kill(c.daemon.pid, SIGHUP);
+	/* a second start while running is refused */
 	ck_assert_int_eq(run_cli(&c, 10, "start", NULL, NULL, NULL), 1);
 	ck_assert_int_eq(run_cli(&c, 10, "status", NULL, NULL, NULL), 0);
 	/* stop it with the probe out: a safe abort (probe back), STOPPING=1, exit 0 */
@@ -569,6 +580,8 @@ START_TEST(sigterm_mid_cycle)
 		ck_assert_msg(strstr(log, "aborting the calibration safely") != NULL, "%s", log);
 		ck_assert_msg(strstr(log, "calibration stopped (aborted)") != NULL, "%s", log);
 		ck_assert_msg(strstr(log, "probe retraction") == NULL, "%s", log);
+		ck_assert_msg(strstr(log, "SIGHUP: configuration reloaded") != NULL, "%s", log);
+		ck_assert_msg(strstr(log, "SIGHUP: a calibration is running") != NULL, "%s", log);
 		free(log);
 	}
 	/* nothing was stored; the daemon starts clean and calibrates */
