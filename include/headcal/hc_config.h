@@ -6,8 +6,10 @@
 
 #include <stdio.h>
 
+#include <headcal/hc_encoder_cfg.h>
 #include <headcal/hc_error.h>
 #include <headcal/hc_robot.h>
+#include <headcal/hc_sensor.h>
 
 #ifdef __cplusplus
 extern "C" {
@@ -19,6 +21,8 @@ struct hc_config {
 	char path[4096];
 	struct hc_robot robot;
 	struct hc_planner_cfg planner;
+	struct hc_can_cfg can; /* [can], [encoder <joint>] */
+	struct hc_sensors_cfg sensors; /* [modbus NAME], [sensor NAME] */
 };
 
 /* Load and validate path into cfg. 0, or a negative errno with err naming file:line. */
