@@ -22,6 +22,8 @@ int hc_config_load(const char *path, struct hc_config *cfg, struct hc_error *err
 	if (rc == 0)
 		rc = hc_sensor_cfg_parse(ini, &cfg->sensors, err);
 	if (rc == 0)
+		rc = hc_sim_cfg_parse(ini, &cfg->robot, &cfg->sensors, &cfg->sim, err);
+	if (rc == 0)
 		rc = hc_ini_check_all_used(ini, err);
 	hc_ini_destroy(ini);
 	return rc;
@@ -33,4 +35,6 @@ void hc_config_print(FILE *out, const struct hc_config *cfg)
 	hc_robot_print(out, &cfg->robot, &cfg->planner);
 	hc_can_cfg_print(out, &cfg->can);
 	hc_sensor_cfg_print(out, &cfg->sensors);
+	if (cfg->sim.present)
+		hc_sim_cfg_print(out, &cfg->robot, &cfg->sensors, &cfg->sim);
 }

@@ -19,6 +19,7 @@ struct hc_cli_command {
 
 int hc_cli_plan(int argc, char **argv);
 int hc_cli_map(int argc, char **argv);
+int hc_cli_sim(int argc, char **argv);
 
 #ifdef __cplusplus
 }

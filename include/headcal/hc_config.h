@@ -10,6 +10,7 @@
 #include <headcal/hc_error.h>
 #include <headcal/hc_robot.h>
 #include <headcal/hc_sensor.h>
+#include <headcal/hc_sim.h>
 
 #ifdef __cplusplus
 extern "C" {
@@ -23,6 +24,7 @@ struct hc_config {
 	struct hc_planner_cfg planner;
 	struct hc_can_cfg can; /* [can], [encoder <joint>] */
 	struct hc_sensors_cfg sensors; /* [modbus NAME], [sensor NAME] */
+	struct hc_sim_cfg sim;	       /* [sim ...]: the simulated cell (the daemon ignores it) */
 };
 
 /* Load and validate path into cfg. 0, or a negative errno with err naming file:line. */

@@ -8,6 +8,7 @@ static const struct hc_cli_command commands[] = {
 	/* one line per subcommand, in the order `headcal --help` lists them */
 	{"plan", hc_cli_plan, "find the optimal measuring points on the base axes"},
 	{"map", hc_cli_map, "draw the axis error over the reachable workspace"},
+	{"sim", hc_cli_sim, "run a simulated cell (robot, encoders, sensors, controller)"},
 	{NULL, NULL, NULL},
 };
 
