@@ -24,6 +24,10 @@ int hc_config_load(const char *path, struct hc_config *cfg, struct hc_error *err
 	if (rc == 0)
 		rc = hc_sim_cfg_parse(ini, &cfg->robot, &cfg->sensors, &cfg->sim, err);
 	if (rc == 0)
+		rc = hc_cycle_cfg_parse(ini, &cfg->robot, &cfg->cycle, err);
+	if (rc == 0)
+		rc = hc_daemon_cfg_parse(ini, &cfg->daemon, err);
+	if (rc == 0)
 		rc = hc_ini_check_all_used(ini, err);
 	hc_ini_destroy(ini);
 	return rc;
@@ -37,4 +41,6 @@ void hc_config_print(FILE *out, const struct hc_config *cfg)
 	hc_sensor_cfg_print(out, &cfg->sensors);
 	if (cfg->sim.present)
 		hc_sim_cfg_print(out, &cfg->robot, &cfg->sensors, &cfg->sim);
+	hc_cycle_cfg_print(out, &cfg->cycle);
+	hc_daemon_cfg_print(out, &cfg->daemon);
 }
