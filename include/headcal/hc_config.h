@@ -12,6 +12,7 @@
 #include <headcal/hc_error.h>
 #include <headcal/hc_robot.h>
 #include <headcal/hc_sensor.h>
+#include <headcal/hc_sim.h>
 
 #ifdef __cplusplus
 extern "C" {
@@ -25,6 +26,7 @@ struct hc_config {
 	struct hc_planner_cfg planner;
 	struct hc_can_cfg can; /* [can], [encoder <joint>] */
 	struct hc_sensors_cfg sensors; /* [modbus NAME], [sensor NAME] */
+	struct hc_sim_cfg sim;	       /* [sim ...]: the simulated cell (the daemon ignores it) */
 	struct hc_cycle_cfg cycle;     /* [cycle], [motion] */
 	struct hc_daemon_cfg daemon;   /* [daemon], [lcm] */
 };
