@@ -325,7 +325,16 @@ static void execute(struct hcd *d, const struct hc_cycle_actions *out)
 		}
 		case HC_ACT_STATUS: {
 			struct hc_cycle_status st;
+			int64_t now = hcd_mono_ns();
 			hc_cycle_get_status(d->cycle, &st);
+			if (st.state != d->state_last) {
+				if (d->state_last == HC_CS_IDLE)
+					memset(d->state_s, 0, sizeof(d->state_s));
+				else
+					d->state_s[d->state_last] += (now - d->state_since) / 1e9;
+				d->state_last = st.state;
+				d->state_since = now;
+			}
 			if (st.state == HC_CS_IDLE && st.fault)
 				hc_log(HC_LOG_ERR, "calibration stopped (%s): %s",
 				       hc_fault_name(st.fault), st.msg);
@@ -742,8 +751,8 @@ static void on_tick(struct hcd *d)
 	if (read(d->tfd_tick, &n, sizeof(n)) != sizeof(n))
 		return;
 	d->ticks++;
-	if (!d->ready && now - d->start_mono > (int64_t)(d->cfg.daemon.encoder_timeout_s * 1e9))
-		return;
+	if (!d->ready)
+		return; /* live state and status start with READY=1 */
 	publish_joints(d);
 	if (now - d->last_status_pub >= status_ns)
 		publish_status(d, 0, NULL);

@@ -261,6 +261,26 @@ int hcd_compute(struct hcd *d, struct hc_error *err)
 	    o, "duration_s",
 	    json_object_new_double((rec->finished_ns ? rec->finished_ns : hcd_mono_ns()) / 1e9 -
 				   rec->started_ns / 1e9));
+	{
+		/* where the time went: the waits on the robot and the sensors, and the rest */
+		struct json_object *tm = json_object_new_object();
+		double now_in = (hcd_mono_ns() - d->state_since) / 1e9, wait = 0, total = 0;
+		int st;
+		for (st = 0; st < HC_CS_COUNT; st++) {
+			double v = d->state_s[st] + (st == (int)d->state_last ? now_in : 0);
+			if (st == HC_CS_IDLE)
+				continue;
+			total += v;
+			if (st == HC_CS_MOVING || st == HC_CS_WAIT_CONFIRM || st == HC_CS_SETTLING ||
+			    st == HC_CS_EXTENDING || st == HC_CS_RETRACTING || st == HC_CS_READING)
+				wait += v;
+			json_object_object_add(tm, hc_cycle_state_name((enum hc_cycle_state)st),
+					       json_object_new_double(v));
+		}
+		json_object_object_add(tm, "waiting_s", json_object_new_double(wait));
+		json_object_object_add(tm, "total_s", json_object_new_double(total));
+		json_object_object_add(o, "time_s", tm);
+	}
 	off = json_object_new_object();
 	json_object_object_add(off, "solved", json_object_new_boolean(res->t_solved));
 	json_object_object_add(off, "tx_m", jd(res->t[0]));

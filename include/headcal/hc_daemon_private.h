@@ -82,6 +82,10 @@ struct hcd {
 	struct json_object *result;
 	char result_id[HC_STORE_ID_MAX];
 	char last_status_line[320];
+	/* where the time of the cycle goes (s per state), for the result and the benchmark */
+	double state_s[HC_CS_COUNT];
+	int64_t state_since;
+	enum hc_cycle_state state_last;
 
 	int64_t seen_ids[HCD_SEEN_IDS];
 	int seen_n;
