@@ -361,7 +361,8 @@ static void execute(struct hcd *d, const struct hc_cycle_actions *out)
 				headcal_move_request_t m = {.utime = hcd_utime(),
 							    .robot = d->cfg.robot.name,
 							    .seq = d->last_move_seq};
-				hc_lcmpub_publish(d->pub, d->ch_move_req, headcal_move_request_t_enc,
+				hc_lcmpub_publish(d->pub, d->ch_move_req,
+						  headcal_move_request_t_enc,
 						  headcal_move_request_t_sz, &m);
 				hc_log(HC_LOG_INFO, "move %u: stop requested", d->last_move_seq);
 				d->last_move_seq = 0;

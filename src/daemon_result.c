@@ -271,8 +271,9 @@ int hcd_compute(struct hcd *d, struct hc_error *err)
 			if (st == HC_CS_IDLE)
 				continue;
 			total += v;
-			if (st == HC_CS_MOVING || st == HC_CS_WAIT_CONFIRM || st == HC_CS_SETTLING ||
-			    st == HC_CS_EXTENDING || st == HC_CS_RETRACTING || st == HC_CS_READING)
+			if (st == HC_CS_MOVING || st == HC_CS_WAIT_CONFIRM ||
+			    st == HC_CS_SETTLING || st == HC_CS_EXTENDING ||
+			    st == HC_CS_RETRACTING || st == HC_CS_READING)
 				wait += v;
 			json_object_object_add(tm, hc_cycle_state_name((enum hc_cycle_state)st),
 					       json_object_new_double(v));

@@ -90,8 +90,8 @@ struct hc_cycle_cfg {
 	double manual_tol_rad, manual_tol_m; /* manual confirm accepted within this */
 	int64_t plan_timeout_ns, move_timeout_ns, settle_timeout_ns, confirm_timeout_ns;
 	int64_t probe_timeout_ns, read_timeout_ns, compute_timeout_ns;
-	int has_probe[2];  /* the axis's sensor has a probe-extend coil */
-	double approach_m; /* the runner's: approach pose this far from the station, m */
+	int has_probe[2];    /* the axis's sensor has a probe-extend coil */
+	double approach_m;   /* the runner's: approach pose this far from the station, m */
 	double sensor_sigma; /* the runner's: 1 sigma of an averaged reading, m */
 	/* from the robot */
 	int n_joints;

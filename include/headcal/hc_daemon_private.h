@@ -49,7 +49,7 @@ struct hcd {
 	int sfd, tfd_cycle, tfd_tick;
 	uint32_t timer_token;
 	uint32_t last_move_seq; /* a move request that may still be executing */
-	int sensor_of_axis[2]; /* sensor index, -1 when none */
+	int sensor_of_axis[2];	/* sensor index, -1 when none */
 
 	/* events produced while executing actions, fed after them */
 	struct hc_cycle_event evq[HCD_EVQ];

@@ -160,11 +160,17 @@ static void make_cell(struct cell *c, const char *motion, const char *mode)
 	snprintf(motion_line, sizeof(motion_line), "[motion]\nmode = %s", motion);
 	snprintf(mode_line, sizeof(mode_line), "[cycle]\nmode = %s", mode);
 	{
-		const char *const subst[] = {"bus = /tmp/headcal-cell/can", bus_line,
-					     "state_dir = /tmp/headcal-cell/state", state_line,
-					     "truth_file = /tmp/headcal-cell/truth.json", truth_line,
-					     "[motion]\nmode = lcm", motion_line,
-					     "[cycle]\nmode = hold", mode_line, NULL};
+		const char *const subst[] = {"bus = /tmp/headcal-cell/can",
+					     bus_line,
+					     "state_dir = /tmp/headcal-cell/state",
+					     state_line,
+					     "truth_file = /tmp/headcal-cell/truth.json",
+					     truth_line,
+					     "[motion]\nmode = lcm",
+					     motion_line,
+					     "[cycle]\nmode = hold",
+					     mode_line,
+					     NULL};
 		write_edited(c->dconf, text, subst);
 	}
 	free(text);
