@@ -244,6 +244,7 @@ int hc_proc_wait_ready(struct hc_proc *p, int timeout_ms, int stop_fd, struct hc
 					rc = 0;
 					break;
 				}
+				continue; /* STATUS= and the like: read on */
 			} else if (k == 0 && p->notify_path[0] == '\0') {
 				/* the pipe closed without READY=1: it is exiting */
 				close(p->ready_fd);
@@ -253,6 +254,17 @@ int hc_proc_wait_ready(struct hc_proc *p, int timeout_ms, int stop_fd, struct hc
 	}
 	if (pfd_child >= 0)
 		close(pfd_child);
+	if (rc == 0 && p->ready_fd >= 0) {
+		/* Nobody reads it from now on: close it, or the child's later notifications
+		 * (STATUS= on every state change) fill its queue and sd_notify() blocks the child.
+		 */
+		close(p->ready_fd);
+		p->ready_fd = -1;
+		if (p->notify_path[0]) {
+			unlink(p->notify_path);
+			p->notify_path[0] = '\0';
+		}
+	}
 	return rc;
 }
 

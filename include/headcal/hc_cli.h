@@ -29,6 +29,7 @@ int hc_cli_watch(int argc, char **argv);
 int hc_cli_results(int argc, char **argv);
 int hc_cli_show(int argc, char **argv);
 int hc_cli_sim(int argc, char **argv);
+int hc_cli_demo(int argc, char **argv);
 
 /* Shared by the subcommands that talk to headcald (src/cli_lcm.c). */
 struct hc_config;

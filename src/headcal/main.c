@@ -9,6 +9,7 @@ static const struct hc_cli_command commands[] = {
 	{"plan", hc_cli_plan, "find the optimal measuring points on the base axes"},
 	{"map", hc_cli_map, "draw the axis error over the reachable workspace"},
 	{"sim", hc_cli_sim, "run a simulated cell (robot, encoders, sensors, controller)"},
+	{"demo", hc_cli_demo, "calibrate a simulated cell end to end (sim + headcald)"},
 	{"start", hc_cli_start, "ask headcald for a calibration"},
 	{"abort", hc_cli_abort, "stop the running calibration safely"},
 	{"confirm", hc_cli_confirm, "confirm a manual jog (checked against the encoders)"},
