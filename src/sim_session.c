@@ -310,8 +310,9 @@ struct follow {
 	char msg[256];
 	char result_id[HC_STORE_ID_MAX];
 	/* the operator */
-	int in_confirm, jogging, confirming;
+	int jogging, confirming;
 	int64_t jog_seq;
+	char jogged[160]; /* the instruction last acted on */
 };
 
 static int64_t utime_now(void)
@@ -374,8 +375,10 @@ static void on_status(const lcm_recv_buf_t *rb, const char *ch, const headcal_cy
 		return;
 	}
 	if (f->confirm_id && m->request_id == f->confirm_id) {
-		if (!strncmp(msg, "rejected:", 9))
+		if (!strncmp(msg, "rejected:", 9)) {
 			f->confirming = 0; /* not there yet: jog and confirm again */
+			f->jogged[0] = '\0';
+		}
 		return;
 	}
 	if (!strncmp(msg, "accepted:", 9) || !strncmp(msg, "rejected:", 9))
@@ -402,11 +405,15 @@ static void on_status(const lcm_recv_buf_t *rb, const char *ch, const headcal_cy
 	}
 	/* the operator: jog to the published target through the controller, then confirm */
 	if (m->state != HEADCAL_CYCLE_STATUS_T_STATE_WAIT_CONFIRM) {
-		f->in_confirm = f->jogging = f->confirming = 0;
+		f->jogging = f->confirming = 0;
+		f->jogged[0] = '\0';
 		return;
 	}
-	f->in_confirm = 1;
+	/* a new instruction (the cycle may go from one confirm straight to the next) */
+	if (strcmp(msg, f->jogged) != 0)
+		f->jogging = f->confirming = 0;
 	if (f->run->operator_jogs && !f->jogging && !f->confirming && m->num_joints > 0) {
+		snprintf(f->jogged, sizeof(f->jogged), "%s", msg);
 		headcal_move_request_t r = {.utime = utime_now(),
 					    .robot = f->s->cfg->robot.name,
 					    .seq = ++f->jog_seq,

@@ -1,0 +1,27 @@
+# End to end: headcald against the simulated cell (headcal sim), each a real process that says
+# READY=1 (a notify socket, a ready pipe), in a private network namespace with real LCM
+# multicast on lo that the harness makes for itself. One ctest entry per scenario (Check's
+# CK_RUN_CASE picks it). Label: e2e.
+add_executable(e2e_calibration e2e_calibration.c)
+target_link_libraries(e2e_calibration PRIVATE headcal_core PkgConfig::CHECK)
+add_dependencies(e2e_calibration headcal headcald)
+
+set(e2e_env "CK_VERBOSITY=normal;CK_DEFAULT_TIMEOUT=280;HEADCAL_SOURCE_DIR=${PROJECT_SOURCE_DIR}"
+            "HEADCAL_BIN=$<TARGET_FILE:headcal>;HEADCALD_BIN=$<TARGET_FILE:headcald>")
+foreach(case lcm_hold lcm_reapproach manual_hold manual_reapproach restart two_cells)
+  add_test(NAME e2e_${case} COMMAND e2e_calibration)
+  set_tests_properties(e2e_${case} PROPERTIES LABELS "e2e" TIMEOUT 300
+                       ENVIRONMENT "${e2e_env};CK_RUN_CASE=${case}")
+endforeach()
+
+# The same run over SocketCAN vcan0, inside the VM harness when the host kernel has no CAN.
+if(EXISTS ${PROJECT_SOURCE_DIR}/tests/vcan/run-in-vm)
+  add_test(NAME e2e_vcan_hold
+           COMMAND ${PROJECT_SOURCE_DIR}/tests/vcan/run-in-vm
+                   env ${e2e_env} CK_RUN_CASE=vcan_hold CK_DEFAULT_TIMEOUT=1200
+                   $<TARGET_FILE:e2e_calibration>)
+  set_tests_properties(e2e_vcan_hold PROPERTIES LABELS "e2e;vcan" TIMEOUT 1500)
+  if(TEST vcan_cache)
+    set_tests_properties(e2e_vcan_hold PROPERTIES FIXTURES_REQUIRED vcan_cache)
+  endif()
+endif()

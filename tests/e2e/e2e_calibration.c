@@ -1,0 +1,280 @@
+/* End to end: the real headcald against the real simulated cell, both started as processes
+ * and waited for by their ready signals, stopped by PID. The daemon must recover the cell's
+ * true head offset and sensor zeros within 3 of its own predicted sigmas, in both motion modes
+ * (lcm; manual, where this test is the operator: it jogs the robot through its controller to
+ * the published target and confirms) and both measuring modes; its results must survive a
+ * restart; two cells with two robot names on one LCM network must calibrate at the same time
+ * without cross-talk. The harness puts itself in a private network namespace first. */
+#include <check.h>
+#include <errno.h>
+#include <math.h>
+#include <pthread.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include <json-c/json.h>
+
+#include <headcal/hc_config.h>
+#include <headcal/hc_sim.h>
+#include <headcal/hc_store.h>
+
+/* Quicker than the demo's robot: the test waits for every move. */
+static const struct hc_cfg_override fast[] = {
+    {"sim", "speed_deg_s", "360"},
+    {"sim", "accel_deg_s2", "3000"},
+    {"cycle", "repeats", "2"},
+    /* a loaded test host can hold a process off the CPU for a second: no false heartbeat
+     * losses */
+    {"can", "heartbeat_timeout_ms", "5000"},
+};
+#define NFAST ((int)(sizeof(fast) / sizeof(fast[0])))
+
+static struct hc_session *start(const char *tag, const struct hc_cfg_override *extra, int n)
+{
+	struct hc_cfg_override ov[16];
+	struct hc_session_opts o = {0};
+	struct hc_error err = {0};
+	struct hc_session *s;
+	char path[512], *work = malloc(256);
+	const char *src = getenv("HEADCAL_SOURCE_DIR");
+	int i, k = 0;
+
+	snprintf(work, 256, "/tmp/headcal-e2e-%s-XXXXXX", tag);
+	ck_assert_ptr_nonnull(mkdtemp(work));
+	snprintf(path, sizeof(path), "%s/examples/cell.conf", src ? src : HEADCAL_SOURCE_DIR);
+	for (i = 0; i < NFAST; i++)
+		ov[k++] = fast[i];
+	for (i = 0; i < n; i++)
+		ov[k++] = extra[i];
+	o.config = path;
+	o.workdir = work;
+	o.overrides = ov;
+	o.n_overrides = k;
+	o.headcal = getenv("HEADCAL_BIN");
+	o.headcald = getenv("HEADCALD_BIN");
+	o.ready_timeout_ms = 600000; /* generous: the VM runs 10 to 20 times slower */
+	o.stop_fd = -1;
+	s = hc_session_start(&o, &err);
+	ck_assert_msg(s != NULL, "%s", err.msg);
+	return s;
+}
+
+static double num(json_object *o, const char *a, const char *b)
+{
+	json_object *v;
+
+	if (!json_object_object_get_ex(o, a, &v))
+		return NAN;
+	if (b && !json_object_object_get_ex(v, b, &v))
+		return NAN;
+	return json_object_get_double(v);
+}
+
+static const char *str(json_object *o, const char *key)
+{
+	json_object *v;
+
+	return json_object_object_get_ex(o, key, &v) ? json_object_get_string(v) : "";
+}
+
+/* The result agrees with the truth within 3 predicted sigma: head offset and sensor zeros. */
+static void check_against_truth(json_object *res, const struct hc_sim_truth *t)
+{
+	json_object *axes;
+	int i, k, zeros = 0;
+	double tx = num(res, "offset", "tx_m"), ty = num(res, "offset", "ty_m");
+	double sx = num(res, "offset", "tx_sigma_m"), sy = num(res, "offset", "ty_sigma_m");
+
+	ck_assert_str_eq(str(res, "robot"), t->robot);
+	ck_assert(sx > 0 && sx < 20e-6 && sy > 0 && sy < 20e-6); /* a prediction, and a tight one */
+	ck_assert_msg(fabs(tx - t->head[0]) <= 3 * sx, "tx %.3f um from the truth, sigma %.3f um",
+		      (tx - t->head[0]) * 1e6, sx * 1e6);
+	ck_assert_msg(fabs(ty - t->head[1]) <= 3 * sy, "ty %.3f um from the truth, sigma %.3f um",
+		      (ty - t->head[1]) * 1e6, sy * 1e6);
+	ck_assert(json_object_object_get_ex(res, "axes", &axes));
+	for (i = 0; i < (int)json_object_array_length(axes); i++) {
+		json_object *a = json_object_array_get_idx(axes, (size_t)i);
+		for (k = 0; k < t->n_sensors; k++)
+			if (!strcmp(t->sensor[k].name, str(a, "sensor"))) {
+				double z = num(a, "sensor_zero_m", NULL);
+				double sz = num(a, "sensor_zero_sigma_m", NULL);
+				ck_assert_msg(fabs(z - t->sensor[k].zero_nominal) <= 3 * sz,
+					      "%s zero %.3f um from the truth, sigma %.3f um",
+					      t->sensor[k].name,
+					      (z - t->sensor[k].zero_nominal) * 1e6, sz * 1e6);
+				zeros++;
+			}
+	}
+	ck_assert_int_eq(zeros, 2);
+}
+
+static void calibrate(const char *tag, const char *motion, int mode)
+{
+	struct hc_cfg_override ov[] = {{"motion", "mode", motion}};
+	struct hc_session *s = start(tag, ov, 1);
+	struct hc_session_run run = {.mode = mode, .operator_jogs = !strcmp(motion, "manual")};
+	struct hc_error err = {0};
+	json_object *res = hc_session_calibrate(s, &run, &err);
+
+	ck_assert_msg(res != NULL, "%s (logs in %s)", err.msg, hc_session_path(s, "dir"));
+	ck_assert_str_eq(str(res, "mode"), mode == HC_EVAL_HOLD ? "hold" : "reapproach");
+	ck_assert_str_eq(str(res, "motion"), motion);
+	check_against_truth(res, hc_session_truth(s));
+	json_object_put(res);
+	hc_session_stop(s);
+}
+
+START_TEST(lcm_hold)
+{
+	calibrate("lcm-hold", "lcm", HC_EVAL_HOLD);
+}
+END_TEST
+
+START_TEST(lcm_reapproach)
+{
+	calibrate("lcm-reapproach", "lcm", HC_EVAL_REAPPROACH);
+}
+END_TEST
+
+START_TEST(manual_hold)
+{
+	calibrate("manual-hold", "manual", HC_EVAL_HOLD);
+}
+END_TEST
+
+START_TEST(manual_reapproach)
+{
+	calibrate("manual-reapproach", "manual", HC_EVAL_REAPPROACH);
+}
+END_TEST
+
+START_TEST(vcan_hold)
+{
+	struct hc_cfg_override ov[] = {{"can", "backend", "socketcan"},
+				       {"can", "interface", "vcan0"}};
+	struct hc_session *s = start("vcan", ov, 2);
+	struct hc_session_run run = {.mode = HC_EVAL_HOLD, .timeout_s = 1100};
+	struct hc_error err = {0};
+	json_object *res;
+
+	ck_assert_int_eq(hc_session_config(s)->can.backend, HC_CAN_SOCKETCAN);
+	res = hc_session_calibrate(s, &run, &err);
+	ck_assert_msg(res != NULL, "%s (logs in %s)", err.msg, hc_session_path(s, "dir"));
+	check_against_truth(res, hc_session_truth(s));
+	json_object_put(res);
+	hc_session_stop(s);
+}
+END_TEST
+
+START_TEST(restart)
+{
+	struct hc_session *s = start("restart", NULL, 0);
+	struct hc_session_run run = {.mode = -1};
+	struct hc_error err = {0};
+	json_object *first = hc_session_calibrate(s, &run, &err), *again, *second;
+	struct hc_store *store;
+	struct hc_store_entry e[8];
+	char before[8192];
+
+	ck_assert_msg(first != NULL, "%s", err.msg);
+	snprintf(before, sizeof(before), "%s", json_object_to_json_string(first));
+	ck_assert_msg(hc_session_restart_daemon(s, &err) == 0, "%s", err.msg);
+	/* the restarted daemon calibrates again; both results are there, the first unchanged */
+	second = hc_session_calibrate(s, &run, &err);
+	ck_assert_msg(second != NULL, "%s", err.msg);
+	check_against_truth(second, hc_session_truth(s));
+	store = hc_store_open(hc_session_path(s, "state"), &err);
+	ck_assert_msg(store != NULL, "%s", err.msg);
+	ck_assert_int_eq(hc_store_list(store, e, 8, NULL, NULL, &err), 2);
+	ck_assert_str_eq(e[0].id, str(first, "id"));
+	ck_assert_str_eq(e[1].id, str(second, "id"));
+	again = hc_store_load(store, e[0].id, &err);
+	ck_assert_ptr_nonnull(again);
+	ck_assert_str_eq(json_object_to_json_string(again), before);
+	json_object_put(again);
+	hc_store_close(store);
+	json_object_put(first);
+	json_object_put(second);
+	hc_session_stop(s);
+}
+END_TEST
+
+struct job {
+	struct hc_session *s;
+	json_object *res;
+	struct hc_error err;
+};
+
+static void *run_job(void *arg)
+{
+	struct job *j = arg;
+	struct hc_session_run run = {.mode = -1};
+
+	j->res = hc_session_calibrate(j->s, &run, &j->err);
+	return NULL;
+}
+
+START_TEST(two_cells)
+{
+	/* the second cell: another robot name (other channels), other ports, another truth */
+	struct hc_cfg_override ov2[] = {
+	    {"robot", "name", "cell2"},	      {"modbus gw_x", "port", "15030"},
+	    {"modbus gw_y", "port", "15031"}, {"sim", "seed", "2"},
+	    {"sim", "head_x_mm", "3.950"},    {"sim", "head_y_mm", "2.530"},
+	};
+	struct job j[2] = {{.s = start("cell1", NULL, 0)},
+			   {.s = start("cell2", ov2, (int)(sizeof(ov2) / sizeof(ov2[0])))}};
+	pthread_t th[2];
+	int i;
+
+	for (i = 0; i < 2; i++)
+		ck_assert_int_eq(pthread_create(&th[i], NULL, run_job, &j[i]), 0);
+	for (i = 0; i < 2; i++)
+		pthread_join(th[i], NULL);
+	for (i = 0; i < 2; i++) {
+		ck_assert_msg(j[i].res != NULL, "cell %d: %s", i + 1, j[i].err.msg);
+		check_against_truth(j[i].res, hc_session_truth(j[i].s));
+	}
+	/* the truths differ by far more than the uncertainty: each found its own */
+	ck_assert(fabs(hc_session_truth(j[0].s)->head[0] - hc_session_truth(j[1].s)->head[0]) >
+		  30 * num(j[0].res, "offset", "tx_sigma_m"));
+	for (i = 0; i < 2; i++) {
+		json_object_put(j[i].res);
+		hc_session_stop(j[i].s);
+	}
+}
+END_TEST
+
+int main(void)
+{
+	Suite *s = suite_create("e2e");
+	SRunner *sr;
+	struct hc_error err = {0};
+	struct {
+		const char *name;
+		const TTest *test;
+	} cases[] = {{"lcm_hold", lcm_hold},	   {"lcm_reapproach", lcm_reapproach},
+		     {"manual_hold", manual_hold}, {"manual_reapproach", manual_reapproach},
+		     {"restart", restart},	   {"two_cells", two_cells},
+		     {"vcan_hold", vcan_hold}};
+	size_t i;
+	int failed;
+
+	/* one network of its own, before any thread: real multicast on lo, nobody else's */
+	if (hc_sim_private_net(&err) < 0) {
+		fprintf(stderr, "e2e: %s\n", err.msg);
+		return EXIT_FAILURE;
+	}
+	for (i = 0; i < sizeof(cases) / sizeof(cases[0]); i++) {
+		TCase *tc = tcase_create(cases[i].name);
+		tcase_add_test(tc, cases[i].test);
+		suite_add_tcase(s, tc);
+	}
+	sr = srunner_create(s);
+	srunner_run_all(sr, CK_ENV);
+	failed = srunner_ntests_failed(sr);
+	srunner_free(sr);
+	return failed ? EXIT_FAILURE : EXIT_SUCCESS;
+}
