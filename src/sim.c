@@ -2,6 +2,7 @@
 #include <headcal/hc_canopen.h>
 #include <headcal/hc_canopen_node.h>
 #include <headcal/hc_config.h>
+#include <headcal/hc_daemon.h>
 #include <headcal/hc_kin.h>
 #include <headcal/hc_plan.h>
 #include <headcal/hc_sensor_server.h>
@@ -419,6 +420,12 @@ static void on_timer(struct hc_sim *s)
 
 static int controller_start(struct hc_sim *s, const char *url, struct hc_error *err)
 {
+	char cfg_url[320];
+
+	if (!url || !*url) { /* the daemon's: [lcm] url and ttl, or LCM_DEFAULT_URL */
+		hc_daemon_lcm_url(&s->cfg.daemon, cfg_url, sizeof(cfg_url));
+		url = cfg_url;
+	}
 	channel(s->ch_request, sizeof(s->ch_request), s->cfg.robot.name, "MOVE_REQUEST");
 	channel(s->ch_status, sizeof(s->ch_status), s->cfg.robot.name, "MOVE_STATUS");
 	s->lcm = lcm_create(url && *url ? url : NULL);

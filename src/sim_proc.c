@@ -11,6 +11,7 @@
 #include <poll.h>
 #include <sched.h>
 #include <signal.h>
+#include <stddef.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -123,18 +124,22 @@ int hc_proc_start(struct hc_proc *p, const char *name, char *const argv[], int l
 		args[n++] = fdbuf;
 		p->ready_fd = pipefd[0];
 	} else if (ready == HC_PROC_READY_NOTIFY) {
+		/* an abstract socket ("@name", which sd_notify understands): no file, so it works
+		 * on file systems that cannot hold sockets (9p, some overlays); it lives in this
+		 * network namespace, where the child is too */
 		struct sockaddr_un sa = {.sun_family = AF_UNIX};
 		int fd = socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC | SOCK_NONBLOCK, 0);
+		static unsigned counter;
+		socklen_t len;
 
-		rc = snprintf(p->notify_path, sizeof(p->notify_path), "%s/%s.notify", dir, name);
-		if (fd < 0 || rc >= (int)sizeof(p->notify_path)) {
-			if (fd >= 0)
-				close(fd);
-			return hc_error_set(err, -EINVAL, "%s: notify socket in %s", name, dir);
-		}
-		unlink(p->notify_path);
-		snprintf(sa.sun_path, sizeof(sa.sun_path), "%s", p->notify_path);
-		if (bind(fd, (struct sockaddr *)&sa, sizeof(sa)) < 0) {
+		(void)dir;
+		snprintf(p->notify_path, sizeof(p->notify_path), "@headcal-%d-%u-%s", (int)getpid(),
+			 counter++, name);
+		if (fd < 0)
+			return hc_error_set(err, -errno, "%s: socket: %s", name, strerror(errno));
+		len = (socklen_t)(offsetof(struct sockaddr_un, sun_path) + strlen(p->notify_path));
+		memcpy(sa.sun_path + 1, p->notify_path + 1, strlen(p->notify_path) - 1);
+		if (bind(fd, (struct sockaddr *)&sa, len) < 0) {
 			rc = -errno;
 			close(fd);
 			return hc_error_set(err, rc, "%s: bind %s: %s", name, p->notify_path,
@@ -260,10 +265,7 @@ int hc_proc_wait_ready(struct hc_proc *p, int timeout_ms, int stop_fd, struct hc
 		 */
 		close(p->ready_fd);
 		p->ready_fd = -1;
-		if (p->notify_path[0]) {
-			unlink(p->notify_path);
-			p->notify_path[0] = '\0';
-		}
+		p->notify_path[0] = '\0';
 	}
 	return rc;
 }
@@ -276,10 +278,7 @@ int hc_proc_stop(struct hc_proc *p, int timeout_ms)
 		close(p->ready_fd);
 		p->ready_fd = -1;
 	}
-	if (p->notify_path[0]) {
-		unlink(p->notify_path);
-		p->notify_path[0] = '\0';
-	}
+	p->notify_path[0] = '\0';
 	if (p->pid <= 0)
 		return p->status ? (WIFEXITED(p->status) ? WEXITSTATUS(p->status)
 							 : 128 + WTERMSIG(p->status))

@@ -79,7 +79,8 @@ static void flush_section(FILE *out, const char *section, const struct hc_cfg_ov
 
 	for (i = 0; i < n; i++)
 		if (!done[i] && !strcmp(ov[i].section, section)) {
-			fprintf(out, "%s = %s\n", ov[i].key, ov[i].value);
+			if (ov[i].value)
+				fprintf(out, "%s = %s\n", ov[i].key, ov[i].value);
 			done[i] = 1;
 		}
 }
@@ -112,7 +113,7 @@ int hc_cfg_rewrite(const char *src, const char *dst, const struct hc_cfg_overrid
 		} else if (key[0]) {
 			for (i = 0; i < n; i++)
 				if (!strcmp(ov[i].section, section) && !strcmp(ov[i].key, key)) {
-					if (!done[i])
+					if (!done[i] && ov[i].value)
 						fprintf(out, "%s = %s\n", key, ov[i].value);
 					done[i] = 1;
 					replaced = 1;
@@ -123,7 +124,7 @@ int hc_cfg_rewrite(const char *src, const char *dst, const struct hc_cfg_overrid
 	}
 	flush_section(out, section, ov, n, done);
 	for (i = 0; i < n; i++)
-		if (!done[i]) {
+		if (!done[i] && ov[i].value) {
 			fprintf(out, "\n[%s]\n", ov[i].section);
 			flush_section(out, ov[i].section, ov, n, done);
 		}
@@ -201,8 +202,15 @@ struct hc_session *hc_session_start(const struct hc_session_opts *o, struct hc_e
 	/* the source's backend decides whether the bus directory applies */
 	if (hc_config_load(o->config, s->cfg, err) < 0)
 		goto fail;
-	if (s->cfg->can.backend == HC_CAN_LOCAL)
-		ov[n++] = (struct hc_cfg_override){"can", "bus", bus};
+	{
+		int local = s->cfg->can.backend == HC_CAN_LOCAL;
+		for (i = 0; i < o->n_overrides; i++)
+			if (!strcmp(o->overrides[i].section, "can") &&
+			    !strcmp(o->overrides[i].key, "backend"))
+				local = !strcmp(o->overrides[i].value, "local");
+		if (local)
+			ov[n++] = (struct hc_cfg_override){"can", "bus", bus};
+	}
 	ov[n++] = (struct hc_cfg_override){"daemon", "state_dir", s->state};
 	ov[n++] = (struct hc_cfg_override){"sim", "truth_file", s->truth_path};
 	for (i = 0; i < o->n_overrides; i++)
@@ -296,6 +304,11 @@ const char *hc_session_path(const struct hc_session *s, const char *what)
 const struct hc_sim_truth *hc_session_truth(const struct hc_session *s)
 {
 	return &s->truth;
+}
+
+pid_t hc_session_pid(const struct hc_session *s, int daemon)
+{
+	return daemon ? s->daemon.pid : s->sim.pid;
 }
 
 /* ---- a calibration over LCM ---- */

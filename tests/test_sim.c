@@ -339,6 +339,38 @@ START_TEST(robot_errors_unseen)
 }
 END_TEST
 
+START_TEST(config_rewrite)
+{
+	char src[] = "/tmp/test_sim_rw_XXXXXX", dst[64];
+	int fd = mkstemp(src);
+	FILE *f = fdopen(fd, "w");
+	struct hc_cfg_override ov[] = {{"can", "bus", "/tmp/x/can"},
+				       {"can", "interface", NULL},
+				       {"sim", "seed", "7"},
+				       {"daemon", "state_dir", "/tmp/x/state"}};
+	struct hc_error err = {0};
+	char text[1024];
+	size_t n;
+
+	fputs("# top\n[can]\nbackend = local ; comment\nbus = /old\ninterface = can0\n\n"
+	      "[sim]\nl2_error_mm = 1 ; keep\n",
+	      f);
+	fclose(f);
+	snprintf(dst, sizeof(dst), "%s.out", src);
+	ck_assert_int_eq(hc_cfg_rewrite(src, dst, ov, 4, &err), 0);
+	f = fopen(dst, "r");
+	n = fread(text, 1, sizeof(text) - 1, f);
+	fclose(f);
+	text[n] = '\0';
+	ck_assert_str_eq(text, "# top\n[can]\nbackend = local ; comment\nbus = /tmp/x/can\n\n"
+			       "[sim]\nl2_error_mm = 1 ; keep\nseed = 7\n\n[daemon]\n"
+			       "state_dir = /tmp/x/state\n");
+	unlink(src);
+	unlink(dst);
+	ck_assert_int_lt(hc_cfg_rewrite("/nonexistent/x", dst, ov, 1, &err), 0);
+}
+END_TEST
+
 int main(void)
 {
 	Suite *s = suite_create("sim");
@@ -353,6 +385,7 @@ int main(void)
 	tcase_add_test(tc, config_sections);
 	tcase_add_test(tc, truth_roundtrip);
 	tcase_add_test(tc, robot_errors_unseen);
+	tcase_add_test(tc, config_rewrite);
 	suite_add_tcase(s, tc);
 	sr = srunner_create(s);
 	srunner_run_all(sr, CK_ENV);

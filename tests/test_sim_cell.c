@@ -108,6 +108,26 @@ static void sync_once(struct hc_canopen *co, struct hc_can *can, uint32_t n)
 	}
 }
 
+/* Move and wait as move_and_wait, reading the bus meanwhile as the daemon would (an unread
+ * endpoint fills up and the nodes' frames are dropped). */
+static void move_reading_bus(struct hc_sim *s, const double *q, struct hc_canopen *co,
+			     struct hc_can *can)
+{
+	int64_t done = hc_sim_robot_move(hc_sim_robot(s), q, 0xf, mono_ns());
+	struct hc_sim_pose p;
+
+	while (mono_ns() < done) {
+		struct pollfd pfd = {.fd = hc_can_fd(can), .events = POLLIN};
+		struct hc_can_rx rx;
+		int64_t left = (done - mono_ns()) / 1000000 + 1;
+		poll(&pfd, 1, (int)left);
+		while (hc_can_recv(can, &rx) == 1)
+			hc_canopen_rx(co, &rx, mono_ns());
+	}
+	hc_sim_robot_pose(hc_sim_robot(s), mono_ns(), &p);
+	ck_assert_int_eq(p.moving, 0);
+}
+
 START_TEST(encoder_frames_decode_to_seen_values)
 {
 	struct hc_sim *s = cell();
@@ -130,9 +150,9 @@ START_TEST(encoder_frames_decode_to_seen_values)
 	for (k = 0; k < 3; k++) {
 		struct hc_sim_pose p;
 		if (k == 1)
-			move_and_wait(s, t->sensor[0].q_station);
+			move_reading_bus(s, t->sensor[0].q_station, co, can);
 		if (k == 2)
-			move_and_wait(s, t->sensor[1].q_station);
+			move_reading_bus(s, t->sensor[1].q_station, co, can);
 		sync_once(co, can, (uint32_t)k + 1);
 		hc_sim_robot_pose(hc_sim_robot(s), mono_ns(), &p);
 		for (i = 0; i < hc_canopen_joint_count(co); i++) {

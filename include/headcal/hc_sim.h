@@ -298,7 +298,7 @@ int hc_proc_find(const char *name, const char *installed_dir, char *out, size_t 
 
 /* ---- a session: the simulated cell and the daemon, run together (demo, e2e tests) ---- */
 
-/* One key to set in the derived config: "section", "key", "value". */
+/* One key to set in the derived config: "section", "key", "value" (NULL: remove the key). */
 struct hc_cfg_override {
 	const char *section, *key, *value;
 };
@@ -341,6 +341,8 @@ const char *hc_session_path(const struct hc_session *s,
 						* "truth", "state", "sim.log", "headcald.log" */
 /* The truth the cell wrote. */
 const struct hc_sim_truth *hc_session_truth(const struct hc_session *s);
+/* The PID of the daemon (daemon 1) or of the simulated cell (0); 0 when not running. */
+pid_t hc_session_pid(const struct hc_session *s, int daemon);
 
 struct hc_session_progress {
 	int state; /* cycle_status_t STATE_* */

@@ -17,10 +17,11 @@ endforeach()
 # The same run over SocketCAN vcan0, inside the VM harness when the host kernel has no CAN.
 if(EXISTS ${PROJECT_SOURCE_DIR}/tests/vcan/run-in-vm)
   add_test(NAME e2e_vcan_hold
-           COMMAND ${PROJECT_SOURCE_DIR}/tests/vcan/run-in-vm
-                   env ${e2e_env} CK_RUN_CASE=vcan_hold CK_DEFAULT_TIMEOUT=1200
+           COMMAND ${PROJECT_SOURCE_DIR}/tests/vcan/run-in-vm --timeout 1400 --
                    $<TARGET_FILE:e2e_calibration>)
-  set_tests_properties(e2e_vcan_hold PROPERTIES LABELS "e2e;vcan" TIMEOUT 1500)
+  # run-in-vm hands the host's environment to the command
+  set_tests_properties(e2e_vcan_hold PROPERTIES LABELS "e2e;vcan" TIMEOUT 1500 ENVIRONMENT
+                       "${e2e_env};CK_RUN_CASE=vcan_hold;CK_DEFAULT_TIMEOUT=1300")
   if(TEST vcan_cache)
     set_tests_properties(e2e_vcan_hold PROPERTIES FIXTURES_REQUIRED vcan_cache)
   endif()

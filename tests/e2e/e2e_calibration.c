@@ -152,9 +152,9 @@ END_TEST
 
 START_TEST(vcan_hold)
 {
-	struct hc_cfg_override ov[] = {{"can", "backend", "socketcan"},
-				       {"can", "interface", "vcan0"}};
-	struct hc_session *s = start("vcan", ov, 2);
+	struct hc_cfg_override ov[] = {
+	    {"can", "backend", "socketcan"}, {"can", "bus", NULL}, {"can", "interface", "vcan0"}};
+	struct hc_session *s = start("vcan", ov, 3);
 	struct hc_session_run run = {.mode = HC_EVAL_HOLD, .timeout_s = 1100};
 	struct hc_error err = {0};
 	json_object *res;
@@ -262,8 +262,9 @@ int main(void)
 	size_t i;
 	int failed;
 
-	/* one network of its own, before any thread: real multicast on lo, nobody else's */
-	if (hc_sim_private_net(&err) < 0) {
+	/* one network of its own, before any thread: real multicast on lo, nobody else's (under
+	 * tests/vcan/run-in-vm the harness made one already, with vcan0 in it) */
+	if (!getenv("HEADCAL_VCAN") && hc_sim_private_net(&err) < 0) {
 		fprintf(stderr, "e2e: %s\n", err.msg);
 		return EXIT_FAILURE;
 	}

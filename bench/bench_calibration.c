@@ -1,0 +1,177 @@
+/* A whole calibration against the simulated cell: its wall time against the time it must wait
+ * for (the motions until the controller is in position, the settle time, the probe's extend
+ * settle and the sensor's sampling), the difference being the daemon's own overhead; then
+ * the daemon's CPU and resident memory while idle.
+ *
+ *   build/bench_calibration [--config FILE] [--runs N] [--idle S]
+ *
+ * It makes its own network namespace (LCM multicast on lo), like the demo. */
+#include <headcal/hc_config.h>
+#include <headcal/hc_sim.h>
+
+#include <errno.h>
+#include <json-c/json.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
+
+static double now_s(void)
+{
+	struct timespec ts;
+
+	clock_gettime(CLOCK_MONOTONIC, &ts);
+	return (double)ts.tv_sec + ts.tv_nsec * 1e-9;
+}
+
+/* Sum of the "move N: in position in X s" lines of the cell's log from line skip on. */
+static double motion_time(const char *log, int *moves)
+{
+	FILE *f = fopen(log, "r");
+	char line[512];
+	double sum = 0, x;
+
+	*moves = 0;
+	if (!f)
+		return NAN;
+	while (fgets(line, sizeof(line), f)) {
+		const char *p = strstr(line, ": in position in ");
+		if (p && sscanf(p, ": in position in %lf s", &x) == 1) {
+			sum += x;
+			(*moves)++;
+		}
+	}
+	fclose(f);
+	return sum;
+}
+
+static int proc_cpu(pid_t pid, double *cpu_s, long *rss_kb)
+{
+	char path[64], buf[2048], *p;
+	unsigned long ut, st;
+	FILE *f;
+
+	snprintf(path, sizeof(path), "/proc/%d/stat", (int)pid);
+	f = fopen(path, "r");
+	if (!f || !fgets(buf, sizeof(buf), f)) {
+		if (f)
+			fclose(f);
+		return -1;
+	}
+	fclose(f);
+	p = strrchr(buf, ')');
+	if (!p ||
+	    sscanf(p + 2, "%*c %*d %*d %*d %*d %*d %*u %*u %*u %*u %*u %lu %lu", &ut, &st) != 2)
+		return -1;
+	*cpu_s = (double)(ut + st) / (double)sysconf(_SC_CLK_TCK);
+	snprintf(path, sizeof(path), "/proc/%d/status", (int)pid);
+	f = fopen(path, "r");
+	*rss_kb = -1;
+	while (f && fgets(buf, sizeof(buf), f))
+		if (sscanf(buf, "VmRSS: %ld kB", rss_kb) == 1)
+			break;
+	if (f)
+		fclose(f);
+	return 0;
+}
+
+int main(int argc, char **argv)
+{
+	char cfgpath[512], work[] = "/tmp/headcal-bench-XXXXXX";
+	const char *config = NULL;
+	int runs = 3, idle = 10, i;
+	struct hc_error err = {0};
+	struct hc_session_opts o = {0};
+	struct hc_session *s;
+	const struct hc_config *cfg;
+
+	for (i = 1; i < argc; i++) {
+		if (!strcmp(argv[i], "--config") && i + 1 < argc)
+			config = argv[++i];
+		else if (!strcmp(argv[i], "--runs") && i + 1 < argc)
+			runs = atoi(argv[++i]);
+		else if (!strcmp(argv[i], "--idle") && i + 1 < argc)
+			idle = atoi(argv[++i]);
+		else {
+			fprintf(stderr, "usage: %s [--config FILE] [--runs N] [--idle S]\n",
+				argv[0]);
+			return 2;
+		}
+	}
+	if (!config) {
+		snprintf(cfgpath, sizeof(cfgpath), "%s/examples/cell.conf", HEADCAL_SOURCE_DIR);
+		config = cfgpath;
+	}
+	if (hc_sim_private_net(&err) < 0 || !mkdtemp(work)) {
+		fprintf(stderr, "bench_calibration: %s\n", err.msg[0] ? err.msg : strerror(errno));
+		return 1;
+	}
+	o.config = config;
+	o.workdir = work;
+	o.stop_fd = -1;
+	s = hc_session_start(&o, &err);
+	if (!s) {
+		fprintf(stderr, "bench_calibration: %s\n", err.msg);
+		return 1;
+	}
+	cfg = hc_session_config(s);
+	printf("config %s, %d runs, work %s\n", config, runs, work);
+	printf("%4s %9s %9s %9s %9s %9s %9s %8s\n", "run", "wall_s", "motion_s", "settle_s",
+	       "probe_s", "sample_s", "overhd_s", "overhd%");
+	for (i = 0; i < runs; i++) {
+		struct hc_session_run run = {.mode = -1};
+		double t0 = now_s(), wall, motion, before, settle, probe, sample, need;
+		int moves0, moves, readings = 0, k;
+		json_object *res, *axes;
+
+		before = motion_time(hc_session_path(s, "sim.log"), &moves0);
+		res = hc_session_calibrate(s, &run, &err);
+		wall = now_s() - t0;
+		if (!res) {
+			fprintf(stderr, "bench_calibration: %s\n", err.msg);
+			hc_session_stop(s);
+			return 1;
+		}
+		motion = motion_time(hc_session_path(s, "sim.log"), &moves) - before;
+		if (json_object_object_get_ex(res, "axes", &axes))
+			for (k = 0; k < (int)json_object_array_length(axes); k++) {
+				json_object *r, *a = json_object_array_get_idx(axes, (size_t)k);
+				if (json_object_object_get_ex(a, "readings", &r))
+					readings += 2 * (int)json_object_array_length(r);
+			}
+		/* every reading waits for a settle, an extend and its samples */
+		settle = readings * (double)cfg->cycle.settle_ns * 1e-9;
+		probe = sample = 0;
+		for (k = 0; k < cfg->sensors.n_sensors; k++) {
+			const struct hc_sensor_cfg *sc = &cfg->sensors.sensor[k];
+			int per_axis = readings / cfg->sensors.n_sensors;
+			if (sc->extend_coil >= 0)
+				probe += per_axis * sc->extend_settle_ms * 1e-3;
+			sample += per_axis * (sc->samples - 1) * sc->sample_interval_ms * 1e-3;
+		}
+		need = motion + settle + probe + sample;
+		printf(
+		    "%4d %9.2f %9.2f %9.2f %9.2f %9.2f %9.2f %7.1f%%   (%d moves, %d readings)\n",
+		    i + 1, wall, motion, settle, probe, sample, wall - need,
+		    100 * (wall - need) / wall, moves - moves0, readings);
+		json_object_put(res);
+	}
+	{
+		pid_t pid = hc_session_pid(s, 1);
+		double c0, c1;
+		long rss0, rss1;
+		double t0 = now_s(), dt;
+		if (proc_cpu(pid, &c0, &rss0) == 0) {
+			sleep((unsigned)idle); /* the measuring window, not a wait for a peer */
+			dt = now_s() - t0;
+			if (proc_cpu(pid, &c1, &rss1) == 0)
+				printf(
+				    "headcald idle: %.2f%% of one CPU over %.0f s, VmRSS %ld kB\n",
+				    100 * (c1 - c0) / dt, dt, rss1);
+		}
+	}
+	hc_session_stop(s);
+	return 0;
+}
