@@ -228,17 +228,22 @@ struct hc_session *hc_session_start(const struct hc_session_opts *o, struct hc_e
 	if (o->headcald) {
 		snprintf(s->headcald, sizeof(s->headcald), "%s", o->headcald);
 	} else {
-		char dir[PATHLEN - 16], *slash;
+		char dir[PATHLEN - 32], *slash;
 		snprintf(dir, sizeof(dir), "%s", s->headcal);
 		slash = strrchr(dir, '/');
 		if (slash)
 			*slash = '\0';
+		/* the build tree keeps both programs together; an install puts the daemon in
+		 * sbin beside bin (PREFIX/sbin), or in /usr/sbin */
 		snprintf(s->headcald, sizeof(s->headcald), "%s/headcald", dir);
+		if (access(s->headcald, X_OK) < 0)
+			snprintf(s->headcald, sizeof(s->headcald), "%s/../sbin/headcald", dir);
 		if (access(s->headcald, X_OK) < 0)
 			snprintf(s->headcald, sizeof(s->headcald), "/usr/sbin/headcald");
 		if (access(s->headcald, X_OK) < 0) {
 			hc_error_set(err, -ENOENT,
-				     "cannot find headcald next to %s or in /usr/sbin", s->headcal);
+				     "cannot find headcald next to %s, in ../sbin or in /usr/sbin",
+				     s->headcal);
 			goto fail;
 		}
 	}
