@@ -385,6 +385,12 @@ void hc_sim_cfg_print(FILE *out, const struct hc_robot *robot, const struct hc_s
 		char secname[48];
 
 		snprintf(secname, sizeof(secname), "sim sensor %s", sensors->sensor[i].name);
-		hc_cfg_print(out, secname, sensor_keys, N(sensor_keys), &cfg->sensor[i]);
+		/* position_mm only when given: its absence means "at the planned station" */
+		if (cfg->sensor[i].position_given) {
+			hc_cfg_print(out, secname, sensor_keys, N(sensor_keys), &cfg->sensor[i]);
+		} else {
+			hc_cfg_print(out, secname, sensor_keys + 1, N(sensor_keys) - 1,
+				     &cfg->sensor[i]);
+		}
 	}
 }

@@ -279,10 +279,10 @@ int hc_proc_stop(struct hc_proc *p, int timeout_ms)
 		p->ready_fd = -1;
 	}
 	p->notify_path[0] = '\0';
-	if (p->pid <= 0)
-		return p->status ? (WIFEXITED(p->status) ? WEXITSTATUS(p->status)
-							 : 128 + WTERMSIG(p->status))
-				 : -1;
+	if (p->pid <= 0) /* exited already (status kept), or never started */
+		return p->name[0] ? (WIFEXITED(p->status) ? WEXITSTATUS(p->status)
+							  : 128 + WTERMSIG(p->status))
+				  : -1;
 	pidfd = pidfd_of(p->pid);
 	kill(p->pid, SIGTERM);
 	if (pidfd >= 0) {

@@ -222,6 +222,25 @@ START_TEST(config_sections)
 	ck_assert_int_eq(cfg.sim.sensor[0].position_given, 1);
 	ck_assert_double_eq_tol(cfg.sim.sensor[0].position, 0.48, 1e-15);
 
+	{ /* printed back, the sections say the same (position_mm only when given) */
+		char *buf = NULL;
+		size_t len = 0;
+		FILE *f = open_memstream(&buf, &len);
+		hc_sim_cfg_print(f, &cfg.robot, &cfg.sensors, &cfg.sim);
+		fclose(f);
+		ck_assert_ptr_nonnull(strstr(buf, "[sim]\nseed = 9\n"));
+		ck_assert_ptr_nonnull(strstr(buf, "head_x_mm = 4.5\n"));
+		ck_assert_ptr_nonnull(strstr(buf, "[sim joint q3]\noffset_deg = 0.01\n"));
+		ck_assert_ptr_nonnull(strstr(buf, "[sim joint q1]\noffset_mm = 0.2\n"));
+		ck_assert_ptr_nonnull(strstr(buf, "[sim sensor sx]\nposition_mm = 480\n"));
+		free(buf);
+		ck_assert_int_eq(load("", &cfg, &err), 0);
+		f = open_memstream(&buf, &len);
+		hc_sim_cfg_print(f, &cfg.robot, &cfg.sensors, &cfg.sim);
+		fclose(f);
+		ck_assert_ptr_null(strstr(buf, "position_mm"));
+		free(buf);
+	}
 	ck_assert_int_eq(load("[sim joint q9]\noffset_deg = 1\n", &cfg, &err), -EINVAL);
 	ck_assert_msg(strstr(err.msg, ":29: [sim joint q9]") && strstr(err.msg, "no joint"), "%s",
 		      err.msg);
