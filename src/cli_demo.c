@@ -2,6 +2,7 @@
  * calibration with a live view, the result beside the truth, the plan plot. */
 #include <headcal/hc_cli.h>
 #include <headcal/hc_config.h>
+#include <headcal/hc_cycle.h>
 #include <headcal/hc_plan.h>
 #include <headcal/hc_plan_out.h>
 #include <headcal/hc_sim.h>
@@ -275,6 +276,11 @@ int hc_cli_demo(int argc, char **argv)
 	}
 	printf("  the cell (robot %s) and headcald are ready; the encoders answer\n",
 	       hc_session_config(s)->robot.name);
+	if (hc_session_config(s)->cycle.motion == HC_MOTION_MANUAL) {
+		/* nobody is at the pendant: the demo jogs through the controller and confirms */
+		run.operator_jogs = 1;
+		printf("  motion is manual: the demo plays the operator (jogs, then confirms)\n");
+	}
 	printf("calibrating axes x and y:\n");
 	fflush(stdout);
 	run.progress = progress;
