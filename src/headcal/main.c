@@ -10,6 +10,7 @@ static const struct hc_cli_command commands[] = {
 	{"map", hc_cli_map, "draw the axis error over the reachable workspace"},
 	{"accuracy", hc_cli_accuracy, "predict a calibration's accuracy by Monte Carlo"},
 	{"sim", hc_cli_sim, "run a simulated cell (robot, encoders, sensors, controller)"},
+	{"demo", hc_cli_demo, "calibrate a simulated cell end to end (sim + headcald)"},
 	{"start", hc_cli_start, "ask headcald for a calibration"},
 	{"abort", hc_cli_abort, "stop the running calibration safely"},
 	{"confirm", hc_cli_confirm, "confirm a manual jog (checked against the encoders)"},
