@@ -73,16 +73,17 @@ foreach(main ${HEADCAL_PROGRAM_MAINS})
   file(GLOB prog_sources CONFIGURE_DEPENDS ${dir}/*.c)
   add_executable(${prog} ${prog_sources})
   target_link_libraries(${prog} PRIVATE headcal_core)
-  install(TARGETS ${prog} DESTINATION ${CMAKE_INSTALL_BINDIR})
+  if(prog STREQUAL "headcald")
+    install(TARGETS ${prog} DESTINATION ${CMAKE_INSTALL_SBINDIR}) # a daemon: sbin only
+  else()
+    install(TARGETS ${prog} DESTINATION ${CMAKE_INSTALL_BINDIR})
+  endif()
 endforeach()
-if(TARGET headcald)
-  install(TARGETS headcald DESTINATION ${CMAKE_INSTALL_SBINDIR})
-endif()
 
 install(DIRECTORY examples/ DESTINATION ${CMAKE_INSTALL_DATADIR}/headcal/examples)
 
 # Man pages, the systemd unit and other installed data bring their own rules.
-foreach(dir docs/man systemd)
+foreach(dir docs/man systemd pkgconfig)
   if(EXISTS ${PROJECT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()
