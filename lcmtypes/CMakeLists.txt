@@ -47,7 +47,8 @@ add_custom_command(
   COMMAND ${LCM_GEN} --c --c-cpath ${gen}/c --c-hpath ${gen}/include/lcmtypes
           --cinclude lcmtypes --java --jpath ${gen}/java --python --ppath ${gen}/python
           ${HEADCAL_LCM_FILES}
-  DEPENDS ${HEADCAL_LCM_FILES} ${LCM_GEN}
+  COMMAND ${CMAKE_COMMAND} -DDIR=${gen}/python -P ${CMAKE_CURRENT_SOURCE_DIR}/python3-fixup.cmake
+  DEPENDS ${HEADCAL_LCM_FILES} ${LCM_GEN} ${CMAKE_CURRENT_SOURCE_DIR}/python3-fixup.cmake
   COMMENT "lcm-gen: C, Java and Python for ${HEADCAL_LCM_TYPES}"
   VERBATIM)
 

@@ -1,0 +1,10 @@
+# headcald.service before installing: systemd-analyze verify is silent on a copy that runs the
+# built headcald, and the offline exposure score is at most 3.0 (scripts/check-unit). After
+# installing, scripts/ci-package checks the installed unit with its man pages.
+find_program(SYSTEMD_ANALYZE systemd-analyze)
+if(TARGET headcald AND SYSTEMD_ANALYZE)
+  add_test(NAME systemd_unit
+           COMMAND ${PROJECT_SOURCE_DIR}/scripts/check-unit --build $<TARGET_FILE_DIR:headcald>
+                   ${PROJECT_SOURCE_DIR}/systemd/headcald.service)
+  set_tests_properties(systemd_unit PROPERTIES LABELS "systemd")
+endif()
