@@ -14,9 +14,20 @@ target_link_libraries(lcm_encode_samples PRIVATE headcal_lcmtypes)
 find_program(HEADCAL_DEBIAN_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH)
 if(HEADCAL_DEBIAN_PYTHON3)
   add_test(NAME lcm_c_to_python
-           COMMAND sh -c "d=$(mktemp -d) && trap 'rm -rf $d' EXIT && \"$0\" \"$d\" && \"$1\" \"$2\" \"$d\" \"$3\""
-                   $<TARGET_FILE:lcm_encode_samples> ${HEADCAL_DEBIAN_PYTHON3}
-                   ${CMAKE_CURRENT_SOURCE_DIR}/decode_samples.py ${PROJECT_SOURCE_DIR}/lcmtypes)
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/with-samples $<TARGET_FILE:lcm_encode_samples>
+                   ${HEADCAL_DEBIAN_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/decode_samples.py @DIR@
+                   ${PROJECT_SOURCE_DIR}/lcmtypes)
   set_tests_properties(lcm_c_to_python PROPERTIES LABELS "lcm" ENVIRONMENT
                        "PYTHONPATH=${PROJECT_BINARY_DIR}/lcmtypes/python")
+endif()
+
+# C encodes, Java (the jar lcm-spy loads) decodes.
+if(HEADCAL_LCM_JAR AND Java_JAVA_EXECUTABLE)
+  set(samples joint_state_t sensor_reading_t cycle_status_t plan_t result_t command_t
+              move_request_t move_status_t)
+  add_test(NAME lcm_c_to_java
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/with-samples $<TARGET_FILE:lcm_encode_samples>
+                   ${Java_JAVA_EXECUTABLE} -cp ${HEADCAL_LCM_JAR}:${HEADCAL_LCM_JAR_CLASSPATH}
+                   ${CMAKE_CURRENT_SOURCE_DIR}/DecodeSamples.java @DIR@ ${samples})
+  set_tests_properties(lcm_c_to_java PROPERTIES LABELS "lcm")
 endif()
