@@ -19,6 +19,15 @@ describes each.
 
 # COMMANDS
 
+*plan* *--config* _FILE_ [*--axis* _x_|_y_] [*--json*] [*--plot* _FILE_]
+	Find the measuring stations on the base axes: where the error along the axis caused by
+	the joint errors is smallest, within the joint limits and margins. Prints a report, or
+	JSON with *--json*; *--plot* draws the error along each axis (.png or .svg). Exit
+	status 3 when an axis has no reachable station.
+
+*map* *--config* _FILE_ *--plot* _FILE_ [*--grid* _N_]
+	Draw the axis error over the reachable workspace (.png or .svg).
+
 *start* [*--axes* _x,y_] [*--repeats* _N_] [*--mode* _hold_|_reapproach_]
 	Start a calibration of the given axes (default: the configured ones), with _N_ pairs of
 	readings per axis. In _hold_ mode only the end link turns between the two readings; in
