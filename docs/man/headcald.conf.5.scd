@@ -76,6 +76,93 @@ end link); with *dh* kinematics every joint is described.
 *seed* = _N_
 	Seed of the numerical planner's starts (default 1).
 
+# [cycle]
+
+How a calibration runs. Times in seconds; tolerances per joint kind (*\_deg* revolute, *\_mm*
+prismatic).
+
+*mode* = *hold* | *reapproach*
+	*hold*: only the end link turns between the two readings; *reapproach*: the arm moves
+	away and back before every reading (default *hold*).
+
+*repeats* = _N_
+	Pairs of readings per axis (default 3).
+
+*read\_retries* = _N_
+	Further attempts when a reading is rejected (default 2).
+
+*sensor\_sigma\_um* = _NOISE_
+	Noise of one averaged sensor reading (1 sigma), for the predicted uncertainty, in
+	micrometres (default 0.5).
+
+*settle\_tolerance\_deg*, *settle\_tolerance\_mm*, *settle\_speed\_deg\_s*, *settle\_speed\_mm\_s*, *settle\_time\_s*
+	The robot has settled when every joint is within the tolerance of its target and
+	slower than the speed, both for the time.
+
+*plan\_timeout\_s*, *settle\_timeout\_s*, *probe\_timeout\_s*, *read\_timeout\_s*, *compute\_timeout\_s*
+	How long each step may take; past it the cycle stops with a fault.
+
+# [motion]
+
+*mode* = *lcm* | *manual*
+	*lcm*: move requests to the robot controller over LCM, answered by move status;
+	*manual*: the daemon publishes the target, the operator jogs the robot there and
+	confirms (*headcal confirm*), and the daemon checks its encoders first (default *lcm*).
+
+*move\_timeout\_s*, *confirm\_timeout\_s*
+	A move must be done, or the operator must confirm, within this.
+
+*confirm\_tolerance\_deg*, *confirm\_tolerance\_mm*
+	Manual mode: a confirm is accepted with every joint this close to the target.
+
+*approach\_mm* = _DISTANCE_
+	The approach pose lies this far from the station along the axis.
+
+# [daemon]
+
+*state\_dir* = _DIR_
+	Where the results are stored, one JSON file per calibration (default
+	_/var/lib/headcal_, the unit's StateDirectory).
+
+*log\_level* = *err* | *warning* | *notice* | *info* | *debug*
+	The lowest level logged (default *info*).
+
+*joints\_hz*, *status\_hz*
+	Rates of the joint state and of the cycle status on LCM (defaults 50 and 10 Hz).
+
+*encoder\_timeout\_s*, *stall\_ms*, *lcm\_ring\_slots*
+	Start-up wait for the encoders, the silence after which the acquisition thread counts
+	as stalled (the watchdog stops being fed), and the publisher queue length.
+
+# [lcm]
+
+*url* = _URL_
+	LCM provider URL; empty: *LCM_DEFAULT_URL* or LCM's default.
+
+*ttl* = _N_
+	Multicast TTL; 0 (the default) keeps the messages on this host.
+
+# [can] and [encoder JOINT]
+
+The CAN bus (SocketCAN interface, SYNC period, heartbeat and SDO timeouts, the real-time
+priority and CPU of the acquisition thread) and one *[encoder* _JOINT_*]* section per joint
+with an encoder: a CiA 406 CANopen node (*node\_id*, *tpdo*, *counts\_per\_rev* or
+*counts\_per\_m*, *multiturn*, *direction*, *offset\_deg* or *offset\_m*), or a raw frame
+(*can\_id*, *byte\_offset*, *width\_bits*, *endian*, *signed*).
+
+# [modbus NAME] and [sensor NAME]
+
+Each *[modbus* _NAME_*]* section is a bus: *type* = *tcp* (*host*, *port*) or *rtu*
+(*device*, *baud*, *parity*, *data\_bits*, *stop\_bits*, *rs485*), with timeouts, retries
+and reconnect back-off. Each *[sensor* _NAME_*]* section is a displacement sensor on a bus:
+*bus*, *unit\_id*, the register (*register*, *address*, *type*, *word\_order*, *scale*,
+*offset\_m*), the base *axis* it measures along and its *direction*, its stroke, an optional
+probe *extend\_coil* and *in\_range\_input*, and the averaging (*samples*,
+*spread\_limit\_m*, *sample\_interval\_ms*).
+
+*headcald --check-config* prints every key of these sections with its value and default;
+_/usr/share/headcal/examples/_ shows them in use.
+
 # EXAMPLE
 
 The worked example of the method, a SCARA with 300 mm and 200 mm links:
