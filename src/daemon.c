@@ -227,6 +227,7 @@ static void do_move(struct hcd *d, const struct hc_cycle_action *a)
 		msg.joint_name = names;
 		msg.target = q;
 		hc_log(HC_LOG_INFO, "move %u: %s", a->u.move.seq, a->msg);
+		d->last_move_seq = a->u.move.seq;
 		if (hc_lcmpub_publish(d->pub, d->ch_move_req, headcal_move_request_t_enc,
 				      headcal_move_request_t_sz, &msg) < 0) {
 			struct hc_cycle_event ev = {.type = HC_EV_MOVE_STATUS};
@@ -346,6 +347,16 @@ static void execute(struct hcd *d, const struct hc_cycle_actions *out)
 			break;
 		case HC_ACT_STOP_MOTION:
 			d->target_n = 0;
+			if (d->cfg.cycle.motion == HC_MOTION_LCM && d->last_move_seq) {
+				/* a request without joints: stop (the controller answers it) */
+				headcal_move_request_t m = {.utime = hcd_utime(),
+							    .robot = d->cfg.robot.name,
+							    .seq = d->last_move_seq};
+				hc_lcmpub_publish(d->pub, d->ch_move_req, headcal_move_request_t_enc,
+						  headcal_move_request_t_sz, &m);
+				hc_log(HC_LOG_INFO, "move %u: stop requested", d->last_move_seq);
+				d->last_move_seq = 0;
+			}
 			break;
 		case HC_ACT_PROBE:
 		case HC_ACT_SAMPLE:

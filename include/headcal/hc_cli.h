@@ -17,6 +17,9 @@ struct hc_cli_command {
 	const char *summary;
 };
 
+int hc_cli_plan(int argc, char **argv);
+int hc_cli_map(int argc, char **argv);
+
 /* The subcommands of the measurement cycle (src/cli_<name>.c). */
 int hc_cli_start(int argc, char **argv);
 int hc_cli_abort(int argc, char **argv);

@@ -6,6 +6,9 @@
 
 static const struct hc_cli_command commands[] = {
 	/* one line per subcommand, in the order `headcal --help` lists them */
+	{"plan", hc_cli_plan, "find the optimal measuring points on the base axes"},
+	{"map", hc_cli_map, "draw the axis error over the reachable workspace"},
+	{"sim", hc_cli_sim, "run a simulated cell (robot, encoders, sensors, controller)"},
 	{"start", hc_cli_start, "ask headcald for a calibration"},
 	{"abort", hc_cli_abort, "stop the running calibration safely"},
 	{"confirm", hc_cli_confirm, "confirm a manual jog (checked against the encoders)"},
@@ -13,7 +16,6 @@ static const struct hc_cli_command commands[] = {
 	{"watch", hc_cli_watch, "follow a calibration with a progress bar"},
 	{"results", hc_cli_results, "list the stored calibrations"},
 	{"show", hc_cli_show, "show one stored calibration (ID or latest)"},
-	{"sim", hc_cli_sim, "run a simulated cell (CANopen, Modbus, LCM controller)"},
 	{NULL, NULL, NULL},
 };
 
