@@ -5,17 +5,12 @@
 #include <stdlib.h>
 #include <string.h>
 
-int hc_config_load(const char *path, struct hc_config *cfg, struct hc_error *err)
+/* Every module reads its sections from ini, in dependency order; then whatever nobody
+ * claimed is an error. Takes ini (destroys it). */
+static int parse_modules(struct hc_ini *ini, struct hc_config *cfg, struct hc_error *err)
 {
-	struct hc_ini *ini;
 	int rc;
 
-	memset(cfg, 0, sizeof(*cfg));
-	snprintf(cfg->path, sizeof(cfg->path), "%s", path);
-	ini = hc_ini_load(path, err);
-	if (!ini)
-		return err && err->code ? err->code : -EINVAL;
-	/* every module reads its sections here, in dependency order */
 	rc = hc_robot_parse(ini, &cfg->robot, &cfg->planner, err);
 	if (rc == 0)
 		rc = hc_accuracy_parse(ini, &cfg->accuracy, err);
@@ -31,6 +26,31 @@ int hc_config_load(const char *path, struct hc_config *cfg, struct hc_error *err
 		rc = hc_ini_check_all_used(ini, err);
 	hc_ini_destroy(ini);
 	return rc;
+}
+
+int hc_config_load(const char *path, struct hc_config *cfg, struct hc_error *err)
+{
+	struct hc_ini *ini;
+
+	memset(cfg, 0, sizeof(*cfg));
+	snprintf(cfg->path, sizeof(cfg->path), "%s", path);
+	ini = hc_ini_load(path, err);
+	if (!ini)
+		return err && err->code ? err->code : -EINVAL;
+	return parse_modules(ini, cfg, err);
+}
+
+int hc_config_parse(const char *name, const char *text, size_t len, struct hc_config *cfg,
+		    struct hc_error *err)
+{
+	struct hc_ini *ini;
+
+	memset(cfg, 0, sizeof(*cfg));
+	snprintf(cfg->path, sizeof(cfg->path), "%s", name ? name : "<config>");
+	ini = hc_ini_parse(cfg->path, text, len, err);
+	if (!ini)
+		return err && err->code ? err->code : -EINVAL;
+	return parse_modules(ini, cfg, err);
 }
 
 void hc_config_print(FILE *out, const struct hc_config *cfg)

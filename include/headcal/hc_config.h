@@ -4,6 +4,7 @@
 #ifndef HC_CONFIG_H
 #define HC_CONFIG_H
 
+#include <stddef.h>
 #include <stdio.h>
 
 #include <headcal/hc_accuracy.h>
@@ -33,6 +34,11 @@ struct hc_config {
 
 /* Load and validate path into cfg. 0, or a negative errno with err naming file:line. */
 int hc_config_load(const char *path, struct hc_config *cfg, struct hc_error *err);
+
+/* The same from text held in memory (len bytes, no NUL needed); name stands for the file in
+ * cfg->path and in every error (name:line). 0 or a negative errno. Init only. */
+int hc_config_parse(const char *name, const char *text, size_t len, struct hc_config *cfg,
+		    struct hc_error *err);
 
 /* Print the effective configuration (every key, defaults included) in config syntax. */
 void hc_config_print(FILE *out, const struct hc_config *cfg);
