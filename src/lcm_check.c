@@ -1,0 +1,105 @@
+#include <headcal/hc_lcm_check.h>
+
+#include <errno.h>
+#include <limits.h>
+#include <stdint.h>
+#include <string.h>
+
+static int32_t get_be32(const unsigned char *p)
+{
+	return (int32_t)((uint32_t)p[0] << 24 | (uint32_t)p[1] << 16 | (uint32_t)p[2] << 8 |
+			 (uint32_t)p[3]);
+}
+
+int hc_lcm_check(const char *layout, const void *buf, size_t len)
+{
+	const unsigned char *p = buf;
+	size_t at = 0;
+	long count = -1;
+
+	if (!layout || (!buf && len))
+		return -EINVAL;
+	if (len > INT_MAX) /* the decoder counts in int */
+		return -EBADMSG;
+	for (; *layout; layout++) {
+		size_t need;
+		int32_t n;
+
+		switch (*layout) {
+		case 'h':
+		case 'q':
+		case 'd':
+			need = 8;
+			break;
+		case 'i':
+			need = 4;
+			break;
+		case 'b':
+			need = 1;
+			break;
+		case 'n':
+			if (len - at < 1)
+				return -EBADMSG;
+			count = (signed char)p[at];
+			if (count < 0)
+				return -EBADMSG;
+			at += 1;
+			continue;
+		case 'a':
+			if (count < 0)
+				return -EINVAL;
+			need = (size_t)count;
+			count = -1;
+			break;
+		case 's':
+			if (len - at < 4)
+				return -EBADMSG;
+			n = get_be32(p + at);
+			at += 4;
+			if (n < 1 || (size_t)n > len - at || p[at + (size_t)n - 1] != '\0' ||
+			    memchr(p + at, '\0', (size_t)n - 1))
+				return -EBADMSG;
+			at += (size_t)n;
+			continue;
+		default:
+			return -EINVAL;
+		}
+		if (len - at < need)
+			return -EBADMSG;
+		at += need;
+	}
+	return at == len ? 0 : -EBADMSG;
+}
+
+int hc_lcm_decode_command(const void *buf, size_t len, headcal_command_t *m)
+{
+	int rc;
+
+	memset(m, 0, sizeof(*m));
+	rc = hc_lcm_check(HC_LCM_LAYOUT_COMMAND, buf, len);
+	if (rc < 0)
+		return rc;
+	/* after the check only the fingerprint can fail, before anything is allocated */
+	if (headcal_command_t_decode(buf, 0, (int)len, m) != (int)len) {
+		headcal_command_t_decode_cleanup(m);
+		memset(m, 0, sizeof(*m));
+		return -EBADMSG;
+	}
+	return 0;
+}
+
+int hc_lcm_decode_move_status(const void *buf, size_t len, headcal_move_status_t *m)
+{
+	int rc;
+
+	memset(m, 0, sizeof(*m));
+	rc = hc_lcm_check(HC_LCM_LAYOUT_MOVE_STATUS, buf, len);
+	if (rc < 0)
+		return rc;
+	if (headcal_move_status_t_decode(buf, 0, (int)len, m) != (int)len) {
+		headcal_move_status_t_decode_cleanup(m);
+		memset(m, 0, sizeof(*m));
+		return -EBADMSG;
+	}
+	return 0;
+}
