@@ -221,18 +221,21 @@ double hc_enc_update(const struct hc_encoder_cfg *c, struct hc_enc_state *s, int
 		return v;
 	}
 	{
-		int64_t d = raw - s->last;
-		if (c->range) {
+		/* modulo 2^64: a 64-bit raw value (width_bits = 64) may step anywhere, and
+		 * raw - last in int64_t would overflow (UB; found by fuzz_can_decode) */
+		int64_t step = (int64_t)((uint64_t)raw - (uint64_t)s->last);
+		int64_t d = step;
+		if (c->range && c->range <= INT64_MAX) {
 			int64_t r = (int64_t)c->range;
 			d %= r;
 			if (d < 0)
 				d += r;
 			if (d > r / 2)
 				d -= r;
-			if (d != raw - s->last)
+			if (d != step)
 				s->wraps++;
 		}
-		s->acc += d;
+		s->acc = (int64_t)((uint64_t)s->acc + (uint64_t)d);
 		s->last = raw;
 	}
 	return c->direction * (double)s->acc / c->counts_per_unit * unit + c->offset + s->shift;
