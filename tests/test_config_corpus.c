@@ -16,6 +16,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include <headcal/hc_config.h>
 #include <headcal/hc_ini.h>
@@ -79,7 +80,7 @@ static void add_base(const char *path, const char *name)
 
 static void load_bases(void)
 {
-	char path[4096];
+	char path[8192];
 	DIR *d;
 	struct dirent *e;
 	char *names[MAX_BASES];
@@ -94,6 +95,19 @@ static void load_bases(void)
 		size_t l = strlen(e->d_name);
 		if (l > 5 && !strcmp(e->d_name + l - 5, ".conf") && n < MAX_BASES - 1)
 			names[n++] = strdup(e->d_name);
+	}
+	closedir(d);
+	/* a subdirectory with its own headcald.conf: a whole daemon config (examples/sim/) */
+	d = opendir(path);
+	while ((e = readdir(d))) {
+		char sub[8192 + 512];
+		if (e->d_name[0] == '.' || n >= MAX_BASES - 1)
+			continue;
+		snprintf(sub, sizeof(sub), "%s/%s/headcald.conf", path, e->d_name);
+		if (access(sub, R_OK) == 0) {
+			names[n] = malloc(strlen(e->d_name) + 16);
+			sprintf(names[n++], "%s/headcald.conf", e->d_name);
+		}
 	}
 	closedir(d);
 	ck_assert_int_gt(n, 0);
