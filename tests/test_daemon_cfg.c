@@ -174,12 +174,13 @@ START_TEST(publisher_ring)
 	struct hc_lcmpub_stats st;
 	struct got g = {.in_order = 1};
 	headcal_move_status_t m = {.robot = "scara1", .message = ""};
+	headcal_move_status_t_subscription_t *sub;
 	int i, sent = 0, tries;
 
 	hc_error_clear(&err);
 	p = hc_lcmpub_create("memq://", 8, &err);
 	ck_assert_msg(p != NULL, "%s", err.msg);
-	headcal_move_status_t_subscribe(hc_lcmpub_lcm(p), "MS", on_ms, &g);
+	sub = headcal_move_status_t_subscribe(hc_lcmpub_lcm(p), "MS", on_ms, &g);
 	for (i = 1; i <= 200; i++) {
 		m.seq = i;
 		/* a full ring refuses (counted); wait for the thread to drain it and retry */
@@ -200,6 +201,7 @@ START_TEST(publisher_ring)
 	ck_assert_uint_eq(st.sent, 200);
 	ck_assert_uint_eq(st.queued, 200);
 	ck_assert_uint_eq(st.failed, 0);
+	headcal_move_status_t_unsubscribe(hc_lcmpub_lcm(p), sub);
 	hc_lcmpub_destroy(p);
 	hc_lcmpub_destroy(NULL);
 }
