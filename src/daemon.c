@@ -1,5 +1,6 @@
 /* headcald's runner: the poll loop, and the execution of the cycle's actions. */
 #include <headcal/hc_daemon_private.h>
+#include <headcal/hc_lcm_check.h>
 
 #include <errno.h>
 #include <math.h>
@@ -539,6 +540,38 @@ static void on_move_status(const lcm_recv_buf_t *rbuf, const char *channel,
 	feed(d, &ev);
 }
 
+/* LCM's generated subscription stubs decode without checking the lengths on the wire: one
+ * crafted datagram crashes the daemon or makes it allocate gigabytes (hc_lcm_check.h,
+ * tests/fuzz/fuzz_lcm_command). Decode through the checked decoders instead. */
+static void on_command_raw(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+{
+	struct hcd *d = user;
+	headcal_command_t m;
+
+	if (hc_lcm_decode_command(rbuf->data, rbuf->data_size, &m) < 0) {
+		hc_log_limited(&d->rl_cmd, HC_LOG_NOTICE, "malformed command on %s (%u bytes): ignored",
+			       channel, rbuf->data_size);
+		return;
+	}
+	on_command(rbuf, channel, &m, user);
+	headcal_command_t_decode_cleanup(&m);
+}
+
+static void on_move_status_raw(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+{
+	struct hcd *d = user;
+	headcal_move_status_t m;
+
+	if (hc_lcm_decode_move_status(rbuf->data, rbuf->data_size, &m) < 0) {
+		hc_log_limited(&d->rl_cmd, HC_LOG_NOTICE,
+			       "malformed move status on %s (%u bytes): ignored", channel,
+			       rbuf->data_size);
+		return;
+	}
+	on_move_status(rbuf, channel, &m, user);
+	headcal_move_status_t_decode_cleanup(&m);
+}
+
 /* --- field I/O in --- */
 
 static void on_snapshot(struct hcd *d)
@@ -951,8 +984,8 @@ struct hcd *hcd_create(const struct hc_config *cfg, struct hc_error *err)
 			     d->url);
 		goto fail;
 	}
-	d->sub_cmd = headcal_command_t_subscribe(d->lcm, d->ch_command, on_command, d);
-	d->sub_move = headcal_move_status_t_subscribe(d->lcm, d->ch_move_status, on_move_status, d);
+	d->sub_cmd = lcm_subscribe(d->lcm, d->ch_command, on_command_raw, d);
+	d->sub_move = lcm_subscribe(d->lcm, d->ch_move_status, on_move_status_raw, d);
 	if (!d->sub_cmd || !d->sub_move) {
 		hc_error_set(err, -EIO, "cannot subscribe to %s", d->ch_command);
 		goto fail;
@@ -989,9 +1022,9 @@ void hcd_destroy(struct hcd *d)
 	hc_modbus_destroy(d->mb);
 	if (d->lcm) {
 		if (d->sub_cmd)
-			headcal_command_t_unsubscribe(d->lcm, d->sub_cmd);
+			lcm_unsubscribe(d->lcm, d->sub_cmd);
 		if (d->sub_move)
-			headcal_move_status_t_unsubscribe(d->lcm, d->sub_move);
+			lcm_unsubscribe(d->lcm, d->sub_move);
 		lcm_destroy(d->lcm);
 	}
 	hc_lcmpub_destroy(d->pub);

@@ -43,8 +43,8 @@ struct hcd {
 	struct hc_modbus *mb;
 	struct hc_lcmpub *pub;
 	lcm_t *lcm;
-	headcal_command_t_subscription_t *sub_cmd;
-	headcal_move_status_t_subscription_t *sub_move;
+	lcm_subscription_t *sub_cmd; /* raw: decoded by hc_lcm_decode_*() (hc_lcm_check.h) */
+	lcm_subscription_t *sub_move;
 	struct hc_store *store;
 	int sfd, tfd_cycle, tfd_tick;
 	uint32_t timer_token;
