@@ -19,6 +19,8 @@ static int parse_modules(struct hc_ini *ini, struct hc_config *cfg, struct hc_er
 	if (rc == 0)
 		rc = hc_sensor_cfg_parse(ini, &cfg->sensors, err);
 	if (rc == 0)
+		rc = hc_sim_cfg_parse(ini, &cfg->robot, &cfg->sensors, &cfg->sim, err);
+	if (rc == 0)
 		rc = hc_cycle_cfg_parse(ini, &cfg->robot, &cfg->cycle, err);
 	if (rc == 0)
 		rc = hc_daemon_cfg_parse(ini, &cfg->daemon, err);
@@ -60,6 +62,8 @@ void hc_config_print(FILE *out, const struct hc_config *cfg)
 	hc_accuracy_print(out, &cfg->accuracy);
 	hc_can_cfg_print(out, &cfg->can);
 	hc_sensor_cfg_print(out, &cfg->sensors);
+	if (cfg->sim.present)
+		hc_sim_cfg_print(out, &cfg->robot, &cfg->sensors, &cfg->sim);
 	hc_cycle_cfg_print(out, &cfg->cycle);
 	hc_daemon_cfg_print(out, &cfg->daemon);
 }

@@ -136,45 +136,38 @@ static void write_edited(const char *path, const char *text, const char *const *
 	free(cur);
 }
 
+/* The example cell (examples/cell.conf: the daemon's sections and the sim's) in a private
+ * directory, in the motion and measuring modes asked. */
 static void make_cell(struct cell *c, const char *motion, const char *mode)
 {
-	char src[512], bus[256], state_line[300], bus_line[300], motion_line[64], mode_line[64];
-	char *dtext, *stext;
+	char src[512], bus[256], state_line[300], bus_line[300], truth_line[300];
+	char motion_line[64], mode_line[64];
+	char *text;
 
 	snprintf(c->dir, sizeof(c->dir), "/tmp/hc-e2e-XXXXXX");
 	ck_assert_ptr_nonnull(mkdtemp(c->dir));
 	snprintf(bus, sizeof(bus), "%s/bus", c->dir);
 	ck_assert_int_eq(mkdir(bus, 0700), 0);
 	snprintf(c->state, sizeof(c->state), "%s/state", c->dir);
-	snprintf(c->dconf, sizeof(c->dconf), "%s/headcald.conf", c->dir);
-	snprintf(c->sconf, sizeof(c->sconf), "%s/sim.conf", c->dir);
+	snprintf(c->dconf, sizeof(c->dconf), "%s/cell.conf", c->dir);
+	snprintf(c->sconf, sizeof(c->sconf), "%s", c->dconf);
 	snprintf(c->truth, sizeof(c->truth), "%s/truth.json", c->dir);
-	snprintf(src, sizeof(src), "%s/examples/sim/headcald.conf", getenv("HEADCAL_SOURCE_DIR"));
-	dtext = slurp(src);
+	snprintf(src, sizeof(src), "%s/examples/cell.conf", getenv("HEADCAL_SOURCE_DIR"));
+	text = slurp(src);
 	snprintf(bus_line, sizeof(bus_line), "bus = %s", bus);
 	snprintf(state_line, sizeof(state_line), "state_dir = %s", c->state);
+	snprintf(truth_line, sizeof(truth_line), "truth_file = %s", c->truth);
 	snprintf(motion_line, sizeof(motion_line), "[motion]\nmode = %s", motion);
 	snprintf(mode_line, sizeof(mode_line), "[cycle]\nmode = %s", mode);
 	{
-		const char *const subst[] = {"bus = /tmp/headcal-sim-bus",
-					     bus_line,
-					     "state_dir = /tmp/headcal-sim-state",
-					     state_line,
-					     "[motion]\nmode = lcm",
-					     motion_line,
-					     "[cycle]\nmode = hold",
-					     mode_line,
-					     NULL};
-		write_edited(c->dconf, dtext, subst);
+		const char *const subst[] = {"bus = /tmp/headcal-cell/can", bus_line,
+					     "state_dir = /tmp/headcal-cell/state", state_line,
+					     "truth_file = /tmp/headcal-cell/truth.json", truth_line,
+					     "[motion]\nmode = lcm", motion_line,
+					     "[cycle]\nmode = hold", mode_line, NULL};
+		write_edited(c->dconf, text, subst);
 	}
-	free(dtext);
-	snprintf(src, sizeof(src), "%s/examples/sim/sim.conf", getenv("HEADCAL_SOURCE_DIR"));
-	stext = slurp(src);
-	{
-		const char *const subst[] = {NULL};
-		write_edited(c->sconf, stext, subst);
-	}
-	free(stext);
+	free(text);
 }
 
 static void notify_open(struct proc *p, const char *dir, const char *name)
@@ -229,10 +222,10 @@ static pid_t spawn(const char *log, const char *notify, char *const argv[])
 		}
 		if (notify)
 			setenv("NOTIFY_SOCKET", notify, 1);
-		if (notify && strstr(notify, "headcald"))
-			setenv("WATCHDOG_USEC", "400000", 1); /* as systemd gives WatchdogSec */
 		else
 			unsetenv("NOTIFY_SOCKET");
+		if (notify && strstr(notify, "headcald"))
+			setenv("WATCHDOG_USEC", "400000", 1); /* as systemd gives WatchdogSec */
 		execv(argv[0], argv);
 		_exit(127);
 	}
@@ -363,8 +356,12 @@ static void check_result(struct cell *c, int expect_results)
 	ty = jnum(r, "offset", "ty_m");
 	sx = jnum(r, "offset", "tx_sigma_m");
 	sy = jnum(r, "offset", "ty_sigma_m");
-	txt = jnum(t, "tx_m", NULL);
-	tyt = jnum(t, "ty_m", NULL);
+	{
+		struct json_object *h;
+		ck_assert(json_object_object_get_ex(t, "head_offset_m", &h));
+		txt = json_object_get_double(json_object_array_get_idx(h, 0));
+		tyt = json_object_get_double(json_object_array_get_idx(h, 1));
+	}
 	fprintf(stderr, "tx %.7f (true %.7f, sigma %.2g), ty %.7f (true %.7f, sigma %.2g)\n", tx,
 		txt, sx, ty, tyt, sy);
 	ck_assert_msg(sx > 0 && sx < 20e-6 && sy > 0 && sy < 20e-6, "sigmas %g %g", sx, sy);
@@ -473,11 +470,11 @@ START_TEST(manual_hold)
 	start_daemon(&c);
 	o.lcm = lcm_create(NULL);
 	ck_assert_ptr_nonnull(o.lcm);
-	snprintf(o.robot, sizeof(o.robot), "scara1");
-	hc_channel(o.ch_req, sizeof(o.ch_req), "scara1", "MOVE_REQUEST");
+	snprintf(o.robot, sizeof(o.robot), "cell1");
+	hc_channel(o.ch_req, sizeof(o.ch_req), "cell1", "MOVE_REQUEST");
 	{
 		char ch[96];
-		hc_channel(ch, sizeof(ch), "scara1", "STATUS");
+		hc_channel(ch, sizeof(ch), "cell1", "STATUS");
 		headcal_cycle_status_t_subscribe(o.lcm, ch, on_status, &o);
 	}
 	ck_assert_int_eq(run_cli(&c, 10, "confirm", NULL, NULL, NULL), 1); /* nothing pending */
@@ -545,7 +542,7 @@ START_TEST(sigterm_mid_cycle)
 	start_daemon(&c);
 	l = lcm_create(NULL);
 	ck_assert_ptr_nonnull(l);
-	hc_channel(ch, sizeof(ch), "scara1", "STATUS");
+	hc_channel(ch, sizeof(ch), "cell1", "STATUS");
 	headcal_cycle_status_t_subscribe(l, ch, on_state, &state);
 	/* SIGHUP when idle reloads */
 	kill(c.daemon.pid, SIGHUP);
