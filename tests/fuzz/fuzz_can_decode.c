@@ -81,7 +81,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 	(void)hc_co_nmt_state_name((int8_t)take(&in, 1));
 
 	/* raw mapping: arbitrary for extract (it validates), a valid one for insert */
-	m.can_id = (canid_t)take(&in, 4);
+	m.can_id = (canid_t)take(&in, 4) & (CAN_EFF_FLAG | CAN_EFF_MASK); /* as from config */
 	m.byte_offset = (int8_t)take(&in, 1);
 	m.width_bits = (int8_t)take(&in, 1);
 	m.big_endian = (int)(take(&in, 1) & 1);
