@@ -11,11 +11,26 @@ static int32_t get_be32(const unsigned char *p)
 			 (uint32_t)p[3]);
 }
 
+static int check_string(const unsigned char *p, size_t len, size_t *at)
+{
+	int32_t n;
+
+	if (len - *at < 4)
+		return -EBADMSG;
+	n = get_be32(p + *at);
+	*at += 4;
+	if (n < 1 || (size_t)n > len - *at || p[*at + (size_t)n - 1] != '\0' ||
+	    memchr(p + *at, '\0', (size_t)n - 1))
+		return -EBADMSG;
+	*at += (size_t)n;
+	return 0;
+}
+
 int hc_lcm_check(const char *layout, const void *buf, size_t len)
 {
 	const unsigned char *p = buf;
 	size_t at = 0;
-	long count = -1;
+	long count = -1, k;
 
 	if (!layout || (!buf && len))
 		return -EINVAL;
@@ -23,7 +38,6 @@ int hc_lcm_check(const char *layout, const void *buf, size_t len)
 		return -EBADMSG;
 	for (; *layout; layout++) {
 		size_t need;
-		int32_t n;
 
 		switch (*layout) {
 		case 'h':
@@ -34,32 +48,38 @@ int hc_lcm_check(const char *layout, const void *buf, size_t len)
 		case 'i':
 			need = 4;
 			break;
+		case 'w':
+			need = 2;
+			break;
 		case 'b':
 			need = 1;
 			break;
 		case 'n':
-			if (len - at < 1)
+		case 'N':
+			need = *layout == 'n' ? 1 : 4;
+			if (len - at < need)
 				return -EBADMSG;
-			count = (signed char)p[at];
+			count = need == 1 ? (signed char)p[at] : get_be32(p + at);
 			if (count < 0)
 				return -EBADMSG;
-			at += 1;
+			at += need;
 			continue;
 		case 'a':
+		case 'D':
 			if (count < 0)
 				return -EINVAL;
-			need = (size_t)count;
-			count = -1;
+			need = (size_t)count * (*layout == 'a' ? 1 : 8);
 			break;
 		case 's':
-			if (len - at < 4)
+			if (check_string(p, len, &at) < 0)
 				return -EBADMSG;
-			n = get_be32(p + at);
-			at += 4;
-			if (n < 1 || (size_t)n > len - at || p[at + (size_t)n - 1] != '\0' ||
-			    memchr(p + at, '\0', (size_t)n - 1))
-				return -EBADMSG;
-			at += (size_t)n;
+			continue;
+		case 'S':
+			if (count < 0)
+				return -EINVAL;
+			for (k = 0; k < count; k++)
+				if (check_string(p, len, &at) < 0)
+					return -EBADMSG;
 			continue;
 		default:
 			return -EINVAL;

@@ -9,6 +9,8 @@
 #include <string.h>
 
 #include <headcal/hc_lcm_check.h>
+#include <lcmtypes/headcal_cycle_status_t.h>
+#include <lcmtypes/headcal_move_request_t.h>
 
 static int enc_command(uint8_t *buf, int cap, const char *robot, int8_t naxes)
 {
@@ -129,6 +131,66 @@ START_TEST(bad_counts_truncation_trailing)
 }
 END_TEST
 
+/* The layouts of the other received types match lcm-gen's encoder, with 0..3 joints; a cut
+ * anywhere or a count past the end is refused. */
+START_TEST(layouts_of_other_types)
+{
+	char *names[3] = {"q2", "q3", "q4"};
+	double target[3] = {0.1, -0.2, 3.0};
+	uint8_t buf[1024];
+	int nj, n, cut;
+
+	for (nj = 0; nj <= 3; nj++) {
+		headcal_move_request_t r = {.utime = 1,
+					    .robot = "scara1",
+					    .seq = 9,
+					    .num_joints = nj,
+					    .joint_name = names,
+					    .target = target};
+		headcal_cycle_status_t c = {.utime = 2,
+					    .robot = "scara1",
+					    .request_id = 4,
+					    .state = 3,
+					    .state_name = "moving",
+					    .step = 2,
+					    .num_steps = 9,
+					    .progress = 0.25,
+					    .axis = 0,
+					    .repeat = 1,
+					    .reading = 1,
+					    .station = 0.43,
+					    .num_joints = nj,
+					    .joint_name = names,
+					    .target = target,
+					    .message = "to the station",
+					    .fault = 0};
+		headcal_move_request_t r2;
+		headcal_cycle_status_t c2;
+
+		n = headcal_move_request_t_encode(buf, 0, sizeof(buf), &r);
+		ck_assert_int_gt(n, 0);
+		ck_assert_int_eq(hc_lcm_check(HC_LCM_LAYOUT_MOVE_REQUEST, buf, (size_t)n), 0);
+		ck_assert_int_eq(headcal_move_request_t_decode(buf, 0, n, &r2), n);
+		headcal_move_request_t_decode_cleanup(&r2);
+		for (cut = 0; cut < n; cut++)
+			ck_assert_int_eq(hc_lcm_check(HC_LCM_LAYOUT_MOVE_REQUEST, buf, (size_t)cut),
+					 -EBADMSG);
+		buf[8 + 8 + 4 + 7 + 8 + 3] = 100; /* num_joints (big-endian int32, low byte) */
+		ck_assert_int_eq(hc_lcm_check(HC_LCM_LAYOUT_MOVE_REQUEST, buf, (size_t)n),
+				 -EBADMSG);
+
+		n = headcal_cycle_status_t_encode(buf, 0, sizeof(buf), &c);
+		ck_assert_int_gt(n, 0);
+		ck_assert_int_eq(hc_lcm_check(HC_LCM_LAYOUT_CYCLE_STATUS, buf, (size_t)n), 0);
+		ck_assert_int_eq(headcal_cycle_status_t_decode(buf, 0, n, &c2), n);
+		headcal_cycle_status_t_decode_cleanup(&c2);
+		for (cut = 0; cut < n; cut++)
+			ck_assert_int_eq(hc_lcm_check(HC_LCM_LAYOUT_CYCLE_STATUS, buf, (size_t)cut),
+					 -EBADMSG);
+	}
+}
+END_TEST
+
 int main(void)
 {
 	Suite *s = suite_create("lcm_check");
@@ -139,6 +201,7 @@ int main(void)
 	tcase_add_test(t, real_messages_pass_and_decode);
 	tcase_add_test(t, bad_strings_refused);
 	tcase_add_test(t, bad_counts_truncation_trailing);
+	tcase_add_test(t, layouts_of_other_types);
 	suite_add_tcase(s, t);
 	r = srunner_create(s);
 	srunner_run_all(r, CK_ENV);

@@ -12,8 +12,10 @@
  * all of that; hc_lcm_decode_command() and hc_lcm_decode_move_status() check and then decode,
  * so a message either decodes whole (free it with the type's _decode_cleanup) or leaves
  * nothing allocated. A subscriber uses them from a raw lcm_subscribe() handler instead of the
- * generated _subscribe(). Real-time safe (no allocation) except the decode functions, which
- * allocate like the generated decoder; any thread. */
+ * generated _subscribe(); for the other types received (move_request_t in headcal sim,
+ * cycle_status_t in the CLI) check with their layout, then call the generated _decode(). Real-time
+ * safe (no allocation) except the decode functions, which allocate like the generated decoder; any
+ * thread. */
 #ifndef HC_LCM_CHECK_H
 #define HC_LCM_CHECK_H
 
@@ -27,11 +29,15 @@ extern "C" {
 #endif
 
 /* Layout letters, in field order: 'h' the 8-byte type fingerprint (its value is the
- * decoder's to check), 'q' int64, 'i' int32, 'b' int8, 'd' double, 's' string (int32 length
- * counting the NUL, then the bytes: 1 <= length, the last byte NUL and no NUL before it),
- * 'n' an int8 array count (must be >= 0), 'a' an int8 array of the last count. */
-#define HC_LCM_LAYOUT_COMMAND	  "hqsqbibna" /* lcmtypes/command_t.lcm */
-#define HC_LCM_LAYOUT_MOVE_STATUS "hqsqbs"    /* lcmtypes/move_status_t.lcm */
+ * decoder's to check), 'q' int64, 'i' int32, 'w' int16, 'b' int8, 'd' double, 's' string
+ * (int32 length counting the NUL, then the bytes: 1 <= length, the last byte NUL and no NUL
+ * before it), 'n' / 'N' an int8 / int32 array count (must be >= 0), then 'a' an int8 array,
+ * 'D' a double array, 'S' a string array, each of the last count. test_lcm_check checks each
+ * layout against lcm-gen's encoder; a change to the .lcm file must change it here too. */
+#define HC_LCM_LAYOUT_COMMAND	   "hqsqbibna"		/* lcmtypes/command_t.lcm */
+#define HC_LCM_LAYOUT_MOVE_STATUS  "hqsqbs"		/* lcmtypes/move_status_t.lcm */
+#define HC_LCM_LAYOUT_MOVE_REQUEST "hqsqNSD"		/* lcmtypes/move_request_t.lcm */
+#define HC_LCM_LAYOUT_CYCLE_STATUS "hqsqbsiidbibdNSDsw" /* lcmtypes/cycle_status_t.lcm */
 
 /* 0 when buf holds exactly one message of that layout; -EBADMSG (too short, a bad length,
  * an unterminated string, trailing bytes) or -EINVAL (a bad layout) otherwise. */
