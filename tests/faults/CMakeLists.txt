@@ -1,0 +1,11 @@
+# Fault tests against the running daemon (issue 7), in a private network namespace with real
+# LCM multicast on lo, like tests/daemon. Labels: faults, integration.
+add_executable(test_lcm_faults test_lcm_faults.c)
+target_link_libraries(test_lcm_faults PRIVATE headcal_core PkgConfig::CHECK)
+add_dependencies(test_lcm_faults headcald headcal)
+add_test(NAME lcm_faults
+         COMMAND unshare -rn sh -c
+                 "ip link set lo up && ip route add 224.0.0.0/4 dev lo && exec \"$0\""
+                 $<TARGET_FILE:test_lcm_faults>)
+set_tests_properties(lcm_faults PROPERTIES LABELS "faults;integration" TIMEOUT 300 ENVIRONMENT
+                     "CK_VERBOSITY=normal;CK_DEFAULT_TIMEOUT=240;HEADCAL_BIN_DIR=${CMAKE_BINARY_DIR};HEADCAL_SOURCE_DIR=${PROJECT_SOURCE_DIR};LCM_DEFAULT_URL=udpm://239.255.76.67:7667?ttl=0")

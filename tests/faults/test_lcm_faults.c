@@ -1,0 +1,367 @@
+/* Malformed LCM datagrams against the running headcald: the ones that crash or leak in
+ * lcm-gen's generated decoder (a string length <= 0, a 2 GB string, an unterminated string,
+ * a negative array count, every truncation of a real command, junk behind the right
+ * fingerprint) on the command and move-status channels. The daemon must ignore each with a
+ * log line, stay up, and still answer a valid command afterwards; SIGTERM then ends it
+ * cleanly. Real peers: headcald and headcal sim on examples/cell.conf, each telling its
+ * readiness on its own notify socket; processes stopped by PID. */
+#define _GNU_SOURCE /* nftw */
+#include <check.h>
+#include <errno.h>
+#include <fcntl.h>
+#include <ftw.h>
+#include <poll.h>
+#include <pthread.h>
+#include <signal.h>
+#include <stdatomic.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/prctl.h>
+#include <sys/socket.h>
+#include <sys/stat.h>
+#include <sys/un.h>
+#include <sys/wait.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <lcm/lcm.h>
+#include <lcmtypes/headcal_command_t.h>
+#include <lcmtypes/headcal_cycle_status_t.h>
+#include <lcmtypes/headcal_move_status_t.h>
+
+#include <headcal/hc_daemon.h>
+#include <headcal/hc_lcm_check.h>
+
+struct proc {
+	pid_t pid;
+	int fd;
+	char notify[100], log[160];
+	atomic_int ready;
+};
+
+static struct proc sim, daemon_;
+static char dir[64];
+
+static double now_s(void)
+{
+	struct timespec ts;
+	clock_gettime(CLOCK_MONOTONIC, &ts);
+	return (double)ts.tv_sec + ts.tv_nsec * 1e-9;
+}
+
+/* Drain both notify sockets (sd_notify blocks on a full queue), counting READY=1. */
+static void *reader(void *arg)
+{
+	(void)arg;
+	for (;;) {
+		struct pollfd p[2] = {{.fd = sim.fd, .events = POLLIN},
+				      {.fd = daemon_.fd, .events = POLLIN}};
+		struct proc *pr[2] = {&sim, &daemon_};
+		int i;
+
+		if (poll(p, 2, 50) <= 0)
+			continue;
+		for (i = 0; i < 2; i++) {
+			char buf[1024];
+			ssize_t r;
+			if (!(p[i].revents & POLLIN))
+				continue;
+			r = recv(p[i].fd, buf, sizeof(buf) - 1, MSG_DONTWAIT);
+			if (r <= 0)
+				continue;
+			buf[r] = '\0';
+			if (strstr(buf, "READY=1"))
+				atomic_fetch_add(&pr[i]->ready, 1);
+		}
+	}
+	return NULL;
+}
+
+static void notify_open(struct proc *p, const char *name)
+{
+	struct sockaddr_un sa = {.sun_family = AF_UNIX};
+
+	snprintf(p->notify, sizeof(p->notify), "%s/%s.notify", dir, name);
+	snprintf(p->log, sizeof(p->log), "%s/%s.log", dir, name);
+	snprintf(sa.sun_path, sizeof(sa.sun_path), "%s", p->notify);
+	p->fd = socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+	ck_assert_int_ge(p->fd, 0);
+	ck_assert_int_eq(bind(p->fd, (struct sockaddr *)&sa, sizeof(sa)), 0);
+}
+
+static void spawn(struct proc *p, char *const argv[])
+{
+	p->pid = fork();
+	ck_assert_int_ge(p->pid, 0);
+	if (p->pid == 0) {
+		int fd = open(p->log, O_WRONLY | O_CREAT | O_APPEND, 0644);
+		prctl(PR_SET_PDEATHSIG, SIGKILL); /* a failed test leaves nothing running */
+		dup2(fd, STDERR_FILENO);
+		dup2(fd, STDOUT_FILENO);
+		setenv("NOTIFY_SOCKET", p->notify, 1);
+		execv(argv[0], argv);
+		_exit(127);
+	}
+}
+
+static int wait_ready(struct proc *p, double timeout_s)
+{
+	double t0 = now_s();
+	int st;
+
+	while (now_s() - t0 < timeout_s) {
+		if (atomic_load(&p->ready) > 0)
+			return 1;
+		if (waitpid(p->pid, &st, WNOHANG) == p->pid) {
+			p->pid = 0;
+			return 0;
+		}
+		poll(NULL, 0, 20);
+	}
+	return 0;
+}
+
+/* SIGTERM, then the exit status (-1: killed after the timeout, or by a signal). */
+static int stop(struct proc *p, double timeout_s)
+{
+	double t0 = now_s();
+	int st;
+
+	kill(p->pid, SIGTERM);
+	while (now_s() - t0 < timeout_s) {
+		if (waitpid(p->pid, &st, WNOHANG) == p->pid) {
+			p->pid = 0;
+			return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+		}
+		poll(NULL, 0, 20);
+	}
+	kill(p->pid, SIGKILL);
+	waitpid(p->pid, &st, 0);
+	p->pid = 0;
+	return -1;
+}
+
+static char *slurp(const char *path, size_t *len)
+{
+	FILE *f = fopen(path, "rb");
+	char *buf;
+	long n;
+
+	ck_assert_msg(f != NULL, "%s: %s", path, strerror(errno));
+	fseek(f, 0, SEEK_END);
+	n = ftell(f);
+	rewind(f);
+	buf = calloc(1, (size_t)n + 1);
+	ck_assert_int_eq(fread(buf, 1, (size_t)n, f), (size_t)n);
+	fclose(f);
+	if (len)
+		*len = (size_t)n;
+	return buf;
+}
+
+static char *replace(char *text, const char *from, const char *to)
+{
+	char *at = strstr(text, from), *out;
+
+	ck_assert_msg(at != NULL, "'%s' not in examples/cell.conf", from);
+	out = malloc(strlen(text) + strlen(to) + 1);
+	memcpy(out, text, (size_t)(at - text));
+	strcpy(out + (at - text), to);
+	strcat(out, at + strlen(from));
+	free(text);
+	return out;
+}
+
+static int rm_one(const char *path, const struct stat *st, int flag, struct FTW *ftw)
+{
+	(void)st;
+	(void)flag;
+	(void)ftw;
+	return remove(path);
+}
+
+struct answers {
+	int64_t want_id;
+	int seen;
+	char msg[256];
+};
+
+static void on_status(const lcm_recv_buf_t *rbuf, const char *ch, void *user)
+{
+	struct answers *a = user;
+	headcal_cycle_status_t s;
+
+	(void)ch;
+	if (hc_lcm_check(HC_LCM_LAYOUT_CYCLE_STATUS, rbuf->data, rbuf->data_size) < 0 ||
+	    headcal_cycle_status_t_decode(rbuf->data, 0, (int)rbuf->data_size, &s) < 0)
+		return;
+	if (s.request_id == a->want_id) {
+		a->seen = 1;
+		snprintf(a->msg, sizeof(a->msg), "%s", s.message);
+	}
+	headcal_cycle_status_t_decode_cleanup(&s);
+}
+
+static void put_be32(uint8_t *p, int32_t v)
+{
+	p[0] = (uint8_t)((uint32_t)v >> 24);
+	p[1] = (uint8_t)((uint32_t)v >> 16);
+	p[2] = (uint8_t)((uint32_t)v >> 8);
+	p[3] = (uint8_t)v;
+}
+
+START_TEST(malformed_datagrams_survived)
+{
+	char conf[128], truth[128], state[128], bus[128], line[300], exe[512], exe2[512];
+	char ch_cmd[96], ch_move[96], ch_status[96], *text, *log;
+	uint8_t good[256], bad[256];
+	struct answers ans = {.want_id = 777};
+	int8_t axes[1] = {HEADCAL_COMMAND_T_AXIS_X};
+	headcal_command_t cmd = {.utime = 1,
+				 .robot = "cell1",
+				 .request_id = 5,
+				 .command = HEADCAL_COMMAND_T_START,
+				 .repeats = 1,
+				 .num_axes = 1,
+				 .axes = axes};
+	headcal_move_status_t ms = {
+	    .utime = 1, .robot = "cell1", .seq = 1, .status = 3, .message = "done"};
+	static const int32_t lengths[] = {-1, -1000000, 0, INT32_MAX, 0x7fff0000, 3};
+	lcm_t *lcm;
+	pthread_t th;
+	int n, k, sent = 0;
+	double t0;
+
+	snprintf(dir, sizeof(dir), "/tmp/hc-faults-XXXXXX");
+	ck_assert_ptr_nonnull(mkdtemp(dir));
+	snprintf(conf, sizeof(conf), "%s/cell.conf", dir);
+	snprintf(truth, sizeof(truth), "%s/truth.json", dir);
+	snprintf(state, sizeof(state), "%s/state", dir);
+	snprintf(bus, sizeof(bus), "%s/bus", dir);
+	ck_assert_int_eq(mkdir(bus, 0700), 0);
+	snprintf(line, sizeof(line), "%s/examples/cell.conf", getenv("HEADCAL_SOURCE_DIR"));
+	text = slurp(line, NULL);
+	snprintf(line, sizeof(line), "bus = %s", bus);
+	text = replace(text, "bus = /tmp/headcal-cell/can", line);
+	snprintf(line, sizeof(line), "state_dir = %s", state);
+	text = replace(text, "state_dir = /tmp/headcal-cell/state", line);
+	snprintf(line, sizeof(line), "truth_file = %s", truth);
+	text = replace(text, "truth_file = /tmp/headcal-cell/truth.json", line);
+	{
+		FILE *f = fopen(conf, "w");
+		fputs(text, f);
+		fclose(f);
+	}
+	free(text);
+
+	notify_open(&sim, "sim");
+	notify_open(&daemon_, "headcald");
+	ck_assert_int_eq(pthread_create(&th, NULL, reader, NULL), 0);
+	snprintf(exe, sizeof(exe), "%s/headcal", getenv("HEADCAL_BIN_DIR"));
+	{
+		char *argv[] = {exe, "sim", "--config", conf, "--truth", truth, NULL};
+		spawn(&sim, argv);
+	}
+	ck_assert_msg(wait_ready(&sim, 60), "the sim did not get ready; see %s", sim.log);
+	snprintf(exe2, sizeof(exe2), "%s/headcald", getenv("HEADCAL_BIN_DIR"));
+	{
+		char *argv[] = {exe2, "--config", conf, NULL};
+		spawn(&daemon_, argv);
+	}
+	ck_assert_msg(wait_ready(&daemon_, 60), "headcald did not get ready; see %s", daemon_.log);
+
+	hc_channel(ch_cmd, sizeof(ch_cmd), "cell1", "COMMAND");
+	hc_channel(ch_move, sizeof(ch_move), "cell1", "MOVE_STATUS");
+	hc_channel(ch_status, sizeof(ch_status), "cell1", "STATUS");
+	lcm = lcm_create(NULL);
+	ck_assert_ptr_nonnull(lcm);
+	lcm_subscribe(lcm, ch_status, on_status, &ans);
+
+	/* the robot string's length sits after the fingerprint and utime (bytes 16..19) */
+	n = headcal_command_t_encode(good, 0, sizeof(good), &cmd);
+	ck_assert_int_gt(n, 0);
+	for (k = 0; k < (int)(sizeof(lengths) / sizeof(lengths[0])); k++) {
+		memcpy(bad, good, (size_t)n);
+		put_be32(bad + 16, lengths[k]);
+		ck_assert_int_eq(lcm_publish(lcm, ch_cmd, bad, (unsigned)n), 0);
+		sent++;
+	}
+	memcpy(bad, good, (size_t)n);
+	bad[20 + 5] = 'x'; /* "cell1" without its NUL */
+	lcm_publish(lcm, ch_cmd, bad, (unsigned)n);
+	memcpy(bad, good, (size_t)n);
+	bad[n - 2] = (uint8_t)-1; /* num_axes = -1 */
+	lcm_publish(lcm, ch_cmd, bad, (unsigned)n);
+	sent += 2;
+	for (k = 8; k < n; k++, sent++) /* every truncation behind the fingerprint */
+		lcm_publish(lcm, ch_cmd, good, (unsigned)k);
+	n = headcal_move_status_t_encode(good, 0, sizeof(good), &ms);
+	memcpy(bad, good, (size_t)n);
+	put_be32(bad + 16, -7);
+	lcm_publish(lcm, ch_move, bad, (unsigned)n);
+	for (k = 8; k < n; k++, sent++)
+		lcm_publish(lcm, ch_move, good, (unsigned)k);
+	srand(7);
+	for (k = 0; k < 200; k++, sent++) { /* junk behind the right fingerprint */
+		int len = 8 + rand() % 120, j;
+		memcpy(bad, good, 8);
+		for (j = 8; j < len; j++)
+			bad[j] = (uint8_t)rand();
+		lcm_publish(lcm, k & 1 ? ch_move : ch_cmd, bad, (unsigned)len);
+	}
+
+	/* still up, and it still answers: an abort while idle is answered with a status */
+	{
+		headcal_command_t abort_cmd = {.utime = 2,
+					       .robot = "cell1",
+					       .request_id = 777,
+					       .command = HEADCAL_COMMAND_T_ABORT};
+		int st;
+		t0 = now_s();
+		while (!ans.seen && now_s() - t0 < 20) {
+			headcal_command_t_publish(lcm, ch_cmd, &abort_cmd);
+			lcm_handle_timeout(lcm, 500);
+			if (waitpid(daemon_.pid, &st, WNOHANG) == daemon_.pid) {
+				daemon_.pid = 0;
+				ck_abort_msg("headcald died (%s %d) after the malformed datagrams; "
+					     "see %s",
+					     WIFSIGNALED(st) ? "signal" : "exit status",
+					     WIFSIGNALED(st) ? WTERMSIG(st) : WEXITSTATUS(st),
+					     daemon_.log);
+			}
+		}
+	}
+	ck_assert_msg(ans.seen, "no answer to a valid command after %d malformed datagrams; see %s",
+		      sent, daemon_.log);
+	ck_assert_int_eq(waitpid(daemon_.pid, NULL, WNOHANG), 0);
+	ck_assert_int_eq(stop(&daemon_, 30), 0);
+	log = slurp(daemon_.log, NULL);
+	ck_assert_msg(strstr(log, "malformed command on HEADCAL_CELL1_COMMAND"), "%s: no log line",
+		      daemon_.log);
+	free(log);
+	fprintf(stderr, "%d malformed datagrams ignored; answer to the next command: '%s'\n", sent,
+		ans.msg);
+	stop(&sim, 30);
+	lcm_destroy(lcm);
+	if (!getenv("HEADCAL_KEEP"))
+		nftw(dir, rm_one, 16, FTW_DEPTH | FTW_PHYS);
+}
+END_TEST
+
+int main(void)
+{
+	Suite *s = suite_create("lcm_faults");
+	TCase *t = tcase_create("daemon");
+	SRunner *r;
+	int failed;
+
+	tcase_add_test(t, malformed_datagrams_survived);
+	tcase_set_timeout(t, 240);
+	suite_add_tcase(s, t);
+	r = srunner_create(s);
+	srunner_run_all(r, CK_ENV);
+	failed = srunner_ntests_failed(r);
+	srunner_free(r);
+	return failed ? EXIT_FAILURE : EXIT_SUCCESS;
+}
