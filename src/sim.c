@@ -55,6 +55,7 @@ struct hc_sim {
 	struct hc_sensor_server *srv[HC_SENSOR_MAX];
 	/* controller */
 	lcm_t *lcm;
+	headcal_move_request_t_subscription_t *sub;
 	char ch_request[128], ch_status[128];
 	int timerfd;
 	int pending;
@@ -427,7 +428,8 @@ static int controller_start(struct hc_sim *s, const char *url, struct hc_error *
 				    "LCM %s: cannot join (udpm needs a multicast route: ip route "
 				    "add 224.0.0.0/4 dev lo)",
 				    url && *url ? url : "default URL");
-	if (!headcal_move_request_t_subscribe(s->lcm, s->ch_request, on_move_request, s))
+	s->sub = headcal_move_request_t_subscribe(s->lcm, s->ch_request, on_move_request, s);
+	if (!s->sub)
 		return hc_error_set(err, -EIO, "LCM: cannot subscribe to %s", s->ch_request);
 	s->timerfd = timerfd_create(CLOCK_MONOTONIC, TFD_CLOEXEC | TFD_NONBLOCK);
 	if (s->timerfd < 0)
@@ -575,8 +577,11 @@ void hc_sim_destroy(struct hc_sim *s)
 		hc_co_node_destroy(s->nodes[i]);
 	for (i = 0; i < HC_SENSOR_MAX; i++)
 		hc_sensor_server_destroy(s->srv[i]);
-	if (s->lcm)
+	if (s->lcm) {
+		if (s->sub)
+			headcal_move_request_t_unsubscribe(s->lcm, s->sub);
 		lcm_destroy(s->lcm);
+	}
 	if (s->timerfd >= 0)
 		close(s->timerfd);
 	hc_sim_robot_destroy(s->robot);
