@@ -97,7 +97,7 @@ static void sync_once(struct hc_canopen *co, struct hc_can *can, uint32_t n)
 	}
 	hc_co_sync_frame(&f);
 	ck_assert_int_eq(hc_can_send(can, &f), 0);
-	hc_canopen_sync_sent(co, n, mono_ns());
+	hc_canopen_sync_sent(co, n, mono_ns(), mono_ns());
 	while (!all_answered(co, before)) {
 		struct pollfd pfd = {.fd = hc_can_fd(can), .events = POLLIN};
 		struct hc_can_rx rx;

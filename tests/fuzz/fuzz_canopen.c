@@ -85,7 +85,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 				abort();
 			break;
 		case 1:
-			hc_canopen_sync_sent(co, ++sync, now);
+			hc_canopen_sync_sent(co, ++sync, now, now);
 			break;
 		case 2:
 			now += (int64_t)take(&data, &size, 2) * 100000; /* up to 6.5 s */
