@@ -547,10 +547,12 @@ START_TEST(odd_sections)
 
 	load_bases();
 	for (b = 0; b < n_bases; b++) {
+		/* the section to replace: a SCARA's [joint q2] or a chain's [joint 2] */
 		for (at = 0; at < bases[b].n; at++)
-			if (!strncmp(bases[b].line[at], "[joint q2]", 10))
+			if (!strncmp(bases[b].line[at], "[joint q2]", 10) ||
+			    !strncmp(bases[b].line[at], "[joint 2]", 9))
 				break;
-		ck_assert_int_lt(at, bases[b].n);
+		ck_assert_msg(at < bases[b].n, "%s has no [joint q2] or [joint 2]", bases[b].name);
 		for (k = 0; refused[k]; k++) {
 			size_t len;
 			char *text = join(&bases[b], at, refused[k], NULL, &len);
