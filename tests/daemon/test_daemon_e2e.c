@@ -138,10 +138,11 @@ static void write_edited(const char *path, const char *text, const char *const *
 
 /* The example cell (examples/cell.conf: the daemon's sections and the sim's) in a private
  * directory, in the motion and measuring modes asked. */
-static void make_cell(struct cell *c, const char *motion, const char *mode)
+static void make_cell_named(struct cell *c, const char *motion, const char *mode, const char *robot,
+			    int port)
 {
 	char src[512], bus[256], state_line[300], bus_line[300], truth_line[300];
-	char motion_line[64], mode_line[64];
+	char motion_line[64], mode_line[64], name_line[64], port_x[32], port_y[32];
 	char *text;
 
 	snprintf(c->dir, sizeof(c->dir), "/tmp/hc-e2e-XXXXXX");
@@ -159,6 +160,9 @@ static void make_cell(struct cell *c, const char *motion, const char *mode)
 	snprintf(truth_line, sizeof(truth_line), "truth_file = %s", c->truth);
 	snprintf(motion_line, sizeof(motion_line), "[motion]\nmode = %s", motion);
 	snprintf(mode_line, sizeof(mode_line), "[cycle]\nmode = %s", mode);
+	snprintf(name_line, sizeof(name_line), "name = %s", robot);
+	snprintf(port_x, sizeof(port_x), "port = %d", port);
+	snprintf(port_y, sizeof(port_y), "port = %d", port + 1);
 	{
 		const char *const subst[] = {"bus = /tmp/headcal-cell/can",
 					     bus_line,
@@ -170,10 +174,21 @@ static void make_cell(struct cell *c, const char *motion, const char *mode)
 					     motion_line,
 					     "[cycle]\nmode = hold",
 					     mode_line,
+					     "name = cell1",
+					     name_line,
+					     "port = 15020",
+					     port_x,
+					     "port = 15021",
+					     port_y,
 					     NULL};
 		write_edited(c->dconf, text, subst);
 	}
 	free(text);
+}
+
+static void make_cell(struct cell *c, const char *motion, const char *mode)
+{
+	make_cell_named(c, motion, mode, "cell1", 15020);
 }
 
 static void notify_open(struct proc *p, const char *dir, const char *name)
@@ -596,6 +611,50 @@ START_TEST(sigterm_mid_cycle)
 }
 END_TEST
 
+/* Two cells (two robot names) on one LCM network calibrate at the same time: each daemon
+ * takes only its own robot's commands, move status and sensors. */
+START_TEST(two_cells)
+{
+	struct cell a, b;
+	char exe[512], la[300], lb[300];
+	pid_t pa, pb;
+	int sa, sb;
+
+	memset(&a, 0, sizeof(a));
+	memset(&b, 0, sizeof(b));
+	make_cell_named(&a, "lcm", "hold", "cell1", 15020);
+	make_cell_named(&b, "lcm", "hold", "cell2", 15030);
+	start_sim(&a);
+	start_sim(&b);
+	start_daemon(&a);
+	start_daemon(&b);
+	snprintf(exe, sizeof(exe), "%s/headcal", bin_dir());
+	snprintf(la, sizeof(la), "%s/cli.log", a.dir);
+	snprintf(lb, sizeof(lb), "%s/cli.log", b.dir);
+	{
+		char *argv_a[] = {exe, "start", "--config", a.dconf, "--wait", NULL};
+		char *argv_b[] = {exe, "start", "--config", b.dconf, "--wait", NULL};
+		pa = spawn(la, NULL, argv_a);
+		pb = spawn(lb, NULL, argv_b);
+	}
+	ck_assert_int_eq(waitpid(pa, &sa, 0), pa);
+	ck_assert_int_eq(waitpid(pb, &sb, 0), pb);
+	ck_assert_msg(WIFEXITED(sa) && WEXITSTATUS(sa) == 0, "cell1 failed; see %s", a.daemon.log);
+	ck_assert_msg(WIFEXITED(sb) && WEXITSTATUS(sb) == 0, "cell2 failed; see %s", b.daemon.log);
+	check_result(&a, 1);
+	check_result(&b, 1);
+	{
+		/* each daemon made its own moves only: 2 x 8 move requests */
+		char *log = slurp(a.daemon.log);
+		ck_assert_ptr_nonnull(strstr(log, "move 16:"));
+		ck_assert_ptr_null(strstr(log, "move 17:"));
+		free(log);
+	}
+	cleanup(&a);
+	cleanup(&b);
+}
+END_TEST
+
 int main(void)
 {
 	Suite *s = suite_create("daemon_e2e");
@@ -604,10 +663,19 @@ int main(void)
 	int failed;
 
 	tcase_set_timeout(tc, 300);
-	tcase_add_test(tc, lcm_hold);
-	tcase_add_test(tc, lcm_reapproach);
-	tcase_add_test(tc, manual_hold);
-	tcase_add_test(tc, sigterm_mid_cycle);
+	if (getenv("HEADCAL_E2E_ONLY")) { /* one test, by name, for debugging */
+		const char *only = getenv("HEADCAL_E2E_ONLY");
+		if (!strcmp(only, "two_cells"))
+			tcase_add_test(tc, two_cells);
+		if (!strcmp(only, "sigterm_mid_cycle"))
+			tcase_add_test(tc, sigterm_mid_cycle);
+	} else {
+		tcase_add_test(tc, lcm_hold);
+		tcase_add_test(tc, lcm_reapproach);
+		tcase_add_test(tc, manual_hold);
+		tcase_add_test(tc, sigterm_mid_cycle);
+		tcase_add_test(tc, two_cells);
+	}
 	suite_add_tcase(s, tc);
 	sr = srunner_create(s);
 	srunner_run_all(sr, CK_ENV);
