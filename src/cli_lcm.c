@@ -185,8 +185,8 @@ int hc_cli_follow(const struct hc_config *cfg, long long request_id, int quiet, 
 	t0 = a.last = now_s();
 	while (!a.done) {
 		lcm_handle_timeout(l, 200);
-		if (now_s() - a.last > 5.0) {
-			fprintf(stderr, "headcal: no status from headcald for 5 s\n");
+		if (now_s() - a.last > 15.0) {
+			fprintf(stderr, "headcal: no status from headcald for 15 s\n");
 			break;
 		}
 		if (timeout_s > 0 && now_s() - t0 > timeout_s) {

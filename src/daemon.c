@@ -599,6 +599,11 @@ static void on_snapshot(struct hcd *d)
 		sd_notify(0, "READY=1\nSTATUS=idle");
 	}
 	if (d->ready && valid != need) {
+		int64_t now = hcd_mono_ns();
+		if (!d->invalid_since)
+			d->invalid_since = now;
+		if (now - d->invalid_since < (int64_t)(d->cfg.daemon.encoder_grace_ms * 1e6))
+			return; /* a missed sample or two: wait it out, the cycle sees nothing */
 		if (!d->enc_fault)
 			hc_log(HC_LOG_WARNING, "%s", bad);
 		d->enc_fault = 1;
@@ -608,9 +613,12 @@ static void on_snapshot(struct hcd *d)
 			snprintf(f.msg, sizeof(f.msg), "%s", bad);
 			feed(d, &f);
 		}
-	} else if (d->enc_fault && valid == need) {
-		d->enc_fault = 0;
-		hc_log(HC_LOG_NOTICE, "every encoder answers again");
+	} else if (valid == need) {
+		d->invalid_since = 0;
+		if (d->enc_fault) {
+			d->enc_fault = 0;
+			hc_log(HC_LOG_NOTICE, "every encoder answers again");
+		}
 	}
 	ev.u.joints.n = r->n_joints;
 	ev.u.joints.valid_mask = valid;

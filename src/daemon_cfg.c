@@ -36,6 +36,11 @@ static const struct hc_cfg_key daemon_keys[] = {
 	 .def = 500, .min = 1, .max = 60000, .present_offset = NOKEY,
 	 .help = "no joint snapshot for this long: the acquisition thread is stalled (no "
 		 "WATCHDOG=1), ms"},
+	{.name = "encoder_grace_ms", .type = HC_CFG_DOUBLE,
+	 .offset = offsetof(struct hc_daemon_cfg, encoder_grace_ms), .def = 200, .min = 0,
+	 .max = 60000, .present_offset = NOKEY,
+	 .help = "an encoder without a valid position for longer than this stops a calibration "
+		 "(shorter gaps are waited out), ms"},
 	{.name = "lcm_ring_slots", .type = HC_CFG_INT,
 	 .offset = offsetof(struct hc_daemon_cfg, ring_slots), .def = 64, .min = 4, .max = 4096,
 	 .present_offset = NOKEY, .help = "LCM messages queued for the publisher thread"},

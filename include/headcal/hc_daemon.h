@@ -25,6 +25,7 @@ struct hc_daemon_cfg {
 	double joints_hz, status_hz;	    /* live state rates */
 	double encoder_timeout_s;	    /* READY waits this long for the encoders */
 	double stall_ms;		    /* the acquisition thread is stalled past this */
+	double encoder_grace_ms;	    /* invalid encoders for longer than this: a fault */
 	char lcm_url[256];		    /* empty: LCM_DEFAULT_URL or LCM's default */
 	int lcm_ttl;			    /* multicast TTL (0: this host only) */
 	int lcm_ttl_given;

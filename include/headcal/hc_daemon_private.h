@@ -64,6 +64,7 @@ struct hcd {
 	double q[HC_MAX_JOINTS], qd[HC_MAX_JOINTS];
 	unsigned valid;
 	int enc_fault;
+	int64_t invalid_since; /* the encoders are invalid since (0: they are valid) */
 	int ready, stop_requested;
 	int64_t start_mono, stop_deadline;
 	uint64_t ticks;

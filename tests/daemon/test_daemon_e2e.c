@@ -141,7 +141,7 @@ static void write_edited(const char *path, const char *text, const char *const *
 static void make_cell_named(struct cell *c, const char *motion, const char *mode, const char *robot,
 			    int port)
 {
-	char src[512], bus[256], state_line[300], bus_line[300], truth_line[300];
+	char src[512], bus[256], state_line[400], bus_line[300], truth_line[300];
 	char motion_line[64], mode_line[64], name_line[64], port_x[32], port_y[32];
 	char *text;
 
@@ -156,7 +156,10 @@ static void make_cell_named(struct cell *c, const char *motion, const char *mode
 	snprintf(src, sizeof(src), "%s/examples/cell.conf", getenv("HEADCAL_SOURCE_DIR"));
 	text = slurp(src);
 	snprintf(bus_line, sizeof(bus_line), "bus = %s", bus);
-	snprintf(state_line, sizeof(state_line), "state_dir = %s", c->state);
+	/* a shared 2-core test host can stall any process for a second or two: the production
+	 * limits (500 ms stall, 200 ms encoder grace) would turn that into a fault here */
+	snprintf(state_line, sizeof(state_line),
+		 "state_dir = %s\nstall_ms = 5000\nencoder_grace_ms = 3000", c->state);
 	snprintf(truth_line, sizeof(truth_line), "truth_file = %s", c->truth);
 	snprintf(motion_line, sizeof(motion_line), "[motion]\nmode = %s", motion);
 	snprintf(mode_line, sizeof(mode_line), "[cycle]\nmode = %s", mode);
@@ -481,6 +484,7 @@ START_TEST(manual_hold)
 	struct operator o;
 	double t0;
 	int confirms = 0, done = 0;
+	double jogged[8] = {0};
 	pid_t watch;
 	char exe[512], log[300];
 
@@ -510,17 +514,14 @@ START_TEST(manual_hold)
 	while (!done && now_s() - t0 < 240) {
 		int st;
 		lcm_handle_timeout(o.lcm, 100);
-		if (o.waiting) {
+		/* jog to the latest target; once there, confirm (a refusal, the robot still on
+		 * its way or overshooting, is answered by trying again) */
+		if (o.waiting && memcmp(jogged, o.target, sizeof(jogged))) {
+			memcpy(jogged, o.target, sizeof(jogged));
 			jog(&o);
-			/* the operator confirms once the robot has stopped; a refusal (still
-			 * overshooting) is answered by trying again */
-			while (o.waiting && now_s() - t0 < 240) {
-				lcm_handle_timeout(o.lcm, 200);
-				if (run_cli(&c, 10, "confirm", NULL, NULL, NULL) == 0) {
-					confirms++;
-					o.waiting = 0;
-				}
-			}
+		} else if (o.waiting && run_cli(&c, 10, "confirm", NULL, NULL, NULL) == 0) {
+			confirms++;
+			o.waiting = 0;
 		}
 		if (waitpid(watch, &st, WNOHANG) == watch) {
 			ck_assert_msg(WIFEXITED(st) && WEXITSTATUS(st) == 0,
