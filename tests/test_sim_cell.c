@@ -88,8 +88,13 @@ static void sync_once(struct hc_canopen *co, struct hc_can *can, uint32_t n)
 	struct can_frame f;
 	int64_t end = mono_ns() + 2000000000LL;
 	uint64_t before[HC_MAX_JOINTS];
+	struct hc_can_rx old;
 	int i;
 
+	/* drain what came while we were not reading (heartbeats during a move): a full
+	 * receive queue would drop the TPDOs that answer this SYNC */
+	while (hc_can_recv(can, &old) == 1)
+		hc_canopen_rx(co, &old, mono_ns());
 	for (i = 0; i < hc_canopen_joint_count(co); i++) {
 		struct hc_joint_state js;
 		hc_canopen_joint(co, i, &js);
