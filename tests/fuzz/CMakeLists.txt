@@ -12,12 +12,19 @@ if(NOT HEADCAL_SANITIZE)
   message(FATAL_ERROR "HEADCAL_FUZZ needs -DHEADCAL_SANITIZE=ON (ASan + UBSan find the bugs)")
 endif()
 
-# Coverage for the code under test, not for the fuzzer's own main.
-foreach(t headcal_core headcal_lcmtypes)
-  if(TARGET ${t})
-    target_compile_options(${t} PRIVATE -fsanitize=fuzzer-no-link)
-  endif()
-endforeach()
+# The code under test gets libFuzzer's coverage instrumentation; the fuzzer's own main does
+# not. The targets link a C-only copy of the core (every src/*.c, no C++: Eigen and NLopt are
+# the slow part of the build and nothing fuzzed reaches them; the linker takes only the
+# objects the targets use). A module that starts to need C++ shows up as a link error here.
+file(GLOB HEADCAL_FUZZ_CORE_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/*.c)
+add_library(headcal_fuzz_core STATIC EXCLUDE_FROM_ALL ${HEADCAL_FUZZ_CORE_SOURCES})
+target_include_directories(headcal_fuzz_core PUBLIC ${PROJECT_SOURCE_DIR}/include)
+target_compile_options(headcal_fuzz_core PRIVATE -fsanitize=fuzzer-no-link)
+target_link_libraries(headcal_fuzz_core PUBLIC headcal_lcmtypes PkgConfig::INIH PkgConfig::JSONC
+                      PkgConfig::MODBUS PkgConfig::LCM PkgConfig::SYSTEMD Threads::Threads m)
+if(TARGET headcal_lcmtypes)
+  target_compile_options(headcal_lcmtypes PRIVATE -fsanitize=fuzzer-no-link)
+endif()
 
 set(HEADCAL_FUZZ_TARGETS fuzz_ini fuzz_config fuzz_can_decode fuzz_canopen fuzz_sensor_decode
                          fuzz_lcm_command)
@@ -26,7 +33,7 @@ foreach(name ${HEADCAL_FUZZ_TARGETS})
   add_executable(${name} ${name}.c)
   target_compile_options(${name} PRIVATE -fsanitize=fuzzer)
   target_link_options(${name} PRIVATE -fsanitize=fuzzer)
-  target_link_libraries(${name} PRIVATE headcal_core)
+  target_link_libraries(${name} PRIVATE headcal_fuzz_core)
   add_dependencies(headcal_fuzz ${name})
   # Regression: every seed (and every crash reproducer added to the corpus) runs once.
   add_test(NAME ${name}_corpus
