@@ -326,7 +326,16 @@ static void execute(struct hcd *d, const struct hc_cycle_actions *out)
 		}
 		case HC_ACT_STATUS: {
 			struct hc_cycle_status st;
+			int64_t now = hcd_mono_ns();
 			hc_cycle_get_status(d->cycle, &st);
+			if (st.state != d->state_last) {
+				if (d->state_last == HC_CS_IDLE)
+					memset(d->state_s, 0, sizeof(d->state_s));
+				else
+					d->state_s[d->state_last] += (now - d->state_since) / 1e9;
+				d->state_last = st.state;
+				d->state_since = now;
+			}
 			if (st.state == HC_CS_IDLE && st.fault)
 				hc_log(HC_LOG_ERR, "calibration stopped (%s): %s",
 				       hc_fault_name(st.fault), st.msg);
@@ -353,7 +362,8 @@ static void execute(struct hcd *d, const struct hc_cycle_actions *out)
 				headcal_move_request_t m = {.utime = hcd_utime(),
 							    .robot = d->cfg.robot.name,
 							    .seq = d->last_move_seq};
-				hc_lcmpub_publish(d->pub, d->ch_move_req, headcal_move_request_t_enc,
+				hc_lcmpub_publish(d->pub, d->ch_move_req,
+						  headcal_move_request_t_enc,
 						  headcal_move_request_t_sz, &m);
 				hc_log(HC_LOG_INFO, "move %u: stop requested", d->last_move_seq);
 				d->last_move_seq = 0;
@@ -622,6 +632,11 @@ static void on_snapshot(struct hcd *d)
 		sd_notify(0, "READY=1\nSTATUS=idle");
 	}
 	if (d->ready && valid != need) {
+		int64_t now = hcd_mono_ns();
+		if (!d->invalid_since)
+			d->invalid_since = now;
+		if (now - d->invalid_since < (int64_t)(d->cfg.daemon.encoder_grace_ms * 1e6))
+			return; /* a missed sample or two: wait it out, the cycle sees nothing */
 		if (!d->enc_fault)
 			hc_log(HC_LOG_WARNING, "%s", bad);
 		d->enc_fault = 1;
@@ -631,9 +646,12 @@ static void on_snapshot(struct hcd *d)
 			snprintf(f.msg, sizeof(f.msg), "%s", bad);
 			feed(d, &f);
 		}
-	} else if (d->enc_fault && valid == need) {
-		d->enc_fault = 0;
-		hc_log(HC_LOG_NOTICE, "every encoder answers again");
+	} else if (valid == need) {
+		d->invalid_since = 0;
+		if (d->enc_fault) {
+			d->enc_fault = 0;
+			hc_log(HC_LOG_NOTICE, "every encoder answers again");
+		}
 	}
 	ev.u.joints.n = r->n_joints;
 	ev.u.joints.valid_mask = valid;
@@ -775,8 +793,8 @@ static void on_tick(struct hcd *d)
 	if (read(d->tfd_tick, &n, sizeof(n)) != sizeof(n))
 		return;
 	d->ticks++;
-	if (!d->ready && now - d->start_mono > (int64_t)(d->cfg.daemon.encoder_timeout_s * 1e9))
-		return;
+	if (!d->ready)
+		return; /* live state and status start with READY=1 */
 	publish_joints(d);
 	if (now - d->last_status_pub >= status_ns)
 		publish_status(d, 0, NULL);

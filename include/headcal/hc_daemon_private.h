@@ -49,7 +49,7 @@ struct hcd {
 	int sfd, tfd_cycle, tfd_tick;
 	uint32_t timer_token;
 	uint32_t last_move_seq; /* a move request that may still be executing */
-	int sensor_of_axis[2]; /* sensor index, -1 when none */
+	int sensor_of_axis[2];	/* sensor index, -1 when none */
 
 	/* events produced while executing actions, fed after them */
 	struct hc_cycle_event evq[HCD_EVQ];
@@ -64,6 +64,7 @@ struct hcd {
 	double q[HC_MAX_JOINTS], qd[HC_MAX_JOINTS];
 	unsigned valid;
 	int enc_fault;
+	int64_t invalid_since; /* the encoders are invalid since (0: they are valid) */
 	int ready, stop_requested;
 	int64_t start_mono, stop_deadline;
 	uint64_t ticks;
@@ -82,6 +83,10 @@ struct hcd {
 	struct json_object *result;
 	char result_id[HC_STORE_ID_MAX];
 	char last_status_line[320];
+	/* where the time of the cycle goes (s per state), for the result and the benchmark */
+	double state_s[HC_CS_COUNT];
+	int64_t state_since;
+	enum hc_cycle_state state_last;
 
 	int64_t seen_ids[HCD_SEEN_IDS];
 	int seen_n;
