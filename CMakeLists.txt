@@ -102,6 +102,12 @@ if(HEADCAL_TESTS)
     set_tests_properties(${name} PROPERTIES LABELS "unit" ENVIRONMENT
                          "CK_VERBOSITY=normal;CK_FORK=yes;HEADCAL_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
   endforeach()
+  # Unit suites that inject faults also run with `ctest -L faults` (docs/reliability.md).
+  foreach(t test_config_corpus test_lcm_check test_store test_cycle test_canopen)
+    if(TEST ${t})
+      set_property(TEST ${t} APPEND PROPERTY LABELS faults)
+    endif()
+  endforeach()
   file(GLOB HEADCAL_TEST_HARNESSES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/tests/*/CMakeLists.txt)
   foreach(cm ${HEADCAL_TEST_HARNESSES})
     get_filename_component(dir ${cm} DIRECTORY)

@@ -13,6 +13,6 @@ foreach(part layer master)
   add_test(NAME vcan_can_${part}
            COMMAND ${HEADCAL_RUN_IN_VM} --timeout 1500 env CK_RUN_CASE=${part} CK_FORK=yes
                    CK_VERBOSITY=normal $<TARGET_FILE:vcan_can_test> $<TARGET_FILE:can_node>)
-  set_tests_properties(vcan_can_${part} PROPERTIES LABELS "vcan" TIMEOUT 1800
+  set_tests_properties(vcan_can_${part} PROPERTIES LABELS "vcan;faults" TIMEOUT 1800
                        FIXTURES_REQUIRED vcan_cache)
 endforeach()

@@ -9,7 +9,7 @@ foreach(name test_modbus_pymodbus test_modbus_server)
     add_executable(${name} ${name}.c)
     target_link_libraries(${name} PRIVATE modbus_peer)
     add_test(NAME ${name} COMMAND ${name})
-    set_tests_properties(${name} PROPERTIES LABELS "modbus" TIMEOUT 300 ENVIRONMENT
+    set_tests_properties(${name} PROPERTIES LABELS "modbus;faults" TIMEOUT 300 ENVIRONMENT
                          "CK_VERBOSITY=normal;CK_FORK=yes;HEADCAL_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
   endif()
 endforeach()
