@@ -9,7 +9,7 @@ target_link_libraries(vcan_can_test PRIVATE headcal_core PkgConfig::CHECK)
 set(HEADCAL_RUN_IN_VM ${PROJECT_SOURCE_DIR}/tests/vcan/run-in-vm)
 
 # One VM boot per part; CK_RUN_CASE picks the part of the suite.
-foreach(part layer master)
+foreach(part layer master enobufs)
   add_test(NAME vcan_can_${part}
            COMMAND ${HEADCAL_RUN_IN_VM} --timeout 1500 env CK_RUN_CASE=${part} CK_FORK=yes
                    CK_VERBOSITY=normal $<TARGET_FILE:vcan_can_test> $<TARGET_FILE:can_node>)

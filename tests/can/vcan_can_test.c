@@ -1,7 +1,7 @@
 /* The CAN layer and the CANopen master on the real kernel CAN stack (vcan0, vcan1), run by
  * tests/vcan/run-in-vm. Peers are other sockets and another process (can_node); interface
- * changes go through ip(8). Usage: vcan_can_test PATH-TO-can_node. CK_RUN_CASE=layer|master
- * selects a part. */
+ * changes go through ip(8), queues through tc(8). Usage: vcan_can_test PATH-TO-can_node.
+ * CK_RUN_CASE=layer|master|enobufs selects a part. */
 #include <check.h>
 #include <errno.h>
 #include <math.h>
@@ -637,11 +637,201 @@ START_TEST(startup_mismatch_over_vcan)
 }
 END_TEST
 
+/* ---- ENOBUFS: the send retry queue behind a slow transmit queue ---- */
+
+/* vcan has no queue of its own; a token bucket makes one: 20 kbit/s is about 156 frames of
+ * 16 bytes a second, burst 200 bytes is 12 frames at once, latency 100 ms some 28 frames of
+ * backlog. A full tbf drops the frame (NET_XMIT_DROP), which CAN_RAW reports as ENOBUFS. */
+#define TBF	   "tbf rate 20kbit burst 200 latency 100ms"
+#define ENOBUFS_ID 0x123
+
+struct qdisc_stats {
+	unsigned long long sent, dropped, backlog;
+};
+
+static void qdisc_stats(const char *ifname, struct qdisc_stats *q)
+{
+	char cmd[128], line[256];
+	FILE *p;
+	int found = 0;
+
+	snprintf(cmd, sizeof(cmd), "tc -s qdisc show dev %s", ifname);
+	p = popen(cmd, "r");
+	ck_assert_ptr_nonnull(p);
+	while (fgets(line, sizeof(line), p)) {
+		unsigned long long b;
+		if (sscanf(line, " Sent %llu bytes %llu pkt (dropped %llu", &b, &q->sent,
+			   &q->dropped) == 3)
+			found |= 1;
+		else if (sscanf(line, " backlog %llub %llup", &b, &q->backlog) == 2)
+			found |= 2;
+	}
+	ck_assert_int_eq(pclose(p), 0);
+	ck_assert_msg(found == 3, "no counters in '%s'", cmd);
+}
+
+static struct can_frame seq_frame(uint16_t seq)
+{
+	struct can_frame f = {.can_id = ENOBUFS_ID,
+			      .can_dlc = 8,
+			      .data = {(uint8_t)(seq >> 8), (uint8_t)seq, 0xa5, 0x5a, 1, 2, 3, 4}};
+	return f;
+}
+
+/* Read whatever rx has into got[] (sequence numbers in arrival order). */
+static void drain_rx(struct hc_can *rx, uint16_t *got, int *ngot, int max)
+{
+	struct hc_can_rx r;
+
+	while (hc_can_recv(rx, &r) == 1) {
+		ck_assert_uint_eq(r.frame.can_id, ENOBUFS_ID);
+		ck_assert_int_lt(*ngot, max);
+		got[(*ngot)++] = (uint16_t)(r.frame.data[0] << 8 | r.frame.data[1]);
+	}
+}
+
+/* Flush tx until its retry queue is empty, reading rx on the way. The kernel takes a queued
+ * frame only when the token bucket has let one out, and nothing signals that to the sender
+ * (POLLOUT is about the socket buffer, always ready here), so this retries every 2 ms, as
+ * the acquisition thread retries every cycle; rx frames end the wait early. */
+static void flush_all(struct hc_can *tx, struct hc_can *rx, uint16_t *got, int *ngot, int max)
+{
+	int64_t deadline = mono() + 60000 * MS;
+
+	while (hc_can_flush(tx) > 0 && mono() < deadline) {
+		struct pollfd p = {.fd = hc_can_fd(rx), .events = POLLIN};
+		drain_rx(rx, got, ngot, max);
+		poll(&p, 1, 2);
+	}
+	ck_assert_int_eq(hc_can_flush(tx), 0);
+}
+
+/* Read rx until want frames arrived (or a generous timeout). */
+static void wait_rx(struct hc_can *rx, uint16_t *got, int *ngot, int max, int want)
+{
+	int64_t deadline = mono() + 60000 * MS;
+
+	drain_rx(rx, got, ngot, max);
+	while (*ngot < want && mono() < deadline) {
+		struct pollfd p = {.fd = hc_can_fd(rx), .events = POLLIN};
+		poll(&p, 1, 200);
+		drain_rx(rx, got, ngot, max);
+	}
+}
+
+START_TEST(enobufs_retried_in_order)
+{
+	struct can_filter f = {.can_id = ENOBUFS_ID, .can_mask = CAN_SFF_MASK | CAN_EFF_FLAG};
+	struct hc_can *tx = open_if("vcan1", NULL, 0, 0, 0);
+	struct hc_can *rx = open_if("vcan1", &f, 1, 0, 1 << 20);
+	enum { MAX = 1024, BURST = 300 };
+	static uint16_t got[MAX], accepted[MAX];
+	int ngot = 0, nacc = 0, enospc = 0, first_enospc = -1, maxq = 0, i, rc;
+	uint16_t seq = 0;
+	struct hc_can_stats st, rst;
+	struct qdisc_stats q0, q1;
+	int64_t deadline;
+
+	sh("tc qdisc replace dev vcan1 root " TBF);
+	qdisc_stats("vcan1", &q0);
+
+	/* 1. A burst that overflows the kernel's queue but not ours: send until 20 frames went
+	 * to the retry queue. None may be refused; all arrive, in order. */
+	deadline = mono() + 60000 * MS;
+	do {
+		struct can_frame fr = seq_frame(seq);
+		rc = hc_can_send(tx, &fr);
+		ck_assert_msg(rc == 0, "send %u: %d (%s)", seq, rc, strerror(-rc));
+		accepted[nacc++] = seq++;
+		hc_can_get_stats(tx, &st);
+		if (st.txq_len > maxq)
+			maxq = st.txq_len;
+	} while (st.tx_queued < 20 && mono() < deadline);
+	ck_assert_msg(st.tx_queued == 20, "no ENOBUFS after %u frames behind '%s'", seq, TBF);
+	ck_assert_uint_eq(st.tx_dropped, 0);
+	ck_assert_int_gt(maxq, 0);
+	printf("enobufs: phase 1: ENOBUFS after %llu frames; %d sent, 20 queued, queue up to "
+	       "%d\n",
+	       (unsigned long long)st.tx_frames, nacc, maxq);
+	flush_all(tx, rx, got, &ngot, MAX);
+	wait_rx(rx, got, &ngot, MAX, nacc);
+	hc_can_get_stats(tx, &st);
+	ck_assert_int_eq(st.txq_len, 0);
+	ck_assert_uint_eq(st.tx_dropped, 0);
+	ck_assert_uint_eq(st.tx_frames, (uint64_t)nacc);
+	ck_assert_int_eq(ngot, nacc);
+	for (i = 0; i < ngot; i++)
+		ck_assert_msg(got[i] == accepted[i], "frame %d arrived as %u, sent as %u", i,
+			      got[i], accepted[i]);
+
+	/* 2. A burst larger than both queues, without waiting: the retry queue fills, the
+	 * frames beyond it are refused with -ENOSPC and counted, and exactly the accepted ones
+	 * arrive, in order. */
+	for (i = 0; i < BURST; i++) {
+		struct can_frame fr = seq_frame(seq);
+		rc = hc_can_send(tx, &fr);
+		if (rc == 0) {
+			accepted[nacc++] = seq;
+		} else {
+			ck_assert_msg(rc == -ENOSPC, "send %u: %d (%s)", seq, rc, strerror(-rc));
+			if (first_enospc < 0) {
+				hc_can_get_stats(tx, &st);
+				ck_assert_int_eq(st.txq_len,
+						 HC_CAN_TXQ_LEN); /* reported when full */
+				first_enospc = i;
+			}
+			enospc++;
+		}
+		seq++;
+	}
+	hc_can_get_stats(tx, &st);
+	ck_assert_msg(enospc > 0, "%d frames at once behind '%s' and no -ENOSPC", BURST, TBF);
+	ck_assert_uint_eq(st.tx_dropped, (uint64_t)enospc); /* what was refused, counted */
+	ck_assert_uint_gt(st.tx_queued, 20);
+	printf("enobufs: phase 2: %d frames at once: %d accepted, %d refused (-ENOSPC, first at "
+	       "%d), %llu to the retry queue in all\n",
+	       BURST, BURST - enospc, enospc, first_enospc, (unsigned long long)st.tx_queued);
+	flush_all(tx, rx, got, &ngot, MAX);
+	wait_rx(rx, got, &ngot, MAX, nacc);
+	/* the qdisc's own count: every accepted frame went through it (or waits in it), and
+	 * every ENOBUFS was one of its drops */
+	qdisc_stats("vcan1", &q1);
+	printf("enobufs: tbf: %llu frames sent, %llu in its backlog, %llu dropped (ENOBUFS "
+	       "answers, retries included)\n",
+	       q1.sent - q0.sent, q1.backlog, q1.dropped - q0.dropped);
+	ck_assert_uint_eq(q1.sent - q0.sent + q1.backlog, (uint64_t)nacc);
+	ck_assert_uint_ge(q1.dropped - q0.dropped, 20);
+	/* one more after the end: nothing beyond the accepted frames is still coming */
+	sh("tc qdisc del dev vcan1 root");
+	{
+		struct can_frame fr = seq_frame(0xffff);
+		ck_assert_int_eq(hc_can_send(tx, &fr), 0);
+		accepted[nacc++] = 0xffff;
+	}
+	wait_rx(rx, got, &ngot, MAX, nacc);
+	hc_can_get_stats(tx, &st);
+	hc_can_get_stats(rx, &rst);
+	ck_assert_int_eq(st.txq_len, 0);
+	ck_assert_uint_eq(st.tx_dropped, (uint64_t)enospc);
+	ck_assert_uint_eq(st.tx_frames, (uint64_t)nacc);
+	ck_assert_uint_eq(rst.rx_drops, 0);
+	ck_assert_msg(ngot == nacc, "%d frames arrived, %d accepted (%u sent, %d refused)", ngot,
+		      nacc, seq, enospc);
+	ck_assert_int_eq(ngot + enospc, (int)seq + 1); /* arrived + refused = all, marker too */
+	for (i = 0; i < ngot; i++)
+		ck_assert_msg(got[i] == accepted[i], "frame %d arrived as %u, sent as %u", i,
+			      got[i], accepted[i]);
+	hc_can_close(tx);
+	hc_can_close(rx);
+}
+END_TEST
+
 /* A failed test may leave an interface down or gone: every test starts with both up. */
 static void links_up(void)
 {
 	if (system("ip link show vcan1 >/dev/null 2>&1 || ip link add vcan1 type vcan; "
-		   "ip link set vcan0 up && ip link set vcan1 up") != 0)
+		   "ip link set vcan0 up && ip link set vcan1 up; "
+		   "tc qdisc del dev vcan1 root 2>/dev/null; true") != 0)
 		fprintf(stderr, "vcan_can_test: could not bring vcan0/vcan1 up\n");
 }
 
@@ -650,6 +840,7 @@ static Suite *suite(void)
 	Suite *s = suite_create("vcan");
 	TCase *l = tcase_create("layer");
 	TCase *m = tcase_create("master");
+	TCase *q = tcase_create("enobufs");
 
 	tcase_add_test(l, kernel_filters_and_timestamps);
 	tcase_add_test(l, error_frames_reported);
@@ -665,7 +856,11 @@ static Suite *suite(void)
 	tcase_add_test(m, acquisition_survives_interface_down_up);
 	tcase_add_test(m, startup_mismatch_over_vcan);
 	tcase_set_timeout(m, 600);
+	tcase_add_checked_fixture(q, links_up, NULL);
+	tcase_add_test(q, enobufs_retried_in_order);
+	tcase_set_timeout(q, 600);
 	suite_add_tcase(s, l);
+	suite_add_tcase(s, q);
 	suite_add_tcase(s, m);
 	return s;
 }
