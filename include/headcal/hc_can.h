@@ -56,7 +56,7 @@ struct hc_can_stats {
 	uint64_t rx_err_frames; /* error frames returned */
 	uint64_t rx_drops;	/* frames lost before we read them (SO_RXQ_OVFL; local: seq gaps) */
 	uint64_t tx_frames;	/* frames handed to the kernel */
-	uint64_t tx_queued;	/* sends that hit ENOBUFS/EAGAIN and went to the retry queue */
+	uint64_t tx_queued;	/* frames put in the retry queue (ENOBUFS/EAGAIN, or behind one) */
 	uint64_t tx_dropped;	/* frames given up (retry queue full, or interface down) */
 	uint64_t link_down;	/* the link was seen going down (ENETDOWN, ENODEV) */
 	uint64_t reopens;	/* the socket was opened again (interface gone and back) */
