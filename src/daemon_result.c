@@ -205,6 +205,21 @@ static const char *sensor_name(const struct hcd *d, int a)
 	return s >= 0 ? d->cfg.sensors.sensor[s].name : "";
 }
 
+/* The device's raw value behind a reading along the axis (the mean of its samples), by
+ * inverting the sensor's decoding: axis_m = direction * (raw * scale + offset). */
+static int64_t sensor_raw(const struct hcd *d, int a, double axis_m)
+{
+	int s = d->sensor_of_axis[a];
+	const struct hc_sensor_cfg *c;
+
+	if (s < 0)
+		return 0;
+	c = &d->cfg.sensors.sensor[s];
+	if (c->fmt.scale == 0 || !isfinite(axis_m))
+		return 0;
+	return llround((c->direction * axis_m - c->fmt.offset) / c->fmt.scale);
+}
+
 int hcd_compute(struct hcd *d, struct hc_error *err)
 {
 	const struct hc_robot *r = &d->cfg.robot;
@@ -430,7 +445,8 @@ void hcd_publish_result(struct hcd *d)
 		for (k = 0; k < rec->n_pairs[a]; k++) {
 			s1[n][k] = rec->reading[a][k][0].value;
 			s2[n][k] = rec->reading[a][k][1].value;
-			raw1[n][k] = raw2[n][k] = 0;
+			raw1[n][k] = sensor_raw(d, a, s1[n][k]);
+			raw2[n][k] = sensor_raw(d, a, s2[n][k]);
 			th1[n][k] = hcd_end_angle(r, rec->reading[a][k][0].q);
 			th2[n][k] = hcd_end_angle(r, rec->reading[a][k][1].q);
 		}
