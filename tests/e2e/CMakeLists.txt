@@ -26,3 +26,12 @@ if(EXISTS ${PROJECT_SOURCE_DIR}/tests/vcan/run-in-vm)
     set_tests_properties(e2e_vcan_hold PROPERTIES FIXTURES_REQUIRED vcan_cache)
   endif()
 endif()
+
+# N calibrations of the cell against `headcal accuracy`'s prediction for the same error model
+# (issue 6): the spread of the head offset and sensor zero errors within chi-square bounds.
+add_executable(e2e_accuracy e2e_accuracy.c)
+target_link_libraries(e2e_accuracy PRIVATE headcal_core PkgConfig::CHECK)
+add_dependencies(e2e_accuracy headcal headcald)
+add_test(NAME e2e_accuracy COMMAND e2e_accuracy)
+set_tests_properties(e2e_accuracy PROPERTIES LABELS "e2e" TIMEOUT 600
+                     ENVIRONMENT "${e2e_env};CK_DEFAULT_TIMEOUT=580")

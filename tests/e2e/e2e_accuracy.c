@@ -1,0 +1,243 @@
+/* End to end against the predictor (issue 6, "proven against the real cell model"): N real
+ * calibrations of the simulated cell (headcald against headcal sim, real processes, real LCM)
+ * give errors of the head offset and of the sensor zeros against the cell's truth whose spread
+ * agrees with `headcal accuracy`'s Monte Carlo (hc_accuracy_run) for the same error model.
+ *
+ * The two models are made the same: the cell's constant errors (link lengths, joint offsets)
+ * and its servo scatter are set to zero, which the predictor does not model by default (the
+ * truth file removes constants anyway); what is left is the per-move joint error the encoders
+ * do not see (0.005 deg on q2, q3, q4), 20-bit encoders, and the gauges' noise. The daemon
+ * averages 5 samples of 0.3 um noise and 0.1 um counts per reading, so [accuracy] says
+ * sensor_noise_um = 0.3 / sqrt(5) and sensor_resolution_um = 0.1; one pair per axis
+ * (repeats = 1), hold mode, the planner's optimum: the predictor's (optimum, hold) row.
+ *
+ * The check: for the head offset (tx, ty pooled) and for the sensor zeros (x, y pooled),
+ * R = mean over the 2N values of (error / predicted sd)^2 follows chi-square(2N) / 2N when the
+ * models agree (the truth is known, so no mean is estimated). Each R must lie in the central
+ * interval of probability 1 - 5e-4 x 2 per statistic: a false failure with probability about
+ * 0.002 for the test. With N = 24 the interval is about [0.47, 1.78]: a factor 2 in sigma
+ * (R = 4 or 0.25) fails it. E2E_ACC_SIGMA_FACTOR=F scales the predictor's joint sigmas and
+ * sensor noise by F, to see that by hand. Tx and ty come from different axes' moves, and so do
+ * the two zeros: the 2N values of each statistic are independent. */
+#include <check.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include <json-c/json.h>
+
+#include <headcal/hc_accuracy.h>
+#include <headcal/hc_config.h>
+#include <headcal/hc_sim.h>
+
+#define N_CELLS	   4 /* cells, each with its own sim seed */
+#define N_PER_CELL 6 /* calibrations per cell: fresh per-move errors at every move */
+#define N_CAL	   (N_CELLS * N_PER_CELL)
+#define TRIALS	   20000
+#define Z_TAIL	   3.2905 /* standard normal quantile of 1 - 5e-4 */
+
+static const struct hc_cfg_override model[] = {
+    /* quick moves, one pair per axis, hold */
+    {"sim", "speed_deg_s", "720"},
+    {"sim", "accel_deg_s2", "6000"},
+    {"cycle", "repeats", "1"},
+    {"cycle", "mode", "hold"},
+    {"cycle", "settle_time_s", "0.1"},
+    {"can", "heartbeat_timeout_ms", "5000"},
+    /* no constant errors, no servo scatter: the predictor's model (see above) */
+    {"sim", "l2_error_mm", "0"},
+    {"sim", "l3_error_mm", "0"},
+    {"sim", "head_x_mm", "4.0"},
+    {"sim", "head_y_mm", "2.5"},
+    {"sim joint q2", "offset_deg", "0"},
+    {"sim joint q2", "servo_sigma_deg", "0"},
+    {"sim joint q3", "offset_deg", "0"},
+    {"sim joint q4", "offset_deg", "0"},
+    /* the predictor's side, from the [sim] values */
+    {"accuracy", "move_sigma_q2_deg", "0.005"},
+    {"accuracy", "move_sigma_q3_deg", "0.005"},
+    {"accuracy", "move_sigma_q4_deg", "0.005"},
+    {"accuracy", "encoder_bits", "20"},
+    {"accuracy", "offset_sigma_deg", "0"},
+    {"accuracy", "sensor_noise_um", "0.134164"},
+    {"accuracy", "sensor_resolution_um", "0.1"},
+    {"accuracy", "angle_x_deg", "0"},
+    {"accuracy", "angle_y_deg", "0"},
+};
+#define NMODEL ((int)(sizeof(model) / sizeof(model[0])))
+
+static double num(json_object *o, const char *a, const char *b)
+{
+	json_object *v;
+
+	if (!json_object_object_get_ex(o, a, &v))
+		return NAN;
+	if (b && !json_object_object_get_ex(v, b, &v))
+		return NAN;
+	return json_object_get_double(v);
+}
+
+static const char *str(json_object *o, const char *key)
+{
+	json_object *v;
+
+	return json_object_object_get_ex(o, key, &v) ? json_object_get_string(v) : "";
+}
+
+static struct hc_session *start(int cell)
+{
+	struct hc_cfg_override ov[NMODEL + 1];
+	struct hc_session_opts o = {0};
+	struct hc_error err = {0};
+	struct hc_session *s;
+	char path[512], seed[16], *work = malloc(256);
+	const char *src = getenv("HEADCAL_SOURCE_DIR");
+	int i;
+
+	snprintf(work, 256, "/tmp/headcal-e2e-acc%d-XXXXXX", cell);
+	ck_assert_ptr_nonnull(mkdtemp(work));
+	snprintf(path, sizeof(path), "%s/examples/cell.conf", src ? src : HEADCAL_SOURCE_DIR);
+	snprintf(seed, sizeof(seed), "%d", 101 + cell);
+	for (i = 0; i < NMODEL; i++)
+		ov[i] = model[i];
+	ov[NMODEL] = (struct hc_cfg_override){"sim", "seed", seed};
+	o.config = path;
+	o.workdir = work;
+	o.overrides = ov;
+	o.n_overrides = NMODEL + 1;
+	o.headcal = getenv("HEADCAL_BIN");
+	o.headcald = getenv("HEADCALD_BIN");
+	o.ready_timeout_ms = 120000;
+	o.stop_fd = -1;
+	s = hc_session_start(&o, &err);
+	ck_assert_msg(s != NULL, "%s", err.msg);
+	return s;
+}
+
+/* Chi-square(k) quantile at the standard normal quantile z (Wilson-Hilferty), divided by k. */
+static double chi2_ratio(int k, double z)
+{
+	double c = 2.0 / (9.0 * k), w = 1 - c + z * sqrt(c);
+
+	return w * w * w;
+}
+
+START_TEST(agrees_with_predictor)
+{
+	/* e[q][i]: error i of quantity q (tx, ty, zero x, zero y), m */
+	static double e[4][N_CAL], dsig[4][N_CAL];
+	static struct hc_accuracy_result pred;
+	static const char *const qname[4] = {"tx", "ty", "zero x", "zero y"};
+	struct hc_accuracy_cfg acc;
+	struct hc_error err = {0};
+	const struct hc_acc_row *row;
+	double sd[4], r[2], lo, hi, f = 1;
+	const char *fs = getenv("E2E_ACC_SIGMA_FACTOR");
+	int c, i, k, q, n = 0;
+
+	if (fs)
+		f = atof(fs);
+	for (c = 0; c < N_CELLS; c++) {
+		struct hc_session *s = start(c);
+		const struct hc_sim_truth *t = hc_session_truth(s);
+
+		if (c == 0) {
+			/* the predictor on the same derived config the cell and the daemon run */
+			const struct hc_config *cfg = hc_session_config(s);
+			acc = cfg->accuracy;
+			for (k = 0; k < 3; k++)
+				acc.move_sigma[k] *= f;
+			acc.sensor_noise *= f;
+			ck_assert_msg(hc_accuracy_run(&cfg->robot, &cfg->planner, &acc, TRIALS, 1,
+						      NULL, NULL, &pred, &err) == 0,
+				      "%s", err.msg);
+		}
+		for (i = 0; i < N_PER_CELL; i++, n++) {
+			struct hc_session_run run = {.mode = HC_EVAL_HOLD};
+			json_object *res = hc_session_calibrate(s, &run, &err), *axes;
+
+			ck_assert_msg(res != NULL, "%s (logs in %s)", err.msg,
+				      hc_session_path(s, "dir"));
+			e[0][n] = num(res, "offset", "tx_m") - t->head[0];
+			e[1][n] = num(res, "offset", "ty_m") - t->head[1];
+			dsig[0][n] = num(res, "offset", "tx_sigma_m");
+			dsig[1][n] = num(res, "offset", "ty_sigma_m");
+			e[2][n] = e[3][n] = NAN;
+			ck_assert(json_object_object_get_ex(res, "axes", &axes));
+			for (k = 0; k < (int)json_object_array_length(axes); k++) {
+				json_object *a = json_object_array_get_idx(axes, (size_t)k);
+				for (q = 0; q < t->n_sensors; q++)
+					if (!strcmp(t->sensor[q].name, str(a, "sensor"))) {
+						int ax = t->sensor[q].axis == HC_AXIS_X ? 2 : 3;
+						e[ax][n] = num(a, "sensor_zero_m", NULL) -
+							   t->sensor[q].zero_nominal;
+						dsig[ax][n] = num(a, "sensor_zero_sigma_m", NULL);
+					}
+			}
+			for (q = 0; q < 4; q++)
+				ck_assert_msg(isfinite(e[q][n]), "calibration %d: no %s", n + 1,
+					      qname[q]);
+			printf("calibration %2d (cell seed %d): tx %+7.3f ty %+7.3f zero x %+7.3f "
+			       "zero y %+7.3f um\n",
+			       n + 1, t->seed, e[0][n] * 1e6, e[1][n] * 1e6, e[2][n] * 1e6,
+			       e[3][n] * 1e6);
+			json_object_put(res);
+		}
+		hc_session_stop(s);
+	}
+
+	row = &pred.row[HC_ACC_OPTIMUM * HC_ACC_N_MODES + HC_ACC_HOLD];
+	sd[0] = row->t[0].sd;
+	sd[1] = row->t[1].sd;
+	sd[2] = row->axis[0].sd;
+	sd[3] = row->axis[1].sd;
+	for (q = 0; q < 4; q++) {
+		double ss = 0;
+		for (i = 0; i < N_CAL; i++)
+			ss += e[q][i] * e[q][i];
+		printf("%-6s: cell rms %.3f um over %d, predictor sd %.3f um (bias %+.3f), "
+		       "daemon's sigma %.3f um\n",
+		       qname[q], sqrt(ss / N_CAL) * 1e6, N_CAL, sd[q] * 1e6,
+		       (q < 2 ? row->t[q].bias : row->axis[q - 2].bias) * 1e6, dsig[q][0] * 1e6);
+	}
+	lo = chi2_ratio(2 * N_CAL, -Z_TAIL);
+	hi = chi2_ratio(2 * N_CAL, Z_TAIL);
+	for (k = 0; k < 2; k++) {
+		double s2 = 0;
+		for (q = 2 * k; q < 2 * k + 2; q++)
+			for (i = 0; i < N_CAL; i++)
+				s2 += (e[q][i] / sd[q]) * (e[q][i] / sd[q]);
+		r[k] = s2 / (2 * N_CAL);
+		printf("%s: mean (error / predicted sd)^2 = %.3f (rms ratio %.3f), "
+		       "interval [%.3f, %.3f] for %d values\n",
+		       k ? "sensor zeros" : "head offset", r[k], sqrt(r[k]), lo, hi, 2 * N_CAL);
+	}
+	ck_assert_msg(r[0] >= lo && r[0] <= hi,
+		      "head offset: mean (error/sd)^2 %.3f outside [%.3f, %.3f]", r[0], lo, hi);
+	ck_assert_msg(r[1] >= lo && r[1] <= hi,
+		      "sensor zeros: mean (error/sd)^2 %.3f outside [%.3f, %.3f]", r[1], lo, hi);
+}
+END_TEST
+
+int main(void)
+{
+	Suite *s = suite_create("e2e_accuracy");
+	TCase *tc = tcase_create("agrees_with_predictor");
+	struct hc_error err = {0};
+	SRunner *sr;
+	int failed;
+
+	if (hc_sim_private_net(&err) < 0) {
+		fprintf(stderr, "e2e: %s\n", err.msg);
+		return EXIT_FAILURE;
+	}
+	tcase_add_test(tc, agrees_with_predictor);
+	suite_add_tcase(s, tc);
+	sr = srunner_create(s);
+	srunner_run_all(sr, CK_ENV);
+	failed = srunner_ntests_failed(sr);
+	srunner_free(sr);
+	return failed ? EXIT_FAILURE : EXIT_SUCCESS;
+}
