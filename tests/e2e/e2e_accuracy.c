@@ -229,6 +229,7 @@ int main(void)
 	SRunner *sr;
 	int failed;
 
+	setvbuf(stdout, NULL, _IOLBF, 0); /* the figures survive a failing check */
 	if (hc_sim_private_net(&err) < 0) {
 		fprintf(stderr, "e2e: %s\n", err.msg);
 		return EXIT_FAILURE;
