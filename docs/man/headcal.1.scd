@@ -28,6 +28,14 @@ describes each.
 *map* *--config* _FILE_ *--plot* _FILE_ [*--grid* _N_]
 	Draw the axis error over the reachable workspace (.png or .svg).
 
+*accuracy* *--config* _FILE_ [*--trials* _N_] [*--seed* _S_] [*--json*] [*--plot* _FILE_] [*--offsets-deg* _SIGMA_]
+	Predict how accurate a calibration will be: a Monte Carlo of the whole measurement
+	(stations from the planner, readings through the sensor model, the daemon's own
+	evaluation) under the error model of the *[accuracy]* section, for the optimum, the
+	worst point and the middle of the admissible stretch, in hold and reapproach modes, and
+	the classic 4-point method for comparison. *--offsets-deg* adds constant joint offsets
+	of that sigma. Exit status 3 when an axis is unreachable.
+
 *start* [*--axes* _x,y_] [*--repeats* _N_] [*--mode* _hold_|_reapproach_]
 	Start a calibration of the given axes (default: the configured ones), with _N_ pairs of
 	readings per axis. In _hold_ mode only the end link turns between the two readings; in
