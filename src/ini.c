@@ -426,13 +426,19 @@ int hc_parse_double(const char *s, double *out)
 
 int hc_parse_long(const char *s, long *out)
 {
+	const char *digits;
 	char *end;
 	long v;
+	int base;
 
 	if (!s || !*s)
 		return -EINVAL;
+	/* decimal, or hexadecimal with 0x (CAN ids); never octal: "0502" is 502, not 322 */
+	digits = s + (*s == '-' || *s == '+');
+	base = digits[0] == '0' && (digits[1] == 'x' || digits[1] == 'X') ? 16 : 10;
+
 	errno = 0;
-	v = strtol(s, &end, 0);
+	v = strtol(s, &end, base);
 	if (end == s || *end != '\0' || errno == ERANGE)
 		return -EINVAL;
 	*out = v;

@@ -208,6 +208,24 @@ START_TEST(dh_chain)
 }
 END_TEST
 
+START_TEST(integers_decimal_or_hex)
+{
+	long v;
+
+	ck_assert_int_eq(hc_parse_long("0502", &v), 0);
+	ck_assert_int_eq(v, 502);
+	ck_assert_int_eq(hc_parse_long("08", &v), 0);
+	ck_assert_int_eq(v, 8);
+	ck_assert_int_eq(hc_parse_long("0x181", &v), 0);
+	ck_assert_int_eq(v, 0x181);
+	ck_assert_int_eq(hc_parse_long("-12", &v), 0);
+	ck_assert_int_eq(v, -12);
+	ck_assert_int_lt(hc_parse_long("12abc", &v), 0);
+	ck_assert_int_lt(hc_parse_long("0x", &v), 0);
+	ck_assert_int_lt(hc_parse_long("", &v), 0);
+}
+END_TEST
+
 START_TEST(wrapped_limits)
 {
 	struct hc_joint j = {.type = HC_JOINT_REVOLUTE, .min = 100 * DEG, .max = 260 * DEG};
@@ -244,6 +262,7 @@ int main(void)
 	tcase_add_test(tc, syntax_and_junk);
 	tcase_add_test(tc, dh_chain);
 	tcase_add_test(tc, wrapped_limits);
+	tcase_add_test(tc, integers_decimal_or_hex);
 	suite_add_tcase(s, tc);
 	sr = srunner_create(s);
 	srunner_run_all(sr, CK_ENV);
