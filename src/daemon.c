@@ -570,8 +570,9 @@ static void on_command_raw(const lcm_recv_buf_t *rbuf, const char *channel, void
 	headcal_command_t m;
 
 	if (hc_lcm_decode_command(rbuf->data, rbuf->data_size, &m) < 0) {
-		hc_log_limited(&d->rl_cmd, HC_LOG_NOTICE, "malformed command on %s (%u bytes): ignored",
-			       channel, rbuf->data_size);
+		hc_log_limited(&d->rl_cmd, HC_LOG_NOTICE,
+			       "malformed command on %s (%u bytes): ignored", channel,
+			       rbuf->data_size);
 		return;
 	}
 	on_command(rbuf, channel, &m, user);

@@ -121,12 +121,13 @@ static int handler(void *user, const char *section, const char *name, const char
 	if (c->failed)
 		return 1;
 	if (!section[0]) {
-		hc_error_set(c->err, -EINVAL, "%s:%d: key '%s' outside a [section]", ini->name, line,
-			     name);
+		hc_error_set(c->err, -EINVAL, "%s:%d: key '%s' outside a [section]", ini->name,
+			     line, name);
 		c->failed = 1;
 		return 1;
 	}
-	if (c->cur_sec < 0 || strcmp(ini->secs[c->cur_sec].name, trimmed(section, buf, sizeof(buf)))) {
+	if (c->cur_sec < 0 ||
+	    strcmp(ini->secs[c->cur_sec].name, trimmed(section, buf, sizeof(buf)))) {
 		/* Every header was registered by scan_headers(); a name that does not match one
 		 * (inih cuts long names) becomes a section of its own and is refused later. */
 		const char *name = trimmed(section, buf, sizeof(buf));
@@ -141,10 +142,11 @@ static int handler(void *user, const char *section, const char *name, const char
 	}
 	for (i = 0; i < ini->nents; i++) {
 		if (ini->ents[i].sec == c->cur_sec && !strcmp(ini->ents[i].key, name)) {
-			hc_error_set(c->err, -EINVAL,
-				     "%s:%d: [%s] key '%s' given twice (first at line %d; an indented "
-				     "line continues the previous value)",
-				     ini->name, line, section, name, ini->ents[i].line);
+			hc_error_set(
+			    c->err, -EINVAL,
+			    "%s:%d: [%s] key '%s' given twice (first at line %d; an indented "
+			    "line continues the previous value)",
+			    ini->name, line, section, name, ini->ents[i].line);
 			c->failed = 1;
 			return 1;
 		}
@@ -201,8 +203,9 @@ static int scan_headers(struct hc_ini *ini, const char *text, size_t len, struct
 			int i;
 
 			if (!close)
-				return hc_error_set(err, -EINVAL, "%s:%d: section header without ']'",
-						    ini->name, line);
+				return hc_error_set(err, -EINVAL,
+						    "%s:%d: section header without ']'", ini->name,
+						    line);
 			a = s + 1;
 			b = close;
 			while (a < b && isspace((unsigned char)*a))
@@ -220,10 +223,11 @@ static int scan_headers(struct hc_ini *ini, const char *text, size_t len, struct
 			name[n] = '\0';
 			for (i = 0; i < ini->nsecs; i++)
 				if (!strcmp(ini->secs[i].name, name))
-					return hc_error_set(err, -EINVAL,
-							    "%s:%d: section [%s] given twice (first at "
-							    "line %d)",
-							    ini->name, line, name, ini->secs[i].line);
+					return hc_error_set(
+					    err, -EINVAL,
+					    "%s:%d: section [%s] given twice (first at "
+					    "line %d)",
+					    ini->name, line, name, ini->secs[i].line);
 			if (add_section(ini, name, line) < 0)
 				return hc_error_set(err, -ENOMEM, "%s: out of memory", ini->name);
 		}
@@ -258,7 +262,8 @@ struct hc_ini *hc_ini_parse(const char *name, const char *text, size_t len, stru
 	if (ctx.failed)
 		goto fail;
 	if (rc > 0) {
-		hc_error_set(err, -EINVAL, "%s:%d: syntax error: expected '[section]' or 'key = value'",
+		hc_error_set(err, -EINVAL,
+			     "%s:%d: syntax error: expected '[section]' or 'key = value'",
 			     ini->name, rc);
 		goto fail;
 	}
@@ -290,8 +295,8 @@ struct hc_ini *hc_ini_load(const char *path, struct hc_error *err)
 			if (cap > HC_INI_MAX_BYTES) {
 				fclose(f);
 				free(buf);
-				hc_error_set(err, -EFBIG, "%s: config is larger than %d bytes", path,
-					     HC_INI_MAX_BYTES);
+				hc_error_set(err, -EFBIG, "%s: config is larger than %d bytes",
+					     path, HC_INI_MAX_BYTES);
 				return NULL;
 			}
 			cap = cap ? 2 * cap : 8192;
@@ -497,13 +502,13 @@ int hc_cfg_apply(struct hc_ini *ini, int sec, const char *secname, const struct 
 		if (!v) {
 			if (d->required) {
 				if (sec >= 0)
-					return hc_error_set(err, -EINVAL,
-							    "%s:%d: [%s] missing required key '%s' (%s)",
-							    file, secline, secname, d->name,
-							    d->help ? d->help : "");
-				return hc_error_set(err, -EINVAL,
-						    "%s: missing section [%s] with required key '%s'",
-						    file, secname, d->name);
+					return hc_error_set(
+					    err, -EINVAL,
+					    "%s:%d: [%s] missing required key '%s' (%s)", file,
+					    secline, secname, d->name, d->help ? d->help : "");
+				return hc_error_set(
+				    err, -EINVAL, "%s: missing section [%s] with required key '%s'",
+				    file, secname, d->name);
 			}
 			switch (d->type) {
 			case HC_CFG_DOUBLE:
@@ -527,12 +532,12 @@ int hc_cfg_apply(struct hc_ini *ini, int sec, const char *secname, const struct 
 			double x;
 			if (hc_parse_double(v, &x) < 0)
 				return hc_error_set(err, -EINVAL,
-						    "%s:%d: [%s] %s: '%s' is not a finite number", file,
-						    line, secname, d->name, v);
+						    "%s:%d: [%s] %s: '%s' is not a finite number",
+						    file, line, secname, d->name, v);
 			if (x < d->min || x > d->max)
-				return hc_error_set(err, -ERANGE,
-						    "%s:%d: [%s] %s = %g is out of range [%g, %g]",
-						    file, line, secname, d->name, x, d->min, d->max);
+				return hc_error_set(
+				    err, -ERANGE, "%s:%d: [%s] %s = %g is out of range [%g, %g]",
+				    file, line, secname, d->name, x, d->min, d->max);
 			*(double *)dst = x * scale;
 			break;
 		}
@@ -540,12 +545,12 @@ int hc_cfg_apply(struct hc_ini *ini, int sec, const char *secname, const struct 
 			long x;
 			if (hc_parse_long(v, &x) < 0)
 				return hc_error_set(err, -EINVAL,
-						    "%s:%d: [%s] %s: '%s' is not an integer", file, line,
-						    secname, d->name, v);
+						    "%s:%d: [%s] %s: '%s' is not an integer", file,
+						    line, secname, d->name, v);
 			if ((double)x < d->min || (double)x > d->max)
-				return hc_error_set(err, -ERANGE,
-						    "%s:%d: [%s] %s = %ld is out of range [%g, %g]",
-						    file, line, secname, d->name, x, d->min, d->max);
+				return hc_error_set(
+				    err, -ERANGE, "%s:%d: [%s] %s = %ld is out of range [%g, %g]",
+				    file, line, secname, d->name, x, d->min, d->max);
 			*(int *)dst = (int)x;
 			break;
 		}
@@ -577,8 +582,8 @@ int hc_cfg_apply(struct hc_ini *ini, int sec, const char *secname, const struct 
 		case HC_CFG_BOOL:
 			if (parse_bool(v, (int *)dst) < 0)
 				return hc_error_set(err, -EINVAL,
-						    "%s:%d: [%s] %s: '%s' is not yes or no", file, line,
-						    secname, d->name, v);
+						    "%s:%d: [%s] %s: '%s' is not yes or no", file,
+						    line, secname, d->name, v);
 			break;
 		}
 	}

@@ -7,7 +7,7 @@
 #include <stdio.h>
 #include <string.h>
 
-#define DEG (M_PI / 180.0)
+#define DEG   (M_PI / 180.0)
 #define NOKEY -1
 
 static const char *const kinematics_names[] = {"scara", "dh", NULL};
@@ -15,52 +15,114 @@ static const char *const metric_names[] = {"patent", "worst", "rms", NULL};
 static const char *const joint_type_names[] = {"revolute", "prismatic", NULL};
 
 static const struct hc_cfg_key robot_keys[] = {
-	{.name = "name", .type = HC_CFG_STRING, .offset = offsetof(struct hc_robot, name),
-	 .size = 33, .required = 1, .present_offset = NOKEY,
-	 .help = "robot name: letters, digits, '_' or '-'; it names the LCM channels"},
-	{.name = "kinematics", .type = HC_CFG_ENUM, .offset = offsetof(struct hc_robot, kind),
-	 .choices = kinematics_names, .required = 1, .present_offset = NOKEY,
-	 .help = "scara | dh"},
+    {.name = "name",
+     .type = HC_CFG_STRING,
+     .offset = offsetof(struct hc_robot, name),
+     .size = 33,
+     .required = 1,
+     .present_offset = NOKEY,
+     .help = "robot name: letters, digits, '_' or '-'; it names the LCM channels"},
+    {.name = "kinematics",
+     .type = HC_CFG_ENUM,
+     .offset = offsetof(struct hc_robot, kind),
+     .choices = kinematics_names,
+     .required = 1,
+     .present_offset = NOKEY,
+     .help = "scara | dh"},
 };
 
 static const struct hc_cfg_key scara_keys[] = {
-	{.name = "l2_m", .type = HC_CFG_DOUBLE, .offset = offsetof(struct hc_robot, l2),
-	 .min = 1e-4, .max = 100, .required = 1, .present_offset = NOKEY,
-	 .help = "length of link 2 (shoulder to elbow), m"},
-	{.name = "l3_m", .type = HC_CFG_DOUBLE, .offset = offsetof(struct hc_robot, l3),
-	 .min = 1e-4, .max = 100, .required = 1, .present_offset = NOKEY,
-	 .help = "length of link 3 (elbow to end-link axis), m"},
+    {.name = "l2_m",
+     .type = HC_CFG_DOUBLE,
+     .offset = offsetof(struct hc_robot, l2),
+     .min = 1e-4,
+     .max = 100,
+     .required = 1,
+     .present_offset = NOKEY,
+     .help = "length of link 2 (shoulder to elbow), m"},
+    {.name = "l3_m",
+     .type = HC_CFG_DOUBLE,
+     .offset = offsetof(struct hc_robot, l3),
+     .min = 1e-4,
+     .max = 100,
+     .required = 1,
+     .present_offset = NOKEY,
+     .help = "length of link 3 (elbow to end-link axis), m"},
 };
 
 static const struct hc_cfg_key tool_keys[] = {
-	{.name = "x_m", .type = HC_CFG_DOUBLE, .offset = offsetof(struct hc_robot, tool[0]),
-	 .min = -10, .max = 10, .present_offset = NOKEY, .help = "head offset x, end-link frame, m"},
-	{.name = "y_m", .type = HC_CFG_DOUBLE, .offset = offsetof(struct hc_robot, tool[1]),
-	 .min = -10, .max = 10, .present_offset = NOKEY, .help = "head offset y, end-link frame, m"},
-	{.name = "z_m", .type = HC_CFG_DOUBLE, .offset = offsetof(struct hc_robot, tool[2]),
-	 .min = -10, .max = 10, .present_offset = NOKEY, .help = "head offset z, end-link frame, m"},
+    {.name = "x_m",
+     .type = HC_CFG_DOUBLE,
+     .offset = offsetof(struct hc_robot, tool[0]),
+     .min = -10,
+     .max = 10,
+     .present_offset = NOKEY,
+     .help = "head offset x, end-link frame, m"},
+    {.name = "y_m",
+     .type = HC_CFG_DOUBLE,
+     .offset = offsetof(struct hc_robot, tool[1]),
+     .min = -10,
+     .max = 10,
+     .present_offset = NOKEY,
+     .help = "head offset y, end-link frame, m"},
+    {.name = "z_m",
+     .type = HC_CFG_DOUBLE,
+     .offset = offsetof(struct hc_robot, tool[2]),
+     .min = -10,
+     .max = 10,
+     .present_offset = NOKEY,
+     .help = "head offset z, end-link frame, m"},
 };
 
 static const struct hc_cfg_key planner_keys[] = {
-	{.name = "metric", .type = HC_CFG_ENUM, .offset = offsetof(struct hc_planner_cfg, metric),
-	 .choices = metric_names, .def = HC_METRIC_PATENT, .present_offset = NOKEY,
-	 .help = "patent | worst | rms"},
-	{.name = "singularity_margin_deg", .type = HC_CFG_DOUBLE,
-	 .offset = offsetof(struct hc_planner_cfg, singularity_margin), .def = 5, .min = 0,
-	 .max = 89, .scale = DEG, .present_offset = NOKEY,
-	 .help = "keep |sin(elbow angle)| >= sin(margin)"},
-	{.name = "reach_margin_m", .type = HC_CFG_DOUBLE,
-	 .offset = offsetof(struct hc_planner_cfg, reach_margin), .def = 0, .min = 0, .max = 10,
-	 .present_offset = NOKEY, .help = "distance kept from full reach and from the inner hole, m"},
-	{.name = "height_m", .type = HC_CFG_DOUBLE, .offset = offsetof(struct hc_planner_cfg, height),
-	 .def = 0, .min = -100, .max = 100, .present_offset = NOKEY,
-	 .help = "height of the measuring plane (dh); q1 at the stations (scara), m"},
-	{.name = "starts", .type = HC_CFG_INT, .offset = offsetof(struct hc_planner_cfg, starts),
-	 .def = 24, .min = 1, .max = 10000, .present_offset = NOKEY,
-	 .help = "multistart count of the numerical planner"},
-	{.name = "seed", .type = HC_CFG_INT, .offset = offsetof(struct hc_planner_cfg, seed),
-	 .def = 1, .min = 0, .max = 2147483647, .present_offset = NOKEY,
-	 .help = "seed of the numerical planner's starts"},
+    {.name = "metric",
+     .type = HC_CFG_ENUM,
+     .offset = offsetof(struct hc_planner_cfg, metric),
+     .choices = metric_names,
+     .def = HC_METRIC_PATENT,
+     .present_offset = NOKEY,
+     .help = "patent | worst | rms"},
+    {.name = "singularity_margin_deg",
+     .type = HC_CFG_DOUBLE,
+     .offset = offsetof(struct hc_planner_cfg, singularity_margin),
+     .def = 5,
+     .min = 0,
+     .max = 89,
+     .scale = DEG,
+     .present_offset = NOKEY,
+     .help = "keep |sin(elbow angle)| >= sin(margin)"},
+    {.name = "reach_margin_m",
+     .type = HC_CFG_DOUBLE,
+     .offset = offsetof(struct hc_planner_cfg, reach_margin),
+     .def = 0,
+     .min = 0,
+     .max = 10,
+     .present_offset = NOKEY,
+     .help = "distance kept from full reach and from the inner hole, m"},
+    {.name = "height_m",
+     .type = HC_CFG_DOUBLE,
+     .offset = offsetof(struct hc_planner_cfg, height),
+     .def = 0,
+     .min = -100,
+     .max = 100,
+     .present_offset = NOKEY,
+     .help = "height of the measuring plane (dh); q1 at the stations (scara), m"},
+    {.name = "starts",
+     .type = HC_CFG_INT,
+     .offset = offsetof(struct hc_planner_cfg, starts),
+     .def = 24,
+     .min = 1,
+     .max = 10000,
+     .present_offset = NOKEY,
+     .help = "multistart count of the numerical planner"},
+    {.name = "seed",
+     .type = HC_CFG_INT,
+     .offset = offsetof(struct hc_planner_cfg, seed),
+     .def = 1,
+     .min = 0,
+     .max = 2147483647,
+     .present_offset = NOKEY,
+     .help = "seed of the numerical planner's starts"},
 };
 
 #define N(a) (sizeof(a) / sizeof((a)[0]))
@@ -74,49 +136,97 @@ struct joint_cfg {
 };
 
 static const struct hc_cfg_key joint_revolute_keys[] = {
-	{.name = "min_deg", .type = HC_CFG_DOUBLE, .offset = offsetof(struct joint_cfg, min),
-	 .min = -3600, .max = 3600, .present_offset = offsetof(struct joint_cfg, has_min),
-	 .help = "lower limit, deg (inclusive)"},
-	{.name = "max_deg", .type = HC_CFG_DOUBLE, .offset = offsetof(struct joint_cfg, max),
-	 .min = -3600, .max = 3600, .present_offset = offsetof(struct joint_cfg, has_max),
-	 .help = "upper limit, deg (inclusive)"},
-	{.name = "error_deg", .type = HC_CFG_DOUBLE, .offset = offsetof(struct joint_cfg, error),
-	 .min = 0, .max = 90, .present_offset = NOKEY,
-	 .help = "joint error, deg: bound (patent, worst) or 1 sigma (rms)"},
+    {.name = "min_deg",
+     .type = HC_CFG_DOUBLE,
+     .offset = offsetof(struct joint_cfg, min),
+     .min = -3600,
+     .max = 3600,
+     .present_offset = offsetof(struct joint_cfg, has_min),
+     .help = "lower limit, deg (inclusive)"},
+    {.name = "max_deg",
+     .type = HC_CFG_DOUBLE,
+     .offset = offsetof(struct joint_cfg, max),
+     .min = -3600,
+     .max = 3600,
+     .present_offset = offsetof(struct joint_cfg, has_max),
+     .help = "upper limit, deg (inclusive)"},
+    {.name = "error_deg",
+     .type = HC_CFG_DOUBLE,
+     .offset = offsetof(struct joint_cfg, error),
+     .min = 0,
+     .max = 90,
+     .present_offset = NOKEY,
+     .help = "joint error, deg: bound (patent, worst) or 1 sigma (rms)"},
 };
 
 static const struct hc_cfg_key joint_prismatic_keys[] = {
-	{.name = "min_m", .type = HC_CFG_DOUBLE, .offset = offsetof(struct joint_cfg, min),
-	 .min = -100, .max = 100, .present_offset = offsetof(struct joint_cfg, has_min),
-	 .help = "lower limit, m (inclusive)"},
-	{.name = "max_m", .type = HC_CFG_DOUBLE, .offset = offsetof(struct joint_cfg, max),
-	 .min = -100, .max = 100, .present_offset = offsetof(struct joint_cfg, has_max),
-	 .help = "upper limit, m (inclusive)"},
-	{.name = "error_m", .type = HC_CFG_DOUBLE, .offset = offsetof(struct joint_cfg, error),
-	 .min = 0, .max = 1, .present_offset = NOKEY,
-	 .help = "joint error, m: bound (patent, worst) or 1 sigma (rms)"},
+    {.name = "min_m",
+     .type = HC_CFG_DOUBLE,
+     .offset = offsetof(struct joint_cfg, min),
+     .min = -100,
+     .max = 100,
+     .present_offset = offsetof(struct joint_cfg, has_min),
+     .help = "lower limit, m (inclusive)"},
+    {.name = "max_m",
+     .type = HC_CFG_DOUBLE,
+     .offset = offsetof(struct joint_cfg, max),
+     .min = -100,
+     .max = 100,
+     .present_offset = offsetof(struct joint_cfg, has_max),
+     .help = "upper limit, m (inclusive)"},
+    {.name = "error_m",
+     .type = HC_CFG_DOUBLE,
+     .offset = offsetof(struct joint_cfg, error),
+     .min = 0,
+     .max = 1,
+     .present_offset = NOKEY,
+     .help = "joint error, m: bound (patent, worst) or 1 sigma (rms)"},
 };
 
 static const struct hc_cfg_key joint_dh_keys[] = {
-	{.name = "type", .type = HC_CFG_ENUM, .offset = offsetof(struct joint_cfg, type),
-	 .choices = joint_type_names, .required = 1, .present_offset = NOKEY,
-	 .help = "revolute | prismatic"},
-	{.name = "a_m", .type = HC_CFG_DOUBLE, .offset = offsetof(struct joint_cfg, a),
-	 .min = -100, .max = 100, .present_offset = NOKEY, .help = "DH link length a, m"},
-	{.name = "alpha_deg", .type = HC_CFG_DOUBLE, .offset = offsetof(struct joint_cfg, alpha),
-	 .min = -360, .max = 360, .present_offset = NOKEY, .help = "DH link twist alpha, deg"},
-	{.name = "d_m", .type = HC_CFG_DOUBLE, .offset = offsetof(struct joint_cfg, d),
-	 .min = -100, .max = 100, .present_offset = NOKEY, .help = "DH link offset d, m"},
-	{.name = "theta_deg", .type = HC_CFG_DOUBLE, .offset = offsetof(struct joint_cfg, theta),
-	 .min = -360, .max = 360, .present_offset = NOKEY, .help = "DH joint angle offset, deg"},
+    {.name = "type",
+     .type = HC_CFG_ENUM,
+     .offset = offsetof(struct joint_cfg, type),
+     .choices = joint_type_names,
+     .required = 1,
+     .present_offset = NOKEY,
+     .help = "revolute | prismatic"},
+    {.name = "a_m",
+     .type = HC_CFG_DOUBLE,
+     .offset = offsetof(struct joint_cfg, a),
+     .min = -100,
+     .max = 100,
+     .present_offset = NOKEY,
+     .help = "DH link length a, m"},
+    {.name = "alpha_deg",
+     .type = HC_CFG_DOUBLE,
+     .offset = offsetof(struct joint_cfg, alpha),
+     .min = -360,
+     .max = 360,
+     .present_offset = NOKEY,
+     .help = "DH link twist alpha, deg"},
+    {.name = "d_m",
+     .type = HC_CFG_DOUBLE,
+     .offset = offsetof(struct joint_cfg, d),
+     .min = -100,
+     .max = 100,
+     .present_offset = NOKEY,
+     .help = "DH link offset d, m"},
+    {.name = "theta_deg",
+     .type = HC_CFG_DOUBLE,
+     .offset = offsetof(struct joint_cfg, theta),
+     .min = -360,
+     .max = 360,
+     .present_offset = NOKEY,
+     .help = "DH joint angle offset, deg"},
 };
 
 /* A key that belongs to the other joint type gets a message that says so, not "unknown". */
 static int wrong_unit_key(struct hc_ini *ini, int sec, const char *secname, int type,
 			  struct hc_error *err)
 {
-	const struct hc_cfg_key *other = type == HC_JOINT_REVOLUTE ? joint_prismatic_keys
-								   : joint_revolute_keys;
+	const struct hc_cfg_key *other =
+	    type == HC_JOINT_REVOLUTE ? joint_prismatic_keys : joint_revolute_keys;
 	size_t k;
 
 	for (k = 0; k < N(joint_revolute_keys); k++) {
@@ -162,8 +272,8 @@ static int parse_joint(struct hc_ini *ini, const char *secname, int dh, int fixe
 		int line = 0;
 		hc_ini_get(ini, sec, lim[1].name, &line);
 		return hc_error_set(err, -EINVAL, "%s:%d: [%s] %s = %g is below %s = %g",
-				    hc_ini_name(ini), line, secname, lim[1].name, c.max, lim[0].name,
-				    c.min);
+				    hc_ini_name(ini), line, secname, lim[1].name, c.max,
+				    lim[0].name, c.min);
 	}
 	scale = c.type == HC_JOINT_REVOLUTE ? DEG : 1.0;
 	j->type = c.type;
@@ -238,12 +348,11 @@ int hc_robot_parse(struct hc_ini *ini, struct hc_robot *robot, struct hc_planner
 			if (hc_ini_find_section(ini, secname) < 0)
 				break;
 			if (i > HC_MAX_JOINTS)
-				return hc_error_set(err, -EINVAL,
-						    "%s:%d: [%s]: at most %d joints are supported",
-						    hc_ini_name(ini),
-						    hc_ini_section_line(ini,
-									hc_ini_find_section(ini, secname)),
-						    secname, HC_MAX_JOINTS);
+				return hc_error_set(
+				    err, -EINVAL, "%s:%d: [%s]: at most %d joints are supported",
+				    hc_ini_name(ini),
+				    hc_ini_section_line(ini, hc_ini_find_section(ini, secname)),
+				    secname, HC_MAX_JOINTS);
 			snprintf(robot->joint[n].name, sizeof(robot->joint[n].name), "%d", i);
 			rc = parse_joint(ini, secname, 1, 0, &robot->joint[n], err);
 			if (rc < 0)
@@ -251,10 +360,11 @@ int hc_robot_parse(struct hc_ini *ini, struct hc_robot *robot, struct hc_planner
 			n++;
 		}
 		if (n < 2)
-			return hc_error_set(err, -EINVAL,
-					    "%s:%d: [robot] kinematics = dh needs sections [joint 1], "
-					    "[joint 2], ... in chain order (found %d)",
-					    hc_ini_name(ini), hc_ini_section_line(ini, sec_robot), n);
+			return hc_error_set(
+			    err, -EINVAL,
+			    "%s:%d: [robot] kinematics = dh needs sections [joint 1], "
+			    "[joint 2], ... in chain order (found %d)",
+			    hc_ini_name(ini), hc_ini_section_line(ini, sec_robot), n);
 		robot->n_joints = n;
 	}
 

@@ -192,8 +192,7 @@ START_TEST(recorded_session)
 }
 END_TEST
 
-static struct hc_can *local(const char *bus, const struct can_filter *f, int n,
-			    can_err_mask_t em)
+static struct hc_can *local(const char *bus, const struct can_filter *f, int n, can_err_mask_t em)
 {
 	struct hc_can_opts o = {.backend = HC_CAN_LOCAL, .err_mask = em};
 	struct hc_error err = {0};
@@ -263,8 +262,8 @@ START_TEST(local_bus_semantics)
 	ck_assert_int_eq(recv_within(b, &rx, 5000), 1);
 	expect_frame(&rx.frame, "201#FF");
 	hc_can_get_stats(b, &st);
-	ck_assert_msg(st.rx_drops > 0 && got + (int)st.rx_drops == 100, "read %d dropped %llu",
-		      got, (unsigned long long)st.rx_drops);
+	ck_assert_msg(st.rx_drops > 0 && got + (int)st.rx_drops == 100, "read %d dropped %llu", got,
+		      (unsigned long long)st.rx_drops);
 	hc_can_close(a);
 	hc_can_close(b);
 	hc_can_close(c);

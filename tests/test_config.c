@@ -10,27 +10,26 @@
 
 #define DEG (M_PI / 180.0)
 
-static const char *example =
-	"[robot]\n"
-	"name = scara1\n"
-	"kinematics = scara          ; scara | dh\n"
-	"l2_m = 0.30\n"
-	"l3_m = 0.20\n"
-	"\n"
-	"[joint q2]\n"
-	"min_deg = -140\n"
-	"max_deg = 140\n"
-	"error_deg = 0.01\n"
-	"\n"
-	"[joint q3]\n"
-	"min_deg = -150\n"
-	"max_deg = 150\n"
-	"error_deg = 0.01\n"
-	"\n"
-	"[planner]\n"
-	"metric = patent\n"
-	"singularity_margin_deg = 5\n"
-	"reach_margin_m = 0\n";
+static const char *example = "[robot]\n"
+			     "name = scara1\n"
+			     "kinematics = scara          ; scara | dh\n"
+			     "l2_m = 0.30\n"
+			     "l3_m = 0.20\n"
+			     "\n"
+			     "[joint q2]\n"
+			     "min_deg = -140\n"
+			     "max_deg = 140\n"
+			     "error_deg = 0.01\n"
+			     "\n"
+			     "[joint q3]\n"
+			     "min_deg = -150\n"
+			     "max_deg = 150\n"
+			     "error_deg = 0.01\n"
+			     "\n"
+			     "[planner]\n"
+			     "metric = patent\n"
+			     "singularity_margin_deg = 5\n"
+			     "reach_margin_m = 0\n";
 
 /* Parse text as a whole config (robot tables, then the unknown-key check). */
 static int parse_text(const char *text, struct hc_robot *r, struct hc_planner_cfg *p,
@@ -199,9 +198,10 @@ START_TEST(dh_chain)
 	*strstr(t, "type = revolute\na_m = 0.3") = 'T';
 	expect_error(t, "t.conf:9: [joint 2] missing required key 'type'");
 	free(t);
-	expect_error("[robot]\nname = arm\nkinematics = dh\nl2_m = 0.3\n[joint 1]\ntype = revolute\n"
-		     "[joint 2]\ntype = revolute\n",
-		     "t.conf:4: [robot] unknown key 'l2_m'");
+	expect_error(
+	    "[robot]\nname = arm\nkinematics = dh\nl2_m = 0.3\n[joint 1]\ntype = revolute\n"
+	    "[joint 2]\ntype = revolute\n",
+	    "t.conf:4: [robot] unknown key 'l2_m'");
 	expect_error("[robot]\nname = arm\nkinematics = dh\n[joint 1]\ntype = revolute\n"
 		     "min_m = 0\n[joint 2]\ntype = revolute\n",
 		     "t.conf:6: [joint 1] min_m is for prismatic joints; this joint is revolute");

@@ -316,7 +316,7 @@ START_TEST(controller_answers_over_lcm)
 
 	ck_assert_ptr_nonnull(lcm);
 	headcal_move_status_t_subscription_t *sub =
-		headcal_move_status_t_subscribe(lcm, "HEADCAL_CELL1_MOVE_STATUS", on_status, &st);
+	    headcal_move_status_t_subscribe(lcm, "HEADCAL_CELL1_MOVE_STATUS", on_status, &st);
 	r.stop = eventfd(0, EFD_CLOEXEC);
 	ck_assert_int_eq(pthread_create(&r.th, NULL, run_cell, &r), 0);
 

@@ -27,11 +27,11 @@ struct hc_config {
 	struct hc_robot robot;
 	struct hc_planner_cfg planner;
 	struct hc_accuracy_cfg accuracy; /* [accuracy]: the error model of headcal accuracy */
-	struct hc_can_cfg can; /* [can], [encoder <joint>] */
-	struct hc_sensors_cfg sensors; /* [modbus NAME], [sensor NAME] */
-	struct hc_sim_cfg sim;	       /* [sim ...]: the simulated cell (the daemon ignores it) */
-	struct hc_cycle_cfg cycle;     /* [cycle], [motion] */
-	struct hc_daemon_cfg daemon;   /* [daemon], [lcm] */
+	struct hc_can_cfg can;		 /* [can], [encoder <joint>] */
+	struct hc_sensors_cfg sensors;	 /* [modbus NAME], [sensor NAME] */
+	struct hc_sim_cfg sim;		 /* [sim ...]: the simulated cell (the daemon ignores it) */
+	struct hc_cycle_cfg cycle;	 /* [cycle], [motion] */
+	struct hc_daemon_cfg daemon;	 /* [daemon], [lcm] */
 };
 
 /* Load and validate path into cfg. 0, or a negative errno with err naming file:line. */

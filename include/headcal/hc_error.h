@@ -10,13 +10,13 @@ extern "C" {
 #define HC_ERROR_MSG_MAX 512
 
 struct hc_error {
-	int code;                   /* negative errno, 0 when no error was recorded */
+	int code;		    /* negative errno, 0 when no error was recorded */
 	char msg[HC_ERROR_MSG_MAX]; /* one line, no trailing newline */
 };
 
 /* Record an error (first one wins, so the root cause is kept); returns code. Any thread. */
 int hc_error_set(struct hc_error *err, int code, const char *fmt, ...)
-	__attribute__((format(printf, 3, 4)));
+    __attribute__((format(printf, 3, 4)));
 
 /* Reset to "no error". Any thread. */
 void hc_error_clear(struct hc_error *err);

@@ -51,15 +51,15 @@ enum hc_cfg_type {
 struct hc_cfg_key {
 	const char *name;
 	enum hc_cfg_type type;
-	size_t offset;               /* where the value goes in the target struct */
-	size_t size;                 /* HC_CFG_STRING: buffer size */
-	double def;                  /* default for numbers, bools and enums (index) */
-	const char *def_str;         /* default for strings */
-	double min, max;             /* inclusive range in the user's units */
-	double scale;                /* user units -> stored units; 0 means 1 */
-	const char *const *choices;  /* HC_CFG_ENUM: NULL-terminated */
-	int required;                /* a missing required key is an error */
-	long present_offset;         /* offset of an int set to 1 when the key is given, or -1 */
+	size_t offset;		    /* where the value goes in the target struct */
+	size_t size;		    /* HC_CFG_STRING: buffer size */
+	double def;		    /* default for numbers, bools and enums (index) */
+	const char *def_str;	    /* default for strings */
+	double min, max;	    /* inclusive range in the user's units */
+	double scale;		    /* user units -> stored units; 0 means 1 */
+	const char *const *choices; /* HC_CFG_ENUM: NULL-terminated */
+	int required;		    /* a missing required key is an error */
+	long present_offset;	    /* offset of an int set to 1 when the key is given, or -1 */
 	const char *help;
 };
 

@@ -11,15 +11,15 @@ extern "C" {
 #endif
 
 #define HC_PLAN_MAX_EQUIV 16
-#define HC_PLAN_TEXT_MAX 256
+#define HC_PLAN_TEXT_MAX  256
 
 /* One candidate pose on the axis. */
 struct hc_station {
-	double s;                   /* signed coordinate of the end-link axis on the base axis, m */
-	int elbow;                  /* scara: sign of q3 (+1/-1); dh: 0 */
-	double q[HC_MAX_JOINTS];    /* every joint, rad or m, within its limits */
-	double error;               /* the metric's error along the axis, m */
-	int singular;               /* a singular pose or on the reach boundary (no margin) */
+	double s;		 /* signed coordinate of the end-link axis on the base axis, m */
+	int elbow;		 /* scara: sign of q3 (+1/-1); dh: 0 */
+	double q[HC_MAX_JOINTS]; /* every joint, rad or m, within its limits */
+	double error;		 /* the metric's error along the axis, m */
+	int singular;		 /* a singular pose or on the reach boundary (no margin) */
 	char decided_by[HC_PLAN_TEXT_MAX]; /* the constraint or analytic point that fixes it */
 	double q_turned; /* the end link's joint for the second reading: q[last] +- pi, the
 			  * representative within its limits (the direction of the turn) */
@@ -29,16 +29,16 @@ struct hc_axis_plan {
 	enum hc_axis axis;
 	int reachable;
 	char reason[HC_PLAN_TEXT_MAX]; /* when unreachable: which limits or margins exclude it */
-	struct hc_station optimum;  /* the least error; one of equivalent[] */
-	int n_equivalent;           /* every optimum tying with it (mirror elbow, half axes) */
+	struct hc_station optimum;     /* the least error; one of equivalent[] */
+	int n_equivalent;	       /* every optimum tying with it (mirror elbow, half axes) */
 	struct hc_station equivalent[HC_PLAN_MAX_EQUIV];
-	struct hc_station worst;    /* the largest error on the admissible set */
+	struct hc_station worst; /* the largest error on the admissible set */
 	/* SCARA analytic points (METHOD.md), as distances |s| along the axis. */
 	int has_analytic;
 	int n_zeros;
-	double zeros[2];            /* folded |l2-l3| (omitted when l2 = l3), stretched l2+l3 */
+	double zeros[2]; /* folded |l2-l3| (omitted when l2 = l3), stretched l2+l3 */
 	int zero_admissible[2];
-	double worst_analytic;      /* sqrt(|l3^2 - l2^2|) */
+	double worst_analytic; /* sqrt(|l3^2 - l2^2|) */
 	int worst_admissible;
 	/* Admissible stretches of s (m), for plots and middle stations: [lo, hi] pairs. */
 	int n_intervals;
@@ -74,9 +74,9 @@ int hc_plan_chain(const struct hc_robot *r, const struct hc_planner_cfg *cfg, en
  * singular, and whether every limit and margin holds (*why, when given, names the first that
  * fails). decided_by is left empty. 0, -EDOM when |s| is out of reach, -EINVAL on bad input.
  * Any thread. */
-int hc_scara_station(const struct hc_robot *r, const struct hc_planner_cfg *cfg,
-		     enum hc_axis axis, double s, int elbow, struct hc_station *st, int *admissible,
-		     char *why, size_t whylen);
+int hc_scara_station(const struct hc_robot *r, const struct hc_planner_cfg *cfg, enum hc_axis axis,
+		     double s, int elbow, struct hc_station *st, int *admissible, char *why,
+		     size_t whylen);
 
 #ifdef __cplusplus
 }

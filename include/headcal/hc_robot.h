@@ -13,7 +13,7 @@ extern "C" {
 #endif
 
 #define HC_MAX_JOINTS 8
-#define HC_NAME_MAX 64
+#define HC_NAME_MAX   64
 
 enum hc_kinematics { HC_KIN_SCARA = 0, HC_KIN_DH = 1 };
 enum hc_joint_type { HC_JOINT_REVOLUTE = 0, HC_JOINT_PRISMATIC = 1 };
@@ -25,30 +25,30 @@ enum hc_metric { HC_METRIC_PATENT = 0, HC_METRIC_WORST = 1, HC_METRIC_RMS = 2 };
 enum hc_axis { HC_AXIS_X = 0, HC_AXIS_Y = 1 };
 
 struct hc_joint {
-	char name[16];           /* "q1".."q4" (scara) or "1".."n" (dh) */
+	char name[16]; /* "q1".."q4" (scara) or "1".."n" (dh) */
 	enum hc_joint_type type;
-	double min, max;         /* rad or m; -INFINITY/INFINITY when not given */
-	double error;            /* rad or m: bound (patent, worst) or 1 sigma (rms) */
+	double min, max;	   /* rad or m; -INFINITY/INFINITY when not given */
+	double error;		   /* rad or m: bound (patent, worst) or 1 sigma (rms) */
 	double a, alpha, d, theta; /* standard DH (dh only): m, rad, m, rad offset */
-	int line;                /* config line of the joint's section, 0 if absent */
+	int line;		   /* config line of the joint's section, 0 if absent */
 };
 
 struct hc_robot {
 	char name[HC_NAME_MAX];
 	enum hc_kinematics kind;
-	double l2, l3;           /* scara link lengths, m */
-	int n_joints;            /* scara: 4 (q1 prismatic z, q2, q3, q4); dh: the chain */
+	double l2, l3; /* scara link lengths, m */
+	int n_joints;  /* scara: 4 (q1 prismatic z, q2, q3, q4); dh: the chain */
 	struct hc_joint joint[HC_MAX_JOINTS];
-	double tool[3];          /* nominal head offset in the end-link frame, m */
+	double tool[3]; /* nominal head offset in the end-link frame, m */
 };
 
 struct hc_planner_cfg {
 	enum hc_metric metric;
 	double singularity_margin; /* rad: keep |sin(elbow)| >= sin(margin) */
-	double reach_margin;       /* m: distance kept from full reach and from the inner hole */
-	double height;             /* m: measuring plane (dh), q1 target (scara) */
-	int starts;                /* NLopt multistart count */
-	int seed;                  /* NLopt multistart seed */
+	double reach_margin;	   /* m: distance kept from full reach and from the inner hole */
+	double height;		   /* m: measuring plane (dh), q1 target (scara) */
+	int starts;		   /* NLopt multistart count */
+	int seed;		   /* NLopt multistart seed */
 };
 
 /* SCARA joint indices in struct hc_robot.joint[]. */
