@@ -13,20 +13,6 @@
 #include <systemd/sd-daemon.h>
 #include <unistd.h>
 
-#define LCM_WRAP(T)                                                                                \
-	static int T##_enc(void *b, int o, int m, const void *p)                                   \
-	{                                                                                          \
-		return T##_encode(b, o, m, (const T *)p);                                          \
-	}                                                                                          \
-	static int T##_sz(const void *p)                                                           \
-	{                                                                                          \
-		return T##_encoded_size((const T *)p);                                             \
-	}
-LCM_WRAP(headcal_cycle_status_t)
-LCM_WRAP(headcal_joint_state_t)
-LCM_WRAP(headcal_move_request_t)
-LCM_WRAP(headcal_sensor_reading_t)
-
 #define TAG_PROBE (1ULL << 32)
 
 static void feed(struct hcd *d, const struct hc_cycle_event *ev);
@@ -137,8 +123,7 @@ static void publish_status(struct hcd *d, int64_t request_id, const char *messag
 	}
 	msg.message = (char *)(message ? message : st.msg);
 	msg.fault = status_fault(st.fault);
-	if (hc_lcmpub_publish(d->pub, d->ch_status, headcal_cycle_status_t_enc,
-			      headcal_cycle_status_t_sz, &msg) < 0)
+	if (hc_lcmpub_publish(d->pub, d->ch_status, &hc_lcmpub_cycle_status, &msg) < 0)
 		hc_log_limited(&d->rl_pub, HC_LOG_WARNING, "status not published: LCM ring full");
 	d->last_status_pub = hcd_mono_ns();
 }
@@ -186,8 +171,7 @@ static void publish_joints(struct hcd *d)
 	msg.position = d->q;
 	msg.velocity = d->qd;
 	msg.valid = valid;
-	hc_lcmpub_publish(d->pub, d->ch_joints, headcal_joint_state_t_enc, headcal_joint_state_t_sz,
-			  &msg);
+	hc_lcmpub_publish(d->pub, d->ch_joints, &hc_lcmpub_joint_state, &msg);
 }
 
 /* --- actions --- */
@@ -229,8 +213,7 @@ static void do_move(struct hcd *d, const struct hc_cycle_action *a)
 		msg.target = q;
 		hc_log(HC_LOG_INFO, "move %u: %s", a->u.move.seq, a->msg);
 		d->last_move_seq = a->u.move.seq;
-		if (hc_lcmpub_publish(d->pub, d->ch_move_req, headcal_move_request_t_enc,
-				      headcal_move_request_t_sz, &msg) < 0) {
+		if (hc_lcmpub_publish(d->pub, d->ch_move_req, &hc_lcmpub_move_request, &msg) < 0) {
 			struct hc_cycle_event ev = {.type = HC_EV_MOVE_STATUS};
 			ev.u.move.seq = a->u.move.seq;
 			ev.u.move.status = HC_MOVE_FAILED;
@@ -362,9 +345,8 @@ static void execute(struct hcd *d, const struct hc_cycle_actions *out)
 				headcal_move_request_t m = {.utime = hcd_utime(),
 							    .robot = d->cfg.robot.name,
 							    .seq = d->last_move_seq};
-				hc_lcmpub_publish(d->pub, d->ch_move_req,
-						  headcal_move_request_t_enc,
-						  headcal_move_request_t_sz, &m);
+				hc_lcmpub_publish(d->pub, d->ch_move_req, &hc_lcmpub_move_request,
+						  &m);
 				hc_log(HC_LOG_INFO, "move %u: stop requested", d->last_move_seq);
 				d->last_move_seq = 0;
 			}
@@ -693,8 +675,7 @@ static void on_modbus(struct hcd *d)
 			m.raw = s->fmt.scale != 0
 				    ? llround((res.sample.mean - s->fmt.offset) / s->fmt.scale)
 				    : 0;
-			hc_lcmpub_publish(d->pub, d->ch_sensors, headcal_sensor_reading_t_enc,
-					  headcal_sensor_reading_t_sz, &m);
+			hc_lcmpub_publish(d->pub, d->ch_sensors, &hc_lcmpub_sensor_reading, &m);
 		}
 		if (res.status < 0) {
 			snprintf(ev.msg, sizeof(ev.msg), "%.150s", res.msg);
@@ -1006,7 +987,7 @@ struct hcd *hcd_create(const struct hc_config *cfg, struct hc_error *err)
 
 	hc_daemon_lcm_url(&cfg->daemon, d->url, sizeof(d->url));
 	d->pub = hc_lcmpub_create(d->url, cfg->daemon.ring_slots, err);
-	if (!d->pub)
+	if (!d->pub || hc_lcmpub_start(d->pub, err) < 0)
 		goto fail;
 	d->lcm = lcm_create(d->url);
 	if (!d->lcm) {

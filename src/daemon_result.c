@@ -10,18 +10,6 @@
 
 #define DEG (M_PI / 180.0)
 
-#define LCM_WRAP(T)                                                                                \
-	static int T##_enc(void *b, int o, int m, const void *p)                                   \
-	{                                                                                          \
-		return T##_encode(b, o, m, (const T *)p);                                          \
-	}                                                                                          \
-	static int T##_sz(const void *p)                                                           \
-	{                                                                                          \
-		return T##_encoded_size((const T *)p);                                             \
-	}
-LCM_WRAP(headcal_result_t)
-LCM_WRAP(headcal_plan_t)
-
 int64_t hcd_mono_ns(void)
 {
 	struct timespec ts;
@@ -180,7 +168,7 @@ void hcd_publish_plan(struct hcd *d, int64_t request_id)
 	}
 	msg.num_axes = n;
 	msg.axes = axes;
-	if (hc_lcmpub_publish(d->pub, d->ch_plan, headcal_plan_t_enc, headcal_plan_t_sz, &msg) < 0)
+	if (hc_lcmpub_publish(d->pub, d->ch_plan, &hc_lcmpub_plan, &msg) < 0)
 		hc_log_limited(&d->rl_pub, HC_LOG_WARNING, "plan not published: LCM ring full");
 }
 
@@ -460,8 +448,7 @@ void hcd_publish_result(struct hcd *d)
 	}
 	msg.num_axes = n;
 	msg.axes = axes;
-	if (hc_lcmpub_publish(d->pub, d->ch_result, headcal_result_t_enc, headcal_result_t_sz,
-			      &msg) < 0)
+	if (hc_lcmpub_publish(d->pub, d->ch_result, &hc_lcmpub_result, &msg) < 0)
 		hc_log(HC_LOG_WARNING, "result %s not published on LCM (ring full or too large)",
 		       d->result_id);
 }

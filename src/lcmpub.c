@@ -2,6 +2,14 @@
 
 #include <errno.h>
 #include <lcm/lcm.h>
+#include <lcmtypes/headcal_cycle_status_t.h>
+#include <lcmtypes/headcal_joint_state_t.h>
+#include <lcmtypes/headcal_move_request_t.h>
+#include <lcmtypes/headcal_move_status_t.h>
+#include <lcmtypes/headcal_plan_t.h>
+#include <lcmtypes/headcal_result_t.h>
+#include <lcmtypes/headcal_sensor_reading_t.h>
+#include <stdalign.h>
 #include <stdio.h>
 #include <poll.h>
 #include <pthread.h>
@@ -13,15 +21,188 @@
 
 struct slot {
 	char channel[HC_LCMPUB_CHANNEL_MAX];
-	int len;
+	const struct hc_lcmpub_type *type;
+	void *msg; /* the flattened copy, at the start of buf */
 	uint8_t *buf;
 };
+
+/* ---- flattening: a bump area inside the slot ---- */
+struct hc_lcmpub_bump {
+	uint8_t *at, *end;
+	int rc; /* the first error; later steps do nothing */
+};
+
+static void *bump(struct hc_lcmpub_bump *b, size_t n, size_t align)
+{
+	uintptr_t a = ((uintptr_t)b->at + align - 1) & ~(uintptr_t)(align - 1);
+
+	if (b->rc)
+		return NULL;
+	if (a > (uintptr_t)b->end || n > (size_t)((uintptr_t)b->end - a)) {
+		b->rc = -EMSGSIZE;
+		return NULL;
+	}
+	b->at = (uint8_t *)a + n;
+	return (void *)a;
+}
+
+static void *dup_arr(struct hc_lcmpub_bump *b, const void *src, long count, size_t elem)
+{
+	void *c;
+
+	if (b->rc)
+		return NULL;
+	if (count < 0 || (count > 0 && !src)) {
+		b->rc = -EINVAL;
+		return NULL;
+	}
+	if (count == 0)
+		return NULL; /* the encoder does not look */
+	c = bump(b, (size_t)count * elem, alignof(max_align_t));
+	if (c)
+		memcpy(c, src, (size_t)count * elem);
+	return c;
+}
+
+static char *dup_str(struct hc_lcmpub_bump *b, const char *s)
+{
+	size_t n;
+	char *c;
+
+	if (b->rc || !s)
+		return (char *)s; /* NULL stays NULL, as the caller had it */
+	n = strlen(s) + 1;
+	c = bump(b, n, 1);
+	if (c)
+		memcpy(c, s, n);
+	return c;
+}
+
+/* field = a copy in the slot of field[0 .. count-1] (typed: the assignment checks it) */
+#define ARR(b, field, count) ((field) = dup_arr((b), (field), (count), sizeof(*(field))))
+#define STR(b, field)	     ((field) = dup_str((b), (field)))
+#define STRS(b, field, count)                                                                      \
+	do {                                                                                       \
+		long k_;                                                                           \
+		ARR(b, field, count);                                                              \
+		for (k_ = 0; !(b)->rc && k_ < (count); k_++)                                       \
+			STR(b, (field)[k_]);                                                       \
+	} while (0)
+
+static int flat_cycle_status(struct hc_lcmpub_bump *b, void *dst)
+{
+	headcal_cycle_status_t *m = dst;
+	STR(b, m->robot);
+	STR(b, m->state_name);
+	STRS(b, m->joint_name, m->num_joints);
+	ARR(b, m->target, m->num_joints);
+	STR(b, m->message);
+	return b->rc;
+}
+
+static int flat_joint_state(struct hc_lcmpub_bump *b, void *dst)
+{
+	headcal_joint_state_t *m = dst;
+	STR(b, m->robot);
+	STRS(b, m->name, m->num_joints);
+	ARR(b, m->position, m->num_joints);
+	ARR(b, m->velocity, m->num_joints);
+	ARR(b, m->valid, m->num_joints);
+	return b->rc;
+}
+
+static int flat_move_request(struct hc_lcmpub_bump *b, void *dst)
+{
+	headcal_move_request_t *m = dst;
+	STR(b, m->robot);
+	STRS(b, m->joint_name, m->num_joints);
+	ARR(b, m->target, m->num_joints);
+	return b->rc;
+}
+
+static int flat_move_status(struct hc_lcmpub_bump *b, void *dst)
+{
+	headcal_move_status_t *m = dst;
+	STR(b, m->robot);
+	STR(b, m->message);
+	return b->rc;
+}
+
+static int flat_sensor_reading(struct hc_lcmpub_bump *b, void *dst)
+{
+	headcal_sensor_reading_t *m = dst;
+	STR(b, m->robot);
+	STR(b, m->sensor_id);
+	return b->rc;
+}
+
+static int flat_plan(struct hc_lcmpub_bump *b, void *dst)
+{
+	headcal_plan_t *m = dst;
+	int32_t i;
+
+	STR(b, m->robot);
+	ARR(b, m->axes, m->num_axes);
+	for (i = 0; !b->rc && i < m->num_axes; i++) {
+		headcal_plan_axis_t *a = &m->axes[i];
+		STR(b, a->note);
+		STRS(b, a->joint_name, a->num_joints);
+		ARR(b, a->q, a->num_joints);
+		ARR(b, a->curve_station, a->num_curve);
+		ARR(b, a->curve_error, a->num_curve);
+	}
+	return b->rc;
+}
+
+static int flat_result(struct hc_lcmpub_bump *b, void *dst)
+{
+	headcal_result_t *m = dst;
+	int32_t i;
+
+	STR(b, m->robot);
+	STR(b, m->id);
+	STR(b, m->message);
+	STR(b, m->frame_note);
+	ARR(b, m->axes, m->num_axes);
+	for (i = 0; !b->rc && i < m->num_axes; i++) {
+		headcal_result_axis_t *a = &m->axes[i];
+		STR(b, a->sensor_id);
+		STRS(b, a->joint_name, a->num_joints);
+		ARR(b, a->q, a->num_joints);
+		ARR(b, a->s1, a->num_repeats);
+		ARR(b, a->s2, a->num_repeats);
+		ARR(b, a->raw1, a->num_repeats);
+		ARR(b, a->raw2, a->num_repeats);
+		ARR(b, a->theta1, a->num_repeats);
+		ARR(b, a->theta2, a->num_repeats);
+	}
+	return b->rc;
+}
+
+#define LCMPUB_TYPE(var, T, flat)                                                                  \
+	static int var##_sz(const void *m)                                                         \
+	{                                                                                          \
+		return T##_encoded_size((const T *)m);                                             \
+	}                                                                                          \
+	static int var##_enc(void *buf, int off, int max, const void *m)                           \
+	{                                                                                          \
+		return T##_encode(buf, off, max, (const T *)m);                                    \
+	}                                                                                          \
+	const struct hc_lcmpub_type var = {#T, sizeof(T), flat, var##_sz, var##_enc};
+LCMPUB_TYPE(hc_lcmpub_cycle_status, headcal_cycle_status_t, flat_cycle_status)
+LCMPUB_TYPE(hc_lcmpub_joint_state, headcal_joint_state_t, flat_joint_state)
+LCMPUB_TYPE(hc_lcmpub_move_request, headcal_move_request_t, flat_move_request)
+LCMPUB_TYPE(hc_lcmpub_move_status, headcal_move_status_t, flat_move_status)
+LCMPUB_TYPE(hc_lcmpub_sensor_reading, headcal_sensor_reading_t, flat_sensor_reading)
+LCMPUB_TYPE(hc_lcmpub_plan, headcal_plan_t, flat_plan)
+LCMPUB_TYPE(hc_lcmpub_result, headcal_result_t, flat_result)
 
 struct hc_lcmpub {
 	lcm_t *lcm;
 	int n;
 	struct slot *slot;
 	uint8_t *mem;
+	uint8_t *enc;	  /* the thread's encode buffer */
 	atomic_uint head; /* written by the producer */
 	atomic_uint tail; /* written by the thread */
 	int wake_fd;
@@ -42,7 +223,11 @@ static void *pub_main(void *arg)
 
 		if (tail != head) {
 			struct slot *s = &p->slot[tail % (unsigned)p->n];
-			if (lcm_publish(p->lcm, s->channel, s->buf, (unsigned)s->len) < 0)
+			int len = s->type->encoded_size(s->msg);
+
+			if (len < 0 || len > HC_LCMPUB_SLOT_BYTES ||
+			    s->type->encode(p->enc, 0, HC_LCMPUB_SLOT_BYTES, s->msg) != len ||
+			    lcm_publish(p->lcm, s->channel, p->enc, (unsigned)len) < 0)
 				atomic_fetch_add(&p->failed, 1);
 			else
 				atomic_fetch_add(&p->sent, 1);
@@ -72,12 +257,14 @@ struct hc_lcmpub *hc_lcmpub_create(const char *url, int slots, struct hc_error *
 	p->wake_fd = -1;
 	p->n = slots;
 	p->slot = calloc((size_t)slots, sizeof(*p->slot));
-	p->mem = malloc((size_t)slots * HC_LCMPUB_SLOT_BYTES);
-	if (!p->slot || !p->mem) {
+	p->mem = malloc((size_t)slots * HC_LCMPUB_SLOT_BYTES); /* aligned for any type */
+	p->enc = malloc(HC_LCMPUB_SLOT_BYTES);
+	if (!p->slot || !p->mem || !p->enc) {
 		hc_error_set(err, -ENOMEM, "out of memory for %d LCM slots", slots);
 		goto fail;
 	}
 	memset(p->mem, 0, (size_t)slots * HC_LCMPUB_SLOT_BYTES); /* touch it now */
+	memset(p->enc, 0, HC_LCMPUB_SLOT_BYTES);
 	for (i = 0; i < slots; i++)
 		p->slot[i].buf = p->mem + (size_t)i * HC_LCMPUB_SLOT_BYTES;
 	p->lcm = lcm_create(url);
@@ -90,15 +277,20 @@ struct hc_lcmpub *hc_lcmpub_create(const char *url, int slots, struct hc_error *
 		hc_error_set(err, -errno, "eventfd: %s", strerror(errno));
 		goto fail;
 	}
-	if (pthread_create(&p->th, NULL, pub_main, p) != 0) {
-		hc_error_set(err, -EAGAIN, "cannot start the LCM publisher thread");
-		goto fail;
-	}
-	p->started = 1;
 	return p;
 fail:
 	hc_lcmpub_destroy(p);
 	return NULL;
+}
+
+int hc_lcmpub_start(struct hc_lcmpub *p, struct hc_error *err)
+{
+	if (p->started)
+		return 0;
+	if (pthread_create(&p->th, NULL, pub_main, p) != 0)
+		return hc_error_set(err, -EAGAIN, "cannot start the LCM publisher thread");
+	p->started = 1;
+	return 0;
 }
 
 void hc_lcmpub_destroy(struct hc_lcmpub *p)
@@ -118,30 +310,35 @@ void hc_lcmpub_destroy(struct hc_lcmpub *p)
 	if (p->lcm)
 		lcm_destroy(p->lcm);
 	free(p->mem);
+	free(p->enc);
 	free(p->slot);
 	free(p);
 }
 
-int hc_lcmpub_publish(struct hc_lcmpub *p, const char *channel, hc_lcmpub_encode_fn encode,
-		      hc_lcmpub_size_fn size, const void *msg)
+int hc_lcmpub_publish(struct hc_lcmpub *p, const char *channel, const struct hc_lcmpub_type *t,
+		      const void *msg)
 {
 	unsigned head = atomic_load_explicit(&p->head, memory_order_relaxed);
 	unsigned tail = atomic_load_explicit(&p->tail, memory_order_acquire);
+	struct hc_lcmpub_bump b;
 	struct slot *s;
 	uint64_t one = 1;
-	int len;
+	int rc;
 
 	if (head - tail >= (unsigned)p->n) {
 		atomic_fetch_add(&p->dropped, 1);
 		return -ENOBUFS;
 	}
-	len = size(msg);
-	if (len < 0 || len > HC_LCMPUB_SLOT_BYTES)
-		return -EMSGSIZE;
 	s = &p->slot[head % (unsigned)p->n];
-	if (encode(s->buf, 0, HC_LCMPUB_SLOT_BYTES, msg) < 0)
+	b = (struct hc_lcmpub_bump){.at = s->buf, .end = s->buf + HC_LCMPUB_SLOT_BYTES};
+	s->msg = bump(&b, t->size, alignof(max_align_t));
+	if (!s->msg)
 		return -EMSGSIZE;
-	s->len = len;
+	memcpy(s->msg, msg, t->size);
+	rc = t->flatten(&b, s->msg);
+	if (rc < 0)
+		return rc;
+	s->type = t;
 	snprintf(s->channel, sizeof(s->channel), "%s", channel);
 	atomic_store_explicit(&p->head, head + 1, memory_order_release);
 	atomic_fetch_add(&p->queued, 1);

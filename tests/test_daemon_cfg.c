@@ -13,6 +13,7 @@
 #include <headcal/hc_lcmpub.h>
 #include <headcal/hc_log.h>
 #include <lcmtypes/headcal_move_status_t.h>
+#include <lcmtypes/headcal_result_t.h>
 
 static int parse(const char *text, struct hc_daemon_cfg *cfg, struct hc_error *err)
 {
@@ -158,15 +159,6 @@ static void on_ms(const lcm_recv_buf_t *rb, const char *ch, const headcal_move_s
 	g->n++;
 }
 
-static int ms_enc(void *b, int o, int m, const void *p)
-{
-	return headcal_move_status_t_encode(b, o, m, (const headcal_move_status_t *)p);
-}
-static int ms_sz(const void *p)
-{
-	return headcal_move_status_t_encoded_size((const headcal_move_status_t *)p);
-}
-
 START_TEST(publisher_ring)
 {
 	struct hc_error err;
@@ -180,12 +172,13 @@ START_TEST(publisher_ring)
 	hc_error_clear(&err);
 	p = hc_lcmpub_create("memq://", 8, &err);
 	ck_assert_msg(p != NULL, "%s", err.msg);
+	ck_assert_int_eq(hc_lcmpub_start(p, &err), 0);
 	sub = headcal_move_status_t_subscribe(hc_lcmpub_lcm(p), "MS", on_ms, &g);
 	for (i = 1; i <= 200; i++) {
 		m.seq = i;
 		/* a full ring refuses (counted); wait for the thread to drain it and retry */
 		for (tries = 0; tries < 100000; tries++) {
-			int rc = hc_lcmpub_publish(p, "MS", ms_enc, ms_sz, &m);
+			int rc = hc_lcmpub_publish(p, "MS", &hc_lcmpub_move_status, &m);
 			if (rc == 0)
 				break;
 			ck_assert_int_eq(rc, -ENOBUFS);
@@ -207,6 +200,184 @@ START_TEST(publisher_ring)
 }
 END_TEST
 
+/* The publisher copies a message: the caller's strings and arrays may change the moment
+ * hc_lcmpub_publish() returns, and what goes out is what was passed (a result with nested
+ * axes, string arrays and every array type). */
+struct got_result {
+	int n;
+	int ok;
+	char why[200];
+};
+
+static void on_result(const lcm_recv_buf_t *rb, const char *ch, const headcal_result_t *m,
+		      void *user)
+{
+	struct got_result *g = user;
+	int k = g->n++;
+	int32_t i, j;
+
+	(void)rb;
+	(void)ch;
+#define EXPECT(c)                                                                                  \
+	do {                                                                                       \
+		if (!(c) && g->ok) {                                                               \
+			g->ok = 0;                                                                 \
+			snprintf(g->why, sizeof(g->why), "message %d: %s", k, #c);                 \
+		}                                                                                  \
+	} while (0)
+	EXPECT(m->request_id == k);
+	EXPECT(!strcmp(m->robot, "scara1"));
+	EXPECT(!strcmp(m->message, k % 2 ? "odd" : "even"));
+	EXPECT(m->num_axes == 2);
+	for (i = 0; i < m->num_axes && i < 2; i++) {
+		const headcal_result_axis_t *a = &m->axes[i];
+		EXPECT(!strcmp(a->sensor_id, i ? "gauge_y" : "gauge_x"));
+		EXPECT(a->num_joints == 3 && a->num_repeats == 4);
+		for (j = 0; j < a->num_joints && j < 3; j++) {
+			char name[8];
+			snprintf(name, sizeof(name), "q%d", (int)j + 1);
+			EXPECT(!strcmp(a->joint_name[j], name));
+			EXPECT(a->q[j] == k + 0.25 * j);
+		}
+		for (j = 0; j < a->num_repeats && j < 4; j++) {
+			EXPECT(a->s1[j] == k * 1e-3 + j && a->s2[j] == -a->s1[j]);
+			EXPECT(a->raw1[j] == (int64_t)k * 1000000000LL + j &&
+			       a->raw2[j] == -a->raw1[j]);
+			EXPECT(a->theta1[j] == 0.5 * j && a->theta2[j] == 0.5 * j + 3.0);
+		}
+	}
+#undef EXPECT
+}
+
+#define NMSG 8
+
+START_TEST(publisher_copies_the_message)
+{
+	struct hc_error err;
+	struct hc_lcmpub *p;
+	struct hc_lcmpub_stats st;
+	struct got_result g = {.ok = 1};
+	headcal_result_t_subscription_t *sub;
+	/* the caller's storage, reused and scribbled over after every publish */
+	char robot[16], message[16], sensor[2][16], jn[2][3][8];
+	char *jnp[2][3];
+	double q[2][3], s1[2][4], s2[2][4], t1[2][4], t2[2][4];
+	int64_t r1[2][4], r2[2][4];
+	headcal_result_axis_t axes[2];
+	headcal_result_t m;
+	int k, i, j, tries;
+
+	hc_error_clear(&err);
+	/* not started: the ring holds every copy until the thread runs, after the wrecking */
+	p = hc_lcmpub_create("memq://", NMSG, &err);
+	ck_assert_msg(p != NULL, "%s", err.msg);
+	sub = headcal_result_t_subscribe(hc_lcmpub_lcm(p), "RES", on_result, &g);
+	for (k = 0; k <= NMSG; k++) {
+		memset(&m, 0, sizeof(m));
+		snprintf(robot, sizeof(robot), "scara1");
+		snprintf(message, sizeof(message), "%s", k % 2 ? "odd" : "even");
+		m.request_id = k;
+		m.robot = robot;
+		m.id = (char *)"";
+		m.message = message;
+		m.frame_note = (char *)"";
+		m.num_axes = 2;
+		m.axes = axes;
+		for (i = 0; i < 2; i++) {
+			headcal_result_axis_t *a = &axes[i];
+			memset(a, 0, sizeof(*a));
+			snprintf(sensor[i], sizeof(sensor[i]), "%s", i ? "gauge_y" : "gauge_x");
+			a->sensor_id = sensor[i];
+			a->num_joints = 3;
+			a->num_repeats = 4;
+			for (j = 0; j < 3; j++) {
+				snprintf(jn[i][j], sizeof(jn[i][j]), "q%d", j + 1);
+				jnp[i][j] = jn[i][j];
+				q[i][j] = k + 0.25 * j;
+			}
+			for (j = 0; j < 4; j++) {
+				s1[i][j] = k * 1e-3 + j;
+				s2[i][j] = -s1[i][j];
+				r1[i][j] = (int64_t)k * 1000000000LL + j;
+				r2[i][j] = -r1[i][j];
+				t1[i][j] = 0.5 * j;
+				t2[i][j] = 0.5 * j + 3.0;
+			}
+			a->joint_name = jnp[i];
+			a->q = q[i];
+			a->s1 = s1[i];
+			a->s2 = s2[i];
+			a->raw1 = r1[i];
+			a->raw2 = r2[i];
+			a->theta1 = t1[i];
+			a->theta2 = t2[i];
+		}
+		/* the one beyond the ring is refused and counted */
+		ck_assert_int_eq(hc_lcmpub_publish(p, "RES", &hc_lcmpub_result, &m),
+				 k < NMSG ? 0 : -ENOBUFS);
+		/* the caller's message is its own again: wreck all of it */
+		memset(robot, 'X', sizeof(robot) - 1);
+		memset(message, 'X', sizeof(message) - 1);
+		memset(sensor, 'X', sizeof(sensor));
+		memset(jn, 'X', sizeof(jn));
+		memset(jnp, 0, sizeof(jnp));
+		memset(q, 0xff, sizeof(q));
+		memset(s1, 0xff, sizeof(s1));
+		memset(s2, 0xff, sizeof(s2));
+		memset(r1, 0xff, sizeof(r1));
+		memset(r2, 0xff, sizeof(r2));
+		memset(t1, 0xff, sizeof(t1));
+		memset(t2, 0xff, sizeof(t2));
+		memset(axes, 0xff, sizeof(axes));
+		memset(&m, 0xff, sizeof(m));
+	}
+	hc_lcmpub_get_stats(p, &st);
+	ck_assert_uint_eq(st.sent, 0);
+	ck_assert_uint_eq(st.dropped, 1);
+	ck_assert_int_eq(hc_lcmpub_start(p, &err), 0);
+	for (tries = 0; g.n < NMSG && tries < 1000; tries++)
+		lcm_handle_timeout(hc_lcmpub_lcm(p), 10);
+	ck_assert_int_eq(g.n, NMSG);
+	ck_assert_msg(g.ok, "%s", g.why);
+	hc_lcmpub_get_stats(p, &st);
+	ck_assert_uint_eq(st.sent, NMSG);
+	ck_assert_uint_eq(st.queued, NMSG);
+	ck_assert_uint_eq(st.failed, 0);
+	headcal_result_t_unsubscribe(hc_lcmpub_lcm(p), sub);
+	hc_lcmpub_destroy(p);
+}
+END_TEST
+
+/* What does not fit a slot, or does not describe its arrays, is refused before it is queued. */
+START_TEST(publisher_refuses_what_it_cannot_copy)
+{
+	struct hc_error err;
+	struct hc_lcmpub *p;
+	struct hc_lcmpub_stats st;
+	static char big[HC_LCMPUB_SLOT_BYTES + 16];
+	headcal_move_status_t m = {.robot = "scara1", .message = ""};
+	headcal_result_t r = {.robot = "scara1", .id = "", .message = "", .frame_note = ""};
+
+	hc_error_clear(&err);
+	p = hc_lcmpub_create("memq://", 4, &err);
+	ck_assert_msg(p != NULL, "%s", err.msg);
+	ck_assert_int_eq(hc_lcmpub_start(p, &err), 0);
+	memset(big, 'a', sizeof(big) - 1);
+	m.message = big;
+	ck_assert_int_eq(hc_lcmpub_publish(p, "MS", &hc_lcmpub_move_status, &m), -EMSGSIZE);
+	r.num_axes = 2; /* and no array */
+	ck_assert_int_eq(hc_lcmpub_publish(p, "RES", &hc_lcmpub_result, &r), -EINVAL);
+	r.num_axes = -1;
+	ck_assert_int_eq(hc_lcmpub_publish(p, "RES", &hc_lcmpub_result, &r), -EINVAL);
+	hc_lcmpub_get_stats(p, &st);
+	ck_assert_uint_eq(st.queued, 0);
+	/* the ring is still whole: a good message goes out */
+	m.message = "fine";
+	ck_assert_int_eq(hc_lcmpub_publish(p, "MS", &hc_lcmpub_move_status, &m), 0);
+	hc_lcmpub_destroy(p); /* sends what is queued */
+}
+END_TEST
+
 int main(void)
 {
 	Suite *s = suite_create("daemon_cfg");
@@ -218,6 +389,8 @@ int main(void)
 	tcase_add_test(tc, channels);
 	tcase_add_test(tc, logging);
 	tcase_add_test(tc, publisher_ring);
+	tcase_add_test(tc, publisher_copies_the_message);
+	tcase_add_test(tc, publisher_refuses_what_it_cannot_copy);
 	suite_add_tcase(s, tc);
 	sr = srunner_create(s);
 	srunner_run_all(sr, CK_ENV);

@@ -1,8 +1,11 @@
 /* The LCM publisher: a single-producer/single-consumer ring of preallocated slots and a
- * thread that sends them with lcm_publish() on its own lcm_t. The producer (the event loop)
- * encodes a message straight into a slot with the generated _encode() function, so nothing
- * allocates per message and the loop never blocks in a send; a full ring drops the message
- * and counts it. */
+ * thread that encodes and sends them on its own lcm_t. The producer (the event loop) only
+ * copies a message into the next slot: the struct, then the strings and arrays it points to,
+ * into the slot's own bytes with the pointers re-aimed there (the type's flatten step), so the
+ * caller may overwrite or free its message as soon as hc_lcmpub_publish() returns, nothing
+ * allocates per message and the loop neither encodes nor blocks in a send. The thread runs the
+ * generated _encode() on that copy into its own preallocated buffer and calls lcm_publish().
+ * A full ring drops the message and counts it. */
 #ifndef HC_LCMPUB_H
 #define HC_LCMPUB_H
 
@@ -15,29 +18,48 @@
 extern "C" {
 #endif
 
-#define HC_LCMPUB_SLOT_BYTES  65536
+#define HC_LCMPUB_SLOT_BYTES  65536 /* the copy of one message; also the encode buffer */
 #define HC_LCMPUB_CHANNEL_MAX 96
 
 struct hc_lcmpub;
+struct hc_lcmpub_bump; /* the free part of a slot, for a type's flatten step */
 
-/* Open the URL and start the thread with slots preallocated slots. NULL with err. Init only. */
+/* How to copy and encode one generated LCM type. The types headcal publishes are below. */
+struct hc_lcmpub_type {
+	const char *name;
+	size_t size; /* sizeof the generated struct */
+	/* Re-aim the pointers of dst (a byte copy of the caller's message) at copies of what
+	 * they point to, taken from the slot. 0, -EMSGSIZE (the slot is full) or -EINVAL. */
+	int (*flatten)(struct hc_lcmpub_bump *b, void *dst);
+	int (*encoded_size)(const void *msg);
+	int (*encode)(void *buf, int offset, int maxlen, const void *msg);
+};
+
+extern const struct hc_lcmpub_type hc_lcmpub_cycle_status, hc_lcmpub_joint_state,
+    hc_lcmpub_move_request, hc_lcmpub_move_status, hc_lcmpub_sensor_reading, hc_lcmpub_plan,
+    hc_lcmpub_result;
+
+/* Open the URL with slots preallocated slots; nothing is sent until hc_lcmpub_start() (what is
+ * published before is queued). NULL with err. Init only. */
 struct hc_lcmpub *hc_lcmpub_create(const char *url, int slots, struct hc_error *err);
-/* Send what is queued (up to one second), stop the thread. Accepts NULL. */
+/* Start the thread that encodes and sends. 0 or -EAGAIN with err. Init only. */
+int hc_lcmpub_start(struct hc_lcmpub *p, struct hc_error *err);
+/* Send what is queued (up to one second; nothing when never started), stop the thread.
+ * Accepts NULL. */
 void hc_lcmpub_destroy(struct hc_lcmpub *p);
 
-/* The encode step of a generated type, e.g. (hc_lcmpub_encode_fn)headcal_status_t_encode. */
-typedef int (*hc_lcmpub_encode_fn)(void *buf, int offset, int maxlen, const void *msg);
-typedef int (*hc_lcmpub_size_fn)(const void *msg);
-
-/* Encode msg into the next slot and queue it for channel. 0; -ENOBUFS when the ring is full
- * (counted), -EMSGSIZE when the message does not fit a slot. Producer thread only. */
-int hc_lcmpub_publish(struct hc_lcmpub *p, const char *channel, hc_lcmpub_encode_fn encode,
-		      hc_lcmpub_size_fn size, const void *msg);
+/* Copy msg (of type t) into the next slot and queue it for channel; msg is the caller's again
+ * on return. 0; -ENOBUFS when the ring is full (counted as dropped), -EMSGSIZE when the copy
+ * does not fit a slot, -EINVAL for a negative array count or a NULL array with a count.
+ * No allocation, no encoding: producer thread only (one producer), real-time safe. */
+int hc_lcmpub_publish(struct hc_lcmpub *p, const char *channel, const struct hc_lcmpub_type *t,
+		      const void *msg);
 
 /* The publisher's own lcm_t (tests subscribe on it with the memq:// provider). */
 struct _lcm_t;
 struct _lcm_t *hc_lcmpub_lcm(struct hc_lcmpub *p);
 
+/* failed: lcm_publish() refused it, or its encoding did not fit the encode buffer. */
 struct hc_lcmpub_stats {
 	uint64_t queued, sent, dropped, failed;
 };
