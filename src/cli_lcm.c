@@ -1,5 +1,6 @@
 /* What the subcommands that talk to headcald share: the config, a command and its answer,
  * following the status. */
+#include <headcal/hc_lcm_check.h>
 #include <headcal/hc_cli.h>
 #include <headcal/hc_config.h>
 #include <headcal/hc_cycle.h>
@@ -99,6 +100,9 @@ static void on_status(const lcm_recv_buf_t *rbuf, const char *ch, const headcal_
 	}
 }
 
+HC_LCM_CHECKED_HANDLER(on_status_raw, headcal_cycle_status_t, hc_lcm_decode_cycle_status, on_status,
+		       NULL)
+
 static lcm_t *open_lcm(const struct hc_config *cfg)
 {
 	char url[320];
@@ -128,7 +132,7 @@ int hc_cli_command(const struct hc_config *cfg, int command, int repeats, int mo
 	a.quiet = 1;
 	hc_channel(ch_cmd, sizeof(ch_cmd), cfg->robot.name, "COMMAND");
 	hc_channel(ch_status, sizeof(ch_status), cfg->robot.name, "STATUS");
-	headcal_cycle_status_t_subscribe(l, ch_status, on_status, &a);
+	lcm_subscribe(l, ch_status, on_status_raw, &a);
 	memset(&m, 0, sizeof(m));
 	srand((unsigned)utime_now() ^ (unsigned)getpid());
 	a.request_id = (utime_now() & 0x7fffffffffffLL) * 16 + (rand() & 15);
@@ -181,7 +185,7 @@ int hc_cli_follow(const struct hc_config *cfg, long long request_id, int quiet, 
 	a.tty = isatty(STDOUT_FILENO);
 	a.seen_busy = request_id != 0; /* a started cycle: its first idle status ends it */
 	hc_channel(ch_status, sizeof(ch_status), cfg->robot.name, "STATUS");
-	headcal_cycle_status_t_subscribe(l, ch_status, on_status, &a);
+	lcm_subscribe(l, ch_status, on_status_raw, &a);
 	t0 = a.last = now_s();
 	while (!a.done) {
 		lcm_handle_timeout(l, 200);

@@ -1,4 +1,5 @@
 /* headcal status: one look at the daemon's cycle status. */
+#include <headcal/hc_lcm_check.h>
 #include <headcal/hc_cli.h>
 #include <headcal/hc_config.h>
 #include <headcal/hc_daemon.h>
@@ -27,6 +28,9 @@ static void on_status(const lcm_recv_buf_t *rbuf, const char *ch, const headcal_
 	if (m->fault)
 		printf("fault:    %d\n", m->fault);
 }
+
+HC_LCM_CHECKED_HANDLER(on_status_raw, headcal_cycle_status_t, hc_lcm_decode_cycle_status, on_status,
+		       NULL)
 
 int hc_cli_status(int argc, char **argv)
 {
@@ -59,7 +63,7 @@ int hc_cli_status(int argc, char **argv)
 		return HC_EXIT_FAIL;
 	}
 	hc_channel(ch, sizeof(ch), cfg.robot.name, "STATUS");
-	headcal_cycle_status_t_subscribe(l, ch, on_status, &got);
+	lcm_subscribe(l, ch, on_status_raw, &got);
 	for (i = 0; i < 30 && !got; i++)
 		lcm_handle_timeout(l, 100);
 	lcm_destroy(l);

@@ -123,3 +123,35 @@ int hc_lcm_decode_move_status(const void *buf, size_t len, headcal_move_status_t
 	}
 	return 0;
 }
+
+int hc_lcm_decode_move_request(const void *buf, size_t len, headcal_move_request_t *m)
+{
+	int rc;
+
+	memset(m, 0, sizeof(*m));
+	rc = hc_lcm_check(HC_LCM_LAYOUT_MOVE_REQUEST, buf, len);
+	if (rc < 0)
+		return rc;
+	if (headcal_move_request_t_decode(buf, 0, (int)len, m) != (int)len) {
+		headcal_move_request_t_decode_cleanup(m);
+		memset(m, 0, sizeof(*m));
+		return -EBADMSG;
+	}
+	return 0;
+}
+
+int hc_lcm_decode_cycle_status(const void *buf, size_t len, headcal_cycle_status_t *m)
+{
+	int rc;
+
+	memset(m, 0, sizeof(*m));
+	rc = hc_lcm_check(HC_LCM_LAYOUT_CYCLE_STATUS, buf, len);
+	if (rc < 0)
+		return rc;
+	if (headcal_cycle_status_t_decode(buf, 0, (int)len, m) != (int)len) {
+		headcal_cycle_status_t_decode_cleanup(m);
+		memset(m, 0, sizeof(*m));
+		return -EBADMSG;
+	}
+	return 0;
+}

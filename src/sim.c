@@ -1,4 +1,5 @@
 /* The simulated cell: encoders on CAN, sensors on Modbus, the controller on LCM, the truth. */
+#include <headcal/hc_lcm_check.h>
 #include <headcal/hc_canopen.h>
 #include <headcal/hc_canopen_node.h>
 #include <headcal/hc_config.h>
@@ -56,7 +57,8 @@ struct hc_sim {
 	struct hc_sensor_server *srv[HC_SENSOR_MAX];
 	/* controller */
 	lcm_t *lcm;
-	headcal_move_request_t_subscription_t *sub;
+	lcm_subscription_t *sub;
+	long bad_requests; /* malformed move requests dropped (hc_lcm_check) */
 	char ch_request[128], ch_status[128];
 	int timerfd;
 	int pending;
@@ -407,6 +409,9 @@ static void on_move_request(const lcm_recv_buf_t *rbuf, const char *channel,
 	arm_timer(s, s->pending_done_ns > now ? s->pending_done_ns : now + 1);
 }
 
+HC_LCM_CHECKED_HANDLER(on_move_request_raw, headcal_move_request_t, hc_lcm_decode_move_request,
+		       on_move_request, &((struct hc_sim *)user_)->bad_requests)
+
 static void on_timer(struct hc_sim *s)
 {
 	uint64_t n;
@@ -435,7 +440,7 @@ static int controller_start(struct hc_sim *s, const char *url, struct hc_error *
 				    "LCM %s: cannot join (udpm needs a multicast route: ip route "
 				    "add 224.0.0.0/4 dev lo)",
 				    url && *url ? url : "default URL");
-	s->sub = headcal_move_request_t_subscribe(s->lcm, s->ch_request, on_move_request, s);
+	s->sub = lcm_subscribe(s->lcm, s->ch_request, on_move_request_raw, s);
 	if (!s->sub)
 		return hc_error_set(err, -EIO, "LCM: cannot subscribe to %s", s->ch_request);
 	s->timerfd = timerfd_create(CLOCK_MONOTONIC, TFD_CLOEXEC | TFD_NONBLOCK);
@@ -584,9 +589,12 @@ void hc_sim_destroy(struct hc_sim *s)
 		hc_co_node_destroy(s->nodes[i]);
 	for (i = 0; i < HC_SENSOR_MAX; i++)
 		hc_sensor_server_destroy(s->srv[i]);
+	if (s->bad_requests)
+		fprintf(stderr, "headcal sim: %ld malformed move requests dropped\n",
+			s->bad_requests);
 	if (s->lcm) {
 		if (s->sub)
-			headcal_move_request_t_unsubscribe(s->lcm, s->sub);
+			lcm_unsubscribe(s->lcm, s->sub);
 		lcm_destroy(s->lcm);
 	}
 	if (s->timerfd >= 0)

@@ -1,5 +1,6 @@
 /* A session: the simulated cell and headcald as two processes, a calibration over LCM. */
 #define _GNU_SOURCE
+#include <headcal/hc_lcm_check.h>
 #include <headcal/hc_config.h>
 #include <headcal/hc_daemon.h>
 #include <headcal/hc_sim.h>
@@ -443,6 +444,9 @@ static void on_status(const lcm_recv_buf_t *rb, const char *ch, const headcal_cy
 	}
 }
 
+HC_LCM_CHECKED_HANDLER(on_status_raw, headcal_cycle_status_t, hc_lcm_decode_cycle_status, on_status,
+		       NULL)
+
 static void on_move(const lcm_recv_buf_t *rb, const char *ch, const headcal_move_status_t *m,
 		    void *user)
 {
@@ -462,6 +466,8 @@ static void on_move(const lcm_recv_buf_t *rb, const char *ch, const headcal_move
 		f->finished = -1;
 	}
 }
+
+HC_LCM_CHECKED_HANDLER(on_move_raw, headcal_move_status_t, hc_lcm_decode_move_status, on_move, NULL)
 
 static void on_result(const lcm_recv_buf_t *rb, const char *ch, const headcal_result_t *m,
 		      void *user)
@@ -500,11 +506,11 @@ struct json_object *hc_session_calibrate(struct hc_session *s, const struct hc_s
 	hc_channel(f.ch_cmd, sizeof(f.ch_cmd), s->cfg->robot.name, "COMMAND");
 	hc_channel(f.ch_req, sizeof(f.ch_req), s->cfg->robot.name, "MOVE_REQUEST");
 	hc_channel(ch, sizeof(ch), s->cfg->robot.name, "STATUS");
-	headcal_cycle_status_t_subscribe(f.lcm, ch, on_status, &f);
+	lcm_subscribe(f.lcm, ch, on_status_raw, &f);
 	hc_channel(ch, sizeof(ch), s->cfg->robot.name, "RESULT");
 	headcal_result_t_subscribe(f.lcm, ch, on_result, &f);
 	hc_channel(ch, sizeof(ch), s->cfg->robot.name, "MOVE_STATUS");
-	headcal_move_status_t_subscribe(f.lcm, ch, on_move, &f);
+	lcm_subscribe(f.lcm, ch, on_move_raw, &f);
 	f.request_id = (utime_now() & 0x7fffffffffffLL) * 16 + (getpid() & 15);
 	while (!f.finished) {
 		struct pollfd pfd[2] = {{.fd = lcm_get_fileno(f.lcm), .events = POLLIN},

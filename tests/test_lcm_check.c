@@ -170,11 +170,20 @@ START_TEST(layouts_of_other_types)
 		n = headcal_move_request_t_encode(buf, 0, sizeof(buf), &r);
 		ck_assert_int_gt(n, 0);
 		ck_assert_int_eq(hc_lcm_check(HC_LCM_LAYOUT_MOVE_REQUEST, buf, (size_t)n), 0);
-		ck_assert_int_eq(headcal_move_request_t_decode(buf, 0, n, &r2), n);
+		ck_assert_int_eq(hc_lcm_decode_move_request(buf, (size_t)n, &r2), 0);
+		ck_assert_int_eq(r2.num_joints, nj);
+		ck_assert_str_eq(r2.robot, "scara1");
+		if (nj)
+			ck_assert(r2.target[nj - 1] == target[nj - 1] &&
+				  !strcmp(r2.joint_name[nj - 1], names[nj - 1]));
 		headcal_move_request_t_decode_cleanup(&r2);
-		for (cut = 0; cut < n; cut++)
+		for (cut = 0; cut < n; cut++) {
 			ck_assert_int_eq(hc_lcm_check(HC_LCM_LAYOUT_MOVE_REQUEST, buf, (size_t)cut),
 					 -EBADMSG);
+			ck_assert_int_eq(hc_lcm_decode_move_request(buf, (size_t)cut, &r2),
+					 -EBADMSG);
+			ck_assert(r2.robot == NULL && r2.joint_name == NULL);
+		}
 		buf[8 + 8 + 4 + 7 + 8 + 3] = 100; /* num_joints (big-endian int32, low byte) */
 		ck_assert_int_eq(hc_lcm_check(HC_LCM_LAYOUT_MOVE_REQUEST, buf, (size_t)n),
 				 -EBADMSG);
@@ -182,12 +191,62 @@ START_TEST(layouts_of_other_types)
 		n = headcal_cycle_status_t_encode(buf, 0, sizeof(buf), &c);
 		ck_assert_int_gt(n, 0);
 		ck_assert_int_eq(hc_lcm_check(HC_LCM_LAYOUT_CYCLE_STATUS, buf, (size_t)n), 0);
-		ck_assert_int_eq(headcal_cycle_status_t_decode(buf, 0, n, &c2), n);
+		ck_assert_int_eq(hc_lcm_decode_cycle_status(buf, (size_t)n, &c2), 0);
+		ck_assert_str_eq(c2.message, "to the station");
+		ck_assert_int_eq(c2.num_joints, nj);
 		headcal_cycle_status_t_decode_cleanup(&c2);
-		for (cut = 0; cut < n; cut++)
+		for (cut = 0; cut < n; cut++) {
 			ck_assert_int_eq(hc_lcm_check(HC_LCM_LAYOUT_CYCLE_STATUS, buf, (size_t)cut),
 					 -EBADMSG);
+			ck_assert_int_eq(hc_lcm_decode_cycle_status(buf, (size_t)cut, &c2),
+					 -EBADMSG);
+			ck_assert(c2.robot == NULL && c2.message == NULL);
+		}
 	}
+}
+END_TEST
+
+/* HC_LCM_CHECKED_HANDLER, as the CLI and headcal sim subscribe: a good message reaches the
+ * typed handler, a malformed one (the 38-byte negative string length of fuzz bug 1) is counted
+ * and never decoded. Over LCM's in-process memq:// provider. */
+static long bad_seen;
+static int good_seen;
+
+static void on_move(const lcm_recv_buf_t *rb, const char *ch, const headcal_move_status_t *m,
+		    void *user)
+{
+	(void)rb;
+	(void)ch;
+	ck_assert_ptr_eq(user, &good_seen);
+	ck_assert_str_eq(m->robot, "scara1");
+	ck_assert_str_eq(m->message, "stuck");
+	good_seen++;
+}
+
+HC_LCM_CHECKED_HANDLER(on_move_raw, headcal_move_status_t, hc_lcm_decode_move_status, on_move,
+		       &bad_seen)
+
+START_TEST(checked_handler_over_memq)
+{
+	lcm_t *l = lcm_create("memq://");
+	lcm_subscription_t *sub;
+	uint8_t buf[256];
+	int n, i;
+
+	ck_assert_ptr_nonnull(l);
+	sub = lcm_subscribe(l, "MS", on_move_raw, &good_seen);
+	ck_assert_ptr_nonnull(sub);
+	n = enc_status(buf, sizeof(buf), "scara1", "stuck");
+	ck_assert_int_eq(lcm_publish(l, "MS", buf, (unsigned)n), 0);
+	put_be32(buf + 8 + 8, -1); /* the robot string's length */
+	ck_assert_int_eq(lcm_publish(l, "MS", buf, (unsigned)n), 0);
+	ck_assert_int_eq(lcm_publish(l, "MS", buf, 3), 0);
+	for (i = 0; i < 3; i++)
+		ck_assert_int_eq(lcm_handle_timeout(l, 100), 1);
+	ck_assert_int_eq(good_seen, 1);
+	ck_assert_int_eq(bad_seen, 2);
+	lcm_unsubscribe(l, sub);
+	lcm_destroy(l);
 }
 END_TEST
 
@@ -202,6 +261,7 @@ int main(void)
 	tcase_add_test(t, bad_strings_refused);
 	tcase_add_test(t, bad_counts_truncation_trailing);
 	tcase_add_test(t, layouts_of_other_types);
+	tcase_add_test(t, checked_handler_over_memq);
 	suite_add_tcase(s, t);
 	r = srunner_create(s);
 	srunner_run_all(r, CK_ENV);

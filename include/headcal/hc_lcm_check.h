@@ -12,8 +12,8 @@
  * all of that; hc_lcm_decode_command() and hc_lcm_decode_move_status() check and then decode,
  * so a message either decodes whole (free it with the type's _decode_cleanup) or leaves
  * nothing allocated. A subscriber uses them from a raw lcm_subscribe() handler instead of the
- * generated _subscribe(); for the other types received (move_request_t in headcal sim,
- * cycle_status_t in the CLI) check with their layout, then call the generated _decode(). Real-time
+ * generated _subscribe() (HC_LCM_CHECKED_HANDLER below makes one); the CLI, headcal sim and
+ * the session harness receive cycle status, move requests and move status that way. Real-time
  * safe (no allocation) except the decode functions, which allocate like the generated decoder; any
  * thread. */
 #ifndef HC_LCM_CHECK_H
@@ -21,7 +21,10 @@
 
 #include <stddef.h>
 
+#include <lcm/lcm.h>
 #include <lcmtypes/headcal_command_t.h>
+#include <lcmtypes/headcal_cycle_status_t.h>
+#include <lcmtypes/headcal_move_request_t.h>
 #include <lcmtypes/headcal_move_status_t.h>
 
 #ifdef __cplusplus
@@ -47,6 +50,28 @@ int hc_lcm_check(const char *layout, const void *buf, size_t len);
  * headcal_command_t_decode_cleanup); negative errno: nothing is allocated, m is zeroed. */
 int hc_lcm_decode_command(const void *buf, size_t len, headcal_command_t *m);
 int hc_lcm_decode_move_status(const void *buf, size_t len, headcal_move_status_t *m);
+int hc_lcm_decode_move_request(const void *buf, size_t len, headcal_move_request_t *m);
+int hc_lcm_decode_cycle_status(const void *buf, size_t len, headcal_cycle_status_t *m);
+
+/* A raw lcm_subscribe() handler `name` that checks and decodes a T with decode (one of the
+ * above), calls handler(rbuf, channel, &msg, user) as the generated stub would, and releases
+ * the message; a malformed one is counted in *bad_counter (a long, or NULL) and dropped:
+ *   HC_LCM_CHECKED_HANDLER(on_status_raw, headcal_cycle_status_t,
+ *                          hc_lcm_decode_cycle_status, on_status, NULL)
+ *   lcm_subscribe(lcm, channel, on_status_raw, user);  ...  lcm_unsubscribe(lcm, sub); */
+#define HC_LCM_CHECKED_HANDLER(name, T, decode, handler, bad_counter)                              \
+	static void name(const lcm_recv_buf_t *rbuf_, const char *channel_, void *user_)           \
+	{                                                                                          \
+		T m_;                                                                              \
+		long *bad_ = (bad_counter);                                                        \
+		if ((decode)(rbuf_->data, rbuf_->data_size, &m_) < 0) {                            \
+			if (bad_)                                                                  \
+				(*bad_)++;                                                         \
+			return;                                                                    \
+		}                                                                                  \
+		handler(rbuf_, channel_, &m_, user_);                                              \
+		T##_decode_cleanup(&m_);                                                           \
+	}
 
 #ifdef __cplusplus
 }
