@@ -1,10 +1,12 @@
 /* headcald's runner: the poll loop, and the execution of the cycle's actions. */
+#define _GNU_SOURCE /* pthread_setattr_default_np */
 #include <headcal/hc_daemon_private.h>
 #include <headcal/hc_lcm_check.h>
 
 #include <errno.h>
 #include <math.h>
 #include <poll.h>
+#include <pthread.h>
 #include <signal.h>
 #include <stdlib.h>
 #include <string.h>
@@ -985,6 +987,16 @@ struct hcd *hcd_create(const struct hc_config *cfg, struct hc_error *err)
 	if (!d->cycle)
 		goto fail;
 
+	{
+		/* threads others start for us (LCM's receive thread) get 1 MiB stacks, not 8:
+		 * with mlockall every byte of a stack is locked resident */
+		pthread_attr_t attr;
+		if (pthread_getattr_default_np(&attr) == 0) {
+			pthread_attr_setstacksize(&attr, 1024 * 1024);
+			pthread_setattr_default_np(&attr);
+			pthread_attr_destroy(&attr);
+		}
+	}
 	hc_daemon_lcm_url(&cfg->daemon, d->url, sizeof(d->url));
 	d->pub = hc_lcmpub_create(d->url, cfg->daemon.ring_slots, err);
 	if (!d->pub || hc_lcmpub_start(d->pub, err) < 0)

@@ -285,10 +285,21 @@ fail:
 
 int hc_lcmpub_start(struct hc_lcmpub *p, struct hc_error *err)
 {
+	pthread_attr_t attr;
+	int rc;
+
 	if (p->started)
 		return 0;
-	if (pthread_create(&p->th, NULL, pub_main, p) != 0)
-		return hc_error_set(err, -EAGAIN, "cannot start the LCM publisher thread");
+	rc = pthread_attr_init(&attr);
+	if (!rc) {
+		/* small: with mlockall the default 8 MiB would all be locked resident */
+		pthread_attr_setstacksize(&attr, 256 * 1024);
+		rc = pthread_create(&p->th, &attr, pub_main, p);
+		pthread_attr_destroy(&attr);
+	}
+	if (rc)
+		return hc_error_set(err, -rc, "cannot start the LCM publisher thread: %s",
+				    strerror(rc));
 	p->started = 1;
 	return 0;
 }

@@ -13,6 +13,8 @@
 #include <sys/eventfd.h>
 #include <unistd.h>
 
+#define HC_MODBUS_STACK (256 * 1024) /* bytes of each bus thread's stack */
+
 static const char *const exception_names[] = {
     [1] = "illegal function",
     [2] = "illegal data address",
@@ -542,6 +544,7 @@ struct hc_modbus *hc_modbus_create(const struct hc_sensors_cfg *cfg, struct hc_e
 	pthread_sigmask(SIG_SETMASK, &all, &old);
 	for (i = 0; i < cfg->n_buses; i++) {
 		struct hc_modbus_bus *b = &m->bus[i];
+		pthread_attr_t attr;
 		char tname[16];
 
 		b->owner = m;
@@ -549,7 +552,13 @@ struct hc_modbus *hc_modbus_create(const struct hc_sensors_cfg *cfg, struct hc_e
 		b->cfg = cfg->bus[i];
 		b->backoff_ms = b->cfg.reconnect_backoff_ms;
 		endpoint(b);
-		rc = pthread_create(&b->thread, NULL, bus_main, b);
+		rc = pthread_attr_init(&attr);
+		if (!rc) {
+			/* small: with mlockall the default 8 MiB would all be locked resident */
+			pthread_attr_setstacksize(&attr, HC_MODBUS_STACK);
+			rc = pthread_create(&b->thread, &attr, bus_main, b);
+			pthread_attr_destroy(&attr);
+		}
 		if (rc) {
 			pthread_sigmask(SIG_SETMASK, &old, NULL);
 			hc_error_set(err, -rc, "modbus bus '%s': cannot start its thread: %s",
