@@ -9,3 +9,12 @@ add_test(NAME lcm_faults
                  $<TARGET_FILE:test_lcm_faults>)
 set_tests_properties(lcm_faults PROPERTIES LABELS "faults;integration" TIMEOUT 300 ENVIRONMENT
                      "CK_VERBOSITY=normal;CK_DEFAULT_TIMEOUT=240;HEADCAL_BIN_DIR=${CMAKE_BINARY_DIR};HEADCAL_SOURCE_DIR=${PROJECT_SOURCE_DIR};LCM_DEFAULT_URL=udpm://239.255.76.67:7667?ttl=0")
+
+# SIGKILL of headcald at random moments of a calibration against the simulated cell, many
+# times over (the harness makes its own network namespace, like tests/e2e).
+add_executable(test_sigkill test_sigkill.c)
+target_link_libraries(test_sigkill PRIVATE headcal_core PkgConfig::CHECK)
+add_dependencies(test_sigkill headcald headcal)
+add_test(NAME faults_sigkill COMMAND test_sigkill)
+set_tests_properties(faults_sigkill PROPERTIES LABELS "faults;integration" TIMEOUT 900 ENVIRONMENT
+                     "CK_VERBOSITY=normal;HEADCAL_SOURCE_DIR=${PROJECT_SOURCE_DIR};HEADCAL_BIN=$<TARGET_FILE:headcal>;HEADCALD_BIN=$<TARGET_FILE:headcald>")

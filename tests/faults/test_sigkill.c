@@ -1,0 +1,289 @@
+/* SIGKILL of the running headcald at random moments (issue 7): the simulated cell and the
+ * daemon in a private network namespace (hc_session); a calibration is started and the daemon
+ * is killed at a random moment between the start and a little past the time one calibration
+ * takes, many times over. After each kill every stored result in the state directory must be
+ * a whole JSON object under its final name (a half-written one may only exist under the
+ * store's hidden temporary name), the daemon must come up again on the same state and, at the
+ * end, calibrate. The seed is printed; HEADCAL_FAULTS_SEED and HEADCAL_FAULTS_RUNS change it
+ * and the number of kills. */
+#define _GNU_SOURCE /* nftw, pidfd syscalls */
+#include <check.h>
+#include <dirent.h>
+#include <errno.h>
+#include <fcntl.h>
+#include <ftw.h>
+#include <pthread.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <sys/syscall.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <json-c/json.h>
+
+#include <headcal/hc_config.h>
+#include <headcal/hc_sim.h>
+#include <headcal/hc_store.h>
+
+static const struct hc_cfg_override fast[] = {
+    {"sim", "speed_deg_s", "360"},
+    {"sim", "accel_deg_s2", "3000"},
+    {"cycle", "repeats", "2"},
+    {"can", "heartbeat_timeout_ms", "5000"},
+};
+#define NFAST ((int)(sizeof(fast) / sizeof(fast[0])))
+
+static int runs(void)
+{
+	const char *env = getenv("HEADCAL_FAULTS_RUNS");
+	int n = env ? atoi(env) : 15;
+
+	return n > 0 ? n : 15;
+}
+
+static int rm_one(const char *path, const struct stat *st, int flag, struct FTW *ftw)
+{
+	(void)st;
+	(void)flag;
+	(void)ftw;
+	return remove(path) < 0 ? -1 : 0;
+}
+
+/* The cell and the daemon in a new directory under /tmp (its name in work). */
+static struct hc_session *start(const char *tag, char *work, size_t len)
+{
+	struct hc_session_opts o = {0};
+	struct hc_error err = {0};
+	struct hc_session *s;
+	char path[512];
+	const char *src = getenv("HEADCAL_SOURCE_DIR");
+
+	snprintf(work, len, "/tmp/headcal-faults-%s-XXXXXX", tag);
+	ck_assert_ptr_nonnull(mkdtemp(work));
+	snprintf(path, sizeof(path), "%s/examples/cell.conf", src ? src : HEADCAL_SOURCE_DIR);
+	o.config = path;
+	o.workdir = work;
+	o.overrides = fast;
+	o.n_overrides = NFAST;
+	o.headcal = getenv("HEADCAL_BIN");
+	o.headcald = getenv("HEADCALD_BIN");
+	o.ready_timeout_ms = 600000;
+	o.stop_fd = -1;
+	s = hc_session_start(&o, &err);
+	ck_assert_msg(s != NULL, "%s", err.msg);
+	return s;
+}
+
+static double now_s(void)
+{
+	struct timespec ts;
+
+	clock_gettime(CLOCK_MONOTONIC, &ts);
+	return ts.tv_sec + ts.tv_nsec * 1e-9;
+}
+
+/* A whole file read and parsed strictly: one JSON object and nothing after it. */
+static int whole_json_object(int dirfd, const char *name, char *why, size_t whylen)
+{
+	int fd = openat(dirfd, name, O_RDONLY | O_CLOEXEC);
+	struct json_tokener *tok;
+	json_object *o;
+	struct stat st;
+	char *buf;
+	ssize_t got;
+	int ok;
+
+	if (fd < 0 || fstat(fd, &st) < 0) {
+		snprintf(why, whylen, "%s: %s", name, strerror(errno));
+		if (fd >= 0)
+			close(fd);
+		return 0;
+	}
+	buf = malloc((size_t)st.st_size + 1);
+	got = read(fd, buf, (size_t)st.st_size);
+	close(fd);
+	if (got != st.st_size) {
+		snprintf(why, whylen, "%s: short read", name);
+		free(buf);
+		return 0;
+	}
+	buf[got] = '\0';
+	tok = json_tokener_new();
+	json_tokener_set_flags(tok, JSON_TOKENER_STRICT);
+	o = json_tokener_parse_ex(tok, buf, (int)got);
+	ok = o && json_object_is_type(o, json_type_object) &&
+	     json_tokener_get_error(tok) == json_tokener_success &&
+	     (size_t)json_tokener_get_parse_end(tok) +
+		     strspn(buf + json_tokener_get_parse_end(tok), " \t\r\n") ==
+		 (size_t)got;
+	if (!ok)
+		snprintf(why, whylen, "%s (%zd bytes): not one whole JSON object: %s", name, got,
+			 json_tokener_error_desc(json_tokener_get_error(tok)));
+	json_object_put(o);
+	json_tokener_free(tok);
+	free(buf);
+	return ok;
+}
+
+/* Every visible file of the state directory is a whole result; returns their number. */
+static int check_state_dir(const char *dir, int *tmp_left)
+{
+	DIR *d = opendir(dir);
+	struct dirent *e;
+	char why[512];
+	int n = 0;
+
+	ck_assert_msg(d != NULL, "%s: %s", dir, strerror(errno));
+	while ((e = readdir(d))) {
+		size_t len = strlen(e->d_name);
+
+		if (!strcmp(e->d_name, ".") || !strcmp(e->d_name, ".."))
+			continue;
+		if (e->d_name[0] == '.') { /* the store's temporary name: never read as a result */
+			(*tmp_left)++;
+			continue;
+		}
+		if (len < 6 || strcmp(e->d_name + len - 5, ".json"))
+			continue; /* not a result (the store lists only NAME.json) */
+		ck_assert_msg(whole_json_object(dirfd(d), e->d_name, why, sizeof(why)), "%s/%s",
+			      dir, why);
+		n++;
+	}
+	closedir(d);
+	return n;
+}
+
+struct killer {
+	int pidfd;
+	double delay_s;
+	int fired;
+};
+
+static void *kill_later(void *arg)
+{
+	struct killer *k = arg;
+	struct timespec ts = {.tv_sec = (time_t)k->delay_s,
+			      .tv_nsec = (long)((k->delay_s - (time_t)k->delay_s) * 1e9)};
+
+	/* the random moment itself, not a wait for a peer */
+	while (nanosleep(&ts, &ts) < 0 && errno == EINTR)
+		;
+	k->fired = syscall(SYS_pidfd_send_signal, k->pidfd, SIGKILL, NULL, 0) == 0;
+	return NULL;
+}
+
+START_TEST(sigkill_at_random_moments)
+{
+	char work[256];
+	struct hc_session *s = start("sigkill", work, sizeof(work));
+	struct hc_session_run run = {.mode = -1};
+	struct hc_error err = {0};
+	const char *env = getenv("HEADCAL_FAULTS_SEED");
+	unsigned seed = env ? (unsigned)strtoul(env, NULL, 0) : 20261213u;
+	int nruns = runs();
+	int i, stored, tmp_left = 0, mid_cycle = 0, before_kill = 0, kills = 0;
+	double t0, took;
+	json_object *res;
+	struct hc_store *store;
+	struct hc_store_entry ent[64];
+
+	fprintf(stderr, "sigkill: seed %u, %d runs (HEADCAL_FAULTS_SEED, HEADCAL_FAULTS_RUNS)\n",
+		seed, nruns);
+	srand(seed);
+	/* how long one calibration takes here, to spread the kills over it */
+	t0 = now_s();
+	res = hc_session_calibrate(s, &run, &err);
+	took = now_s() - t0;
+	ck_assert_msg(res != NULL, "first calibration: %s", err.msg);
+	json_object_put(res);
+	fprintf(stderr, "sigkill: one calibration takes %.1f s\n", took);
+	before_kill = check_state_dir(hc_session_path(s, "state"), &tmp_left);
+	ck_assert_int_eq(before_kill, 1);
+
+	for (i = 0; i < nruns; i++) {
+		struct killer k = {.pidfd = -1};
+		pthread_t th;
+		pid_t pid = hc_session_pid(s, 1);
+		int n;
+
+		ck_assert_int_gt(pid, 0);
+		k.pidfd = (int)syscall(SYS_pidfd_open, pid, 0);
+		ck_assert_msg(k.pidfd >= 0, "pidfd_open: %s", strerror(errno));
+		/* anywhere in the cycle; every third kill in its last tenth, where the result is
+		 * evaluated and saved */
+		if (i % 3 == 2)
+			k.delay_s = took * (0.9 + 0.15 * rand() / ((double)RAND_MAX + 1));
+		else
+			k.delay_s = took * 1.15 * rand() / ((double)RAND_MAX + 1);
+		ck_assert_int_eq(pthread_create(&th, NULL, kill_later, &k), 0);
+		res = hc_session_calibrate(s, &run, &err);
+		pthread_join(th, NULL);
+		close(k.pidfd);
+		ck_assert_msg(k.fired, "run %d: the daemon was gone before the kill", i);
+		kills++;
+		if (res) {
+			json_object_put(res);
+		} else {
+			/* the kill ended it, not a fault, a rejection or a timeout */
+			ck_assert_msg(err.code == -ECHILD,
+				      "run %d: the calibration failed for "
+				      "another reason than the kill: %s",
+				      i, err.msg);
+			mid_cycle++;
+		}
+		n = check_state_dir(hc_session_path(s, "state"), &tmp_left);
+		/* nothing stored before is lost; at most the one being saved is added */
+		ck_assert_msg(n >= before_kill && n <= before_kill + 1,
+			      "run %d: %d results, %d before", i, n, before_kill);
+		fprintf(stderr, "sigkill: run %2d killed at %5.2f s (%s), %d results stored\n", i,
+			k.delay_s, res ? "after its result" : "mid-cycle", n);
+		before_kill = n;
+		ck_assert_msg(hc_session_restart_daemon(s, &err) == 0, "run %d: restart: %s", i,
+			      err.msg);
+	}
+	/* the daemon restarted on that state calibrates, and lists every result it finds */
+	res = hc_session_calibrate(s, &run, &err);
+	ck_assert_msg(res != NULL, "after %d kills: %s", kills, err.msg);
+	json_object_put(res);
+	stored = check_state_dir(hc_session_path(s, "state"), &tmp_left);
+	ck_assert_int_eq(stored, before_kill + 1);
+	store = hc_store_open(hc_session_path(s, "state"), &err);
+	ck_assert_msg(store != NULL, "%s", err.msg);
+	ck_assert_int_eq(hc_store_list(store, ent, 64, NULL, NULL, &err), stored);
+	hc_store_close(store);
+	fprintf(stderr, "sigkill: %d kills, %d mid-cycle; %d results, %d temporary files left\n",
+		kills, mid_cycle, stored, tmp_left);
+	/* the spread must have reached into the cycle at least once */
+	ck_assert_int_gt(mid_cycle, 0);
+	hc_session_stop(s);
+	if (!getenv("HEADCAL_KEEP"))
+		nftw(work, rm_one, 16, FTW_DEPTH | FTW_PHYS);
+}
+END_TEST
+
+int main(void)
+{
+	struct hc_error err = {0};
+	Suite *su = suite_create("sigkill");
+	TCase *tc = tcase_create("sigkill");
+	SRunner *sr;
+	int failed;
+
+	if (hc_sim_private_net(&err) < 0) {
+		fprintf(stderr, "sigkill: %s\n", err.msg);
+		return EXIT_FAILURE;
+	}
+	/* a calibration, a kill and a restart take about 10 s here: a generous limit that
+	 * grows with HEADCAL_FAULTS_RUNS */
+	tcase_set_timeout(tc, 120 + 40 * runs());
+	tcase_add_test(tc, sigkill_at_random_moments);
+	suite_add_tcase(su, tc);
+	sr = srunner_create(su);
+	srunner_run_all(sr, CK_ENV);
+	failed = srunner_ntests_failed(sr);
+	srunner_free(sr);
+	return failed ? EXIT_FAILURE : EXIT_SUCCESS;
+}
