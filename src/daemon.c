@@ -610,6 +610,13 @@ static void on_snapshot(struct hcd *d)
 		return;
 	d->last_snap_seq = d->snap.seq;
 	d->have_snap = 1;
+	if (d->stalled) { /* on_tick stopped feeding the watchdog; it feeds again from now */
+		hc_log(HC_LOG_NOTICE,
+		       "the acquisition thread publishes again after %.0f ms; the watchdog is "
+		       "fed again",
+		       (hcd_mono_ns() - d->last_snap_mono) / 1e6);
+		d->stalled = 0;
+	}
 	d->last_snap_mono = hcd_mono_ns();
 	for (i = 0; i < d->snap.n_joints; i++) {
 		int j = d->snap.joint_index[i];
