@@ -18,3 +18,13 @@ add_dependencies(test_sigkill headcald headcal)
 add_test(NAME faults_sigkill COMMAND test_sigkill)
 set_tests_properties(faults_sigkill PROPERTIES LABELS "faults;integration" TIMEOUT 900 ENVIRONMENT
                      "CK_VERBOSITY=normal;HEADCAL_SOURCE_DIR=${PROJECT_SOURCE_DIR};HEADCAL_BIN=$<TARGET_FILE:headcal>;HEADCALD_BIN=$<TARGET_FILE:headcald>")
+
+# The watchdog while the acquisition thread stalls: the test stops that one thread with
+# ptrace and reads the daemon's notify socket as systemd would (needs ptrace of its own child:
+# root, or ptrace_scope 0).
+add_executable(test_watchdog test_watchdog.c)
+target_link_libraries(test_watchdog PRIVATE headcal_core PkgConfig::CHECK)
+add_dependencies(test_watchdog headcald headcal)
+add_test(NAME faults_watchdog COMMAND test_watchdog)
+set_tests_properties(faults_watchdog PROPERTIES LABELS "faults;integration" TIMEOUT 300 ENVIRONMENT
+                     "CK_VERBOSITY=normal;HEADCAL_SOURCE_DIR=${PROJECT_SOURCE_DIR};HEADCAL_BIN_DIR=${CMAKE_BINARY_DIR}")

@@ -1,0 +1,568 @@
+/* The watchdog when the acquisition thread stalls (issue 7). headcald runs against headcal sim,
+ * each a real process telling its readiness on its own notify socket; the daemon gets
+ * WATCHDOG_USEC and WATCHDOG_PID as systemd gives them with WatchdogSec=, and the test reads
+ * its notify socket as systemd would. WATCHDOG=1 must come regularly; then, with a
+ * calibration running, the test stops the acquisition thread, and only that thread, with
+ * ptrace (PTRACE_SEIZE + PTRACE_INTERRUPT on its thread id: the thread is really not scheduled,
+ * as when it is starved or stuck, while the main loop runs on). Within [daemon] stall_ms the
+ * daemon must log the stall, stop sending WATCHDOG=1 and fault the calibration
+ * (FAULT_ENCODER, "the acquisition thread stalled" on LCM). When the thread runs again
+ * (PTRACE_DETACH) the daemon must log that, WATCHDOG=1 must come again and the daemon must
+ * accept a new calibration (aborted at once).
+ * Processes are stopped by PID; the work directory goes unless HEADCAL_KEEP is set. */
+#define _GNU_SOURCE /* nftw */
+#include <check.h>
+#include <dirent.h>
+#include <errno.h>
+#include <fcntl.h>
+#include <ftw.h>
+#include <poll.h>
+#include <pthread.h>
+#include <signal.h>
+#include <stdatomic.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/prctl.h>
+#include <sys/ptrace.h>
+#include <sys/socket.h>
+#include <sys/stat.h>
+#include <sys/un.h>
+#include <sys/wait.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <lcm/lcm.h>
+#include <lcmtypes/headcal_command_t.h>
+#include <lcmtypes/headcal_cycle_status_t.h>
+
+#include <headcal/hc_config.h>
+#include <headcal/hc_daemon.h>
+#include <headcal/hc_sim.h>
+
+#define WATCHDOG_USEC 1000000 /* WatchdogSec=1: the daemon feeds every 0.5 s */
+#define STALL_MS      2000    /* [daemon] stall_ms here */
+#define STALL_S	      (STALL_MS / 1000.0)
+#define HOLD_S	      (STALL_S + 3.0) /* how long the thread is kept stopped */
+#define MAX_FEEDS     4096
+
+struct proc {
+	pid_t pid;
+	int fd;
+	char notify[100], log[160];
+	atomic_int ready, stopping;
+};
+
+static struct proc sim, dmn;
+static char dir[64];
+
+/* the times the daemon's WATCHDOG=1 came in (monotonic s), written by the reader only */
+static double feeds[MAX_FEEDS];
+static atomic_int n_feeds;
+
+static double now_s(void)
+{
+	struct timespec ts;
+
+	clock_gettime(CLOCK_MONOTONIC, &ts);
+	return (double)ts.tv_sec + ts.tv_nsec * 1e-9;
+}
+
+/* Drain both notify sockets at once, as systemd does (a full queue blocks sd_notify). */
+static void *reader(void *arg)
+{
+	(void)arg;
+	for (;;) {
+		struct pollfd p[2] = {{.fd = sim.fd, .events = POLLIN},
+				      {.fd = dmn.fd, .events = POLLIN}};
+		struct proc *pr[2] = {&sim, &dmn};
+		int i;
+
+		if (poll(p, 2, 100) <= 0)
+			continue;
+		for (i = 0; i < 2; i++) {
+			char buf[1024];
+			ssize_t r;
+
+			if (!(p[i].revents & POLLIN))
+				continue;
+			r = recv(p[i].fd, buf, sizeof(buf) - 1, MSG_DONTWAIT);
+			if (r <= 0)
+				continue;
+			buf[r] = '\0';
+			if (strstr(buf, "READY=1"))
+				atomic_fetch_add(&pr[i]->ready, 1);
+			if (strstr(buf, "STOPPING=1"))
+				atomic_store(&pr[i]->stopping, 1);
+			if (pr[i] == &dmn && strstr(buf, "WATCHDOG=1")) {
+				int n = atomic_load(&n_feeds);
+				if (n < MAX_FEEDS) {
+					feeds[n] = now_s();
+					atomic_store(&n_feeds, n + 1);
+				}
+			}
+		}
+	}
+	return NULL;
+}
+
+static void notify_open(struct proc *p, const char *name)
+{
+	struct sockaddr_un sa = {.sun_family = AF_UNIX};
+
+	snprintf(p->notify, sizeof(p->notify), "%s/%s.notify", dir, name);
+	snprintf(p->log, sizeof(p->log), "%s/%s.log", dir, name);
+	snprintf(sa.sun_path, sizeof(sa.sun_path), "%s", p->notify);
+	p->fd = socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+	ck_assert_int_ge(p->fd, 0);
+	ck_assert_msg(bind(p->fd, (struct sockaddr *)&sa, sizeof(sa)) == 0, "%s: %s", p->notify,
+		      strerror(errno));
+}
+
+static void spawn(struct proc *p, char *const argv[], int watchdog)
+{
+	pid_t pid = fork();
+
+	ck_assert_int_ge(pid, 0);
+	if (pid == 0) {
+		int fd = open(p->log, O_WRONLY | O_CREAT | O_APPEND, 0644);
+		char buf[32];
+
+		prctl(PR_SET_PDEATHSIG, SIGKILL); /* a failed test leaves nothing running */
+		if (fd >= 0) {
+			dup2(fd, STDERR_FILENO);
+			dup2(fd, STDOUT_FILENO);
+		}
+		setenv("NOTIFY_SOCKET", p->notify, 1);
+		unsetenv("WATCHDOG_USEC");
+		unsetenv("WATCHDOG_PID");
+		if (watchdog) { /* as systemd sets them for a unit with WatchdogSec= */
+			snprintf(buf, sizeof(buf), "%d", WATCHDOG_USEC);
+			setenv("WATCHDOG_USEC", buf, 1);
+			snprintf(buf, sizeof(buf), "%ld", (long)getpid());
+			setenv("WATCHDOG_PID", buf, 1);
+		}
+		execv(argv[0], argv);
+		_exit(127);
+	}
+	p->pid = pid;
+}
+
+static int wait_ready(struct proc *p, double timeout_s)
+{
+	double t0 = now_s();
+	int st;
+
+	while (now_s() - t0 < timeout_s) {
+		if (atomic_load(&p->ready) > 0)
+			return 1;
+		if (waitpid(p->pid, &st, WNOHANG) == p->pid) {
+			p->pid = 0;
+			return 0;
+		}
+		poll(NULL, 0, 20);
+	}
+	return 0;
+}
+
+/* SIGTERM and wait; the exit status, or -1 when it had to be killed or died of a signal. */
+static int stop(struct proc *p, double timeout_s)
+{
+	double t0 = now_s();
+	int st;
+
+	if (p->pid <= 0)
+		return -2;
+	kill(p->pid, SIGTERM);
+	while (now_s() - t0 < timeout_s) {
+		if (waitpid(p->pid, &st, WNOHANG) == p->pid) {
+			p->pid = 0;
+			return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+		}
+		poll(NULL, 0, 20);
+	}
+	kill(p->pid, SIGKILL);
+	waitpid(p->pid, &st, 0);
+	p->pid = 0;
+	return -1;
+}
+
+static int rm_one(const char *path, const struct stat *st, int flag, struct FTW *ftw)
+{
+	(void)st;
+	(void)flag;
+	(void)ftw;
+	return remove(path) < 0 ? -1 : 0;
+}
+
+static int log_has(const char *path, const char *what)
+{
+	FILE *f = fopen(path, "r");
+	char line[1024];
+	int found = 0;
+
+	if (!f)
+		return 0;
+	while (!found && fgets(line, sizeof(line), f))
+		found = strstr(line, what) != NULL;
+	fclose(f);
+	return found;
+}
+
+/* WATCHDOG=1 in [t0, t1): their number, and the longest gap between t0, them and t1. */
+static int feeds_in(double t0, double t1, double *max_gap)
+{
+	int i, n = atomic_load(&n_feeds), count = 0;
+	double last = t0;
+
+	*max_gap = 0;
+	for (i = 0; i < n; i++) {
+		if (feeds[i] < t0 || feeds[i] >= t1)
+			continue;
+		if (feeds[i] - last > *max_gap)
+			*max_gap = feeds[i] - last;
+		last = feeds[i];
+		count++;
+	}
+	if (t1 - last > *max_gap)
+		*max_gap = t1 - last;
+	return count;
+}
+
+static double first_feed_after(double t)
+{
+	int i, n = atomic_load(&n_feeds);
+
+	for (i = 0; i < n; i++)
+		if (feeds[i] >= t)
+			return feeds[i];
+	return -1;
+}
+
+/* ---- the thread stopped from outside ---- */
+
+/* The thread id of the daemon's acquisition thread (named headcal-acq), or 0. */
+static pid_t acq_tid(pid_t pid)
+{
+	char path[320], comm[64];
+	struct dirent *e;
+	pid_t tid = 0;
+	DIR *d;
+
+	snprintf(path, sizeof(path), "/proc/%ld/task", (long)pid);
+	d = opendir(path);
+	if (!d)
+		return 0;
+	while (!tid && (e = readdir(d))) {
+		FILE *f;
+
+		if (e->d_name[0] == '.')
+			continue;
+		snprintf(path, sizeof(path), "/proc/%ld/task/%s/comm", (long)pid, e->d_name);
+		f = fopen(path, "r");
+		if (!f)
+			continue;
+		if (fgets(comm, sizeof(comm), f) && !strcmp(comm, "headcal-acq\n"))
+			tid = (pid_t)atol(e->d_name);
+		fclose(f);
+	}
+	closedir(d);
+	return tid;
+}
+
+/* Stop that one thread: seized, then interrupted into a ptrace stop; the other threads of
+ * the process run on. */
+static void stall_thread(pid_t tid)
+{
+	int st;
+
+	ck_assert_msg(ptrace(PTRACE_SEIZE, tid, NULL, NULL) == 0,
+		      "PTRACE_SEIZE of thread %ld: %s (the test stops the acquisition thread "
+		      "with ptrace: it needs CAP_SYS_PTRACE or ptrace_scope 0 for its own child)",
+		      (long)tid, strerror(errno));
+	ck_assert_msg(ptrace(PTRACE_INTERRUPT, tid, NULL, NULL) == 0, "PTRACE_INTERRUPT: %s",
+		      strerror(errno));
+	for (;;) {
+		ck_assert_msg(waitpid(tid, &st, __WALL) == tid, "waitpid(thread %ld): %s",
+			      (long)tid, strerror(errno));
+		ck_assert_msg(WIFSTOPPED(st), "thread %ld did not stop (status 0x%x)", (long)tid,
+			      st);
+		if (st >> 16 == PTRACE_EVENT_STOP)
+			return;
+		/* a signal on its way to the thread: deliver it, then stop it again */
+		ck_assert_int_eq(ptrace(PTRACE_CONT, tid, NULL, (void *)(long)WSTOPSIG(st)), 0);
+		ck_assert_int_eq(ptrace(PTRACE_INTERRUPT, tid, NULL, NULL), 0);
+	}
+}
+
+static void release_thread(pid_t tid)
+{
+	ck_assert_msg(ptrace(PTRACE_DETACH, tid, NULL, NULL) == 0, "PTRACE_DETACH: %s",
+		      strerror(errno));
+}
+
+/* ---- LCM ---- */
+
+struct watch {
+	const char *robot;
+	int64_t request_id;
+	int accepted, busy, idle_after_busy;
+	int fault;
+	double fault_t;
+	char fault_msg[256];
+};
+
+static void on_status(const lcm_recv_buf_t *rb, const char *ch, const headcal_cycle_status_t *m,
+		      void *user)
+{
+	struct watch *w = user;
+	const char *msg = m->message ? m->message : "";
+
+	(void)rb;
+	(void)ch;
+	if (strcmp(m->robot, w->robot) || m->request_id != w->request_id)
+		return;
+	if (!strncmp(msg, "rejected:", 9)) {
+		snprintf(w->fault_msg, sizeof(w->fault_msg), "%s", msg);
+		w->fault = -1;
+		return;
+	}
+	if (!strncmp(msg, "accepted:", 9)) {
+		w->accepted = 1;
+		return;
+	}
+	if (m->state != HEADCAL_CYCLE_STATUS_T_STATE_IDLE) {
+		w->busy = 1;
+		if (m->state != HEADCAL_CYCLE_STATUS_T_STATE_FAULT)
+			return;
+	} else if (!w->busy) {
+		return;
+	} else {
+		w->idle_after_busy = 1;
+	}
+	if (m->fault != HEADCAL_CYCLE_STATUS_T_FAULT_NONE && !w->fault) {
+		w->fault = m->fault;
+		w->fault_t = now_s();
+		snprintf(w->fault_msg, sizeof(w->fault_msg), "%s", msg);
+	}
+}
+
+static int64_t utime_now(void)
+{
+	struct timespec ts;
+
+	clock_gettime(CLOCK_REALTIME, &ts);
+	return (int64_t)ts.tv_sec * 1000000LL + ts.tv_nsec / 1000;
+}
+
+static void command(lcm_t *lcm, const char *ch, const char *robot, int64_t id, int cmd)
+{
+	headcal_command_t m = {
+	    .utime = utime_now(), .robot = (char *)robot, .request_id = id, .command = (int8_t)cmd};
+
+	headcal_command_t_publish(lcm, ch, &m);
+}
+
+/* Handle LCM for t seconds, or until done(w) says so; 1 when it did. */
+static int pump(lcm_t *lcm, double t, struct watch *w, int (*done)(const struct watch *))
+{
+	double end = now_s() + t;
+
+	while (now_s() < end) {
+		if (done && done(w))
+			return 1;
+		lcm_handle_timeout(lcm, 50);
+	}
+	return done ? done(w) : 1;
+}
+
+static int running(const struct watch *w)
+{
+	return w->accepted && w->busy;
+}
+
+static int ended(const struct watch *w)
+{
+	return w->fault != 0 && w->idle_after_busy;
+}
+
+/* START until accepted and running (resent every 2 s, as a client does until answered). */
+static void start_cycle(lcm_t *lcm, const char *ch, struct watch *w)
+{
+	double t0 = now_s();
+
+	while (!running(w) && now_s() - t0 < 30) {
+		if (!w->accepted)
+			command(lcm, ch, w->robot, w->request_id, HEADCAL_COMMAND_T_START);
+		pump(lcm, 2, w, running);
+		ck_assert_msg(w->fault >= 0, "the start was rejected: %s", w->fault_msg);
+	}
+	ck_assert_msg(running(w), "no calibration running 30 s after START; see %s", dmn.log);
+}
+
+START_TEST(watchdog_stops_while_acq_stalls)
+{
+	char src[512], conf[160], state[160], truth[160], bus[160], exe[512], d_exe[512];
+	char url[320], ch_cmd[128], ch_status[128], stall_ms[16];
+	const char *srcdir = getenv("HEADCAL_SOURCE_DIR");
+	const char *bindir = getenv("HEADCAL_BIN_DIR");
+	struct hc_config *cfg = calloc(1, sizeof(*cfg));
+	struct hc_error err = {0};
+	struct watch w = {0}, w2 = {0};
+	double t_ready, t_stall, t_rel, gap, t_resumed, t;
+	int n, rc;
+	pid_t tid;
+	lcm_t *lcm;
+	pthread_t th;
+
+	snprintf(dir, sizeof(dir), "/tmp/headcal-wd-XXXXXX");
+	ck_assert_ptr_nonnull(mkdtemp(dir));
+	snprintf(src, sizeof(src), "%s/examples/cell.conf", srcdir ? srcdir : HEADCAL_SOURCE_DIR);
+	snprintf(conf, sizeof(conf), "%s/cell.conf", dir);
+	snprintf(state, sizeof(state), "%s/state", dir);
+	snprintf(truth, sizeof(truth), "%s/truth.json", dir);
+	snprintf(bus, sizeof(bus), "%s/can", dir);
+	snprintf(stall_ms, sizeof(stall_ms), "%d", STALL_MS);
+	{
+		/* the stall limit a little above the production 500 ms so that a loaded 2-core
+		 * test host does not trip it before the test stops the thread */
+		const struct hc_cfg_override ov[] = {
+		    {"can", "bus", bus},
+		    {"daemon", "state_dir", state},
+		    {"daemon", "stall_ms", stall_ms},
+		    {"sim", "truth_file", truth},
+		};
+		ck_assert_msg(hc_cfg_rewrite(src, conf, ov, 4, &err) == 0, "%s", err.msg);
+	}
+	ck_assert_msg(hc_config_load(conf, cfg, &err) == 0, "%s", err.msg);
+	hc_daemon_lcm_url(&cfg->daemon, url, sizeof(url));
+	hc_channel(ch_cmd, sizeof(ch_cmd), cfg->robot.name, "COMMAND");
+	hc_channel(ch_status, sizeof(ch_status), cfg->robot.name, "STATUS");
+	lcm = lcm_create(url);
+	ck_assert_msg(lcm != NULL, "cannot join LCM at %s", url);
+	w.robot = w2.robot = cfg->robot.name;
+	w.request_id = utime_now() * 16 + 1;
+	w2.request_id = w.request_id + 16;
+	headcal_cycle_status_t_subscribe(lcm, ch_status, on_status, &w);
+	headcal_cycle_status_t_subscribe(lcm, ch_status, on_status, &w2);
+
+	notify_open(&sim, "sim");
+	notify_open(&dmn, "headcald");
+	ck_assert_int_eq(pthread_create(&th, NULL, reader, NULL), 0);
+	snprintf(exe, sizeof(exe), "%s/headcal", bindir ? bindir : ".");
+	snprintf(d_exe, sizeof(d_exe), "%s/headcald", bindir ? bindir : ".");
+	{
+		char *argv[] = {exe, "sim", "--config", conf, NULL};
+		spawn(&sim, argv, 0);
+		ck_assert_msg(wait_ready(&sim, 60), "the sim did not get ready; see %s", sim.log);
+	}
+	{
+		char *argv[] = {d_exe, "--config", conf, NULL};
+		spawn(&dmn, argv, 1);
+		ck_assert_msg(wait_ready(&dmn, 60), "headcald did not get ready; see %s", dmn.log);
+	}
+	t_ready = now_s();
+
+	/* fed regularly while the acquisition thread runs: every 0.5 s, within WatchdogSec */
+	pump(lcm, 3.5, NULL, NULL);
+	n = feeds_in(t_ready + 0.5, t_ready + 3.5, &gap);
+	fprintf(stderr, "watchdog: %d WATCHDOG=1 in 3 s while running, longest gap %.3f s\n", n,
+		gap);
+	ck_assert_msg(n >= 4, "only %d WATCHDOG=1 in 3 s (WATCHDOG_USEC=%d: one every 0.5 s)", n,
+		      WATCHDOG_USEC);
+	ck_assert_msg(gap < WATCHDOG_USEC / 1e6,
+		      "a %.3f s gap between WATCHDOG=1: systemd would "
+		      "have killed the daemon",
+		      gap);
+
+	/* a calibration runs; then its acquisition thread stops */
+	start_cycle(lcm, ch_cmd, &w);
+	tid = acq_tid(dmn.pid);
+	ck_assert_msg(tid > 0, "no thread named headcal-acq in headcald (PID %ld)", (long)dmn.pid);
+	ck_assert_msg(!log_has(dmn.log, "the acquisition thread has published nothing"),
+		      "a stall was logged before the test stopped the thread; see %s", dmn.log);
+	stall_thread(tid);
+	t_stall = now_s();
+	pump(lcm, HOLD_S, &w, NULL);
+	t_rel = now_s();
+	release_thread(tid);
+
+	/* the daemon noticed within stall_ms (plus a tick), said so, faulted the calibration */
+	ck_assert_msg(w.fault > 0,
+		      "no fault on LCM after the acquisition thread stopped for "
+		      "%.1f s (stall_ms %d); see %s",
+		      t_rel - t_stall, STALL_MS, dmn.log);
+	fprintf(stderr, "watchdog: fault %d \"%s\" %.3f s after the thread stopped\n", w.fault,
+		w.fault_msg, w.fault_t - t_stall);
+	ck_assert_int_eq(w.fault, HEADCAL_CYCLE_STATUS_T_FAULT_ENCODER);
+	ck_assert_msg(strstr(w.fault_msg, "acquisition thread stalled"), "fault message: %s",
+		      w.fault_msg);
+	ck_assert_msg(w.fault_t - t_stall >= STALL_S - 0.1 && w.fault_t - t_stall < STALL_S + 1.5,
+		      "faulted %.3f s after the thread stopped, stall_ms %d", w.fault_t - t_stall,
+		      STALL_MS);
+	ck_assert_msg(log_has(dmn.log, "the acquisition thread has published nothing for"),
+		      "the stall is not in %s", dmn.log);
+	/* fed until the stall was noticed, then not at all while the thread stayed stopped */
+	n = feeds_in(t_stall, t_stall + STALL_S - 0.1, &gap);
+	fprintf(stderr, "watchdog: %d WATCHDOG=1 in the first %.1f s of the stall\n", n,
+		STALL_S - 0.1);
+	ck_assert_msg(n >= 1, "no WATCHDOG=1 in the %.1f s before the stall could be noticed",
+		      STALL_S - 0.1);
+	n = feeds_in(t_stall + STALL_S + 0.3, t_rel, &gap);
+	fprintf(stderr, "watchdog: %d WATCHDOG=1 from %.1f s into the stall to its end at %.1f s\n",
+		n, STALL_S + 0.3, t_rel - t_stall);
+	ck_assert_msg(n == 0, "%d WATCHDOG=1 while the acquisition thread was stopped", n);
+
+	/* the thread runs again: fed again, and the daemon calibrates again */
+	pump(lcm, 3, NULL, NULL);
+	t_resumed = first_feed_after(t_rel);
+	ck_assert_msg(t_resumed > 0, "no WATCHDOG=1 in the 3 s after the thread ran again");
+	fprintf(stderr, "watchdog: fed again %.3f s after the thread ran again\n",
+		t_resumed - t_rel);
+	ck_assert_msg(t_resumed - t_rel < 1.5, "fed again only %.3f s after the thread ran again",
+		      t_resumed - t_rel);
+	ck_assert_msg(log_has(dmn.log, "the acquisition thread publishes again after"),
+		      "the end of the stall is not in %s", dmn.log);
+	t = now_s();
+	n = feeds_in(t - 2.5, t, &gap);
+	ck_assert_msg(n >= 3 && gap < WATCHDOG_USEC / 1e6,
+		      "after the stall: %d WATCHDOG=1 in 2.5 s, longest gap %.3f s", n, gap);
+	start_cycle(lcm, ch_cmd, &w2);
+	command(lcm, ch_cmd, cfg->robot.name, w2.request_id + 1, HEADCAL_COMMAND_T_ABORT);
+	ck_assert_msg(pump(lcm, 30, &w2, ended), "the second calibration did not end on ABORT");
+	ck_assert_int_eq(w2.fault, HEADCAL_CYCLE_STATUS_T_FAULT_ABORTED);
+
+	rc = stop(&dmn, 30);
+	ck_assert_msg(rc == 0, "headcald exited %d on SIGTERM; see %s", rc, dmn.log);
+	ck_assert(atomic_load(&dmn.stopping));
+	stop(&sim, 10);
+	lcm_destroy(lcm);
+	free(cfg);
+	close(sim.fd);
+	close(dmn.fd);
+	if (!getenv("HEADCAL_KEEP"))
+		nftw(dir, rm_one, 16, FTW_DEPTH | FTW_PHYS);
+}
+END_TEST
+
+int main(void)
+{
+	struct hc_error err = {0};
+	Suite *su = suite_create("watchdog");
+	TCase *tc = tcase_create("watchdog");
+	SRunner *sr;
+	int failed;
+
+	if (hc_sim_private_net(&err) < 0) {
+		fprintf(stderr, "watchdog: %s\n", err.msg);
+		return EXIT_FAILURE;
+	}
+	tcase_set_timeout(tc, 240);
+	tcase_add_test(tc, watchdog_stops_while_acq_stalls);
+	suite_add_tcase(su, tc);
+	sr = srunner_create(su);
+	srunner_run_all(sr, CK_ENV);
+	failed = srunner_ntests_failed(sr);
+	srunner_free(sr);
+	return failed ? EXIT_FAILURE : EXIT_SUCCESS;
+}
