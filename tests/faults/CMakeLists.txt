@@ -28,3 +28,16 @@ add_dependencies(test_watchdog headcald headcal)
 add_test(NAME faults_watchdog COMMAND test_watchdog)
 set_tests_properties(faults_watchdog PROPERTIES LABELS "faults;integration" TIMEOUT 300 ENVIRONMENT
                      "CK_VERBOSITY=normal;HEADCAL_SOURCE_DIR=${PROJECT_SOURCE_DIR};HEADCAL_BIN_DIR=${CMAKE_BINARY_DIR}")
+
+# Motion, command, sensor and encoder faults against the running daemon, end to end: the test
+# stands between headcald and the sim as the robot controller (LCM), a Modbus TCP relay and
+# the encoder of q1 (CANopen), and injects the faults there.
+add_executable(test_live_faults test_live_faults.c)
+target_link_libraries(test_live_faults PRIVATE headcal_core PkgConfig::CHECK)
+add_dependencies(test_live_faults headcald headcal)
+add_test(NAME live_faults
+         COMMAND unshare -rn sh -c
+                 "ip link set lo up && ip route add 224.0.0.0/4 dev lo && exec \"$0\""
+                 $<TARGET_FILE:test_live_faults>)
+set_tests_properties(live_faults PROPERTIES LABELS "faults;integration" TIMEOUT 600 ENVIRONMENT
+                     "CK_VERBOSITY=normal;CK_DEFAULT_TIMEOUT=240;HEADCAL_BIN_DIR=${CMAKE_BINARY_DIR};HEADCAL_SOURCE_DIR=${PROJECT_SOURCE_DIR};LCM_DEFAULT_URL=udpm://239.255.76.67:7667?ttl=0")

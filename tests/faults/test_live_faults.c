@@ -1,0 +1,827 @@
+/* Faults against the running headcald, end to end (issue 7): the robot controller that never
+ * answers a move, answers it with a failure or reports done where the robot never settles;
+ * duplicated, stale and misaddressed commands and move status; the Modbus sensor gateway that
+ * goes silent mid-read; an encoder whose heartbeat stops mid-cycle. After each the daemon must
+ * be in a safe state (stop requested, probe retracted where it could be), have published the
+ * fault code and message on its status channel and logged them, and calibrate again without
+ * a restart once the fault has cleared.
+ *
+ * The peers are real processes and real protocols: headcald and `headcal sim`, real LCM
+ * multicast in the network namespace ctest makes, CANopen frames on the local CAN bus, Modbus
+ * TCP. The test stands between them where it injects faults:
+ *   - it is the robot controller the daemon talks to on LCM (HEADCAL_CELL1_MOVE_*): it relays
+ *     each move to the sim's controller, which runs under another robot name (cellsim), and
+ *     the sim's answers back, or answers itself (not at all, failed, done off target);
+ *   - it is a TCP relay between the daemon and the sim's Modbus sensor servers, which can stop
+ *     passing anything on; it reads the write-coil answers to see the probe's coil state;
+ *   - it serves the encoder of joint q1 (the z slide, which stays where the sim's q1 is) with
+ *     the library's CiA 406 node emulator, whose heartbeat it can stop; the sim's q1 node is
+ *     moved to an unused node id.
+ * Processes are started and stopped by PID (hc_proc_*). */
+#define _GNU_SOURCE /* accept4 */
+#include <check.h>
+#include <errno.h>
+#include <fcntl.h>
+#include <math.h>
+#include <netinet/in.h>
+#include <poll.h>
+#include <pthread.h>
+#include <stdatomic.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/socket.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <lcm/lcm.h>
+#include <lcmtypes/headcal_command_t.h>
+#include <lcmtypes/headcal_cycle_status_t.h>
+#include <lcmtypes/headcal_move_request_t.h>
+#include <lcmtypes/headcal_move_status_t.h>
+
+#include <headcal/hc_config.h>
+#include <headcal/hc_daemon.h>
+#include <headcal/hc_sim.h>
+
+#include "../can_node_thread.h"
+
+#define DEG (M_PI / 180.0)
+
+/* ports inside the private network namespace: the daemon's (the relay) and the sim's */
+#define PORT_X	   15120
+#define PORT_Y	   15121
+#define SIM_PORT_X 15220
+#define SIM_PORT_Y 15221
+
+static double now_s(void)
+{
+	struct timespec ts;
+	clock_gettime(CLOCK_MONOTONIC, &ts);
+	return (double)ts.tv_sec + ts.tv_nsec * 1e-9;
+}
+
+static int64_t utime_now(void)
+{
+	struct timespec ts;
+	clock_gettime(CLOCK_REALTIME, &ts);
+	return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
+}
+
+/* ---- the Modbus TCP relay ---- */
+
+struct relay {
+	int lfd, sim_port;
+	int down, up; /* the daemon's connection and ours to the sim; -1 when none */
+	uint8_t rx[1024];
+	size_t rn;
+	atomic_int silent;    /* pass nothing on, answer nothing */
+	atomic_int coil;      /* the last write-coil the sim acknowledged: 1 on, 0 off, -1 none */
+	atomic_int coil_acks; /* write-coil answers seen */
+	atomic_int accepts;
+};
+
+static struct relay relays[2];
+static int relay_stop = -1;
+static pthread_t relay_th;
+
+static int listen_on(int port)
+{
+	struct sockaddr_in a = {.sin_family = AF_INET, .sin_port = htons((uint16_t)port)};
+	int fd = socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0), one = 1;
+
+	ck_assert_int_ge(fd, 0);
+	a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+	setsockopt(fd, SOL_SOCKET, SO_REUSEADDR, &one, sizeof(one));
+	ck_assert_msg(bind(fd, (struct sockaddr *)&a, sizeof(a)) == 0, "bind %d: %s", port,
+		      strerror(errno));
+	ck_assert_int_eq(listen(fd, 4), 0);
+	return fd;
+}
+
+static void relay_close(struct relay *r)
+{
+	if (r->down >= 0)
+		close(r->down);
+	if (r->up >= 0)
+		close(r->up);
+	r->down = r->up = -1;
+	r->rn = 0;
+}
+
+/* Modbus TCP frames from the sim: MBAP (transaction 2, protocol 2, length 2, unit 1), then the
+ * function code; a write-single-coil (5) answer echoes the address and 0xff00 or 0x0000. */
+static void relay_parse(struct relay *r, const uint8_t *p, size_t n)
+{
+	if (n > sizeof(r->rx) - r->rn)
+		n = sizeof(r->rx) - r->rn;
+	memcpy(r->rx + r->rn, p, n);
+	r->rn += n;
+	while (r->rn >= 8) {
+		size_t len = 6 + ((size_t)r->rx[4] << 8 | r->rx[5]);
+		if (len > sizeof(r->rx)) {
+			r->rn = 0;
+			return;
+		}
+		if (r->rn < len)
+			return;
+		if (r->rx[7] == 5 && len >= 12) {
+			atomic_store(&r->coil, r->rx[10] == 0xff);
+			atomic_fetch_add(&r->coil_acks, 1);
+		}
+		memmove(r->rx, r->rx + len, r->rn - len);
+		r->rn -= len;
+	}
+}
+
+static void *relay_main(void *arg)
+{
+	(void)arg;
+	for (;;) {
+		struct pollfd p[7];
+		int i, n = 0;
+
+		p[n++] = (struct pollfd){.fd = relay_stop, .events = POLLIN};
+		for (i = 0; i < 2; i++) {
+			p[n++] = (struct pollfd){.fd = relays[i].lfd, .events = POLLIN};
+			p[n++] = (struct pollfd){.fd = relays[i].down, .events = POLLIN};
+			p[n++] = (struct pollfd){.fd = relays[i].up, .events = POLLIN};
+		}
+		if (poll(p, (nfds_t)n, 200) < 0 && errno != EINTR)
+			return NULL;
+		if (p[0].revents)
+			return NULL;
+		for (i = 0; i < 2; i++) {
+			struct relay *r = &relays[i];
+			struct pollfd *q = &p[1 + 3 * i];
+			uint8_t buf[2048];
+			ssize_t k;
+
+			if (q[0].revents & POLLIN) {
+				int fd = accept4(r->lfd, NULL, NULL, SOCK_CLOEXEC);
+				struct sockaddr_in a = {.sin_family = AF_INET,
+							.sin_port = htons((uint16_t)r->sim_port)};
+				if (fd < 0)
+					continue;
+				relay_close(r); /* the daemon reconnected: the old pair is dead */
+				r->down = fd;
+				a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+				r->up = socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
+				if (connect(r->up, (struct sockaddr *)&a, sizeof(a)) < 0)
+					relay_close(r);
+				atomic_fetch_add(&r->accepts, 1);
+				continue;
+			}
+			if (q[1].revents & (POLLIN | POLLHUP | POLLERR)) {
+				k = read(r->down, buf, sizeof(buf));
+				if (k <= 0) {
+					relay_close(r);
+					continue;
+				}
+				if (!atomic_load(&r->silent) && write(r->up, buf, (size_t)k) != k)
+					relay_close(r);
+			}
+			if (r->up >= 0 && (q[2].revents & (POLLIN | POLLHUP | POLLERR))) {
+				k = read(r->up, buf, sizeof(buf));
+				if (k <= 0) {
+					relay_close(r);
+					continue;
+				}
+				if (atomic_load(&r->silent))
+					continue;
+				relay_parse(r, buf, (size_t)k);
+				if (write(r->down, buf, (size_t)k) != k)
+					relay_close(r);
+			}
+		}
+	}
+}
+
+static void relays_start(void)
+{
+	int i;
+
+	relay_stop = eventfd(0, EFD_CLOEXEC);
+	for (i = 0; i < 2; i++) {
+		struct relay *r = &relays[i];
+		memset(r, 0, sizeof(*r));
+		r->down = r->up = -1;
+		r->sim_port = i ? SIM_PORT_Y : SIM_PORT_X;
+		r->lfd = listen_on(i ? PORT_Y : PORT_X);
+		atomic_store(&r->coil, -1);
+	}
+	ck_assert_int_eq(pthread_create(&relay_th, NULL, relay_main, NULL), 0);
+}
+
+static void relays_stop(void)
+{
+	uint64_t one = 1;
+	int i;
+
+	ck_assert_int_eq(write(relay_stop, &one, sizeof(one)), sizeof(one));
+	pthread_join(relay_th, NULL);
+	for (i = 0; i < 2; i++) {
+		relay_close(&relays[i]);
+		close(relays[i].lfd);
+	}
+	close(relay_stop);
+}
+
+/* ---- the encoder of q1 ---- */
+
+static struct node_thread q1;
+static const struct hc_encoder_cfg *q1_enc;
+static _Atomic double q1_pos; /* where the sim's q1 is: the last target it was sent */
+static atomic_uint q1_faults; /* HC_NODE_FAULT_* to apply at the next SYNC */
+
+static void q1_on_sync(void *ctx, struct hc_co_node *node, uint32_t count)
+{
+	(void)ctx;
+	(void)count;
+	hc_co_node_set_faults(node, atomic_load(&q1_faults));
+	hc_co_node_set_position(node, hc_sim_encoder_counts(q1_enc, atomic_load(&q1_pos)));
+}
+
+/* ---- the cell ---- */
+
+enum ctl_mode {
+	CTL_RELAY = 0, /* pass moves to the sim and its answers back */
+	CTL_IGNORE,    /* the faulted move: never answered */
+	CTL_FAIL,      /* the faulted move: accepted, then failed */
+	CTL_OFFSET,    /* the faulted move: done, but q4 stops 0.5 deg off the target */
+	CTL_STALE,     /* every move: stale, future and misaddressed answers first, then the
+			* real one twice, 300 ms late */
+};
+
+struct answer {
+	int64_t id;
+	char msg[256];
+};
+
+struct cell {
+	char dir[64], dconf[256], sconf[256], state_dir[256], dlog[256], slog[256];
+	struct hc_config cfg;
+	struct hc_proc sim, daemon;
+	lcm_t *lcm;
+	char ch_cmd[96], ch_status[96], ch_req[96], ch_mstatus[96];
+	char ch_sim_req[96], ch_sim_status[96];
+
+	/* the controller */
+	enum ctl_mode mode;
+	int fault_move;	  /* which move of the cycle (1-based) the fault hits */
+	int moves;	  /* move requests of the current cycle */
+	int64_t last_seq; /* the daemon's last move request with joints */
+	int64_t stop_seq; /* its last stop request (a request without joints), 0 none */
+	int64_t faulted_seq;
+	int64_t held_seq; /* CTL_STALE: the move held back, 0 none */
+	double held_until;
+	headcal_move_request_t held;
+	double held_q[8];
+	char *held_names[8];
+	int violations; /* the daemon went on before the real done */
+	char violation[256];
+
+	/* what the daemon says */
+	struct answer ans[64];
+	int n_ans;
+	int64_t cur_id;
+	int busy_seen, ended;
+	int state, axis, fault;
+	char msg[256];
+	int end_fault;
+	char end_msg[256];
+
+	/* a fault to inject when the daemon reaches a state on an axis */
+	int trig_state, trig_axis;
+	double trig_delay, trig_at;
+	void (*trig_fn)(struct cell *c);
+	int triggered;
+};
+
+static const char *bin_dir(void)
+{
+	const char *b = getenv("HEADCAL_BIN_DIR");
+	return b ? b : ".";
+}
+
+static char *slurp(const char *path)
+{
+	FILE *f = fopen(path, "r");
+	char *buf;
+	long n;
+
+	ck_assert_msg(f != NULL, "%s: %s", path, strerror(errno));
+	fseek(f, 0, SEEK_END);
+	n = ftell(f);
+	rewind(f);
+	buf = calloc(1, (size_t)n + 1);
+	ck_assert_int_eq(fread(buf, 1, (size_t)n, f), (size_t)n);
+	fclose(f);
+	return buf;
+}
+
+static void assert_logged(const struct cell *c, const char *what)
+{
+	char *log = slurp(c->dlog);
+
+	ck_assert_msg(strstr(log, what) != NULL, "'%s' is not in %s", what, c->dlog);
+	free(log);
+}
+
+static void assert_running(struct cell *c)
+{
+	ck_assert_msg(!hc_proc_reap(&c->daemon), "headcald exited (status 0x%x); see %s",
+		      c->daemon.status, c->dlog);
+}
+
+static void on_status(const lcm_recv_buf_t *rb, const char *ch, const headcal_cycle_status_t *m,
+		      void *user)
+{
+	struct cell *c = user;
+
+	(void)rb;
+	(void)ch;
+	if (m->message &&
+	    (!strncmp(m->message, "accepted:", 9) || !strncmp(m->message, "rejected:", 9))) {
+		if (c->n_ans < (int)(sizeof(c->ans) / sizeof(c->ans[0]))) {
+			c->ans[c->n_ans].id = m->request_id;
+			snprintf(c->ans[c->n_ans].msg, sizeof(c->ans[0].msg), "%s", m->message);
+			c->n_ans++;
+		}
+		return;
+	}
+	c->state = m->state;
+	c->axis = m->axis;
+	c->fault = m->fault;
+	snprintf(c->msg, sizeof(c->msg), "%s", m->message ? m->message : "");
+	if (c->cur_id && m->request_id == c->cur_id) {
+		if (m->state != HEADCAL_CYCLE_STATUS_T_STATE_IDLE)
+			c->busy_seen = 1;
+		else if (c->busy_seen && !c->ended) {
+			c->ended = 1;
+			c->end_fault = m->fault;
+			snprintf(c->end_msg, sizeof(c->end_msg), "%s", c->msg);
+		}
+	}
+	if (c->held_seq && m->state != HEADCAL_CYCLE_STATUS_T_STATE_APPROACH &&
+	    m->state != HEADCAL_CYCLE_STATUS_T_STATE_MOVING &&
+	    m->state != HEADCAL_CYCLE_STATUS_T_STATE_TURNING && !c->violations++)
+		snprintf(c->violation, sizeof(c->violation),
+			 "the daemon went to %s while move %lld was not done", m->state_name,
+			 (long long)c->held_seq);
+	if (c->trig_fn && !c->triggered && !c->trig_at && m->state == c->trig_state &&
+	    m->axis == c->trig_axis)
+		c->trig_at = now_s() + c->trig_delay;
+}
+
+static void reply_move(struct cell *c, const char *robot, int64_t seq, int status, const char *msg)
+{
+	headcal_move_status_t m = {.utime = utime_now(),
+				   .robot = (char *)robot,
+				   .seq = seq,
+				   .status = (int8_t)status,
+				   .message = (char *)msg};
+
+	headcal_move_status_t_publish(c->lcm, c->ch_mstatus, &m);
+}
+
+/* Send a move request on to the sim's controller, under its robot name. */
+static void forward(struct cell *c, const headcal_move_request_t *m, double q4_offset)
+{
+	headcal_move_request_t f = *m;
+	double q[8];
+	int j;
+
+	f.robot = (char *)"cellsim";
+	for (j = 0; j < m->num_joints && j < 8; j++) {
+		q[j] = m->target[j];
+		if (!strcmp(m->joint_name[j], "q4"))
+			q[j] += q4_offset;
+		if (!strcmp(m->joint_name[j], "q1"))
+			atomic_store(&q1_pos, q[j]);
+	}
+	f.target = m->num_joints ? q : NULL;
+	headcal_move_request_t_publish(c->lcm, c->ch_sim_req, &f);
+}
+
+static void on_daemon_move(const lcm_recv_buf_t *rb, const char *ch,
+			   const headcal_move_request_t *m, void *user)
+{
+	struct cell *c = user;
+	int faulted;
+
+	(void)rb;
+	(void)ch;
+	if (m->num_joints == 0) { /* a stop: pass it on */
+		c->stop_seq = m->seq;
+		forward(c, m, 0);
+		return;
+	}
+	if (c->held_seq && !c->violations++)
+		snprintf(c->violation, sizeof(c->violation),
+			 "move %lld was requested while move %lld was not done", (long long)m->seq,
+			 (long long)c->held_seq);
+	c->last_seq = m->seq;
+	c->moves++;
+	faulted = c->moves == c->fault_move;
+	if (faulted)
+		c->faulted_seq = m->seq;
+	switch (faulted || c->mode == CTL_STALE ? c->mode : CTL_RELAY) {
+	case CTL_RELAY:
+		forward(c, m, 0);
+		break;
+	case CTL_IGNORE:
+		break;
+	case CTL_FAIL:
+		reply_move(c, "cell1", m->seq, HEADCAL_MOVE_STATUS_T_ACCEPTED, "");
+		reply_move(c, "cell1", m->seq, HEADCAL_MOVE_STATUS_T_FAILED,
+			   "drive q3: following error (servo off)");
+		break;
+	case CTL_OFFSET:
+		forward(c, m, 0.5 * DEG);
+		break;
+	case CTL_STALE: {
+		int j;
+		/* the answers of an old move and of one not yet made, and another robot's */
+		reply_move(c, "cell1", m->seq - 1, HEADCAL_MOVE_STATUS_T_DONE, "");
+		reply_move(c, "cell1", m->seq - 1, HEADCAL_MOVE_STATUS_T_FAILED, "old");
+		reply_move(c, "cell1", m->seq + 1, HEADCAL_MOVE_STATUS_T_DONE, "");
+		reply_move(c, "cell2", m->seq, HEADCAL_MOVE_STATUS_T_DONE, "");
+		reply_move(c, "cell2", m->seq, HEADCAL_MOVE_STATUS_T_FAILED, "not yours");
+		c->held = *m;
+		for (j = 0; j < m->num_joints && j < 8; j++) {
+			c->held_q[j] = m->target[j];
+			c->held_names[j] = m->joint_name[j];
+		}
+		c->held.target = c->held_q;
+		c->held.joint_name = c->held_names;
+		c->held_seq = m->seq;
+		c->held_until = now_s() + 0.3;
+		break;
+	}
+	}
+}
+
+/* The sim's answers, back to the daemon under its robot name (twice in CTL_STALE). */
+static void on_sim_status(const lcm_recv_buf_t *rb, const char *ch, const headcal_move_status_t *m,
+			  void *user)
+{
+	struct cell *c = user;
+
+	(void)rb;
+	(void)ch;
+	if (m->seq >= 1000000)
+		return; /* the test's own nudges */
+	if (c->mode == CTL_OFFSET && m->seq == c->faulted_seq &&
+	    m->status == HEADCAL_MOVE_STATUS_T_DONE)
+		c->faulted_seq = -m->seq; /* done: the robot stands 0.5 deg off */
+	if (m->seq == c->held_seq)
+		return;
+	reply_move(c, "cell1", m->seq, m->status, m->message);
+	if (c->mode == CTL_STALE)
+		reply_move(c, "cell1", m->seq, m->status, m->message);
+}
+
+/* Handle LCM and the timed actions for ms. */
+static void pump(struct cell *c, int ms)
+{
+	double end = now_s() + ms / 1000.0;
+
+	do {
+		lcm_handle_timeout(c->lcm, 20);
+		if (c->held_seq && now_s() >= c->held_until) {
+			/* the real move: stale answers must not have moved the daemon on */
+			int64_t seq = c->held_seq;
+			c->held_seq = 0;
+			forward(c, &c->held, 0);
+			(void)seq;
+		}
+		if (c->trig_at && now_s() >= c->trig_at && !c->triggered) {
+			c->triggered = 1;
+			c->trig_fn(c);
+		}
+	} while (now_s() < end);
+}
+
+static void command(struct cell *c, int64_t id, int command, const char *robot, int8_t axis)
+{
+	int8_t axes[1] = {axis};
+	headcal_command_t m = {.utime = utime_now(),
+			       .robot = (char *)robot,
+			       .request_id = id,
+			       .command = (int8_t)command,
+			       .num_axes = axis >= 0 ? 1 : 0,
+			       .axes = axes};
+
+	headcal_command_t_publish(c->lcm, c->ch_cmd, &m);
+}
+
+/* The answers to id so far. */
+static int answers(const struct cell *c, int64_t id, const char **first)
+{
+	int i, n = 0;
+
+	for (i = 0; i < c->n_ans; i++)
+		if (c->ans[i].id == id) {
+			if (!n && first)
+				*first = c->ans[i].msg;
+			n++;
+		}
+	return n;
+}
+
+/* Send a command (once: LCM on lo does not lose it) and wait for its answer. */
+static const char *ask(struct cell *c, int64_t id, int cmd, int8_t axis)
+{
+	const char *a = NULL;
+	double t0 = now_s();
+	int before = answers(c, id, NULL);
+
+	command(c, id, cmd, "cell1", axis);
+	while (answers(c, id, NULL) == before && now_s() - t0 < 10)
+		pump(c, 50);
+	ck_assert_msg(answers(c, id, NULL) > before, "no answer to command %lld; see %s",
+		      (long long)id, c->dlog);
+	for (int i = c->n_ans - 1; i >= 0; i--)
+		if (c->ans[i].id == id) {
+			a = c->ans[i].msg;
+			break;
+		}
+	fprintf(stderr, "command %lld: %s\n", (long long)id, a);
+	return a;
+}
+
+/* Start a calibration of axis x (id) with the controller in mode, the fault on move k. */
+static void start(struct cell *c, int64_t id, enum ctl_mode mode, int fault_move)
+{
+	const char *a;
+
+	c->mode = mode;
+	c->fault_move = fault_move;
+	c->moves = 0;
+	c->faulted_seq = 0;
+	c->stop_seq = 0;
+	c->cur_id = id;
+	c->busy_seen = c->ended = 0;
+	c->triggered = 0;
+	c->trig_at = 0;
+	a = ask(c, id, HEADCAL_COMMAND_T_START, HEADCAL_COMMAND_T_AXIS_X);
+	ck_assert_msg(!strncmp(a, "accepted: started", 17), "start %lld: %s", (long long)id, a);
+}
+
+/* Follow the cycle of cur_id to its end; returns its fault code. */
+static int wait_end(struct cell *c, double timeout_s)
+{
+	double t0 = now_s();
+
+	while (!c->ended && now_s() - t0 < timeout_s) {
+		pump(c, 100);
+		assert_running(c);
+	}
+	ck_assert_msg(c->ended, "calibration %lld did not end within %.0f s (%s: %s); see %s",
+		      (long long)c->cur_id, timeout_s, c->msg, c->dlog, c->dlog);
+	fprintf(stderr, "calibration %lld ended: fault %d, '%s' (%.1f s)\n", (long long)c->cur_id,
+		c->end_fault, c->end_msg, now_s() - t0);
+	return c->end_fault;
+}
+
+/* A calibration that must work: the fault has cleared. */
+static void calibrate_ok(struct cell *c, int64_t id)
+{
+	start(c, id, CTL_RELAY, 0);
+	ck_assert_msg(wait_end(c, 120) == HEADCAL_CYCLE_STATUS_T_FAULT_NONE,
+		      "calibration %lld after the fault: %s; see %s", (long long)id, c->end_msg,
+		      c->dlog);
+	ck_assert_msg(strstr(c->end_msg, "calibration done: result") != NULL, "%s", c->end_msg);
+}
+
+static void cell_start(struct cell *c, const struct hc_cfg_override *extra, int n_extra)
+{
+	char src[512], bus[100], truth[256], px[16], py[16], sx[16], sy[16], exe[512];
+	struct hc_cfg_override ov[32];
+	struct hc_error err = {0};
+	int n = 0, i, fd;
+
+	memset(c, 0, sizeof(*c));
+	c->state = -1;
+	snprintf(c->dir, sizeof(c->dir), "/tmp/hc-live-XXXXXX");
+	ck_assert_ptr_nonnull(mkdtemp(c->dir));
+	snprintf(bus, sizeof(bus), "%s/bus", c->dir);
+	ck_assert_int_eq(mkdir(bus, 0700), 0);
+	snprintf(c->state_dir, sizeof(c->state_dir), "%s/state", c->dir);
+	snprintf(truth, sizeof(truth), "%s/truth.json", c->dir);
+	snprintf(c->dconf, sizeof(c->dconf), "%s/cell.conf", c->dir);
+	snprintf(c->sconf, sizeof(c->sconf), "%s/sim.conf", c->dir);
+	snprintf(c->dlog, sizeof(c->dlog), "%s/headcald.log", c->dir);
+	snprintf(c->slog, sizeof(c->slog), "%s/sim.log", c->dir);
+	snprintf(src, sizeof(src), "%s/examples/cell.conf", getenv("HEADCAL_SOURCE_DIR"));
+	snprintf(px, sizeof(px), "%d", PORT_X);
+	snprintf(py, sizeof(py), "%d", PORT_Y);
+	snprintf(sx, sizeof(sx), "%d", SIM_PORT_X);
+	snprintf(sy, sizeof(sy), "%d", SIM_PORT_Y);
+
+	/* the daemon's config: quick cycles and timeouts; a loaded 2-core host can stall a
+	 * process for a second, so the heartbeat and stall limits stay generous */
+	ov[n++] = (struct hc_cfg_override){"can", "bus", bus};
+	ov[n++] = (struct hc_cfg_override){"can", "heartbeat_timeout_ms", "5000"};
+	ov[n++] = (struct hc_cfg_override){"daemon", "state_dir", c->state_dir};
+	ov[n++] = (struct hc_cfg_override){"daemon", "stall_ms", "5000"};
+	ov[n++] = (struct hc_cfg_override){"daemon", "encoder_grace_ms", "3000"};
+	ov[n++] = (struct hc_cfg_override){"modbus gw_x", "port", px};
+	ov[n++] = (struct hc_cfg_override){"modbus gw_y", "port", py};
+	ov[n++] = (struct hc_cfg_override){"cycle", "repeats", "1"};
+	ov[n++] = (struct hc_cfg_override){"cycle", "settle_time_s", "0.1"};
+	ov[n++] = (struct hc_cfg_override){"cycle", "settle_timeout_s", "3"};
+	ov[n++] = (struct hc_cfg_override){"cycle", "probe_timeout_s", "3"};
+	ov[n++] = (struct hc_cfg_override){"motion", "move_timeout_s", "3"};
+	ov[n++] = (struct hc_cfg_override){"sim", "speed_deg_s", "360"};
+	ov[n++] = (struct hc_cfg_override){"sim", "accel_deg_s2", "3000"};
+	ov[n++] = (struct hc_cfg_override){"sim", "truth_file", truth};
+	ov[n++] = (struct hc_cfg_override){"sim joint q1", "servo_sigma_mm", "0"};
+	for (i = 0; i < n_extra; i++)
+		ov[n++] = extra[i];
+	ck_assert_msg(hc_cfg_rewrite(src, c->dconf, ov, n, &err) == 0, "%s", err.msg);
+	/* the sim's: its controller under another name (the test relays), its sensors on their
+	 * own ports (the test relays), its q1 encoder out of the way (the test serves q1) */
+	ov[n++] = (struct hc_cfg_override){"robot", "name", "cellsim"};
+	ov[n++] = (struct hc_cfg_override){"modbus gw_x", "port", sx};
+	ov[n++] = (struct hc_cfg_override){"modbus gw_y", "port", sy};
+	ov[n++] = (struct hc_cfg_override){"encoder q1", "node_id", "9"};
+	ck_assert_msg(hc_cfg_rewrite(c->dconf, c->sconf, ov + n - 4, 4, &err) == 0, "%s", err.msg);
+	ck_assert_msg(hc_config_load(c->dconf, &c->cfg, &err) == 0, "%s", err.msg);
+
+	hc_channel(c->ch_cmd, sizeof(c->ch_cmd), "cell1", "COMMAND");
+	hc_channel(c->ch_status, sizeof(c->ch_status), "cell1", "STATUS");
+	hc_channel(c->ch_req, sizeof(c->ch_req), "cell1", "MOVE_REQUEST");
+	hc_channel(c->ch_mstatus, sizeof(c->ch_mstatus), "cell1", "MOVE_STATUS");
+	hc_channel(c->ch_sim_req, sizeof(c->ch_sim_req), "cellsim", "MOVE_REQUEST");
+	hc_channel(c->ch_sim_status, sizeof(c->ch_sim_status), "cellsim", "MOVE_STATUS");
+	c->lcm = lcm_create(NULL);
+	ck_assert_ptr_nonnull(c->lcm);
+	headcal_cycle_status_t_subscribe(c->lcm, c->ch_status, on_status, c);
+	headcal_move_request_t_subscribe(c->lcm, c->ch_req, on_daemon_move, c);
+	headcal_move_status_t_subscribe(c->lcm, c->ch_sim_status, on_sim_status, c);
+
+	relays_start();
+	/* q1: where the sim starts it (hc_sim.h: at the planner's height) */
+	for (i = 0; i < c->cfg.can.n_encoders; i++)
+		if (c->cfg.can.enc[i].joint_index == 0)
+			q1_enc = &c->cfg.can.enc[i];
+	ck_assert_ptr_nonnull(q1_enc);
+	atomic_store(&q1_pos, c->cfg.planner.height);
+	atomic_store(&q1_faults, 0);
+	{
+		struct hc_co_node_cfg nc = {.node_id = q1_enc->node_id,
+					    .tpdo = q1_enc->tpdo,
+					    .resolution = (uint32_t)q1_enc->counts_per_unit,
+					    .range = (uint32_t)q1_enc->range,
+					    .heartbeat_ms = q1_enc->heartbeat_timeout_ms / 4,
+					    .autostart = !c->cfg.can.nmt_start};
+		memset(&q1, 0, sizeof(q1));
+		q1.node[0] = hc_co_node_create(&nc);
+		ck_assert_ptr_nonnull(q1.node[0]);
+		q1.n = 1;
+		q1.on_sync = q1_on_sync;
+		node_thread_start(&q1, bus);
+	}
+
+	snprintf(exe, sizeof(exe), "%s/headcal", bin_dir());
+	{
+		char *argv[] = {exe, "sim", "--config", c->sconf, NULL};
+		fd = open(c->slog, O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
+		ck_assert_int_eq(
+		    hc_proc_start(&c->sim, "headcal-sim", argv, fd, HC_PROC_READY_FD, c->dir, &err),
+		    0);
+		close(fd);
+		ck_assert_msg(hc_proc_wait_ready(&c->sim, 60000, -1, &err) == 0, "%s; see %s",
+			      err.msg, c->slog);
+	}
+	snprintf(exe, sizeof(exe), "%s/headcald", bin_dir());
+	{
+		char *argv[] = {exe, "--config", c->dconf, NULL};
+		fd = open(c->dlog, O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
+		ck_assert_int_eq(hc_proc_start(&c->daemon, "headcald", argv, fd,
+					       HC_PROC_READY_NOTIFY, c->dir, &err),
+				 0);
+		close(fd);
+		ck_assert_msg(hc_proc_wait_ready(&c->daemon, 60000, -1, &err) == 0, "%s; see %s",
+			      err.msg, c->dlog);
+	}
+	pump(c, 300); /* the first status */
+}
+
+static void cell_stop(struct cell *c)
+{
+	char cmd[300];
+
+	assert_running(c);
+	ck_assert_msg(hc_proc_stop(&c->daemon, 20000) == 0, "headcald did not exit 0 on SIGTERM");
+	hc_proc_stop(&c->sim, 10000);
+	ck_assert_int_eq(node_thread_stop(&q1), 0);
+	relays_stop();
+	lcm_destroy(c->lcm);
+	if (!getenv("HEADCAL_KEEP")) {
+		snprintf(cmd, sizeof(cmd), "rm -rf '%s'", c->dir);
+		if (system(cmd) != 0)
+			fprintf(stderr, "could not remove %s\n", c->dir);
+	} else {
+		fprintf(stderr, "kept %s\n", c->dir);
+	}
+}
+
+/* The safe state after a motion fault: a stop request for the move out, the probe in. */
+static void assert_stopped(struct cell *c, int64_t seq)
+{
+	pump(c, 200);
+	ck_assert_msg(c->stop_seq == seq, "no stop request for move %lld (last stop: %lld)",
+		      (long long)seq, (long long)c->stop_seq);
+	ck_assert_msg(atomic_load(&relays[0].coil) != 1, "the probe of axis x was left extended");
+	ck_assert_int_eq(c->state, HEADCAL_CYCLE_STATUS_T_STATE_IDLE);
+}
+
+/* ---- 1. motion ---- */
+
+START_TEST(move_never_answered)
+{
+	struct cell c;
+	char want[128];
+
+	cell_start(&c, NULL, 0);
+	start(&c, 101, CTL_IGNORE, 2); /* the station move */
+	ck_assert_int_eq(wait_end(&c, 30), HEADCAL_CYCLE_STATUS_T_FAULT_TIMEOUT);
+	snprintf(want, sizeof(want),
+		 "move %lld (axis x) not done in 3.0 s: the controller did not answer",
+		 (long long)c.faulted_seq);
+	ck_assert_msg(strstr(c.end_msg, want) != NULL, "'%s', want '%s'", c.end_msg, want);
+	assert_stopped(&c, c.faulted_seq);
+	assert_logged(&c, "calibration stopped (move-timeout): ");
+	assert_logged(&c, want);
+	calibrate_ok(&c, 102);
+	cell_stop(&c);
+}
+END_TEST
+
+START_TEST(move_failed)
+{
+	struct cell c;
+	char want[160];
+
+	cell_start(&c, NULL, 0);
+	start(&c, 201, CTL_FAIL, 3); /* the turn between the two readings */
+	ck_assert_int_eq(wait_end(&c, 30), HEADCAL_CYCLE_STATUS_T_FAULT_MOTION);
+	snprintf(want, sizeof(want), "move %lld failed: drive q3: following error (servo off)",
+		 (long long)c.faulted_seq);
+	ck_assert_msg(strstr(c.end_msg, want) != NULL, "'%s', want '%s'", c.end_msg, want);
+	assert_stopped(&c, c.faulted_seq);
+	assert_logged(&c, "calibration stopped (move-failed): ");
+	assert_logged(&c, want);
+	/* the probe went out and in once before the turn: its coil answers were seen */
+	ck_assert_int_ge(atomic_load(&relays[0].coil_acks), 2);
+	calibrate_ok(&c, 202);
+	cell_stop(&c);
+}
+END_TEST
+
+START_TEST(never_settles)
+{
+	struct cell c;
+	const char *at;
+	double off;
+
+	cell_start(&c, NULL, 0);
+	start(&c, 301, CTL_OFFSET, 2); /* done at the station, but q4 0.5 deg off */
+	ck_assert_int_eq(wait_end(&c, 30), HEADCAL_CYCLE_STATUS_T_FAULT_TIMEOUT);
+	ck_assert_msg(c.faulted_seq < 0, "the controller never said done");
+	ck_assert_msg(strstr(c.end_msg, "the robot did not settle at the station of axis x in "
+					"3.0 s (joint 4 is ") != NULL,
+		      "%s", c.end_msg);
+	at = strstr(c.end_msg, "joint 4 is ");
+	ck_assert_int_eq(sscanf(at, "joint 4 is %lf deg", &off), 1);
+	ck_assert_msg(fabs(off - 0.5) < 0.01, "q4 is %.4f deg off, want 0.5", off);
+	assert_stopped(&c, -c.faulted_seq);
+	assert_logged(&c, "calibration stopped (settle-timeout): ");
+	calibrate_ok(&c, 302);
+	cell_stop(&c);
+}
+END_TEST
+
+int main(void)
+{
+	Suite *s = suite_create("live_faults");
+	TCase *t = tcase_create("daemon");
+	SRunner *r;
+	int failed;
+
+	tcase_add_test(t, move_never_answered);
+	tcase_add_test(t, move_failed);
+	tcase_add_test(t, never_settles);
+	tcase_set_timeout(t, 240);
+	suite_add_tcase(s, t);
+	r = srunner_create(s);
+	srunner_run_all(r, CK_ENV);
+	failed = srunner_ntests_failed(r);
+	srunner_free(r);
+	return failed ? EXIT_FAILURE : EXIT_SUCCESS;
+}
