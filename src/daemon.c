@@ -18,6 +18,7 @@
 #define TAG_PROBE (1ULL << 32)
 
 static void feed(struct hcd *d, const struct hc_cycle_event *ev);
+static void remember_answer(struct hcd *d, int64_t id, const char *msg);
 
 static void queue_event(struct hcd *d, const struct hc_cycle_event *ev)
 {
@@ -306,6 +307,7 @@ static void execute(struct hcd *d, const struct hc_cycle_actions *out)
 				 a->u.reply.ok ? "accepted" : "rejected", a->msg);
 			hc_log(a->u.reply.ok ? HC_LOG_INFO : HC_LOG_NOTICE, "command %lld %s",
 			       (long long)a->u.reply.request_id, msg);
+			remember_answer(d, a->u.reply.request_id, msg);
 			publish_status(d, a->u.reply.request_id, msg);
 			break;
 		}
@@ -411,20 +413,37 @@ static void feed(struct hcd *d, const struct hc_cycle_event *ev0)
 
 /* --- LCM in --- */
 
+/* The slot of a command id seen before, or -1 after recording it (without an answer yet). */
 static int seen(struct hcd *d, int64_t id)
 {
 	int i;
 
 	for (i = 0; i < d->seen_n; i++)
 		if (d->seen_ids[i] == id)
-			return 1;
-	if (d->seen_n < HCD_SEEN_IDS)
-		d->seen_ids[d->seen_n++] = id;
-	else {
+			return i;
+	if (d->seen_n < HCD_SEEN_IDS) {
+		i = d->seen_n++;
+	} else {
 		memmove(d->seen_ids, d->seen_ids + 1, sizeof(d->seen_ids[0]) * (HCD_SEEN_IDS - 1));
-		d->seen_ids[HCD_SEEN_IDS - 1] = id;
+		memmove(d->seen_answer, d->seen_answer + 1,
+			sizeof(d->seen_answer[0]) * (HCD_SEEN_IDS - 1));
+		i = HCD_SEEN_IDS - 1;
 	}
-	return 0;
+	d->seen_ids[i] = id;
+	d->seen_answer[i][0] = '\0';
+	return -1;
+}
+
+/* Keep the answer to command id, for its repeats. */
+static void remember_answer(struct hcd *d, int64_t id, const char *msg)
+{
+	int i;
+
+	for (i = d->seen_n - 1; i >= 0; i--)
+		if (d->seen_ids[i] == id) {
+			snprintf(d->seen_answer[i], sizeof(d->seen_answer[i]), "%s", msg);
+			return;
+		}
 }
 
 static void reject(struct hcd *d, int64_t id, const char *why)
@@ -433,6 +452,7 @@ static void reject(struct hcd *d, int64_t id, const char *why)
 
 	snprintf(msg, sizeof(msg), "rejected: %s", why);
 	hc_log_limited(&d->rl_cmd, HC_LOG_NOTICE, "command %lld %s", (long long)id, msg);
+	remember_answer(d, id, msg);
 	publish_status(d, id, msg);
 }
 
@@ -451,8 +471,13 @@ static void on_command(const lcm_recv_buf_t *rbuf, const char *channel, const he
 			       m->robot ? m->robot : "", d->cfg.robot.name);
 		return;
 	}
-	if (m->request_id != 0 && seen(d, m->request_id)) {
-		hc_log(HC_LOG_DEBUG, "command %lld seen before: ignored", (long long)m->request_id);
+	if (m->request_id != 0 && (i = seen(d, m->request_id)) >= 0) {
+		/* a resend (its answer was lost) or a late duplicate: not executed again, the
+		 * first answer repeated */
+		hc_log(HC_LOG_DEBUG, "command %lld seen before: not executed again, answer '%s'",
+		       (long long)m->request_id, d->seen_answer[i]);
+		if (d->seen_answer[i][0])
+			publish_status(d, m->request_id, d->seen_answer[i]);
 		return;
 	}
 	memset(&ev, 0, sizeof(ev));

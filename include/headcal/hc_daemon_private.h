@@ -88,7 +88,10 @@ struct hcd {
 	int64_t state_since;
 	enum hc_cycle_state state_last;
 
+	/* the last command ids and their answers: a repeat (a resend after a lost answer) gets
+	 * the same answer again and is not executed twice */
 	int64_t seen_ids[HCD_SEEN_IDS];
+	char seen_answer[HCD_SEEN_IDS][HC_CYCLE_MSG_MAX + 16];
 	int seen_n;
 
 	struct hc_ratelimit rl_enc, rl_cmd, rl_pub;
