@@ -279,6 +279,7 @@ struct cell {
 	double held_until;
 	headcal_move_request_t held;
 	double held_q[8];
+	char held_name[8][16];
 	char *held_names[8];
 	int violations; /* the daemon went on before the real done */
 	char violation[256];
@@ -453,7 +454,8 @@ static void on_daemon_move(const lcm_recv_buf_t *rb, const char *ch,
 		c->held = *m;
 		for (j = 0; j < m->num_joints && j < 8; j++) {
 			c->held_q[j] = m->target[j];
-			c->held_names[j] = m->joint_name[j];
+			snprintf(c->held_name[j], sizeof(c->held_name[j]), "%s", m->joint_name[j]);
+			c->held_names[j] = c->held_name[j];
 		}
 		c->held.target = c->held_q;
 		c->held.joint_name = c->held_names;
@@ -807,6 +809,80 @@ START_TEST(never_settles)
 }
 END_TEST
 
+/* ---- 2. commands and move status out of order ---- */
+
+static void assert_answer(struct cell *c, int64_t id, int cmd, int8_t axis, const char *want)
+{
+	const char *a = ask(c, id, cmd, axis);
+
+	ck_assert_msg(!strncmp(a, want, strlen(want)), "command %lld: '%s', want '%s'",
+		      (long long)id, a, want);
+}
+
+START_TEST(commands_out_of_order)
+{
+	struct cell c;
+	const char *first = NULL;
+	int moves;
+
+	cell_start(&c, NULL, 0);
+	assert_answer(&c, 11, HEADCAL_COMMAND_T_ABORT, -1, "rejected: no calibration is running");
+	assert_answer(&c, 12, HEADCAL_COMMAND_T_CONFIRM, -1,
+		      "rejected: no manual step is waiting for a confirm (idle)");
+	assert_answer(&c, 13, 9, -1, "rejected: unknown command");
+	assert_answer(&c, 14, HEADCAL_COMMAND_T_START, HEADCAL_COMMAND_T_AXIS_Z,
+		      "rejected: only the x and y axes are measured");
+	/* another robot's command on this channel (two names that map to one channel) */
+	command(&c, 15, HEADCAL_COMMAND_T_START, "cell2", -1);
+	pump(&c, 1000);
+	ck_assert_int_eq(answers(&c, 15, NULL), 0);
+	ck_assert_int_eq(c.state, HEADCAL_CYCLE_STATUS_T_STATE_IDLE);
+	ck_assert_int_eq(c.moves, 0);
+	assert_logged(&c, "command for robot 'cell2' ignored (this is cell1)");
+
+	/* a calibration whose controller answers out of order: for every move first the old
+	 * move's done and failed, the next one's done and another robot's done and failed,
+	 * then 300 ms later the real answers, each twice */
+	start(&c, 20, CTL_STALE, 0);
+	/* the start again, as a resend after a lost answer does: the same answer, once more */
+	command(&c, 20, HEADCAL_COMMAND_T_START, "cell1", HEADCAL_COMMAND_T_AXIS_X);
+	pump(&c, 500);
+	ck_assert_int_eq(answers(&c, 20, &first), 2);
+	ck_assert_str_eq(c.ans[c.n_ans - 1].msg, first);
+	assert_answer(&c, 21, HEADCAL_COMMAND_T_START, HEADCAL_COMMAND_T_AXIS_Y,
+		      "rejected: a calibration is already running (");
+	assert_answer(&c, 22, HEADCAL_COMMAND_T_CONFIRM, -1,
+		      "rejected: no manual step is waiting for a confirm (");
+	ck_assert_msg(wait_end(&c, 60) == HEADCAL_CYCLE_STATUS_T_FAULT_NONE, "%s; see %s",
+		      c.end_msg, c.dlog);
+	ck_assert_msg(c.violations == 0, "%s", c.violation);
+	ck_assert_int_eq(c.moves, 4); /* approach, station, turn, depart */
+
+	/* late duplicates of old commands: answered as before, not executed again */
+	moves = c.moves;
+	command(&c, 20, HEADCAL_COMMAND_T_START, "cell1", HEADCAL_COMMAND_T_AXIS_X);
+	command(&c, 11, HEADCAL_COMMAND_T_ABORT, "cell1", -1);
+	pump(&c, 1000);
+	ck_assert_int_eq(answers(&c, 20, NULL), 3);
+	ck_assert_str_eq(c.ans[c.n_ans - 2].msg, first);
+	ck_assert_str_eq(c.ans[c.n_ans - 1].msg, "rejected: no calibration is running");
+	ck_assert_int_eq(c.moves, moves);
+	ck_assert_int_eq(c.state, HEADCAL_CYCLE_STATUS_T_STATE_IDLE);
+
+	/* an abort while a move is out */
+	start(&c, 31, CTL_RELAY, 0);
+	while (c.moves < 1)
+		pump(&c, 20);
+	assert_answer(&c, 32, HEADCAL_COMMAND_T_ABORT, -1, "accepted: aborting");
+	ck_assert_int_eq(wait_end(&c, 30), HEADCAL_CYCLE_STATUS_T_FAULT_ABORTED);
+	ck_assert_msg(!strncmp(c.end_msg, "aborted by request (", 20), "%s", c.end_msg);
+	assert_stopped(&c, c.last_seq);
+	assert_logged(&c, "calibration stopped (aborted): aborted by request");
+	calibrate_ok(&c, 33);
+	cell_stop(&c);
+}
+END_TEST
+
 int main(void)
 {
 	Suite *s = suite_create("live_faults");
@@ -817,6 +893,7 @@ int main(void)
 	tcase_add_test(t, move_never_answered);
 	tcase_add_test(t, move_failed);
 	tcase_add_test(t, never_settles);
+	tcase_add_test(t, commands_out_of_order);
 	tcase_set_timeout(t, 240);
 	suite_add_tcase(s, t);
 	r = srunner_create(s);
