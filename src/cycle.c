@@ -23,8 +23,10 @@ struct hc_cycle {
 	enum hc_move_kind move_kind;
 	double target[HC_MAX_JOINTS];
 	uint32_t seq, token, io_id;
-	int move_out;  /* a move request may be executing */
-	int probe_out; /* the probe may be extended (retract before idle) */
+	int move_out;	 /* a move request may be executing */
+	int probe_out;	 /* the probe may be extended (retract before idle) */
+	int probe_axis;	 /* whose probe it is */
+	int pre_retract; /* retracting a probe the last cycle left out, before planning */
 	int attempts;
 	int64_t settle_since; /* -1: not within tolerance */
 
@@ -105,6 +107,7 @@ struct hc_cycle *hc_cycle_create(const struct hc_cycle_cfg *cfg, struct hc_error
 	c->cfg = *cfg;
 	c->state = HC_CS_IDLE;
 	c->settle_since = -1;
+	c->probe_axis = -1;
 	snprintf(c->msg, sizeof(c->msg), "idle");
 	return c;
 }
@@ -288,11 +291,12 @@ static void fail(struct hc_cycle *c, struct hc_cycle_actions *out, enum hc_fault
 	va_end(ap);
 	c->fault = code;
 	c->last_ok = 0;
+	c->pre_retract = 0;
 	disarm(c, out);
 	push(out, HC_ACT_STOP_MOTION, axis);
 	c->move_out = 0;
-	if (c->probe_out && axis >= 0) {
-		struct hc_cycle_action *a = push(out, HC_ACT_PROBE, axis);
+	if (c->probe_out && c->probe_axis >= 0) {
+		struct hc_cycle_action *a = push(out, HC_ACT_PROBE, c->probe_axis);
 		if (a) {
 			a->u.probe.id = ++c->io_id;
 			a->u.probe.extend = 0;
@@ -414,8 +418,10 @@ static void probe(struct hc_cycle *c, struct hc_cycle_actions *out, int extend)
 {
 	struct hc_cycle_action *a = push(out, HC_ACT_PROBE, cur_axis(c));
 
-	if (extend)
+	if (extend) {
 		c->probe_out = 1;
+		c->probe_axis = cur_axis(c);
+	}
 	if (a) {
 		a->u.probe.id = ++c->io_id;
 		a->u.probe.extend = extend;
@@ -452,6 +458,17 @@ static void after_read(struct hc_cycle *c, struct hc_cycle_actions *out)
 	c->side = 0;
 	c->pair = c->rec.repeats - 1;
 	issue_move(c, out, HC_MOVE_DEPART, c->rec.plan[axis].q_approach);
+}
+
+static void start_planning(struct hc_cycle *c, struct hc_cycle_actions *out)
+{
+	struct hc_cycle_action *p = push(out, HC_ACT_PLAN, -1);
+
+	if (p)
+		p->u.plan.axes = c->rec.axes;
+	c->state = HC_CS_PLANNING;
+	setmsg(c, "planning the stations");
+	arm(c, out, c->cfg.plan_timeout_ns);
 }
 
 static void on_start(struct hc_cycle *c, const struct hc_cycle_event *ev,
@@ -502,21 +519,27 @@ static void on_start(struct hc_cycle *c, const struct hc_cycle_event *ev,
 	c->readings_total = c->n_axes * repeats * 2;
 	c->fault = HC_FAULT_NONE;
 	c->last_ok = 0;
-	c->probe_out = 0;
 	c->move_out = 0;
 	reply(out, id, 1, "started: axes %s, %d repeats, %s",
 	      axes == HC_AXES_ALL	       ? "x,y"
 	      : axes & HC_AXIS_MASK(HC_AXIS_X) ? "x"
 					       : "y",
 	      repeats, hc_eval_mode_name(c->rec.mode));
-	c->state = HC_CS_PLANNING;
-	setmsg(c, "planning the stations");
-	{
-		struct hc_cycle_action *p = push(out, HC_ACT_PLAN, -1);
-		if (p)
-			p->u.plan.axes = axes;
+	if (c->probe_out && c->probe_axis >= 0) {
+		/* the last cycle could not confirm a retraction: nothing moves before it is in */
+		struct hc_cycle_action *a = push(out, HC_ACT_PROBE, c->probe_axis);
+		if (a) {
+			a->u.probe.id = ++c->io_id;
+			a->u.probe.extend = 0;
+		}
+		c->pre_retract = 1;
+		c->state = HC_CS_RETRACTING;
+		setmsg(c, "retracting the probe of axis %s, left extended by the last calibration",
+		       hc_axis_name(c->probe_axis));
+		arm(c, out, c->cfg.probe_timeout_ns);
+		return;
 	}
-	arm(c, out, c->cfg.plan_timeout_ns);
+	start_planning(c, out);
 }
 
 static int plan_finite(const struct hc_cycle *c, const struct hc_cycle_axis_plan *p)
@@ -706,6 +729,17 @@ static void on_probe(struct hc_cycle *c, const struct hc_cycle_event *ev,
 			     hc_axis_name(cur_axis(c)), ev->msg[0] ? ev->msg : "no reason given");
 		else
 			start_read(c, out);
+	} else if (c->state == HC_CS_RETRACTING && c->pre_retract) {
+		if (!ev->u.probe.ok || ev->u.probe.extended) {
+			fail(c, out, HC_FAULT_PROBE,
+			     "the probe of axis %s, left extended by the last calibration, did not "
+			     "retract: %s",
+			     hc_axis_name(c->probe_axis), ev->msg[0] ? ev->msg : "no reason given");
+		} else {
+			c->probe_out = 0;
+			c->pre_retract = 0;
+			start_planning(c, out);
+		}
 	} else if (c->state == HC_CS_RETRACTING) {
 		if (!ev->u.probe.ok || ev->u.probe.extended) {
 			fail(c, out, HC_FAULT_PROBE, "the probe of axis %s did not retract: %s",
@@ -756,7 +790,8 @@ static void on_timeout(struct hc_cycle *c, const struct hc_cycle_event *ev,
 		return;
 	case HC_CS_EXTENDING:
 	case HC_CS_RETRACTING:
-		fail(c, out, HC_FAULT_PROBE, "the probe of axis %s did not answer in %.1f s", ax,
+		fail(c, out, HC_FAULT_PROBE, "the probe of axis %s did not answer in %.1f s",
+		     c->pre_retract ? hc_axis_name(c->probe_axis) : ax,
 		     c->cfg.probe_timeout_ns / 1e9);
 		return;
 	case HC_CS_READING:

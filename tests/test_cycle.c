@@ -888,6 +888,26 @@ START_TEST(read_retries_and_rejection)
 	answer_probe(&s, 0); /* the retraction fails too: idle, and said */
 	ck_assert_int_eq(state(&s), HC_CS_IDLE);
 	ck_assert_ptr_nonnull(strstr(status(&s).msg, "probe retraction failed"));
+	/* the next start retracts that probe before anything moves; a failure is a fault */
+	s.trace[0] = 0;
+	start(&s, HC_AXIS_MASK(HC_AXIS_Y), 1, HC_EVAL_HOLD, 8);
+	ck_assert_int_eq(s.reply_ok, 1);
+	ck_assert_str_eq(s.trace, "retract");
+	ck_assert_int_eq(state(&s), HC_CS_RETRACTING);
+	ck_assert_msg(strstr(status(&s).msg, "probe of axis x, left extended"), "%s",
+		      status(&s).msg);
+	answer_probe(&s, 0);
+	ck_assert_int_eq(status(&s).fault, HC_FAULT_PROBE);
+	ck_assert_msg(
+	    strstr(status(&s).msg, "left extended by the last calibration, did not retract"), "%s",
+	    status(&s).msg);
+	ck_assert_int_eq(state(&s), HC_CS_ABORTING);
+	answer_probe(&s, 1); /* the abort's own retraction works: the probe is in */
+	ck_assert_int_eq(state(&s), HC_CS_IDLE);
+	s.trace[0] = 0;
+	start(&s, HC_AXIS_MASK(HC_AXIS_Y), 1, HC_EVAL_HOLD, 9);
+	ck_assert_str_eq(s.trace, "plan");
+	ck_assert_int_eq(state(&s), HC_CS_PLANNING);
 	hc_cycle_destroy(s.c);
 }
 END_TEST

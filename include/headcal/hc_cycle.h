@@ -13,7 +13,8 @@
  * status) and manual (the target is published, the operator jogs the robot there and
  * confirms; the confirm is accepted only when the encoders put the robot within tolerance).
  * Every wait has a timeout. An abort or a fault retracts the probe, stops motion, reports a
- * fault code and message, and returns to idle. */
+ * fault code and message, and returns to idle; when that retraction is not confirmed, the next
+ * start retracts the probe again before anything moves. */
 #ifndef HC_CYCLE_H
 #define HC_CYCLE_H
 
