@@ -281,7 +281,8 @@ struct cell {
 	double held_q[8];
 	char held_name[8][16];
 	char *held_names[8];
-	int violations; /* the daemon went on before the real done */
+	int coil_first_move; /* the probe coil of axis x at the cycle's first move request */
+	int violations;	     /* the daemon went on before the real done */
 	char violation[256];
 
 	/* what the daemon says */
@@ -425,7 +426,8 @@ static void on_daemon_move(const lcm_recv_buf_t *rb, const char *ch,
 			 "move %lld was requested while move %lld was not done", (long long)m->seq,
 			 (long long)c->held_seq);
 	c->last_seq = m->seq;
-	c->moves++;
+	if (++c->moves == 1)
+		c->coil_first_move = atomic_load(&relays[0].coil);
 	faulted = c->moves == c->fault_move;
 	if (faulted)
 		c->faulted_seq = m->seq;
@@ -592,6 +594,7 @@ static int wait_end(struct cell *c, double timeout_s)
 /* A calibration that must work: the fault has cleared. */
 static void calibrate_ok(struct cell *c, int64_t id)
 {
+	c->trig_fn = NULL;
 	start(c, id, CTL_RELAY, 0);
 	ck_assert_msg(wait_end(c, 120) == HEADCAL_CYCLE_STATUS_T_FAULT_NONE,
 		      "calibration %lld after the fault: %s; see %s", (long long)id, c->end_msg,
@@ -626,22 +629,35 @@ static void cell_start(struct cell *c, const struct hc_cfg_override *extra, int 
 
 	/* the daemon's config: quick cycles and timeouts; a loaded 2-core host can stall a
 	 * process for a second, so the heartbeat and stall limits stay generous */
-	ov[n++] = (struct hc_cfg_override){"can", "bus", bus};
-	ov[n++] = (struct hc_cfg_override){"can", "heartbeat_timeout_ms", "5000"};
-	ov[n++] = (struct hc_cfg_override){"daemon", "state_dir", c->state_dir};
-	ov[n++] = (struct hc_cfg_override){"daemon", "stall_ms", "5000"};
-	ov[n++] = (struct hc_cfg_override){"daemon", "encoder_grace_ms", "3000"};
-	ov[n++] = (struct hc_cfg_override){"modbus gw_x", "port", px};
-	ov[n++] = (struct hc_cfg_override){"modbus gw_y", "port", py};
-	ov[n++] = (struct hc_cfg_override){"cycle", "repeats", "1"};
-	ov[n++] = (struct hc_cfg_override){"cycle", "settle_time_s", "0.1"};
-	ov[n++] = (struct hc_cfg_override){"cycle", "settle_timeout_s", "3"};
-	ov[n++] = (struct hc_cfg_override){"cycle", "probe_timeout_s", "3"};
-	ov[n++] = (struct hc_cfg_override){"motion", "move_timeout_s", "3"};
-	ov[n++] = (struct hc_cfg_override){"sim", "speed_deg_s", "360"};
-	ov[n++] = (struct hc_cfg_override){"sim", "accel_deg_s2", "3000"};
-	ov[n++] = (struct hc_cfg_override){"sim", "truth_file", truth};
-	ov[n++] = (struct hc_cfg_override){"sim joint q1", "servo_sigma_mm", "0"};
+	{
+		const struct hc_cfg_override def[] = {
+		    {"can", "bus", bus},
+		    {"can", "heartbeat_timeout_ms", "5000"},
+		    {"daemon", "state_dir", c->state_dir},
+		    {"daemon", "stall_ms", "5000"},
+		    {"daemon", "encoder_grace_ms", "3000"},
+		    {"modbus gw_x", "port", px},
+		    {"modbus gw_y", "port", py},
+		    {"cycle", "repeats", "1"},
+		    {"cycle", "settle_time_s", "0.1"},
+		    {"cycle", "settle_timeout_s", "3"},
+		    {"cycle", "probe_timeout_s", "3"},
+		    {"motion", "move_timeout_s", "3"},
+		    {"sim", "speed_deg_s", "360"},
+		    {"sim", "accel_deg_s2", "3000"},
+		    {"sim", "truth_file", truth},
+		    {"sim joint q1", "servo_sigma_mm", "0"},
+		};
+		int k;
+		for (i = 0; i < (int)(sizeof(def) / sizeof(def[0])); i++) {
+			for (k = 0; k < n_extra; k++)
+				if (!strcmp(extra[k].section, def[i].section) &&
+				    !strcmp(extra[k].key, def[i].key))
+					break;
+			if (k == n_extra) /* a test's own value wins */
+				ov[n++] = def[i];
+		}
+	}
 	for (i = 0; i < n_extra; i++)
 		ov[n++] = extra[i];
 	ck_assert_msg(hc_cfg_rewrite(src, c->dconf, ov, n, &err) == 0, "%s", err.msg);
@@ -883,6 +899,95 @@ START_TEST(commands_out_of_order)
 }
 END_TEST
 
+/* ---- 3. the sensor and an encoder stop mid-cycle ---- */
+
+static void go_silent(struct cell *c)
+{
+	(void)c;
+	fprintf(stderr, "the Modbus gateway of axis x goes silent\n");
+	atomic_store(&relays[0].silent, 1);
+}
+
+START_TEST(sensor_silent_mid_read)
+{
+	/* a reading of 50 samples 20 ms apart: the gateway stops answering inside it */
+	const struct hc_cfg_override ov[] = {{"sensor gauge_x", "samples", "50"},
+					     {"sensor gauge_x", "sample_interval_ms", "20"}};
+	struct cell c;
+
+	cell_start(&c, ov, 2);
+	c.trig_state = HEADCAL_CYCLE_STATUS_T_STATE_READING;
+	c.trig_axis = HEADCAL_CYCLE_STATUS_T_AXIS_X;
+	c.trig_delay = 0.2;
+	c.trig_fn = go_silent;
+	start(&c, 401, CTL_RELAY, 0);
+	ck_assert_int_eq(wait_end(&c, 60), HEADCAL_CYCLE_STATUS_T_FAULT_SENSOR);
+	ck_assert(c.triggered);
+	ck_assert_msg(strstr(c.end_msg, "axis x pair 1 reading 1 rejected: sensor 'gauge_x'"), "%s",
+		      c.end_msg);
+	assert_logged(&c, "calibration stopped (read): axis x pair 1 reading 1 rejected");
+	pump(&c, 200);
+	ck_assert_int_eq(c.stop_seq, c.last_seq);
+	/* the retraction could not reach the gateway: the probe is still out, and said */
+	ck_assert_int_eq(atomic_load(&relays[0].coil), 1);
+	ck_assert_msg(strstr(c.end_msg, "; probe retraction failed"), "%s", c.end_msg);
+	/* the gateway answers again: the daemon reconnects, retracts that probe before the
+	 * first move, and calibrates */
+	atomic_store(&relays[0].silent, 0);
+	calibrate_ok(&c, 402);
+	ck_assert_msg(c.coil_first_move == 0, "the robot was moved with the probe out (coil %d)",
+		      c.coil_first_move);
+	ck_assert_int_eq(atomic_load(&relays[0].coil), 0);
+	cell_stop(&c);
+}
+END_TEST
+
+static void stop_heartbeat(struct cell *c)
+{
+	(void)c;
+	fprintf(stderr, "the encoder of q1 stops its heartbeat\n");
+	atomic_store(&q1_faults, HC_NODE_FAULT_NO_HEARTBEAT);
+}
+
+START_TEST(encoder_heartbeat_stops)
+{
+	/* detection: no heartbeat for 1.5 s, then 0.5 s of grace; a cycle of 4 readings of
+	 * 1 s each outlasts it */
+	const struct hc_cfg_override ov[] = {
+	    {"can", "heartbeat_timeout_ms", "1500"},
+	    {"daemon", "encoder_grace_ms", "500"},
+	    {"cycle", "repeats", "2"},
+	    {"sensor gauge_x", "samples", "50"},
+	    {"sensor gauge_x", "sample_interval_ms", "20"},
+	};
+	struct cell c;
+	double t0;
+	char *log = NULL;
+
+	cell_start(&c, ov, 5);
+	c.trig_state = HEADCAL_CYCLE_STATUS_T_STATE_SETTLING;
+	c.trig_axis = HEADCAL_CYCLE_STATUS_T_AXIS_X;
+	c.trig_fn = stop_heartbeat;
+	start(&c, 501, CTL_RELAY, 0);
+	ck_assert_int_eq(wait_end(&c, 60), HEADCAL_CYCLE_STATUS_T_FAULT_ENCODER);
+	ck_assert_str_eq(c.end_msg, "encoder of joint q1: heartbeat lost");
+	assert_logged(&c, "calibration stopped (encoder): encoder of joint q1: heartbeat lost");
+	assert_stopped(&c, c.last_seq);
+	atomic_store(&q1_faults, 0);
+	t0 = now_s();
+	do {
+		pump(&c, 200);
+		free(log);
+		log = slurp(c.dlog);
+	} while (!strstr(log, "every encoder answers again") && now_s() - t0 < 15);
+	ck_assert_msg(strstr(log, "every encoder answers again"), "q1 never came back; see %s",
+		      c.dlog);
+	free(log);
+	calibrate_ok(&c, 502);
+	cell_stop(&c);
+}
+END_TEST
+
 int main(void)
 {
 	Suite *s = suite_create("live_faults");
@@ -894,6 +999,8 @@ int main(void)
 	tcase_add_test(t, move_failed);
 	tcase_add_test(t, never_settles);
 	tcase_add_test(t, commands_out_of_order);
+	tcase_add_test(t, sensor_silent_mid_read);
+	tcase_add_test(t, encoder_heartbeat_stops);
 	tcase_set_timeout(t, 240);
 	suite_add_tcase(s, t);
 	r = srunner_create(s);
