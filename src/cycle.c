@@ -23,10 +23,12 @@ struct hc_cycle {
 	enum hc_move_kind move_kind;
 	double target[HC_MAX_JOINTS];
 	uint32_t seq, token, io_id;
-	int move_out;	 /* a move request may be executing */
-	int probe_out;	 /* the probe may be extended (retract before idle) */
-	int probe_axis;	 /* whose probe it is */
-	int pre_retract; /* retracting a probe the last cycle left out, before planning */
+	int move_out;		 /* a move request may be executing */
+	int probe_out;		 /* the probe may be extended (retract before idle) */
+	int probe_axis;		 /* whose probe it is */
+	int pre_retract;	 /* retracting a probe the last cycle left out, before planning */
+	unsigned probes_unknown; /* axes whose probe may be out: nobody knows (start-up) */
+	const char *pre_why;	 /* why that probe is retracted first */
 	int attempts;
 	int64_t settle_since; /* -1: not within tolerance */
 
@@ -108,6 +110,7 @@ struct hc_cycle *hc_cycle_create(const struct hc_cycle_cfg *cfg, struct hc_error
 	c->state = HC_CS_IDLE;
 	c->settle_since = -1;
 	c->probe_axis = -1;
+	c->pre_why = "";
 	snprintf(c->msg, sizeof(c->msg), "idle");
 	return c;
 }
@@ -115,6 +118,15 @@ struct hc_cycle *hc_cycle_create(const struct hc_cycle_cfg *cfg, struct hc_error
 void hc_cycle_destroy(struct hc_cycle *c)
 {
 	free(c);
+}
+
+void hc_cycle_probes_unknown(struct hc_cycle *c)
+{
+	int a;
+
+	for (a = 0; a < 2; a++)
+		if (c->cfg.has_probe[a])
+			c->probes_unknown |= HC_AXIS_MASK(a);
 }
 
 int hc_cycle_reconfigure(struct hc_cycle *c, const struct hc_cycle_cfg *cfg, struct hc_error *err)
@@ -471,6 +483,37 @@ static void start_planning(struct hc_cycle *c, struct hc_cycle_actions *out)
 	arm(c, out, c->cfg.plan_timeout_ns);
 }
 
+/* Before anything moves: retract a probe the last cycle could not confirm retracted, then
+ * each one whose state nobody knows (hc_cycle_probes_unknown). 1 when one was asked. */
+static int pre_retract_next(struct hc_cycle *c, struct hc_cycle_actions *out)
+{
+	struct hc_cycle_action *a;
+
+	if (!(c->probe_out && c->probe_axis >= 0)) {
+		int ax = c->probes_unknown & HC_AXIS_MASK(0)   ? 0
+			 : c->probes_unknown & HC_AXIS_MASK(1) ? 1
+							       : -1;
+		if (ax < 0)
+			return 0;
+		c->probes_unknown &= ~HC_AXIS_MASK(ax);
+		c->probe_out = 1;
+		c->probe_axis = ax;
+		c->pre_why = "its state is not known since headcald started";
+	} else {
+		c->pre_why = "left extended by the last calibration";
+	}
+	a = push(out, HC_ACT_PROBE, c->probe_axis);
+	if (a) {
+		a->u.probe.id = ++c->io_id;
+		a->u.probe.extend = 0;
+	}
+	c->pre_retract = 1;
+	c->state = HC_CS_RETRACTING;
+	setmsg(c, "retracting the probe of axis %s (%s)", hc_axis_name(c->probe_axis), c->pre_why);
+	arm(c, out, c->cfg.probe_timeout_ns);
+	return 1;
+}
+
 static void on_start(struct hc_cycle *c, const struct hc_cycle_event *ev,
 		     struct hc_cycle_actions *out)
 {
@@ -525,21 +568,8 @@ static void on_start(struct hc_cycle *c, const struct hc_cycle_event *ev,
 	      : axes & HC_AXIS_MASK(HC_AXIS_X) ? "x"
 					       : "y",
 	      repeats, hc_eval_mode_name(c->rec.mode));
-	if (c->probe_out && c->probe_axis >= 0) {
-		/* the last cycle could not confirm a retraction: nothing moves before it is in */
-		struct hc_cycle_action *a = push(out, HC_ACT_PROBE, c->probe_axis);
-		if (a) {
-			a->u.probe.id = ++c->io_id;
-			a->u.probe.extend = 0;
-		}
-		c->pre_retract = 1;
-		c->state = HC_CS_RETRACTING;
-		setmsg(c, "retracting the probe of axis %s, left extended by the last calibration",
-		       hc_axis_name(c->probe_axis));
-		arm(c, out, c->cfg.probe_timeout_ns);
-		return;
-	}
-	start_planning(c, out);
+	if (!pre_retract_next(c, out))
+		start_planning(c, out);
 }
 
 static int plan_finite(const struct hc_cycle *c, const struct hc_cycle_axis_plan *p)
@@ -732,13 +762,14 @@ static void on_probe(struct hc_cycle *c, const struct hc_cycle_event *ev,
 	} else if (c->state == HC_CS_RETRACTING && c->pre_retract) {
 		if (!ev->u.probe.ok || ev->u.probe.extended) {
 			fail(c, out, HC_FAULT_PROBE,
-			     "the probe of axis %s, left extended by the last calibration, did not "
-			     "retract: %s",
-			     hc_axis_name(c->probe_axis), ev->msg[0] ? ev->msg : "no reason given");
+			     "the probe of axis %s (%s) did not retract: %s",
+			     hc_axis_name(c->probe_axis), c->pre_why,
+			     ev->msg[0] ? ev->msg : "no reason given");
 		} else {
 			c->probe_out = 0;
 			c->pre_retract = 0;
-			start_planning(c, out);
+			if (!pre_retract_next(c, out))
+				start_planning(c, out);
 		}
 	} else if (c->state == HC_CS_RETRACTING) {
 		if (!ev->u.probe.ok || ev->u.probe.extended) {

@@ -1018,6 +1018,7 @@ struct hcd *hcd_create(const struct hc_config *cfg, struct hc_error *err)
 	d->cycle = hc_cycle_create(&d->cfg.cycle, err);
 	if (!d->cycle)
 		goto fail;
+	hc_cycle_probes_unknown(d->cycle); /* a crash may have left one out */
 
 	{
 		/* threads others start for us (LCM's receive thread) get 1 MiB stacks, not 8:

@@ -894,18 +894,62 @@ START_TEST(read_retries_and_rejection)
 	ck_assert_int_eq(s.reply_ok, 1);
 	ck_assert_str_eq(s.trace, "retract");
 	ck_assert_int_eq(state(&s), HC_CS_RETRACTING);
-	ck_assert_msg(strstr(status(&s).msg, "probe of axis x, left extended"), "%s",
+	ck_assert_msg(strstr(status(&s).msg, "probe of axis x (left extended"), "%s",
 		      status(&s).msg);
 	answer_probe(&s, 0);
 	ck_assert_int_eq(status(&s).fault, HC_FAULT_PROBE);
 	ck_assert_msg(
-	    strstr(status(&s).msg, "left extended by the last calibration, did not retract"), "%s",
+	    strstr(status(&s).msg, "(left extended by the last calibration) did not retract"), "%s",
 	    status(&s).msg);
 	ck_assert_int_eq(state(&s), HC_CS_ABORTING);
 	answer_probe(&s, 1); /* the abort's own retraction works: the probe is in */
 	ck_assert_int_eq(state(&s), HC_CS_IDLE);
 	s.trace[0] = 0;
 	start(&s, HC_AXIS_MASK(HC_AXIS_Y), 1, HC_EVAL_HOLD, 9);
+	ck_assert_str_eq(s.trace, "plan");
+	ck_assert_int_eq(state(&s), HC_CS_PLANNING);
+	hc_cycle_destroy(s.c);
+}
+END_TEST
+
+/* After a start-up nobody knows whether a probe is out (headcald may have been killed with
+ * one extended): the first start retracts every configured probe before anything moves, x
+ * then y; a failure is a probe fault, and the next start tries again. */
+START_TEST(probes_unknown_at_startup)
+{
+	struct hc_cycle_cfg cfg = base_cfg();
+	struct sim s;
+
+	cfg.has_probe[HC_AXIS_Y] = 1;
+	sim_init(&s, &cfg);
+	hc_cycle_probes_unknown(s.c);
+	s.trace[0] = 0;
+	start(&s, HC_AXIS_MASK(HC_AXIS_X), 1, HC_EVAL_HOLD, 1);
+	ck_assert_int_eq(s.reply_ok, 1);
+	ck_assert_str_eq(s.trace, "retract");
+	ck_assert_int_eq(state(&s), HC_CS_RETRACTING);
+	ck_assert_msg(strstr(status(&s).msg, "probe of axis x (its state is not known"), "%s",
+		      status(&s).msg);
+	answer_probe(&s, 1);
+	/* then y's, though only x is measured: the arm passes the y sensor too */
+	ck_assert_int_eq(state(&s), HC_CS_RETRACTING);
+	ck_assert_msg(strstr(status(&s).msg, "probe of axis y (its state is not known"), "%s",
+		      status(&s).msg);
+	answer_probe(&s, 0);
+	ck_assert_int_eq(status(&s).fault, HC_FAULT_PROBE);
+	ck_assert_msg(strstr(status(&s).msg, "probe of axis y (its state is not known since "
+					     "headcald started) did not retract"),
+		      "%s", status(&s).msg);
+	ck_assert_int_eq(state(&s), HC_CS_ABORTING);
+	answer_probe(&s, 0); /* the abort's retraction fails as well */
+	ck_assert_int_eq(state(&s), HC_CS_IDLE);
+	/* the next start tries y again (x is known to be in), then plans */
+	s.trace[0] = 0;
+	start(&s, HC_AXIS_MASK(HC_AXIS_X), 1, HC_EVAL_HOLD, 2);
+	ck_assert_str_eq(s.trace, "retract");
+	ck_assert_msg(strstr(status(&s).msg, "probe of axis y"), "%s", status(&s).msg);
+	s.trace[0] = 0;
+	answer_probe(&s, 1);
 	ck_assert_str_eq(s.trace, "plan");
 	ck_assert_int_eq(state(&s), HC_CS_PLANNING);
 	hc_cycle_destroy(s.c);
@@ -1237,6 +1281,7 @@ int main(void)
 	tcase_add_test(tc, settling_rules);
 	tcase_add_test(tc, settle_timeout_names_joint);
 	tcase_add_test(tc, read_retries_and_rejection);
+	tcase_add_test(tc, probes_unknown_at_startup);
 	tcase_add_test(tc, non_finite_reading);
 	tcase_add_test(tc, moved_during_read);
 	tcase_add_test(tc, plan_outcomes);

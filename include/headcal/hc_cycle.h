@@ -279,6 +279,11 @@ struct hc_cycle *hc_cycle_create(const struct hc_cycle_cfg *cfg, struct hc_error
 /* Accepts NULL. Init only. */
 void hc_cycle_destroy(struct hc_cycle *c);
 
+/* Nobody knows whether the probes are in (headcald has just started, perhaps after a crash
+ * with a probe out): the next start retracts every configured probe before anything moves,
+ * and a failed retraction ends that start in a probe fault. Event-loop thread. */
+void hc_cycle_probes_unknown(struct hc_cycle *c);
+
 /* Take a new configuration; only when idle (-EBUSY otherwise, -EINVAL with err on bad
  * config). Event-loop thread. */
 int hc_cycle_reconfigure(struct hc_cycle *c, const struct hc_cycle_cfg *cfg, struct hc_error *err);
