@@ -197,6 +197,28 @@ void hc_raw_insert(const struct hc_raw_map *m, struct can_frame *f, int64_t valu
 	}
 }
 
+/* v + k * period inside [min, max] (the lowest such), or the one nearest the middle of the
+ * limits when none is; into [-period/2, period/2] without limits, at or above min (below
+ * max) with only one limit. */
+static double wrap_into(double v, double period, double min, double max)
+{
+	double r;
+
+	if (!isfinite(v) || !(period > 0))
+		return v;
+	if (!isfinite(min) && !isfinite(max))
+		return remainder(v, period);
+	if (!isfinite(min) || !isfinite(max)) {
+		double ref = isfinite(min) ? min : max - period;
+		return v + ceil((ref - v) / period) * period;
+	}
+	r = v + ceil((min - 1e-12 - v) / period) * period;
+	if (r <= max + 1e-12)
+		return r;
+	/* outside the limits whatever the turn: the one nearest their middle */
+	return (min + max) / 2 + remainder(v - (min + max) / 2, period);
+}
+
 double hc_enc_update(const struct hc_encoder_cfg *c, struct hc_enc_state *s, int64_t raw)
 {
 	double unit = c->prismatic ? 1.0 : 2 * M_PI;
@@ -210,14 +232,28 @@ double hc_enc_update(const struct hc_encoder_cfg *c, struct hc_enc_state *s, int
 		s->have = 1;
 		s->last = raw;
 		v = c->direction * (double)s->acc / c->counts_per_unit * unit + c->offset;
-		/* a single-turn encoder does not know the turn: take the one inside the limits
-		 * ((-pi, pi] without limits); a multi-turn one counts turns, keep them */
-		if (!c->prismatic && c->unwrap && c->multiturn <= 1) {
-			struct hc_joint j = {
-			    .type = HC_JOINT_REVOLUTE, .min = c->min, .max = c->max};
-			double w = hc_joint_wrap(&j, v);
-			s->shift = w - v;
-			v = w;
+		/* the count repeats every period (one turn single-turn, range/counts_per_rev
+		 * turns multi-turn): take the representative inside the limits ((-P/2, P/2]
+		 * without limits), so a joint just below the encoder's zero is not read as
+		 * nearly the whole range ahead */
+		if (!c->prismatic && c->unwrap) {
+			double period = c->multiturn <= 1 ? 2 * M_PI
+					: c->range ? (double)c->range / c->counts_per_unit * unit
+						   : 0;
+			double w = wrap_into(v, period, c->min, c->max);
+			double k = period > 0 ? round((w - v) / period) : 0;
+
+			if (k != 0 && c->multiturn > 1) {
+				/* whole ranges into the count itself, not a float of thousands of
+				 * radians added to every later value */
+				s->acc +=
+				    (int64_t)k * (int64_t)c->range * (c->direction < 0 ? -1 : 1);
+				v = c->direction * (double)s->acc / c->counts_per_unit * unit +
+				    c->offset;
+			} else {
+				s->shift = w - v;
+				v = w;
+			}
 		}
 		return v;
 	}

@@ -160,13 +160,15 @@ START_TEST(unwrap_multiturn_direction_offset)
 
 	c.direction = -1;
 	c.offset = 10 * DEG;
-	v = hc_enc_update(&c, &s, 131072 - 4096); /* 15.5 turns */
-	ck_assert_double_eq_tol(v, -15.5 * 2 * M_PI + 10 * DEG, 1e-9);
+	/* 15.5 turns on a 16-turn count: without limits the first sample is taken in
+	 * (-8, 8] turns, here -15.5 + 16 = 0.5 turn (plus the offset) */
+	v = hc_enc_update(&c, &s, 131072 - 4096);
+	ck_assert_double_eq_tol(v, 0.5 * 2 * M_PI + 10 * DEG, 1e-9);
 	v = hc_enc_update(&c, &s, 4096); /* crosses the multi-turn wrap forward by 1 turn */
-	ck_assert_double_eq_tol(v, -16.5 * 2 * M_PI + 10 * DEG, 1e-9);
+	ck_assert_double_eq_tol(v, -0.5 * 2 * M_PI + 10 * DEG, 1e-9);
 	/* a step of more than half the range is taken the short way round */
 	v = hc_enc_update(&c, &s, 4096 + 65535);
-	ck_assert_double_eq_tol(v, -(16.5 + 65535.0 / 8192) * 2 * M_PI + 10 * DEG, 1e-9);
+	ck_assert_double_eq_tol(v, -(0.5 + 65535.0 / 8192) * 2 * M_PI + 10 * DEG, 1e-9);
 }
 END_TEST
 
@@ -186,6 +188,43 @@ START_TEST(first_sample_inside_limits)
 	memset(&s, 0, sizeof(s));
 	v = hc_enc_update(&c, &s, 3500);
 	ck_assert_double_eq_tol(v, 3500.0 / 4096 * 360 * DEG, 1e-9);
+}
+END_TEST
+
+/* An unsigned multi-turn count just below the encoder's zero is a small negative angle, not
+ * nearly the whole range ahead: the first sample is taken inside the joint's limits modulo
+ * the range, then followed continuously. */
+START_TEST(first_multiturn_sample_inside_limits)
+{
+	struct hc_encoder_cfg c = rotary(8192, 4096); /* 25-bit count, range 33554432 */
+	struct hc_enc_state s = {0};
+	double v;
+
+	c.min = -140 * DEG;
+	c.max = 140 * DEG;
+	v = hc_enc_update(&c, &s, 33554432 - 45); /* -2 deg minus a little */
+	ck_assert_double_eq_tol(v, -45.0 / 8192 * 2 * M_PI, 1e-12);
+	v = hc_enc_update(&c, &s, 100); /* forward across the count's wrap */
+	ck_assert_double_eq_tol(v, 100.0 / 8192 * 2 * M_PI, 1e-12);
+	/* a multi-turn count knows the turn: with limits [100, 260] deg a count of -90 deg
+	 * stays -90 deg (outside; the nearest the limits modulo the range), 225 deg stays */
+	c.min = 100 * DEG;
+	c.max = 260 * DEG;
+	memset(&s, 0, sizeof(s));
+	v = hc_enc_update(&c, &s, 33554432 - 2048);
+	ck_assert_double_eq_tol(v, -90 * DEG, 1e-12);
+	memset(&s, 0, sizeof(s));
+	v = hc_enc_update(&c, &s, 5120);
+	ck_assert_double_eq_tol(v, 225 * DEG, 1e-12);
+	/* a joint that turns several times stays where the count says, inside the limits */
+	c.min = -1000 * DEG;
+	c.max = 1000 * DEG;
+	memset(&s, 0, sizeof(s));
+	v = hc_enc_update(&c, &s, 2 * 8192 + 4096); /* 2.5 turns = 900 deg */
+	ck_assert_double_eq_tol(v, 900 * DEG, 1e-9);
+	memset(&s, 0, sizeof(s));
+	v = hc_enc_update(&c, &s, 33554432 - 2 * 8192 - 4096); /* -900 deg */
+	ck_assert_double_eq_tol(v, -900 * DEG, 1e-9);
 }
 END_TEST
 
@@ -363,6 +402,7 @@ static Suite *suite(void)
 	tcase_add_test(t, unwrap_single_turn);
 	tcase_add_test(t, unwrap_multiturn_direction_offset);
 	tcase_add_test(t, first_sample_inside_limits);
+	tcase_add_test(t, first_multiturn_sample_inside_limits);
 	tcase_add_test(t, linear_and_signed_raw);
 	tcase_add_test(t, filters);
 	tcase_add_test(t, error_frames);

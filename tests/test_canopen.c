@@ -102,7 +102,9 @@ START_TEST(recorded_session)
 	ck_assert(!hc_canopen_all_fresh(co));
 	feed(co, "182#000C0000", 20 * MS + 200000); /* 3072 counts = 270 deg -> -90 deg */
 	ck_assert(!hc_canopen_all_fresh(co));
-	feed(co, "183#00400100", 20 * MS + 300000); /* 81920 = 10 turns, direction -1 */
+	/* 81920 = 10 turns, direction -1: -10 turns, which a 16-turn count cannot tell from
+	 * +6; without limits the first sample is taken in [-8, 8] turns */
+	feed(co, "183#00400100", 20 * MS + 300000);
 	ck_assert(hc_canopen_all_fresh(co));
 	hc_canopen_tick(co, 21 * MS);
 	hc_canopen_joint(co, 0, &q2);
@@ -113,7 +115,7 @@ START_TEST(recorded_session)
 	ck_assert_uint_eq(q2.flags &
 			      (HC_JS_VALID | HC_JS_FRESH | HC_JS_HEARTBEAT | HC_JS_OPERATIONAL),
 			  HC_JS_VALID | HC_JS_FRESH | HC_JS_HEARTBEAT | HC_JS_OPERATIONAL);
-	ck_assert_double_eq_tol(q3.pos, -10 * 2 * M_PI, 1e-9);
+	ck_assert_double_eq_tol(q3.pos, 6 * 2 * M_PI, 1e-9);
 
 	/* SYNC 2: q2 crosses its wrap forward (4000 -> 100 would be the short way), 10 ms later */
 	hc_canopen_sync_sent(co, 2, 30 * MS, 30 * MS);

@@ -117,7 +117,7 @@ struct hc_enc_state {
 	int have;	  /* a first sample was taken */
 	int64_t last;	  /* last raw value */
 	int64_t acc;	  /* continuous counts (unwrapped) */
-	double shift;	  /* k*2pi placing the first sample inside the joint limits */
+	double shift;	  /* k*2pi placing a single-turn first sample inside the limits */
 	uint64_t wraps;	  /* wraps crossed */
 	int out_of_range; /* last raw value was outside [0, range) */
 };
