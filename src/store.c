@@ -60,6 +60,9 @@ static int mkdir_p(const char *dir)
 			return -errno;
 		buf[i] = i < n ? '/' : '\0';
 	}
+	/* the state directory itself 0750 whatever the umask (its parents keep the umask's) */
+	if (chmod(dir, 0750) < 0)
+		return -errno;
 	return 0;
 }
 
@@ -184,7 +187,10 @@ int hc_store_save(struct hc_store *s, struct json_object *result, int64_t utime,
 	fd = openat(s->dirfd, tmp, O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0640);
 	if (fd < 0)
 		return hc_error_set(err, -errno, "cannot save in %s: %s", s->dir, strerror(errno));
-	rc = write_all(fd, text, strlen(text));
+	/* 0640 whatever the umask: the group (operators running `headcal results`) reads it */
+	rc = fchmod(fd, 0640) < 0 ? -errno : 0;
+	if (rc == 0)
+		rc = write_all(fd, text, strlen(text));
 	if (rc == 0)
 		rc = write_all(fd, "\n", 1);
 	if (rc == 0 && fsync(fd) < 0)

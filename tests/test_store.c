@@ -1,5 +1,6 @@
 /* Results store: save, list, load, corrupt files skipped, a full or read-only filesystem
- * (a small tmpfs in a private mount namespace), and SIGKILL at random moments of a save. */
+ * (a small tmpfs in a private mount namespace), SIGKILL at random moments of a save, and the
+ * modes of what it writes whatever the umask. */
 #define _GNU_SOURCE
 #include <check.h>
 #include <errno.h>
@@ -390,6 +391,45 @@ START_TEST(sigkill_during_save)
 }
 END_TEST
 
+/* Results are 0640 and a directory the store makes is 0750 whatever the umask: readable by
+ * the group (an operator in group headcal runs `headcal results`), never by others. */
+START_TEST(modes_whatever_the_umask)
+{
+	static const mode_t masks[] = {0, 022, 027, 077, 0777};
+	char *d = tmpdir(), sub[256], name[HC_STORE_ID_MAX + 8], path[512];
+	struct hc_error err;
+	struct hc_store *s;
+	struct json_object *o;
+	struct stat st;
+	size_t k;
+
+	for (k = 0; k < sizeof(masks) / sizeof(masks[0]); k++) {
+		mode_t old = umask(masks[k]);
+		char id[HC_STORE_ID_MAX];
+
+		snprintf(sub, sizeof(sub), "%s/state%zu", d, k);
+		hc_error_clear(&err);
+		s = hc_store_open(sub, &err);
+		ck_assert_msg(s != NULL, "umask %03o: %s", (unsigned)masks[k], err.msg);
+		o = result(0.03, T0);
+		ck_assert_int_eq(hc_store_save(s, o, T0, id, sizeof(id), &err), 0);
+		json_object_put(o);
+		hc_store_close(s);
+		umask(old);
+		ck_assert_int_eq(stat(sub, &st), 0);
+		ck_assert_msg((st.st_mode & 07777) == 0750, "umask %03o: %s is %04o, not 0750",
+			      (unsigned)masks[k], sub, (unsigned)(st.st_mode & 07777));
+		snprintf(name, sizeof(name), "%s.json", id);
+		snprintf(path, sizeof(path), "%s/%s", sub, name);
+		ck_assert_int_eq(stat(path, &st), 0);
+		ck_assert_msg((st.st_mode & 07777) == 0640, "umask %03o: %s is %04o, not 0640",
+			      (unsigned)masks[k], path, (unsigned)(st.st_mode & 07777));
+	}
+	rm_rf(d);
+	free(d);
+}
+END_TEST
+
 int main(void)
 {
 	Suite *s = suite_create("store");
@@ -402,6 +442,7 @@ int main(void)
 	tcase_add_test(tc, corrupt_files_skipped);
 	tcase_add_test(tc, full_and_read_only);
 	tcase_add_test(tc, sigkill_during_save);
+	tcase_add_test(tc, modes_whatever_the_umask);
 	suite_add_tcase(s, tc);
 	sr = srunner_create(s);
 	srunner_run_all(sr, CK_ENV);

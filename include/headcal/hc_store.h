@@ -2,7 +2,8 @@
  * named <id>.json. A file is written under a temporary name in the same directory, fsynced,
  * linked to its final name (never replacing one) and the directory fsynced, so a crash at any
  * moment leaves every earlier result intact and never a partial one under a final name.
- * Reading never trusts a file: a corrupt or partial one is reported and skipped.
+ * Reading never trusts a file: a corrupt or partial one is reported and skipped. Result files
+ * are 0640 and a state directory the store creates 0750, whatever the umask.
  * Ids sort in time order: YYYYMMDDTHHMMSSZ-NNN (UTC, then a counter within the second).
  * Init and event-loop thread only (it does file I/O). */
 #ifndef HC_STORE_H
