@@ -42,6 +42,13 @@ int hc_log_level_parse(const char *name)
 	return -1;
 }
 
+void hc_log_sanitize(char *s)
+{
+	for (; *s; s++)
+		if ((unsigned char)*s < 0x20 || *s == 0x7f)
+			*s = '?';
+}
+
 static void vlog(int level, const char *fmt, va_list ap)
 {
 	char line[1024];
@@ -50,6 +57,8 @@ static void vlog(int level, const char *fmt, va_list ap)
 	if (atomic_load(&log_prefix))
 		n = snprintf(line, sizeof(line), "<%d>", level);
 	vsnprintf(line + n, sizeof(line) - (size_t)n, fmt, ap);
+	/* text from the network (a robot name, a controller's message) stays in this line */
+	hc_log_sanitize(line + n);
 	/* one write per line, so lines of different threads do not interleave */
 	fprintf(stderr, "%s\n", line);
 }

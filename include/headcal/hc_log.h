@@ -1,7 +1,8 @@
 /* Logging for the daemon and the command-line tools (library modules do not log): one line
  * per message on stderr with a syslog level prefix (<3> err .. <7> debug) that journald reads.
  * The level is checked before formatting; hc_log_limited() drops repeats of a fault path
- * beyond a burst per interval and says how many it dropped. Any non-real-time thread. */
+ * beyond a burst per interval and says how many it dropped. Control characters in a message
+ * are printed as '?'. Any non-real-time thread. */
 #ifndef HC_LOG_H
 #define HC_LOG_H
 
@@ -32,6 +33,11 @@ struct hc_ratelimit {
 
 void hc_log_limited(struct hc_ratelimit *rl, int level, const char *fmt, ...)
     __attribute__((format(printf, 3, 4)));
+
+/* Replace every control character of s (newline, CR, ESC, ...) with '?', in place: what
+ * hc_log() does to each message, so that text from the network can neither start a forged
+ * journal line ("\n<0>...") nor a forged sd_notify assignment ("\nWATCHDOG=1"). */
+void hc_log_sanitize(char *s);
 
 /* "err", "warning", ... for a level; the level for a name, or -1. */
 const char *hc_log_level_name(int level);
