@@ -156,6 +156,8 @@ static void notify_status(struct hcd *d)
 		snprintf(line, sizeof(line), "%s, axis %s, reading %d of %d",
 			 hc_cycle_state_name(st.state), hc_axis_name(st.axis), st.readings_done + 1,
 			 st.readings_total);
+	/* the fault's message may hold a controller's text: one STATUS= line, nothing more */
+	hc_log_sanitize(line);
 	if (strcmp(line, d->last_status_line)) {
 		snprintf(d->last_status_line, sizeof(d->last_status_line), "%s", line);
 		sd_notifyf(0, "STATUS=%s", line);

@@ -2,9 +2,12 @@
  * lcm-gen's generated decoder (a string length <= 0, a 2 GB string, an unterminated string,
  * a negative array count, every truncation of a real command, junk behind the right
  * fingerprint) on the command and move-status channels. The daemon must ignore each with a
- * log line, stay up, and still answer a valid command afterwards; SIGTERM then ends it
- * cleanly. Real peers: headcald and headcal sim on examples/cell.conf, each telling its
- * readiness on its own notify socket; processes stopped by PID. */
+ * log line, stay up, and still answer a valid command afterwards. Then text from the network
+ * with newlines in it (a robot name, a controller's move-failed message) must stay inside its
+ * one log line and its one STATUS= of sd_notify: no forged journal line, no forged notify
+ * assignment. SIGTERM then ends the daemon cleanly. Real peers: headcald and headcal sim on
+ * examples/cell.conf, each telling its readiness on its own notify socket; processes stopped by
+ * PID. */
 #define _GNU_SOURCE /* nftw */
 #include <check.h>
 #include <errno.h>
@@ -28,6 +31,7 @@
 #include <lcm/lcm.h>
 #include <lcmtypes/headcal_command_t.h>
 #include <lcmtypes/headcal_cycle_status_t.h>
+#include <lcmtypes/headcal_move_request_t.h>
 #include <lcmtypes/headcal_move_status_t.h>
 
 #include <headcal/hc_daemon.h>
@@ -42,6 +46,10 @@ struct proc {
 
 static struct proc sim, daemon_;
 static char dir[64];
+/* what the daemon's notify datagrams held: a STATUS= with the marker text, a forged line */
+static atomic_int notify_marker, notify_forged;
+#define MARKER "evil-0x0a"
+#define FORGED "X_HEADCAL_FORGED=1"
 
 static double now_s(void)
 {
@@ -73,6 +81,11 @@ static void *reader(void *arg)
 			buf[r] = '\0';
 			if (strstr(buf, "READY=1"))
 				atomic_fetch_add(&pr[i]->ready, 1);
+			if (pr[i] == &daemon_ && strstr(buf, MARKER))
+				atomic_store(&notify_marker, 1);
+			if (pr[i] == &daemon_ &&
+			    (!strncmp(buf, FORGED, strlen(FORGED)) || strstr(buf, "\n" FORGED)))
+				atomic_store(&notify_forged, 1);
 		}
 	}
 	return NULL;
@@ -185,6 +198,7 @@ struct answers {
 	int64_t want_id;
 	int seen;
 	char msg[256];
+	int fault_seen; /* a status with a fault whose message holds MARKER */
 };
 
 static void on_status(const lcm_recv_buf_t *rbuf, const char *ch, void *user)
@@ -200,7 +214,57 @@ static void on_status(const lcm_recv_buf_t *rbuf, const char *ch, void *user)
 		a->seen = 1;
 		snprintf(a->msg, sizeof(a->msg), "%s", s.message);
 	}
+	if (s.fault && strstr(s.message, MARKER))
+		a->fault_seen = 1;
 	headcal_cycle_status_t_decode_cleanup(&s);
+}
+
+/* The controller's part, hostile: every move request is answered FAILED with a message that
+ * tries to start new journal lines and notify assignments. */
+static void on_move_request(const lcm_recv_buf_t *rbuf, const char *ch, void *user)
+{
+	lcm_t *lcm = user;
+	headcal_move_request_t m;
+	headcal_move_status_t ms = {.utime = 3,
+				    .robot = "cell1",
+				    .status = HEADCAL_MOVE_STATUS_T_FAILED,
+				    .message = MARKER "\n" FORGED "\n<0>" MARKER " forged\r\n"};
+	char ch_move[96];
+
+	(void)ch;
+	if (hc_lcm_check(HC_LCM_LAYOUT_MOVE_REQUEST, rbuf->data, rbuf->data_size) < 0 ||
+	    headcal_move_request_t_decode(rbuf->data, 0, (int)rbuf->data_size, &m) < 0)
+		return;
+	ms.seq = m.seq;
+	hc_channel(ch_move, sizeof(ch_move), "cell1", "MOVE_STATUS");
+	headcal_move_status_t_publish(lcm, ch_move, &ms);
+	headcal_move_request_t_decode_cleanup(&m);
+}
+
+static int file_has(const char *path, const char *what)
+{
+	char *text = slurp(path, NULL);
+	int yes = strstr(text, what) != NULL;
+
+	free(text);
+	return yes;
+}
+
+/* No line of the log starts with "<0>" or holds the marker outside a line of the daemon's. */
+static void assert_no_forged_line(const char *log, const char *path)
+{
+	const char *p = log;
+
+	while (*p) {
+		const char *nl = strchr(p, '\n');
+		size_t len = nl ? (size_t)(nl - p) : strlen(p);
+		ck_assert_msg(!(len >= 3 && !strncmp(p, "<0>", 3)) &&
+				  !(len >= strlen(FORGED) && !strncmp(p, FORGED, strlen(FORGED))),
+			      "%s: a forged line: '%.*s'", path, (int)len, p);
+		if (!nl)
+			break;
+		p = nl + 1;
+	}
 }
 
 static void put_be32(uint8_t *p, int32_t v)
@@ -334,11 +398,47 @@ START_TEST(malformed_datagrams_survived)
 	}
 	ck_assert_msg(ans.seen, "no answer to a valid command after %d malformed datagrams; see %s",
 		      sent, daemon_.log);
+
+	/* newlines from the network: a robot name (logged as ignored), then a move-failed
+	 * message (logged, published and told to systemd as the fault) */
+	{
+		headcal_command_t evil = {.utime = 4,
+					  .robot = MARKER "\n<0>" MARKER " forged\n" FORGED,
+					  .request_id = 778,
+					  .command = HEADCAL_COMMAND_T_ABORT};
+		char ch_req[96];
+
+		/* the malformed datagrams used up the command log's rate limit (10 per 10 s) */
+		t0 = now_s();
+		while (!file_has(daemon_.log, "command for robot '" MARKER) && now_s() - t0 < 30) {
+			headcal_command_t_publish(lcm, ch_cmd, &evil);
+			lcm_handle_timeout(lcm, 500);
+		}
+		hc_channel(ch_req, sizeof(ch_req), "cell1", "MOVE_REQUEST");
+		lcm_subscribe(lcm, ch_req, on_move_request, lcm);
+		cmd.request_id = 779;
+		headcal_command_t_publish(lcm, ch_cmd, &cmd);
+		t0 = now_s();
+		while ((!ans.fault_seen || !atomic_load(&notify_marker)) && now_s() - t0 < 60)
+			lcm_handle_timeout(lcm, 200);
+		ck_assert_msg(ans.fault_seen, "no fault with the controller's message; see %s",
+			      daemon_.log);
+		ck_assert_msg(atomic_load(&notify_marker),
+			      "the fault's message never reached sd_notify's STATUS=; see %s",
+			      daemon_.log);
+		ck_assert_msg(!atomic_load(&notify_forged),
+			      "a move-failed message from the network forged a notify assignment");
+	}
 	ck_assert_int_eq(waitpid(daemon_.pid, NULL, WNOHANG), 0);
 	ck_assert_int_eq(stop(&daemon_, 30), 0);
 	log = slurp(daemon_.log, NULL);
 	ck_assert_msg(strstr(log, "malformed command on HEADCAL_CELL1_COMMAND"), "%s: no log line",
 		      daemon_.log);
+	ck_assert_msg(strstr(log, "command for robot '" MARKER), "%s: the robot name not logged",
+		      daemon_.log);
+	ck_assert_msg(strstr(log, "failed: " MARKER), "%s: the move failure not logged",
+		      daemon_.log);
+	assert_no_forged_line(log, daemon_.log);
 	free(log);
 	fprintf(stderr, "%d malformed datagrams ignored; answer to the next command: '%s'\n", sent,
 		ans.msg);
