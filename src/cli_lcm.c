@@ -119,6 +119,7 @@ int hc_cli_command(const struct hc_config *cfg, int command, int repeats, int mo
 	headcal_command_t m;
 	int8_t ax[2];
 	lcm_t *l = open_lcm(cfg);
+	headcal_cycle_status_t_subscription_t *sub;
 	double t0, resend;
 	int i;
 
@@ -128,7 +129,7 @@ int hc_cli_command(const struct hc_config *cfg, int command, int repeats, int mo
 	a.quiet = 1;
 	hc_channel(ch_cmd, sizeof(ch_cmd), cfg->robot.name, "COMMAND");
 	hc_channel(ch_status, sizeof(ch_status), cfg->robot.name, "STATUS");
-	headcal_cycle_status_t_subscribe(l, ch_status, on_status, &a);
+	sub = headcal_cycle_status_t_subscribe(l, ch_status, on_status, &a);
 	memset(&m, 0, sizeof(m));
 	srand((unsigned)utime_now() ^ (unsigned)getpid());
 	a.request_id = (utime_now() & 0x7fffffffffffLL) * 16 + (rand() & 15);
@@ -152,6 +153,9 @@ int hc_cli_command(const struct hc_config *cfg, int command, int repeats, int mo
 			resend = now_s();
 		}
 	}
+	/* the generated stub's subscription is freed only by its unsubscribe */
+	if (sub)
+		headcal_cycle_status_t_unsubscribe(l, sub);
 	lcm_destroy(l);
 	if (request_id)
 		*request_id = a.request_id;
@@ -171,6 +175,7 @@ int hc_cli_follow(const struct hc_config *cfg, long long request_id, int quiet, 
 	char ch_status[96];
 	struct answer a;
 	lcm_t *l = open_lcm(cfg);
+	headcal_cycle_status_t_subscription_t *sub;
 	double t0;
 
 	if (!l)
@@ -181,7 +186,7 @@ int hc_cli_follow(const struct hc_config *cfg, long long request_id, int quiet, 
 	a.tty = isatty(STDOUT_FILENO);
 	a.seen_busy = request_id != 0; /* a started cycle: its first idle status ends it */
 	hc_channel(ch_status, sizeof(ch_status), cfg->robot.name, "STATUS");
-	headcal_cycle_status_t_subscribe(l, ch_status, on_status, &a);
+	sub = headcal_cycle_status_t_subscribe(l, ch_status, on_status, &a);
 	t0 = a.last = now_s();
 	while (!a.done) {
 		lcm_handle_timeout(l, 200);
@@ -194,6 +199,8 @@ int hc_cli_follow(const struct hc_config *cfg, long long request_id, int quiet, 
 			break;
 		}
 	}
+	if (sub)
+		headcal_cycle_status_t_unsubscribe(l, sub);
 	lcm_destroy(l);
 	return a.done && a.ok ? HC_EXIT_OK : HC_EXIT_FAIL;
 }

@@ -38,6 +38,7 @@ int hc_cli_status(int argc, char **argv)
 	char url[320], ch[96];
 	int c, rc, got = 0, i;
 	lcm_t *l;
+	headcal_cycle_status_t_subscription_t *sub;
 
 	while ((c = getopt_long(argc, argv, "c:h", opts, NULL)) != -1) {
 		if (c == 'c') {
@@ -59,9 +60,11 @@ int hc_cli_status(int argc, char **argv)
 		return HC_EXIT_FAIL;
 	}
 	hc_channel(ch, sizeof(ch), cfg.robot.name, "STATUS");
-	headcal_cycle_status_t_subscribe(l, ch, on_status, &got);
+	sub = headcal_cycle_status_t_subscribe(l, ch, on_status, &got);
 	for (i = 0; i < 30 && !got; i++)
 		lcm_handle_timeout(l, 100);
+	if (sub) /* the generated stub's subscription is freed only by its unsubscribe */
+		headcal_cycle_status_t_unsubscribe(l, sub);
 	lcm_destroy(l);
 	if (!got) {
 		fprintf(stderr, "headcal: no status from headcald for robot %s within 3 s\n",

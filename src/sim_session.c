@@ -485,6 +485,9 @@ struct json_object *hc_session_calibrate(struct hc_session *s, const struct hc_s
 					 struct hc_error *err)
 {
 	struct follow f = {.s = s, .run = run};
+	headcal_cycle_status_t_subscription_t *sub_status;
+	headcal_result_t_subscription_t *sub_result;
+	headcal_move_status_t_subscription_t *sub_move;
 	char url[320], ch[128];
 	double start = now_s(), timeout = run->timeout_s > 0 ? run->timeout_s : 600;
 	double sent = 0;
@@ -500,11 +503,11 @@ struct json_object *hc_session_calibrate(struct hc_session *s, const struct hc_s
 	hc_channel(f.ch_cmd, sizeof(f.ch_cmd), s->cfg->robot.name, "COMMAND");
 	hc_channel(f.ch_req, sizeof(f.ch_req), s->cfg->robot.name, "MOVE_REQUEST");
 	hc_channel(ch, sizeof(ch), s->cfg->robot.name, "STATUS");
-	headcal_cycle_status_t_subscribe(f.lcm, ch, on_status, &f);
+	sub_status = headcal_cycle_status_t_subscribe(f.lcm, ch, on_status, &f);
 	hc_channel(ch, sizeof(ch), s->cfg->robot.name, "RESULT");
-	headcal_result_t_subscribe(f.lcm, ch, on_result, &f);
+	sub_result = headcal_result_t_subscribe(f.lcm, ch, on_result, &f);
 	hc_channel(ch, sizeof(ch), s->cfg->robot.name, "MOVE_STATUS");
-	headcal_move_status_t_subscribe(f.lcm, ch, on_move, &f);
+	sub_move = headcal_move_status_t_subscribe(f.lcm, ch, on_move, &f);
 	f.request_id = (utime_now() & 0x7fffffffffffLL) * 16 + (getpid() & 15);
 	while (!f.finished) {
 		struct pollfd pfd[2] = {{.fd = lcm_get_fileno(f.lcm), .events = POLLIN},
@@ -533,6 +536,13 @@ struct json_object *hc_session_calibrate(struct hc_session *s, const struct hc_s
 		if (pfd[0].revents & POLLIN)
 			lcm_handle(f.lcm);
 	}
+	/* the generated stubs' subscriptions are freed only by their unsubscribe */
+	if (sub_status)
+		headcal_cycle_status_t_unsubscribe(f.lcm, sub_status);
+	if (sub_result)
+		headcal_result_t_unsubscribe(f.lcm, sub_result);
+	if (sub_move)
+		headcal_move_status_t_unsubscribe(f.lcm, sub_move);
 	lcm_destroy(f.lcm);
 	if (f.finished < 0)
 		hc_error_set(err, -EPROTO, "%s", f.msg);
