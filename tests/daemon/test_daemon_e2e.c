@@ -55,37 +55,73 @@ struct proc {
 	int exit_status; /* when notify_wait reaped it */
 };
 
+/* The processes whose notify sockets the reader drains. A test's cell lives on its stack:
+ * cleanup() takes its processes out (under the lock) before it closes their sockets, so the
+ * reader never touches a finished test's cell. */
 static struct proc *procs[8];
-static atomic_int n_procs;
+static int n_procs;
+static pthread_mutex_t procs_lock = PTHREAD_MUTEX_INITIALIZER;
+
+static int registered(const struct proc *p)
+{
+	int i;
+
+	for (i = 0; i < n_procs; i++)
+		if (procs[i] == p)
+			return 1;
+	return 0;
+}
+
+static void unregister(struct proc *p)
+{
+	int i;
+
+	pthread_mutex_lock(&procs_lock);
+	for (i = 0; i < n_procs; i++)
+		if (procs[i] == p) {
+			procs[i] = procs[--n_procs];
+			break;
+		}
+	pthread_mutex_unlock(&procs_lock);
+}
 
 static void *notify_reader(void *arg)
 {
 	(void)arg;
 	for (;;) {
 		struct pollfd pfd[8];
-		int i, n = atomic_load(&n_procs);
+		struct proc *who[8];
+		int i, n;
 
-		for (i = 0; i < n; i++)
+		pthread_mutex_lock(&procs_lock);
+		n = n_procs;
+		for (i = 0; i < n; i++) {
+			who[i] = procs[i];
 			pfd[i] = (struct pollfd){.fd = procs[i]->notify_fd, .events = POLLIN};
+		}
+		pthread_mutex_unlock(&procs_lock);
 		if (poll(pfd, (nfds_t)n, 50) <= 0)
 			continue;
+		pthread_mutex_lock(&procs_lock);
 		for (i = 0; i < n; i++) {
+			struct proc *p = who[i];
 			char buf[1024];
 			ssize_t r;
-			if (!(pfd[i].revents & POLLIN))
+			if (!(pfd[i].revents & POLLIN) || !registered(p))
 				continue;
-			r = recv(procs[i]->notify_fd, buf, sizeof(buf) - 1, MSG_DONTWAIT);
+			r = recv(p->notify_fd, buf, sizeof(buf) - 1, MSG_DONTWAIT);
 			if (r <= 0)
 				continue;
 			buf[r] = '\0';
-			atomic_fetch_add(&procs[i]->messages, 1);
+			atomic_fetch_add(&p->messages, 1);
 			if (strstr(buf, "READY=1"))
-				atomic_store(&procs[i]->ready, atomic_load(&procs[i]->ready) + 1);
+				atomic_store(&p->ready, atomic_load(&p->ready) + 1);
 			if (strstr(buf, "WATCHDOG=1"))
-				atomic_fetch_add(&procs[i]->watchdog, 1);
+				atomic_fetch_add(&p->watchdog, 1);
 			if (strstr(buf, "STOPPING=1"))
-				atomic_store(&procs[i]->stopping, 1);
+				atomic_store(&p->stopping, 1);
 		}
+		pthread_mutex_unlock(&procs_lock);
 	}
 	return NULL;
 }
@@ -204,10 +240,17 @@ static void notify_open(struct proc *p, const char *dir, const char *name)
 	p->notify_fd = socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0);
 	ck_assert_int_ge(p->notify_fd, 0);
 	ck_assert_int_eq(bind(p->notify_fd, (struct sockaddr *)&sa, sizeof(sa)), 0);
-	procs[atomic_load(&n_procs)] = p;
-	if (atomic_fetch_add(&n_procs, 1) == 0) {
-		pthread_t th;
-		ck_assert_int_eq(pthread_create(&th, NULL, notify_reader, NULL), 0);
+	{
+		static pthread_t th;
+		int first;
+
+		pthread_mutex_lock(&procs_lock);
+		ck_assert_int_lt(n_procs, (int)(sizeof(procs) / sizeof(procs[0])));
+		procs[n_procs++] = p;
+		first = !th;
+		pthread_mutex_unlock(&procs_lock);
+		if (first)
+			ck_assert_int_eq(pthread_create(&th, NULL, notify_reader, NULL), 0);
 	}
 }
 
@@ -338,6 +381,8 @@ static void cleanup(struct cell *c)
 		stop(&c->daemon, 20);
 	if (c->sim.pid > 0)
 		stop(&c->sim, 10);
+	unregister(&c->daemon);
+	unregister(&c->sim);
 	if (c->daemon.notify_fd > 0)
 		close(c->daemon.notify_fd);
 	if (c->sim.notify_fd > 0)
@@ -482,6 +527,7 @@ START_TEST(manual_hold)
 {
 	struct cell c;
 	struct operator o;
+	headcal_cycle_status_t_subscription_t *sub;
 	double t0;
 	int confirms = 0, done = 0;
 	double jogged[8] = {0};
@@ -500,7 +546,7 @@ START_TEST(manual_hold)
 	{
 		char ch[96];
 		hc_channel(ch, sizeof(ch), "cell1", "STATUS");
-		headcal_cycle_status_t_subscribe(o.lcm, ch, on_status, &o);
+		sub = headcal_cycle_status_t_subscribe(o.lcm, ch, on_status, &o);
 	}
 	ck_assert_int_eq(run_cli(&c, 10, "confirm", NULL, NULL, NULL), 1); /* nothing pending */
 	ck_assert_int_eq(run_cli(&c, 10, "start", NULL, NULL, NULL), 0);
@@ -533,6 +579,7 @@ START_TEST(manual_hold)
 	/* per axis: approach, station, 5 turns, depart */
 	ck_assert_int_eq(confirms, 16);
 	check_result(&c, 1);
+	headcal_cycle_status_t_unsubscribe(o.lcm, sub);
 	lcm_destroy(o.lcm);
 	cleanup(&c);
 }
@@ -554,6 +601,7 @@ START_TEST(sigterm_mid_cycle)
 {
 	struct cell c;
 	lcm_t *l;
+	headcal_cycle_status_t_subscription_t *sub;
 	char ch[96];
 	int state = -1;
 	double t0;
@@ -565,7 +613,7 @@ START_TEST(sigterm_mid_cycle)
 	l = lcm_create(NULL);
 	ck_assert_ptr_nonnull(l);
 	hc_channel(ch, sizeof(ch), "cell1", "STATUS");
-	headcal_cycle_status_t_subscribe(l, ch, on_state, &state);
+	sub = headcal_cycle_status_t_subscribe(l, ch, on_state, &state);
 	/* SIGHUP when idle reloads */
 	kill(c.daemon.pid, SIGHUP);
 	ck_assert_int_eq(run_cli(&c, 10, "status", NULL, NULL, NULL), 0);
@@ -593,6 +641,7 @@ START_TEST(sigterm_mid_cycle)
 		ck_assert(WIFEXITED(st) && WEXITSTATUS(st) == 0);
 		c.daemon.pid = 0;
 	}
+	headcal_cycle_status_t_unsubscribe(l, sub);
 	lcm_destroy(l);
 	{
 		char *log = slurp(c.daemon.log);

@@ -92,11 +92,11 @@ static struct hc_session *start(int cell)
 	struct hc_session_opts o = {0};
 	struct hc_error err = {0};
 	struct hc_session *s;
-	char path[512], seed[16], *work = malloc(256);
+	char path[512], seed[16], work[256];
 	const char *src = getenv("HEADCAL_SOURCE_DIR");
 	int i;
 
-	snprintf(work, 256, "/tmp/headcal-e2e-acc%d-XXXXXX", cell);
+	snprintf(work, sizeof(work), "/tmp/headcal-e2e-acc%d-XXXXXX", cell);
 	ck_assert_ptr_nonnull(mkdtemp(work));
 	snprintf(path, sizeof(path), "%s/examples/cell.conf", src ? src : HEADCAL_SOURCE_DIR);
 	snprintf(seed, sizeof(seed), "%d", 101 + cell);

@@ -37,11 +37,11 @@ static struct hc_session *start(const char *tag, const struct hc_cfg_override *e
 	struct hc_session_opts o = {0};
 	struct hc_error err = {0};
 	struct hc_session *s;
-	char path[512], *work = malloc(256);
+	char path[512], work[256];
 	const char *src = getenv("HEADCAL_SOURCE_DIR");
 	int i, k = 0;
 
-	snprintf(work, 256, "/tmp/headcal-e2e-%s-XXXXXX", tag);
+	snprintf(work, sizeof(work), "/tmp/headcal-e2e-%s-XXXXXX", tag);
 	ck_assert_ptr_nonnull(mkdtemp(work));
 	snprintf(path, sizeof(path), "%s/examples/cell.conf", src ? src : HEADCAL_SOURCE_DIR);
 	for (i = 0; i < NFAST; i++)
