@@ -83,12 +83,14 @@ static int all_answered(struct hc_canopen *co, const uint64_t *before)
 }
 
 /* SYNC, then feed the master until every joint answered it. */
-static void sync_once(struct hc_canopen *co, struct hc_can *can, uint32_t n)
+/* SYNC, and wait for every joint's TPDO; returns when the SYNC was sent. */
+static int64_t sync_once(struct hc_canopen *co, struct hc_can *can, uint32_t n)
 {
 	struct can_frame f;
 	int64_t end = mono_ns() + 2000000000LL;
 	uint64_t before[HC_MAX_JOINTS];
 	struct hc_can_rx old;
+	int64_t t_sent;
 	int i;
 
 	/* drain what came while we were not reading (heartbeats during a move): a full
@@ -101,6 +103,7 @@ static void sync_once(struct hc_canopen *co, struct hc_can *can, uint32_t n)
 		before[i] = js.samples;
 	}
 	hc_co_sync_frame(&f);
+	t_sent = mono_ns();
 	ck_assert_int_eq(hc_can_send(can, &f), 0);
 	hc_canopen_sync_sent(co, n, mono_ns(), mono_ns());
 	while (!all_answered(co, before)) {
@@ -111,6 +114,7 @@ static void sync_once(struct hc_canopen *co, struct hc_can *can, uint32_t n)
 		while (hc_can_recv(can, &rx) == 1)
 			hc_canopen_rx(co, &rx, mono_ns());
 	}
+	return t_sent;
 }
 
 /* Move and wait as move_and_wait, reading the bus meanwhile as the daemon would (an unread
@@ -153,12 +157,16 @@ START_TEST(encoder_frames_decode_to_seen_values)
 	/* start-up checks 6001h/6002h against the config over SDO, then NMT start */
 	ck_assert_msg(hc_canopen_startup(co, can, &err) == 0, "%s", err.msg);
 	for (k = 0; k < 3; k++) {
-		struct hc_sim_pose p;
+		struct hc_sim_pose p0, p;
+		int64_t t_sync;
 		if (k == 1)
 			move_reading_bus(s, t->sensor[0].q_station, co, can);
 		if (k == 2)
 			move_reading_bus(s, t->sensor[1].q_station, co, can);
-		sync_once(co, can, (uint32_t)k + 1);
+		/* in position is not at rest: the joint still settles within its in-position
+		 * window, so the node sampled it somewhere between the SYNC and now */
+		t_sync = sync_once(co, can, (uint32_t)k + 1);
+		hc_sim_robot_pose(hc_sim_robot(s), t_sync, &p0);
 		hc_sim_robot_pose(hc_sim_robot(s), mono_ns(), &p);
 		for (i = 0; i < hc_canopen_joint_count(co); i++) {
 			struct hc_joint_state js;
@@ -168,13 +176,16 @@ START_TEST(encoder_frames_decode_to_seen_values)
 			/* what the encoder should see: the true link less what it cannot see */
 			double seen = p.q_link[j] - t->joint_offset[j] -
 				      (p.q_link[j] - p.q_enc[j] - t->joint_offset[j]);
+			double seen0 = p0.q_link[j] - t->joint_offset[j] -
+				       (p0.q_link[j] - p0.q_enc[j] - t->joint_offset[j]);
 
 			hc_canopen_joint(co, i, &js);
 			ck_assert_msg(js.flags & HC_JS_VALID, "joint %d flags %#x nmt %d k %d", i,
 				      js.flags, js.nmt_state, k);
-			ck_assert_msg(fabs(js.pos - seen) <= 0.5 * lsb + 1e-12,
-				      "joint %s: decoded %.9f, seen %.9f", cfg.robot.joint[j].name,
-				      js.pos, seen);
+			ck_assert_msg(js.pos >= fmin(seen0, seen) - 0.5 * lsb - 1e-12 &&
+					  js.pos <= fmax(seen0, seen) + 0.5 * lsb + 1e-12,
+				      "joint %s: decoded %.9f, seen %.9f at the SYNC, %.9f after",
+				      cfg.robot.joint[j].name, js.pos, seen0, seen);
 			/* and it is not the true link angle when the link is off by more */
 			if (fabs(p.q_link[j] - p.q_enc[j]) > lsb)
 				ck_assert(fabs(js.pos - p.q_link[j]) > 0.5 * lsb);
