@@ -123,6 +123,7 @@ int hc_cli_command(const struct hc_config *cfg, int command, int repeats, int mo
 	headcal_command_t m;
 	int8_t ax[2];
 	lcm_t *l = open_lcm(cfg);
+	lcm_subscription_t *sub;
 	double t0, resend;
 	int i;
 
@@ -132,7 +133,7 @@ int hc_cli_command(const struct hc_config *cfg, int command, int repeats, int mo
 	a.quiet = 1;
 	hc_channel(ch_cmd, sizeof(ch_cmd), cfg->robot.name, "COMMAND");
 	hc_channel(ch_status, sizeof(ch_status), cfg->robot.name, "STATUS");
-	lcm_subscribe(l, ch_status, on_status_raw, &a);
+	sub = lcm_subscribe(l, ch_status, on_status_raw, &a);
 	memset(&m, 0, sizeof(m));
 	srand((unsigned)utime_now() ^ (unsigned)getpid());
 	a.request_id = (utime_now() & 0x7fffffffffffLL) * 16 + (rand() & 15);
@@ -156,6 +157,8 @@ int hc_cli_command(const struct hc_config *cfg, int command, int repeats, int mo
 			resend = now_s();
 		}
 	}
+	if (sub)
+		lcm_unsubscribe(l, sub);
 	lcm_destroy(l);
 	if (request_id)
 		*request_id = a.request_id;
@@ -175,6 +178,7 @@ int hc_cli_follow(const struct hc_config *cfg, long long request_id, int quiet, 
 	char ch_status[96];
 	struct answer a;
 	lcm_t *l = open_lcm(cfg);
+	lcm_subscription_t *sub;
 	double t0;
 
 	if (!l)
@@ -185,7 +189,7 @@ int hc_cli_follow(const struct hc_config *cfg, long long request_id, int quiet, 
 	a.tty = isatty(STDOUT_FILENO);
 	a.seen_busy = request_id != 0; /* a started cycle: its first idle status ends it */
 	hc_channel(ch_status, sizeof(ch_status), cfg->robot.name, "STATUS");
-	lcm_subscribe(l, ch_status, on_status_raw, &a);
+	sub = lcm_subscribe(l, ch_status, on_status_raw, &a);
 	t0 = a.last = now_s();
 	while (!a.done) {
 		lcm_handle_timeout(l, 200);
@@ -198,6 +202,8 @@ int hc_cli_follow(const struct hc_config *cfg, long long request_id, int quiet, 
 			break;
 		}
 	}
+	if (sub)
+		lcm_unsubscribe(l, sub);
 	lcm_destroy(l);
 	return a.done && a.ok ? HC_EXIT_OK : HC_EXIT_FAIL;
 }

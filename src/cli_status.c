@@ -42,6 +42,7 @@ int hc_cli_status(int argc, char **argv)
 	char url[320], ch[96];
 	int c, rc, got = 0, i;
 	lcm_t *l;
+	lcm_subscription_t *sub;
 
 	while ((c = getopt_long(argc, argv, "c:h", opts, NULL)) != -1) {
 		if (c == 'c') {
@@ -63,9 +64,11 @@ int hc_cli_status(int argc, char **argv)
 		return HC_EXIT_FAIL;
 	}
 	hc_channel(ch, sizeof(ch), cfg.robot.name, "STATUS");
-	lcm_subscribe(l, ch, on_status_raw, &got);
+	sub = lcm_subscribe(l, ch, on_status_raw, &got);
 	for (i = 0; i < 30 && !got; i++)
 		lcm_handle_timeout(l, 100);
+	if (sub)
+		lcm_unsubscribe(l, sub);
 	lcm_destroy(l);
 	if (!got) {
 		fprintf(stderr, "headcal: no status from headcald for robot %s within 3 s\n",

@@ -491,6 +491,9 @@ struct json_object *hc_session_calibrate(struct hc_session *s, const struct hc_s
 					 struct hc_error *err)
 {
 	struct follow f = {.s = s, .run = run};
+	lcm_subscription_t *sub_status;
+	headcal_result_t_subscription_t *sub_result;
+	lcm_subscription_t *sub_move;
 	char url[320], ch[128];
 	double start = now_s(), timeout = run->timeout_s > 0 ? run->timeout_s : 600;
 	double sent = 0;
@@ -506,11 +509,11 @@ struct json_object *hc_session_calibrate(struct hc_session *s, const struct hc_s
 	hc_channel(f.ch_cmd, sizeof(f.ch_cmd), s->cfg->robot.name, "COMMAND");
 	hc_channel(f.ch_req, sizeof(f.ch_req), s->cfg->robot.name, "MOVE_REQUEST");
 	hc_channel(ch, sizeof(ch), s->cfg->robot.name, "STATUS");
-	lcm_subscribe(f.lcm, ch, on_status_raw, &f);
+	sub_status = lcm_subscribe(f.lcm, ch, on_status_raw, &f);
 	hc_channel(ch, sizeof(ch), s->cfg->robot.name, "RESULT");
-	headcal_result_t_subscribe(f.lcm, ch, on_result, &f);
+	sub_result = headcal_result_t_subscribe(f.lcm, ch, on_result, &f);
 	hc_channel(ch, sizeof(ch), s->cfg->robot.name, "MOVE_STATUS");
-	lcm_subscribe(f.lcm, ch, on_move_raw, &f);
+	sub_move = lcm_subscribe(f.lcm, ch, on_move_raw, &f);
 	f.request_id = (utime_now() & 0x7fffffffffffLL) * 16 + (getpid() & 15);
 	while (!f.finished) {
 		struct pollfd pfd[2] = {{.fd = lcm_get_fileno(f.lcm), .events = POLLIN},
@@ -539,6 +542,13 @@ struct json_object *hc_session_calibrate(struct hc_session *s, const struct hc_s
 		if (pfd[0].revents & POLLIN)
 			lcm_handle(f.lcm);
 	}
+	/* the generated stub's subscription (result) is freed only by its unsubscribe */
+	if (sub_status)
+		lcm_unsubscribe(f.lcm, sub_status);
+	if (sub_result)
+		headcal_result_t_unsubscribe(f.lcm, sub_result);
+	if (sub_move)
+		lcm_unsubscribe(f.lcm, sub_move);
 	lcm_destroy(f.lcm);
 	if (f.finished < 0)
 		hc_error_set(err, -EPROTO, "%s", f.msg);
