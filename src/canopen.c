@@ -232,7 +232,11 @@ int hc_canopen_rx(struct hc_canopen *co, const struct hc_can_rx *rx, int64_t mon
 				j->st.flags |= HC_JS_OPERATIONAL;
 			else
 				j->st.flags &= ~(HC_JS_OPERATIONAL | HC_JS_VALID);
-			if (state == HC_NMT_BOOTUP && co->started && co->cfg.nmt_start)
+			/* a reboot (boot-up), or a node still or again pre-operational after our
+			 * NMT start (the frame lost, or the node fell back on an error): start it
+			 * again, at most once per heartbeat; a stopped node is left as it is */
+			if ((state == HC_NMT_BOOTUP || state == HC_NMT_PREOPERATIONAL) &&
+			    co->started && co->cfg.nmt_start)
 				co->restart[node] = 1;
 		}
 		if (!found)

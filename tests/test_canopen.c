@@ -296,6 +296,17 @@ START_TEST(reboot_after_startup_restarts_node)
 	ck_assert_int_eq(tx.data[0], HC_NMT_START);
 	ck_assert_int_eq(tx.data[1], 3);
 	ck_assert_int_eq(hc_canopen_next_tx(co, &tx), 0);
+	/* still pre-operational (the start was lost): started again, once per heartbeat */
+	feed(co, "703#7F", 200 * MS);
+	feed(co, "703#7F", 201 * MS);
+	ck_assert_int_eq(hc_canopen_next_tx(co, &tx), 1);
+	ck_assert_int_eq(tx.data[0], HC_NMT_START);
+	ck_assert_int_eq(tx.data[1], 3);
+	ck_assert_int_eq(hc_canopen_next_tx(co, &tx), 0);
+	/* operational, or stopped by someone else: nothing is sent */
+	feed(co, "703#05", 300 * MS);
+	feed(co, "703#04", 400 * MS);
+	ck_assert_int_eq(hc_canopen_next_tx(co, &tx), 0);
 	hc_can_close(can);
 	hc_canopen_destroy(co);
 	remove_bus(bus);

@@ -1,7 +1,8 @@
 /* Faults against the running headcald, end to end (issue 7): the robot controller that never
  * answers a move, answers it with a failure or reports done where the robot never settles;
  * duplicated, stale and misaddressed commands and move status; the Modbus sensor gateway that
- * goes silent mid-read; an encoder whose heartbeat stops mid-cycle. After each the daemon must
+ * goes silent mid-read; an encoder whose heartbeat, or whose TPDOs alone, stop mid-cycle.
+ * After each the daemon must
  * be in a safe state (stop requested, probe retracted where it could be), have published the
  * fault code and message on its status channel and logged them, and calibrate again without
  * a restart once the fault has cleared.
@@ -15,9 +16,8 @@
  *   - it is a TCP relay between the daemon and the sim's Modbus sensor servers, which can stop
  *     passing anything on; it reads the write-coil answers to see the probe's coil state;
  *   - it serves the encoder of joint q1 (the z slide, which stays where the sim's q1 is) with
- *     the library's CiA 406 node emulator, whose heartbeat it can stop; the sim's q1 node is
- *     moved to an unused node id.
- * Processes are started and stopped by PID (hc_proc_*). */
+ *     the library's CiA 406 node emulator, whose heartbeat or TPDOs it can stop; the sim's q1 node
+ * is moved to an unused node id. Processes are started and stopped by PID (hc_proc_*). */
 #define _GNU_SOURCE /* accept4 */
 #include <check.h>
 #include <errno.h>
@@ -988,6 +988,51 @@ START_TEST(encoder_heartbeat_stops)
 }
 END_TEST
 
+static void stop_tpdos(struct cell *c)
+{
+	(void)c;
+	fprintf(stderr, "the encoder of q1 stops answering SYNC (its heartbeat goes on)\n");
+	atomic_store(&q1_faults, HC_NODE_FAULT_NO_TPDO);
+}
+
+/* TPDOs stop while the heartbeat goes on: the position is stale, not the node gone. */
+START_TEST(encoder_tpdos_stop)
+{
+	const struct hc_cfg_override ov[] = {
+	    {"can", "heartbeat_timeout_ms", "1500"},
+	    {"daemon", "encoder_grace_ms", "500"},
+	    {"cycle", "repeats", "2"},
+	    {"sensor gauge_x", "samples", "50"},
+	    {"sensor gauge_x", "sample_interval_ms", "20"},
+	};
+	struct cell c;
+	double t0;
+	char *log = NULL;
+
+	cell_start(&c, ov, 5);
+	c.trig_state = HEADCAL_CYCLE_STATUS_T_STATE_SETTLING;
+	c.trig_axis = HEADCAL_CYCLE_STATUS_T_AXIS_X;
+	c.trig_fn = stop_tpdos;
+	start(&c, 601, CTL_RELAY, 0);
+	ck_assert_int_eq(wait_end(&c, 60), HEADCAL_CYCLE_STATUS_T_FAULT_ENCODER);
+	ck_assert_str_eq(c.end_msg, "encoder of joint q1: no valid position");
+	assert_logged(&c, "calibration stopped (encoder): encoder of joint q1: no valid position");
+	assert_stopped(&c, c.last_seq);
+	atomic_store(&q1_faults, 0);
+	t0 = now_s();
+	do {
+		pump(&c, 200);
+		free(log);
+		log = slurp(c.dlog);
+	} while (!strstr(log, "every encoder answers again") && now_s() - t0 < 15);
+	ck_assert_msg(strstr(log, "every encoder answers again"), "q1 never came back; see %s",
+		      c.dlog);
+	free(log);
+	calibrate_ok(&c, 602);
+	cell_stop(&c);
+}
+END_TEST
+
 int main(void)
 {
 	Suite *s = suite_create("live_faults");
@@ -1001,6 +1046,7 @@ int main(void)
 	tcase_add_test(t, commands_out_of_order);
 	tcase_add_test(t, sensor_silent_mid_read);
 	tcase_add_test(t, encoder_heartbeat_stops);
+	tcase_add_test(t, encoder_tpdos_stop);
 	tcase_set_timeout(t, 240);
 	suite_add_tcase(s, t);
 	r = srunner_create(s);
