@@ -265,6 +265,9 @@ struct cell {
 	struct hc_config cfg;
 	struct hc_proc sim, daemon;
 	lcm_t *lcm;
+	headcal_cycle_status_t_subscription_t *sub_status;
+	headcal_move_request_t_subscription_t *sub_req;
+	headcal_move_status_t_subscription_t *sub_mstatus;
 	char ch_cmd[96], ch_status[96], ch_req[96], ch_mstatus[96];
 	char ch_sim_req[96], ch_sim_status[96];
 
@@ -678,9 +681,10 @@ static void cell_start(struct cell *c, const struct hc_cfg_override *extra, int 
 	hc_channel(c->ch_sim_status, sizeof(c->ch_sim_status), "cellsim", "MOVE_STATUS");
 	c->lcm = lcm_create(NULL);
 	ck_assert_ptr_nonnull(c->lcm);
-	headcal_cycle_status_t_subscribe(c->lcm, c->ch_status, on_status, c);
-	headcal_move_request_t_subscribe(c->lcm, c->ch_req, on_daemon_move, c);
-	headcal_move_status_t_subscribe(c->lcm, c->ch_sim_status, on_sim_status, c);
+	c->sub_status = headcal_cycle_status_t_subscribe(c->lcm, c->ch_status, on_status, c);
+	c->sub_req = headcal_move_request_t_subscribe(c->lcm, c->ch_req, on_daemon_move, c);
+	c->sub_mstatus =
+	    headcal_move_status_t_subscribe(c->lcm, c->ch_sim_status, on_sim_status, c);
 
 	relays_start();
 	/* q1: where the sim starts it (hc_sim.h: at the planner's height) */
@@ -739,6 +743,10 @@ static void cell_stop(struct cell *c)
 	hc_proc_stop(&c->sim, 10000);
 	ck_assert_int_eq(node_thread_stop(&q1), 0);
 	relays_stop();
+	/* the generated stubs' subscriptions are freed only by their unsubscribe */
+	headcal_cycle_status_t_unsubscribe(c->lcm, c->sub_status);
+	headcal_move_request_t_unsubscribe(c->lcm, c->sub_req);
+	headcal_move_status_t_unsubscribe(c->lcm, c->sub_mstatus);
 	lcm_destroy(c->lcm);
 	if (!getenv("HEADCAL_KEEP")) {
 		snprintf(cmd, sizeof(cmd), "rm -rf '%s'", c->dir);

@@ -413,6 +413,7 @@ START_TEST(watchdog_stops_while_acq_stalls)
 	int n, rc;
 	pid_t tid;
 	lcm_t *lcm;
+	headcal_cycle_status_t_subscription_t *sub1, *sub2;
 	pthread_t th;
 
 	snprintf(dir, sizeof(dir), "/tmp/headcal-wd-XXXXXX");
@@ -443,8 +444,8 @@ START_TEST(watchdog_stops_while_acq_stalls)
 	w.robot = w2.robot = cfg->robot.name;
 	w.request_id = utime_now() * 16 + 1;
 	w2.request_id = w.request_id + 16;
-	headcal_cycle_status_t_subscribe(lcm, ch_status, on_status, &w);
-	headcal_cycle_status_t_subscribe(lcm, ch_status, on_status, &w2);
+	sub1 = headcal_cycle_status_t_subscribe(lcm, ch_status, on_status, &w);
+	sub2 = headcal_cycle_status_t_subscribe(lcm, ch_status, on_status, &w2);
 
 	notify_open(&sim, "sim");
 	notify_open(&dmn, "headcald");
@@ -536,6 +537,9 @@ START_TEST(watchdog_stops_while_acq_stalls)
 	ck_assert_msg(rc == 0, "headcald exited %d on SIGTERM; see %s", rc, dmn.log);
 	ck_assert(atomic_load(&dmn.stopping));
 	stop(&sim, 10);
+	/* the generated stubs' subscriptions are freed only by their unsubscribe */
+	headcal_cycle_status_t_unsubscribe(lcm, sub1);
+	headcal_cycle_status_t_unsubscribe(lcm, sub2);
 	lcm_destroy(lcm);
 	free(cfg);
 	close(sim.fd);
