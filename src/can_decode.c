@@ -242,12 +242,17 @@ double hc_enc_update(const struct hc_encoder_cfg *c, struct hc_enc_state *s, int
 						   : 0;
 			double w = wrap_into(v, period, c->min, c->max);
 			double k = period > 0 ? round((w - v) / period) : 0;
+			int64_t step, acc;
 
-			if (k != 0 && c->multiturn > 1) {
-				/* whole ranges into the count itself, not a float of thousands of
-				 * radians added to every later value */
-				s->acc +=
-				    (int64_t)k * (int64_t)c->range * (c->direction < 0 ? -1 : 1);
+			/* whole ranges into the count itself, not a float of thousands of radians
+			 * added to every later value; where that would overflow (a 64-bit raw
+			 * count: found by fuzz_can_decode) the float it is */
+			if (k != 0 && c->multiturn > 1 && fabs(k) < 0x1p62 &&
+			    c->range <= INT64_MAX &&
+			    !__builtin_mul_overflow((int64_t)k * (c->direction < 0 ? -1 : 1),
+						    (int64_t)c->range, &step) &&
+			    !__builtin_add_overflow(s->acc, step, &acc)) {
+				s->acc = acc;
 				v = c->direction * (double)s->acc / c->counts_per_unit * unit +
 				    c->offset;
 			} else {
