@@ -91,67 +91,26 @@ int hc_lcm_check(const char *layout, const void *buf, size_t len)
 	return at == len ? 0 : -EBADMSG;
 }
 
-int hc_lcm_decode_command(const void *buf, size_t len, headcal_command_t *m)
-{
-	int rc;
-
-	memset(m, 0, sizeof(*m));
-	rc = hc_lcm_check(HC_LCM_LAYOUT_COMMAND, buf, len);
-	if (rc < 0)
-		return rc;
-	/* after the check only the fingerprint can fail, before anything is allocated */
-	if (headcal_command_t_decode(buf, 0, (int)len, m) != (int)len) {
-		headcal_command_t_decode_cleanup(m);
-		memset(m, 0, sizeof(*m));
-		return -EBADMSG;
+/* Check against the layout, then decode into m (zeroed first); after the check only the
+ * fingerprint can fail, before anything is allocated. One definition per type. */
+#define CHECKED_DECODE(fn, T, layout)                                                              \
+	int fn(const void *buf, size_t len, T *m)                                                  \
+	{                                                                                          \
+		int rc;                                                                            \
+                                                                                                   \
+		memset(m, 0, sizeof(*m));                                                          \
+		rc = hc_lcm_check(layout, buf, len);                                               \
+		if (rc < 0)                                                                        \
+			return rc;                                                                 \
+		if (T##_decode(buf, 0, (int)len, m) != (int)len) {                                 \
+			T##_decode_cleanup(m);                                                     \
+			memset(m, 0, sizeof(*m));                                                  \
+			return -EBADMSG;                                                           \
+		}                                                                                  \
+		return 0;                                                                          \
 	}
-	return 0;
-}
 
-int hc_lcm_decode_move_status(const void *buf, size_t len, headcal_move_status_t *m)
-{
-	int rc;
-
-	memset(m, 0, sizeof(*m));
-	rc = hc_lcm_check(HC_LCM_LAYOUT_MOVE_STATUS, buf, len);
-	if (rc < 0)
-		return rc;
-	if (headcal_move_status_t_decode(buf, 0, (int)len, m) != (int)len) {
-		headcal_move_status_t_decode_cleanup(m);
-		memset(m, 0, sizeof(*m));
-		return -EBADMSG;
-	}
-	return 0;
-}
-
-int hc_lcm_decode_move_request(const void *buf, size_t len, headcal_move_request_t *m)
-{
-	int rc;
-
-	memset(m, 0, sizeof(*m));
-	rc = hc_lcm_check(HC_LCM_LAYOUT_MOVE_REQUEST, buf, len);
-	if (rc < 0)
-		return rc;
-	if (headcal_move_request_t_decode(buf, 0, (int)len, m) != (int)len) {
-		headcal_move_request_t_decode_cleanup(m);
-		memset(m, 0, sizeof(*m));
-		return -EBADMSG;
-	}
-	return 0;
-}
-
-int hc_lcm_decode_cycle_status(const void *buf, size_t len, headcal_cycle_status_t *m)
-{
-	int rc;
-
-	memset(m, 0, sizeof(*m));
-	rc = hc_lcm_check(HC_LCM_LAYOUT_CYCLE_STATUS, buf, len);
-	if (rc < 0)
-		return rc;
-	if (headcal_cycle_status_t_decode(buf, 0, (int)len, m) != (int)len) {
-		headcal_cycle_status_t_decode_cleanup(m);
-		memset(m, 0, sizeof(*m));
-		return -EBADMSG;
-	}
-	return 0;
-}
+CHECKED_DECODE(hc_lcm_decode_command, headcal_command_t, HC_LCM_LAYOUT_COMMAND)
+CHECKED_DECODE(hc_lcm_decode_move_status, headcal_move_status_t, HC_LCM_LAYOUT_MOVE_STATUS)
+CHECKED_DECODE(hc_lcm_decode_move_request, headcal_move_request_t, HC_LCM_LAYOUT_MOVE_REQUEST)
+CHECKED_DECODE(hc_lcm_decode_cycle_status, headcal_cycle_status_t, HC_LCM_LAYOUT_CYCLE_STATUS)
