@@ -950,94 +950,75 @@ START_TEST(sensor_silent_mid_read)
 }
 END_TEST
 
-static void stop_heartbeat(struct cell *c)
+/* The fault the next trigger gives q1's node (HC_NODE_FAULT_*), and how it is told. */
+static int q1_fault_to_inject;
+static const char *q1_fault_words;
+
+static void inject_q1_fault(struct cell *c)
 {
 	(void)c;
-	fprintf(stderr, "the encoder of q1 stops its heartbeat\n");
-	atomic_store(&q1_faults, HC_NODE_FAULT_NO_HEARTBEAT);
+	fprintf(stderr, "the encoder of q1 %s\n", q1_fault_words);
+	atomic_store(&q1_faults, q1_fault_to_inject);
+}
+
+/* q1's node stops something (fault) while the robot settles at the x station: the daemon must
+ * fault with "encoder of joint q1: <why>", stop the robot, see the encoder come back once the
+ * fault clears, and calibrate again. Detection: 1.5 s timeout, then 0.5 s of grace; a cycle
+ * of 4 readings of 1 s each outlasts it. */
+static void encoder_fault_mid_cycle(int fault, const char *words, const char *why, int64_t id)
+{
+	const struct hc_cfg_override ov[] = {
+	    {"can", "heartbeat_timeout_ms", "1500"},
+	    {"daemon", "encoder_grace_ms", "500"},
+	    {"cycle", "repeats", "2"},
+	    {"sensor gauge_x", "samples", "50"},
+	    {"sensor gauge_x", "sample_interval_ms", "20"},
+	};
+	struct cell c;
+	char msg[128], line[192];
+	double t0;
+	char *log = NULL;
+
+	snprintf(msg, sizeof(msg), "encoder of joint q1: %s", why);
+	snprintf(line, sizeof(line), "calibration stopped (encoder): %s", msg);
+	q1_fault_to_inject = fault;
+	q1_fault_words = words;
+	cell_start(&c, ov, 5);
+	c.trig_state = HEADCAL_CYCLE_STATUS_T_STATE_SETTLING;
+	c.trig_axis = HEADCAL_CYCLE_STATUS_T_AXIS_X;
+	c.trig_fn = inject_q1_fault;
+	start(&c, id, CTL_RELAY, 0);
+	ck_assert_int_eq(wait_end(&c, 60), HEADCAL_CYCLE_STATUS_T_FAULT_ENCODER);
+	ck_assert_str_eq(c.end_msg, msg);
+	assert_logged(&c, line);
+	assert_stopped(&c, c.last_seq);
+	atomic_store(&q1_faults, 0);
+	t0 = now_s();
+	do {
+		pump(&c, 200);
+		free(log);
+		log = slurp(c.dlog);
+	} while (!strstr(log, "every encoder answers again") && now_s() - t0 < 15);
+	ck_assert_msg(strstr(log, "every encoder answers again"), "q1 never came back; see %s",
+		      c.dlog);
+	free(log);
+	calibrate_ok(&c, id + 1);
+	cell_stop(&c);
 }
 
 START_TEST(encoder_heartbeat_stops)
 {
-	/* detection: no heartbeat for 1.5 s, then 0.5 s of grace; a cycle of 4 readings of
-	 * 1 s each outlasts it */
-	const struct hc_cfg_override ov[] = {
-	    {"can", "heartbeat_timeout_ms", "1500"},
-	    {"daemon", "encoder_grace_ms", "500"},
-	    {"cycle", "repeats", "2"},
-	    {"sensor gauge_x", "samples", "50"},
-	    {"sensor gauge_x", "sample_interval_ms", "20"},
-	};
-	struct cell c;
-	double t0;
-	char *log = NULL;
-
-	cell_start(&c, ov, 5);
-	c.trig_state = HEADCAL_CYCLE_STATUS_T_STATE_SETTLING;
-	c.trig_axis = HEADCAL_CYCLE_STATUS_T_AXIS_X;
-	c.trig_fn = stop_heartbeat;
-	start(&c, 501, CTL_RELAY, 0);
-	ck_assert_int_eq(wait_end(&c, 60), HEADCAL_CYCLE_STATUS_T_FAULT_ENCODER);
-	ck_assert_str_eq(c.end_msg, "encoder of joint q1: heartbeat lost");
-	assert_logged(&c, "calibration stopped (encoder): encoder of joint q1: heartbeat lost");
-	assert_stopped(&c, c.last_seq);
-	atomic_store(&q1_faults, 0);
-	t0 = now_s();
-	do {
-		pump(&c, 200);
-		free(log);
-		log = slurp(c.dlog);
-	} while (!strstr(log, "every encoder answers again") && now_s() - t0 < 15);
-	ck_assert_msg(strstr(log, "every encoder answers again"), "q1 never came back; see %s",
-		      c.dlog);
-	free(log);
-	calibrate_ok(&c, 502);
-	cell_stop(&c);
+	encoder_fault_mid_cycle(HC_NODE_FAULT_NO_HEARTBEAT, "stops its heartbeat", "heartbeat lost",
+				501);
 }
 END_TEST
-
-static void stop_tpdos(struct cell *c)
-{
-	(void)c;
-	fprintf(stderr, "the encoder of q1 stops answering SYNC (its heartbeat goes on)\n");
-	atomic_store(&q1_faults, HC_NODE_FAULT_NO_TPDO);
-}
 
 /* TPDOs stop while the heartbeat goes on: the position is stale, not the node gone. */
 START_TEST(encoder_tpdos_stop)
 {
-	const struct hc_cfg_override ov[] = {
-	    {"can", "heartbeat_timeout_ms", "1500"},
-	    {"daemon", "encoder_grace_ms", "500"},
-	    {"cycle", "repeats", "2"},
-	    {"sensor gauge_x", "samples", "50"},
-	    {"sensor gauge_x", "sample_interval_ms", "20"},
-	};
-	struct cell c;
-	double t0;
-	char *log = NULL;
-
-	cell_start(&c, ov, 5);
-	c.trig_state = HEADCAL_CYCLE_STATUS_T_STATE_SETTLING;
-	c.trig_axis = HEADCAL_CYCLE_STATUS_T_AXIS_X;
-	c.trig_fn = stop_tpdos;
-	start(&c, 601, CTL_RELAY, 0);
-	ck_assert_int_eq(wait_end(&c, 60), HEADCAL_CYCLE_STATUS_T_FAULT_ENCODER);
-	ck_assert_str_eq(c.end_msg, "encoder of joint q1: no valid position");
-	assert_logged(&c, "calibration stopped (encoder): encoder of joint q1: no valid position");
-	assert_stopped(&c, c.last_seq);
-	atomic_store(&q1_faults, 0);
-	t0 = now_s();
-	do {
-		pump(&c, 200);
-		free(log);
-		log = slurp(c.dlog);
-	} while (!strstr(log, "every encoder answers again") && now_s() - t0 < 15);
-	ck_assert_msg(strstr(log, "every encoder answers again"), "q1 never came back; see %s",
-		      c.dlog);
-	free(log);
-	calibrate_ok(&c, 602);
-	cell_stop(&c);
+	encoder_fault_mid_cycle(HC_NODE_FAULT_NO_TPDO,
+				"stops answering SYNC (its heartbeat goes on)", "no valid position",
+				601);
 }
 END_TEST
 
