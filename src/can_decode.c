@@ -197,28 +197,6 @@ void hc_raw_insert(const struct hc_raw_map *m, struct can_frame *f, int64_t valu
 	}
 }
 
-/* v + k * period inside [min, max] (the lowest such), or the one nearest the middle of the
- * limits when none is; into [-period/2, period/2] without limits, at or above min (below
- * max) with only one limit. */
-static double wrap_into(double v, double period, double min, double max)
-{
-	double r;
-
-	if (!isfinite(v) || !(period > 0))
-		return v;
-	if (!isfinite(min) && !isfinite(max))
-		return remainder(v, period);
-	if (!isfinite(min) || !isfinite(max)) {
-		double ref = isfinite(min) ? min : max - period;
-		return v + ceil((ref - v) / period) * period;
-	}
-	r = v + ceil((min - 1e-12 - v) / period) * period;
-	if (r <= max + 1e-12)
-		return r;
-	/* outside the limits whatever the turn: the one nearest their middle */
-	return (min + max) / 2 + remainder(v - (min + max) / 2, period);
-}
-
 double hc_enc_update(const struct hc_encoder_cfg *c, struct hc_enc_state *s, int64_t raw)
 {
 	double unit = c->prismatic ? 1.0 : 2 * M_PI;
@@ -240,9 +218,16 @@ double hc_enc_update(const struct hc_encoder_cfg *c, struct hc_enc_state *s, int
 			double period = c->multiturn <= 1 ? 2 * M_PI
 					: c->range ? (double)c->range / c->counts_per_unit * unit
 						   : 0;
-			double w = wrap_into(v, period, c->min, c->max);
-			double k = period > 0 ? round((w - v) / period) : 0;
+			double w = hc_wrap_period(v, period, c->min, c->max);
+			double k;
 			int64_t step, acc;
+
+			/* outside the limits whatever the turn: the one nearest their middle */
+			if (period > 0 && isfinite(c->min) && isfinite(c->max) &&
+			    (w < c->min - 1e-12 || w > c->max + 1e-12))
+				w = (c->min + c->max) / 2 +
+				    remainder(v - (c->min + c->max) / 2, period);
+			k = period > 0 ? round((w - v) / period) : 0;
 
 			/* whole ranges into the count itself, not a float of thousands of radians
 			 * added to every later value; where that would overflow (a 64-bit raw

@@ -432,22 +432,29 @@ int hc_joint_admissible(const struct hc_joint *j, double q, double tol)
 	return q <= j->max + tol;
 }
 
-double hc_joint_wrap(const struct hc_joint *j, double q)
+double hc_wrap_period(double q, double period, double min, double max)
 {
 	double k, r;
 
-	if (j->type == HC_JOINT_PRISMATIC || !isfinite(q))
+	if (!isfinite(q) || !(period > 0))
 		return q;
-	if (!isfinite(j->min) && !isfinite(j->max))
-		return remainder(q, 2 * M_PI);
-	if (!isfinite(j->min) || !isfinite(j->max)) {
-		double ref = isfinite(j->min) ? j->min : j->max - 2 * M_PI;
-		k = ceil((ref - q) / (2 * M_PI));
-		return q + k * 2 * M_PI;
+	if (!isfinite(min) && !isfinite(max))
+		return remainder(q, period);
+	if (!isfinite(min) || !isfinite(max)) {
+		double ref = isfinite(min) ? min : max - period;
+		k = ceil((ref - q) / period);
+		return q + k * period;
 	}
-	k = ceil((j->min - 1e-12 - q) / (2 * M_PI));
-	r = q + k * 2 * M_PI;
-	return r <= j->max + 1e-12 ? r : q;
+	k = ceil((min - 1e-12 - q) / period);
+	r = q + k * period;
+	return r <= max + 1e-12 ? r : q;
+}
+
+double hc_joint_wrap(const struct hc_joint *j, double q)
+{
+	if (j->type == HC_JOINT_PRISMATIC)
+		return q;
+	return hc_wrap_period(q, 2 * M_PI, j->min, j->max);
 }
 
 const char *hc_metric_name(enum hc_metric m)

@@ -69,6 +69,9 @@ int hc_joint_admissible(const struct hc_joint *j, double q, double tol);
 /* The representative of q (mod 2pi for revolute joints) that lies in [min, max], or q itself
  * when none does. Real-time safe. */
 double hc_joint_wrap(const struct hc_joint *j, double q);
+/* The same for any period: q + k * period in [min, max] (the lowest), or q when none is; in
+ * [-period/2, period/2] without limits, at or above min (below max) with one. Real-time safe. */
+double hc_wrap_period(double q, double period, double min, double max);
 
 const char *hc_metric_name(enum hc_metric m);
 const char *hc_axis_name(enum hc_axis a);
