@@ -1,10 +1,18 @@
 cmake_minimum_required(VERSION 3.25)
 project(headcal VERSION 0.1.0 LANGUAGES C CXX)
 
-# Layout: include/headcal (public C API, hc_ prefix), src/*.c|*.cpp (the core library),
-# src/<program>/ (each program's main), tests/test_*.c (one Check suite per module).
-# New modules and suites are picked up by the globs below; a directory that needs its own
-# rules (lcmtypes/, tests/<harness>/) brings a CMakeLists.txt and is added automatically.
+# The architecture, as the build states it (README.md "Layout"):
+#   lcmtypes/      the LCM message types (lcm-gen: C library, Java jar, Python package)
+#   src/           headcal_core, the core library: kinematics, planner, evaluation, config,
+#                  field I/O (CAN, CANopen, Modbus), the cycle state machine, store, LCM
+#                  publishing. Flat, with prefixes (can_*, plan_*, kin_*). It depends on no
+#                  deliverable below.
+#   src/headcald/  the daemon: its runner (poll loop, actions, LCM translation) and main
+#   src/cli/       headcal, the command-line front end (headcal_cli: the subcommands)
+#   src/sim/       headcal_sim: the simulated cell (robot, CANopen nodes, gauge servers,
+#                  controller) and the session harness the demo and the e2e tests use
+#   include/headcal/  the public headers that libheadcal-dev installs (an explicit list)
+#   tests/, bench/    one Check suite per module, harnesses, benchmarks
 
 set(CMAKE_C_STANDARD 11)
 set(CMAKE_C_STANDARD_REQUIRED ON)
@@ -43,81 +51,34 @@ if(HEADCAL_SANITIZE)
 endif()
 
 add_compile_definitions(HEADCAL_VERSION="${PROJECT_VERSION}"
-                        HEADCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-                        HEADCAL_DATADIR="${CMAKE_INSTALL_FULL_DATADIR}/headcal"
-                        HEADCAL_SYSCONFDIR="${CMAKE_INSTALL_FULL_SYSCONFDIR}/headcal")
+                        HEADCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# The installed paths, for the public headers too (include/headcal/hc_paths.h.in).
+set(HEADCAL_SYSCONFDIR ${CMAKE_INSTALL_FULL_SYSCONFDIR}/headcal)
+set(HEADCAL_DATADIR ${CMAKE_INSTALL_FULL_DATADIR}/headcal)
+# The results' default home is /var/lib/headcal whatever the prefix: the unit's StateDirectory=.
+set(HEADCAL_STATEDIR /var/lib/headcal CACHE PATH "Default [daemon] state_dir")
+configure_file(include/headcal/hc_paths.h.in ${PROJECT_BINARY_DIR}/include/headcal/hc_paths.h
+               @ONLY)
 
 # Message types (lcm-gen) come first: the core library compiles their C code.
-if(EXISTS ${PROJECT_SOURCE_DIR}/lcmtypes/CMakeLists.txt)
-  add_subdirectory(lcmtypes)
-endif()
+add_subdirectory(lcmtypes)
 
-file(GLOB HEADCAL_CORE_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/*.c
-     ${PROJECT_SOURCE_DIR}/src/*.cpp)
-add_library(headcal_core STATIC ${HEADCAL_CORE_SOURCES})
-target_include_directories(headcal_core PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
-                                               $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(headcal_core PUBLIC Eigen3::Eigen NLopt::nlopt PkgConfig::INIH
-                      PkgConfig::JSONC PkgConfig::MODBUS PkgConfig::LCM PkgConfig::SYSTEMD
-                      PkgConfig::PLPLOT Threads::Threads m)
-set_target_properties(headcal_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
-if(TARGET headcal_lcmtypes)
-  target_link_libraries(headcal_core PUBLIC headcal_lcmtypes)
-endif()
-
-# Programs: every folder under src/ with a main.c is one program named after the folder.
-file(GLOB HEADCAL_PROGRAM_MAINS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/*/main.c)
-foreach(main ${HEADCAL_PROGRAM_MAINS})
-  get_filename_component(dir ${main} DIRECTORY)
-  get_filename_component(prog ${dir} NAME)
-  file(GLOB prog_sources CONFIGURE_DEPENDS ${dir}/*.c)
-  add_executable(${prog} ${prog_sources})
-  target_link_libraries(${prog} PRIVATE headcal_core)
-  if(prog STREQUAL "headcald")
-    install(TARGETS ${prog} DESTINATION ${CMAKE_INSTALL_SBINDIR}) # a daemon: sbin only
-  else()
-    install(TARGETS ${prog} DESTINATION ${CMAKE_INSTALL_BINDIR})
-  endif()
-endforeach()
+add_subdirectory(src)          # headcal_core
+add_subdirectory(src/sim)      # headcal_sim
+add_subdirectory(src/cli)      # headcal_cli, headcal
+add_subdirectory(src/headcald) # headcald
 
 install(DIRECTORY examples/ DESTINATION ${CMAKE_INSTALL_DATADIR}/headcal/examples)
 
-# Man pages, the systemd unit and other installed data bring their own rules.
-foreach(dir docs/man systemd pkgconfig)
-  if(EXISTS ${PROJECT_SOURCE_DIR}/${dir}/CMakeLists.txt)
-    add_subdirectory(${dir})
-  endif()
-endforeach()
+add_subdirectory(docs/man) # scdoc: headcal(1), headcald(8), headcald.conf(5), headcal-spy(1)
+add_subdirectory(systemd)  # the unit, sysusers and tmpfiles
+add_subdirectory(pkgconfig) # libheadcal-dev: the public headers, the core library, headcal.pc
 
 if(HEADCAL_TESTS)
   enable_testing()
   pkg_check_modules(CHECK REQUIRED IMPORTED_TARGET check)
-  file(GLOB HEADCAL_UNIT_TESTS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/tests/test_*.c)
-  foreach(src ${HEADCAL_UNIT_TESTS})
-    get_filename_component(name ${src} NAME_WE)
-    add_executable(${name} ${src})
-    target_link_libraries(${name} PRIVATE headcal_core PkgConfig::CHECK)
-    add_test(NAME ${name} COMMAND ${name})
-    # CK_VERBOSITY=normal prints Check's summary line; CK_FORK=yes isolates crashes.
-    set_tests_properties(${name} PROPERTIES LABELS "unit" ENVIRONMENT
-                         "CK_VERBOSITY=normal;CK_FORK=yes;HEADCAL_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
-  endforeach()
-  # Unit suites that inject faults also run with `ctest -L faults` (docs/reliability.md).
-  foreach(t test_config_corpus test_lcm_check test_store test_cycle test_canopen)
-    if(TEST ${t})
-      set_property(TEST ${t} APPEND PROPERTY LABELS faults)
-    endif()
-  endforeach()
-  file(GLOB HEADCAL_TEST_HARNESSES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/tests/*/CMakeLists.txt)
-  foreach(cm ${HEADCAL_TEST_HARNESSES})
-    get_filename_component(dir ${cm} DIRECTORY)
-    add_subdirectory(${dir})
-  endforeach()
+  add_subdirectory(tests)
 endif()
 
-file(GLOB HEADCAL_BENCH CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/bench/bench_*.c)
-foreach(src ${HEADCAL_BENCH})
-  get_filename_component(name ${src} NAME_WE)
-  add_executable(${name} ${src})
-  target_link_libraries(${name} PRIVATE headcal_core)
-endforeach()
+add_subdirectory(bench)

@@ -7,7 +7,7 @@
  *
  * It makes its own network namespace (LCM multicast on lo), like the demo. */
 #include <headcal/hc_config.h>
-#include <headcal/hc_sim.h>
+#include "hc_sim_session.h"
 
 #include <errno.h>
 #include <json-c/json.h>

@@ -23,10 +23,10 @@
 #include <time.h>
 #include <unistd.h>
 
-#include <headcal/hc_acq.h>
-#include <headcal/hc_can.h>
-#include <headcal/hc_canopen.h>
-#include <headcal/hc_canopen_node.h>
+#include "hc_acq.h"
+#include "hc_can.h"
+#include "hc_canopen.h"
+#include "hc_canopen_node.h"
 
 #define NS     1000000000LL
 #define MARKER 0x7ff

@@ -19,9 +19,9 @@
 
 #include <modbus/modbus.h>
 
-#include <headcal/hc_modbus.h>
-#include <headcal/hc_modbus_private.h>
-#include <headcal/hc_sensor_server.h>
+#include "hc_modbus.h"
+#include "modbus_private.h"
+#include "hc_sensor_server.h"
 
 static double now_s(void)
 {

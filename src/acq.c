@@ -2,7 +2,7 @@
  * window closes, then one seqlock publication. Everything it touches is allocated by
  * hc_acq_create. */
 #define _GNU_SOURCE
-#include <headcal/hc_acq.h>
+#include "hc_acq.h"
 
 #include <errno.h>
 #include <poll.h>

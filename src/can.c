@@ -1,9 +1,10 @@
 /* The shared front of the CAN backends: filters, the send retry queue, error-frame
  * accounting, link state and reopening. The backends only move single frames. */
-#include <headcal/hc_can.h>
-#include <headcal/hc_can_private.h>
+#include "hc_can.h"
+#include "can_private.h"
 
 #include <errno.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
@@ -232,4 +233,141 @@ int hc_can_send(struct hc_can *can, const struct can_frame *f)
 void hc_can_get_stats(const struct hc_can *can, struct hc_can_stats *out)
 {
 	*out = can->stats;
+}
+
+/* ---- pure frame filtering and error-frame decoding, shared by both backends ---- */
+
+int hc_can_filter_match(const struct can_filter *f, canid_t id)
+{
+	int m = (id & f->can_mask) == ((f->can_id & ~CAN_INV_FILTER) & f->can_mask);
+
+	return (f->can_id & CAN_INV_FILTER) ? !m : m;
+}
+
+int hc_can_filters_match(const struct can_filter *f, int count, can_err_mask_t err_mask, canid_t id)
+{
+	int i;
+
+	if (id & CAN_ERR_FLAG)
+		return (id & err_mask & CAN_ERR_MASK) != 0;
+	if (count == 0)
+		return 1;
+	for (i = 0; i < count; i++)
+		if (hc_can_filter_match(&f[i], id))
+			return 1;
+	return 0;
+}
+
+int hc_can_err_decode(const struct can_frame *f, struct hc_can_err *e)
+{
+	memset(e, 0, sizeof(*e));
+	if (!(f->can_id & CAN_ERR_FLAG))
+		return -EINVAL;
+	e->class = f->can_id & CAN_ERR_MASK;
+	e->bus_off = !!(e->class & CAN_ERR_BUSOFF);
+	e->bus_error = !!(e->class & CAN_ERR_BUSERROR);
+	e->restarted = !!(e->class & CAN_ERR_RESTARTED);
+	e->lost_arb = !!(e->class & CAN_ERR_LOSTARB);
+	e->no_ack = !!(e->class & CAN_ERR_ACK);
+	e->tx_timeout = !!(e->class & CAN_ERR_TX_TIMEOUT);
+	if (e->class & CAN_ERR_CRTL) {
+		e->ctrl = f->data[1];
+		e->warning = !!(e->ctrl & (CAN_ERR_CRTL_RX_WARNING | CAN_ERR_CRTL_TX_WARNING));
+		e->passive = !!(e->ctrl & (CAN_ERR_CRTL_RX_PASSIVE | CAN_ERR_CRTL_TX_PASSIVE));
+	}
+	if (e->class & CAN_ERR_PROT) {
+		e->prot_type = f->data[2];
+		e->prot_loc = f->data[3];
+	}
+	if (e->class & CAN_ERR_TRX)
+		e->trx = f->data[4];
+	if (e->class & CAN_ERR_CNT) {
+		e->tx_errors = f->data[6];
+		e->rx_errors = f->data[7];
+	}
+	return 0;
+}
+
+static void add(char *buf, size_t len, size_t *at, const char *s)
+{
+	int n;
+
+	if (*at >= len)
+		return;
+	n = snprintf(buf + *at, len - *at, "%s%s", *at ? ", " : "", s);
+	if (n > 0)
+		*at += (size_t)n;
+}
+
+char *hc_can_err_describe(const struct hc_can_err *e, char *buf, size_t len)
+{
+	static const struct {
+		uint8_t bit;
+		const char *what;
+	} ctrl[] = {
+	    {CAN_ERR_CRTL_RX_OVERFLOW, "controller: rx buffer overflow"},
+	    {CAN_ERR_CRTL_TX_OVERFLOW, "controller: tx buffer overflow"},
+	    {CAN_ERR_CRTL_RX_WARNING, "controller: rx error warning"},
+	    {CAN_ERR_CRTL_TX_WARNING, "controller: tx error warning"},
+	    {CAN_ERR_CRTL_RX_PASSIVE, "controller: rx error passive"},
+	    {CAN_ERR_CRTL_TX_PASSIVE, "controller: tx error passive"},
+	    {CAN_ERR_CRTL_ACTIVE, "controller: back to error active"},
+	};
+	static const struct {
+		uint8_t bit;
+		const char *what;
+	} prot[] = {
+	    {CAN_ERR_PROT_BIT, "protocol: single bit error"},
+	    {CAN_ERR_PROT_FORM, "protocol: frame format error"},
+	    {CAN_ERR_PROT_STUFF, "protocol: bit stuffing error"},
+	    {CAN_ERR_PROT_BIT0, "protocol: unable to send dominant bit"},
+	    {CAN_ERR_PROT_BIT1, "protocol: unable to send recessive bit"},
+	    {CAN_ERR_PROT_OVERLOAD, "protocol: bus overload"},
+	    {CAN_ERR_PROT_ACTIVE, "protocol: active error announcement"},
+	    {CAN_ERR_PROT_TX, "protocol: error on transmission"},
+	};
+	size_t at = 0, i;
+	char tmp[64];
+
+	buf[0] = '\0';
+	if (e->class & CAN_ERR_TX_TIMEOUT)
+		add(buf, len, &at, "tx timeout");
+	if (e->class & CAN_ERR_LOSTARB)
+		add(buf, len, &at, "lost arbitration");
+	if (e->class & CAN_ERR_CRTL) {
+		for (i = 0; i < sizeof(ctrl) / sizeof(ctrl[0]); i++)
+			if (e->ctrl & ctrl[i].bit)
+				add(buf, len, &at, ctrl[i].what);
+		if (!e->ctrl)
+			add(buf, len, &at, "controller problem (unspecified)");
+	}
+	if (e->class & CAN_ERR_PROT) {
+		for (i = 0; i < sizeof(prot) / sizeof(prot[0]); i++)
+			if (e->prot_type & prot[i].bit)
+				add(buf, len, &at, prot[i].what);
+		if (e->prot_loc) {
+			snprintf(tmp, sizeof(tmp), "protocol: location 0x%02x", e->prot_loc);
+			add(buf, len, &at, tmp);
+		}
+	}
+	if (e->class & CAN_ERR_TRX) {
+		snprintf(tmp, sizeof(tmp), "transceiver status 0x%02x", e->trx);
+		add(buf, len, &at, tmp);
+	}
+	if (e->class & CAN_ERR_ACK)
+		add(buf, len, &at, "no ack on transmission");
+	if (e->class & CAN_ERR_BUSOFF)
+		add(buf, len, &at, "bus-off");
+	if (e->class & CAN_ERR_BUSERROR)
+		add(buf, len, &at, "bus error");
+	if (e->class & CAN_ERR_RESTARTED)
+		add(buf, len, &at, "controller restarted");
+	if (e->class & CAN_ERR_CNT) {
+		snprintf(tmp, sizeof(tmp), "error counters tx %u rx %u", e->tx_errors,
+			 e->rx_errors);
+		add(buf, len, &at, tmp);
+	}
+	if (!at)
+		add(buf, len, &at, "error frame (no class bits)");
+	return buf;
 }

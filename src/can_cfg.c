@@ -1,6 +1,6 @@
 /* [can] and [encoder <joint>]: tables in the style of src/robot_cfg.c. */
-#include <headcal/hc_encoder_cfg.h>
-#include <headcal/hc_canopen.h>
+#include <headcal/hc_can_cfg.h>
+#include "hc_canopen.h"
 
 #include <errno.h>
 #include <math.h>

@@ -4,8 +4,8 @@
  * receive queue makes the sender's datagram fail with EAGAIN, as a full socket buffer drops a
  * frame on SocketCAN). The directory is read with getdents64 into a preallocated buffer, so
  * sending stays allocation-free. */
-#include <headcal/hc_can.h>
-#include <headcal/hc_can_private.h>
+#include "hc_can.h"
+#include "can_private.h"
 
 #include <dirent.h>
 #include <errno.h>

@@ -1,7 +1,7 @@
 /* The SocketCAN backend: one CAN_RAW socket, as can-utils candump sets it up (kernel filters,
  * error mask, SO_TIMESTAMPNS and SO_RXQ_OVFL read from recvmsg control messages). */
-#include <headcal/hc_can.h>
-#include <headcal/hc_can_private.h>
+#include "hc_can.h"
+#include "can_private.h"
 
 #include <errno.h>
 #include <net/if.h>

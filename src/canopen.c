@@ -1,6 +1,6 @@
 /* The CANopen master: preallocated per-joint state fed by frames; the acquisition thread
  * drives it (sync_sent, rx, tick), start-up uses the blocking SDO helper. */
-#include <headcal/hc_canopen.h>
+#include "hc_canopen.h"
 
 #include <errno.h>
 #include <math.h>

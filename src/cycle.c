@@ -1,4 +1,4 @@
-#include <headcal/hc_cycle.h>
+#include "hc_cycle.h"
 
 #include <errno.h>
 #include <math.h>

@@ -1,5 +1,5 @@
 /* [cycle] and [motion]: the measurement cycle's keys, in the user's units. */
-#include <headcal/hc_cycle.h>
+#include "hc_cycle.h"
 
 #include <errno.h>
 #include <math.h>

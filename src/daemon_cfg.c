@@ -1,6 +1,6 @@
 /* [daemon] and [lcm]: the runner's own keys. */
-#include <headcal/hc_daemon.h>
-#include <headcal/hc_store.h>
+#include <headcal/hc_daemon_cfg.h>
+#include "hc_store.h"
 
 #include <ctype.h>
 #include <errno.h>

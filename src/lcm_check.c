@@ -1,4 +1,4 @@
-#include <headcal/hc_lcm_check.h>
+#include "hc_lcm_check.h"
 
 #include <errno.h>
 #include <limits.h>

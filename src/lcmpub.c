@@ -1,4 +1,4 @@
-#include <headcal/hc_lcmpub.h>
+#include "hc_lcmpub.h"
 
 #include <errno.h>
 #include <lcm/lcm.h>

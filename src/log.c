@@ -1,4 +1,4 @@
-#include <headcal/hc_log.h>
+#include "hc_log.h"
 
 #include <stdarg.h>
 #include <stdatomic.h>

@@ -1,5 +1,5 @@
 /* [sim], [sim joint <q>] and [sim sensor <name>]: the simulated cell's own keys. */
-#include <headcal/hc_sim.h>
+#include <headcal/hc_sim_cfg.h>
 
 #include <errno.h>
 #include <math.h>

@@ -1,4 +1,4 @@
-#include <headcal/hc_store.h>
+#include "hc_store.h"
 
 #include <ctype.h>
 #include <dirent.h>

@@ -10,8 +10,8 @@
 #include <sys/eventfd.h>
 #include <unistd.h>
 
-#include <headcal/hc_can.h>
-#include <headcal/hc_canopen_node.h>
+#include "hc_can.h"
+#include "hc_canopen_node.h"
 
 struct node_thread {
 	struct hc_co_node *node[4];

@@ -11,7 +11,7 @@
 #include <unistd.h>
 
 #include <headcal/hc_accuracy.h>
-#include <headcal/hc_cli.h>
+#include "hc_cli.h"
 #include <headcal/hc_ini.h>
 #include <headcal/hc_kin.h>
 #include <headcal/hc_robot.h>

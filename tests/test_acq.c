@@ -17,10 +17,10 @@
 
 #include <linux/capability.h>
 
-#include <headcal/hc_acq.h>
-#include <headcal/hc_can.h>
-#include <headcal/hc_canopen.h>
-#include <headcal/hc_canopen_node.h>
+#include "hc_acq.h"
+#include "hc_can.h"
+#include "hc_canopen.h"
+#include "hc_canopen_node.h"
 
 #include "can_node_thread.h"
 

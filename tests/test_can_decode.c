@@ -9,9 +9,9 @@
 
 #include <linux/can/error.h>
 
-#include <headcal/hc_can.h>
-#include <headcal/hc_canopen.h>
-#include <headcal/hc_encoder_cfg.h>
+#include "hc_can.h"
+#include "hc_canopen.h"
+#include <headcal/hc_can_cfg.h>
 
 #include "can_frames.h"
 

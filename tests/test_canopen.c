@@ -12,10 +12,10 @@
 
 #include <linux/can/error.h>
 
-#include <headcal/hc_can.h>
-#include <headcal/hc_canopen.h>
-#include <headcal/hc_canopen_node.h>
-#include <headcal/hc_encoder_cfg.h>
+#include "hc_can.h"
+#include "hc_canopen.h"
+#include "hc_canopen_node.h"
+#include <headcal/hc_can_cfg.h>
 #include <headcal/hc_ini.h>
 #include <headcal/hc_robot.h>
 

@@ -10,7 +10,7 @@
 #include <string.h>
 #include <unistd.h>
 
-#include <headcal/hc_cli.h>
+#include "hc_cli.h"
 
 static const char *example = "[robot]\nname = scara1\nkinematics = scara\nl2_m = 0.30\n"
 			     "l3_m = 0.20\n[joint q2]\nmin_deg = -140\nmax_deg = 140\n"

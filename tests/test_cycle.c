@@ -7,7 +7,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include <headcal/hc_cycle.h>
+#include "hc_cycle.h"
 
 #define DEG (M_PI / 180.0)
 #define MS  1000000LL

@@ -9,9 +9,9 @@
 #include <string.h>
 #include <unistd.h>
 
-#include <headcal/hc_daemon.h>
-#include <headcal/hc_lcmpub.h>
-#include <headcal/hc_log.h>
+#include <headcal/hc_daemon_cfg.h>
+#include "hc_lcmpub.h"
+#include "hc_log.h"
 #include <lcmtypes/headcal_move_status_t.h>
 #include <lcmtypes/headcal_result_t.h>
 

@@ -8,7 +8,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include <headcal/hc_lcm_check.h>
+#include "hc_lcm_check.h"
 #include <lcmtypes/headcal_cycle_status_t.h>
 #include <lcmtypes/headcal_move_request_t.h>
 

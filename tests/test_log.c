@@ -7,7 +7,7 @@
 #include <string.h>
 #include <unistd.h>
 
-#include <headcal/hc_log.h>
+#include "hc_log.h"
 
 /* stderr into a temporary file between capture_begin() and capture_end(), which returns what
  * was written (the caller frees it). */

@@ -9,9 +9,9 @@
 #include <unistd.h>
 
 #include <headcal/hc_config.h>
-#include <headcal/hc_encoder_cfg.h>
+#include <headcal/hc_can_cfg.h>
 #include <headcal/hc_ini.h>
-#include <headcal/hc_sim.h>
+#include "hc_sim_session.h"
 
 #define DEG (M_PI / 180.0)
 

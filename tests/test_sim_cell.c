@@ -19,11 +19,11 @@
 #include <lcmtypes/headcal_move_status_t.h>
 #include <modbus/modbus.h>
 
-#include <headcal/hc_can.h>
-#include <headcal/hc_canopen.h>
+#include "hc_can.h"
+#include "hc_canopen.h"
 #include <headcal/hc_config.h>
 #include <headcal/hc_sensor.h>
-#include <headcal/hc_sim.h>
+#include "hc_sim_session.h"
 
 static struct hc_config cfg;
 static char dir[64];

@@ -17,7 +17,7 @@
 #include <time.h>
 #include <unistd.h>
 
-#include <headcal/hc_store.h>
+#include "hc_store.h"
 
 static const int64_t T0 = 1765587600000000LL; /* 2025-12-13T01:00:00Z */
 

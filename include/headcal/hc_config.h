@@ -8,19 +8,20 @@
 #include <stdio.h>
 
 #include <headcal/hc_accuracy.h>
-#include <headcal/hc_cycle.h>
-#include <headcal/hc_daemon.h>
-#include <headcal/hc_encoder_cfg.h>
+#include <headcal/hc_can_cfg.h>
+#include <headcal/hc_cycle_cfg.h>
+#include <headcal/hc_daemon_cfg.h>
 #include <headcal/hc_error.h>
+#include <headcal/hc_paths.h>
 #include <headcal/hc_robot.h>
 #include <headcal/hc_sensor.h>
-#include <headcal/hc_sim.h>
+#include <headcal/hc_sim_cfg.h>
 
 #ifdef __cplusplus
 extern "C" {
 #endif
 
-#define HC_DEFAULT_CONFIG HEADCAL_SYSCONFDIR "/headcald.conf"
+#define HC_DEFAULT_CONFIG HC_SYSCONFDIR "/headcald.conf"
 
 struct hc_config {
 	char path[4096];

@@ -2,8 +2,8 @@
  * axis, and the per-bus and per-sensor settings read from the config ([modbus NAME] and
  * [sensor NAME] sections).
  *
- * The decoding is a pure function shared by the bus client (src/modbus_bus.c) and the
- * simulated sensor (src/sensor_server.c), so the simulated cell goes through the same code as
+ * The decoding is a pure function shared by the bus client (src/modbus.c) and the
+ * simulated sensor (src/sim/sensor_server.c), so the simulated cell goes through the same code as
  * a real device. Decoding and statistics are real-time safe (no allocation, no locks, no
  * errno); the config functions are init only. */
 #ifndef HC_SENSOR_H

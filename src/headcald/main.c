@@ -1,7 +1,9 @@
 /* headcald: the calibration daemon. Only wiring: options, config, the daemon, its loop. */
 #include <headcal/hc_config.h>
-#include <headcal/hc_daemon.h>
-#include <headcal/hc_log.h>
+#include <headcal/hc_daemon_cfg.h>
+
+#include "daemon.h"
+#include "hc_log.h"
 
 #include <getopt.h>
 #include <stdio.h>

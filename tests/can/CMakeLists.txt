@@ -1,10 +1,10 @@
 # CAN tests on the real kernel CAN stack (vcan0, vcan1), through tests/vcan/run-in-vm: native
 # vcan where the host kernel has it, a QEMU VM otherwise. Label: vcan.
 add_executable(can_node can_node.c)
-target_link_libraries(can_node PRIVATE headcal_core)
+target_link_libraries(can_node PRIVATE headcal_sim)
 
 add_executable(vcan_can_test vcan_can_test.c)
-target_link_libraries(vcan_can_test PRIVATE headcal_core PkgConfig::CHECK)
+target_link_libraries(vcan_can_test PRIVATE headcal_sim PkgConfig::CHECK)
 
 set(HEADCAL_RUN_IN_VM ${PROJECT_SOURCE_DIR}/tests/vcan/run-in-vm)
 

@@ -17,8 +17,8 @@
 #include <sys/signalfd.h>
 #include <unistd.h>
 
-#include <headcal/hc_can.h>
-#include <headcal/hc_canopen_node.h>
+#include "hc_can.h"
+#include "hc_canopen_node.h"
 
 #define MAX_NODES 8
 

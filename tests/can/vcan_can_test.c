@@ -16,9 +16,9 @@
 
 #include <linux/can/error.h>
 
-#include <headcal/hc_acq.h>
-#include <headcal/hc_can.h>
-#include <headcal/hc_canopen.h>
+#include "hc_acq.h"
+#include "hc_can.h"
+#include "hc_canopen.h"
 
 #define MS  1000000LL
 #define DEG (M_PI / 180.0)

@@ -27,9 +27,9 @@
 #include <lcmtypes/headcal_cycle_status_t.h>
 #include <lcmtypes/headcal_move_request_t.h>
 
-#include <headcal/hc_daemon.h>
+#include <headcal/hc_daemon_cfg.h>
 #include <headcal/hc_kin.h>
-#include <headcal/hc_store.h>
+#include "hc_store.h"
 
 static const char *bin_dir(void)
 {

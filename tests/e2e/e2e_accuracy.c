@@ -30,7 +30,7 @@
 
 #include <headcal/hc_accuracy.h>
 #include <headcal/hc_config.h>
-#include <headcal/hc_sim.h>
+#include "hc_sim_session.h"
 
 #define N_CELLS	   4 /* cells, each with its own sim seed */
 #define N_PER_CELL 6 /* calibrations per cell: fresh per-move errors at every move */

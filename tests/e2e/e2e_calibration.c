@@ -17,8 +17,8 @@
 #include <json-c/json.h>
 
 #include <headcal/hc_config.h>
-#include <headcal/hc_sim.h>
-#include <headcal/hc_store.h>
+#include "hc_sim_session.h"
+#include "hc_store.h"
 
 /* Quicker than the demo's robot: the test waits for every move. */
 static const struct hc_cfg_override fast[] = {

@@ -34,8 +34,8 @@
 #include <lcmtypes/headcal_move_request_t.h>
 #include <lcmtypes/headcal_move_status_t.h>
 
-#include <headcal/hc_daemon.h>
-#include <headcal/hc_lcm_check.h>
+#include <headcal/hc_daemon_cfg.h>
+#include "hc_lcm_check.h"
 
 struct proc {
 	pid_t pid;

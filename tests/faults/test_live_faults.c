@@ -43,8 +43,8 @@
 #include <lcmtypes/headcal_move_status_t.h>
 
 #include <headcal/hc_config.h>
-#include <headcal/hc_daemon.h>
-#include <headcal/hc_sim.h>
+#include <headcal/hc_daemon_cfg.h>
+#include "hc_sim_session.h"
 
 #include "../can_node_thread.h"
 

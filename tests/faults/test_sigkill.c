@@ -25,8 +25,8 @@
 #include <json-c/json.h>
 
 #include <headcal/hc_config.h>
-#include <headcal/hc_sim.h>
-#include <headcal/hc_store.h>
+#include "hc_sim_session.h"
+#include "hc_store.h"
 
 static const struct hc_cfg_override fast[] = {
     {"sim", "speed_deg_s", "360"},

@@ -37,8 +37,8 @@
 #include <lcmtypes/headcal_cycle_status_t.h>
 
 #include <headcal/hc_config.h>
-#include <headcal/hc_daemon.h>
-#include <headcal/hc_sim.h>
+#include <headcal/hc_daemon_cfg.h>
+#include "hc_sim_session.h"
 
 #define WATCHDOG_USEC 1000000 /* WatchdogSec=1: the daemon feeds every 0.5 s */
 #define STALL_MS      2000    /* [daemon] stall_ms here */

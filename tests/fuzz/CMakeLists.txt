@@ -13,12 +13,12 @@ if(NOT HEADCAL_SANITIZE)
 endif()
 
 # The code under test gets libFuzzer's coverage instrumentation; the fuzzer's own main does
-# not. The targets link a C-only copy of the core (every src/*.c, no C++: Eigen and NLopt are
+# not. The targets link a C-only copy of the core (its C sources, no C++: Eigen and NLopt are
 # the slow part of the build and nothing fuzzed reaches them; the linker takes only the
 # objects the targets use). A module that starts to need C++ shows up as a link error here.
-file(GLOB HEADCAL_FUZZ_CORE_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/*.c)
-add_library(headcal_fuzz_core STATIC EXCLUDE_FROM_ALL ${HEADCAL_FUZZ_CORE_SOURCES})
-target_include_directories(headcal_fuzz_core PUBLIC ${PROJECT_SOURCE_DIR}/include)
+add_library(headcal_fuzz_core STATIC EXCLUDE_FROM_ALL ${HEADCAL_CORE_C_SOURCES})
+target_include_directories(headcal_fuzz_core PUBLIC ${PROJECT_SOURCE_DIR}/include
+                                                    ${PROJECT_BINARY_DIR}/include ${PROJECT_SOURCE_DIR}/src)
 target_compile_options(headcal_fuzz_core PRIVATE -fsanitize=fuzzer-no-link)
 target_link_libraries(headcal_fuzz_core PUBLIC headcal_lcmtypes PkgConfig::INIH PkgConfig::JSONC
                       PkgConfig::MODBUS PkgConfig::LCM PkgConfig::SYSTEMD Threads::Threads m)

@@ -1,16 +1,16 @@
-/* libFuzzer: every pure CAN/CANopen frame function (src/can_decode.c) on arbitrary frames,
- * filters and raw mappings, and the encoder value decoding (hc_enc_update) over a run of
- * samples with an encoder configuration inside the config's ranges.
- * Properties: a raw value that extracts re-inserts to the same bytes; heartbeat and SDO
- * parsers accept only their COB-ID ranges; the joint value stays finite. */
+/* libFuzzer: every pure CAN/CANopen frame function (src/can.c, src/encoder.c, src/canopen_frame.c)
+ * on arbitrary frames, filters and raw mappings, and the encoder value decoding (hc_enc_update)
+ * over a run of samples with an encoder configuration inside the config's ranges. Properties: a raw
+ * value that extracts re-inserts to the same bytes; heartbeat and SDO parsers accept only their
+ * COB-ID ranges; the joint value stays finite. */
 #include <math.h>
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
 
-#include <headcal/hc_can.h>
-#include <headcal/hc_canopen.h>
-#include <headcal/hc_encoder_cfg.h>
+#include "hc_can.h"
+#include "hc_canopen.h"
+#include <headcal/hc_can_cfg.h>
 
 struct in {
 	const uint8_t *p;

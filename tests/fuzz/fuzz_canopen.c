@@ -9,7 +9,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include <headcal/hc_canopen.h>
+#include "hc_canopen.h"
 #include <headcal/hc_config.h>
 
 static const char conf[] =

@@ -13,7 +13,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include <headcal/hc_lcm_check.h>
+#include "hc_lcm_check.h"
 
 static int raw = -1;
 

@@ -2,7 +2,7 @@
 # own simulated sensor. Label: modbus. Every peer binds port 0 and reports the port it got,
 # so these tests run side by side with each other and with other suites.
 add_library(modbus_peer STATIC peer.c)
-target_link_libraries(modbus_peer PUBLIC headcal_core PkgConfig::CHECK)
+target_link_libraries(modbus_peer PUBLIC headcal_sim PkgConfig::CHECK)
 
 foreach(name test_modbus_pymodbus test_modbus_server)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${name}.c)
@@ -17,7 +17,7 @@ endforeach()
 # The simulated sensor as a program (for trying a config with mbpoll or the daemon), and its
 # test driven by mbpoll from a Python script.
 add_executable(modbus_sensor_sim modbus_sensor_sim.c)
-target_link_libraries(modbus_sensor_sim PRIVATE headcal_core)
+target_link_libraries(modbus_sensor_sim PRIVATE headcal_sim)
 add_test(NAME test_sensor_sim COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_sensor_sim.py
          $<TARGET_FILE:modbus_sensor_sim>)
 set_tests_properties(test_sensor_sim PROPERTIES LABELS "modbus" TIMEOUT 120)

@@ -21,7 +21,7 @@
 
 #include <headcal/hc_ini.h>
 #include <headcal/hc_sensor.h>
-#include <headcal/hc_sensor_server.h>
+#include "hc_sensor_server.h"
 
 static _Atomic double value = 0;
 

@@ -40,7 +40,7 @@ void ptypair_stop(struct ptypair *pp);
 /* The folder holding the test's scripts (HEADCAL_SOURCE_DIR/tests/modbus). */
 const char *peer_script_dir(void);
 
-#include <headcal/hc_modbus.h>
+#include "hc_modbus.h"
 
 /* Parse a [modbus]/[sensor] config given as text. 0 or the parse error. */
 int cfg_from_text(const char *text, struct hc_sensors_cfg *cfg, struct hc_error *err);

@@ -9,7 +9,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include <headcal/hc_modbus.h>
+#include "hc_modbus.h"
 
 #include "peer.h"
 

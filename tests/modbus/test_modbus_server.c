@@ -12,8 +12,8 @@
 
 #include <modbus/modbus.h>
 
-#include <headcal/hc_modbus.h>
-#include <headcal/hc_sensor_server.h>
+#include "hc_modbus.h"
+#include "hc_sensor_server.h"
 
 #include "peer.h"
 

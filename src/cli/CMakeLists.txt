@@ -1,0 +1,18 @@
+# headcal, the command-line front end: main.c only wires the subcommands of headcal_cli.
+add_library(headcal_cli STATIC
+            cli_plan.c     # plan, map
+            cli_accuracy.c # accuracy
+            cli_sim.c      # sim
+            cli_demo.c     # demo
+            cli_lcm.c      # talking to headcald: commands and their answers, status
+            cli_start.c    # start
+            cli_control.c  # abort, confirm
+            cli_status.c   # status
+            cli_watch.c    # watch
+            cli_results.c) # results, show
+target_include_directories(headcal_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(headcal_cli PUBLIC headcal_sim headcal_core)
+
+add_executable(headcal main.c)
+target_link_libraries(headcal PRIVATE headcal_cli)
+install(TARGETS headcal DESTINATION ${CMAKE_INSTALL_BINDIR})

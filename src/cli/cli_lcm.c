@@ -1,0 +1,209 @@
+/* What the subcommands that talk to headcald share: the config, a command and its answer,
+ * following the status. */
+#include "hc_lcm_check.h"
+#include "hc_cli.h"
+#include <headcal/hc_config.h>
+#include "hc_cycle.h"
+#include <headcal/hc_daemon_cfg.h>
+
+#include <lcm/lcm.h>
+#include <lcmtypes/headcal_command_t.h>
+#include <lcmtypes/headcal_cycle_status_t.h>
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
+
+static double now_s(void)
+{
+	struct timespec ts;
+	clock_gettime(CLOCK_MONOTONIC, &ts);
+	return (double)ts.tv_sec + ts.tv_nsec * 1e-9;
+}
+
+static int64_t utime_now(void)
+{
+	struct timespec ts;
+	clock_gettime(CLOCK_REALTIME, &ts);
+	return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
+}
+
+int hc_cli_load_config(const char *path, struct hc_config *cfg)
+{
+	struct hc_error err;
+
+	hc_error_clear(&err);
+	if (hc_config_load(path ? path : HC_DEFAULT_CONFIG, cfg, &err) < 0) {
+		fprintf(stderr, "headcal: %s\n", err.msg);
+		return HC_EXIT_USAGE;
+	}
+	return 0;
+}
+
+struct answer {
+	int64_t request_id;
+	int got;
+	char msg[512];
+	/* following */
+	int seen_busy, done, ok, fault;
+	double last;
+	headcal_cycle_status_t last_status;
+	int quiet, tty;
+	char last_line[256];
+};
+
+static void on_status(const lcm_recv_buf_t *rbuf, const char *ch, const headcal_cycle_status_t *m,
+		      void *user)
+{
+	struct answer *a = user;
+
+	(void)rbuf;
+	(void)ch;
+	a->last = now_s();
+	if (a->request_id && m->request_id == a->request_id && m->message &&
+	    (!strncmp(m->message, "accepted:", 9) || !strncmp(m->message, "rejected:", 9))) {
+		a->got = !strncmp(m->message, "accepted:", 9) ? 1 : -1;
+		snprintf(a->msg, sizeof(a->msg), "%s", m->message);
+		return;
+	}
+	if (m->message &&
+	    (!strncmp(m->message, "accepted:", 9) || !strncmp(m->message, "rejected:", 9)))
+		return; /* somebody else's answer */
+	if (m->state != HEADCAL_CYCLE_STATUS_T_STATE_IDLE) {
+		if (!a->request_id || m->request_id == a->request_id)
+			a->seen_busy = 1;
+	} else if (a->seen_busy && (!a->request_id || m->request_id == a->request_id)) {
+		a->done = 1;
+		a->ok = m->fault == HEADCAL_CYCLE_STATUS_T_FAULT_NONE;
+		a->fault = m->fault;
+	}
+	if (!a->quiet && (a->seen_busy || a->done)) {
+		const int width = 30;
+		int k, fill = (int)lround(m->progress * width);
+		char bar[64];
+		for (k = 0; k < width; k++)
+			bar[k] = k < fill ? '#' : '.';
+		bar[width] = '\0';
+		char line[256];
+		snprintf(line, sizeof(line), "[%s] %3.0f%% %-12s %.60s", bar, m->progress * 100,
+			 m->state_name, m->message ? m->message : "");
+		if (!strcmp(line, a->last_line) && !a->done)
+			return; /* the 10 Hz repeats of one step */
+		snprintf(a->last_line, sizeof(a->last_line), "%s", line);
+		fprintf(stdout, "%s%s%s", a->tty ? "\r" : "", line, a->tty ? "\033[K" : "\n");
+		if (a->done && a->tty)
+			fputc('\n', stdout);
+		fflush(stdout);
+	}
+}
+
+HC_LCM_CHECKED_HANDLER(on_status_raw, headcal_cycle_status_t, hc_lcm_decode_cycle_status, on_status,
+		       NULL)
+
+static lcm_t *open_lcm(const struct hc_config *cfg)
+{
+	char url[320];
+	lcm_t *l;
+
+	hc_daemon_lcm_url(&cfg->daemon, url, sizeof(url));
+	l = lcm_create(url);
+	if (!l)
+		fprintf(stderr, "headcal: cannot join LCM at %s\n", url);
+	return l;
+}
+
+int hc_cli_command(const struct hc_config *cfg, int command, int repeats, int mode, int n_axes,
+		   const int *axes, int timeout_ms, long long *request_id)
+{
+	char ch_cmd[96], ch_status[96];
+	struct answer a;
+	headcal_command_t m;
+	int8_t ax[2];
+	lcm_t *l = open_lcm(cfg);
+	lcm_subscription_t *sub;
+	double t0, resend;
+	int i;
+
+	if (!l)
+		return HC_EXIT_FAIL;
+	memset(&a, 0, sizeof(a));
+	a.quiet = 1;
+	hc_channel(ch_cmd, sizeof(ch_cmd), cfg->robot.name, "COMMAND");
+	hc_channel(ch_status, sizeof(ch_status), cfg->robot.name, "STATUS");
+	sub = lcm_subscribe(l, ch_status, on_status_raw, &a);
+	memset(&m, 0, sizeof(m));
+	srand((unsigned)utime_now() ^ (unsigned)getpid());
+	a.request_id = (utime_now() & 0x7fffffffffffLL) * 16 + (rand() & 15);
+	m.utime = utime_now();
+	m.robot = (char *)cfg->robot.name;
+	m.request_id = a.request_id;
+	m.command = (int8_t)command;
+	m.repeats = repeats;
+	m.mode = (int8_t)mode;
+	m.num_axes = (int8_t)n_axes;
+	for (i = 0; i < n_axes && i < 2; i++)
+		ax[i] = (int8_t)axes[i];
+	m.axes = ax;
+	headcal_command_t_publish(l, ch_cmd, &m);
+	t0 = resend = now_s();
+	while (!a.got && now_s() - t0 < timeout_ms / 1000.0) {
+		lcm_handle_timeout(l, 100);
+		/* UDP may lose it: the daemon ignores a request id it has seen */
+		if (!a.got && now_s() - resend > 1.0) {
+			headcal_command_t_publish(l, ch_cmd, &m);
+			resend = now_s();
+		}
+	}
+	if (sub)
+		lcm_unsubscribe(l, sub);
+	lcm_destroy(l);
+	if (request_id)
+		*request_id = a.request_id;
+	if (!a.got) {
+		fprintf(stderr,
+			"headcal: no answer from headcald for robot %s within %.1f s (is it "
+			"running? same LCM URL?)\n",
+			cfg->robot.name, timeout_ms / 1000.0);
+		return HC_EXIT_FAIL;
+	}
+	printf("%s\n", a.msg);
+	return a.got > 0 ? HC_EXIT_OK : HC_EXIT_FAIL;
+}
+
+int hc_cli_follow(const struct hc_config *cfg, long long request_id, int quiet, double timeout_s)
+{
+	char ch_status[96];
+	struct answer a;
+	lcm_t *l = open_lcm(cfg);
+	lcm_subscription_t *sub;
+	double t0;
+
+	if (!l)
+		return HC_EXIT_FAIL;
+	memset(&a, 0, sizeof(a));
+	a.request_id = request_id;
+	a.quiet = quiet;
+	a.tty = isatty(STDOUT_FILENO);
+	a.seen_busy = request_id != 0; /* a started cycle: its first idle status ends it */
+	hc_channel(ch_status, sizeof(ch_status), cfg->robot.name, "STATUS");
+	sub = lcm_subscribe(l, ch_status, on_status_raw, &a);
+	t0 = a.last = now_s();
+	while (!a.done) {
+		lcm_handle_timeout(l, 200);
+		if (now_s() - a.last > 15.0) {
+			fprintf(stderr, "headcal: no status from headcald for 15 s\n");
+			break;
+		}
+		if (timeout_s > 0 && now_s() - t0 > timeout_s) {
+			fprintf(stderr, "headcal: still running after %.0f s\n", timeout_s);
+			break;
+		}
+	}
+	if (sub)
+		lcm_unsubscribe(l, sub);
+	lcm_destroy(l);
+	return a.done && a.ok ? HC_EXIT_OK : HC_EXIT_FAIL;
+}

@@ -1,0 +1,178 @@
+/* headcal results and headcal show: the stored calibrations (read from the state directory;
+ * the daemon need not run). */
+#include "hc_cli.h"
+#include <headcal/hc_config.h>
+#include "hc_store.h"
+
+#include <getopt.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+static double num(struct json_object *o, const char *path)
+{
+	char buf[128], *tok, *save = NULL;
+	struct json_object *v = o;
+
+	snprintf(buf, sizeof(buf), "%s", path);
+	for (tok = strtok_r(buf, ".", &save); tok; tok = strtok_r(NULL, ".", &save))
+		if (!json_object_object_get_ex(v, tok, &v))
+			return NAN;
+	return v && (json_object_is_type(v, json_type_double) ||
+		     json_object_is_type(v, json_type_int))
+		   ? json_object_get_double(v)
+		   : NAN;
+}
+
+static const char *str(struct json_object *o, const char *key)
+{
+	struct json_object *v;
+	return json_object_object_get_ex(o, key, &v) ? json_object_get_string(v) : "";
+}
+
+static void on_skip(void *ctx, const char *file, const char *why)
+{
+	(void)ctx;
+	(void)file;
+	fprintf(stderr, "headcal: skipped %s\n", why);
+}
+
+/* Parse --config/--state-dir; open the store. */
+static struct hc_store *open_store(int argc, char **argv, const char *usage, int *rc, int *json)
+{
+	static const struct option opts[] = {{"config", required_argument, NULL, 'c'},
+					     {"state-dir", required_argument, NULL, 's'},
+					     {"json", no_argument, NULL, 'j'},
+					     {"help", no_argument, NULL, 'h'},
+					     {NULL, 0, NULL, 0}};
+	static struct hc_config cfg;
+	const char *path = NULL, *dir = NULL;
+	struct hc_error err;
+	struct hc_store *s;
+	int c;
+
+	*rc = 0;
+	while ((c = getopt_long(argc, argv, "c:s:jh", opts, NULL)) != -1) {
+		if (c == 'c')
+			path = optarg;
+		else if (c == 's')
+			dir = optarg;
+		else if (c == 'j' && json)
+			*json = 1;
+		else if (c == 'h') {
+			printf("%s", usage);
+			*rc = -1;
+			return NULL;
+		} else {
+			*rc = HC_EXIT_USAGE;
+			return NULL;
+		}
+	}
+	if (!dir) {
+		*rc = hc_cli_load_config(path, &cfg);
+		if (*rc)
+			return NULL;
+		dir = cfg.daemon.state_dir;
+	}
+	hc_error_clear(&err);
+	s = hc_store_open(dir, &err);
+	if (!s) {
+		fprintf(stderr, "headcal: %s\n", err.msg);
+		*rc = HC_EXIT_FAIL;
+	}
+	return s;
+}
+
+int hc_cli_results(int argc, char **argv)
+{
+	struct hc_store_entry *e;
+	struct hc_error err;
+	struct hc_store *s;
+	int rc, n, i;
+
+	s = open_store(argc, argv,
+		       "usage: headcal results [--config FILE | --state-dir DIR]\n\n"
+		       "List the stored calibrations, oldest first.\n",
+		       &rc, NULL);
+	if (!s)
+		return rc < 0 ? HC_EXIT_OK : rc;
+	hc_error_clear(&err);
+	n = hc_store_list(s, NULL, 0, NULL, NULL, &err);
+	if (n < 0) {
+		fprintf(stderr, "headcal: %s\n", err.msg);
+		hc_store_close(s);
+		return HC_EXIT_FAIL;
+	}
+	e = calloc((size_t)n + 1, sizeof(*e));
+	n = hc_store_list(s, e, n, on_skip, NULL, &err);
+	printf("%-21s %-10s %-10s %10s %10s %9s %9s\n", "ID", "ROBOT", "MODE", "TX_MM", "TY_MM",
+	       "SIGMA_UM", "SCAT_UM");
+	for (i = 0; i < n; i++) {
+		struct json_object *o = hc_store_load(s, e[i].id, NULL);
+		if (!o)
+			continue;
+		printf("%-21s %-10s %-10s %10.4f %10.4f %9.2f %9.2f\n", e[i].id, str(o, "robot"),
+		       str(o, "mode"), num(o, "offset.tx_m") * 1e3, num(o, "offset.ty_m") * 1e3,
+		       fmax(num(o, "offset.tx_sigma_m"), num(o, "offset.ty_sigma_m")) * 1e6,
+		       fmax(num(o, "offset.tx_scatter_m"), num(o, "offset.ty_scatter_m")) * 1e6);
+		json_object_put(o);
+	}
+	if (n == 0)
+		printf("(no results in %s)\n", hc_store_dir(s));
+	free(e);
+	hc_store_close(s);
+	return HC_EXIT_OK;
+}
+
+int hc_cli_show(int argc, char **argv)
+{
+	struct json_object *o, *axes;
+	struct hc_error err;
+	struct hc_store *s;
+	const char *id;
+	int rc, json = 0;
+	size_t i;
+
+	s = open_store(
+	    argc, argv,
+	    "usage: headcal show [--config FILE | --state-dir DIR] [--json] [ID|latest]\n", &rc,
+	    &json);
+	if (!s)
+		return rc < 0 ? HC_EXIT_OK : rc;
+	id = optind < argc ? argv[optind] : "latest";
+	hc_error_clear(&err);
+	o = hc_store_load(s, id, &err);
+	hc_store_close(s);
+	if (!o) {
+		fprintf(stderr, "headcal: %s\n", err.msg);
+		return HC_EXIT_FAIL;
+	}
+	if (json) {
+		printf("%s\n", json_object_to_json_string_ext(
+				   o, JSON_C_TO_STRING_PRETTY | JSON_C_TO_STRING_NOSLASHESCAPE));
+		json_object_put(o);
+		return HC_EXIT_OK;
+	}
+	printf("calibration %s of robot %s (%s, motion %s)\n", str(o, "id"), str(o, "robot"),
+	       str(o, "mode"), str(o, "motion"));
+	printf("head offset in the end-link frame:\n");
+	printf("  tx = %9.4f mm  +- %.2f um (1 sigma predicted), scatter %.2f um\n",
+	       num(o, "offset.tx_m") * 1e3, num(o, "offset.tx_sigma_m") * 1e6,
+	       num(o, "offset.tx_scatter_m") * 1e6);
+	printf("  ty = %9.4f mm  +- %.2f um (1 sigma predicted), scatter %.2f um\n",
+	       num(o, "offset.ty_m") * 1e3, num(o, "offset.ty_sigma_m") * 1e6,
+	       num(o, "offset.ty_scatter_m") * 1e6);
+	if (json_object_object_get_ex(o, "axes", &axes))
+		for (i = 0; i < json_object_array_length(axes); i++) {
+			struct json_object *a = json_object_array_get_idx(axes, i);
+			printf("axis %s (sensor %s) at %.4f mm: sensor zero at %.4f mm +- %.2f um, "
+			       "half-sum %.4f mm, max residual %.2f um\n",
+			       str(a, "axis"), str(a, "sensor"), num(a, "station_m") * 1e3,
+			       num(a, "sensor_zero_m") * 1e3, num(a, "sensor_zero_sigma_m") * 1e6,
+			       num(a, "half_sum_m") * 1e3, num(a, "fit_residual_max_m") * 1e6);
+		}
+	printf("frame: %s\n", str(o, "frame_note"));
+	json_object_put(o);
+	return HC_EXIT_OK;
+}

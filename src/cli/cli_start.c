@@ -1,0 +1,97 @@
+/* headcal start: ask headcald for a calibration. */
+#include "hc_cli.h"
+#include <headcal/hc_config.h>
+
+#include <lcmtypes/headcal_command_t.h>
+
+#include <getopt.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+static int parse_axes(const char *s, int *axes)
+{
+	int n = 0;
+	char buf[32], *tok, *save = NULL;
+
+	snprintf(buf, sizeof(buf), "%s", s);
+	for (tok = strtok_r(buf, ",", &save); tok; tok = strtok_r(NULL, ",", &save)) {
+		int a = !strcmp(tok, "x")   ? HEADCAL_COMMAND_T_AXIS_X
+			: !strcmp(tok, "y") ? HEADCAL_COMMAND_T_AXIS_Y
+					    : -1;
+		if (a < 0 || n == 2 || (n == 1 && axes[0] == a))
+			return -1;
+		axes[n++] = a;
+	}
+	return n;
+}
+
+int hc_cli_start(int argc, char **argv)
+{
+	static const struct option opts[] = {{"config", required_argument, NULL, 'c'},
+					     {"axes", required_argument, NULL, 'a'},
+					     {"repeats", required_argument, NULL, 'n'},
+					     {"mode", required_argument, NULL, 'm'},
+					     {"wait", no_argument, NULL, 'w'},
+					     {"help", no_argument, NULL, 'h'},
+					     {NULL, 0, NULL, 0}};
+	static struct hc_config cfg;
+	const char *path = NULL;
+	int c, axes[2], n_axes = 0, repeats = 0, mode = HEADCAL_COMMAND_T_MODE_DEFAULT, wait = 0;
+	long long id;
+	char *end;
+	int rc;
+
+	while ((c = getopt_long(argc, argv, "c:a:n:m:wh", opts, NULL)) != -1) {
+		switch (c) {
+		case 'c':
+			path = optarg;
+			break;
+		case 'a':
+			n_axes = parse_axes(optarg, axes);
+			if (n_axes < 0) {
+				fprintf(stderr, "headcal start: --axes x, y or x,y\n");
+				return HC_EXIT_USAGE;
+			}
+			break;
+		case 'n':
+			repeats = (int)strtol(optarg, &end, 10);
+			if (*end || repeats < 1 || repeats > 100) {
+				fprintf(stderr, "headcal start: --repeats 1..100\n");
+				return HC_EXIT_USAGE;
+			}
+			break;
+		case 'm':
+			if (!strcmp(optarg, "hold"))
+				mode = HEADCAL_COMMAND_T_MODE_HOLD;
+			else if (!strcmp(optarg, "reapproach"))
+				mode = HEADCAL_COMMAND_T_MODE_REAPPROACH;
+			else {
+				fprintf(stderr, "headcal start: --mode hold or reapproach\n");
+				return HC_EXIT_USAGE;
+			}
+			break;
+		case 'w':
+			wait = 1;
+			break;
+		case 'h':
+			printf(
+			    "usage: headcal start [--config FILE] [--axes x,y] [--repeats N]\n"
+			    "                     [--mode hold|reapproach] [--wait]\n\n"
+			    "Ask headcald for a calibration; --wait follows it to the end (exit 0\n"
+			    "when a result was stored).\n");
+			return HC_EXIT_OK;
+		default:
+			return HC_EXIT_USAGE;
+		}
+	}
+	if (optind < argc)
+		return HC_EXIT_USAGE;
+	rc = hc_cli_load_config(path, &cfg);
+	if (rc)
+		return rc;
+	rc = hc_cli_command(&cfg, HEADCAL_COMMAND_T_START, repeats, mode, n_axes, axes, 5000, &id);
+	if (rc || !wait)
+		return rc;
+	return hc_cli_follow(&cfg, id, 0, 0);
+}

@@ -1,0 +1,1099 @@
+/* headcald's runner: the poll loop, and the execution of the cycle's actions. */
+#define _GNU_SOURCE /* pthread_setattr_default_np */
+#include "daemon_private.h"
+#include "hc_lcm_check.h"
+
+#include <errno.h>
+#include <math.h>
+#include <poll.h>
+#include <pthread.h>
+#include <signal.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/signalfd.h>
+#include <sys/timerfd.h>
+#include <systemd/sd-daemon.h>
+#include <unistd.h>
+
+#define TAG_PROBE (1ULL << 32)
+
+static void feed(struct hcd *d, const struct hc_cycle_event *ev);
+static void remember_answer(struct hcd *d, int64_t id, const char *msg);
+
+static void queue_event(struct hcd *d, const struct hc_cycle_event *ev)
+{
+	if (d->evq_n >= HCD_EVQ) {
+		hc_log(HC_LOG_ERR, "internal: event queue full, event %d dropped", ev->type);
+		return;
+	}
+	d->evq[d->evq_n++] = *ev;
+}
+
+/* --- LCM out --- */
+
+static int8_t status_state(const struct hcd *d, enum hc_cycle_state s)
+{
+	switch (s) {
+	case HC_CS_IDLE:
+		return HEADCAL_CYCLE_STATUS_T_STATE_IDLE;
+	case HC_CS_PLANNING:
+		return HEADCAL_CYCLE_STATUS_T_STATE_PLANNING;
+	case HC_CS_MOVING:
+		return d->target_kind == HC_MOVE_APPROACH ? HEADCAL_CYCLE_STATUS_T_STATE_APPROACH
+		       : d->target_kind == HC_MOVE_TURN	  ? HEADCAL_CYCLE_STATUS_T_STATE_TURNING
+							  : HEADCAL_CYCLE_STATUS_T_STATE_MOVING;
+	case HC_CS_WAIT_CONFIRM:
+		return HEADCAL_CYCLE_STATUS_T_STATE_WAIT_CONFIRM;
+	case HC_CS_SETTLING:
+		return HEADCAL_CYCLE_STATUS_T_STATE_SETTLING;
+	case HC_CS_EXTENDING:
+		return HEADCAL_CYCLE_STATUS_T_STATE_EXTENDING;
+	case HC_CS_READING:
+		return HEADCAL_CYCLE_STATUS_T_STATE_READING;
+	case HC_CS_RETRACTING:
+		return HEADCAL_CYCLE_STATUS_T_STATE_RETRACTING;
+	case HC_CS_COMPUTING:
+	case HC_CS_STORING:
+		return HEADCAL_CYCLE_STATUS_T_STATE_COMPUTING;
+	case HC_CS_ABORTING:
+		return HEADCAL_CYCLE_STATUS_T_STATE_ABORTING;
+	default:
+		return HEADCAL_CYCLE_STATUS_T_STATE_FAULT;
+	}
+}
+
+static int16_t status_fault(enum hc_fault f)
+{
+	switch (f) {
+	case HC_FAULT_NONE:
+		return HEADCAL_CYCLE_STATUS_T_FAULT_NONE;
+	case HC_FAULT_ABORTED:
+		return HEADCAL_CYCLE_STATUS_T_FAULT_ABORTED;
+	case HC_FAULT_UNREACHABLE:
+		return HEADCAL_CYCLE_STATUS_T_FAULT_UNREACHABLE;
+	case HC_FAULT_MOVE_FAILED:
+		return HEADCAL_CYCLE_STATUS_T_FAULT_MOTION;
+	case HC_FAULT_MOVE_TIMEOUT:
+	case HC_FAULT_SETTLE_TIMEOUT:
+		return HEADCAL_CYCLE_STATUS_T_FAULT_TIMEOUT;
+	case HC_FAULT_PROBE:
+	case HC_FAULT_READ:
+	case HC_FAULT_SENSOR_BUS:
+		return HEADCAL_CYCLE_STATUS_T_FAULT_SENSOR;
+	case HC_FAULT_MOVED_DURING_READ:
+		return HEADCAL_CYCLE_STATUS_T_FAULT_TOLERANCE;
+	case HC_FAULT_ENCODER:
+		return HEADCAL_CYCLE_STATUS_T_FAULT_ENCODER;
+	default:
+		return HEADCAL_CYCLE_STATUS_T_FAULT_INTERNAL;
+	}
+}
+
+/* Publish the status; request_id/message override the cycle's (command answers). */
+static void publish_status(struct hcd *d, int64_t request_id, const char *message)
+{
+	const struct hc_robot *r = &d->cfg.robot;
+	struct hc_cycle_status st;
+	headcal_cycle_status_t msg;
+	char *names[HC_MAX_JOINTS];
+	double target[HC_MAX_JOINTS];
+	int j;
+
+	hc_cycle_get_status(d->cycle, &st);
+	memset(&msg, 0, sizeof(msg));
+	msg.utime = hcd_utime();
+	msg.robot = (char *)r->name;
+	msg.request_id = message ? request_id : st.request_id;
+	msg.state = status_state(d, st.state);
+	msg.state_name = (char *)hc_cycle_state_name(st.state);
+	msg.step = st.state == HC_CS_IDLE		  ? 0
+		   : st.readings_done < st.readings_total ? st.readings_done + 1
+							  : st.readings_total;
+	msg.num_steps = st.readings_total;
+	msg.progress = st.progress;
+	msg.axis = (int8_t)st.axis;
+	msg.repeat = st.axis >= 0 ? st.pair : 0;
+	msg.reading = (int8_t)(st.axis >= 0 ? st.side + 1 : 0);
+	msg.station = st.axis >= 0 ? hc_cycle_record(d->cycle)->plan[st.axis].station_s : 0;
+	if (st.state != HC_CS_IDLE && d->target_n > 0) {
+		msg.num_joints = d->target_n;
+		for (j = 0; j < d->target_n; j++) {
+			names[j] = (char *)r->joint[j].name;
+			target[j] = d->target[j];
+		}
+		msg.joint_name = names;
+		msg.target = target;
+	}
+	msg.message = (char *)(message ? message : st.msg);
+	msg.fault = status_fault(st.fault);
+	if (hc_lcmpub_publish(d->pub, d->ch_status, &hc_lcmpub_cycle_status, &msg) < 0)
+		hc_log_limited(&d->rl_pub, HC_LOG_WARNING, "status not published: LCM ring full");
+	d->last_status_pub = hcd_mono_ns();
+}
+
+static void notify_status(struct hcd *d)
+{
+	struct hc_cycle_status st;
+	char line[320];
+
+	hc_cycle_get_status(d->cycle, &st);
+	if (st.state == HC_CS_IDLE)
+		snprintf(line, sizeof(line), "idle%s%s", st.fault ? ": " : "",
+			 st.fault ? st.msg : "");
+	else
+		snprintf(line, sizeof(line), "%s, axis %s, reading %d of %d",
+			 hc_cycle_state_name(st.state), hc_axis_name(st.axis), st.readings_done + 1,
+			 st.readings_total);
+	/* the fault's message may hold a controller's text: one STATUS= line, nothing more */
+	hc_log_sanitize(line);
+	if (strcmp(line, d->last_status_line)) {
+		snprintf(d->last_status_line, sizeof(d->last_status_line), "%s", line);
+		sd_notifyf(0, "STATUS=%s", line);
+	}
+}
+
+static void publish_joints(struct hcd *d)
+{
+	const struct hc_robot *r = &d->cfg.robot;
+	headcal_joint_state_t msg;
+	char *names[HC_MAX_JOINTS];
+	int8_t valid[HC_MAX_JOINTS];
+	int j;
+
+	if (!d->have_snap)
+		return;
+	memset(&msg, 0, sizeof(msg));
+	msg.utime = hcd_utime();
+	msg.robot = (char *)r->name;
+	msg.sync_counter = (int16_t)d->snap.sync;
+	msg.sync_seq = (int64_t)d->snap.seq;
+	msg.num_joints = r->n_joints;
+	for (j = 0; j < r->n_joints; j++) {
+		names[j] = (char *)r->joint[j].name;
+		valid[j] = (d->valid >> j) & 1u;
+	}
+	msg.name = names;
+	msg.position = d->q;
+	msg.velocity = d->qd;
+	msg.valid = valid;
+	hc_lcmpub_publish(d->pub, d->ch_joints, &hc_lcmpub_joint_state, &msg);
+}
+
+/* --- actions --- */
+
+static void do_move(struct hcd *d, const struct hc_cycle_action *a)
+{
+	const struct hc_robot *r = &d->cfg.robot;
+	int j;
+
+	d->target_n = a->u.move.n;
+	d->target_kind = a->u.move.kind;
+	memcpy(d->target, a->u.move.q, sizeof(d->target));
+	if (a->u.move.manual) {
+		char buf[256];
+		size_t n = 0;
+		for (j = 0; j < r->n_joints && n < sizeof(buf); j++)
+			n += (size_t)snprintf(
+			    buf + n, sizeof(buf) - n, " %s=%.4f", r->joint[j].name,
+			    r->joint[j].type == HC_JOINT_REVOLUTE ? a->u.move.q[j] * 180 / M_PI
+								  : a->u.move.q[j] * 1e3);
+		hc_log(HC_LOG_NOTICE, "%s:%s (deg/mm); then 'headcal confirm'", a->msg, buf);
+		return;
+	}
+	{
+		headcal_move_request_t msg;
+		char *names[HC_MAX_JOINTS];
+		double q[HC_MAX_JOINTS];
+
+		memset(&msg, 0, sizeof(msg));
+		msg.utime = hcd_utime();
+		msg.robot = (char *)r->name;
+		msg.seq = a->u.move.seq;
+		msg.num_joints = a->u.move.n;
+		for (j = 0; j < a->u.move.n; j++) {
+			names[j] = (char *)r->joint[j].name;
+			q[j] = a->u.move.q[j];
+		}
+		msg.joint_name = names;
+		msg.target = q;
+		hc_log(HC_LOG_INFO, "move %u: %s", a->u.move.seq, a->msg);
+		d->last_move_seq = a->u.move.seq;
+		if (hc_lcmpub_publish(d->pub, d->ch_move_req, &hc_lcmpub_move_request, &msg) < 0) {
+			struct hc_cycle_event ev = {.type = HC_EV_MOVE_STATUS};
+			ev.u.move.seq = a->u.move.seq;
+			ev.u.move.status = HC_MOVE_FAILED;
+			snprintf(ev.msg, sizeof(ev.msg), "the move request could not be queued");
+			queue_event(d, &ev);
+		}
+	}
+}
+
+static void do_modbus(struct hcd *d, const struct hc_cycle_action *a)
+{
+	struct hc_modbus_request req = {0};
+	int sensor = a->axis >= 0 ? d->sensor_of_axis[a->axis] : -1;
+	int probe = a->type == HC_ACT_PROBE;
+	uint32_t id = probe ? a->u.probe.id : a->u.sample.id;
+	struct hc_cycle_event ev = {.type = probe ? HC_EV_PROBE_DONE : HC_EV_READING};
+	int rc = -ENODEV;
+
+	if (sensor >= 0 && d->mb) {
+		req.sensor = sensor;
+		req.op = !probe		     ? HC_MODBUS_SAMPLE
+			 : a->u.probe.extend ? HC_MODBUS_EXTEND
+					     : HC_MODBUS_RETRACT;
+		req.samples = 0;
+		req.tag = (probe ? TAG_PROBE : 0) | id;
+		rc = hc_modbus_submit(d->mb, &req);
+		if (rc == 0)
+			return;
+	}
+	if (probe) {
+		ev.u.probe.id = id;
+		ev.u.probe.ok = 0;
+		ev.u.probe.extended = a->u.probe.extend ? 0 : 1;
+	} else {
+		ev.u.reading.id = id;
+	}
+	snprintf(ev.msg, sizeof(ev.msg), "sensor request for axis %s not queued: %s",
+		 hc_axis_name(a->axis), strerror(-rc));
+	queue_event(d, &ev);
+}
+
+static void do_timer(struct hcd *d, int64_t ns)
+{
+	struct itimerspec its = {0};
+
+	if (ns > 0) {
+		its.it_value.tv_sec = ns / 1000000000LL;
+		its.it_value.tv_nsec = ns % 1000000000LL;
+		if (its.it_value.tv_sec == 0 && its.it_value.tv_nsec == 0)
+			its.it_value.tv_nsec = 1;
+	}
+	timerfd_settime(d->tfd_cycle, 0, &its, NULL);
+}
+
+static void do_store(struct hcd *d)
+{
+	struct hc_cycle_event ev = {.type = HC_EV_STORED};
+	struct hc_error err;
+
+	hc_error_clear(&err);
+	d->result_id[0] = '\0';
+	if (hc_store_save(d->store, d->result, hcd_utime(), d->result_id, sizeof(d->result_id),
+			  &err) == 0) {
+		ev.u.done.ok = 1;
+		snprintf(ev.msg, sizeof(ev.msg), "result %s stored", d->result_id);
+		hc_log(HC_LOG_NOTICE, "result %s stored in %s", d->result_id,
+		       hc_store_dir(d->store));
+	} else {
+		snprintf(ev.msg, sizeof(ev.msg), "%.180s", err.msg);
+		hc_log(HC_LOG_ERR, "%.180s", err.msg);
+	}
+	queue_event(d, &ev);
+}
+
+static void execute(struct hcd *d, const struct hc_cycle_actions *out)
+{
+	int i;
+
+	for (i = 0; i < out->n; i++) {
+		const struct hc_cycle_action *a = &out->a[i];
+		struct hc_cycle_event ev;
+		struct hc_error err;
+
+		switch (a->type) {
+		case HC_ACT_REPLY: {
+			char msg[HC_CYCLE_MSG_MAX + 16];
+			snprintf(msg, sizeof(msg), "%s: %s",
+				 a->u.reply.ok ? "accepted" : "rejected", a->msg);
+			hc_log(a->u.reply.ok ? HC_LOG_INFO : HC_LOG_NOTICE, "command %lld %s",
+			       (long long)a->u.reply.request_id, msg);
+			remember_answer(d, a->u.reply.request_id, msg);
+			publish_status(d, a->u.reply.request_id, msg);
+			break;
+		}
+		case HC_ACT_STATUS: {
+			struct hc_cycle_status st;
+			int64_t now = hcd_mono_ns();
+			hc_cycle_get_status(d->cycle, &st);
+			if (st.state != d->state_last) {
+				if (d->state_last == HC_CS_IDLE)
+					memset(d->state_s, 0, sizeof(d->state_s));
+				else
+					d->state_s[d->state_last] += (now - d->state_since) / 1e9;
+				d->state_last = st.state;
+				d->state_since = now;
+			}
+			if (st.state == HC_CS_IDLE && st.fault)
+				hc_log(HC_LOG_ERR, "calibration stopped (%s): %s",
+				       hc_fault_name(st.fault), st.msg);
+			else
+				hc_log(HC_LOG_DEBUG, "%s: %s", hc_cycle_state_name(st.state),
+				       st.msg);
+			publish_status(d, 0, NULL);
+			notify_status(d);
+			break;
+		}
+		case HC_ACT_PLAN:
+			hcd_plan(d, a->u.plan.axes, &ev);
+			hcd_publish_plan(d, hc_cycle_record(d->cycle)->request_id);
+			ev.now_ns = hcd_mono_ns();
+			queue_event(d, &ev);
+			break;
+		case HC_ACT_MOVE:
+			do_move(d, a);
+			break;
+		case HC_ACT_STOP_MOTION:
+			d->target_n = 0;
+			if (d->cfg.cycle.motion == HC_MOTION_LCM && d->last_move_seq) {
+				/* a request without joints: stop (the controller answers it) */
+				headcal_move_request_t m = {.utime = hcd_utime(),
+							    .robot = d->cfg.robot.name,
+							    .seq = d->last_move_seq};
+				hc_lcmpub_publish(d->pub, d->ch_move_req, &hc_lcmpub_move_request,
+						  &m);
+				hc_log(HC_LOG_INFO, "move %u: stop requested", d->last_move_seq);
+				d->last_move_seq = 0;
+			}
+			break;
+		case HC_ACT_PROBE:
+		case HC_ACT_SAMPLE:
+			do_modbus(d, a);
+			break;
+		case HC_ACT_TIMER:
+			d->timer_token = a->u.timer.token;
+			do_timer(d, a->u.timer.timeout_ns);
+			break;
+		case HC_ACT_TIMER_CANCEL:
+			do_timer(d, 0);
+			break;
+		case HC_ACT_COMPUTE:
+			memset(&ev, 0, sizeof(ev));
+			ev.type = HC_EV_COMPUTED;
+			ev.u.done.ok = hcd_compute(d, &err) == 0;
+			if (!ev.u.done.ok)
+				snprintf(ev.msg, sizeof(ev.msg), "%.180s", err.msg);
+			queue_event(d, &ev);
+			break;
+		case HC_ACT_PUBLISH_RESULT:
+			/* stored first, so that the message carries the id of the file */
+			do_store(d);
+			hcd_publish_result(d);
+			break;
+		case HC_ACT_STORE:
+			break; /* done with the publication, HC_EV_STORED is queued */
+		case HC_ACT_COUNT:
+			break;
+		}
+	}
+}
+
+static void feed(struct hcd *d, const struct hc_cycle_event *ev0)
+{
+	struct hc_cycle_actions out;
+	struct hc_cycle_event ev = *ev0;
+
+	if (!ev.now_ns)
+		ev.now_ns = hcd_mono_ns();
+	hc_cycle_step(d->cycle, &ev, &out);
+	execute(d, &out);
+	if (d->feeding)
+		return;
+	d->feeding = 1;
+	while (d->evq_n > 0) {
+		struct hc_cycle_event next = d->evq[0];
+		memmove(d->evq, d->evq + 1, sizeof(d->evq[0]) * (size_t)(d->evq_n - 1));
+		d->evq_n--;
+		if (!next.now_ns)
+			next.now_ns = hcd_mono_ns();
+		hc_cycle_step(d->cycle, &next, &out);
+		execute(d, &out);
+	}
+	d->feeding = 0;
+}
+
+/* --- LCM in --- */
+
+/* The slot of a command id seen before, or -1 after recording it (without an answer yet). */
+static int seen(struct hcd *d, int64_t id)
+{
+	int i;
+
+	for (i = 0; i < d->seen_n; i++)
+		if (d->seen_ids[i] == id)
+			return i;
+	if (d->seen_n < HCD_SEEN_IDS) {
+		i = d->seen_n++;
+	} else {
+		memmove(d->seen_ids, d->seen_ids + 1, sizeof(d->seen_ids[0]) * (HCD_SEEN_IDS - 1));
+		memmove(d->seen_answer, d->seen_answer + 1,
+			sizeof(d->seen_answer[0]) * (HCD_SEEN_IDS - 1));
+		i = HCD_SEEN_IDS - 1;
+	}
+	d->seen_ids[i] = id;
+	d->seen_answer[i][0] = '\0';
+	return -1;
+}
+
+/* Keep the answer to command id, for its repeats. */
+static void remember_answer(struct hcd *d, int64_t id, const char *msg)
+{
+	int i;
+
+	for (i = d->seen_n - 1; i >= 0; i--)
+		if (d->seen_ids[i] == id) {
+			snprintf(d->seen_answer[i], sizeof(d->seen_answer[i]), "%s", msg);
+			return;
+		}
+}
+
+static void reject(struct hcd *d, int64_t id, const char *why)
+{
+	char msg[256];
+
+	snprintf(msg, sizeof(msg), "rejected: %s", why);
+	hc_log_limited(&d->rl_cmd, HC_LOG_NOTICE, "command %lld %s", (long long)id, msg);
+	remember_answer(d, id, msg);
+	publish_status(d, id, msg);
+}
+
+static void on_command(const lcm_recv_buf_t *rbuf, const char *channel, const headcal_command_t *m,
+		       void *user)
+{
+	struct hcd *d = user;
+	struct hc_cycle_event ev;
+	int i;
+
+	(void)rbuf;
+	(void)channel;
+	if (!m->robot || strcmp(m->robot, d->cfg.robot.name)) {
+		hc_log_limited(&d->rl_cmd, HC_LOG_NOTICE,
+			       "command for robot '%.32s' ignored (this is %s)",
+			       m->robot ? m->robot : "", d->cfg.robot.name);
+		return;
+	}
+	if (m->request_id != 0 && (i = seen(d, m->request_id)) >= 0) {
+		/* a resend (its answer was lost) or a late duplicate: not executed again, the
+		 * first answer repeated */
+		hc_log(HC_LOG_DEBUG, "command %lld seen before: not executed again, answer '%s'",
+		       (long long)m->request_id, d->seen_answer[i]);
+		if (d->seen_answer[i][0])
+			publish_status(d, m->request_id, d->seen_answer[i]);
+		return;
+	}
+	memset(&ev, 0, sizeof(ev));
+	switch (m->command) {
+	case HEADCAL_COMMAND_T_START:
+		ev.type = HC_EV_START;
+		ev.u.start.request_id = m->request_id;
+		if (m->repeats < 0 || m->repeats > HC_EVAL_MAX_PAIRS) {
+			reject(d, m->request_id,
+			       "repeats out of range (0 for the default, 1..100)");
+			return;
+		}
+		ev.u.start.repeats = m->repeats;
+		if (m->mode == HEADCAL_COMMAND_T_MODE_DEFAULT)
+			ev.u.start.mode = -1;
+		else if (m->mode == HEADCAL_COMMAND_T_MODE_HOLD)
+			ev.u.start.mode = HC_EVAL_HOLD;
+		else if (m->mode == HEADCAL_COMMAND_T_MODE_REAPPROACH)
+			ev.u.start.mode = HC_EVAL_REAPPROACH;
+		else {
+			reject(d, m->request_id, "unknown measuring mode");
+			return;
+		}
+		if (m->num_axes < 0 || m->num_axes > 2) {
+			reject(d, m->request_id, "num_axes must be 0, 1 or 2");
+			return;
+		}
+		for (i = 0; i < m->num_axes; i++) {
+			int a = m->axes[i];
+			if (a != HEADCAL_COMMAND_T_AXIS_X && a != HEADCAL_COMMAND_T_AXIS_Y) {
+				reject(d, m->request_id, "only the x and y axes are measured");
+				return;
+			}
+			if (ev.u.start.axes & HC_AXIS_MASK(a)) {
+				reject(d, m->request_id, "an axis is given twice");
+				return;
+			}
+			ev.u.start.axes |= HC_AXIS_MASK(a);
+		}
+		{
+			unsigned axes = ev.u.start.axes ? ev.u.start.axes : HC_AXES_ALL;
+			for (i = 0; i < 2; i++)
+				if ((axes & HC_AXIS_MASK(i)) && d->sensor_of_axis[i] < 0) {
+					char why[96];
+					snprintf(why, sizeof(why),
+						 "no [sensor] is configured for axis %s",
+						 hc_axis_name(i));
+					reject(d, m->request_id, why);
+					return;
+				}
+		}
+		if (d->stop_requested) {
+			reject(d, m->request_id, "the daemon is stopping");
+			return;
+		}
+		break;
+	case HEADCAL_COMMAND_T_ABORT:
+		ev.type = HC_EV_ABORT;
+		ev.u.command.request_id = m->request_id;
+		break;
+	case HEADCAL_COMMAND_T_CONFIRM:
+		ev.type = HC_EV_CONFIRM;
+		ev.u.command.request_id = m->request_id;
+		break;
+	default:
+		reject(d, m->request_id, "unknown command");
+		return;
+	}
+	feed(d, &ev);
+}
+
+static void on_move_status(const lcm_recv_buf_t *rbuf, const char *channel,
+			   const headcal_move_status_t *m, void *user)
+{
+	struct hcd *d = user;
+	struct hc_cycle_event ev = {.type = HC_EV_MOVE_STATUS};
+
+	(void)rbuf;
+	(void)channel;
+	if (!m->robot || strcmp(m->robot, d->cfg.robot.name) || m->seq <= 0 ||
+	    m->seq > UINT32_MAX || m->status < HEADCAL_MOVE_STATUS_T_ACCEPTED ||
+	    m->status > HEADCAL_MOVE_STATUS_T_FAILED)
+		return;
+	ev.u.move.seq = (uint32_t)m->seq;
+	ev.u.move.status = m->status == HEADCAL_MOVE_STATUS_T_ACCEPTED ? HC_MOVE_ACCEPTED
+			   : m->status == HEADCAL_MOVE_STATUS_T_MOVING ? HC_MOVE_MOVING
+			   : m->status == HEADCAL_MOVE_STATUS_T_DONE   ? HC_MOVE_DONE
+								       : HC_MOVE_FAILED;
+	snprintf(ev.msg, sizeof(ev.msg), "%.150s", m->message ? m->message : "");
+	feed(d, &ev);
+}
+
+/* LCM's generated subscription stubs decode without checking the lengths on the wire: one
+ * crafted datagram crashes the daemon or makes it allocate gigabytes (hc_lcm_check.h,
+ * tests/fuzz/fuzz_lcm_command). Decode through the checked decoders instead. */
+static void on_command_raw(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+{
+	struct hcd *d = user;
+	headcal_command_t m;
+
+	if (hc_lcm_decode_command(rbuf->data, rbuf->data_size, &m) < 0) {
+		hc_log_limited(&d->rl_cmd, HC_LOG_NOTICE,
+			       "malformed command on %s (%u bytes): ignored", channel,
+			       rbuf->data_size);
+		return;
+	}
+	on_command(rbuf, channel, &m, user);
+	headcal_command_t_decode_cleanup(&m);
+}
+
+static void on_move_status_raw(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+{
+	struct hcd *d = user;
+	headcal_move_status_t m;
+
+	if (hc_lcm_decode_move_status(rbuf->data, rbuf->data_size, &m) < 0) {
+		hc_log_limited(&d->rl_cmd, HC_LOG_NOTICE,
+			       "malformed move status on %s (%u bytes): ignored", channel,
+			       rbuf->data_size);
+		return;
+	}
+	on_move_status(rbuf, channel, &m, user);
+	headcal_move_status_t_decode_cleanup(&m);
+}
+
+/* --- field I/O in --- */
+
+static void on_snapshot(struct hcd *d)
+{
+	struct hc_cycle_event ev = {.type = HC_EV_JOINTS};
+	const struct hc_robot *r = &d->cfg.robot;
+	unsigned valid = 0, need = 0;
+	char bad[128] = "";
+	int i;
+
+	if (hc_acq_snapshot(d->acq, &d->snap) < 0)
+		return;
+	if (d->snap.seq == d->last_snap_seq)
+		return;
+	d->last_snap_seq = d->snap.seq;
+	d->have_snap = 1;
+	if (d->stalled) { /* on_tick stopped feeding the watchdog; it feeds again from now */
+		hc_log(HC_LOG_NOTICE,
+		       "the acquisition thread publishes again after %.0f ms; the watchdog is "
+		       "fed again",
+		       (hcd_mono_ns() - d->last_snap_mono) / 1e6);
+		d->stalled = 0;
+	}
+	d->last_snap_mono = hcd_mono_ns();
+	for (i = 0; i < d->snap.n_joints; i++) {
+		int j = d->snap.joint_index[i];
+		const struct hc_joint_state *js = &d->snap.joint[i];
+		if (j < 0 || j >= r->n_joints)
+			continue;
+		need |= 1u << j;
+		d->q[j] = js->pos;
+		d->qd[j] = js->vel;
+		if ((js->flags & HC_JS_VALID) && (js->flags & HC_JS_HEARTBEAT))
+			valid |= 1u << j;
+		else if (!bad[0])
+			snprintf(bad, sizeof(bad), "encoder of joint %s: %s", r->joint[j].name,
+				 !(js->flags & HC_JS_HEARTBEAT) ? "heartbeat lost"
+								: "no valid position");
+	}
+	d->valid = valid;
+	if (!d->ready && valid == need && need) {
+		d->ready = 1;
+		hc_log(HC_LOG_NOTICE, "encoders answer; ready");
+		sd_notify(0, "READY=1\nSTATUS=idle");
+	}
+	if (d->ready && valid != need) {
+		int64_t now = hcd_mono_ns();
+		if (!d->invalid_since)
+			d->invalid_since = now;
+		if (now - d->invalid_since < (int64_t)(d->cfg.daemon.encoder_grace_ms * 1e6))
+			return; /* a missed sample or two: wait it out, the cycle sees nothing */
+		if (!d->enc_fault)
+			hc_log(HC_LOG_WARNING, "%s", bad);
+		d->enc_fault = 1;
+		if (hc_cycle_busy(d->cycle)) {
+			struct hc_cycle_event f = {.type = HC_EV_FAULT};
+			f.u.fault.code = HC_FAULT_ENCODER;
+			snprintf(f.msg, sizeof(f.msg), "%s", bad);
+			feed(d, &f);
+		}
+	} else if (valid == need) {
+		d->invalid_since = 0;
+		if (d->enc_fault) {
+			d->enc_fault = 0;
+			hc_log(HC_LOG_NOTICE, "every encoder answers again");
+		}
+	}
+	ev.u.joints.n = r->n_joints;
+	ev.u.joints.valid_mask = valid;
+	memcpy(ev.u.joints.q, d->q, sizeof(d->q));
+	memcpy(ev.u.joints.qd, d->qd, sizeof(d->qd));
+	feed(d, &ev);
+}
+
+static void on_modbus(struct hcd *d)
+{
+	struct hc_modbus_result res;
+
+	while (hc_modbus_result(d->mb, &res) > 0) {
+		struct hc_cycle_event ev;
+		memset(&ev, 0, sizeof(ev));
+		if (res.tag & TAG_PROBE) {
+			ev.type = HC_EV_PROBE_DONE;
+			ev.u.probe.id = (uint32_t)res.tag;
+			ev.u.probe.ok = res.status == 0;
+			ev.u.probe.extended =
+			    res.op == HC_MODBUS_EXTEND ? res.status == 0 : res.status != 0;
+		} else {
+			const struct hc_sensor_cfg *s = &d->cfg.sensors.sensor[res.sensor];
+			headcal_sensor_reading_t m;
+			memset(&m, 0, sizeof(m));
+			ev.type = HC_EV_READING;
+			ev.u.reading.id = (uint32_t)res.tag;
+			ev.u.reading.ok = res.status == 0;
+			ev.u.reading.value = res.sample.axis_m;
+			ev.u.reading.spread = res.sample.spread;
+			ev.u.reading.n = res.sample.n;
+			m.utime = hcd_utime();
+			m.robot = d->cfg.robot.name;
+			m.sensor_id = (char *)s->name;
+			m.axis = (int8_t)s->axis;
+			m.value = res.sample.mean;
+			m.valid = res.status == 0;
+			m.raw = s->fmt.scale != 0
+				    ? llround((res.sample.mean - s->fmt.offset) / s->fmt.scale)
+				    : 0;
+			hc_lcmpub_publish(d->pub, d->ch_sensors, &hc_lcmpub_sensor_reading, &m);
+		}
+		if (res.status < 0) {
+			snprintf(ev.msg, sizeof(ev.msg), "%.150s", res.msg);
+			hc_log_limited(&d->rl_enc, HC_LOG_WARNING, "%s", res.msg);
+		}
+		feed(d, &ev);
+	}
+}
+
+/* --- signals and the periodic tick --- */
+
+static void reload(struct hcd *d)
+{
+	struct hc_config *nc;
+	struct hc_error err;
+
+	if (hc_cycle_busy(d->cycle)) {
+		hc_log(HC_LOG_WARNING, "SIGHUP: a calibration is running; the config is not "
+				       "reloaded (send SIGHUP again when idle)");
+		return;
+	}
+	nc = malloc(sizeof(*nc));
+	if (!nc)
+		return;
+	hc_error_clear(&err);
+	if (hc_config_load(d->cfg.path, nc, &err) < 0) {
+		hc_log(HC_LOG_ERR, "SIGHUP: %s; keeping the running configuration", err.msg);
+		free(nc);
+		return;
+	}
+	nc->cycle.has_probe[0] = d->cfg.cycle.has_probe[0];
+	nc->cycle.has_probe[1] = d->cfg.cycle.has_probe[1];
+	nc->cycle.encoder_mask = d->cfg.cycle.encoder_mask;
+	if (strcmp(nc->robot.name, d->cfg.robot.name) ||
+	    memcmp(&nc->can, &d->cfg.can, sizeof(nc->can)) ||
+	    memcmp(&nc->sensors, &d->cfg.sensors, sizeof(nc->sensors)) ||
+	    strcmp(nc->daemon.lcm_url, d->cfg.daemon.lcm_url) ||
+	    nc->daemon.lcm_ttl != d->cfg.daemon.lcm_ttl ||
+	    strcmp(nc->daemon.state_dir, d->cfg.daemon.state_dir))
+		hc_log(HC_LOG_WARNING, "SIGHUP: changes to the robot name, [can], [encoder], "
+				       "[modbus], [sensor], [lcm] or state_dir need a restart; "
+				       "the running ones are kept");
+	if (hc_cycle_reconfigure(d->cycle, &nc->cycle, &err) < 0) {
+		hc_log(HC_LOG_ERR, "SIGHUP: %s", err.msg);
+		free(nc);
+		return;
+	}
+	d->cfg.robot.n_joints = nc->robot.n_joints == d->cfg.robot.n_joints ? nc->robot.n_joints
+									    : d->cfg.robot.n_joints;
+	if (nc->robot.n_joints == d->cfg.robot.n_joints && nc->robot.kind == d->cfg.robot.kind) {
+		char name[HC_NAME_MAX];
+		memcpy(name, d->cfg.robot.name, sizeof(name));
+		d->cfg.robot = nc->robot;
+		memcpy(d->cfg.robot.name, name, sizeof(name));
+	}
+	d->cfg.planner = nc->planner;
+	d->cfg.cycle = nc->cycle;
+	d->cfg.daemon.log_level = nc->daemon.log_level;
+	d->cfg.daemon.joints_hz = nc->daemon.joints_hz;
+	d->cfg.daemon.status_hz = nc->daemon.status_hz;
+	d->cfg.daemon.stall_ms = nc->daemon.stall_ms;
+	hc_log_set_level(nc->daemon.log_level);
+	free(nc);
+	hc_log(HC_LOG_NOTICE, "SIGHUP: configuration reloaded from %s", d->cfg.path);
+}
+
+static void on_signal(struct hcd *d)
+{
+	struct signalfd_siginfo si;
+
+	while (read(d->sfd, &si, sizeof(si)) == sizeof(si)) {
+		if (si.ssi_signo == SIGHUP) {
+			reload(d);
+			continue;
+		}
+		if (d->stop_requested)
+			continue;
+		d->stop_requested = 1;
+		d->stop_deadline = hcd_mono_ns() + d->cfg.cycle.probe_timeout_ns + 2000000000LL;
+		if (hc_cycle_busy(d->cycle)) {
+			struct hc_cycle_event ev = {.type = HC_EV_ABORT};
+			hc_log(HC_LOG_NOTICE, "%s: aborting the calibration safely",
+			       strsignal((int)si.ssi_signo));
+			feed(d, &ev);
+		} else {
+			hc_log(HC_LOG_NOTICE, "%s: stopping", strsignal((int)si.ssi_signo));
+		}
+	}
+}
+
+static void on_tick(struct hcd *d)
+{
+	uint64_t n;
+	int64_t now = hcd_mono_ns();
+	int64_t status_ns = (int64_t)(1e9 / d->cfg.daemon.status_hz);
+
+	if (read(d->tfd_tick, &n, sizeof(n)) != sizeof(n))
+		return;
+	d->ticks++;
+	if (!d->ready)
+		return; /* live state and status start with READY=1 */
+	publish_joints(d);
+	if (now - d->last_status_pub >= status_ns)
+		publish_status(d, 0, NULL);
+	/* the watchdog is fed only while the acquisition thread publishes too */
+	if (d->ready) {
+		int stalled = now - d->last_snap_mono > (int64_t)(d->cfg.daemon.stall_ms * 1e6);
+		if (stalled && !d->stalled) {
+			hc_log(HC_LOG_ERR,
+			       "the acquisition thread has published nothing for %.0f ms; "
+			       "the watchdog is no longer fed",
+			       (now - d->last_snap_mono) / 1e6);
+			if (hc_cycle_busy(d->cycle)) {
+				struct hc_cycle_event ev = {.type = HC_EV_FAULT};
+				ev.u.fault.code = HC_FAULT_ENCODER;
+				snprintf(ev.msg, sizeof(ev.msg), "the acquisition thread stalled");
+				feed(d, &ev);
+			}
+		}
+		d->stalled = stalled;
+		if (!stalled && d->watchdog_usec &&
+		    now - d->last_watchdog >= (int64_t)d->watchdog_usec * 1000 / 2) {
+			sd_notify(0, "WATCHDOG=1");
+			d->last_watchdog = now;
+		}
+	}
+}
+
+static void set_tick(struct hcd *d)
+{
+	struct itimerspec its = {0};
+	int64_t ns = (int64_t)(1e9 / d->cfg.daemon.joints_hz);
+
+	its.it_interval.tv_sec = ns / 1000000000LL;
+	its.it_interval.tv_nsec = ns % 1000000000LL;
+	its.it_value = its.it_interval;
+	timerfd_settime(d->tfd_tick, 0, &its, NULL);
+}
+
+int hcd_run(struct hcd *d)
+{
+	struct pollfd pfd[6];
+	int n = 0, i_sig, i_cyc, i_tick, i_acq, i_lcm, i_mb = -1;
+
+	d->start_mono = hcd_mono_ns();
+	set_tick(d);
+	i_sig = n, pfd[n++] = (struct pollfd){.fd = d->sfd, .events = POLLIN};
+	i_cyc = n, pfd[n++] = (struct pollfd){.fd = d->tfd_cycle, .events = POLLIN};
+	i_tick = n, pfd[n++] = (struct pollfd){.fd = d->tfd_tick, .events = POLLIN};
+	i_acq = n, pfd[n++] = (struct pollfd){.fd = hc_acq_eventfd(d->acq), .events = POLLIN};
+	i_lcm = n, pfd[n++] = (struct pollfd){.fd = lcm_get_fileno(d->lcm), .events = POLLIN};
+	if (d->mb)
+		i_mb = n, pfd[n++] = (struct pollfd){.fd = hc_modbus_fd(d->mb), .events = POLLIN};
+
+	for (;;) {
+		int rc;
+
+		if (d->stop_requested &&
+		    (!hc_cycle_busy(d->cycle) || hcd_mono_ns() > d->stop_deadline)) {
+			if (hc_cycle_busy(d->cycle))
+				hc_log(HC_LOG_ERR, "stopping before the abort finished: the probe "
+						   "may still be extended");
+			publish_status(d, 0, NULL);
+			sd_notify(0, "STOPPING=1\nSTATUS=stopping");
+			return 0;
+		}
+		if (!d->ready && hcd_mono_ns() - d->start_mono >
+				     (int64_t)(d->cfg.daemon.encoder_timeout_s * 1e9)) {
+			hc_log(HC_LOG_ERR, "the encoders did not answer within %.1f s",
+			       d->cfg.daemon.encoder_timeout_s);
+			return -ETIMEDOUT;
+		}
+		rc = poll(pfd, (nfds_t)n, 1000);
+		if (rc < 0) {
+			if (errno == EINTR)
+				continue;
+			hc_log(HC_LOG_ERR, "poll: %s", strerror(errno));
+			return -errno;
+		}
+		if (pfd[i_sig].revents & POLLIN)
+			on_signal(d);
+		if (pfd[i_acq].revents & POLLIN) {
+			uint64_t v;
+			if (read(pfd[i_acq].fd, &v, sizeof(v)) < 0 && errno != EAGAIN)
+				hc_log(HC_LOG_ERR, "acquisition eventfd: %s", strerror(errno));
+			on_snapshot(d);
+		}
+		if (pfd[i_lcm].revents & POLLIN)
+			lcm_handle_timeout(d->lcm, 0);
+		if (i_mb >= 0 && (pfd[i_mb].revents & POLLIN))
+			on_modbus(d);
+		if (pfd[i_cyc].revents & POLLIN) {
+			uint64_t v;
+			if (read(d->tfd_cycle, &v, sizeof(v)) == sizeof(v)) {
+				struct hc_cycle_event ev = {.type = HC_EV_TIMEOUT};
+				ev.u.timeout.token = d->timer_token;
+				feed(d, &ev);
+			}
+		}
+		if (pfd[i_tick].revents & POLLIN)
+			on_tick(d);
+	}
+}
+
+static int open_can(struct hcd *d, struct hc_error *err)
+{
+	const struct hc_can_cfg *c = &d->cfg.can;
+	struct hc_can_opts o = {0};
+	struct can_filter f[HC_CAN_MAX_FILTERS];
+	struct hc_acq_cfg ac;
+	struct hc_acq_rt rt;
+	int n, rc;
+
+	if (!c->present || c->n_encoders == 0)
+		return hc_error_set(err, -EINVAL,
+				    "%s: no [can] section with [encoder ...] sections: headcald "
+				    "reads the joints itself",
+				    d->cfg.path);
+	d->co = hc_canopen_create(c, err);
+	if (!d->co)
+		return -EINVAL;
+	n = hc_canopen_filters(d->co, f, HC_CAN_MAX_FILTERS);
+	if (n < 0)
+		return hc_error_set(err, n, "too many CAN filters");
+	o.backend = c->backend;
+	snprintf(o.name, sizeof(o.name), "%s", c->backend == HC_CAN_LOCAL ? c->bus : c->interface);
+	o.rcvbuf = c->rcvbuf;
+	o.err_mask = c->error_frames ? CAN_ERR_MASK : 0;
+	d->can = hc_can_open(&o, f, n, err);
+	if (!d->can)
+		return -EIO;
+	rc = hc_canopen_startup(d->co, d->can, err);
+	if (rc < 0)
+		return rc;
+	hc_acq_cfg_from_can(&ac, c);
+	d->acq = hc_acq_create(&ac, d->can, d->co, err);
+	if (!d->acq)
+		return -EINVAL;
+	rc = hc_acq_start(d->acq, &rt, err);
+	if (rc < 0)
+		return rc;
+	if (rt.msg[0])
+		hc_log(HC_LOG_WARNING, "acquisition thread: %s", rt.msg);
+	return 0;
+}
+
+struct hcd *hcd_create(const struct hc_config *cfg, struct hc_error *err)
+{
+	struct hcd *d = calloc(1, sizeof(*d));
+	sigset_t mask;
+	int i;
+
+	if (!d) {
+		hc_error_set(err, -ENOMEM, "out of memory");
+		return NULL;
+	}
+	d->sfd = d->tfd_cycle = d->tfd_tick = -1;
+	d->cfg = *cfg;
+	d->rl_enc = (struct hc_ratelimit){.interval_ns = 10000000000LL, .burst = 5};
+	d->rl_cmd = (struct hc_ratelimit){.interval_ns = 10000000000LL, .burst = 10};
+	d->rl_pub = (struct hc_ratelimit){.interval_ns = 10000000000LL, .burst = 3};
+	hc_log_set_level(cfg->daemon.log_level);
+	hc_channel(d->ch_status, sizeof(d->ch_status), cfg->robot.name, "STATUS");
+	hc_channel(d->ch_joints, sizeof(d->ch_joints), cfg->robot.name, "JOINTS");
+	hc_channel(d->ch_plan, sizeof(d->ch_plan), cfg->robot.name, "PLAN");
+	hc_channel(d->ch_result, sizeof(d->ch_result), cfg->robot.name, "RESULT");
+	hc_channel(d->ch_command, sizeof(d->ch_command), cfg->robot.name, "COMMAND");
+	hc_channel(d->ch_move_req, sizeof(d->ch_move_req), cfg->robot.name, "MOVE_REQUEST");
+	hc_channel(d->ch_move_status, sizeof(d->ch_move_status), cfg->robot.name, "MOVE_STATUS");
+	hc_channel(d->ch_sensors, sizeof(d->ch_sensors), cfg->robot.name, "SENSORS");
+
+	/* signals first: a SIGTERM during start-up is not lost */
+	sigemptyset(&mask);
+	sigaddset(&mask, SIGTERM);
+	sigaddset(&mask, SIGINT);
+	sigaddset(&mask, SIGHUP);
+	pthread_sigmask(SIG_BLOCK, &mask, NULL);
+	signal(SIGPIPE, SIG_IGN);
+	d->sfd = signalfd(-1, &mask, SFD_CLOEXEC | SFD_NONBLOCK);
+	d->tfd_cycle = timerfd_create(CLOCK_MONOTONIC, TFD_CLOEXEC | TFD_NONBLOCK);
+	d->tfd_tick = timerfd_create(CLOCK_MONOTONIC, TFD_CLOEXEC | TFD_NONBLOCK);
+	if (d->sfd < 0 || d->tfd_cycle < 0 || d->tfd_tick < 0) {
+		hc_error_set(err, -errno, "signalfd/timerfd: %s", strerror(errno));
+		goto fail;
+	}
+
+	d->store = hc_store_open(cfg->daemon.state_dir, err);
+	if (!d->store)
+		goto fail;
+
+	for (i = 0; i < 2; i++) {
+		int s;
+		d->sensor_of_axis[i] = -1;
+		for (s = 0; s < cfg->sensors.n_sensors; s++)
+			if ((int)cfg->sensors.sensor[s].axis == i) {
+				d->sensor_of_axis[i] = s;
+				break;
+			}
+		d->cfg.cycle.has_probe[i] =
+		    d->sensor_of_axis[i] >= 0 &&
+		    cfg->sensors.sensor[d->sensor_of_axis[i]].extend_coil >= 0;
+	}
+	d->cfg.cycle.encoder_mask = 0;
+	for (i = 0; i < cfg->can.n_encoders; i++)
+		d->cfg.cycle.encoder_mask |= 1u << cfg->can.enc[i].joint_index;
+	d->cycle = hc_cycle_create(&d->cfg.cycle, err);
+	if (!d->cycle)
+		goto fail;
+	hc_cycle_probes_unknown(d->cycle); /* a crash may have left one out */
+
+	{
+		/* threads others start for us (LCM's receive thread) get 1 MiB stacks, not 8:
+		 * with mlockall every byte of a stack is locked resident */
+		pthread_attr_t attr;
+		if (pthread_getattr_default_np(&attr) == 0) {
+			pthread_attr_setstacksize(&attr, 1024 * 1024);
+			pthread_setattr_default_np(&attr);
+			pthread_attr_destroy(&attr);
+		}
+	}
+	hc_daemon_lcm_url(&cfg->daemon, d->url, sizeof(d->url));
+	d->pub = hc_lcmpub_create(d->url, cfg->daemon.ring_slots, err);
+	if (!d->pub || hc_lcmpub_start(d->pub, err) < 0)
+		goto fail;
+	d->lcm = lcm_create(d->url);
+	if (!d->lcm) {
+		hc_error_set(err, -EIO, "cannot join LCM at %s (is there a multicast route?)",
+			     d->url);
+		goto fail;
+	}
+	d->sub_cmd = lcm_subscribe(d->lcm, d->ch_command, on_command_raw, d);
+	d->sub_move = lcm_subscribe(d->lcm, d->ch_move_status, on_move_status_raw, d);
+	if (!d->sub_cmd || !d->sub_move) {
+		hc_error_set(err, -EIO, "cannot subscribe to %s", d->ch_command);
+		goto fail;
+	}
+
+	if (cfg->sensors.n_sensors > 0) {
+		d->mb = hc_modbus_create(&cfg->sensors, err);
+		if (!d->mb)
+			goto fail;
+	}
+	if (open_can(d, err) < 0)
+		goto fail;
+	{
+		uint64_t usec = 0;
+		if (sd_watchdog_enabled(0, &usec) > 0)
+			d->watchdog_usec = usec;
+	}
+	hc_log(HC_LOG_INFO, "robot %s: LCM %s, state in %s, motion %s, %d sensor(s), %d encoder(s)",
+	       cfg->robot.name, d->url, cfg->daemon.state_dir,
+	       hc_motion_mode_name(cfg->cycle.motion), cfg->sensors.n_sensors, cfg->can.n_encoders);
+	return d;
+fail:
+	hcd_destroy(d);
+	return NULL;
+}
+
+void hcd_destroy(struct hcd *d)
+{
+	if (!d)
+		return;
+	hc_acq_destroy(d->acq);
+	hc_can_close(d->can);
+	hc_canopen_destroy(d->co);
+	hc_modbus_destroy(d->mb);
+	if (d->lcm) {
+		if (d->sub_cmd)
+			lcm_unsubscribe(d->lcm, d->sub_cmd);
+		if (d->sub_move)
+			lcm_unsubscribe(d->lcm, d->sub_move);
+		lcm_destroy(d->lcm);
+	}
+	hc_lcmpub_destroy(d->pub);
+	hc_cycle_destroy(d->cycle);
+	hc_store_close(d->store);
+	json_object_put(d->result);
+	if (d->sfd >= 0)
+		close(d->sfd);
+	if (d->tfd_cycle >= 0)
+		close(d->tfd_cycle);
+	if (d->tfd_tick >= 0)
+		close(d->tfd_tick);
+	free(d);
+}

@@ -1,0 +1,454 @@
+/* headcald: planning the stations, and turning the cycle's record into the result (the
+ * evaluation, the JSON document that is stored, the LCM messages). */
+#include "daemon_private.h"
+#include <headcal/hc_kin.h>
+
+#include <errno.h>
+#include <math.h>
+#include <string.h>
+#include <time.h>
+
+#define DEG (M_PI / 180.0)
+
+int64_t hcd_mono_ns(void)
+{
+	struct timespec ts;
+	clock_gettime(CLOCK_MONOTONIC, &ts);
+	return (int64_t)ts.tv_sec * 1000000000LL + ts.tv_nsec;
+}
+
+int64_t hcd_utime(void)
+{
+	struct timespec ts;
+	clock_gettime(CLOCK_REALTIME, &ts);
+	return (int64_t)ts.tv_sec * 1000000LL + ts.tv_nsec / 1000;
+}
+
+double hcd_end_angle(const struct hc_robot *r, const double *q)
+{
+	double T[16];
+
+	if (r->kind == HC_KIN_SCARA)
+		return q[HC_Q2] + q[HC_Q3] + q[HC_Q4];
+	hc_dh_fk(r, q, T);
+	return atan2(T[1], T[0]);
+}
+
+static void head_jacobian(const struct hc_robot *r, const double *q, double *J)
+{
+	if (r->kind == HC_KIN_SCARA)
+		hc_scara_jacobian(r, q, r->tool, J);
+	else
+		hc_dh_jacobian(r, q, r->tool, J);
+}
+
+/* The pose after the turn: the end joint half a turn on, within its limits. */
+static int turned(const struct hc_robot *r, const double *q, double *out)
+{
+	const struct hc_joint *j = &r->joint[r->n_joints - 1];
+	double qe = q[r->n_joints - 1];
+
+	memcpy(out, q, sizeof(double) * HC_MAX_JOINTS);
+	if (j->type != HC_JOINT_REVOLUTE)
+		return -EINVAL;
+	if (hc_joint_admissible(j, qe + M_PI, 1e-9))
+		out[r->n_joints - 1] = hc_joint_wrap(j, qe + M_PI);
+	else if (hc_joint_admissible(j, qe - M_PI, 1e-9))
+		out[r->n_joints - 1] = hc_joint_wrap(j, qe - M_PI);
+	else
+		return -EDOM;
+	/* keep the turn a half turn in joint space, not a wrap the other way round */
+	if (fabs(fabs(out[r->n_joints - 1] - qe) - M_PI) > 1e-6)
+		return -EDOM;
+	return 0;
+}
+
+void hcd_plan(struct hcd *d, unsigned axes, struct hc_cycle_event *ev)
+{
+	const struct hc_robot *r = &d->cfg.robot;
+	int a;
+
+	memset(ev, 0, sizeof(*ev));
+	ev->type = HC_EV_PLANNED;
+	ev->u.planned.ok = 1;
+	for (a = 0; a < 2; a++) {
+		struct hc_cycle_axis_plan *cp = &ev->u.planned.axis[a];
+		struct hc_axis_plan *p = &d->plan[a];
+		struct hc_error err;
+		char why[128] = "";
+		int rc;
+
+		d->have_plan[a] = 0;
+		if (!(axes & HC_AXIS_MASK(a)))
+			continue;
+		hc_error_clear(&err);
+		rc = hc_plan_axis(r, &d->cfg.planner, (enum hc_axis)a, p, &err);
+		if (rc < 0) {
+			ev->u.planned.ok = 0;
+			snprintf(ev->msg, sizeof(ev->msg), "axis %s: %.180s", hc_axis_name(a),
+				 err.msg);
+			return;
+		}
+		d->have_plan[a] = 1;
+		cp->reachable = p->reachable;
+		if (!p->reachable) {
+			snprintf(cp->reason, sizeof(cp->reason), "%s", p->reason);
+			continue;
+		}
+		cp->station_s = p->optimum.s;
+		cp->predicted_error = p->optimum.error;
+		memcpy(cp->q_station[0], p->optimum.q, sizeof(cp->q_station[0]));
+		if (turned(r, p->optimum.q, cp->q_station[1]) < 0) {
+			cp->reachable = 0;
+			snprintf(cp->reason, sizeof(cp->reason),
+				 "the end link cannot turn 180 deg from %.2f deg within its limits",
+				 p->optimum.q[r->n_joints - 1] / DEG);
+			continue;
+		}
+		memcpy(cp->q_approach, p->optimum.q, sizeof(cp->q_approach));
+		if (r->kind == HC_KIN_SCARA && d->cfg.cycle.approach_m != 0) {
+			struct hc_station st;
+			double sgn = p->optimum.s < 0 ? -1 : 1;
+			double s_app = p->optimum.s - sgn * d->cfg.cycle.approach_m;
+			int adm = 0;
+
+			rc = hc_scara_station(r, &d->cfg.planner, (enum hc_axis)a, s_app,
+					      p->optimum.elbow, &st, &adm, why, sizeof(why));
+			if (rc < 0 || !adm) {
+				cp->reachable = 0;
+				snprintf(cp->reason, sizeof(cp->reason),
+					 "the approach pose %.1f mm from the station is not "
+					 "admissible: %s",
+					 d->cfg.cycle.approach_m * 1e3, why);
+				continue;
+			}
+			memcpy(cp->q_approach, st.q, sizeof(cp->q_approach));
+			/* the end link keeps the station's angle while approaching */
+			cp->q_approach[r->n_joints - 1] = p->optimum.q[r->n_joints - 1];
+		}
+	}
+}
+
+void hcd_publish_plan(struct hcd *d, int64_t request_id)
+{
+	const struct hc_robot *r = &d->cfg.robot;
+	headcal_plan_axis_t axes[2];
+	char *names[HC_MAX_JOINTS];
+	double q[2][HC_MAX_JOINTS];
+	headcal_plan_t msg;
+	int a, j, n = 0;
+
+	for (j = 0; j < r->n_joints; j++)
+		names[j] = (char *)r->joint[j].name;
+	memset(&msg, 0, sizeof(msg));
+	msg.utime = hcd_utime();
+	msg.robot = (char *)r->name;
+	msg.request_id = request_id;
+	msg.metric = (int8_t)d->cfg.planner.metric;
+	for (a = 0; a < 2; a++) {
+		const struct hc_axis_plan *p = &d->plan[a];
+		headcal_plan_axis_t *x = &axes[n];
+		if (!d->have_plan[a])
+			continue;
+		memset(x, 0, sizeof(*x));
+		x->axis = (int8_t)a;
+		x->reachable = p->reachable;
+		x->note = (char *)(p->reachable ? p->optimum.decided_by : p->reason);
+		x->station = p->optimum.s;
+		x->elbow = (int8_t)p->optimum.elbow;
+		x->num_joints = r->n_joints;
+		x->joint_name = names;
+		for (j = 0; j < r->n_joints; j++)
+			q[n][j] = p->optimum.q[j];
+		x->q = q[n];
+		x->error = p->optimum.error;
+		x->worst_station = p->worst.s;
+		x->worst_error = p->worst.error;
+		n++;
+	}
+	msg.num_axes = n;
+	msg.axes = axes;
+	if (hc_lcmpub_publish(d->pub, d->ch_plan, &hc_lcmpub_plan, &msg) < 0)
+		hc_log_limited(&d->rl_pub, HC_LOG_WARNING, "plan not published: LCM ring full");
+}
+
+static struct json_object *jd(double v)
+{
+	return isfinite(v) ? json_object_new_double(v) : NULL; /* null for NaN */
+}
+
+static struct json_object *jq(const struct hc_robot *r, const double *q)
+{
+	struct json_object *o = json_object_new_object();
+	int j;
+
+	for (j = 0; j < r->n_joints; j++)
+		json_object_object_add(o, r->joint[j].name, json_object_new_double(q[j]));
+	return o;
+}
+
+static const char *sensor_name(const struct hcd *d, int a)
+{
+	int s = d->sensor_of_axis[a];
+	return s >= 0 ? d->cfg.sensors.sensor[s].name : "";
+}
+
+/* The device's raw value behind a reading along the axis (the mean of its samples), by
+ * inverting the sensor's decoding: axis_m = direction * (raw * scale + offset). */
+static int64_t sensor_raw(const struct hcd *d, int a, double axis_m)
+{
+	int s = d->sensor_of_axis[a];
+	const struct hc_sensor_cfg *c;
+
+	if (s < 0)
+		return 0;
+	c = &d->cfg.sensors.sensor[s];
+	if (c->fmt.scale == 0 || !isfinite(axis_m))
+		return 0;
+	return llround((c->direction * axis_m - c->fmt.offset) / c->fmt.scale);
+}
+
+int hcd_compute(struct hcd *d, struct hc_error *err)
+{
+	const struct hc_robot *r = &d->cfg.robot;
+	const struct hc_cycle_record *rec = hc_cycle_record(d->cycle);
+	static struct hc_eval_input in; /* 10 kB: one, reused (event-loop thread only) */
+	struct hc_eval_result *res = &d->eval;
+	struct json_object *o, *axes, *off;
+	int a, k, s, rc;
+
+	memset(&in, 0, sizeof(in));
+	in.mode = rec->mode;
+	in.tool_prior[0] = r->tool[0];
+	in.tool_prior[1] = r->tool[1];
+	for (a = 0; a < 2; a++) {
+		struct hc_eval_axis_input *ax = &in.axis[a];
+		double Ja[3 * HC_MAX_JOINTS], Jh[3 * HC_MAX_JOINTS], av[3] = {a == 0, a == 1, 0};
+
+		ax->n_pairs = rec->n_pairs[a];
+		for (k = 0; k < ax->n_pairs; k++)
+			for (s = 0; s < 2; s++) {
+				const struct hc_cycle_reading *rd = &rec->reading[a][k][s];
+				double p[3];
+				hc_robot_flange(r, rd->q, p);
+				ax->pair[k].u[s] = rd->value;
+				ax->pair[k].theta[s] = hcd_end_angle(r, rd->q);
+				ax->pair[k].axis[s] = p[a];
+			}
+		if (ax->n_pairs > 0) {
+			const double *q0 = rec->reading[a][0][0].q;
+			hc_robot_jacobian(r, q0, Ja);
+			head_jacobian(r, q0, Jh);
+			hc_eval_station_fill(&ax->station, r, Ja, Jh, av,
+					     d->cfg.cycle.sensor_sigma);
+		}
+	}
+	hc_error_clear(err);
+	rc = hc_eval_run(&in, res, err);
+	if (rc < 0)
+		return rc;
+
+	json_object_put(d->result);
+	d->result = o = json_object_new_object();
+	json_object_object_add(o, "utime", json_object_new_int64(hcd_utime()));
+	json_object_object_add(o, "robot", json_object_new_string(r->name));
+	json_object_object_add(o, "request_id", json_object_new_int64(rec->request_id));
+	json_object_object_add(o, "mode", json_object_new_string(hc_eval_mode_name(rec->mode)));
+	json_object_object_add(o, "motion",
+			       json_object_new_string(hc_motion_mode_name(rec->motion)));
+	json_object_object_add(o, "ok", json_object_new_boolean(1));
+	json_object_object_add(o, "version", json_object_new_string(HEADCAL_VERSION));
+	json_object_object_add(o, "frame", json_object_new_string("robot-nominal"));
+	json_object_object_add(o, "frame_note", json_object_new_string(HC_EVAL_FRAME_NOTE));
+	json_object_object_add(
+	    o, "duration_s",
+	    json_object_new_double((rec->finished_ns ? rec->finished_ns : hcd_mono_ns()) / 1e9 -
+				   rec->started_ns / 1e9));
+	{
+		/* where the time went: the waits on the robot and the sensors, and the rest */
+		struct json_object *tm = json_object_new_object();
+		double now_in = (hcd_mono_ns() - d->state_since) / 1e9, wait = 0, total = 0;
+		int st;
+		for (st = 0; st < HC_CS_COUNT; st++) {
+			double v = d->state_s[st] + (st == (int)d->state_last ? now_in : 0);
+			if (st == HC_CS_IDLE)
+				continue;
+			total += v;
+			if (st == HC_CS_MOVING || st == HC_CS_WAIT_CONFIRM ||
+			    st == HC_CS_SETTLING || st == HC_CS_EXTENDING ||
+			    st == HC_CS_RETRACTING || st == HC_CS_READING)
+				wait += v;
+			json_object_object_add(tm, hc_cycle_state_name((enum hc_cycle_state)st),
+					       json_object_new_double(v));
+		}
+		json_object_object_add(tm, "waiting_s", json_object_new_double(wait));
+		json_object_object_add(tm, "total_s", json_object_new_double(total));
+		json_object_object_add(o, "time_s", tm);
+	}
+	off = json_object_new_object();
+	json_object_object_add(off, "solved", json_object_new_boolean(res->t_solved));
+	json_object_object_add(off, "tx_m", jd(res->t[0]));
+	json_object_object_add(off, "ty_m", jd(res->t[1]));
+	json_object_object_add(off, "tx_sigma_m", jd(res->predicted.t[0]));
+	json_object_object_add(off, "ty_sigma_m", jd(res->predicted.t[1]));
+	json_object_object_add(off, "tx_scatter_m", jd(res->tx.std));
+	json_object_object_add(off, "ty_scatter_m", jd(res->ty.std));
+	json_object_object_add(off, "conditioning", jd(res->conditioning));
+	json_object_object_add(off, "nominal_tx_m", json_object_new_double(r->tool[0]));
+	json_object_object_add(off, "nominal_ty_m", json_object_new_double(r->tool[1]));
+	json_object_object_add(o, "offset", off);
+	{
+		double rmax = 0, rsum = 0;
+		int n = 0;
+		for (a = 0; a < 2; a++)
+			if (res->axis[a].measured) {
+				if (res->axis[a].fit_resid_max > rmax)
+					rmax = res->axis[a].fit_resid_max;
+				rsum += res->axis[a].fit_resid_mean * rec->n_pairs[a];
+				n += rec->n_pairs[a];
+			}
+		json_object_object_add(o, "residual_max_m", json_object_new_double(rmax));
+		json_object_object_add(o, "residual_mean_m",
+				       json_object_new_double(n ? rsum / n : 0));
+	}
+	axes = json_object_new_array();
+	for (a = 0; a < 2; a++) {
+		const struct hc_eval_axis_result *x = &res->axis[a];
+		struct json_object *ao, *rd;
+		if (!x->measured)
+			continue;
+		ao = json_object_new_object();
+		json_object_object_add(ao, "axis", json_object_new_string(hc_axis_name(a)));
+		json_object_object_add(ao, "sensor", json_object_new_string(sensor_name(d, a)));
+		json_object_object_add(ao, "station_m",
+				       json_object_new_double(rec->plan[a].station_s));
+		json_object_object_add(ao, "planned_error_m",
+				       json_object_new_double(rec->plan[a].predicted_error));
+		json_object_object_add(ao, "q_station", jq(r, rec->plan[a].q_station[0]));
+		json_object_object_add(ao, "end_angle_rad", jd(x->theta));
+		json_object_object_add(ao, "axis_nominal_m", jd(x->axis_nominal));
+		json_object_object_add(ao, "half_difference_m", jd(x->half_diff.mean));
+		json_object_object_add(ao, "offset_component_m", jd(x->offset.mean));
+		json_object_object_add(ao, "offset_component_sigma_m",
+				       jd(res->predicted.offset[a]));
+		json_object_object_add(ao, "offset_component_scatter_m", jd(x->offset.std));
+		json_object_object_add(ao, "half_sum_m", jd(x->half_sum.mean));
+		json_object_object_add(ao, "half_sum_scatter_m", jd(x->half_sum.std));
+		json_object_object_add(ao, "sensor_zero_m", jd(x->sensor_zero.mean));
+		json_object_object_add(ao, "sensor_zero_sigma_m", jd(res->predicted.zero[a]));
+		json_object_object_add(ao, "sensor_zero_scatter_m", jd(x->sensor_zero.std));
+		json_object_object_add(ao, "sensor_zero_max_residual_m",
+				       jd(x->sensor_zero.max_resid));
+		json_object_object_add(ao, "fit_residual_max_m", jd(x->fit_resid_max));
+		json_object_object_add(ao, "fit_residual_mean_m", jd(x->fit_resid_mean));
+		json_object_object_add(ao, "turn_error_max_deg", jd(x->turn_error_max / DEG));
+		rd = json_object_new_array();
+		for (k = 0; k < rec->n_pairs[a]; k++) {
+			struct json_object *p = json_object_new_object();
+			json_object_object_add(p, "pair", json_object_new_int(k + 1));
+			for (s = 0; s < 2; s++) {
+				const struct hc_cycle_reading *c = &rec->reading[a][k][s];
+				char key[16];
+				snprintf(key, sizeof(key), "u%d_m", s + 1);
+				json_object_object_add(p, key, json_object_new_double(c->value));
+				snprintf(key, sizeof(key), "spread%d_m", s + 1);
+				json_object_object_add(p, key, json_object_new_double(c->spread));
+				snprintf(key, sizeof(key), "theta%d_rad", s + 1);
+				json_object_object_add(
+				    p, key, json_object_new_double(in.axis[a].pair[k].theta[s]));
+				snprintf(key, sizeof(key), "axis%d_m", s + 1);
+				json_object_object_add(
+				    p, key, json_object_new_double(in.axis[a].pair[k].axis[s]));
+				snprintf(key, sizeof(key), "q%d", s + 1);
+				json_object_object_add(p, key, jq(r, c->q));
+			}
+			json_object_array_add(rd, p);
+		}
+		json_object_object_add(ao, "readings", rd);
+		json_object_array_add(axes, ao);
+	}
+	json_object_object_add(o, "axes", axes);
+	return 0;
+}
+
+void hcd_publish_result(struct hcd *d)
+{
+	const struct hc_robot *r = &d->cfg.robot;
+	const struct hc_cycle_record *rec = hc_cycle_record(d->cycle);
+	const struct hc_eval_result *res = &d->eval;
+	headcal_result_axis_t axes[2];
+	char *names[HC_MAX_JOINTS];
+	double q[2][HC_MAX_JOINTS], s1[2][HC_EVAL_MAX_PAIRS], s2[2][HC_EVAL_MAX_PAIRS];
+	double th1[2][HC_EVAL_MAX_PAIRS], th2[2][HC_EVAL_MAX_PAIRS];
+	int64_t raw1[2][HC_EVAL_MAX_PAIRS], raw2[2][HC_EVAL_MAX_PAIRS];
+	headcal_result_t msg;
+	int a, j, k, n = 0;
+
+	for (j = 0; j < r->n_joints; j++)
+		names[j] = (char *)r->joint[j].name;
+	memset(&msg, 0, sizeof(msg));
+	msg.utime = hcd_utime();
+	msg.robot = (char *)r->name;
+	msg.id = d->result_id;
+	msg.request_id = rec->request_id;
+	msg.mode = rec->mode == HC_EVAL_HOLD ? HEADCAL_RESULT_T_MODE_HOLD
+					     : HEADCAL_RESULT_T_MODE_REAPPROACH;
+	msg.motion = rec->motion == HC_MOTION_LCM ? HEADCAL_RESULT_T_MOTION_LCM
+						  : HEADCAL_RESULT_T_MOTION_MANUAL;
+	msg.ok = 1;
+	msg.message =
+	    res->t_solved ? "head offset and registration" : "registration only: one axis measured";
+	msg.tx = res->t[0];
+	msg.ty = res->t[1];
+	msg.tx_sigma = res->predicted.t[0];
+	msg.ty_sigma = res->predicted.t[1];
+	msg.tx_scatter = res->tx.std;
+	msg.ty_scatter = res->ty.std;
+	msg.frame = HEADCAL_RESULT_T_FRAME_ROBOT_NOMINAL;
+	msg.frame_note = HC_EVAL_FRAME_NOTE;
+	for (a = 0; a < 2; a++) {
+		const struct hc_eval_axis_result *x = &res->axis[a];
+		headcal_result_axis_t *y = &axes[n];
+		if (!x->measured)
+			continue;
+		if (x->fit_resid_max > msg.residual_max)
+			msg.residual_max = x->fit_resid_max;
+		msg.residual_mean += x->fit_resid_mean / 2;
+		memset(y, 0, sizeof(*y));
+		y->axis = (int8_t)a;
+		y->sensor_id = (char *)sensor_name(d, a);
+		y->station = rec->plan[a].station_s;
+		y->num_joints = r->n_joints;
+		y->joint_name = names;
+		for (j = 0; j < r->n_joints; j++)
+			q[n][j] = rec->reading[a][0][0].q[j];
+		y->q = q[n];
+		y->registration = x->half_sum.mean;
+		y->registration_sigma = res->predicted.zero[a];
+		y->registration_scatter = x->half_sum.std;
+		y->half_difference = x->half_diff.mean;
+		y->half_difference_sigma = res->predicted.offset[a];
+		y->half_difference_scatter = x->half_diff.std;
+		y->num_repeats = rec->n_pairs[a];
+		for (k = 0; k < rec->n_pairs[a]; k++) {
+			s1[n][k] = rec->reading[a][k][0].value;
+			s2[n][k] = rec->reading[a][k][1].value;
+			raw1[n][k] = sensor_raw(d, a, s1[n][k]);
+			raw2[n][k] = sensor_raw(d, a, s2[n][k]);
+			th1[n][k] = hcd_end_angle(r, rec->reading[a][k][0].q);
+			th2[n][k] = hcd_end_angle(r, rec->reading[a][k][1].q);
+		}
+		y->s1 = s1[n];
+		y->s2 = s2[n];
+		y->raw1 = raw1[n];
+		y->raw2 = raw2[n];
+		y->theta1 = th1[n];
+		y->theta2 = th2[n];
+		n++;
+	}
+	msg.num_axes = n;
+	msg.axes = axes;
+	if (hc_lcmpub_publish(d->pub, d->ch_result, &hc_lcmpub_result, &msg) < 0)
+		hc_log(HC_LOG_WARNING, "result %s not published on LCM (ring full or too large)",
+		       d->result_id);
+}

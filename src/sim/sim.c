@@ -1,0 +1,614 @@
+/* The simulated cell: encoders on CAN, sensors on Modbus, the controller on LCM, the truth. */
+#include "hc_lcm_check.h"
+#include "hc_canopen.h"
+#include "hc_canopen_node.h"
+#include <headcal/hc_config.h>
+#include <headcal/hc_daemon_cfg.h>
+#include <headcal/hc_kin.h>
+#include <headcal/hc_plan.h>
+#include "hc_sensor_server.h"
+#include "hc_sim.h"
+
+#include <ctype.h>
+#include <errno.h>
+#include <inttypes.h>
+#include <math.h>
+#include <poll.h>
+#include <pthread.h>
+#include <stdarg.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/eventfd.h>
+#include <sys/timerfd.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <lcm/lcm.h>
+#include <lcmtypes/headcal_move_request_t.h>
+#include <lcmtypes/headcal_move_status_t.h>
+
+struct sensor_ctx {
+	struct hc_sim *sim;
+	int index;
+	struct hc_sim_contact contact;
+	struct hc_sim_rng rng; /* used on the sensor's server thread only */
+	double noise;
+	int has_coil;
+	int extended; /* written on the server thread, read there too */
+};
+
+struct hc_sim {
+	struct hc_config cfg;
+	struct hc_sim_robot *robot;
+	FILE *log;
+	/* encoders */
+	struct hc_can *can;
+	struct hc_co_node *nodes[HC_CAN_MAX_ENCODERS];
+	int enc_of_node[HC_CAN_MAX_ENCODERS]; /* index into cfg.can.enc[] */
+	int n_nodes;
+	int can_stop;
+	pthread_t can_thread;
+	int can_started;
+	int can_rc;
+	uint32_t pose_sync; /* the SYNC the cached pose belongs to */
+	struct hc_sim_pose sync_pose;
+	/* sensors */
+	struct sensor_ctx sctx[HC_SENSOR_MAX];
+	struct hc_sensor_server *srv[HC_SENSOR_MAX];
+	/* controller */
+	lcm_t *lcm;
+	lcm_subscription_t *sub;
+	long bad_requests; /* malformed move requests dropped (hc_lcm_check) */
+	char ch_request[128], ch_status[128];
+	int timerfd;
+	int pending;
+	int64_t pending_seq, pending_done_ns;
+	struct hc_sim_truth truth;
+};
+
+static int64_t mono_ns(void)
+{
+	struct timespec ts;
+
+	clock_gettime(CLOCK_MONOTONIC, &ts);
+	return (int64_t)ts.tv_sec * 1000000000LL + ts.tv_nsec;
+}
+
+static int64_t utime_now(void)
+{
+	struct timespec ts;
+
+	clock_gettime(CLOCK_REALTIME, &ts);
+	return (int64_t)ts.tv_sec * 1000000LL + ts.tv_nsec / 1000;
+}
+
+__attribute__((format(printf, 3, 4))) static void logf_(struct hc_sim *s, int level,
+							const char *fmt, ...)
+{
+	va_list ap;
+
+	if (!s->log)
+		return;
+	fprintf(s->log, "<%d>headcal sim: ", level);
+	va_start(ap, fmt);
+	vfprintf(s->log, fmt, ap);
+	va_end(ap);
+	fputc('\n', s->log);
+	fflush(s->log);
+}
+
+static void channel(char *out, size_t len, const char *robot, const char *what)
+{
+	char up[HC_NAME_MAX];
+	size_t i;
+
+	for (i = 0; robot[i] && i + 1 < sizeof(up); i++)
+		up[i] = robot[i] == '-' ? '_' : (char)toupper((unsigned char)robot[i]);
+	up[i] = '\0';
+	snprintf(out, len, "HEADCAL_%s_%s", up, what);
+}
+
+/* ---- encoders ---- */
+
+static void on_sync(void *ctx, struct hc_co_node *node, uint32_t sync_count)
+{
+	struct hc_sim *s = ctx;
+	int i;
+
+	if (sync_count != s->pose_sync) { /* one pose for every node of this SYNC */
+		hc_sim_robot_pose(s->robot, mono_ns(), &s->sync_pose);
+		s->pose_sync = sync_count;
+	}
+	for (i = 0; i < s->n_nodes; i++)
+		if (s->nodes[i] == node) {
+			const struct hc_encoder_cfg *e = &s->cfg.can.enc[s->enc_of_node[i]];
+			hc_co_node_set_position(
+			    node, hc_sim_encoder_counts(e, s->sync_pose.q_enc[e->joint_index]));
+		}
+}
+
+static void *can_main(void *arg)
+{
+	struct hc_sim *s = arg;
+
+	int rc = hc_co_node_run(s->nodes, s->n_nodes, s->can, s->can_stop, on_sync, s);
+
+	__atomic_store_n(&s->can_rc, rc, __ATOMIC_RELEASE);
+	return NULL;
+}
+
+static int encoders_start(struct hc_sim *s, struct hc_error *err)
+{
+	const struct hc_can_cfg *cc = &s->cfg.can;
+	struct can_filter filt[2 + HC_CAN_MAX_ENCODERS];
+	struct hc_can_opts o;
+	int i, nf = 0;
+
+	if (!cc->present || cc->n_encoders == 0)
+		return hc_error_set(err, -EINVAL,
+				    "%s: the simulated cell needs a [can] section and [encoder] "
+				    "sections for its joints",
+				    s->cfg.path);
+	memset(&o, 0, sizeof(o));
+	o.backend = cc->backend;
+	snprintf(o.name, sizeof(o.name), "%s",
+		 cc->backend == HC_CAN_LOCAL ? cc->bus : cc->interface);
+	o.rcvbuf = cc->rcvbuf;
+	filt[nf].can_id = HC_CO_NMT;
+	filt[nf++].can_mask = CAN_SFF_MASK | CAN_EFF_FLAG | CAN_RTR_FLAG;
+	filt[nf].can_id = HC_CO_SYNC;
+	filt[nf++].can_mask = CAN_SFF_MASK | CAN_EFF_FLAG | CAN_RTR_FLAG;
+	for (i = 0; i < cc->n_encoders; i++) {
+		const struct hc_encoder_cfg *e = &cc->enc[i];
+		struct hc_co_node_cfg nc = {0};
+
+		if (e->kind != HC_ENC_CANOPEN)
+			return hc_error_set(err, -EINVAL,
+					    "%s:%d: [encoder %s]: the simulated cell emulates "
+					    "CANopen (CiA 406) encoders only",
+					    s->cfg.path, e->line, e->joint);
+		if (e->range > UINT32_MAX)
+			return hc_error_set(err, -EINVAL,
+					    "%s:%d: [encoder %s]: range %" PRIu64
+					    " counts does not fit 6002h (UNSIGNED32)",
+					    s->cfg.path, e->line, e->joint, e->range);
+		nc.node_id = e->node_id;
+		nc.tpdo = e->tpdo;
+		nc.resolution = (uint32_t)e->counts_per_unit;
+		nc.range = (uint32_t)e->range;
+		nc.heartbeat_ms =
+		    e->heartbeat_timeout_ms / 4 > 10 ? e->heartbeat_timeout_ms / 4 : 10;
+		nc.autostart = !cc->nmt_start;
+		s->nodes[i] = hc_co_node_create(&nc);
+		if (!s->nodes[i])
+			return hc_error_set(err, -EINVAL, "[encoder %s]: node %d: bad node config",
+					    e->joint, e->node_id);
+		s->enc_of_node[i] = i;
+		s->n_nodes++;
+		filt[nf].can_id = (canid_t)HC_CO_SDO_RX(e->node_id);
+		filt[nf++].can_mask = CAN_SFF_MASK | CAN_EFF_FLAG | CAN_RTR_FLAG;
+	}
+	s->can = hc_can_open(&o, filt, nf, err);
+	if (!s->can)
+		return err->code ? err->code : -EIO;
+	s->can_stop = eventfd(0, EFD_CLOEXEC | EFD_NONBLOCK);
+	if (s->can_stop < 0)
+		return hc_error_set(err, -errno, "eventfd: %s", strerror(errno));
+	s->pose_sync = UINT32_MAX;
+	if (pthread_create(&s->can_thread, NULL, can_main, s) != 0)
+		return hc_error_set(err, -EAGAIN, "cannot start the encoder thread");
+	s->can_started = 1;
+	return 0;
+}
+
+/* ---- sensors ---- */
+
+static double sensor_read(void *user)
+{
+	struct sensor_ctx *c = user;
+	struct hc_sim_pose p;
+	double m;
+
+	hc_sim_robot_pose(c->sim->robot, mono_ns(), &p);
+	m = hc_sim_contact_reading(&c->contact, p.head, c->has_coil ? c->extended : 1);
+	return isfinite(m) ? m + hc_sim_rng_gauss(&c->rng, c->noise) : m;
+}
+
+static void sensor_coil(void *user, int extended)
+{
+	struct sensor_ctx *c = user;
+
+	c->extended = extended;
+}
+
+/* Where a sensor goes: at the planned station of its axis, beyond the head, facing it, the
+ * probe at mid-stroke around the end-link axis (or at the configured position). */
+static int sensor_place(struct hc_sim *s, int i, struct hc_error *err)
+{
+	const struct hc_sensor_cfg *sc = &s->cfg.sensors.sensor[i];
+	const struct hc_sim_sensor_cfg *xc = &s->cfg.sim.sensor[i];
+	struct hc_sim_truth_sensor *t = &s->truth.sensor[i];
+	struct sensor_ctx *c = &s->sctx[i];
+	struct hc_robot truth;
+	struct hc_axis_plan plan;
+	int a = sc->axis == HC_AXIS_X ? 0 : 1, side = 1, j, rc;
+	double mid = NAN, q_link[HC_MAX_JOINTS], xy_nom[2], xy_true[2];
+
+	hc_sim_robot_true_model(s->robot, &truth);
+	memcpy(t->name, sc->name, sizeof(t->name)); /* both HC_SENSOR_NAME_MAX */
+	t->name[sizeof(t->name) - 1] = '\0';
+	t->axis = sc->axis;
+	t->station_s = NAN;
+	t->zero_nominal = NAN;
+	rc = hc_plan_axis(&s->cfg.robot, &s->cfg.planner, sc->axis, &plan, err);
+	if (rc < 0)
+		return rc;
+	if (plan.reachable) {
+		t->station_s = plan.optimum.s;
+		memcpy(t->q_station, plan.optimum.q, sizeof(t->q_station));
+		for (j = 0; j < s->cfg.robot.n_joints; j++)
+			q_link[j] = plan.optimum.q[j] + s->cfg.sim.joint[j].offset;
+		hc_scara_axis(&s->cfg.robot, plan.optimum.q, xy_nom);
+		hc_scara_axis(&truth, q_link, xy_true);
+		side = plan.optimum.s >= 0 ? 1 : -1;
+		mid = xy_true[a] + side * s->cfg.sim.head_radius;
+	}
+	if (xc->position_given) {
+		mid = xc->position;
+		side = mid >= 0 ? 1 : -1;
+	} else if (!plan.reachable) {
+		return hc_error_set(err, -EDOM,
+				    "[sensor %s]: axis %s has no admissible station (%s); give "
+				    "[sim sensor %s] position_mm",
+				    sc->name, hc_axis_name(sc->axis), plan.reason, sc->name);
+	}
+	hc_sim_contact_place(&c->contact, sc, side, mid, xc->lateral, xc->face_radius,
+			     s->cfg.sim.head_radius, xc->retract);
+	t->side = side;
+	t->tip = c->contact.tip;
+	t->zero = hc_sim_contact_zero(&c->contact);
+	if (plan.reachable)
+		t->zero_nominal = t->zero + (xy_nom[a] - xy_true[a]);
+	return 0;
+}
+
+static int sensors_start(struct hc_sim *s, struct hc_error *err)
+{
+	const struct hc_sensors_cfg *sc = &s->cfg.sensors;
+	int i, k, rc;
+
+	for (i = 0; i < sc->n_sensors; i++) {
+		struct hc_sensor_server_cfg srv = {0};
+		struct sensor_ctx *c = &s->sctx[i];
+
+		for (k = 0; k < i; k++)
+			if (sc->sensor[k].bus == sc->sensor[i].bus)
+				return hc_error_set(
+				    err, -EINVAL,
+				    "%s:%d: [sensor %s]: the simulated cell serves "
+				    "one sensor per [modbus] bus (%s already has %s)",
+				    s->cfg.path, sc->sensor[i].line, sc->sensor[i].name,
+				    sc->bus[sc->sensor[i].bus].name, sc->sensor[k].name);
+		rc = sensor_place(s, i, err);
+		if (rc < 0)
+			return rc;
+		c->sim = s;
+		c->index = i;
+		c->noise = s->cfg.sim.sensor[i].noise;
+		c->has_coil = sc->sensor[i].extend_coil >= 0;
+		hc_sim_rng_seed(&c->rng, (uint64_t)s->cfg.sim.seed, 100 + (uint64_t)i);
+		srv.bus = sc->bus[sc->sensor[i].bus];
+		srv.sensor = sc->sensor[i];
+		srv.read = sensor_read;
+		srv.on_coil = sensor_coil;
+		srv.user = c;
+		s->srv[i] = hc_sensor_server_create(&srv, err);
+		if (!s->srv[i])
+			return err->code ? err->code : -EIO;
+		s->truth.n_sensors = i + 1;
+		logf_(s, 6, "sensor %s (axis %s) on %s:%d, zero at %.6f mm, probe tip at %.6f mm",
+		      sc->sensor[i].name, hc_axis_name(sc->sensor[i].axis), srv.bus.host,
+		      hc_sensor_server_port(s->srv[i]), s->truth.sensor[i].zero * 1e3,
+		      s->truth.sensor[i].tip * 1e3);
+	}
+	return 0;
+}
+
+/* ---- controller ---- */
+
+static void publish_status(struct hc_sim *s, int64_t seq, int status, const char *msg)
+{
+	headcal_move_status_t m = {
+	    .utime = utime_now(),
+	    .robot = s->cfg.robot.name,
+	    .seq = seq,
+	    .status = (int8_t)status,
+	    .message = (char *)msg,
+	};
+
+	headcal_move_status_t_publish(s->lcm, s->ch_status, &m);
+}
+
+static void arm_timer(struct hc_sim *s, int64_t at_ns)
+{
+	struct itimerspec its = {0};
+
+	if (at_ns > 0) {
+		its.it_value.tv_sec = at_ns / 1000000000LL;
+		its.it_value.tv_nsec = at_ns % 1000000000LL;
+	}
+	timerfd_settime(s->timerfd, TFD_TIMER_ABSTIME, &its, NULL);
+}
+
+static void on_move_request(const lcm_recv_buf_t *rbuf, const char *channel,
+			    const headcal_move_request_t *m, void *user)
+{
+	struct hc_sim *s = user;
+	const struct hc_robot *r = &s->cfg.robot;
+	double target[HC_MAX_JOINTS] = {0};
+	unsigned mask = 0;
+	char why[160];
+	int i, j;
+	int64_t now = mono_ns();
+
+	(void)rbuf;
+	(void)channel;
+	if (strcmp(m->robot, r->name) != 0)
+		return;		  /* another robot's request on a shared channel name */
+	if (m->num_joints == 0) { /* a stop request */
+		hc_sim_robot_stop(s->robot, now);
+		if (s->pending && s->pending_seq != m->seq) {
+			snprintf(why, sizeof(why), "stopped by request %" PRId64, m->seq);
+			publish_status(s, s->pending_seq, HEADCAL_MOVE_STATUS_T_FAILED, why);
+		}
+		s->pending = 0;
+		arm_timer(s, 0);
+		publish_status(s, m->seq, HEADCAL_MOVE_STATUS_T_DONE, "stopped");
+		logf_(s, 6, "move %" PRId64 ": stop", m->seq);
+		return;
+	}
+	why[0] = '\0';
+	for (i = 0; i < m->num_joints && !why[0]; i++) {
+		for (j = 0; j < r->n_joints; j++)
+			if (!strcmp(r->joint[j].name, m->joint_name[i]))
+				break;
+		if (j == r->n_joints) {
+			snprintf(why, sizeof(why), "unknown joint '%s'", m->joint_name[i]);
+		} else if (!isfinite(m->target[i])) {
+			snprintf(why, sizeof(why), "joint %s: target is not a number",
+				 r->joint[j].name);
+		} else if (m->target[i] < r->joint[j].min - 1e-9 ||
+			   m->target[i] > r->joint[j].max + 1e-9) {
+			int rev = r->joint[j].type == HC_JOINT_REVOLUTE;
+			double k = rev ? 180 / M_PI : 1e3;
+			snprintf(why, sizeof(why),
+				 "joint %s: target %.4f %s is outside [%.4f, %.4f]",
+				 r->joint[j].name, m->target[i] * k, rev ? "deg" : "mm",
+				 r->joint[j].min * k, r->joint[j].max * k);
+		} else {
+			target[j] = m->target[i];
+			mask |= 1u << j;
+		}
+	}
+	if (why[0]) {
+		publish_status(s, m->seq, HEADCAL_MOVE_STATUS_T_FAILED, why);
+		logf_(s, 4, "move %" PRId64 " refused: %s", m->seq, why);
+		return;
+	}
+	if (s->pending && s->pending_seq != m->seq) {
+		snprintf(why, sizeof(why), "superseded by request %" PRId64, m->seq);
+		publish_status(s, s->pending_seq, HEADCAL_MOVE_STATUS_T_FAILED, why);
+	}
+	publish_status(s, m->seq, HEADCAL_MOVE_STATUS_T_ACCEPTED, "");
+	s->pending_done_ns = hc_sim_robot_move(s->robot, target, mask, now);
+	s->pending_seq = m->seq;
+	s->pending = 1;
+	publish_status(s, m->seq, HEADCAL_MOVE_STATUS_T_MOVING, "");
+	logf_(s, 7, "move %" PRId64 ": in position in %.3f s", m->seq,
+	      (double)(s->pending_done_ns - now) * 1e-9);
+	arm_timer(s, s->pending_done_ns > now ? s->pending_done_ns : now + 1);
+}
+
+HC_LCM_CHECKED_HANDLER(on_move_request_raw, headcal_move_request_t, hc_lcm_decode_move_request,
+		       on_move_request, &((struct hc_sim *)user_)->bad_requests)
+
+static void on_timer(struct hc_sim *s)
+{
+	uint64_t n;
+
+	if (read(s->timerfd, &n, sizeof(n)) < 0 && errno != EAGAIN)
+		return;
+	if (s->pending && mono_ns() >= s->pending_done_ns) {
+		s->pending = 0;
+		publish_status(s, s->pending_seq, HEADCAL_MOVE_STATUS_T_DONE, "");
+	}
+}
+
+static int controller_start(struct hc_sim *s, const char *url, struct hc_error *err)
+{
+	char cfg_url[320];
+
+	if (!url || !*url) { /* the daemon's: [lcm] url and ttl, or LCM_DEFAULT_URL */
+		hc_daemon_lcm_url(&s->cfg.daemon, cfg_url, sizeof(cfg_url));
+		url = cfg_url;
+	}
+	channel(s->ch_request, sizeof(s->ch_request), s->cfg.robot.name, "MOVE_REQUEST");
+	channel(s->ch_status, sizeof(s->ch_status), s->cfg.robot.name, "MOVE_STATUS");
+	s->lcm = lcm_create(url && *url ? url : NULL);
+	if (!s->lcm)
+		return hc_error_set(err, -ENETUNREACH,
+				    "LCM %s: cannot join (udpm needs a multicast route: ip route "
+				    "add 224.0.0.0/4 dev lo)",
+				    url && *url ? url : "default URL");
+	s->sub = lcm_subscribe(s->lcm, s->ch_request, on_move_request_raw, s);
+	if (!s->sub)
+		return hc_error_set(err, -EIO, "LCM: cannot subscribe to %s", s->ch_request);
+	s->timerfd = timerfd_create(CLOCK_MONOTONIC, TFD_CLOEXEC | TFD_NONBLOCK);
+	if (s->timerfd < 0)
+		return hc_error_set(err, -errno, "timerfd: %s", strerror(errno));
+	return 0;
+}
+
+/* ---- the cell ---- */
+
+static void truth_fill(struct hc_sim *s)
+{
+	const struct hc_robot *r = &s->cfg.robot;
+	struct hc_sim_truth *t = &s->truth;
+	double sum = 0;
+	int j;
+
+	snprintf(t->robot, sizeof(t->robot), "%s", r->name);
+	t->seed = s->cfg.sim.seed;
+	memcpy(t->head_link, s->cfg.sim.head, sizeof(t->head_link));
+	/* theta = q2 + q3 + q4: the encoders see it short by the constant offsets' sum */
+	for (j = HC_Q2; j <= HC_Q4; j++)
+		sum += s->cfg.sim.joint[j].offset;
+	t->head[0] = cos(sum) * t->head_link[0] - sin(sum) * t->head_link[1];
+	t->head[1] = sin(sum) * t->head_link[0] + cos(sum) * t->head_link[1];
+	t->head_radius = s->cfg.sim.head_radius;
+	t->l2_nominal = r->l2;
+	t->l3_nominal = r->l3;
+	t->l2 = r->l2 + s->cfg.sim.l2_error;
+	t->l3 = r->l3 + s->cfg.sim.l3_error;
+	t->n_joints = r->n_joints;
+	for (j = 0; j < r->n_joints; j++) {
+		snprintf(t->joint_name[j], sizeof(t->joint_name[j]), "%s", r->joint[j].name);
+		t->joint_offset[j] = s->cfg.sim.joint[j].offset;
+		t->joint_sigma[j] = s->cfg.sim.joint[j].sigma;
+	}
+}
+
+/* Where the robot starts: joints at 0 (the elbow at 90 deg, away from the sensors), inside
+ * their limits. */
+static void home(const struct hc_config *cfg, double *q)
+{
+	int j;
+
+	for (j = 0; j < cfg->robot.n_joints; j++) {
+		const struct hc_joint *jt = &cfg->robot.joint[j];
+		double v = j == HC_Q1 ? cfg->planner.height : j == HC_Q3 ? M_PI / 2 : 0;
+
+		if (v < jt->min || v > jt->max)
+			v = isfinite(jt->min) && isfinite(jt->max) ? 0.5 * (jt->min + jt->max)
+			    : isfinite(jt->min)			   ? jt->min
+								   : jt->max;
+		q[j] = v;
+	}
+}
+
+struct hc_sim *hc_sim_create(const struct hc_config *cfg, const struct hc_sim_opts *opts,
+			     struct hc_error *err)
+{
+	struct hc_sim *s;
+	double q0[HC_MAX_JOINTS] = {0};
+	const char *truth_path;
+	int rc;
+
+	if (cfg->robot.kind != HC_KIN_SCARA) {
+		hc_error_set(err, -EINVAL,
+			     "%s: the simulated cell is a SCARA ([robot] kinematics "
+			     "= scara)",
+			     cfg->path);
+		return NULL;
+	}
+	s = calloc(1, sizeof(*s));
+	if (!s) {
+		hc_error_set(err, -ENOMEM, "out of memory");
+		return NULL;
+	}
+	s->cfg = *cfg;
+	s->can_stop = s->timerfd = -1;
+	s->log = opts ? opts->log : NULL;
+	home(cfg, q0);
+	s->robot = hc_sim_robot_create(&cfg->robot, &cfg->sim, q0, mono_ns());
+	if (!s->robot) {
+		hc_error_set(err, -ENOMEM, "cannot create the simulated robot");
+		goto fail;
+	}
+	truth_fill(s);
+	rc = sensors_start(s, err);
+	if (rc == 0)
+		rc = controller_start(s, opts ? opts->lcm_url : NULL, err);
+	if (rc == 0)
+		rc = encoders_start(s, err);
+	if (rc < 0)
+		goto fail;
+	truth_path = opts && opts->truth_path ? opts->truth_path : cfg->sim.truth_file;
+	if (truth_path && *truth_path && hc_sim_truth_write(truth_path, &s->truth, err) < 0)
+		goto fail;
+	logf_(s, 6, "robot %s: %d encoders on %s %s, %d sensors; true head (%.4f, %.4f) mm",
+	      cfg->robot.name, s->n_nodes, hc_can_backend_name(cfg->can.backend),
+	      cfg->can.backend == HC_CAN_LOCAL ? cfg->can.bus : cfg->can.interface,
+	      s->truth.n_sensors, s->truth.head[0] * 1e3, s->truth.head[1] * 1e3);
+	return s;
+fail:
+	hc_sim_destroy(s);
+	return NULL;
+}
+
+int hc_sim_run(struct hc_sim *s, int stop_fd)
+{
+	for (;;) {
+		struct pollfd pfd[3] = {{.fd = stop_fd, .events = POLLIN},
+					{.fd = lcm_get_fileno(s->lcm), .events = POLLIN},
+					{.fd = s->timerfd, .events = POLLIN}};
+		int rc = poll(pfd, 3, 500);
+
+		if (rc < 0 && errno != EINTR)
+			return -errno;
+		if (pfd[0].revents & (POLLIN | POLLHUP))
+			return 0;
+		if (pfd[1].revents & POLLIN)
+			lcm_handle(s->lcm);
+		if (pfd[2].revents & POLLIN)
+			on_timer(s);
+		rc = __atomic_load_n(&s->can_rc, __ATOMIC_ACQUIRE);
+		if (rc < 0) {
+			logf_(s, 3, "encoder bus failed: %s", strerror(-rc));
+			return rc;
+		}
+	}
+}
+
+void hc_sim_destroy(struct hc_sim *s)
+{
+	int i;
+
+	if (!s)
+		return;
+	if (s->can_started) {
+		uint64_t one = 1;
+		if (write(s->can_stop, &one, sizeof(one)) == (ssize_t)sizeof(one))
+			pthread_join(s->can_thread, NULL);
+	}
+	if (s->can_stop >= 0)
+		close(s->can_stop);
+	hc_can_close(s->can);
+	for (i = 0; i < s->n_nodes; i++)
+		hc_co_node_destroy(s->nodes[i]);
+	for (i = 0; i < HC_SENSOR_MAX; i++)
+		hc_sensor_server_destroy(s->srv[i]);
+	if (s->bad_requests)
+		fprintf(stderr, "headcal sim: %ld malformed move requests dropped\n",
+			s->bad_requests);
+	if (s->lcm) {
+		if (s->sub)
+			lcm_unsubscribe(s->lcm, s->sub);
+		lcm_destroy(s->lcm);
+	}
+	if (s->timerfd >= 0)
+		close(s->timerfd);
+	hc_sim_robot_destroy(s->robot);
+	free(s);
+}
+
+const struct hc_sim_truth *hc_sim_truth(const struct hc_sim *s)
+{
+	return &s->truth;
+}
+
+struct hc_sim_robot *hc_sim_robot(struct hc_sim *s)
+{
+	return s->robot;
+}

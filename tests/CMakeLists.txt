@@ -1,0 +1,52 @@
+# One Check suite per module, through its headers, linked against the library it tests (the
+# core, the simulated cell, the CLI). CK_VERBOSITY=normal prints Check's summary line;
+# CK_FORK=yes isolates crashes. Label: unit.
+set(HEADCAL_CORE_SUITES
+    test_kin_scara test_kin_dh test_plan_scara test_plan_chain test_eval test_config
+    test_config_corpus test_daemon_cfg test_sensor_cfg test_sensor_decode test_can_decode
+    test_cycle test_store test_log test_lcm_check test_lcmtypes)
+# Against the simulated cell or its encoder node (the CANopen master, the acquisition thread).
+set(HEADCAL_SIM_SUITES test_sim test_sim_cell test_canopen test_acq)
+# Through the CLI's subcommands too (plan and map, accuracy).
+set(HEADCAL_CLI_SUITES test_cli_plan test_accuracy)
+
+function(headcal_unit_suite name)
+  add_executable(${name} ${name}.c)
+  target_link_libraries(${name} PRIVATE ${ARGN} PkgConfig::CHECK)
+  add_test(NAME ${name} COMMAND ${name})
+  set_tests_properties(${name} PROPERTIES LABELS "unit" ENVIRONMENT
+                       "CK_VERBOSITY=normal;CK_FORK=yes;HEADCAL_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+endfunction()
+foreach(t ${HEADCAL_CORE_SUITES})
+  headcal_unit_suite(${t} headcal_core)
+endforeach()
+foreach(t ${HEADCAL_SIM_SUITES})
+  headcal_unit_suite(${t} headcal_sim)
+endforeach()
+foreach(t ${HEADCAL_CLI_SUITES})
+  headcal_unit_suite(${t} headcal_cli)
+endforeach()
+# Unit suites that inject faults also run with `ctest -L faults` (docs/reliability.md).
+foreach(t test_config_corpus test_lcm_check test_store test_cycle test_canopen)
+  set_property(TEST ${t} APPEND PROPERTY LABELS faults)
+endforeach()
+
+# Harnesses with rules of their own. vcan first: it defines the VM fixture the others use.
+add_subdirectory(vcan)     # SocketCAN in a QEMU VM (label vcan)
+add_subdirectory(can)      # the CAN layer and CANopen master on vcan
+add_subdirectory(modbus)   # Modbus against pymodbus, mbpoll, the simulated gauge
+add_subdirectory(lcm)      # lcm-spy, C/Python/Java encodings
+add_subdirectory(daemon)   # headcald against the simulated cell (integration)
+add_subdirectory(e2e)      # whole calibrations end to end
+add_subdirectory(faults)   # fault injection against the running daemon
+add_subdirectory(systemd)  # the unit, verified and scored offline
+add_subdirectory(sanitize) # sanitizer exceptions for third-party code
+add_subdirectory(fuzz)     # libFuzzer targets (HEADCAL_FUZZ=ON only)
+
+# The core depends on no deliverable (CMakeLists.txt, "The architecture").
+add_test(NAME core_layers
+         COMMAND ${PROJECT_SOURCE_DIR}/scripts/check-layers $<TARGET_FILE:headcal_core>
+                 $<TARGET_FILE:headcal_sim> $<TARGET_FILE:headcal_cli>
+                 $<TARGET_OBJECTS:headcald>
+         COMMAND_EXPAND_LISTS)
+set_tests_properties(core_layers PROPERTIES LABELS "unit")
