@@ -16,3 +16,6 @@ target_link_libraries(headcal_cli PUBLIC headcal_sim headcal_core)
 add_executable(headcal main.c)
 target_link_libraries(headcal PRIVATE headcal_cli)
 install(TARGETS headcal DESTINATION ${CMAKE_INSTALL_BINDIR})
+# At the top of the build tree, as before the split: build/headcal is what the docs, the
+# scripts and the harnesses run, and `headcal demo` finds headcald beside itself.
+set_target_properties(headcal PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
