@@ -111,6 +111,8 @@ int main(int argc, char **argv)
 	o.config = config;
 	o.workdir = work;
 	o.stop_fd = -1;
+	o.headcal = HEADCAL_BENCH_HEADCAL; /* this build's programs (bench/CMakeLists.txt) */
+	o.headcald = HEADCAL_BENCH_HEADCALD;
 	s = hc_session_start(&o, &err);
 	if (!s) {
 		fprintf(stderr, "bench_calibration: %s\n", err.msg);
