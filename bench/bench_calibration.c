@@ -3,7 +3,11 @@
  * settle and the sensor's sampling), the difference being the daemon's own overhead; then
  * the daemon's CPU and resident memory while idle.
  *
- *   build/bench_calibration [--config FILE] [--runs N] [--idle S]
+ *   build/bench_calibration [--config FILE] [--runs N] [--idle S] [--idle-before] [--states]
+ *
+ * --states adds, per run, where the daemon's own clock says the time went (the result's
+ * time_s: seconds in each cycle state, the waiting ones summed); --idle-before also measures
+ * the idle window once before the first calibration, on the freshly started daemon.
  *
  * It makes its own network namespace (LCM multicast on lo), like the demo. */
 #include <headcal/hc_config.h>
@@ -47,7 +51,8 @@ static double motion_time(const char *log, int *moves)
 	return sum;
 }
 
-static int proc_cpu(pid_t pid, double *cpu_s, long *rss_kb)
+/* CPU seconds (utime + stime) from /proc/PID/stat, VmRSS and VmHWM from /proc/PID/status. */
+static int proc_cpu(pid_t pid, double *cpu_s, long *rss_kb, long *hwm_kb)
 {
 	char path[64], buf[2048], *p;
 	unsigned long ut, st;
@@ -68,20 +73,62 @@ static int proc_cpu(pid_t pid, double *cpu_s, long *rss_kb)
 	*cpu_s = (double)(ut + st) / (double)sysconf(_SC_CLK_TCK);
 	snprintf(path, sizeof(path), "/proc/%d/status", (int)pid);
 	f = fopen(path, "r");
-	*rss_kb = -1;
+	*rss_kb = *hwm_kb = -1;
 	while (f && fgets(buf, sizeof(buf), f))
-		if (sscanf(buf, "VmRSS: %ld kB", rss_kb) == 1)
-			break;
+		if (sscanf(buf, "VmRSS: %ld kB", rss_kb) != 1)
+			sscanf(buf, "VmHWM: %ld kB", hwm_kb);
 	if (f)
 		fclose(f);
 	return 0;
+}
+
+/* The daemon's CPU share over an idle window of idle seconds, and its memory at the end. */
+static void idle_window(const struct hc_session *s, int idle, const char *when)
+{
+	pid_t pid = hc_session_pid(s, 1);
+	double c0, c1;
+	long rss0, rss1, hwm0, hwm1;
+	double t0 = now_s(), dt;
+	if (proc_cpu(pid, &c0, &rss0, &hwm0) == 0) {
+		sleep((unsigned)idle); /* the measuring window, not a wait for a peer */
+		dt = now_s() - t0;
+		if (proc_cpu(pid, &c1, &rss1, &hwm1) == 0)
+			printf(
+			    "headcald idle%s: %.2f%% of one CPU over %.0f s, VmRSS %ld kB, VmHWM "
+			    "%ld kB\n",
+			    when, 100 * (c1 - c0) / dt, dt, rss1, hwm1);
+	}
+}
+
+/* The result's time_s, as the daemon measured it from state change to state change. */
+static void print_states(json_object *res)
+{
+	json_object *tm, *v;
+	double total = 0, waiting = 0;
+
+	if (!json_object_object_get_ex(res, "time_s", &tm))
+		return;
+	if (json_object_object_get_ex(tm, "total_s", &v))
+		total = json_object_get_double(v);
+	if (json_object_object_get_ex(tm, "waiting_s", &v))
+		waiting = json_object_get_double(v);
+	printf("     time_s: total %.2f, waiting on robot and sensors %.2f, daemon's own %.3f "
+	       "(%.1f%%);",
+	       total, waiting, total - waiting, total > 0 ? 100 * (total - waiting) / total : 0);
+	json_object_object_foreach(tm, key, val)
+	{
+		if (strcmp(key, "total_s") && strcmp(key, "waiting_s") &&
+		    json_object_get_double(val) > 0)
+			printf(" %s %.3f", key, json_object_get_double(val));
+	}
+	printf("\n");
 }
 
 int main(int argc, char **argv)
 {
 	char cfgpath[512], work[] = "/tmp/headcal-bench-XXXXXX";
 	const char *config = NULL;
-	int runs = 3, idle = 10, i;
+	int runs = 3, idle = 10, idle_before = 0, states = 0, i;
 	struct hc_error err = {0};
 	struct hc_session_opts o = {0};
 	struct hc_session *s;
@@ -94,8 +141,14 @@ int main(int argc, char **argv)
 			runs = atoi(argv[++i]);
 		else if (!strcmp(argv[i], "--idle") && i + 1 < argc)
 			idle = atoi(argv[++i]);
+		else if (!strcmp(argv[i], "--idle-before"))
+			idle_before = 1;
+		else if (!strcmp(argv[i], "--states"))
+			states = 1;
 		else {
-			fprintf(stderr, "usage: %s [--config FILE] [--runs N] [--idle S]\n",
+			fprintf(stderr,
+				"usage: %s [--config FILE] [--runs N] [--idle S] [--idle-before] "
+				"[--states]\n",
 				argv[0]);
 			return 2;
 		}
@@ -120,6 +173,8 @@ int main(int argc, char **argv)
 	}
 	cfg = hc_session_config(s);
 	printf("config %s, %d runs, work %s\n", config, runs, work);
+	if (idle_before)
+		idle_window(s, idle, " before the calibrations");
 	printf("%4s %9s %9s %9s %9s %9s %9s %8s\n", "run", "wall_s", "motion_s", "settle_s",
 	       "probe_s", "sample_s", "overhd_s", "overhd%");
 	for (i = 0; i < runs; i++) {
@@ -158,22 +213,11 @@ int main(int argc, char **argv)
 		    "%4d %9.2f %9.2f %9.2f %9.2f %9.2f %9.2f %7.1f%%   (%d moves, %d readings)\n",
 		    i + 1, wall, motion, settle, probe, sample, wall - need,
 		    100 * (wall - need) / wall, moves - moves0, readings);
+		if (states)
+			print_states(res);
 		json_object_put(res);
 	}
-	{
-		pid_t pid = hc_session_pid(s, 1);
-		double c0, c1;
-		long rss0, rss1;
-		double t0 = now_s(), dt;
-		if (proc_cpu(pid, &c0, &rss0) == 0) {
-			sleep((unsigned)idle); /* the measuring window, not a wait for a peer */
-			dt = now_s() - t0;
-			if (proc_cpu(pid, &c1, &rss1) == 0)
-				printf(
-				    "headcald idle: %.2f%% of one CPU over %.0f s, VmRSS %ld kB\n",
-				    100 * (c1 - c0) / dt, dt, rss1);
-		}
-	}
+	idle_window(s, idle, "");
 	hc_session_stop(s);
 	return 0;
 }
