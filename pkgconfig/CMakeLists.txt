@@ -6,7 +6,7 @@ install(FILES ${CMAKE_CURRENT_BINARY_DIR}/headcal.pc DESTINATION ${CMAKE_INSTALL
 install(TARGETS headcal_core ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
 
 # The public API, an explicit list: kinematics and planner, evaluation and accuracy, the config
-# file and every section's struct it holds, errors. Each compiles on its own
+# file and every section's struct it holds, errors, the controller-link kit. Each compiles on its own
 # (debian/tests/installed includes every one); the core's other headers stay in src/.
 set(HEADCAL_PUBLIC_HEADERS
     hc_error.h    # first error kept with file:line
@@ -23,7 +23,8 @@ set(HEADCAL_PUBLIC_HEADERS
     hc_sensor.h   # [modbus], [sensor], and the sensors' register decoding
     hc_cycle_cfg.h  # [cycle], [motion]
     hc_daemon_cfg.h # [daemon], [lcm], channel names
-    hc_sim_cfg.h)   # [sim]
+    hc_sim_cfg.h    # [sim]
+    hc_link.h)      # the authenticated robot-controller link: keys, tags, freshness
 list(TRANSFORM HEADCAL_PUBLIC_HEADERS PREPEND ${PROJECT_SOURCE_DIR}/include/headcal/)
 install(FILES ${HEADCAL_PUBLIC_HEADERS} ${PROJECT_BINARY_DIR}/include/headcal/hc_paths.h
         DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/headcal)

@@ -38,8 +38,8 @@ extern "C" {
  * 'D' a double array, 'S' a string array, each of the last count. test_lcm_check checks each
  * layout against lcm-gen's encoder; a change to the .lcm file must change it here too. */
 #define HC_LCM_LAYOUT_COMMAND	   "hqsqbibna"		/* lcmtypes/command_t.lcm */
-#define HC_LCM_LAYOUT_MOVE_STATUS  "hqsqbs"		/* lcmtypes/move_status_t.lcm */
-#define HC_LCM_LAYOUT_MOVE_REQUEST "hqsqNSD"		/* lcmtypes/move_request_t.lcm */
+#define HC_LCM_LAYOUT_MOVE_STATUS  "hqsqqqbsna"		/* lcmtypes/move_status_t.lcm */
+#define HC_LCM_LAYOUT_MOVE_REQUEST "hqsqqqNSDna"	/* lcmtypes/move_request_t.lcm */
 #define HC_LCM_LAYOUT_CYCLE_STATUS "hqsqbsiidbibdNSDsw" /* lcmtypes/cycle_status_t.lcm */
 
 /* 0 when buf holds exactly one message of that layout; -EBADMSG (too short, a bad length,

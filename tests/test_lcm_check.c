@@ -184,7 +184,8 @@ START_TEST(layouts_of_other_types)
 					 -EBADMSG);
 			ck_assert(r2.robot == NULL && r2.joint_name == NULL);
 		}
-		buf[8 + 8 + 4 + 7 + 8 + 3] = 100; /* num_joints (big-endian int32, low byte) */
+		buf[8 + 8 + 4 + 7 + 8 + 8 + 8 + 3] =
+		    100; /* num_joints (big-endian int32, low byte) */
 		ck_assert_int_eq(hc_lcm_check(HC_LCM_LAYOUT_MOVE_REQUEST, buf, (size_t)n),
 				 -EBADMSG);
 

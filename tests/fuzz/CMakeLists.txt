@@ -21,7 +21,8 @@ target_include_directories(headcal_fuzz_core PUBLIC ${PROJECT_SOURCE_DIR}/includ
                                                     ${PROJECT_BINARY_DIR}/include ${PROJECT_SOURCE_DIR}/src)
 target_compile_options(headcal_fuzz_core PRIVATE -fsanitize=fuzzer-no-link)
 target_link_libraries(headcal_fuzz_core PUBLIC headcal_lcmtypes PkgConfig::INIH PkgConfig::JSONC
-                      PkgConfig::MODBUS PkgConfig::LCM PkgConfig::SYSTEMD Threads::Threads m)
+                      PkgConfig::MODBUS PkgConfig::LCM PkgConfig::SYSTEMD PkgConfig::SODIUM
+                      Threads::Threads m)
 if(TARGET headcal_lcmtypes)
   target_compile_options(headcal_lcmtypes PRIVATE -fsanitize=fuzzer-no-link)
 endif()

@@ -21,6 +21,15 @@ if(HEADCAL_DEBIAN_PYTHON3)
                        "PYTHONPATH=${PROJECT_BINARY_DIR}/lcmtypes/python")
 endif()
 
+# The controller-link kit in Python (headcal.link) against the vector the C suite checks.
+if(HEADCAL_DEBIAN_PYTHON3)
+  add_test(NAME lcm_link_python
+           COMMAND ${HEADCAL_DEBIAN_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/link_check.py
+                   ${CMAKE_CURRENT_SOURCE_DIR}/link-vector.json)
+  set_tests_properties(lcm_link_python PROPERTIES LABELS "lcm;security" ENVIRONMENT
+                       "PYTHONPATH=${PROJECT_BINARY_DIR}/lcmtypes/python")
+endif()
+
 # C encodes, Java (the jar lcm-spy loads) decodes.
 if(HEADCAL_LCM_JAR AND Java_JAVA_EXECUTABLE)
   set(samples joint_state_t sensor_reading_t cycle_status_t plan_t result_t command_t

@@ -69,8 +69,11 @@ int main(int argc, char **argv)
 			       2e-7,  1,	"sensor axes",
 			       1,     &ra};
 	headcal_command_t cm = {UTIME, "scara1", 9, 1, 3, 2, 2, axes};
-	headcal_move_request_t mr = {UTIME, "scara1", 77, 4, names, q};
-	headcal_move_status_t ms = {UTIME, "scara1", 77, 3, "done"};
+	uint8_t tag[32];
+	for (int k = 0; k < 32; k++)
+		tag[k] = (uint8_t)(0xa0 + k);
+	headcal_move_request_t mr = {UTIME, "scara1", 0x1234, 0x5678, 77, 4, names, q, 32, tag};
+	headcal_move_status_t ms = {UTIME, "scara1", 0x1234, 0x5678, 77, 3, "done", 32, tag};
 
 	EMIT(headcal_joint_state_t, "joint_state_t", &js);
 	EMIT(headcal_sensor_reading_t, "sensor_reading_t", &sr);

@@ -1,0 +1,115 @@
+/* The authenticated link between headcald and the robot controller: move requests and move
+ * status carry an HMAC-SHA256 tag under a key both sides hold, the daemon's session and the
+ * controller's nonce, so that neither side acts on a message that another sender forged or that
+ * was recorded earlier (docs/security.md specifies the signed bytes and gives a test vector).
+ *
+ * The kit for people who write a bridge to a real controller: load the key, sign what you send,
+ * and check what you receive with the freshness rules of your side (struct hc_link_ctrl for a
+ * controller, struct hc_link_daemon for the daemon). The same functions are in Python
+ * (headcal.link, package python3-headcal-lcmtypes).
+ *
+ * Context: the key functions are init only; signing and checking are any thread, allocation
+ * free (libsodium's HMAC-SHA256 on a stack state). */
+#ifndef HC_LINK_H
+#define HC_LINK_H
+
+#include <stdint.h>
+
+#include <headcal/hc_error.h>
+
+#include <lcmtypes/headcal_move_request_t.h>
+#include <lcmtypes/headcal_move_status_t.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define HC_LINK_KEY_LEN 32
+#define HC_LINK_TAG_LEN 32
+/* What the tag covers starts with this (no NUL), then the message's LCM encoding with
+ * tag_len = 0. */
+#define HC_LINK_CONTEXT "headcal-link-1"
+
+struct hc_link_key {
+	uint8_t k[HC_LINK_KEY_LEN];
+};
+
+/* Write a new random key to path: 64 hex digits and a newline, mode 0640, never over an
+ * existing file. 0, or a negative errno with err naming the path. Init only. */
+int hc_link_key_create(const char *path, struct hc_error *err);
+
+/* Read a key written by hc_link_key_create (or by hand: 64 hex digits, white space around
+ * them allowed). Refused when others may read or write it (mode & 0007), or when it is not
+ * exactly 32 bytes of hex. 0, or a negative errno with err naming the path. Init only. */
+int hc_link_key_load(const char *path, struct hc_link_key *key, struct hc_error *err);
+
+/* A random non-zero 64-bit value (getrandom): sessions and nonces. 0 or a negative errno. */
+int hc_link_random(int64_t *out);
+
+/* Sign m in place: tag_len = 32 and tag = buf (the caller's 32 bytes, kept while m is used).
+ * 0, or -EMSGSIZE when m does not encode (an array count out of range). Any thread. */
+int hc_link_sign_request(const struct hc_link_key *key, headcal_move_request_t *m, uint8_t *buf);
+int hc_link_sign_status(const struct hc_link_key *key, headcal_move_status_t *m, uint8_t *buf);
+
+/* 0 when m carries a valid tag under key; -EBADMSG otherwise (no tag, a wrong one).
+ * Constant-time in the tag. Any thread. */
+int hc_link_verify_request(const struct hc_link_key *key, const headcal_move_request_t *m);
+int hc_link_verify_status(const struct hc_link_key *key, const headcal_move_status_t *m);
+
+/* Why a message was dropped; the daemon and the simulated controller count each. */
+enum hc_link_verdict {
+	HC_LINK_OK = 0,
+	HC_LINK_BAD_TAG,       /* no tag, or not under our key */
+	HC_LINK_OTHER_SESSION, /* a status for another daemon session */
+	HC_LINK_STALE_NONCE,   /* a request carrying another controller nonce than ours */
+	HC_LINK_OLD_SEQ,       /* a seq already answered or done */
+	HC_LINK_FUTURE_SEQ,    /* a status for a seq not yet sent */
+	HC_LINK_VERDICTS
+};
+const char *hc_link_verdict_name(enum hc_link_verdict v);
+
+/* The daemon's side: its session (random per start) and the controller's nonce, learnt from
+ * the latest authenticated status. */
+struct hc_link_daemon {
+	int64_t session;
+	int64_t peer_nonce; /* 0: no authenticated status heard yet (do not send) */
+};
+
+/* Start a session: a fresh random session, no peer nonce. 0 or a negative errno. */
+int hc_link_daemon_init(struct hc_link_daemon *d);
+
+/* Check a move status against the outstanding request seq (0: none outstanding). Accepted:
+ * a valid tag, d's session, and seq == outstanding; an announcement (status IDLE, seq 0) with
+ * a valid tag and d's session or session 0 is accepted too, and only teaches the nonce. On
+ * HC_LINK_OK the controller's nonce is learnt. Any thread (one at a time per d). */
+enum hc_link_verdict hc_link_daemon_check(struct hc_link_daemon *d, const struct hc_link_key *key,
+					  const headcal_move_status_t *m, int64_t outstanding);
+
+/* Fill a request's session and nonce from d before signing it. */
+void hc_link_daemon_stamp(const struct hc_link_daemon *d, headcal_move_request_t *m);
+
+/* The controller's side: its nonce, the daemon session it follows and the last seq taken. */
+struct hc_link_ctrl {
+	int64_t nonce;
+	int64_t session;  /* 0: none yet */
+	int64_t last_seq; /* of that session */
+};
+
+/* A fresh random nonce, no session. 0 or a negative errno. */
+int hc_link_ctrl_init(struct hc_link_ctrl *c);
+
+/* Check a move request. Accepted: a valid tag, the controller's current nonce, and a seq
+ * above the last one of the same session. A request of another session (the daemon started
+ * again) is accepted when it carries the current nonce; the controller then follows that
+ * session and draws a new nonce, so no request of the session it left can be replayed. On
+ * HC_LINK_OK, c is updated. Any thread (one at a time per c). */
+enum hc_link_verdict hc_link_ctrl_check(struct hc_link_ctrl *c, const struct hc_link_key *key,
+					const headcal_move_request_t *m);
+
+/* Fill a status's session and nonce from c before signing it. */
+void hc_link_ctrl_stamp(const struct hc_link_ctrl *c, headcal_move_status_t *m);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

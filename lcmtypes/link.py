@@ -1,0 +1,145 @@
+"""The authenticated link between headcald and a robot controller, for bridges written in Python.
+
+The same rules as the C kit (include/headcal/hc_link.h); docs/security.md specifies the signed
+bytes and gives a test vector. A controller bridge holds a Controller and checks every
+move_request_t with it, stamps and signs every move_status_t it publishes, and announces its
+nonce while idle:
+
+    import headcal, headcal.link as link
+    key = link.load_key("/etc/headcal/link.key")
+    ctrl = link.Controller()
+    verdict = ctrl.check(key, request)        # "ok", or why it is refused
+    status = headcal.move_status_t(); ...; ctrl.stamp(status); link.sign(key, status)
+
+Only the standard library (hmac, hashlib, secrets) is used besides the message types.
+"""
+import hashlib
+import hmac
+import os
+import secrets
+import stat
+
+from headcal.move_request_t import move_request_t
+from headcal.move_status_t import move_status_t
+
+KEY_LEN = 32
+TAG_LEN = 32
+CONTEXT = b"headcal-link-1"
+
+OK, BAD_TAG, OTHER_SESSION, STALE_NONCE, OLD_SEQ, FUTURE_SEQ = (
+    "ok", "bad tag", "other session", "stale nonce", "old seq", "future seq")
+
+
+def random64():
+    """A random positive 64-bit value: sessions and nonces."""
+    v = 0
+    while v == 0:
+        v = secrets.randbits(63)
+    return v
+
+
+def load_key(path):
+    """The 32-byte key of a key file (64 hex digits, as `headcal keygen` writes it). Refused
+    when other users may read or write the file."""
+    mode = os.stat(path).st_mode
+    if mode & 0o007:
+        raise PermissionError(f"{path}: the key file is open to other users "
+                              f"(mode {stat.S_IMODE(mode):04o})")
+    with open(path) as f:
+        text = "".join(f.read().split())
+    if len(text) != 2 * KEY_LEN:
+        raise ValueError(f"{path}: not a headcal key: want 64 hexadecimal digits")
+    return bytes.fromhex(text)
+
+
+def signed_bytes(msg):
+    """What the tag covers: the context, then the message's LCM encoding without its tag."""
+    saved = (msg.tag_len, msg.tag)
+    msg.tag_len, msg.tag = 0, b""
+    try:
+        return CONTEXT + msg.encode()
+    finally:
+        msg.tag_len, msg.tag = saved
+
+
+def tag_of(key, msg):
+    return hmac.new(key, signed_bytes(msg), hashlib.sha256).digest()
+
+
+def sign(key, msg):
+    """Sign a move_request_t or move_status_t in place."""
+    t = tag_of(key, msg)
+    msg.tag_len, msg.tag = TAG_LEN, t
+    return msg
+
+
+def verify(key, msg):
+    """True when msg carries a valid tag under key (compared in constant time)."""
+    if msg.tag_len != TAG_LEN or len(msg.tag) != TAG_LEN:
+        return False
+    return hmac.compare_digest(tag_of(key, msg), bytes(msg.tag))
+
+
+class Controller:
+    """The controller's side: its nonce, the daemon session it follows, the last seq taken."""
+
+    def __init__(self):
+        self.nonce = random64()
+        self.session = 0
+        self.last_seq = 0
+
+    def check(self, key, req):
+        """OK, or why the request is refused. A valid tag, our nonce, and a seq above the last
+        of the same session; a new session carrying our nonce is followed, and a new nonce is
+        drawn so that nothing of the session left behind can be replayed."""
+        if not verify(key, req):
+            return BAD_TAG
+        if req.nonce != self.nonce:
+            return STALE_NONCE
+        if req.session == self.session:
+            if req.seq <= self.last_seq:
+                return OLD_SEQ
+            self.last_seq = req.seq
+            return OK
+        if req.seq <= 0:
+            return OLD_SEQ
+        self.session, self.last_seq, self.nonce = req.session, req.seq, random64()
+        return OK
+
+    def stamp(self, status):
+        status.session, status.nonce = self.session, self.nonce
+        return status
+
+
+class Daemon:
+    """The daemon's side: its session and the controller's nonce learnt from it."""
+
+    def __init__(self):
+        self.session = random64()
+        self.peer_nonce = 0
+
+    def check(self, key, status, outstanding):
+        """OK, or why a move status is dropped (outstanding: the seq in flight, 0 for none)."""
+        if not verify(key, status):
+            return BAD_TAG
+        if status.status == move_status_t.IDLE and status.seq == 0:
+            if status.session not in (self.session, 0):
+                return OTHER_SESSION
+            self.peer_nonce = status.nonce
+            return OK
+        if status.session != self.session:
+            return OTHER_SESSION
+        if outstanding == 0 or status.seq < outstanding:
+            return OLD_SEQ
+        if status.seq > outstanding:
+            return FUTURE_SEQ
+        self.peer_nonce = status.nonce
+        return OK
+
+    def stamp(self, req):
+        req.session, req.nonce = self.session, self.peer_nonce
+        return req
+
+
+__all__ = ["load_key", "sign", "verify", "signed_bytes", "tag_of", "random64", "Controller",
+           "Daemon", "move_request_t", "move_status_t"]

@@ -1,0 +1,438 @@
+/* The controller-link kit (hc_link.h): the test vector of docs/security.md, tags that break on
+ * any change to a message, the freshness rules of the daemon's and the controller's side, and
+ * key files. */
+#include <check.h>
+#include <errno.h>
+#include <json-c/json.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <headcal/hc_link.h>
+
+static const char *source_dir(void)
+{
+	const char *d = getenv("HEADCAL_SOURCE_DIR");
+	return d ? d : HEADCAL_SOURCE_DIR;
+}
+
+static void from_hex(const char *hex, uint8_t *out, size_t n)
+{
+	size_t i;
+
+	ck_assert_uint_eq(strlen(hex), 2 * n);
+	for (i = 0; i < n; i++) {
+		unsigned v;
+		ck_assert_int_eq(sscanf(hex + 2 * i, "%2x", &v), 1);
+		out[i] = (uint8_t)v;
+	}
+}
+
+static void to_hex(const uint8_t *b, size_t n, char *out)
+{
+	size_t i;
+
+	for (i = 0; i < n; i++)
+		sprintf(out + 2 * i, "%02x", b[i]);
+}
+
+static struct json_object *vector(void)
+{
+	char path[4096];
+	struct json_object *v;
+
+	snprintf(path, sizeof(path), "%s/tests/lcm/link-vector.json", source_dir());
+	v = json_object_from_file(path);
+	ck_assert_msg(v != NULL, "cannot read %s", path);
+	return v;
+}
+
+static const char *str(struct json_object *o, const char *k)
+{
+	struct json_object *x;
+	ck_assert_msg(json_object_object_get_ex(o, k, &x), "no %s", k);
+	return json_object_get_string(x);
+}
+
+static int64_t i64(struct json_object *o, const char *k)
+{
+	struct json_object *x;
+	ck_assert_msg(json_object_object_get_ex(o, k, &x), "no %s", k);
+	return json_object_get_int64(x);
+}
+
+static struct hc_link_key test_key(void)
+{
+	struct hc_link_key k;
+	int i;
+
+	for (i = 0; i < HC_LINK_KEY_LEN; i++)
+		k.k[i] = (uint8_t)i;
+	return k;
+}
+
+/* The request of the vector, built from its JSON fields. */
+struct vreq {
+	headcal_move_request_t m;
+	char *names[2];
+	double target[2];
+};
+
+static void vector_request(struct json_object *r, struct vreq *v)
+{
+	struct json_object *names, *target;
+	int j;
+
+	memset(v, 0, sizeof(*v));
+	ck_assert(json_object_object_get_ex(r, "joint_name", &names));
+	ck_assert(json_object_object_get_ex(r, "target", &target));
+	for (j = 0; j < 2; j++) {
+		v->names[j] = (char *)json_object_get_string(json_object_array_get_idx(names, j));
+		v->target[j] = json_object_get_double(json_object_array_get_idx(target, j));
+	}
+	v->m.utime = i64(r, "utime");
+	v->m.robot = (char *)str(r, "robot");
+	v->m.session = i64(r, "session");
+	v->m.nonce = i64(r, "nonce");
+	v->m.seq = i64(r, "seq");
+	v->m.num_joints = 2;
+	v->m.joint_name = v->names;
+	v->m.target = v->target;
+}
+
+START_TEST(vector_request_and_status)
+{
+	struct json_object *v = vector(), *r, *s;
+	struct hc_link_key key = test_key(), jkey;
+	struct vreq q;
+	headcal_move_status_t st;
+	uint8_t enc[512], tag[HC_LINK_TAG_LEN];
+	char hex[1024];
+	int n;
+
+	from_hex(str(v, "key"), jkey.k, HC_LINK_KEY_LEN);
+	ck_assert_mem_eq(jkey.k, key.k, HC_LINK_KEY_LEN);
+	ck_assert_str_eq(str(v, "context"), HC_LINK_CONTEXT);
+	ck_assert(json_object_object_get_ex(v, "request", &r));
+	ck_assert(json_object_object_get_ex(v, "status", &s));
+
+	vector_request(r, &q);
+	n = headcal_move_request_t_encode(enc, 0, sizeof(enc), &q.m);
+	ck_assert_int_gt(n, 0);
+	to_hex(enc, (size_t)n, hex);
+	ck_assert_str_eq(hex, str(r, "encoding"));
+	ck_assert_int_eq(hc_link_sign_request(&key, &q.m, tag), 0);
+	ck_assert_int_eq(q.m.tag_len, HC_LINK_TAG_LEN);
+	to_hex(q.m.tag, HC_LINK_TAG_LEN, hex);
+	ck_assert_str_eq(hex, str(r, "tag"));
+	ck_assert_int_eq(hc_link_verify_request(&key, &q.m), 0);
+
+	memset(&st, 0, sizeof(st));
+	st.utime = i64(s, "utime");
+	st.robot = (char *)str(s, "robot");
+	st.session = i64(s, "session");
+	st.nonce = i64(s, "nonce");
+	st.seq = i64(s, "seq");
+	st.status = (int8_t)i64(s, "status");
+	st.message = (char *)str(s, "message");
+	n = headcal_move_status_t_encode(enc, 0, sizeof(enc), &st);
+	to_hex(enc, (size_t)n, hex);
+	ck_assert_str_eq(hex, str(s, "encoding"));
+	ck_assert_int_eq(hc_link_sign_status(&key, &st, tag), 0);
+	to_hex(st.tag, HC_LINK_TAG_LEN, hex);
+	ck_assert_str_eq(hex, str(s, "tag"));
+	json_object_put(v);
+}
+END_TEST
+
+/* docs/security.md prints the same vector. */
+START_TEST(vector_is_the_one_documented)
+{
+	struct json_object *v = vector(), *r, *s;
+	char path[4096], *doc;
+	FILE *f;
+	long len;
+
+	snprintf(path, sizeof(path), "%s/docs/security.md", source_dir());
+	f = fopen(path, "r");
+	ck_assert_msg(f != NULL, "cannot open %s", path);
+	fseek(f, 0, SEEK_END);
+	len = ftell(f);
+	rewind(f);
+	doc = calloc(1, (size_t)len + 1);
+	ck_assert_int_eq(fread(doc, 1, (size_t)len, f), (size_t)len);
+	fclose(f);
+	ck_assert(json_object_object_get_ex(v, "request", &r));
+	ck_assert(json_object_object_get_ex(v, "status", &s));
+	ck_assert_msg(strstr(doc, str(v, "key")), "the key is not in docs/security.md");
+	ck_assert_msg(strstr(doc, str(r, "tag")), "the request tag is not in docs/security.md");
+	ck_assert_msg(strstr(doc, str(s, "tag")), "the status tag is not in docs/security.md");
+	ck_assert_msg(strstr(doc, str(r, "encoding")), "the encoding is not in docs/security.md");
+	free(doc);
+	json_object_put(v);
+}
+END_TEST
+
+/* Any change to any field of a signed request breaks its tag; so does another key. */
+START_TEST(tag_covers_every_field)
+{
+	struct json_object *v = vector(), *r;
+	struct hc_link_key key = test_key(), other = test_key();
+	struct vreq q;
+	uint8_t tag[HC_LINK_TAG_LEN];
+	headcal_move_request_t m;
+	char name[8] = "q2";
+
+	ck_assert(json_object_object_get_ex(v, "request", &r));
+	vector_request(r, &q);
+	ck_assert_int_eq(hc_link_sign_request(&key, &q.m, tag), 0);
+	ck_assert_int_eq(hc_link_verify_request(&key, &q.m), 0);
+	other.k[31] ^= 1;
+	ck_assert_int_eq(hc_link_verify_request(&other, &q.m), -EBADMSG);
+
+#define BROKEN(change)                                                                             \
+	do {                                                                                       \
+		m = q.m;                                                                           \
+		change;                                                                            \
+		ck_assert_int_eq(hc_link_verify_request(&key, &m), -EBADMSG);                      \
+	} while (0)
+	BROKEN(m.utime++);
+	BROKEN(m.robot = "scara2");
+	BROKEN(m.session++);
+	BROKEN(m.nonce++);
+	BROKEN(m.seq++);
+	BROKEN(m.num_joints = 1);
+	BROKEN(m.num_joints = 0);
+	{
+		double t[2] = {q.target[0], q.target[1] + 1e-12};
+		BROKEN(m.target = t);
+	}
+	{
+		char *n2[2] = {name, q.names[1]};
+		name[1] = '4';
+		BROKEN(m.joint_name = n2);
+	}
+	{
+		uint8_t bad[HC_LINK_TAG_LEN];
+		memcpy(bad, tag, sizeof(bad));
+		bad[0] ^= 0x80;
+		BROKEN(m.tag = bad);
+	}
+	BROKEN(m.tag_len = 0);
+	BROKEN(m.tag_len = 16);
+#undef BROKEN
+	json_object_put(v);
+}
+END_TEST
+
+static void request(headcal_move_request_t *m, int64_t session, int64_t nonce, int64_t seq,
+		    uint8_t *tag, const struct hc_link_key *key)
+{
+	memset(m, 0, sizeof(*m));
+	m->robot = "scara1";
+	m->session = session;
+	m->nonce = nonce;
+	m->seq = seq;
+	if (key)
+		ck_assert_int_eq(hc_link_sign_request(key, m, tag), 0);
+}
+
+static void status(headcal_move_status_t *m, int64_t session, int64_t nonce, int64_t seq,
+		   int8_t st, uint8_t *tag, const struct hc_link_key *key)
+{
+	memset(m, 0, sizeof(*m));
+	m->robot = "scara1";
+	m->message = "";
+	m->session = session;
+	m->nonce = nonce;
+	m->seq = seq;
+	m->status = st;
+	if (key)
+		ck_assert_int_eq(hc_link_sign_status(key, m, tag), 0);
+}
+
+START_TEST(daemon_side)
+{
+	struct hc_link_key key = test_key(), other = test_key();
+	struct hc_link_daemon d;
+	headcal_move_status_t s;
+	headcal_move_request_t rq;
+	uint8_t tag[HC_LINK_TAG_LEN];
+	const int8_t DONE = HEADCAL_MOVE_STATUS_T_DONE, IDLE = HEADCAL_MOVE_STATUS_T_IDLE;
+
+	other.k[0] ^= 1;
+	ck_assert_int_eq(hc_link_daemon_init(&d), 0);
+	ck_assert(d.session > 0);
+	ck_assert(d.peer_nonce == 0);
+	/* the controller's announcement teaches its nonce, before any session (0) or in ours */
+	status(&s, 0, 4242, 0, IDLE, tag, &key);
+	ck_assert_int_eq(hc_link_daemon_check(&d, &key, &s, 0), HC_LINK_OK);
+	ck_assert(d.peer_nonce == 4242);
+	status(&s, d.session, 4343, 0, IDLE, tag, &key);
+	ck_assert_int_eq(hc_link_daemon_check(&d, &key, &s, 0), HC_LINK_OK);
+	ck_assert(d.peer_nonce == 4343);
+	/* an announcement recorded in another daemon session teaches nothing */
+	status(&s, d.session + 1, 1, 0, IDLE, tag, &key);
+	ck_assert_int_eq(hc_link_daemon_check(&d, &key, &s, 0), HC_LINK_OTHER_SESSION);
+	ck_assert(d.peer_nonce == 4343);
+	/* requests carry our session and the learnt nonce */
+	request(&rq, 0, 0, 5, NULL, NULL);
+	hc_link_daemon_stamp(&d, &rq);
+	ck_assert(rq.session == d.session && rq.nonce == 4343);
+
+	/* the answer to the outstanding seq 5 */
+	status(&s, d.session, 4444, 5, DONE, tag, &key);
+	ck_assert_int_eq(hc_link_daemon_check(&d, &key, &s, 5), HC_LINK_OK);
+	ck_assert(d.peer_nonce == 4444);
+	/* unsigned, another key, a changed field */
+	status(&s, d.session, 4444, 5, DONE, NULL, NULL);
+	ck_assert_int_eq(hc_link_daemon_check(&d, &key, &s, 5), HC_LINK_BAD_TAG);
+	status(&s, d.session, 4444, 5, DONE, tag, &other);
+	ck_assert_int_eq(hc_link_daemon_check(&d, &key, &s, 5), HC_LINK_BAD_TAG);
+	status(&s, d.session, 4444, 5, DONE, tag, &key);
+	s.status = HEADCAL_MOVE_STATUS_T_FAILED;
+	ck_assert_int_eq(hc_link_daemon_check(&d, &key, &s, 5), HC_LINK_BAD_TAG);
+	/* another session, an old and a future seq, and nothing in flight */
+	status(&s, d.session ^ 1, 4444, 5, DONE, tag, &key);
+	ck_assert_int_eq(hc_link_daemon_check(&d, &key, &s, 5), HC_LINK_OTHER_SESSION);
+	status(&s, d.session, 4444, 4, DONE, tag, &key);
+	ck_assert_int_eq(hc_link_daemon_check(&d, &key, &s, 5), HC_LINK_OLD_SEQ);
+	status(&s, d.session, 4444, 6, DONE, tag, &key);
+	ck_assert_int_eq(hc_link_daemon_check(&d, &key, &s, 5), HC_LINK_FUTURE_SEQ);
+	status(&s, d.session, 4444, 5, DONE, tag, &key);
+	ck_assert_int_eq(hc_link_daemon_check(&d, &key, &s, 0), HC_LINK_OLD_SEQ);
+	/* nothing above taught a nonce */
+	ck_assert(d.peer_nonce == 4444);
+	ck_assert_str_eq(hc_link_verdict_name(HC_LINK_FUTURE_SEQ), "future seq");
+}
+END_TEST
+
+START_TEST(controller_side)
+{
+	struct hc_link_key key = test_key();
+	struct hc_link_ctrl c;
+	headcal_move_request_t rq, recorded[3];
+	uint8_t tag[4][HC_LINK_TAG_LEN];
+	int64_t n0, n1;
+	int k;
+
+	ck_assert_int_eq(hc_link_ctrl_init(&c), 0);
+	n0 = c.nonce;
+	ck_assert(n0 > 0 && c.session == 0);
+	/* a daemon session A: its first request carries our nonce; we follow A, new nonce */
+	request(&recorded[0], 100, n0, 1, tag[0], &key);
+	ck_assert_int_eq(hc_link_ctrl_check(&c, &key, &recorded[0]), HC_LINK_OK);
+	ck_assert(c.session == 100 && c.last_seq == 1);
+	n1 = c.nonce;
+	ck_assert(n1 != n0);
+	/* a replay of it, and an older seq, are refused */
+	ck_assert_int_eq(hc_link_ctrl_check(&c, &key, &recorded[0]), HC_LINK_STALE_NONCE);
+	request(&recorded[1], 100, n1, 2, tag[1], &key);
+	ck_assert_int_eq(hc_link_ctrl_check(&c, &key, &recorded[1]), HC_LINK_OK);
+	ck_assert_int_eq(hc_link_ctrl_check(&c, &key, &recorded[1]), HC_LINK_OLD_SEQ);
+	request(&rq, 100, n1, 1, tag[3], &key);
+	ck_assert_int_eq(hc_link_ctrl_check(&c, &key, &rq), HC_LINK_OLD_SEQ);
+	ck_assert(c.nonce == n1); /* same session: the nonce stays */
+	/* unsigned, or a changed target */
+	request(&rq, 100, n1, 3, NULL, NULL);
+	ck_assert_int_eq(hc_link_ctrl_check(&c, &key, &rq), HC_LINK_BAD_TAG);
+	/* the daemon starts again (session B) */
+	request(&rq, 200, n1, 1, tag[3], &key);
+	ck_assert_int_eq(hc_link_ctrl_check(&c, &key, &rq), HC_LINK_OK);
+	ck_assert(c.session == 200 && c.nonce != n1);
+	/* nothing recorded in session A moves the robot now */
+	request(&recorded[2], 100, n1, 3, tag[2], &key);
+	for (k = 0; k < 3; k++)
+		ck_assert_int_eq(hc_link_ctrl_check(&c, &key, &recorded[k]), HC_LINK_STALE_NONCE);
+	/* a restarted controller (new nonce) takes none of B's requests either */
+	ck_assert_int_eq(hc_link_ctrl_init(&c), 0);
+	ck_assert_int_eq(hc_link_ctrl_check(&c, &key, &rq), HC_LINK_STALE_NONCE);
+}
+END_TEST
+
+START_TEST(key_files)
+{
+	char dir[] = "/tmp/hc-test-link-XXXXXX", path[256], bad[256];
+	struct hc_link_key k1, k2;
+	struct hc_error err;
+	struct stat st;
+	mode_t old;
+	FILE *f;
+
+	ck_assert_ptr_nonnull(mkdtemp(dir));
+	snprintf(path, sizeof(path), "%s/link.key", dir);
+	old = umask(0); /* the key is 0640 whatever the umask */
+	hc_error_clear(&err);
+	ck_assert_int_eq(hc_link_key_create(path, &err), 0);
+	umask(old);
+	ck_assert_int_eq(stat(path, &st), 0);
+	ck_assert_int_eq(st.st_mode & 07777, 0640);
+	ck_assert_int_eq(st.st_size, 65);
+	ck_assert_int_eq(hc_link_key_load(path, &k1, &err), 0);
+	/* never overwritten */
+	hc_error_clear(&err);
+	ck_assert_int_eq(hc_link_key_create(path, &err), -EEXIST);
+	ck_assert_ptr_nonnull(strstr(err.msg, path));
+	ck_assert_ptr_nonnull(strstr(err.msg, "never overwritten"));
+	ck_assert_int_eq(hc_link_key_load(path, &k2, &err), 0);
+	ck_assert_mem_eq(k1.k, k2.k, HC_LINK_KEY_LEN);
+	/* two keys differ */
+	unlink(path);
+	ck_assert_int_eq(hc_link_key_create(path, &err), 0);
+	ck_assert_int_eq(hc_link_key_load(path, &k2, &err), 0);
+	ck_assert(memcmp(k1.k, k2.k, HC_LINK_KEY_LEN) != 0);
+	/* open to others: refused, naming the file and the mode */
+	chmod(path, 0644);
+	hc_error_clear(&err);
+	ck_assert_int_eq(hc_link_key_load(path, &k2, &err), -EPERM);
+	ck_assert_ptr_nonnull(strstr(err.msg, "0644"));
+	/* not 64 hex digits */
+	snprintf(bad, sizeof(bad), "%s/bad.key", dir);
+	const char *texts[] = {"", "00", "0g0102030405060708090a0b0c0d0e0f101112131415161718191a1b1c1d1e1f",
+			       "000102030405060708090a0b0c0d0e0f101112131415161718191a1b1c1d1e1f00"};
+	for (size_t i = 0; i < sizeof(texts) / sizeof(texts[0]); i++) {
+		f = fopen(bad, "w");
+		fputs(texts[i], f);
+		fclose(f);
+		chmod(bad, 0600);
+		hc_error_clear(&err);
+		ck_assert_int_eq(hc_link_key_load(bad, &k2, &err), -EINVAL);
+		ck_assert_ptr_nonnull(strstr(err.msg, "64 hexadecimal digits"));
+	}
+	/* white space around the digits is fine */
+	f = fopen(bad, "w");
+	fputs("  000102030405060708090a0b0c0d0e0f\n101112131415161718191a1b1c1d1e1f\n", f);
+	fclose(f);
+	ck_assert_int_eq(hc_link_key_load(bad, &k2, &err), 0);
+	k1 = test_key();
+	ck_assert_mem_eq(k1.k, k2.k, HC_LINK_KEY_LEN);
+	hc_error_clear(&err);
+	ck_assert_int_eq(hc_link_key_load("/nonexistent/link.key", &k2, &err), -ENOENT);
+	unlink(bad);
+	unlink(path);
+	rmdir(dir);
+}
+END_TEST
+
+int main(void)
+{
+	Suite *s = suite_create("link");
+	TCase *tc = tcase_create("core");
+	SRunner *sr;
+	int failed;
+
+	tcase_add_test(tc, vector_request_and_status);
+	tcase_add_test(tc, vector_is_the_one_documented);
+	tcase_add_test(tc, tag_covers_every_field);
+	tcase_add_test(tc, daemon_side);
+	tcase_add_test(tc, controller_side);
+	tcase_add_test(tc, key_files);
+	suite_add_tcase(s, tc);
+	sr = srunner_create(s);
+	srunner_run_all(sr, CK_ENV);
+	failed = srunner_ntests_failed(sr);
+	srunner_free(sr);
+	return failed ? EXIT_FAILURE : EXIT_SUCCESS;
+}
