@@ -26,10 +26,13 @@ set(HEADCAL_CYCLE_SOURCES cycle.c store.c lcmpub.c lcm_check.c)
 # The authenticated link to the robot controller (HMAC-SHA256 through libsodium).
 set(HEADCAL_LINK_SOURCES link.c)
 
+# The operator's control socket: its protocol, the listening socket and the client.
+set(HEADCAL_CONTROL_SOURCES control.c)
+
 add_library(headcal_core STATIC ${HEADCAL_KIN_SOURCES} ${HEADCAL_PLAN_SOURCES}
                                 ${HEADCAL_EVAL_SOURCES} ${HEADCAL_CONFIG_SOURCES}
                                 ${HEADCAL_IO_SOURCES} ${HEADCAL_CYCLE_SOURCES}
-                                ${HEADCAL_LINK_SOURCES})
+                                ${HEADCAL_LINK_SOURCES} ${HEADCAL_CONTROL_SOURCES})
 # include/ holds the public headers; src/ the core's own module headers (hc_cycle.h, hc_can.h,
 # ...), which the programs and tests in this tree use too but libheadcal-dev does not ship.
 target_include_directories(
@@ -45,6 +48,7 @@ set_target_properties(headcal_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 # The C sources alone, for builds that leave the C++ part out (the fuzz targets).
 set(HEADCAL_CORE_C_SOURCES)
 foreach(src ${HEADCAL_CONFIG_SOURCES} ${HEADCAL_IO_SOURCES} ${HEADCAL_CYCLE_SOURCES} ${HEADCAL_LINK_SOURCES}
+            ${HEADCAL_CONTROL_SOURCES}
             ${HEADCAL_KIN_SOURCES} ${HEADCAL_PLAN_SOURCES} ${HEADCAL_EVAL_SOURCES})
   if(src MATCHES "\\.c$")
     list(APPEND HEADCAL_CORE_C_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/${src})

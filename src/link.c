@@ -60,10 +60,9 @@ int hc_link_key_create(const char *path, struct hc_error *err)
 		rc = -errno;
 		sodium_memzero(k, sizeof(k));
 		sodium_memzero(text, sizeof(text));
-		return hc_error_set(err, rc, "%s: cannot create the key file: %s%s", path,
-				    strerror(-rc),
-				    rc == -EEXIST ? " (a key is never overwritten: remove it first)"
-						  : "");
+		return hc_error_set(
+		    err, rc, "%s: cannot create the key file: %s%s", path, strerror(-rc),
+		    rc == -EEXIST ? " (a key is never overwritten: remove it first)" : "");
 	}
 	/* whatever the umask: the key is for the owner and the group that runs the peers */
 	if (fchmod(fd, 0640) < 0 || write(fd, text, len) != (ssize_t)len || fsync(fd) < 0)

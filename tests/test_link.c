@@ -239,8 +239,8 @@ static void request(headcal_move_request_t *m, int64_t session, int64_t nonce, i
 		ck_assert_int_eq(hc_link_sign_request(key, m, tag), 0);
 }
 
-static void status(headcal_move_status_t *m, int64_t session, int64_t nonce, int64_t seq,
-		   int8_t st, uint8_t *tag, const struct hc_link_key *key)
+static void status(headcal_move_status_t *m, int64_t session, int64_t nonce, int64_t seq, int8_t st,
+		   uint8_t *tag, const struct hc_link_key *key)
 {
 	memset(m, 0, sizeof(*m));
 	m->robot = "scara1";
@@ -390,8 +390,9 @@ START_TEST(key_files)
 	ck_assert_ptr_nonnull(strstr(err.msg, "0644"));
 	/* not 64 hex digits */
 	snprintf(bad, sizeof(bad), "%s/bad.key", dir);
-	const char *texts[] = {"", "00", "0g0102030405060708090a0b0c0d0e0f101112131415161718191a1b1c1d1e1f",
-			       "000102030405060708090a0b0c0d0e0f101112131415161718191a1b1c1d1e1f00"};
+	const char *texts[] = {
+	    "", "00", "0g0102030405060708090a0b0c0d0e0f101112131415161718191a1b1c1d1e1f",
+	    "000102030405060708090a0b0c0d0e0f101112131415161718191a1b1c1d1e1f00"};
 	for (size_t i = 0; i < sizeof(texts) / sizeof(texts[0]); i++) {
 		f = fopen(bad, "w");
 		fputs(texts[i], f);

@@ -1,0 +1,300 @@
+/* The operator's control socket (hc_control.h): the request codec refuses every malformed
+ * request with its reason, the socket gets its mode and group, the peer is named by the
+ * kernel, and a user outside the group cannot connect. */
+#define _GNU_SOURCE /* accept4 */
+#include <check.h>
+#include <errno.h>
+#include <fcntl.h>
+#include <grp.h>
+#include <pthread.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/socket.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include "hc_control.h"
+
+static int parse(const char *line, struct hc_control_request *r, char *why)
+{
+	return hc_control_parse_request(line, strlen(line), r, why, 128);
+}
+
+START_TEST(requests_parse)
+{
+	struct hc_control_request r;
+	char why[128], buf[256];
+
+	ck_assert_int_eq(parse("{\"command\":\"start\",\"axes\":[\"y\",\"x\"],\"repeats\":3,"
+			       "\"mode\":\"reapproach\",\"follow\":true}",
+			       &r, why),
+			 0);
+	ck_assert_int_eq(r.command, HC_CONTROL_START);
+	ck_assert_int_eq(r.n_axes, 2);
+	ck_assert_int_eq(r.axes[0], 1);
+	ck_assert_int_eq(r.axes[1], 0);
+	ck_assert_int_eq(r.repeats, 3);
+	ck_assert_int_eq(r.mode, 2);
+	ck_assert_int_eq(r.follow, 1);
+	/* and back: format, then parse again */
+	ck_assert_int_gt(hc_control_format_request(&r, buf, sizeof(buf)), 0);
+	ck_assert_ptr_nonnull(strchr(buf, '\n'));
+	*strchr(buf, '\n') = '\0';
+	{
+		struct hc_control_request r2;
+		ck_assert_int_eq(parse(buf, &r2, why), 0);
+		ck_assert_mem_eq(&r, &r2, sizeof(r));
+	}
+	ck_assert_int_eq(parse("{\"command\":\"abort\"}", &r, why), 0);
+	ck_assert_int_eq(r.command, HC_CONTROL_ABORT);
+	ck_assert_int_eq(parse(" {\"command\" : \"confirm\"} ", &r, why), 0);
+	ck_assert_int_eq(r.command, HC_CONTROL_CONFIRM);
+	ck_assert_int_eq(parse("{\"command\":\"start\"}", &r, why), 0);
+	ck_assert(r.n_axes == 0 && r.repeats == 0 && r.mode == 0 && !r.follow);
+	ck_assert_int_eq(hc_control_format_request(&r, buf, 8), -ENOSPC);
+}
+END_TEST
+
+START_TEST(bad_requests_refused_with_reason)
+{
+	static const struct {
+		const char *line, *why;
+	} cases[] = {
+	    {"", "not one JSON object"},
+	    {"start", "not one JSON object"},
+	    {"[1,2]", "not one JSON object"},
+	    {"{\"command\":\"start\"} {}", "not one JSON object"},
+	    {"{\"command\":\"start\"", "not one JSON object"},
+	    {"{}", "has no command"},
+	    {"{\"command\":\"jump\"}", "command must be"},
+	    {"{\"command\":7}", "command must be"},
+	    {"{\"command\":\"start\",\"repeats\":101}", "repeats must be"},
+	    {"{\"command\":\"start\",\"repeats\":-1}", "repeats must be"},
+	    {"{\"command\":\"start\",\"repeats\":2.5}", "repeats must be"},
+	    {"{\"command\":\"start\",\"repeats\":\"2\"}", "repeats must be"},
+	    {"{\"command\":\"start\",\"mode\":\"fast\"}", "mode must be"},
+	    {"{\"command\":\"start\",\"axes\":[\"z\"]}", "an axis is"},
+	    {"{\"command\":\"start\",\"axes\":[\"x\",\"y\",\"x\"]}", "at most 2 axes"},
+	    {"{\"command\":\"start\",\"axes\":\"x\"}", "at most 2 axes"},
+	    {"{\"command\":\"start\",\"follow\":1}", "follow must be"},
+	    {"{\"command\":\"start\",\"user\":\"root\"}", "unknown key \"user\""},
+	    {"{\"command\":\"abort\",\"repeats\":2}", "only start takes"},
+	    {"{\"command\":\"confirm\",\"follow\":true}", "only start takes"},
+	};
+	struct hc_control_request r;
+	char why[128], big[HC_CONTROL_LINE_MAX + 16];
+	size_t i;
+
+	for (i = 0; i < sizeof(cases) / sizeof(cases[0]); i++) {
+		why[0] = '\0';
+		ck_assert_msg(parse(cases[i].line, &r, why) == -EINVAL, "accepted: %s",
+			      cases[i].line);
+		ck_assert_msg(strstr(why, cases[i].why), "'%s': why '%s', want '%s'", cases[i].line,
+			      why, cases[i].why);
+		ck_assert_int_eq(r.command, 0);
+	}
+	memset(big, ' ', sizeof(big));
+	ck_assert_int_eq(hc_control_parse_request(big, sizeof(big), &r, why, sizeof(why)), -EINVAL);
+	ck_assert_ptr_nonnull(strstr(why, "longer than"));
+	ck_assert_int_eq(hc_control_parse_request("{\"command\":\"abort\"}\0", 20, &r, why,
+						  sizeof(why)),
+			 -EINVAL);
+}
+END_TEST
+
+struct server {
+	int lfd;
+	char reply[256];
+	char got[256];
+};
+
+/* Accept one connection, read its request line, answer with reply. */
+static void *serve_one(void *arg)
+{
+	struct server *s = arg;
+	int fd;
+
+	for (;;) {
+		fd = accept4(s->lfd, NULL, NULL, SOCK_CLOEXEC);
+		if (fd >= 0 || (errno != EAGAIN && errno != EINTR))
+			break;
+		usleep(1000);
+	}
+	if (fd < 0)
+		return NULL;
+	if (hc_control_read_line(fd, s->got, sizeof(s->got), 5000) > 0)
+		(void)!write(fd, s->reply, strlen(s->reply));
+	close(fd);
+	return NULL;
+}
+
+START_TEST(socket_mode_group_peer_and_ask)
+{
+	char dir[] = "/tmp/hc-test-control-XXXXXX", path[256], msg[256];
+	struct hc_error err;
+	struct hc_control_peer peer;
+	struct hc_control_request r = {.command = HC_CONTROL_START, .follow = 1};
+	struct server s;
+	struct stat st;
+	pthread_t th;
+	int64_t id = 0;
+	int fd, cfd, rc;
+	gid_t gid;
+
+	ck_assert_ptr_nonnull(mkdtemp(dir));
+	snprintf(path, sizeof(path), "%s/control", dir);
+	hc_error_clear(&err);
+	ck_assert_int_eq(hc_control_group("0", &gid, &err), 0);
+	ck_assert_int_eq(gid, 0);
+	ck_assert_int_eq(hc_control_group("root", &gid, &err), 0);
+	ck_assert_int_eq(gid, 0);
+	ck_assert_int_eq(hc_control_group("no-such-group-hc", &gid, &err), -ENOENT);
+	ck_assert_ptr_nonnull(strstr(err.msg, "no-such-group-hc"));
+	gid = getgid();
+
+	fd = hc_control_listen(path, gid, &err);
+	ck_assert_int_ge(fd, 0);
+	ck_assert_int_eq(lstat(path, &st), 0);
+	ck_assert(S_ISSOCK(st.st_mode));
+	ck_assert_int_eq(st.st_mode & 0777, 0660);
+	ck_assert_int_eq(st.st_gid, gid);
+	/* a second daemon (or a restart) replaces the stale socket */
+	close(fd);
+	fd = hc_control_listen(path, gid, &err);
+	ck_assert_int_ge(fd, 0);
+
+	memset(&s, 0, sizeof(s));
+	s.lfd = fd;
+	snprintf(s.reply, sizeof(s.reply),
+		 "{\"answer\":\"accepted\",\"message\":\"accepted: calibrating\",\"request_id\":"
+		 "42}\n");
+	ck_assert_int_eq(pthread_create(&th, NULL, serve_one, &s), 0);
+	cfd = hc_control_connect(path);
+	ck_assert_int_ge(cfd, 0);
+	rc = hc_control_ask(cfd, &r, 5000, msg, sizeof(msg), &id);
+	ck_assert_int_eq(rc, 1);
+	ck_assert_str_eq(msg, "accepted: calibrating");
+	ck_assert_int_eq(id, 42);
+	pthread_join(th, NULL);
+	ck_assert_ptr_nonnull(strstr(s.got, "\"follow\":true"));
+	close(cfd);
+
+	/* the peer as the kernel names it */
+	{
+		int sv[2];
+		ck_assert_int_eq(socketpair(AF_UNIX, SOCK_STREAM, 0, sv), 0);
+		ck_assert_int_eq(hc_control_peer(sv[0], gid, &peer), 0);
+		ck_assert_int_eq(peer.pid, getpid());
+		ck_assert_int_eq(peer.uid, getuid());
+		ck_assert_int_eq(peer.in_group, 1);
+		ck_assert_str_ne(peer.user, "");
+		close(sv[0]);
+		close(sv[1]);
+	}
+	/* a garbled answer, and none at all */
+	snprintf(s.reply, sizeof(s.reply), "{\"answr\":1}\n");
+	ck_assert_int_eq(pthread_create(&th, NULL, serve_one, &s), 0);
+	cfd = hc_control_connect(path);
+	ck_assert_int_eq(hc_control_ask(cfd, &r, 5000, msg, sizeof(msg), &id), -EPROTO);
+	pthread_join(th, NULL);
+	close(cfd);
+	snprintf(s.reply, sizeof(s.reply), "%s", "");
+	ck_assert_int_eq(pthread_create(&th, NULL, serve_one, &s), 0);
+	cfd = hc_control_connect(path);
+	ck_assert_int_eq(hc_control_ask(cfd, &r, 5000, msg, sizeof(msg), &id), -EPROTO);
+	pthread_join(th, NULL);
+	close(cfd);
+
+	/* something else at the path is never replaced */
+	close(fd);
+	unlink(path);
+	close(creat(path, 0600));
+	hc_error_clear(&err);
+	ck_assert_int_eq(hc_control_listen(path, gid, &err), -EEXIST);
+	ck_assert_ptr_nonnull(strstr(err.msg, path));
+	unlink(path);
+	ck_assert_int_eq(hc_control_connect(path), -ENOENT);
+	rmdir(dir);
+}
+END_TEST
+
+/* A user outside the group cannot connect; one inside can (the daemon still checks). Needs
+ * root to become those users. */
+START_TEST(outsider_refused_member_admitted)
+{
+	char dir[] = "/tmp/hc-test-control-XXXXXX", path[256];
+	struct hc_error err;
+	const gid_t op = 4242;
+	int fd, status;
+	pid_t pid;
+
+	if (geteuid() != 0) {
+		fprintf(stderr, "outsider_refused_member_admitted: not root, cannot change user\n");
+		ck_assert_msg(getenv("HEADCAL_TEST_NO_ROOT") != NULL,
+			      "run as root, or set HEADCAL_TEST_NO_ROOT to skip");
+		return;
+	}
+	ck_assert_ptr_nonnull(mkdtemp(dir));
+	chmod(dir, 0755);
+	snprintf(path, sizeof(path), "%s/control", dir);
+	fd = hc_control_listen(path, op, &err);
+	ck_assert_int_ge(fd, 0);
+	for (int member = 0; member <= 1; member++) {
+		pid = fork();
+		ck_assert_int_ge(pid, 0);
+		if (pid == 0) {
+			gid_t groups[1] = {op};
+			struct hc_control_peer p;
+			int c;
+			if (setgroups(member ? 1 : 0, groups) < 0 || setgid(65534) < 0 ||
+			    setuid(65534) < 0)
+				_exit(10);
+			c = hc_control_connect(path);
+			if (!member)
+				_exit(c == -EACCES ? 0 : 11);
+			if (c < 0)
+				_exit(12);
+			(void)p;
+			_exit(0);
+		}
+		ck_assert_int_eq(waitpid(pid, &status, 0), pid);
+		ck_assert_msg(WIFEXITED(status) && WEXITSTATUS(status) == 0,
+			      "member %d: child exit %d", member, WEXITSTATUS(status));
+		if (member) {
+			struct hc_control_peer p;
+			int a = accept4(fd, NULL, NULL, SOCK_CLOEXEC);
+			ck_assert_int_ge(a, 0);
+			ck_assert_int_eq(hc_control_peer(a, op, &p), 0);
+			ck_assert_int_eq(p.uid, 65534);
+			ck_assert_int_eq(p.in_group, 1);
+			ck_assert_int_eq(hc_control_peer(a, op + 1, &p), 0);
+			ck_assert_int_eq(p.in_group, 0);
+			close(a);
+		}
+	}
+	close(fd);
+	unlink(path);
+	rmdir(dir);
+}
+END_TEST
+
+int main(void)
+{
+	Suite *s = suite_create("control");
+	TCase *tc = tcase_create("core");
+	SRunner *sr;
+	int failed;
+
+	tcase_add_test(tc, requests_parse);
+	tcase_add_test(tc, bad_requests_refused_with_reason);
+	tcase_add_test(tc, socket_mode_group_peer_and_ask);
+	tcase_add_test(tc, outsider_refused_member_admitted);
+	suite_add_tcase(s, tc);
+	sr = srunner_create(s);
+	srunner_run_all(sr, CK_ENV);
+	failed = srunner_ntests_failed(sr);
+	srunner_free(sr);
+	return failed ? EXIT_FAILURE : EXIT_SUCCESS;
+}
