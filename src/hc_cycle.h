@@ -7,7 +7,7 @@
  * For each axis asked (x, then y): plan -> approach pose -> station -> settle -> extend probe
  * (when the axis has a probe coil) -> read -> retract -> turn the end link 180 deg -> settle ->
  * extend -> read -> retract, the pair repeated N times; after the axis the arm departs to the
- * approach pose; then compute, publish, store. Measuring modes (METHOD.md care point 6): hold
+ * approach pose; then compute, publish, store. Measuring modes (docs/method.md, care point 6): hold
  * (only the end link turns between readings) and reapproach (before every reading the arm
  * goes to the approach pose and back). Motion modes: lcm (move requests answered by move
  * status) and manual (the target is published, the operator jogs the robot there and

@@ -1,4 +1,4 @@
-// The axis-error metrics of METHOD.md, shared by every kinematics kind.
+// The axis-error metrics of docs/method.md ("Metrics"), shared by every kinematics kind.
 #include <headcal/hc_kin.h>
 
 #include <Eigen/Dense>
@@ -32,7 +32,7 @@ extern "C" double hc_scara_axis_error_at(const struct hc_robot *r, double x, dou
 {
 	const double l2 = r->l2, l3 = r->l3;
 	const double x2 = x * x;
-	// Heron-like form of METHOD.md: sqrt(2x^2(l2^2+l3^2) - x^4 - (l3^2-l2^2)^2) / (2x)
+	// Heron, docs/method.md (10): sqrt(2x^2(l2^2+l3^2) - x^4 - (l3^2-l2^2)^2) / (2x)
 	const double d = l3 * l3 - l2 * l2;
 	const double rad = 2.0 * x2 * (l2 * l2 + l3 * l3) - x2 * x2 - d * d;
 

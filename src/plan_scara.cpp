@@ -1,4 +1,4 @@
-// The exact SCARA planner (METHOD.md care point 4; docs/planner.md explains the algorithm).
+// The exact SCARA planner (docs/method.md, care point 4; docs/planner.md explains the algorithm).
 //
 // The end-link axis sits at s u on the base axis u; r = |s|. Each half axis (sign of s) and
 // elbow branch (sign of q3) is a one-parameter family, parametrised here by t = |q3| in

@@ -19,7 +19,7 @@
 #define DEG (M_PI / 180.0)
 #define UM  1e-6
 
-/* The worked example of METHOD.md. */
+/* The worked example of docs/method.md. */
 static const char *worked =
     "[robot]\nname = scara1\nkinematics = scara\nl2_m = 0.30\nl3_m = 0.20\n"
     "[joint q2]\nmin_deg = -140\nmax_deg = 140\nerror_deg = 0.01\n"
@@ -153,7 +153,7 @@ START_TEST(exact_without_errors)
 }
 END_TEST
 
-/* METHOD.md care point 6: the point choice buys the axis position; the head offset does not
+/* docs/method.md, care point 6: the point choice buys the axis position; the head offset does not
  * care in hold mode and does in reapproach mode. Default error model. */
 START_TEST(optimum_beats_worst)
 {
@@ -223,7 +223,7 @@ START_TEST(sensor_noise_statistics)
 END_TEST
 
 /* Only the q3 per-move error: in hold mode the half-sum's spread on x0 is the analytic on-axis
- * error l2 l3 |sin q3| / x * sigma at each station (METHOD.md care point 1). */
+ * error l2 l3 |sin q3| / x * sigma at each station (docs/method.md, care point 1). */
 START_TEST(axis_error_is_the_analytic_one)
 {
 	const int n = 20000;

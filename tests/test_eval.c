@@ -386,7 +386,7 @@ START_TEST(uncertainty_hold_general)
 }
 END_TEST
 
-/* What the point choice buys (METHOD.md care point 6): registration at the optimum beats the
+/* What the point choice buys (docs/method.md, care point 6): registration at the optimum beats the
  * worst point by the ratio of the axis errors. */
 START_TEST(prediction_orders_stations)
 {

@@ -175,7 +175,7 @@ START_TEST(ik_out_of_reach)
 }
 END_TEST
 
-/* On an axis every metric reduces to l2 l3 |sin q3| / r * e3 (METHOD.md care point 1). */
+/* On an axis every metric reduces to l2 l3 |sin q3| / r * e3 (docs/method.md, care point 1). */
 START_TEST(axis_error_closed_form)
 {
 	struct hc_robot r;
@@ -216,7 +216,8 @@ START_TEST(axis_error_closed_form)
 }
 END_TEST
 
-/* Worst value min(l2, l3) e3 at sqrt(|l3^2 - l2^2|), against a dense scan (care point 2). */
+/* Worst value min(l2, l3) e3 at sqrt(|l3^2 - l2^2|), against a dense scan (docs/method.md,
+ * care point 2). */
 START_TEST(axis_error_peak)
 {
 	struct hc_robot r;

@@ -143,7 +143,7 @@ START_TEST(worked_example_matches_exact_planner)
 		ck_assert_double_eq_tol(dc.robot.joint[k].a, dh.joint[k].a, 1e-15);
 		ck_assert_double_eq_tol(dc.robot.joint[k].error, dh.joint[k].error, 1e-15);
 	}
-	/* METHOD.md's published figures */
+	/* the worked example's figures (docs/method.md) */
 	ck_assert_int_eq(hc_plan_chain(&dc.robot, &dc.planner, HC_AXIS_X, &p, &err), 0);
 	ck_assert_int_eq(p.reachable, 1);
 	ck_assert_double_eq_tol(p.optimum.s, 0.499543, 1e-6);

@@ -1,4 +1,4 @@
-/* The exact SCARA planner: the worked example of METHOD.md on both axes, the care points
+/* The exact SCARA planner: the worked example of docs/method.md on both axes, its care points
  * (l2 < l3, l2 = l3), unreachable axes, limits beyond +-180 deg from the config, and the
  * optimum and worst point against a brute-force scan of the axis on random robots. The scan
  * uses its own admissibility test built from the public primitives (IK, joint limits,
@@ -167,7 +167,7 @@ static struct pose check_pose(const struct hc_robot *r, const struct hc_planner_
 	return ps;
 }
 
-/* --- the worked example (METHOD.md) --- */
+/* --- the worked example (docs/method.md) --- */
 
 START_TEST(worked_example_x)
 {
@@ -333,10 +333,10 @@ START_TEST(q4_turn_choice)
 }
 END_TEST
 
-/* --- care points --- */
+/* --- care points (docs/method.md) --- */
 
-/* l3 > l2: the worst pose has q2 = -+90 deg (care point 2); without limits or margins the
- * optimum is a zero, singular, and all four zero poses tie. */
+/* l3 > l2: the worst pose has q2 = -+90 deg (docs/method.md, care point 2); without limits or
+ * margins the optimum is a zero, singular, and all four zero poses tie. */
 START_TEST(care_point_l3_longer)
 {
 	struct hc_robot r;
@@ -377,7 +377,7 @@ START_TEST(care_point_l3_longer)
 }
 END_TEST
 
-/* l2 = l3: the folded end is the base column; never a zero (care point 3). */
+/* l2 = l3: the folded end is the base column; never a zero (docs/method.md, care point 3). */
 START_TEST(care_point_equal_links)
 {
 	struct hc_robot r;

@@ -1,4 +1,4 @@
-/* Measurement evaluation (METHOD.md "From readings to the answer"): from the sensor readings
+/* Measurement evaluation (docs/method.md, "From readings to the answer"): from the sensor readings
  * taken before and after each 180 degree turn of the end link, the head offset t = (tx, ty) in
  * the end-link frame, the registration of each sensor in the robot's nominal base frame, the
  * scatter over repeats and the predicted uncertainty. Shared by the daemon and the accuracy
@@ -31,7 +31,7 @@ extern "C" {
 #define HC_EVAL_DEFAULT_MIN_CONDITIONING 0.1	      /* |cos(theta_x - theta_y)| below: refused */
 #define HC_EVAL_DEFAULT_MAX_TURN_ERROR	 0.0872664626 /* 5 deg: a turn further from pi: refused */
 
-/* METHOD.md care point 7, for results and docs. */
+/* docs/method.md, care point 7, for results and docs. */
 #define HC_EVAL_FRAME_NOTE                                                                         \
 	"axes x0, y0 are the robot's nominal kinematic axes (joint zeros as configured, "          \
 	"angles from the encoders); the sensors' registration is given in that frame; "            \

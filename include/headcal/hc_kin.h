@@ -63,7 +63,7 @@ void hc_robot_jacobian(const struct hc_robot *r, const double *q, double *J);
 double hc_axis_error(const struct hc_robot *r, const double *J, const double a[3],
 		     enum hc_metric m);
 
-/* SCARA closed forms (METHOD.md, care points 1-3), for positive axis distance x:
+/* SCARA closed forms (docs/method.md, care points 1-3), for positive axis distance x:
  * on-axis error l2 l3 |sin q3| / x * e3 (0 outside the annulus). Real-time safe. */
 double hc_scara_axis_error_at(const struct hc_robot *r, double x, double e3);
 

@@ -1,5 +1,5 @@
 /* The planner: where on a base axis (x0 or y0) to put the end-link axis for the rotation
- * measurement, under joint limits and margins (METHOD.md). Init-time work (allocates, may run
+ * measurement, under joint limits and margins (docs/method.md). Init-time work (allocates, may run
  * NLopt); never on the real-time path. */
 #ifndef HC_PLAN_H
 #define HC_PLAN_H
@@ -33,7 +33,7 @@ struct hc_axis_plan {
 	int n_equivalent;	       /* every optimum tying with it (mirror elbow, half axes) */
 	struct hc_station equivalent[HC_PLAN_MAX_EQUIV];
 	struct hc_station worst; /* the largest error on the admissible set */
-	/* SCARA analytic points (METHOD.md), as distances |s| along the axis. */
+	/* SCARA analytic points (docs/method.md), as distances |s| along the axis. */
 	int has_analytic;
 	int n_zeros;
 	double zeros[2]; /* folded |l2-l3| (omitted when l2 = l3), stretched l2+l3 */
@@ -52,7 +52,7 @@ int hc_plan_axis(const struct hc_robot *r, const struct hc_planner_cfg *cfg, enu
 		 struct hc_axis_plan *out, struct hc_error *err);
 
 /* The exact SCARA planner: candidates from constraint boundaries and analytic zeros
- * (METHOD.md care point 4; docs/planner.md). Fills every field of out: equivalent[] in the
+ * (docs/method.md, care point 4; docs/planner.md). Fills every field of out: equivalent[] in the
  * order of preference (positive half axis, elbow +1, larger |s|), optimum = equivalent[0];
  * interval[] by elbow (+1 first), then s ascending. Allocation-free; any thread. */
 int hc_plan_scara(const struct hc_robot *r, const struct hc_planner_cfg *cfg, enum hc_axis axis,

@@ -17,7 +17,7 @@ extern "C" {
 
 enum hc_kinematics { HC_KIN_SCARA = 0, HC_KIN_DH = 1 };
 enum hc_joint_type { HC_JOINT_REVOLUTE = 0, HC_JOINT_PRISMATIC = 1 };
-/* Error along a base axis a for joint errors e_j (METHOD.md):
+/* Error along a base axis a for joint errors e_j (docs/method.md, "Metrics"):
  * patent: |sum_j a.J_j e_j|, the patent's formulas (5)/(6) with the given joint errors;
  * worst:  sum_j |a.J_j| e_j, the bound for independent errors;
  * rms:    sqrt(sum_j (a.J_j e_j)^2), e_j read as one sigma. */
