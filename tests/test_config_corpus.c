@@ -1,4 +1,4 @@
-/* The broken-config corpus (issue 7): every key of every example config (the examples/ *.conf
+/* The broken-config corpus: every key of every example config (the examples/ *.conf
  * files) and of tests/config-corpus/full.conf broken in turn (bad number, out of range, wrong word,
  * empty, removed, duplicated, renamed), the files truncated at every line and every byte,
  * bytes flipped at random, binary junk, huge values, very long lines, odd and many sections,

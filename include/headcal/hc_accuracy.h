@@ -142,7 +142,7 @@ int hc_four_point_solve(int n, const double (*c)[2], const double *theta, double
 const char *hc_acc_station_name(enum hc_acc_station s);
 const char *hc_acc_mode_name(enum hc_acc_mode m);
 
-/* Output: the JSON document of issue 6 (json-c), the human table, and the PLplot bar chart
+/* Output: the JSON document of docs/accuracy.md (json-c), the human table, and the PLplot bar chart
  * (PNG through the pngcairo driver). 0 or a negative errno with err set. */
 int hc_accuracy_write_json(FILE *out, const struct hc_robot *r,
 			   const struct hc_accuracy_result *res, struct hc_error *err);

@@ -1,4 +1,4 @@
-/* headcal accuracy: predict the calibration's accuracy by Monte Carlo (issue 6). */
+/* headcal accuracy: predict the calibration's accuracy by Monte Carlo (docs/accuracy.md). */
 #include <headcal/hc_accuracy.h>
 #include "hc_cli.h"
 #include <headcal/hc_config.h>

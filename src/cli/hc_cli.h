@@ -19,7 +19,7 @@ struct hc_cli_command {
 
 int hc_cli_plan(int argc, char **argv);
 int hc_cli_map(int argc, char **argv);
-/* headcal accuracy: the Monte Carlo predictor of a calibration's accuracy (issue 6). */
+/* headcal accuracy: the Monte Carlo predictor of a calibration's accuracy (docs/accuracy.md). */
 int hc_cli_accuracy(int argc, char **argv);
 
 /* The subcommands of the measurement cycle (src/cli_<name>.c). */

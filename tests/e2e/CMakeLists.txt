@@ -28,7 +28,7 @@ if(EXISTS ${PROJECT_SOURCE_DIR}/tests/vcan/run-in-vm)
 endif()
 
 # N calibrations of the cell against `headcal accuracy`'s prediction for the same error model
-# (issue 6): the spread of the head offset and sensor zero errors within chi-square bounds.
+# (docs/accuracy.md): the spread of the head offset and sensor zero errors within chi-square bounds.
 add_executable(e2e_accuracy e2e_accuracy.c)
 target_link_libraries(e2e_accuracy PRIVATE headcal_sim PkgConfig::CHECK)
 add_dependencies(e2e_accuracy headcal headcald)

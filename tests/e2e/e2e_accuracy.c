@@ -1,4 +1,4 @@
-/* End to end against the predictor (issue 6, "proven against the real cell model"): N real
+/* End to end against the predictor (docs/accuracy.md, "Proven against the simulated cell"): N real
  * calibrations of the simulated cell (headcald against headcal sim, real processes, real LCM)
  * give errors of the head offset and of the sensor zeros against the cell's truth whose spread
  * agrees with `headcal accuracy`'s Monte Carlo (hc_accuracy_run) for the same error model.

@@ -1,4 +1,4 @@
-# Fault tests against the running daemon (issue 7), in a private network namespace with real
+# Fault tests against the running daemon, in a private network namespace with real
 # LCM multicast on lo, like tests/daemon. Labels: faults, integration.
 add_executable(test_lcm_faults test_lcm_faults.c)
 target_link_libraries(test_lcm_faults PRIVATE headcal_sim PkgConfig::CHECK)

@@ -1,4 +1,4 @@
-/* Faults against the running headcald, end to end (issue 7): the robot controller that never
+/* Faults against the running headcald, end to end: the robot controller that never
  * answers a move, answers it with a failure or reports done where the robot never settles;
  * duplicated, stale and misaddressed commands and move status; the Modbus sensor gateway that
  * goes silent mid-read; an encoder whose heartbeat, or whose TPDOs alone, stop mid-cycle.

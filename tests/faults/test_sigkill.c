@@ -1,4 +1,4 @@
-/* SIGKILL of the running headcald at random moments (issue 7): the simulated cell and the
+/* SIGKILL of the running headcald at random moments: the simulated cell and the
  * daemon in a private network namespace (hc_session); a calibration is started and the daemon
  * is killed at a random moment between the start and a little past the time one calibration
  * takes, many times over. After each kill every stored result in the state directory must be

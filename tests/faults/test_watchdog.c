@@ -1,4 +1,4 @@
-/* The watchdog when the acquisition thread stalls (issue 7). headcald runs against headcal sim,
+/* The watchdog when the acquisition thread stalls. headcald runs against headcal sim,
  * each a real process telling its readiness on its own notify socket; the daemon gets
  * WATCHDOG_USEC and WATCHDOG_PID as systemd gives them with WatchdogSec=, and the test reads
  * its notify socket as systemd would. WATCHDOG=1 must come regularly; then, with a

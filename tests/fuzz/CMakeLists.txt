@@ -1,4 +1,4 @@
-# libFuzzer targets (issue 7). Only with -DHEADCAL_FUZZ=ON and clang, in a build dir of their
+# libFuzzer targets. Only with -DHEADCAL_FUZZ=ON and clang, in a build dir of their
 # own: scripts/fuzz configures it (CC=clang CXX=clang++ -DHEADCAL_FUZZ=ON -DHEADCAL_SANITIZE=ON)
 # and builds the target headcal_fuzz only. The core library and the generated LCM code get
 # libFuzzer's coverage instrumentation here; HEADCAL_SANITIZE adds ASan + UBSan to everything.
