@@ -1,3 +1,5 @@
+/* The whole config file in one pass: each module parses its own sections of one shared INI
+ * document, in dependency order, and whatever no module claimed is an error. */
 #include <headcal/hc_config.h>
 #include <headcal/hc_ini.h>
 

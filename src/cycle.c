@@ -1,3 +1,5 @@
+/* The measurement cycle's transitions (hc_cycle.h): each event moves the state and appends the
+ * actions the runner must carry out; no I/O, no clock, no allocation after create. */
 #include "hc_cycle.h"
 
 #include <errno.h>

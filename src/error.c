@@ -1,3 +1,5 @@
+/* struct hc_error: the first error recorded wins, so the message that reaches the user names
+ * the root cause rather than a caller's restatement of it. */
 #include <headcal/hc_error.h>
 
 #include <stdarg.h>

@@ -1,3 +1,6 @@
+/* From the sensor readings to the answer (docs/method.md): half-differences and half-sums, each
+ * pair corrected for an imperfect turn, the head offset by least squares, each sensor's
+ * registration, and the predicted uncertainty. */
 #include <headcal/hc_eval.h>
 
 #include <errno.h>

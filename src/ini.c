@@ -1,3 +1,6 @@
+/* The INI layer under every config module: inih parses; this keeps the line of every section
+ * and key, refuses what inih would let through (duplicates, over-long lines, NUL bytes), and
+ * applies the modules' key tables with their types and ranges. */
 #include <headcal/hc_ini.h>
 
 #include <ctype.h>

@@ -1,3 +1,5 @@
+/* Checks an LCM message's bytes against its type's wire layout before lcm-gen's decoder sees
+ * them, so a malformed datagram is refused instead of crashing or leaking (hc_lcm_check.h). */
 #include "hc_lcm_check.h"
 
 #include <errno.h>

@@ -1,3 +1,5 @@
+/* LCM publishing off the event loop: each message is flattened into a preallocated ring slot,
+ * and a publisher thread encodes and sends it (hc_lcmpub.h). */
 #include "hc_lcmpub.h"
 
 #include <errno.h>

@@ -1,3 +1,5 @@
+/* Logging for the programs (library modules do not log): one sanitised line per message on
+ * stderr with the syslog level prefix journald reads, rate-limited on repeating fault paths. */
 #include "hc_log.h"
 
 #include <stdarg.h>

@@ -1,3 +1,5 @@
+/* The Modbus client for the displacement sensors: a thread per bus runs the libmodbus
+ * transactions (retries, reconnect with backoff), fed by a request queue, answers on an eventfd. */
 #define _GNU_SOURCE /* pthread_setname_np */
 #include "hc_modbus.h"
 #include "modbus_private.h"

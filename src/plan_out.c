@@ -1,3 +1,5 @@
+/* Plans as the user reads them: the JSON of `headcal plan --json` (json-c) and the human
+ * report. */
 #include <headcal/hc_plan_out.h>
 
 #include <json-c/json.h>

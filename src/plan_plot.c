@@ -1,3 +1,6 @@
+/* The plan's pictures (PLplot, PNG or SVG), for a SCARA: the error along each axis on both
+ * elbow branches with the optimum, the worst point and what is inadmissible, and the workspace
+ * map of the axis error. */
 #include <headcal/hc_kin.h>
 #include <headcal/hc_plan_out.h>
 

@@ -1,3 +1,5 @@
+/* [robot], [joint ...], [tool] and [planner] as config tables: the robot model and the planner's
+ * settings in metres and radians; and the joint-limit rules (admissible mod 360, wrapping). */
 #include <headcal/hc_robot.h>
 
 #include <ctype.h>

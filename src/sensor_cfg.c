@@ -1,3 +1,5 @@
+/* [modbus NAME] and [sensor NAME] as config tables, with the checks a table cannot express: the
+ * sensor's bus exists, RTU unit ids, register widths, a spread limit when samples > 1. */
 #include <headcal/hc_sensor.h>
 
 #include <ctype.h>

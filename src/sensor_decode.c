@@ -1,3 +1,6 @@
+/* Registers to metres and back, the pure decoding the Modbus client and the simulated sensor
+ * share (every register type and word order, scale, offset, the stroke check), and sample
+ * statistics. Real-time safe. */
 #include <headcal/hc_sensor.h>
 
 #include <errno.h>

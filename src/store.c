@@ -1,3 +1,5 @@
+/* The results store: one JSON file per calibration, written so that a crash never leaves a
+ * partial result under a final name, and read back without trusting any file. */
 #include "hc_store.h"
 
 #include <ctype.h>

@@ -1,4 +1,5 @@
-/* headcal plan / headcal map */
+/* headcal plan and headcal map: where on each base axis to measure, and the workspace map of the
+ * axis error, from the config alone (no daemon). */
 #include "hc_cli.h"
 #include <headcal/hc_config.h>
 #include <headcal/hc_plan.h>

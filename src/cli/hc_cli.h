@@ -22,7 +22,7 @@ int hc_cli_map(int argc, char **argv);
 /* headcal accuracy: the Monte Carlo predictor of a calibration's accuracy (docs/accuracy.md). */
 int hc_cli_accuracy(int argc, char **argv);
 
-/* The subcommands of the measurement cycle (src/cli_<name>.c). */
+/* The subcommands of the measurement cycle (src/cli/cli_<name>.c). */
 int hc_cli_start(int argc, char **argv);
 int hc_cli_abort(int argc, char **argv);
 int hc_cli_confirm(int argc, char **argv);

@@ -1,4 +1,4 @@
-/* headcal: the command-line front end. Only wiring: each subcommand lives in src/cli_*.c. */
+/* headcal: the command-line front end. Only wiring: each subcommand lives in src/cli/cli_*.c. */
 #include "hc_cli.h"
 
 #include <stdio.h>

@@ -1,3 +1,5 @@
+/* The simulated displacement sensor: a real libmodbus server on its own thread that answers as
+ * the configured [sensor NAME] does, from the cell's truth, with faults injected on request. */
 #define _GNU_SOURCE /* accept4 */
 #include "hc_sensor_server.h"
 

@@ -1,3 +1,5 @@
+/* The Modbus tests' harness (peer.h): peers (pymodbus, socat) on a pipe, awaited by their ready
+ * line and stopped by PID; mbpoll runs to completion; one hc_modbus request and its answer. */
 #define _GNU_SOURCE /* pipe2 */
 #include "peer.h"
 
