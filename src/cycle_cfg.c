@@ -20,6 +20,8 @@ struct cycle_user {
 	double plan_s, settle_timeout_s, probe_s, read_s, compute_s;
 	int motion;
 	double move_s, confirm_s, manual_tol_rad, manual_tol_m, approach_m;
+	char key_file[HC_CYCLE_PATH_MAX];
+	int authenticate;
 };
 
 #define D(field) offsetof(struct cycle_user, field)
@@ -196,6 +198,20 @@ static const struct hc_cfg_key motion_keys[] = {
      .present_offset = NOKEY,
      .help = "the approach pose lies this far from the station along the axis, towards "
 	     "the base (negative: away from it), mm"},
+    {.name = "key_file",
+     .type = HC_CFG_STRING,
+     .offset = D(key_file),
+     .size = HC_CYCLE_PATH_MAX,
+     .def_str = "",
+     .present_offset = NOKEY,
+     .help = "lcm: the robot-controller link key (headcal keygen FILE; docs/security.md)"},
+    {.name = "authenticate",
+     .type = HC_CFG_BOOL,
+     .offset = D(authenticate),
+     .def = 1,
+     .present_offset = NOKEY,
+     .help = "lcm: sign move requests and take only signed move status (no: anyone on the "
+	     "LCM network can move the robot)"},
 };
 
 static int64_t ns(double s)
@@ -241,6 +257,14 @@ int hc_cycle_cfg_parse(struct hc_ini *ini, const struct hc_robot *r, struct hc_c
 	cfg->read_timeout_ns = ns(u.read_s);
 	cfg->compute_timeout_ns = ns(u.compute_s);
 	cfg->approach_m = u.approach_m;
+	snprintf(cfg->key_file, sizeof(cfg->key_file), "%s", u.key_file);
+	cfg->authenticate = u.authenticate;
+	hc_ini_get(ini, hc_ini_find_section(ini, "motion"), "mode", &cfg->mode_line);
+	{
+		int line = 0;
+		hc_ini_get(ini, hc_ini_find_section(ini, "motion"), "key_file", &line);
+		cfg->key_line = line;
+	}
 	cfg->n_joints = r->n_joints;
 	for (j = 0; j < r->n_joints && j < HC_MAX_JOINTS; j++) {
 		if (r->joint[j].type == HC_JOINT_PRISMATIC)
@@ -273,7 +297,10 @@ void hc_cycle_cfg_print(FILE *out, const struct hc_cycle_cfg *cfg)
 	    .manual_tol_rad = cfg->manual_tol_rad,
 	    .manual_tol_m = cfg->manual_tol_m,
 	    .approach_m = cfg->approach_m,
+	    .authenticate = cfg->authenticate,
 	};
+
+	snprintf(u.key_file, sizeof(u.key_file), "%s", cfg->key_file);
 
 	hc_cfg_print(out, "cycle", cycle_keys, N(cycle_keys), &u);
 	hc_cfg_print(out, "motion", motion_keys, N(motion_keys), &u);

@@ -11,6 +11,8 @@
 #define NOKEY -1
 #define N(a)  (sizeof(a) / sizeof((a)[0]))
 
+static const char *const lcm_command_names[] = {"none", "abort", NULL};
+
 static const char *const level_names[] = {"emerg",  "alert", "crit",  "err", "warning",
 					  "notice", "info",  "debug", NULL};
 
@@ -41,6 +43,14 @@ static const struct hc_cfg_key daemon_keys[] = {
 	 .max = 60000, .present_offset = NOKEY,
 	 .help = "an encoder without a valid position for longer than this stops a calibration "
 		 "(shorter gaps are waited out), ms"},
+	{.name = "control_socket", .type = HC_CFG_STRING,
+	 .offset = offsetof(struct hc_daemon_cfg, control_socket), .size = HC_DAEMON_PATH_MAX,
+	 .def_str = HC_CONTROL_DEFAULT_SOCKET, .present_offset = NOKEY,
+	 .help = "the operator's socket: start, abort and confirm (docs/security.md)"},
+	{.name = "operator_group", .type = HC_CFG_STRING,
+	 .offset = offsetof(struct hc_daemon_cfg, operator_group), .size = 64,
+	 .def_str = "headcal", .present_offset = NOKEY,
+	 .help = "the group whose members may use the control socket"},
 	{.name = "lcm_ring_slots", .type = HC_CFG_INT,
 	 .offset = offsetof(struct hc_daemon_cfg, ring_slots), .def = 64, .min = 4, .max = 4096,
 	 .present_offset = NOKEY, .help = "LCM messages queued for the publisher thread"},
@@ -56,6 +66,10 @@ static const struct hc_cfg_key lcm_keys[] = {
 	 .def = 0, .min = 0, .max = 255,
 	 .present_offset = offsetof(struct hc_daemon_cfg, lcm_ttl_given),
 	 .help = "multicast TTL: 0 keeps the messages on this host"},
+	{.name = "commands", .type = HC_CFG_ENUM, .offset = offsetof(struct hc_daemon_cfg, lcm_commands),
+	 .choices = lcm_command_names, .def = HC_LCM_COMMANDS_NONE, .present_offset = NOKEY,
+	 .help = "none | abort: an abort on the COMMAND channel is obeyed (an HMI stop button); "
+		 "start and confirm come only from the control socket"},
 };
 /* clang-format on */
 
@@ -74,6 +88,13 @@ int hc_daemon_cfg_parse(struct hc_ini *ini, struct hc_daemon_cfg *cfg, struct hc
 		hc_ini_get(ini, hc_ini_find_section(ini, "daemon"), "state_dir", &line);
 		return hc_error_set(err, -EINVAL,
 				    "%s:%d: [daemon] state_dir must be an absolute path",
+				    hc_ini_name(ini), line);
+	}
+	if (rc == 0 && cfg->control_socket[0] != '/') {
+		int line = 0;
+		hc_ini_get(ini, hc_ini_find_section(ini, "daemon"), "control_socket", &line);
+		return hc_error_set(err, -EINVAL,
+				    "%s:%d: [daemon] control_socket must be an absolute path",
 				    hc_ini_name(ini), line);
 	}
 	if (rc == 0 && cfg->log_level < 3)

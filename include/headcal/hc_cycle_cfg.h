@@ -17,6 +17,8 @@ extern "C" {
 
 enum hc_motion_mode { HC_MOTION_LCM = 0, HC_MOTION_MANUAL = 1 };
 
+#define HC_CYCLE_PATH_MAX 512
+
 /* Copied at create time; the cycle never looks config up. Times in ns. */
 struct hc_cycle_cfg {
 	enum hc_motion_mode motion;
@@ -35,6 +37,10 @@ struct hc_cycle_cfg {
 	int has_probe[2];    /* the axis's sensor has a probe-extend coil */
 	double approach_m;   /* the runner's: approach pose this far from the station, m */
 	double sensor_sigma; /* the runner's: 1 sigma of an averaged reading, m */
+	/* the runner's: the robot-controller link (docs/security.md) */
+	char key_file[HC_CYCLE_PATH_MAX]; /* empty: none */
+	int authenticate;		  /* sign requests, take only signed status */
+	int mode_line, key_line;	  /* where [motion] mode and key_file are (0: absent) */
 	/* from the robot */
 	int n_joints;
 	unsigned prismatic_mask; /* bit j: joint j is prismatic */

@@ -14,6 +14,11 @@ extern "C" {
 #endif
 
 #define HC_DAEMON_PATH_MAX 512
+#define HC_CONTROL_DEFAULT_SOCKET "/run/headcald/control"
+
+/* [lcm] commands: start and confirm come only from the control socket; an abort on LCM is
+ * obeyed where a site wants a stop button on the network. */
+enum hc_lcm_commands { HC_LCM_COMMANDS_NONE = 0, HC_LCM_COMMANDS_ABORT = 1 };
 
 /* [daemon] and [lcm]. */
 struct hc_daemon_cfg {
@@ -27,6 +32,9 @@ struct hc_daemon_cfg {
 	int lcm_ttl;			    /* multicast TTL (0: this host only) */
 	int lcm_ttl_given;
 	int ring_slots; /* publisher ring: messages in flight */
+	char control_socket[HC_DAEMON_PATH_MAX]; /* the operator's socket */
+	char operator_group[64];		 /* who may use it */
+	enum hc_lcm_commands lcm_commands;	 /* what the COMMAND channel may still do */
 };
 
 /* Read [daemon] and [lcm] (claiming them). 0 or -EINVAL with err naming file:line. */

@@ -6,7 +6,8 @@ add_library(headcal_cli STATIC
             cli_demo.c     # demo
             cli_lcm.c      # talking to headcald: commands and their answers, status
             cli_start.c    # start
-            cli_control.c  # abort, confirm
+            cli_control.c  # the control socket's client: start, abort, confirm
+            cli_keygen.c   # keygen
             cli_status.c   # status
             cli_watch.c    # watch
             cli_results.c) # results, show

@@ -1,5 +1,5 @@
-/* What the subcommands that talk to headcald share: the config, a command and its answer,
- * following the status. */
+/* What the subcommands that follow headcald over LCM share: the config, and the cycle status
+ * drawn as a progress line (status, watch; anyone may read them). */
 #include "hc_lcm_check.h"
 #include "hc_cli.h"
 #include <headcal/hc_config.h>
@@ -22,13 +22,6 @@ static double now_s(void)
 	struct timespec ts;
 	clock_gettime(CLOCK_MONOTONIC, &ts);
 	return (double)ts.tv_sec + ts.tv_nsec * 1e-9;
-}
-
-static int64_t utime_now(void)
-{
-	struct timespec ts;
-	clock_gettime(CLOCK_REALTIME, &ts);
-	return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
 }
 
 int hc_cli_load_config(const char *path, struct hc_config *cfg)
@@ -113,64 +106,6 @@ static lcm_t *open_lcm(const struct hc_config *cfg)
 	if (!l)
 		fprintf(stderr, "headcal: cannot join LCM at %s\n", url);
 	return l;
-}
-
-int hc_cli_command(const struct hc_config *cfg, int command, int repeats, int mode, int n_axes,
-		   const int *axes, int timeout_ms, long long *request_id)
-{
-	char ch_cmd[96], ch_status[96];
-	struct answer a;
-	headcal_command_t m;
-	int8_t ax[2];
-	lcm_t *l = open_lcm(cfg);
-	lcm_subscription_t *sub;
-	double t0, resend;
-	int i;
-
-	if (!l)
-		return HC_EXIT_FAIL;
-	memset(&a, 0, sizeof(a));
-	a.quiet = 1;
-	hc_channel(ch_cmd, sizeof(ch_cmd), cfg->robot.name, "COMMAND");
-	hc_channel(ch_status, sizeof(ch_status), cfg->robot.name, "STATUS");
-	sub = lcm_subscribe(l, ch_status, on_status_raw, &a);
-	memset(&m, 0, sizeof(m));
-	srand((unsigned)utime_now() ^ (unsigned)getpid());
-	a.request_id = (utime_now() & 0x7fffffffffffLL) * 16 + (rand() & 15);
-	m.utime = utime_now();
-	m.robot = (char *)cfg->robot.name;
-	m.request_id = a.request_id;
-	m.command = (int8_t)command;
-	m.repeats = repeats;
-	m.mode = (int8_t)mode;
-	m.num_axes = (int8_t)n_axes;
-	for (i = 0; i < n_axes && i < 2; i++)
-		ax[i] = (int8_t)axes[i];
-	m.axes = ax;
-	headcal_command_t_publish(l, ch_cmd, &m);
-	t0 = resend = now_s();
-	while (!a.got && now_s() - t0 < timeout_ms / 1000.0) {
-		lcm_handle_timeout(l, 100);
-		/* UDP may lose it: the daemon ignores a request id it has seen */
-		if (!a.got && now_s() - resend > 1.0) {
-			headcal_command_t_publish(l, ch_cmd, &m);
-			resend = now_s();
-		}
-	}
-	if (sub)
-		lcm_unsubscribe(l, sub);
-	lcm_destroy(l);
-	if (request_id)
-		*request_id = a.request_id;
-	if (!a.got) {
-		fprintf(stderr,
-			"headcal: no answer from headcald for robot %s within %.1f s (is it "
-			"running? same LCM URL?)\n",
-			cfg->robot.name, timeout_ms / 1000.0);
-		return HC_EXIT_FAIL;
-	}
-	printf("%s\n", a.msg);
-	return a.got > 0 ? HC_EXIT_OK : HC_EXIT_FAIL;
 }
 
 int hc_cli_follow(const struct hc_config *cfg, long long request_id, int quiet, double timeout_s)

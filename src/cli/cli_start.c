@@ -2,6 +2,8 @@
 #include "hc_cli.h"
 #include <headcal/hc_config.h>
 
+#include "hc_control.h"
+
 #include <lcmtypes/headcal_command_t.h>
 
 #include <getopt.h>
@@ -33,16 +35,17 @@ int hc_cli_start(int argc, char **argv)
 					     {"repeats", required_argument, NULL, 'n'},
 					     {"mode", required_argument, NULL, 'm'},
 					     {"wait", no_argument, NULL, 'w'},
+					     {"socket", required_argument, NULL, 's'},
 					     {"help", no_argument, NULL, 'h'},
 					     {NULL, 0, NULL, 0}};
 	static struct hc_config cfg;
-	const char *path = NULL;
+	const char *path = NULL, *sock = NULL;
 	int c, axes[2], n_axes = 0, repeats = 0, mode = HEADCAL_COMMAND_T_MODE_DEFAULT, wait = 0;
-	long long id;
+	struct hc_control_request r;
 	char *end;
-	int rc;
+	int rc, i;
 
-	while ((c = getopt_long(argc, argv, "c:a:n:m:wh", opts, NULL)) != -1) {
+	while ((c = getopt_long(argc, argv, "c:a:n:m:ws:h", opts, NULL)) != -1) {
 		switch (c) {
 		case 'c':
 			path = optarg;
@@ -74,12 +77,16 @@ int hc_cli_start(int argc, char **argv)
 		case 'w':
 			wait = 1;
 			break;
+		case 's':
+			sock = optarg;
+			break;
 		case 'h':
 			printf(
 			    "usage: headcal start [--config FILE] [--axes x,y] [--repeats N]\n"
-			    "                     [--mode hold|reapproach] [--wait]\n\n"
-			    "Ask headcald for a calibration; --wait follows it to the end (exit 0\n"
-			    "when a result was stored).\n");
+			    "                     [--mode hold|reapproach] [--wait] [--socket PATH]\n\n"
+			    "Ask headcald for a calibration over its control socket (members of the\n"
+			    "operator group only); --wait follows it to the end (exit 0 when a result\n"
+			    "was stored).\n");
 			return HC_EXIT_OK;
 		default:
 			return HC_EXIT_USAGE;
@@ -90,8 +97,13 @@ int hc_cli_start(int argc, char **argv)
 	rc = hc_cli_load_config(path, &cfg);
 	if (rc)
 		return rc;
-	rc = hc_cli_command(&cfg, HEADCAL_COMMAND_T_START, repeats, mode, n_axes, axes, 5000, &id);
-	if (rc || !wait)
-		return rc;
-	return hc_cli_follow(&cfg, id, 0, 0);
+	memset(&r, 0, sizeof(r));
+	r.command = HC_CONTROL_START;
+	r.repeats = repeats;
+	r.mode = mode;
+	r.n_axes = n_axes;
+	for (i = 0; i < n_axes; i++)
+		r.axes[i] = axes[i];
+	r.follow = wait;
+	return hc_cli_control(&cfg, sock, &r, 0);
 }

@@ -9,7 +9,13 @@
 extern "C" {
 #endif
 
-enum { HC_EXIT_OK = 0, HC_EXIT_FAIL = 1, HC_EXIT_USAGE = 2, HC_EXIT_UNREACHABLE = 3 };
+enum {
+	HC_EXIT_OK = 0,
+	HC_EXIT_FAIL = 1,
+	HC_EXIT_USAGE = 2,
+	HC_EXIT_UNREACHABLE = 3,
+	HC_EXIT_NOPERM = 77, /* sysexits' EX_NOPERM: not a member of the operator group */
+};
 
 struct hc_cli_command {
 	const char *name;
@@ -32,15 +38,19 @@ int hc_cli_results(int argc, char **argv);
 int hc_cli_show(int argc, char **argv);
 int hc_cli_sim(int argc, char **argv);
 int hc_cli_demo(int argc, char **argv);
+int hc_cli_keygen(int argc, char **argv);
 
 /* Shared by the subcommands that talk to headcald (src/cli/cli_lcm.c). */
 struct hc_config;
 /* Load the config (path NULL: the default), naming errors on stderr. 0 or HC_EXIT_USAGE. */
 int hc_cli_load_config(const char *path, struct hc_config *cfg);
-/* Send a command (HEADCAL_COMMAND_T_START ...) and wait up to timeout_ms for the daemon's
- * answer; prints it. Exit status: 0 accepted, 1 rejected or no answer. */
-int hc_cli_command(const struct hc_config *cfg, int command, int repeats, int mode, int n_axes,
-		   const int *axes, int timeout_ms, long long *request_id);
+/* Send a request over headcald's control socket (socket_path NULL: the config's) and print the
+ * answer; a followed start draws its progress (unless quiet) to the end. Exit status: 0
+ * accepted (a followed start: a result was stored), 1 rejected, no daemon or a fault, 77 not a
+ * member of the operator group (src/cli/cli_control.c). */
+struct hc_control_request;
+int hc_cli_control(const struct hc_config *cfg, const char *socket_path,
+		   const struct hc_control_request *r, int quiet);
 /* Follow the cycle status, drawing a progress line, until a cycle ends (request_id 0: any).
  * Exit status: 0 the cycle stored a result, 1 it faulted or the daemon went silent. */
 int hc_cli_follow(const struct hc_config *cfg, long long request_id, int quiet, double timeout_s);

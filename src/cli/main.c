@@ -16,6 +16,7 @@ static const struct hc_cli_command commands[] = {
     {"confirm", hc_cli_confirm, "confirm a manual jog (checked against the encoders)"},
     {"status", hc_cli_status, "the cycle's state, once"},
     {"watch", hc_cli_watch, "follow a calibration with a progress bar"},
+    {"keygen", hc_cli_keygen, "write a new key for the robot-controller link"},
     {"results", hc_cli_results, "list the stored calibrations"},
     {"show", hc_cli_show, "show one stored calibration (ID or latest)"},
     {NULL, NULL, NULL},
