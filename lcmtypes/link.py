@@ -123,9 +123,7 @@ class Daemon:
         if not verify(key, status):
             return BAD_TAG
         if status.status == move_status_t.IDLE and status.seq == 0:
-            if status.session not in (self.session, 0):
-                return OTHER_SESSION
-            self.peer_nonce = status.nonce
+            self.peer_nonce = status.nonce  # whichever session it follows: only the nonce
             return OK
         if status.session != self.session:
             return OTHER_SESSION

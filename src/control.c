@@ -87,7 +87,8 @@ int hc_control_parse_request(const char *line, size_t len, struct hc_control_req
 			size_t n, i;
 			if (!json_object_is_type(val, json_type_array) ||
 			    (n = json_object_array_length(val)) > 2) {
-				rc = bad(why, whylen, "%s", "axes must be a list of at most 2 axes");
+				rc =
+				    bad(why, whylen, "%s", "axes must be a list of at most 2 axes");
 				break;
 			}
 			for (i = 0; i < n; i++) {
@@ -348,11 +349,10 @@ int hc_control_ask(int fd, const struct hc_control_request *r, int timeout_ms, c
 	if (message && mlen)
 		snprintf(message, mlen, "%s",
 			 json_object_object_get_ex(o, "message", &v) ? json_object_get_string(v)
-								      : answer);
+								     : answer);
 	if (request_id)
-		*request_id = json_object_object_get_ex(o, "request_id", &v)
-				  ? json_object_get_int64(v)
-				  : 0;
+		*request_id =
+		    json_object_object_get_ex(o, "request_id", &v) ? json_object_get_int64(v) : 0;
 	json_object_put(o);
 	return rc;
 }

@@ -39,11 +39,11 @@ enum hc_control_command {
 /* The modes and axes as the command carries them: the values of lcmtypes/command_t.lcm. */
 struct hc_control_request {
 	enum hc_control_command command;
-	int repeats;  /* 0: the configured default */
-	int mode;     /* 0 default, 1 hold, 2 reapproach (command_t's MODE_*) */
-	int n_axes;   /* 0: the configured axes */
-	int axes[2];  /* 0 x, 1 y (command_t's AXIS_*) */
-	int follow;   /* a start: stream its progress and end on this connection */
+	int repeats; /* 0: the configured default */
+	int mode;    /* 0 default, 1 hold, 2 reapproach (command_t's MODE_*) */
+	int n_axes;  /* 0: the configured axes */
+	int axes[2]; /* 0 x, 1 y (command_t's AXIS_*) */
+	int follow;  /* a start: stream its progress and end on this connection */
 };
 
 /* Parse one request line (without its newline). 0, or -EINVAL with why saying what is wrong
@@ -62,7 +62,7 @@ struct hc_control_peer {
 	uid_t uid;
 	gid_t gid;
 	char user[HC_CONTROL_NAME_MAX]; /* the uid's name, or the number when it has none */
-	int in_group;			/* uid 0, or the operator group is its gid or one of its groups */
+	int in_group; /* uid 0, or the operator group is its gid or one of its groups */
 };
 
 /* The peer of fd, and whether it belongs to group gid. 0 or a negative errno. */

@@ -243,8 +243,9 @@ enum hc_link_verdict hc_link_daemon_check(struct hc_link_daemon *d, const struct
 	if (hc_link_verify_status(key, m) < 0)
 		return HC_LINK_BAD_TAG;
 	if (m->status == HEADCAL_MOVE_STATUS_T_IDLE && m->seq == 0) {
-		if (m->session != d->session && m->session != 0)
-			return HC_LINK_OTHER_SESSION;
+		/* whichever session it follows: an announcement only teaches the nonce, and a
+		 * replayed one teaches a stale nonce that the controller refuses (nothing moves)
+		 * until the next genuine one */
 		d->peer_nonce = m->nonce;
 		return HC_LINK_OK;
 	}

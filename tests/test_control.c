@@ -98,9 +98,9 @@ START_TEST(bad_requests_refused_with_reason)
 	memset(big, ' ', sizeof(big));
 	ck_assert_int_eq(hc_control_parse_request(big, sizeof(big), &r, why, sizeof(why)), -EINVAL);
 	ck_assert_ptr_nonnull(strstr(why, "longer than"));
-	ck_assert_int_eq(hc_control_parse_request("{\"command\":\"abort\"}\0", 20, &r, why,
-						  sizeof(why)),
-			 -EINVAL);
+	ck_assert_int_eq(
+	    hc_control_parse_request("{\"command\":\"abort\"}\0", 20, &r, why, sizeof(why)),
+	    -EINVAL);
 }
 END_TEST
 

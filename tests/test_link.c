@@ -273,9 +273,13 @@ START_TEST(daemon_side)
 	status(&s, d.session, 4343, 0, IDLE, tag, &key);
 	ck_assert_int_eq(hc_link_daemon_check(&d, &key, &s, 0), HC_LINK_OK);
 	ck_assert(d.peer_nonce == 4343);
-	/* an announcement recorded in another daemon session teaches nothing */
-	status(&s, d.session + 1, 1, 0, IDLE, tag, &key);
-	ck_assert_int_eq(hc_link_daemon_check(&d, &key, &s, 0), HC_LINK_OTHER_SESSION);
+	/* one that still names the daemon's previous session teaches the nonce too */
+	status(&s, d.session + 1, 4343, 0, IDLE, tag, &key);
+	ck_assert_int_eq(hc_link_daemon_check(&d, &key, &s, 0), HC_LINK_OK);
+	ck_assert(d.peer_nonce == 4343);
+	/* an unsigned announcement teaches nothing */
+	status(&s, 0, 1, 0, IDLE, NULL, NULL);
+	ck_assert_int_eq(hc_link_daemon_check(&d, &key, &s, 0), HC_LINK_BAD_TAG);
 	ck_assert(d.peer_nonce == 4343);
 	/* requests carry our session and the learnt nonce */
 	request(&rq, 0, 0, 5, NULL, NULL);

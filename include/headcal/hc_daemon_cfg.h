@@ -13,7 +13,7 @@
 extern "C" {
 #endif
 
-#define HC_DAEMON_PATH_MAX 512
+#define HC_DAEMON_PATH_MAX	  512
 #define HC_CONTROL_DEFAULT_SOCKET "/run/headcald/control"
 
 /* [lcm] commands: start and confirm come only from the control socket; an abort on LCM is
@@ -31,7 +31,7 @@ struct hc_daemon_cfg {
 	char lcm_url[256];		    /* empty: LCM_DEFAULT_URL or LCM's default */
 	int lcm_ttl;			    /* multicast TTL (0: this host only) */
 	int lcm_ttl_given;
-	int ring_slots; /* publisher ring: messages in flight */
+	int ring_slots;				 /* publisher ring: messages in flight */
 	char control_socket[HC_DAEMON_PATH_MAX]; /* the operator's socket */
 	char operator_group[64];		 /* who may use it */
 	enum hc_lcm_commands lcm_commands;	 /* what the COMMAND channel may still do */

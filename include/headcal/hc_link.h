@@ -80,8 +80,9 @@ int hc_link_daemon_init(struct hc_link_daemon *d);
 
 /* Check a move status against the outstanding request seq (0: none outstanding). Accepted:
  * a valid tag, d's session, and seq == outstanding; an announcement (status IDLE, seq 0) with
- * a valid tag and d's session or session 0 is accepted too, and only teaches the nonce. On
- * HC_LINK_OK the controller's nonce is learnt. Any thread (one at a time per d). */
+ * a valid tag is accepted whatever session it names (the controller may still follow the
+ * daemon's previous run), and only teaches the nonce. On HC_LINK_OK the controller's nonce is
+ * learnt. Any thread (one at a time per d). */
 enum hc_link_verdict hc_link_daemon_check(struct hc_link_daemon *d, const struct hc_link_key *key,
 					  const headcal_move_status_t *m, int64_t outstanding);
 

@@ -35,8 +35,9 @@ static int connect_failed(const struct hc_config *cfg, const char *path, int rc)
 		return HC_EXIT_NOPERM;
 	}
 	if (rc == -ENOENT || rc == -ECONNREFUSED)
-		fprintf(stderr, "headcal: no headcald at %s (is it running? systemctl status "
-				"headcald)\n",
+		fprintf(stderr,
+			"headcal: no headcald at %s (is it running? systemctl status "
+			"headcald)\n",
 			path);
 	else
 		fprintf(stderr, "headcal: cannot connect to %s: %s\n", path, strerror(-rc));

@@ -12,10 +12,11 @@ int hc_cli_keygen(int argc, char **argv)
 	struct hc_error err;
 
 	if (argc == 2 && (!strcmp(argv[1], "--help") || !strcmp(argv[1], "-h"))) {
-		printf("usage: headcal keygen FILE\n\n"
-		       "Write a new random 32-byte key for the robot-controller link to FILE (64 hex\n"
-		       "digits, mode 0640; an existing file is never overwritten). Name it in\n"
-		       "[motion] key_file and give the same file to the controller's bridge.\n");
+		printf(
+		    "usage: headcal keygen FILE\n\n"
+		    "Write a new random 32-byte key for the robot-controller link to FILE (64 hex\n"
+		    "digits, mode 0640; an existing file is never overwritten). Name it in\n"
+		    "[motion] key_file and give the same file to the controller's bridge.\n");
 		return HC_EXIT_OK;
 	}
 	if (argc != 2 || argv[1][0] == '-') {

@@ -30,14 +30,11 @@ static int parse_axes(const char *s, int *axes)
 
 int hc_cli_start(int argc, char **argv)
 {
-	static const struct option opts[] = {{"config", required_argument, NULL, 'c'},
-					     {"axes", required_argument, NULL, 'a'},
-					     {"repeats", required_argument, NULL, 'n'},
-					     {"mode", required_argument, NULL, 'm'},
-					     {"wait", no_argument, NULL, 'w'},
-					     {"socket", required_argument, NULL, 's'},
-					     {"help", no_argument, NULL, 'h'},
-					     {NULL, 0, NULL, 0}};
+	static const struct option opts[] = {
+	    {"config", required_argument, NULL, 'c'},  {"axes", required_argument, NULL, 'a'},
+	    {"repeats", required_argument, NULL, 'n'}, {"mode", required_argument, NULL, 'm'},
+	    {"wait", no_argument, NULL, 'w'},	       {"socket", required_argument, NULL, 's'},
+	    {"help", no_argument, NULL, 'h'},	       {NULL, 0, NULL, 0}};
 	static struct hc_config cfg;
 	const char *path = NULL, *sock = NULL;
 	int c, axes[2], n_axes = 0, repeats = 0, mode = HEADCAL_COMMAND_T_MODE_DEFAULT, wait = 0;
@@ -81,12 +78,14 @@ int hc_cli_start(int argc, char **argv)
 			sock = optarg;
 			break;
 		case 'h':
-			printf(
-			    "usage: headcal start [--config FILE] [--axes x,y] [--repeats N]\n"
-			    "                     [--mode hold|reapproach] [--wait] [--socket PATH]\n\n"
-			    "Ask headcald for a calibration over its control socket (members of the\n"
-			    "operator group only); --wait follows it to the end (exit 0 when a result\n"
-			    "was stored).\n");
+			printf("usage: headcal start [--config FILE] [--axes x,y] [--repeats N]\n"
+			       "                     [--mode hold|reapproach] [--wait] [--socket "
+			       "PATH]\n\n"
+			       "Ask headcald for a calibration over its control socket (members of "
+			       "the\n"
+			       "operator group only); --wait follows it to the end (exit 0 when a "
+			       "result\n"
+			       "was stored).\n");
 			return HC_EXIT_OK;
 		default:
 			return HC_EXIT_USAGE;

@@ -104,8 +104,8 @@ void hc_session_stop(struct hc_session *s);
 
 const struct hc_config *hc_session_config(const struct hc_session *s);
 const char *hc_session_path(const struct hc_session *s,
-			    const char *what); /* "config",
-						* "truth", "state", "sim.log", "headcald.log" */
+			    const char *what); /* "config", "truth", "state", "sim.log",
+						* "headcald.log", "control" (the socket), "key" */
 /* The truth the cell wrote. */
 const struct hc_sim_truth *hc_session_truth(const struct hc_session *s);
 /* The PID of the daemon (daemon 1) or of the simulated cell (0); 0 when not running. */

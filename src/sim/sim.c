@@ -5,6 +5,7 @@
 #include <headcal/hc_config.h>
 #include <headcal/hc_daemon_cfg.h>
 #include <headcal/hc_kin.h>
+#include <headcal/hc_link.h>
 #include <headcal/hc_plan.h>
 #include "hc_sensor_server.h"
 #include "hc_sim.h"
@@ -59,6 +60,12 @@ struct hc_sim {
 	lcm_t *lcm;
 	lcm_subscription_t *sub;
 	long bad_requests; /* malformed move requests dropped (hc_lcm_check) */
+	/* the authenticated link (docs/security.md): the controller's side */
+	int authenticate, have_key;
+	struct hc_link_key key;
+	struct hc_link_ctrl link;
+	long dropped[HC_LINK_VERDICTS]; /* move requests dropped, by reason */
+	int64_t next_announce_ns;
 	char ch_request[128], ch_status[128];
 	int timerfd;
 	int pending;
@@ -325,8 +332,41 @@ static void publish_status(struct hc_sim *s, int64_t seq, int status, const char
 	    .status = (int8_t)status,
 	    .message = (char *)msg,
 	};
+	uint8_t tag[HC_LINK_TAG_LEN];
 
+	hc_link_ctrl_stamp(&s->link, &m);
+	if (s->have_key && hc_link_sign_status(&s->key, &m, tag) < 0)
+		return;
 	headcal_move_status_t_publish(s->lcm, s->ch_status, &m);
+}
+
+/* While idle the controller tells its nonce (and the session it follows), twice a second: the
+ * daemon sends nothing before it has heard one. */
+static void announce(struct hc_sim *s, int64_t now)
+{
+	if (now < s->next_announce_ns)
+		return;
+	s->next_announce_ns = now + 500000000LL;
+	if (!s->pending)
+		publish_status(s, 0, HEADCAL_MOVE_STATUS_T_IDLE, "");
+}
+
+/* Is the request the daemon's own, fresh, and for this session? Counted and logged when not. */
+static int request_trusted(struct hc_sim *s, const headcal_move_request_t *m)
+{
+	enum hc_link_verdict v;
+	long n;
+
+	if (!s->authenticate)
+		return 1;
+	v = s->have_key ? hc_link_ctrl_check(&s->link, &s->key, m) : HC_LINK_BAD_TAG;
+	if (v == HC_LINK_OK)
+		return 1;
+	n = ++s->dropped[v];
+	if (n <= 20 || n % 100 == 0)
+		logf_(s, 5, "move request %" PRId64 " dropped (%s; %ld so far)%s", m->seq,
+		      hc_link_verdict_name(v), n, s->have_key ? "" : ": no [motion] key_file");
+	return 0;
 }
 
 static void arm_timer(struct hc_sim *s, int64_t at_ns)
@@ -354,8 +394,10 @@ static void on_move_request(const lcm_recv_buf_t *rbuf, const char *channel,
 	(void)rbuf;
 	(void)channel;
 	if (strcmp(m->robot, r->name) != 0)
-		return;		  /* another robot's request on a shared channel name */
-	if (m->num_joints == 0) { /* a stop request */
+		return; /* another robot's request on a shared channel name */
+	if (!request_trusted(s, m))
+		return;
+	if (m->num_joints == 0) { /* a stop request: answered, so the daemon knows it took */
 		hc_sim_robot_stop(s->robot, now);
 		if (s->pending && s->pending_seq != m->seq) {
 			snprintf(why, sizeof(why), "stopped by request %" PRId64, m->seq);
@@ -446,6 +488,26 @@ static int controller_start(struct hc_sim *s, const char *url, struct hc_error *
 	s->timerfd = timerfd_create(CLOCK_MONOTONIC, TFD_CLOEXEC | TFD_NONBLOCK);
 	if (s->timerfd < 0)
 		return hc_error_set(err, -errno, "timerfd: %s", strerror(errno));
+	/* the same key and rules as the daemon's ([motion] key_file, authenticate) */
+	s->authenticate = s->cfg.cycle.authenticate;
+	if (hc_link_ctrl_init(&s->link) < 0)
+		return hc_error_set(err, -EIO, "getrandom: no nonce for the controller");
+	if (s->cfg.cycle.key_file[0]) {
+		int rc = hc_link_key_load(s->cfg.cycle.key_file, &s->key, err);
+		if (rc < 0)
+			return rc;
+		s->have_key = 1;
+	} else if (s->authenticate && s->cfg.cycle.motion == HC_MOTION_LCM) {
+		return hc_error_set(
+		    err, -EINVAL,
+		    "%s:%d: [motion] mode = lcm needs key_file (the robot-controller "
+		    "link key: headcal keygen FILE), or authenticate = false",
+		    s->cfg.path, s->cfg.cycle.mode_line);
+	}
+	if (!s->authenticate)
+		logf_(s, 4,
+		      "the controller link is not authenticated ([motion] authenticate = "
+		      "false): any sender on the LCM network can move the robot");
 	return 0;
 }
 
@@ -553,7 +615,7 @@ int hc_sim_run(struct hc_sim *s, int stop_fd)
 		struct pollfd pfd[3] = {{.fd = stop_fd, .events = POLLIN},
 					{.fd = lcm_get_fileno(s->lcm), .events = POLLIN},
 					{.fd = s->timerfd, .events = POLLIN}};
-		int rc = poll(pfd, 3, 500);
+		int rc = poll(pfd, 3, 100);
 
 		if (rc < 0 && errno != EINTR)
 			return -errno;
@@ -563,6 +625,7 @@ int hc_sim_run(struct hc_sim *s, int stop_fd)
 			lcm_handle(s->lcm);
 		if (pfd[2].revents & POLLIN)
 			on_timer(s);
+		announce(s, mono_ns());
 		rc = __atomic_load_n(&s->can_rc, __ATOMIC_ACQUIRE);
 		if (rc < 0) {
 			logf_(s, 3, "encoder bus failed: %s", strerror(-rc));
@@ -592,6 +655,11 @@ void hc_sim_destroy(struct hc_sim *s)
 	if (s->bad_requests)
 		fprintf(stderr, "headcal sim: %ld malformed move requests dropped\n",
 			s->bad_requests);
+	for (i = 1; i < HC_LINK_VERDICTS; i++)
+		if (s->dropped[i])
+			logf_(s, 5, "%ld move requests dropped: %s", s->dropped[i],
+			      hc_link_verdict_name((enum hc_link_verdict)i));
+	explicit_bzero(&s->key, sizeof(s->key));
 	if (s->lcm) {
 		if (s->sub)
 			lcm_unsubscribe(s->lcm, s->sub);

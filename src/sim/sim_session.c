@@ -1,9 +1,12 @@
-/* A session: the simulated cell and headcald as two processes, a calibration over LCM. */
+/* A session: the simulated cell and headcald as two processes, and a calibration asked for
+ * on the daemon's control socket and followed over LCM, as an operator would. */
 #define _GNU_SOURCE
 #include "hc_lcm_check.h"
 #include <headcal/hc_config.h>
 #include "hc_cycle.h"
 #include <headcal/hc_daemon_cfg.h>
+#include <headcal/hc_link.h>
+#include "hc_control.h"
 #include "hc_sim_session.h"
 #include "hc_store.h"
 
@@ -30,6 +33,7 @@
 struct hc_session {
 	char workdir[PATHLEN - 64], config[PATHLEN], truth_path[PATHLEN], state[PATHLEN];
 	char simlog[PATHLEN], dlog[PATHLEN], headcal[PATHLEN - 32], headcald[PATHLEN];
+	char key[PATHLEN], control[PATHLEN], group[32];
 	struct hc_config *cfg;
 	struct hc_proc sim, daemon;
 	struct hc_sim_truth truth;
@@ -170,7 +174,7 @@ struct hc_session *hc_session_start(const struct hc_session_opts *o, struct hc_e
 	char bus[PATHLEN + 8];
 	int n = 0, i, fd, rc;
 
-	if (!s || o->n_overrides > 60) {
+	if (!s || o->n_overrides > 56) {
 		free(s);
 		hc_error_set(err, -ENOMEM, "out of memory");
 		return NULL;
@@ -215,6 +219,27 @@ struct hc_session *hc_session_start(const struct hc_session_opts *o, struct hc_e
 	}
 	ov[n++] = (struct hc_cfg_override){"daemon", "state_dir", s->state};
 	ov[n++] = (struct hc_cfg_override){"sim", "truth_file", s->truth_path};
+	/* its own link key and control socket, for the user who runs it */
+	snprintf(s->key, sizeof(s->key), "%s/link.key", s->workdir);
+	snprintf(s->control, sizeof(s->control), "%s/control", s->workdir);
+	snprintf(s->group, sizeof(s->group), "%u", (unsigned)getgid());
+	if (access(s->key, F_OK) < 0 && hc_link_key_create(s->key, err) < 0)
+		goto fail;
+	{
+		const struct hc_cfg_override mine[] = {
+		    {"motion", "key_file", s->key},
+		    {"daemon", "control_socket", s->control},
+		    {"daemon", "operator_group", s->group},
+		};
+		for (size_t k = 0; k < sizeof(mine) / sizeof(mine[0]); k++) {
+			int given = 0;
+			for (i = 0; i < o->n_overrides; i++)
+				given |= !strcmp(o->overrides[i].section, mine[k].section) &&
+					 !strcmp(o->overrides[i].key, mine[k].key);
+			if (!given) /* the caller's own wins */
+				ov[n++] = mine[k];
+		}
+	}
 	for (i = 0; i < o->n_overrides; i++)
 		ov[n++] = o->overrides[i];
 	if (hc_cfg_rewrite(o->config, s->config, ov, n, err) < 0 ||
@@ -305,6 +330,10 @@ const char *hc_session_path(const struct hc_session *s, const char *what)
 		return s->simlog;
 	if (!strcmp(what, "headcald.log"))
 		return s->dlog;
+	if (!strcmp(what, "control"))
+		return s->cfg->daemon.control_socket;
+	if (!strcmp(what, "key"))
+		return s->cfg->cycle.key_file;
 	return s->workdir;
 }
 
@@ -325,14 +354,17 @@ struct follow {
 	const struct hc_session_run *run;
 	lcm_t *lcm;
 	char ch_cmd[128], ch_req[128];
-	int64_t request_id, confirm_id;
+	int64_t request_id;
 	int accepted, busy, finished, fault;
 	char msg[256];
 	char result_id[HC_STORE_ID_MAX];
 	/* the operator */
 	int jogging, confirming;
 	int64_t jog_seq;
-	char jogged[160]; /* the instruction last acted on */
+	char jogged[160];	    /* the instruction last acted on */
+	struct hc_link_daemon link; /* the operator's jogs go to the controller signed */
+	struct hc_link_key key;
+	int have_key;
 };
 
 static int64_t utime_now(void)
@@ -351,28 +383,34 @@ static double now_s(void)
 	return (double)ts.tv_sec + ts.tv_nsec * 1e-9;
 }
 
-static void command(struct follow *f, int cmd, int64_t id)
+/* Ask the daemon on its control socket, as an operator would: 1 accepted, 0 rejected (why in
+ * f->msg), negative errno when there is no answer. A start's request id is the daemon's. */
+static int command(struct follow *f, enum hc_control_command cmd)
 {
 	const struct hc_session_run *r = f->run;
-	int8_t axes[2];
-	headcal_command_t m = {0};
+	struct hc_control_request q = {.command = cmd};
+	char msg[256];
+	int64_t id = 0;
+	int fd, rc;
 
-	m.utime = utime_now();
-	m.robot = f->s->cfg->robot.name;
-	m.request_id = id;
-	m.command = (int8_t)cmd;
-	if (cmd == HEADCAL_COMMAND_T_START) {
-		m.repeats = r->repeats;
-		m.mode = r->mode < 0		   ? HEADCAL_COMMAND_T_MODE_DEFAULT
-			 : r->mode == HC_EVAL_HOLD ? HEADCAL_COMMAND_T_MODE_HOLD
-						   : HEADCAL_COMMAND_T_MODE_REAPPROACH;
+	if (cmd == HC_CONTROL_START) {
+		q.repeats = r->repeats;
+		q.mode = r->mode < 0 ? 0 : r->mode == HC_EVAL_HOLD ? 1 : 2;
 		if (r->axes & HC_AXIS_MASK(HC_AXIS_X))
-			axes[m.num_axes++] = HEADCAL_COMMAND_T_AXIS_X;
+			q.axes[q.n_axes++] = 0;
 		if (r->axes & HC_AXIS_MASK(HC_AXIS_Y))
-			axes[m.num_axes++] = HEADCAL_COMMAND_T_AXIS_Y;
-		m.axes = axes;
+			q.axes[q.n_axes++] = 1;
 	}
-	headcal_command_t_publish(f->lcm, f->ch_cmd, &m);
+	fd = hc_control_connect(f->s->cfg->daemon.control_socket);
+	if (fd < 0)
+		return fd;
+	rc = hc_control_ask(fd, &q, 10000, msg, sizeof(msg), &id);
+	close(fd);
+	if (rc == 0)
+		snprintf(f->msg, sizeof(f->msg), "%s", msg);
+	if (rc == 1 && cmd == HC_CONTROL_START)
+		f->request_id = id;
+	return rc;
 }
 
 static void on_status(const lcm_recv_buf_t *rb, const char *ch, const headcal_cycle_status_t *m,
@@ -385,22 +423,8 @@ static void on_status(const lcm_recv_buf_t *rb, const char *ch, const headcal_cy
 	(void)ch;
 	if (strcmp(m->robot, f->s->cfg->robot.name) != 0)
 		return;
-	if (m->request_id == f->request_id && !strncmp(msg, "rejected:", 9)) {
-		snprintf(f->msg, sizeof(f->msg), "%s", msg);
-		f->finished = -1;
+	if (!f->accepted)
 		return;
-	}
-	if (m->request_id == f->request_id && !strncmp(msg, "accepted:", 9)) {
-		f->accepted = 1;
-		return;
-	}
-	if (f->confirm_id && m->request_id == f->confirm_id) {
-		if (!strncmp(msg, "rejected:", 9)) {
-			f->confirming = 0; /* not there yet: jog and confirm again */
-			f->jogged[0] = '\0';
-		}
-		return;
-	}
 	if (!strncmp(msg, "accepted:", 9) || !strncmp(msg, "rejected:", 9))
 		return;
 	if (m->request_id != f->request_id)
@@ -433,13 +457,20 @@ static void on_status(const lcm_recv_buf_t *rb, const char *ch, const headcal_cy
 	if (strcmp(msg, f->jogged) != 0)
 		f->jogging = f->confirming = 0;
 	if (f->run->operator_jogs && !f->jogging && !f->confirming && m->num_joints > 0) {
-		snprintf(f->jogged, sizeof(f->jogged), "%s", msg);
 		headcal_move_request_t r = {.utime = utime_now(),
 					    .robot = f->s->cfg->robot.name,
-					    .seq = ++f->jog_seq,
+					    .seq = f->jog_seq + 1,
 					    .num_joints = m->num_joints,
 					    .joint_name = m->joint_name,
 					    .target = m->target};
+		uint8_t tag[HC_LINK_TAG_LEN];
+
+		hc_link_daemon_stamp(&f->link, &r);
+		if (f->have_key &&
+		    (f->link.peer_nonce == 0 || hc_link_sign_request(&f->key, &r, tag)))
+			return; /* the controller has not announced itself yet: jog later */
+		snprintf(f->jogged, sizeof(f->jogged), "%s", msg);
+		f->jog_seq++;
 		headcal_move_request_t_publish(f->lcm, f->ch_req, &r);
 		f->jogging = 1;
 	}
@@ -455,13 +486,21 @@ static void on_move(const lcm_recv_buf_t *rb, const char *ch, const headcal_move
 
 	(void)rb;
 	(void)ch;
-	if (!f->jogging || m->seq != f->jog_seq || strcmp(m->robot, f->s->cfg->robot.name))
+	if (strcmp(m->robot, f->s->cfg->robot.name))
+		return;
+	/* the controller's nonce (announcements), and the answers to the operator's jogs */
+	if (f->have_key &&
+	    hc_link_daemon_check(&f->link, &f->key, m, f->jogging ? f->jog_seq : 0) != HC_LINK_OK)
+		return;
+	if (!f->jogging || m->seq != f->jog_seq)
 		return;
 	if (m->status == HEADCAL_MOVE_STATUS_T_DONE) {
 		f->jogging = 0;
 		f->confirming = 1;
-		f->confirm_id = utime_now() * 16 + 1;
-		command(f, HEADCAL_COMMAND_T_CONFIRM, f->confirm_id);
+		if (command(f, HC_CONTROL_CONFIRM) != 1) {
+			f->confirming = 0; /* not there yet: jog and confirm again */
+			f->jogged[0] = '\0';
+		}
 	} else if (m->status == HEADCAL_MOVE_STATUS_T_FAILED) {
 		snprintf(f->msg, sizeof(f->msg), "the operator's jog failed: %s", m->message);
 		f->finished = -1;
@@ -515,14 +554,30 @@ struct json_object *hc_session_calibrate(struct hc_session *s, const struct hc_s
 	sub_result = headcal_result_t_subscribe(f.lcm, ch, on_result, &f);
 	hc_channel(ch, sizeof(ch), s->cfg->robot.name, "MOVE_STATUS");
 	sub_move = lcm_subscribe(f.lcm, ch, on_move_raw, &f);
-	f.request_id = (utime_now() & 0x7fffffffffffLL) * 16 + (getpid() & 15);
+	if (hc_link_daemon_init(&f.link) < 0) {
+		hc_error_set(err, -EIO, "getrandom: no session for the operator's jogs");
+		lcm_destroy(f.lcm);
+		return NULL;
+	}
+	if (s->cfg->cycle.key_file[0] && s->cfg->cycle.authenticate) {
+		if (hc_link_key_load(s->cfg->cycle.key_file, &f.key, err) < 0) {
+			lcm_destroy(f.lcm);
+			return NULL;
+		}
+		f.have_key = 1;
+	}
 	while (!f.finished) {
 		struct pollfd pfd[2] = {{.fd = lcm_get_fileno(f.lcm), .events = POLLIN},
 					{.fd = s->stop_fd, .events = POLLIN}};
 		double t = now_s();
 
-		if (!f.accepted && t - sent > 2) { /* until the daemon answers */
-			command(&f, HEADCAL_COMMAND_T_START, f.request_id);
+		if (!f.accepted && t - sent > 2) { /* until the daemon listens */
+			int rc = command(&f, HC_CONTROL_START);
+			if (rc == 0) {
+				f.finished = -1; /* rejected: f.msg says why */
+				break;
+			}
+			f.accepted = rc == 1;
 			sent = t;
 		}
 		if (t - start > timeout) {
@@ -536,7 +591,7 @@ struct json_object *hc_session_calibrate(struct hc_session *s, const struct hc_s
 		if (poll(pfd, 2, 200) < 0 && errno != EINTR)
 			break;
 		if (pfd[1].revents & POLLIN) {
-			command(&f, HEADCAL_COMMAND_T_ABORT, f.request_id + 1);
+			command(&f, HC_CONTROL_ABORT);
 			hc_error_set(err, -EINTR, "interrupted: the calibration was aborted");
 			break;
 		}
