@@ -1,4 +1,5 @@
-/* headcald's runner: the poll loop, and the execution of the cycle's actions. */
+/* headcald's runner: the poll loop, the execution of the cycle's actions, and the LCM callbacks
+ * that hand messages to the pure translation of daemon_msg.h. */
 #define _GNU_SOURCE /* pthread_setattr_default_np */
 #include "daemon_private.h"
 #include "hc_lcm_check.h"
@@ -18,7 +19,6 @@
 #define TAG_PROBE (1ULL << 32)
 
 static void feed(struct hcd *d, const struct hc_cycle_event *ev);
-static void remember_answer(struct hcd *d, int64_t id, const char *msg);
 
 static void queue_event(struct hcd *d, const struct hc_cycle_event *ev)
 {
@@ -31,89 +31,31 @@ static void queue_event(struct hcd *d, const struct hc_cycle_event *ev)
 
 /* --- LCM out --- */
 
-static int8_t status_state(const struct hcd *d, enum hc_cycle_state s)
-{
-	switch (s) {
-	case HC_CS_IDLE:
-		return HEADCAL_CYCLE_STATUS_T_STATE_IDLE;
-	case HC_CS_PLANNING:
-		return HEADCAL_CYCLE_STATUS_T_STATE_PLANNING;
-	case HC_CS_MOVING:
-		return d->target_kind == HC_MOVE_APPROACH ? HEADCAL_CYCLE_STATUS_T_STATE_APPROACH
-		       : d->target_kind == HC_MOVE_TURN	  ? HEADCAL_CYCLE_STATUS_T_STATE_TURNING
-							  : HEADCAL_CYCLE_STATUS_T_STATE_MOVING;
-	case HC_CS_WAIT_CONFIRM:
-		return HEADCAL_CYCLE_STATUS_T_STATE_WAIT_CONFIRM;
-	case HC_CS_SETTLING:
-		return HEADCAL_CYCLE_STATUS_T_STATE_SETTLING;
-	case HC_CS_EXTENDING:
-		return HEADCAL_CYCLE_STATUS_T_STATE_EXTENDING;
-	case HC_CS_READING:
-		return HEADCAL_CYCLE_STATUS_T_STATE_READING;
-	case HC_CS_RETRACTING:
-		return HEADCAL_CYCLE_STATUS_T_STATE_RETRACTING;
-	case HC_CS_COMPUTING:
-	case HC_CS_STORING:
-		return HEADCAL_CYCLE_STATUS_T_STATE_COMPUTING;
-	case HC_CS_ABORTING:
-		return HEADCAL_CYCLE_STATUS_T_STATE_ABORTING;
-	default:
-		return HEADCAL_CYCLE_STATUS_T_STATE_FAULT;
-	}
-}
-
-static int16_t status_fault(enum hc_fault f)
-{
-	switch (f) {
-	case HC_FAULT_NONE:
-		return HEADCAL_CYCLE_STATUS_T_FAULT_NONE;
-	case HC_FAULT_ABORTED:
-		return HEADCAL_CYCLE_STATUS_T_FAULT_ABORTED;
-	case HC_FAULT_UNREACHABLE:
-		return HEADCAL_CYCLE_STATUS_T_FAULT_UNREACHABLE;
-	case HC_FAULT_MOVE_FAILED:
-		return HEADCAL_CYCLE_STATUS_T_FAULT_MOTION;
-	case HC_FAULT_MOVE_TIMEOUT:
-	case HC_FAULT_SETTLE_TIMEOUT:
-		return HEADCAL_CYCLE_STATUS_T_FAULT_TIMEOUT;
-	case HC_FAULT_PROBE:
-	case HC_FAULT_READ:
-	case HC_FAULT_SENSOR_BUS:
-		return HEADCAL_CYCLE_STATUS_T_FAULT_SENSOR;
-	case HC_FAULT_MOVED_DURING_READ:
-		return HEADCAL_CYCLE_STATUS_T_FAULT_TOLERANCE;
-	case HC_FAULT_ENCODER:
-		return HEADCAL_CYCLE_STATUS_T_FAULT_ENCODER;
-	default:
-		return HEADCAL_CYCLE_STATUS_T_FAULT_INTERNAL;
-	}
-}
-
 /* Publish the status; request_id/message override the cycle's (command answers). */
 static void publish_status(struct hcd *d, int64_t request_id, const char *message)
 {
 	const struct hc_robot *r = &d->cfg.robot;
 	struct hc_cycle_status st;
+	struct hcd_status_words w;
 	headcal_cycle_status_t msg;
 	char *names[HC_MAX_JOINTS];
 	double target[HC_MAX_JOINTS];
 	int j;
 
 	hc_cycle_get_status(d->cycle, &st);
+	hcd_status_words(&st, d->target_kind, &w);
 	memset(&msg, 0, sizeof(msg));
 	msg.utime = hcd_utime();
 	msg.robot = (char *)r->name;
 	msg.request_id = message ? request_id : st.request_id;
-	msg.state = status_state(d, st.state);
+	msg.state = w.state;
 	msg.state_name = (char *)hc_cycle_state_name(st.state);
-	msg.step = st.state == HC_CS_IDLE		  ? 0
-		   : st.readings_done < st.readings_total ? st.readings_done + 1
-							  : st.readings_total;
-	msg.num_steps = st.readings_total;
+	msg.step = w.step;
+	msg.num_steps = w.num_steps;
 	msg.progress = st.progress;
-	msg.axis = (int8_t)st.axis;
-	msg.repeat = st.axis >= 0 ? st.pair : 0;
-	msg.reading = (int8_t)(st.axis >= 0 ? st.side + 1 : 0);
+	msg.axis = w.axis;
+	msg.repeat = w.repeat;
+	msg.reading = w.reading;
 	msg.station = st.axis >= 0 ? hc_cycle_record(d->cycle)->plan[st.axis].station_s : 0;
 	if (st.state != HC_CS_IDLE && d->target_n > 0) {
 		msg.num_joints = d->target_n;
@@ -125,7 +67,7 @@ static void publish_status(struct hcd *d, int64_t request_id, const char *messag
 		msg.target = target;
 	}
 	msg.message = (char *)(message ? message : st.msg);
-	msg.fault = status_fault(st.fault);
+	msg.fault = w.fault;
 	if (hc_lcmpub_publish(d->pub, d->ch_status, &hc_lcmpub_cycle_status, &msg) < 0)
 		hc_log_limited(&d->rl_pub, HC_LOG_WARNING, "status not published: LCM ring full");
 	d->last_status_pub = hcd_mono_ns();
@@ -304,12 +246,11 @@ static void execute(struct hcd *d, const struct hc_cycle_actions *out)
 
 		switch (a->type) {
 		case HC_ACT_REPLY: {
-			char msg[HC_CYCLE_MSG_MAX + 16];
-			snprintf(msg, sizeof(msg), "%s: %s",
-				 a->u.reply.ok ? "accepted" : "rejected", a->msg);
+			char msg[HCD_ANSWER_MAX];
+			hcd_answer(msg, sizeof(msg), a->u.reply.ok, a->msg);
 			hc_log(a->u.reply.ok ? HC_LOG_INFO : HC_LOG_NOTICE, "command %lld %s",
 			       (long long)a->u.reply.request_id, msg);
-			remember_answer(d, a->u.reply.request_id, msg);
+			hcd_seen_answer(&d->seen, a->u.reply.request_id, msg);
 			publish_status(d, a->u.reply.request_id, msg);
 			break;
 		}
@@ -415,137 +356,72 @@ static void feed(struct hcd *d, const struct hc_cycle_event *ev0)
 
 /* --- LCM in --- */
 
-/* The slot of a command id seen before, or -1 after recording it (without an answer yet). */
-static int seen(struct hcd *d, int64_t id)
-{
-	int i;
-
-	for (i = 0; i < d->seen_n; i++)
-		if (d->seen_ids[i] == id)
-			return i;
-	if (d->seen_n < HCD_SEEN_IDS) {
-		i = d->seen_n++;
-	} else {
-		memmove(d->seen_ids, d->seen_ids + 1, sizeof(d->seen_ids[0]) * (HCD_SEEN_IDS - 1));
-		memmove(d->seen_answer, d->seen_answer + 1,
-			sizeof(d->seen_answer[0]) * (HCD_SEEN_IDS - 1));
-		i = HCD_SEEN_IDS - 1;
-	}
-	d->seen_ids[i] = id;
-	d->seen_answer[i][0] = '\0';
-	return -1;
-}
-
-/* Keep the answer to command id, for its repeats. */
-static void remember_answer(struct hcd *d, int64_t id, const char *msg)
-{
-	int i;
-
-	for (i = d->seen_n - 1; i >= 0; i--)
-		if (d->seen_ids[i] == id) {
-			snprintf(d->seen_answer[i], sizeof(d->seen_answer[i]), "%s", msg);
-			return;
-		}
-}
-
 static void reject(struct hcd *d, int64_t id, const char *why)
 {
-	char msg[256];
+	char msg[HCD_ANSWER_MAX];
 
-	snprintf(msg, sizeof(msg), "rejected: %s", why);
+	hcd_answer(msg, sizeof(msg), 0, why);
 	hc_log_limited(&d->rl_cmd, HC_LOG_NOTICE, "command %lld %s", (long long)id, msg);
-	remember_answer(d, id, msg);
+	hcd_seen_answer(&d->seen, id, msg);
 	publish_status(d, id, msg);
+}
+
+/* headcal_command_t in the words of the intake (daemon_msg.h): codes it does not name -1. */
+static void command_from_lcm(const headcal_command_t *m, struct hcd_cmd *c)
+{
+	int i;
+
+	memset(c, 0, sizeof(*c));
+	c->robot = m->robot;
+	c->request_id = m->request_id;
+	c->type = m->command == HEADCAL_COMMAND_T_START	    ? HCD_CMD_START
+		  : m->command == HEADCAL_COMMAND_T_ABORT   ? HCD_CMD_ABORT
+		  : m->command == HEADCAL_COMMAND_T_CONFIRM ? HCD_CMD_CONFIRM
+							    : -1;
+	c->repeats = m->repeats;
+	c->mode = m->mode == HEADCAL_COMMAND_T_MODE_DEFAULT	 ? HCD_MODE_DEFAULT
+		  : m->mode == HEADCAL_COMMAND_T_MODE_HOLD	 ? HCD_MODE_HOLD
+		  : m->mode == HEADCAL_COMMAND_T_MODE_REAPPROACH ? HCD_MODE_REAPPROACH
+								 : -1;
+	c->n_axes = m->num_axes;
+	for (i = 0; i < m->num_axes && i < 2; i++)
+		c->axes[i] = m->axes[i] == HEADCAL_COMMAND_T_AXIS_X   ? HC_AXIS_X
+			     : m->axes[i] == HEADCAL_COMMAND_T_AXIS_Y ? HC_AXIS_Y
+								      : -1;
 }
 
 static void on_command(const lcm_recv_buf_t *rbuf, const char *channel, const headcal_command_t *m,
 		       void *user)
 {
 	struct hcd *d = user;
+	struct hcd_intake_ctx ctx = {.robot = d->cfg.robot.name, .stopping = d->stop_requested};
+	struct hcd_cmd cmd;
 	struct hc_cycle_event ev;
-	int i;
+	const char *answer;
+	char why[HC_CYCLE_MSG_MAX];
+	int rc;
 
 	(void)rbuf;
 	(void)channel;
-	if (!m->robot || strcmp(m->robot, d->cfg.robot.name)) {
-		hc_log_limited(&d->rl_cmd, HC_LOG_NOTICE,
-			       "command for robot '%.32s' ignored (this is %s)",
-			       m->robot ? m->robot : "", d->cfg.robot.name);
+	ctx.sensor_of_axis[0] = d->sensor_of_axis[0];
+	ctx.sensor_of_axis[1] = d->sensor_of_axis[1];
+	command_from_lcm(m, &cmd);
+	rc = hcd_intake(&ctx, &cmd, &ev, why, sizeof(why));
+	if (rc == -ENOENT) {
+		hc_log_limited(&d->rl_cmd, HC_LOG_NOTICE, "%s", why);
 		return;
 	}
-	if (m->request_id != 0 && (i = seen(d, m->request_id)) >= 0) {
+	if ((answer = hcd_seen_check(&d->seen, cmd.request_id))) {
 		/* a resend (its answer was lost) or a late duplicate: not executed again, the
 		 * first answer repeated */
 		hc_log(HC_LOG_DEBUG, "command %lld seen before: not executed again, answer '%s'",
-		       (long long)m->request_id, d->seen_answer[i]);
-		if (d->seen_answer[i][0])
-			publish_status(d, m->request_id, d->seen_answer[i]);
+		       (long long)cmd.request_id, answer);
+		if (answer[0])
+			publish_status(d, cmd.request_id, answer);
 		return;
 	}
-	memset(&ev, 0, sizeof(ev));
-	switch (m->command) {
-	case HEADCAL_COMMAND_T_START:
-		ev.type = HC_EV_START;
-		ev.u.start.request_id = m->request_id;
-		if (m->repeats < 0 || m->repeats > HC_EVAL_MAX_PAIRS) {
-			reject(d, m->request_id,
-			       "repeats out of range (0 for the default, 1..100)");
-			return;
-		}
-		ev.u.start.repeats = m->repeats;
-		if (m->mode == HEADCAL_COMMAND_T_MODE_DEFAULT)
-			ev.u.start.mode = -1;
-		else if (m->mode == HEADCAL_COMMAND_T_MODE_HOLD)
-			ev.u.start.mode = HC_EVAL_HOLD;
-		else if (m->mode == HEADCAL_COMMAND_T_MODE_REAPPROACH)
-			ev.u.start.mode = HC_EVAL_REAPPROACH;
-		else {
-			reject(d, m->request_id, "unknown measuring mode");
-			return;
-		}
-		if (m->num_axes < 0 || m->num_axes > 2) {
-			reject(d, m->request_id, "num_axes must be 0, 1 or 2");
-			return;
-		}
-		for (i = 0; i < m->num_axes; i++) {
-			int a = m->axes[i];
-			if (a != HEADCAL_COMMAND_T_AXIS_X && a != HEADCAL_COMMAND_T_AXIS_Y) {
-				reject(d, m->request_id, "only the x and y axes are measured");
-				return;
-			}
-			if (ev.u.start.axes & HC_AXIS_MASK(a)) {
-				reject(d, m->request_id, "an axis is given twice");
-				return;
-			}
-			ev.u.start.axes |= HC_AXIS_MASK(a);
-		}
-		{
-			unsigned axes = ev.u.start.axes ? ev.u.start.axes : HC_AXES_ALL;
-			for (i = 0; i < 2; i++)
-				if ((axes & HC_AXIS_MASK(i)) && d->sensor_of_axis[i] < 0) {
-					char why[96];
-					snprintf(why, sizeof(why),
-						 "no [sensor] is configured for axis %s",
-						 hc_axis_name(i));
-					reject(d, m->request_id, why);
-					return;
-				}
-		}
-		if (d->stop_requested) {
-			reject(d, m->request_id, "the daemon is stopping");
-			return;
-		}
-		break;
-	case HEADCAL_COMMAND_T_ABORT:
-		ev.type = HC_EV_ABORT;
-		ev.u.command.request_id = m->request_id;
-		break;
-	case HEADCAL_COMMAND_T_CONFIRM:
-		ev.type = HC_EV_CONFIRM;
-		ev.u.command.request_id = m->request_id;
-		break;
-	default:
-		reject(d, m->request_id, "unknown command");
+	if (rc < 0) {
+		reject(d, cmd.request_id, why);
 		return;
 	}
 	feed(d, &ev);
@@ -726,6 +602,7 @@ static void on_modbus(struct hcd *d)
 static void reload(struct hcd *d)
 {
 	struct hc_config *nc;
+	struct hcd_reload what;
 	struct hc_error err;
 
 	if (hc_cycle_busy(d->cycle)) {
@@ -742,37 +619,15 @@ static void reload(struct hcd *d)
 		free(nc);
 		return;
 	}
-	nc->cycle.has_probe[0] = d->cfg.cycle.has_probe[0];
-	nc->cycle.has_probe[1] = d->cfg.cycle.has_probe[1];
-	nc->cycle.encoder_mask = d->cfg.cycle.encoder_mask;
-	if (strcmp(nc->robot.name, d->cfg.robot.name) ||
-	    memcmp(&nc->can, &d->cfg.can, sizeof(nc->can)) ||
-	    memcmp(&nc->sensors, &d->cfg.sensors, sizeof(nc->sensors)) ||
-	    strcmp(nc->daemon.lcm_url, d->cfg.daemon.lcm_url) ||
-	    nc->daemon.lcm_ttl != d->cfg.daemon.lcm_ttl ||
-	    strcmp(nc->daemon.state_dir, d->cfg.daemon.state_dir))
-		hc_log(HC_LOG_WARNING, "SIGHUP: changes to the robot name, [can], [encoder], "
-				       "[modbus], [sensor], [lcm] or state_dir need a restart; "
-				       "the running ones are kept");
+	hcd_reload_check(&d->cfg, nc, &what);
+	if (what.restart_needed)
+		hc_log(HC_LOG_WARNING, "%s", what.warning);
 	if (hc_cycle_reconfigure(d->cycle, &nc->cycle, &err) < 0) {
 		hc_log(HC_LOG_ERR, "SIGHUP: %s", err.msg);
 		free(nc);
 		return;
 	}
-	d->cfg.robot.n_joints = nc->robot.n_joints == d->cfg.robot.n_joints ? nc->robot.n_joints
-									    : d->cfg.robot.n_joints;
-	if (nc->robot.n_joints == d->cfg.robot.n_joints && nc->robot.kind == d->cfg.robot.kind) {
-		char name[HC_NAME_MAX];
-		memcpy(name, d->cfg.robot.name, sizeof(name));
-		d->cfg.robot = nc->robot;
-		memcpy(d->cfg.robot.name, name, sizeof(name));
-	}
-	d->cfg.planner = nc->planner;
-	d->cfg.cycle = nc->cycle;
-	d->cfg.daemon.log_level = nc->daemon.log_level;
-	d->cfg.daemon.joints_hz = nc->daemon.joints_hz;
-	d->cfg.daemon.status_hz = nc->daemon.status_hz;
-	d->cfg.daemon.stall_ms = nc->daemon.stall_ms;
+	hcd_reload_apply(&d->cfg, nc, &what);
 	hc_log_set_level(nc->daemon.log_level);
 	free(nc);
 	hc_log(HC_LOG_NOTICE, "SIGHUP: configuration reloaded from %s", d->cfg.path);

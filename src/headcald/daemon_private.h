@@ -13,6 +13,7 @@
 #include <headcal/hc_daemon_cfg.h>
 
 #include "daemon.h"
+#include "daemon_msg.h"
 #include <headcal/hc_eval.h>
 #include "hc_lcmpub.h"
 #include "hc_log.h"
@@ -29,8 +30,7 @@
 #include <lcmtypes/headcal_result_t.h>
 #include <lcmtypes/headcal_sensor_reading_t.h>
 
-#define HCD_EVQ	     32
-#define HCD_SEEN_IDS 16
+#define HCD_EVQ 32
 
 struct hcd {
 	struct hc_config cfg;
@@ -90,11 +90,7 @@ struct hcd {
 	int64_t state_since;
 	enum hc_cycle_state state_last;
 
-	/* the last command ids and their answers: a repeat (a resend after a lost answer) gets
-	 * the same answer again and is not executed twice */
-	int64_t seen_ids[HCD_SEEN_IDS];
-	char seen_answer[HCD_SEEN_IDS][HC_CYCLE_MSG_MAX + 16];
-	int seen_n;
+	struct hcd_seen seen; /* the last command ids and their answers (daemon_msg.h) */
 
 	struct hc_ratelimit rl_enc, rl_cmd, rl_pub;
 };
