@@ -533,8 +533,11 @@ static void on_start(struct hc_cycle *c, const struct hc_cycle_event *ev,
 		reply(out, id, 0, "unknown axes 0x%x: x, y or both", axes);
 		return;
 	}
-	if (repeats < 1 || repeats > HC_EVAL_MAX_PAIRS) {
-		reply(out, id, 0, "repeats %d: 1 to %d", repeats, HC_EVAL_MAX_PAIRS);
+	/* the one check of a start's repeats (the daemon's intake passes them as sent); the
+	 * configured default was checked with the config */
+	if (ev->u.start.repeats < 0 || ev->u.start.repeats > HC_EVAL_MAX_PAIRS) {
+		reply(out, id, 0, "repeats out of range (0 for the default, 1..%d)",
+		      HC_EVAL_MAX_PAIRS);
 		return;
 	}
 	if (mode != HC_EVAL_HOLD && mode != HC_EVAL_REAPPROACH) {

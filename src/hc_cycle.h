@@ -108,7 +108,7 @@ struct hc_cycle_event {
 		struct {
 			int64_t request_id;
 			unsigned axes; /* HC_AXIS_MASK bits; 0: both */
-			int repeats;   /* 0: the configured default */
+			int repeats;   /* 0: the configured default, else 1..HC_EVAL_MAX_PAIRS */
 			int mode;      /* enum hc_eval_mode; -1: the configured default */
 		} start;
 		struct {

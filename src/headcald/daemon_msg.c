@@ -14,7 +14,7 @@ static int refuse(char *why, size_t len, const char *msg)
 	return -EINVAL;
 }
 
-/* The start's own fields. */
+/* The start's own fields; its repeats go to the cycle as sent (the cycle knows the default). */
 static int intake_start(const struct hcd_intake_ctx *ctx, const struct hcd_cmd *cmd,
 			struct hc_cycle_event *ev, char *why, size_t len)
 {
@@ -23,8 +23,6 @@ static int intake_start(const struct hcd_intake_ctx *ctx, const struct hcd_cmd *
 
 	ev->type = HC_EV_START;
 	ev->u.start.request_id = cmd->request_id;
-	if (cmd->repeats < 0 || cmd->repeats > HC_EVAL_MAX_PAIRS)
-		return refuse(why, len, "repeats out of range (0 for the default, 1..100)");
 	ev->u.start.repeats = cmd->repeats;
 	switch (cmd->mode) {
 	case HCD_MODE_DEFAULT:

@@ -28,7 +28,7 @@ struct hcd_cmd {
 	int64_t request_id; /* the sender's; 0 is never deduplicated */
 	int type;	    /* enum hcd_cmd_type */
 	/* start only */
-	int repeats; /* 0: the configured default, else 1..HC_EVAL_MAX_PAIRS */
+	int repeats; /* 0: the configured default; the cycle checks the range (hc_cycle.h) */
 	int mode;    /* enum hcd_cmd_mode */
 	int n_axes;  /* as sent: 0 for both axes; more than 2 is refused */
 	int axes[2]; /* enum hc_axis, the first min(n_axes, 2) of those sent */
@@ -44,7 +44,8 @@ struct hcd_intake_ctx {
 /* A command in, the cycle's event out (now_ns left 0). 0 with ev; -EINVAL when refused, why
  * the reason (the answer is hcd_answer(0, why)); -ENOENT when the command names another
  * robot: it is not answered, why is the line to log. The cycle refuses what only it knows
- * (a calibration running, no encoder snapshot). Any thread. */
+ * (a calibration running, no encoder snapshot) and checks the repeats, whose default only it
+ * knows: each field is checked in one place. Any thread. */
 int hcd_intake(const struct hcd_intake_ctx *ctx, const struct hcd_cmd *cmd,
 	       struct hc_cycle_event *ev, char *why, size_t len);
 
