@@ -26,6 +26,8 @@ endforeach()
 foreach(t ${HEADCAL_CLI_SUITES})
   headcal_unit_suite(${t} headcal_cli)
 endforeach()
+# The daemon's translation between messages and the cycle (src/headcald/daemon_msg.h).
+headcal_unit_suite(test_daemon_msg headcald_msg)
 # Unit suites that inject faults also run with `ctest -L faults` (docs/reliability.md).
 foreach(t test_config_corpus test_lcm_check test_store test_cycle test_canopen)
   set_property(TEST ${t} APPEND PROPERTY LABELS faults)
@@ -47,6 +49,6 @@ add_subdirectory(fuzz)     # libFuzzer targets (HEADCAL_FUZZ=ON only)
 add_test(NAME core_layers
          COMMAND ${PROJECT_SOURCE_DIR}/scripts/check-layers $<TARGET_FILE:headcal_core>
                  $<TARGET_FILE:headcal_sim> $<TARGET_FILE:headcal_cli>
-                 $<TARGET_OBJECTS:headcald>
+                 $<TARGET_OBJECTS:headcald> $<TARGET_FILE:headcald_msg>
          COMMAND_EXPAND_LISTS)
 set_tests_properties(core_layers PROPERTIES LABELS "unit")
