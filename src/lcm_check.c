@@ -68,6 +68,7 @@ int hc_lcm_check(const char *layout, const void *buf, size_t len)
 			continue;
 		case 'a':
 		case 'D':
+		case 'Q':
 			if (count < 0)
 				return -EINVAL;
 			need = (size_t)count * (*layout == 'a' ? 1 : 8);

@@ -99,6 +99,9 @@ static int flat_cycle_status(struct hc_lcmpub_bump *b, void *dst)
 	STRS(b, m->joint_name, m->num_joints);
 	ARR(b, m->target, m->num_joints);
 	STR(b, m->message);
+	STR(b, m->warning);
+	STRS(b, m->counter_name, m->num_counters);
+	ARR(b, m->counter, m->num_counters);
 	return b->rc;
 }
 
@@ -119,6 +122,7 @@ static int flat_move_request(struct hc_lcmpub_bump *b, void *dst)
 	STR(b, m->robot);
 	STRS(b, m->joint_name, m->num_joints);
 	ARR(b, m->target, m->num_joints);
+	ARR(b, m->tag, m->tag_len);
 	return b->rc;
 }
 
@@ -127,6 +131,7 @@ static int flat_move_status(struct hc_lcmpub_bump *b, void *dst)
 	headcal_move_status_t *m = dst;
 	STR(b, m->robot);
 	STR(b, m->message);
+	ARR(b, m->tag, m->tag_len);
 	return b->rc;
 }
 
@@ -165,6 +170,7 @@ static int flat_result(struct hc_lcmpub_bump *b, void *dst)
 	STR(b, m->id);
 	STR(b, m->message);
 	STR(b, m->frame_note);
+	STR(b, m->requested_by);
 	ARR(b, m->axes, m->num_axes);
 	for (i = 0; !b->rc && i < m->num_axes; i++) {
 		headcal_result_axis_t *a = &m->axes[i];

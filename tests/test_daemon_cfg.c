@@ -281,6 +281,7 @@ START_TEST(publisher_copies_the_message)
 		m.id = (char *)"";
 		m.message = message;
 		m.frame_note = (char *)"";
+		m.requested_by = (char *)"alice";
 		m.num_axes = 2;
 		m.axes = axes;
 		for (i = 0; i < 2; i++) {

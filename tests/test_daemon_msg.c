@@ -615,8 +615,9 @@ static void two_configs(struct hc_config **run, struct hc_config **next)
 }
 
 static const char restart_warning[] =
-    "SIGHUP: changes to the robot name, [can], [encoder], [modbus], [sensor], [lcm] or "
-    "state_dir need a restart; the running ones are kept";
+    "SIGHUP: changes to the robot name, [can], [encoder], [modbus], [sensor], [lcm], "
+    "state_dir, the control socket, its group, or the motion mode and its key need a restart; "
+    "the running ones are kept";
 
 START_TEST(reload_same_file)
 {
@@ -664,9 +665,9 @@ START_TEST(reload_needs_restart)
 {
 	struct hc_config *run, *next;
 	struct hcd_reload r;
-	int i;
+	int i, auth0;
 
-	for (i = 0; i < 7; i++) {
+	for (i = 0; i < 13; i++) {
 		two_configs(&run, &next);
 		switch (i) {
 		case 0:
@@ -688,13 +689,35 @@ START_TEST(reload_needs_restart)
 			snprintf(next->daemon.state_dir, sizeof(next->daemon.state_dir), "/tmp");
 			break;
 		case 6:
+			snprintf(next->daemon.control_socket, sizeof(next->daemon.control_socket),
+				 "/tmp/x");
+			break;
+		case 7:
+			snprintf(next->daemon.operator_group, sizeof(next->daemon.operator_group),
+				 "users");
+			break;
+		case 8:
+			next->daemon.lcm_commands = HC_LCM_COMMANDS_ABORT;
+			break;
+		case 9:
+			next->cycle.motion = HC_MOTION_MANUAL;
+			break;
+		case 10:
+			snprintf(next->cycle.key_file, sizeof(next->cycle.key_file), "/tmp/k");
+			break;
+		case 11:
+			next->cycle.authenticate = !run->cycle.authenticate;
+			break;
+		case 12:
 			next->robot.l3 = 0.3; /* the geometry alone: no restart */
 			break;
 		}
 		next->cycle.repeats = 4;
+		auth0 = run->cycle.authenticate;
 		hcd_reload_check(run, next, &r);
-		ck_assert_msg(r.restart_needed == (i < 6), "change %d", i);
-		if (i < 6)
+		ck_assert_msg(r.restart_needed == (i < 12), "change %d", i);
+		ck_assert_int_eq(r.refused, 0);
+		if (i < 12)
 			ck_assert_str_eq(r.warning, restart_warning);
 		else
 			ck_assert_ptr_null(r.warning);
@@ -708,7 +731,11 @@ START_TEST(reload_needs_restart)
 		ck_assert_str_eq(run->daemon.lcm_url, "udpm://239.255.76.67:7667");
 		ck_assert_int_eq(run->daemon.lcm_ttl, 0);
 		ck_assert_str_eq(run->daemon.state_dir, "/var/lib/headcal");
-		ck_assert_double_eq(run->robot.l3, i == 6 ? 0.3 : 0.275);
+		ck_assert_double_eq(run->robot.l3, i == 12 ? 0.3 : 0.275);
+		/* who may move the robot, and how, stays */
+		ck_assert_int_eq(run->cycle.motion, HC_MOTION_LCM);
+		ck_assert_str_eq(run->cycle.key_file, "");
+		ck_assert_int_eq(run->cycle.authenticate, auth0);
 		free(run);
 		free(next);
 	}
@@ -721,23 +748,25 @@ START_TEST(reload_other_robot)
 	struct hcd_reload r;
 	int i;
 
-	/* another joint count or kinematics: the running robot is kept, the rest applied */
-	for (i = 0; i < 2; i++) {
+	/* another joint count, kinematics, joint name or type: refused whole, nothing applied */
+	for (i = 0; i < 4; i++) {
 		two_configs(&run, &next);
 		if (i == 0)
 			next->robot.n_joints = 3;
-		else
+		else if (i == 1)
 			next->robot.kind = HC_KIN_DH;
+		else if (i == 2)
+			snprintf(next->robot.joint[2].name, sizeof(next->robot.joint[2].name), "j3");
+		else
+			next->robot.joint[0].type = run->robot.joint[0].type == HC_JOINT_REVOLUTE
+							? HC_JOINT_PRISMATIC
+							: HC_JOINT_REVOLUTE;
 		next->robot.l2 = 0.5;
 		next->planner.starts = 2;
 		hcd_reload_check(run, next, &r);
+		ck_assert_msg(r.refused == 1, "change %d", i);
+		ck_assert_ptr_nonnull(strstr(r.warning, "another robot"));
 		ck_assert_int_eq(r.robot, 0);
-		ck_assert_int_eq(r.restart_needed, 0);
-		hcd_reload_apply(run, next, &r);
-		ck_assert_int_eq(run->robot.n_joints, 4);
-		ck_assert_int_eq(run->robot.kind, HC_KIN_SCARA);
-		ck_assert_double_eq(run->robot.l2, 0.325);
-		ck_assert_int_eq(run->planner.starts, 2);
 		free(run);
 		free(next);
 	}

@@ -163,7 +163,8 @@ START_TEST(layouts_of_other_types)
 					    .joint_name = names,
 					    .target = target,
 					    .message = "to the station",
-					    .fault = 0};
+					    .fault = 0,
+					    .warning = ""};
 		headcal_move_request_t r2;
 		headcal_cycle_status_t c2;
 

@@ -148,6 +148,7 @@ START_TEST(cycle_status)
 	m.target = q4;
 	m.message = "jog to the x station and confirm";
 	m.fault = HEADCAL_CYCLE_STATUS_T_FAULT_NONE;
+	m.warning = "";
 	ROUND_TRIP(headcal_cycle_status_t, &m, &d);
 	ck_assert_int_eq(d.request_id, 99);
 	ck_assert_int_eq(d.state, HEADCAL_CYCLE_STATUS_T_STATE_WAIT_CONFIRM);
@@ -272,6 +273,7 @@ START_TEST(result)
 	m.residual_mean = 2e-7;
 	m.frame = HEADCAL_RESULT_T_FRAME_SENSORS;
 	m.frame_note = "base axes are the sensors' axes";
+	m.requested_by = (char *)"alice";
 	m.num_axes = 2;
 	m.axes = axes;
 	ROUND_TRIP(headcal_result_t, &m, &d);

@@ -620,6 +620,11 @@ static void reload(struct hcd *d)
 		return;
 	}
 	hcd_reload_check(&d->cfg, nc, &what);
+	if (what.refused) {
+		hc_log(HC_LOG_ERR, "%s", what.warning);
+		free(nc);
+		return;
+	}
 	if (what.restart_needed)
 		hc_log(HC_LOG_WARNING, "%s", what.warning);
 	if (hc_cycle_reconfigure(d->cycle, &nc->cycle, &err) < 0) {

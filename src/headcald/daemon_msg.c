@@ -199,9 +199,30 @@ void hcd_status_words(const struct hc_cycle_status *st, enum hc_move_kind move,
 	w->reading = (int8_t)(in_axis ? st->side + 1 : 0);
 }
 
+/* Does next describe another robot: another kinematics kind, joint count or joint names? */
+static int shape_changed(const struct hc_robot *run, const struct hc_robot *next)
+{
+	int j;
+
+	if (next->kind != run->kind || next->n_joints != run->n_joints)
+		return 1;
+	for (j = 0; j < run->n_joints; j++)
+		if (strcmp(next->joint[j].name, run->joint[j].name) ||
+		    next->joint[j].type != run->joint[j].type)
+			return 1;
+	return 0;
+}
+
 void hcd_reload_check(const struct hc_config *run, struct hc_config *next, struct hcd_reload *r)
 {
 	memset(r, 0, sizeof(*r));
+	if (shape_changed(&run->robot, &next->robot)) {
+		r->refused = 1;
+		r->warning = "SIGHUP: the new config describes another robot (kinematics, joint "
+			     "count or joint names changed): refused, the running configuration "
+			     "stays; restart headcald to take it";
+		return;
+	}
 	next->cycle.has_probe[0] = run->cycle.has_probe[0];
 	next->cycle.has_probe[1] = run->cycle.has_probe[1];
 	next->cycle.encoder_mask = run->cycle.encoder_mask;
@@ -210,14 +231,23 @@ void hcd_reload_check(const struct hc_config *run, struct hc_config *next, struc
 	    memcmp(&next->sensors, &run->sensors, sizeof(next->sensors)) ||
 	    strcmp(next->daemon.lcm_url, run->daemon.lcm_url) ||
 	    next->daemon.lcm_ttl != run->daemon.lcm_ttl ||
-	    strcmp(next->daemon.state_dir, run->daemon.state_dir)) {
+	    strcmp(next->daemon.state_dir, run->daemon.state_dir) ||
+	    strcmp(next->daemon.control_socket, run->daemon.control_socket) ||
+	    strcmp(next->daemon.operator_group, run->daemon.operator_group) ||
+	    next->daemon.lcm_commands != run->daemon.lcm_commands ||
+	    next->cycle.motion != run->cycle.motion ||
+	    strcmp(next->cycle.key_file, run->cycle.key_file) ||
+	    next->cycle.authenticate != run->cycle.authenticate) {
 		r->restart_needed = 1;
 		r->warning = "SIGHUP: changes to the robot name, [can], [encoder], [modbus], "
-			     "[sensor], [lcm] or state_dir need a restart; the running ones are "
-			     "kept";
+			     "[sensor], [lcm], state_dir, the control socket, its group, or the "
+			     "motion mode and its key need a restart; the running ones are kept";
 	}
-	r->robot =
-	    next->robot.n_joints == run->robot.n_joints && next->robot.kind == run->robot.kind;
+	/* who may move the robot, and how, never changes under a running daemon */
+	next->cycle.motion = run->cycle.motion;
+	memcpy(next->cycle.key_file, run->cycle.key_file, sizeof(next->cycle.key_file));
+	next->cycle.authenticate = run->cycle.authenticate;
+	r->robot = 1;
 }
 
 void hcd_reload_apply(struct hc_config *run, const struct hc_config *next,

@@ -98,12 +98,15 @@ int16_t hcd_status_fault(enum hc_fault f);
 
 /* What a reload may apply of a newly loaded config. */
 struct hcd_reload {
-	/* the robot name, the buses, the sensors, LCM or the state directory changed: those
-	 * need a restart and the running ones are kept; warning says so (NULL otherwise) */
+	/* another robot (kinematics, joint count, joint names or types): nothing is applied,
+	 * the running configuration stays; warning says so */
+	int refused;
+	/* the robot name, the buses, the sensors, LCM, the state directory, the control
+	 * socket or its group, the motion mode or its key changed: those need a restart and
+	 * the running ones are kept; warning says so (NULL otherwise) */
 	int restart_needed;
 	const char *warning;
-	/* the [robot] geometry is taken (the same number of joints and kind; the name is
-	 * kept); otherwise the running robot is kept */
+	/* the [robot] geometry is taken (the name is kept) */
 	int robot;
 };
 

@@ -53,9 +53,11 @@ int main(int argc, char **argv)
 	const char *dir = argc > 1 ? argv[1] : ".";
 	headcal_joint_state_t js = {UTIME, "scara1", 17, 123456, 4, names, q, q, valid};
 	headcal_sensor_reading_t sr = {UTIME, "scara1", "x0", 0, 1.5e-4, 1, 150};
-	headcal_cycle_status_t cs = {
-	    UTIME, "scara1", 9,	       6, "reading", 4, 26,	      4.0 / 26, 1,
-	    2,	   1,	     0.499543, 4, names,     q, "reading x0", 0};
+	char *counter_names[] = {"link_bad_tag", "lcm_commands_refused"};
+	int64_t counters[] = {3, 1};
+	headcal_cycle_status_t cs = {UTIME,	 "scara1",  9,	   6,	  "reading", 4,		  26,
+				     4.0 / 26,	 1,	    2,	   1,	  0.499543,  4,		  names,
+				     q,		 "reading x0", 0, "", 2,	     counter_names, counters};
 	headcal_plan_axis_t pa = {0, 1,	       "boundary", 0.499543, 1, 4,     names,
 				  q, 1.827e-6, 0.22361,	   34.91e-6, 3, curve, curve};
 	headcal_plan_t pl = {UTIME, "scara1", 9, 0, 1, &pa};
@@ -67,7 +69,8 @@ int main(int argc, char **argv)
 			       0.01,  1e-6,	1e-6,
 			       3e-7,  3e-7,	5e-7,
 			       2e-7,  1,	"sensor axes",
-			       1,     &ra};
+			       1,     &ra,	"alice",
+			       1000};
 	headcal_command_t cm = {UTIME, "scara1", 9, 1, 3, 2, 2, axes};
 	uint8_t tag[32];
 	for (int k = 0; k < 32; k++)
