@@ -18,7 +18,22 @@
 
 #define TAG_PROBE (1ULL << 32)
 
-static void feed(struct hcd *d, const struct hc_cycle_event *ev);
+const char *const hcd_counter_names[HCD_COUNTERS] = {
+    [HCD_C_LCM_REFUSED] = "lcm_commands_refused",
+    [HCD_C_LINK_BAD_TAG] = "link_bad_tag",
+    [HCD_C_LINK_OTHER_SESSION] = "link_other_session",
+    [HCD_C_LINK_STALE_NONCE] = "link_stale_nonce",
+    [HCD_C_LINK_OLD_SEQ] = "link_old_seq",
+    [HCD_C_LINK_FUTURE_SEQ] = "link_future_seq",
+    [HCD_C_STOPS_REPEATED] = "stops_repeated",
+    [HCD_C_CONTROL_REFUSED] = "control_refused",
+    [HCD_C_TARGETS_REFUSED] = "targets_refused",
+};
+
+#define UNAUTHENTICATED                                                                            \
+	"the controller link is not authenticated ([motion] authenticate = false): anyone on "     \
+	"the LCM network can move the robot"
+
 
 static void queue_event(struct hcd *d, const struct hc_cycle_event *ev)
 {
@@ -68,6 +83,12 @@ static void publish_status(struct hcd *d, int64_t request_id, const char *messag
 	}
 	msg.message = (char *)(message ? message : st.msg);
 	msg.fault = w.fault;
+	msg.warning = (char *)(d->cfg.cycle.motion == HC_MOTION_LCM && !d->authenticate
+				   ? UNAUTHENTICATED
+				   : "");
+	msg.num_counters = HCD_COUNTERS;
+	msg.counter_name = (char **)hcd_counter_names;
+	msg.counter = d->counters;
 	if (hc_lcmpub_publish(d->pub, d->ch_status, &hc_lcmpub_cycle_status, &msg) < 0)
 		hc_log_limited(&d->rl_pub, HC_LOG_WARNING, "status not published: LCM ring full");
 	d->last_status_pub = hcd_mono_ns();
@@ -123,6 +144,38 @@ static void publish_joints(struct hcd *d)
 
 /* --- actions --- */
 
+/* The cycle's move failed before it left: it sees a FAILED status for its seq. */
+static void move_failed(struct hcd *d, uint32_t cycle_seq, const char *why)
+{
+	struct hc_cycle_event ev = {.type = HC_EV_MOVE_STATUS};
+
+	hc_log(HC_LOG_ERR, "move %u not sent: %s", cycle_seq, why);
+	ev.u.move.seq = cycle_seq;
+	ev.u.move.status = HC_MOVE_FAILED;
+	snprintf(ev.msg, sizeof(ev.msg), "%.150s", why);
+	queue_event(d, &ev);
+}
+
+/* The last check before a target leaves: every joint inside its limits (hc_joint_admissible,
+ * which also takes a revolute joint's turns by 360 degrees). why names joint, value and limit. */
+static int target_outside(const struct hc_robot *r, const double *q, int n, char *why, size_t len)
+{
+	int j;
+
+	for (j = 0; j < n && j < r->n_joints; j++) {
+		const struct hc_joint *jt = &r->joint[j];
+		int rev = jt->type == HC_JOINT_REVOLUTE;
+		double k = rev ? 180 / M_PI : 1e3;
+
+		if (isfinite(q[j]) && hc_joint_admissible(jt, q[j], 1e-9))
+			continue;
+		snprintf(why, len, "target outside the limits: %s = %.4f %s, limits [%.4f, %.4f]",
+			 jt->name, q[j] * k, rev ? "deg" : "mm", jt->min * k, jt->max * k);
+		return 1;
+	}
+	return 0;
+}
+
 static void do_move(struct hcd *d, const struct hc_cycle_action *a)
 {
 	const struct hc_robot *r = &d->cfg.robot;
@@ -146,11 +199,18 @@ static void do_move(struct hcd *d, const struct hc_cycle_action *a)
 		headcal_move_request_t msg;
 		char *names[HC_MAX_JOINTS];
 		double q[HC_MAX_JOINTS];
+		uint8_t tag[HC_LINK_TAG_LEN];
+		char why[256];
 
+		if (target_outside(r, a->u.move.q, a->u.move.n, why, sizeof(why))) {
+			d->counters[HCD_C_TARGETS_REFUSED]++;
+			move_failed(d, a->u.move.seq, why);
+			return;
+		}
 		memset(&msg, 0, sizeof(msg));
 		msg.utime = hcd_utime();
 		msg.robot = (char *)r->name;
-		msg.seq = a->u.move.seq;
+		msg.seq = d->wire_seq + 1;
 		msg.num_joints = a->u.move.n;
 		for (j = 0; j < a->u.move.n; j++) {
 			names[j] = (char *)r->joint[j].name;
@@ -158,16 +218,99 @@ static void do_move(struct hcd *d, const struct hc_cycle_action *a)
 		}
 		msg.joint_name = names;
 		msg.target = q;
-		hc_log(HC_LOG_INFO, "move %u: %s", a->u.move.seq, a->msg);
-		d->last_move_seq = a->u.move.seq;
-		if (hc_lcmpub_publish(d->pub, d->ch_move_req, &hc_lcmpub_move_request, &msg) < 0) {
-			struct hc_cycle_event ev = {.type = HC_EV_MOVE_STATUS};
-			ev.u.move.seq = a->u.move.seq;
-			ev.u.move.status = HC_MOVE_FAILED;
-			snprintf(ev.msg, sizeof(ev.msg), "the move request could not be queued");
-			queue_event(d, &ev);
+		if (d->authenticate) {
+			if (!d->link.peer_nonce) {
+				snprintf(why, sizeof(why),
+					 "the robot controller has not announced itself: no "
+					 "authenticated status on %s (is it running, with the same "
+					 "key?)",
+					 d->ch_move_status);
+				move_failed(d, a->u.move.seq, why);
+				return;
+			}
+			hc_link_daemon_stamp(&d->link, &msg);
+			if (hc_link_sign_request(&d->key, &msg, tag) < 0) {
+				move_failed(d, a->u.move.seq, "the move request could not be signed");
+				return;
+			}
 		}
+		hc_log(HC_LOG_INFO, "move %u (seq %lld): %s", a->u.move.seq,
+		       (long long)msg.seq, a->msg);
+		if (hc_lcmpub_publish(d->pub, d->ch_move_req, &hc_lcmpub_move_request, &msg) < 0) {
+			move_failed(d, a->u.move.seq, "the move request could not be queued");
+			return;
+		}
+		d->wire_seq = msg.seq;
+		d->move_wire = msg.seq;
+		d->move_cycle_seq = a->u.move.seq;
 	}
+}
+
+/* Send a stop (a request without joints), now and again from on_tick until the controller
+ * answers it or the encoders show the robot at rest. */
+static void send_stop(struct hcd *d, int again)
+{
+	headcal_move_request_t m = {.utime = hcd_utime(), .robot = d->cfg.robot.name};
+	uint8_t tag[HC_LINK_TAG_LEN];
+	int64_t now = hcd_mono_ns();
+
+	m.seq = d->wire_seq + 1;
+	if (d->authenticate) {
+		hc_link_daemon_stamp(&d->link, &m);
+		if (hc_link_sign_request(&d->key, &m, tag) < 0)
+			return;
+	}
+	if (hc_lcmpub_publish(d->pub, d->ch_move_req, &hc_lcmpub_move_request, &m) < 0) {
+		hc_log_limited(&d->rl_pub, HC_LOG_ERR, "stop request not queued: LCM ring full; "
+						       "trying again");
+		d->stop_sent = now; /* on_tick tries again */
+		return;
+	}
+	d->wire_seq = m.seq;
+	if (!d->stop_pending) {
+		d->stop_pending = 1;
+		d->stop_since = now;
+	}
+	d->stop_wire = m.seq;
+	d->stop_sent = now;
+	if (again)
+		d->counters[HCD_C_STOPS_REPEATED]++;
+	hc_log(again ? HC_LOG_NOTICE : HC_LOG_INFO, "stop requested (seq %lld)%s",
+	       (long long)m.seq, again ? ": not answered yet, the robot not at rest" : "");
+}
+
+/* Has every joint with an encoder stood still (below the settling speed) since the stop? */
+static int at_rest(const struct hcd *d)
+{
+	const struct hc_robot *r = &d->cfg.robot;
+	int j;
+
+	if (!d->have_snap || hcd_mono_ns() - d->last_snap_mono > 100000000LL)
+		return 0;
+	for (j = 0; j < r->n_joints; j++) {
+		double lim = r->joint[j].type == HC_JOINT_PRISMATIC ? d->cfg.cycle.speed_m
+								    : d->cfg.cycle.speed_rad;
+		if (!((d->cfg.cycle.encoder_mask >> j) & 1u))
+			continue;
+		if (!((d->valid >> j) & 1u) || fabs(d->qd[j]) > lim)
+			return 0;
+	}
+	return 1;
+}
+
+static void stop_tick(struct hcd *d, int64_t now)
+{
+	if (!d->stop_pending)
+		return;
+	if (now - d->stop_since > 300000000LL && at_rest(d)) {
+		hc_log(HC_LOG_NOTICE, "stop %lld not answered, but the encoders show the robot at "
+				      "rest",
+		       (long long)d->stop_wire);
+		d->stop_pending = 0;
+		return;
+	}
+	if (now - d->stop_sent > 250000000LL)
+		send_stop(d, 1);
 }
 
 static void do_modbus(struct hcd *d, const struct hc_cycle_action *a)
@@ -252,6 +395,7 @@ static void execute(struct hcd *d, const struct hc_cycle_actions *out)
 			       (long long)a->u.reply.request_id, msg);
 			hcd_seen_answer(&d->seen, a->u.reply.request_id, msg);
 			publish_status(d, a->u.reply.request_id, msg);
+			hcd_control_answer(d, a->u.reply.request_id, a->u.reply.ok, msg);
 			break;
 		}
 		case HC_ACT_STATUS: {
@@ -274,6 +418,7 @@ static void execute(struct hcd *d, const struct hc_cycle_actions *out)
 				       st.msg);
 			publish_status(d, 0, NULL);
 			notify_status(d);
+			hcd_control_status(d);
 			break;
 		}
 		case HC_ACT_PLAN:
@@ -287,15 +432,11 @@ static void execute(struct hcd *d, const struct hc_cycle_actions *out)
 			break;
 		case HC_ACT_STOP_MOTION:
 			d->target_n = 0;
-			if (d->cfg.cycle.motion == HC_MOTION_LCM && d->last_move_seq) {
-				/* a request without joints: stop (the controller answers it) */
-				headcal_move_request_t m = {.utime = hcd_utime(),
-							    .robot = d->cfg.robot.name,
-							    .seq = d->last_move_seq};
-				hc_lcmpub_publish(d->pub, d->ch_move_req, &hc_lcmpub_move_request,
-						  &m);
-				hc_log(HC_LOG_INFO, "move %u: stop requested", d->last_move_seq);
-				d->last_move_seq = 0;
+			if (d->cfg.cycle.motion == HC_MOTION_LCM && (d->move_wire || d->stop_pending)) {
+				/* its answers (FAILED: stopped) are expected, not counted as old */
+				d->prev_move_wire = d->move_wire ? d->move_wire : d->prev_move_wire;
+				d->move_wire = 0;
+				send_stop(d, 0);
 			}
 			break;
 		case HC_ACT_PROBE:
@@ -330,7 +471,7 @@ static void execute(struct hcd *d, const struct hc_cycle_actions *out)
 	}
 }
 
-static void feed(struct hcd *d, const struct hc_cycle_event *ev0)
+void hcd_feed(struct hcd *d, const struct hc_cycle_event *ev0)
 {
 	struct hc_cycle_actions out;
 	struct hc_cycle_event ev = *ev0;
@@ -424,7 +565,18 @@ static void on_command(const lcm_recv_buf_t *rbuf, const char *channel, const he
 		reject(d, cmd.request_id, why);
 		return;
 	}
-	feed(d, &ev);
+	/* LCM is monitoring: anyone on the network, or a recorded log, can send there. Only an
+	 * abort, where [lcm] commands = abort says so (docs/security.md). */
+	if (cmd.type != HCD_CMD_ABORT || d->cfg.daemon.lcm_commands != HC_LCM_COMMANDS_ABORT) {
+		d->counters[HCD_C_LCM_REFUSED]++;
+		reject(d, cmd.request_id,
+		       cmd.type == HCD_CMD_ABORT
+			   ? "aborts on LCM are off ([lcm] commands = none): use headcal abort"
+			   : "start and confirm are taken only on the control socket (headcal "
+			     "start, headcal confirm)");
+		return;
+	}
+	hcd_feed(d, &ev);
 }
 
 static void on_move_status(const lcm_recv_buf_t *rbuf, const char *channel,
@@ -435,17 +587,49 @@ static void on_move_status(const lcm_recv_buf_t *rbuf, const char *channel,
 
 	(void)rbuf;
 	(void)channel;
-	if (!m->robot || strcmp(m->robot, d->cfg.robot.name) || m->seq <= 0 ||
-	    m->seq > UINT32_MAX || m->status < HEADCAL_MOVE_STATUS_T_ACCEPTED ||
-	    m->status > HEADCAL_MOVE_STATUS_T_FAILED)
+	if (!m->robot || strcmp(m->robot, d->cfg.robot.name))
 		return;
-	ev.u.move.seq = (uint32_t)m->seq;
+	if (d->authenticate) {
+		/* checked against the seq it names when that is one the daemon expects answers
+		 * for (the move in flight, a stop, the move a stop superseded); otherwise against
+		 * the one outstanding, which tells an old seq from a future one */
+		int64_t expect = d->stop_pending ? d->stop_wire : d->move_wire;
+		enum hc_link_verdict v;
+
+		if (m->seq > 0 && (m->seq == d->move_wire || m->seq == d->prev_move_wire ||
+				   (d->stop_pending && m->seq == d->stop_wire)))
+			expect = m->seq;
+		v = hc_link_daemon_check(&d->link, &d->key, m, expect);
+		if (v != HC_LINK_OK) {
+			d->counters[HCD_C_LINK_BAD_TAG + (v - HC_LINK_BAD_TAG)]++;
+			hc_log_limited(&d->rl_cmd, HC_LOG_WARNING,
+				       "move status (seq %lld, status %d) dropped: %s",
+				       (long long)m->seq, m->status, hc_link_verdict_name(v));
+			return;
+		}
+	}
+	if (m->seq <= 0 || m->status < HEADCAL_MOVE_STATUS_T_ACCEPTED ||
+	    m->status > HEADCAL_MOVE_STATUS_T_FAILED)
+		return; /* an announcement (its nonce is learnt), or nothing we know */
+	if (d->stop_pending && m->seq == d->stop_wire) {
+		hc_log(HC_LOG_INFO, "stop (seq %lld) answered: %s", (long long)m->seq,
+		       m->status == HEADCAL_MOVE_STATUS_T_FAILED ? "failed" : "done");
+		if (m->status == HEADCAL_MOVE_STATUS_T_DONE ||
+		    m->status == HEADCAL_MOVE_STATUS_T_FAILED)
+			d->stop_pending = 0;
+		return;
+	}
+	if (!d->move_wire || m->seq != d->move_wire)
+		return; /* a superseded move's answer, or another's */
+	ev.u.move.seq = d->move_cycle_seq;
 	ev.u.move.status = m->status == HEADCAL_MOVE_STATUS_T_ACCEPTED ? HC_MOVE_ACCEPTED
 			   : m->status == HEADCAL_MOVE_STATUS_T_MOVING ? HC_MOVE_MOVING
 			   : m->status == HEADCAL_MOVE_STATUS_T_DONE   ? HC_MOVE_DONE
 								       : HC_MOVE_FAILED;
+	if (ev.u.move.status == HC_MOVE_DONE || ev.u.move.status == HC_MOVE_FAILED)
+		d->move_wire = 0; /* answered: a repeat of it is old from now on */
 	snprintf(ev.msg, sizeof(ev.msg), "%.150s", m->message ? m->message : "");
-	feed(d, &ev);
+	hcd_feed(d, &ev);
 }
 
 /* LCM's generated subscription stubs decode without checking the lengths on the wire: one
@@ -539,7 +723,7 @@ static void on_snapshot(struct hcd *d)
 			struct hc_cycle_event f = {.type = HC_EV_FAULT};
 			f.u.fault.code = HC_FAULT_ENCODER;
 			snprintf(f.msg, sizeof(f.msg), "%s", bad);
-			feed(d, &f);
+			hcd_feed(d, &f);
 		}
 	} else if (valid == need) {
 		d->invalid_since = 0;
@@ -552,7 +736,7 @@ static void on_snapshot(struct hcd *d)
 	ev.u.joints.valid_mask = valid;
 	memcpy(ev.u.joints.q, d->q, sizeof(d->q));
 	memcpy(ev.u.joints.qd, d->qd, sizeof(d->qd));
-	feed(d, &ev);
+	hcd_feed(d, &ev);
 }
 
 static void on_modbus(struct hcd *d)
@@ -593,7 +777,7 @@ static void on_modbus(struct hcd *d)
 			snprintf(ev.msg, sizeof(ev.msg), "%.150s", res.msg);
 			hc_log_limited(&d->rl_enc, HC_LOG_WARNING, "%s", res.msg);
 		}
-		feed(d, &ev);
+		hcd_feed(d, &ev);
 	}
 }
 
@@ -655,7 +839,7 @@ static void on_signal(struct hcd *d)
 			struct hc_cycle_event ev = {.type = HC_EV_ABORT};
 			hc_log(HC_LOG_NOTICE, "%s: aborting the calibration safely",
 			       strsignal((int)si.ssi_signo));
-			feed(d, &ev);
+			hcd_feed(d, &ev);
 		} else {
 			hc_log(HC_LOG_NOTICE, "%s: stopping", strsignal((int)si.ssi_signo));
 		}
@@ -671,6 +855,7 @@ static void on_tick(struct hcd *d)
 	if (read(d->tfd_tick, &n, sizeof(n)) != sizeof(n))
 		return;
 	d->ticks++;
+	stop_tick(d, now);
 	if (!d->ready)
 		return; /* live state and status start with READY=1 */
 	publish_joints(d);
@@ -688,7 +873,7 @@ static void on_tick(struct hcd *d)
 				struct hc_cycle_event ev = {.type = HC_EV_FAULT};
 				ev.u.fault.code = HC_FAULT_ENCODER;
 				snprintf(ev.msg, sizeof(ev.msg), "the acquisition thread stalled");
-				feed(d, &ev);
+				hcd_feed(d, &ev);
 			}
 		}
 		d->stalled = stalled;
@@ -713,8 +898,8 @@ static void set_tick(struct hcd *d)
 
 int hcd_run(struct hcd *d)
 {
-	struct pollfd pfd[6];
-	int n = 0, i_sig, i_cyc, i_tick, i_acq, i_lcm, i_mb = -1;
+	struct pollfd pfd[6 + 1 + HCD_CONN];
+	int n = 0, i_sig, i_cyc, i_tick, i_acq, i_lcm, i_mb = -1, i_ctl, n_ctl;
 
 	d->start_mono = hcd_mono_ns();
 	set_tick(d);
@@ -725,16 +910,21 @@ int hcd_run(struct hcd *d)
 	i_lcm = n, pfd[n++] = (struct pollfd){.fd = lcm_get_fileno(d->lcm), .events = POLLIN};
 	if (d->mb)
 		i_mb = n, pfd[n++] = (struct pollfd){.fd = hc_modbus_fd(d->mb), .events = POLLIN};
+	i_ctl = n; /* the control socket and its connections, last: they change */
 
 	for (;;) {
 		int rc;
 
+		n_ctl = hcd_control_fds(d, pfd + i_ctl, 1 + HCD_CONN);
+		n = i_ctl + n_ctl;
 		if (d->stop_requested &&
 		    (!hc_cycle_busy(d->cycle) || hcd_mono_ns() > d->stop_deadline)) {
 			if (hc_cycle_busy(d->cycle))
 				hc_log(HC_LOG_ERR, "stopping before the abort finished: the probe "
 						   "may still be extended");
 			publish_status(d, 0, NULL);
+			hcd_control_status(d);
+			hcd_control_close(d);
 			sd_notify(0, "STOPPING=1\nSTATUS=stopping");
 			return 0;
 		}
@@ -768,11 +958,12 @@ int hcd_run(struct hcd *d)
 			if (read(d->tfd_cycle, &v, sizeof(v)) == sizeof(v)) {
 				struct hc_cycle_event ev = {.type = HC_EV_TIMEOUT};
 				ev.u.timeout.token = d->timer_token;
-				feed(d, &ev);
+				hcd_feed(d, &ev);
 			}
 		}
 		if (pfd[i_tick].revents & POLLIN)
 			on_tick(d);
+		hcd_control_ready(d, pfd + i_ctl, n_ctl);
 	}
 }
 
@@ -828,7 +1019,8 @@ struct hcd *hcd_create(const struct hc_config *cfg, struct hc_error *err)
 		hc_error_set(err, -ENOMEM, "out of memory");
 		return NULL;
 	}
-	d->sfd = d->tfd_cycle = d->tfd_tick = -1;
+	d->sfd = d->tfd_cycle = d->tfd_tick = d->listen_fd = -1;
+	d->requested_uid = -1;
 	d->cfg = *cfg;
 	d->rl_enc = (struct hc_ratelimit){.interval_ns = 10000000000LL, .burst = 5};
 	d->rl_cmd = (struct hc_ratelimit){.interval_ns = 10000000000LL, .burst = 10};
@@ -892,6 +1084,21 @@ struct hcd *hcd_create(const struct hc_config *cfg, struct hc_error *err)
 			pthread_attr_destroy(&attr);
 		}
 	}
+	/* the robot-controller link: the key, and this run's session */
+	if (cfg->cycle.motion == HC_MOTION_LCM) {
+		d->authenticate = cfg->cycle.authenticate;
+		if (hc_link_daemon_init(&d->link) < 0) {
+			hc_error_set(err, -EIO, "getrandom: no session for the controller link");
+			goto fail;
+		}
+		if (d->authenticate && hc_link_key_load(cfg->cycle.key_file, &d->key, err) < 0)
+			goto fail;
+		if (!d->authenticate)
+			hc_log(HC_LOG_WARNING, "%s", UNAUTHENTICATED);
+	}
+	if (hcd_control_open(d, err) < 0)
+		goto fail;
+
 	hc_daemon_lcm_url(&cfg->daemon, d->url, sizeof(d->url));
 	d->pub = hc_lcmpub_create(d->url, cfg->daemon.ring_slots, err);
 	if (!d->pub || hc_lcmpub_start(d->pub, err) < 0)
@@ -949,6 +1156,12 @@ void hcd_destroy(struct hcd *d)
 	hc_cycle_destroy(d->cycle);
 	hc_store_close(d->store);
 	json_object_put(d->result);
+	hcd_control_close(d);
+	if (d->listen_fd >= 0) {
+		close(d->listen_fd);
+		unlink(d->cfg.daemon.control_socket);
+	}
+	explicit_bzero(&d->key, sizeof(d->key));
 	if (d->sfd >= 0)
 		close(d->sfd);
 	if (d->tfd_cycle >= 0)

@@ -4,13 +4,16 @@
 
 #include <json-c/json.h>
 #include <lcm/lcm.h>
+#include <poll.h>
 
 #include "hc_acq.h"
 #include "hc_can.h"
 #include "hc_canopen.h"
 #include <headcal/hc_config.h>
+#include "hc_control.h"
 #include "hc_cycle.h"
 #include <headcal/hc_daemon_cfg.h>
+#include <headcal/hc_link.h>
 
 #include "daemon.h"
 #include "daemon_msg.h"
@@ -30,7 +33,36 @@
 #include <lcmtypes/headcal_result_t.h>
 #include <lcmtypes/headcal_sensor_reading_t.h>
 
-#define HCD_EVQ 32
+#define HCD_EVQ	 32
+#define HCD_CONN 8 /* control-socket connections at once */
+
+/* What the daemon counts and publishes in the cycle status (counter_name[]). */
+enum hcd_counter {
+	HCD_C_LCM_REFUSED = 0, /* start/confirm (or abort, with [lcm] commands = none) on LCM */
+	HCD_C_LINK_BAD_TAG,    /* move status dropped, by hc_link_verdict */
+	HCD_C_LINK_OTHER_SESSION,
+	HCD_C_LINK_STALE_NONCE,
+	HCD_C_LINK_OLD_SEQ,
+	HCD_C_LINK_FUTURE_SEQ,
+	HCD_C_STOPS_REPEATED,	/* a stop sent again: not answered yet, the robot not at rest */
+	HCD_C_CONTROL_REFUSED,	/* control-socket peers outside the operator group */
+	HCD_C_TARGETS_REFUSED,	/* moves not sent: a target outside the joint limits */
+	HCD_COUNTERS
+};
+extern const char *const hcd_counter_names[HCD_COUNTERS];
+
+/* One connection on the control socket: one command, its answer, a followed start's
+ * progress and end. */
+struct hcd_conn {
+	int fd; /* -1: free */
+	struct hc_control_peer peer;
+	char buf[HC_CONTROL_LINE_MAX + 1];
+	size_t len;
+	int64_t request_id; /* the command it carried (0: none read yet) */
+	int type;	    /* enum hcd_cmd_type */
+	int follow;	    /* a start whose progress goes back on the connection */
+	int answered, seen_busy;
+};
 
 struct hcd {
 	struct hc_config cfg;
@@ -50,7 +82,26 @@ struct hcd {
 	struct hc_store *store;
 	int sfd, tfd_cycle, tfd_tick;
 	uint32_t timer_token;
-	uint32_t last_move_seq; /* a move request that may still be executing */
+	/* the robot-controller link (docs/security.md): what goes out is signed, what comes in
+	 * checked; the seq on the wire is the daemon's own, one per request */
+	int authenticate;
+	struct hc_link_key key;
+	struct hc_link_daemon link;
+	int64_t wire_seq;	 /* the last seq sent */
+	int64_t move_wire;	 /* the move in flight (0: none) */
+	uint32_t move_cycle_seq; /* its seq in the cycle's numbering */
+	int64_t prev_move_wire;	 /* the last move a stop superseded: its answers are expected */
+	int stop_pending;	 /* a stop not yet answered */
+	int64_t stop_wire, stop_since, stop_sent;
+	int64_t counters[HCD_COUNTERS];
+
+	/* the operator's control socket */
+	int listen_fd;
+	gid_t operator_gid;
+	struct hcd_conn conn[HCD_CONN];
+	int64_t next_request_id;
+	char requested_by[HC_CONTROL_NAME_MAX]; /* who started the calibration */
+	int64_t requested_uid;
 	int sensor_of_axis[2];	/* sensor index, -1 when none */
 
 	/* events produced while executing actions, fed after them */
@@ -107,6 +158,23 @@ void hcd_publish_result(struct hcd *d);
 void hcd_plan(struct hcd *d, unsigned axes, struct hc_cycle_event *ev);
 /* Publish the plan as headcal_plan_t. */
 void hcd_publish_plan(struct hcd *d, int64_t request_id);
+
+/* Feed an event to the cycle and execute what it asks, then the events that produced (daemon.c). */
+void hcd_feed(struct hcd *d, const struct hc_cycle_event *ev);
+
+/* --- the control socket (daemon_control.c) --- */
+/* Open it: the group's gid, the listening socket. 0 or a negative errno with err. Init only. */
+int hcd_control_open(struct hcd *d, struct hc_error *err);
+/* The poll loop's part: fds (listening socket first, then one per connection slot, -1 when
+ * free) for the pollfd array, and what to do when they are ready. */
+int hcd_control_fds(const struct hcd *d, struct pollfd *pfd, int max);
+void hcd_control_ready(struct hcd *d, const struct pollfd *pfd, int n);
+/* The cycle answered command request_id: tell the connection that carried it. */
+void hcd_control_answer(struct hcd *d, int64_t request_id, int ok, const char *answer);
+/* The cycle's status changed: a followed start's progress, and its end. */
+void hcd_control_status(struct hcd *d);
+/* Close every connection (stopping). */
+void hcd_control_close(struct hcd *d);
 
 /* The end-link angle (SCARA: q2 + q3 + q4; DH: rotation of the last frame about z0). */
 double hcd_end_angle(const struct hc_robot *r, const double *q);

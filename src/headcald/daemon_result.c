@@ -253,6 +253,13 @@ int hcd_compute(struct hcd *d, struct hc_error *err)
 	json_object_object_add(o, "utime", json_object_new_int64(hcd_utime()));
 	json_object_object_add(o, "robot", json_object_new_string(r->name));
 	json_object_object_add(o, "request_id", json_object_new_int64(rec->request_id));
+	{
+		/* who asked, as the kernel named the control socket's peer */
+		struct json_object *who = json_object_new_object();
+		json_object_object_add(who, "user", json_object_new_string(d->requested_by));
+		json_object_object_add(who, "uid", json_object_new_int64(d->requested_uid));
+		json_object_object_add(o, "requested_by", who);
+	}
 	json_object_object_add(o, "mode", json_object_new_string(hc_eval_mode_name(rec->mode)));
 	json_object_object_add(o, "motion",
 			       json_object_new_string(hc_motion_mode_name(rec->motion)));
@@ -406,6 +413,8 @@ void hcd_publish_result(struct hcd *d)
 	msg.ty_scatter = res->ty.std;
 	msg.frame = HEADCAL_RESULT_T_FRAME_ROBOT_NOMINAL;
 	msg.frame_note = HC_EVAL_FRAME_NOTE;
+	msg.requested_by = d->requested_by;
+	msg.requested_uid = d->requested_uid;
 	for (a = 0; a < 2; a++) {
 		const struct hc_eval_axis_result *x = &res->axis[a];
 		headcal_result_axis_t *y = &axes[n];

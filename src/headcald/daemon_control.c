@@ -1,0 +1,291 @@
+/* headcald's end of the operator's control socket (hc_control.h): connections accepted from
+ * members of the operator group only, one command each through the same intake as every
+ * command, the answer on the connection that asked, and a followed start's progress and end.
+ * Everything is non-blocking: a client that stops reading loses progress lines, never stalls
+ * the loop. */
+#define _GNU_SOURCE /* accept4 */
+#include "daemon_private.h"
+
+#include <errno.h>
+#include <stdio.h>
+#include <string.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+int hcd_control_open(struct hcd *d, struct hc_error *err)
+{
+	int i, fd;
+
+	for (i = 0; i < HCD_CONN; i++)
+		d->conn[i].fd = -1;
+	if (hc_control_group(d->cfg.daemon.operator_group, &d->operator_gid, err) < 0)
+		return -ENOENT;
+	fd = hc_control_listen(d->cfg.daemon.control_socket, d->operator_gid, err);
+	if (fd < 0)
+		return fd;
+	d->listen_fd = fd;
+	/* unique and rising across restarts: a request id names one command in the logs */
+	d->next_request_id = hcd_utime() * 16;
+	hc_log(HC_LOG_INFO, "control socket %s (group %s)", d->cfg.daemon.control_socket,
+	       d->cfg.daemon.operator_group);
+	return 0;
+}
+
+static void conn_close(struct hcd_conn *c)
+{
+	if (c->fd >= 0)
+		close(c->fd);
+	memset(c, 0, sizeof(*c));
+	c->fd = -1;
+}
+
+/* One line to the client; a full socket drops it (the next status says as much). */
+static int conn_send(struct hcd_conn *c, struct json_object *o)
+{
+	const char *s = json_object_to_json_string_ext(o, JSON_C_TO_STRING_PLAIN);
+	char line[HC_CONTROL_LINE_MAX];
+	int n = snprintf(line, sizeof(line), "%s\n", s);
+
+	if (n <= 0 || (size_t)n >= sizeof(line))
+		return -EMSGSIZE;
+	return send(c->fd, line, (size_t)n, MSG_DONTWAIT | MSG_NOSIGNAL) == n ? 0 : -EAGAIN;
+}
+
+static void conn_reply(struct hcd_conn *c, int ok, const char *answer, int64_t request_id)
+{
+	struct json_object *o = json_object_new_object();
+
+	json_object_object_add(o, "answer", json_object_new_string(ok ? "accepted" : "rejected"));
+	json_object_object_add(o, "message", json_object_new_string(answer));
+	if (request_id)
+		json_object_object_add(o, "request_id", json_object_new_int64(request_id));
+	conn_send(c, o);
+	json_object_put(o);
+}
+
+int hcd_control_fds(const struct hcd *d, struct pollfd *pfd, int max)
+{
+	int i, n = 0;
+
+	if (max < 1 + HCD_CONN)
+		return 0;
+	pfd[n++] = (struct pollfd){.fd = d->listen_fd, .events = POLLIN};
+	for (i = 0; i < HCD_CONN; i++)
+		pfd[n++] = (struct pollfd){.fd = d->conn[i].fd, .events = POLLIN};
+	return n;
+}
+
+static void accept_all(struct hcd *d)
+{
+	for (;;) {
+		struct hcd_conn *c = NULL;
+		int fd = accept4(d->listen_fd, NULL, NULL, SOCK_NONBLOCK | SOCK_CLOEXEC), i;
+
+		if (fd < 0) {
+			if (errno != EAGAIN && errno != EINTR)
+				hc_log_limited(&d->rl_cmd, HC_LOG_WARNING, "control socket: %s",
+					       strerror(errno));
+			return;
+		}
+		for (i = 0; i < HCD_CONN && !c; i++)
+			if (d->conn[i].fd < 0)
+				c = &d->conn[i];
+		if (!c) {
+			struct hcd_conn tmp = {.fd = fd};
+			conn_reply(&tmp, 0, "rejected: too many connections, try again", 0);
+			close(fd);
+			continue;
+		}
+		memset(c, 0, sizeof(*c));
+		c->fd = fd;
+		if (hc_control_peer(fd, d->operator_gid, &c->peer) < 0 || !c->peer.in_group) {
+			char msg[256];
+			d->counters[HCD_C_CONTROL_REFUSED]++;
+			snprintf(msg, sizeof(msg),
+				 "rejected: user %s (uid %u) is not in the operator group %s",
+				 c->peer.user, (unsigned)c->peer.uid, d->cfg.daemon.operator_group);
+			hc_log_limited(&d->rl_cmd, HC_LOG_WARNING, "control socket: %s (pid %d)",
+				       msg + 10, (int)c->peer.pid);
+			conn_reply(c, 0, msg, 0);
+			conn_close(c);
+		}
+	}
+}
+
+static void handle_request(struct hcd *d, struct hcd_conn *c)
+{
+	static const char *const names[] = {"", "start", "abort", "confirm"};
+	struct hcd_intake_ctx ctx = {.robot = d->cfg.robot.name, .stopping = d->stop_requested};
+	struct hc_control_request q;
+	struct hc_cycle_event ev;
+	struct hcd_cmd cmd;
+	char why[HC_CYCLE_MSG_MAX], answer[HCD_ANSWER_MAX];
+	int i;
+
+	if (hc_control_parse_request(c->buf, c->len, &q, why, sizeof(why)) < 0) {
+		hcd_answer(answer, sizeof(answer), 0, why);
+		hc_log_limited(&d->rl_cmd, HC_LOG_NOTICE,
+			       "control socket: from user %s (uid %u, pid %d): %s", c->peer.user,
+			       (unsigned)c->peer.uid, (int)c->peer.pid, answer);
+		conn_reply(c, 0, answer, 0);
+		conn_close(c);
+		return;
+	}
+	memset(&cmd, 0, sizeof(cmd));
+	cmd.robot = d->cfg.robot.name;
+	cmd.request_id = ++d->next_request_id;
+	cmd.type = q.command == HC_CONTROL_START   ? HCD_CMD_START
+		   : q.command == HC_CONTROL_ABORT ? HCD_CMD_ABORT
+						   : HCD_CMD_CONFIRM;
+	cmd.repeats = q.repeats;
+	cmd.mode = q.mode;
+	cmd.n_axes = q.n_axes;
+	for (i = 0; i < q.n_axes; i++)
+		cmd.axes[i] = q.axes[i];
+	c->request_id = cmd.request_id;
+	c->type = cmd.type;
+	c->follow = cmd.type == HCD_CMD_START && q.follow;
+	hc_log(HC_LOG_NOTICE, "command %lld: %s from user %s (uid %u, pid %d) on the control socket",
+	       (long long)cmd.request_id, names[q.command], c->peer.user, (unsigned)c->peer.uid,
+	       (int)c->peer.pid);
+	ctx.sensor_of_axis[0] = d->sensor_of_axis[0];
+	ctx.sensor_of_axis[1] = d->sensor_of_axis[1];
+	if (hcd_intake(&ctx, &cmd, &ev, why, sizeof(why)) < 0) {
+		hcd_answer(answer, sizeof(answer), 0, why);
+		hc_log(HC_LOG_NOTICE, "command %lld %s", (long long)cmd.request_id, answer);
+		conn_reply(c, 0, answer, cmd.request_id);
+		conn_close(c);
+		return;
+	}
+	hcd_feed(d, &ev); /* the cycle answers through HC_ACT_REPLY: hcd_control_answer */
+	if (c->fd >= 0 && !c->answered) {
+		/* the cycle always answers a command; guard against a silent one all the same */
+		hcd_answer(answer, sizeof(answer), 0, "internal: the command got no answer");
+		conn_reply(c, 0, answer, cmd.request_id);
+		conn_close(c);
+	}
+}
+
+static void read_conn(struct hcd *d, struct hcd_conn *c)
+{
+	for (;;) {
+		ssize_t n;
+		char *nl;
+
+		if (c->request_id) { /* one command a connection: anything more ends it */
+			char junk[256];
+			n = recv(c->fd, junk, sizeof(junk), MSG_DONTWAIT);
+			if (n == 0 || (n < 0 && errno != EAGAIN && errno != EINTR))
+				conn_close(c);
+			else if (n > 0 && !c->follow)
+				conn_close(c);
+			return;
+		}
+		n = recv(c->fd, c->buf + c->len, sizeof(c->buf) - 1 - c->len, MSG_DONTWAIT);
+		if (n < 0 && (errno == EAGAIN || errno == EINTR))
+			return;
+		if (n <= 0) {
+			conn_close(c); /* gone before it said anything whole */
+			return;
+		}
+		c->len += (size_t)n;
+		c->buf[c->len] = '\0';
+		nl = memchr(c->buf, '\n', c->len);
+		if (nl) {
+			c->len = (size_t)(nl - c->buf);
+			*nl = '\0';
+			handle_request(d, c);
+			return;
+		}
+		if (c->len >= sizeof(c->buf) - 1) {
+			conn_reply(c, 0, "rejected: the request is longer than 4096 bytes", 0);
+			conn_close(c);
+			return;
+		}
+	}
+}
+
+void hcd_control_ready(struct hcd *d, const struct pollfd *pfd, int n)
+{
+	int i;
+
+	if (n < 1 + HCD_CONN)
+		return;
+	if (pfd[0].revents & POLLIN)
+		accept_all(d);
+	for (i = 0; i < HCD_CONN; i++) {
+		struct hcd_conn *c = &d->conn[i];
+		if (c->fd >= 0 && pfd[1 + i].fd == c->fd &&
+		    (pfd[1 + i].revents & (POLLIN | POLLHUP | POLLERR)))
+			read_conn(d, c);
+	}
+}
+
+void hcd_control_answer(struct hcd *d, int64_t request_id, int ok, const char *answer)
+{
+	int i;
+
+	for (i = 0; i < HCD_CONN; i++) {
+		struct hcd_conn *c = &d->conn[i];
+		if (c->fd < 0 || c->request_id != request_id || c->answered)
+			continue;
+		c->answered = 1;
+		if (ok && c->type == HCD_CMD_START) { /* the result records who asked */
+			snprintf(d->requested_by, sizeof(d->requested_by), "%s", c->peer.user);
+			d->requested_uid = c->peer.uid;
+		}
+		conn_reply(c, ok, answer, request_id);
+		if (!ok || !c->follow)
+			conn_close(c);
+	}
+}
+
+void hcd_control_status(struct hcd *d)
+{
+	struct hc_cycle_status st;
+	int i;
+
+	hc_cycle_get_status(d->cycle, &st);
+	for (i = 0; i < HCD_CONN; i++) {
+		struct hcd_conn *c = &d->conn[i];
+		struct json_object *o;
+
+		if (c->fd < 0 || !c->follow || !c->answered || st.request_id != c->request_id)
+			continue;
+		o = json_object_new_object();
+		if (st.state != HC_CS_IDLE) {
+			struct json_object *s = json_object_new_object();
+			c->seen_busy = 1;
+			json_object_object_add(s, "state",
+					       json_object_new_string(hc_cycle_state_name(st.state)));
+			json_object_object_add(s, "step", json_object_new_int(st.readings_done + 1));
+			json_object_object_add(s, "num_steps", json_object_new_int(st.readings_total));
+			json_object_object_add(s, "progress", json_object_new_double(st.progress));
+			json_object_object_add(s, "message", json_object_new_string(st.msg));
+			json_object_object_add(o, "status", s);
+			conn_send(c, o);
+		} else if (c->seen_busy) {
+			int ok = st.fault == HC_FAULT_NONE;
+			json_object_object_add(o, "end", json_object_new_string(ok ? "done" : "fault"));
+			if (ok)
+				json_object_object_add(o, "result",
+						       json_object_new_string(d->result_id));
+			else
+				json_object_object_add(o, "fault",
+						       json_object_new_string(hc_fault_name(st.fault)));
+			json_object_object_add(o, "message", json_object_new_string(st.msg));
+			conn_send(c, o);
+			conn_close(c);
+		}
+		json_object_put(o);
+	}
+}
+
+void hcd_control_close(struct hcd *d)
+{
+	int i;
+
+	for (i = 0; i < HCD_CONN; i++)
+		if (d->conn[i].fd >= 0)
+			conn_close(&d->conn[i]);
+}
