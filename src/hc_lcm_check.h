@@ -35,11 +35,12 @@ extern "C" {
  * decoder's to check), 'q' int64, 'i' int32, 'w' int16, 'b' int8, 'd' double, 's' string
  * (int32 length counting the NUL, then the bytes: 1 <= length, the last byte NUL and no NUL
  * before it), 'n' / 'N' an int8 / int32 array count (must be >= 0), then 'a' an int8 array,
- * 'D' a double array, 'Q' an int64 array, 'S' a string array, each of the last count. test_lcm_check checks each
- * layout against lcm-gen's encoder; a change to the .lcm file must change it here too. */
-#define HC_LCM_LAYOUT_COMMAND	   "hqsqbibna"		/* lcmtypes/command_t.lcm */
-#define HC_LCM_LAYOUT_MOVE_STATUS  "hqsqqqbsna"		/* lcmtypes/move_status_t.lcm */
-#define HC_LCM_LAYOUT_MOVE_REQUEST "hqsqqqNSDna"	/* lcmtypes/move_request_t.lcm */
+ * 'D' a double array, 'Q' an int64 array, 'S' a string array, each of the last count.
+ * test_lcm_check checks each layout against lcm-gen's encoder; a change to the .lcm file must
+ * change it here too. */
+#define HC_LCM_LAYOUT_COMMAND	   "hqsqbibna"		    /* lcmtypes/command_t.lcm */
+#define HC_LCM_LAYOUT_MOVE_STATUS  "hqsqqqbsna"		    /* lcmtypes/move_status_t.lcm */
+#define HC_LCM_LAYOUT_MOVE_REQUEST "hqsqqqNSDna"	    /* lcmtypes/move_request_t.lcm */
 #define HC_LCM_LAYOUT_CYCLE_STATUS "hqsqbsiidbibdNSDswsNSQ" /* lcmtypes/cycle_status_t.lcm */
 
 /* 0 when buf holds exactly one message of that layout; -EBADMSG (too short, a bad length,

@@ -756,7 +756,8 @@ START_TEST(reload_other_robot)
 		else if (i == 1)
 			next->robot.kind = HC_KIN_DH;
 		else if (i == 2)
-			snprintf(next->robot.joint[2].name, sizeof(next->robot.joint[2].name), "j3");
+			snprintf(next->robot.joint[2].name, sizeof(next->robot.joint[2].name),
+				 "j3");
 		else
 			next->robot.joint[0].type = run->robot.joint[0].type == HC_JOINT_REVOLUTE
 							? HC_JOINT_PRISMATIC

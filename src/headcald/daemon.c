@@ -34,7 +34,6 @@ const char *const hcd_counter_names[HCD_COUNTERS] = {
 	"the controller link is not authenticated ([motion] authenticate = false): anyone on "     \
 	"the LCM network can move the robot"
 
-
 static void queue_event(struct hcd *d, const struct hc_cycle_event *ev)
 {
 	if (d->evq_n >= HCD_EVQ) {
@@ -83,9 +82,9 @@ static void publish_status(struct hcd *d, int64_t request_id, const char *messag
 	}
 	msg.message = (char *)(message ? message : st.msg);
 	msg.fault = w.fault;
-	msg.warning = (char *)(d->cfg.cycle.motion == HC_MOTION_LCM && !d->authenticate
-				   ? UNAUTHENTICATED
-				   : "");
+	msg.warning =
+	    (char *)(d->cfg.cycle.motion == HC_MOTION_LCM && !d->authenticate ? UNAUTHENTICATED
+									      : "");
 	msg.num_counters = HCD_COUNTERS;
 	msg.counter_name = (char **)hcd_counter_names;
 	msg.counter = d->counters;
@@ -230,12 +229,13 @@ static void do_move(struct hcd *d, const struct hc_cycle_action *a)
 			}
 			hc_link_daemon_stamp(&d->link, &msg);
 			if (hc_link_sign_request(&d->key, &msg, tag) < 0) {
-				move_failed(d, a->u.move.seq, "the move request could not be signed");
+				move_failed(d, a->u.move.seq,
+					    "the move request could not be signed");
 				return;
 			}
 		}
-		hc_log(HC_LOG_INFO, "move %u (seq %lld): %s", a->u.move.seq,
-		       (long long)msg.seq, a->msg);
+		hc_log(HC_LOG_INFO, "move %u (seq %lld): %s", a->u.move.seq, (long long)msg.seq,
+		       a->msg);
 		if (hc_lcmpub_publish(d->pub, d->ch_move_req, &hc_lcmpub_move_request, &msg) < 0) {
 			move_failed(d, a->u.move.seq, "the move request could not be queued");
 			return;
@@ -261,8 +261,9 @@ static void send_stop(struct hcd *d, int again)
 			return;
 	}
 	if (hc_lcmpub_publish(d->pub, d->ch_move_req, &hc_lcmpub_move_request, &m) < 0) {
-		hc_log_limited(&d->rl_pub, HC_LOG_ERR, "stop request not queued: LCM ring full; "
-						       "trying again");
+		hc_log_limited(&d->rl_pub, HC_LOG_ERR,
+			       "stop request not queued: LCM ring full; "
+			       "trying again");
 		d->stop_sent = now; /* on_tick tries again */
 		return;
 	}
@@ -275,8 +276,8 @@ static void send_stop(struct hcd *d, int again)
 	d->stop_sent = now;
 	if (again)
 		d->counters[HCD_C_STOPS_REPEATED]++;
-	hc_log(again ? HC_LOG_NOTICE : HC_LOG_INFO, "stop requested (seq %lld)%s",
-	       (long long)m.seq, again ? ": not answered yet, the robot not at rest" : "");
+	hc_log(again ? HC_LOG_NOTICE : HC_LOG_INFO, "stop requested (seq %lld)%s", (long long)m.seq,
+	       again ? ": not answered yet, the robot not at rest" : "");
 }
 
 /* Has every joint with an encoder stood still (below the settling speed) since the stop? */
@@ -303,8 +304,9 @@ static void stop_tick(struct hcd *d, int64_t now)
 	if (!d->stop_pending)
 		return;
 	if (now - d->stop_since > 300000000LL && at_rest(d)) {
-		hc_log(HC_LOG_NOTICE, "stop %lld not answered, but the encoders show the robot at "
-				      "rest",
+		hc_log(HC_LOG_NOTICE,
+		       "stop %lld not answered, but the encoders show the robot at "
+		       "rest",
 		       (long long)d->stop_wire);
 		d->stop_pending = 0;
 		return;
@@ -432,7 +434,8 @@ static void execute(struct hcd *d, const struct hc_cycle_actions *out)
 			break;
 		case HC_ACT_STOP_MOTION:
 			d->target_n = 0;
-			if (d->cfg.cycle.motion == HC_MOTION_LCM && (d->move_wire || d->stop_pending)) {
+			if (d->cfg.cycle.motion == HC_MOTION_LCM &&
+			    (d->move_wire || d->stop_pending)) {
 				/* its answers (FAILED: stopped) are expected, not counted as old */
 				d->prev_move_wire = d->move_wire ? d->move_wire : d->prev_move_wire;
 				d->move_wire = 0;

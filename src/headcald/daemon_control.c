@@ -145,7 +145,8 @@ static void handle_request(struct hcd *d, struct hcd_conn *c)
 	c->request_id = cmd.request_id;
 	c->type = cmd.type;
 	c->follow = cmd.type == HCD_CMD_START && q.follow;
-	hc_log(HC_LOG_NOTICE, "command %lld: %s from user %s (uid %u, pid %d) on the control socket",
+	hc_log(HC_LOG_NOTICE,
+	       "command %lld: %s from user %s (uid %u, pid %d) on the control socket",
 	       (long long)cmd.request_id, names[q.command], c->peer.user, (unsigned)c->peer.uid,
 	       (int)c->peer.pid);
 	ctx.sensor_of_axis[0] = d->sensor_of_axis[0];
@@ -256,23 +257,26 @@ void hcd_control_status(struct hcd *d)
 		if (st.state != HC_CS_IDLE) {
 			struct json_object *s = json_object_new_object();
 			c->seen_busy = 1;
-			json_object_object_add(s, "state",
-					       json_object_new_string(hc_cycle_state_name(st.state)));
-			json_object_object_add(s, "step", json_object_new_int(st.readings_done + 1));
-			json_object_object_add(s, "num_steps", json_object_new_int(st.readings_total));
+			json_object_object_add(
+			    s, "state", json_object_new_string(hc_cycle_state_name(st.state)));
+			json_object_object_add(s, "step",
+					       json_object_new_int(st.readings_done + 1));
+			json_object_object_add(s, "num_steps",
+					       json_object_new_int(st.readings_total));
 			json_object_object_add(s, "progress", json_object_new_double(st.progress));
 			json_object_object_add(s, "message", json_object_new_string(st.msg));
 			json_object_object_add(o, "status", s);
 			conn_send(c, o);
 		} else if (c->seen_busy) {
 			int ok = st.fault == HC_FAULT_NONE;
-			json_object_object_add(o, "end", json_object_new_string(ok ? "done" : "fault"));
+			json_object_object_add(o, "end",
+					       json_object_new_string(ok ? "done" : "fault"));
 			if (ok)
 				json_object_object_add(o, "result",
 						       json_object_new_string(d->result_id));
 			else
-				json_object_object_add(o, "fault",
-						       json_object_new_string(hc_fault_name(st.fault)));
+				json_object_object_add(
+				    o, "fault", json_object_new_string(hc_fault_name(st.fault)));
 			json_object_object_add(o, "message", json_object_new_string(st.msg));
 			conn_send(c, o);
 			conn_close(c);

@@ -44,9 +44,9 @@ enum hcd_counter {
 	HCD_C_LINK_STALE_NONCE,
 	HCD_C_LINK_OLD_SEQ,
 	HCD_C_LINK_FUTURE_SEQ,
-	HCD_C_STOPS_REPEATED,	/* a stop sent again: not answered yet, the robot not at rest */
-	HCD_C_CONTROL_REFUSED,	/* control-socket peers outside the operator group */
-	HCD_C_TARGETS_REFUSED,	/* moves not sent: a target outside the joint limits */
+	HCD_C_STOPS_REPEATED,  /* a stop sent again: not answered yet, the robot not at rest */
+	HCD_C_CONTROL_REFUSED, /* control-socket peers outside the operator group */
+	HCD_C_TARGETS_REFUSED, /* moves not sent: a target outside the joint limits */
 	HCD_COUNTERS
 };
 extern const char *const hcd_counter_names[HCD_COUNTERS];
@@ -102,7 +102,7 @@ struct hcd {
 	int64_t next_request_id;
 	char requested_by[HC_CONTROL_NAME_MAX]; /* who started the calibration */
 	int64_t requested_uid;
-	int sensor_of_axis[2];	/* sensor index, -1 when none */
+	int sensor_of_axis[2]; /* sensor index, -1 when none */
 
 	/* events produced while executing actions, fed after them */
 	struct hc_cycle_event evq[HCD_EVQ];

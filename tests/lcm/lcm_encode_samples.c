@@ -55,9 +55,12 @@ int main(int argc, char **argv)
 	headcal_sensor_reading_t sr = {UTIME, "scara1", "x0", 0, 1.5e-4, 1, 150};
 	char *counter_names[] = {"link_bad_tag", "lcm_commands_refused"};
 	int64_t counters[] = {3, 1};
-	headcal_cycle_status_t cs = {UTIME,	 "scara1",  9,	   6,	  "reading", 4,		  26,
-				     4.0 / 26,	 1,	    2,	   1,	  0.499543,  4,		  names,
-				     q,		 "reading x0", 0, "", 2,	     counter_names, counters};
+	headcal_cycle_status_t cs = {UTIME,	"scara1", 9,  6,
+				     "reading", 4,	  26, 4.0 / 26,
+				     1,		2,	  1,  0.499543,
+				     4,		names,	  q,  "reading x0",
+				     0,		"",	  2,  counter_names,
+				     counters};
 	headcal_plan_axis_t pa = {0, 1,	       "boundary", 0.499543, 1, 4,     names,
 				  q, 1.827e-6, 0.22361,	   34.91e-6, 3, curve, curve};
 	headcal_plan_t pl = {UTIME, "scara1", 9, 0, 1, &pa};

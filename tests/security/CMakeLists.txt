@@ -1,0 +1,14 @@
+# Trusted control against the running daemon and simulated cell (docs/security.md): one ctest
+# entry per case of the threat model, each in its own private network namespace (the harness
+# makes it; root: other users, veth). Label: security.
+add_executable(test_security test_security.c)
+target_link_libraries(test_security PRIVATE headcal_sim PkgConfig::CHECK)
+add_dependencies(test_security headcal headcald)
+foreach(case control lcm link replay)
+  add_test(NAME security_${case} COMMAND test_security)
+  set_tests_properties(
+    security_${case}
+    PROPERTIES LABELS "security" TIMEOUT 600
+               ENVIRONMENT
+               "CK_RUN_CASE=${case};CK_VERBOSITY=normal;CK_DEFAULT_TIMEOUT=500;HEADCAL_SOURCE_DIR=${PROJECT_SOURCE_DIR};HEADCAL_BIN=$<TARGET_FILE:headcal>;HEADCALD_BIN=$<TARGET_FILE:headcald>")
+endforeach()

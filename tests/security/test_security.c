@@ -1,0 +1,896 @@
+/* Trusted control against the running daemon and simulated cell (docs/security.md, the threat
+ * model's tests), each case in a private network namespace with real LCM multicast:
+ *   control  a user outside the operator group is refused (exit 77), a member calibrates and
+ *            the result names them; a peer that gets through the socket's mode is refused by
+ *            the daemon's own check
+ *   lcm      start, confirm and abort on LCM refused and counted, or an abort obeyed with
+ *            [lcm] commands = abort; a unicast command from a second network namespace
+ *            changes nothing
+ *   link     move statuses with a bad tag, another session, an old or a future seq dropped
+ *            and counted; a forged DONE does not advance the cycle before the encoders do;
+ *            forged and replayed move requests do not move the robot; no target outside the
+ *            limits is ever published
+ *   replay   a whole recorded calibration played back (lcm-logplayer) into a fresh daemon and
+ *            cell moves nothing and stores nothing
+ * Needs root (users, network namespaces, veth). */
+#define _GNU_SOURCE
+#include <check.h>
+#include <errno.h>
+#include <fcntl.h>
+#include <grp.h>
+#include <json-c/json.h>
+#include <math.h>
+#include <poll.h>
+#include <pthread.h>
+#include <sched.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/socket.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <time.h>
+#include <unistd.h>
+#include <arpa/inet.h>
+#include <netinet/in.h>
+
+#include <lcm/lcm.h>
+#include <lcmtypes/headcal_command_t.h>
+#include <lcmtypes/headcal_cycle_status_t.h>
+#include <lcmtypes/headcal_joint_state_t.h>
+#include <lcmtypes/headcal_move_request_t.h>
+#include <lcmtypes/headcal_move_status_t.h>
+
+#include <headcal/hc_config.h>
+#include <headcal/hc_link.h>
+#include "hc_cycle.h"
+#include "hc_lcm_check.h"
+#include "hc_sim_session.h"
+
+#define DEG	(M_PI / 180)
+#define NOBODY	65534
+#define MAX_REQ 256
+
+static const char *source_dir(void)
+{
+	const char *d = getenv("HEADCAL_SOURCE_DIR");
+	return d ? d : HEADCAL_SOURCE_DIR;
+}
+
+static double now_s(void)
+{
+	struct timespec ts;
+
+	clock_gettime(CLOCK_MONOTONIC, &ts);
+	return ts.tv_sec + ts.tv_nsec * 1e-9;
+}
+
+static int64_t utime_now(void)
+{
+	struct timespec ts;
+
+	clock_gettime(CLOCK_REALTIME, &ts);
+	return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
+}
+
+/* Quicker than the demo's robot, as in tests/e2e. */
+static const struct hc_cfg_override fast[] = {
+    {"sim", "speed_deg_s", "360"},
+    {"sim", "accel_deg_s2", "3000"},
+    {"cycle", "repeats", "1"},
+    {"can", "heartbeat_timeout_ms", "5000"},
+};
+#define NFAST ((int)(sizeof(fast) / sizeof(fast[0])))
+
+static struct hc_session *start(const char *tag, const struct hc_cfg_override *extra, int n)
+{
+	struct hc_cfg_override ov[24];
+	struct hc_session_opts o = {0};
+	struct hc_error err = {0};
+	struct hc_session *s;
+	char path[512], work[256];
+	int i, k = 0;
+
+	snprintf(work, sizeof(work), "/tmp/headcal-sec-%s-XXXXXX", tag);
+	ck_assert_ptr_nonnull(mkdtemp(work));
+	chmod(work, 0755); /* other users reach the control socket and the config */
+	snprintf(path, sizeof(path), "%s/examples/cell.conf", source_dir());
+	for (i = 0; i < NFAST; i++)
+		ov[k++] = fast[i];
+	for (i = 0; i < n; i++)
+		ov[k++] = extra[i];
+	o.config = path;
+	o.workdir = work;
+	o.overrides = ov;
+	o.n_overrides = k;
+	o.headcal = getenv("HEADCAL_BIN");
+	o.headcald = getenv("HEADCALD_BIN");
+	o.ready_timeout_ms = 120000;
+	o.stop_fd = -1;
+	s = hc_session_start(&o, &err);
+	ck_assert_msg(s != NULL, "%s", err.msg);
+	return s;
+}
+
+static char *slurp(const char *path)
+{
+	FILE *f = fopen(path, "r");
+	char *buf;
+	long n;
+
+	if (!f)
+		return strdup("");
+	fseek(f, 0, SEEK_END);
+	n = ftell(f);
+	rewind(f);
+	buf = calloc(1, (size_t)n + 1);
+	if (fread(buf, 1, (size_t)n, f) != (size_t)n)
+		buf[0] = '\0';
+	fclose(f);
+	return buf;
+}
+
+static int count_in(const char *path, const char *needle)
+{
+	char *t = slurp(path), *p = t;
+	int n = 0;
+
+	while ((p = strstr(p, needle))) {
+		n++;
+		p += strlen(needle);
+	}
+	free(t);
+	return n;
+}
+
+/* ---- what the cell's LCM network shows ---- */
+
+struct req {
+	double t;
+	int64_t session, nonce, seq;
+	int n;
+	double q[8];
+};
+
+struct watch {
+	const struct hc_config *cfg;
+	lcm_t *lcm;
+	lcm_subscription_t *subs[4];
+	/* status */
+	int have_status;
+	int8_t state;
+	int64_t request_id;
+	char message[256], warning[256];
+	char counter_name[16][48];
+	int64_t counter[16];
+	int n_counters;
+	int64_t answered_id;
+	char answer[256];
+	/* move requests with joints, in order, and the controller's own DONEs */
+	struct req req[MAX_REQ];
+	int n_req, n_stop;
+	double done_t[MAX_REQ]; /* by request index: when a DONE for its seq was seen */
+	int outside_limits;
+	/* joints */
+	double q[8];
+	int have_q;
+	double q2_max;
+};
+
+static void on_status(const lcm_recv_buf_t *rb, const char *ch, const headcal_cycle_status_t *m,
+		      void *user)
+{
+	struct watch *w = user;
+	int i;
+
+	(void)rb;
+	(void)ch;
+	if (m->message && (!strncmp(m->message, "accepted:", 9) ||
+			   !strncmp(m->message, "rejected:", 9))) {
+		w->answered_id = m->request_id;
+		snprintf(w->answer, sizeof(w->answer), "%s", m->message);
+	} else {
+		w->state = m->state;
+		w->request_id = m->request_id;
+		snprintf(w->message, sizeof(w->message), "%s", m->message ? m->message : "");
+	}
+	snprintf(w->warning, sizeof(w->warning), "%s", m->warning ? m->warning : "");
+	w->n_counters = m->num_counters < 16 ? m->num_counters : 16;
+	for (i = 0; i < w->n_counters; i++) {
+		snprintf(w->counter_name[i], sizeof(w->counter_name[i]), "%s", m->counter_name[i]);
+		w->counter[i] = m->counter[i];
+	}
+	w->have_status = 1;
+}
+HC_LCM_CHECKED_HANDLER(on_status_raw, headcal_cycle_status_t, hc_lcm_decode_cycle_status, on_status,
+		       NULL)
+
+static void on_request(const lcm_recv_buf_t *rb, const char *ch, const headcal_move_request_t *m,
+		       void *user)
+{
+	struct watch *w = user;
+	const struct hc_robot *r = &w->cfg->robot;
+	struct req *q;
+	int j;
+
+	(void)rb;
+	(void)ch;
+	if (m->num_joints == 0) {
+		w->n_stop++;
+		return;
+	}
+	if (w->n_req >= MAX_REQ)
+		return;
+	q = &w->req[w->n_req];
+	q->t = now_s();
+	q->session = m->session;
+	q->nonce = m->nonce;
+	q->seq = m->seq;
+	q->n = m->num_joints < 8 ? m->num_joints : 8;
+	for (j = 0; j < q->n; j++) {
+		q->q[j] = m->target[j];
+		if (j < r->n_joints && !hc_joint_admissible(&r->joint[j], m->target[j], 1e-9))
+			w->outside_limits++;
+	}
+	w->n_req++;
+}
+HC_LCM_CHECKED_HANDLER(on_request_raw, headcal_move_request_t, hc_lcm_decode_move_request,
+		       on_request, NULL)
+
+static void on_move_status(const lcm_recv_buf_t *rb, const char *ch,
+			   const headcal_move_status_t *m, void *user)
+{
+	struct watch *w = user;
+	int i;
+
+	(void)rb;
+	(void)ch;
+	if (m->status != HEADCAL_MOVE_STATUS_T_DONE)
+		return;
+	/* the controller's own (the test's forgeries carry nonce 1) */
+	for (i = 0; i < w->n_req; i++)
+		if (w->req[i].seq == m->seq && !w->done_t[i] && m->nonce != 1)
+			w->done_t[i] = now_s();
+}
+HC_LCM_CHECKED_HANDLER(on_move_status_raw, headcal_move_status_t, hc_lcm_decode_move_status,
+		       on_move_status, NULL)
+
+static void on_joints(const lcm_recv_buf_t *rb, const char *ch, const headcal_joint_state_t *m,
+		      void *user)
+{
+	struct watch *w = user;
+	int j;
+
+	(void)rb;
+	(void)ch;
+	for (j = 0; j < m->num_joints && j < 8; j++)
+		w->q[j] = m->position[j];
+	if (m->num_joints > 1 && fabs(m->position[1]) > w->q2_max)
+		w->q2_max = fabs(m->position[1]);
+	w->have_q = 1;
+}
+
+static void channel(const struct watch *w, const char *what, char *out, size_t len)
+{
+	hc_channel(out, len, w->cfg->robot.name, what);
+}
+
+static void watch_open(struct watch *w, const struct hc_config *cfg)
+{
+	char url[320], ch[128];
+
+	memset(w, 0, sizeof(*w));
+	w->cfg = cfg;
+	hc_daemon_lcm_url(&cfg->daemon, url, sizeof(url));
+	w->lcm = lcm_create(url);
+	ck_assert_ptr_nonnull(w->lcm);
+	channel(w, "STATUS", ch, sizeof(ch));
+	w->subs[0] = lcm_subscribe(w->lcm, ch, on_status_raw, w);
+	channel(w, "MOVE_REQUEST", ch, sizeof(ch));
+	w->subs[1] = lcm_subscribe(w->lcm, ch, on_request_raw, w);
+	channel(w, "MOVE_STATUS", ch, sizeof(ch));
+	w->subs[2] = lcm_subscribe(w->lcm, ch, on_move_status_raw, w);
+	channel(w, "JOINTS", ch, sizeof(ch));
+	w->subs[3] = (lcm_subscription_t *)headcal_joint_state_t_subscribe(w->lcm, ch, on_joints, w);
+}
+
+static void watch_close(struct watch *w)
+{
+	int i;
+
+	for (i = 0; i < 3; i++)
+		if (w->subs[i])
+			lcm_unsubscribe(w->lcm, w->subs[i]);
+	headcal_joint_state_t_unsubscribe(w->lcm, (headcal_joint_state_t_subscription_t *)w->subs[3]);
+	lcm_destroy(w->lcm);
+}
+
+static void watch_for(struct watch *w, double seconds)
+{
+	double t0 = now_s();
+
+	while (now_s() - t0 < seconds)
+		lcm_handle_timeout(w->lcm, 20);
+}
+
+static int64_t counter(const struct watch *w, const char *name)
+{
+	int i;
+
+	for (i = 0; i < w->n_counters; i++)
+		if (!strcmp(w->counter_name[i], name))
+			return w->counter[i];
+	ck_abort_msg("no counter %s in the cycle status", name);
+	return -1;
+}
+
+/* A fresh status (counters up to date). */
+static void fresh_status(struct watch *w)
+{
+	w->have_status = 0;
+	for (int i = 0; i < 200 && !w->have_status; i++)
+		lcm_handle_timeout(w->lcm, 20);
+	ck_assert_msg(w->have_status, "no cycle status for 4 s");
+}
+
+static void send_command(struct watch *w, int8_t command, int64_t id)
+{
+	char ch[128];
+	headcal_command_t m = {.utime = utime_now(),
+			       .robot = (char *)w->cfg->robot.name,
+			       .request_id = id,
+			       .command = command};
+
+	channel(w, "COMMAND", ch, sizeof(ch));
+	headcal_command_t_publish(w->lcm, ch, &m);
+}
+
+static void wait_answer(struct watch *w, int64_t id, const char *want)
+{
+	double t0 = now_s();
+
+	while (w->answered_id != id && now_s() - t0 < 10)
+		lcm_handle_timeout(w->lcm, 20);
+	ck_assert_msg(w->answered_id == id, "no answer to LCM command %lld", (long long)id);
+	ck_assert_msg(strstr(w->answer, want), "answer '%s', want '%s'", w->answer, want);
+}
+
+/* ---- a calibration on its own thread ---- */
+
+struct calib {
+	struct hc_session *s;
+	struct hc_session_run run;
+	struct json_object *res;
+	struct hc_error err;
+	pthread_t th;
+	int done;
+};
+
+static void *calib_thread(void *arg)
+{
+	struct calib *c = arg;
+
+	c->res = hc_session_calibrate(c->s, &c->run, &c->err);
+	__atomic_store_n(&c->done, 1, __ATOMIC_RELEASE);
+	return NULL;
+}
+
+static void calib_start(struct calib *c, struct hc_session *s, unsigned axes)
+{
+	memset(c, 0, sizeof(*c));
+	c->s = s;
+	c->run.axes = axes;
+	c->run.mode = -1;
+	c->run.timeout_s = 240;
+	ck_assert_int_eq(pthread_create(&c->th, NULL, calib_thread, c), 0);
+}
+
+static void calib_wait(struct calib *c, struct watch *w)
+{
+	while (!__atomic_load_n(&c->done, __ATOMIC_ACQUIRE))
+		lcm_handle_timeout(w->lcm, 20);
+	pthread_join(c->th, NULL);
+}
+
+static int stored_results(const char *dir)
+{
+	char cmd[600];
+	FILE *p;
+	int n = -1;
+
+	snprintf(cmd, sizeof(cmd), "ls %s 2>/dev/null | grep -c '\\.json$'", dir);
+	p = popen(cmd, "r");
+	if (p) {
+		if (fscanf(p, "%d", &n) != 1)
+			n = -1;
+		pclose(p);
+	}
+	return n;
+}
+
+/* ---- control: who may start ---- */
+
+/* Run `headcal ARGS...` as nobody (with the extra group when gid >= 0); its exit status, its
+ * output in out. */
+static int run_as_nobody(gid_t gid, int with_group, const char *out, char *const args[])
+{
+	pid_t pid = fork();
+	int st;
+
+	ck_assert_int_ge(pid, 0);
+	if (pid == 0) {
+		gid_t groups[1] = {gid};
+		int fd = open(out, O_WRONLY | O_CREAT | O_TRUNC, 0644);
+		if (fd < 0 || dup2(fd, 1) < 0 || dup2(fd, 2) < 0)
+			_exit(120);
+		if (setgroups(with_group ? 1 : 0, groups) < 0 || setgid(NOBODY) < 0 ||
+		    setuid(NOBODY) < 0)
+			_exit(121);
+		execv(args[0], args);
+		_exit(122);
+	}
+	ck_assert_int_eq(waitpid(pid, &st, 0), pid);
+	return WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+}
+
+START_TEST(control)
+{
+	struct hc_session *s = start("control", NULL, 0);
+	const struct hc_config *cfg = hc_session_config(s);
+	char out[600], *text, state[600];
+	const char *bin = getenv("HEADCAL_BIN");
+	char *start_x[] = {(char *)bin,		  "start", "--config", (char *)hc_session_path(s, "config"),
+			   "--axes", "x", "--wait", NULL};
+	struct watch w;
+	gid_t gid;
+	int rc;
+
+	ck_assert_ptr_nonnull(bin);
+	gid = (gid_t)atoi(cfg->daemon.operator_group);
+	snprintf(out, sizeof(out), "%s/outsider.out", hc_session_path(s, "dir"));
+	snprintf(state, sizeof(state), "%s", hc_session_path(s, "state"));
+	watch_open(&w, cfg);
+
+	/* outside the group: the kernel refuses the connection; the CLI says what to do */
+	rc = run_as_nobody(gid, 0, out, start_x);
+	text = slurp(out);
+	ck_assert_msg(rc == 77, "exit %d: %s", rc, text);
+	ck_assert_msg(strstr(text, cfg->daemon.control_socket), "%s", text);
+	ck_assert_msg(strstr(text, "adduser"), "%s", text);
+	ck_assert_msg(strstr(text, cfg->daemon.operator_group), "%s", text);
+	free(text);
+	ck_assert_int_eq(stored_results(state), 0);
+
+	/* a socket opened to everyone by mistake: the daemon checks the group itself */
+	ck_assert_int_eq(chmod(cfg->daemon.control_socket, 0666), 0);
+	rc = run_as_nobody(gid, 0, out, start_x);
+	text = slurp(out);
+	ck_assert_msg(rc == 1 && strstr(text, "is not in the operator group"), "exit %d: %s", rc,
+		      text);
+	free(text);
+	fresh_status(&w);
+	ck_assert_int_eq(counter(&w, "control_refused"), 1);
+	ck_assert_int_eq(chmod(cfg->daemon.control_socket, 0660), 0);
+
+	/* a member: the calibration runs, and the result names who asked */
+	rc = run_as_nobody(gid, 1, out, start_x);
+	text = slurp(out);
+	ck_assert_msg(rc == 0, "exit %d: %s", rc, text);
+	ck_assert_msg(strstr(text, "accepted:") && strstr(text, "result "), "%s", text);
+	free(text);
+	{
+		char *log = slurp(hc_session_path(s, "headcald.log"));
+		ck_assert_msg(strstr(log, "from user nobody (uid 65534, pid"), "%s", log);
+		free(log);
+	}
+	{
+		char cmd[700], id[128] = "", path[800];
+		struct json_object *res, *who, *v;
+		FILE *p;
+		snprintf(cmd, sizeof(cmd), "ls %s | grep '\\.json$' | head -1", state);
+		p = popen(cmd, "r");
+		ck_assert_ptr_nonnull(fgets(id, sizeof(id), p));
+		pclose(p);
+		id[strcspn(id, "\n")] = '\0';
+		snprintf(path, sizeof(path), "%s/%s", state, id);
+		res = json_object_from_file(path);
+		ck_assert_ptr_nonnull(res);
+		ck_assert(json_object_object_get_ex(res, "requested_by", &who));
+		ck_assert(json_object_object_get_ex(who, "user", &v));
+		ck_assert_str_eq(json_object_get_string(v), "nobody");
+		ck_assert(json_object_object_get_ex(who, "uid", &v));
+		ck_assert_int_eq(json_object_get_int64(v), NOBODY);
+		json_object_put(res);
+	}
+	watch_close(&w);
+	hc_session_stop(s);
+}
+END_TEST
+
+/* ---- lcm: what the COMMAND channel may still do ---- */
+
+/* An LCM datagram for channel ch with payload, as udpm sends a short message (lcm_udpm.c):
+ * magic "LC02", a sequence number, the channel with its NUL, the payload. */
+static size_t lcm_datagram(uint8_t *buf, size_t cap, const char *ch, const void *payload,
+			   size_t n)
+{
+	size_t at = 0, cl = strlen(ch) + 1;
+	uint32_t magic = htonl(0x4c433032), seq = htonl(1);
+
+	ck_assert(8 + cl + n <= cap);
+	memcpy(buf + at, &magic, 4);
+	at += 4;
+	memcpy(buf + at, &seq, 4);
+	at += 4;
+	memcpy(buf + at, ch, cl);
+	at += cl;
+	memcpy(buf + at, payload, n);
+	return at + n;
+}
+
+/* A second network namespace joined to this one by a veth pair (host side 10.213.0.1, the
+ * other 10.213.0.2, both only in namespaces this test made), which sends one unicast UDP
+ * datagram to the daemon's LCM port. */
+static void unicast_from_another_namespace(const uint8_t *msg, size_t len)
+{
+	int go[2], done[2], st;
+	pid_t pid;
+	char cmd[256];
+	char c = 0;
+
+	ck_assert_int_eq(pipe(go), 0);
+	ck_assert_int_eq(pipe(done), 0);
+	pid = fork();
+	ck_assert_int_ge(pid, 0);
+	if (pid == 0) {
+		struct sockaddr_in to = {.sin_family = AF_INET, .sin_port = htons(7667)};
+		int fd;
+		if (unshare(CLONE_NEWNET) < 0 || write(done[1], "n", 1) != 1)
+			_exit(1);
+		if (read(go[0], &c, 1) != 1) /* the host side moved our end in */
+			_exit(2);
+		if (system("ip link set lo up && ip addr add 10.213.0.2/24 dev hcsecB && "
+			   "ip link set hcsecB up") != 0)
+			_exit(3);
+		inet_pton(AF_INET, "10.213.0.1", &to.sin_addr);
+		fd = socket(AF_INET, SOCK_DGRAM, 0);
+		usleep(300000); /* the link comes up */
+		for (int k = 0; k < 3; k++)
+			if (sendto(fd, msg, len, 0, (struct sockaddr *)&to, sizeof(to)) != (ssize_t)len)
+				_exit(4);
+		_exit(0);
+	}
+	ck_assert_int_eq(read(done[0], &c, 1), 1);
+	snprintf(cmd, sizeof(cmd),
+		 "ip link add hcsecA type veth peer name hcsecB && ip link set hcsecB netns %d && "
+		 "ip addr add 10.213.0.1/24 dev hcsecA && ip link set hcsecA up",
+		 (int)pid);
+	ck_assert_int_eq(system(cmd), 0);
+	ck_assert_int_eq(write(go[1], "g", 1), 1);
+	ck_assert_int_eq(waitpid(pid, &st, 0), pid);
+	ck_assert_msg(WIFEXITED(st) && WEXITSTATUS(st) == 0, "sender exit %d", WEXITSTATUS(st));
+	system("ip link del hcsecA 2>/dev/null");
+	close(go[0]);
+	close(go[1]);
+	close(done[0]);
+	close(done[1]);
+}
+
+START_TEST(lcm)
+{
+	struct hc_session *s = start("lcm", NULL, 0);
+	struct watch w;
+	struct calib c;
+	int64_t refused;
+
+	watch_open(&w, hc_session_config(s));
+	fresh_status(&w);
+	refused = counter(&w, "lcm_commands_refused");
+	ck_assert_int_eq(refused, 0);
+
+	/* start and confirm on LCM: refused, counted, nothing starts */
+	send_command(&w, HEADCAL_COMMAND_T_START, 1001);
+	wait_answer(&w, 1001, "rejected: start and confirm are taken only on the control socket");
+	send_command(&w, HEADCAL_COMMAND_T_CONFIRM, 1002);
+	wait_answer(&w, 1002, "rejected: start and confirm");
+	watch_for(&w, 1.0);
+	ck_assert_int_eq(w.state, HEADCAL_CYCLE_STATUS_T_STATE_IDLE);
+	fresh_status(&w);
+	ck_assert_int_eq(counter(&w, "lcm_commands_refused"), 2);
+
+	/* a unicast datagram from another host's namespace: it reaches the daemon (counted),
+	 * and changes nothing */
+	{
+		uint8_t payload[256], dgram[512];
+		char ch[128];
+		headcal_command_t m = {.utime = utime_now(),
+				       .robot = (char *)hc_session_config(s)->robot.name,
+				       .request_id = 2002,
+				       .command = HEADCAL_COMMAND_T_START};
+		int n = headcal_command_t_encode(payload, 0, sizeof(payload), &m);
+		channel(&w, "COMMAND", ch, sizeof(ch));
+		unicast_from_another_namespace(dgram, lcm_datagram(dgram, sizeof(dgram), ch,
+								   payload, (size_t)n));
+		wait_answer(&w, 2002, "rejected: start and confirm");
+	}
+	watch_for(&w, 1.0);
+	ck_assert_int_eq(w.state, HEADCAL_CYCLE_STATUS_T_STATE_IDLE);
+	ck_assert_int_eq(stored_results(hc_session_path(s, "state")), 0);
+
+	/* an abort on LCM with [lcm] commands = none (the default): refused, the calibration
+	 * goes on to its result */
+	calib_start(&c, s, HC_AXIS_MASK(HC_AXIS_X));
+	while (w.state == HEADCAL_CYCLE_STATUS_T_STATE_IDLE && !c.done)
+		lcm_handle_timeout(w.lcm, 20);
+	send_command(&w, HEADCAL_COMMAND_T_ABORT, 1003);
+	wait_answer(&w, 1003, "rejected: aborts on LCM are off");
+	calib_wait(&c, &w);
+	ck_assert_msg(c.res != NULL, "%s", c.err.msg);
+	json_object_put(c.res);
+	watch_close(&w);
+	hc_session_stop(s);
+
+	/* with [lcm] commands = abort, an HMI's abort on LCM is obeyed */
+	{
+		struct hc_cfg_override ov[] = {{"lcm", "commands", "abort"}};
+		s = start("lcm-abort", ov, 1);
+	}
+	watch_open(&w, hc_session_config(s));
+	calib_start(&c, s, HC_AXIS_MASK(HC_AXIS_X));
+	while (w.state == HEADCAL_CYCLE_STATUS_T_STATE_IDLE && !c.done)
+		lcm_handle_timeout(w.lcm, 20);
+	send_command(&w, HEADCAL_COMMAND_T_ABORT, 1004);
+	wait_answer(&w, 1004, "accepted: aborting");
+	calib_wait(&c, &w);
+	ck_assert_ptr_null(c.res);
+	ck_assert_msg(strstr(c.err.msg, "abort"), "%s", c.err.msg);
+	send_command(&w, HEADCAL_COMMAND_T_START, 1005); /* still only an abort */
+	wait_answer(&w, 1005, "rejected: start and confirm");
+	watch_close(&w);
+	hc_session_stop(s);
+}
+END_TEST
+
+/* ---- link: forged, replayed and out-of-order move messages ---- */
+
+static void forge_status(struct watch *w, const struct hc_link_key *key, int64_t session,
+			 int64_t seq, int8_t status)
+{
+	headcal_move_status_t m = {.utime = utime_now(),
+				   .robot = (char *)w->cfg->robot.name,
+				   .session = session,
+				   .nonce = 1,
+				   .seq = seq,
+				   .status = status,
+				   .message = ""};
+	uint8_t tag[HC_LINK_TAG_LEN];
+	char ch[128];
+
+	ck_assert_int_eq(hc_link_sign_status(key, &m, tag), 0);
+	channel(w, "MOVE_STATUS", ch, sizeof(ch));
+	headcal_move_status_t_publish(w->lcm, ch, &m);
+}
+
+static void forge_request(struct watch *w, const struct hc_link_key *key, const struct req *like,
+			  int64_t seq, double q2)
+{
+	char *names[] = {"q2"};
+	double target[] = {q2};
+	headcal_move_request_t m = {.utime = utime_now(),
+				    .robot = (char *)w->cfg->robot.name,
+				    .session = like ? like->session : 0,
+				    .nonce = like ? like->nonce : 0,
+				    .seq = seq,
+				    .num_joints = 1,
+				    .joint_name = names,
+				    .target = target};
+	uint8_t tag[HC_LINK_TAG_LEN];
+	char ch[128];
+
+	if (key)
+		ck_assert_int_eq(hc_link_sign_request(key, &m, tag), 0);
+	channel(w, "MOVE_REQUEST", ch, sizeof(ch));
+	headcal_move_request_t_publish(w->lcm, ch, &m);
+}
+
+START_TEST(link_messages)
+{
+	struct hc_session *s = start("link", NULL, 0);
+	const struct hc_config *cfg = hc_session_config(s);
+	struct hc_link_key key, wrong;
+	struct hc_error err = {0};
+	struct watch w;
+	struct calib c;
+	double forged_t = 0;
+	int64_t old_before = 0, old_after = 0;
+	int stage = 0, i, forged_idx = -1;
+
+	ck_assert_msg(hc_link_key_load(hc_session_path(s, "key"), &key, &err) == 0, "%s", err.msg);
+	wrong = key;
+	wrong.k[7] ^= 0x40;
+	watch_open(&w, cfg);
+	fresh_status(&w);
+	ck_assert_str_eq(w.warning, "");
+	calib_start(&c, s, HC_AXIS_MASK(HC_AXIS_X));
+	while (!c.done) {
+		lcm_handle_timeout(w.lcm, 10);
+		if (stage == 0 && w.n_req >= 1) {
+			/* the first move is out: a DONE under another key, one for another session,
+			 * one for a seq not sent yet; then a genuine-looking DONE (our key, its
+			 * session and seq) long before the robot can be there */
+			const struct req *q = &w.req[0];
+			forge_status(&w, &wrong, q->session, q->seq, HEADCAL_MOVE_STATUS_T_DONE);
+			forge_status(&w, &key, q->session ^ 0x10, q->seq, HEADCAL_MOVE_STATUS_T_DONE);
+			forge_status(&w, &key, q->session, q->seq + 7, HEADCAL_MOVE_STATUS_T_DONE);
+			forge_status(&w, &key, q->session, q->seq, HEADCAL_MOVE_STATUS_T_DONE);
+			forged_t = now_s();
+			forged_idx = 0;
+			/* and move requests to the controller: unsigned, under another key, and a
+			 * replay of the daemon's own first one, each sending q2 to 100 deg */
+			forge_request(&w, NULL, q, q->seq + 1, 100 * DEG);
+			forge_request(&w, &wrong, q, q->seq + 1, 100 * DEG);
+			stage = 1;
+		}
+		if (stage == 1 && w.n_req >= 2) {
+			/* an old seq: the first move's, now that the second is out (the
+			 * controller's own late answers to the first move count as old too, so
+			 * this one is counted by the difference it makes) */
+			fresh_status(&w);
+			old_before = counter(&w, "link_old_seq");
+			forge_status(&w, &key, w.req[1].session, w.req[0].seq,
+				     HEADCAL_MOVE_STATUS_T_DONE);
+			forge_request(&w, &key, &w.req[0], w.req[0].seq, 100 * DEG);
+			watch_for(&w, 0.3);
+			fresh_status(&w);
+			old_after = counter(&w, "link_old_seq");
+			stage = 2;
+		}
+	}
+	pthread_join(c.th, NULL);
+	ck_assert_msg(c.res != NULL, "%s (logs in %s)", c.err.msg, hc_session_path(s, "dir"));
+	json_object_put(c.res);
+	ck_assert_int_eq(stage, 2);
+
+	/* the forged DONE did not send the next move before the robot was there */
+	ck_assert_msg(w.done_t[0] > 0, "no DONE from the controller for the first move");
+	ck_assert_msg(w.done_t[0] - forged_t > 0.2,
+		      "the forged DONE came only %.3f s before the real one: no proof",
+		      w.done_t[0] - forged_t);
+	ck_assert_msg(w.req[1].t >= w.done_t[0] - 0.02,
+		      "the next move went %.3f s after the forged DONE, %.3f s before the robot "
+		      "arrived",
+		      w.req[1].t - forged_t, w.done_t[0] - w.req[1].t);
+	(void)forged_idx;
+
+	/* what the daemon dropped, by reason: exactly what was forged */
+	fresh_status(&w);
+	ck_assert_int_eq(counter(&w, "link_bad_tag"), 1);
+	ck_assert_int_eq(counter(&w, "link_other_session"), 1);
+	ck_assert_int_eq(counter(&w, "link_future_seq"), 1);
+	ck_assert_msg(old_after - old_before == 1, "old seq counted %lld times for one",
+		      (long long)(old_after - old_before));
+	/* the controller dropped the forged requests; the robot never went to 100 deg */
+	ck_assert_msg(w.q2_max < 95 * DEG, "q2 reached %.1f deg", w.q2_max / DEG);
+	i = count_in(hc_session_path(s, "sim.log"), "dropped (bad tag");
+	ck_assert_msg(i == 2, "the controller dropped %d requests for a bad tag, want 2", i);
+	i = count_in(hc_session_path(s, "sim.log"), "dropped (stale nonce") +
+	    count_in(hc_session_path(s, "sim.log"), "dropped (old seq");
+	ck_assert_msg(i == 1, "the controller dropped %d replayed requests, want 1", i);
+	/* and no target outside the limits went out, in any request */
+	ck_assert_int_gt(w.n_req, 4);
+	ck_assert_int_eq(w.outside_limits, 0);
+	watch_close(&w);
+	hc_session_stop(s);
+}
+END_TEST
+
+/* ---- replay: a recorded calibration played into a fresh cell ---- */
+
+START_TEST(replay)
+{
+	struct hc_session *a = start("replay-a", NULL, 0), *b;
+	char log[600], url[320], keyopt[600];
+	struct hc_proc logger = {0}, player = {0};
+	struct hc_error err = {0};
+	struct watch w;
+	struct calib c;
+	double q0[8];
+	int j, rc;
+
+	snprintf(log, sizeof(log), "%s/calibration.lcmlog", hc_session_path(a, "dir"));
+	hc_daemon_lcm_url(&hc_session_config(a)->daemon, url, sizeof(url));
+	{
+		char *argv[] = {"/usr/bin/lcm-logger", "-f", "-l", url, log, NULL};
+		ck_assert_msg(hc_proc_start(&logger, "lcm-logger", argv, -1, HC_PROC_READY_NONE,
+					    hc_session_path(a, "dir"), &err) == 0,
+			      "%s", err.msg);
+	}
+	watch_open(&w, hc_session_config(a));
+	watch_for(&w, 0.5);
+	calib_start(&c, a, HC_AXIS_MASK(HC_AXIS_X));
+	calib_wait(&c, &w);
+	ck_assert_msg(c.res != NULL, "%s", c.err.msg);
+	json_object_put(c.res);
+	watch_for(&w, 0.5);
+	ck_assert_int_gt(w.n_req, 4);
+	watch_close(&w);
+	hc_proc_stop(&logger, 5000);
+	snprintf(keyopt, sizeof(keyopt), "%s", hc_session_path(a, "key"));
+	hc_session_stop(a);
+
+	/* a fresh daemon and cell, even with the same key */
+	{
+		struct hc_cfg_override ov[] = {{"motion", "key_file", keyopt}};
+		b = start("replay-b", ov, 1);
+	}
+	watch_open(&w, hc_session_config(b));
+	watch_for(&w, 1.0);
+	ck_assert(w.have_q);
+	memcpy(q0, w.q, sizeof(q0));
+	{
+		char *argv[] = {"/usr/bin/lcm-logplayer", "-s", "2", "-l", url, log, NULL};
+		ck_assert_msg(hc_proc_start(&player, "lcm-logplayer", argv, -1, HC_PROC_READY_NONE,
+					    hc_session_path(b, "dir"), &err) == 0,
+			      "%s", err.msg);
+	}
+	{
+		double t0 = now_s();
+		while (!hc_proc_reap(&player) && now_s() - t0 < 120)
+			lcm_handle_timeout(w.lcm, 20);
+		rc = player.pid ? -1 : 0;
+		hc_proc_stop(&player, 1000);
+		ck_assert_msg(rc == 0, "lcm-logplayer did not finish in 120 s");
+	}
+	watch_for(&w, 1.0);
+	/* nothing moved, nothing was stored */
+	for (j = 0; j < hc_session_config(b)->robot.n_joints && j < 8; j++)
+		ck_assert_msg(fabs(w.q[j] - q0[j]) < 1e-4, "joint %d moved by %g", j,
+			      w.q[j] - q0[j]);
+	ck_assert_int_eq(stored_results(hc_session_path(b, "state")), 0);
+	j = count_in(hc_session_path(b, "sim.log"), "dropped (stale nonce");
+	ck_assert_msg(j >= 4, "the cell dropped %d replayed requests as stale, want every one", j);
+	ck_assert_int_eq(count_in(hc_session_path(b, "sim.log"), ": in position"), 0);
+	{
+		char *dlog = slurp(hc_session_path(b, "headcald.log"));
+		ck_assert_msg(!strstr(dlog, "on the control socket"), "%s", dlog);
+		ck_assert_msg(!strstr(dlog, "move 1"), "%s", dlog);
+		free(dlog);
+	}
+	watch_close(&w);
+	hc_session_stop(b);
+}
+END_TEST
+
+int main(void)
+{
+	Suite *s = suite_create("security");
+	struct hc_error err = {0};
+	SRunner *sr;
+	int failed;
+	struct {
+		const char *name;
+		const TTest *test;
+	} cases[] = {{"control", control}, {"lcm", lcm}, {"link", link_messages}, {"replay", replay}};
+	size_t i;
+
+	if (geteuid() != 0) {
+		fprintf(stderr, "security: needs root (other users, network namespaces, veth)\n");
+		return EXIT_FAILURE;
+	}
+	if (hc_sim_private_net(&err) < 0) {
+		fprintf(stderr, "security: %s\n", err.msg);
+		return EXIT_FAILURE;
+	}
+	for (i = 0; i < sizeof(cases) / sizeof(cases[0]); i++) {
+		TCase *tc = tcase_create(cases[i].name);
+		tcase_set_timeout(tc, 400);
+		tcase_add_test(tc, cases[i].test);
+		suite_add_tcase(s, tc);
+	}
+	sr = srunner_create(s);
+	srunner_run_all(sr, CK_ENV);
+	failed = srunner_ntests_failed(sr);
+	srunner_free(sr);
+	return failed ? EXIT_FAILURE : EXIT_SUCCESS;
+}
