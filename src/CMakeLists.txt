@@ -1,6 +1,9 @@
 # headcal_core: the core library every program and test links. Groups, as in linuxptp's
 # makefile and chrony's Makefile.in: each list is one concern; the folder stays flat.
 
+# What the other groups share: the clocks and the arithmetic of absolute deadlines.
+set(HEADCAL_BASE_SOURCES clock.c)
+
 # Kinematics, the axis-error planner and the measurement evaluation (C++17: Eigen, NLopt,
 # behind extern "C" functions that never throw), and their outputs.
 set(HEADCAL_KIN_SOURCES kin_robot.cpp kin_scara.cpp kin_dh.cpp kin_error.cpp robot_cfg.c)
@@ -23,9 +26,10 @@ set(HEADCAL_IO_SOURCES can.c can_socketcan.c can_local.c encoder.c canopen_frame
 # event loop and checked decoding of what comes in.
 set(HEADCAL_CYCLE_SOURCES cycle.c store.c lcmpub.c lcm_check.c)
 
-add_library(headcal_core STATIC ${HEADCAL_KIN_SOURCES} ${HEADCAL_PLAN_SOURCES}
-                                ${HEADCAL_EVAL_SOURCES} ${HEADCAL_CONFIG_SOURCES}
-                                ${HEADCAL_IO_SOURCES} ${HEADCAL_CYCLE_SOURCES})
+add_library(headcal_core STATIC ${HEADCAL_BASE_SOURCES} ${HEADCAL_KIN_SOURCES}
+                                ${HEADCAL_PLAN_SOURCES} ${HEADCAL_EVAL_SOURCES}
+                                ${HEADCAL_CONFIG_SOURCES} ${HEADCAL_IO_SOURCES}
+                                ${HEADCAL_CYCLE_SOURCES})
 # include/ holds the public headers; src/ the core's own module headers (hc_cycle.h, hc_can.h,
 # ...), which the programs and tests in this tree use too but libheadcal-dev does not ship.
 target_include_directories(
@@ -40,8 +44,9 @@ set_target_properties(headcal_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 # The C sources alone, for builds that leave the C++ part out (the fuzz targets).
 set(HEADCAL_CORE_C_SOURCES)
-foreach(src ${HEADCAL_CONFIG_SOURCES} ${HEADCAL_IO_SOURCES} ${HEADCAL_CYCLE_SOURCES}
-            ${HEADCAL_KIN_SOURCES} ${HEADCAL_PLAN_SOURCES} ${HEADCAL_EVAL_SOURCES})
+foreach(src ${HEADCAL_BASE_SOURCES} ${HEADCAL_CONFIG_SOURCES} ${HEADCAL_IO_SOURCES}
+            ${HEADCAL_CYCLE_SOURCES} ${HEADCAL_KIN_SOURCES} ${HEADCAL_PLAN_SOURCES}
+            ${HEADCAL_EVAL_SOURCES})
   if(src MATCHES "\\.c$")
     list(APPEND HEADCAL_CORE_C_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/${src})
   endif()

@@ -3,6 +3,7 @@
  * hc_acq_create. */
 #define _GNU_SOURCE
 #include "hc_acq.h"
+#include "hc_clock.h"
 
 #include <errno.h>
 #include <poll.h>
@@ -38,25 +39,6 @@ struct hc_acq {
 	_Atomic uint64_t *hist;
 	_Atomic uint64_t cycles, overruns, over_range, max_ns;
 };
-
-static int64_t ts_ns(const struct timespec *t)
-{
-	return (int64_t)t->tv_sec * NS + t->tv_nsec;
-}
-
-static int64_t now_ns(void)
-{
-	struct timespec t;
-
-	clock_gettime(CLOCK_MONOTONIC, &t);
-	return ts_ns(&t);
-}
-
-static struct timespec to_ts(int64_t ns)
-{
-	struct timespec t = {.tv_sec = ns / NS, .tv_nsec = ns % NS};
-	return t;
-}
 
 static void bump(_Atomic uint64_t *c)
 {
@@ -128,7 +110,7 @@ static void publish(struct hc_acq *a, uint32_t sync, int64_t sync_mono)
 	hc_can_get_stats(a->can, &w->can);
 	hc_canopen_bus(a->co, &w->bus);
 	w->overruns = atomic_load_explicit(&a->overruns, memory_order_relaxed);
-	w->pub_mono_ns = now_ns();
+	w->pub_mono_ns = hc_clock_mono_ns();
 
 	atomic_store_explicit(&a->seq, s + 1, memory_order_relaxed);
 	atomic_thread_fence(memory_order_release);
@@ -176,23 +158,23 @@ static void *rt_main(void *arg)
 	prefault_stack();
 	if (a->cfg.rt_hook)
 		a->cfg.rt_hook(a->cfg.hook_ctx, 1);
-	next = now_ns() + period;
+	next = hc_clock_mono_ns() + period;
 	while (!atomic_load_explicit(&a->stop, memory_order_relaxed)) {
-		struct timespec t = to_ts(next);
+		struct timespec t = hc_clock_ns_ts(next);
 		struct hc_can_rx rx;
 		struct can_frame f;
 		int64_t wake, deadline;
 
 		while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &t, NULL) == EINTR)
 			;
-		wake = now_ns();
+		wake = hc_clock_mono_ns();
 		record_latency(a, wake - next);
 		sync++;
 		sync_mono = wake;
 		if (a->cfg.send_sync) {
 			struct timespec rt;
 			clock_gettime(CLOCK_REALTIME, &rt);
-			hc_canopen_sync_sent(a->co, sync, wake, ts_ns(&rt));
+			hc_canopen_sync_sent(a->co, sync, wake, hc_clock_ts_ns(&rt));
 			hc_co_sync_frame(&f);
 			hc_can_send(a->can, &f);
 		}
@@ -202,23 +184,23 @@ static void *rt_main(void *arg)
 			int64_t left;
 
 			while (hc_can_recv(a->can, &rx) == 1)
-				hc_canopen_rx(a->co, &rx, now_ns());
+				hc_canopen_rx(a->co, &rx, hc_clock_mono_ns());
 			if (a->cfg.send_sync && hc_canopen_all_fresh(a->co))
 				break;
-			left = deadline - now_ns();
+			left = deadline - hc_clock_mono_ns();
 			if (left <= 0)
 				break;
-			t = to_ts(left);
+			t = hc_clock_ns_ts(left);
 			ppoll(&pfd, pfd.fd >= 0 ? 1 : 0, &t, NULL);
 		}
 		while (hc_canopen_next_tx(a->co, &f))
 			hc_can_send(a->can, &f);
 		hc_can_flush(a->can);
-		hc_canopen_tick(a->co, now_ns());
+		hc_canopen_tick(a->co, hc_clock_mono_ns());
 		publish(a, sync, sync_mono);
 
 		next += period;
-		wake = now_ns();
+		wake = hc_clock_mono_ns();
 		if (next <= wake) {
 			bump(&a->overruns);
 			while (next <= wake)

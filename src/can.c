@@ -1,6 +1,7 @@
 /* The shared front of the CAN backends: filters, the send retry queue, error-frame
  * accounting, link state and reopening. The backends only move single frames. */
 #include "hc_can.h"
+#include "hc_clock.h"
 #include "can_private.h"
 
 #include <errno.h>
@@ -12,14 +13,6 @@
 #include <linux/can/error.h>
 
 #define REOPEN_INTERVAL_NS 200000000LL /* retry a vanished interface 5 times a second */
-
-int64_t hc_can_now_mono_ns(void)
-{
-	struct timespec ts;
-
-	clock_gettime(CLOCK_MONOTONIC, &ts);
-	return (int64_t)ts.tv_sec * 1000000000LL + ts.tv_nsec;
-}
 
 const char *hc_can_backend_name(enum hc_can_backend b)
 {
@@ -122,12 +115,12 @@ static void lost(struct hc_can *can)
 	can->ops->close(can);
 	can->fd = -1;
 	can->stats.up = 0;
-	can->next_reopen_ns = hc_can_now_mono_ns() + REOPEN_INTERVAL_NS;
+	can->next_reopen_ns = hc_clock_mono_ns() + REOPEN_INTERVAL_NS;
 }
 
 static int try_reopen(struct hc_can *can)
 {
-	int64_t now = hc_can_now_mono_ns();
+	int64_t now = hc_clock_mono_ns();
 
 	if (now < can->next_reopen_ns)
 		return -ENETDOWN;

@@ -5,6 +5,7 @@
  * frame on SocketCAN). The directory is read with getdents64 into a preallocated buffer, so
  * sending stays allocation-free. */
 #include "hc_can.h"
+#include "hc_clock.h"
 #include "can_private.h"
 
 #include <dirent.h>
@@ -58,7 +59,7 @@ static void rescan(struct hc_can *can)
 	long n;
 	int np = 0;
 
-	can->peers_checked_ns = hc_can_now_mono_ns();
+	can->peers_checked_ns = hc_clock_mono_ns();
 	if (lseek(can->dirfd, 0, SEEK_SET) < 0)
 		return;
 	while ((n = syscall(SYS_getdents64, can->dirfd, can->dents, sizeof(can->dents))) > 0) {
@@ -91,9 +92,9 @@ static int dir_changed(struct hc_can *can)
 
 	if (fstat(can->dirfd, &st) < 0)
 		return 0;
-	m = (int64_t)st.st_mtim.tv_sec * 1000000000LL + st.st_mtim.tv_nsec;
-	clock_gettime(CLOCK_REALTIME_COARSE, &now);
-	n = (int64_t)now.tv_sec * 1000000000LL + now.tv_nsec;
+	m = hc_clock_ts_ns(&st.st_mtim);
+	clock_gettime(CLOCK_REALTIME_COARSE, &now); /* the clock file times come from */
+	n = hc_clock_ts_ns(&now);
 	if (m != can->dir_mtime_ns || n - m < 20000000LL) {
 		can->dir_mtime_ns = m;
 		return 1;
@@ -239,7 +240,7 @@ static int lo_send(struct hc_can *can, const struct can_frame *f)
 	int i;
 
 	d.frame = *f;
-	if (dir_changed(can) || hc_can_now_mono_ns() - can->peers_checked_ns > RESCAN_NS)
+	if (dir_changed(can) || hc_clock_mono_ns() - can->peers_checked_ns > RESCAN_NS)
 		rescan(can);
 	for (i = 0; i < can->npeers; i++) {
 		struct sockaddr_un a;

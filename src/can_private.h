@@ -60,6 +60,5 @@ extern const struct hc_can_backend_ops hc_can_local_ops;
 
 /* Shared by backends: account an error frame into stats. */
 void hc_can_account_error(struct hc_can *can, const struct can_frame *f);
-int64_t hc_can_now_mono_ns(void);
 
 #endif

@@ -1,6 +1,7 @@
 /* The CANopen master: preallocated per-joint state fed by frames; the acquisition thread
  * drives it (sync_sent, rx, tick), start-up uses the blocking SDO helper. */
 #include "hc_canopen.h"
+#include "hc_clock.h"
 
 #include <errno.h>
 #include <math.h>
@@ -44,14 +45,6 @@ struct hc_canopen {
 	struct hc_sdo_answer sdo_ans;
 };
 
-static int64_t now_mono(void)
-{
-	struct timespec ts;
-
-	clock_gettime(CLOCK_MONOTONIC, &ts);
-	return (int64_t)ts.tv_sec * 1000000000LL + ts.tv_nsec;
-}
-
 struct hc_canopen *hc_canopen_create(const struct hc_can_cfg *cfg, struct hc_error *err)
 {
 	struct hc_canopen *co;
@@ -65,7 +58,7 @@ struct hc_canopen *hc_canopen_create(const struct hc_can_cfg *cfg, struct hc_err
 	co->cfg = *cfg;
 	co->n = cfg->n_encoders;
 	co->period_ns = (int64_t)(cfg->sync_period_ms * 1e6);
-	co->start_mono = now_mono();
+	co->start_mono = hc_clock_mono_ns();
 	for (i = 0; i < co->n; i++) {
 		struct co_joint *j = &co->j[i];
 		j->cfg = cfg->enc[i];
@@ -353,7 +346,7 @@ int hc_canopen_sdo_upload(struct hc_canopen *co, struct hc_can *can, int node, u
 			  uint8_t sub, int timeout_ms, uint32_t *value, uint32_t *abort)
 {
 	struct can_frame req;
-	int64_t deadline = now_mono() + (int64_t)timeout_ms * MS;
+	int64_t deadline = hc_clock_mono_ns() + (int64_t)timeout_ms * MS;
 	int rc;
 
 	hc_co_sdo_upload_request(&req, node, index, sub);
@@ -370,7 +363,7 @@ int hc_canopen_sdo_upload(struct hc_canopen *co, struct hc_can *can, int node, u
 	while (!co->sdo_done) {
 		struct pollfd pfd = {.fd = hc_can_fd(can), .events = POLLIN};
 		struct hc_can_rx rx;
-		int64_t left = deadline - now_mono();
+		int64_t left = deadline - hc_clock_mono_ns();
 
 		if (left <= 0)
 			break;
@@ -378,7 +371,7 @@ int hc_canopen_sdo_upload(struct hc_canopen *co, struct hc_can *can, int node, u
 		if (pfd.fd >= 0 && poll(&pfd, 1, (int)((left + MS - 1) / MS)) < 0 && errno != EINTR)
 			break;
 		while ((rc = hc_can_recv(can, &rx)) == 1)
-			hc_canopen_rx(co, &rx, now_mono());
+			hc_canopen_rx(co, &rx, hc_clock_mono_ns());
 	}
 	co->sdo_pending = 0;
 	if (!co->sdo_done)
@@ -457,6 +450,6 @@ int hc_canopen_startup(struct hc_canopen *co, struct hc_can *can, struct hc_erro
 		}
 	hc_can_flush(can);
 	co->started = 1;
-	co->start_mono = now_mono();
+	co->start_mono = hc_clock_mono_ns();
 	return 0;
 }

@@ -1,4 +1,5 @@
 #include "hc_log.h"
+#include "hc_clock.h"
 
 #include <stdarg.h>
 #include <stdatomic.h>
@@ -76,14 +77,12 @@ void hc_log(int level, const char *fmt, ...)
 
 void hc_log_limited(struct hc_ratelimit *rl, int level, const char *fmt, ...)
 {
-	struct timespec ts;
 	int64_t now;
 	va_list ap;
 
 	if (level > atomic_load(&log_level))
 		return;
-	clock_gettime(CLOCK_MONOTONIC, &ts);
-	now = (int64_t)ts.tv_sec * 1000000000LL + ts.tv_nsec;
+	now = hc_clock_mono_ns();
 	if (rl->begin_ns == 0 || now - rl->begin_ns >= rl->interval_ns) {
 		if (rl->suppressed)
 			hc_log(HC_LOG_WARNING, "%llu similar messages suppressed",

@@ -1,5 +1,6 @@
 #define _GNU_SOURCE /* pthread_setname_np */
 #include "hc_modbus.h"
+#include "hc_clock.h"
 #include "modbus_private.h"
 
 #include <errno.h>
@@ -68,26 +69,6 @@ const char *hc_modbus_op_name(enum hc_modbus_op op)
 					 : "?";
 }
 
-static void now(struct timespec *t)
-{
-	clock_gettime(CLOCK_MONOTONIC, t);
-}
-
-static void add_ms(struct timespec *t, long ms)
-{
-	t->tv_sec += ms / 1000;
-	t->tv_nsec += (ms % 1000) * 1000000L;
-	if (t->tv_nsec >= 1000000000L) {
-		t->tv_sec++;
-		t->tv_nsec -= 1000000000L;
-	}
-}
-
-static int before(const struct timespec *a, const struct timespec *b)
-{
-	return a->tv_sec < b->tv_sec || (a->tv_sec == b->tv_sec && a->tv_nsec < b->tv_nsec);
-}
-
 /* Sleep until t on the bus's condvar so that destroy can cut it short. 0, or -ECANCELED when
  * the object is stopping. Called on the bus thread. */
 static int sleep_until(struct hc_modbus_bus *b, const struct timespec *t)
@@ -122,8 +103,8 @@ static int sleep_ms(struct hc_modbus_bus *b, int ms)
 
 	if (ms <= 0)
 		return 0;
-	now(&t);
-	add_ms(&t, ms);
+	t = hc_clock_mono_ts();
+	hc_clock_ts_add_ns(&t, (int64_t)ms * 1000000);
 	return sleep_until(b, &t);
 }
 
@@ -229,8 +210,8 @@ static int bus_connect(struct job *j)
 
 	if (b->connected)
 		return 0;
-	now(&t);
-	if (before(&t, &b->next_connect)) {
+	t = hc_clock_mono_ts();
+	if (hc_clock_ts_ns(&t) < hc_clock_ts_ns(&b->next_connect)) {
 		rc = sleep_until(b, &b->next_connect);
 		if (rc < 0)
 			return fail(j, HC_SENSOR_E_CONNECT, rc, "%s: shutting down", j->what);
@@ -238,8 +219,8 @@ static int bus_connect(struct job *j)
 	rc = open_ctx(b, &step);
 	if (rc < 0) {
 		bus_close(b);
-		now(&b->next_connect);
-		add_ms(&b->next_connect, b->backoff_ms);
+		b->next_connect = hc_clock_mono_ts();
+		hc_clock_ts_add_ns(&b->next_connect, (int64_t)b->backoff_ms * 1000000);
 		fail(j, HC_SENSOR_E_CONNECT, rc, "%s: %s: %s (next attempt in %d ms)", j->what,
 		     step, modbus_strerror(-rc), b->backoff_ms);
 		b->backoff_ms = b->backoff_ms * 2 > b->cfg.reconnect_backoff_max_ms
@@ -449,12 +430,12 @@ static void run(struct hc_modbus_bus *b, const struct hc_modbus_request *req,
 	res->tag = req->tag;
 	res->sensor = req->sensor;
 	res->op = req->op;
-	now(&res->t_start);
+	res->t_start = hc_clock_mono_ts();
 	if (req->op == HC_MODBUS_SAMPLE)
 		do_sample(&j, req->samples > 0 ? req->samples : j.s->samples);
 	else
 		do_coil(&j, req->op == HC_MODBUS_EXTEND);
-	now(&res->t_end);
+	res->t_end = hc_clock_mono_ts();
 }
 
 static void *bus_main(void *arg)
@@ -658,10 +639,8 @@ int hc_modbus_result(struct hc_modbus *m, struct hc_modbus_result *res)
 
 int hc_modbus_wait(struct hc_modbus *m, struct hc_modbus_result *res, int timeout_ms)
 {
-	struct timespec end, t;
+	int64_t end = hc_clock_mono_ns() + (int64_t)(timeout_ms < 0 ? 0 : timeout_ms) * 1000000;
 
-	now(&end);
-	add_ms(&end, timeout_ms < 0 ? 0 : timeout_ms);
 	for (;;) {
 		struct pollfd p = {.fd = m->efd, .events = POLLIN};
 		int left = -1;
@@ -669,9 +648,7 @@ int hc_modbus_wait(struct hc_modbus *m, struct hc_modbus_result *res, int timeou
 		if (hc_modbus_result(m, res))
 			return 1;
 		if (timeout_ms >= 0) {
-			now(&t);
-			left = (int)((end.tv_sec - t.tv_sec) * 1000 +
-				     (end.tv_nsec - t.tv_nsec) / 1000000);
+			left = (int)((end - hc_clock_mono_ns()) / 1000000);
 			if (left <= 0)
 				return 0;
 		}

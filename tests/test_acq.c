@@ -23,6 +23,7 @@
 #include "hc_canopen_node.h"
 
 #include "can_node_thread.h"
+#include "hc_clock.h"
 
 #define MS 1000000LL
 
@@ -151,14 +152,6 @@ struct cell {
 	_Atomic int64_t fault_mono; /* when it did */
 };
 
-static int64_t mono(void)
-{
-	struct timespec t;
-
-	clock_gettime(CLOCK_MONOTONIC, &t);
-	return (int64_t)t.tv_sec * 1000000000LL + t.tv_nsec;
-}
-
 static void on_sync(void *ctx, struct hc_co_node *n, uint32_t sync)
 {
 	struct cell *c = ctx;
@@ -169,7 +162,7 @@ static void on_sync(void *ctx, struct hc_co_node *n, uint32_t sync)
 		hc_co_node_set_position(n, q3_counts(sync));
 	if (hc_co_node_id(n) == 3 && c->fault_at_sync && sync == c->fault_at_sync) {
 		hc_co_node_set_faults(n, HC_NODE_FAULT_NO_HEARTBEAT);
-		atomic_store(&c->fault_mono, mono());
+		atomic_store(&c->fault_mono, hc_clock_mono_ns());
 	}
 }
 
@@ -289,8 +282,8 @@ START_TEST(exact_positions_no_allocation)
 	atomic_store(&counted, 0);
 	cell_start(&c, &a, &rt);
 	ck_assert_str_eq(rt.msg, ""); /* nothing asked, nothing lacking */
-	deadline = mono() + 60000 * MS;
-	while (exact < 150 && mono() < deadline) {
+	deadline = hc_clock_mono_ns() + 60000 * MS;
+	while (exact < 150 && hc_clock_mono_ns() < deadline) {
 		int i;
 		if (next_snapshot(&c, &s, 5000) < 0)
 			continue;
@@ -350,8 +343,8 @@ START_TEST(heartbeat_loss_within_timeout)
 	int seen_ok = 0;
 
 	cell_start(&c, &a, NULL);
-	deadline = mono() + 60000 * MS;
-	while (!detected && mono() < deadline) {
+	deadline = hc_clock_mono_ns() + 60000 * MS;
+	while (!detected && hc_clock_mono_ns() < deadline) {
 		if (next_snapshot(&c, &s, 5000) < 0)
 			continue;
 		if (s.joint[1].flags & HC_JS_HEARTBEAT) {
@@ -411,8 +404,8 @@ START_TEST(missing_rt_rights_reported_and_runs)
 	ck_assert_int_ne(rt.mlock, 0);
 	ck_assert_msg(strstr(rt.msg, "memory not locked (mlockall: "), "%s", rt.msg);
 #endif
-	deadline = mono() + 60000 * MS;
-	while (got < 10 && mono() < deadline)
+	deadline = hc_clock_mono_ns() + 60000 * MS;
+	while (got < 10 && hc_clock_mono_ns() < deadline)
 		if (next_snapshot(&c, &s, 5000) == 0 && (s.joint[0].flags & HC_JS_FRESH))
 			got++;
 	cell_stop(&c);

@@ -21,17 +21,10 @@
 
 #include "can_frames.h"
 #include "can_node_thread.h"
+#include "hc_clock.h"
 
 #define DEG (M_PI / 180.0)
 #define MS  1000000LL
-
-static int64_t mono(void)
-{
-	struct timespec t;
-
-	clock_gettime(CLOCK_MONOTONIC, &t);
-	return (int64_t)t.tv_sec * 1000000000LL + t.tv_nsec;
-}
 
 /* q2: node 2, 4096 counts single-turn; q3: node 3, 8192 x 16 turns, direction -1. */
 static void two_encoders(struct hc_can_cfg *c)
@@ -208,10 +201,10 @@ static struct hc_can *local(const char *bus, const struct can_filter *f, int n, 
 
 static int recv_within(struct hc_can *c, struct hc_can_rx *rx, int ms)
 {
-	int64_t deadline = mono() + ms * MS;
+	int64_t deadline = hc_clock_mono_ns() + ms * MS;
 	int rc;
 
-	while ((rc = hc_can_recv(c, rx)) == 0 && mono() < deadline) {
+	while ((rc = hc_can_recv(c, rx)) == 0 && hc_clock_mono_ns() < deadline) {
 		struct pollfd p = {.fd = hc_can_fd(c), .events = POLLIN};
 		poll(&p, 1, 50);
 	}
@@ -372,17 +365,17 @@ START_TEST(startup_checks_and_starts)
 	node_thread_start(&s.nt, s.bus);
 	ck_assert_msg(hc_canopen_startup(s.co, s.can, &err) == 0, "%s", err.msg);
 	/* both nodes report operational in their heartbeats */
-	deadline = mono() + 5000 * MS;
+	deadline = hc_clock_mono_ns() + 5000 * MS;
 	do {
 		struct pollfd p = {.fd = hc_can_fd(s.can), .events = POLLIN};
 		struct hc_can_rx rx;
 		poll(&p, 1, 100);
 		while (hc_can_recv(s.can, &rx) == 1)
-			hc_canopen_rx(s.co, &rx, mono());
+			hc_canopen_rx(s.co, &rx, hc_clock_mono_ns());
 		hc_canopen_joint(s.co, 0, &q2);
 		hc_canopen_joint(s.co, 1, &q3);
 	} while ((q2.nmt_state != HC_NMT_OPERATIONAL || q3.nmt_state != HC_NMT_OPERATIONAL) &&
-		 mono() < deadline);
+		 hc_clock_mono_ns() < deadline);
 	ck_assert_int_eq(q2.nmt_state, HC_NMT_OPERATIONAL);
 	ck_assert_int_eq(q3.nmt_state, HC_NMT_OPERATIONAL);
 	setup_close(&s);

@@ -24,17 +24,10 @@
 #include <headcal/hc_config.h>
 #include <headcal/hc_sensor.h>
 #include "hc_sim_session.h"
+#include "hc_clock.h"
 
 static struct hc_config cfg;
 static char dir[64];
-
-static int64_t mono_ns(void)
-{
-	struct timespec ts;
-
-	clock_gettime(CLOCK_MONOTONIC, &ts);
-	return (int64_t)ts.tv_sec * 1000000000LL + ts.tv_nsec;
-}
 
 static struct hc_sim *cell(void)
 {
@@ -59,13 +52,13 @@ static struct hc_sim *cell(void)
 /* Move the simulated robot to q (encoder values) and wait until it is in position. */
 static void move_and_wait(struct hc_sim *s, const double *q)
 {
-	int64_t done = hc_sim_robot_move(hc_sim_robot(s), q, 0xf, mono_ns());
+	int64_t done = hc_sim_robot_move(hc_sim_robot(s), q, 0xf, hc_clock_mono_ns());
 	struct timespec ts = {.tv_sec = done / 1000000000LL, .tv_nsec = done % 1000000000LL};
 	struct hc_sim_pose p;
 
 	while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, NULL) == EINTR)
 		;
-	hc_sim_robot_pose(hc_sim_robot(s), mono_ns(), &p);
+	hc_sim_robot_pose(hc_sim_robot(s), hc_clock_mono_ns(), &p);
 	ck_assert_int_eq(p.moving, 0);
 }
 
@@ -87,7 +80,7 @@ static int all_answered(struct hc_canopen *co, const uint64_t *before)
 static int64_t sync_once(struct hc_canopen *co, struct hc_can *can, uint32_t n)
 {
 	struct can_frame f;
-	int64_t end = mono_ns() + 2000000000LL;
+	int64_t end = hc_clock_mono_ns() + 2000000000LL;
 	uint64_t before[HC_MAX_JOINTS];
 	struct hc_can_rx old;
 	int64_t t_sent;
@@ -96,23 +89,23 @@ static int64_t sync_once(struct hc_canopen *co, struct hc_can *can, uint32_t n)
 	/* drain what came while we were not reading (heartbeats during a move): a full
 	 * receive queue would drop the TPDOs that answer this SYNC */
 	while (hc_can_recv(can, &old) == 1)
-		hc_canopen_rx(co, &old, mono_ns());
+		hc_canopen_rx(co, &old, hc_clock_mono_ns());
 	for (i = 0; i < hc_canopen_joint_count(co); i++) {
 		struct hc_joint_state js;
 		hc_canopen_joint(co, i, &js);
 		before[i] = js.samples;
 	}
 	hc_co_sync_frame(&f);
-	t_sent = mono_ns();
+	t_sent = hc_clock_mono_ns();
 	ck_assert_int_eq(hc_can_send(can, &f), 0);
-	hc_canopen_sync_sent(co, n, mono_ns(), mono_ns());
+	hc_canopen_sync_sent(co, n, hc_clock_mono_ns(), hc_clock_mono_ns());
 	while (!all_answered(co, before)) {
 		struct pollfd pfd = {.fd = hc_can_fd(can), .events = POLLIN};
 		struct hc_can_rx rx;
-		ck_assert_msg(mono_ns() < end, "no TPDOs after SYNC %u", n);
+		ck_assert_msg(hc_clock_mono_ns() < end, "no TPDOs after SYNC %u", n);
 		poll(&pfd, 1, 100);
 		while (hc_can_recv(can, &rx) == 1)
-			hc_canopen_rx(co, &rx, mono_ns());
+			hc_canopen_rx(co, &rx, hc_clock_mono_ns());
 	}
 	return t_sent;
 }
@@ -122,18 +115,18 @@ static int64_t sync_once(struct hc_canopen *co, struct hc_can *can, uint32_t n)
 static void move_reading_bus(struct hc_sim *s, const double *q, struct hc_canopen *co,
 			     struct hc_can *can)
 {
-	int64_t done = hc_sim_robot_move(hc_sim_robot(s), q, 0xf, mono_ns());
+	int64_t done = hc_sim_robot_move(hc_sim_robot(s), q, 0xf, hc_clock_mono_ns());
 	struct hc_sim_pose p;
 
-	while (mono_ns() < done) {
+	while (hc_clock_mono_ns() < done) {
 		struct pollfd pfd = {.fd = hc_can_fd(can), .events = POLLIN};
 		struct hc_can_rx rx;
-		int64_t left = (done - mono_ns()) / 1000000 + 1;
+		int64_t left = (done - hc_clock_mono_ns()) / 1000000 + 1;
 		poll(&pfd, 1, (int)left);
 		while (hc_can_recv(can, &rx) == 1)
-			hc_canopen_rx(co, &rx, mono_ns());
+			hc_canopen_rx(co, &rx, hc_clock_mono_ns());
 	}
-	hc_sim_robot_pose(hc_sim_robot(s), mono_ns(), &p);
+	hc_sim_robot_pose(hc_sim_robot(s), hc_clock_mono_ns(), &p);
 	ck_assert_int_eq(p.moving, 0);
 }
 
@@ -167,7 +160,7 @@ START_TEST(encoder_frames_decode_to_seen_values)
 		 * window, so the node sampled it somewhere between the SYNC and now */
 		t_sync = sync_once(co, can, (uint32_t)k + 1);
 		hc_sim_robot_pose(hc_sim_robot(s), t_sync, &p0);
-		hc_sim_robot_pose(hc_sim_robot(s), mono_ns(), &p);
+		hc_sim_robot_pose(hc_sim_robot(s), hc_clock_mono_ns(), &p);
 		for (i = 0; i < hc_canopen_joint_count(co); i++) {
 			struct hc_joint_state js;
 			int j = hc_canopen_joint_index(co, i);
@@ -231,7 +224,7 @@ START_TEST(libmodbus_reads_the_contact)
 			ck_assert_int_eq(hc_sensor_decode(sc, regs, &r), 0);
 			ck_assert_int_eq(modbus_read_input_bits(mb, sc->in_range_input, 1, &in), 1);
 			ck_assert_int_eq(in, 1);
-			hc_sim_robot_pose(hc_sim_robot(s), mono_ns(), &p);
+			hc_sim_robot_pose(hc_sim_robot(s), hc_clock_mono_ns(), &p);
 			/* along +a: the head centre less the sensor's zero, within noise and a
 			 * count */
 			ck_assert_msg(fabs(r.axis_m - (p.head[a] - t->sensor[i].zero)) <
@@ -294,9 +287,9 @@ static void on_status(const lcm_recv_buf_t *rb, const char *ch, const headcal_mo
 /* Wait until status holds want messages (or 10 s). */
 static void wait_statuses(lcm_t *lcm, struct statuses *st, int want)
 {
-	int64_t end = mono_ns() + 10000000000LL;
+	int64_t end = hc_clock_mono_ns() + 10000000000LL;
 
-	while (st->n < want && mono_ns() < end) {
+	while (st->n < want && hc_clock_mono_ns() < end) {
 		struct pollfd pfd = {.fd = lcm_get_fileno(lcm), .events = POLLIN};
 		if (poll(&pfd, 1, 200) > 0)
 			lcm_handle(lcm);
@@ -337,7 +330,7 @@ START_TEST(controller_answers_over_lcm)
 	ck_assert_int_eq(st.status[0], HEADCAL_MOVE_STATUS_T_ACCEPTED);
 	ck_assert_int_eq(st.status[1], HEADCAL_MOVE_STATUS_T_MOVING);
 	ck_assert_int_eq(st.status[2], HEADCAL_MOVE_STATUS_T_DONE);
-	hc_sim_robot_pose(hc_sim_robot(r.sim), mono_ns(), &p);
+	hc_sim_robot_pose(hc_sim_robot(r.sim), hc_clock_mono_ns(), &p);
 	ck_assert_int_eq(p.moving, 0); /* done means in position */
 	ck_assert(fabs(p.q_enc[2] - 0.9) < cfg.sim.inpos_rad + 5 * 0.001 * M_PI / 180);
 

@@ -1,6 +1,7 @@
 /* headcal accuracy: predict the calibration's accuracy by Monte Carlo (issue 6). */
 #include <headcal/hc_accuracy.h>
 #include "hc_cli.h"
+#include "hc_clock.h"
 #include <headcal/hc_config.h>
 
 #include <errno.h>
@@ -38,16 +39,8 @@ static void usage(FILE *out)
 
 struct progress {
 	int force, tty, shown;
-	struct timespec start;
+	double start; /* hc_clock_mono_s */
 };
-
-static double elapsed(const struct timespec *t0)
-{
-	struct timespec t;
-
-	clock_gettime(CLOCK_MONOTONIC, &t);
-	return (double)(t.tv_sec - t0->tv_sec) + 1e-9 * (double)(t.tv_nsec - t0->tv_nsec);
-}
 
 /* A bar on stderr, only once a run has proved slow (or when asked). */
 static int show_progress(void *user, int done, int total)
@@ -56,7 +49,8 @@ static int show_progress(void *user, int done, int total)
 	const int width = 40;
 	int i, fill;
 
-	if (!p->force && (!p->tty || (!p->shown && (done == total || elapsed(&p->start) < 0.5))))
+	if (!p->force &&
+	    (!p->tty || (!p->shown && (done == total || hc_clock_mono_s() - p->start < 0.5))))
 		return 0;
 	p->shown = 1;
 	fill = (int)((long long)width * done / total);
@@ -190,7 +184,7 @@ int hc_cli_accuracy(int argc, char **argv)
 	if (offsets >= 0)
 		cfg->accuracy.offset_sigma = offsets * DEG;
 
-	clock_gettime(CLOCK_MONOTONIC, &prog.start);
+	prog.start = hc_clock_mono_s();
 	prog.tty = isatty(STDERR_FILENO);
 	rc = hc_accuracy_run(&cfg->robot, &cfg->planner, &cfg->accuracy, (int)trials,
 			     (uint64_t)seed, show_progress, &prog, res, &err);

@@ -1,6 +1,7 @@
 /* What the subcommands that talk to headcald share: the config, a command and its answer,
  * following the status. */
 #include "hc_lcm_check.h"
+#include "hc_clock.h"
 #include "hc_cli.h"
 #include <headcal/hc_config.h>
 #include "hc_cycle.h"
@@ -16,20 +17,6 @@
 #include <string.h>
 #include <time.h>
 #include <unistd.h>
-
-static double now_s(void)
-{
-	struct timespec ts;
-	clock_gettime(CLOCK_MONOTONIC, &ts);
-	return (double)ts.tv_sec + ts.tv_nsec * 1e-9;
-}
-
-static int64_t utime_now(void)
-{
-	struct timespec ts;
-	clock_gettime(CLOCK_REALTIME, &ts);
-	return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
-}
 
 int hc_cli_load_config(const char *path, struct hc_config *cfg)
 {
@@ -62,7 +49,7 @@ static void on_status(const lcm_recv_buf_t *rbuf, const char *ch, const headcal_
 
 	(void)rbuf;
 	(void)ch;
-	a->last = now_s();
+	a->last = hc_clock_mono_s();
 	if (a->request_id && m->request_id == a->request_id && m->message &&
 	    (!strncmp(m->message, "accepted:", 9) || !strncmp(m->message, "rejected:", 9))) {
 		a->got = !strncmp(m->message, "accepted:", 9) ? 1 : -1;
@@ -135,9 +122,9 @@ int hc_cli_command(const struct hc_config *cfg, int command, int repeats, int mo
 	hc_channel(ch_status, sizeof(ch_status), cfg->robot.name, "STATUS");
 	sub = lcm_subscribe(l, ch_status, on_status_raw, &a);
 	memset(&m, 0, sizeof(m));
-	srand((unsigned)utime_now() ^ (unsigned)getpid());
-	a.request_id = (utime_now() & 0x7fffffffffffLL) * 16 + (rand() & 15);
-	m.utime = utime_now();
+	srand((unsigned)hc_clock_utime() ^ (unsigned)getpid());
+	a.request_id = (hc_clock_utime() & 0x7fffffffffffLL) * 16 + (rand() & 15);
+	m.utime = hc_clock_utime();
 	m.robot = (char *)cfg->robot.name;
 	m.request_id = a.request_id;
 	m.command = (int8_t)command;
@@ -148,13 +135,13 @@ int hc_cli_command(const struct hc_config *cfg, int command, int repeats, int mo
 		ax[i] = (int8_t)axes[i];
 	m.axes = ax;
 	headcal_command_t_publish(l, ch_cmd, &m);
-	t0 = resend = now_s();
-	while (!a.got && now_s() - t0 < timeout_ms / 1000.0) {
+	t0 = resend = hc_clock_mono_s();
+	while (!a.got && hc_clock_mono_s() - t0 < timeout_ms / 1000.0) {
 		lcm_handle_timeout(l, 100);
 		/* UDP may lose it: the daemon ignores a request id it has seen */
-		if (!a.got && now_s() - resend > 1.0) {
+		if (!a.got && hc_clock_mono_s() - resend > 1.0) {
 			headcal_command_t_publish(l, ch_cmd, &m);
-			resend = now_s();
+			resend = hc_clock_mono_s();
 		}
 	}
 	if (sub)
@@ -190,14 +177,14 @@ int hc_cli_follow(const struct hc_config *cfg, long long request_id, int quiet, 
 	a.seen_busy = request_id != 0; /* a started cycle: its first idle status ends it */
 	hc_channel(ch_status, sizeof(ch_status), cfg->robot.name, "STATUS");
 	sub = lcm_subscribe(l, ch_status, on_status_raw, &a);
-	t0 = a.last = now_s();
+	t0 = a.last = hc_clock_mono_s();
 	while (!a.done) {
 		lcm_handle_timeout(l, 200);
-		if (now_s() - a.last > 15.0) {
+		if (hc_clock_mono_s() - a.last > 15.0) {
 			fprintf(stderr, "headcal: no status from headcald for 15 s\n");
 			break;
 		}
-		if (timeout_s > 0 && now_s() - t0 > timeout_s) {
+		if (timeout_s > 0 && hc_clock_mono_s() - t0 > timeout_s) {
 			fprintf(stderr, "headcal: still running after %.0f s\n", timeout_s);
 			break;
 		}

@@ -1,5 +1,6 @@
 /* The emulated CiA 406 encoder: frames in, frames out, as a real one answers. */
 #include "hc_canopen.h"
+#include "hc_clock.h"
 #include "hc_canopen_node.h"
 
 #include <errno.h>
@@ -195,14 +196,6 @@ int64_t hc_co_node_next_due(const struct hc_co_node *n)
 	return n->next_hb;
 }
 
-static int64_t mono(void)
-{
-	struct timespec ts;
-
-	clock_gettime(CLOCK_MONOTONIC, &ts);
-	return (int64_t)ts.tv_sec * 1000000000LL + ts.tv_nsec;
-}
-
 static int send_all(struct hc_can *can, const struct can_frame *f, int k)
 {
 	int i, rc;
@@ -222,14 +215,14 @@ int hc_co_node_run(struct hc_co_node **nodes, int n, struct hc_can *can, int sto
 	int i, k, rc;
 
 	for (i = 0; i < n; i++) {
-		k = hc_co_node_boot(nodes[i], mono(), out, NODE_MAX_OUT);
+		k = hc_co_node_boot(nodes[i], hc_clock_mono_ns(), out, NODE_MAX_OUT);
 		if ((rc = send_all(can, out, k)) < 0)
 			return rc;
 	}
 	for (;;) {
 		struct pollfd pfd[2] = {{.fd = hc_can_fd(can), .events = POLLIN},
 					{.fd = stop_fd, .events = POLLIN}};
-		int64_t due = INT64_MAX, now = mono();
+		int64_t due = INT64_MAX, now = hc_clock_mono_ns();
 		int timeout, nin, last_sync;
 		struct hc_can_rx in[NODE_MAX_IN];
 
@@ -275,7 +268,7 @@ int hc_co_node_run(struct hc_co_node **nodes, int n, struct hc_can *can, int sto
 			rc = 0;
 		if (rc < 0 && rc != -ENETDOWN)
 			return rc;
-		now = mono();
+		now = hc_clock_mono_ns();
 		for (i = 0; i < n; i++) {
 			k = hc_co_node_tick(nodes[i], now, out, NODE_MAX_OUT);
 			if ((rc = send_all(can, out, k)) < 0)

@@ -1,5 +1,6 @@
 /* The simulated cell: encoders on CAN, sensors on Modbus, the controller on LCM, the truth. */
 #include "hc_lcm_check.h"
+#include "hc_clock.h"
 #include "hc_canopen.h"
 #include "hc_canopen_node.h"
 #include <headcal/hc_config.h>
@@ -66,22 +67,6 @@ struct hc_sim {
 	struct hc_sim_truth truth;
 };
 
-static int64_t mono_ns(void)
-{
-	struct timespec ts;
-
-	clock_gettime(CLOCK_MONOTONIC, &ts);
-	return (int64_t)ts.tv_sec * 1000000000LL + ts.tv_nsec;
-}
-
-static int64_t utime_now(void)
-{
-	struct timespec ts;
-
-	clock_gettime(CLOCK_REALTIME, &ts);
-	return (int64_t)ts.tv_sec * 1000000LL + ts.tv_nsec / 1000;
-}
-
 __attribute__((format(printf, 3, 4))) static void logf_(struct hc_sim *s, int level,
 							const char *fmt, ...)
 {
@@ -116,7 +101,7 @@ static void on_sync(void *ctx, struct hc_co_node *node, uint32_t sync_count)
 	int i;
 
 	if (sync_count != s->pose_sync) { /* one pose for every node of this SYNC */
-		hc_sim_robot_pose(s->robot, mono_ns(), &s->sync_pose);
+		hc_sim_robot_pose(s->robot, hc_clock_mono_ns(), &s->sync_pose);
 		s->pose_sync = sync_count;
 	}
 	for (i = 0; i < s->n_nodes; i++)
@@ -209,7 +194,7 @@ static double sensor_read(void *user)
 	struct hc_sim_pose p;
 	double m;
 
-	hc_sim_robot_pose(c->sim->robot, mono_ns(), &p);
+	hc_sim_robot_pose(c->sim->robot, hc_clock_mono_ns(), &p);
 	m = hc_sim_contact_reading(&c->contact, p.head, c->has_coil ? c->extended : 1);
 	return isfinite(m) ? m + hc_sim_rng_gauss(&c->rng, c->noise) : m;
 }
@@ -319,7 +304,7 @@ static int sensors_start(struct hc_sim *s, struct hc_error *err)
 static void publish_status(struct hc_sim *s, int64_t seq, int status, const char *msg)
 {
 	headcal_move_status_t m = {
-	    .utime = utime_now(),
+	    .utime = hc_clock_utime(),
 	    .robot = s->cfg.robot.name,
 	    .seq = seq,
 	    .status = (int8_t)status,
@@ -349,7 +334,7 @@ static void on_move_request(const lcm_recv_buf_t *rbuf, const char *channel,
 	unsigned mask = 0;
 	char why[160];
 	int i, j;
-	int64_t now = mono_ns();
+	int64_t now = hc_clock_mono_ns();
 
 	(void)rbuf;
 	(void)channel;
@@ -418,7 +403,7 @@ static void on_timer(struct hc_sim *s)
 
 	if (read(s->timerfd, &n, sizeof(n)) < 0 && errno != EAGAIN)
 		return;
-	if (s->pending && mono_ns() >= s->pending_done_ns) {
+	if (s->pending && hc_clock_mono_ns() >= s->pending_done_ns) {
 		s->pending = 0;
 		publish_status(s, s->pending_seq, HEADCAL_MOVE_STATUS_T_DONE, "");
 	}
@@ -521,7 +506,7 @@ struct hc_sim *hc_sim_create(const struct hc_config *cfg, const struct hc_sim_op
 	s->can_stop = s->timerfd = -1;
 	s->log = opts ? opts->log : NULL;
 	home(cfg, q0);
-	s->robot = hc_sim_robot_create(&cfg->robot, &cfg->sim, q0, mono_ns());
+	s->robot = hc_sim_robot_create(&cfg->robot, &cfg->sim, q0, hc_clock_mono_ns());
 	if (!s->robot) {
 		hc_error_set(err, -ENOMEM, "cannot create the simulated robot");
 		goto fail;

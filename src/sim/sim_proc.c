@@ -1,6 +1,7 @@
 /* Processes and the private network for the demo and the end-to-end tests. */
 #define _GNU_SOURCE
 #include "hc_sim_session.h"
+#include "hc_clock.h"
 
 #include <errno.h>
 #include <fcntl.h>
@@ -198,24 +199,16 @@ int hc_proc_reap(struct hc_proc *p)
 	return 0;
 }
 
-static int64_t now_ms(void)
-{
-	struct timespec ts;
-
-	clock_gettime(CLOCK_MONOTONIC, &ts);
-	return (int64_t)ts.tv_sec * 1000 + ts.tv_nsec / 1000000;
-}
-
 int hc_proc_wait_ready(struct hc_proc *p, int timeout_ms, int stop_fd, struct hc_error *err)
 {
-	int64_t end = now_ms() + timeout_ms;
+	int64_t end = hc_clock_mono_ns() / 1000000 + timeout_ms;
 	int pfd_child = p->pid > 0 ? pidfd_of(p->pid) : -1, rc = -ETIMEDOUT;
 
 	for (;;) {
 		struct pollfd pfd[3] = {{.fd = p->ready_fd, .events = POLLIN},
 					{.fd = pfd_child, .events = POLLIN},
 					{.fd = stop_fd, .events = POLLIN}};
-		int64_t left = end - now_ms();
+		int64_t left = end - hc_clock_mono_ns() / 1000000;
 		char buf[4096];
 		ssize_t k;
 
@@ -291,8 +284,8 @@ int hc_proc_stop(struct hc_proc *p, int timeout_ms)
 			kill(p->pid, SIGKILL);
 		close(pidfd);
 	} else {
-		int64_t end = now_ms() + timeout_ms;
-		while (!hc_proc_reap(p) && now_ms() < end)
+		int64_t end = hc_clock_mono_ns() / 1000000 + timeout_ms;
+		while (!hc_proc_reap(p) && hc_clock_mono_ns() / 1000000 < end)
 			poll(NULL, 0, 20);
 		if (p->pid > 0)
 			kill(p->pid, SIGKILL);

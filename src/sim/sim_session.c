@@ -1,6 +1,7 @@
 /* A session: the simulated cell and headcald as two processes, a calibration over LCM. */
 #define _GNU_SOURCE
 #include "hc_lcm_check.h"
+#include "hc_clock.h"
 #include <headcal/hc_config.h>
 #include "hc_cycle.h"
 #include <headcal/hc_daemon_cfg.h>
@@ -335,29 +336,13 @@ struct follow {
 	char jogged[160]; /* the instruction last acted on */
 };
 
-static int64_t utime_now(void)
-{
-	struct timespec ts;
-
-	clock_gettime(CLOCK_REALTIME, &ts);
-	return (int64_t)ts.tv_sec * 1000000LL + ts.tv_nsec / 1000;
-}
-
-static double now_s(void)
-{
-	struct timespec ts;
-
-	clock_gettime(CLOCK_MONOTONIC, &ts);
-	return (double)ts.tv_sec + ts.tv_nsec * 1e-9;
-}
-
 static void command(struct follow *f, int cmd, int64_t id)
 {
 	const struct hc_session_run *r = f->run;
 	int8_t axes[2];
 	headcal_command_t m = {0};
 
-	m.utime = utime_now();
+	m.utime = hc_clock_utime();
 	m.robot = f->s->cfg->robot.name;
 	m.request_id = id;
 	m.command = (int8_t)cmd;
@@ -434,7 +419,7 @@ static void on_status(const lcm_recv_buf_t *rb, const char *ch, const headcal_cy
 		f->jogging = f->confirming = 0;
 	if (f->run->operator_jogs && !f->jogging && !f->confirming && m->num_joints > 0) {
 		snprintf(f->jogged, sizeof(f->jogged), "%s", msg);
-		headcal_move_request_t r = {.utime = utime_now(),
+		headcal_move_request_t r = {.utime = hc_clock_utime(),
 					    .robot = f->s->cfg->robot.name,
 					    .seq = ++f->jog_seq,
 					    .num_joints = m->num_joints,
@@ -460,7 +445,7 @@ static void on_move(const lcm_recv_buf_t *rb, const char *ch, const headcal_move
 	if (m->status == HEADCAL_MOVE_STATUS_T_DONE) {
 		f->jogging = 0;
 		f->confirming = 1;
-		f->confirm_id = utime_now() * 16 + 1;
+		f->confirm_id = hc_clock_utime() * 16 + 1;
 		command(f, HEADCAL_COMMAND_T_CONFIRM, f->confirm_id);
 	} else if (m->status == HEADCAL_MOVE_STATUS_T_FAILED) {
 		snprintf(f->msg, sizeof(f->msg), "the operator's jog failed: %s", m->message);
@@ -496,7 +481,7 @@ struct json_object *hc_session_calibrate(struct hc_session *s, const struct hc_s
 	headcal_result_t_subscription_t *sub_result;
 	lcm_subscription_t *sub_move;
 	char url[320], ch[128];
-	double start = now_s(), timeout = run->timeout_s > 0 ? run->timeout_s : 600;
+	double start = hc_clock_mono_s(), timeout = run->timeout_s > 0 ? run->timeout_s : 600;
 	double sent = 0;
 	struct json_object *o = NULL;
 	struct hc_store *store;
@@ -515,11 +500,11 @@ struct json_object *hc_session_calibrate(struct hc_session *s, const struct hc_s
 	sub_result = headcal_result_t_subscribe(f.lcm, ch, on_result, &f);
 	hc_channel(ch, sizeof(ch), s->cfg->robot.name, "MOVE_STATUS");
 	sub_move = lcm_subscribe(f.lcm, ch, on_move_raw, &f);
-	f.request_id = (utime_now() & 0x7fffffffffffLL) * 16 + (getpid() & 15);
+	f.request_id = (hc_clock_utime() & 0x7fffffffffffLL) * 16 + (getpid() & 15);
 	while (!f.finished) {
 		struct pollfd pfd[2] = {{.fd = lcm_get_fileno(f.lcm), .events = POLLIN},
 					{.fd = s->stop_fd, .events = POLLIN}};
-		double t = now_s();
+		double t = hc_clock_mono_s();
 
 		if (!f.accepted && t - sent > 2) { /* until the daemon answers */
 			command(&f, HEADCAL_COMMAND_T_START, f.request_id);

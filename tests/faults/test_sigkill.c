@@ -27,6 +27,7 @@
 #include <headcal/hc_config.h>
 #include "hc_sim_session.h"
 #include "hc_store.h"
+#include "hc_clock.h"
 
 static const struct hc_cfg_override fast[] = {
     {"sim", "speed_deg_s", "360"},
@@ -75,14 +76,6 @@ static struct hc_session *start(const char *tag, char *work, size_t len)
 	s = hc_session_start(&o, &err);
 	ck_assert_msg(s != NULL, "%s", err.msg);
 	return s;
-}
-
-static double now_s(void)
-{
-	struct timespec ts;
-
-	clock_gettime(CLOCK_MONOTONIC, &ts);
-	return ts.tv_sec + ts.tv_nsec * 1e-9;
 }
 
 /* A whole file read and parsed strictly: one JSON object and nothing after it. */
@@ -194,9 +187,9 @@ START_TEST(sigkill_at_random_moments)
 		seed, nruns);
 	srand(seed);
 	/* how long one calibration takes here, to spread the kills over it */
-	t0 = now_s();
+	t0 = hc_clock_mono_s();
 	res = hc_session_calibrate(s, &run, &err);
-	took = now_s() - t0;
+	took = hc_clock_mono_s() - t0;
 	ck_assert_msg(res != NULL, "first calibration: %s", err.msg);
 	json_object_put(res);
 	fprintf(stderr, "sigkill: one calibration takes %.1f s\n", took);

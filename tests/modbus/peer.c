@@ -1,5 +1,6 @@
 #define _GNU_SOURCE /* pipe2 */
 #include "peer.h"
+#include "hc_clock.h"
 
 #include <errno.h>
 #include <fcntl.h>
@@ -12,13 +13,6 @@
 #include <sys/wait.h>
 #include <time.h>
 #include <unistd.h>
-
-static long ms_now(void)
-{
-	struct timespec t;
-	clock_gettime(CLOCK_MONOTONIC, &t);
-	return t.tv_sec * 1000L + t.tv_nsec / 1000000L;
-}
 
 int peer_start(struct peer *p, char *const argv[])
 {
@@ -51,7 +45,7 @@ int peer_start(struct peer *p, char *const argv[])
 
 int peer_wait_line(struct peer *p, const char *needle, char *line, size_t n, int timeout_ms)
 {
-	long end = ms_now() + timeout_ms;
+	long end = (long)(hc_clock_mono_ns() / 1000000) + timeout_ms;
 	size_t scanned = 0;
 
 	for (;;) {
@@ -74,7 +68,7 @@ int peer_wait_line(struct peer *p, const char *needle, char *line, size_t n, int
 			*nl = '\n';
 			scanned = (size_t)(nl + 1 - p->buf);
 		}
-		left = end - ms_now();
+		left = end - (long)(hc_clock_mono_ns() / 1000000);
 		if (left <= 0)
 			return -ETIMEDOUT;
 		if (poll(&pf, 1, (int)left) <= 0)
@@ -109,7 +103,7 @@ void peer_stop(struct peer *p, int hard)
 int run_capture(char *const argv[], char *out, size_t n, int timeout_ms)
 {
 	struct peer p;
-	long end = ms_now() + timeout_ms;
+	long end = (long)(hc_clock_mono_ns() / 1000000) + timeout_ms;
 	size_t len = 0;
 	int st, rc = peer_start(&p, argv);
 
@@ -117,7 +111,7 @@ int run_capture(char *const argv[], char *out, size_t n, int timeout_ms)
 		return rc;
 	for (;;) {
 		struct pollfd pf = {.fd = p.fd, .events = POLLIN};
-		long left = end - ms_now();
+		long left = end - (long)(hc_clock_mono_ns() / 1000000);
 		ssize_t r;
 
 		if (left <= 0 || poll(&pf, 1, (int)left) <= 0) {
