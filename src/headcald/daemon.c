@@ -101,7 +101,7 @@ static void publish_status(struct hcd *d, int64_t request_id, const char *messag
 
 	hc_cycle_get_status(d->cycle, &st);
 	memset(&msg, 0, sizeof(msg));
-	msg.utime = hcd_utime();
+	msg.utime = hc_clock_utime();
 	msg.robot = (char *)r->name;
 	msg.request_id = message ? request_id : st.request_id;
 	msg.state = status_state(d, st.state);
@@ -128,7 +128,7 @@ static void publish_status(struct hcd *d, int64_t request_id, const char *messag
 	msg.fault = status_fault(st.fault);
 	if (hc_lcmpub_publish(d->pub, d->ch_status, &hc_lcmpub_cycle_status, &msg) < 0)
 		hc_log_limited(&d->rl_pub, HC_LOG_WARNING, "status not published: LCM ring full");
-	d->last_status_pub = hcd_mono_ns();
+	d->last_status_pub = hc_clock_mono_ns();
 }
 
 static void notify_status(struct hcd *d)
@@ -163,7 +163,7 @@ static void publish_joints(struct hcd *d)
 	if (!d->have_snap)
 		return;
 	memset(&msg, 0, sizeof(msg));
-	msg.utime = hcd_utime();
+	msg.utime = hc_clock_utime();
 	msg.robot = (char *)r->name;
 	msg.sync_counter = (int16_t)d->snap.sync;
 	msg.sync_seq = (int64_t)d->snap.seq;
@@ -206,7 +206,7 @@ static void do_move(struct hcd *d, const struct hc_cycle_action *a)
 		double q[HC_MAX_JOINTS];
 
 		memset(&msg, 0, sizeof(msg));
-		msg.utime = hcd_utime();
+		msg.utime = hc_clock_utime();
 		msg.robot = (char *)r->name;
 		msg.seq = a->u.move.seq;
 		msg.num_joints = a->u.move.n;
@@ -280,7 +280,7 @@ static void do_store(struct hcd *d)
 
 	hc_error_clear(&err);
 	d->result_id[0] = '\0';
-	if (hc_store_save(d->store, d->result, hcd_utime(), d->result_id, sizeof(d->result_id),
+	if (hc_store_save(d->store, d->result, hc_clock_utime(), d->result_id, sizeof(d->result_id),
 			  &err) == 0) {
 		ev.u.done.ok = 1;
 		snprintf(ev.msg, sizeof(ev.msg), "result %s stored", d->result_id);
@@ -315,7 +315,7 @@ static void execute(struct hcd *d, const struct hc_cycle_actions *out)
 		}
 		case HC_ACT_STATUS: {
 			struct hc_cycle_status st;
-			int64_t now = hcd_mono_ns();
+			int64_t now = hc_clock_mono_ns();
 			hc_cycle_get_status(d->cycle, &st);
 			if (st.state != d->state_last) {
 				if (d->state_last == HC_CS_IDLE)
@@ -338,7 +338,7 @@ static void execute(struct hcd *d, const struct hc_cycle_actions *out)
 		case HC_ACT_PLAN:
 			hcd_plan(d, a->u.plan.axes, &ev);
 			hcd_publish_plan(d, hc_cycle_record(d->cycle)->request_id);
-			ev.now_ns = hcd_mono_ns();
+			ev.now_ns = hc_clock_mono_ns();
 			queue_event(d, &ev);
 			break;
 		case HC_ACT_MOVE:
@@ -348,7 +348,7 @@ static void execute(struct hcd *d, const struct hc_cycle_actions *out)
 			d->target_n = 0;
 			if (d->cfg.cycle.motion == HC_MOTION_LCM && d->last_move_seq) {
 				/* a request without joints: stop (the controller answers it) */
-				headcal_move_request_t m = {.utime = hcd_utime(),
+				headcal_move_request_t m = {.utime = hc_clock_utime(),
 							    .robot = d->cfg.robot.name,
 							    .seq = d->last_move_seq};
 				hc_lcmpub_publish(d->pub, d->ch_move_req, &hc_lcmpub_move_request,
@@ -395,7 +395,7 @@ static void feed(struct hcd *d, const struct hc_cycle_event *ev0)
 	struct hc_cycle_event ev = *ev0;
 
 	if (!ev.now_ns)
-		ev.now_ns = hcd_mono_ns();
+		ev.now_ns = hc_clock_mono_ns();
 	hc_cycle_step(d->cycle, &ev, &out);
 	execute(d, &out);
 	if (d->feeding)
@@ -406,7 +406,7 @@ static void feed(struct hcd *d, const struct hc_cycle_event *ev0)
 		memmove(d->evq, d->evq + 1, sizeof(d->evq[0]) * (size_t)(d->evq_n - 1));
 		d->evq_n--;
 		if (!next.now_ns)
-			next.now_ns = hcd_mono_ns();
+			next.now_ns = hc_clock_mono_ns();
 		hc_cycle_step(d->cycle, &next, &out);
 		execute(d, &out);
 	}
@@ -625,10 +625,10 @@ static void on_snapshot(struct hcd *d)
 		hc_log(HC_LOG_NOTICE,
 		       "the acquisition thread publishes again after %.0f ms; the watchdog is "
 		       "fed again",
-		       (hcd_mono_ns() - d->last_snap_mono) / 1e6);
+		       (hc_clock_mono_ns() - d->last_snap_mono) / 1e6);
 		d->stalled = 0;
 	}
-	d->last_snap_mono = hcd_mono_ns();
+	d->last_snap_mono = hc_clock_mono_ns();
 	for (i = 0; i < d->snap.n_joints; i++) {
 		int j = d->snap.joint_index[i];
 		const struct hc_joint_state *js = &d->snap.joint[i];
@@ -651,7 +651,7 @@ static void on_snapshot(struct hcd *d)
 		sd_notify(0, "READY=1\nSTATUS=idle");
 	}
 	if (d->ready && valid != need) {
-		int64_t now = hcd_mono_ns();
+		int64_t now = hc_clock_mono_ns();
 		if (!d->invalid_since)
 			d->invalid_since = now;
 		if (now - d->invalid_since < (int64_t)(d->cfg.daemon.encoder_grace_ms * 1e6))
@@ -702,7 +702,7 @@ static void on_modbus(struct hcd *d)
 			ev.u.reading.value = res.sample.axis_m;
 			ev.u.reading.spread = res.sample.spread;
 			ev.u.reading.n = res.sample.n;
-			m.utime = hcd_utime();
+			m.utime = hc_clock_utime();
 			m.robot = d->cfg.robot.name;
 			m.sensor_id = (char *)s->name;
 			m.axis = (int8_t)s->axis;
@@ -790,7 +790,8 @@ static void on_signal(struct hcd *d)
 		if (d->stop_requested)
 			continue;
 		d->stop_requested = 1;
-		d->stop_deadline = hcd_mono_ns() + d->cfg.cycle.probe_timeout_ns + 2000000000LL;
+		d->stop_deadline =
+		    hc_clock_mono_ns() + d->cfg.cycle.probe_timeout_ns + 2000000000LL;
 		if (hc_cycle_busy(d->cycle)) {
 			struct hc_cycle_event ev = {.type = HC_EV_ABORT};
 			hc_log(HC_LOG_NOTICE, "%s: aborting the calibration safely",
@@ -805,7 +806,7 @@ static void on_signal(struct hcd *d)
 static void on_tick(struct hcd *d)
 {
 	uint64_t n;
-	int64_t now = hcd_mono_ns();
+	int64_t now = hc_clock_mono_ns();
 	int64_t status_ns = (int64_t)(1e9 / d->cfg.daemon.status_hz);
 
 	if (read(d->tfd_tick, &n, sizeof(n)) != sizeof(n))
@@ -856,7 +857,7 @@ int hcd_run(struct hcd *d)
 	struct pollfd pfd[6];
 	int n = 0, i_sig, i_cyc, i_tick, i_acq, i_lcm, i_mb = -1;
 
-	d->start_mono = hcd_mono_ns();
+	d->start_mono = hc_clock_mono_ns();
 	set_tick(d);
 	i_sig = n, pfd[n++] = (struct pollfd){.fd = d->sfd, .events = POLLIN};
 	i_cyc = n, pfd[n++] = (struct pollfd){.fd = d->tfd_cycle, .events = POLLIN};
@@ -870,7 +871,7 @@ int hcd_run(struct hcd *d)
 		int rc;
 
 		if (d->stop_requested &&
-		    (!hc_cycle_busy(d->cycle) || hcd_mono_ns() > d->stop_deadline)) {
+		    (!hc_cycle_busy(d->cycle) || hc_clock_mono_ns() > d->stop_deadline)) {
 			if (hc_cycle_busy(d->cycle))
 				hc_log(HC_LOG_ERR, "stopping before the abort finished: the probe "
 						   "may still be extended");
@@ -878,7 +879,7 @@ int hcd_run(struct hcd *d)
 			sd_notify(0, "STOPPING=1\nSTATUS=stopping");
 			return 0;
 		}
-		if (!d->ready && hcd_mono_ns() - d->start_mono >
+		if (!d->ready && hc_clock_mono_ns() - d->start_mono >
 				     (int64_t)(d->cfg.daemon.encoder_timeout_s * 1e9)) {
 			hc_log(HC_LOG_ERR, "the encoders did not answer within %.1f s",
 			       d->cfg.daemon.encoder_timeout_s);

@@ -8,6 +8,7 @@
 #include "hc_acq.h"
 #include "hc_can.h"
 #include "hc_canopen.h"
+#include "hc_clock.h"
 #include <headcal/hc_config.h>
 #include "hc_cycle.h"
 #include <headcal/hc_daemon_cfg.h>
@@ -98,9 +99,6 @@ struct hcd {
 
 	struct hc_ratelimit rl_enc, rl_cmd, rl_pub;
 };
-
-int64_t hcd_mono_ns(void);
-int64_t hcd_utime(void);
 
 /* Build the evaluation input from the cycle's record, run it, and make the JSON result.
  * 0, or a negative errno with err (the evaluation's refusal). */

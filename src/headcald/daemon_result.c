@@ -10,20 +10,6 @@
 
 #define DEG (M_PI / 180.0)
 
-int64_t hcd_mono_ns(void)
-{
-	struct timespec ts;
-	clock_gettime(CLOCK_MONOTONIC, &ts);
-	return (int64_t)ts.tv_sec * 1000000000LL + ts.tv_nsec;
-}
-
-int64_t hcd_utime(void)
-{
-	struct timespec ts;
-	clock_gettime(CLOCK_REALTIME, &ts);
-	return (int64_t)ts.tv_sec * 1000000LL + ts.tv_nsec / 1000;
-}
-
 double hcd_end_angle(const struct hc_robot *r, const double *q)
 {
 	double T[16];
@@ -141,7 +127,7 @@ void hcd_publish_plan(struct hcd *d, int64_t request_id)
 	for (j = 0; j < r->n_joints; j++)
 		names[j] = (char *)r->joint[j].name;
 	memset(&msg, 0, sizeof(msg));
-	msg.utime = hcd_utime();
+	msg.utime = hc_clock_utime();
 	msg.robot = (char *)r->name;
 	msg.request_id = request_id;
 	msg.metric = (int8_t)d->cfg.planner.metric;
@@ -250,7 +236,7 @@ int hcd_compute(struct hcd *d, struct hc_error *err)
 
 	json_object_put(d->result);
 	d->result = o = json_object_new_object();
-	json_object_object_add(o, "utime", json_object_new_int64(hcd_utime()));
+	json_object_object_add(o, "utime", json_object_new_int64(hc_clock_utime()));
 	json_object_object_add(o, "robot", json_object_new_string(r->name));
 	json_object_object_add(o, "request_id", json_object_new_int64(rec->request_id));
 	json_object_object_add(o, "mode", json_object_new_string(hc_eval_mode_name(rec->mode)));
@@ -262,12 +248,13 @@ int hcd_compute(struct hcd *d, struct hc_error *err)
 	json_object_object_add(o, "frame_note", json_object_new_string(HC_EVAL_FRAME_NOTE));
 	json_object_object_add(
 	    o, "duration_s",
-	    json_object_new_double((rec->finished_ns ? rec->finished_ns : hcd_mono_ns()) / 1e9 -
+	    json_object_new_double((rec->finished_ns ? rec->finished_ns : hc_clock_mono_ns()) /
+				       1e9 -
 				   rec->started_ns / 1e9));
 	{
 		/* where the time went: the waits on the robot and the sensors, and the rest */
 		struct json_object *tm = json_object_new_object();
-		double now_in = (hcd_mono_ns() - d->state_since) / 1e9, wait = 0, total = 0;
+		double now_in = (hc_clock_mono_ns() - d->state_since) / 1e9, wait = 0, total = 0;
 		int st;
 		for (st = 0; st < HC_CS_COUNT; st++) {
 			double v = d->state_s[st] + (st == (int)d->state_last ? now_in : 0);
@@ -387,7 +374,7 @@ void hcd_publish_result(struct hcd *d)
 	for (j = 0; j < r->n_joints; j++)
 		names[j] = (char *)r->joint[j].name;
 	memset(&msg, 0, sizeof(msg));
-	msg.utime = hcd_utime();
+	msg.utime = hc_clock_utime();
 	msg.robot = (char *)r->name;
 	msg.id = d->result_id;
 	msg.request_id = rec->request_id;
