@@ -1,8 +1,9 @@
 # headcal_core: the core library every program and test links. Groups, as in linuxptp's
 # makefile and chrony's Makefile.in: each list is one concern; the folder stays flat.
 
-# What the other groups share: the clocks and the arithmetic of absolute deadlines.
-set(HEADCAL_BASE_SOURCES clock.c)
+# What the other groups share: the clocks and the arithmetic of absolute deadlines, and the
+# seeded generator the predictor and the simulated cell draw from.
+set(HEADCAL_BASE_SOURCES clock.c rng.c)
 
 # Kinematics, the axis-error planner and the measurement evaluation (C++17: Eigen, NLopt,
 # behind extern "C" functions that never throw), and their outputs.

@@ -4,6 +4,7 @@
 #include <headcal/hc_accuracy.h>
 #include <headcal/hc_eval.h>
 #include <headcal/hc_kin.h>
+#include "hc_rng.h"
 
 #include <errno.h>
 #include <math.h>
@@ -12,63 +13,27 @@
 
 #define DEG (M_PI / 180.0)
 
-/* --- Random numbers: xoshiro256** (Blackman and Vigna), seeded through splitmix64, and
- * Gaussians by Marsaglia's polar method. Every (seed, stream, trial) has its own generator, so a
- * trial's numbers do not depend on the order of the work or on the other rows. --- */
+/* --- Random numbers: the core's xoshiro256** (src/hc_rng.h), and Gaussians by Marsaglia's
+ * polar method. Every (seed, stream, trial) has its own generator, so a trial's numbers do not
+ * depend on the order of the work or on the other rows. --- */
 
 struct rng {
-	uint64_t s[4];
+	struct hc_rng g;
 	int have_spare;
 	double spare;
 };
 
-static uint64_t splitmix64(uint64_t *x)
-{
-	uint64_t z = (*x += 0x9e3779b97f4a7c15ull);
-	z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
-	z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
-	return z ^ (z >> 31);
-}
-
 static void rng_seed(struct rng *g, uint64_t seed, uint64_t stream, uint64_t trial)
 {
-	uint64_t x = seed, k;
-	int i;
-
-	k = splitmix64(&x) ^ (stream * 0xd1b54a32d192ed03ull);
-	x = k;
-	k = splitmix64(&x) ^ (trial * 0x8cb92ba72f3d8dd7ull);
-	x = k;
-	for (i = 0; i < 4; i++)
-		g->s[i] = splitmix64(&x);
+	hc_rng_seed_trial(&g->g, seed, stream, trial);
 	g->have_spare = 0;
 	g->spare = 0;
-}
-
-static inline uint64_t rotl(uint64_t x, int k)
-{
-	return (x << k) | (x >> (64 - k));
-}
-
-static uint64_t rng_next(struct rng *g)
-{
-	uint64_t *s = g->s;
-	const uint64_t result = rotl(s[1] * 5, 7) * 9;
-	const uint64_t t = s[1] << 17;
-
-	s[2] ^= s[0];
-	s[3] ^= s[1];
-	s[1] ^= s[2];
-	s[0] ^= s[3];
-	s[2] ^= t;
-	s[3] = rotl(s[3], 45);
-	return result;
 }
 
 /* Uniform in [0, 1). */
 static double rng_uniform(struct rng *g)
 {
-	return (double)(rng_next(g) >> 11) * 0x1.0p-53;
+	return hc_rng_uniform(&g->g);
 }
 
 static double rng_gauss(struct rng *g)

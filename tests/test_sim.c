@@ -174,6 +174,25 @@ START_TEST(rng_deterministic_gaussian)
 }
 END_TEST
 
+/* The cell's draws for (seed 7, stream 100) are those it made before its generator moved to
+ * the core (src/hc_rng.h): Gaussians by Box-Muller, then uniforms. */
+START_TEST(rng_draws_unchanged)
+{
+	static const double gauss[] = {0x1.09312ee8765e4p-1, -0x1.6c9d99ba9963ep-3,
+				       0x1.162b9ff48f72dp-5};
+	static const double uniform[] = {0x1.ce6b3d7146a2p-6, 0x1.67713707fc2f6p-2,
+					 0x1.319cf6febe9fep-2};
+	struct hc_sim_rng g;
+	int i;
+
+	hc_sim_rng_seed(&g, 7, 100);
+	for (i = 0; i < 3; i++) /* log and cos may differ in the last bit across libms */
+		ck_assert_double_eq_tol(hc_sim_rng_gauss(&g, 0.5), gauss[i], 1e-15);
+	for (i = 0; i < 3; i++)
+		ck_assert_double_eq(hc_sim_rng_uniform(&g), uniform[i]);
+}
+END_TEST
+
 static const char *cell_text =
     "[robot]\nname = c1\nkinematics = scara\nl2_m = 0.3\nl3_m = 0.2\n"
     "[joint q2]\nmin_deg = -140\nmax_deg = 140\n[joint q3]\nmin_deg = -150\nmax_deg = 150\n"
@@ -401,6 +420,7 @@ int main(void)
 	tcase_add_test(tc, counts_decode_back);
 	tcase_add_test(tc, contact_model);
 	tcase_add_test(tc, rng_deterministic_gaussian);
+	tcase_add_test(tc, rng_draws_unchanged);
 	tcase_add_test(tc, config_sections);
 	tcase_add_test(tc, truth_roundtrip);
 	tcase_add_test(tc, robot_errors_unseen);

@@ -36,6 +36,8 @@
 #include <headcal/hc_robot.h>
 #include <headcal/hc_sensor.h>
 
+#include "hc_rng.h"
+
 #ifdef __cplusplus
 extern "C" {
 #endif
@@ -97,9 +99,10 @@ double hc_sim_contact_reading(const struct hc_sim_contact *c, const double head[
  * (hc_eval_axis_coord), is the head centre's coordinate minus z_a while in contact. */
 double hc_sim_contact_zero(const struct hc_sim_contact *c);
 
-/* A seeded generator (xoshiro256**) for the per-move errors and the sensor noise. */
+/* A seeded generator for the per-move errors and the sensor noise: the core's xoshiro256**
+ * (src/hc_rng.h), seeded per (seed, stream), Gaussians by Box-Muller. */
 struct hc_sim_rng {
-	uint64_t s[4];
+	struct hc_rng g;
 };
 void hc_sim_rng_seed(struct hc_sim_rng *g, uint64_t seed, uint64_t stream);
 double hc_sim_rng_uniform(struct hc_sim_rng *g);	     /* [0, 1) */

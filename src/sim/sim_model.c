@@ -122,44 +122,14 @@ double hc_sim_contact_zero(const struct hc_sim_contact *c)
 	return c->tip - c->side * c->head_radius - c->direction * (c->stroke_min + c->offset + end);
 }
 
-static uint64_t splitmix(uint64_t *x)
-{
-	uint64_t z = (*x += 0x9e3779b97f4a7c15ULL);
-	z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-	z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-	return z ^ (z >> 31);
-}
-
 void hc_sim_rng_seed(struct hc_sim_rng *g, uint64_t seed, uint64_t stream)
 {
-	uint64_t x = seed * 0x100000001b3ULL ^ (stream + 1) * 0x9e3779b97f4a7c15ULL;
-	int i;
-
-	for (i = 0; i < 4; i++)
-		g->s[i] = splitmix(&x);
-}
-
-static uint64_t rotl(uint64_t x, int k)
-{
-	return (x << k) | (x >> (64 - k));
-}
-
-static uint64_t next(struct hc_sim_rng *g)
-{
-	uint64_t *s = g->s, r = rotl(s[1] * 5, 7) * 9, t = s[1] << 17;
-
-	s[2] ^= s[0];
-	s[3] ^= s[1];
-	s[1] ^= s[2];
-	s[0] ^= s[3];
-	s[2] ^= t;
-	s[3] = rotl(s[3], 45);
-	return r;
+	hc_rng_seed(&g->g, seed * 0x100000001b3ULL ^ (stream + 1) * 0x9e3779b97f4a7c15ULL);
 }
 
 double hc_sim_rng_uniform(struct hc_sim_rng *g)
 {
-	return (double)(next(g) >> 11) * 0x1.0p-53;
+	return hc_rng_uniform(&g->g);
 }
 
 double hc_sim_rng_gauss(struct hc_sim_rng *g, double sigma)
