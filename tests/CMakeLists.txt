@@ -31,6 +31,11 @@ foreach(t test_config_corpus test_lcm_check test_store test_cycle test_canopen)
   set_property(TEST ${t} APPEND PROPERTY LABELS faults)
 endforeach()
 
+# The integration tests' process harness (harness.h): the programs as child processes with a
+# log and a notify socket each, one reader thread for every notify socket, stop by PID.
+add_library(headcal_test_harness STATIC harness.c)
+target_link_libraries(headcal_test_harness PUBLIC headcal_sim PkgConfig::CHECK Threads::Threads)
+
 # Harnesses with rules of their own. vcan first: it defines the VM fixture the others use.
 add_subdirectory(vcan)     # SocketCAN in a QEMU VM (label vcan)
 add_subdirectory(can)      # the CAN layer and CANopen master on vcan

@@ -1,7 +1,7 @@
 # End to end: the real headcald against the real simulated cell (headcal sim), in a private
 # network namespace with real LCM multicast on lo. Label: integration.
 add_executable(test_daemon_e2e test_daemon_e2e.c)
-target_link_libraries(test_daemon_e2e PRIVATE headcal_sim PkgConfig::CHECK)
+target_link_libraries(test_daemon_e2e PRIVATE headcal_test_harness)
 add_dependencies(test_daemon_e2e headcald headcal)
 add_test(NAME daemon_e2e
          COMMAND unshare -rn sh -c

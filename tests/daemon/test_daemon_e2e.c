@@ -4,22 +4,13 @@
  * modes and both measuring modes; results survive a restart; SIGTERM mid-cycle ends in a safe
  * abort and STOPPING=1. Processes are stopped by PID. */
 #include <check.h>
-#include <errno.h>
-#include <fcntl.h>
 #include <math.h>
-#include <poll.h>
 #include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/prctl.h>
-#include <sys/socket.h>
 #include <sys/stat.h>
-#include <sys/un.h>
 #include <sys/wait.h>
-#include <pthread.h>
-#include <stdatomic.h>
-#include <time.h>
 #include <unistd.h>
 
 #include <json-c/json.h>
@@ -31,122 +22,13 @@
 #include <headcal/hc_kin.h>
 #include "hc_store.h"
 
-static const char *bin_dir(void)
-{
-	const char *b = getenv("HEADCAL_BIN_DIR");
-	return b ? b : ".";
-}
-
-static double now_s(void)
-{
-	struct timespec ts;
-	clock_gettime(CLOCK_MONOTONIC, &ts);
-	return (double)ts.tv_sec + ts.tv_nsec * 1e-9;
-}
-
-struct proc {
-	pid_t pid;
-	int notify_fd;
-	char notify_path[100];
-	char log[256];
-	/* what came over the notify socket (a reader thread drains it at once, as systemd
-	 * does: a full datagram queue would block the sender) */
-	atomic_int ready, stopping, messages, watchdog;
-	int exit_status; /* when notify_wait reaped it */
-};
-
-/* The processes whose notify sockets the reader drains. A test's cell lives on its stack:
- * cleanup() takes its processes out (under the lock) before it closes their sockets, so the
- * reader never touches a finished test's cell. */
-static struct proc *procs[8];
-static int n_procs;
-static pthread_mutex_t procs_lock = PTHREAD_MUTEX_INITIALIZER;
-
-static int registered(const struct proc *p)
-{
-	int i;
-
-	for (i = 0; i < n_procs; i++)
-		if (procs[i] == p)
-			return 1;
-	return 0;
-}
-
-static void unregister(struct proc *p)
-{
-	int i;
-
-	pthread_mutex_lock(&procs_lock);
-	for (i = 0; i < n_procs; i++)
-		if (procs[i] == p) {
-			procs[i] = procs[--n_procs];
-			break;
-		}
-	pthread_mutex_unlock(&procs_lock);
-}
-
-static void *notify_reader(void *arg)
-{
-	(void)arg;
-	for (;;) {
-		struct pollfd pfd[8];
-		struct proc *who[8];
-		int i, n;
-
-		pthread_mutex_lock(&procs_lock);
-		n = n_procs;
-		for (i = 0; i < n; i++) {
-			who[i] = procs[i];
-			pfd[i] = (struct pollfd){.fd = procs[i]->notify_fd, .events = POLLIN};
-		}
-		pthread_mutex_unlock(&procs_lock);
-		if (poll(pfd, (nfds_t)n, 50) <= 0)
-			continue;
-		pthread_mutex_lock(&procs_lock);
-		for (i = 0; i < n; i++) {
-			struct proc *p = who[i];
-			char buf[1024];
-			ssize_t r;
-			if (!(pfd[i].revents & POLLIN) || !registered(p))
-				continue;
-			r = recv(p->notify_fd, buf, sizeof(buf) - 1, MSG_DONTWAIT);
-			if (r <= 0)
-				continue;
-			buf[r] = '\0';
-			atomic_fetch_add(&p->messages, 1);
-			if (strstr(buf, "READY=1"))
-				atomic_store(&p->ready, atomic_load(&p->ready) + 1);
-			if (strstr(buf, "WATCHDOG=1"))
-				atomic_fetch_add(&p->watchdog, 1);
-			if (strstr(buf, "STOPPING=1"))
-				atomic_store(&p->stopping, 1);
-		}
-		pthread_mutex_unlock(&procs_lock);
-	}
-	return NULL;
-}
+#include "../harness.h"
 
 struct cell {
 	char dir[128];
 	char dconf[256], sconf[256], truth[256], state[256];
-	struct proc sim, daemon;
+	struct harness_proc sim, daemon;
 };
-
-static char *slurp(const char *path)
-{
-	FILE *f = fopen(path, "r");
-	char *buf;
-	long n;
-
-	ck_assert_msg(f != NULL, "%s: %s", path, strerror(errno));
-	fseek(f, 0, SEEK_END);
-	n = ftell(f);
-	rewind(f);
-	buf = calloc(1, (size_t)n + 1);
-	ck_assert_int_eq(fread(buf, 1, (size_t)n, f), (size_t)n);
-	fclose(f);
-	return buf;
-}
 
 /* Write text to path with every "from" replaced by "to" (pairs, NULL-terminated). */
 static void write_edited(const char *path, const char *text, const char *const *subst)
@@ -190,7 +72,7 @@ static void make_cell_named(struct cell *c, const char *motion, const char *mode
 	snprintf(c->sconf, sizeof(c->sconf), "%s", c->dconf);
 	snprintf(c->truth, sizeof(c->truth), "%s/truth.json", c->dir);
 	snprintf(src, sizeof(src), "%s/examples/cell.conf", getenv("HEADCAL_SOURCE_DIR"));
-	text = slurp(src);
+	text = harness_slurp(src, NULL);
 	snprintf(bus_line, sizeof(bus_line), "bus = %s", bus);
 	/* a shared 2-core test host can stall any process for a second or two: the production
 	 * limits (500 ms stall, 200 ms encoder grace) would turn that into a fault here */
@@ -230,84 +112,16 @@ static void make_cell(struct cell *c, const char *motion, const char *mode)
 	make_cell_named(c, motion, mode, "cell1", 15020);
 }
 
-static void notify_open(struct proc *p, const char *dir, const char *name)
-{
-	struct sockaddr_un sa = {.sun_family = AF_UNIX};
-
-	snprintf(p->notify_path, sizeof(p->notify_path), "%s/%s.notify", dir, name);
-	snprintf(p->log, sizeof(p->log), "%s/%s.log", dir, name);
-	snprintf(sa.sun_path, sizeof(sa.sun_path), "%s", p->notify_path);
-	p->notify_fd = socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0);
-	ck_assert_int_ge(p->notify_fd, 0);
-	ck_assert_int_eq(bind(p->notify_fd, (struct sockaddr *)&sa, sizeof(sa)), 0);
-	{
-		static pthread_t th;
-		int first;
-
-		pthread_mutex_lock(&procs_lock);
-		ck_assert_int_lt(n_procs, (int)(sizeof(procs) / sizeof(procs[0])));
-		procs[n_procs++] = p;
-		first = !th;
-		pthread_mutex_unlock(&procs_lock);
-		if (first)
-			ck_assert_int_eq(pthread_create(&th, NULL, notify_reader, NULL), 0);
-	}
-}
-
-/* Wait until the process has sent READY=1 (the count-th time) or STOPPING=1; 1 when seen, 0
- * on timeout or when it exited. */
-static int notify_wait(struct proc *p, const char *word, double timeout_s, int count)
-{
-	double t0 = now_s();
-
-	while (now_s() - t0 < timeout_s) {
-		int st;
-		if (!strcmp(word, "READY=1") ? atomic_load(&p->ready) >= count
-					     : atomic_load(&p->stopping) != 0)
-			return 1;
-		if (p->pid > 0 && waitpid(p->pid, &st, WNOHANG) == p->pid) {
-			p->pid = 0;
-			p->exit_status = st;
-			return !strcmp(word, "STOPPING=1") && atomic_load(&p->stopping);
-		}
-		poll(NULL, 0, 20);
-	}
-	return 0;
-}
-
-static pid_t spawn(const char *log, const char *notify, char *const argv[])
-{
-	pid_t pid = fork();
-
-	ck_assert_int_ge(pid, 0);
-	if (pid == 0) {
-		int fd = open(log, O_WRONLY | O_CREAT | O_APPEND, 0644);
-		prctl(PR_SET_PDEATHSIG, SIGKILL); /* a failed test leaves nothing running */
-		if (fd >= 0) {
-			dup2(fd, STDERR_FILENO);
-			dup2(fd, STDOUT_FILENO);
-		}
-		if (notify)
-			setenv("NOTIFY_SOCKET", notify, 1);
-		else
-			unsetenv("NOTIFY_SOCKET");
-		if (notify && strstr(notify, "headcald"))
-			setenv("WATCHDOG_USEC", "400000", 1); /* as systemd gives WatchdogSec */
-		execv(argv[0], argv);
-		_exit(127);
-	}
-	return pid;
-}
-
 static void start_sim(struct cell *c)
 {
 	char exe[512];
 	char *argv[] = {exe, "sim", "--config", c->sconf, "--truth", c->truth, NULL};
 
-	snprintf(exe, sizeof(exe), "%s/headcal", bin_dir());
-	notify_open(&c->sim, c->dir, "sim");
-	c->sim.pid = spawn(c->sim.log, c->sim.notify_path, argv);
-	ck_assert_msg(notify_wait(&c->sim, "READY=1", 30, 1), "the sim did not get ready; see %s",
+	snprintf(exe, sizeof(exe), "%s/headcal", harness_bin_dir());
+	if (!c->sim.notify_path[0])
+		harness_open(&c->sim, c->dir, "sim", 1);
+	harness_start(&c->sim, argv, NULL);
+	ck_assert_msg(harness_wait_ready(&c->sim, 30), "the sim did not get ready; see %s",
 		      c->sim.log);
 }
 
@@ -315,39 +129,14 @@ static void start_daemon(struct cell *c)
 {
 	char exe[512];
 	char *argv[] = {exe, "--config", c->dconf, NULL};
+	const char *const env[] = {"WATCHDOG_USEC=400000", NULL}; /* as systemd gives WatchdogSec */
 
-	snprintf(exe, sizeof(exe), "%s/headcald", bin_dir());
-	int ready;
-
-	if (c->daemon.notify_fd <= 0)
-		notify_open(&c->daemon, c->dir, "headcald");
-	ready = atomic_load(&c->daemon.ready);
-	atomic_store(&c->daemon.stopping, 0);
-	c->daemon.pid = spawn(c->daemon.log, c->daemon.notify_path, argv);
-	ck_assert_msg(notify_wait(&c->daemon, "READY=1", 60, ready + 1),
-		      "headcald did not get ready; see %s", c->daemon.log);
-}
-
-/* SIGTERM and wait; returns the exit status (-1 when it had to be killed). */
-static int stop(struct proc *p, double timeout_s)
-{
-	double t0 = now_s();
-	int st;
-
-	if (p->pid <= 0)
-		return -2;
-	kill(p->pid, SIGTERM);
-	while (now_s() - t0 < timeout_s) {
-		if (waitpid(p->pid, &st, WNOHANG) == p->pid) {
-			p->pid = 0;
-			return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-		}
-		poll(NULL, 0, 20);
-	}
-	kill(p->pid, SIGKILL);
-	waitpid(p->pid, &st, 0);
-	p->pid = 0;
-	return -1;
+	snprintf(exe, sizeof(exe), "%s/headcald", harness_bin_dir());
+	if (!c->daemon.notify_path[0])
+		harness_open(&c->daemon, c->dir, "headcald", 1);
+	harness_start(&c->daemon, argv, env);
+	ck_assert_msg(harness_wait_ready(&c->daemon, 60), "headcald did not get ready; see %s",
+		      c->daemon.log);
 }
 
 static int run_cli(struct cell *c, double timeout_s, const char *a1, const char *a2, const char *a3,
@@ -356,37 +145,22 @@ static int run_cli(struct cell *c, double timeout_s, const char *a1, const char 
 	char exe[512], log[300];
 	char *argv[] = {exe,	    (char *)a1, "--config", c->dconf,
 			(char *)a2, (char *)a3, (char *)a4, NULL};
-	double t0 = now_s();
-	pid_t pid;
-	int st;
 
-	snprintf(exe, sizeof(exe), "%s/headcal", bin_dir());
+	snprintf(exe, sizeof(exe), "%s/headcal", harness_bin_dir());
 	snprintf(log, sizeof(log), "%s/cli.log", c->dir);
-	pid = spawn(log, NULL, argv);
-	while (now_s() - t0 < timeout_s) {
-		if (waitpid(pid, &st, WNOHANG) == pid)
-			return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-		poll(NULL, 0, 20);
-	}
-	kill(pid, SIGKILL);
-	waitpid(pid, &st, 0);
-	return -1;
+	return harness_run(argv, log, timeout_s);
 }
 
 static void cleanup(struct cell *c)
 {
 	char cmd[300];
 
-	if (c->daemon.pid > 0)
-		stop(&c->daemon, 20);
-	if (c->sim.pid > 0)
-		stop(&c->sim, 10);
-	unregister(&c->daemon);
-	unregister(&c->sim);
-	if (c->daemon.notify_fd > 0)
-		close(c->daemon.notify_fd);
-	if (c->sim.notify_fd > 0)
-		close(c->sim.notify_fd);
+	if (c->daemon.proc.pid > 0)
+		harness_stop(&c->daemon, 20);
+	if (c->sim.proc.pid > 0)
+		harness_stop(&c->sim, 10);
+	harness_close(&c->daemon);
+	harness_close(&c->sim);
 	if (!getenv("HEADCAL_KEEP")) {
 		snprintf(cmd, sizeof(cmd), "rm -rf '%s'", c->dir);
 		if (system(cmd) != 0)
@@ -456,7 +230,7 @@ static void lcm_calibration(const char *mode)
 	/* the watchdog was fed while the loop and the acquisition thread ran */
 	ck_assert_int_gt(atomic_load(&c.daemon.watchdog), 5);
 	/* a restart keeps the result, and the next calibration works */
-	ck_assert_int_eq(stop(&c.daemon, 20), 0);
+	ck_assert_int_eq(harness_stop(&c.daemon, 20), 0);
 	start_daemon(&c);
 	ck_assert_int_eq(run_cli(&c, 10, "show", "latest", NULL, NULL), 0);
 	ck_assert_int_eq(run_cli(&c, 240, "start", "--wait", "--axes", "x"), 0);
@@ -531,8 +305,8 @@ START_TEST(manual_hold)
 	double t0;
 	int confirms = 0, done = 0;
 	double jogged[8] = {0};
-	pid_t watch;
-	char exe[512], log[300];
+	struct harness_proc watch;
+	char exe[512];
 
 	memset(&c, 0, sizeof(c));
 	memset(&o, 0, sizeof(o));
@@ -552,12 +326,12 @@ START_TEST(manual_hold)
 	ck_assert_int_eq(run_cli(&c, 10, "start", NULL, NULL, NULL), 0);
 	{
 		char *argv[] = {exe, "watch", "--config", c.dconf, NULL};
-		snprintf(exe, sizeof(exe), "%s/headcal", bin_dir());
-		snprintf(log, sizeof(log), "%s/watch.log", c.dir);
-		watch = spawn(log, NULL, argv);
+		snprintf(exe, sizeof(exe), "%s/headcal", harness_bin_dir());
+		harness_open(&watch, c.dir, "watch", 0);
+		harness_start(&watch, argv, NULL);
 	}
-	t0 = now_s();
-	while (!done && now_s() - t0 < 240) {
+	t0 = harness_now_s();
+	while (!done && harness_now_s() - t0 < 240) {
 		int st;
 		lcm_handle_timeout(o.lcm, 100);
 		/* jog to the latest target; once there, confirm (a refusal, the robot still on
@@ -569,7 +343,8 @@ START_TEST(manual_hold)
 			confirms++;
 			o.waiting = 0;
 		}
-		if (waitpid(watch, &st, WNOHANG) == watch) {
+		if (harness_reap(&watch)) {
+			st = watch.proc.status;
 			ck_assert_msg(WIFEXITED(st) && WEXITSTATUS(st) == 0,
 				      "the calibration failed; see %s", c.daemon.log);
 			done = 1;
@@ -615,36 +390,32 @@ START_TEST(sigterm_mid_cycle)
 	hc_channel(ch, sizeof(ch), "cell1", "STATUS");
 	sub = headcal_cycle_status_t_subscribe(l, ch, on_state, &state);
 	/* SIGHUP when idle reloads */
-	kill(c.daemon.pid, SIGHUP);
+	kill(c.daemon.proc.pid, SIGHUP);
 	ck_assert_int_eq(run_cli(&c, 10, "status", NULL, NULL, NULL), 0);
 	ck_assert_int_eq(run_cli(&c, 10, "start", NULL, NULL, NULL), 0);
 	/* mid-cycle it is refused with a log line */
-	kill(c.daemon.pid, SIGHUP);
+	kill(c.daemon.proc.pid, SIGHUP);
 	/* a second start while running is refused */
 	ck_assert_int_eq(run_cli(&c, 10, "start", NULL, NULL, NULL), 1);
 	ck_assert_int_eq(run_cli(&c, 10, "status", NULL, NULL, NULL), 0);
 	/* stop it with the probe out: a safe abort (probe back), STOPPING=1, exit 0 */
-	t0 = now_s();
-	while (state != HEADCAL_CYCLE_STATUS_T_STATE_READING && now_s() - t0 < 60)
+	t0 = harness_now_s();
+	while (state != HEADCAL_CYCLE_STATUS_T_STATE_READING && harness_now_s() - t0 < 60)
 		lcm_handle_timeout(l, 100);
 	ck_assert_int_eq(state, HEADCAL_CYCLE_STATUS_T_STATE_READING);
-	kill(c.daemon.pid, SIGTERM);
+	kill(c.daemon.proc.pid, SIGTERM);
 	{
-		pid_t pid = c.daemon.pid;
 		int st;
-		ck_assert_msg(notify_wait(&c.daemon, "STOPPING=1", 30, 0), "no STOPPING=1; see %s",
+		ck_assert_msg(harness_wait_stopping(&c.daemon, 30), "no STOPPING=1; see %s",
 			      c.daemon.log);
-		if (c.daemon.pid > 0)
-			ck_assert_int_eq(waitpid(pid, &st, 0), pid);
-		else
-			st = c.daemon.exit_status;
+		ck_assert(harness_wait_exit(&c.daemon, 240));
+		st = c.daemon.proc.status;
 		ck_assert(WIFEXITED(st) && WEXITSTATUS(st) == 0);
-		c.daemon.pid = 0;
 	}
 	headcal_cycle_status_t_unsubscribe(l, sub);
 	lcm_destroy(l);
 	{
-		char *log = slurp(c.daemon.log);
+		char *log = harness_slurp(c.daemon.log, NULL);
 		ck_assert_msg(strstr(log, "aborting the calibration safely") != NULL, "%s", log);
 		ck_assert_msg(strstr(log, "calibration stopped (aborted)") != NULL, "%s", log);
 		ck_assert_msg(strstr(log, "probe retraction") == NULL, "%s", log);
@@ -666,8 +437,8 @@ END_TEST
 START_TEST(two_cells)
 {
 	struct cell a, b;
-	char exe[512], la[300], lb[300];
-	pid_t pa, pb;
+	char exe[512];
+	struct harness_proc pa, pb;
 	int sa, sb;
 
 	memset(&a, 0, sizeof(a));
@@ -678,24 +449,26 @@ START_TEST(two_cells)
 	start_sim(&b);
 	start_daemon(&a);
 	start_daemon(&b);
-	snprintf(exe, sizeof(exe), "%s/headcal", bin_dir());
-	snprintf(la, sizeof(la), "%s/cli.log", a.dir);
-	snprintf(lb, sizeof(lb), "%s/cli.log", b.dir);
+	snprintf(exe, sizeof(exe), "%s/headcal", harness_bin_dir());
+	harness_open(&pa, a.dir, "cli", 0);
+	harness_open(&pb, b.dir, "cli", 0);
 	{
 		char *argv_a[] = {exe, "start", "--config", a.dconf, "--wait", NULL};
 		char *argv_b[] = {exe, "start", "--config", b.dconf, "--wait", NULL};
-		pa = spawn(la, NULL, argv_a);
-		pb = spawn(lb, NULL, argv_b);
+		harness_start(&pa, argv_a, NULL);
+		harness_start(&pb, argv_b, NULL);
 	}
-	ck_assert_int_eq(waitpid(pa, &sa, 0), pa);
-	ck_assert_int_eq(waitpid(pb, &sb, 0), pb);
+	ck_assert(harness_wait_exit(&pa, 300));
+	ck_assert(harness_wait_exit(&pb, 300));
+	sa = pa.proc.status;
+	sb = pb.proc.status;
 	ck_assert_msg(WIFEXITED(sa) && WEXITSTATUS(sa) == 0, "cell1 failed; see %s", a.daemon.log);
 	ck_assert_msg(WIFEXITED(sb) && WEXITSTATUS(sb) == 0, "cell2 failed; see %s", b.daemon.log);
 	check_result(&a, 1);
 	check_result(&b, 1);
 	{
 		/* each daemon made its own moves only: 2 x 8 move requests */
-		char *log = slurp(a.daemon.log);
+		char *log = harness_slurp(a.daemon.log, NULL);
 		ck_assert_ptr_nonnull(strstr(log, "move 16:"));
 		ck_assert_ptr_null(strstr(log, "move 17:"));
 		free(log);

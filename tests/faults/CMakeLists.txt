@@ -1,7 +1,7 @@
 # Fault tests against the running daemon (issue 7), in a private network namespace with real
 # LCM multicast on lo, like tests/daemon. Labels: faults, integration.
 add_executable(test_lcm_faults test_lcm_faults.c)
-target_link_libraries(test_lcm_faults PRIVATE headcal_sim PkgConfig::CHECK)
+target_link_libraries(test_lcm_faults PRIVATE headcal_test_harness)
 add_dependencies(test_lcm_faults headcald headcal)
 add_test(NAME lcm_faults
          COMMAND unshare -rn sh -c
@@ -17,13 +17,13 @@ target_link_libraries(test_sigkill PRIVATE headcal_sim PkgConfig::CHECK)
 add_dependencies(test_sigkill headcald headcal)
 add_test(NAME faults_sigkill COMMAND test_sigkill)
 set_tests_properties(faults_sigkill PROPERTIES LABELS "faults;integration" TIMEOUT 900 ENVIRONMENT
-                     "CK_VERBOSITY=normal;HEADCAL_SOURCE_DIR=${PROJECT_SOURCE_DIR};HEADCAL_BIN=$<TARGET_FILE:headcal>;HEADCALD_BIN=$<TARGET_FILE:headcald>")
+                     "CK_VERBOSITY=normal;HEADCAL_SOURCE_DIR=${PROJECT_SOURCE_DIR};HEADCAL_BIN_DIR=${CMAKE_BINARY_DIR}")
 
 # The watchdog while the acquisition thread stalls: the test stops that one thread with
 # ptrace and reads the daemon's notify socket as systemd would (needs ptrace of its own child:
 # root, or ptrace_scope 0).
 add_executable(test_watchdog test_watchdog.c)
-target_link_libraries(test_watchdog PRIVATE headcal_sim PkgConfig::CHECK)
+target_link_libraries(test_watchdog PRIVATE headcal_test_harness)
 add_dependencies(test_watchdog headcald headcal)
 add_test(NAME faults_watchdog COMMAND test_watchdog)
 set_tests_properties(faults_watchdog PROPERTIES LABELS "faults;integration" TIMEOUT 300 ENVIRONMENT
@@ -33,7 +33,7 @@ set_tests_properties(faults_watchdog PROPERTIES LABELS "faults;integration" TIME
 # stands between headcald and the sim as the robot controller (LCM), a Modbus TCP relay and
 # the encoder of q1 (CANopen), and injects the faults there.
 add_executable(test_live_faults test_live_faults.c)
-target_link_libraries(test_live_faults PRIVATE headcal_sim PkgConfig::CHECK)
+target_link_libraries(test_live_faults PRIVATE headcal_test_harness)
 add_dependencies(test_live_faults headcald headcal)
 add_test(NAME live_faults
          COMMAND unshare -rn sh -c

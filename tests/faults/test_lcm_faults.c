@@ -11,21 +11,13 @@
 #define _GNU_SOURCE /* nftw */
 #include <check.h>
 #include <errno.h>
-#include <fcntl.h>
 #include <ftw.h>
-#include <poll.h>
-#include <pthread.h>
-#include <signal.h>
 #include <stdatomic.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/prctl.h>
-#include <sys/socket.h>
 #include <sys/stat.h>
-#include <sys/un.h>
 #include <sys/wait.h>
-#include <time.h>
 #include <unistd.h>
 
 #include <lcm/lcm.h>
@@ -37,140 +29,24 @@
 #include <headcal/hc_daemon_cfg.h>
 #include "hc_lcm_check.h"
 
-struct proc {
-	pid_t pid;
-	int fd;
-	char notify[100], log[160];
-	atomic_int ready;
-};
+#include "../harness.h"
 
-static struct proc sim, daemon_;
+static struct harness_proc sim, daemon_;
 static char dir[64];
 /* what the daemon's notify datagrams held: a STATUS= with the marker text, a forged line */
 static atomic_int notify_marker, notify_forged;
 #define MARKER "evil-0x0a"
 #define FORGED "X_HEADCAL_FORGED=1"
 
-static double now_s(void)
+/* The daemon's notify datagrams, on the harness's reader thread. */
+static void on_daemon_notify(struct harness_proc *p, const char *buf, void *user)
 {
-	struct timespec ts;
-	clock_gettime(CLOCK_MONOTONIC, &ts);
-	return (double)ts.tv_sec + ts.tv_nsec * 1e-9;
-}
-
-/* Drain both notify sockets (sd_notify blocks on a full queue), counting READY=1. */
-static void *reader(void *arg)
-{
-	(void)arg;
-	for (;;) {
-		struct pollfd p[2] = {{.fd = sim.fd, .events = POLLIN},
-				      {.fd = daemon_.fd, .events = POLLIN}};
-		struct proc *pr[2] = {&sim, &daemon_};
-		int i;
-
-		if (poll(p, 2, 50) <= 0)
-			continue;
-		for (i = 0; i < 2; i++) {
-			char buf[1024];
-			ssize_t r;
-			if (!(p[i].revents & POLLIN))
-				continue;
-			r = recv(p[i].fd, buf, sizeof(buf) - 1, MSG_DONTWAIT);
-			if (r <= 0)
-				continue;
-			buf[r] = '\0';
-			if (strstr(buf, "READY=1"))
-				atomic_fetch_add(&pr[i]->ready, 1);
-			if (pr[i] == &daemon_ && strstr(buf, MARKER))
-				atomic_store(&notify_marker, 1);
-			if (pr[i] == &daemon_ &&
-			    (!strncmp(buf, FORGED, strlen(FORGED)) || strstr(buf, "\n" FORGED)))
-				atomic_store(&notify_forged, 1);
-		}
-	}
-	return NULL;
-}
-
-static void notify_open(struct proc *p, const char *name)
-{
-	struct sockaddr_un sa = {.sun_family = AF_UNIX};
-
-	snprintf(p->notify, sizeof(p->notify), "%s/%s.notify", dir, name);
-	snprintf(p->log, sizeof(p->log), "%s/%s.log", dir, name);
-	snprintf(sa.sun_path, sizeof(sa.sun_path), "%s", p->notify);
-	p->fd = socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0);
-	ck_assert_int_ge(p->fd, 0);
-	ck_assert_int_eq(bind(p->fd, (struct sockaddr *)&sa, sizeof(sa)), 0);
-}
-
-static void spawn(struct proc *p, char *const argv[])
-{
-	p->pid = fork();
-	ck_assert_int_ge(p->pid, 0);
-	if (p->pid == 0) {
-		int fd = open(p->log, O_WRONLY | O_CREAT | O_APPEND, 0644);
-		prctl(PR_SET_PDEATHSIG, SIGKILL); /* a failed test leaves nothing running */
-		dup2(fd, STDERR_FILENO);
-		dup2(fd, STDOUT_FILENO);
-		setenv("NOTIFY_SOCKET", p->notify, 1);
-		execv(argv[0], argv);
-		_exit(127);
-	}
-}
-
-static int wait_ready(struct proc *p, double timeout_s)
-{
-	double t0 = now_s();
-	int st;
-
-	while (now_s() - t0 < timeout_s) {
-		if (atomic_load(&p->ready) > 0)
-			return 1;
-		if (waitpid(p->pid, &st, WNOHANG) == p->pid) {
-			p->pid = 0;
-			return 0;
-		}
-		poll(NULL, 0, 20);
-	}
-	return 0;
-}
-
-/* SIGTERM, then the exit status (-1: killed after the timeout, or by a signal). */
-static int stop(struct proc *p, double timeout_s)
-{
-	double t0 = now_s();
-	int st;
-
-	kill(p->pid, SIGTERM);
-	while (now_s() - t0 < timeout_s) {
-		if (waitpid(p->pid, &st, WNOHANG) == p->pid) {
-			p->pid = 0;
-			return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-		}
-		poll(NULL, 0, 20);
-	}
-	kill(p->pid, SIGKILL);
-	waitpid(p->pid, &st, 0);
-	p->pid = 0;
-	return -1;
-}
-
-static char *slurp(const char *path, size_t *len)
-{
-	FILE *f = fopen(path, "rb");
-	char *buf;
-	long n;
-
-	ck_assert_msg(f != NULL, "%s: %s", path, strerror(errno));
-	fseek(f, 0, SEEK_END);
-	n = ftell(f);
-	rewind(f);
-	buf = calloc(1, (size_t)n + 1);
-	ck_assert_int_eq(fread(buf, 1, (size_t)n, f), (size_t)n);
-	fclose(f);
-	if (len)
-		*len = (size_t)n;
-	return buf;
+	(void)p;
+	(void)user;
+	if (strstr(buf, MARKER))
+		atomic_store(&notify_marker, 1);
+	if (!strncmp(buf, FORGED, strlen(FORGED)) || strstr(buf, "\n" FORGED))
+		atomic_store(&notify_forged, 1);
 }
 
 static char *replace(char *text, const char *from, const char *to)
@@ -243,7 +119,7 @@ static void on_move_request(const lcm_recv_buf_t *rbuf, const char *ch, void *us
 
 static int file_has(const char *path, const char *what)
 {
-	char *text = slurp(path, NULL);
+	char *text = harness_slurp(path, NULL);
 	int yes = strstr(text, what) != NULL;
 
 	free(text);
@@ -293,7 +169,6 @@ START_TEST(malformed_datagrams_survived)
 	    .utime = 1, .robot = "cell1", .seq = 1, .status = 3, .message = "done"};
 	static const int32_t lengths[] = {-1, -1000000, 0, INT32_MAX, 0x7fff0000, 3};
 	lcm_t *lcm;
-	pthread_t th;
 	int n, k, sent = 0;
 	double t0;
 
@@ -305,7 +180,7 @@ START_TEST(malformed_datagrams_survived)
 	snprintf(bus, sizeof(bus), "%s/bus", dir);
 	ck_assert_int_eq(mkdir(bus, 0700), 0);
 	snprintf(line, sizeof(line), "%s/examples/cell.conf", getenv("HEADCAL_SOURCE_DIR"));
-	text = slurp(line, NULL);
+	text = harness_slurp(line, NULL);
 	snprintf(line, sizeof(line), "bus = %s", bus);
 	text = replace(text, "bus = /tmp/headcal-cell/can", line);
 	snprintf(line, sizeof(line), "state_dir = %s", state);
@@ -319,21 +194,22 @@ START_TEST(malformed_datagrams_survived)
 	}
 	free(text);
 
-	notify_open(&sim, "sim");
-	notify_open(&daemon_, "headcald");
-	ck_assert_int_eq(pthread_create(&th, NULL, reader, NULL), 0);
-	snprintf(exe, sizeof(exe), "%s/headcal", getenv("HEADCAL_BIN_DIR"));
+	harness_open(&sim, dir, "sim", 1);
+	harness_open(&daemon_, dir, "headcald", 1);
+	daemon_.on_notify = on_daemon_notify;
+	snprintf(exe, sizeof(exe), "%s/headcal", harness_bin_dir());
 	{
 		char *argv[] = {exe, "sim", "--config", conf, "--truth", truth, NULL};
-		spawn(&sim, argv);
+		harness_start(&sim, argv, NULL);
 	}
-	ck_assert_msg(wait_ready(&sim, 60), "the sim did not get ready; see %s", sim.log);
-	snprintf(exe2, sizeof(exe2), "%s/headcald", getenv("HEADCAL_BIN_DIR"));
+	ck_assert_msg(harness_wait_ready(&sim, 60), "the sim did not get ready; see %s", sim.log);
+	snprintf(exe2, sizeof(exe2), "%s/headcald", harness_bin_dir());
 	{
 		char *argv[] = {exe2, "--config", conf, NULL};
-		spawn(&daemon_, argv);
+		harness_start(&daemon_, argv, NULL);
 	}
-	ck_assert_msg(wait_ready(&daemon_, 60), "headcald did not get ready; see %s", daemon_.log);
+	ck_assert_msg(harness_wait_ready(&daemon_, 60), "headcald did not get ready; see %s",
+		      daemon_.log);
 
 	hc_channel(ch_cmd, sizeof(ch_cmd), "cell1", "COMMAND");
 	hc_channel(ch_move, sizeof(ch_move), "cell1", "MOVE_STATUS");
@@ -382,12 +258,12 @@ START_TEST(malformed_datagrams_survived)
 					       .request_id = 777,
 					       .command = HEADCAL_COMMAND_T_ABORT};
 		int st;
-		t0 = now_s();
-		while (!ans.seen && now_s() - t0 < 20) {
+		t0 = harness_now_s();
+		while (!ans.seen && harness_now_s() - t0 < 20) {
 			headcal_command_t_publish(lcm, ch_cmd, &abort_cmd);
 			lcm_handle_timeout(lcm, 500);
-			if (waitpid(daemon_.pid, &st, WNOHANG) == daemon_.pid) {
-				daemon_.pid = 0;
+			if (harness_reap(&daemon_)) {
+				st = daemon_.proc.status;
 				ck_abort_msg("headcald died (%s %d) after the malformed datagrams; "
 					     "see %s",
 					     WIFSIGNALED(st) ? "signal" : "exit status",
@@ -409,8 +285,9 @@ START_TEST(malformed_datagrams_survived)
 		char ch_req[96];
 
 		/* the malformed datagrams used up the command log's rate limit (10 per 10 s) */
-		t0 = now_s();
-		while (!file_has(daemon_.log, "command for robot '" MARKER) && now_s() - t0 < 30) {
+		t0 = harness_now_s();
+		while (!file_has(daemon_.log, "command for robot '" MARKER) &&
+		       harness_now_s() - t0 < 30) {
 			headcal_command_t_publish(lcm, ch_cmd, &evil);
 			lcm_handle_timeout(lcm, 500);
 		}
@@ -418,8 +295,9 @@ START_TEST(malformed_datagrams_survived)
 		lcm_subscribe(lcm, ch_req, on_move_request, lcm);
 		cmd.request_id = 779;
 		headcal_command_t_publish(lcm, ch_cmd, &cmd);
-		t0 = now_s();
-		while ((!ans.fault_seen || !atomic_load(&notify_marker)) && now_s() - t0 < 60)
+		t0 = harness_now_s();
+		while ((!ans.fault_seen || !atomic_load(&notify_marker)) &&
+		       harness_now_s() - t0 < 60)
 			lcm_handle_timeout(lcm, 200);
 		ck_assert_msg(ans.fault_seen, "no fault with the controller's message; see %s",
 			      daemon_.log);
@@ -429,9 +307,9 @@ START_TEST(malformed_datagrams_survived)
 		ck_assert_msg(!atomic_load(&notify_forged),
 			      "a move-failed message from the network forged a notify assignment");
 	}
-	ck_assert_int_eq(waitpid(daemon_.pid, NULL, WNOHANG), 0);
-	ck_assert_int_eq(stop(&daemon_, 30), 0);
-	log = slurp(daemon_.log, NULL);
+	ck_assert_int_eq(harness_reap(&daemon_), 0);
+	ck_assert_int_eq(harness_stop(&daemon_, 30), 0);
+	log = harness_slurp(daemon_.log, NULL);
 	ck_assert_msg(strstr(log, "malformed command on HEADCAL_CELL1_COMMAND"), "%s: no log line",
 		      daemon_.log);
 	ck_assert_msg(strstr(log, "command for robot '" MARKER), "%s: the robot name not logged",
@@ -442,7 +320,9 @@ START_TEST(malformed_datagrams_survived)
 	free(log);
 	fprintf(stderr, "%d malformed datagrams ignored; answer to the next command: '%s'\n", sent,
 		ans.msg);
-	stop(&sim, 30);
+	harness_stop(&sim, 30);
+	harness_close(&daemon_);
+	harness_close(&sim);
 	lcm_destroy(lcm);
 	if (!getenv("HEADCAL_KEEP"))
 		nftw(dir, rm_one, 16, FTW_DEPTH | FTW_PHYS);

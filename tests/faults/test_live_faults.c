@@ -47,6 +47,8 @@
 #include "hc_sim_session.h"
 
 #include "../can_node_thread.h"
+#include "../harness.h"
+#include "hc_clock.h"
 
 #define DEG (M_PI / 180.0)
 
@@ -55,20 +57,6 @@
 #define PORT_Y	   15121
 #define SIM_PORT_X 15220
 #define SIM_PORT_Y 15221
-
-static double now_s(void)
-{
-	struct timespec ts;
-	clock_gettime(CLOCK_MONOTONIC, &ts);
-	return (double)ts.tv_sec + ts.tv_nsec * 1e-9;
-}
-
-static int64_t utime_now(void)
-{
-	struct timespec ts;
-	clock_gettime(CLOCK_REALTIME, &ts);
-	return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
-}
 
 /* ---- the Modbus TCP relay ---- */
 
@@ -305,31 +293,9 @@ struct cell {
 	int triggered;
 };
 
-static const char *bin_dir(void)
-{
-	const char *b = getenv("HEADCAL_BIN_DIR");
-	return b ? b : ".";
-}
-
-static char *slurp(const char *path)
-{
-	FILE *f = fopen(path, "r");
-	char *buf;
-	long n;
-
-	ck_assert_msg(f != NULL, "%s: %s", path, strerror(errno));
-	fseek(f, 0, SEEK_END);
-	n = ftell(f);
-	rewind(f);
-	buf = calloc(1, (size_t)n + 1);
-	ck_assert_int_eq(fread(buf, 1, (size_t)n, f), (size_t)n);
-	fclose(f);
-	return buf;
-}
-
 static void assert_logged(const struct cell *c, const char *what)
 {
-	char *log = slurp(c->dlog);
+	char *log = harness_slurp(c->dlog, NULL);
 
 	ck_assert_msg(strstr(log, what) != NULL, "'%s' is not in %s", what, c->dlog);
 	free(log);
@@ -378,12 +344,12 @@ static void on_status(const lcm_recv_buf_t *rb, const char *ch, const headcal_cy
 			 (long long)c->held_seq);
 	if (c->trig_fn && !c->triggered && !c->trig_at && m->state == c->trig_state &&
 	    m->axis == c->trig_axis)
-		c->trig_at = now_s() + c->trig_delay;
+		c->trig_at = harness_now_s() + c->trig_delay;
 }
 
 static void reply_move(struct cell *c, const char *robot, int64_t seq, int status, const char *msg)
 {
-	headcal_move_status_t m = {.utime = utime_now(),
+	headcal_move_status_t m = {.utime = hc_clock_utime(),
 				   .robot = (char *)robot,
 				   .seq = seq,
 				   .status = (int8_t)status,
@@ -465,7 +431,7 @@ static void on_daemon_move(const lcm_recv_buf_t *rb, const char *ch,
 		c->held.target = c->held_q;
 		c->held.joint_name = c->held_names;
 		c->held_seq = m->seq;
-		c->held_until = now_s() + 0.3;
+		c->held_until = harness_now_s() + 0.3;
 		break;
 	}
 	}
@@ -494,28 +460,28 @@ static void on_sim_status(const lcm_recv_buf_t *rb, const char *ch, const headca
 /* Handle LCM and the timed actions for ms. */
 static void pump(struct cell *c, int ms)
 {
-	double end = now_s() + ms / 1000.0;
+	double end = harness_now_s() + ms / 1000.0;
 
 	do {
 		lcm_handle_timeout(c->lcm, 20);
-		if (c->held_seq && now_s() >= c->held_until) {
+		if (c->held_seq && harness_now_s() >= c->held_until) {
 			/* the real move: stale answers must not have moved the daemon on */
 			int64_t seq = c->held_seq;
 			c->held_seq = 0;
 			forward(c, &c->held, 0);
 			(void)seq;
 		}
-		if (c->trig_at && now_s() >= c->trig_at && !c->triggered) {
+		if (c->trig_at && harness_now_s() >= c->trig_at && !c->triggered) {
 			c->triggered = 1;
 			c->trig_fn(c);
 		}
-	} while (now_s() < end);
+	} while (harness_now_s() < end);
 }
 
 static void command(struct cell *c, int64_t id, int command, const char *robot, int8_t axis)
 {
 	int8_t axes[1] = {axis};
-	headcal_command_t m = {.utime = utime_now(),
+	headcal_command_t m = {.utime = hc_clock_utime(),
 			       .robot = (char *)robot,
 			       .request_id = id,
 			       .command = (int8_t)command,
@@ -543,11 +509,11 @@ static int answers(const struct cell *c, int64_t id, const char **first)
 static const char *ask(struct cell *c, int64_t id, int cmd, int8_t axis)
 {
 	const char *a = NULL;
-	double t0 = now_s();
+	double t0 = harness_now_s();
 	int before = answers(c, id, NULL);
 
 	command(c, id, cmd, "cell1", axis);
-	while (answers(c, id, NULL) == before && now_s() - t0 < 10)
+	while (answers(c, id, NULL) == before && harness_now_s() - t0 < 10)
 		pump(c, 50);
 	ck_assert_msg(answers(c, id, NULL) > before, "no answer to command %lld; see %s",
 		      (long long)id, c->dlog);
@@ -581,16 +547,16 @@ static void start(struct cell *c, int64_t id, enum ctl_mode mode, int fault_move
 /* Follow the cycle of cur_id to its end; returns its fault code. */
 static int wait_end(struct cell *c, double timeout_s)
 {
-	double t0 = now_s();
+	double t0 = harness_now_s();
 
-	while (!c->ended && now_s() - t0 < timeout_s) {
+	while (!c->ended && harness_now_s() - t0 < timeout_s) {
 		pump(c, 100);
 		assert_running(c);
 	}
 	ck_assert_msg(c->ended, "calibration %lld did not end within %.0f s (%s: %s); see %s",
 		      (long long)c->cur_id, timeout_s, c->msg, c->dlog, c->dlog);
 	fprintf(stderr, "calibration %lld ended: fault %d, '%s' (%.1f s)\n", (long long)c->cur_id,
-		c->end_fault, c->end_msg, now_s() - t0);
+		c->end_fault, c->end_msg, harness_now_s() - t0);
 	return c->end_fault;
 }
 
@@ -709,7 +675,7 @@ static void cell_start(struct cell *c, const struct hc_cfg_override *extra, int 
 		node_thread_start(&q1, bus);
 	}
 
-	snprintf(exe, sizeof(exe), "%s/headcal", bin_dir());
+	snprintf(exe, sizeof(exe), "%s/headcal", harness_bin_dir());
 	{
 		char *argv[] = {exe, "sim", "--config", c->sconf, NULL};
 		fd = open(c->slog, O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
@@ -720,7 +686,7 @@ static void cell_start(struct cell *c, const struct hc_cfg_override *extra, int 
 		ck_assert_msg(hc_proc_wait_ready(&c->sim, 60000, -1, &err) == 0, "%s; see %s",
 			      err.msg, c->slog);
 	}
-	snprintf(exe, sizeof(exe), "%s/headcald", bin_dir());
+	snprintf(exe, sizeof(exe), "%s/headcald", harness_bin_dir());
 	{
 		char *argv[] = {exe, "--config", c->dconf, NULL};
 		fd = open(c->dlog, O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
@@ -993,12 +959,12 @@ static void encoder_fault_mid_cycle(int fault, const char *words, const char *wh
 	assert_logged(&c, line);
 	assert_stopped(&c, c.last_seq);
 	atomic_store(&q1_faults, 0);
-	t0 = now_s();
+	t0 = harness_now_s();
 	do {
 		pump(&c, 200);
 		free(log);
-		log = slurp(c.dlog);
-	} while (!strstr(log, "every encoder answers again") && now_s() - t0 < 15);
+		log = harness_slurp(c.dlog, NULL);
+	} while (!strstr(log, "every encoder answers again") && harness_now_s() - t0 < 15);
 	ck_assert_msg(strstr(log, "every encoder answers again"), "q1 never came back; see %s",
 		      c.dlog);
 	free(log);

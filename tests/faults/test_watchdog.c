@@ -14,22 +14,14 @@
 #include <check.h>
 #include <dirent.h>
 #include <errno.h>
-#include <fcntl.h>
 #include <ftw.h>
-#include <poll.h>
-#include <pthread.h>
-#include <signal.h>
 #include <stdatomic.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/prctl.h>
 #include <sys/ptrace.h>
-#include <sys/socket.h>
 #include <sys/stat.h>
-#include <sys/un.h>
 #include <sys/wait.h>
-#include <time.h>
 #include <unistd.h>
 
 #include <lcm/lcm.h>
@@ -40,151 +32,33 @@
 #include <headcal/hc_daemon_cfg.h>
 #include "hc_sim_session.h"
 
+#include "../harness.h"
+#include "hc_clock.h"
+
 #define WATCHDOG_USEC 1000000 /* WatchdogSec=1: the daemon feeds every 0.5 s */
 #define STALL_MS      2000    /* [daemon] stall_ms here */
 #define STALL_S	      (STALL_MS / 1000.0)
 #define HOLD_S	      (STALL_S + 3.0) /* how long the thread is kept stopped */
 #define MAX_FEEDS     4096
 
-struct proc {
-	pid_t pid;
-	int fd;
-	char notify[100], log[160];
-	atomic_int ready, stopping;
-};
-
-static struct proc sim, dmn;
+static struct harness_proc sim, dmn;
 static char dir[64];
 
 /* the times the daemon's WATCHDOG=1 came in (monotonic s), written by the reader only */
 static double feeds[MAX_FEEDS];
 static atomic_int n_feeds;
 
-static double now_s(void)
+/* The daemon's notify datagrams, on the harness's reader thread. */
+static void on_daemon_notify(struct harness_proc *p, const char *buf, void *user)
 {
-	struct timespec ts;
+	int n = atomic_load(&n_feeds);
 
-	clock_gettime(CLOCK_MONOTONIC, &ts);
-	return (double)ts.tv_sec + ts.tv_nsec * 1e-9;
-}
-
-/* Drain both notify sockets at once, as systemd does (a full queue blocks sd_notify). */
-static void *reader(void *arg)
-{
-	(void)arg;
-	for (;;) {
-		struct pollfd p[2] = {{.fd = sim.fd, .events = POLLIN},
-				      {.fd = dmn.fd, .events = POLLIN}};
-		struct proc *pr[2] = {&sim, &dmn};
-		int i;
-
-		if (poll(p, 2, 100) <= 0)
-			continue;
-		for (i = 0; i < 2; i++) {
-			char buf[1024];
-			ssize_t r;
-
-			if (!(p[i].revents & POLLIN))
-				continue;
-			r = recv(p[i].fd, buf, sizeof(buf) - 1, MSG_DONTWAIT);
-			if (r <= 0)
-				continue;
-			buf[r] = '\0';
-			if (strstr(buf, "READY=1"))
-				atomic_fetch_add(&pr[i]->ready, 1);
-			if (strstr(buf, "STOPPING=1"))
-				atomic_store(&pr[i]->stopping, 1);
-			if (pr[i] == &dmn && strstr(buf, "WATCHDOG=1")) {
-				int n = atomic_load(&n_feeds);
-				if (n < MAX_FEEDS) {
-					feeds[n] = now_s();
-					atomic_store(&n_feeds, n + 1);
-				}
-			}
-		}
+	(void)p;
+	(void)user;
+	if (strstr(buf, "WATCHDOG=1") && n < MAX_FEEDS) {
+		feeds[n] = harness_now_s();
+		atomic_store(&n_feeds, n + 1);
 	}
-	return NULL;
-}
-
-static void notify_open(struct proc *p, const char *name)
-{
-	struct sockaddr_un sa = {.sun_family = AF_UNIX};
-
-	snprintf(p->notify, sizeof(p->notify), "%s/%s.notify", dir, name);
-	snprintf(p->log, sizeof(p->log), "%s/%s.log", dir, name);
-	snprintf(sa.sun_path, sizeof(sa.sun_path), "%s", p->notify);
-	p->fd = socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0);
-	ck_assert_int_ge(p->fd, 0);
-	ck_assert_msg(bind(p->fd, (struct sockaddr *)&sa, sizeof(sa)) == 0, "%s: %s", p->notify,
-		      strerror(errno));
-}
-
-static void spawn(struct proc *p, char *const argv[], int watchdog)
-{
-	pid_t pid = fork();
-
-	ck_assert_int_ge(pid, 0);
-	if (pid == 0) {
-		int fd = open(p->log, O_WRONLY | O_CREAT | O_APPEND, 0644);
-		char buf[32];
-
-		prctl(PR_SET_PDEATHSIG, SIGKILL); /* a failed test leaves nothing running */
-		if (fd >= 0) {
-			dup2(fd, STDERR_FILENO);
-			dup2(fd, STDOUT_FILENO);
-		}
-		setenv("NOTIFY_SOCKET", p->notify, 1);
-		unsetenv("WATCHDOG_USEC");
-		unsetenv("WATCHDOG_PID");
-		if (watchdog) { /* as systemd sets them for a unit with WatchdogSec= */
-			snprintf(buf, sizeof(buf), "%d", WATCHDOG_USEC);
-			setenv("WATCHDOG_USEC", buf, 1);
-			snprintf(buf, sizeof(buf), "%ld", (long)getpid());
-			setenv("WATCHDOG_PID", buf, 1);
-		}
-		execv(argv[0], argv);
-		_exit(127);
-	}
-	p->pid = pid;
-}
-
-static int wait_ready(struct proc *p, double timeout_s)
-{
-	double t0 = now_s();
-	int st;
-
-	while (now_s() - t0 < timeout_s) {
-		if (atomic_load(&p->ready) > 0)
-			return 1;
-		if (waitpid(p->pid, &st, WNOHANG) == p->pid) {
-			p->pid = 0;
-			return 0;
-		}
-		poll(NULL, 0, 20);
-	}
-	return 0;
-}
-
-/* SIGTERM and wait; the exit status, or -1 when it had to be killed or died of a signal. */
-static int stop(struct proc *p, double timeout_s)
-{
-	double t0 = now_s();
-	int st;
-
-	if (p->pid <= 0)
-		return -2;
-	kill(p->pid, SIGTERM);
-	while (now_s() - t0 < timeout_s) {
-		if (waitpid(p->pid, &st, WNOHANG) == p->pid) {
-			p->pid = 0;
-			return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-		}
-		poll(NULL, 0, 20);
-	}
-	kill(p->pid, SIGKILL);
-	waitpid(p->pid, &st, 0);
-	p->pid = 0;
-	return -1;
 }
 
 static int rm_one(const char *path, const struct stat *st, int flag, struct FTW *ftw)
@@ -342,23 +216,17 @@ static void on_status(const lcm_recv_buf_t *rb, const char *ch, const headcal_cy
 	}
 	if (m->fault != HEADCAL_CYCLE_STATUS_T_FAULT_NONE && !w->fault) {
 		w->fault = m->fault;
-		w->fault_t = now_s();
+		w->fault_t = harness_now_s();
 		snprintf(w->fault_msg, sizeof(w->fault_msg), "%s", msg);
 	}
 }
 
-static int64_t utime_now(void)
-{
-	struct timespec ts;
-
-	clock_gettime(CLOCK_REALTIME, &ts);
-	return (int64_t)ts.tv_sec * 1000000LL + ts.tv_nsec / 1000;
-}
-
 static void command(lcm_t *lcm, const char *ch, const char *robot, int64_t id, int cmd)
 {
-	headcal_command_t m = {
-	    .utime = utime_now(), .robot = (char *)robot, .request_id = id, .command = (int8_t)cmd};
+	headcal_command_t m = {.utime = hc_clock_utime(),
+			       .robot = (char *)robot,
+			       .request_id = id,
+			       .command = (int8_t)cmd};
 
 	headcal_command_t_publish(lcm, ch, &m);
 }
@@ -366,9 +234,9 @@ static void command(lcm_t *lcm, const char *ch, const char *robot, int64_t id, i
 /* Handle LCM for t seconds, or until done(w) says so; 1 when it did. */
 static int pump(lcm_t *lcm, double t, struct watch *w, int (*done)(const struct watch *))
 {
-	double end = now_s() + t;
+	double end = harness_now_s() + t;
 
-	while (now_s() < end) {
+	while (harness_now_s() < end) {
 		if (done && done(w))
 			return 1;
 		lcm_handle_timeout(lcm, 50);
@@ -389,9 +257,9 @@ static int ended(const struct watch *w)
 /* START until accepted and running (resent every 2 s, as a client does until answered). */
 static void start_cycle(lcm_t *lcm, const char *ch, struct watch *w)
 {
-	double t0 = now_s();
+	double t0 = harness_now_s();
 
-	while (!running(w) && now_s() - t0 < 30) {
+	while (!running(w) && harness_now_s() - t0 < 30) {
 		if (!w->accepted)
 			command(lcm, ch, w->robot, w->request_id, HEADCAL_COMMAND_T_START);
 		pump(lcm, 2, w, running);
@@ -405,7 +273,6 @@ START_TEST(watchdog_stops_while_acq_stalls)
 	char src[512], conf[160], state[160], truth[160], bus[160], exe[512], d_exe[512];
 	char url[320], ch_cmd[128], ch_status[128], stall_ms[16];
 	const char *srcdir = getenv("HEADCAL_SOURCE_DIR");
-	const char *bindir = getenv("HEADCAL_BIN_DIR");
 	struct hc_config *cfg = calloc(1, sizeof(*cfg));
 	struct hc_error err = {0};
 	struct watch w = {0}, w2 = {0};
@@ -414,7 +281,6 @@ START_TEST(watchdog_stops_while_acq_stalls)
 	pid_t tid;
 	lcm_t *lcm;
 	headcal_cycle_status_t_subscription_t *sub1, *sub2;
-	pthread_t th;
 
 	snprintf(dir, sizeof(dir), "/tmp/headcal-wd-XXXXXX");
 	ck_assert_ptr_nonnull(mkdtemp(dir));
@@ -442,27 +308,34 @@ START_TEST(watchdog_stops_while_acq_stalls)
 	lcm = lcm_create(url);
 	ck_assert_msg(lcm != NULL, "cannot join LCM at %s", url);
 	w.robot = w2.robot = cfg->robot.name;
-	w.request_id = utime_now() * 16 + 1;
+	w.request_id = hc_clock_utime() * 16 + 1;
 	w2.request_id = w.request_id + 16;
 	sub1 = headcal_cycle_status_t_subscribe(lcm, ch_status, on_status, &w);
 	sub2 = headcal_cycle_status_t_subscribe(lcm, ch_status, on_status, &w2);
 
-	notify_open(&sim, "sim");
-	notify_open(&dmn, "headcald");
-	ck_assert_int_eq(pthread_create(&th, NULL, reader, NULL), 0);
-	snprintf(exe, sizeof(exe), "%s/headcal", bindir ? bindir : ".");
-	snprintf(d_exe, sizeof(d_exe), "%s/headcald", bindir ? bindir : ".");
+	harness_open(&sim, dir, "sim", 1);
+	harness_open(&dmn, dir, "headcald", 1);
+	dmn.on_notify = on_daemon_notify;
+	snprintf(exe, sizeof(exe), "%s/headcal", harness_bin_dir());
+	snprintf(d_exe, sizeof(d_exe), "%s/headcald", harness_bin_dir());
 	{
 		char *argv[] = {exe, "sim", "--config", conf, NULL};
-		spawn(&sim, argv, 0);
-		ck_assert_msg(wait_ready(&sim, 60), "the sim did not get ready; see %s", sim.log);
+		const char *const env[] = {"WATCHDOG_USEC", "WATCHDOG_PID", NULL};
+		harness_start(&sim, argv, env);
+		ck_assert_msg(harness_wait_ready(&sim, 60), "the sim did not get ready; see %s",
+			      sim.log);
 	}
 	{
+		/* as systemd sets them for a unit with WatchdogSec= */
 		char *argv[] = {d_exe, "--config", conf, NULL};
-		spawn(&dmn, argv, 1);
-		ck_assert_msg(wait_ready(&dmn, 60), "headcald did not get ready; see %s", dmn.log);
+		char usec[40];
+		const char *const env[] = {usec, NULL};
+		snprintf(usec, sizeof(usec), "WATCHDOG_USEC=%d", WATCHDOG_USEC);
+		harness_start(&dmn, argv, env);
+		ck_assert_msg(harness_wait_ready(&dmn, 60), "headcald did not get ready; see %s",
+			      dmn.log);
 	}
-	t_ready = now_s();
+	t_ready = harness_now_s();
 
 	/* fed regularly while the acquisition thread runs: every 0.5 s, within WatchdogSec */
 	pump(lcm, 3.5, NULL, NULL);
@@ -478,14 +351,15 @@ START_TEST(watchdog_stops_while_acq_stalls)
 
 	/* a calibration runs; then its acquisition thread stops */
 	start_cycle(lcm, ch_cmd, &w);
-	tid = acq_tid(dmn.pid);
-	ck_assert_msg(tid > 0, "no thread named headcal-acq in headcald (PID %ld)", (long)dmn.pid);
+	tid = acq_tid(dmn.proc.pid);
+	ck_assert_msg(tid > 0, "no thread named headcal-acq in headcald (PID %ld)",
+		      (long)dmn.proc.pid);
 	ck_assert_msg(!log_has(dmn.log, "the acquisition thread has published nothing"),
 		      "a stall was logged before the test stopped the thread; see %s", dmn.log);
 	stall_thread(tid);
-	t_stall = now_s();
+	t_stall = harness_now_s();
 	pump(lcm, HOLD_S, &w, NULL);
-	t_rel = now_s();
+	t_rel = harness_now_s();
 	release_thread(tid);
 
 	/* the daemon noticed within stall_ms (plus a tick), said so, faulted the calibration */
@@ -524,7 +398,7 @@ START_TEST(watchdog_stops_while_acq_stalls)
 		      t_resumed - t_rel);
 	ck_assert_msg(log_has(dmn.log, "the acquisition thread publishes again after"),
 		      "the end of the stall is not in %s", dmn.log);
-	t = now_s();
+	t = harness_now_s();
 	n = feeds_in(t - 2.5, t, &gap);
 	ck_assert_msg(n >= 3 && gap < WATCHDOG_USEC / 1e6,
 		      "after the stall: %d WATCHDOG=1 in 2.5 s, longest gap %.3f s", n, gap);
@@ -533,17 +407,17 @@ START_TEST(watchdog_stops_while_acq_stalls)
 	ck_assert_msg(pump(lcm, 30, &w2, ended), "the second calibration did not end on ABORT");
 	ck_assert_int_eq(w2.fault, HEADCAL_CYCLE_STATUS_T_FAULT_ABORTED);
 
-	rc = stop(&dmn, 30);
+	rc = harness_stop(&dmn, 30);
 	ck_assert_msg(rc == 0, "headcald exited %d on SIGTERM; see %s", rc, dmn.log);
 	ck_assert(atomic_load(&dmn.stopping));
-	stop(&sim, 10);
+	harness_stop(&sim, 10);
 	/* the generated stubs' subscriptions are freed only by their unsubscribe */
 	headcal_cycle_status_t_unsubscribe(lcm, sub1);
 	headcal_cycle_status_t_unsubscribe(lcm, sub2);
 	lcm_destroy(lcm);
 	free(cfg);
-	close(sim.fd);
-	close(dmn.fd);
+	harness_close(&sim);
+	harness_close(&dmn);
 	if (!getenv("HEADCAL_KEEP"))
 		nftw(dir, rm_one, 16, FTW_DEPTH | FTW_PHYS);
 }

@@ -1,0 +1,288 @@
+/* The integration tests' process harness (tests/harness.h): child processes with a log and a
+ * notify socket of their own, one reader thread for every notify socket, waits on what the
+ * processes say. */
+#define _GNU_SOURCE
+#include "harness.h"
+
+#include <check.h>
+#include <errno.h>
+#include <fcntl.h>
+#include <poll.h>
+#include <pthread.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/prctl.h>
+#include <sys/socket.h>
+#include <sys/un.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include "hc_clock.h"
+
+double harness_now_s(void)
+{
+	return hc_clock_mono_s();
+}
+
+const char *harness_bin_dir(void)
+{
+	const char *b = getenv("HEADCAL_BIN_DIR");
+	return b ? b : ".";
+}
+
+char *harness_slurp(const char *path, size_t *len)
+{
+	FILE *f = fopen(path, "rb");
+	char *buf;
+	long n;
+
+	ck_assert_msg(f != NULL, "%s: %s", path, strerror(errno));
+	fseek(f, 0, SEEK_END);
+	n = ftell(f);
+	rewind(f);
+	buf = calloc(1, (size_t)n + 1);
+	ck_assert_int_eq(fread(buf, 1, (size_t)n, f), (size_t)n);
+	fclose(f);
+	if (len)
+		*len = (size_t)n;
+	return buf;
+}
+
+/* ---- the notify reader ---- */
+
+/* The processes whose notify sockets the reader drains. A test's processes may live on its
+ * stack: harness_close takes a process out (under the lock) before it closes its socket, so
+ * the reader never touches a finished test's process. */
+#define MAX_PROCS 8
+static struct harness_proc *procs[MAX_PROCS];
+static int n_procs;
+static pthread_mutex_t procs_lock = PTHREAD_MUTEX_INITIALIZER;
+static pthread_t reader_th;
+static int reader_started;
+
+static int registered(const struct harness_proc *p)
+{
+	int i;
+
+	for (i = 0; i < n_procs; i++)
+		if (procs[i] == p)
+			return 1;
+	return 0;
+}
+
+static void take(struct harness_proc *p, const char *msg)
+{
+	atomic_fetch_add(&p->messages, 1);
+	if (strstr(msg, "READY=1"))
+		atomic_fetch_add(&p->ready, 1);
+	if (strstr(msg, "WATCHDOG=1"))
+		atomic_fetch_add(&p->watchdog, 1);
+	if (strstr(msg, "STOPPING=1"))
+		atomic_store(&p->stopping, 1);
+	if (p->on_notify)
+		p->on_notify(p, msg, p->user);
+}
+
+static void *reader(void *arg)
+{
+	(void)arg;
+	for (;;) {
+		struct pollfd pfd[MAX_PROCS];
+		struct harness_proc *who[MAX_PROCS];
+		int i, n;
+
+		pthread_mutex_lock(&procs_lock);
+		n = n_procs;
+		for (i = 0; i < n; i++) {
+			who[i] = procs[i];
+			pfd[i] = (struct pollfd){.fd = procs[i]->notify_fd, .events = POLLIN};
+		}
+		pthread_mutex_unlock(&procs_lock);
+		if (poll(pfd, (nfds_t)n, 50) <= 0)
+			continue;
+		pthread_mutex_lock(&procs_lock);
+		for (i = 0; i < n; i++) {
+			char buf[1024];
+			ssize_t r;
+
+			if (!(pfd[i].revents & POLLIN) || !registered(who[i]))
+				continue;
+			r = recv(who[i]->notify_fd, buf, sizeof(buf) - 1, MSG_DONTWAIT);
+			if (r <= 0)
+				continue;
+			buf[r] = '\0';
+			take(who[i], buf);
+		}
+		pthread_mutex_unlock(&procs_lock);
+	}
+	return NULL;
+}
+
+void harness_open(struct harness_proc *p, const char *dir, const char *name, int notify)
+{
+	struct sockaddr_un sa = {.sun_family = AF_UNIX};
+	int start;
+
+	memset(p, 0, sizeof(*p));
+	p->proc.ready_fd = -1;
+	p->notify_fd = -1;
+	snprintf(p->proc.name, sizeof(p->proc.name), "%s", name);
+	snprintf(p->log, sizeof(p->log), "%s/%s.log", dir, name);
+	if (!notify)
+		return;
+	snprintf(p->notify_path, sizeof(p->notify_path), "%s/%s.notify", dir, name);
+	snprintf(sa.sun_path, sizeof(sa.sun_path), "%s", p->notify_path);
+	p->notify_fd = socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+	ck_assert_int_ge(p->notify_fd, 0);
+	ck_assert_msg(bind(p->notify_fd, (struct sockaddr *)&sa, sizeof(sa)) == 0, "%s: %s",
+		      p->notify_path, strerror(errno));
+	pthread_mutex_lock(&procs_lock);
+	ck_assert_int_lt(n_procs, MAX_PROCS);
+	procs[n_procs++] = p;
+	start = !reader_started;
+	reader_started = 1;
+	pthread_mutex_unlock(&procs_lock);
+	if (start)
+		ck_assert_int_eq(pthread_create(&reader_th, NULL, reader, NULL), 0);
+}
+
+void harness_close(struct harness_proc *p)
+{
+	int i;
+
+	pthread_mutex_lock(&procs_lock);
+	for (i = 0; i < n_procs; i++)
+		if (procs[i] == p) {
+			procs[i] = procs[--n_procs];
+			break;
+		}
+	pthread_mutex_unlock(&procs_lock);
+	if (p->notify_path[0] && p->notify_fd >= 0)
+		close(p->notify_fd);
+	p->notify_fd = -1;
+	p->notify_path[0] = '\0';
+}
+
+/* ---- processes ---- */
+
+static pid_t spawn(const char *log, const char *notify, char *const argv[], const char *const env[])
+{
+	pid_t pid = fork();
+
+	ck_assert_int_ge(pid, 0);
+	if (pid == 0) {
+		int i, watchdog = 0;
+
+		prctl(PR_SET_PDEATHSIG, SIGKILL); /* a failed test leaves nothing running */
+		if (log && log[0]) {
+			int fd = open(log, O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
+			if (fd >= 0) {
+				dup2(fd, STDERR_FILENO);
+				dup2(fd, STDOUT_FILENO);
+			}
+		}
+		if (notify && notify[0])
+			setenv("NOTIFY_SOCKET", notify, 1);
+		else
+			unsetenv("NOTIFY_SOCKET");
+		for (i = 0; env && env[i]; i++) {
+			const char *eq = strchr(env[i], '=');
+			char name[64];
+
+			if (!eq) {
+				unsetenv(env[i]);
+				continue;
+			}
+			snprintf(name, sizeof(name), "%.*s", (int)(eq - env[i]), env[i]);
+			setenv(name, eq + 1, 1);
+			watchdog |= !strcmp(name, "WATCHDOG_USEC");
+		}
+		if (watchdog) {
+			char pid_s[24];
+
+			snprintf(pid_s, sizeof(pid_s), "%ld", (long)getpid());
+			setenv("WATCHDOG_PID", pid_s, 1);
+		}
+		execv(argv[0], argv);
+		_exit(127);
+	}
+	return pid;
+}
+
+void harness_start(struct harness_proc *p, char *const argv[], const char *const env[])
+{
+	ck_assert_msg(p->proc.pid <= 0, "%s is running already", p->proc.name);
+	p->proc.ready_fd = -1;
+	p->ready_at_start = atomic_load(&p->ready);
+	atomic_store(&p->stopping, 0);
+	p->proc.pid = spawn(p->log, p->notify_path, argv, env);
+}
+
+int harness_reap(struct harness_proc *p)
+{
+	return hc_proc_reap(&p->proc);
+}
+
+int harness_wait_ready(struct harness_proc *p, double timeout_s)
+{
+	double t0 = harness_now_s();
+
+	while (harness_now_s() - t0 < timeout_s) {
+		if (atomic_load(&p->ready) > p->ready_at_start)
+			return 1;
+		if (harness_reap(p))
+			return 0;
+		poll(NULL, 0, 20);
+	}
+	return 0;
+}
+
+int harness_wait_stopping(struct harness_proc *p, double timeout_s)
+{
+	double t0 = harness_now_s();
+
+	while (harness_now_s() - t0 < timeout_s) {
+		if (atomic_load(&p->stopping))
+			return 1;
+		if (harness_reap(p))
+			return atomic_load(&p->stopping) != 0;
+		poll(NULL, 0, 20);
+	}
+	return 0;
+}
+
+int harness_wait_exit(struct harness_proc *p, double timeout_s)
+{
+	double t0 = harness_now_s();
+
+	while (harness_now_s() - t0 < timeout_s) {
+		if (harness_reap(p))
+			return 1;
+		poll(NULL, 0, 20);
+	}
+	return harness_reap(p);
+}
+
+int harness_stop(struct harness_proc *p, double timeout_s)
+{
+	p->proc.ready_fd = -1; /* the harness reads the notify socket itself */
+	return hc_proc_stop(&p->proc, (int)(timeout_s * 1000));
+}
+
+int harness_run(char *const argv[], const char *log, double timeout_s)
+{
+	struct hc_proc p = {.ready_fd = -1, .name = "run"};
+	double t0 = harness_now_s();
+
+	p.pid = spawn(log, NULL, argv, NULL);
+	while (harness_now_s() - t0 < timeout_s) {
+		if (hc_proc_reap(&p))
+			return WIFEXITED(p.status) ? WEXITSTATUS(p.status) : -1;
+		poll(NULL, 0, 20);
+	}
+	kill(p.pid, SIGKILL);
+	waitpid(p.pid, NULL, 0);
+	return -1;
+}
