@@ -26,10 +26,13 @@ double harness_now_s(void)
 	return hc_clock_mono_s();
 }
 
-const char *harness_bin_dir(void)
+const char *harness_bin(const char *name)
 {
-	const char *b = getenv("HEADCAL_BIN_DIR");
-	return b ? b : ".";
+	const char *var = !strcmp(name, "headcald") ? "HEADCALD_BIN" : "HEADCAL_BIN";
+	const char *path = getenv(var);
+
+	ck_assert_msg(path != NULL, "%s is not set (ctest sets it to the %s program)", var, name);
+	return path;
 }
 
 char *harness_slurp(const char *path, size_t *len)

@@ -35,8 +35,9 @@ struct harness_proc {
 /* CLOCK_MONOTONIC in seconds (src/hc_clock.h). Any thread. */
 double harness_now_s(void);
 
-/* HEADCAL_BIN_DIR, where ctest says the programs are, else ".". */
-const char *harness_bin_dir(void);
+/* The program "headcal" or "headcald" as ctest names it (HEADCAL_BIN, HEADCALD_BIN: the
+ * targets' files, wherever the build puts them). */
+const char *harness_bin(const char *name);
 
 /* The whole file, NUL-terminated (free it); its length in len when not NULL. */
 char *harness_slurp(const char *path, size_t *len);

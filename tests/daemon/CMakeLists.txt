@@ -8,4 +8,4 @@ add_test(NAME daemon_e2e
                  "ip link set lo up && ip route add 224.0.0.0/4 dev lo && exec \"$0\""
                  $<TARGET_FILE:test_daemon_e2e>)
 set_tests_properties(daemon_e2e PROPERTIES LABELS "integration" TIMEOUT 600 ENVIRONMENT
-                     "CK_VERBOSITY=normal;CK_DEFAULT_TIMEOUT=300;HEADCAL_BIN_DIR=${CMAKE_BINARY_DIR};HEADCAL_SOURCE_DIR=${PROJECT_SOURCE_DIR};LCM_DEFAULT_URL=udpm://239.255.76.67:7667?ttl=0")
+                     "CK_VERBOSITY=normal;CK_DEFAULT_TIMEOUT=300;HEADCAL_BIN=$<TARGET_FILE:headcal>;HEADCALD_BIN=$<TARGET_FILE:headcald>;HEADCAL_SOURCE_DIR=${PROJECT_SOURCE_DIR};LCM_DEFAULT_URL=udpm://239.255.76.67:7667?ttl=0")

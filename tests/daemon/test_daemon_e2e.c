@@ -117,7 +117,7 @@ static void start_sim(struct cell *c)
 	char exe[512];
 	char *argv[] = {exe, "sim", "--config", c->sconf, "--truth", c->truth, NULL};
 
-	snprintf(exe, sizeof(exe), "%s/headcal", harness_bin_dir());
+	snprintf(exe, sizeof(exe), "%s", harness_bin("headcal"));
 	if (!c->sim.notify_path[0])
 		harness_open(&c->sim, c->dir, "sim", 1);
 	harness_start(&c->sim, argv, NULL);
@@ -131,7 +131,7 @@ static void start_daemon(struct cell *c)
 	char *argv[] = {exe, "--config", c->dconf, NULL};
 	const char *const env[] = {"WATCHDOG_USEC=400000", NULL}; /* as systemd gives WatchdogSec */
 
-	snprintf(exe, sizeof(exe), "%s/headcald", harness_bin_dir());
+	snprintf(exe, sizeof(exe), "%s", harness_bin("headcald"));
 	if (!c->daemon.notify_path[0])
 		harness_open(&c->daemon, c->dir, "headcald", 1);
 	harness_start(&c->daemon, argv, env);
@@ -146,7 +146,7 @@ static int run_cli(struct cell *c, double timeout_s, const char *a1, const char 
 	char *argv[] = {exe,	    (char *)a1, "--config", c->dconf,
 			(char *)a2, (char *)a3, (char *)a4, NULL};
 
-	snprintf(exe, sizeof(exe), "%s/headcal", harness_bin_dir());
+	snprintf(exe, sizeof(exe), "%s", harness_bin("headcal"));
 	snprintf(log, sizeof(log), "%s/cli.log", c->dir);
 	return harness_run(argv, log, timeout_s);
 }
@@ -326,7 +326,7 @@ START_TEST(manual_hold)
 	ck_assert_int_eq(run_cli(&c, 10, "start", NULL, NULL, NULL), 0);
 	{
 		char *argv[] = {exe, "watch", "--config", c.dconf, NULL};
-		snprintf(exe, sizeof(exe), "%s/headcal", harness_bin_dir());
+		snprintf(exe, sizeof(exe), "%s", harness_bin("headcal"));
 		harness_open(&watch, c.dir, "watch", 0);
 		harness_start(&watch, argv, NULL);
 	}
@@ -449,7 +449,7 @@ START_TEST(two_cells)
 	start_sim(&b);
 	start_daemon(&a);
 	start_daemon(&b);
-	snprintf(exe, sizeof(exe), "%s/headcal", harness_bin_dir());
+	snprintf(exe, sizeof(exe), "%s", harness_bin("headcal"));
 	harness_open(&pa, a.dir, "cli", 0);
 	harness_open(&pb, b.dir, "cli", 0);
 	{

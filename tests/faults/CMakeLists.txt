@@ -8,7 +8,7 @@ add_test(NAME lcm_faults
                  "ip link set lo up && ip route add 224.0.0.0/4 dev lo && exec \"$0\""
                  $<TARGET_FILE:test_lcm_faults>)
 set_tests_properties(lcm_faults PROPERTIES LABELS "faults;integration" TIMEOUT 300 ENVIRONMENT
-                     "CK_VERBOSITY=normal;CK_DEFAULT_TIMEOUT=240;HEADCAL_BIN_DIR=${CMAKE_BINARY_DIR};HEADCAL_SOURCE_DIR=${PROJECT_SOURCE_DIR};LCM_DEFAULT_URL=udpm://239.255.76.67:7667?ttl=0")
+                     "CK_VERBOSITY=normal;CK_DEFAULT_TIMEOUT=240;HEADCAL_BIN=$<TARGET_FILE:headcal>;HEADCALD_BIN=$<TARGET_FILE:headcald>;HEADCAL_SOURCE_DIR=${PROJECT_SOURCE_DIR};LCM_DEFAULT_URL=udpm://239.255.76.67:7667?ttl=0")
 
 # SIGKILL of headcald at random moments of a calibration against the simulated cell, many
 # times over (the harness makes its own network namespace, like tests/e2e).
@@ -17,7 +17,7 @@ target_link_libraries(test_sigkill PRIVATE headcal_sim PkgConfig::CHECK)
 add_dependencies(test_sigkill headcald headcal)
 add_test(NAME faults_sigkill COMMAND test_sigkill)
 set_tests_properties(faults_sigkill PROPERTIES LABELS "faults;integration" TIMEOUT 900 ENVIRONMENT
-                     "CK_VERBOSITY=normal;HEADCAL_SOURCE_DIR=${PROJECT_SOURCE_DIR};HEADCAL_BIN_DIR=${CMAKE_BINARY_DIR}")
+                     "CK_VERBOSITY=normal;HEADCAL_SOURCE_DIR=${PROJECT_SOURCE_DIR};HEADCAL_BIN=$<TARGET_FILE:headcal>;HEADCALD_BIN=$<TARGET_FILE:headcald>")
 
 # The watchdog while the acquisition thread stalls: the test stops that one thread with
 # ptrace and reads the daemon's notify socket as systemd would (needs ptrace of its own child:
@@ -27,7 +27,7 @@ target_link_libraries(test_watchdog PRIVATE headcal_test_harness)
 add_dependencies(test_watchdog headcald headcal)
 add_test(NAME faults_watchdog COMMAND test_watchdog)
 set_tests_properties(faults_watchdog PROPERTIES LABELS "faults;integration" TIMEOUT 300 ENVIRONMENT
-                     "CK_VERBOSITY=normal;HEADCAL_SOURCE_DIR=${PROJECT_SOURCE_DIR};HEADCAL_BIN_DIR=${CMAKE_BINARY_DIR}")
+                     "CK_VERBOSITY=normal;HEADCAL_SOURCE_DIR=${PROJECT_SOURCE_DIR};HEADCAL_BIN=$<TARGET_FILE:headcal>;HEADCALD_BIN=$<TARGET_FILE:headcald>")
 
 # Motion, command, sensor and encoder faults against the running daemon, end to end: the test
 # stands between headcald and the sim as the robot controller (LCM), a Modbus TCP relay and
@@ -40,4 +40,4 @@ add_test(NAME live_faults
                  "ip link set lo up && ip route add 224.0.0.0/4 dev lo && exec \"$0\""
                  $<TARGET_FILE:test_live_faults>)
 set_tests_properties(live_faults PROPERTIES LABELS "faults;integration" TIMEOUT 600 ENVIRONMENT
-                     "CK_VERBOSITY=normal;CK_DEFAULT_TIMEOUT=240;HEADCAL_BIN_DIR=${CMAKE_BINARY_DIR};HEADCAL_SOURCE_DIR=${PROJECT_SOURCE_DIR};LCM_DEFAULT_URL=udpm://239.255.76.67:7667?ttl=0")
+                     "CK_VERBOSITY=normal;CK_DEFAULT_TIMEOUT=240;HEADCAL_BIN=$<TARGET_FILE:headcal>;HEADCALD_BIN=$<TARGET_FILE:headcald>;HEADCAL_SOURCE_DIR=${PROJECT_SOURCE_DIR};LCM_DEFAULT_URL=udpm://239.255.76.67:7667?ttl=0")

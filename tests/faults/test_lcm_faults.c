@@ -197,13 +197,13 @@ START_TEST(malformed_datagrams_survived)
 	harness_open(&sim, dir, "sim", 1);
 	harness_open(&daemon_, dir, "headcald", 1);
 	daemon_.on_notify = on_daemon_notify;
-	snprintf(exe, sizeof(exe), "%s/headcal", harness_bin_dir());
+	snprintf(exe, sizeof(exe), "%s", harness_bin("headcal"));
 	{
 		char *argv[] = {exe, "sim", "--config", conf, "--truth", truth, NULL};
 		harness_start(&sim, argv, NULL);
 	}
 	ck_assert_msg(harness_wait_ready(&sim, 60), "the sim did not get ready; see %s", sim.log);
-	snprintf(exe2, sizeof(exe2), "%s/headcald", harness_bin_dir());
+	snprintf(exe2, sizeof(exe2), "%s", harness_bin("headcald"));
 	{
 		char *argv[] = {exe2, "--config", conf, NULL};
 		harness_start(&daemon_, argv, NULL);

@@ -675,7 +675,7 @@ static void cell_start(struct cell *c, const struct hc_cfg_override *extra, int 
 		node_thread_start(&q1, bus);
 	}
 
-	snprintf(exe, sizeof(exe), "%s/headcal", harness_bin_dir());
+	snprintf(exe, sizeof(exe), "%s", harness_bin("headcal"));
 	{
 		char *argv[] = {exe, "sim", "--config", c->sconf, NULL};
 		fd = open(c->slog, O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
@@ -686,7 +686,7 @@ static void cell_start(struct cell *c, const struct hc_cfg_override *extra, int 
 		ck_assert_msg(hc_proc_wait_ready(&c->sim, 60000, -1, &err) == 0, "%s; see %s",
 			      err.msg, c->slog);
 	}
-	snprintf(exe, sizeof(exe), "%s/headcald", harness_bin_dir());
+	snprintf(exe, sizeof(exe), "%s", harness_bin("headcald"));
 	{
 		char *argv[] = {exe, "--config", c->dconf, NULL};
 		fd = open(c->dlog, O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);

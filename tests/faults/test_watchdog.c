@@ -316,8 +316,8 @@ START_TEST(watchdog_stops_while_acq_stalls)
 	harness_open(&sim, dir, "sim", 1);
 	harness_open(&dmn, dir, "headcald", 1);
 	dmn.on_notify = on_daemon_notify;
-	snprintf(exe, sizeof(exe), "%s/headcal", harness_bin_dir());
-	snprintf(d_exe, sizeof(d_exe), "%s/headcald", harness_bin_dir());
+	snprintf(exe, sizeof(exe), "%s", harness_bin("headcal"));
+	snprintf(d_exe, sizeof(d_exe), "%s", harness_bin("headcald"));
 	{
 		char *argv[] = {exe, "sim", "--config", conf, NULL};
 		const char *const env[] = {"WATCHDOG_USEC", "WATCHDOG_PID", NULL};
