@@ -6,6 +6,7 @@
 
 #include <check.h>
 #include <errno.h>
+#include <math.h>
 #include <fcntl.h>
 #include <poll.h>
 #include <pthread.h>
@@ -288,4 +289,59 @@ int harness_run(char *const argv[], const char *log, double timeout_s)
 	kill(p.pid, SIGKILL);
 	waitpid(p.pid, NULL, 0);
 	return -1;
+}
+
+/* ---- sessions ---- */
+
+struct hc_session *harness_session(const char *name, const struct hc_cfg_override *a, int na,
+				   const struct hc_cfg_override *b, int nb, int ready_timeout_ms,
+				   char *work, size_t len)
+{
+	struct hc_cfg_override ov[64];
+	struct hc_session_opts o = {0};
+	struct hc_error err = {0};
+	struct hc_session *s;
+	char path[512], dir[256];
+	const char *src = getenv("HEADCAL_SOURCE_DIR");
+	int i, k = 0;
+
+	ck_assert(na >= 0 && nb >= 0 && na + nb <= (int)(sizeof(ov) / sizeof(ov[0])));
+	snprintf(dir, sizeof(dir), "/tmp/%s-XXXXXX", name);
+	ck_assert_ptr_nonnull(mkdtemp(dir));
+	if (work)
+		snprintf(work, len, "%s", dir);
+	snprintf(path, sizeof(path), "%s/examples/cell.conf", src ? src : HEADCAL_SOURCE_DIR);
+	for (i = 0; i < na; i++)
+		ov[k++] = a[i];
+	for (i = 0; i < nb; i++)
+		ov[k++] = b[i];
+	o.config = path;
+	o.workdir = dir;
+	o.overrides = ov;
+	o.n_overrides = k;
+	o.headcal = getenv("HEADCAL_BIN");
+	o.headcald = getenv("HEADCALD_BIN");
+	o.ready_timeout_ms = ready_timeout_ms;
+	o.stop_fd = -1;
+	s = hc_session_start(&o, &err);
+	ck_assert_msg(s != NULL, "%s", err.msg);
+	return s;
+}
+
+double harness_json_num(json_object *o, const char *a, const char *b)
+{
+	json_object *v;
+
+	if (!json_object_object_get_ex(o, a, &v))
+		return NAN;
+	if (b && !json_object_object_get_ex(v, b, &v))
+		return NAN;
+	return json_object_get_double(v);
+}
+
+const char *harness_json_str(json_object *o, const char *key)
+{
+	json_object *v;
+
+	return json_object_object_get_ex(o, key, &v) ? json_object_get_string(v) : "";
 }

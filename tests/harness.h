@@ -12,6 +12,8 @@
 #include <stddef.h>
 #include <sys/types.h>
 
+#include <json-c/json.h>
+
 #include "hc_sim_session.h"
 
 struct harness_proc;
@@ -77,5 +79,21 @@ int harness_stop(struct harness_proc *p, double timeout_s);
 /* Run argv to its end with its output appended to log (NULL: inherited) and NOTIFY_SOCKET
  * unset: its exit status, -1 when a signal ended it or it was killed after timeout_s. */
 int harness_run(char *const argv[], const char *log, double timeout_s);
+
+/* ---- sessions: the simulated cell and the daemon together (hc_session) ---- */
+
+/* hc_session_start on the source tree's examples/cell.conf in a new directory
+ * /tmp/<name>-XXXXXX (its path in work when work is not NULL), the overrides a then b (na + nb
+ * at most 64), the programs HEADCAL_BIN and HEADCALD_BIN, ready_timeout_ms as in
+ * hc_session_opts. Asserts that it started. */
+struct hc_session *harness_session(const char *name, const struct hc_cfg_override *a, int na,
+				   const struct hc_cfg_override *b, int nb, int ready_timeout_ms,
+				   char *work, size_t len);
+
+/* The number at o.a (o.a.b when b is not NULL), NAN when missing. */
+double harness_json_num(json_object *o, const char *a, const char *b);
+
+/* The string at o.key, "" when missing. */
+const char *harness_json_str(json_object *o, const char *key);
 
 #endif

@@ -3,7 +3,7 @@
 # multicast on lo that the harness makes for itself. One ctest entry per scenario (Check's
 # CK_RUN_CASE picks it). Label: e2e.
 add_executable(e2e_calibration e2e_calibration.c)
-target_link_libraries(e2e_calibration PRIVATE headcal_sim PkgConfig::CHECK)
+target_link_libraries(e2e_calibration PRIVATE headcal_test_harness)
 add_dependencies(e2e_calibration headcal headcald)
 
 set(e2e_env "CK_VERBOSITY=normal;CK_DEFAULT_TIMEOUT=280;HEADCAL_SOURCE_DIR=${PROJECT_SOURCE_DIR}"
@@ -30,7 +30,7 @@ endif()
 # N calibrations of the cell against `headcal accuracy`'s prediction for the same error model
 # (issue 6): the spread of the head offset and sensor zero errors within chi-square bounds.
 add_executable(e2e_accuracy e2e_accuracy.c)
-target_link_libraries(e2e_accuracy PRIVATE headcal_sim PkgConfig::CHECK)
+target_link_libraries(e2e_accuracy PRIVATE headcal_test_harness)
 add_dependencies(e2e_accuracy headcal headcald)
 add_test(NAME e2e_accuracy COMMAND e2e_accuracy)
 set_tests_properties(e2e_accuracy PROPERTIES LABELS "e2e" TIMEOUT 600

@@ -32,6 +32,8 @@
 #include <headcal/hc_config.h>
 #include "hc_sim_session.h"
 
+#include "../harness.h"
+
 #define N_CELLS	   4 /* cells, each with its own sim seed */
 #define N_PER_CELL 6 /* calibrations per cell: fresh per-move errors at every move */
 #define N_CAL	   (N_CELLS * N_PER_CELL)
@@ -68,52 +70,14 @@ static const struct hc_cfg_override model[] = {
 };
 #define NMODEL ((int)(sizeof(model) / sizeof(model[0])))
 
-static double num(json_object *o, const char *a, const char *b)
-{
-	json_object *v;
-
-	if (!json_object_object_get_ex(o, a, &v))
-		return NAN;
-	if (b && !json_object_object_get_ex(v, b, &v))
-		return NAN;
-	return json_object_get_double(v);
-}
-
-static const char *str(json_object *o, const char *key)
-{
-	json_object *v;
-
-	return json_object_object_get_ex(o, key, &v) ? json_object_get_string(v) : "";
-}
-
 static struct hc_session *start(int cell)
 {
-	struct hc_cfg_override ov[NMODEL + 1];
-	struct hc_session_opts o = {0};
-	struct hc_error err = {0};
-	struct hc_session *s;
-	char path[512], seed[16], work[256];
-	const char *src = getenv("HEADCAL_SOURCE_DIR");
-	int i;
+	char name[64], seed[16];
+	const struct hc_cfg_override ov[] = {{"sim", "seed", seed}};
 
-	snprintf(work, sizeof(work), "/tmp/headcal-e2e-acc%d-XXXXXX", cell);
-	ck_assert_ptr_nonnull(mkdtemp(work));
-	snprintf(path, sizeof(path), "%s/examples/cell.conf", src ? src : HEADCAL_SOURCE_DIR);
+	snprintf(name, sizeof(name), "headcal-e2e-acc%d", cell);
 	snprintf(seed, sizeof(seed), "%d", 101 + cell);
-	for (i = 0; i < NMODEL; i++)
-		ov[i] = model[i];
-	ov[NMODEL] = (struct hc_cfg_override){"sim", "seed", seed};
-	o.config = path;
-	o.workdir = work;
-	o.overrides = ov;
-	o.n_overrides = NMODEL + 1;
-	o.headcal = getenv("HEADCAL_BIN");
-	o.headcald = getenv("HEADCALD_BIN");
-	o.ready_timeout_ms = 120000;
-	o.stop_fd = -1;
-	s = hc_session_start(&o, &err);
-	ck_assert_msg(s != NULL, "%s", err.msg);
-	return s;
+	return harness_session(name, model, NMODEL, ov, 1, 120000, NULL, 0);
 }
 
 /* Chi-square(k) quantile at the standard normal quantile z (Wilson-Hilferty), divided by k. */
@@ -160,20 +124,23 @@ START_TEST(agrees_with_predictor)
 
 			ck_assert_msg(res != NULL, "%s (logs in %s)", err.msg,
 				      hc_session_path(s, "dir"));
-			e[0][n] = num(res, "offset", "tx_m") - t->head[0];
-			e[1][n] = num(res, "offset", "ty_m") - t->head[1];
-			dsig[0][n] = num(res, "offset", "tx_sigma_m");
-			dsig[1][n] = num(res, "offset", "ty_sigma_m");
+			e[0][n] = harness_json_num(res, "offset", "tx_m") - t->head[0];
+			e[1][n] = harness_json_num(res, "offset", "ty_m") - t->head[1];
+			dsig[0][n] = harness_json_num(res, "offset", "tx_sigma_m");
+			dsig[1][n] = harness_json_num(res, "offset", "ty_sigma_m");
 			e[2][n] = e[3][n] = NAN;
 			ck_assert(json_object_object_get_ex(res, "axes", &axes));
 			for (k = 0; k < (int)json_object_array_length(axes); k++) {
 				json_object *a = json_object_array_get_idx(axes, (size_t)k);
 				for (q = 0; q < t->n_sensors; q++)
-					if (!strcmp(t->sensor[q].name, str(a, "sensor"))) {
+					if (!strcmp(t->sensor[q].name,
+						    harness_json_str(a, "sensor"))) {
 						int ax = t->sensor[q].axis == HC_AXIS_X ? 2 : 3;
-						e[ax][n] = num(a, "sensor_zero_m", NULL) -
-							   t->sensor[q].zero_nominal;
-						dsig[ax][n] = num(a, "sensor_zero_sigma_m", NULL);
+						e[ax][n] =
+						    harness_json_num(a, "sensor_zero_m", NULL) -
+						    t->sensor[q].zero_nominal;
+						dsig[ax][n] = harness_json_num(
+						    a, "sensor_zero_sigma_m", NULL);
 					}
 			}
 			for (q = 0; q < 4; q++)

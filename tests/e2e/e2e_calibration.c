@@ -20,6 +20,8 @@
 #include "hc_sim_session.h"
 #include "hc_store.h"
 
+#include "../harness.h"
+
 /* Quicker than the demo's robot: the test waits for every move. */
 static const struct hc_cfg_override fast[] = {
     {"sim", "speed_deg_s", "360"},
@@ -33,50 +35,11 @@ static const struct hc_cfg_override fast[] = {
 
 static struct hc_session *start(const char *tag, const struct hc_cfg_override *extra, int n)
 {
-	struct hc_cfg_override ov[16];
-	struct hc_session_opts o = {0};
-	struct hc_error err = {0};
-	struct hc_session *s;
-	char path[512], work[256];
-	const char *src = getenv("HEADCAL_SOURCE_DIR");
-	int i, k = 0;
+	char name[64];
 
-	snprintf(work, sizeof(work), "/tmp/headcal-e2e-%s-XXXXXX", tag);
-	ck_assert_ptr_nonnull(mkdtemp(work));
-	snprintf(path, sizeof(path), "%s/examples/cell.conf", src ? src : HEADCAL_SOURCE_DIR);
-	for (i = 0; i < NFAST; i++)
-		ov[k++] = fast[i];
-	for (i = 0; i < n; i++)
-		ov[k++] = extra[i];
-	o.config = path;
-	o.workdir = work;
-	o.overrides = ov;
-	o.n_overrides = k;
-	o.headcal = getenv("HEADCAL_BIN");
-	o.headcald = getenv("HEADCALD_BIN");
-	o.ready_timeout_ms = 600000; /* generous: the VM runs 10 to 20 times slower */
-	o.stop_fd = -1;
-	s = hc_session_start(&o, &err);
-	ck_assert_msg(s != NULL, "%s", err.msg);
-	return s;
-}
-
-static double num(json_object *o, const char *a, const char *b)
-{
-	json_object *v;
-
-	if (!json_object_object_get_ex(o, a, &v))
-		return NAN;
-	if (b && !json_object_object_get_ex(v, b, &v))
-		return NAN;
-	return json_object_get_double(v);
-}
-
-static const char *str(json_object *o, const char *key)
-{
-	json_object *v;
-
-	return json_object_object_get_ex(o, key, &v) ? json_object_get_string(v) : "";
+	snprintf(name, sizeof(name), "headcal-e2e-%s", tag);
+	/* generous: the VM runs 10 to 20 times slower */
+	return harness_session(name, fast, NFAST, extra, n, 600000, NULL, 0);
 }
 
 /* The result agrees with the truth within 3 predicted sigma: head offset and sensor zeros. */
@@ -84,10 +47,12 @@ static void check_against_truth(json_object *res, const struct hc_sim_truth *t)
 {
 	json_object *axes;
 	int i, k, zeros = 0;
-	double tx = num(res, "offset", "tx_m"), ty = num(res, "offset", "ty_m");
-	double sx = num(res, "offset", "tx_sigma_m"), sy = num(res, "offset", "ty_sigma_m");
+	double tx = harness_json_num(res, "offset", "tx_m"),
+	       ty = harness_json_num(res, "offset", "ty_m");
+	double sx = harness_json_num(res, "offset", "tx_sigma_m"),
+	       sy = harness_json_num(res, "offset", "ty_sigma_m");
 
-	ck_assert_str_eq(str(res, "robot"), t->robot);
+	ck_assert_str_eq(harness_json_str(res, "robot"), t->robot);
 	ck_assert(sx > 0 && sx < 20e-6 && sy > 0 && sy < 20e-6); /* a prediction, and a tight one */
 	ck_assert_msg(fabs(tx - t->head[0]) <= 3 * sx, "tx %.3f um from the truth, sigma %.3f um",
 		      (tx - t->head[0]) * 1e6, sx * 1e6);
@@ -97,9 +62,9 @@ static void check_against_truth(json_object *res, const struct hc_sim_truth *t)
 	for (i = 0; i < (int)json_object_array_length(axes); i++) {
 		json_object *a = json_object_array_get_idx(axes, (size_t)i);
 		for (k = 0; k < t->n_sensors; k++)
-			if (!strcmp(t->sensor[k].name, str(a, "sensor"))) {
-				double z = num(a, "sensor_zero_m", NULL);
-				double sz = num(a, "sensor_zero_sigma_m", NULL);
+			if (!strcmp(t->sensor[k].name, harness_json_str(a, "sensor"))) {
+				double z = harness_json_num(a, "sensor_zero_m", NULL);
+				double sz = harness_json_num(a, "sensor_zero_sigma_m", NULL);
 				ck_assert_msg(fabs(z - t->sensor[k].zero_nominal) <= 3 * sz,
 					      "%s zero %.3f um from the truth, sigma %.3f um",
 					      t->sensor[k].name,
@@ -119,8 +84,9 @@ static void calibrate(const char *tag, const char *motion, int mode)
 	json_object *res = hc_session_calibrate(s, &run, &err);
 
 	ck_assert_msg(res != NULL, "%s (logs in %s)", err.msg, hc_session_path(s, "dir"));
-	ck_assert_str_eq(str(res, "mode"), mode == HC_EVAL_HOLD ? "hold" : "reapproach");
-	ck_assert_str_eq(str(res, "motion"), motion);
+	ck_assert_str_eq(harness_json_str(res, "mode"),
+			 mode == HC_EVAL_HOLD ? "hold" : "reapproach");
+	ck_assert_str_eq(harness_json_str(res, "motion"), motion);
 	check_against_truth(res, hc_session_truth(s));
 	json_object_put(res);
 	hc_session_stop(s);
@@ -188,8 +154,8 @@ START_TEST(restart)
 	store = hc_store_open(hc_session_path(s, "state"), &err);
 	ck_assert_msg(store != NULL, "%s", err.msg);
 	ck_assert_int_eq(hc_store_list(store, e, 8, NULL, NULL, &err), 2);
-	ck_assert_str_eq(e[0].id, str(first, "id"));
-	ck_assert_str_eq(e[1].id, str(second, "id"));
+	ck_assert_str_eq(e[0].id, harness_json_str(first, "id"));
+	ck_assert_str_eq(e[1].id, harness_json_str(second, "id"));
 	again = hc_store_load(store, e[0].id, &err);
 	ck_assert_ptr_nonnull(again);
 	ck_assert_str_eq(json_object_to_json_string(again), before);
@@ -239,7 +205,7 @@ START_TEST(two_cells)
 	}
 	/* the truths differ by far more than the uncertainty: each found its own */
 	ck_assert(fabs(hc_session_truth(j[0].s)->head[0] - hc_session_truth(j[1].s)->head[0]) >
-		  30 * num(j[0].res, "offset", "tx_sigma_m"));
+		  30 * harness_json_num(j[0].res, "offset", "tx_sigma_m"));
 	for (i = 0; i < 2; i++) {
 		json_object_put(j[i].res);
 		hc_session_stop(j[i].s);

@@ -13,7 +13,7 @@ set_tests_properties(lcm_faults PROPERTIES LABELS "faults;integration" TIMEOUT 3
 # SIGKILL of headcald at random moments of a calibration against the simulated cell, many
 # times over (the harness makes its own network namespace, like tests/e2e).
 add_executable(test_sigkill test_sigkill.c)
-target_link_libraries(test_sigkill PRIVATE headcal_sim PkgConfig::CHECK)
+target_link_libraries(test_sigkill PRIVATE headcal_test_harness)
 add_dependencies(test_sigkill headcald headcal)
 add_test(NAME faults_sigkill COMMAND test_sigkill)
 set_tests_properties(faults_sigkill PROPERTIES LABELS "faults;integration" TIMEOUT 900 ENVIRONMENT

@@ -27,6 +27,8 @@
 #include <headcal/hc_config.h>
 #include "hc_sim_session.h"
 #include "hc_store.h"
+
+#include "../harness.h"
 #include "hc_clock.h"
 
 static const struct hc_cfg_override fast[] = {
@@ -56,26 +58,10 @@ static int rm_one(const char *path, const struct stat *st, int flag, struct FTW 
 /* The cell and the daemon in a new directory under /tmp (its name in work). */
 static struct hc_session *start(const char *tag, char *work, size_t len)
 {
-	struct hc_session_opts o = {0};
-	struct hc_error err = {0};
-	struct hc_session *s;
-	char path[512];
-	const char *src = getenv("HEADCAL_SOURCE_DIR");
+	char name[64];
 
-	snprintf(work, len, "/tmp/headcal-faults-%s-XXXXXX", tag);
-	ck_assert_ptr_nonnull(mkdtemp(work));
-	snprintf(path, sizeof(path), "%s/examples/cell.conf", src ? src : HEADCAL_SOURCE_DIR);
-	o.config = path;
-	o.workdir = work;
-	o.overrides = fast;
-	o.n_overrides = NFAST;
-	o.headcal = getenv("HEADCAL_BIN");
-	o.headcald = getenv("HEADCALD_BIN");
-	o.ready_timeout_ms = 600000;
-	o.stop_fd = -1;
-	s = hc_session_start(&o, &err);
-	ck_assert_msg(s != NULL, "%s", err.msg);
-	return s;
+	snprintf(name, sizeof(name), "headcal-faults-%s", tag);
+	return harness_session(name, fast, NFAST, NULL, 0, 600000, work, len);
 }
 
 /* A whole file read and parsed strictly: one JSON object and nothing after it. */
