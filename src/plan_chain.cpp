@@ -414,6 +414,16 @@ void add_distinct(const Problem &P, std::vector<Local> &v, const Local &l)
 	v.push_back(l);
 }
 
+// The solved point x, with the sigmas the solve left in P, among the candidates.
+void add_solution(const Problem &P, const double *x, std::vector<Local> &v)
+{
+	Local l;
+	std::copy(x, x + P.m, l.q);
+	std::copy(P.sigma, P.sigma + P.npairs, l.sigma);
+	l.error = metric_at(P, x);
+	add_distinct(P, v, l);
+}
+
 // Multistart: every start uniform in the bounds, branch signs taken from the start. Returns
 // the distinct feasible local optima, polished.
 std::vector<Local> multistart(Problem &P, int starts, unsigned seed,
@@ -490,11 +500,7 @@ std::vector<Local> multistart(Problem &P, int starts, unsigned seed,
 		ok = solve(P, x, true);
 		if (!ok)
 			continue;
-		Local l;
-		std::copy(x, x + P.m, l.q);
-		std::copy(P.sigma, P.sigma + P.npairs, l.sigma);
-		l.error = metric_at(P, x);
-		add_distinct(P, found, l);
+		add_solution(P, x, found);
 	}
 	return found;
 }
@@ -796,11 +802,7 @@ void add_half_turns(Problem &P, std::vector<Local> &found)
 			std::copy(found[i].sigma, found[i].sigma + P.npairs, P.sigma);
 			if (!solve(P, x, true))
 				continue;
-			Local l;
-			std::copy(x, x + P.m, l.q);
-			std::copy(P.sigma, P.sigma + P.npairs, l.sigma);
-			l.error = metric_at(P, x);
-			add_distinct(P, found, l);
+			add_solution(P, x, found);
 		}
 }
 
