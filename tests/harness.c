@@ -8,6 +8,7 @@
 #include <errno.h>
 #include <math.h>
 #include <fcntl.h>
+#include <ftw.h>
 #include <poll.h>
 #include <pthread.h>
 #include <signal.h>
@@ -16,6 +17,7 @@
 #include <string.h>
 #include <sys/prctl.h>
 #include <sys/socket.h>
+#include <sys/stat.h>
 #include <sys/un.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -52,6 +54,22 @@ char *harness_slurp(const char *path, size_t *len)
 	if (len)
 		*len = (size_t)n;
 	return buf;
+}
+
+static int remove_one(const char *path, const struct stat *st, int flag, struct FTW *ftw)
+{
+	(void)st;
+	(void)flag;
+	(void)ftw;
+	return remove(path) < 0 ? -1 : 0;
+}
+
+void harness_remove_dir(const char *dir)
+{
+	if (getenv("HEADCAL_KEEP"))
+		fprintf(stderr, "kept %s\n", dir);
+	else if (nftw(dir, remove_one, 16, FTW_DEPTH | FTW_PHYS) < 0)
+		fprintf(stderr, "could not remove %s: %s\n", dir, strerror(errno));
 }
 
 /* ---- the notify reader ---- */
@@ -132,7 +150,7 @@ void harness_open(struct harness_proc *p, const char *dir, const char *name, int
 	memset(p, 0, sizeof(*p));
 	p->proc.ready_fd = -1;
 	p->notify_fd = -1;
-	snprintf(p->proc.name, sizeof(p->proc.name), "%s", name);
+	snprintf(p->name, sizeof(p->name), "%s", name);
 	snprintf(p->log, sizeof(p->log), "%s/%s.log", dir, name);
 	if (!notify)
 		return;
@@ -217,7 +235,8 @@ static pid_t spawn(const char *log, const char *notify, char *const argv[], cons
 
 void harness_start(struct harness_proc *p, char *const argv[], const char *const env[])
 {
-	ck_assert_msg(p->proc.pid <= 0, "%s is running already", p->proc.name);
+	ck_assert_msg(p->proc.pid <= 0, "%s is running already", p->name);
+	snprintf(p->proc.name, sizeof(p->proc.name), "%s", p->name);
 	p->proc.ready_fd = -1;
 	p->ready_at_start = atomic_load(&p->ready);
 	atomic_store(&p->stopping, 0);

@@ -24,7 +24,8 @@ typedef void (*harness_notify_fn)(struct harness_proc *p, const char *msg, void 
 
 struct harness_proc {
 	struct hc_proc proc; /* proc.pid: 0 when not running; proc.status once reaped */
-	char log[256];	     /* stdout and stderr are appended here ("": inherited) */
+	char name[32];
+	char log[256]; /* stdout and stderr are appended here ("": inherited) */
 	char notify_path[108];
 	int notify_fd; /* its notify socket when notify_path is set */
 	/* what came over the notify socket, over every start of the process */
@@ -79,6 +80,10 @@ int harness_stop(struct harness_proc *p, double timeout_s);
 /* Run argv to its end with its output appended to log (NULL: inherited) and NOTIFY_SOCKET
  * unset: its exit status, -1 when a signal ended it or it was killed after timeout_s. */
 int harness_run(char *const argv[], const char *log, double timeout_s);
+
+/* Remove dir and everything below it (nftw, no shell), unless HEADCAL_KEEP is set:
+ * then say on stderr that it was kept. */
+void harness_remove_dir(const char *dir);
 
 /* ---- sessions: the simulated cell and the daemon together (hc_session) ---- */
 

@@ -153,19 +153,13 @@ static int run_cli(struct cell *c, double timeout_s, const char *a1, const char 
 
 static void cleanup(struct cell *c)
 {
-	char cmd[300];
-
 	if (c->daemon.proc.pid > 0)
 		harness_stop(&c->daemon, 20);
 	if (c->sim.proc.pid > 0)
 		harness_stop(&c->sim, 10);
 	harness_close(&c->daemon);
 	harness_close(&c->sim);
-	if (!getenv("HEADCAL_KEEP")) {
-		snprintf(cmd, sizeof(cmd), "rm -rf '%s'", c->dir);
-		if (system(cmd) != 0)
-			fprintf(stderr, "could not remove %s\n", c->dir);
-	}
+	harness_remove_dir(c->dir);
 }
 
 static double jnum(struct json_object *o, const char *a, const char *b)

@@ -8,10 +8,8 @@
  * assignment. SIGTERM then ends the daemon cleanly. Real peers: headcald and headcal sim on
  * examples/cell.conf, each telling its readiness on its own notify socket; processes stopped by
  * PID. */
-#define _GNU_SOURCE /* nftw */
 #include <check.h>
 #include <errno.h>
-#include <ftw.h>
 #include <stdatomic.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -60,14 +58,6 @@ static char *replace(char *text, const char *from, const char *to)
 	strcat(out, at + strlen(from));
 	free(text);
 	return out;
-}
-
-static int rm_one(const char *path, const struct stat *st, int flag, struct FTW *ftw)
-{
-	(void)st;
-	(void)flag;
-	(void)ftw;
-	return remove(path);
 }
 
 struct answers {
@@ -324,8 +314,7 @@ START_TEST(malformed_datagrams_survived)
 	harness_close(&daemon_);
 	harness_close(&sim);
 	lcm_destroy(lcm);
-	if (!getenv("HEADCAL_KEEP"))
-		nftw(dir, rm_one, 16, FTW_DEPTH | FTW_PHYS);
+	harness_remove_dir(dir);
 }
 END_TEST
 

@@ -702,8 +702,6 @@ static void cell_start(struct cell *c, const struct hc_cfg_override *extra, int 
 
 static void cell_stop(struct cell *c)
 {
-	char cmd[300];
-
 	assert_running(c);
 	ck_assert_msg(hc_proc_stop(&c->daemon, 20000) == 0, "headcald did not exit 0 on SIGTERM");
 	hc_proc_stop(&c->sim, 10000);
@@ -714,13 +712,7 @@ static void cell_stop(struct cell *c)
 	headcal_move_request_t_unsubscribe(c->lcm, c->sub_req);
 	headcal_move_status_t_unsubscribe(c->lcm, c->sub_mstatus);
 	lcm_destroy(c->lcm);
-	if (!getenv("HEADCAL_KEEP")) {
-		snprintf(cmd, sizeof(cmd), "rm -rf '%s'", c->dir);
-		if (system(cmd) != 0)
-			fprintf(stderr, "could not remove %s\n", c->dir);
-	} else {
-		fprintf(stderr, "kept %s\n", c->dir);
-	}
+	harness_remove_dir(c->dir);
 }
 
 /* The safe state after a motion fault: a stop request for the move out, the probe in. */

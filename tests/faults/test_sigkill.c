@@ -6,12 +6,11 @@
  * store's hidden temporary name), the daemon must come up again on the same state and, at the
  * end, calibrate. The seed is printed; HEADCAL_FAULTS_SEED and HEADCAL_FAULTS_RUNS change it
  * and the number of kills. */
-#define _GNU_SOURCE /* nftw, pidfd syscalls */
+#define _GNU_SOURCE /* pidfd syscalls */
 #include <check.h>
 #include <dirent.h>
 #include <errno.h>
 #include <fcntl.h>
-#include <ftw.h>
 #include <pthread.h>
 #include <signal.h>
 #include <stdio.h>
@@ -45,14 +44,6 @@ static int runs(void)
 	int n = env ? atoi(env) : 15;
 
 	return n > 0 ? n : 15;
-}
-
-static int rm_one(const char *path, const struct stat *st, int flag, struct FTW *ftw)
-{
-	(void)st;
-	(void)flag;
-	(void)ftw;
-	return remove(path) < 0 ? -1 : 0;
 }
 
 /* The cell and the daemon in a new directory under /tmp (its name in work). */
@@ -238,8 +229,7 @@ START_TEST(sigkill_at_random_moments)
 	/* the spread must have reached into the cycle at least once */
 	ck_assert_int_gt(mid_cycle, 0);
 	hc_session_stop(s);
-	if (!getenv("HEADCAL_KEEP"))
-		nftw(work, rm_one, 16, FTW_DEPTH | FTW_PHYS);
+	harness_remove_dir(work);
 }
 END_TEST
 

@@ -10,11 +10,9 @@
  * (PTRACE_DETACH) the daemon must log that, WATCHDOG=1 must come again and the daemon must
  * accept a new calibration (aborted at once).
  * Processes are stopped by PID; the work directory goes unless HEADCAL_KEEP is set. */
-#define _GNU_SOURCE /* nftw */
 #include <check.h>
 #include <dirent.h>
 #include <errno.h>
-#include <ftw.h>
 #include <stdatomic.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -59,14 +57,6 @@ static void on_daemon_notify(struct harness_proc *p, const char *buf, void *user
 		feeds[n] = harness_now_s();
 		atomic_store(&n_feeds, n + 1);
 	}
-}
-
-static int rm_one(const char *path, const struct stat *st, int flag, struct FTW *ftw)
-{
-	(void)st;
-	(void)flag;
-	(void)ftw;
-	return remove(path) < 0 ? -1 : 0;
 }
 
 static int log_has(const char *path, const char *what)
@@ -418,8 +408,7 @@ START_TEST(watchdog_stops_while_acq_stalls)
 	free(cfg);
 	harness_close(&sim);
 	harness_close(&dmn);
-	if (!getenv("HEADCAL_KEEP"))
-		nftw(dir, rm_one, 16, FTW_DEPTH | FTW_PHYS);
+	harness_remove_dir(dir);
 }
 END_TEST
 
