@@ -1,6 +1,10 @@
 # headcal_core: the core library every program and test links. Groups, as in linuxptp's
 # makefile and chrony's Makefile.in: each list is one concern; the folder stays flat.
 
+# What the other groups share: the clocks and the arithmetic of absolute deadlines, and the
+# seeded generator the predictor and the simulated cell draw from.
+set(HEADCAL_BASE_SOURCES clock.c rng.c)
+
 # Kinematics, the axis-error planner and the measurement evaluation (C++17: Eigen, NLopt,
 # behind extern "C" functions that never throw), and their outputs.
 set(HEADCAL_KIN_SOURCES kin_robot.cpp kin_scara.cpp kin_dh.cpp kin_error.cpp robot_cfg.c)
@@ -29,7 +33,7 @@ set(HEADCAL_LINK_SOURCES link.c)
 # The operator's control socket: its protocol, the listening socket and the client.
 set(HEADCAL_CONTROL_SOURCES control.c)
 
-add_library(headcal_core STATIC ${HEADCAL_KIN_SOURCES} ${HEADCAL_PLAN_SOURCES}
+add_library(headcal_core STATIC ${HEADCAL_BASE_SOURCES} ${HEADCAL_KIN_SOURCES} ${HEADCAL_PLAN_SOURCES}
                                 ${HEADCAL_EVAL_SOURCES} ${HEADCAL_CONFIG_SOURCES}
                                 ${HEADCAL_IO_SOURCES} ${HEADCAL_CYCLE_SOURCES}
                                 ${HEADCAL_LINK_SOURCES} ${HEADCAL_CONTROL_SOURCES})
@@ -47,7 +51,7 @@ set_target_properties(headcal_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 # The C sources alone, for builds that leave the C++ part out (the fuzz targets).
 set(HEADCAL_CORE_C_SOURCES)
-foreach(src ${HEADCAL_CONFIG_SOURCES} ${HEADCAL_IO_SOURCES} ${HEADCAL_CYCLE_SOURCES} ${HEADCAL_LINK_SOURCES}
+foreach(src ${HEADCAL_BASE_SOURCES} ${HEADCAL_CONFIG_SOURCES} ${HEADCAL_IO_SOURCES} ${HEADCAL_CYCLE_SOURCES} ${HEADCAL_LINK_SOURCES}
             ${HEADCAL_CONTROL_SOURCES}
             ${HEADCAL_KIN_SOURCES} ${HEADCAL_PLAN_SOURCES} ${HEADCAL_EVAL_SOURCES})
   if(src MATCHES "\\.c$")

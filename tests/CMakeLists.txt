@@ -4,7 +4,8 @@
 set(HEADCAL_CORE_SUITES
     test_kin_scara test_kin_dh test_plan_scara test_plan_chain test_eval test_config
     test_config_corpus test_daemon_cfg test_sensor_cfg test_sensor_decode test_can_decode
-    test_cycle test_store test_log test_lcm_check test_lcmtypes test_link test_control)
+    test_cycle test_store test_log test_lcm_check test_lcmtypes test_link test_control
+    test_clock test_rng)
 # Against the simulated cell or its encoder node (the CANopen master, the acquisition thread).
 set(HEADCAL_SIM_SUITES test_sim test_sim_cell test_canopen test_acq)
 # Through the CLI's subcommands too (plan and map, accuracy).
@@ -32,6 +33,11 @@ headcal_unit_suite(test_daemon_msg headcald_msg)
 foreach(t test_config_corpus test_lcm_check test_store test_cycle test_canopen)
   set_property(TEST ${t} APPEND PROPERTY LABELS faults)
 endforeach()
+
+# The integration tests' process harness (harness.h): the programs as child processes with a
+# log and a notify socket each, one reader thread for every notify socket, stop by PID.
+add_library(headcal_test_harness STATIC harness.c)
+target_link_libraries(headcal_test_harness PUBLIC headcal_sim PkgConfig::CHECK Threads::Threads)
 
 # Harnesses with rules of their own. vcan first: it defines the VM fixture the others use.
 add_subdirectory(vcan)     # SocketCAN in a QEMU VM (label vcan)

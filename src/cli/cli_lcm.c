@@ -1,6 +1,7 @@
 /* What the subcommands that follow headcald over LCM share: the config, and the cycle status
  * drawn as a progress line (status, watch; anyone may read them). */
 #include "hc_lcm_check.h"
+#include "hc_clock.h"
 #include "hc_cli.h"
 #include <headcal/hc_config.h>
 #include "hc_cycle.h"
@@ -16,13 +17,6 @@
 #include <string.h>
 #include <time.h>
 #include <unistd.h>
-
-static double now_s(void)
-{
-	struct timespec ts;
-	clock_gettime(CLOCK_MONOTONIC, &ts);
-	return (double)ts.tv_sec + ts.tv_nsec * 1e-9;
-}
 
 int hc_cli_load_config(const char *path, struct hc_config *cfg)
 {
@@ -55,7 +49,7 @@ static void on_status(const lcm_recv_buf_t *rbuf, const char *ch, const headcal_
 
 	(void)rbuf;
 	(void)ch;
-	a->last = now_s();
+	a->last = hc_clock_mono_s();
 	if (a->request_id && m->request_id == a->request_id && m->message &&
 	    (!strncmp(m->message, "accepted:", 9) || !strncmp(m->message, "rejected:", 9))) {
 		a->got = !strncmp(m->message, "accepted:", 9) ? 1 : -1;
@@ -125,14 +119,14 @@ int hc_cli_follow(const struct hc_config *cfg, long long request_id, int quiet, 
 	a.seen_busy = request_id != 0; /* a started cycle: its first idle status ends it */
 	hc_channel(ch_status, sizeof(ch_status), cfg->robot.name, "STATUS");
 	sub = lcm_subscribe(l, ch_status, on_status_raw, &a);
-	t0 = a.last = now_s();
+	t0 = a.last = hc_clock_mono_s();
 	while (!a.done) {
 		lcm_handle_timeout(l, 200);
-		if (now_s() - a.last > 15.0) {
+		if (hc_clock_mono_s() - a.last > 15.0) {
 			fprintf(stderr, "headcal: no status from headcald for 15 s\n");
 			break;
 		}
-		if (timeout_s > 0 && now_s() - t0 > timeout_s) {
+		if (timeout_s > 0 && hc_clock_mono_s() - t0 > timeout_s) {
 			fprintf(stderr, "headcal: still running after %.0f s\n", timeout_s);
 			break;
 		}

@@ -25,7 +25,7 @@ int hcd_control_open(struct hcd *d, struct hc_error *err)
 		return fd;
 	d->listen_fd = fd;
 	/* unique and rising across restarts: a request id names one command in the logs */
-	d->next_request_id = hcd_utime() * 16;
+	d->next_request_id = hc_clock_utime() * 16;
 	hc_log(HC_LOG_INFO, "control socket %s (group %s)", d->cfg.daemon.control_socket,
 	       d->cfg.daemon.operator_group);
 	return 0;

@@ -9,6 +9,7 @@
 #include "hc_acq.h"
 #include "hc_can.h"
 #include "hc_canopen.h"
+#include "hc_clock.h"
 #include <headcal/hc_config.h>
 #include "hc_control.h"
 #include "hc_cycle.h"
@@ -145,9 +146,6 @@ struct hcd {
 
 	struct hc_ratelimit rl_enc, rl_cmd, rl_pub;
 };
-
-int64_t hcd_mono_ns(void);
-int64_t hcd_utime(void);
 
 /* Build the evaluation input from the cycle's record, run it, and make the JSON result.
  * 0, or a negative errno with err (the evaluation's refusal). */

@@ -2,6 +2,7 @@
  * on the daemon's control socket and followed over LCM, as an operator would. */
 #define _GNU_SOURCE
 #include "hc_lcm_check.h"
+#include "hc_clock.h"
 #include <headcal/hc_config.h>
 #include "hc_cycle.h"
 #include <headcal/hc_daemon_cfg.h>
@@ -367,22 +368,6 @@ struct follow {
 	int have_key;
 };
 
-static int64_t utime_now(void)
-{
-	struct timespec ts;
-
-	clock_gettime(CLOCK_REALTIME, &ts);
-	return (int64_t)ts.tv_sec * 1000000LL + ts.tv_nsec / 1000;
-}
-
-static double now_s(void)
-{
-	struct timespec ts;
-
-	clock_gettime(CLOCK_MONOTONIC, &ts);
-	return (double)ts.tv_sec + ts.tv_nsec * 1e-9;
-}
-
 /* Ask the daemon on its control socket, as an operator would: 1 accepted, 0 rejected (why in
  * f->msg), negative errno when there is no answer. A start's request id is the daemon's. */
 static int command(struct follow *f, enum hc_control_command cmd)
@@ -457,7 +442,7 @@ static void on_status(const lcm_recv_buf_t *rb, const char *ch, const headcal_cy
 	if (strcmp(msg, f->jogged) != 0)
 		f->jogging = f->confirming = 0;
 	if (f->run->operator_jogs && !f->jogging && !f->confirming && m->num_joints > 0) {
-		headcal_move_request_t r = {.utime = utime_now(),
+		headcal_move_request_t r = {.utime = hc_clock_utime(),
 					    .robot = f->s->cfg->robot.name,
 					    .seq = f->jog_seq + 1,
 					    .num_joints = m->num_joints,
@@ -535,7 +520,7 @@ struct json_object *hc_session_calibrate(struct hc_session *s, const struct hc_s
 	headcal_result_t_subscription_t *sub_result;
 	lcm_subscription_t *sub_move;
 	char url[320], ch[128];
-	double start = now_s(), timeout = run->timeout_s > 0 ? run->timeout_s : 600;
+	double start = hc_clock_mono_s(), timeout = run->timeout_s > 0 ? run->timeout_s : 600;
 	double sent = 0;
 	struct json_object *o = NULL;
 	struct hc_store *store;
@@ -569,7 +554,7 @@ struct json_object *hc_session_calibrate(struct hc_session *s, const struct hc_s
 	while (!f.finished) {
 		struct pollfd pfd[2] = {{.fd = lcm_get_fileno(f.lcm), .events = POLLIN},
 					{.fd = s->stop_fd, .events = POLLIN}};
-		double t = now_s();
+		double t = hc_clock_mono_s();
 
 		if (!f.accepted && t - sent > 2) { /* until the daemon listens */
 			int rc = command(&f, HC_CONTROL_START);

@@ -6,12 +6,11 @@
  * store's hidden temporary name), the daemon must come up again on the same state and, at the
  * end, calibrate. The seed is printed; HEADCAL_FAULTS_SEED and HEADCAL_FAULTS_RUNS change it
  * and the number of kills. */
-#define _GNU_SOURCE /* nftw, pidfd syscalls */
+#define _GNU_SOURCE /* pidfd syscalls */
 #include <check.h>
 #include <dirent.h>
 #include <errno.h>
 #include <fcntl.h>
-#include <ftw.h>
 #include <pthread.h>
 #include <signal.h>
 #include <stdio.h>
@@ -27,6 +26,9 @@
 #include <headcal/hc_config.h>
 #include "hc_sim_session.h"
 #include "hc_store.h"
+
+#include "../harness.h"
+#include "hc_clock.h"
 
 static const struct hc_cfg_override fast[] = {
     {"sim", "speed_deg_s", "360"},
@@ -44,45 +46,13 @@ static int runs(void)
 	return n > 0 ? n : 15;
 }
 
-static int rm_one(const char *path, const struct stat *st, int flag, struct FTW *ftw)
-{
-	(void)st;
-	(void)flag;
-	(void)ftw;
-	return remove(path) < 0 ? -1 : 0;
-}
-
 /* The cell and the daemon in a new directory under /tmp (its name in work). */
 static struct hc_session *start(const char *tag, char *work, size_t len)
 {
-	struct hc_session_opts o = {0};
-	struct hc_error err = {0};
-	struct hc_session *s;
-	char path[512];
-	const char *src = getenv("HEADCAL_SOURCE_DIR");
+	char name[64];
 
-	snprintf(work, len, "/tmp/headcal-faults-%s-XXXXXX", tag);
-	ck_assert_ptr_nonnull(mkdtemp(work));
-	snprintf(path, sizeof(path), "%s/examples/cell.conf", src ? src : HEADCAL_SOURCE_DIR);
-	o.config = path;
-	o.workdir = work;
-	o.overrides = fast;
-	o.n_overrides = NFAST;
-	o.headcal = getenv("HEADCAL_BIN");
-	o.headcald = getenv("HEADCALD_BIN");
-	o.ready_timeout_ms = 600000;
-	o.stop_fd = -1;
-	s = hc_session_start(&o, &err);
-	ck_assert_msg(s != NULL, "%s", err.msg);
-	return s;
-}
-
-static double now_s(void)
-{
-	struct timespec ts;
-
-	clock_gettime(CLOCK_MONOTONIC, &ts);
-	return ts.tv_sec + ts.tv_nsec * 1e-9;
+	snprintf(name, sizeof(name), "headcal-faults-%s", tag);
+	return harness_session(name, fast, NFAST, NULL, 0, 600000, work, len);
 }
 
 /* A whole file read and parsed strictly: one JSON object and nothing after it. */
@@ -194,9 +164,9 @@ START_TEST(sigkill_at_random_moments)
 		seed, nruns);
 	srand(seed);
 	/* how long one calibration takes here, to spread the kills over it */
-	t0 = now_s();
+	t0 = hc_clock_mono_s();
 	res = hc_session_calibrate(s, &run, &err);
-	took = now_s() - t0;
+	took = hc_clock_mono_s() - t0;
 	ck_assert_msg(res != NULL, "first calibration: %s", err.msg);
 	json_object_put(res);
 	fprintf(stderr, "sigkill: one calibration takes %.1f s\n", took);
@@ -259,8 +229,7 @@ START_TEST(sigkill_at_random_moments)
 	/* the spread must have reached into the cycle at least once */
 	ck_assert_int_gt(mid_cycle, 0);
 	hc_session_stop(s);
-	if (!getenv("HEADCAL_KEEP"))
-		nftw(work, rm_one, 16, FTW_DEPTH | FTW_PHYS);
+	harness_remove_dir(work);
 }
 END_TEST
 

@@ -186,8 +186,8 @@ static void on_status(const lcm_recv_buf_t *rb, const char *ch, const headcal_cy
 
 	(void)rb;
 	(void)ch;
-	if (m->message && (!strncmp(m->message, "accepted:", 9) ||
-			   !strncmp(m->message, "rejected:", 9))) {
+	if (m->message &&
+	    (!strncmp(m->message, "accepted:", 9) || !strncmp(m->message, "rejected:", 9))) {
 		w->answered_id = m->request_id;
 		snprintf(w->answer, sizeof(w->answer), "%s", m->message);
 	} else {
@@ -238,8 +238,8 @@ static void on_request(const lcm_recv_buf_t *rb, const char *ch, const headcal_m
 HC_LCM_CHECKED_HANDLER(on_request_raw, headcal_move_request_t, hc_lcm_decode_move_request,
 		       on_request, NULL)
 
-static void on_move_status(const lcm_recv_buf_t *rb, const char *ch,
-			   const headcal_move_status_t *m, void *user)
+static void on_move_status(const lcm_recv_buf_t *rb, const char *ch, const headcal_move_status_t *m,
+			   void *user)
 {
 	struct watch *w = user;
 	int i;
@@ -292,7 +292,8 @@ static void watch_open(struct watch *w, const struct hc_config *cfg)
 	channel(w, "MOVE_STATUS", ch, sizeof(ch));
 	w->subs[2] = lcm_subscribe(w->lcm, ch, on_move_status_raw, w);
 	channel(w, "JOINTS", ch, sizeof(ch));
-	w->subs[3] = (lcm_subscription_t *)headcal_joint_state_t_subscribe(w->lcm, ch, on_joints, w);
+	w->subs[3] =
+	    (lcm_subscription_t *)headcal_joint_state_t_subscribe(w->lcm, ch, on_joints, w);
 }
 
 static void watch_close(struct watch *w)
@@ -302,7 +303,8 @@ static void watch_close(struct watch *w)
 	for (i = 0; i < 3; i++)
 		if (w->subs[i])
 			lcm_unsubscribe(w->lcm, w->subs[i]);
-	headcal_joint_state_t_unsubscribe(w->lcm, (headcal_joint_state_t_subscription_t *)w->subs[3]);
+	headcal_joint_state_t_unsubscribe(w->lcm,
+					  (headcal_joint_state_t_subscription_t *)w->subs[3]);
 	lcm_destroy(w->lcm);
 }
 
@@ -440,8 +442,8 @@ START_TEST(control)
 	const struct hc_config *cfg = hc_session_config(s);
 	char out[600], *text, state[600];
 	const char *bin = getenv("HEADCAL_BIN");
-	char *start_x[] = {(char *)bin,		  "start", "--config", (char *)hc_session_path(s, "config"),
-			   "--axes", "x", "--wait", NULL};
+	char *start_x[] = {(char *)bin, "start", "--config", (char *)hc_session_path(s, "config"),
+			   "--axes",	"x",	 "--wait",   NULL};
 	struct watch w;
 	gid_t gid;
 	int rc;
@@ -512,8 +514,7 @@ END_TEST
 
 /* An LCM datagram for channel ch with payload, as udpm sends a short message (lcm_udpm.c):
  * magic "LC02", a sequence number, the channel with its NUL, the payload. */
-static size_t lcm_datagram(uint8_t *buf, size_t cap, const char *ch, const void *payload,
-			   size_t n)
+static size_t lcm_datagram(uint8_t *buf, size_t cap, const char *ch, const void *payload, size_t n)
 {
 	size_t at = 0, cl = strlen(ch) + 1;
 	uint32_t magic = htonl(0x4c433032), seq = htonl(1);
@@ -557,7 +558,8 @@ static void unicast_from_another_namespace(const uint8_t *msg, size_t len)
 		fd = socket(AF_INET, SOCK_DGRAM, 0);
 		usleep(300000); /* the link comes up */
 		for (int k = 0; k < 3; k++)
-			if (sendto(fd, msg, len, 0, (struct sockaddr *)&to, sizeof(to)) != (ssize_t)len)
+			if (sendto(fd, msg, len, 0, (struct sockaddr *)&to, sizeof(to)) !=
+			    (ssize_t)len)
 				_exit(4);
 		_exit(0);
 	}
@@ -610,8 +612,8 @@ START_TEST(lcm)
 				       .command = HEADCAL_COMMAND_T_START};
 		int n = headcal_command_t_encode(payload, 0, sizeof(payload), &m);
 		channel(&w, "COMMAND", ch, sizeof(ch));
-		unicast_from_another_namespace(dgram, lcm_datagram(dgram, sizeof(dgram), ch,
-								   payload, (size_t)n));
+		unicast_from_another_namespace(
+		    dgram, lcm_datagram(dgram, sizeof(dgram), ch, payload, (size_t)n));
 		wait_answer(&w, 2002, "rejected: start and confirm");
 	}
 	watch_for(&w, 1.0);
@@ -721,7 +723,8 @@ START_TEST(link_messages)
 			 * session and seq) long before the robot can be there */
 			const struct req *q = &w.req[0];
 			forge_status(&w, &wrong, q->session, q->seq, HEADCAL_MOVE_STATUS_T_DONE);
-			forge_status(&w, &key, q->session ^ 0x10, q->seq, HEADCAL_MOVE_STATUS_T_DONE);
+			forge_status(&w, &key, q->session ^ 0x10, q->seq,
+				     HEADCAL_MOVE_STATUS_T_DONE);
 			forge_status(&w, &key, q->session, q->seq + 7, HEADCAL_MOVE_STATUS_T_DONE);
 			forge_status(&w, &key, q->session, q->seq, HEADCAL_MOVE_STATUS_T_DONE);
 			forged_t = now_s();
@@ -871,7 +874,8 @@ int main(void)
 	struct {
 		const char *name;
 		const TTest *test;
-	} cases[] = {{"control", control}, {"lcm", lcm}, {"link", link_messages}, {"replay", replay}};
+	} cases[] = {
+	    {"control", control}, {"lcm", lcm}, {"link", link_messages}, {"replay", replay}};
 	size_t i;
 
 	if (geteuid() != 0) {
