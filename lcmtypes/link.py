@@ -123,7 +123,8 @@ class Daemon:
         if not verify(key, status):
             return BAD_TAG
         if status.status == move_status_t.IDLE and status.seq == 0:
-            self.peer_nonce = status.nonce  # whichever session it follows: only the nonce
+            if status.nonce:  # whichever session it follows: only the nonce (never 0)
+                self.peer_nonce = status.nonce
             return OK
         if status.session != self.session:
             return OTHER_SESSION
@@ -131,7 +132,8 @@ class Daemon:
             return OLD_SEQ
         if status.seq > outstanding:
             return FUTURE_SEQ
-        self.peer_nonce = status.nonce
+        if status.nonce:
+            self.peer_nonce = status.nonce
         return OK
 
     def stamp(self, req):

@@ -333,7 +333,9 @@ int hc_control_ask(int fd, const struct hc_control_request *r, int timeout_ms, c
 	n = hc_control_format_request(r, buf, sizeof(buf));
 	if (n < 0)
 		return n;
-	if (write(fd, buf, (size_t)n) != n)
+	/* a daemon that refuses the peer answers and closes before reading: the answer is
+	 * there to read even when the request could not be written whole */
+	if (send(fd, buf, (size_t)n, MSG_NOSIGNAL) != n && errno != EPIPE && errno != ECONNRESET)
 		return -errno;
 	n = hc_control_read_line(fd, buf, sizeof(buf), timeout_ms);
 	if (n <= 0)

@@ -246,7 +246,8 @@ enum hc_link_verdict hc_link_daemon_check(struct hc_link_daemon *d, const struct
 		/* whichever session it follows: an announcement only teaches the nonce, and a
 		 * replayed one teaches a stale nonce that the controller refuses (nothing moves)
 		 * until the next genuine one */
-		d->peer_nonce = m->nonce;
+		if (m->nonce)
+			d->peer_nonce = m->nonce;
 		return HC_LINK_OK;
 	}
 	if (m->session != d->session)
@@ -255,7 +256,8 @@ enum hc_link_verdict hc_link_daemon_check(struct hc_link_daemon *d, const struct
 		return HC_LINK_OLD_SEQ; /* nothing is in flight but what was answered */
 	if (m->seq > outstanding)
 		return HC_LINK_FUTURE_SEQ;
-	d->peer_nonce = m->nonce;
+	if (m->nonce) /* 0 is never drawn: a status that says 0 teaches nothing */
+		d->peer_nonce = m->nonce;
 	return HC_LINK_OK;
 }
 

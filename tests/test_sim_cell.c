@@ -25,6 +25,7 @@
 #include <headcal/hc_sensor.h>
 #include "hc_sim_session.h"
 #include "hc_clock.h"
+#include <headcal/hc_link.h>
 
 static struct hc_config cfg;
 static char dir[64];
@@ -42,6 +43,9 @@ static struct hc_sim *cell(void)
 	snprintf(dir, sizeof(dir), "/tmp/test_sim_cell_XXXXXX");
 	ck_assert_ptr_nonnull(mkdtemp(dir));
 	snprintf(cfg.can.bus, sizeof(cfg.can.bus), "%s/can", dir);
+	/* the controller takes only requests signed with the cell's link key */
+	snprintf(cfg.cycle.key_file, sizeof(cfg.cycle.key_file), "%s/link.key", dir);
+	ck_assert_msg(hc_link_key_create(cfg.cycle.key_file, &err) == 0, "%s", err.msg);
 	snprintf(path, sizeof(path), "%s/truth.json", dir);
 	o.truth_path = path;
 	s = hc_sim_create(&cfg, &o, &err);
@@ -267,6 +271,10 @@ struct statuses {
 	int64_t seq[16];
 	int status[16];
 	char msg[16][160];
+	/* the test plays the daemon's side of the link */
+	struct hc_link_daemon link;
+	struct hc_link_key key;
+	int announcements, unsigned_seen;
 };
 
 static void on_status(const lcm_recv_buf_t *rb, const char *ch, const headcal_move_status_t *m,
@@ -276,6 +284,14 @@ static void on_status(const lcm_recv_buf_t *rb, const char *ch, const headcal_mo
 
 	(void)rb;
 	(void)ch;
+	if (m->tag_len != HC_LINK_TAG_LEN)
+		st->unsigned_seen++;
+	if (hc_link_daemon_check(&st->link, &st->key, m, m->seq) != HC_LINK_OK)
+		return;
+	if (m->status == HEADCAL_MOVE_STATUS_T_IDLE) {
+		st->announcements++; /* the controller's nonce, learnt */
+		return;
+	}
 	if (st->n < 16) {
 		st->seq[st->n] = m->seq;
 		st->status[st->n] = m->status;
@@ -297,7 +313,10 @@ static void wait_statuses(lcm_t *lcm, struct statuses *st, int want)
 	ck_assert_int_ge(st->n, want);
 }
 
-static void request(lcm_t *lcm, const char *robot, int64_t seq, int n, char **names, double *target)
+/* A request as the daemon sends it: its session, the controller's nonce, signed (key NULL:
+ * unsigned). */
+static void request_as(lcm_t *lcm, const struct statuses *st, const struct hc_link_key *key,
+		       const char *robot, int64_t seq, int n, char **names, double *target)
 {
 	headcal_move_request_t m = {.utime = 1,
 				    .robot = (char *)robot,
@@ -305,9 +324,16 @@ static void request(lcm_t *lcm, const char *robot, int64_t seq, int n, char **na
 				    .num_joints = n,
 				    .joint_name = names,
 				    .target = target};
+	uint8_t tag[HC_LINK_TAG_LEN];
 
+	hc_link_daemon_stamp(&st->link, &m);
+	if (key)
+		ck_assert_int_eq(hc_link_sign_request(key, &m, tag), 0);
 	ck_assert_int_eq(headcal_move_request_t_publish(lcm, "HEADCAL_CELL1_MOVE_REQUEST", &m), 0);
 }
+
+#define request(lcm, robot, seq, n, names, target)                                                 \
+	request_as((lcm), &st, &st.key, (robot), (seq), (n), (names), (target))
 
 START_TEST(controller_answers_over_lcm)
 {
@@ -322,7 +348,25 @@ START_TEST(controller_answers_over_lcm)
 	headcal_move_status_t_subscription_t *sub =
 	    headcal_move_status_t_subscribe(lcm, "HEADCAL_CELL1_MOVE_STATUS", on_status, &st);
 	r.stop = eventfd(0, EFD_CLOEXEC);
+	ck_assert_int_eq(hc_link_daemon_init(&st.link), 0);
+	{
+		struct hc_error err = {0};
+		ck_assert_int_eq(hc_link_key_load(cfg.cycle.key_file, &st.key, &err), 0);
+	}
 	ck_assert_int_eq(pthread_create(&r.th, NULL, run_cell, &r), 0);
+	/* the controller announces its nonce while idle; nothing is sent before */
+	while (!st.announcements)
+		lcm_handle_timeout(lcm, 100);
+	ck_assert(st.link.peer_nonce != 0);
+	/* unsigned, or signed under another key: not taken, not answered */
+	{
+		struct hc_link_key other = st.key;
+		other.k[3] ^= 1;
+		request_as(lcm, &st, NULL, "cell1", 5, 3, names, far);
+		request_as(lcm, &st, &other, "cell1", 6, 3, names, far);
+		lcm_handle_timeout(lcm, 300);
+		ck_assert_int_eq(st.n, 0);
+	}
 
 	request(lcm, "cell1", 7, 3, names, q);
 	wait_statuses(lcm, &st, 3);
@@ -349,6 +393,14 @@ START_TEST(controller_answers_over_lcm)
 	ck_assert_msg(strstr(st.msg[4], "q7"), "%s", st.msg[4]);
 	ck_assert_int_eq(st.seq[5], 11); /* cell2's request was not this cell's to answer */
 	ck_assert_int_eq(st.status[5], HEADCAL_MOVE_STATUS_T_DONE);
+	ck_assert_int_eq(st.unsigned_seen, 0); /* every status it sent was signed */
+	/* a replay of a request it took is refused (its nonce was drawn again) */
+	{
+		int before = st.n;
+		request(lcm, "cell1", 7, 3, names, q);
+		lcm_handle_timeout(lcm, 300);
+		ck_assert_int_eq(st.n, before);
+	}
 
 	{
 		uint64_t one = 1;

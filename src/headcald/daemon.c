@@ -143,6 +143,9 @@ static void publish_joints(struct hcd *d)
 
 /* --- actions --- */
 
+static void send_move(struct hcd *d, uint32_t cycle_seq, const double *target, int n,
+		      const char *what);
+
 /* The cycle's move failed before it left: it sees a FAILED status for its seq. */
 static void move_failed(struct hcd *d, uint32_t cycle_seq, const char *why)
 {
@@ -186,6 +189,12 @@ static void do_move(struct hcd *d, const struct hc_cycle_action *a)
 	if (a->u.move.manual) {
 		char buf[256];
 		size_t n = 0;
+		if (target_outside(r, a->u.move.q, a->u.move.n, buf, sizeof(buf))) {
+			d->counters[HCD_C_TARGETS_REFUSED]++;
+			d->target_n = 0; /* not shown to the operator either */
+			move_failed(d, a->u.move.seq, buf);
+			return;
+		}
 		for (j = 0; j < r->n_joints && n < sizeof(buf); j++)
 			n += (size_t)snprintf(
 			    buf + n, sizeof(buf) - n, " %s=%.4f", r->joint[j].name,
@@ -194,56 +203,62 @@ static void do_move(struct hcd *d, const struct hc_cycle_action *a)
 		hc_log(HC_LOG_NOTICE, "%s:%s (deg/mm); then 'headcal confirm'", a->msg, buf);
 		return;
 	}
-	{
-		headcal_move_request_t msg;
-		char *names[HC_MAX_JOINTS];
-		double q[HC_MAX_JOINTS];
-		uint8_t tag[HC_LINK_TAG_LEN];
-		char why[256];
+	send_move(d, a->u.move.seq, a->u.move.q, a->u.move.n, a->msg);
+}
 
-		if (target_outside(r, a->u.move.q, a->u.move.n, why, sizeof(why))) {
-			d->counters[HCD_C_TARGETS_REFUSED]++;
-			move_failed(d, a->u.move.seq, why);
-			return;
-		}
-		memset(&msg, 0, sizeof(msg));
-		msg.utime = hc_clock_utime();
-		msg.robot = (char *)r->name;
-		msg.seq = d->wire_seq + 1;
-		msg.num_joints = a->u.move.n;
-		for (j = 0; j < a->u.move.n; j++) {
-			names[j] = (char *)r->joint[j].name;
-			q[j] = a->u.move.q[j];
-		}
-		msg.joint_name = names;
-		msg.target = q;
-		if (d->authenticate) {
-			if (!d->link.peer_nonce) {
-				snprintf(why, sizeof(why),
-					 "the robot controller has not announced itself: no "
-					 "authenticated status on %s (is it running, with the same "
-					 "key?)",
-					 d->ch_move_status);
-				move_failed(d, a->u.move.seq, why);
-				return;
-			}
-			hc_link_daemon_stamp(&d->link, &msg);
-			if (hc_link_sign_request(&d->key, &msg, tag) < 0) {
-				move_failed(d, a->u.move.seq,
-					    "the move request could not be signed");
-				return;
-			}
-		}
-		hc_log(HC_LOG_INFO, "move %u (seq %lld): %s", a->u.move.seq, (long long)msg.seq,
-		       a->msg);
-		if (hc_lcmpub_publish(d->pub, d->ch_move_req, &hc_lcmpub_move_request, &msg) < 0) {
-			move_failed(d, a->u.move.seq, "the move request could not be queued");
-			return;
-		}
-		d->wire_seq = msg.seq;
-		d->move_wire = msg.seq;
-		d->move_cycle_seq = a->u.move.seq;
+/* Send (or send again, under a new wire seq) the cycle's move cycle_seq to target. */
+static void send_move(struct hcd *d, uint32_t cycle_seq, const double *target, int n,
+		      const char *what)
+{
+	const struct hc_robot *r = &d->cfg.robot;
+	headcal_move_request_t msg;
+	char *names[HC_MAX_JOINTS];
+	double q[HC_MAX_JOINTS];
+	uint8_t tag[HC_LINK_TAG_LEN];
+	char why[256];
+	int j;
+
+	if (target_outside(r, target, n, why, sizeof(why))) {
+		d->counters[HCD_C_TARGETS_REFUSED]++;
+		move_failed(d, cycle_seq, why);
+		return;
 	}
+	memset(&msg, 0, sizeof(msg));
+	msg.utime = hc_clock_utime();
+	msg.robot = (char *)r->name;
+	msg.seq = d->wire_seq + 1;
+	msg.num_joints = n;
+	for (j = 0; j < n; j++) {
+		names[j] = (char *)r->joint[j].name;
+		q[j] = target[j];
+	}
+	msg.joint_name = names;
+	msg.target = q;
+	if (d->authenticate) {
+		if (!d->link.peer_nonce) {
+			snprintf(why, sizeof(why),
+				 "the robot controller has not announced itself: no authenticated "
+				 "status on %s (is it running, with the same key?)",
+				 d->ch_move_status);
+			move_failed(d, cycle_seq, why);
+			return;
+		}
+		hc_link_daemon_stamp(&d->link, &msg);
+		if (hc_link_sign_request(&d->key, &msg, tag) < 0) {
+			move_failed(d, cycle_seq, "the move request could not be signed");
+			return;
+		}
+	}
+	hc_log(HC_LOG_INFO, "move %u (seq %lld): %s", cycle_seq, (long long)msg.seq, what);
+	if (hc_lcmpub_publish(d->pub, d->ch_move_req, &hc_lcmpub_move_request, &msg) < 0) {
+		move_failed(d, cycle_seq, "the move request could not be queued");
+		return;
+	}
+	d->wire_seq = msg.seq;
+	d->move_wire = msg.seq;
+	d->move_cycle_seq = cycle_seq;
+	d->move_nonce = msg.nonce;
+	d->move_taken = 0;
 }
 
 /* Send a stop (a request without joints), now and again from on_tick until the controller
@@ -611,9 +626,23 @@ static void on_move_status(const lcm_recv_buf_t *rbuf, const char *channel,
 			return;
 		}
 	}
+	if (m->seq == 0 && m->status == HEADCAL_MOVE_STATUS_T_IDLE) {
+		/* the controller's nonce changed while a request it has not taken is out (it
+		 * went out with the old one): send it again under the new one */
+		if (d->authenticate && d->move_wire && !d->move_taken &&
+		    d->link.peer_nonce != d->move_nonce) {
+			hc_log(HC_LOG_NOTICE,
+			       "move %u (seq %lld) not taken by the controller: its "
+			       "nonce changed; sending it again",
+			       d->move_cycle_seq, (long long)d->move_wire);
+			d->prev_move_wire = d->move_wire;
+			send_move(d, d->move_cycle_seq, d->target, d->target_n, "again");
+		}
+		return;
+	}
 	if (m->seq <= 0 || m->status < HEADCAL_MOVE_STATUS_T_ACCEPTED ||
 	    m->status > HEADCAL_MOVE_STATUS_T_FAILED)
-		return; /* an announcement (its nonce is learnt), or nothing we know */
+		return; /* nothing we know */
 	if (d->stop_pending && m->seq == d->stop_wire) {
 		hc_log(HC_LOG_INFO, "stop (seq %lld) answered: %s", (long long)m->seq,
 		       m->status == HEADCAL_MOVE_STATUS_T_FAILED ? "failed" : "done");
@@ -624,6 +653,7 @@ static void on_move_status(const lcm_recv_buf_t *rbuf, const char *channel,
 	}
 	if (!d->move_wire || m->seq != d->move_wire)
 		return; /* a superseded move's answer, or another's */
+	d->move_taken = 1;
 	ev.u.move.seq = d->move_cycle_seq;
 	ev.u.move.status = m->status == HEADCAL_MOVE_STATUS_T_ACCEPTED ? HC_MOVE_ACCEPTED
 			   : m->status == HEADCAL_MOVE_STATUS_T_MOVING ? HC_MOVE_MOVING

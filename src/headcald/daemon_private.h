@@ -91,6 +91,8 @@ struct hcd {
 	int64_t wire_seq;	 /* the last seq sent */
 	int64_t move_wire;	 /* the move in flight (0: none) */
 	uint32_t move_cycle_seq; /* its seq in the cycle's numbering */
+	int64_t move_nonce;	 /* the controller nonce it carried */
+	int move_taken;		 /* the controller answered it */
 	int64_t prev_move_wire;	 /* the last move a stop superseded: its answers are expected */
 	int stop_pending;	 /* a stop not yet answered */
 	int64_t stop_wire, stop_since, stop_sent;

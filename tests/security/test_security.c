@@ -44,6 +44,7 @@
 
 #include <headcal/hc_config.h>
 #include <headcal/hc_link.h>
+#include "hc_clock.h"
 #include "hc_cycle.h"
 #include "hc_lcm_check.h"
 #include "hc_sim_session.h"
@@ -56,22 +57,6 @@ static const char *source_dir(void)
 {
 	const char *d = getenv("HEADCAL_SOURCE_DIR");
 	return d ? d : HEADCAL_SOURCE_DIR;
-}
-
-static double now_s(void)
-{
-	struct timespec ts;
-
-	clock_gettime(CLOCK_MONOTONIC, &ts);
-	return ts.tv_sec + ts.tv_nsec * 1e-9;
-}
-
-static int64_t utime_now(void)
-{
-	struct timespec ts;
-
-	clock_gettime(CLOCK_REALTIME, &ts);
-	return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
 }
 
 /* Quicker than the demo's robot, as in tests/e2e. */
@@ -176,6 +161,7 @@ struct watch {
 	double q[8];
 	int have_q;
 	double q2_max;
+	int64_t ctrl_nonce; /* the controller's, from its latest status */
 };
 
 static void on_status(const lcm_recv_buf_t *rb, const char *ch, const headcal_cycle_status_t *m,
@@ -223,7 +209,7 @@ static void on_request(const lcm_recv_buf_t *rb, const char *ch, const headcal_m
 	if (w->n_req >= MAX_REQ)
 		return;
 	q = &w->req[w->n_req];
-	q->t = now_s();
+	q->t = hc_clock_mono_s();
 	q->session = m->session;
 	q->nonce = m->nonce;
 	q->seq = m->seq;
@@ -246,12 +232,14 @@ static void on_move_status(const lcm_recv_buf_t *rb, const char *ch, const headc
 
 	(void)rb;
 	(void)ch;
+	if (m->utime != 1)
+		w->ctrl_nonce = m->nonce; /* public: any status says it */
 	if (m->status != HEADCAL_MOVE_STATUS_T_DONE)
 		return;
-	/* the controller's own (the test's forgeries carry nonce 1) */
+	/* the controller's own (the test's forgeries say utime 1) */
 	for (i = 0; i < w->n_req; i++)
-		if (w->req[i].seq == m->seq && !w->done_t[i] && m->nonce != 1)
-			w->done_t[i] = now_s();
+		if (w->req[i].seq == m->seq && !w->done_t[i] && m->utime != 1)
+			w->done_t[i] = hc_clock_mono_s();
 }
 HC_LCM_CHECKED_HANDLER(on_move_status_raw, headcal_move_status_t, hc_lcm_decode_move_status,
 		       on_move_status, NULL)
@@ -310,9 +298,9 @@ static void watch_close(struct watch *w)
 
 static void watch_for(struct watch *w, double seconds)
 {
-	double t0 = now_s();
+	double t0 = hc_clock_mono_s();
 
-	while (now_s() - t0 < seconds)
+	while (hc_clock_mono_s() - t0 < seconds)
 		lcm_handle_timeout(w->lcm, 20);
 }
 
@@ -339,7 +327,7 @@ static void fresh_status(struct watch *w)
 static void send_command(struct watch *w, int8_t command, int64_t id)
 {
 	char ch[128];
-	headcal_command_t m = {.utime = utime_now(),
+	headcal_command_t m = {.utime = hc_clock_utime(),
 			       .robot = (char *)w->cfg->robot.name,
 			       .request_id = id,
 			       .command = command};
@@ -350,9 +338,9 @@ static void send_command(struct watch *w, int8_t command, int64_t id)
 
 static void wait_answer(struct watch *w, int64_t id, const char *want)
 {
-	double t0 = now_s();
+	double t0 = hc_clock_mono_s();
 
-	while (w->answered_id != id && now_s() - t0 < 10)
+	while (w->answered_id != id && hc_clock_mono_s() - t0 < 10)
 		lcm_handle_timeout(w->lcm, 20);
 	ck_assert_msg(w->answered_id == id, "no answer to LCM command %lld", (long long)id);
 	ck_assert_msg(strstr(w->answer, want), "answer '%s', want '%s'", w->answer, want);
@@ -586,10 +574,37 @@ START_TEST(lcm)
 	struct calib c;
 	int64_t refused;
 
+	/* a unicast datagram from another host's namespace, while the daemon's is the last
+	 * socket bound to the LCM port (the kernel hands a unicast datagram to one socket
+	 * only): it reaches the daemon, which refuses it, and nothing starts */
+	{
+		uint8_t payload[256], dgram[512];
+		char ch[128];
+		const struct hc_config *cfg = hc_session_config(s);
+		headcal_command_t m = {.utime = hc_clock_utime(),
+				       .robot = (char *)cfg->robot.name,
+				       .request_id = 2002,
+				       .command = HEADCAL_COMMAND_T_START};
+		int n = headcal_command_t_encode(payload, 0, sizeof(payload), &m);
+		double t0 = hc_clock_mono_s();
+		hc_channel(ch, sizeof(ch), cfg->robot.name, "COMMAND");
+		unicast_from_another_namespace(
+		    dgram, lcm_datagram(dgram, sizeof(dgram), ch, payload, (size_t)n));
+		while (!count_in(hc_session_path(s, "headcald.log"),
+				 "command 2002 rejected: start and confirm") &&
+		       hc_clock_mono_s() - t0 < 10)
+			usleep(50000);
+		ck_assert_msg(count_in(hc_session_path(s, "headcald.log"),
+				       "command 2002 rejected: start and confirm") == 1,
+			      "the unicast command did not reach the daemon (see %s)",
+			      hc_session_path(s, "headcald.log"));
+	}
 	watch_open(&w, hc_session_config(s));
 	fresh_status(&w);
 	refused = counter(&w, "lcm_commands_refused");
-	ck_assert_int_eq(refused, 0);
+	ck_assert_int_eq(refused, 1);
+	ck_assert_int_eq(w.state, HEADCAL_CYCLE_STATUS_T_STATE_IDLE);
+	ck_assert_int_eq(stored_results(hc_session_path(s, "state")), 0);
 
 	/* start and confirm on LCM: refused, counted, nothing starts */
 	send_command(&w, HEADCAL_COMMAND_T_START, 1001);
@@ -599,23 +614,8 @@ START_TEST(lcm)
 	watch_for(&w, 1.0);
 	ck_assert_int_eq(w.state, HEADCAL_CYCLE_STATUS_T_STATE_IDLE);
 	fresh_status(&w);
-	ck_assert_int_eq(counter(&w, "lcm_commands_refused"), 2);
+	ck_assert_int_eq(counter(&w, "lcm_commands_refused"), 3);
 
-	/* a unicast datagram from another host's namespace: it reaches the daemon (counted),
-	 * and changes nothing */
-	{
-		uint8_t payload[256], dgram[512];
-		char ch[128];
-		headcal_command_t m = {.utime = utime_now(),
-				       .robot = (char *)hc_session_config(s)->robot.name,
-				       .request_id = 2002,
-				       .command = HEADCAL_COMMAND_T_START};
-		int n = headcal_command_t_encode(payload, 0, sizeof(payload), &m);
-		channel(&w, "COMMAND", ch, sizeof(ch));
-		unicast_from_another_namespace(
-		    dgram, lcm_datagram(dgram, sizeof(dgram), ch, payload, (size_t)n));
-		wait_answer(&w, 2002, "rejected: start and confirm");
-	}
 	watch_for(&w, 1.0);
 	ck_assert_int_eq(w.state, HEADCAL_CYCLE_STATUS_T_STATE_IDLE);
 	ck_assert_int_eq(stored_results(hc_session_path(s, "state")), 0);
@@ -659,10 +659,10 @@ END_TEST
 static void forge_status(struct watch *w, const struct hc_link_key *key, int64_t session,
 			 int64_t seq, int8_t status)
 {
-	headcal_move_status_t m = {.utime = utime_now(),
+	headcal_move_status_t m = {.utime = 1, /* tells the forgeries from the controller's */
 				   .robot = (char *)w->cfg->robot.name,
 				   .session = session,
-				   .nonce = 1,
+				   .nonce = w->ctrl_nonce,
 				   .seq = seq,
 				   .status = status,
 				   .message = ""};
@@ -679,7 +679,7 @@ static void forge_request(struct watch *w, const struct hc_link_key *key, const 
 {
 	char *names[] = {"q2"};
 	double target[] = {q2};
-	headcal_move_request_t m = {.utime = utime_now(),
+	headcal_move_request_t m = {.utime = hc_clock_utime(),
 				    .robot = (char *)w->cfg->robot.name,
 				    .session = like ? like->session : 0,
 				    .nonce = like ? like->nonce : 0,
@@ -717,7 +717,7 @@ START_TEST(link_messages)
 	calib_start(&c, s, HC_AXIS_MASK(HC_AXIS_X));
 	while (!c.done) {
 		lcm_handle_timeout(w.lcm, 10);
-		if (stage == 0 && w.n_req >= 1) {
+		if (stage == 0 && w.n_req >= 1 && w.ctrl_nonce) {
 			/* the first move is out: a DONE under another key, one for another session,
 			 * one for a seq not sent yet; then a genuine-looking DONE (our key, its
 			 * session and seq) long before the robot can be there */
@@ -727,7 +727,7 @@ START_TEST(link_messages)
 				     HEADCAL_MOVE_STATUS_T_DONE);
 			forge_status(&w, &key, q->session, q->seq + 7, HEADCAL_MOVE_STATUS_T_DONE);
 			forge_status(&w, &key, q->session, q->seq, HEADCAL_MOVE_STATUS_T_DONE);
-			forged_t = now_s();
+			forged_t = hc_clock_mono_s();
 			forged_idx = 0;
 			/* and move requests to the controller: unsigned, under another key, and a
 			 * replay of the daemon's own first one, each sending q2 to 100 deg */
@@ -756,7 +756,10 @@ START_TEST(link_messages)
 	ck_assert_int_eq(stage, 2);
 
 	/* the forged DONE did not send the next move before the robot was there */
-	ck_assert_msg(w.done_t[0] > 0, "no DONE from the controller for the first move");
+	ck_assert_msg(w.done_t[0] > 0,
+		      "the controller never finished the first move: the next request superseded "
+		      "it, %.3f s after the forged DONE",
+		      w.req[1].t - forged_t);
 	ck_assert_msg(w.done_t[0] - forged_t > 0.2,
 		      "the forged DONE came only %.3f s before the real one: no proof",
 		      w.done_t[0] - forged_t);
@@ -781,7 +784,7 @@ START_TEST(link_messages)
 	    count_in(hc_session_path(s, "sim.log"), "dropped (old seq");
 	ck_assert_msg(i == 1, "the controller dropped %d replayed requests, want 1", i);
 	/* and no target outside the limits went out, in any request */
-	ck_assert_int_gt(w.n_req, 4);
+	ck_assert_int_ge(w.n_req, 4);
 	ck_assert_int_eq(w.outside_limits, 0);
 	watch_close(&w);
 	hc_session_stop(s);
@@ -804,7 +807,9 @@ START_TEST(replay)
 	snprintf(log, sizeof(log), "%s/calibration.lcmlog", hc_session_path(a, "dir"));
 	hc_daemon_lcm_url(&hc_session_config(a)->daemon, url, sizeof(url));
 	{
-		char *argv[] = {"/usr/bin/lcm-logger", "-f", "-l", url, log, NULL};
+		/* Debian's lcm-logger (1.3.1) takes no -l: the URL goes by LCM_DEFAULT_URL */
+		char *argv[] = {"/usr/bin/lcm-logger", "-f", log, NULL};
+		setenv("LCM_DEFAULT_URL", url, 1);
 		ck_assert_msg(hc_proc_start(&logger, "lcm-logger", argv, -1, HC_PROC_READY_NONE,
 					    hc_session_path(a, "dir"), &err) == 0,
 			      "%s", err.msg);
@@ -816,7 +821,7 @@ START_TEST(replay)
 	ck_assert_msg(c.res != NULL, "%s", c.err.msg);
 	json_object_put(c.res);
 	watch_for(&w, 0.5);
-	ck_assert_int_gt(w.n_req, 4);
+	ck_assert_int_ge(w.n_req, 4); /* approach, station, turn, depart */
 	watch_close(&w);
 	hc_proc_stop(&logger, 5000);
 	snprintf(keyopt, sizeof(keyopt), "%s", hc_session_path(a, "key"));
@@ -832,14 +837,14 @@ START_TEST(replay)
 	ck_assert(w.have_q);
 	memcpy(q0, w.q, sizeof(q0));
 	{
-		char *argv[] = {"/usr/bin/lcm-logplayer", "-s", "2", "-l", url, log, NULL};
+		char *argv[] = {"/usr/bin/lcm-logplayer", "-s", "2", log, NULL};
 		ck_assert_msg(hc_proc_start(&player, "lcm-logplayer", argv, -1, HC_PROC_READY_NONE,
 					    hc_session_path(b, "dir"), &err) == 0,
 			      "%s", err.msg);
 	}
 	{
-		double t0 = now_s();
-		while (!hc_proc_reap(&player) && now_s() - t0 < 120)
+		double t0 = hc_clock_mono_s();
+		while (!hc_proc_reap(&player) && hc_clock_mono_s() - t0 < 120)
 			lcm_handle_timeout(w.lcm, 20);
 		rc = player.pid ? -1 : 0;
 		hc_proc_stop(&player, 1000);
