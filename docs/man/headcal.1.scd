@@ -13,8 +13,8 @@ headcal - plan, run and inspect measuring-head calibrations
 # DESCRIPTION
 
 *headcal* is the command-line front end of *headcald*(8). It plans calibration stations from a
-configuration, sends commands to the daemon over LCM, follows its progress, and shows stored
-results. *headcal --help* lists the commands this build has; *headcal* _COMMAND_ *--help*
+configuration, sends commands to the daemon over its control socket, follows its progress,
+and shows stored results. *headcal --help* lists the commands this build has; *headcal* _COMMAND_ *--help*
 describes each.
 
 # COMMANDS
@@ -36,21 +36,28 @@ describes each.
 	the classic 4-point method for comparison. *--offsets-deg* adds constant joint offsets
 	of that sigma. Exit status 3 when an axis is unreachable.
 
-*start* [*--axes* _x,y_] [*--repeats* _N_] [*--mode* _hold_|_reapproach_]
+*start* [*--axes* _x,y_] [*--repeats* _N_] [*--mode* _hold_|_reapproach_] [*--wait*] [*--socket* _PATH_]
 	Start a calibration of the given axes (default: the configured ones), with _N_ pairs of
 	readings per axis. In _hold_ mode only the end link turns between the two readings; in
-	_reapproach_ mode the arm moves away and back.
+	_reapproach_ mode the arm moves away and back. *--wait* follows it to its end on the
+	same connection (exit 0 when a result was stored). Only members of the daemon's
+	operator group may start, abort or confirm (see *OPERATORS* below).
 
-*abort*
-	Abort the running calibration: the daemon retracts the probe, stops motion requests and
-	returns to idle.
+*abort* [*--socket* _PATH_]
+	Abort the running calibration: the daemon retracts the probe, stops motion and returns
+	to idle.
 
-*confirm*
+*confirm* [*--socket* _PATH_]
 	In manual motion mode, confirm that the robot has been jogged to the published target.
 	The daemon checks the encoders before it reads.
 
+*keygen* _FILE_
+	Write a new random key for the authenticated link between *headcald* and the robot
+	controller: 64 hexadecimal digits, mode 0640, never over an existing file. Name it in
+	*[motion] key_file* and give the same file to the controller's bridge.
+
 *status*
-	Print the daemon's cycle state once.
+	Print the daemon's cycle state once (over LCM: anyone may read it).
 
 *watch*
 	Follow the cycle live, with a progress bar.
@@ -67,6 +74,16 @@ describes each.
 *demo*
 	Run a whole calibration against a simulated cell and print the result beside the truth.
 
+# OPERATORS
+
+*start*, *abort* and *confirm* talk to the daemon's control socket, *[daemon] control_socket*
+(default _/run/headcald/control_; *--socket* overrides it), which only members of
+*[daemon] operator_group* (default _headcal_) may open. To let a user start calibrations:
+
+	sudo adduser _USER_ headcal
+
+and log in again. The daemon records who asked in every result (*requested_by*).
+
 # EXIT STATUS
 
 *0*
@@ -80,6 +97,10 @@ describes each.
 
 *3*
 	The job cannot be done, for example an axis with no reachable station.
+
+*77*
+	Not allowed (EX_NOPERM): the user is not a member of the operator group that may use
+	the control socket. The message names the socket, the group and how to join it.
 
 # ENVIRONMENT
 

@@ -23,8 +23,14 @@ robot to the equipment the sensors are fixed to.
 
 It reads the joint encoders over CAN (SocketCAN, CANopen CiA 406), the sensors over Modbus
 (libmodbus, TCP or RTU), and publishes the joint state, the sensor readings, the cycle status,
-the plan and the result over LCM. Commands (start, abort, confirm) arrive over LCM, for
-example from *headcal*(1). Each result is also stored as one JSON file in the state directory.
+the plan and the result over LCM. Commands (start, abort, confirm) arrive on its control
+socket, from *headcal*(1), and only from members of the operator group; each is logged with
+the user, uid and pid the kernel names, and the result records who asked. On LCM, start and
+confirm are refused; an abort is obeyed only where *[lcm] commands = abort*. In *lcm* motion
+mode every move request is signed with the key of *[motion] key_file* and every move status
+checked (docs/security.md), every target is checked against the joint limits before it is
+sent, and after every move the daemon waits until the encoders show the robot at the target.
+Each result is also stored as one JSON file in the state directory.
 
 *headcald* is normally started by systemd (*headcald.service*). It logs to standard error with
 syslog level prefixes, which journald reads: *journalctl -u headcald*.
@@ -43,13 +49,26 @@ syslog level prefixes, which journald reads: *journalctl -u headcald*.
 *--version*
 	Print the version and exit.
 
+# OPERATORS
+
+The control socket is *[daemon] control_socket* (default _/run/headcald/control_, in the
+unit's RuntimeDirectory), mode 0660, group *[daemon] operator_group* (default _headcal_). To
+give a user the right to start, abort and confirm calibrations:
+
+	sudo adduser _USER_ headcal
+
+Status, joints, plans and results stay readable by anyone on LCM; the stored results by the
+group.
+
 # SIGNALS
 
 *SIGTERM*, *SIGINT*
 	Abort a running cycle safely (retract the probe, stop motion requests), then exit.
 
 *SIGHUP*
-	Reload the configuration when idle; refused, with a log line, during a cycle.
+	Reload the configuration when idle; refused, with a log line, during a cycle, and when
+	the new configuration describes another robot (kinematics, joint count or names). The
+	motion mode, its key, the control socket and its group change only with a restart.
 
 # SERVICE MANAGER
 
@@ -77,6 +96,9 @@ _/etc/headcal/headcald.conf_
 
 _/var/lib/headcal/_
 	The state directory: one JSON file per calibration.
+
+_/run/headcald/control_
+	The operator's control socket.
 
 _/lib/systemd/system/headcald.service_
 	The hardened unit. Local changes belong in a drop-in: *systemctl edit headcald*.

@@ -118,6 +118,17 @@ prismatic).
 *approach\_mm* = _DISTANCE_
 	The approach pose lies this far from the station along the axis.
 
+*key\_file* = _FILE_
+	*lcm* mode: the key of the authenticated link to the robot controller (*headcal keygen*
+	_FILE_ writes one; the controller's bridge holds the same). Every move request is signed
+	with it and every move status must carry its tag, the daemon's session and the seq
+	waited for (docs/security.md). Refused when other users may read it. In *lcm* mode
+	without a key the daemon does not start.
+
+*authenticate* = *yes* | *no*
+	*no* sends and takes unsigned move messages: anyone on the LCM network can then move
+	the robot. The daemon says so at start and in every status message (default *yes*).
+
 # [daemon]
 
 *state\_dir* = _DIR_
@@ -130,6 +141,14 @@ prismatic).
 *joints\_hz*, *status\_hz*
 	Rates of the joint state and of the cycle status on LCM (defaults 50 and 10 Hz).
 
+*control\_socket* = _PATH_
+	The operator's socket: *headcal start*, *abort* and *confirm* (default
+	_/run/headcald/control_, the unit's RuntimeDirectory). Created mode 0660.
+
+*operator\_group* = _GROUP_
+	The group (name or number) whose members may use the control socket (default
+	_headcal_). *sudo adduser* _USER_ *headcal* gives a user the right.
+
 *encoder\_timeout\_s*, *stall\_ms*, *lcm\_ring\_slots*
 	Start-up wait for the encoders, the silence after which the acquisition thread counts
 	as stalled (the watchdog stops being fed), and the publisher queue length.
@@ -141,6 +160,11 @@ prismatic).
 
 *ttl* = _N_
 	Multicast TTL; 0 (the default) keeps the messages on this host.
+
+*commands* = *none* | *abort*
+	What the COMMAND channel may still do: *none* (the default) refuses every command
+	there; *abort* obeys an abort there (a stop button on an HMI that speaks LCM). Start and
+	confirm are taken only on the control socket.
 
 # [can] and [encoder JOINT]
 
