@@ -69,3 +69,16 @@ void hc_config_print(FILE *out, const struct hc_config *cfg)
 	hc_cycle_cfg_print(out, &cfg->cycle);
 	hc_daemon_cfg_print(out, &cfg->daemon);
 }
+
+int hc_config_check_motion(const struct hc_config *cfg, struct hc_error *err)
+{
+	if (cfg->cycle.motion != HC_MOTION_LCM)
+		return 0;
+	if (cfg->cycle.authenticate && !cfg->cycle.key_file[0])
+		return hc_error_set(
+		    err, -EINVAL,
+		    "%s:%d: [motion] mode = lcm needs key_file (the robot-controller "
+		    "link key: headcal keygen FILE), or authenticate = false",
+		    cfg->path, cfg->cycle.mode_line);
+	return 0;
+}

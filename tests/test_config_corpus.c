@@ -258,9 +258,17 @@ static int is_number(const char *v)
 /* Keys that take free text: any word is a valid value (some are checked further). */
 static int free_text(const struct kv *kv)
 {
-	static const char *const t[] = {"robot.name",	    "modbus.host",    "modbus.device",
-					"can.interface",    "can.bus",	      "lcm.url",
-					"daemon.state_dir", "sim.truth_file", NULL};
+	static const char *const t[] = {"robot.name",
+					"modbus.host",
+					"modbus.device",
+					"can.interface",
+					"can.bus",
+					"lcm.url",
+					"daemon.state_dir",
+					"sim.truth_file",
+					"motion.key_file",
+					"daemon.operator_group",
+					NULL};
 	char k[128];
 	int i;
 

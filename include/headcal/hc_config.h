@@ -43,6 +43,11 @@ int hc_config_load(const char *path, struct hc_config *cfg, struct hc_error *err
 int hc_config_parse(const char *name, const char *text, size_t len, struct hc_config *cfg,
 		    struct hc_error *err);
 
+/* What a program that moves the robot (headcald, headcal sim) needs beyond a valid file: in
+ * lcm motion mode a [motion] key_file unless authenticate = false. 0, or -EINVAL with err
+ * naming file:line. Init only. */
+int hc_config_check_motion(const struct hc_config *cfg, struct hc_error *err);
+
 /* Print the effective configuration (every key, defaults included) in config syntax. */
 void hc_config_print(FILE *out, const struct hc_config *cfg);
 

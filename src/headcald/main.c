@@ -64,7 +64,7 @@ int main(int argc, char **argv)
 		return 2;
 	}
 	hc_error_clear(&err);
-	if (hc_config_load(path, &cfg, &err) < 0) {
+	if (hc_config_load(path, &cfg, &err) < 0 || hc_config_check_motion(&cfg, &err) < 0) {
 		hc_log(HC_LOG_ERR, "%s", err.msg);
 		return 2;
 	}
