@@ -6,14 +6,16 @@ foreach(name bench_plan bench_accuracy)
   target_link_libraries(${name} PRIVATE headcal_core)
 endforeach()
 # These drive the simulated cell's nodes, gauges or whole sessions.
-foreach(name bench_can bench_modbus bench_calibration)
+foreach(name bench_can bench_modbus bench_calibration bench_control)
   add_executable(${name} ${name}.c)
   target_link_libraries(${name} PRIVATE headcal_sim)
 endforeach()
-set_target_properties(bench_plan bench_accuracy bench_can bench_modbus bench_calibration
+set_target_properties(bench_plan bench_accuracy bench_can bench_modbus bench_calibration bench_control
                       PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
-# bench_calibration starts this build's headcal (the simulated cell) and headcald.
-target_compile_definitions(bench_calibration PRIVATE
-                           HEADCAL_BENCH_HEADCAL="$<TARGET_FILE:headcal>"
-                           HEADCAL_BENCH_HEADCALD="$<TARGET_FILE:headcald>")
-add_dependencies(bench_calibration headcal headcald)
+# bench_calibration and bench_control start this build's headcal (the simulated cell) and
+# headcald.
+foreach(name bench_calibration bench_control)
+  target_compile_definitions(${name} PRIVATE HEADCAL_BENCH_HEADCAL="$<TARGET_FILE:headcal>"
+                                             HEADCAL_BENCH_HEADCALD="$<TARGET_FILE:headcald>")
+  add_dependencies(${name} headcal headcald)
+endforeach()

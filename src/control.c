@@ -292,7 +292,7 @@ int hc_control_read_line(int fd, char *line, size_t len, int timeout_ms)
 		struct pollfd p = {.fd = fd, .events = POLLIN};
 		int64_t left = deadline - mono_ms();
 		ssize_t r;
-		char c;
+		char *nl;
 
 		if (timeout_ms >= 0 && left <= 0)
 			return -ETIMEDOUT;
@@ -303,7 +303,9 @@ int hc_control_read_line(int fd, char *line, size_t len, int timeout_ms)
 			return -errno;
 		if (r == 0)
 			continue;
-		r = read(fd, &c, 1);
+		/* look at what is there, then take up to the end of the line only: what follows
+		 * (the next line of a followed start) stays in the socket for the next call */
+		r = recv(fd, line + n, len - 1 - n, MSG_PEEK);
 		if (r < 0 && (errno == EINTR || errno == EAGAIN))
 			continue;
 		if (r < 0)
@@ -312,13 +314,21 @@ int hc_control_read_line(int fd, char *line, size_t len, int timeout_ms)
 			line[n] = '\0';
 			return n ? -EPROTO : 0; /* a line cut off by the end */
 		}
-		if (c == '\n') {
-			line[n] = '\0';
-			return (int)n ? (int)n : hc_control_read_line(fd, line, len, timeout_ms);
+		nl = memchr(line + n, '\n', (size_t)r);
+		if (nl)
+			r = nl - (line + n) + 1;
+		r = recv(fd, line + n, (size_t)r, 0);
+		if (r <= 0)
+			return r < 0 ? -errno : -EPROTO;
+		n += (size_t)r;
+		if (nl) {
+			line[--n] = '\0';
+			if (n == 0)
+				continue; /* an empty line: wait for the next */
+			return (int)n;
 		}
 		if (n + 1 >= len)
 			return -EMSGSIZE;
-		line[n++] = c;
 	}
 }
 

@@ -75,6 +75,8 @@ int hcd_control_fds(const struct hcd *d, struct pollfd *pfd, int max)
 	return n;
 }
 
+static void read_conn(struct hcd *d, struct hcd_conn *c);
+
 static void accept_all(struct hcd *d)
 {
 	for (;;) {
@@ -108,7 +110,9 @@ static void accept_all(struct hcd *d)
 				       msg + 10, (int)c->peer.pid);
 			conn_reply(c, 0, msg, 0);
 			conn_close(c);
+			continue;
 		}
+		read_conn(d, c); /* a client sends its request with the connect: no second wakeup */
 	}
 }
 

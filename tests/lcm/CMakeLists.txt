@@ -28,6 +28,12 @@ if(HEADCAL_DEBIAN_PYTHON3)
                    ${CMAKE_CURRENT_SOURCE_DIR}/link-vector.json)
   set_tests_properties(lcm_link_python PROPERTIES LABELS "lcm;security" ENVIRONMENT
                        "PYTHONPATH=${PROJECT_BINARY_DIR}/lcmtypes/python")
+  # The worked bridge of docs/bridge.md against the daemon's rules.
+  add_test(NAME lcm_bridge_example
+           COMMAND ${HEADCAL_DEBIAN_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/bridge_check.py
+                   ${PROJECT_SOURCE_DIR}/examples)
+  set_tests_properties(lcm_bridge_example PROPERTIES LABELS "lcm;security" ENVIRONMENT
+                       "PYTHONPATH=${PROJECT_BINARY_DIR}/lcmtypes/python")
 endif()
 
 # C encodes, Java (the jar lcm-spy loads) decodes.
