@@ -55,8 +55,8 @@ static void report(const char *what, double *t, int n)
 	for (i = 0; i < n; i++)
 		sum += t[i];
 	printf("%-34s n %4d  median %7.3f ms  p90 %7.3f  p99 %7.3f  max %7.3f  mean %7.3f\n", what,
-	       n, t[n / 2] * 1e3, t[(int)(n * 0.9)] * 1e3, t[(int)(n * 0.99)] * 1e3,
-	       t[n - 1] * 1e3, sum / n * 1e3);
+	       n, t[n / 2] * 1e3, t[(int)(n * 0.9)] * 1e3, t[(int)(n * 0.99)] * 1e3, t[n - 1] * 1e3,
+	       sum / n * 1e3);
 }
 
 static int socket_round_trip(const char *path, enum hc_control_command c, double *dt)

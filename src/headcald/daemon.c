@@ -236,11 +236,15 @@ static void send_move(struct hcd *d, uint32_t cycle_seq, const double *target, i
 	msg.target = q;
 	if (d->authenticate) {
 		if (!d->link.peer_nonce) {
-			snprintf(why, sizeof(why),
-				 "the robot controller has not announced itself: no authenticated "
-				 "status on %s (is it running, with the same key?)",
-				 d->ch_move_status);
-			move_failed(d, cycle_seq, why);
+			/* sent when its announcement comes (on_move_status); the cycle's move
+			 * timeout ends the wait if it never does */
+			d->move_wait_nonce = 1;
+			d->move_cycle_seq = cycle_seq;
+			d->move_wire = 0;
+			hc_log(HC_LOG_NOTICE,
+			       "move %u waits for the robot controller to announce "
+			       "itself on %s",
+			       cycle_seq, d->ch_move_status);
 			return;
 		}
 		hc_link_daemon_stamp(&d->link, &msg);
@@ -259,6 +263,7 @@ static void send_move(struct hcd *d, uint32_t cycle_seq, const double *target, i
 	d->move_cycle_seq = cycle_seq;
 	d->move_nonce = msg.nonce;
 	d->move_taken = 0;
+	d->move_wait_nonce = 0;
 }
 
 /* Send a stop (a request without joints), now and again from on_tick until the controller
@@ -449,6 +454,7 @@ static void execute(struct hcd *d, const struct hc_cycle_actions *out)
 			break;
 		case HC_ACT_STOP_MOTION:
 			d->target_n = 0;
+			d->move_wait_nonce = 0;
 			if (d->cfg.cycle.motion == HC_MOTION_LCM &&
 			    (d->move_wire || d->stop_pending)) {
 				/* its answers (FAILED: stopped) are expected, not counted as old */
@@ -627,6 +633,11 @@ static void on_move_status(const lcm_recv_buf_t *rbuf, const char *channel,
 		}
 	}
 	if (m->seq == 0 && m->status == HEADCAL_MOVE_STATUS_T_IDLE) {
+		if (d->move_wait_nonce && d->target_n > 0) {
+			send_move(d, d->move_cycle_seq, d->target, d->target_n,
+				  "the controller announced itself");
+			return;
+		}
 		/* the controller's nonce changed while a request it has not taken is out (it
 		 * went out with the old one): send it again under the new one */
 		if (d->authenticate && d->move_wire && !d->move_taken &&

@@ -93,6 +93,7 @@ struct hcd {
 	uint32_t move_cycle_seq; /* its seq in the cycle's numbering */
 	int64_t move_nonce;	 /* the controller nonce it carried */
 	int move_taken;		 /* the controller answered it */
+	int move_wait_nonce;	 /* a move waits for the controller's first announcement */
 	int64_t prev_move_wire;	 /* the last move a stop superseded: its answers are expected */
 	int stop_pending;	 /* a stop not yet answered */
 	int64_t stop_wire, stop_since, stop_sent;
