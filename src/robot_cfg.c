@@ -432,6 +432,49 @@ int hc_joint_admissible(const struct hc_joint *j, double q, double tol)
 	return q <= j->max + tol;
 }
 
+int hc_limit_check(const char *name, enum hc_joint_type type, double min, double max, double q,
+		   char *why, size_t len)
+{
+	const int rev = type == HC_JOINT_REVOLUTE;
+	const double s = rev ? DEG : 1e-3, tol = 1e-9;
+	const char *unit = rev ? "deg" : "mm";
+	const char *pre = isdigit((unsigned char)name[0]) ? "joint " : "";
+
+	if (!isfinite(q)) {
+		snprintf(why, len, "%s%s = %g is not a number", pre, name, q);
+		return -ERANGE;
+	}
+	if (q < min - tol) {
+		snprintf(why, len, "%s%s = %.4f %s is below its limit %.4f %s", pre, name, q / s,
+			 unit, min / s, unit);
+		return -ERANGE;
+	}
+	if (q > max + tol) {
+		snprintf(why, len, "%s%s = %.4f %s is above its limit %.4f %s", pre, name, q / s,
+			 unit, max / s, unit);
+		return -ERANGE;
+	}
+	return 0;
+}
+
+int hc_robot_check_target(const struct hc_robot *r, const double *q, int n, char *why, size_t len)
+{
+	int j, rc;
+
+	if (n != r->n_joints) {
+		snprintf(why, len, "the target has %d joints, robot %s has %d", n, r->name,
+			 r->n_joints);
+		return -EINVAL;
+	}
+	for (j = 0; j < n; j++) {
+		const struct hc_joint *jt = &r->joint[j];
+		rc = hc_limit_check(jt->name, jt->type, jt->min, jt->max, q[j], why, len);
+		if (rc < 0)
+			return rc;
+	}
+	return 0;
+}
+
 double hc_wrap_period(double q, double period, double min, double max)
 {
 	double k, r;

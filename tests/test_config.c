@@ -250,6 +250,56 @@ START_TEST(wrapped_limits)
 }
 END_TEST
 
+/* The last gate before a move request goes out: every joint inside its limits, as sent (no
+ * wrapping); the refusal names the joint, its value and the limit in deg or mm. */
+START_TEST(check_target)
+{
+	struct hc_robot r;
+	struct hc_planner_cfg p;
+	struct hc_error err;
+	double q[4] = {0.05, 10 * DEG, 149.9 * DEG, 400 * DEG};
+	char why[160];
+
+	ck_assert_int_eq(parse_text(example, &r, &p, &err), 0);
+	/* q1 and q4 have no limits in the example: any finite value */
+	ck_assert_int_eq(hc_robot_check_target(&r, q, 4, why, sizeof(why)), 0);
+	q[2] = 150 * DEG; /* on the limit: inside */
+	ck_assert_int_eq(hc_robot_check_target(&r, q, 4, why, sizeof(why)), 0);
+	q[2] = 152 * DEG;
+	ck_assert_int_eq(hc_robot_check_target(&r, q, 4, why, sizeof(why)), -ERANGE);
+	ck_assert_str_eq(why, "q3 = 152.0000 deg is above its limit 150.0000 deg");
+	q[2] = 0;
+	q[1] = -140.01 * DEG;
+	ck_assert_int_eq(hc_robot_check_target(&r, q, 4, why, sizeof(why)), -ERANGE);
+	ck_assert_str_eq(why, "q2 = -140.0100 deg is below its limit -140.0000 deg");
+	/* 220 deg is -140 mod 360, but the controller would go to 220: refused */
+	q[1] = 220 * DEG;
+	ck_assert_int_eq(hc_robot_check_target(&r, q, 4, why, sizeof(why)), -ERANGE);
+	ck_assert_str_eq(why, "q2 = 220.0000 deg is above its limit 140.0000 deg");
+	q[1] = 0;
+	q[0] = NAN;
+	ck_assert_int_eq(hc_robot_check_target(&r, q, 4, why, sizeof(why)), -ERANGE);
+	ck_assert_str_eq(why, "q1 = nan is not a number");
+	q[0] = 0;
+	ck_assert_int_eq(hc_robot_check_target(&r, q, 3, why, sizeof(why)), -EINVAL);
+	ck_assert_str_eq(why, "the target has 3 joints, robot scara1 has 4");
+
+	/* a chain: joints named by number, a prismatic one in mm */
+	ck_assert_int_eq(parse_text("[robot]\nname = arm\nkinematics = dh\n"
+				    "[joint 1]\ntype = prismatic\nmin_m = 0\nmax_m = 0.2\n"
+				    "[joint 2]\ntype = revolute\na_m = 0.3\n"
+				    "[planner]\nheight_m = 0.1\n",
+				    &r, &p, &err),
+			 0);
+	q[0] = 0.2005;
+	q[1] = 1000 * DEG;
+	ck_assert_int_eq(hc_robot_check_target(&r, q, 2, why, sizeof(why)), -ERANGE);
+	ck_assert_str_eq(why, "joint 1 = 200.5000 mm is above its limit 200.0000 mm");
+	q[0] = 0.2;
+	ck_assert_int_eq(hc_robot_check_target(&r, q, 2, why, sizeof(why)), 0);
+}
+END_TEST
+
 int main(void)
 {
 	Suite *s = suite_create("config");
@@ -263,6 +313,7 @@ int main(void)
 	tcase_add_test(tc, dh_chain);
 	tcase_add_test(tc, wrapped_limits);
 	tcase_add_test(tc, integers_decimal_or_hex);
+	tcase_add_test(tc, check_target);
 	suite_add_tcase(s, tc);
 	sr = srunner_create(s);
 	srunner_run_all(sr, CK_ENV);

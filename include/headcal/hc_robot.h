@@ -3,6 +3,7 @@
 #ifndef HC_ROBOT_H
 #define HC_ROBOT_H
 
+#include <stddef.h>
 #include <stdio.h>
 
 #include <headcal/hc_error.h>
@@ -65,6 +66,19 @@ void hc_robot_print(FILE *out, const struct hc_robot *robot, const struct hc_pla
 /* Is value q admissible for joint j? Revolute: q + k*2pi inside [min, max] for some k, with
  * tolerance tol (rad); prismatic: plain interval. Any thread, real-time safe. */
 int hc_joint_admissible(const struct hc_joint *j, double q, double tol);
+
+/* Is q, a target sent to the controller as it is (no wrapping), inside the joint's
+ * [min, max] (within 1e-9 rad or m of rounding)? 0, or -ERANGE with why set to one line in
+ * the user's units: "q3 = 152.0 deg is above its limit 150.0 deg" (a joint named by a number
+ * is "joint 2 = ..."; a non-finite value "is not a number"). Any thread, real-time safe. */
+int hc_limit_check(const char *name, enum hc_joint_type type, double min, double max, double q,
+		   char *why, size_t len);
+
+/* The last gate before a move request is published: every joint of the target q (n of them,
+ * the robot's n_joints) inside its limits. 0; -ERANGE with why naming the first joint outside,
+ * its value and the limit (hc_limit_check); -EINVAL with why when n is not the robot's joint
+ * count. Any thread, real-time safe. */
+int hc_robot_check_target(const struct hc_robot *r, const double *q, int n, char *why, size_t len);
 
 /* The representative of q (mod 2pi for revolute joints) that lies in [min, max], or q itself
  * when none does. Real-time safe. */
