@@ -49,9 +49,9 @@ static const char *const state_names[HC_CS_COUNT] = {
 };
 
 static const char *const fault_names[HC_FAULT_COUNT] = {
-    "none",	    "aborted",	      "plan",	 "unreachable", "move-failed",
-    "move-timeout", "settle-timeout", "probe",	 "read",	"moved-during-read",
-    "encoder",	    "sensor-bus",     "compute", "store",	"internal",
+    "none",	      "aborted", "plan",	"unreachable",	     "move-failed", "move-timeout",
+    "settle-timeout", "probe",	 "read",	"moved-during-read", "encoder",	    "sensor-bus",
+    "compute",	      "store",	 "joint-limit", "internal",
 };
 
 const char *hc_cycle_state_name(enum hc_cycle_state s)
@@ -71,6 +71,8 @@ const char *hc_motion_mode_name(enum hc_motion_mode m)
 
 static int check_cfg(const struct hc_cycle_cfg *c, struct hc_error *err)
 {
+	int j;
+
 	if (c->n_joints < 1 || c->n_joints > HC_MAX_JOINTS)
 		return hc_error_set(err, -EINVAL, "cycle: %d joints (1..%d)", c->n_joints,
 				    HC_MAX_JOINTS);
@@ -92,6 +94,10 @@ static int check_cfg(const struct hc_cycle_cfg *c, struct hc_error *err)
 	    c->confirm_timeout_ns <= 0 || c->probe_timeout_ns <= 0 || c->read_timeout_ns <= 0 ||
 	    c->compute_timeout_ns <= 0)
 		return hc_error_set(err, -EINVAL, "cycle: every timeout must be positive");
+	for (j = 0; j < c->n_joints; j++)
+		if (!(c->q_min[j] <= c->q_max[j]))
+			return hc_error_set(err, -EINVAL, "cycle: joint %d limits %g..%g", j + 1,
+					    c->q_min[j], c->q_max[j]);
 	return 0;
 }
 
@@ -322,11 +328,13 @@ static void fail(struct hc_cycle *c, struct hc_cycle_actions *out, enum hc_fault
 
 /* --- the sequence --- */
 
+static const char *const move_what[] = {"approach pose", "station", "turned station",
+					"depart pose"};
+
 static void issue_move(struct hc_cycle *c, struct hc_cycle_actions *out, enum hc_move_kind kind,
 		       const double *q)
 {
-	static const char *const what[] = {"approach pose", "station", "turned station",
-					   "depart pose"};
+	const char *const *what = move_what;
 	int axis = cur_axis(c);
 	struct hc_cycle_action *a = push(out, HC_ACT_MOVE, axis);
 	int manual = c->cfg.motion == HC_MOTION_MANUAL;
@@ -388,27 +396,26 @@ static void start_axis(struct hc_cycle *c, struct hc_cycle_actions *out)
 	begin_reading(c, out);
 }
 
+static void settled(struct hc_cycle *c, struct hc_cycle_actions *out);
+
+/* The controller said done (lcm) or the operator confirmed (manual). Nothing follows a done
+ * until the encoders put every joint within tolerance of the target and hold it there
+ * (settling), whatever the move was: a done is the controller's word, the encoders are the
+ * check. A manual approach or depart goes on at once: the confirm was only accepted with the
+ * encoders on the target (on_confirm). */
 static void move_done(struct hc_cycle *c, struct hc_cycle_actions *out)
 {
-	const struct hc_cycle_axis_plan *p = &c->rec.plan[cur_axis(c)];
-
 	c->move_out = 0;
-	switch (c->move_kind) {
-	case HC_MOVE_APPROACH:
-		issue_move(c, out, c->side ? HC_MOVE_TURN : HC_MOVE_STATION, p->q_station[c->side]);
-		return;
-	case HC_MOVE_DEPART:
-		c->ai++;
-		start_axis(c, out);
-		return;
-	case HC_MOVE_STATION:
-	case HC_MOVE_TURN:
-		c->state = HC_CS_SETTLING;
-		c->settle_since = -1;
-		setmsg(c, "settling at the station of axis %s", hc_axis_name(cur_axis(c)));
-		arm(c, out, c->cfg.settle_timeout_ns);
+	if (c->cfg.motion == HC_MOTION_MANUAL &&
+	    (c->move_kind == HC_MOVE_APPROACH || c->move_kind == HC_MOVE_DEPART)) {
+		settled(c, out);
 		return;
 	}
+	c->state = HC_CS_SETTLING;
+	c->settle_since = -1;
+	setmsg(c, "settling at the %s of axis %s", move_what[c->move_kind],
+	       hc_axis_name(cur_axis(c)));
+	arm(c, out, c->cfg.settle_timeout_ns);
 }
 
 static void start_read(struct hc_cycle *c, struct hc_cycle_actions *out)
@@ -444,13 +451,28 @@ static void probe(struct hc_cycle *c, struct hc_cycle_actions *out, int extend)
 	arm(c, out, c->cfg.probe_timeout_ns);
 }
 
+/* The robot is at the target of the last move: the step that move was for. */
 static void settled(struct hc_cycle *c, struct hc_cycle_actions *out)
 {
-	c->attempts = 0;
-	if (c->cfg.has_probe[cur_axis(c)])
-		probe(c, out, 1);
-	else
-		start_read(c, out);
+	const struct hc_cycle_axis_plan *p = &c->rec.plan[cur_axis(c)];
+
+	switch (c->move_kind) {
+	case HC_MOVE_APPROACH:
+		issue_move(c, out, c->side ? HC_MOVE_TURN : HC_MOVE_STATION, p->q_station[c->side]);
+		return;
+	case HC_MOVE_DEPART:
+		c->ai++;
+		start_axis(c, out);
+		return;
+	case HC_MOVE_STATION:
+	case HC_MOVE_TURN:
+		c->attempts = 0;
+		if (c->cfg.has_probe[cur_axis(c)])
+			probe(c, out, 1);
+		else
+			start_read(c, out);
+		return;
+	}
 }
 
 /* The reading (and the probe's retraction) is done: next reading, next axis or compute. */
@@ -586,6 +608,35 @@ static int plan_finite(const struct hc_cycle *c, const struct hc_cycle_axis_plan
 	return 1;
 }
 
+/* Every pose of the axis's plan (approach, which is also the depart, station and turned
+ * station) inside the joint limits: every move target comes from these, so checking them
+ * here, before the first move of the cycle, means no move request ever leaves with a target
+ * outside. 0 after faulting, naming pose, joint, value and limit. */
+static int plan_within_limits(struct hc_cycle *c, int axis, const struct hc_cycle_axis_plan *p,
+			      struct hc_cycle_actions *out)
+{
+	const double *pose[3] = {p->q_approach, p->q_station[0], p->q_station[1]};
+	static const enum hc_move_kind kind[3] = {HC_MOVE_APPROACH, HC_MOVE_STATION, HC_MOVE_TURN};
+	char why[HC_CYCLE_MSG_MAX / 2];
+	int i, j;
+
+	for (i = 0; i < 3; i++)
+		for (j = 0; j < c->cfg.n_joints; j++) {
+			if (hc_limit_check(c->cfg.joint_name[j],
+					   joint_prismatic(c, j) ? HC_JOINT_PRISMATIC
+								 : HC_JOINT_REVOLUTE,
+					   c->cfg.q_min[j], c->cfg.q_max[j], pose[i][j], why,
+					   sizeof(why)) == 0)
+				continue;
+			fail(c, out, HC_FAULT_JOINT_LIMIT,
+			     "the %s of axis %s is outside the joint limits: %s; no move was asked "
+			     "for",
+			     move_what[kind[i]], hc_axis_name(axis), why);
+			return 0;
+		}
+	return 1;
+}
+
 static void on_planned(struct hc_cycle *c, const struct hc_cycle_event *ev,
 		       struct hc_cycle_actions *out)
 {
@@ -608,6 +659,8 @@ static void on_planned(struct hc_cycle *c, const struct hc_cycle_event *ev,
 			     hc_axis_name(a));
 			return;
 		}
+		if (!plan_within_limits(c, a, p, out))
+			return;
 		c->rec.plan[a] = *p;
 	}
 	start_axis(c, out); /* its first arm makes the plan timeout stale */
@@ -815,9 +868,9 @@ static void on_timeout(struct hc_cycle *c, const struct hc_cycle_event *ev,
 		else
 			describe_joint(c, j, dist, d, sizeof(d));
 		fail(c, out, HC_FAULT_SETTLE_TIMEOUT,
-		     "the robot did not settle at the station of axis %s in %.1f s (%s from the "
+		     "the robot did not settle at the %s of axis %s in %.1f s (%s from the "
 		     "target)",
-		     ax, c->cfg.settle_timeout_ns / 1e9, d);
+		     move_what[c->move_kind], ax, c->cfg.settle_timeout_ns / 1e9, d);
 		return;
 	case HC_CS_EXTENDING:
 	case HC_CS_RETRACTING:

@@ -246,6 +246,9 @@ int hc_cycle_cfg_parse(struct hc_ini *ini, const struct hc_robot *r, struct hc_c
 		if (r->joint[j].type == HC_JOINT_PRISMATIC)
 			cfg->prismatic_mask |= 1u << j;
 		cfg->encoder_mask |= 1u << j;
+		snprintf(cfg->joint_name[j], sizeof(cfg->joint_name[j]), "%s", r->joint[j].name);
+		cfg->q_min[j] = r->joint[j].min;
+		cfg->q_max[j] = r->joint[j].max;
 	}
 	return 0;
 }

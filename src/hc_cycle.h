@@ -66,6 +66,7 @@ enum hc_fault {
 	HC_FAULT_SENSOR_BUS,	    /* the runner reported a sensor bus fault */
 	HC_FAULT_COMPUTE,	    /* the evaluation refused the readings */
 	HC_FAULT_STORE,		    /* the result could not be stored (it was published) */
+	HC_FAULT_JOINT_LIMIT,	    /* a move target lies outside a joint's limits */
 	HC_FAULT_INTERNAL,
 	HC_FAULT_COUNT
 };

@@ -41,7 +41,28 @@ static struct hc_cycle_cfg base_cfg(void)
 	c.n_joints = 4;
 	c.prismatic_mask = 1u; /* q1 */
 	c.encoder_mask = 0xfu;
+	/* q1 prismatic 0..0.3 m; q2, q3 +-150 deg; q4 +-360 deg */
+	snprintf(c.joint_name[0], sizeof(c.joint_name[0]), "q1");
+	snprintf(c.joint_name[1], sizeof(c.joint_name[1]), "q2");
+	snprintf(c.joint_name[2], sizeof(c.joint_name[2]), "q3");
+	snprintf(c.joint_name[3], sizeof(c.joint_name[3]), "q4");
+	c.q_min[0] = 0, c.q_max[0] = 0.3;
+	c.q_min[1] = c.q_min[2] = -150 * DEG, c.q_max[1] = c.q_max[2] = 150 * DEG;
+	c.q_min[3] = -360 * DEG, c.q_max[3] = 360 * DEG;
 	return c;
+}
+
+/* The limits base_cfg() gives: every move any test sees must lie inside them. */
+static void assert_within_base_limits(const struct hc_cycle_action *a)
+{
+	struct hc_cycle_cfg c = base_cfg();
+	int j;
+
+	ck_assert_int_eq(a->u.move.n, c.n_joints);
+	for (j = 0; j < a->u.move.n; j++)
+		ck_assert_msg(a->u.move.q[j] >= c.q_min[j] && a->u.move.q[j] <= c.q_max[j],
+			      "move %u: %s = %g outside %g..%g", a->u.move.seq, c.joint_name[j],
+			      a->u.move.q[j], c.q_min[j], c.q_max[j]);
 }
 
 /* The runner, simulated: it keeps what the cycle asked for and answers on request. */
@@ -94,6 +115,7 @@ static void process(struct sim *s, const struct hc_cycle_actions *out)
 			trace(s, "plan");
 			break;
 		case HC_ACT_MOVE:
+			assert_within_base_limits(a);
 			s->move = 1;
 			s->last_move = *a;
 			snprintf(buf, sizeof(buf), "%s:%s", kinds[a->u.move.kind],
@@ -770,6 +792,7 @@ START_TEST(settling_rules)
 	start(&s, 0, 0, -1, 1);
 	answer_plan(&s);
 	answer_move(&s); /* approach */
+	settle(&s, 1000);
 	ck_assert_int_eq(state(&s), HC_CS_MOVING);
 	answer_move(&s); /* station */
 	ck_assert_int_eq(state(&s), HC_CS_SETTLING);
@@ -818,6 +841,7 @@ START_TEST(settling_rules)
 	start(&s, 0, 0, -1, 1);
 	answer_plan(&s);
 	answer_move(&s);
+	settle(&s, 1000);
 	answer_move(&s);
 	s.q[3] += 2 * M_PI;
 	s.q[0] += 0.5e-5;
@@ -836,6 +860,7 @@ START_TEST(settle_timeout_names_joint)
 	start(&s, 0, 0, -1, 1);
 	answer_plan(&s);
 	answer_move(&s);
+	settle(&s, 1000);
 	answer_move(&s);
 	s.q[2] += 0.5 * DEG; /* never gets there */
 	joints(&s);
@@ -843,6 +868,262 @@ START_TEST(settle_timeout_names_joint)
 	ck_assert_int_eq(status(&s).fault, HC_FAULT_SETTLE_TIMEOUT);
 	ck_assert_msg(strstr(status(&s).msg, "joint 3 is 0.5000 deg") != NULL, "%s",
 		      status(&s).msg);
+	hc_cycle_destroy(s.c);
+}
+END_TEST
+
+/* The controller says done with the robot elsewhere: a done of any move (approach, station,
+ * turn, depart) advances nothing until the encoders put every joint within tolerance of that
+ * move's target and hold it there for settle_time. */
+static void done_away_then_arrive(struct sim *s, enum hc_move_kind kind)
+{
+	uint32_t seq = s->last_move.u.move.seq;
+	size_t before;
+	int i;
+
+	ck_assert(s->move);
+	ck_assert_int_eq(s->last_move.u.move.kind, kind);
+	s->move = 0;
+	move_status(s, seq, HC_MOVE_ACCEPTED, "");
+	arrive(s);
+	s->q[1] += 0.2 * DEG; /* short of the target on q2 */
+	joints(s);
+	before = strlen(s->trace);
+	move_status(s, seq, HC_MOVE_DONE, "");
+	ck_assert_int_eq(state(s), HC_CS_SETTLING);
+	ck_assert_msg(strstr(status(s).msg, "settling at the") != NULL, "%s", status(s).msg);
+	for (i = 0; i < 100; i++) { /* 2 s of snapshots away from the target */
+		s->now += 20 * MS;
+		joints(s);
+	}
+	ck_assert_int_eq(state(s), HC_CS_SETTLING);
+	ck_assert_int_eq(strlen(s->trace), before); /* no action: no move, probe or read */
+	/* there, but not yet held for 300 ms */
+	arrive(s);
+	for (i = 0; i < 14; i++) {
+		s->now += 20 * MS;
+		joints(s);
+	}
+	ck_assert_int_eq(state(s), HC_CS_SETTLING);
+	ck_assert_int_eq(strlen(s->trace), before);
+	s->now += 40 * MS;
+	joints(s);
+	ck_assert_int_ne(state(s), HC_CS_SETTLING);
+}
+
+START_TEST(every_done_waits_for_the_encoders)
+{
+	struct hc_cycle_cfg cfg = base_cfg();
+	struct sim s;
+
+	sim_init(&s, &cfg);
+	start(&s, HC_AXIS_MASK(HC_AXIS_X), 1, HC_EVAL_HOLD, 1);
+	answer_plan(&s);
+	done_away_then_arrive(&s, HC_MOVE_APPROACH);
+	ck_assert_int_eq(state(&s), HC_CS_MOVING);
+	done_away_then_arrive(&s, HC_MOVE_STATION);
+	ck_assert_int_eq(state(&s), HC_CS_EXTENDING);
+	answer_probe(&s, 1);
+	answer_sample(&s, 1, 1e-6);
+	answer_probe(&s, 1);
+	done_away_then_arrive(&s, HC_MOVE_TURN);
+	ck_assert_int_eq(state(&s), HC_CS_EXTENDING);
+	answer_probe(&s, 1);
+	answer_sample(&s, 1, 1e-6);
+	answer_probe(&s, 1);
+	done_away_then_arrive(&s, HC_MOVE_DEPART);
+	ck_assert_int_eq(state(&s), HC_CS_COMPUTING);
+	ck_assert_str_eq(s.trace, "plan approach:x station:x extend read retract turn:x extend "
+				  "read retract depart:x compute");
+	hc_cycle_destroy(s.c);
+}
+END_TEST
+
+/* A settle timeout after an approach or a depart names that pose, the joint that is off and
+ * by how much; a prismatic joint in mm. */
+START_TEST(settle_timeout_after_approach_and_depart)
+{
+	struct hc_cycle_cfg cfg = base_cfg();
+	struct sim s;
+
+	cfg.has_probe[0] = 0;
+	sim_init(&s, &cfg);
+	start(&s, HC_AXIS_MASK(HC_AXIS_X), 1, HC_EVAL_HOLD, 1);
+	answer_plan(&s);
+	answer_move(&s);
+	s.q[1] -= 0.25 * DEG; /* the approach done short of the target on q2 */
+	joints(&s);
+	ck_assert_int_eq(state(&s), HC_CS_SETTLING);
+	s.trace[0] = 0;
+	timeout(&s, s.token);
+	ck_assert_int_eq(status(&s).fault, HC_FAULT_SETTLE_TIMEOUT);
+	ck_assert_msg(strstr(status(&s).msg, "did not settle at the approach pose of axis x in "
+					     "20.0 s (joint 2 is 0.2500 deg from the target)"),
+		      "%s", status(&s).msg);
+	ck_assert_str_eq(s.trace, "stop");
+	ck_assert_int_eq(state(&s), HC_CS_IDLE);
+	hc_cycle_destroy(s.c);
+
+	sim_init(&s, &cfg);
+	start(&s, HC_AXIS_MASK(HC_AXIS_X), 1, HC_EVAL_HOLD, 2);
+	while (state(&s) != HC_CS_MOVING || s.last_move.u.move.kind != HC_MOVE_DEPART) {
+		ck_assert_int_ne(state(&s), HC_CS_IDLE);
+		if (state(&s) == HC_CS_PLANNING)
+			answer_plan(&s);
+		else if (state(&s) == HC_CS_MOVING)
+			answer_move(&s);
+		else if (state(&s) == HC_CS_SETTLING)
+			settle(&s, 1000);
+		else
+			answer_sample(&s, 1, 1e-6);
+	}
+	answer_move(&s);
+	s.q[0] += 0.5e-3; /* q1 (prismatic) half a millimetre off */
+	joints(&s);
+	timeout(&s, s.token);
+	ck_assert_int_eq(status(&s).fault, HC_FAULT_SETTLE_TIMEOUT);
+	ck_assert_msg(strstr(status(&s).msg, "did not settle at the depart pose of axis x in "
+					     "20.0 s (joint 1 is 0.500 mm from the target)"),
+		      "%s", status(&s).msg);
+	ck_assert_int_eq(hc_cycle_record(s.c)->n_pairs[HC_AXIS_X], 1);
+	ck_assert(!status(&s).last_ok);
+	hc_cycle_destroy(s.c);
+}
+END_TEST
+
+/* A plan with a pose outside a joint's limits: refused at the plan, before any move, with
+ * a fault naming the pose, the joint, its value and the limit (deg or mm). */
+START_TEST(plan_outside_joint_limits)
+{
+	static const struct {
+		int pose; /* 0 approach, 1 station, 2 turned station */
+		int joint;
+		double q;
+		const char *words;
+	} cases[] = {
+	    {0, 1, 151 * DEG,
+	     "the approach pose of axis y is outside the joint limits: q2 = 151.0000 deg is "
+	     "above its limit 150.0000 deg"},
+	    {1, 0, -0.002,
+	     "the station of axis y is outside the joint limits: q1 = -2.0000 mm is below its "
+	     "limit 0.0000 mm"},
+	    {2, 3, 361 * DEG,
+	     "the turned station of axis y is outside the joint limits: q4 = 361.0000 deg is "
+	     "above its limit 360.0000 deg"},
+	    {0, 2, -150.5 * DEG, "q3 = -150.5000 deg is below its limit -150.0000 deg"},
+	};
+	size_t i;
+
+	for (i = 0; i < sizeof(cases) / sizeof(cases[0]); i++) {
+		struct hc_cycle_cfg cfg = base_cfg();
+		struct hc_cycle_event ev = {.type = HC_EV_PLANNED};
+		struct hc_cycle_axis_plan *p;
+		struct sim s;
+
+		sim_init(&s, &cfg);
+		start(&s, 0, 0, -1, 1);
+		ev.u.planned.ok = 1;
+		ev.u.planned.axis[0] = plan_of(0);
+		ev.u.planned.axis[1] = plan_of(1);
+		p = &ev.u.planned.axis[1];
+		if (cases[i].pose == 0)
+			p->q_approach[cases[i].joint] = cases[i].q;
+		else
+			p->q_station[cases[i].pose - 1][cases[i].joint] = cases[i].q;
+		feed(&s, &ev);
+		/* y is wrong, x right: nothing moved at all, not even for x */
+		ck_assert_str_eq(s.trace, "plan stop");
+		ck_assert_int_eq(state(&s), HC_CS_IDLE);
+		ck_assert_int_eq(status(&s).fault, HC_FAULT_JOINT_LIMIT);
+		ck_assert_msg(strstr(status(&s).msg, cases[i].words) != NULL, "%s", status(&s).msg);
+		hc_cycle_destroy(s.c);
+	}
+	ck_assert_str_eq(hc_fault_name(HC_FAULT_JOINT_LIMIT), "joint-limit");
+}
+END_TEST
+
+/* A joint without limits (-inf..inf from the config) takes any finite target; a limit exactly
+ * at the target is inside. */
+START_TEST(joint_limits_edges)
+{
+	struct hc_cycle_cfg cfg = base_cfg();
+	struct hc_cycle_event ev = {.type = HC_EV_PLANNED};
+	struct sim s;
+
+	cfg.q_min[3] = -INFINITY, cfg.q_max[3] = INFINITY;
+	cfg.q_max[1] = plan_of(0).q_station[0][1];
+	sim_init(&s, &cfg);
+	start(&s, HC_AXIS_MASK(HC_AXIS_X), 1, -1, 1);
+	ev.u.planned.ok = 1;
+	ev.u.planned.axis[0] = plan_of(0);
+	ev.u.planned.axis[0].q_station[1][3] = 300 * DEG;
+	feed(&s, &ev);
+	ck_assert_int_eq(state(&s), HC_CS_MOVING);
+	hc_cycle_destroy(s.c);
+
+	cfg.q_min[2] = 1, cfg.q_max[2] = 0;
+	{
+		struct hc_error err;
+		hc_error_clear(&err);
+		ck_assert_ptr_null(hc_cycle_create(&cfg, &err));
+		ck_assert_ptr_nonnull(strstr(err.msg, "joint 3 limits"));
+	}
+}
+END_TEST
+
+/* The retraction is not read back after a reading: the cycle faults, tries to retract once
+ * more, and whatever comes after (a late done, encoder snapshots, timeouts, a second failure)
+ * moves nothing; the next start retracts before anything moves. */
+START_TEST(failed_retraction_moves_nothing)
+{
+	struct hc_cycle_cfg cfg = base_cfg();
+	struct hc_cycle_event ev = {.type = HC_EV_PROBE_DONE};
+	struct sim s;
+	int i;
+
+	sim_init(&s, &cfg);
+	drive_to(&s, HC_CS_RETRACTING);
+	s.trace[0] = 0;
+	ev.u.probe.id = s.probe_id;
+	ev.u.probe.ok = 0;
+	ev.u.probe.extended = 1;
+	snprintf(ev.msg, sizeof(ev.msg),
+		 "probe of sensor x0: not read back retracted within 2.0 s");
+	s.probe = 0;
+	feed(&s, &ev);
+	ck_assert_int_eq(status(&s).fault, HC_FAULT_PROBE);
+	ck_assert_msg(strstr(status(&s).msg, "did not retract: probe of sensor x0: not read back "
+					     "retracted within 2.0 s"),
+		      "%s", status(&s).msg);
+	ck_assert_str_eq(s.trace, "stop retract");
+	ck_assert_int_eq(state(&s), HC_CS_ABORTING);
+	/* a late done, snapshots and a stale timeout change nothing */
+	move_status(&s, s.last_move.u.move.seq, HC_MOVE_DONE, "");
+	for (i = 0; i < 50; i++) {
+		s.now += 20 * MS;
+		joints(&s);
+	}
+	timeout(&s, s.token - 1);
+	ck_assert_str_eq(s.trace, "stop retract");
+	answer_probe(&s, 0); /* the abort's retraction is not read back either */
+	ck_assert_int_eq(state(&s), HC_CS_IDLE);
+	ck_assert_ptr_nonnull(strstr(status(&s).msg, "probe retraction failed"));
+	for (i = 0; i < 50; i++) {
+		s.now += 20 * MS;
+		joints(&s);
+	}
+	timeout(&s, s.token);
+	ck_assert_str_eq(s.trace, "stop retract");
+	ck_assert(!s.move);
+	/* the next start retracts that probe first; it is still not read back: no move */
+	start(&s, 0, 0, -1, 2);
+	ck_assert_str_eq(s.trace, "stop retract retract");
+	answer_probe(&s, 0);
+	ck_assert_int_eq(status(&s).fault, HC_FAULT_PROBE);
+	answer_probe(&s, 0);
+	ck_assert_int_eq(state(&s), HC_CS_IDLE);
+	ck_assert_ptr_null(strstr(s.trace, "plan"));
+	ck_assert_ptr_null(strstr(s.trace, "approach"));
 	hc_cycle_destroy(s.c);
 }
 END_TEST
@@ -1280,6 +1561,11 @@ int main(void)
 	tcase_add_test(tc, move_failed_and_stale_status);
 	tcase_add_test(tc, settling_rules);
 	tcase_add_test(tc, settle_timeout_names_joint);
+	tcase_add_test(tc, every_done_waits_for_the_encoders);
+	tcase_add_test(tc, settle_timeout_after_approach_and_depart);
+	tcase_add_test(tc, plan_outside_joint_limits);
+	tcase_add_test(tc, joint_limits_edges);
+	tcase_add_test(tc, failed_retraction_moves_nothing);
 	tcase_add_test(tc, read_retries_and_rejection);
 	tcase_add_test(tc, probes_unknown_at_startup);
 	tcase_add_test(tc, non_finite_reading);

@@ -39,11 +39,15 @@ struct hc_cycle_cfg {
 	int n_joints;
 	unsigned prismatic_mask; /* bit j: joint j is prismatic */
 	unsigned encoder_mask;	 /* bit j: joint j has an encoder (checked when settling) */
+	/* every move target is checked against these before the move is asked for */
+	char joint_name[HC_MAX_JOINTS][16];
+	double q_min[HC_MAX_JOINTS], q_max[HC_MAX_JOINTS]; /* rad or m; +-INFINITY: none */
 };
 
 /* Config: [cycle] and [motion] sections (table-driven, file:line errors), claiming them; the
- * robot-derived fields (n_joints, masks) are filled from r; has_probe[] is left 0 for the
- * sensor module to set and encoder_mask all joints for the encoder module to narrow. Init only. */
+ * robot-derived fields (n_joints, masks, joint names and limits) are filled from r; has_probe[] is
+ * left 0 for the sensor module to set and encoder_mask all joints for the encoder module to narrow.
+ * Init only. */
 int hc_cycle_cfg_parse(struct hc_ini *ini, const struct hc_robot *r, struct hc_cycle_cfg *cfg,
 		       struct hc_error *err);
 void hc_cycle_cfg_print(FILE *out, const struct hc_cycle_cfg *cfg);
