@@ -5,6 +5,46 @@
 #include <stdlib.h>
 #include <string.h>
 
+/* What cannot be checked is not moved: in lcm motion mode the cycle judges every move by the
+ * encoders (it settles on them after every done), so every joint needs an [encoder] section.
+ * Only a config with [can] runs the cycle (headcald refuses one without); a config without it
+ * (planning, accuracy) is not asked. The error points at the [motion] mode key, or at the
+ * joint's section when the mode is lcm by default. */
+static int check_motion_encoders(struct hc_ini *ini, const struct hc_config *cfg,
+				 struct hc_error *err)
+{
+	const struct hc_robot *r = &cfg->robot;
+	unsigned have = 0;
+	int i, j, sec, line = 0;
+
+	if (!cfg->can.present || cfg->cycle.motion != HC_MOTION_LCM)
+		return 0;
+	for (i = 0; i < cfg->can.n_encoders; i++)
+		have |= 1u << cfg->can.enc[i].joint_index;
+	for (j = 0; j < r->n_joints; j++) {
+		if (have & (1u << j))
+			continue;
+		sec = hc_ini_find_section(ini, "motion");
+		if (sec >= 0 && hc_ini_get(ini, sec, "mode", &line))
+			return hc_error_set(err, -EINVAL,
+					    "%s:%d: [motion] mode = lcm, but joint %s has no "
+					    "[encoder %s] section: every move is checked on the "
+					    "encoders (add it, or use mode = manual)",
+					    hc_ini_name(ini), line, r->joint[j].name,
+					    r->joint[j].name);
+		line = r->joint[j].line;
+		if (!line)
+			line = hc_ini_section_line(ini, hc_ini_find_section(ini, "can"));
+		return hc_error_set(
+		    err, -EINVAL,
+		    "%s:%d: joint %s has no [encoder %s] section, and [motion] mode "
+		    "is lcm (the default): every move is checked on the encoders "
+		    "(add it, or set [motion] mode = manual)",
+		    hc_ini_name(ini), line, r->joint[j].name, r->joint[j].name);
+	}
+	return 0;
+}
+
 /* Every module reads its sections from ini, in dependency order; then whatever nobody
  * claimed is an error. Takes ini (destroys it). */
 static int parse_modules(struct hc_ini *ini, struct hc_config *cfg, struct hc_error *err)
@@ -26,6 +66,8 @@ static int parse_modules(struct hc_ini *ini, struct hc_config *cfg, struct hc_er
 		rc = hc_daemon_cfg_parse(ini, &cfg->daemon, err);
 	if (rc == 0)
 		rc = hc_ini_check_all_used(ini, err);
+	if (rc == 0)
+		rc = check_motion_encoders(ini, cfg, err);
 	hc_ini_destroy(ini);
 	return rc;
 }

@@ -5,6 +5,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include <headcal/hc_config.h>
 #include <headcal/hc_ini.h>
 #include <headcal/hc_robot.h>
 
@@ -300,6 +301,63 @@ START_TEST(check_target)
 }
 END_TEST
 
+/* In lcm motion mode every joint needs an [encoder] section: the error names the joint and
+ * points at the [motion] mode key, or at the joint's section when lcm is the default. */
+START_TEST(lcm_needs_every_encoder)
+{
+	static const char *const base =
+	    "[robot]\nname = r1\nkinematics = scara\nl2_m = 0.3\nl3_m = 0.2\n" /* 1-5 */
+	    "[joint q1]\nmin_m = -0.1\nmax_m = 0.1\n"			       /* 6-8 */
+	    "[joint q3]\nmin_deg = -150\nmax_deg = 150\n"		       /* 9-11 */
+	    "[can]\nbackend = local\nbus = /tmp/x\n"			       /* 12-14 */
+	    "[encoder q1]\nnode_id = 1\ncounts_per_m = 1e7\n"		       /* 15-17 */
+	    "[encoder q2]\nnode_id = 2\ncounts_per_rev = 1048576\n"	       /* 18-20 */
+	    "[encoder q4]\nnode_id = 4\ncounts_per_rev = 1048576\n";	       /* 21-23 */
+	static struct hc_config cfg;
+	struct hc_error err;
+	char text[1024];
+
+	/* q3 has no encoder; lcm is the default: at q3's section */
+	hc_error_clear(&err);
+	ck_assert_int_eq(hc_config_parse("m.conf", base, strlen(base), &cfg, &err), -EINVAL);
+	ck_assert_str_eq(err.msg, "m.conf:9: joint q3 has no [encoder q3] section, and [motion] "
+				  "mode is lcm (the default): every move is checked on the "
+				  "encoders (add it, or set [motion] mode = manual)");
+	/* said in so many words: at the key */
+	snprintf(text, sizeof(text), "%s[motion]\n\nmode = lcm\n", base);
+	hc_error_clear(&err);
+	ck_assert_int_eq(hc_config_parse("m.conf", text, strlen(text), &cfg, &err), -EINVAL);
+	ck_assert_str_eq(err.msg,
+			 "m.conf:26: [motion] mode = lcm, but joint q3 has no [encoder q3] "
+			 "section: every move is checked on the encoders (add it, or use "
+			 "mode = manual)");
+	/* manual mode: the operator's confirm is what moves on; no encoder needed for q3 */
+	snprintf(text, sizeof(text), "%s[motion]\nmode = manual\n", base);
+	hc_error_clear(&err);
+	ck_assert_msg(hc_config_parse("m.conf", text, strlen(text), &cfg, &err) == 0, "%s",
+		      err.msg);
+	/* with q3's encoder, lcm loads */
+	snprintf(text, sizeof(text), "%s[encoder q3]\nnode_id = 3\ncounts_per_rev = 1048576\n",
+		 base);
+	hc_error_clear(&err);
+	ck_assert_msg(hc_config_parse("m.conf", text, strlen(text), &cfg, &err) == 0, "%s",
+		      err.msg);
+	ck_assert_int_eq(cfg.can.n_encoders, 4);
+	/* q2 has no [joint] section: the error points at [can] */
+	snprintf(text, sizeof(text), "%s", base);
+	memcpy(strstr(text, "[encoder q2]"), "[encoder q3]", 12);
+	hc_error_clear(&err);
+	ck_assert_int_eq(hc_config_parse("m.conf", text, strlen(text), &cfg, &err), -EINVAL);
+	ck_assert_msg(strstr(err.msg, "m.conf:12: joint q2 has no [encoder q2] section") != NULL,
+		      "%s", err.msg);
+	/* without [can] the config plans, it does not move: not asked */
+	snprintf(text, sizeof(text), "%.*s", (int)(strstr(base, "[can]") - base), base);
+	hc_error_clear(&err);
+	ck_assert_msg(hc_config_parse("m.conf", text, strlen(text), &cfg, &err) == 0, "%s",
+		      err.msg);
+}
+END_TEST
+
 int main(void)
 {
 	Suite *s = suite_create("config");
@@ -314,6 +372,7 @@ int main(void)
 	tcase_add_test(tc, wrapped_limits);
 	tcase_add_test(tc, integers_decimal_or_hex);
 	tcase_add_test(tc, check_target);
+	tcase_add_test(tc, lcm_needs_every_encoder);
 	suite_add_tcase(s, tc);
 	sr = srunner_create(s);
 	srunner_run_all(sr, CK_ENV);
