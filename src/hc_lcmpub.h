@@ -5,7 +5,11 @@
  * caller may overwrite or free its message as soon as hc_lcmpub_publish() returns, nothing
  * allocates per message and the loop neither encodes nor blocks in a send. The thread runs the
  * generated _encode() on that copy into its own preallocated buffer and calls lcm_publish().
- * A full ring drops the message and counts it. */
+ * A full ring drops the message and counts it.
+ *
+ * One message must never be dropped: the stop request (a move request with no joints). It has
+ * a mailbox of its own beside the ring (hc_lcmpub_publish_urgent), which a full ring cannot
+ * refuse and which the thread sends before anything in the ring. */
 #ifndef HC_LCMPUB_H
 #define HC_LCMPUB_H
 
@@ -18,8 +22,9 @@
 extern "C" {
 #endif
 
-#define HC_LCMPUB_SLOT_BYTES  65536 /* the copy of one message; also the encode buffer */
-#define HC_LCMPUB_CHANNEL_MAX 96
+#define HC_LCMPUB_SLOT_BYTES   65536 /* the copy of one message; also the encode buffer */
+#define HC_LCMPUB_CHANNEL_MAX  96
+#define HC_LCMPUB_URGENT_BYTES 4096 /* the copy of the urgent message (a stop request) */
 
 struct hc_lcmpub;
 struct hc_lcmpub_bump; /* the free part of a slot, for a type's flatten step */
@@ -55,13 +60,27 @@ void hc_lcmpub_destroy(struct hc_lcmpub *p);
 int hc_lcmpub_publish(struct hc_lcmpub *p, const char *channel, const struct hc_lcmpub_type *t,
 		      const void *msg);
 
+/* The stop request: copy msg into the urgent mailbox, which the thread sends before anything
+ * waiting in the ring. A full ring does not refuse it; a second one before the first went out
+ * replaces it (only the latest stop is sent). The messages for the same channel queued in the
+ * ring before it are not sent (a stop abandons the moves asked before it; counted as
+ * superseded); those queued after it go out after it. 0; -EMSGSIZE when the copy does not fit
+ * HC_LCMPUB_URGENT_BYTES, -EINVAL as hc_lcmpub_publish(). No allocation, no encoding: the
+ * producer thread only (the one that calls hc_lcmpub_publish), real-time safe. */
+int hc_lcmpub_publish_urgent(struct hc_lcmpub *p, const char *channel,
+			     const struct hc_lcmpub_type *t, const void *msg);
+
 /* The publisher's own lcm_t (tests subscribe on it with the memq:// provider). */
 struct _lcm_t;
 struct _lcm_t *hc_lcmpub_lcm(struct hc_lcmpub *p);
 
-/* failed: lcm_publish() refused it, or its encoding did not fit the encode buffer. */
+/* failed: lcm_publish() refused it, or its encoding did not fit the encode buffer.
+ * urgent: urgent messages sent (failed ones count in failed); superseded: ring messages not
+ * sent because an urgent one for their channel came after them; replaced: urgent messages
+ * replaced by a later one before they went out. */
 struct hc_lcmpub_stats {
 	uint64_t queued, sent, dropped, failed;
+	uint64_t urgent, superseded, replaced;
 };
 void hc_lcmpub_get_stats(const struct hc_lcmpub *p, struct hc_lcmpub_stats *out);
 

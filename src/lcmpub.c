@@ -24,6 +24,7 @@ struct slot {
 	const struct hc_lcmpub_type *type;
 	void *msg; /* the flattened copy, at the start of buf */
 	uint8_t *buf;
+	unsigned ring_head; /* urgent: the ring's head when it was published */
 };
 
 /* ---- flattening: a bump area inside the slot ---- */
@@ -209,33 +210,82 @@ struct hc_lcmpub {
 	atomic_int stop;
 	pthread_t th;
 	int started;
-	atomic_ullong queued, sent, dropped, failed;
+	atomic_ullong queued, sent, dropped, failed, urgent, superseded, replaced;
+	/* The urgent mailbox: a triple buffer. The producer fills urg[back] and swaps it with
+	 * the middle one, marking it fresh; the thread swaps a fresh middle with urg[front] and
+	 * sends that. Neither waits for the other, and the latest message is never lost. */
+	struct slot urg[3];
+	uint8_t *urg_mem;
+	unsigned urg_back;   /* the producer's */
+	unsigned urg_front;  /* the thread's */
+	atomic_uint urg_mid; /* index | URG_FRESH */
+	/* the thread's: ring messages for this channel before this head are superseded */
+	char skip_channel[HC_LCMPUB_CHANNEL_MAX];
+	unsigned skip_before;
+	int skipping;
 };
+
+#define URG_FRESH 4u
+
+/* Encode and send one slot; count it. The publisher thread. */
+static void send_slot(struct hc_lcmpub *p, const struct slot *s, atomic_ullong *ok)
+{
+	int len = s->type->encoded_size(s->msg);
+
+	if (len < 0 || len > HC_LCMPUB_SLOT_BYTES ||
+	    s->type->encode(p->enc, 0, HC_LCMPUB_SLOT_BYTES, s->msg) != len ||
+	    lcm_publish(p->lcm, s->channel, p->enc, (unsigned)len) < 0)
+		atomic_fetch_add(&p->failed, 1);
+	else
+		atomic_fetch_add(ok, 1);
+}
+
+/* Send the urgent message if a fresh one waits. 1 when one was taken. The publisher thread. */
+static int send_urgent(struct hc_lcmpub *p)
+{
+	const struct slot *s;
+	unsigned mid;
+
+	if (!(atomic_load_explicit(&p->urg_mid, memory_order_relaxed) & URG_FRESH))
+		return 0;
+	mid = atomic_exchange_explicit(&p->urg_mid, p->urg_front, memory_order_acq_rel);
+	p->urg_front = mid & 3u;
+	s = &p->urg[p->urg_front];
+	send_slot(p, s, &p->urgent);
+	snprintf(p->skip_channel, sizeof(p->skip_channel), "%s", s->channel);
+	p->skip_before = s->ring_head;
+	p->skipping = 1;
+	return 1;
+}
 
 static void *pub_main(void *arg)
 {
 	struct hc_lcmpub *p = arg;
 
 	for (;;) {
-		unsigned tail = atomic_load_explicit(&p->tail, memory_order_relaxed);
-		unsigned head = atomic_load_explicit(&p->head, memory_order_acquire);
+		unsigned tail, head;
 		uint64_t v;
 
+		send_urgent(p); /* before anything in the ring, at every turn */
+		tail = atomic_load_explicit(&p->tail, memory_order_relaxed);
+		head = atomic_load_explicit(&p->head, memory_order_acquire);
 		if (tail != head) {
 			struct slot *s = &p->slot[tail % (unsigned)p->n];
-			int len = s->type->encoded_size(s->msg);
 
-			if (len < 0 || len > HC_LCMPUB_SLOT_BYTES ||
-			    s->type->encode(p->enc, 0, HC_LCMPUB_SLOT_BYTES, s->msg) != len ||
-			    lcm_publish(p->lcm, s->channel, p->enc, (unsigned)len) < 0)
-				atomic_fetch_add(&p->failed, 1);
+			if (p->skipping && (int)(tail - p->skip_before) >= 0)
+				p->skipping = 0;
+			if (p->skipping && !strcmp(s->channel, p->skip_channel))
+				atomic_fetch_add(&p->superseded, 1);
 			else
-				atomic_fetch_add(&p->sent, 1);
+				send_slot(p, s, &p->sent);
 			atomic_store_explicit(&p->tail, tail + 1, memory_order_release);
 			continue;
 		}
-		if (atomic_load(&p->stop))
+		if (atomic_load(&p->stop)) {
+			if (send_urgent(p)) /* one published just before the stop */
+				continue;
 			break;
+		}
 		{
 			struct pollfd pfd = {.fd = p->wake_fd, .events = POLLIN};
 			if (poll(&pfd, 1, 1000) > 0 && read(p->wake_fd, &v, sizeof(v)) < 0)
@@ -267,6 +317,16 @@ struct hc_lcmpub *hc_lcmpub_create(const char *url, int slots, struct hc_error *
 	memset(p->enc, 0, HC_LCMPUB_SLOT_BYTES);
 	for (i = 0; i < slots; i++)
 		p->slot[i].buf = p->mem + (size_t)i * HC_LCMPUB_SLOT_BYTES;
+	p->urg_mem = calloc(3, HC_LCMPUB_URGENT_BYTES); /* calloc touches it */
+	if (!p->urg_mem) {
+		hc_error_set(err, -ENOMEM, "out of memory for the urgent LCM mailbox");
+		goto fail;
+	}
+	for (i = 0; i < 3; i++)
+		p->urg[i].buf = p->urg_mem + (size_t)i * HC_LCMPUB_URGENT_BYTES;
+	p->urg_back = 0;
+	p->urg_front = 1;
+	atomic_init(&p->urg_mid, 2u);
 	p->lcm = lcm_create(url);
 	if (!p->lcm) {
 		hc_error_set(err, -EIO, "cannot open LCM at %s (a multicast route missing?)", url);
@@ -321,27 +381,19 @@ void hc_lcmpub_destroy(struct hc_lcmpub *p)
 	if (p->lcm)
 		lcm_destroy(p->lcm);
 	free(p->mem);
+	free(p->urg_mem);
 	free(p->enc);
 	free(p->slot);
 	free(p);
 }
 
-int hc_lcmpub_publish(struct hc_lcmpub *p, const char *channel, const struct hc_lcmpub_type *t,
-		      const void *msg)
+/* Copy msg (of type t, for channel) into slot s of size bytes. 0, -EMSGSIZE or -EINVAL. */
+static int fill_slot(struct slot *s, size_t size, const char *channel,
+		     const struct hc_lcmpub_type *t, const void *msg)
 {
-	unsigned head = atomic_load_explicit(&p->head, memory_order_relaxed);
-	unsigned tail = atomic_load_explicit(&p->tail, memory_order_acquire);
-	struct hc_lcmpub_bump b;
-	struct slot *s;
-	uint64_t one = 1;
+	struct hc_lcmpub_bump b = {.at = s->buf, .end = s->buf + size};
 	int rc;
 
-	if (head - tail >= (unsigned)p->n) {
-		atomic_fetch_add(&p->dropped, 1);
-		return -ENOBUFS;
-	}
-	s = &p->slot[head % (unsigned)p->n];
-	b = (struct hc_lcmpub_bump){.at = s->buf, .end = s->buf + HC_LCMPUB_SLOT_BYTES};
 	s->msg = bump(&b, t->size, alignof(max_align_t));
 	if (!s->msg)
 		return -EMSGSIZE;
@@ -351,11 +403,56 @@ int hc_lcmpub_publish(struct hc_lcmpub *p, const char *channel, const struct hc_
 		return rc;
 	s->type = t;
 	snprintf(s->channel, sizeof(s->channel), "%s", channel);
-	atomic_store_explicit(&p->head, head + 1, memory_order_release);
-	atomic_fetch_add(&p->queued, 1);
+	return 0;
+}
+
+static void wake(struct hc_lcmpub *p)
+{
+	uint64_t one = 1;
+
 	if (write(p->wake_fd, &one, sizeof(one)) < 0) {
 		/* EAGAIN: the counter is already non-zero, the thread will look */
 	}
+}
+
+int hc_lcmpub_publish(struct hc_lcmpub *p, const char *channel, const struct hc_lcmpub_type *t,
+		      const void *msg)
+{
+	unsigned head = atomic_load_explicit(&p->head, memory_order_relaxed);
+	unsigned tail = atomic_load_explicit(&p->tail, memory_order_acquire);
+	int rc;
+
+	if (head - tail >= (unsigned)p->n) {
+		atomic_fetch_add(&p->dropped, 1);
+		return -ENOBUFS;
+	}
+	rc = fill_slot(&p->slot[head % (unsigned)p->n], HC_LCMPUB_SLOT_BYTES, channel, t, msg);
+	if (rc < 0)
+		return rc;
+	atomic_store_explicit(&p->head, head + 1, memory_order_release);
+	atomic_fetch_add(&p->queued, 1);
+	wake(p);
+	return 0;
+}
+
+int hc_lcmpub_publish_urgent(struct hc_lcmpub *p, const char *channel,
+			     const struct hc_lcmpub_type *t, const void *msg)
+{
+	struct slot *s = &p->urg[p->urg_back];
+	unsigned mid;
+	int rc;
+
+	rc = fill_slot(s, HC_LCMPUB_URGENT_BYTES, channel, t, msg);
+	if (rc < 0)
+		return rc;
+	/* the ring messages published so far come before it */
+	s->ring_head = atomic_load_explicit(&p->head, memory_order_relaxed);
+	mid = atomic_exchange_explicit(&p->urg_mid, p->urg_back | URG_FRESH, memory_order_acq_rel);
+	if (mid & URG_FRESH)
+		atomic_fetch_add(&p->replaced, 1);
+	p->urg_back = mid & 3u;
+	atomic_fetch_add(&p->queued, 1);
+	wake(p);
 	return 0;
 }
 
@@ -365,6 +462,9 @@ void hc_lcmpub_get_stats(const struct hc_lcmpub *p, struct hc_lcmpub_stats *out)
 	out->sent = atomic_load(&((struct hc_lcmpub *)p)->sent);
 	out->dropped = atomic_load(&((struct hc_lcmpub *)p)->dropped);
 	out->failed = atomic_load(&((struct hc_lcmpub *)p)->failed);
+	out->urgent = atomic_load(&((struct hc_lcmpub *)p)->urgent);
+	out->superseded = atomic_load(&((struct hc_lcmpub *)p)->superseded);
+	out->replaced = atomic_load(&((struct hc_lcmpub *)p)->replaced);
 }
 
 lcm_t *hc_lcmpub_lcm(struct hc_lcmpub *p)

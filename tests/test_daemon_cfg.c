@@ -12,6 +12,7 @@
 #include <headcal/hc_daemon_cfg.h>
 #include "hc_lcmpub.h"
 #include "hc_log.h"
+#include <lcmtypes/headcal_move_request_t.h>
 #include <lcmtypes/headcal_move_status_t.h>
 #include <lcmtypes/headcal_result_t.h>
 
@@ -378,6 +379,176 @@ START_TEST(publisher_refuses_what_it_cannot_copy)
 }
 END_TEST
 
+/* The stop request has a mailbox of its own: a full ring cannot refuse it, it goes out before
+ * everything waiting in the ring, the moves queued before it on its channel never go out (the
+ * stop abandoned them), messages on other channels and moves asked after it still do. */
+struct got_log {
+	int n;
+	char log[512];
+};
+
+static void log_add(struct got_log *g, const char *what)
+{
+	size_t n = strlen(g->log);
+
+	g->n++;
+	snprintf(g->log + n, sizeof(g->log) - n, "%s%s", n ? " " : "", what);
+}
+
+static void on_mr(const lcm_recv_buf_t *rb, const char *ch, const headcal_move_request_t *m,
+		  void *user)
+{
+	char buf[32];
+
+	(void)rb;
+	(void)ch;
+	snprintf(buf, sizeof(buf), "%s%lld", m->num_joints ? "move" : "stop", (long long)m->seq);
+	log_add(user, buf);
+}
+
+static void on_ms_log(const lcm_recv_buf_t *rb, const char *ch, const headcal_move_status_t *m,
+		      void *user)
+{
+	char buf[32];
+
+	(void)rb;
+	(void)ch;
+	snprintf(buf, sizeof(buf), "status%lld", (long long)m->seq);
+	log_add(user, buf);
+}
+
+static void drain(struct hc_lcmpub *p, struct got_log *g, int want)
+{
+	int tries;
+
+	for (tries = 0; g->n < want && tries < 500; tries++)
+		lcm_handle_timeout(hc_lcmpub_lcm(p), 10);
+	/* and nothing more comes */
+	for (tries = 0; tries < 5; tries++)
+		lcm_handle_timeout(hc_lcmpub_lcm(p), 10);
+}
+
+START_TEST(publisher_stop_goes_out_on_a_full_ring)
+{
+	struct hc_error err;
+	struct hc_lcmpub *p;
+	struct hc_lcmpub_stats st;
+	struct got_log g = {0};
+	char *names[2] = {"q1", "q2"};
+	double q[2] = {0.1, 0.2};
+	headcal_move_request_t mv = {
+	    .robot = "scara1", .num_joints = 2, .joint_name = names, .target = q};
+	headcal_move_request_t stop = {.robot = "scara1"};
+	headcal_move_status_t ms = {.robot = "scara1", .message = ""};
+	headcal_move_request_t_subscription_t *s1;
+	headcal_move_status_t_subscription_t *s2;
+	static char big[HC_LCMPUB_URGENT_BYTES];
+	int i;
+
+	hc_error_clear(&err);
+	p = hc_lcmpub_create("memq://", 4, &err); /* not started: nothing drains the ring */
+	ck_assert_msg(p != NULL, "%s", err.msg);
+	s1 = headcal_move_request_t_subscribe(hc_lcmpub_lcm(p), "MR", on_mr, &g);
+	s2 = headcal_move_status_t_subscribe(hc_lcmpub_lcm(p), "MS", on_ms_log, &g);
+	ms.seq = 1;
+	ck_assert_int_eq(hc_lcmpub_publish(p, "MS", &hc_lcmpub_move_status, &ms), 0);
+	for (i = 1; i <= 3; i++) {
+		mv.seq = i;
+		ck_assert_int_eq(hc_lcmpub_publish(p, "MR", &hc_lcmpub_move_request, &mv), 0);
+	}
+	mv.seq = 4;
+	ck_assert_int_eq(hc_lcmpub_publish(p, "MR", &hc_lcmpub_move_request, &mv), -ENOBUFS);
+	/* the ring is full; the stop is taken all the same */
+	stop.seq = 3;
+	ck_assert_int_eq(hc_lcmpub_publish_urgent(p, "MR", &hc_lcmpub_move_request, &stop), 0);
+	/* the caller's message is its own again at once */
+	stop.seq = 99;
+	ck_assert_int_eq(hc_lcmpub_start(p, &err), 0);
+	drain(p, &g, 2);
+	ck_assert_str_eq(g.log, "stop3 status1");
+	hc_lcmpub_get_stats(p, &st);
+	ck_assert_uint_eq(st.urgent, 1);
+	ck_assert_uint_eq(st.superseded, 3);
+	ck_assert_uint_eq(st.dropped, 1);
+	ck_assert_uint_eq(st.sent, 1);
+	ck_assert_uint_eq(st.failed, 0);
+
+	/* moves asked after a stop go out after it */
+	g.n = 0;
+	g.log[0] = '\0';
+	stop.seq = 5;
+	ck_assert_int_eq(hc_lcmpub_publish_urgent(p, "MR", &hc_lcmpub_move_request, &stop), 0);
+	mv.seq = 6;
+	ck_assert_int_eq(hc_lcmpub_publish(p, "MR", &hc_lcmpub_move_request, &mv), 0);
+	drain(p, &g, 2);
+	ck_assert_str_eq(g.log, "stop5 move6");
+
+	/* too big for the mailbox: refused, and the mailbox still works */
+	memset(big, 'r', sizeof(big) - 1);
+	stop.robot = big;
+	ck_assert_int_eq(hc_lcmpub_publish_urgent(p, "MR", &hc_lcmpub_move_request, &stop),
+			 -EMSGSIZE);
+	stop.robot = "scara1";
+	stop.seq = 7;
+	ck_assert_int_eq(hc_lcmpub_publish_urgent(p, "MR", &hc_lcmpub_move_request, &stop), 0);
+	g.n = 0;
+	g.log[0] = '\0';
+	drain(p, &g, 1);
+	ck_assert_str_eq(g.log, "stop7");
+	headcal_move_request_t_unsubscribe(hc_lcmpub_lcm(p), s1);
+	headcal_move_status_t_unsubscribe(hc_lcmpub_lcm(p), s2);
+	hc_lcmpub_destroy(p);
+}
+END_TEST
+
+/* Two stops before the thread looks: the latest goes out, once; one published right before
+ * destroy still goes out. */
+START_TEST(publisher_latest_stop_wins)
+{
+	struct hc_error err;
+	struct hc_lcmpub *p;
+	struct hc_lcmpub_stats st;
+	struct got_log g = {0};
+	headcal_move_request_t stop = {.robot = "scara1"};
+	headcal_move_request_t_subscription_t *s1;
+	int i;
+
+	hc_error_clear(&err);
+	p = hc_lcmpub_create("memq://", 2, &err);
+	ck_assert_msg(p != NULL, "%s", err.msg);
+	s1 = headcal_move_request_t_subscribe(hc_lcmpub_lcm(p), "MR", on_mr, &g);
+	for (i = 1; i <= 3; i++) {
+		stop.seq = i;
+		ck_assert_int_eq(hc_lcmpub_publish_urgent(p, "MR", &hc_lcmpub_move_request, &stop),
+				 0);
+	}
+	ck_assert_int_eq(hc_lcmpub_start(p, &err), 0);
+	drain(p, &g, 1);
+	ck_assert_str_eq(g.log, "stop3");
+	hc_lcmpub_get_stats(p, &st);
+	ck_assert_uint_eq(st.replaced, 2);
+	ck_assert_uint_eq(st.urgent, 1);
+	/* many, as fast as they come: every one is sent or replaced, the last one is sent */
+	for (i = 10; i < 2010; i++) {
+		stop.seq = i;
+		ck_assert_int_eq(hc_lcmpub_publish_urgent(p, "MR", &hc_lcmpub_move_request, &stop),
+				 0);
+	}
+	g.n = 0;
+	g.log[0] = '\0';
+	for (i = 0; i < 5000 && !strstr(g.log, "stop2009"); i++) {
+		lcm_handle_timeout(hc_lcmpub_lcm(p), 10);
+		if (strlen(g.log) > 400) /* keep the tail */
+			memmove(g.log, g.log + 300, strlen(g.log + 300) + 1);
+	}
+	ck_assert_msg(strstr(g.log, "stop2009") != NULL, "%s", g.log);
+	hc_lcmpub_get_stats(p, &st);
+	ck_assert_uint_eq(st.urgent + st.replaced, 2003);
+	headcal_move_request_t_unsubscribe(hc_lcmpub_lcm(p), s1);
+	hc_lcmpub_destroy(p);
+}
+END_TEST
+
 int main(void)
 {
 	Suite *s = suite_create("daemon_cfg");
@@ -391,6 +562,8 @@ int main(void)
 	tcase_add_test(tc, publisher_ring);
 	tcase_add_test(tc, publisher_copies_the_message);
 	tcase_add_test(tc, publisher_refuses_what_it_cannot_copy);
+	tcase_add_test(tc, publisher_stop_goes_out_on_a_full_ring);
+	tcase_add_test(tc, publisher_latest_stop_wins);
 	suite_add_tcase(s, tc);
 	sr = srunner_create(s);
 	srunner_run_all(sr, CK_ENV);
