@@ -77,6 +77,7 @@ static struct hc_sensors_cfg make_cfg(int port)
 	c.sensor[0].stroke = 0.01;
 	c.sensor[0].extend_coil = -1;
 	c.sensor[0].in_range_input = -1;
+	c.sensor[0].probe_state = -1;
 	c.sensor[0].samples = 1;
 	c.sensor[0].spread_limit = 1e-3;
 	return c;

@@ -30,8 +30,10 @@ extern "C" {
 
 enum hc_modbus_op {
 	HC_MODBUS_SAMPLE = 0,  /* read `samples` readings, check stroke, in-range and spread */
-	HC_MODBUS_EXTEND = 1,  /* set the probe-extend coil, then wait extend_settle_ms */
-	HC_MODBUS_RETRACT = 2, /* clear the probe-extend coil, then wait extend_settle_ms */
+	HC_MODBUS_EXTEND = 1,  /* set the probe-extend coil, read probe_state back (when the
+				* sensor has one) until it reads 1, then wait extend_settle_ms */
+	HC_MODBUS_RETRACT = 2, /* clear the coil, read probe_state back until it reads 0, then
+				* wait extend_settle_ms */
 };
 
 /* What went wrong, for the caller's decision (retry later, stop the cycle, ...). */
@@ -45,6 +47,7 @@ enum hc_sensor_fault {
 	HC_SENSOR_E_STROKE,    /* the reading is outside the sensor's stroke */
 	HC_SENSOR_E_NOT_IN_RANGE, /* the in-range discrete input says the reading is not valid */
 	HC_SENSOR_E_SPREAD,	  /* max - min of the readings exceeds spread_limit_m */
+	HC_SENSOR_E_PROBE,	  /* probe_state did not follow the coil within probe_timeout_ms */
 };
 
 struct hc_modbus_request {

@@ -56,8 +56,9 @@ const char *hc_sensor_fault_name(enum hc_sensor_fault fault)
 	    [HC_SENSOR_E_STROKE] = "stroke",
 	    [HC_SENSOR_E_NOT_IN_RANGE] = "not-in-range",
 	    [HC_SENSOR_E_SPREAD] = "spread",
+	    [HC_SENSOR_E_PROBE] = "probe",
 	};
-	return (unsigned)fault <= HC_SENSOR_E_SPREAD ? names[fault] : "?";
+	return (unsigned)fault <= HC_SENSOR_E_PROBE ? names[fault] : "?";
 }
 
 const char *hc_modbus_op_name(enum hc_modbus_op op)
@@ -266,7 +267,7 @@ static void rtu_drain(struct hc_modbus_bus *b)
 			break;
 }
 
-enum xfer_kind { XFER_REGS, XFER_INPUT_BIT, XFER_WRITE_COIL };
+enum xfer_kind { XFER_REGS, XFER_INPUT_BIT, XFER_READ_COIL, XFER_WRITE_COIL };
 
 /* One Modbus transaction with retries. regs/bit receive the answer. */
 static int transact(struct job *j, enum xfer_kind kind, int addr, int n, uint16_t *regs,
@@ -303,6 +304,9 @@ static int transact(struct job *j, enum xfer_kind kind, int addr, int n, uint16_
 			break;
 		case XFER_INPUT_BIT:
 			rc = modbus_read_input_bits(b->ctx, addr, 1, bit);
+			break;
+		case XFER_READ_COIL:
+			rc = modbus_read_bits(b->ctx, addr, 1, bit);
 			break;
 		case XFER_WRITE_COIL:
 			rc = modbus_write_bit(b->ctx, addr, value);
@@ -427,15 +431,57 @@ static void do_sample(struct job *j, int samples)
 		     j->res->sample.max * 1e3, s->spread_limit * 1e3);
 }
 
+#define PROBE_POLL_MS 10 /* between reads of probe_state while the probe travels */
+
+/* Read probe_state until it reads on or probe_timeout_ms has passed since the coil was
+ * written (at t0). 0 when read back; a negative errno with the result failed otherwise. */
+static int probe_read_back(struct job *j, int on, const struct timespec *t0)
+{
+	const struct hc_sensor_cfg *s = j->s;
+	int coil = s->probe_state_kind == HC_PROBE_STATE_COIL;
+	struct timespec end = *t0, t;
+	char what[64];
+	uint8_t bit = 0;
+	int rc;
+
+	add_ms(&end, s->probe_timeout_ms);
+	snprintf(what, sizeof(what), "read %s %d (probe state)", coil ? "coil" : "discrete input",
+		 s->probe_state);
+	j->what = what;
+	for (;;) {
+		rc = transact(j, coil ? XFER_READ_COIL : XFER_INPUT_BIT, s->probe_state, 1, NULL,
+			      &bit, 0);
+		if (rc < 0)
+			return rc;
+		if (!!bit == on)
+			return 0;
+		now(&t);
+		if (!before(&t, &end))
+			break;
+		if (sleep_ms(j->b, PROBE_POLL_MS) < 0)
+			return fail(j, HC_SENSOR_E_CONNECT, -ECANCELED, "%s: shutting down", what);
+	}
+	return fail(j, HC_SENSOR_E_PROBE, -ETIMEDOUT,
+		    "probe not read back %s within %.1f s (probe_timeout_ms): %s %d still "
+		    "reads %d",
+		    on ? "extended" : "retracted", s->probe_timeout_ms / 1e3,
+		    coil ? "coil" : "discrete input", s->probe_state, bit);
+}
+
 static void do_coil(struct job *j, int on)
 {
+	struct timespec t0;
 	char what[64];
 
 	snprintf(what, sizeof(what), "write coil %d = %d (%s probe)", j->s->extend_coil, on,
 		 on ? "extend" : "retract");
 	j->what = what;
+	now(&t0);
 	if (transact(j, XFER_WRITE_COIL, j->s->extend_coil, 1, NULL, NULL, on) < 0)
 		return;
+	if (j->s->probe_state >= 0 && probe_read_back(j, on, &t0) < 0)
+		return;
+	j->what = what;
 	if (sleep_ms(j->b, j->s->extend_settle_ms) < 0)
 		fail(j, HC_SENSOR_E_CONNECT, -ECANCELED, "%s: shutting down", what);
 }

@@ -18,6 +18,7 @@ static const char *const reg_type_names[] = {"int16", "uint16", "int32", "uint32
 /* "big" and "little" are the names most manuals use for ABCD and CDAB. */
 static const char *const order_names[] = {"ABCD", "CDAB", "BADC", "DCBA", "big", "little", NULL};
 static const char *const axis_names[] = {"x", "y", NULL};
+static const char *const probe_state_names[] = {"input", "coil", NULL};
 
 #define BUS(f) offsetof(struct hc_modbus_bus_cfg, f)
 
@@ -162,6 +163,8 @@ struct sensor_stage {
 	int axis, direction;
 	double stroke, stroke_min;
 	int extend_coil, extend_settle_ms, in_range_input, samples;
+	int probe_state, probe_state_kind, probe_timeout_ms;
+	int has_probe_state_kind, has_probe_timeout;
 	double spread_limit;
 	int sample_interval_ms;
 	int has_spread;
@@ -277,6 +280,30 @@ static const struct hc_cfg_key sensor_keys[] = {
      .max = 60000,
      .present_offset = NOKEY,
      .help = "wait after moving the probe before reading, ms"},
+    {.name = "probe_state",
+     .type = HC_CFG_INT,
+     .offset = SEN(probe_state),
+     .def = -1,
+     .min = 0,
+     .max = 65535,
+     .present_offset = NOKEY,
+     .help = "address of the bit that reads 1 while the probe is extended (needs "
+	     "extend_coil); extend and retract succeed only when it is read back"},
+    {.name = "probe_state_kind",
+     .type = HC_CFG_ENUM,
+     .offset = SEN(probe_state_kind),
+     .choices = probe_state_names,
+     .def = HC_PROBE_STATE_INPUT,
+     .present_offset = SEN(has_probe_state_kind),
+     .help = "input (a discrete input) | coil: where probe_state is read"},
+    {.name = "probe_timeout_ms",
+     .type = HC_CFG_INT,
+     .offset = SEN(probe_timeout_ms),
+     .def = 2000,
+     .min = 1,
+     .max = 60000,
+     .present_offset = SEN(has_probe_timeout),
+     .help = "probe_state must follow the coil within this, ms"},
     {.name = "in_range_input",
      .type = HC_CFG_INT,
      .offset = SEN(in_range_input),
@@ -464,6 +491,24 @@ static int parse_sensor(struct hc_ini *ini, int sec, const char *name, struct hc
 				    "%s:%d: [%s] samples = %d needs spread_limit_m (largest max - "
 				    "min accepted)",
 				    file, key_line(ini, sec, "samples"), secname, c.samples);
+	if (c.probe_state >= 0 && c.extend_coil < 0)
+		return hc_error_set(err, -EINVAL,
+				    "%s:%d: [%s] probe_state reads back a probe extend_coil moves; "
+				    "there is no extend_coil",
+				    file, key_line(ini, sec, "probe_state"), secname);
+	if (c.probe_state < 0 && (c.has_probe_state_kind || c.has_probe_timeout))
+		return hc_error_set(
+		    err, -EINVAL, "%s:%d: [%s] %s means nothing without probe_state", file,
+		    key_line(ini, sec,
+			     c.has_probe_state_kind ? "probe_state_kind" : "probe_timeout_ms"),
+		    secname, c.has_probe_state_kind ? "probe_state_kind" : "probe_timeout_ms");
+	if (c.probe_state >= 0 && c.probe_state_kind == HC_PROBE_STATE_COIL &&
+	    c.probe_state == c.extend_coil)
+		return hc_error_set(err, -EINVAL,
+				    "%s:%d: [%s] probe_state = %d is extend_coil itself: reading "
+				    "back the coil written says nothing of the probe",
+				    file, key_line(ini, sec, "probe_state"), secname,
+				    c.probe_state);
 	snprintf(s->name, sizeof(s->name), "%s", name);
 	s->unit_id = c.unit_id;
 	s->reg = c.reg;
@@ -479,6 +524,9 @@ static int parse_sensor(struct hc_ini *ini, int sec, const char *name, struct hc
 	s->extend_coil = c.extend_coil;
 	s->extend_settle_ms = c.extend_settle_ms;
 	s->in_range_input = c.in_range_input;
+	s->probe_state = c.probe_state;
+	s->probe_state_kind = (enum hc_probe_state_kind)c.probe_state_kind;
+	s->probe_timeout_ms = c.probe_timeout_ms;
 	s->samples = c.samples;
 	s->spread_limit = c.has_spread ? c.spread_limit : 0;
 	s->sample_interval_ms = c.sample_interval_ms;
@@ -613,6 +661,11 @@ void hc_sensor_cfg_print(FILE *out, const struct hc_sensors_cfg *cfg)
 		if (s->extend_coil >= 0)
 			fprintf(out, "extend_coil = %d\nextend_settle_ms = %d\n", s->extend_coil,
 				s->extend_settle_ms);
+		if (s->probe_state >= 0)
+			fprintf(out,
+				"probe_state = %d\nprobe_state_kind = %s\nprobe_timeout_ms = %d\n",
+				s->probe_state, probe_state_names[s->probe_state_kind],
+				s->probe_timeout_ms);
 		if (s->in_range_input >= 0)
 			fprintf(out, "in_range_input = %d\n", s->in_range_input);
 		fprintf(out, "samples = %d\n", s->samples);

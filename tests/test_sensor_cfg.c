@@ -255,6 +255,66 @@ START_TEST(example_and_print_round_trip)
 }
 END_TEST
 
+/* probe_state: the read-back of the probe; default a discrete input and 2 s, printed and
+ * parsed back; the mistakes named at their line. */
+START_TEST(probe_state_keys)
+{
+	struct hc_sensors_cfg a, b;
+	struct hc_error err;
+	char *t, *text = NULL;
+	size_t len = 0;
+	FILE *f;
+
+	ck_assert_int_eq(parse_text(base, &a, &err), 0);
+	ck_assert_int_eq(a.sensor[0].probe_state, -1);
+	t = edit("axis = x\n", "axis = x\nextend_coil = 2\nprobe_state = 7\n");
+	ck_assert_msg(parse_text(t, &a, &err) == 0, "%s", err.msg);
+	free(t);
+	ck_assert_int_eq(a.sensor[0].probe_state, 7);
+	ck_assert_int_eq(a.sensor[0].probe_state_kind, HC_PROBE_STATE_INPUT);
+	ck_assert_int_eq(a.sensor[0].probe_timeout_ms, 2000);
+	t = edit("axis = x\n", "axis = x\nextend_coil = 2\nprobe_state = 2\nprobe_state_kind = "
+			       "input\nprobe_timeout_ms = 750\n");
+	ck_assert_msg(parse_text(t, &a, &err) == 0, "%s", err.msg);
+	free(t);
+	ck_assert_int_eq(a.sensor[0].probe_timeout_ms, 750);
+	t = edit("axis = x\n",
+		 "axis = x\nextend_coil = 2\nprobe_state = 3\nprobe_state_kind = coil\n");
+	ck_assert_msg(parse_text(t, &a, &err) == 0, "%s", err.msg);
+	free(t);
+	ck_assert_int_eq(a.sensor[0].probe_state_kind, HC_PROBE_STATE_COIL);
+	f = open_memstream(&text, &len);
+	hc_sensor_cfg_print(f, &a);
+	fclose(f);
+	ck_assert_msg(strstr(text, "probe_state = 3\nprobe_state_kind = coil\nprobe_timeout_ms = "
+				   "2000\n"),
+		      "%s", text);
+	ck_assert_int_eq(parse_text(text, &b, &err), 0);
+	ck_assert_int_eq(b.sensor[0].probe_state, 3);
+	ck_assert_int_eq(b.sensor[0].probe_state_kind, HC_PROBE_STATE_COIL);
+	free(text);
+
+	expect_error("axis = x\n", "axis = x\nprobe_state = 7\n",
+		     "s.conf:13: [sensor gx] probe_state reads back a probe extend_coil moves; "
+		     "there is no extend_coil");
+	expect_error("axis = x\n", "axis = x\nextend_coil = 2\nprobe_state_kind = coil\n",
+		     "s.conf:14: [sensor gx] probe_state_kind means nothing without probe_state");
+	expect_error("axis = x\n", "axis = x\nextend_coil = 2\nprobe_timeout_ms = 100\n",
+		     "s.conf:14: [sensor gx] probe_timeout_ms means nothing without probe_state");
+	expect_error("axis = x\n",
+		     "axis = x\nextend_coil = 2\nprobe_state = 2\nprobe_state_kind = coil\n",
+		     "s.conf:14: [sensor gx] probe_state = 2 is extend_coil itself");
+	expect_error("axis = x\n",
+		     "axis = x\nextend_coil = 2\nprobe_state = 1\n"
+		     "probe_state_kind = register\n",
+		     "s.conf:15: [sensor gx] probe_state_kind: 'register' is not one of "
+		     "input|coil");
+	expect_error("axis = x\n",
+		     "axis = x\nextend_coil = 2\nprobe_state = 1\nprobe_timeout_ms = 0\n",
+		     "s.conf:15: [sensor gx] probe_timeout_ms = 0 is out of range");
+}
+END_TEST
+
 START_TEST(no_sensors_is_fine)
 {
 	struct hc_sensors_cfg c;
@@ -278,6 +338,7 @@ int main(void)
 	tcase_add_test(tc, mistakes_name_file_and_line);
 	tcase_add_test(tc, example_and_print_round_trip);
 	tcase_add_test(tc, no_sensors_is_fine);
+	tcase_add_test(tc, probe_state_keys);
 	suite_add_tcase(s, tc);
 	sr = srunner_create(s);
 	srunner_run_all(sr, CK_ENV);

@@ -27,6 +27,9 @@ extern "C" {
 
 enum hc_reg_kind { HC_REG_HOLDING = 0, HC_REG_INPUT = 1 };
 
+/* Where a probe's position is read back: a discrete input or a coil (function 2 or 1). */
+enum hc_probe_state_kind { HC_PROBE_STATE_INPUT = 0, HC_PROBE_STATE_COIL = 1 };
+
 enum hc_reg_type {
 	HC_REG_INT16 = 0,
 	HC_REG_UINT16 = 1,
@@ -102,7 +105,16 @@ struct hc_modbus_bus_cfg {
 	int line; /* config line of the section header */
 };
 
-/* One [sensor NAME] section. */
+/* One [sensor NAME] section. A probe pushed out by extend_coil may report where it is:
+ *
+ *   extend_coil = 0             ; the coil that extends the probe
+ *   probe_state = 1             ; the bit that reads 1 while the probe is extended
+ *   probe_state_kind = input    ; input: a discrete input (function 2) | coil (function 1)
+ *   probe_timeout_ms = 2000     ; how long the bit may take to follow the coil
+ *
+ * With probe_state, an extend or a retract succeeds only when the bit has been read back
+ * equal to what was asked (then extend_settle_ms is waited); otherwise it fails naming the
+ * sensor, and the cycle moves nothing until a retraction is read back. */
 struct hc_sensor_cfg {
 	char name[HC_SENSOR_NAME_MAX];
 	int bus; /* index into hc_sensors_cfg.bus[] */
@@ -115,7 +127,10 @@ struct hc_sensor_cfg {
 	double stroke_min; /* m: device_m at one end of travel */
 	double stroke;	   /* m: travel; device_m must lie in [stroke_min, stroke_min + stroke] */
 	int extend_coil;   /* coil that extends the probe, -1 when none */
-	int extend_settle_ms;	/* wait after switching the coil before reading */
+	int extend_settle_ms; /* wait after switching the coil before reading */
+	int probe_state;      /* bit that reads 1 while the probe is extended, -1 when none */
+	enum hc_probe_state_kind probe_state_kind;
+	int probe_timeout_ms;	/* the bit must follow the coil within this */
 	int in_range_input;	/* discrete input that is 1 while the reading is valid, -1: none */
 	int samples;		/* readings per sample request */
 	double spread_limit;	/* m: a sample is refused when max - min exceeds it */
