@@ -4,7 +4,7 @@
  * the head is). Faults can be injected at chosen register addresses, in the manner of
  * libmodbus's tests/unit-test.h.in: replies delayed beyond the timeout, exception responses,
  * the connection closed, no reply at all, a reading out of the stroke, the in-range input
- * cleared.
+ * cleared, a probe that never reaches the position the coil asks.
  *
  * The server runs on its own thread. Its register map spans address 0 up to the highest
  * address it serves; other addresses get "illegal data address" from libmodbus. The
@@ -37,6 +37,8 @@ struct hc_sensor_server_cfg {
 	void *user;
 	int extra_registers; /* registers (of the sensor's kind) served beyond the sensor's, so
 			      * that faults can sit at addresses of their own */
+	int probe_travel_ms; /* the sensor's probe_state follows the coil this long after it was
+			      * written (0: at once) */
 };
 
 enum hc_sensor_server_fault_kind {
@@ -46,6 +48,8 @@ enum hc_sensor_server_fault_kind {
 	HC_SRV_FAULT_SILENT = 3,	/* swallow the request, never reply */
 	HC_SRV_FAULT_OUT_OF_STROKE = 4, /* the register reads beyond the end of the stroke */
 	HC_SRV_FAULT_INVALID = 5,	/* the in-range input reads 0 (the reading stays right) */
+	HC_SRV_FAULT_PROBE_STUCK = 6,	/* the probe ignores a coil write (count: how many;
+					 * 0: every one): probe_state stays where it was */
 };
 
 struct hc_sensor_server_fault {
@@ -81,7 +85,10 @@ unsigned long hc_sensor_server_requests(struct hc_sensor_server *srv);
 /* The probe-extend coil's state: 0 or 1. Any thread. */
 int hc_sensor_server_extended(struct hc_sensor_server *srv);
 
-/* Parse "kind:address:param:count" (kind: delay|exception|close|silent|stroke|invalid;
+/* Where the probe is as probe_state reports it: 0 or 1. Any thread. */
+int hc_sensor_server_probe_state(struct hc_sensor_server *srv);
+
+/* Parse "kind:address:param:count" (kind: delay|exception|close|silent|stroke|invalid|stuck;
  * address may be "sensor"; param and count may be left out) into f. 0 or -EINVAL. Any
  * thread. */
 int hc_sensor_server_parse_fault(const char *text, struct hc_sensor_server_fault *f);

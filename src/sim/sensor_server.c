@@ -34,6 +34,10 @@ struct hc_sensor_server {
 	int nfaults;
 	unsigned long requests;
 	int extended;
+	/* the probe as probe_state sees it: at probe_from until probe_at, at probe_to from
+	 * probe_travel_ms later on */
+	int probe_from, probe_to;
+	struct timespec probe_at;
 };
 
 static int overlaps(int addr, int n, int a, int words)
@@ -51,8 +55,9 @@ static int take_fault(struct hc_sensor_server *srv, unsigned mask, int addr, int
 	for (i = 0; i < srv->nfaults; i++) {
 		struct hc_sensor_server_fault *f = &srv->faults[i];
 		int at = f->address < 0 ? srv->cfg.sensor.address : f->address;
-		int value_fault =
-		    f->kind == HC_SRV_FAULT_OUT_OF_STROKE || f->kind == HC_SRV_FAULT_INVALID;
+		int value_fault = f->kind == HC_SRV_FAULT_OUT_OF_STROKE ||
+				  f->kind == HC_SRV_FAULT_INVALID ||
+				  f->kind == HC_SRV_FAULT_PROBE_STUCK;
 
 		if (!(mask & (1u << f->kind)))
 			continue;
@@ -106,9 +111,35 @@ static void refresh_register(struct hc_sensor_server *srv, int out_of_stroke)
 	}
 }
 
+static int64_t ms_since(const struct timespec *t)
+{
+	struct timespec n;
+
+	clock_gettime(CLOCK_MONOTONIC, &n);
+	return (n.tv_sec - t->tv_sec) * 1000LL + (n.tv_nsec - t->tv_nsec) / 1000000LL;
+}
+
+/* Where the probe is; the caller holds the lock. */
+static int probe_now(const struct hc_sensor_server *srv)
+{
+	if (srv->probe_to == srv->probe_from)
+		return srv->probe_to;
+	return ms_since(&srv->probe_at) >= srv->cfg.probe_travel_ms ? srv->probe_to
+								    : srv->probe_from;
+}
+
 static void set_extended(struct hc_sensor_server *srv, int on)
 {
+	struct hc_sensor_server_fault f;
+	/* a stuck probe ignores the coil: it stays where it is */
+	int stuck = take_fault(srv, 1u << HC_SRV_FAULT_PROBE_STUCK, 0, 1, &f);
+
 	pthread_mutex_lock(&srv->lock);
+	if (!stuck) {
+		srv->probe_from = probe_now(srv); /* a write mid-travel starts from there */
+		srv->probe_to = on;
+		clock_gettime(CLOCK_MONOTONIC, &srv->probe_at);
+	}
 	srv->extended = on;
 	pthread_mutex_unlock(&srv->lock);
 	if (srv->cfg.on_coil)
@@ -171,6 +202,15 @@ static void handle(struct hc_sensor_server *srv, const uint8_t *q, int len, int 
 		if (take_fault(srv, 1u << HC_SRV_FAULT_INVALID, addr, n, &f))
 			valid = 0;
 		srv->map->tab_input_bits[s->in_range_input] = (uint8_t)valid;
+	}
+	if (s->extend_coil >= 0 && s->probe_state >= 0 &&
+	    ((fn == 2 && s->probe_state_kind == HC_PROBE_STATE_INPUT) ||
+	     (fn == 1 && s->probe_state_kind == HC_PROBE_STATE_COIL)) &&
+	    overlaps(addr, n, s->probe_state, 1)) {
+		uint8_t *tab = fn == 2 ? srv->map->tab_input_bits : srv->map->tab_bits;
+		pthread_mutex_lock(&srv->lock);
+		tab[s->probe_state] = (uint8_t)probe_now(srv);
+		pthread_mutex_unlock(&srv->lock);
 	}
 	/* The probe moves before the reply goes out: a client that sees the write confirmed
 	 * must find the probe (and the cell's state) already changed. */
@@ -284,7 +324,7 @@ struct hc_sensor_server *hc_sensor_server_create(const struct hc_sensor_server_c
 	const struct hc_modbus_bus_cfg *b = &cfg->bus;
 	struct hc_sensor_server *srv = calloc(1, sizeof(*srv));
 	static const char parity[] = {'N', 'E', 'O'};
-	int regs, i, rc;
+	int regs, bits, inputs, i, rc;
 	sigset_t all, old;
 
 	if (!srv) {
@@ -307,8 +347,15 @@ struct hc_sensor_server *hc_sensor_server_create(const struct hc_sensor_server_c
 	if (!srv->ctx)
 		goto sys_fail;
 	regs = map_size(s->address, hc_reg_type_words(s->fmt.type) + cfg->extra_registers);
-	srv->map = modbus_mapping_new(map_size(s->extend_coil, 1), map_size(s->in_range_input, 1),
-				      s->reg == HC_REG_HOLDING ? regs : 0,
+	bits = map_size(s->extend_coil, 1);
+	inputs = map_size(s->in_range_input, 1);
+	if (s->extend_coil >= 0 && s->probe_state >= 0) {
+		if (s->probe_state_kind == HC_PROBE_STATE_COIL && s->probe_state + 1 > bits)
+			bits = s->probe_state + 1;
+		if (s->probe_state_kind == HC_PROBE_STATE_INPUT && s->probe_state + 1 > inputs)
+			inputs = s->probe_state + 1;
+	}
+	srv->map = modbus_mapping_new(bits, inputs, s->reg == HC_REG_HOLDING ? regs : 0,
 				      s->reg == HC_REG_INPUT ? regs : 0);
 	if (!srv->map)
 		goto sys_fail;
@@ -390,7 +437,7 @@ int hc_sensor_server_add_fault(struct hc_sensor_server *srv,
 {
 	int rc = 0;
 
-	if ((unsigned)fault->kind > HC_SRV_FAULT_INVALID || fault->count < 0)
+	if ((unsigned)fault->kind > HC_SRV_FAULT_PROBE_STUCK || fault->count < 0)
 		return -EINVAL;
 	pthread_mutex_lock(&srv->lock);
 	if (srv->nfaults == HC_SENSOR_SERVER_FAULTS_MAX)
@@ -428,10 +475,20 @@ int hc_sensor_server_extended(struct hc_sensor_server *srv)
 	return on;
 }
 
+int hc_sensor_server_probe_state(struct hc_sensor_server *srv)
+{
+	int on;
+
+	pthread_mutex_lock(&srv->lock);
+	on = probe_now(srv);
+	pthread_mutex_unlock(&srv->lock);
+	return on;
+}
+
 int hc_sensor_server_parse_fault(const char *text, struct hc_sensor_server_fault *f)
 {
-	static const char *const kinds[] = {"delay",  "exception", "close",
-					    "silent", "stroke",	   "invalid"};
+	static const char *const kinds[] = {"delay",  "exception", "close", "silent",
+					    "stroke", "invalid",   "stuck"};
 	char buf[128], *field[4] = {0}, *save = NULL, *p;
 	int i, nf = 0;
 	long v;
@@ -444,10 +501,10 @@ int hc_sensor_server_parse_fault(const char *text, struct hc_sensor_server_fault
 		field[nf++] = p;
 	if (!nf || p)
 		return -EINVAL;
-	for (i = 0; i < 6; i++)
+	for (i = 0; i < 7; i++)
 		if (!strcmp(field[0], kinds[i]))
 			break;
-	if (i == 6)
+	if (i == 7)
 		return -EINVAL;
 	f->kind = (enum hc_sensor_server_fault_kind)i;
 	if (nf > 1 && strcmp(field[1], "sensor")) {

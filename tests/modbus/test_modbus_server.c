@@ -57,7 +57,8 @@ static struct hc_sensor_server *serve(const struct hc_sensors_cfg *cfg, int port
 					  .sensor = cfg->sensor[0],
 					  .read = read_position,
 					  .on_coil = coil_changed,
-					  .extra_registers = 10};
+					  .extra_registers = 10,
+					  .probe_travel_ms = 60};
 	struct hc_error err;
 	struct hc_sensor_server *srv;
 
@@ -427,6 +428,79 @@ START_TEST(probe_coil_and_settle)
 }
 END_TEST
 
+static long took_ms(const struct hc_modbus_result *r)
+{
+	return (r->t_end.tv_sec - r->t_start.tv_sec) * 1000 +
+	       (r->t_end.tv_nsec - r->t_start.tv_nsec) / 1000000;
+}
+
+/* probe_state: an extend or a retract succeeds only once the gauge's probe_state reads what
+ * was asked (the simulated probe takes 60 ms to travel); a probe that never gets there fails
+ * the transaction within probe_timeout_ms, naming the sensor, the bit and what it reads. */
+START_TEST(probe_state_read_back)
+{
+	static const char *const kinds[] = {"probe_state = 5\n",
+					    "probe_state = 6\nprobe_state_kind = coil\n"};
+	int k;
+
+	for (k = 0; k < 2; k++) {
+		struct hc_sensors_cfg cfg;
+		struct hc_sensor_server *srv;
+		struct hc_modbus_result r;
+		char extra[160];
+		struct hc_modbus *m;
+
+		snprintf(extra, sizeof(extra), "%sprobe_timeout_ms = 400\nextend_settle_ms = 20\n",
+			 kinds[k]);
+		m = pair(&srv, &cfg, "", extra);
+		ck_assert_int_eq(cfg.sensor[0].probe_state, 5 + k);
+		ck_assert_int_eq(mb_run(m, 0, HC_MODBUS_EXTEND, 0, &r), 0);
+		ck_assert_msg(r.status == 0, "%s", r.msg);
+		ck_assert_int_eq(hc_sensor_server_probe_state(srv), 1);
+		/* the write, then reads until the probe arrived, then the settle */
+		ck_assert_int_ge(r.transactions, 3);
+		ck_assert_int_ge(took_ms(&r), 60 + 20);
+		ck_assert_int_eq(mb_run(m, 0, HC_MODBUS_RETRACT, 0, &r), 0);
+		ck_assert_msg(r.status == 0, "%s", r.msg);
+		ck_assert_int_eq(hc_sensor_server_probe_state(srv), 0);
+		ck_assert_int_ge(took_ms(&r), 60);
+
+		/* the probe ignores the next coil write: extended is never read back */
+		add_fault(srv, "stuck:sensor:0:1");
+		ck_assert_int_eq(mb_run(m, 0, HC_MODBUS_EXTEND, 0, &r), 0);
+		ck_assert_int_eq(r.status, -ETIMEDOUT);
+		ck_assert_int_eq(r.fault, HC_SENSOR_E_PROBE);
+		ck_assert_str_eq(hc_sensor_fault_name(r.fault), "probe");
+		ck_assert_msg(strstr(r.msg, "sensor 'gx' (bus 'gw'") != NULL, "%s", r.msg);
+		ck_assert_msg(
+		    strstr(r.msg, k ? "probe not read back extended within 0.4 s "
+				      "(probe_timeout_ms): coil 6 still reads 0"
+				    : "probe not read back extended within 0.4 s "
+				      "(probe_timeout_ms): discrete input 5 still reads 0"),
+		    "%s", r.msg);
+		ck_assert_int_ge(took_ms(&r), 400);
+		ck_assert_int_lt(took_ms(&r), 2000);
+		ck_assert_int_eq(hc_sensor_server_extended(srv), 1); /* the coil is set */
+		ck_assert_int_eq(hc_sensor_server_probe_state(srv), 0);
+		/* the retraction after it works (the fault fired once) */
+		ck_assert_int_eq(mb_run(m, 0, HC_MODBUS_RETRACT, 0, &r), 0);
+		ck_assert_msg(r.status == 0, "%s", r.msg);
+
+		/* stuck for good, out: the retraction is not read back */
+		ck_assert_int_eq(mb_run(m, 0, HC_MODBUS_EXTEND, 0, &r), 0);
+		ck_assert_msg(r.status == 0, "%s", r.msg);
+		add_fault(srv, "stuck");
+		ck_assert_int_eq(mb_run(m, 0, HC_MODBUS_RETRACT, 0, &r), 0);
+		ck_assert_int_eq(r.status, -ETIMEDOUT);
+		ck_assert_msg(strstr(r.msg, "probe not read back retracted within 0.4 s") != NULL,
+			      "%s", r.msg);
+		ck_assert_int_eq(hc_sensor_server_probe_state(srv), 1);
+		hc_modbus_destroy(m);
+		hc_sensor_server_destroy(srv);
+	}
+}
+END_TEST
+
 START_TEST(reconnect_backoff_grows_and_resets)
 {
 	struct hc_sensors_cfg cfg;
@@ -619,6 +693,8 @@ START_TEST(fault_strings)
 	ck_assert_int_eq(f.count, 0);
 	ck_assert_int_eq(hc_sensor_server_parse_fault("exception:12", &f), -EINVAL);
 	ck_assert_int_eq(hc_sensor_server_parse_fault("melt", &f), -EINVAL);
+	ck_assert_int_eq(hc_sensor_server_parse_fault("stuck", &f), 0);
+	ck_assert_int_eq(f.kind, HC_SRV_FAULT_PROBE_STUCK);
 	ck_assert_int_eq(hc_sensor_server_parse_fault("close:x", &f), -EINVAL);
 	ck_assert_int_eq(hc_sensor_server_parse_fault("close:1:2:3:4", &f), -EINVAL);
 }
@@ -640,6 +716,7 @@ int main(void)
 	tcase_add_test(tc, closed_and_silent_connections);
 	tcase_add_test(tc, stroke_invalid_flag_and_nan);
 	tcase_add_test(tc, probe_coil_and_settle);
+	tcase_add_test(tc, probe_state_read_back);
 	tcase_add_test(tc, reconnect_backoff_grows_and_resets);
 	tcase_add_test(tc, eventfd_completions_and_full_queue);
 	tcase_add_test(tc, buses_run_in_parallel);
