@@ -45,6 +45,29 @@ static int check_motion_encoders(struct hc_ini *ini, const struct hc_config *cfg
 	return 0;
 }
 
+/* A probe's read-back (probe_timeout_ms, then extend_settle_ms) must end before the cycle
+ * stops waiting for it ([cycle] probe_timeout_s): otherwise the cycle faults on its own
+ * timeout and the bus's message, which says what the probe reads, comes too late. */
+static int check_probe_timeouts(const struct hc_config *cfg, struct hc_error *err)
+{
+	int i;
+
+	for (i = 0; i < cfg->sensors.n_sensors; i++) {
+		const struct hc_sensor_cfg *s = &cfg->sensors.sensor[i];
+		int64_t ms = (int64_t)s->probe_timeout_ms + s->extend_settle_ms;
+		if (s->probe_state < 0 || ms * 1000000 < cfg->cycle.probe_timeout_ns)
+			continue;
+		return hc_error_set(err, -EINVAL,
+				    "%s:%d: [sensor %s] probe_timeout_ms = %d and "
+				    "extend_settle_ms = %d take %.1f s, not less than [cycle] "
+				    "probe_timeout_s = %.1f: the cycle would give up first",
+				    cfg->path, s->line, s->name, s->probe_timeout_ms,
+				    s->extend_settle_ms, ms / 1e3,
+				    cfg->cycle.probe_timeout_ns / 1e9);
+	}
+	return 0;
+}
+
 /* Every module reads its sections from ini, in dependency order; then whatever nobody
  * claimed is an error. Takes ini (destroys it). */
 static int parse_modules(struct hc_ini *ini, struct hc_config *cfg, struct hc_error *err)
@@ -68,6 +91,8 @@ static int parse_modules(struct hc_ini *ini, struct hc_config *cfg, struct hc_er
 		rc = hc_ini_check_all_used(ini, err);
 	if (rc == 0)
 		rc = check_motion_encoders(ini, cfg, err);
+	if (rc == 0)
+		rc = check_probe_timeouts(cfg, err);
 	hc_ini_destroy(ini);
 	return rc;
 }

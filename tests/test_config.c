@@ -358,6 +358,33 @@ START_TEST(lcm_needs_every_encoder)
 }
 END_TEST
 
+/* A probe read-back that may last longer than the cycle waits for it is a config error. */
+START_TEST(probe_read_back_within_the_cycle_timeout)
+{
+	static const char *const base =
+	    "[robot]\nname = r1\nkinematics = scara\nl2_m = 0.3\nl3_m = 0.2\n"		 /* 1-5 */
+	    "[modbus gw]\ntype = tcp\nhost = 127.0.0.1\n"				 /* 6-8 */
+	    "[sensor gx]\nbus = gw\naddress = 0\ntype = int32\nscale = 1e-7\naxis = x\n" /* 9-14 */
+	    "stroke_m = 0.012\nextend_coil = 0\nprobe_state = 1\n"			 /* 15-17 */
+	    "probe_timeout_ms = 1500\nextend_settle_ms = 500\n"				 /* 18-19 */
+	    "[cycle]\nprobe_timeout_s = %s\n";
+	static struct hc_config cfg;
+	struct hc_error err;
+	char text[1024];
+
+	snprintf(text, sizeof(text), base, "2.5");
+	hc_error_clear(&err);
+	ck_assert_msg(hc_config_parse("p.conf", text, strlen(text), &cfg, &err) == 0, "%s",
+		      err.msg);
+	snprintf(text, sizeof(text), base, "2");
+	hc_error_clear(&err);
+	ck_assert_int_eq(hc_config_parse("p.conf", text, strlen(text), &cfg, &err), -EINVAL);
+	ck_assert_str_eq(err.msg, "p.conf:9: [sensor gx] probe_timeout_ms = 1500 and "
+				  "extend_settle_ms = 500 take 2.0 s, not less than [cycle] "
+				  "probe_timeout_s = 2.0: the cycle would give up first");
+}
+END_TEST
+
 int main(void)
 {
 	Suite *s = suite_create("config");
@@ -373,6 +400,7 @@ int main(void)
 	tcase_add_test(tc, integers_decimal_or_hex);
 	tcase_add_test(tc, check_target);
 	tcase_add_test(tc, lcm_needs_every_encoder);
+	tcase_add_test(tc, probe_read_back_within_the_cycle_timeout);
 	suite_add_tcase(s, tc);
 	sr = srunner_create(s);
 	srunner_run_all(sr, CK_ENV);

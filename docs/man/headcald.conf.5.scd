@@ -160,6 +160,20 @@ and reconnect back-off. Each *[sensor* _NAME_*]* section is a displacement senso
 probe *extend\_coil* and *in\_range\_input*, and the averaging (*samples*,
 *spread\_limit\_m*, *sample\_interval\_ms*).
 
+*probe\_state* = _ADDRESS_
+	The bit that reads 1 while the probe is extended (needs *extend\_coil*). With it, an
+	extend or a retract is done only when the bit has been read back equal to what was
+	asked; a probe not read back within *probe\_timeout\_ms* is a probe fault naming the
+	sensor, and after a retraction that was not read back nothing moves.
+
+*probe\_state\_kind* = *input* | *coil*
+	Where *probe\_state* is read: a discrete input (function 2; the default) or a coil
+	(function 1; not *extend\_coil* itself).
+
+*probe\_timeout\_ms* = _MS_
+	How long *probe\_state* may take to follow the coil, in ms (default 2000). Keep it, with
+	*extend\_settle\_ms*, below *[cycle]* *probe\_timeout\_s*.
+
 *headcald --check-config* prints every key of these sections with its value and default;
 _/usr/share/headcal/examples/_ shows them in use.
 

@@ -272,6 +272,10 @@ static int sensor_place(struct hc_sim *s, int i, struct hc_error *err)
 	return 0;
 }
 
+/* The simulated probes reach the position the coil asks this long after it was written:
+ * their probe_state, when the config reads one, follows. */
+#define SIM_PROBE_TRAVEL_MS 30
+
 static int sensors_start(struct hc_sim *s, struct hc_error *err)
 {
 	const struct hc_sensors_cfg *sc = &s->cfg.sensors;
@@ -302,6 +306,7 @@ static int sensors_start(struct hc_sim *s, struct hc_error *err)
 		srv.read = sensor_read;
 		srv.on_coil = sensor_coil;
 		srv.user = c;
+		srv.probe_travel_ms = SIM_PROBE_TRAVEL_MS;
 		s->srv[i] = hc_sensor_server_create(&srv, err);
 		if (!s->srv[i])
 			return err->code ? err->code : -EIO;
