@@ -461,9 +461,9 @@ static int probe_read_back(struct job *j, int on, const struct timespec *t0)
 		if (sleep_ms(j->b, PROBE_POLL_MS) < 0)
 			return fail(j, HC_SENSOR_E_CONNECT, -ECANCELED, "%s: shutting down", what);
 	}
+	/* short: the daemon passes on the first 150 characters, the sensor's name first */
 	return fail(j, HC_SENSOR_E_PROBE, -ETIMEDOUT,
-		    "probe not read back %s within %.1f s (probe_timeout_ms): %s %d still "
-		    "reads %d",
+		    "probe not read back %s within %.1f s: %s %d reads %d",
 		    on ? "extended" : "retracted", s->probe_timeout_ms / 1e3,
 		    coil ? "coil" : "discrete input", s->probe_state, bit);
 }

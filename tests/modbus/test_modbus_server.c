@@ -473,10 +473,9 @@ START_TEST(probe_state_read_back)
 		ck_assert_str_eq(hc_sensor_fault_name(r.fault), "probe");
 		ck_assert_msg(strstr(r.msg, "sensor 'gx' (bus 'gw'") != NULL, "%s", r.msg);
 		ck_assert_msg(
-		    strstr(r.msg, k ? "probe not read back extended within 0.4 s "
-				      "(probe_timeout_ms): coil 6 still reads 0"
-				    : "probe not read back extended within 0.4 s "
-				      "(probe_timeout_ms): discrete input 5 still reads 0"),
+		    strstr(r.msg, k ? "probe not read back extended within 0.4 s: coil 6 reads 0"
+				    : "probe not read back extended within 0.4 s: discrete input 5 "
+				      "reads 0"),
 		    "%s", r.msg);
 		ck_assert_int_ge(took_ms(&r), 400);
 		ck_assert_int_lt(took_ms(&r), 2000);
