@@ -81,7 +81,14 @@ struct relay {
 	atomic_int coil;      /* the last write-coil the sim acknowledged: 1 on, 0 off, -1 none */
 	atomic_int coil_acks; /* write-coil answers seen */
 	atomic_int accepts;
+	/* a probe that goes out and never comes back: 1 armed, 2 (after an extend was
+	 * acknowledged) the probe state the daemon reads at PROBE_STATE_INPUT says 1 while the
+	 * coil is off */
+	atomic_int stuck_out;
+	int probe_tid; /* the transaction id of the daemon's last read of that input, -1 none */
 };
+
+#define PROBE_STATE_INPUT 1 /* examples/cell.conf: [sensor gauge_x] probe_state */
 
 static struct relay relays[2];
 static int relay_stop = -1;
@@ -130,9 +137,42 @@ static void relay_parse(struct relay *r, const uint8_t *p, size_t n)
 		if (r->rx[7] == 5 && len >= 12) {
 			atomic_store(&r->coil, r->rx[10] == 0xff);
 			atomic_fetch_add(&r->coil_acks, 1);
+			if (r->rx[10] == 0xff && atomic_load(&r->stuck_out) == 1)
+				atomic_store(&r->stuck_out, 2);
 		}
 		memmove(r->rx, r->rx + len, r->rn - len);
 		r->rn -= len;
+	}
+}
+
+/* The daemon's frames (whole ones, as loopback delivers them): note its reads of the probe
+ * state input (function 2 at PROBE_STATE_INPUT). */
+static void relay_requests(struct relay *r, const uint8_t *p, size_t n)
+{
+	size_t off = 0;
+
+	while (off + 12 <= n) {
+		size_t len = 6 + ((size_t)p[off + 4] << 8 | p[off + 5]);
+		if (p[off + 7] == 2 && (p[off + 8] << 8 | p[off + 9]) == PROBE_STATE_INPUT)
+			r->probe_tid = p[off] << 8 | p[off + 1];
+		off += len;
+	}
+}
+
+/* The sim's answers, before they go on: a stuck probe still reads extended. */
+static void relay_answers(struct relay *r, uint8_t *p, size_t n)
+{
+	size_t off = 0;
+
+	while (off + 10 <= n) {
+		size_t len = 6 + ((size_t)p[off + 4] << 8 | p[off + 5]);
+		if (off + len > n)
+			break;
+		if (p[off + 7] == 2 && p[off + 8] == 1 &&
+		    r->probe_tid == (p[off] << 8 | p[off + 1]) && atomic_load(&r->stuck_out) == 2 &&
+		    atomic_load(&r->coil) == 0)
+			p[off + 9] |= 1;
+		off += len;
 	}
 }
 
@@ -180,6 +220,7 @@ static void *relay_main(void *arg)
 					relay_close(r);
 					continue;
 				}
+				relay_requests(r, buf, (size_t)k);
 				if (!atomic_load(&r->silent) && write(r->up, buf, (size_t)k) != k)
 					relay_close(r);
 			}
@@ -192,6 +233,7 @@ static void *relay_main(void *arg)
 				if (atomic_load(&r->silent))
 					continue;
 				relay_parse(r, buf, (size_t)k);
+				relay_answers(r, buf, (size_t)k);
 				if (write(r->down, buf, (size_t)k) != k)
 					relay_close(r);
 			}
@@ -211,6 +253,7 @@ static void relays_start(void)
 		r->sim_port = i ? SIM_PORT_Y : SIM_PORT_X;
 		r->lfd = listen_on(i ? PORT_Y : PORT_X);
 		atomic_store(&r->coil, -1);
+		r->probe_tid = -1;
 	}
 	ck_assert_int_eq(pthread_create(&relay_th, NULL, relay_main, NULL), 0);
 }
@@ -950,6 +993,52 @@ START_TEST(sensor_silent_mid_read)
 }
 END_TEST
 
+/* The probe of axis x goes out, then never reads back retracted (examples/cell.conf reads
+ * it back on discrete input 1; the relay makes that input say 1 once the coil is off): the
+ * retraction after the reading fails with the bus's words, the robot is stopped and not moved
+ * again; the next start tries the retraction first and moves nothing either; once the probe
+ * reads back in, the daemon calibrates. */
+START_TEST(probe_not_read_back_retracted)
+{
+	struct cell c;
+	int moves;
+
+	cell_start(&c, NULL, 0);
+	atomic_store(&relays[0].stuck_out, 1);
+	start(&c, 601, CTL_RELAY, 0);
+	ck_assert_int_eq(wait_end(&c, 60), HEADCAL_CYCLE_STATUS_T_FAULT_SENSOR);
+	ck_assert_int_eq(atomic_load(&relays[0].stuck_out), 2);
+	ck_assert_msg(strstr(c.end_msg, "the probe of axis x did not retract: sensor 'gauge_x' "
+					"(bus 'gw_x'") != NULL,
+		      "%s", c.end_msg);
+	ck_assert_msg(
+	    strstr(c.end_msg,
+		   "probe not read back retracted within 1.0 s: discrete input 1 reads 1") != NULL,
+	    "%s", c.end_msg);
+	ck_assert_msg(strstr(c.end_msg, "; probe retraction failed"), "%s", c.end_msg);
+	assert_logged(&c, "calibration stopped (probe): the probe of axis x did not retract");
+	ck_assert_int_eq(c.moves, 2); /* approach, station: then the reading, then the fault */
+	moves = c.moves;
+	pump(&c, 2000);
+	ck_assert_int_eq(c.moves, moves);
+	ck_assert_int_eq(c.stop_seq, c.last_seq);
+	/* the next start retracts first: still not read back, nothing moves */
+	start(&c, 602, CTL_RELAY, 0);
+	ck_assert_int_eq(wait_end(&c, 60), HEADCAL_CYCLE_STATUS_T_FAULT_SENSOR);
+	ck_assert_msg(strstr(c.end_msg, "the probe of axis x (left extended by the last "
+					"calibration) did not retract") != NULL,
+		      "%s", c.end_msg);
+	pump(&c, 1000);
+	ck_assert_int_eq(c.moves, 0);
+	/* the probe reads back in again: the daemon calibrates */
+	atomic_store(&relays[0].stuck_out, 0);
+	calibrate_ok(&c, 603);
+	ck_assert_msg(c.coil_first_move == 0, "the robot was moved with the probe out (coil %d)",
+		      c.coil_first_move);
+	cell_stop(&c);
+}
+END_TEST
+
 /* The fault the next trigger gives q1's node (HC_NODE_FAULT_*), and how it is told. */
 static int q1_fault_to_inject;
 static const char *q1_fault_words;
@@ -1034,6 +1123,7 @@ int main(void)
 	tcase_add_test(t, never_settles);
 	tcase_add_test(t, commands_out_of_order);
 	tcase_add_test(t, sensor_silent_mid_read);
+	tcase_add_test(t, probe_not_read_back_retracted);
 	tcase_add_test(t, encoder_heartbeat_stops);
 	tcase_add_test(t, encoder_tpdos_stop);
 	tcase_set_timeout(t, 240);
