@@ -1,3 +1,5 @@
+/* The whole config file in one pass: each module parses its own sections of one shared INI
+ * document, in dependency order, and whatever no module claimed is an error. */
 #include <headcal/hc_config.h>
 #include <headcal/hc_ini.h>
 
@@ -133,4 +135,17 @@ void hc_config_print(FILE *out, const struct hc_config *cfg)
 		hc_sim_cfg_print(out, &cfg->robot, &cfg->sensors, &cfg->sim);
 	hc_cycle_cfg_print(out, &cfg->cycle);
 	hc_daemon_cfg_print(out, &cfg->daemon);
+}
+
+int hc_config_check_motion(const struct hc_config *cfg, struct hc_error *err)
+{
+	if (cfg->cycle.motion != HC_MOTION_LCM)
+		return 0;
+	if (cfg->cycle.authenticate && !cfg->cycle.key_file[0])
+		return hc_error_set(
+		    err, -EINVAL,
+		    "%s:%d: [motion] mode = lcm needs key_file (the robot-controller "
+		    "link key: headcal keygen FILE), or authenticate = false",
+		    cfg->path, cfg->cycle.mode_line);
+	return 0;
 }

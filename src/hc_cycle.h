@@ -7,7 +7,7 @@
  * For each axis asked (x, then y): plan -> approach pose -> station -> settle -> extend probe
  * (when the axis has a probe coil) -> read -> retract -> turn the end link 180 deg -> settle ->
  * extend -> read -> retract, the pair repeated N times; after the axis the arm departs to the
- * approach pose; then compute, publish, store. Measuring modes (METHOD.md care point 6): hold
+ * approach pose; then compute, publish, store. Measuring modes (docs/method.md, care point 6): hold
  * (only the end link turns between readings) and reapproach (before every reading the arm
  * goes to the approach pose and back). Motion modes: lcm (move requests answered by move
  * status) and manual (the target is published, the operator jogs the robot there and
@@ -109,7 +109,7 @@ struct hc_cycle_event {
 		struct {
 			int64_t request_id;
 			unsigned axes; /* HC_AXIS_MASK bits; 0: both */
-			int repeats;   /* 0: the configured default */
+			int repeats;   /* 0: the configured default, else 1..HC_EVAL_MAX_PAIRS */
 			int mode;      /* enum hc_eval_mode; -1: the configured default */
 		} start;
 		struct {

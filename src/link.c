@@ -60,10 +60,9 @@ int hc_link_key_create(const char *path, struct hc_error *err)
 		rc = -errno;
 		sodium_memzero(k, sizeof(k));
 		sodium_memzero(text, sizeof(text));
-		return hc_error_set(err, rc, "%s: cannot create the key file: %s%s", path,
-				    strerror(-rc),
-				    rc == -EEXIST ? " (a key is never overwritten: remove it first)"
-						  : "");
+		return hc_error_set(
+		    err, rc, "%s: cannot create the key file: %s%s", path, strerror(-rc),
+		    rc == -EEXIST ? " (a key is never overwritten: remove it first)" : "");
 	}
 	/* whatever the umask: the key is for the owner and the group that runs the peers */
 	if (fchmod(fd, 0640) < 0 || write(fd, text, len) != (ssize_t)len || fsync(fd) < 0)
@@ -244,9 +243,11 @@ enum hc_link_verdict hc_link_daemon_check(struct hc_link_daemon *d, const struct
 	if (hc_link_verify_status(key, m) < 0)
 		return HC_LINK_BAD_TAG;
 	if (m->status == HEADCAL_MOVE_STATUS_T_IDLE && m->seq == 0) {
-		if (m->session != d->session && m->session != 0)
-			return HC_LINK_OTHER_SESSION;
-		d->peer_nonce = m->nonce;
+		/* whichever session it follows: an announcement only teaches the nonce, and a
+		 * replayed one teaches a stale nonce that the controller refuses (nothing moves)
+		 * until the next genuine one */
+		if (m->nonce)
+			d->peer_nonce = m->nonce;
 		return HC_LINK_OK;
 	}
 	if (m->session != d->session)
@@ -255,7 +256,8 @@ enum hc_link_verdict hc_link_daemon_check(struct hc_link_daemon *d, const struct
 		return HC_LINK_OLD_SEQ; /* nothing is in flight but what was answered */
 	if (m->seq > outstanding)
 		return HC_LINK_FUTURE_SEQ;
-	d->peer_nonce = m->nonce;
+	if (m->nonce) /* 0 is never drawn: a status that says 0 teaches nothing */
+		d->peer_nonce = m->nonce;
 	return HC_LINK_OK;
 }
 

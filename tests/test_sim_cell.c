@@ -24,17 +24,11 @@
 #include <headcal/hc_config.h>
 #include <headcal/hc_sensor.h>
 #include "hc_sim_session.h"
+#include "hc_clock.h"
+#include <headcal/hc_link.h>
 
 static struct hc_config cfg;
 static char dir[64];
-
-static int64_t mono_ns(void)
-{
-	struct timespec ts;
-
-	clock_gettime(CLOCK_MONOTONIC, &ts);
-	return (int64_t)ts.tv_sec * 1000000000LL + ts.tv_nsec;
-}
 
 static struct hc_sim *cell(void)
 {
@@ -49,6 +43,9 @@ static struct hc_sim *cell(void)
 	snprintf(dir, sizeof(dir), "/tmp/test_sim_cell_XXXXXX");
 	ck_assert_ptr_nonnull(mkdtemp(dir));
 	snprintf(cfg.can.bus, sizeof(cfg.can.bus), "%s/can", dir);
+	/* the controller takes only requests signed with the cell's link key */
+	snprintf(cfg.cycle.key_file, sizeof(cfg.cycle.key_file), "%s/link.key", dir);
+	ck_assert_msg(hc_link_key_create(cfg.cycle.key_file, &err) == 0, "%s", err.msg);
 	snprintf(path, sizeof(path), "%s/truth.json", dir);
 	o.truth_path = path;
 	s = hc_sim_create(&cfg, &o, &err);
@@ -59,13 +56,13 @@ static struct hc_sim *cell(void)
 /* Move the simulated robot to q (encoder values) and wait until it is in position. */
 static void move_and_wait(struct hc_sim *s, const double *q)
 {
-	int64_t done = hc_sim_robot_move(hc_sim_robot(s), q, 0xf, mono_ns());
+	int64_t done = hc_sim_robot_move(hc_sim_robot(s), q, 0xf, hc_clock_mono_ns());
 	struct timespec ts = {.tv_sec = done / 1000000000LL, .tv_nsec = done % 1000000000LL};
 	struct hc_sim_pose p;
 
 	while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, NULL) == EINTR)
 		;
-	hc_sim_robot_pose(hc_sim_robot(s), mono_ns(), &p);
+	hc_sim_robot_pose(hc_sim_robot(s), hc_clock_mono_ns(), &p);
 	ck_assert_int_eq(p.moving, 0);
 }
 
@@ -87,7 +84,7 @@ static int all_answered(struct hc_canopen *co, const uint64_t *before)
 static int64_t sync_once(struct hc_canopen *co, struct hc_can *can, uint32_t n)
 {
 	struct can_frame f;
-	int64_t end = mono_ns() + 2000000000LL;
+	int64_t end = hc_clock_mono_ns() + 2000000000LL;
 	uint64_t before[HC_MAX_JOINTS];
 	struct hc_can_rx old;
 	int64_t t_sent;
@@ -96,23 +93,23 @@ static int64_t sync_once(struct hc_canopen *co, struct hc_can *can, uint32_t n)
 	/* drain what came while we were not reading (heartbeats during a move): a full
 	 * receive queue would drop the TPDOs that answer this SYNC */
 	while (hc_can_recv(can, &old) == 1)
-		hc_canopen_rx(co, &old, mono_ns());
+		hc_canopen_rx(co, &old, hc_clock_mono_ns());
 	for (i = 0; i < hc_canopen_joint_count(co); i++) {
 		struct hc_joint_state js;
 		hc_canopen_joint(co, i, &js);
 		before[i] = js.samples;
 	}
 	hc_co_sync_frame(&f);
-	t_sent = mono_ns();
+	t_sent = hc_clock_mono_ns();
 	ck_assert_int_eq(hc_can_send(can, &f), 0);
-	hc_canopen_sync_sent(co, n, mono_ns(), mono_ns());
+	hc_canopen_sync_sent(co, n, hc_clock_mono_ns(), hc_clock_mono_ns());
 	while (!all_answered(co, before)) {
 		struct pollfd pfd = {.fd = hc_can_fd(can), .events = POLLIN};
 		struct hc_can_rx rx;
-		ck_assert_msg(mono_ns() < end, "no TPDOs after SYNC %u", n);
+		ck_assert_msg(hc_clock_mono_ns() < end, "no TPDOs after SYNC %u", n);
 		poll(&pfd, 1, 100);
 		while (hc_can_recv(can, &rx) == 1)
-			hc_canopen_rx(co, &rx, mono_ns());
+			hc_canopen_rx(co, &rx, hc_clock_mono_ns());
 	}
 	return t_sent;
 }
@@ -122,18 +119,18 @@ static int64_t sync_once(struct hc_canopen *co, struct hc_can *can, uint32_t n)
 static void move_reading_bus(struct hc_sim *s, const double *q, struct hc_canopen *co,
 			     struct hc_can *can)
 {
-	int64_t done = hc_sim_robot_move(hc_sim_robot(s), q, 0xf, mono_ns());
+	int64_t done = hc_sim_robot_move(hc_sim_robot(s), q, 0xf, hc_clock_mono_ns());
 	struct hc_sim_pose p;
 
-	while (mono_ns() < done) {
+	while (hc_clock_mono_ns() < done) {
 		struct pollfd pfd = {.fd = hc_can_fd(can), .events = POLLIN};
 		struct hc_can_rx rx;
-		int64_t left = (done - mono_ns()) / 1000000 + 1;
+		int64_t left = (done - hc_clock_mono_ns()) / 1000000 + 1;
 		poll(&pfd, 1, (int)left);
 		while (hc_can_recv(can, &rx) == 1)
-			hc_canopen_rx(co, &rx, mono_ns());
+			hc_canopen_rx(co, &rx, hc_clock_mono_ns());
 	}
-	hc_sim_robot_pose(hc_sim_robot(s), mono_ns(), &p);
+	hc_sim_robot_pose(hc_sim_robot(s), hc_clock_mono_ns(), &p);
 	ck_assert_int_eq(p.moving, 0);
 }
 
@@ -167,7 +164,7 @@ START_TEST(encoder_frames_decode_to_seen_values)
 		 * window, so the node sampled it somewhere between the SYNC and now */
 		t_sync = sync_once(co, can, (uint32_t)k + 1);
 		hc_sim_robot_pose(hc_sim_robot(s), t_sync, &p0);
-		hc_sim_robot_pose(hc_sim_robot(s), mono_ns(), &p);
+		hc_sim_robot_pose(hc_sim_robot(s), hc_clock_mono_ns(), &p);
 		for (i = 0; i < hc_canopen_joint_count(co); i++) {
 			struct hc_joint_state js;
 			int j = hc_canopen_joint_index(co, i);
@@ -231,7 +228,7 @@ START_TEST(libmodbus_reads_the_contact)
 			ck_assert_int_eq(hc_sensor_decode(sc, regs, &r), 0);
 			ck_assert_int_eq(modbus_read_input_bits(mb, sc->in_range_input, 1, &in), 1);
 			ck_assert_int_eq(in, 1);
-			hc_sim_robot_pose(hc_sim_robot(s), mono_ns(), &p);
+			hc_sim_robot_pose(hc_sim_robot(s), hc_clock_mono_ns(), &p);
 			/* along +a: the head centre less the sensor's zero, within noise and a
 			 * count */
 			ck_assert_msg(fabs(r.axis_m - (p.head[a] - t->sensor[i].zero)) <
@@ -274,6 +271,10 @@ struct statuses {
 	int64_t seq[16];
 	int status[16];
 	char msg[16][160];
+	/* the test plays the daemon's side of the link */
+	struct hc_link_daemon link;
+	struct hc_link_key key;
+	int announcements, unsigned_seen;
 };
 
 static void on_status(const lcm_recv_buf_t *rb, const char *ch, const headcal_move_status_t *m,
@@ -283,6 +284,14 @@ static void on_status(const lcm_recv_buf_t *rb, const char *ch, const headcal_mo
 
 	(void)rb;
 	(void)ch;
+	if (m->tag_len != HC_LINK_TAG_LEN)
+		st->unsigned_seen++;
+	if (hc_link_daemon_check(&st->link, &st->key, m, m->seq) != HC_LINK_OK)
+		return;
+	if (m->status == HEADCAL_MOVE_STATUS_T_IDLE) {
+		st->announcements++; /* the controller's nonce, learnt */
+		return;
+	}
 	if (st->n < 16) {
 		st->seq[st->n] = m->seq;
 		st->status[st->n] = m->status;
@@ -294,9 +303,9 @@ static void on_status(const lcm_recv_buf_t *rb, const char *ch, const headcal_mo
 /* Wait until status holds want messages (or 10 s). */
 static void wait_statuses(lcm_t *lcm, struct statuses *st, int want)
 {
-	int64_t end = mono_ns() + 10000000000LL;
+	int64_t end = hc_clock_mono_ns() + 10000000000LL;
 
-	while (st->n < want && mono_ns() < end) {
+	while (st->n < want && hc_clock_mono_ns() < end) {
 		struct pollfd pfd = {.fd = lcm_get_fileno(lcm), .events = POLLIN};
 		if (poll(&pfd, 1, 200) > 0)
 			lcm_handle(lcm);
@@ -304,7 +313,10 @@ static void wait_statuses(lcm_t *lcm, struct statuses *st, int want)
 	ck_assert_int_ge(st->n, want);
 }
 
-static void request(lcm_t *lcm, const char *robot, int64_t seq, int n, char **names, double *target)
+/* A request as the daemon sends it: its session, the controller's nonce, signed (key NULL:
+ * unsigned). */
+static void request_as(lcm_t *lcm, const struct statuses *st, const struct hc_link_key *key,
+		       const char *robot, int64_t seq, int n, char **names, double *target)
 {
 	headcal_move_request_t m = {.utime = 1,
 				    .robot = (char *)robot,
@@ -312,9 +324,16 @@ static void request(lcm_t *lcm, const char *robot, int64_t seq, int n, char **na
 				    .num_joints = n,
 				    .joint_name = names,
 				    .target = target};
+	uint8_t tag[HC_LINK_TAG_LEN];
 
+	hc_link_daemon_stamp(&st->link, &m);
+	if (key)
+		ck_assert_int_eq(hc_link_sign_request(key, &m, tag), 0);
 	ck_assert_int_eq(headcal_move_request_t_publish(lcm, "HEADCAL_CELL1_MOVE_REQUEST", &m), 0);
 }
+
+#define request(lcm, robot, seq, n, names, target)                                                 \
+	request_as((lcm), &st, &st.key, (robot), (seq), (n), (names), (target))
 
 START_TEST(controller_answers_over_lcm)
 {
@@ -329,7 +348,25 @@ START_TEST(controller_answers_over_lcm)
 	headcal_move_status_t_subscription_t *sub =
 	    headcal_move_status_t_subscribe(lcm, "HEADCAL_CELL1_MOVE_STATUS", on_status, &st);
 	r.stop = eventfd(0, EFD_CLOEXEC);
+	ck_assert_int_eq(hc_link_daemon_init(&st.link), 0);
+	{
+		struct hc_error err = {0};
+		ck_assert_int_eq(hc_link_key_load(cfg.cycle.key_file, &st.key, &err), 0);
+	}
 	ck_assert_int_eq(pthread_create(&r.th, NULL, run_cell, &r), 0);
+	/* the controller announces its nonce while idle; nothing is sent before */
+	while (!st.announcements)
+		lcm_handle_timeout(lcm, 100);
+	ck_assert(st.link.peer_nonce != 0);
+	/* unsigned, or signed under another key: not taken, not answered */
+	{
+		struct hc_link_key other = st.key;
+		other.k[3] ^= 1;
+		request_as(lcm, &st, NULL, "cell1", 5, 3, names, far);
+		request_as(lcm, &st, &other, "cell1", 6, 3, names, far);
+		lcm_handle_timeout(lcm, 300);
+		ck_assert_int_eq(st.n, 0);
+	}
 
 	request(lcm, "cell1", 7, 3, names, q);
 	wait_statuses(lcm, &st, 3);
@@ -337,7 +374,7 @@ START_TEST(controller_answers_over_lcm)
 	ck_assert_int_eq(st.status[0], HEADCAL_MOVE_STATUS_T_ACCEPTED);
 	ck_assert_int_eq(st.status[1], HEADCAL_MOVE_STATUS_T_MOVING);
 	ck_assert_int_eq(st.status[2], HEADCAL_MOVE_STATUS_T_DONE);
-	hc_sim_robot_pose(hc_sim_robot(r.sim), mono_ns(), &p);
+	hc_sim_robot_pose(hc_sim_robot(r.sim), hc_clock_mono_ns(), &p);
 	ck_assert_int_eq(p.moving, 0); /* done means in position */
 	ck_assert(fabs(p.q_enc[2] - 0.9) < cfg.sim.inpos_rad + 5 * 0.001 * M_PI / 180);
 
@@ -356,6 +393,14 @@ START_TEST(controller_answers_over_lcm)
 	ck_assert_msg(strstr(st.msg[4], "q7"), "%s", st.msg[4]);
 	ck_assert_int_eq(st.seq[5], 11); /* cell2's request was not this cell's to answer */
 	ck_assert_int_eq(st.status[5], HEADCAL_MOVE_STATUS_T_DONE);
+	ck_assert_int_eq(st.unsigned_seen, 0); /* every status it sent was signed */
+	/* a replay of a request it took is refused (its nonce was drawn again) */
+	{
+		int before = st.n;
+		request(lcm, "cell1", 7, 3, names, q);
+		lcm_handle_timeout(lcm, 300);
+		ck_assert_int_eq(st.n, before);
+	}
 
 	{
 		uint64_t one = 1;

@@ -1,6 +1,7 @@
-/* What the subcommands that talk to headcald share: the config, a command and its answer,
- * following the status. */
+/* What the subcommands that follow headcald over LCM share: the config, and the cycle status
+ * drawn as a progress line (status, watch; anyone may read them). */
 #include "hc_lcm_check.h"
+#include "hc_clock.h"
 #include "hc_cli.h"
 #include <headcal/hc_config.h>
 #include "hc_cycle.h"
@@ -16,20 +17,6 @@
 #include <string.h>
 #include <time.h>
 #include <unistd.h>
-
-static double now_s(void)
-{
-	struct timespec ts;
-	clock_gettime(CLOCK_MONOTONIC, &ts);
-	return (double)ts.tv_sec + ts.tv_nsec * 1e-9;
-}
-
-static int64_t utime_now(void)
-{
-	struct timespec ts;
-	clock_gettime(CLOCK_REALTIME, &ts);
-	return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
-}
 
 int hc_cli_load_config(const char *path, struct hc_config *cfg)
 {
@@ -62,7 +49,7 @@ static void on_status(const lcm_recv_buf_t *rbuf, const char *ch, const headcal_
 
 	(void)rbuf;
 	(void)ch;
-	a->last = now_s();
+	a->last = hc_clock_mono_s();
 	if (a->request_id && m->request_id == a->request_id && m->message &&
 	    (!strncmp(m->message, "accepted:", 9) || !strncmp(m->message, "rejected:", 9))) {
 		a->got = !strncmp(m->message, "accepted:", 9) ? 1 : -1;
@@ -115,64 +102,6 @@ static lcm_t *open_lcm(const struct hc_config *cfg)
 	return l;
 }
 
-int hc_cli_command(const struct hc_config *cfg, int command, int repeats, int mode, int n_axes,
-		   const int *axes, int timeout_ms, long long *request_id)
-{
-	char ch_cmd[96], ch_status[96];
-	struct answer a;
-	headcal_command_t m;
-	int8_t ax[2];
-	lcm_t *l = open_lcm(cfg);
-	lcm_subscription_t *sub;
-	double t0, resend;
-	int i;
-
-	if (!l)
-		return HC_EXIT_FAIL;
-	memset(&a, 0, sizeof(a));
-	a.quiet = 1;
-	hc_channel(ch_cmd, sizeof(ch_cmd), cfg->robot.name, "COMMAND");
-	hc_channel(ch_status, sizeof(ch_status), cfg->robot.name, "STATUS");
-	sub = lcm_subscribe(l, ch_status, on_status_raw, &a);
-	memset(&m, 0, sizeof(m));
-	srand((unsigned)utime_now() ^ (unsigned)getpid());
-	a.request_id = (utime_now() & 0x7fffffffffffLL) * 16 + (rand() & 15);
-	m.utime = utime_now();
-	m.robot = (char *)cfg->robot.name;
-	m.request_id = a.request_id;
-	m.command = (int8_t)command;
-	m.repeats = repeats;
-	m.mode = (int8_t)mode;
-	m.num_axes = (int8_t)n_axes;
-	for (i = 0; i < n_axes && i < 2; i++)
-		ax[i] = (int8_t)axes[i];
-	m.axes = ax;
-	headcal_command_t_publish(l, ch_cmd, &m);
-	t0 = resend = now_s();
-	while (!a.got && now_s() - t0 < timeout_ms / 1000.0) {
-		lcm_handle_timeout(l, 100);
-		/* UDP may lose it: the daemon ignores a request id it has seen */
-		if (!a.got && now_s() - resend > 1.0) {
-			headcal_command_t_publish(l, ch_cmd, &m);
-			resend = now_s();
-		}
-	}
-	if (sub)
-		lcm_unsubscribe(l, sub);
-	lcm_destroy(l);
-	if (request_id)
-		*request_id = a.request_id;
-	if (!a.got) {
-		fprintf(stderr,
-			"headcal: no answer from headcald for robot %s within %.1f s (is it "
-			"running? same LCM URL?)\n",
-			cfg->robot.name, timeout_ms / 1000.0);
-		return HC_EXIT_FAIL;
-	}
-	printf("%s\n", a.msg);
-	return a.got > 0 ? HC_EXIT_OK : HC_EXIT_FAIL;
-}
-
 int hc_cli_follow(const struct hc_config *cfg, long long request_id, int quiet, double timeout_s)
 {
 	char ch_status[96];
@@ -190,14 +119,14 @@ int hc_cli_follow(const struct hc_config *cfg, long long request_id, int quiet, 
 	a.seen_busy = request_id != 0; /* a started cycle: its first idle status ends it */
 	hc_channel(ch_status, sizeof(ch_status), cfg->robot.name, "STATUS");
 	sub = lcm_subscribe(l, ch_status, on_status_raw, &a);
-	t0 = a.last = now_s();
+	t0 = a.last = hc_clock_mono_s();
 	while (!a.done) {
 		lcm_handle_timeout(l, 200);
-		if (now_s() - a.last > 15.0) {
+		if (hc_clock_mono_s() - a.last > 15.0) {
 			fprintf(stderr, "headcal: no status from headcald for 15 s\n");
 			break;
 		}
-		if (timeout_s > 0 && now_s() - t0 > timeout_s) {
+		if (timeout_s > 0 && hc_clock_mono_s() - t0 > timeout_s) {
 			fprintf(stderr, "headcal: still running after %.0f s\n", timeout_s);
 			break;
 		}

@@ -1,4 +1,5 @@
-/* headcald's runner: the poll loop, and the execution of the cycle's actions. */
+/* headcald's runner: the poll loop, the execution of the cycle's actions, and the LCM callbacks
+ * that hand messages to the pure translation of daemon_msg.h. */
 #define _GNU_SOURCE /* pthread_setattr_default_np */
 #include "daemon_private.h"
 #include "hc_lcm_check.h"
@@ -17,8 +18,21 @@
 
 #define TAG_PROBE (1ULL << 32)
 
-static void feed(struct hcd *d, const struct hc_cycle_event *ev);
-static void remember_answer(struct hcd *d, int64_t id, const char *msg);
+const char *const hcd_counter_names[HCD_COUNTERS] = {
+    [HCD_C_LCM_REFUSED] = "lcm_commands_refused",
+    [HCD_C_LINK_BAD_TAG] = "link_bad_tag",
+    [HCD_C_LINK_OTHER_SESSION] = "link_other_session",
+    [HCD_C_LINK_STALE_NONCE] = "link_stale_nonce",
+    [HCD_C_LINK_OLD_SEQ] = "link_old_seq",
+    [HCD_C_LINK_FUTURE_SEQ] = "link_future_seq",
+    [HCD_C_STOPS_REPEATED] = "stops_repeated",
+    [HCD_C_CONTROL_REFUSED] = "control_refused",
+    [HCD_C_TARGETS_REFUSED] = "targets_refused",
+};
+
+#define UNAUTHENTICATED                                                                            \
+	"the controller link is not authenticated ([motion] authenticate = false): anyone on "     \
+	"the LCM network can move the robot"
 
 static void queue_event(struct hcd *d, const struct hc_cycle_event *ev)
 {
@@ -31,89 +45,31 @@ static void queue_event(struct hcd *d, const struct hc_cycle_event *ev)
 
 /* --- LCM out --- */
 
-static int8_t status_state(const struct hcd *d, enum hc_cycle_state s)
-{
-	switch (s) {
-	case HC_CS_IDLE:
-		return HEADCAL_CYCLE_STATUS_T_STATE_IDLE;
-	case HC_CS_PLANNING:
-		return HEADCAL_CYCLE_STATUS_T_STATE_PLANNING;
-	case HC_CS_MOVING:
-		return d->target_kind == HC_MOVE_APPROACH ? HEADCAL_CYCLE_STATUS_T_STATE_APPROACH
-		       : d->target_kind == HC_MOVE_TURN	  ? HEADCAL_CYCLE_STATUS_T_STATE_TURNING
-							  : HEADCAL_CYCLE_STATUS_T_STATE_MOVING;
-	case HC_CS_WAIT_CONFIRM:
-		return HEADCAL_CYCLE_STATUS_T_STATE_WAIT_CONFIRM;
-	case HC_CS_SETTLING:
-		return HEADCAL_CYCLE_STATUS_T_STATE_SETTLING;
-	case HC_CS_EXTENDING:
-		return HEADCAL_CYCLE_STATUS_T_STATE_EXTENDING;
-	case HC_CS_READING:
-		return HEADCAL_CYCLE_STATUS_T_STATE_READING;
-	case HC_CS_RETRACTING:
-		return HEADCAL_CYCLE_STATUS_T_STATE_RETRACTING;
-	case HC_CS_COMPUTING:
-	case HC_CS_STORING:
-		return HEADCAL_CYCLE_STATUS_T_STATE_COMPUTING;
-	case HC_CS_ABORTING:
-		return HEADCAL_CYCLE_STATUS_T_STATE_ABORTING;
-	default:
-		return HEADCAL_CYCLE_STATUS_T_STATE_FAULT;
-	}
-}
-
-static int16_t status_fault(enum hc_fault f)
-{
-	switch (f) {
-	case HC_FAULT_NONE:
-		return HEADCAL_CYCLE_STATUS_T_FAULT_NONE;
-	case HC_FAULT_ABORTED:
-		return HEADCAL_CYCLE_STATUS_T_FAULT_ABORTED;
-	case HC_FAULT_UNREACHABLE:
-		return HEADCAL_CYCLE_STATUS_T_FAULT_UNREACHABLE;
-	case HC_FAULT_MOVE_FAILED:
-		return HEADCAL_CYCLE_STATUS_T_FAULT_MOTION;
-	case HC_FAULT_MOVE_TIMEOUT:
-	case HC_FAULT_SETTLE_TIMEOUT:
-		return HEADCAL_CYCLE_STATUS_T_FAULT_TIMEOUT;
-	case HC_FAULT_PROBE:
-	case HC_FAULT_READ:
-	case HC_FAULT_SENSOR_BUS:
-		return HEADCAL_CYCLE_STATUS_T_FAULT_SENSOR;
-	case HC_FAULT_MOVED_DURING_READ:
-		return HEADCAL_CYCLE_STATUS_T_FAULT_TOLERANCE;
-	case HC_FAULT_ENCODER:
-		return HEADCAL_CYCLE_STATUS_T_FAULT_ENCODER;
-	default:
-		return HEADCAL_CYCLE_STATUS_T_FAULT_INTERNAL;
-	}
-}
-
 /* Publish the status; request_id/message override the cycle's (command answers). */
 static void publish_status(struct hcd *d, int64_t request_id, const char *message)
 {
 	const struct hc_robot *r = &d->cfg.robot;
 	struct hc_cycle_status st;
+	struct hcd_status_words w;
 	headcal_cycle_status_t msg;
 	char *names[HC_MAX_JOINTS];
 	double target[HC_MAX_JOINTS];
 	int j;
 
 	hc_cycle_get_status(d->cycle, &st);
+	hcd_status_words(&st, d->target_kind, &w);
 	memset(&msg, 0, sizeof(msg));
-	msg.utime = hcd_utime();
+	msg.utime = hc_clock_utime();
 	msg.robot = (char *)r->name;
 	msg.request_id = message ? request_id : st.request_id;
-	msg.state = status_state(d, st.state);
+	msg.state = w.state;
 	msg.state_name = (char *)hc_cycle_state_name(st.state);
-	msg.step = st.state == HC_CS_IDLE		  ? 0
-		   : st.readings_done < st.readings_total ? st.readings_done + 1
-							  : st.readings_total;
-	msg.num_steps = st.readings_total;
+	msg.step = w.step;
+	msg.num_steps = w.num_steps;
 	msg.progress = st.progress;
-	msg.axis = (int8_t)st.axis;
-	msg.repeat = st.axis >= 0 ? st.pair : 0;
-	msg.reading = (int8_t)(st.axis >= 0 ? st.side + 1 : 0);
+	msg.axis = w.axis;
+	msg.repeat = w.repeat;
+	msg.reading = w.reading;
 	msg.station = st.axis >= 0 ? hc_cycle_record(d->cycle)->plan[st.axis].station_s : 0;
 	if (st.state != HC_CS_IDLE && d->target_n > 0) {
 		msg.num_joints = d->target_n;
@@ -125,10 +81,16 @@ static void publish_status(struct hcd *d, int64_t request_id, const char *messag
 		msg.target = target;
 	}
 	msg.message = (char *)(message ? message : st.msg);
-	msg.fault = status_fault(st.fault);
+	msg.fault = w.fault;
+	msg.warning =
+	    (char *)(d->cfg.cycle.motion == HC_MOTION_LCM && !d->authenticate ? UNAUTHENTICATED
+									      : "");
+	msg.num_counters = HCD_COUNTERS;
+	msg.counter_name = (char **)hcd_counter_names;
+	msg.counter = d->counters;
 	if (hc_lcmpub_publish(d->pub, d->ch_status, &hc_lcmpub_cycle_status, &msg) < 0)
 		hc_log_limited(&d->rl_pub, HC_LOG_WARNING, "status not published: LCM ring full");
-	d->last_status_pub = hcd_mono_ns();
+	d->last_status_pub = hc_clock_mono_ns();
 }
 
 static void notify_status(struct hcd *d)
@@ -163,7 +125,7 @@ static void publish_joints(struct hcd *d)
 	if (!d->have_snap)
 		return;
 	memset(&msg, 0, sizeof(msg));
-	msg.utime = hcd_utime();
+	msg.utime = hc_clock_utime();
 	msg.robot = (char *)r->name;
 	msg.sync_counter = (int16_t)d->snap.sync;
 	msg.sync_seq = (int64_t)d->snap.seq;
@@ -181,6 +143,41 @@ static void publish_joints(struct hcd *d)
 
 /* --- actions --- */
 
+static void send_move(struct hcd *d, uint32_t cycle_seq, const double *target, int n,
+		      const char *what);
+
+/* The cycle's move failed before it left: it sees a FAILED status for its seq. */
+static void move_failed(struct hcd *d, uint32_t cycle_seq, const char *why)
+{
+	struct hc_cycle_event ev = {.type = HC_EV_MOVE_STATUS};
+
+	hc_log(HC_LOG_ERR, "move %u not sent: %s", cycle_seq, why);
+	ev.u.move.seq = cycle_seq;
+	ev.u.move.status = HC_MOVE_FAILED;
+	snprintf(ev.msg, sizeof(ev.msg), "%.150s", why);
+	queue_event(d, &ev);
+}
+
+/* The last check before a target leaves: every joint inside its limits (hc_joint_admissible,
+ * which also takes a revolute joint's turns by 360 degrees). why names joint, value and limit. */
+static int target_outside(const struct hc_robot *r, const double *q, int n, char *why, size_t len)
+{
+	int j;
+
+	for (j = 0; j < n && j < r->n_joints; j++) {
+		const struct hc_joint *jt = &r->joint[j];
+		int rev = jt->type == HC_JOINT_REVOLUTE;
+		double k = rev ? 180 / M_PI : 1e3;
+
+		if (isfinite(q[j]) && hc_joint_admissible(jt, q[j], 1e-9))
+			continue;
+		snprintf(why, len, "target outside the limits: %s = %.4f %s, limits [%.4f, %.4f]",
+			 jt->name, q[j] * k, rev ? "deg" : "mm", jt->min * k, jt->max * k);
+		return 1;
+	}
+	return 0;
+}
+
 static void do_move(struct hcd *d, const struct hc_cycle_action *a)
 {
 	const struct hc_robot *r = &d->cfg.robot;
@@ -192,6 +189,12 @@ static void do_move(struct hcd *d, const struct hc_cycle_action *a)
 	if (a->u.move.manual) {
 		char buf[256];
 		size_t n = 0;
+		if (target_outside(r, a->u.move.q, a->u.move.n, buf, sizeof(buf))) {
+			d->counters[HCD_C_TARGETS_REFUSED]++;
+			d->target_n = 0; /* not shown to the operator either */
+			move_failed(d, a->u.move.seq, buf);
+			return;
+		}
 		for (j = 0; j < r->n_joints && n < sizeof(buf); j++)
 			n += (size_t)snprintf(
 			    buf + n, sizeof(buf) - n, " %s=%.4f", r->joint[j].name,
@@ -200,32 +203,131 @@ static void do_move(struct hcd *d, const struct hc_cycle_action *a)
 		hc_log(HC_LOG_NOTICE, "%s:%s (deg/mm); then 'headcal confirm'", a->msg, buf);
 		return;
 	}
-	{
-		headcal_move_request_t msg;
-		char *names[HC_MAX_JOINTS];
-		double q[HC_MAX_JOINTS];
+	send_move(d, a->u.move.seq, a->u.move.q, a->u.move.n, a->msg);
+}
 
-		memset(&msg, 0, sizeof(msg));
-		msg.utime = hcd_utime();
-		msg.robot = (char *)r->name;
-		msg.seq = a->u.move.seq;
-		msg.num_joints = a->u.move.n;
-		for (j = 0; j < a->u.move.n; j++) {
-			names[j] = (char *)r->joint[j].name;
-			q[j] = a->u.move.q[j];
+/* Send (or send again, under a new wire seq) the cycle's move cycle_seq to target. */
+static void send_move(struct hcd *d, uint32_t cycle_seq, const double *target, int n,
+		      const char *what)
+{
+	const struct hc_robot *r = &d->cfg.robot;
+	headcal_move_request_t msg;
+	char *names[HC_MAX_JOINTS];
+	double q[HC_MAX_JOINTS];
+	uint8_t tag[HC_LINK_TAG_LEN];
+	char why[256];
+	int j;
+
+	if (target_outside(r, target, n, why, sizeof(why))) {
+		d->counters[HCD_C_TARGETS_REFUSED]++;
+		move_failed(d, cycle_seq, why);
+		return;
+	}
+	memset(&msg, 0, sizeof(msg));
+	msg.utime = hc_clock_utime();
+	msg.robot = (char *)r->name;
+	msg.seq = d->wire_seq + 1;
+	msg.num_joints = n;
+	for (j = 0; j < n; j++) {
+		names[j] = (char *)r->joint[j].name;
+		q[j] = target[j];
+	}
+	msg.joint_name = names;
+	msg.target = q;
+	if (d->authenticate) {
+		if (!d->link.peer_nonce) {
+			snprintf(why, sizeof(why),
+				 "the robot controller has not announced itself: no authenticated "
+				 "status on %s (is it running, with the same key?)",
+				 d->ch_move_status);
+			move_failed(d, cycle_seq, why);
+			return;
 		}
-		msg.joint_name = names;
-		msg.target = q;
-		hc_log(HC_LOG_INFO, "move %u: %s", a->u.move.seq, a->msg);
-		d->last_move_seq = a->u.move.seq;
-		if (hc_lcmpub_publish(d->pub, d->ch_move_req, &hc_lcmpub_move_request, &msg) < 0) {
-			struct hc_cycle_event ev = {.type = HC_EV_MOVE_STATUS};
-			ev.u.move.seq = a->u.move.seq;
-			ev.u.move.status = HC_MOVE_FAILED;
-			snprintf(ev.msg, sizeof(ev.msg), "the move request could not be queued");
-			queue_event(d, &ev);
+		hc_link_daemon_stamp(&d->link, &msg);
+		if (hc_link_sign_request(&d->key, &msg, tag) < 0) {
+			move_failed(d, cycle_seq, "the move request could not be signed");
+			return;
 		}
 	}
+	hc_log(HC_LOG_INFO, "move %u (seq %lld): %s", cycle_seq, (long long)msg.seq, what);
+	if (hc_lcmpub_publish(d->pub, d->ch_move_req, &hc_lcmpub_move_request, &msg) < 0) {
+		move_failed(d, cycle_seq, "the move request could not be queued");
+		return;
+	}
+	d->wire_seq = msg.seq;
+	d->move_wire = msg.seq;
+	d->move_cycle_seq = cycle_seq;
+	d->move_nonce = msg.nonce;
+	d->move_taken = 0;
+}
+
+/* Send a stop (a request without joints), now and again from on_tick until the controller
+ * answers it or the encoders show the robot at rest. */
+static void send_stop(struct hcd *d, int again)
+{
+	headcal_move_request_t m = {.utime = hc_clock_utime(), .robot = d->cfg.robot.name};
+	uint8_t tag[HC_LINK_TAG_LEN];
+	int64_t now = hc_clock_mono_ns();
+
+	m.seq = d->wire_seq + 1;
+	if (d->authenticate) {
+		hc_link_daemon_stamp(&d->link, &m);
+		if (hc_link_sign_request(&d->key, &m, tag) < 0)
+			return;
+	}
+	if (hc_lcmpub_publish(d->pub, d->ch_move_req, &hc_lcmpub_move_request, &m) < 0) {
+		hc_log_limited(&d->rl_pub, HC_LOG_ERR,
+			       "stop request not queued: LCM ring full; "
+			       "trying again");
+		d->stop_sent = now; /* on_tick tries again */
+		return;
+	}
+	d->wire_seq = m.seq;
+	if (!d->stop_pending) {
+		d->stop_pending = 1;
+		d->stop_since = now;
+	}
+	d->stop_wire = m.seq;
+	d->stop_sent = now;
+	if (again)
+		d->counters[HCD_C_STOPS_REPEATED]++;
+	hc_log(again ? HC_LOG_NOTICE : HC_LOG_INFO, "stop requested (seq %lld)%s", (long long)m.seq,
+	       again ? ": not answered yet, the robot not at rest" : "");
+}
+
+/* Has every joint with an encoder stood still (below the settling speed) since the stop? */
+static int at_rest(const struct hcd *d)
+{
+	const struct hc_robot *r = &d->cfg.robot;
+	int j;
+
+	if (!d->have_snap || hc_clock_mono_ns() - d->last_snap_mono > 100000000LL)
+		return 0;
+	for (j = 0; j < r->n_joints; j++) {
+		double lim = r->joint[j].type == HC_JOINT_PRISMATIC ? d->cfg.cycle.speed_m
+								    : d->cfg.cycle.speed_rad;
+		if (!((d->cfg.cycle.encoder_mask >> j) & 1u))
+			continue;
+		if (!((d->valid >> j) & 1u) || fabs(d->qd[j]) > lim)
+			return 0;
+	}
+	return 1;
+}
+
+static void stop_tick(struct hcd *d, int64_t now)
+{
+	if (!d->stop_pending)
+		return;
+	if (now - d->stop_since > 300000000LL && at_rest(d)) {
+		hc_log(HC_LOG_NOTICE,
+		       "stop %lld not answered, but the encoders show the robot at "
+		       "rest",
+		       (long long)d->stop_wire);
+		d->stop_pending = 0;
+		return;
+	}
+	if (now - d->stop_sent > 250000000LL)
+		send_stop(d, 1);
 }
 
 static void do_modbus(struct hcd *d, const struct hc_cycle_action *a)
@@ -280,7 +382,7 @@ static void do_store(struct hcd *d)
 
 	hc_error_clear(&err);
 	d->result_id[0] = '\0';
-	if (hc_store_save(d->store, d->result, hcd_utime(), d->result_id, sizeof(d->result_id),
+	if (hc_store_save(d->store, d->result, hc_clock_utime(), d->result_id, sizeof(d->result_id),
 			  &err) == 0) {
 		ev.u.done.ok = 1;
 		snprintf(ev.msg, sizeof(ev.msg), "result %s stored", d->result_id);
@@ -304,18 +406,18 @@ static void execute(struct hcd *d, const struct hc_cycle_actions *out)
 
 		switch (a->type) {
 		case HC_ACT_REPLY: {
-			char msg[HC_CYCLE_MSG_MAX + 16];
-			snprintf(msg, sizeof(msg), "%s: %s",
-				 a->u.reply.ok ? "accepted" : "rejected", a->msg);
+			char msg[HCD_ANSWER_MAX];
+			hcd_answer(msg, sizeof(msg), a->u.reply.ok, a->msg);
 			hc_log(a->u.reply.ok ? HC_LOG_INFO : HC_LOG_NOTICE, "command %lld %s",
 			       (long long)a->u.reply.request_id, msg);
-			remember_answer(d, a->u.reply.request_id, msg);
+			hcd_seen_answer(&d->seen, a->u.reply.request_id, msg);
 			publish_status(d, a->u.reply.request_id, msg);
+			hcd_control_answer(d, a->u.reply.request_id, a->u.reply.ok, msg);
 			break;
 		}
 		case HC_ACT_STATUS: {
 			struct hc_cycle_status st;
-			int64_t now = hcd_mono_ns();
+			int64_t now = hc_clock_mono_ns();
 			hc_cycle_get_status(d->cycle, &st);
 			if (st.state != d->state_last) {
 				if (d->state_last == HC_CS_IDLE)
@@ -333,12 +435,13 @@ static void execute(struct hcd *d, const struct hc_cycle_actions *out)
 				       st.msg);
 			publish_status(d, 0, NULL);
 			notify_status(d);
+			hcd_control_status(d);
 			break;
 		}
 		case HC_ACT_PLAN:
 			hcd_plan(d, a->u.plan.axes, &ev);
 			hcd_publish_plan(d, hc_cycle_record(d->cycle)->request_id);
-			ev.now_ns = hcd_mono_ns();
+			ev.now_ns = hc_clock_mono_ns();
 			queue_event(d, &ev);
 			break;
 		case HC_ACT_MOVE:
@@ -346,15 +449,12 @@ static void execute(struct hcd *d, const struct hc_cycle_actions *out)
 			break;
 		case HC_ACT_STOP_MOTION:
 			d->target_n = 0;
-			if (d->cfg.cycle.motion == HC_MOTION_LCM && d->last_move_seq) {
-				/* a request without joints: stop (the controller answers it) */
-				headcal_move_request_t m = {.utime = hcd_utime(),
-							    .robot = d->cfg.robot.name,
-							    .seq = d->last_move_seq};
-				hc_lcmpub_publish(d->pub, d->ch_move_req, &hc_lcmpub_move_request,
-						  &m);
-				hc_log(HC_LOG_INFO, "move %u: stop requested", d->last_move_seq);
-				d->last_move_seq = 0;
+			if (d->cfg.cycle.motion == HC_MOTION_LCM &&
+			    (d->move_wire || d->stop_pending)) {
+				/* its answers (FAILED: stopped) are expected, not counted as old */
+				d->prev_move_wire = d->move_wire ? d->move_wire : d->prev_move_wire;
+				d->move_wire = 0;
+				send_stop(d, 0);
 			}
 			break;
 		case HC_ACT_PROBE:
@@ -389,13 +489,13 @@ static void execute(struct hcd *d, const struct hc_cycle_actions *out)
 	}
 }
 
-static void feed(struct hcd *d, const struct hc_cycle_event *ev0)
+void hcd_feed(struct hcd *d, const struct hc_cycle_event *ev0)
 {
 	struct hc_cycle_actions out;
 	struct hc_cycle_event ev = *ev0;
 
 	if (!ev.now_ns)
-		ev.now_ns = hcd_mono_ns();
+		ev.now_ns = hc_clock_mono_ns();
 	hc_cycle_step(d->cycle, &ev, &out);
 	execute(d, &out);
 	if (d->feeding)
@@ -406,7 +506,7 @@ static void feed(struct hcd *d, const struct hc_cycle_event *ev0)
 		memmove(d->evq, d->evq + 1, sizeof(d->evq[0]) * (size_t)(d->evq_n - 1));
 		d->evq_n--;
 		if (!next.now_ns)
-			next.now_ns = hcd_mono_ns();
+			next.now_ns = hc_clock_mono_ns();
 		hc_cycle_step(d->cycle, &next, &out);
 		execute(d, &out);
 	}
@@ -415,140 +515,86 @@ static void feed(struct hcd *d, const struct hc_cycle_event *ev0)
 
 /* --- LCM in --- */
 
-/* The slot of a command id seen before, or -1 after recording it (without an answer yet). */
-static int seen(struct hcd *d, int64_t id)
-{
-	int i;
-
-	for (i = 0; i < d->seen_n; i++)
-		if (d->seen_ids[i] == id)
-			return i;
-	if (d->seen_n < HCD_SEEN_IDS) {
-		i = d->seen_n++;
-	} else {
-		memmove(d->seen_ids, d->seen_ids + 1, sizeof(d->seen_ids[0]) * (HCD_SEEN_IDS - 1));
-		memmove(d->seen_answer, d->seen_answer + 1,
-			sizeof(d->seen_answer[0]) * (HCD_SEEN_IDS - 1));
-		i = HCD_SEEN_IDS - 1;
-	}
-	d->seen_ids[i] = id;
-	d->seen_answer[i][0] = '\0';
-	return -1;
-}
-
-/* Keep the answer to command id, for its repeats. */
-static void remember_answer(struct hcd *d, int64_t id, const char *msg)
-{
-	int i;
-
-	for (i = d->seen_n - 1; i >= 0; i--)
-		if (d->seen_ids[i] == id) {
-			snprintf(d->seen_answer[i], sizeof(d->seen_answer[i]), "%s", msg);
-			return;
-		}
-}
-
 static void reject(struct hcd *d, int64_t id, const char *why)
 {
-	char msg[256];
+	char msg[HCD_ANSWER_MAX];
 
-	snprintf(msg, sizeof(msg), "rejected: %s", why);
+	hcd_answer(msg, sizeof(msg), 0, why);
 	hc_log_limited(&d->rl_cmd, HC_LOG_NOTICE, "command %lld %s", (long long)id, msg);
-	remember_answer(d, id, msg);
+	hcd_seen_answer(&d->seen, id, msg);
 	publish_status(d, id, msg);
+}
+
+/* headcal_command_t in the words of the intake (daemon_msg.h): codes it does not name -1. */
+static void command_from_lcm(const headcal_command_t *m, struct hcd_cmd *c)
+{
+	int i;
+
+	memset(c, 0, sizeof(*c));
+	c->robot = m->robot;
+	c->request_id = m->request_id;
+	c->type = m->command == HEADCAL_COMMAND_T_START	    ? HCD_CMD_START
+		  : m->command == HEADCAL_COMMAND_T_ABORT   ? HCD_CMD_ABORT
+		  : m->command == HEADCAL_COMMAND_T_CONFIRM ? HCD_CMD_CONFIRM
+							    : -1;
+	c->repeats = m->repeats;
+	c->mode = m->mode == HEADCAL_COMMAND_T_MODE_DEFAULT	 ? HCD_MODE_DEFAULT
+		  : m->mode == HEADCAL_COMMAND_T_MODE_HOLD	 ? HCD_MODE_HOLD
+		  : m->mode == HEADCAL_COMMAND_T_MODE_REAPPROACH ? HCD_MODE_REAPPROACH
+								 : -1;
+	c->n_axes = m->num_axes;
+	for (i = 0; i < m->num_axes && i < 2; i++)
+		c->axes[i] = m->axes[i] == HEADCAL_COMMAND_T_AXIS_X   ? HC_AXIS_X
+			     : m->axes[i] == HEADCAL_COMMAND_T_AXIS_Y ? HC_AXIS_Y
+								      : -1;
 }
 
 static void on_command(const lcm_recv_buf_t *rbuf, const char *channel, const headcal_command_t *m,
 		       void *user)
 {
 	struct hcd *d = user;
+	struct hcd_intake_ctx ctx = {.robot = d->cfg.robot.name, .stopping = d->stop_requested};
+	struct hcd_cmd cmd;
 	struct hc_cycle_event ev;
-	int i;
+	const char *answer;
+	char why[HC_CYCLE_MSG_MAX];
+	int rc;
 
 	(void)rbuf;
 	(void)channel;
-	if (!m->robot || strcmp(m->robot, d->cfg.robot.name)) {
-		hc_log_limited(&d->rl_cmd, HC_LOG_NOTICE,
-			       "command for robot '%.32s' ignored (this is %s)",
-			       m->robot ? m->robot : "", d->cfg.robot.name);
+	ctx.sensor_of_axis[0] = d->sensor_of_axis[0];
+	ctx.sensor_of_axis[1] = d->sensor_of_axis[1];
+	command_from_lcm(m, &cmd);
+	rc = hcd_intake(&ctx, &cmd, &ev, why, sizeof(why));
+	if (rc == -ENOENT) {
+		hc_log_limited(&d->rl_cmd, HC_LOG_NOTICE, "%s", why);
 		return;
 	}
-	if (m->request_id != 0 && (i = seen(d, m->request_id)) >= 0) {
+	if ((answer = hcd_seen_check(&d->seen, cmd.request_id))) {
 		/* a resend (its answer was lost) or a late duplicate: not executed again, the
 		 * first answer repeated */
 		hc_log(HC_LOG_DEBUG, "command %lld seen before: not executed again, answer '%s'",
-		       (long long)m->request_id, d->seen_answer[i]);
-		if (d->seen_answer[i][0])
-			publish_status(d, m->request_id, d->seen_answer[i]);
+		       (long long)cmd.request_id, answer);
+		if (answer[0])
+			publish_status(d, cmd.request_id, answer);
 		return;
 	}
-	memset(&ev, 0, sizeof(ev));
-	switch (m->command) {
-	case HEADCAL_COMMAND_T_START:
-		ev.type = HC_EV_START;
-		ev.u.start.request_id = m->request_id;
-		if (m->repeats < 0 || m->repeats > HC_EVAL_MAX_PAIRS) {
-			reject(d, m->request_id,
-			       "repeats out of range (0 for the default, 1..100)");
-			return;
-		}
-		ev.u.start.repeats = m->repeats;
-		if (m->mode == HEADCAL_COMMAND_T_MODE_DEFAULT)
-			ev.u.start.mode = -1;
-		else if (m->mode == HEADCAL_COMMAND_T_MODE_HOLD)
-			ev.u.start.mode = HC_EVAL_HOLD;
-		else if (m->mode == HEADCAL_COMMAND_T_MODE_REAPPROACH)
-			ev.u.start.mode = HC_EVAL_REAPPROACH;
-		else {
-			reject(d, m->request_id, "unknown measuring mode");
-			return;
-		}
-		if (m->num_axes < 0 || m->num_axes > 2) {
-			reject(d, m->request_id, "num_axes must be 0, 1 or 2");
-			return;
-		}
-		for (i = 0; i < m->num_axes; i++) {
-			int a = m->axes[i];
-			if (a != HEADCAL_COMMAND_T_AXIS_X && a != HEADCAL_COMMAND_T_AXIS_Y) {
-				reject(d, m->request_id, "only the x and y axes are measured");
-				return;
-			}
-			if (ev.u.start.axes & HC_AXIS_MASK(a)) {
-				reject(d, m->request_id, "an axis is given twice");
-				return;
-			}
-			ev.u.start.axes |= HC_AXIS_MASK(a);
-		}
-		{
-			unsigned axes = ev.u.start.axes ? ev.u.start.axes : HC_AXES_ALL;
-			for (i = 0; i < 2; i++)
-				if ((axes & HC_AXIS_MASK(i)) && d->sensor_of_axis[i] < 0) {
-					char why[96];
-					snprintf(why, sizeof(why),
-						 "no [sensor] is configured for axis %s",
-						 hc_axis_name(i));
-					reject(d, m->request_id, why);
-					return;
-				}
-		}
-		if (d->stop_requested) {
-			reject(d, m->request_id, "the daemon is stopping");
-			return;
-		}
-		break;
-	case HEADCAL_COMMAND_T_ABORT:
-		ev.type = HC_EV_ABORT;
-		ev.u.command.request_id = m->request_id;
-		break;
-	case HEADCAL_COMMAND_T_CONFIRM:
-		ev.type = HC_EV_CONFIRM;
-		ev.u.command.request_id = m->request_id;
-		break;
-	default:
-		reject(d, m->request_id, "unknown command");
+	if (rc < 0) {
+		reject(d, cmd.request_id, why);
 		return;
 	}
-	feed(d, &ev);
+	/* LCM is monitoring: anyone on the network, or a recorded log, can send there. Only an
+	 * abort, where [lcm] commands = abort says so (docs/security.md). */
+	if (cmd.type != HCD_CMD_ABORT || d->cfg.daemon.lcm_commands != HC_LCM_COMMANDS_ABORT) {
+		d->counters[HCD_C_LCM_REFUSED]++;
+		reject(d, cmd.request_id,
+		       cmd.type == HCD_CMD_ABORT
+			   ? "aborts on LCM are off ([lcm] commands = none): use headcal abort"
+			   : "start and confirm are taken only on the control socket (headcal "
+			     "start, headcal confirm)");
+		return;
+	}
+	hcd_feed(d, &ev);
 }
 
 static void on_move_status(const lcm_recv_buf_t *rbuf, const char *channel,
@@ -559,17 +605,64 @@ static void on_move_status(const lcm_recv_buf_t *rbuf, const char *channel,
 
 	(void)rbuf;
 	(void)channel;
-	if (!m->robot || strcmp(m->robot, d->cfg.robot.name) || m->seq <= 0 ||
-	    m->seq > UINT32_MAX || m->status < HEADCAL_MOVE_STATUS_T_ACCEPTED ||
-	    m->status > HEADCAL_MOVE_STATUS_T_FAILED)
+	if (!m->robot || strcmp(m->robot, d->cfg.robot.name))
 		return;
-	ev.u.move.seq = (uint32_t)m->seq;
+	if (d->authenticate) {
+		/* checked against the seq it names when that is one the daemon expects answers
+		 * for (the move in flight, a stop, the move a stop superseded); otherwise against
+		 * the one outstanding, which tells an old seq from a future one */
+		int64_t expect = d->stop_pending ? d->stop_wire : d->move_wire;
+		enum hc_link_verdict v;
+
+		if (m->seq > 0 && (m->seq == d->move_wire || m->seq == d->prev_move_wire ||
+				   (d->stop_pending && m->seq == d->stop_wire)))
+			expect = m->seq;
+		v = hc_link_daemon_check(&d->link, &d->key, m, expect);
+		if (v != HC_LINK_OK) {
+			d->counters[HCD_C_LINK_BAD_TAG + (v - HC_LINK_BAD_TAG)]++;
+			hc_log_limited(&d->rl_cmd, HC_LOG_WARNING,
+				       "move status (seq %lld, status %d) dropped: %s",
+				       (long long)m->seq, m->status, hc_link_verdict_name(v));
+			return;
+		}
+	}
+	if (m->seq == 0 && m->status == HEADCAL_MOVE_STATUS_T_IDLE) {
+		/* the controller's nonce changed while a request it has not taken is out (it
+		 * went out with the old one): send it again under the new one */
+		if (d->authenticate && d->move_wire && !d->move_taken &&
+		    d->link.peer_nonce != d->move_nonce) {
+			hc_log(HC_LOG_NOTICE,
+			       "move %u (seq %lld) not taken by the controller: its "
+			       "nonce changed; sending it again",
+			       d->move_cycle_seq, (long long)d->move_wire);
+			d->prev_move_wire = d->move_wire;
+			send_move(d, d->move_cycle_seq, d->target, d->target_n, "again");
+		}
+		return;
+	}
+	if (m->seq <= 0 || m->status < HEADCAL_MOVE_STATUS_T_ACCEPTED ||
+	    m->status > HEADCAL_MOVE_STATUS_T_FAILED)
+		return; /* nothing we know */
+	if (d->stop_pending && m->seq == d->stop_wire) {
+		hc_log(HC_LOG_INFO, "stop (seq %lld) answered: %s", (long long)m->seq,
+		       m->status == HEADCAL_MOVE_STATUS_T_FAILED ? "failed" : "done");
+		if (m->status == HEADCAL_MOVE_STATUS_T_DONE ||
+		    m->status == HEADCAL_MOVE_STATUS_T_FAILED)
+			d->stop_pending = 0;
+		return;
+	}
+	if (!d->move_wire || m->seq != d->move_wire)
+		return; /* a superseded move's answer, or another's */
+	d->move_taken = 1;
+	ev.u.move.seq = d->move_cycle_seq;
 	ev.u.move.status = m->status == HEADCAL_MOVE_STATUS_T_ACCEPTED ? HC_MOVE_ACCEPTED
 			   : m->status == HEADCAL_MOVE_STATUS_T_MOVING ? HC_MOVE_MOVING
 			   : m->status == HEADCAL_MOVE_STATUS_T_DONE   ? HC_MOVE_DONE
 								       : HC_MOVE_FAILED;
+	if (ev.u.move.status == HC_MOVE_DONE || ev.u.move.status == HC_MOVE_FAILED)
+		d->move_wire = 0; /* answered: a repeat of it is old from now on */
 	snprintf(ev.msg, sizeof(ev.msg), "%.150s", m->message ? m->message : "");
-	feed(d, &ev);
+	hcd_feed(d, &ev);
 }
 
 /* LCM's generated subscription stubs decode without checking the lengths on the wire: one
@@ -625,10 +718,10 @@ static void on_snapshot(struct hcd *d)
 		hc_log(HC_LOG_NOTICE,
 		       "the acquisition thread publishes again after %.0f ms; the watchdog is "
 		       "fed again",
-		       (hcd_mono_ns() - d->last_snap_mono) / 1e6);
+		       (hc_clock_mono_ns() - d->last_snap_mono) / 1e6);
 		d->stalled = 0;
 	}
-	d->last_snap_mono = hcd_mono_ns();
+	d->last_snap_mono = hc_clock_mono_ns();
 	for (i = 0; i < d->snap.n_joints; i++) {
 		int j = d->snap.joint_index[i];
 		const struct hc_joint_state *js = &d->snap.joint[i];
@@ -651,7 +744,7 @@ static void on_snapshot(struct hcd *d)
 		sd_notify(0, "READY=1\nSTATUS=idle");
 	}
 	if (d->ready && valid != need) {
-		int64_t now = hcd_mono_ns();
+		int64_t now = hc_clock_mono_ns();
 		if (!d->invalid_since)
 			d->invalid_since = now;
 		if (now - d->invalid_since < (int64_t)(d->cfg.daemon.encoder_grace_ms * 1e6))
@@ -663,7 +756,7 @@ static void on_snapshot(struct hcd *d)
 			struct hc_cycle_event f = {.type = HC_EV_FAULT};
 			f.u.fault.code = HC_FAULT_ENCODER;
 			snprintf(f.msg, sizeof(f.msg), "%s", bad);
-			feed(d, &f);
+			hcd_feed(d, &f);
 		}
 	} else if (valid == need) {
 		d->invalid_since = 0;
@@ -676,7 +769,7 @@ static void on_snapshot(struct hcd *d)
 	ev.u.joints.valid_mask = valid;
 	memcpy(ev.u.joints.q, d->q, sizeof(d->q));
 	memcpy(ev.u.joints.qd, d->qd, sizeof(d->qd));
-	feed(d, &ev);
+	hcd_feed(d, &ev);
 }
 
 static void on_modbus(struct hcd *d)
@@ -702,7 +795,7 @@ static void on_modbus(struct hcd *d)
 			ev.u.reading.value = res.sample.axis_m;
 			ev.u.reading.spread = res.sample.spread;
 			ev.u.reading.n = res.sample.n;
-			m.utime = hcd_utime();
+			m.utime = hc_clock_utime();
 			m.robot = d->cfg.robot.name;
 			m.sensor_id = (char *)s->name;
 			m.axis = (int8_t)s->axis;
@@ -717,7 +810,7 @@ static void on_modbus(struct hcd *d)
 			snprintf(ev.msg, sizeof(ev.msg), "%.150s", res.msg);
 			hc_log_limited(&d->rl_enc, HC_LOG_WARNING, "%s", res.msg);
 		}
-		feed(d, &ev);
+		hcd_feed(d, &ev);
 	}
 }
 
@@ -726,6 +819,7 @@ static void on_modbus(struct hcd *d)
 static void reload(struct hcd *d)
 {
 	struct hc_config *nc;
+	struct hcd_reload what;
 	struct hc_error err;
 
 	if (hc_cycle_busy(d->cycle)) {
@@ -742,37 +836,20 @@ static void reload(struct hcd *d)
 		free(nc);
 		return;
 	}
-	nc->cycle.has_probe[0] = d->cfg.cycle.has_probe[0];
-	nc->cycle.has_probe[1] = d->cfg.cycle.has_probe[1];
-	nc->cycle.encoder_mask = d->cfg.cycle.encoder_mask;
-	if (strcmp(nc->robot.name, d->cfg.robot.name) ||
-	    memcmp(&nc->can, &d->cfg.can, sizeof(nc->can)) ||
-	    memcmp(&nc->sensors, &d->cfg.sensors, sizeof(nc->sensors)) ||
-	    strcmp(nc->daemon.lcm_url, d->cfg.daemon.lcm_url) ||
-	    nc->daemon.lcm_ttl != d->cfg.daemon.lcm_ttl ||
-	    strcmp(nc->daemon.state_dir, d->cfg.daemon.state_dir))
-		hc_log(HC_LOG_WARNING, "SIGHUP: changes to the robot name, [can], [encoder], "
-				       "[modbus], [sensor], [lcm] or state_dir need a restart; "
-				       "the running ones are kept");
+	hcd_reload_check(&d->cfg, nc, &what);
+	if (what.refused) {
+		hc_log(HC_LOG_ERR, "%s", what.warning);
+		free(nc);
+		return;
+	}
+	if (what.restart_needed)
+		hc_log(HC_LOG_WARNING, "%s", what.warning);
 	if (hc_cycle_reconfigure(d->cycle, &nc->cycle, &err) < 0) {
 		hc_log(HC_LOG_ERR, "SIGHUP: %s", err.msg);
 		free(nc);
 		return;
 	}
-	d->cfg.robot.n_joints = nc->robot.n_joints == d->cfg.robot.n_joints ? nc->robot.n_joints
-									    : d->cfg.robot.n_joints;
-	if (nc->robot.n_joints == d->cfg.robot.n_joints && nc->robot.kind == d->cfg.robot.kind) {
-		char name[HC_NAME_MAX];
-		memcpy(name, d->cfg.robot.name, sizeof(name));
-		d->cfg.robot = nc->robot;
-		memcpy(d->cfg.robot.name, name, sizeof(name));
-	}
-	d->cfg.planner = nc->planner;
-	d->cfg.cycle = nc->cycle;
-	d->cfg.daemon.log_level = nc->daemon.log_level;
-	d->cfg.daemon.joints_hz = nc->daemon.joints_hz;
-	d->cfg.daemon.status_hz = nc->daemon.status_hz;
-	d->cfg.daemon.stall_ms = nc->daemon.stall_ms;
+	hcd_reload_apply(&d->cfg, nc, &what);
 	hc_log_set_level(nc->daemon.log_level);
 	free(nc);
 	hc_log(HC_LOG_NOTICE, "SIGHUP: configuration reloaded from %s", d->cfg.path);
@@ -790,12 +867,13 @@ static void on_signal(struct hcd *d)
 		if (d->stop_requested)
 			continue;
 		d->stop_requested = 1;
-		d->stop_deadline = hcd_mono_ns() + d->cfg.cycle.probe_timeout_ns + 2000000000LL;
+		d->stop_deadline =
+		    hc_clock_mono_ns() + d->cfg.cycle.probe_timeout_ns + 2000000000LL;
 		if (hc_cycle_busy(d->cycle)) {
 			struct hc_cycle_event ev = {.type = HC_EV_ABORT};
 			hc_log(HC_LOG_NOTICE, "%s: aborting the calibration safely",
 			       strsignal((int)si.ssi_signo));
-			feed(d, &ev);
+			hcd_feed(d, &ev);
 		} else {
 			hc_log(HC_LOG_NOTICE, "%s: stopping", strsignal((int)si.ssi_signo));
 		}
@@ -805,12 +883,13 @@ static void on_signal(struct hcd *d)
 static void on_tick(struct hcd *d)
 {
 	uint64_t n;
-	int64_t now = hcd_mono_ns();
+	int64_t now = hc_clock_mono_ns();
 	int64_t status_ns = (int64_t)(1e9 / d->cfg.daemon.status_hz);
 
 	if (read(d->tfd_tick, &n, sizeof(n)) != sizeof(n))
 		return;
 	d->ticks++;
+	stop_tick(d, now);
 	if (!d->ready)
 		return; /* live state and status start with READY=1 */
 	publish_joints(d);
@@ -828,7 +907,7 @@ static void on_tick(struct hcd *d)
 				struct hc_cycle_event ev = {.type = HC_EV_FAULT};
 				ev.u.fault.code = HC_FAULT_ENCODER;
 				snprintf(ev.msg, sizeof(ev.msg), "the acquisition thread stalled");
-				feed(d, &ev);
+				hcd_feed(d, &ev);
 			}
 		}
 		d->stalled = stalled;
@@ -853,10 +932,10 @@ static void set_tick(struct hcd *d)
 
 int hcd_run(struct hcd *d)
 {
-	struct pollfd pfd[6];
-	int n = 0, i_sig, i_cyc, i_tick, i_acq, i_lcm, i_mb = -1;
+	struct pollfd pfd[6 + 1 + HCD_CONN];
+	int n = 0, i_sig, i_cyc, i_tick, i_acq, i_lcm, i_mb = -1, i_ctl, n_ctl;
 
-	d->start_mono = hcd_mono_ns();
+	d->start_mono = hc_clock_mono_ns();
 	set_tick(d);
 	i_sig = n, pfd[n++] = (struct pollfd){.fd = d->sfd, .events = POLLIN};
 	i_cyc = n, pfd[n++] = (struct pollfd){.fd = d->tfd_cycle, .events = POLLIN};
@@ -865,20 +944,25 @@ int hcd_run(struct hcd *d)
 	i_lcm = n, pfd[n++] = (struct pollfd){.fd = lcm_get_fileno(d->lcm), .events = POLLIN};
 	if (d->mb)
 		i_mb = n, pfd[n++] = (struct pollfd){.fd = hc_modbus_fd(d->mb), .events = POLLIN};
+	i_ctl = n; /* the control socket and its connections, last: they change */
 
 	for (;;) {
 		int rc;
 
+		n_ctl = hcd_control_fds(d, pfd + i_ctl, 1 + HCD_CONN);
+		n = i_ctl + n_ctl;
 		if (d->stop_requested &&
-		    (!hc_cycle_busy(d->cycle) || hcd_mono_ns() > d->stop_deadline)) {
+		    (!hc_cycle_busy(d->cycle) || hc_clock_mono_ns() > d->stop_deadline)) {
 			if (hc_cycle_busy(d->cycle))
 				hc_log(HC_LOG_ERR, "stopping before the abort finished: the probe "
 						   "may still be extended");
 			publish_status(d, 0, NULL);
+			hcd_control_status(d);
+			hcd_control_close(d);
 			sd_notify(0, "STOPPING=1\nSTATUS=stopping");
 			return 0;
 		}
-		if (!d->ready && hcd_mono_ns() - d->start_mono >
+		if (!d->ready && hc_clock_mono_ns() - d->start_mono >
 				     (int64_t)(d->cfg.daemon.encoder_timeout_s * 1e9)) {
 			hc_log(HC_LOG_ERR, "the encoders did not answer within %.1f s",
 			       d->cfg.daemon.encoder_timeout_s);
@@ -908,11 +992,12 @@ int hcd_run(struct hcd *d)
 			if (read(d->tfd_cycle, &v, sizeof(v)) == sizeof(v)) {
 				struct hc_cycle_event ev = {.type = HC_EV_TIMEOUT};
 				ev.u.timeout.token = d->timer_token;
-				feed(d, &ev);
+				hcd_feed(d, &ev);
 			}
 		}
 		if (pfd[i_tick].revents & POLLIN)
 			on_tick(d);
+		hcd_control_ready(d, pfd + i_ctl, n_ctl);
 	}
 }
 
@@ -968,7 +1053,8 @@ struct hcd *hcd_create(const struct hc_config *cfg, struct hc_error *err)
 		hc_error_set(err, -ENOMEM, "out of memory");
 		return NULL;
 	}
-	d->sfd = d->tfd_cycle = d->tfd_tick = -1;
+	d->sfd = d->tfd_cycle = d->tfd_tick = d->listen_fd = -1;
+	d->requested_uid = -1;
 	d->cfg = *cfg;
 	d->rl_enc = (struct hc_ratelimit){.interval_ns = 10000000000LL, .burst = 5};
 	d->rl_cmd = (struct hc_ratelimit){.interval_ns = 10000000000LL, .burst = 10};
@@ -1032,6 +1118,21 @@ struct hcd *hcd_create(const struct hc_config *cfg, struct hc_error *err)
 			pthread_attr_destroy(&attr);
 		}
 	}
+	/* the robot-controller link: the key, and this run's session */
+	if (cfg->cycle.motion == HC_MOTION_LCM) {
+		d->authenticate = cfg->cycle.authenticate;
+		if (hc_link_daemon_init(&d->link) < 0) {
+			hc_error_set(err, -EIO, "getrandom: no session for the controller link");
+			goto fail;
+		}
+		if (d->authenticate && hc_link_key_load(cfg->cycle.key_file, &d->key, err) < 0)
+			goto fail;
+		if (!d->authenticate)
+			hc_log(HC_LOG_WARNING, "%s", UNAUTHENTICATED);
+	}
+	if (hcd_control_open(d, err) < 0)
+		goto fail;
+
 	hc_daemon_lcm_url(&cfg->daemon, d->url, sizeof(d->url));
 	d->pub = hc_lcmpub_create(d->url, cfg->daemon.ring_slots, err);
 	if (!d->pub || hc_lcmpub_start(d->pub, err) < 0)
@@ -1089,6 +1190,12 @@ void hcd_destroy(struct hcd *d)
 	hc_cycle_destroy(d->cycle);
 	hc_store_close(d->store);
 	json_object_put(d->result);
+	hcd_control_close(d);
+	if (d->listen_fd >= 0) {
+		close(d->listen_fd);
+		unlink(d->cfg.daemon.control_socket);
+	}
+	explicit_bzero(&d->key, sizeof(d->key));
 	if (d->sfd >= 0)
 		close(d->sfd);
 	if (d->tfd_cycle >= 0)

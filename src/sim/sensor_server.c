@@ -1,5 +1,8 @@
+/* The simulated displacement sensor: a real libmodbus server on its own thread that answers as
+ * the configured [sensor NAME] does, from the cell's truth, with faults injected on request. */
 #define _GNU_SOURCE /* accept4 */
 #include "hc_sensor_server.h"
+#include "hc_clock.h"
 
 #include <arpa/inet.h>
 #include <errno.h>
@@ -34,10 +37,10 @@ struct hc_sensor_server {
 	int nfaults;
 	unsigned long requests;
 	int extended;
-	/* the probe as probe_state sees it: at probe_from until probe_at, at probe_to from
-	 * probe_travel_ms later on */
+	/* the probe as probe_state sees it: at probe_from until probe_at_ns (CLOCK_MONOTONIC),
+	 * at probe_to from probe_travel_ms later on */
 	int probe_from, probe_to;
-	struct timespec probe_at;
+	int64_t probe_at_ns;
 };
 
 static int overlaps(int addr, int n, int a, int words)
@@ -111,21 +114,14 @@ static void refresh_register(struct hc_sensor_server *srv, int out_of_stroke)
 	}
 }
 
-static int64_t ms_since(const struct timespec *t)
-{
-	struct timespec n;
-
-	clock_gettime(CLOCK_MONOTONIC, &n);
-	return (n.tv_sec - t->tv_sec) * 1000LL + (n.tv_nsec - t->tv_nsec) / 1000000LL;
-}
-
 /* Where the probe is; the caller holds the lock. */
 static int probe_now(const struct hc_sensor_server *srv)
 {
 	if (srv->probe_to == srv->probe_from)
 		return srv->probe_to;
-	return ms_since(&srv->probe_at) >= srv->cfg.probe_travel_ms ? srv->probe_to
-								    : srv->probe_from;
+	return hc_clock_mono_ns() - srv->probe_at_ns >= (int64_t)srv->cfg.probe_travel_ms * 1000000
+		   ? srv->probe_to
+		   : srv->probe_from;
 }
 
 static void set_extended(struct hc_sensor_server *srv, int on)
@@ -138,7 +134,7 @@ static void set_extended(struct hc_sensor_server *srv, int on)
 	if (!stuck) {
 		srv->probe_from = probe_now(srv); /* a write mid-travel starts from there */
 		srv->probe_to = on;
-		clock_gettime(CLOCK_MONOTONIC, &srv->probe_at);
+		srv->probe_at_ns = hc_clock_mono_ns();
 	}
 	srv->extended = on;
 	pthread_mutex_unlock(&srv->lock);
