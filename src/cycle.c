@@ -51,9 +51,9 @@ static const char *const state_names[HC_CS_COUNT] = {
 };
 
 static const char *const fault_names[HC_FAULT_COUNT] = {
-    "none",	      "aborted", "plan",	"unreachable",	     "move-failed", "move-timeout",
-    "settle-timeout", "probe",	 "read",	"moved-during-read", "encoder",	    "sensor-bus",
-    "compute",	      "store",	 "joint-limit", "internal",
+    "none",	    "aborted",	      "plan",	 "unreachable", "move-failed",
+    "move-timeout", "settle-timeout", "probe",	 "read",	"moved-during-read",
+    "encoder",	    "sensor-bus",     "compute", "store",	"internal",
 };
 
 const char *hc_cycle_state_name(enum hc_cycle_state s)
@@ -633,7 +633,7 @@ static int plan_within_limits(struct hc_cycle *c, int axis, const struct hc_cycl
 					   c->cfg.q_min[j], c->cfg.q_max[j], pose[i][j], why,
 					   sizeof(why)) == 0)
 				continue;
-			fail(c, out, HC_FAULT_JOINT_LIMIT,
+			fail(c, out, HC_FAULT_UNREACHABLE,
 			     "the %s of axis %s is outside the joint limits: %s; no move was asked "
 			     "for",
 			     move_what[kind[i]], hc_axis_name(axis), why);

@@ -55,7 +55,8 @@ enum hc_fault {
 	HC_FAULT_NONE = 0,
 	HC_FAULT_ABORTED,	    /* an operator or a shutdown asked */
 	HC_FAULT_PLAN,		    /* the planner failed */
-	HC_FAULT_UNREACHABLE,	    /* an axis asked has no admissible station */
+	HC_FAULT_UNREACHABLE,	    /* an axis asked has no admissible station, or a pose of its
+				     * plan lies outside a joint's limits */
 	HC_FAULT_MOVE_FAILED,	    /* the controller answered failed */
 	HC_FAULT_MOVE_TIMEOUT,	    /* no done in time (or the operator never confirmed) */
 	HC_FAULT_SETTLE_TIMEOUT,    /* the encoders never settled on the target */
@@ -66,7 +67,6 @@ enum hc_fault {
 	HC_FAULT_SENSOR_BUS,	    /* the runner reported a sensor bus fault */
 	HC_FAULT_COMPUTE,	    /* the evaluation refused the readings */
 	HC_FAULT_STORE,		    /* the result could not be stored (it was published) */
-	HC_FAULT_JOINT_LIMIT,	    /* a move target lies outside a joint's limits */
 	HC_FAULT_INTERNAL,
 	HC_FAULT_COUNT
 };

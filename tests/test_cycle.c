@@ -1034,11 +1034,10 @@ START_TEST(plan_outside_joint_limits)
 		/* y is wrong, x right: nothing moved at all, not even for x */
 		ck_assert_str_eq(s.trace, "plan stop");
 		ck_assert_int_eq(state(&s), HC_CS_IDLE);
-		ck_assert_int_eq(status(&s).fault, HC_FAULT_JOINT_LIMIT);
+		ck_assert_int_eq(status(&s).fault, HC_FAULT_UNREACHABLE);
 		ck_assert_msg(strstr(status(&s).msg, cases[i].words) != NULL, "%s", status(&s).msg);
 		hc_cycle_destroy(s.c);
 	}
-	ck_assert_str_eq(hc_fault_name(HC_FAULT_JOINT_LIMIT), "joint-limit");
 }
 END_TEST
 
