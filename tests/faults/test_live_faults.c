@@ -963,7 +963,7 @@ START_TEST(probe_not_read_back_retracted)
 
 	cell_start(&c, NULL, 0);
 	atomic_store(&relays[0].stuck_out, 1);
-	start(&c, 601, CTL_RELAY, 0);
+	start(&c, 701, CTL_RELAY, 0);
 	ck_assert_int_eq(wait_end(&c, 60), HEADCAL_CYCLE_STATUS_T_FAULT_SENSOR);
 	ck_assert_int_eq(atomic_load(&relays[0].stuck_out), 2);
 	ck_assert_msg(strstr(c.end_msg, "the probe of axis x did not retract: sensor 'gauge_x' "
@@ -981,7 +981,7 @@ START_TEST(probe_not_read_back_retracted)
 	ck_assert_int_eq(c.moves, moves);
 	ck_assert_int_eq(c.stop_seq, c.last_seq);
 	/* the next start retracts first: still not read back, nothing moves */
-	start(&c, 602, CTL_RELAY, 0);
+	start(&c, 702, CTL_RELAY, 0);
 	ck_assert_int_eq(wait_end(&c, 60), HEADCAL_CYCLE_STATUS_T_FAULT_SENSOR);
 	ck_assert_msg(strstr(c.end_msg, "the probe of axis x (left extended by the last "
 					"calibration) did not retract") != NULL,
@@ -990,7 +990,7 @@ START_TEST(probe_not_read_back_retracted)
 	ck_assert_int_eq(c.moves, 0);
 	/* the probe reads back in again: the daemon calibrates */
 	atomic_store(&relays[0].stuck_out, 0);
-	calibrate_ok(&c, 603);
+	calibrate_ok(&c, 703);
 	ck_assert_msg(c.coil_first_move == 0, "the robot was moved with the probe out (coil %d)",
 		      c.coil_first_move);
 	cell_stop(&c);
