@@ -55,7 +55,8 @@ enum hc_fault {
 	HC_FAULT_NONE = 0,
 	HC_FAULT_ABORTED,	    /* an operator or a shutdown asked */
 	HC_FAULT_PLAN,		    /* the planner failed */
-	HC_FAULT_UNREACHABLE,	    /* an axis asked has no admissible station */
+	HC_FAULT_UNREACHABLE,	    /* an axis asked has no admissible station, or a pose of its
+				     * plan lies outside a joint's limits */
 	HC_FAULT_MOVE_FAILED,	    /* the controller answered failed */
 	HC_FAULT_MOVE_TIMEOUT,	    /* no done in time (or the operator never confirmed) */
 	HC_FAULT_SETTLE_TIMEOUT,    /* the encoders never settled on the target */

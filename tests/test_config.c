@@ -5,6 +5,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include <headcal/hc_config.h>
 #include <headcal/hc_ini.h>
 #include <headcal/hc_robot.h>
 
@@ -250,6 +251,140 @@ START_TEST(wrapped_limits)
 }
 END_TEST
 
+/* The last gate before a move request goes out: every joint inside its limits, as sent (no
+ * wrapping); the refusal names the joint, its value and the limit in deg or mm. */
+START_TEST(check_target)
+{
+	struct hc_robot r;
+	struct hc_planner_cfg p;
+	struct hc_error err;
+	double q[4] = {0.05, 10 * DEG, 149.9 * DEG, 400 * DEG};
+	char why[160];
+
+	ck_assert_int_eq(parse_text(example, &r, &p, &err), 0);
+	/* q1 and q4 have no limits in the example: any finite value */
+	ck_assert_int_eq(hc_robot_check_target(&r, q, 4, why, sizeof(why)), 0);
+	q[2] = 150 * DEG; /* on the limit: inside */
+	ck_assert_int_eq(hc_robot_check_target(&r, q, 4, why, sizeof(why)), 0);
+	q[2] = 152 * DEG;
+	ck_assert_int_eq(hc_robot_check_target(&r, q, 4, why, sizeof(why)), -ERANGE);
+	ck_assert_str_eq(why, "q3 = 152.0000 deg is above its limit 150.0000 deg");
+	q[2] = 0;
+	q[1] = -140.01 * DEG;
+	ck_assert_int_eq(hc_robot_check_target(&r, q, 4, why, sizeof(why)), -ERANGE);
+	ck_assert_str_eq(why, "q2 = -140.0100 deg is below its limit -140.0000 deg");
+	/* 220 deg is -140 mod 360, but the controller would go to 220: refused */
+	q[1] = 220 * DEG;
+	ck_assert_int_eq(hc_robot_check_target(&r, q, 4, why, sizeof(why)), -ERANGE);
+	ck_assert_str_eq(why, "q2 = 220.0000 deg is above its limit 140.0000 deg");
+	q[1] = 0;
+	q[0] = NAN;
+	ck_assert_int_eq(hc_robot_check_target(&r, q, 4, why, sizeof(why)), -ERANGE);
+	ck_assert_str_eq(why, "q1 = nan is not a number");
+	q[0] = 0;
+	ck_assert_int_eq(hc_robot_check_target(&r, q, 3, why, sizeof(why)), -EINVAL);
+	ck_assert_str_eq(why, "the target has 3 joints, robot scara1 has 4");
+
+	/* a chain: joints named by number, a prismatic one in mm */
+	ck_assert_int_eq(parse_text("[robot]\nname = arm\nkinematics = dh\n"
+				    "[joint 1]\ntype = prismatic\nmin_m = 0\nmax_m = 0.2\n"
+				    "[joint 2]\ntype = revolute\na_m = 0.3\n"
+				    "[planner]\nheight_m = 0.1\n",
+				    &r, &p, &err),
+			 0);
+	q[0] = 0.2005;
+	q[1] = 1000 * DEG;
+	ck_assert_int_eq(hc_robot_check_target(&r, q, 2, why, sizeof(why)), -ERANGE);
+	ck_assert_str_eq(why, "joint 1 = 200.5000 mm is above its limit 200.0000 mm");
+	q[0] = 0.2;
+	ck_assert_int_eq(hc_robot_check_target(&r, q, 2, why, sizeof(why)), 0);
+}
+END_TEST
+
+/* In lcm motion mode every joint needs an [encoder] section: the error names the joint and
+ * points at the [motion] mode key, or at the joint's section when lcm is the default. */
+START_TEST(lcm_needs_every_encoder)
+{
+	static const char *const base =
+	    "[robot]\nname = r1\nkinematics = scara\nl2_m = 0.3\nl3_m = 0.2\n" /* 1-5 */
+	    "[joint q1]\nmin_m = -0.1\nmax_m = 0.1\n"			       /* 6-8 */
+	    "[joint q3]\nmin_deg = -150\nmax_deg = 150\n"		       /* 9-11 */
+	    "[can]\nbackend = local\nbus = /tmp/x\n"			       /* 12-14 */
+	    "[encoder q1]\nnode_id = 1\ncounts_per_m = 1e7\n"		       /* 15-17 */
+	    "[encoder q2]\nnode_id = 2\ncounts_per_rev = 1048576\n"	       /* 18-20 */
+	    "[encoder q4]\nnode_id = 4\ncounts_per_rev = 1048576\n";	       /* 21-23 */
+	static struct hc_config cfg;
+	struct hc_error err;
+	char text[1024];
+
+	/* q3 has no encoder; lcm is the default: at q3's section */
+	hc_error_clear(&err);
+	ck_assert_int_eq(hc_config_parse("m.conf", base, strlen(base), &cfg, &err), -EINVAL);
+	ck_assert_str_eq(err.msg, "m.conf:9: joint q3 has no [encoder q3] section, and [motion] "
+				  "mode is lcm (the default): every move is checked on the "
+				  "encoders (add it, or set [motion] mode = manual)");
+	/* said in so many words: at the key */
+	snprintf(text, sizeof(text), "%s[motion]\n\nmode = lcm\n", base);
+	hc_error_clear(&err);
+	ck_assert_int_eq(hc_config_parse("m.conf", text, strlen(text), &cfg, &err), -EINVAL);
+	ck_assert_str_eq(err.msg,
+			 "m.conf:26: [motion] mode = lcm, but joint q3 has no [encoder q3] "
+			 "section: every move is checked on the encoders (add it, or use "
+			 "mode = manual)");
+	/* manual mode: the operator's confirm is what moves on; no encoder needed for q3 */
+	snprintf(text, sizeof(text), "%s[motion]\nmode = manual\n", base);
+	hc_error_clear(&err);
+	ck_assert_msg(hc_config_parse("m.conf", text, strlen(text), &cfg, &err) == 0, "%s",
+		      err.msg);
+	/* with q3's encoder, lcm loads */
+	snprintf(text, sizeof(text), "%s[encoder q3]\nnode_id = 3\ncounts_per_rev = 1048576\n",
+		 base);
+	hc_error_clear(&err);
+	ck_assert_msg(hc_config_parse("m.conf", text, strlen(text), &cfg, &err) == 0, "%s",
+		      err.msg);
+	ck_assert_int_eq(cfg.can.n_encoders, 4);
+	/* q2 has no [joint] section: the error points at [can] */
+	snprintf(text, sizeof(text), "%s", base);
+	memcpy(strstr(text, "[encoder q2]"), "[encoder q3]", 12);
+	hc_error_clear(&err);
+	ck_assert_int_eq(hc_config_parse("m.conf", text, strlen(text), &cfg, &err), -EINVAL);
+	ck_assert_msg(strstr(err.msg, "m.conf:12: joint q2 has no [encoder q2] section") != NULL,
+		      "%s", err.msg);
+	/* without [can] the config plans, it does not move: not asked */
+	snprintf(text, sizeof(text), "%.*s", (int)(strstr(base, "[can]") - base), base);
+	hc_error_clear(&err);
+	ck_assert_msg(hc_config_parse("m.conf", text, strlen(text), &cfg, &err) == 0, "%s",
+		      err.msg);
+}
+END_TEST
+
+/* A probe read-back that may last longer than the cycle waits for it is a config error. */
+START_TEST(probe_read_back_within_the_cycle_timeout)
+{
+	static const char *const base =
+	    "[robot]\nname = r1\nkinematics = scara\nl2_m = 0.3\nl3_m = 0.2\n"		 /* 1-5 */
+	    "[modbus gw]\ntype = tcp\nhost = 127.0.0.1\n"				 /* 6-8 */
+	    "[sensor gx]\nbus = gw\naddress = 0\ntype = int32\nscale = 1e-7\naxis = x\n" /* 9-14 */
+	    "stroke_m = 0.012\nextend_coil = 0\nprobe_state = 1\n"			 /* 15-17 */
+	    "probe_timeout_ms = 1500\nextend_settle_ms = 500\n"				 /* 18-19 */
+	    "[cycle]\nprobe_timeout_s = %s\n";
+	static struct hc_config cfg;
+	struct hc_error err;
+	char text[1024];
+
+	snprintf(text, sizeof(text), base, "2.5");
+	hc_error_clear(&err);
+	ck_assert_msg(hc_config_parse("p.conf", text, strlen(text), &cfg, &err) == 0, "%s",
+		      err.msg);
+	snprintf(text, sizeof(text), base, "2");
+	hc_error_clear(&err);
+	ck_assert_int_eq(hc_config_parse("p.conf", text, strlen(text), &cfg, &err), -EINVAL);
+	ck_assert_str_eq(err.msg, "p.conf:9: [sensor gx] probe_timeout_ms = 1500 and "
+				  "extend_settle_ms = 500 take 2.0 s, not less than [cycle] "
+				  "probe_timeout_s = 2.0: the cycle would give up first");
+}
+END_TEST
+
 int main(void)
 {
 	Suite *s = suite_create("config");
@@ -263,6 +398,9 @@ int main(void)
 	tcase_add_test(tc, dh_chain);
 	tcase_add_test(tc, wrapped_limits);
 	tcase_add_test(tc, integers_decimal_or_hex);
+	tcase_add_test(tc, check_target);
+	tcase_add_test(tc, lcm_needs_every_encoder);
+	tcase_add_test(tc, probe_read_back_within_the_cycle_timeout);
 	suite_add_tcase(s, tc);
 	sr = srunner_create(s);
 	srunner_run_all(sr, CK_ENV);
