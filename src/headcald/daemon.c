@@ -158,26 +158,6 @@ static void move_failed(struct hcd *d, uint32_t cycle_seq, const char *why)
 	queue_event(d, &ev);
 }
 
-/* The last check before a target leaves: every joint inside its limits (hc_joint_admissible,
- * which also takes a revolute joint's turns by 360 degrees). why names joint, value and limit. */
-static int target_outside(const struct hc_robot *r, const double *q, int n, char *why, size_t len)
-{
-	int j;
-
-	for (j = 0; j < n && j < r->n_joints; j++) {
-		const struct hc_joint *jt = &r->joint[j];
-		int rev = jt->type == HC_JOINT_REVOLUTE;
-		double k = rev ? 180 / M_PI : 1e3;
-
-		if (isfinite(q[j]) && hc_joint_admissible(jt, q[j], 1e-9))
-			continue;
-		snprintf(why, len, "target outside the limits: %s = %.4f %s, limits [%.4f, %.4f]",
-			 jt->name, q[j] * k, rev ? "deg" : "mm", jt->min * k, jt->max * k);
-		return 1;
-	}
-	return 0;
-}
-
 static void do_move(struct hcd *d, const struct hc_cycle_action *a)
 {
 	const struct hc_robot *r = &d->cfg.robot;
@@ -189,7 +169,8 @@ static void do_move(struct hcd *d, const struct hc_cycle_action *a)
 	if (a->u.move.manual) {
 		char buf[256];
 		size_t n = 0;
-		if (target_outside(r, a->u.move.q, a->u.move.n, buf, sizeof(buf))) {
+		/* the last check before a target leaves (the cycle checked the plan already) */
+		if (hc_robot_check_target(r, a->u.move.q, a->u.move.n, buf, sizeof(buf)) < 0) {
 			d->counters[HCD_C_TARGETS_REFUSED]++;
 			d->target_n = 0; /* not shown to the operator either */
 			move_failed(d, a->u.move.seq, buf);
@@ -218,7 +199,7 @@ static void send_move(struct hcd *d, uint32_t cycle_seq, const double *target, i
 	char why[256];
 	int j;
 
-	if (target_outside(r, target, n, why, sizeof(why))) {
+	if (hc_robot_check_target(r, target, n, why, sizeof(why)) < 0) {
 		d->counters[HCD_C_TARGETS_REFUSED]++;
 		move_failed(d, cycle_seq, why);
 		return;

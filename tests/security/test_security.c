@@ -202,6 +202,8 @@ static void on_request(const lcm_recv_buf_t *rb, const char *ch, const headcal_m
 
 	(void)rb;
 	(void)ch;
+	if (m->utime == 1)
+		return; /* the test's own forgeries, looped back */
 	if (m->num_joints == 0) {
 		w->n_stop++;
 		return;
@@ -315,9 +317,10 @@ static int64_t counter(const struct watch *w, const char *name)
 	return -1;
 }
 
-/* A fresh status (counters up to date). */
+/* A fresh status (counters up to date): what was already queued is drained first. */
 static void fresh_status(struct watch *w)
 {
+	watch_for(w, 0.25);
 	w->have_status = 0;
 	for (int i = 0; i < 200 && !w->have_status; i++)
 		lcm_handle_timeout(w->lcm, 20);
@@ -679,7 +682,7 @@ static void forge_request(struct watch *w, const struct hc_link_key *key, const 
 {
 	char *names[] = {"q2"};
 	double target[] = {q2};
-	headcal_move_request_t m = {.utime = hc_clock_utime(),
+	headcal_move_request_t m = {.utime = 1, /* tells the forgeries from the daemon's */
 				    .robot = (char *)w->cfg->robot.name,
 				    .session = like ? like->session : 0,
 				    .nonce = like ? like->nonce : 0,
