@@ -23,6 +23,7 @@
 #include <unistd.h>
 
 #include "hc_clock.h"
+#include <headcal/hc_link.h>
 
 double harness_now_s(void)
 {
@@ -345,6 +346,90 @@ struct hc_session *harness_session(const char *name, const struct hc_cfg_overrid
 	s = hc_session_start(&o, &err);
 	ck_assert_msg(s != NULL, "%s", err.msg);
 	return s;
+}
+
+/* ---- the daemon's trusted control ---- */
+
+void harness_trust(const char *conf, const char *dir, char *control, size_t len)
+{
+	char key[300], sock[300], group[24];
+	struct hc_error err = {0};
+	const struct hc_cfg_override ov[] = {
+	    {"motion", "key_file", key},
+	    {"daemon", "control_socket", sock},
+	    {"daemon", "operator_group", group},
+	};
+
+	snprintf(key, sizeof(key), "%s/link.key", dir);
+	snprintf(sock, sizeof(sock), "%s/control", dir);
+	snprintf(group, sizeof(group), "%u", (unsigned)getgid());
+	ck_assert_msg(hc_link_key_create(key, &err) == 0, "%s", err.msg);
+	ck_assert_msg(hc_cfg_rewrite(conf, conf, ov, 3, &err) == 0, "%s", err.msg);
+	if (control)
+		snprintf(control, len, "%s", sock);
+}
+
+int harness_control_line(const char *path, const char *line, char *msg, size_t len, int64_t *id)
+{
+	char buf[HC_CONTROL_LINE_MAX];
+	json_object *o;
+	int fd = hc_control_connect(path), n, ok;
+
+	ck_assert_msg(fd >= 0, "cannot connect to the control socket %s: %s", path, strerror(-fd));
+	snprintf(buf, sizeof(buf), "%s\n", line);
+	ck_assert_int_eq(write(fd, buf, strlen(buf)), (ssize_t)strlen(buf));
+	n = hc_control_read_line(fd, buf, sizeof(buf), 10000);
+	close(fd);
+	ck_assert_msg(n > 0, "no answer on %s to %s: %s", path, line,
+		      n ? strerror(-n) : "connection closed");
+	o = json_tokener_parse(buf);
+	ck_assert_msg(o != NULL, "the answer is not JSON: %s", buf);
+	ok = !strcmp(harness_json_str(o, "answer"), "accepted");
+	ck_assert_msg(ok || !strcmp(harness_json_str(o, "answer"), "rejected"), "answer: %s", buf);
+	if (msg)
+		snprintf(msg, len, "%s", harness_json_str(o, "message"));
+	if (id) {
+		json_object *v;
+		*id = json_object_object_get_ex(o, "request_id", &v) ? json_object_get_int64(v) : 0;
+	}
+	json_object_put(o);
+	return ok;
+}
+
+int harness_control(const char *path, const struct hc_control_request *q, char *msg, size_t len,
+		    int64_t *id)
+{
+	char line[HC_CONTROL_LINE_MAX];
+	int n = hc_control_format_request(q, line, sizeof(line));
+
+	ck_assert_int_gt(n, 0);
+	line[n - 1] = '\0'; /* the newline: harness_control_line sends its own */
+	return harness_control_line(path, line, msg, len, id);
+}
+
+void harness_link_open(struct harness_link *l, const char *key_file)
+{
+	struct hc_error err = {0};
+
+	memset(l, 0, sizeof(*l));
+	ck_assert_msg(hc_link_key_load(key_file, &l->key, &err) == 0, "%s", err.msg);
+	ck_assert_int_eq(hc_link_daemon_init(&l->d), 0);
+}
+
+enum hc_link_verdict harness_link_heard(struct harness_link *l, const headcal_move_status_t *m,
+					int64_t outstanding)
+{
+	return hc_link_daemon_check(&l->d, &l->key, m, outstanding);
+}
+
+int64_t harness_link_sign(struct harness_link *l, headcal_move_request_t *m)
+{
+	if (!l->d.peer_nonce)
+		return 0;
+	m->seq = l->seq + 1;
+	hc_link_daemon_stamp(&l->d, m);
+	ck_assert_int_eq(hc_link_sign_request(&l->key, m, l->tag), 0);
+	return l->seq = m->seq;
 }
 
 double harness_json_num(json_object *o, const char *a, const char *b)

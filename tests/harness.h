@@ -14,6 +14,9 @@
 
 #include <json-c/json.h>
 
+#include <headcal/hc_link.h>
+
+#include "hc_control.h"
 #include "hc_sim_session.h"
 
 struct harness_proc;
@@ -94,6 +97,47 @@ void harness_remove_dir(const char *dir);
 struct hc_session *harness_session(const char *name, const struct hc_cfg_override *a, int na,
 				   const struct hc_cfg_override *b, int nb, int ready_timeout_ms,
 				   char *work, size_t len);
+
+/* ---- the daemon's trusted control (docs/security.md) ---- */
+
+/* Rewrite the config at conf in place (hc_cfg_rewrite) with what a test's daemon and sim need
+ * since only the control socket takes commands and the controller link is signed: a new link
+ * key dir/link.key (mode 0640) as [motion] key_file, [daemon] control_socket = dir/control
+ * and [daemon] operator_group = the test's own gid, so that the test may connect. The
+ * socket's path goes to control (len bytes) when not NULL. */
+void harness_trust(const char *conf, const char *dir, char *control, size_t len);
+
+/* One request line (without its newline) on the daemon's control socket at path, the
+ * connection then closed: 1 accepted, 0 rejected, the answer's message in msg and its
+ * request id (the daemon's; 0 when it gave none) in *id when not NULL. Asserts that the
+ * daemon answered within 10 s. */
+int harness_control_line(const char *path, const char *line, char *msg, size_t len, int64_t *id);
+
+/* The same for a request as headcal start, abort and confirm send it (hc_control.h). */
+int harness_control(const char *path, const struct hc_control_request *q, char *msg, size_t len,
+		    int64_t *id);
+
+/* The daemon's side of the controller link (hc_link.h), for a test that sends move requests
+ * to a controller itself (an operator's jogs, a relay): the key, a session of its own, the
+ * controller's nonce as last heard and its own seq. */
+struct harness_link {
+	struct hc_link_key key;
+	struct hc_link_daemon d;
+	int64_t seq; /* of the last request sent */
+	uint8_t tag[HC_LINK_TAG_LEN];
+};
+
+/* Load the key at key_file and draw a session. Asserts. */
+void harness_link_open(struct harness_link *l, const char *key_file);
+
+/* A status from the controller, checked against the request seq outstanding (0: none): its
+ * verdict; an authenticated one (announcements too) teaches the controller's nonce. */
+enum hc_link_verdict harness_link_heard(struct harness_link *l, const headcal_move_status_t *m,
+					int64_t outstanding);
+
+/* Give m the next seq, the session and the nonce, and sign it (with l->tag, kept until the
+ * next call): its seq, or 0 when no controller has announced its nonce yet (nothing done). */
+int64_t harness_link_sign(struct harness_link *l, headcal_move_request_t *m);
 
 /* The number at o.a (o.a.b when b is not NULL), NAN when missing. */
 double harness_json_num(json_object *o, const char *a, const char *b);

@@ -2,7 +2,9 @@
  * lcm-gen's generated decoder (a string length <= 0, a 2 GB string, an unterminated string,
  * a negative array count, every truncation of a real command, junk behind the right
  * fingerprint) on the command and move-status channels. The daemon must ignore each with a
- * log line, stay up, and still answer a valid command afterwards. Then text from the network
+ * log line, stay up, and still answer a valid command afterwards: a start on LCM, refused in
+ * the words of docs/security.md and counted, and an abort on its control socket. Then text
+ * from the network
  * with newlines in it (a robot name, a controller's move-failed message) must stay inside its
  * one log line and its one STATUS= of sd_notify: no forged journal line, no forged notify
  * assignment. SIGTERM then ends the daemon cleanly. Real peers: headcald and headcal sim on
@@ -30,7 +32,8 @@
 #include "../harness.h"
 
 static struct harness_proc sim, daemon_;
-static char dir[64];
+static char dir[64], control[300];
+static struct hc_link_key key; /* the hostile controller holds the link key */
 /* what the daemon's notify datagrams held: a STATUS= with the marker text, a forged line */
 static atomic_int notify_marker, notify_forged;
 #define MARKER "evil-0x0a"
@@ -64,7 +67,8 @@ struct answers {
 	int64_t want_id;
 	int seen;
 	char msg[256];
-	int fault_seen; /* a status with a fault whose message holds MARKER */
+	int64_t refused; /* the status's counter lcm_commands_refused, -1 before one came */
+	int fault_seen;	 /* a status with a fault whose message holds MARKER */
 };
 
 static void on_status(const lcm_recv_buf_t *rbuf, const char *ch, void *user)
@@ -82,11 +86,15 @@ static void on_status(const lcm_recv_buf_t *rbuf, const char *ch, void *user)
 	}
 	if (s.fault && strstr(s.message, MARKER))
 		a->fault_seen = 1;
+	for (int i = 0; i < s.num_counters; i++)
+		if (!strcmp(s.counter_name[i], "lcm_commands_refused"))
+			a->refused = s.counter[i];
 	headcal_cycle_status_t_decode_cleanup(&s);
 }
 
-/* The controller's part, hostile: every move request is answered FAILED with a message that
- * tries to start new journal lines and notify assignments. */
+/* The controller's part, hostile but holding the link key (a controller is trusted to tell the
+ * truth, not to write clean text): every move request is answered FAILED, signed, with a
+ * message that tries to start new journal lines and notify assignments. */
 static void on_move_request(const lcm_recv_buf_t *rbuf, const char *ch, void *user)
 {
 	lcm_t *lcm = user;
@@ -96,12 +104,16 @@ static void on_move_request(const lcm_recv_buf_t *rbuf, const char *ch, void *us
 				    .status = HEADCAL_MOVE_STATUS_T_FAILED,
 				    .message = MARKER "\n" FORGED "\n<0>" MARKER " forged\r\n"};
 	char ch_move[96];
+	uint8_t tag[HC_LINK_TAG_LEN];
 
 	(void)ch;
 	if (hc_lcm_check(HC_LCM_LAYOUT_MOVE_REQUEST, rbuf->data, rbuf->data_size) < 0 ||
 	    headcal_move_request_t_decode(rbuf->data, 0, (int)rbuf->data_size, &m) < 0)
 		return;
 	ms.seq = m.seq;
+	ms.session = m.session;
+	ms.nonce = m.nonce;
+	ck_assert_int_eq(hc_link_sign_status(&key, &ms, tag), 0);
 	hc_channel(ch_move, sizeof(ch_move), "cell1", "MOVE_STATUS");
 	headcal_move_status_t_publish(lcm, ch_move, &ms);
 	headcal_move_request_t_decode_cleanup(&m);
@@ -146,7 +158,7 @@ START_TEST(malformed_datagrams_survived)
 	char conf[128], truth[128], state[128], bus[128], line[300], exe[512], exe2[512];
 	char ch_cmd[96], ch_move[96], ch_status[96], *text, *log;
 	uint8_t good[256], bad[256];
-	struct answers ans = {.want_id = 777};
+	struct answers ans = {.want_id = 777, .refused = -1};
 	int8_t axes[1] = {HEADCAL_COMMAND_T_AXIS_X};
 	headcal_command_t cmd = {.utime = 1,
 				 .robot = "cell1",
@@ -183,6 +195,12 @@ START_TEST(malformed_datagrams_survived)
 		fclose(f);
 	}
 	free(text);
+	harness_trust(conf, dir, control, sizeof(control));
+	snprintf(line, sizeof(line), "%s/link.key", dir);
+	{
+		struct hc_error err = {0};
+		ck_assert_msg(hc_link_key_load(line, &key, &err) == 0, "%s", err.msg);
+	}
 
 	harness_open(&sim, dir, "sim", 1);
 	harness_open(&daemon_, dir, "headcald", 1);
@@ -241,16 +259,15 @@ START_TEST(malformed_datagrams_survived)
 		lcm_publish(lcm, k & 1 ? ch_move : ch_cmd, bad, (unsigned)len);
 	}
 
-	/* still up, and it still answers: an abort while idle is answered with a status */
+	/* still up, and it still answers: a start on LCM is refused with a status, in so many
+	 * words, and counted */
 	{
-		headcal_command_t abort_cmd = {.utime = 2,
-					       .robot = "cell1",
-					       .request_id = 777,
-					       .command = HEADCAL_COMMAND_T_ABORT};
+		headcal_command_t start_cmd = cmd;
 		int st;
+		start_cmd.request_id = 777;
 		t0 = harness_now_s();
 		while (!ans.seen && harness_now_s() - t0 < 20) {
-			headcal_command_t_publish(lcm, ch_cmd, &abort_cmd);
+			headcal_command_t_publish(lcm, ch_cmd, &start_cmd);
 			lcm_handle_timeout(lcm, 500);
 			if (harness_reap(&daemon_)) {
 				st = daemon_.proc.status;
@@ -264,6 +281,19 @@ START_TEST(malformed_datagrams_survived)
 	}
 	ck_assert_msg(ans.seen, "no answer to a valid command after %d malformed datagrams; see %s",
 		      sent, daemon_.log);
+	ck_assert_str_eq(ans.msg, "rejected: start and confirm are taken only on the control "
+				  "socket (headcal start, headcal confirm)");
+	t0 = harness_now_s();
+	while (ans.refused < 1 && harness_now_s() - t0 < 5) /* the next status counts it */
+		lcm_handle_timeout(lcm, 200);
+	ck_assert_msg(ans.refused >= 1, "lcm_commands_refused is %lld", (long long)ans.refused);
+	/* nothing started, and the control socket answers too */
+	{
+		const struct hc_control_request q = {.command = HC_CONTROL_ABORT};
+		char msg[256];
+		ck_assert_int_eq(harness_control(control, &q, msg, sizeof(msg), NULL), 0);
+		ck_assert_str_eq(msg, "rejected: no calibration is running");
+	}
 
 	/* newlines from the network: a robot name (logged as ignored), then a move-failed
 	 * message (logged, published and told to systemd as the fault) */
@@ -283,8 +313,13 @@ START_TEST(malformed_datagrams_survived)
 		}
 		hc_channel(ch_req, sizeof(ch_req), "cell1", "MOVE_REQUEST");
 		lcm_subscribe(lcm, ch_req, on_move_request, lcm);
-		cmd.request_id = 779;
-		headcal_command_t_publish(lcm, ch_cmd, &cmd);
+		{
+			const struct hc_control_request q = {
+			    .command = HC_CONTROL_START, .repeats = 1, .n_axes = 1, .axes = {0}};
+			char msg[256];
+			ck_assert_msg(harness_control(control, &q, msg, sizeof(msg), NULL) == 1,
+				      "start: %s", msg);
+		}
 		t0 = harness_now_s();
 		while ((!ans.fault_seen || !atomic_load(&notify_marker)) &&
 		       harness_now_s() - t0 < 60)

@@ -23,7 +23,6 @@
 #include <unistd.h>
 
 #include <lcm/lcm.h>
-#include <lcmtypes/headcal_command_t.h>
 #include <lcmtypes/headcal_cycle_status_t.h>
 
 #include <headcal/hc_config.h>
@@ -31,7 +30,6 @@
 #include "hc_sim_session.h"
 
 #include "../harness.h"
-#include "hc_clock.h"
 
 #define WATCHDOG_USEC 1000000 /* WatchdogSec=1: the daemon feeds every 0.5 s */
 #define STALL_MS      2000    /* [daemon] stall_ms here */
@@ -40,7 +38,7 @@
 #define MAX_FEEDS     4096
 
 static struct harness_proc sim, dmn;
-static char dir[64];
+static char dir[64], control[300];
 
 /* the times the daemon's WATCHDOG=1 came in (monotonic s), written by the reader only */
 static double feeds[MAX_FEEDS];
@@ -211,16 +209,6 @@ static void on_status(const lcm_recv_buf_t *rb, const char *ch, const headcal_cy
 	}
 }
 
-static void command(lcm_t *lcm, const char *ch, const char *robot, int64_t id, int cmd)
-{
-	headcal_command_t m = {.utime = hc_clock_utime(),
-			       .robot = (char *)robot,
-			       .request_id = id,
-			       .command = (int8_t)cmd};
-
-	headcal_command_t_publish(lcm, ch, &m);
-}
-
 /* Handle LCM for t seconds, or until done(w) says so; 1 when it did. */
 static int pump(lcm_t *lcm, double t, struct watch *w, int (*done)(const struct watch *))
 {
@@ -244,24 +232,24 @@ static int ended(const struct watch *w)
 	return w->fault != 0 && w->idle_after_busy;
 }
 
-/* START until accepted and running (resent every 2 s, as a client does until answered). */
-static void start_cycle(lcm_t *lcm, const char *ch, struct watch *w)
+/* A start on the control socket, then its cycle followed on LCM (under the daemon's request
+ * id, from the answer) until it runs. */
+static void start_cycle(lcm_t *lcm, struct watch *w)
 {
-	double t0 = harness_now_s();
+	const struct hc_control_request q = {.command = HC_CONTROL_START};
+	char msg[256];
 
-	while (!running(w) && harness_now_s() - t0 < 30) {
-		if (!w->accepted)
-			command(lcm, ch, w->robot, w->request_id, HEADCAL_COMMAND_T_START);
-		pump(lcm, 2, w, running);
-		ck_assert_msg(w->fault >= 0, "the start was rejected: %s", w->fault_msg);
-	}
-	ck_assert_msg(running(w), "no calibration running 30 s after START; see %s", dmn.log);
+	ck_assert_msg(harness_control(control, &q, msg, sizeof(msg), &w->request_id) == 1,
+		      "the start was rejected: %s", msg);
+	w->accepted = 1;
+	ck_assert_msg(pump(lcm, 30, w, running), "no calibration running 30 s after START; see %s",
+		      dmn.log);
 }
 
 START_TEST(watchdog_stops_while_acq_stalls)
 {
 	char src[512], conf[160], state[160], truth[160], bus[160], exe[512], d_exe[512];
-	char url[320], ch_cmd[128], ch_status[128], stall_ms[16];
+	char url[320], ch_status[128], stall_ms[16];
 	const char *srcdir = getenv("HEADCAL_SOURCE_DIR");
 	struct hc_config *cfg = calloc(1, sizeof(*cfg));
 	struct hc_error err = {0};
@@ -291,15 +279,14 @@ START_TEST(watchdog_stops_while_acq_stalls)
 		};
 		ck_assert_msg(hc_cfg_rewrite(src, conf, ov, 4, &err) == 0, "%s", err.msg);
 	}
+	harness_trust(conf, dir, control, sizeof(control));
 	ck_assert_msg(hc_config_load(conf, cfg, &err) == 0, "%s", err.msg);
 	hc_daemon_lcm_url(&cfg->daemon, url, sizeof(url));
-	hc_channel(ch_cmd, sizeof(ch_cmd), cfg->robot.name, "COMMAND");
 	hc_channel(ch_status, sizeof(ch_status), cfg->robot.name, "STATUS");
 	lcm = lcm_create(url);
 	ck_assert_msg(lcm != NULL, "cannot join LCM at %s", url);
 	w.robot = w2.robot = cfg->robot.name;
-	w.request_id = hc_clock_utime() * 16 + 1;
-	w2.request_id = w.request_id + 16;
+	w.request_id = w2.request_id = -1; /* until the daemon names them */
 	sub1 = headcal_cycle_status_t_subscribe(lcm, ch_status, on_status, &w);
 	sub2 = headcal_cycle_status_t_subscribe(lcm, ch_status, on_status, &w2);
 
@@ -340,7 +327,7 @@ START_TEST(watchdog_stops_while_acq_stalls)
 		      gap);
 
 	/* a calibration runs; then its acquisition thread stops */
-	start_cycle(lcm, ch_cmd, &w);
+	start_cycle(lcm, &w);
 	tid = acq_tid(dmn.proc.pid);
 	ck_assert_msg(tid > 0, "no thread named headcal-acq in headcald (PID %ld)",
 		      (long)dmn.proc.pid);
@@ -392,8 +379,13 @@ START_TEST(watchdog_stops_while_acq_stalls)
 	n = feeds_in(t - 2.5, t, &gap);
 	ck_assert_msg(n >= 3 && gap < WATCHDOG_USEC / 1e6,
 		      "after the stall: %d WATCHDOG=1 in 2.5 s, longest gap %.3f s", n, gap);
-	start_cycle(lcm, ch_cmd, &w2);
-	command(lcm, ch_cmd, cfg->robot.name, w2.request_id + 1, HEADCAL_COMMAND_T_ABORT);
+	start_cycle(lcm, &w2);
+	{
+		const struct hc_control_request q = {.command = HC_CONTROL_ABORT};
+		char msg[256];
+		ck_assert_msg(harness_control(control, &q, msg, sizeof(msg), NULL) == 1,
+			      "the abort was rejected: %s", msg);
+	}
 	ck_assert_msg(pump(lcm, 30, &w2, ended), "the second calibration did not end on ABORT");
 	ck_assert_int_eq(w2.fault, HEADCAL_CYCLE_STATUS_T_FAULT_ABORTED);
 
