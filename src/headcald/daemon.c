@@ -255,6 +255,7 @@ static void send_move(struct hcd *d, uint32_t cycle_seq, const double *target, i
 		return;
 	}
 	d->wire_seq = msg.seq;
+	d->moved = 1;
 	d->move_wire = msg.seq;
 	d->move_cycle_seq = cycle_seq;
 	d->move_nonce = msg.nonce;
@@ -283,6 +284,7 @@ static void send_stop(struct hcd *d, int again)
 		return;
 	}
 	d->wire_seq = m.seq;
+	d->moved = 0;
 	if (!d->stop_pending) {
 		d->stop_pending = 1;
 		d->stop_since = now;
@@ -449,8 +451,11 @@ static void execute(struct hcd *d, const struct hc_cycle_actions *out)
 			break;
 		case HC_ACT_STOP_MOTION:
 			d->target_n = 0;
+			/* also after a move was answered: a failed move may leave other joints
+			 * moving, a done one may not have settled, and the cycle does not stop
+			 * without a reason (tests/faults/test_live_faults.c) */
 			if (d->cfg.cycle.motion == HC_MOTION_LCM &&
-			    (d->move_wire || d->stop_pending)) {
+			    (d->move_wire || d->stop_pending || d->moved)) {
 				/* its answers (FAILED: stopped) are expected, not counted as old */
 				d->prev_move_wire = d->move_wire ? d->move_wire : d->prev_move_wire;
 				d->move_wire = 0;

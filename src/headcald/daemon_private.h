@@ -94,6 +94,8 @@ struct hcd {
 	int64_t move_nonce;	 /* the controller nonce it carried */
 	int move_taken;		 /* the controller answered it */
 	int64_t prev_move_wire;	 /* the last move a stop superseded: its answers are expected */
+	int moved;		 /* a move went out since the last stop: a fault stops the robot,
+				  * even when that move was answered (done, failed) */
 	int stop_pending;	 /* a stop not yet answered */
 	int64_t stop_wire, stop_since, stop_sent;
 	int64_t counters[HCD_COUNTERS];
