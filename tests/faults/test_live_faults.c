@@ -1,18 +1,22 @@
 /* Faults against the running headcald, end to end: the robot controller that never
  * answers a move, answers it with a failure or reports done where the robot never settles;
- * duplicated, stale and misaddressed commands and move status; the Modbus sensor gateway that
- * goes silent mid-read; an encoder whose heartbeat, or whose TPDOs alone, stop mid-cycle.
- * After each the daemon must
- * be in a safe state (stop requested, probe retracted where it could be), have published the
- * fault code and message on its status channel and logged them, and calibrate again without
- * a restart once the fault has cleared.
+ * commands out of order and duplicated (on the control socket, one a connection, and an abort
+ * on LCM where [lcm] commands = abort), stale and misaddressed move status; the Modbus sensor
+ * gateway that goes silent mid-read; an encoder whose heartbeat, or whose TPDOs alone, stop
+ * mid-cycle. After each the daemon must be in a safe state (stop requested, probe retracted where
+ * it could be), have published the fault code and message on its status channel and logged them,
+ * and calibrate again without a restart once the fault has cleared.
  *
  * The peers are real processes and real protocols: headcald and `headcal sim`, real LCM
  * multicast in the network namespace ctest makes, CANopen frames on the local CAN bus, Modbus
  * TCP. The test stands between them where it injects faults:
  *   - it is the robot controller the daemon talks to on LCM (HEADCAL_CELL1_MOVE_*): it relays
  *     each move to the sim's controller, which runs under another robot name (cellsim), and
- *     the sim's answers back, or answers itself (not at all, failed, done off target);
+ *     the sim's answers back, or answers itself (not at all, failed, done off target). The
+ *     link is signed both ways (docs/security.md) with the key the daemon and the sim share:
+ *     towards the daemon the test is the controller (its own nonce, announced while idle,
+ *     every request checked), towards the sim it is the daemon (its own session and seq, the
+ *     sim's nonce learnt from its announcements), so every answer it relays is re-signed;
  *   - it is a TCP relay between the daemon and the sim's Modbus sensor servers, which can stop
  *     passing anything on; it reads the write-coil answers to see the probe's coil state;
  *   - it serves the encoder of joint q1 (the z slide, which stays where the sim's q1 is) with
@@ -44,6 +48,7 @@
 
 #include <headcal/hc_config.h>
 #include <headcal/hc_daemon_cfg.h>
+#include <headcal/hc_link.h>
 #include "hc_sim_session.h"
 
 #include "../can_node_thread.h"
@@ -248,8 +253,12 @@ struct answer {
 	char msg[256];
 };
 
+/* The sim's seq of a relayed request -> the daemon's (the sim's seqs run 1, 2, ...). */
+#define RELAYED 256
+
 struct cell {
 	char dir[64], dconf[256], sconf[256], state_dir[256], dlog[256], slog[256];
+	char control[300];
 	struct hc_config cfg;
 	struct hc_proc sim, daemon;
 	lcm_t *lcm;
@@ -259,7 +268,13 @@ struct cell {
 	char ch_cmd[96], ch_status[96], ch_req[96], ch_mstatus[96];
 	char ch_sim_req[96], ch_sim_status[96];
 
-	/* the controller */
+	/* the controller: the daemon's peer (ctl) and the sim's (up) */
+	struct hc_link_key key;
+	struct hc_link_ctrl ctl;
+	int dropped; /* the daemon's requests that failed the controller's check */
+	double next_announce;
+	struct harness_link up;
+	int64_t relayed[RELAYED];
 	enum ctl_mode mode;
 	int fault_move;	  /* which move of the cycle (1-based) the fault hits */
 	int moves;	  /* move requests of the current cycle */
@@ -277,6 +292,7 @@ struct cell {
 	char violation[256];
 
 	/* what the daemon says */
+	int64_t old_seq, future_seq; /* its counters link_old_seq, link_future_seq */
 	struct answer ans[64];
 	int n_ans;
 	int64_t cur_id;
@@ -323,6 +339,12 @@ static void on_status(const lcm_recv_buf_t *rb, const char *ch, const headcal_cy
 		}
 		return;
 	}
+	for (int i = 0; i < m->num_counters; i++) {
+		if (!strcmp(m->counter_name[i], "link_old_seq"))
+			c->old_seq = m->counter[i];
+		if (!strcmp(m->counter_name[i], "link_future_seq"))
+			c->future_seq = m->counter[i];
+	}
 	c->state = m->state;
 	c->axis = m->axis;
 	c->fault = m->fault;
@@ -347,6 +369,7 @@ static void on_status(const lcm_recv_buf_t *rb, const char *ch, const headcal_cy
 		c->trig_at = harness_now_s() + c->trig_delay;
 }
 
+/* A move status to the daemon, as its controller: its session, our nonce, signed. */
 static void reply_move(struct cell *c, const char *robot, int64_t seq, int status, const char *msg)
 {
 	headcal_move_status_t m = {.utime = hc_clock_utime(),
@@ -354,15 +377,29 @@ static void reply_move(struct cell *c, const char *robot, int64_t seq, int statu
 				   .seq = seq,
 				   .status = (int8_t)status,
 				   .message = (char *)msg};
+	uint8_t tag[HC_LINK_TAG_LEN];
 
+	hc_link_ctrl_stamp(&c->ctl, &m);
+	ck_assert_int_eq(hc_link_sign_status(&c->key, &m, tag), 0);
 	headcal_move_status_t_publish(c->lcm, c->ch_mstatus, &m);
 }
 
-/* Send a move request on to the sim's controller, under its robot name. */
+/* The controller's nonce, twice a second, as headcal sim announces its own: the daemon sends
+ * nothing before it has heard one. */
+static void announce(struct cell *c)
+{
+	if (harness_now_s() < c->next_announce)
+		return;
+	c->next_announce = harness_now_s() + 0.5;
+	reply_move(c, "cell1", 0, HEADCAL_MOVE_STATUS_T_IDLE, "");
+}
+
+/* Send a move request on to the sim's controller, under its robot name and our seq. */
 static void forward(struct cell *c, const headcal_move_request_t *m, double q4_offset)
 {
 	headcal_move_request_t f = *m;
 	double q[8];
+	int64_t seq;
 	int j;
 
 	f.robot = (char *)"cellsim";
@@ -374,6 +411,9 @@ static void forward(struct cell *c, const headcal_move_request_t *m, double q4_o
 			atomic_store(&q1_pos, q[j]);
 	}
 	f.target = m->num_joints ? q : NULL;
+	seq = harness_link_sign(&c->up, &f);
+	ck_assert_msg(seq > 0, "the sim's controller has not announced its nonce");
+	c->relayed[seq % RELAYED] = m->seq;
 	headcal_move_request_t_publish(c->lcm, c->ch_sim_req, &f);
 }
 
@@ -385,6 +425,10 @@ static void on_daemon_move(const lcm_recv_buf_t *rb, const char *ch,
 
 	(void)rb;
 	(void)ch;
+	if (hc_link_ctrl_check(&c->ctl, &c->key, m) != HC_LINK_OK) {
+		c->dropped++; /* not the daemon's own, or not fresh: a controller ignores it */
+		return;
+	}
 	if (m->num_joints == 0) { /* a stop: pass it on */
 		c->stop_seq = m->seq;
 		forward(c, m, 0);
@@ -437,24 +481,28 @@ static void on_daemon_move(const lcm_recv_buf_t *rb, const char *ch,
 	}
 }
 
-/* The sim's answers, back to the daemon under its robot name (twice in CTL_STALE). */
+/* The sim's answers, checked as the daemon checks them, back to the daemon under its robot
+ * name and seq (twice in CTL_STALE); its announcements teach us its nonce. */
 static void on_sim_status(const lcm_recv_buf_t *rb, const char *ch, const headcal_move_status_t *m,
 			  void *user)
 {
 	struct cell *c = user;
+	int64_t seq = 0;
 
 	(void)rb;
 	(void)ch;
-	if (m->seq >= 1000000)
-		return; /* the test's own nudges */
-	if (c->mode == CTL_OFFSET && m->seq == c->faulted_seq &&
+	if (m->seq > 0 && m->seq <= c->up.seq && m->seq > c->up.seq - RELAYED)
+		seq = c->relayed[m->seq % RELAYED];
+	if (harness_link_heard(&c->up, m, seq ? m->seq : 0) != HC_LINK_OK || !seq)
+		return; /* an announcement, or not an answer to us */
+	if (c->mode == CTL_OFFSET && seq == c->faulted_seq &&
 	    m->status == HEADCAL_MOVE_STATUS_T_DONE)
-		c->faulted_seq = -m->seq; /* done: the robot stands 0.5 deg off */
-	if (m->seq == c->held_seq)
+		c->faulted_seq = -seq; /* done: the robot stands 0.5 deg off */
+	if (seq == c->held_seq)
 		return;
-	reply_move(c, "cell1", m->seq, m->status, m->message);
+	reply_move(c, "cell1", seq, m->status, m->message);
 	if (c->mode == CTL_STALE)
-		reply_move(c, "cell1", m->seq, m->status, m->message);
+		reply_move(c, "cell1", seq, m->status, m->message);
 }
 
 /* Handle LCM and the timed actions for ms. */
@@ -464,6 +512,7 @@ static void pump(struct cell *c, int ms)
 
 	do {
 		lcm_handle_timeout(c->lcm, 20);
+		announce(c);
 		if (c->held_seq && harness_now_s() >= c->held_until) {
 			/* the real move: stale answers must not have moved the daemon on */
 			int64_t seq = c->held_seq;
@@ -478,6 +527,7 @@ static void pump(struct cell *c, int ms)
 	} while (harness_now_s() < end);
 }
 
+/* A command on LCM (HEADCAL_CELL1_COMMAND), where only an abort may be taken. */
 static void command(struct cell *c, int64_t id, int command, const char *robot, int8_t axis)
 {
 	int8_t axes[1] = {axis};
@@ -491,7 +541,7 @@ static void command(struct cell *c, int64_t id, int command, const char *robot, 
 	headcal_command_t_publish(c->lcm, c->ch_cmd, &m);
 }
 
-/* The answers to id so far. */
+/* The answers to id on LCM so far. */
 static int answers(const struct cell *c, int64_t id, const char **first)
 {
 	int i, n = 0;
@@ -505,8 +555,8 @@ static int answers(const struct cell *c, int64_t id, const char **first)
 	return n;
 }
 
-/* Send a command (once: LCM on lo does not lose it) and wait for its answer. */
-static const char *ask(struct cell *c, int64_t id, int cmd, int8_t axis)
+/* Send a command on LCM (once: LCM on lo does not lose it) and wait for its next answer. */
+static const char *ask_lcm(struct cell *c, int64_t id, int cmd, int8_t axis)
 {
 	const char *a = NULL;
 	double t0 = harness_now_s();
@@ -522,12 +572,39 @@ static const char *ask(struct cell *c, int64_t id, int cmd, int8_t axis)
 			a = c->ans[i].msg;
 			break;
 		}
-	fprintf(stderr, "command %lld: %s\n", (long long)id, a);
+	fprintf(stderr, "LCM command %lld: %s\n", (long long)id, a);
 	return a;
 }
 
-/* Start a calibration of axis x (id) with the controller in mode, the fault on move k. */
-static void start(struct cell *c, int64_t id, enum ctl_mode mode, int fault_move)
+/* A request line on the control socket: its answer (valid until the next call), the
+ * daemon's request id in *id when not NULL. */
+static const char *ask_line(struct cell *c, const char *line, int64_t *id)
+{
+	static char msg[256];
+
+	harness_control_line(c->control, line, msg, sizeof(msg), id);
+	fprintf(stderr, "%s: %s\n", line, msg);
+	return msg;
+}
+
+/* A command on the control socket, axis x for a start. */
+static const char *ask(struct cell *c, enum hc_control_command cmd, int64_t *id)
+{
+	static const char *const names[] = {"", "start", "abort", "confirm"};
+	struct hc_control_request q = {.command = cmd};
+	static char msg[256];
+
+	if (cmd == HC_CONTROL_START) {
+		q.n_axes = 1;
+		q.axes[0] = 0;
+	}
+	harness_control(c->control, &q, msg, sizeof(msg), id);
+	fprintf(stderr, "%s: %s\n", names[cmd], msg);
+	return msg;
+}
+
+/* Start a calibration of axis x with the controller in mode, the fault on move k. */
+static void start(struct cell *c, enum ctl_mode mode, int fault_move)
 {
 	const char *a;
 
@@ -536,12 +613,11 @@ static void start(struct cell *c, int64_t id, enum ctl_mode mode, int fault_move
 	c->moves = 0;
 	c->faulted_seq = 0;
 	c->stop_seq = 0;
-	c->cur_id = id;
 	c->busy_seen = c->ended = 0;
 	c->triggered = 0;
 	c->trig_at = 0;
-	a = ask(c, id, HEADCAL_COMMAND_T_START, HEADCAL_COMMAND_T_AXIS_X);
-	ck_assert_msg(!strncmp(a, "accepted: started", 17), "start %lld: %s", (long long)id, a);
+	a = ask(c, HC_CONTROL_START, &c->cur_id);
+	ck_assert_msg(!strncmp(a, "accepted: started", 17), "start: %s", a);
 }
 
 /* Follow the cycle of cur_id to its end; returns its fault code. */
@@ -561,13 +637,13 @@ static int wait_end(struct cell *c, double timeout_s)
 }
 
 /* A calibration that must work: the fault has cleared. */
-static void calibrate_ok(struct cell *c, int64_t id)
+static void calibrate_ok(struct cell *c)
 {
 	c->trig_fn = NULL;
-	start(c, id, CTL_RELAY, 0);
+	start(c, CTL_RELAY, 0);
 	ck_assert_msg(wait_end(c, 120) == HEADCAL_CYCLE_STATUS_T_FAULT_NONE,
-		      "calibration %lld after the fault: %s; see %s", (long long)id, c->end_msg,
-		      c->dlog);
+		      "calibration %lld after the fault: %s; see %s", (long long)c->cur_id,
+		      c->end_msg, c->dlog);
 	ck_assert_msg(strstr(c->end_msg, "calibration done: result") != NULL, "%s", c->end_msg);
 }
 
@@ -630,6 +706,8 @@ static void cell_start(struct cell *c, const struct hc_cfg_override *extra, int 
 	for (i = 0; i < n_extra; i++)
 		ov[n++] = extra[i];
 	ck_assert_msg(hc_cfg_rewrite(src, c->dconf, ov, n, &err) == 0, "%s", err.msg);
+	/* the link key (the sim's config below shares it) and the control socket */
+	harness_trust(c->dconf, c->dir, c->control, sizeof(c->control));
 	/* the sim's: its controller under another name (the test relays), its sensors on their
 	 * own ports (the test relays), its q1 encoder out of the way (the test serves q1) */
 	ov[n++] = (struct hc_cfg_override){"robot", "name", "cellsim"};
@@ -638,6 +716,9 @@ static void cell_start(struct cell *c, const struct hc_cfg_override *extra, int 
 	ov[n++] = (struct hc_cfg_override){"encoder q1", "node_id", "9"};
 	ck_assert_msg(hc_cfg_rewrite(c->dconf, c->sconf, ov + n - 4, 4, &err) == 0, "%s", err.msg);
 	ck_assert_msg(hc_config_load(c->dconf, &c->cfg, &err) == 0, "%s", err.msg);
+	ck_assert_msg(hc_link_key_load(c->cfg.cycle.key_file, &c->key, &err) == 0, "%s", err.msg);
+	ck_assert_int_eq(hc_link_ctrl_init(&c->ctl), 0);
+	harness_link_open(&c->up, c->cfg.cycle.key_file);
 
 	hc_channel(c->ch_cmd, sizeof(c->ch_cmd), "cell1", "COMMAND");
 	hc_channel(c->ch_status, sizeof(c->ch_status), "cell1", "STATUS");
@@ -686,6 +767,14 @@ static void cell_start(struct cell *c, const struct hc_cfg_override *extra, int 
 		ck_assert_msg(hc_proc_wait_ready(&c->sim, 60000, -1, &err) == 0, "%s; see %s",
 			      err.msg, c->slog);
 	}
+	{
+		/* the sim's controller announces its nonce twice a second: nothing can be
+		 * relayed before it has */
+		double t0 = harness_now_s();
+		while (!c->up.d.peer_nonce && harness_now_s() - t0 < 10)
+			pump(c, 50);
+		ck_assert_msg(c->up.d.peer_nonce, "no announcement from the sim; see %s", c->slog);
+	}
 	snprintf(exe, sizeof(exe), "%s", harness_bin("headcald"));
 	{
 		char *argv[] = {exe, "--config", c->dconf, NULL};
@@ -715,11 +804,34 @@ static void cell_stop(struct cell *c)
 	harness_remove_dir(c->dir);
 }
 
-/* The safe state after a motion fault: a stop request for the move out, the probe in. */
+/* The cycle's number of the move the daemon sent with seq on the wire: its log says
+ * "move N (seq S): ..." for each. */
+static long cycle_move(const struct cell *c, int64_t seq)
+{
+	char *log = harness_slurp(c->dlog, NULL), want[48];
+	const char *p = log;
+	long n = -1;
+
+	snprintf(want, sizeof(want), " (seq %lld): ", (long long)seq);
+	while ((p = strstr(p, "move ")) && n < 0) {
+		long k;
+		int used = 0;
+		if (sscanf(p, "move %ld%n", &k, &used) == 1 &&
+		    !strncmp(p + used, want, strlen(want)))
+			n = k;
+		p += 5;
+	}
+	free(log);
+	ck_assert_msg(n > 0, "no move with seq %lld in %s", (long long)seq, c->dlog);
+	return n;
+}
+
+/* The safe state after a motion fault: a stop request after the move out (a stop has a seq
+ * of its own), the probe in. */
 static void assert_stopped(struct cell *c, int64_t seq)
 {
 	pump(c, 200);
-	ck_assert_msg(c->stop_seq == seq, "no stop request for move %lld (last stop: %lld)",
+	ck_assert_msg(c->stop_seq > seq, "no stop request after move %lld (last stop: %lld)",
 		      (long long)seq, (long long)c->stop_seq);
 	ck_assert_msg(atomic_load(&relays[0].coil) != 1, "the probe of axis x was left extended");
 	ck_assert_int_eq(c->state, HEADCAL_CYCLE_STATUS_T_STATE_IDLE);
@@ -733,16 +845,16 @@ START_TEST(move_never_answered)
 	char want[128];
 
 	cell_start(&c, NULL, 0);
-	start(&c, 101, CTL_IGNORE, 2); /* the station move */
+	start(&c, CTL_IGNORE, 2); /* the station move */
 	ck_assert_int_eq(wait_end(&c, 30), HEADCAL_CYCLE_STATUS_T_FAULT_TIMEOUT);
 	snprintf(want, sizeof(want),
-		 "move %lld (axis x) not done in 3.0 s: the controller did not answer",
-		 (long long)c.faulted_seq);
+		 "move %ld (axis x) not done in 3.0 s: the controller did not answer",
+		 cycle_move(&c, c.faulted_seq));
 	ck_assert_msg(strstr(c.end_msg, want) != NULL, "'%s', want '%s'", c.end_msg, want);
 	assert_stopped(&c, c.faulted_seq);
 	assert_logged(&c, "calibration stopped (move-timeout): ");
 	assert_logged(&c, want);
-	calibrate_ok(&c, 102);
+	calibrate_ok(&c);
 	cell_stop(&c);
 }
 END_TEST
@@ -753,17 +865,17 @@ START_TEST(move_failed)
 	char want[160];
 
 	cell_start(&c, NULL, 0);
-	start(&c, 201, CTL_FAIL, 3); /* the turn between the two readings */
+	start(&c, CTL_FAIL, 3); /* the turn between the two readings */
 	ck_assert_int_eq(wait_end(&c, 30), HEADCAL_CYCLE_STATUS_T_FAULT_MOTION);
-	snprintf(want, sizeof(want), "move %lld failed: drive q3: following error (servo off)",
-		 (long long)c.faulted_seq);
+	snprintf(want, sizeof(want), "move %ld failed: drive q3: following error (servo off)",
+		 cycle_move(&c, c.faulted_seq));
 	ck_assert_msg(strstr(c.end_msg, want) != NULL, "'%s', want '%s'", c.end_msg, want);
 	assert_stopped(&c, c.faulted_seq);
 	assert_logged(&c, "calibration stopped (move-failed): ");
 	assert_logged(&c, want);
 	/* the probe went out and in once before the turn: its coil answers were seen */
 	ck_assert_int_ge(atomic_load(&relays[0].coil_acks), 2);
-	calibrate_ok(&c, 202);
+	calibrate_ok(&c);
 	cell_stop(&c);
 }
 END_TEST
@@ -775,7 +887,7 @@ START_TEST(never_settles)
 	double off;
 
 	cell_start(&c, NULL, 0);
-	start(&c, 301, CTL_OFFSET, 2); /* done at the station, but q4 0.5 deg off */
+	start(&c, CTL_OFFSET, 2); /* done at the station, but q4 0.5 deg off */
 	ck_assert_int_eq(wait_end(&c, 30), HEADCAL_CYCLE_STATUS_T_FAULT_TIMEOUT);
 	ck_assert_msg(c.faulted_seq < 0, "the controller never said done");
 	ck_assert_msg(strstr(c.end_msg, "the robot did not settle at the station of axis x in "
@@ -786,81 +898,128 @@ START_TEST(never_settles)
 	ck_assert_msg(fabs(off - 0.5) < 0.01, "q4 is %.4f deg off, want 0.5", off);
 	assert_stopped(&c, -c.faulted_seq);
 	assert_logged(&c, "calibration stopped (settle-timeout): ");
-	calibrate_ok(&c, 302);
+	calibrate_ok(&c);
 	cell_stop(&c);
 }
 END_TEST
 
 /* ---- 2. commands and move status out of order ---- */
 
-static void assert_answer(struct cell *c, int64_t id, int cmd, int8_t axis, const char *want)
+static void assert_answer(struct cell *c, enum hc_control_command cmd, const char *want)
 {
-	const char *a = ask(c, id, cmd, axis);
+	const char *a = ask(c, cmd, NULL);
+
+	ck_assert_msg(!strncmp(a, want, strlen(want)), "'%s', want '%s'", a, want);
+}
+
+static void assert_lcm_answer(struct cell *c, int64_t id, int cmd, int8_t axis, const char *want)
+{
+	const char *a = ask_lcm(c, id, cmd, axis);
 
 	ck_assert_msg(!strncmp(a, want, strlen(want)), "command %lld: '%s', want '%s'",
 		      (long long)id, a, want);
 }
 
+/* Wait until a calibration of cur_id has sent its first move. */
+static void wait_first_move(struct cell *c)
+{
+	double t0 = harness_now_s();
+
+	while (c->moves < 1 && harness_now_s() - t0 < 30)
+		pump(c, 20);
+	ck_assert_msg(c->moves >= 1, "no move request 30 s after the start; see %s", c->dlog);
+}
+
 START_TEST(commands_out_of_order)
 {
+	/* an HMI's stop button may abort on LCM here; start and confirm there never work */
+	const struct hc_cfg_override ov[] = {{"lcm", "commands", "abort"}};
 	struct cell c;
 	const char *first = NULL;
-	int moves;
+	char line[2 * HC_CONTROL_LINE_MAX];
+	int fd, n;
 
-	cell_start(&c, NULL, 0);
-	assert_answer(&c, 11, HEADCAL_COMMAND_T_ABORT, -1, "rejected: no calibration is running");
-	assert_answer(&c, 12, HEADCAL_COMMAND_T_CONFIRM, -1,
+	cell_start(&c, ov, 1);
+	/* on the control socket: commands that do not fit the state, or are not commands */
+	assert_answer(&c, HC_CONTROL_ABORT, "rejected: no calibration is running");
+	assert_answer(&c, HC_CONTROL_CONFIRM,
 		      "rejected: no manual step is waiting for a confirm (idle)");
-	assert_answer(&c, 13, 9, -1, "rejected: unknown command");
-	assert_answer(&c, 14, HEADCAL_COMMAND_T_START, HEADCAL_COMMAND_T_AXIS_Z,
-		      "rejected: only the x and y axes are measured");
-	/* another robot's command on this channel (two names that map to one channel) */
-	command(&c, 15, HEADCAL_COMMAND_T_START, "cell2", -1);
+	first = ask_line(&c, "{\"command\":\"dance\"}", NULL);
+	ck_assert_str_eq(first, "rejected: command must be \"start\", \"abort\" or \"confirm\"");
+	first = ask_line(&c, "{\"command\":\"start\",\"axes\":[\"z\"]}", NULL);
+	ck_assert_str_eq(first, "rejected: an axis is \"x\" or \"y\"");
+	/* one command a connection: a second one behind the first is never executed */
+	fd = hc_control_connect(c.control);
+	ck_assert_int_ge(fd, 0);
+	snprintf(line, sizeof(line), "{\"command\":\"abort\"}\n{\"command\":\"start\"}\n");
+	ck_assert_int_eq(write(fd, line, strlen(line)), (ssize_t)strlen(line));
+	n = hc_control_read_line(fd, line, sizeof(line), 10000);
+	ck_assert_msg(n > 0 && strstr(line, "rejected: no calibration is running"), "%s", line);
+	ck_assert_int_eq(hc_control_read_line(fd, line, sizeof(line), 10000), 0);
+	close(fd);
+	/* on LCM: a start is refused, and so is another robot's abort (two names that map to
+	 * one channel) */
+	assert_lcm_answer(&c, 11, HEADCAL_COMMAND_T_START, HEADCAL_COMMAND_T_AXIS_X,
+			  "rejected: start and confirm are taken only on the control socket "
+			  "(headcal start, headcal confirm)");
+	command(&c, 15, HEADCAL_COMMAND_T_ABORT, "cell2", -1);
 	pump(&c, 1000);
 	ck_assert_int_eq(answers(&c, 15, NULL), 0);
+	assert_logged(&c, "command for robot 'cell2' ignored (this is cell1)");
+	assert_lcm_answer(&c, 12, HEADCAL_COMMAND_T_ABORT, -1,
+			  "rejected: no calibration is running");
 	ck_assert_int_eq(c.state, HEADCAL_CYCLE_STATUS_T_STATE_IDLE);
 	ck_assert_int_eq(c.moves, 0);
-	assert_logged(&c, "command for robot 'cell2' ignored (this is cell1)");
 
 	/* a calibration whose controller answers out of order: for every move first the old
 	 * move's done and failed, the next one's done and another robot's done and failed,
 	 * then 300 ms later the real answers, each twice */
-	start(&c, 20, CTL_STALE, 0);
-	/* the start again, as a resend after a lost answer does: the same answer, once more */
-	command(&c, 20, HEADCAL_COMMAND_T_START, "cell1", HEADCAL_COMMAND_T_AXIS_X);
-	pump(&c, 500);
-	ck_assert_int_eq(answers(&c, 20, &first), 2);
-	ck_assert_str_eq(c.ans[c.n_ans - 1].msg, first);
-	assert_answer(&c, 21, HEADCAL_COMMAND_T_START, HEADCAL_COMMAND_T_AXIS_Y,
-		      "rejected: a calibration is already running (");
-	assert_answer(&c, 22, HEADCAL_COMMAND_T_CONFIRM, -1,
+	start(&c, CTL_STALE, 0);
+	assert_answer(&c, HC_CONTROL_START, "rejected: a calibration is already running (");
+	assert_answer(&c, HC_CONTROL_CONFIRM,
 		      "rejected: no manual step is waiting for a confirm (");
+	/* late duplicates of the LCM commands: answered as before, not executed again (the
+	 * abort does not abort) */
+	wait_first_move(&c);
+	command(&c, 11, HEADCAL_COMMAND_T_START, "cell1", HEADCAL_COMMAND_T_AXIS_X);
+	command(&c, 12, HEADCAL_COMMAND_T_ABORT, "cell1", -1);
+	pump(&c, 1000);
+	ck_assert_int_eq(answers(&c, 11, &first), 2);
+	ck_assert_str_eq(c.ans[c.n_ans - 2].msg, first);
+	ck_assert_int_eq(answers(&c, 12, &first), 2);
+	ck_assert_str_eq(c.ans[c.n_ans - 1].msg, first);
 	ck_assert_msg(wait_end(&c, 60) == HEADCAL_CYCLE_STATUS_T_FAULT_NONE, "%s; see %s",
 		      c.end_msg, c.dlog);
 	ck_assert_msg(c.violations == 0, "%s", c.violation);
 	ck_assert_int_eq(c.moves, 4); /* approach, station, turn, depart */
+	/* the old and future answers were dropped and counted */
+	pump(&c, 300);
+	ck_assert_msg(c.old_seq >= 3 && c.future_seq >= 4,
+		      "link_old_seq %lld, link_future_seq %lld", (long long)c.old_seq,
+		      (long long)c.future_seq);
+	ck_assert_int_eq(c.dropped, 0);
 
-	/* late duplicates of old commands: answered as before, not executed again */
-	moves = c.moves;
-	command(&c, 20, HEADCAL_COMMAND_T_START, "cell1", HEADCAL_COMMAND_T_AXIS_X);
-	command(&c, 11, HEADCAL_COMMAND_T_ABORT, "cell1", -1);
-	pump(&c, 1000);
-	ck_assert_int_eq(answers(&c, 20, NULL), 3);
-	ck_assert_str_eq(c.ans[c.n_ans - 2].msg, first);
-	ck_assert_str_eq(c.ans[c.n_ans - 1].msg, "rejected: no calibration is running");
-	ck_assert_int_eq(c.moves, moves);
-	ck_assert_int_eq(c.state, HEADCAL_CYCLE_STATUS_T_STATE_IDLE);
-
-	/* an abort while a move is out */
-	start(&c, 31, CTL_RELAY, 0);
-	while (c.moves < 1)
-		pump(&c, 20);
-	assert_answer(&c, 32, HEADCAL_COMMAND_T_ABORT, -1, "accepted: aborting");
+	/* an abort while a move is out, on the control socket */
+	start(&c, CTL_RELAY, 0);
+	wait_first_move(&c);
+	assert_answer(&c, HC_CONTROL_ABORT, "accepted: aborting");
 	ck_assert_int_eq(wait_end(&c, 30), HEADCAL_CYCLE_STATUS_T_FAULT_ABORTED);
 	ck_assert_msg(!strncmp(c.end_msg, "aborted by request (", 20), "%s", c.end_msg);
 	assert_stopped(&c, c.last_seq);
 	assert_logged(&c, "calibration stopped (aborted): aborted by request");
-	calibrate_ok(&c, 33);
+	/* and on LCM, whose resend later is answered again but aborts nothing */
+	start(&c, CTL_RELAY, 0);
+	wait_first_move(&c);
+	assert_lcm_answer(&c, 32, HEADCAL_COMMAND_T_ABORT, -1, "accepted: aborting");
+	ck_assert_int_eq(wait_end(&c, 30), HEADCAL_CYCLE_STATUS_T_FAULT_ABORTED);
+	assert_stopped(&c, c.last_seq);
+	start(&c, CTL_RELAY, 0);
+	wait_first_move(&c);
+	assert_lcm_answer(&c, 32, HEADCAL_COMMAND_T_ABORT, -1, "accepted: aborting");
+	ck_assert_int_eq(answers(&c, 32, NULL), 2);
+	ck_assert_msg(wait_end(&c, 120) == HEADCAL_CYCLE_STATUS_T_FAULT_NONE,
+		      "the resent abort aborted: %s; see %s", c.end_msg, c.dlog);
+	ck_assert_msg(strstr(c.end_msg, "calibration done: result") != NULL, "%s", c.end_msg);
 	cell_stop(&c);
 }
 END_TEST
@@ -886,21 +1045,21 @@ START_TEST(sensor_silent_mid_read)
 	c.trig_axis = HEADCAL_CYCLE_STATUS_T_AXIS_X;
 	c.trig_delay = 0.2;
 	c.trig_fn = go_silent;
-	start(&c, 401, CTL_RELAY, 0);
+	start(&c, CTL_RELAY, 0);
 	ck_assert_int_eq(wait_end(&c, 60), HEADCAL_CYCLE_STATUS_T_FAULT_SENSOR);
 	ck_assert(c.triggered);
 	ck_assert_msg(strstr(c.end_msg, "axis x pair 1 reading 1 rejected: sensor 'gauge_x'"), "%s",
 		      c.end_msg);
 	assert_logged(&c, "calibration stopped (read): axis x pair 1 reading 1 rejected");
 	pump(&c, 200);
-	ck_assert_int_eq(c.stop_seq, c.last_seq);
+	ck_assert_int_gt(c.stop_seq, c.last_seq);
 	/* the retraction could not reach the gateway: the probe is still out, and said */
 	ck_assert_int_eq(atomic_load(&relays[0].coil), 1);
 	ck_assert_msg(strstr(c.end_msg, "; probe retraction failed"), "%s", c.end_msg);
 	/* the gateway answers again: the daemon reconnects, retracts that probe before the
 	 * first move, and calibrates */
 	atomic_store(&relays[0].silent, 0);
-	calibrate_ok(&c, 402);
+	calibrate_ok(&c);
 	ck_assert_msg(c.coil_first_move == 0, "the robot was moved with the probe out (coil %d)",
 		      c.coil_first_move);
 	ck_assert_int_eq(atomic_load(&relays[0].coil), 0);
@@ -923,7 +1082,7 @@ static void inject_q1_fault(struct cell *c)
  * fault with "encoder of joint q1: <why>", stop the robot, see the encoder come back once the
  * fault clears, and calibrate again. Detection: 1.5 s timeout, then 0.5 s of grace; a cycle
  * of 4 readings of 1 s each outlasts it. */
-static void encoder_fault_mid_cycle(int fault, const char *words, const char *why, int64_t id)
+static void encoder_fault_mid_cycle(int fault, const char *words, const char *why)
 {
 	const struct hc_cfg_override ov[] = {
 	    {"can", "heartbeat_timeout_ms", "1500"},
@@ -945,7 +1104,7 @@ static void encoder_fault_mid_cycle(int fault, const char *words, const char *wh
 	c.trig_state = HEADCAL_CYCLE_STATUS_T_STATE_SETTLING;
 	c.trig_axis = HEADCAL_CYCLE_STATUS_T_AXIS_X;
 	c.trig_fn = inject_q1_fault;
-	start(&c, id, CTL_RELAY, 0);
+	start(&c, CTL_RELAY, 0);
 	ck_assert_int_eq(wait_end(&c, 60), HEADCAL_CYCLE_STATUS_T_FAULT_ENCODER);
 	ck_assert_str_eq(c.end_msg, msg);
 	assert_logged(&c, line);
@@ -960,14 +1119,14 @@ static void encoder_fault_mid_cycle(int fault, const char *words, const char *wh
 	ck_assert_msg(strstr(log, "every encoder answers again"), "q1 never came back; see %s",
 		      c.dlog);
 	free(log);
-	calibrate_ok(&c, id + 1);
+	calibrate_ok(&c);
 	cell_stop(&c);
 }
 
 START_TEST(encoder_heartbeat_stops)
 {
-	encoder_fault_mid_cycle(HC_NODE_FAULT_NO_HEARTBEAT, "stops its heartbeat", "heartbeat lost",
-				501);
+	encoder_fault_mid_cycle(HC_NODE_FAULT_NO_HEARTBEAT, "stops its heartbeat",
+				"heartbeat lost");
 }
 END_TEST
 
@@ -975,8 +1134,8 @@ END_TEST
 START_TEST(encoder_tpdos_stop)
 {
 	encoder_fault_mid_cycle(HC_NODE_FAULT_NO_TPDO,
-				"stops answering SYNC (its heartbeat goes on)", "no valid position",
-				601);
+				"stops answering SYNC (its heartbeat goes on)",
+				"no valid position");
 }
 END_TEST
 
