@@ -236,11 +236,14 @@ static void send_move(struct hcd *d, uint32_t cycle_seq, const double *target, i
 	msg.target = q;
 	if (d->authenticate) {
 		if (!d->link.peer_nonce) {
-			snprintf(why, sizeof(why),
-				 "the robot controller has not announced itself: no authenticated "
-				 "status on %s (is it running, with the same key?)",
-				 d->ch_move_status);
-			move_failed(d, cycle_seq, why);
+			/* the controller announces itself twice a second: a move asked for
+			 * before the first announcement (just after the start) waits for it,
+			 * for a while (nonce_tick) */
+			if (!d->nonce_wait_since)
+				d->nonce_wait_since = hc_clock_mono_ns();
+			d->nonce_wait_seq = cycle_seq;
+			hc_log(HC_LOG_INFO, "move %u waits for the controller's announcement",
+			       cycle_seq);
 			return;
 		}
 		hc_link_daemon_stamp(&d->link, &msg);
@@ -330,6 +333,24 @@ static void stop_tick(struct hcd *d, int64_t now)
 	}
 	if (now - d->stop_sent > 250000000LL)
 		send_stop(d, 1);
+}
+
+/* A move that waited 1.5 s (three announcements) for the controller fails. */
+static void nonce_tick(struct hcd *d, int64_t now)
+{
+	struct hc_cycle_event ev = {.type = HC_EV_MOVE_STATUS};
+
+	if (!d->nonce_wait_since || now - d->nonce_wait_since < 1500000000LL)
+		return;
+	d->nonce_wait_since = 0;
+	ev.u.move.seq = d->nonce_wait_seq;
+	ev.u.move.status = HC_MOVE_FAILED;
+	snprintf(ev.msg, sizeof(ev.msg),
+		 "the robot controller has not announced itself: no authenticated status on %.60s "
+		 "(is it running, with the same key?)",
+		 d->ch_move_status);
+	hc_log(HC_LOG_ERR, "move %u not sent: %s", d->nonce_wait_seq, ev.msg);
+	hcd_feed(d, &ev);
 }
 
 static void do_modbus(struct hcd *d, const struct hc_cycle_action *a)
@@ -451,6 +472,7 @@ static void execute(struct hcd *d, const struct hc_cycle_actions *out)
 			break;
 		case HC_ACT_STOP_MOTION:
 			d->target_n = 0;
+			d->nonce_wait_since = 0; /* a move that never left */
 			/* also after a move was answered: a failed move may leave other joints
 			 * moving, a done one may not have settled, and the cycle does not stop
 			 * without a reason (tests/faults/test_live_faults.c) */
@@ -632,6 +654,12 @@ static void on_move_status(const lcm_recv_buf_t *rbuf, const char *channel,
 		}
 	}
 	if (m->seq == 0 && m->status == HEADCAL_MOVE_STATUS_T_IDLE) {
+		if (d->nonce_wait_since && d->link.peer_nonce) { /* the move that waited */
+			d->nonce_wait_since = 0;
+			send_move(d, d->nonce_wait_seq, d->target, d->target_n,
+				  "sent once the controller announced itself");
+			return;
+		}
 		/* the controller's nonce changed while a request it has not taken is out (it
 		 * went out with the old one): send it again under the new one */
 		if (d->authenticate && d->move_wire && !d->move_taken &&
@@ -895,6 +923,7 @@ static void on_tick(struct hcd *d)
 		return;
 	d->ticks++;
 	stop_tick(d, now);
+	nonce_tick(d, now);
 	if (!d->ready)
 		return; /* live state and status start with READY=1 */
 	publish_joints(d);

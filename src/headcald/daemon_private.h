@@ -88,15 +88,17 @@ struct hcd {
 	int authenticate;
 	struct hc_link_key key;
 	struct hc_link_daemon link;
-	int64_t wire_seq;	 /* the last seq sent */
-	int64_t move_wire;	 /* the move in flight (0: none) */
-	uint32_t move_cycle_seq; /* its seq in the cycle's numbering */
-	int64_t move_nonce;	 /* the controller nonce it carried */
-	int move_taken;		 /* the controller answered it */
-	int64_t prev_move_wire;	 /* the last move a stop superseded: its answers are expected */
-	int moved;		 /* a move went out since the last stop: a fault stops the robot,
-				  * even when that move was answered (done, failed) */
-	int stop_pending;	 /* a stop not yet answered */
+	int64_t wire_seq;	  /* the last seq sent */
+	int64_t move_wire;	  /* the move in flight (0: none) */
+	uint32_t move_cycle_seq;  /* its seq in the cycle's numbering */
+	int64_t move_nonce;	  /* the controller nonce it carried */
+	int move_taken;		  /* the controller answered it */
+	int64_t prev_move_wire;	  /* the last move a stop superseded: its answers are expected */
+	int moved;		  /* a move went out since the last stop: a fault stops the robot,
+				   * even when that move was answered (done, failed) */
+	int stop_pending;	  /* a stop not yet answered */
+	int64_t nonce_wait_since; /* a move waits for the controller's first announcement */
+	uint32_t nonce_wait_seq;  /* its seq in the cycle's numbering (target: target[]) */
 	int64_t stop_wire, stop_since, stop_sent;
 	int64_t counters[HCD_COUNTERS];
 
