@@ -17,6 +17,7 @@
 #include <lcm/lcm.h>
 #include <lcmtypes/headcal_cycle_status_t.h>
 #include <lcmtypes/headcal_move_request_t.h>
+#include <lcmtypes/headcal_move_status_t.h>
 
 #include <headcal/hc_daemon_cfg.h>
 #include <headcal/hc_kin.h>
@@ -105,6 +106,9 @@ static void make_cell_named(struct cell *c, const char *motion, const char *mode
 		write_edited(c->dconf, text, subst);
 	}
 	free(text);
+	/* its own link key, and a control socket for the test's group: the CLI finds both in
+	 * the config */
+	harness_trust(c->dconf, c->dir, NULL, 0);
 }
 
 static void make_cell(struct cell *c, const char *motion, const char *mode)
@@ -249,12 +253,13 @@ START_TEST(lcm_reapproach)
 }
 END_TEST
 
-/* The operator: jog the sim's robot to the targets the daemon publishes, then confirm. */
+/* The operator: jog the sim's robot to the targets the daemon publishes, then confirm. The
+ * jogs go to the sim's controller signed, with the nonce it announces (docs/security.md). */
 struct operator
 {
 	lcm_t *lcm;
 	char ch_req[96];
-	int64_t seq;
+	struct harness_link link;
 	int waiting;
 	double target[8];
 	int n;
@@ -280,15 +285,29 @@ static void on_status(const lcm_recv_buf_t *rb, const char *ch, const headcal_cy
 	o->n = m->num_joints;
 }
 
-static void jog(struct operator* o)
+/* The controller's statuses: its nonce (announcements and the answers to the jogs). */
+static void on_move_status(const lcm_recv_buf_t *rb, const char *ch, const headcal_move_status_t *m,
+			   void *user)
+{
+	struct operator* o = user;
+
+	(void)rb;
+	(void)ch;
+	if (!strcmp(m->robot, o->robot))
+		harness_link_heard(&o->link, m, o->link.seq);
+}
+
+/* 1 sent; 0 when the controller has not announced its nonce yet. */
+static int jog(struct operator* o)
 {
 	char *names[8] = {"q1", "q2", "q3", "q4", "", "", "", ""};
-	headcal_move_request_t m = {.robot = o->robot,
-				    .seq = 1000000 + ++o->seq,
-				    .num_joints = o->n,
-				    .joint_name = names,
-				    .target = o->target};
+	headcal_move_request_t m = {
+	    .robot = o->robot, .num_joints = o->n, .joint_name = names, .target = o->target};
+
+	if (!harness_link_sign(&o->link, &m))
+		return 0;
 	headcal_move_request_t_publish(o->lcm, o->ch_req, &m);
+	return 1;
 }
 
 START_TEST(manual_hold)
@@ -296,6 +315,7 @@ START_TEST(manual_hold)
 	struct cell c;
 	struct operator o;
 	headcal_cycle_status_t_subscription_t *sub;
+	headcal_move_status_t_subscription_t *sub_move;
 	double t0;
 	int confirms = 0, done = 0;
 	double jogged[8] = {0};
@@ -315,6 +335,13 @@ START_TEST(manual_hold)
 		char ch[96];
 		hc_channel(ch, sizeof(ch), "cell1", "STATUS");
 		sub = headcal_cycle_status_t_subscribe(o.lcm, ch, on_status, &o);
+		hc_channel(ch, sizeof(ch), "cell1", "MOVE_STATUS");
+		sub_move = headcal_move_status_t_subscribe(o.lcm, ch, on_move_status, &o);
+	}
+	{
+		char key[300];
+		snprintf(key, sizeof(key), "%s/link.key", c.dir);
+		harness_link_open(&o.link, key);
 	}
 	ck_assert_int_eq(run_cli(&c, 10, "confirm", NULL, NULL, NULL), 1); /* nothing pending */
 	ck_assert_int_eq(run_cli(&c, 10, "start", NULL, NULL, NULL), 0);
@@ -331,8 +358,8 @@ START_TEST(manual_hold)
 		/* jog to the latest target; once there, confirm (a refusal, the robot still on
 		 * its way or overshooting, is answered by trying again) */
 		if (o.waiting && memcmp(jogged, o.target, sizeof(jogged))) {
-			memcpy(jogged, o.target, sizeof(jogged));
-			jog(&o);
+			if (jog(&o))
+				memcpy(jogged, o.target, sizeof(jogged));
 		} else if (o.waiting && run_cli(&c, 10, "confirm", NULL, NULL, NULL) == 0) {
 			confirms++;
 			o.waiting = 0;
@@ -349,6 +376,7 @@ START_TEST(manual_hold)
 	ck_assert_int_eq(confirms, 16);
 	check_result(&c, 1);
 	headcal_cycle_status_t_unsubscribe(o.lcm, sub);
+	headcal_move_status_t_unsubscribe(o.lcm, sub_move);
 	lcm_destroy(o.lcm);
 	cleanup(&c);
 }
@@ -461,10 +489,11 @@ START_TEST(two_cells)
 	check_result(&a, 1);
 	check_result(&b, 1);
 	{
-		/* each daemon made its own moves only: 2 x 8 move requests */
+		/* each daemon made its own moves only: 2 x 8 move requests ("move N (seq S):",
+		 * the cycle's move number and the one on the wire) */
 		char *log = harness_slurp(a.daemon.log, NULL);
-		ck_assert_ptr_nonnull(strstr(log, "move 16:"));
-		ck_assert_ptr_null(strstr(log, "move 17:"));
+		ck_assert_ptr_nonnull(strstr(log, "move 16 (seq "));
+		ck_assert_ptr_null(strstr(log, "move 17 (seq "));
 		free(log);
 	}
 	cleanup(&a);
