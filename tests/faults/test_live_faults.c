@@ -14,7 +14,7 @@
  *     each move to the sim's controller, which runs under another robot name (cellsim), and
  *     the sim's answers back, or answers itself (not at all, failed, done off target). The
  *     link is signed both ways (docs/security.md) with the key the daemon and the sim share:
- *     towards the daemon the test is the controller (its own nonce, announced while idle,
+ *     towards the daemon the test is the controller (its own nonce, announced twice a second,
  *     every request checked), towards the sim it is the daemon (its own session and seq, the
  *     sim's nonce learnt from its announcements), so every answer it relays is re-signed;
  *   - it is a TCP relay between the daemon and the sim's Modbus sensor servers, which can stop
