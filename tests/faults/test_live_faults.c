@@ -386,9 +386,11 @@ static void reply_move(struct cell *c, const char *robot, int64_t seq, int statu
 
 /* The controller's nonce, twice a second, as headcal sim announces its own: the daemon sends
  * nothing before it has heard one. */
+static int quiet_controller; /* set: it does not announce itself */
+
 static void announce(struct cell *c)
 {
-	if (harness_now_s() < c->next_announce)
+	if (quiet_controller || harness_now_s() < c->next_announce)
 		return;
 	c->next_announce = harness_now_s() + 0.5;
 	reply_move(c, "cell1", 0, HEADCAL_MOVE_STATUS_T_IDLE, "");
@@ -647,6 +649,22 @@ static void calibrate_ok(struct cell *c)
 	ck_assert_msg(strstr(c->end_msg, "calibration done: result") != NULL, "%s", c->end_msg);
 }
 
+static void daemon_start(struct cell *c)
+{
+	char exe[512];
+	char *argv[] = {exe, "--config", c->dconf, NULL};
+	struct hc_error err = {0};
+	int fd = open(c->dlog, O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
+
+	snprintf(exe, sizeof(exe), "%s", harness_bin("headcald"));
+	ck_assert_int_eq(
+	    hc_proc_start(&c->daemon, "headcald", argv, fd, HC_PROC_READY_NOTIFY, c->dir, &err), 0);
+	close(fd);
+	ck_assert_msg(hc_proc_wait_ready(&c->daemon, 60000, -1, &err) == 0, "%s; see %s", err.msg,
+		      c->dlog);
+	pump(c, 300); /* the first status */
+}
+
 static void cell_start(struct cell *c, const struct hc_cfg_override *extra, int n_extra)
 {
 	char src[512], bus[100], truth[256], px[16], py[16], sx[16], sy[16], exe[512];
@@ -775,18 +793,7 @@ static void cell_start(struct cell *c, const struct hc_cfg_override *extra, int 
 			pump(c, 50);
 		ck_assert_msg(c->up.d.peer_nonce, "no announcement from the sim; see %s", c->slog);
 	}
-	snprintf(exe, sizeof(exe), "%s", harness_bin("headcald"));
-	{
-		char *argv[] = {exe, "--config", c->dconf, NULL};
-		fd = open(c->dlog, O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
-		ck_assert_int_eq(hc_proc_start(&c->daemon, "headcald", argv, fd,
-					       HC_PROC_READY_NOTIFY, c->dir, &err),
-				 0);
-		close(fd);
-		ck_assert_msg(hc_proc_wait_ready(&c->daemon, 60000, -1, &err) == 0, "%s; see %s",
-			      err.msg, c->dlog);
-	}
-	pump(c, 300); /* the first status */
+	daemon_start(c);
 }
 
 static void cell_stop(struct cell *c)
@@ -899,6 +906,41 @@ START_TEST(never_settles)
 	assert_stopped(&c, -c.faulted_seq);
 	assert_logged(&c, "calibration stopped (settle-timeout): ");
 	calibrate_ok(&c);
+	cell_stop(&c);
+}
+END_TEST
+
+/* A controller that has not announced its nonce when the first move is due: the move waits
+ * for the announcement and goes out with it; a controller that never announces fails the
+ * move after 1.5 s, and nothing goes out. */
+START_TEST(controller_announces_late)
+{
+	struct cell c;
+	const char *want = "move 1 failed: the robot controller has not announced itself: no "
+			   "authenticated status on HEADCAL_CELL1_MOVE_STATUS";
+	double t0;
+
+	quiet_controller = 1;
+	cell_start(&c, NULL, 0);
+	start(&c, CTL_RELAY, 0);
+	t0 = harness_now_s();
+	ck_assert_int_eq(wait_end(&c, 30), HEADCAL_CYCLE_STATUS_T_FAULT_MOTION);
+	ck_assert_msg(harness_now_s() - t0 > 1.2, "the move failed after %.3f s, not 1.5 s",
+		      harness_now_s() - t0);
+	ck_assert_msg(strstr(c.end_msg, want), "'%s', want '%s'", c.end_msg, want);
+	ck_assert_int_eq(c.moves, 0);
+	assert_logged(&c, want);
+	/* a daemon started again, the controller heard only once the calibration runs */
+	ck_assert_int_eq(hc_proc_stop(&c.daemon, 20000), 0);
+	daemon_start(&c);
+	start(&c, CTL_RELAY, 0);
+	pump(&c, 500);
+	ck_assert_int_eq(c.moves, 0);
+	quiet_controller = 0;
+	ck_assert_msg(wait_end(&c, 120) == HEADCAL_CYCLE_STATUS_T_FAULT_NONE, "%s; see %s",
+		      c.end_msg, c.dlog);
+	ck_assert_int_eq(c.moves, 4);
+	assert_logged(&c, "move 1 waits for the controller's announcement");
 	cell_stop(&c);
 }
 END_TEST
@@ -1149,6 +1191,7 @@ int main(void)
 	tcase_add_test(t, move_never_answered);
 	tcase_add_test(t, move_failed);
 	tcase_add_test(t, never_settles);
+	tcase_add_test(t, controller_announces_late);
 	tcase_add_test(t, commands_out_of_order);
 	tcase_add_test(t, sensor_silent_mid_read);
 	tcase_add_test(t, encoder_heartbeat_stops);
