@@ -1164,7 +1164,7 @@ START_TEST(probe_not_read_back_retracted)
 
 	cell_start(&c, NULL, 0);
 	atomic_store(&relays[0].stuck_out, 1);
-	start(&c, 701, CTL_RELAY, 0);
+	start(&c, CTL_RELAY, 0);
 	ck_assert_int_eq(wait_end(&c, 60), HEADCAL_CYCLE_STATUS_T_FAULT_SENSOR);
 	ck_assert_int_eq(atomic_load(&relays[0].stuck_out), 2);
 	ck_assert_msg(strstr(c.end_msg, "the probe of axis x did not retract: sensor 'gauge_x' "
@@ -1180,9 +1180,9 @@ START_TEST(probe_not_read_back_retracted)
 	moves = c.moves;
 	pump(&c, 2000);
 	ck_assert_int_eq(c.moves, moves);
-	ck_assert_int_eq(c.stop_seq, c.last_seq);
+	ck_assert_int_gt(c.stop_seq, c.last_seq); /* a stop after the last move */
 	/* the next start retracts first: still not read back, nothing moves */
-	start(&c, 702, CTL_RELAY, 0);
+	start(&c, CTL_RELAY, 0);
 	ck_assert_int_eq(wait_end(&c, 60), HEADCAL_CYCLE_STATUS_T_FAULT_SENSOR);
 	ck_assert_msg(strstr(c.end_msg, "the probe of axis x (left extended by the last "
 					"calibration) did not retract") != NULL,
@@ -1191,7 +1191,7 @@ START_TEST(probe_not_read_back_retracted)
 	ck_assert_int_eq(c.moves, 0);
 	/* the probe reads back in again: the daemon calibrates */
 	atomic_store(&relays[0].stuck_out, 0);
-	calibrate_ok(&c, 703);
+	calibrate_ok(&c);
 	ck_assert_msg(c.coil_first_move == 0, "the robot was moved with the probe out (coil %d)",
 		      c.coil_first_move);
 	cell_stop(&c);
