@@ -1,6 +1,6 @@
 /* CiA 301 frames: NMT, SYNC, heartbeat and expedited SDO builders and parsers, and the
- * names of abort codes and NMT states (pure, real-time safe), shared by the master and the
- * simulated encoder nodes. */
+ * names of abort codes, CiA 406 device types and NMT states (pure, real-time safe), shared by the
+ * master and the simulated encoder nodes. */
 #include "hc_canopen_frame.h"
 
 #include <errno.h>
@@ -74,6 +74,31 @@ void hc_co_sdo_upload_answer(struct can_frame *f, int node, uint16_t index, uint
 		memset(&f->data[4 + size], 0, (size_t)(4 - size));
 }
 
+void hc_co_sdo_download_request(struct can_frame *f, int node, uint16_t index, uint8_t sub,
+				uint32_t value, int size)
+{
+	memset(f, 0, sizeof(*f));
+	f->can_id = HC_CO_SDO_RX(node);
+	f->can_dlc = 8;
+	/* ccs 1: initiate download, n = 4 - size unused bytes, e = 1, s = 1 */
+	f->data[0] = (uint8_t)(0x23 | ((4 - size) & 3) << 2);
+	put_le16(&f->data[1], index);
+	f->data[3] = sub;
+	put_le32(&f->data[4], value);
+	if (size < 4)
+		memset(&f->data[4 + size], 0, (size_t)(4 - size));
+}
+
+void hc_co_sdo_download_answer(struct can_frame *f, int node, uint16_t index, uint8_t sub)
+{
+	memset(f, 0, sizeof(*f));
+	f->can_id = HC_CO_SDO_TX(node);
+	f->can_dlc = 8;
+	f->data[0] = 0x60; /* scs 3: initiate download response */
+	put_le16(&f->data[1], index);
+	f->data[3] = sub;
+}
+
 void hc_co_sdo_abort_frame(struct can_frame *f, int node, int from_server, uint16_t index,
 			   uint8_t sub, uint32_t code)
 {
@@ -104,8 +129,12 @@ int hc_co_sdo_parse(const struct can_frame *f, struct hc_sdo_answer *a)
 		a->abort_code = get_le32(&f->data[4]);
 		return 0;
 	}
+	if (cmd == 0x60) {
+		a->downloaded = 1;
+		return 0;
+	}
 	if ((cmd & 0xe0) != 0x40)
-		return -ENOTSUP; /* download answers, segments, blocks */
+		return -ENOTSUP; /* segments, blocks */
 	if (!(cmd & 0x02))
 		return -ENOTSUP; /* segmented upload: size in data, not the value */
 	a->size = (cmd & 0x01) ? 4 - ((cmd >> 2) & 3) : 4;
@@ -175,6 +204,32 @@ const char *hc_co_sdo_abort_name(uint32_t code)
 		if (t[i].code == code)
 			return t[i].what;
 	return "unknown abort code";
+}
+
+const char *hc_co_device_type_name(uint32_t t)
+{
+	if ((t & 0xffff) != HC_CO_PROFILE_406)
+		return "not a CiA 406 device";
+	switch (t >> 16) {
+	case HC_CIA406_SINGLE_TURN:
+		return "CiA 406 single-turn absolute rotary encoder";
+	case HC_CIA406_MULTI_TURN:
+		return "CiA 406 multi-turn absolute rotary encoder";
+	case HC_CIA406_SINGLE_ETC:
+		return "CiA 406 single-turn absolute rotary encoder with electronic turn count";
+	case 0x0004:
+	case 0x0005:
+		return "CiA 406 incremental rotary encoder";
+	case 0x0006:
+	case 0x0007:
+		return "CiA 406 incremental linear encoder";
+	case HC_CIA406_LINEAR:
+		return "CiA 406 absolute linear encoder";
+	case HC_CIA406_LINEAR_CYC:
+		return "CiA 406 absolute linear encoder with cyclic coding";
+	default:
+		return "CiA 406 device of an unknown encoder type";
+	}
 }
 
 const char *hc_co_nmt_state_name(int state)

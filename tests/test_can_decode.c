@@ -340,10 +340,16 @@ START_TEST(sdo_answers)
 			 "object does not exist in the object dictionary");
 	ck_assert_str_eq(hc_co_sdo_abort_name(0x05040000), "SDO protocol timed out");
 	ck_assert_str_eq(hc_co_sdo_abort_name(0x12345678), "unknown abort code");
-	/* segmented upload initiate, download ack: not expedited */
+	/* a download answer (1017h written): no value */
+	f = frame_of("585#6017100000000000");
+	ck_assert_int_eq(hc_co_sdo_parse(&f, &a), 0);
+	ck_assert_int_eq(a.downloaded, 1);
+	ck_assert_int_eq(a.aborted, 0);
+	ck_assert_int_eq(a.index, 0x1017);
+	/* segmented upload initiate, a download segment's answer: not expedited */
 	f = frame_of("585#4108100004000000");
 	ck_assert_int_eq(hc_co_sdo_parse(&f, &a), -ENOTSUP);
-	f = frame_of("585#6017100000000000");
+	f = frame_of("585#3000000000000000");
 	ck_assert_int_eq(hc_co_sdo_parse(&f, &a), -ENOTSUP);
 	/* not an answer: a request, short frame */
 	f = frame_of("605#4001600000000000");
@@ -361,6 +367,19 @@ START_TEST(builders)
 
 	hc_co_nmt_frame(&f, HC_NMT_START, 2);
 	expect_frame(&f, "000#0102");
+	/* expedited downloads: 1017h = 25 ms (2 bytes), 1800h:01 = 0x80000182 (4 bytes) */
+	hc_co_sdo_download_request(&f, 2, 0x1017, 0, 25, 2);
+	expect_frame(&f, "602#2B17100019000000");
+	hc_co_sdo_download_request(&f, 2, 0x1800, 1, 0x80000182, 4);
+	expect_frame(&f, "602#2300180182010080");
+	hc_co_sdo_download_request(&f, 2, 0x1800, 2, 1, 1);
+	expect_frame(&f, "602#2F00180201000000");
+	hc_co_sdo_download_answer(&f, 2, 0x1800, 2);
+	expect_frame(&f, "582#6000180200000000");
+	ck_assert_str_eq(hc_co_device_type_name(0x00020196),
+			 "CiA 406 multi-turn absolute rotary encoder");
+	ck_assert_str_eq(hc_co_device_type_name(0x00080196), "CiA 406 absolute linear encoder");
+	ck_assert_str_eq(hc_co_device_type_name(0x00010192), "not a CiA 406 device");
 	hc_co_nmt_frame(&f, HC_NMT_RESET_NODE, 0);
 	expect_frame(&f, "000#8100");
 	hc_co_sync_frame(&f);
