@@ -111,12 +111,13 @@ static const struct hc_cfg_key can_keys[] = {
 };
 
 struct enc_stage {
-	int node_id, tpdo, check_sdo;
+	int node_id, tpdo, check_sdo, configure, hb_ms, map_tpdo;
 	int can_id, byte_offset, width_bits, endian, is_signed, extended;
 	double cpr, cpm, offset_deg, offset_m;
 	int multiturn, direction, unwrap, hb;
 	int has_node, has_can_id, has_cpr, has_cpm, has_offset_deg, has_offset_m, has_multiturn;
 	int has_extended, has_hb, has_raw[4];
+	int has_configure, has_hb_ms, has_map_tpdo;
 };
 
 static const struct hc_cfg_key enc_keys[] = {
@@ -140,7 +141,29 @@ static const struct hc_cfg_key enc_keys[] = {
      .offset = offsetof(struct enc_stage, check_sdo),
      .def = 1,
      .present_offset = NOKEY,
-     .help = "check 6001h/6002h against counts_per_rev/multiturn at start-up"},
+     .help = "check 1000h and 6001h/6002h (rotary) or 6005h (linear) against the config at "
+	     "start-up"},
+    {.name = "configure",
+     .type = HC_CFG_BOOL,
+     .offset = offsetof(struct enc_stage, configure),
+     .def = 1,
+     .present_offset = offsetof(struct enc_stage, has_configure),
+     .help = "write 1017h and the TPDO (COB-ID, on every SYNC) at start-up; no: a PLC owns "
+	     "the node"},
+    {.name = "heartbeat_ms",
+     .type = HC_CFG_INT,
+     .offset = offsetof(struct enc_stage, hb_ms),
+     .min = 1,
+     .max = 65535,
+     .present_offset = offsetof(struct enc_stage, has_hb_ms),
+     .help = "producer heartbeat time written to 1017h, ms; default a quarter of "
+	     "heartbeat_timeout_ms"},
+    {.name = "map_tpdo",
+     .type = HC_CFG_BOOL,
+     .offset = offsetof(struct enc_stage, map_tpdo),
+     .def = 0,
+     .present_offset = offsetof(struct enc_stage, has_map_tpdo),
+     .help = "also write the TPDO mapping (6004h alone) when configuring"},
     {.name = "can_id",
      .type = HC_CFG_INT,
      .offset = offsetof(struct enc_stage, can_id),
@@ -308,10 +331,24 @@ static int parse_encoder(struct hc_ini *ini, int sec, const struct hc_robot *rob
 			return hc_error_set(
 			    err, -EINVAL, "%s:%d: [%s] extended belongs to a raw mapping (can_id)",
 			    file, key_line(ini, sec, "extended"), secname);
+	} else if (s.has_configure || s.has_hb_ms || s.has_map_tpdo) {
+		const char *k = s.has_configure ? "configure"
+				: s.has_hb_ms	? "heartbeat_ms"
+						: "map_tpdo";
+		return hc_error_set(err, -EINVAL,
+				    "%s:%d: [%s] %s is for a CANopen encoder (node_id); a raw "
+				    "encoder is not configured over the bus",
+				    file, key_line(ini, sec, k), secname, k);
+	}
+	if (s.has_node) {
 		e->kind = HC_ENC_CANOPEN;
 		e->node_id = s.node_id;
 		e->tpdo = s.tpdo;
-		e->check_sdo = s.check_sdo && !e->prismatic;
+		e->check_sdo = s.check_sdo;
+		e->configure = s.configure;
+		e->map_tpdo = s.map_tpdo;
+		e->line_tpdo = key_line(ini, sec, "tpdo");
+		e->line_node = key_line(ini, sec, "node_id");
 		e->map = (struct hc_raw_map){.can_id = (canid_t)HC_CO_TPDO(s.tpdo, s.node_id),
 					     .width_bits = 32};
 	} else {
@@ -359,6 +396,7 @@ static int parse_encoder(struct hc_ini *ini, int sec, const struct hc_robot *rob
 					    "(joint %s is prismatic)",
 					    file, secline, secname, j->name);
 		e->counts_per_unit = s.cpm;
+		e->line_scale = key_line(ini, sec, "counts_per_m");
 		e->offset = s.offset_m;
 		e->multiturn = 0;
 		e->range = 0;
@@ -380,6 +418,9 @@ static int parse_encoder(struct hc_ini *ini, int sec, const struct hc_robot *rob
 			    err, -EINVAL, "%s:%d: [%s] counts_per_rev = %g is not a whole number",
 			    file, key_line(ini, sec, "counts_per_rev"), secname, s.cpr);
 		e->counts_per_unit = s.cpr;
+		e->line_scale = key_line(ini, sec, "counts_per_rev");
+		e->line_multiturn =
+		    s.has_multiturn ? key_line(ini, sec, "multiturn") : e->line_scale;
 		e->offset = s.offset_deg * DEG;
 		e->multiturn = (uint32_t)s.multiturn;
 		e->range = (uint64_t)s.cpr * (uint64_t)s.multiturn;
@@ -395,8 +436,9 @@ static int parse_encoder(struct hc_ini *ini, int sec, const struct hc_robot *rob
 			    err, -EINVAL,
 			    "%s:%d: [%s] counts_per_rev * multiturn = %llu does not "
 			    "fit width_bits = %d",
-			    file, secline, secname, (unsigned long long)e->range,
-			    e->map.width_bits);
+			    file,
+			    key_line(ini, sec, s.has_raw[1] ? "width_bits" : "counts_per_rev"),
+			    secname, (unsigned long long)e->range, e->map.width_bits);
 	}
 	if (s.direction == 0)
 		return hc_error_set(err, -EINVAL, "%s:%d: [%s] direction must be 1 or -1", file,
@@ -404,6 +446,21 @@ static int parse_encoder(struct hc_ini *ini, int sec, const struct hc_robot *rob
 	e->direction = s.direction;
 	e->unwrap = s.unwrap;
 	e->heartbeat_timeout_ms = s.has_hb ? s.hb : can->heartbeat_timeout_ms;
+	if (e->kind == HC_ENC_CANOPEN) {
+		e->heartbeat_ms = s.has_hb_ms			 ? s.hb_ms
+				  : e->heartbeat_timeout_ms >= 4 ? e->heartbeat_timeout_ms / 4
+								 : 1;
+		e->line_heartbeat = key_line(ini, sec, "heartbeat_ms");
+		if (e->configure && e->heartbeat_ms >= e->heartbeat_timeout_ms)
+			return hc_error_set(
+			    err, -EINVAL,
+			    "%s:%d: [%s] heartbeat_ms = %d is not below heartbeat_timeout_ms = %d: "
+			    "the node would be taken for lost between two heartbeats",
+			    file,
+			    key_line(ini, sec,
+				     s.has_hb_ms ? "heartbeat_ms" : "heartbeat_timeout_ms"),
+			    secname, e->heartbeat_ms, e->heartbeat_timeout_ms);
+	}
 	return 0;
 }
 
@@ -521,8 +578,12 @@ void hc_can_cfg_print(FILE *out, const struct hc_can_cfg *c)
 		const struct hc_encoder_cfg *e = &c->enc[i];
 		fprintf(out, "[encoder %s]\n", e->joint);
 		if (e->kind == HC_ENC_CANOPEN)
-			fprintf(out, "node_id = %d\ntpdo = %d\ncheck_sdo = %s\n", e->node_id,
-				e->tpdo, e->check_sdo ? "yes" : "no");
+			fprintf(out,
+				"node_id = %d\ntpdo = %d\ncheck_sdo = %s\nconfigure = %s\n"
+				"heartbeat_ms = %d\nmap_tpdo = %s\n",
+				e->node_id, e->tpdo, e->check_sdo ? "yes" : "no",
+				e->configure ? "yes" : "no", e->heartbeat_ms,
+				e->map_tpdo ? "yes" : "no");
 		else
 			fprintf(out,
 				"can_id = 0x%x\nextended = %s\nbyte_offset = %d\nwidth_bits = %d\n"

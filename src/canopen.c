@@ -1,5 +1,6 @@
 /* The CANopen master: preallocated per-joint state fed by frames; the acquisition thread
- * drives it (sync_sent, rx, tick), start-up uses the blocking SDO helper. */
+ * drives it (sync_sent, rx, tick); start-up checks and configures each node over blocking SDO
+ * transfers. */
 #include "hc_canopen.h"
 
 #include <errno.h>
@@ -23,6 +24,7 @@ struct co_joint {
 	int have_sample;
 	int64_t t_sample; /* when the position was taken: its SYNC, or its receive time */
 	int awaiting;	  /* a SYNC is waiting for this joint's TPDO */
+	struct hc_co_identity id;
 };
 
 struct hc_canopen {
@@ -38,7 +40,7 @@ struct hc_canopen {
 	int started;	      /* start-up done: a boot-up now means a reboot */
 	uint8_t restart[128]; /* nodes waiting for an NMT start */
 	/* the one SDO transfer of start-up */
-	int sdo_node, sdo_pending, sdo_done;
+	int sdo_node, sdo_pending, sdo_done, sdo_download;
 	uint16_t sdo_index;
 	uint8_t sdo_sub;
 	struct hc_sdo_answer sdo_ans;
@@ -246,7 +248,8 @@ int hc_canopen_rx(struct hc_canopen *co, const struct hc_can_rx *rx, int64_t mon
 	if (f->can_id >= HC_CO_SDO_TX(1) && f->can_id <= HC_CO_SDO_TX(127)) {
 		struct hc_sdo_answer a;
 		if (co->sdo_pending && hc_co_sdo_parse(f, &a) == 0 && a.node == co->sdo_node &&
-		    (a.aborted || (a.index == co->sdo_index && a.sub == co->sdo_sub))) {
+		    (a.aborted || (a.index == co->sdo_index && a.sub == co->sdo_sub &&
+				   a.downloaded == co->sdo_download))) {
 			co->sdo_ans = a;
 			co->sdo_done = 1;
 			co->sdo_pending = 0;
@@ -349,20 +352,21 @@ void hc_canopen_bus(const struct hc_canopen *co, struct hc_canopen_bus *out)
 	*out = co->bus;
 }
 
-int hc_canopen_sdo_upload(struct hc_canopen *co, struct hc_can *can, int node, uint16_t index,
-			  uint8_t sub, int timeout_ms, uint32_t *value, uint32_t *abort)
+/* Send req and wait for the answer to it (an upload's or a download's). */
+static int sdo_transfer(struct hc_canopen *co, struct hc_can *can, const struct can_frame *req,
+			int node, uint16_t index, uint8_t sub, int download, int timeout_ms,
+			uint32_t *value, uint32_t *abort)
 {
-	struct can_frame req;
 	int64_t deadline = now_mono() + (int64_t)timeout_ms * MS;
 	int rc;
 
-	hc_co_sdo_upload_request(&req, node, index, sub);
 	co->sdo_node = node;
 	co->sdo_index = index;
 	co->sdo_sub = sub;
+	co->sdo_download = download;
 	co->sdo_done = 0;
 	co->sdo_pending = 1;
-	rc = hc_can_send(can, &req);
+	rc = hc_can_send(can, req);
 	if (rc < 0) {
 		co->sdo_pending = 0;
 		return rc;
@@ -388,38 +392,291 @@ int hc_canopen_sdo_upload(struct hc_canopen *co, struct hc_can *can, int node, u
 			*abort = co->sdo_ans.abort_code;
 		return -EPROTO;
 	}
-	*value = co->sdo_ans.value;
+	if (value)
+		*value = co->sdo_ans.value;
 	return 0;
 }
 
-static int check_object(struct hc_canopen *co, struct hc_can *can, const struct hc_encoder_cfg *c,
-			uint16_t index, uint64_t want, const char *what, const char *key,
-			struct hc_error *err)
+int hc_canopen_sdo_upload(struct hc_canopen *co, struct hc_can *can, int node, uint16_t index,
+			  uint8_t sub, int timeout_ms, uint32_t *value, uint32_t *abort)
 {
-	uint32_t v = 0, abort = 0;
-	int rc = hc_canopen_sdo_upload(co, can, c->node_id, index, 0, co->cfg.sdo_timeout_ms, &v,
-				       &abort);
+	struct can_frame req;
 
+	hc_co_sdo_upload_request(&req, node, index, sub);
+	return sdo_transfer(co, can, &req, node, index, sub, 0, timeout_ms, value, abort);
+}
+
+int hc_canopen_sdo_download(struct hc_canopen *co, struct hc_can *can, int node, uint16_t index,
+			    uint8_t sub, uint32_t value, int size, int timeout_ms, uint32_t *abort)
+{
+	struct can_frame req;
+
+	if (size < 1 || size > 4)
+		return -EINVAL;
+	hc_co_sdo_download_request(&req, node, index, sub, value, size);
+	return sdo_transfer(co, can, &req, node, index, sub, 1, timeout_ms, NULL, abort);
+}
+
+void hc_canopen_identity(const struct hc_canopen *co, int i, struct hc_co_identity *out)
+{
+	*out = co->j[i].id;
+}
+
+/* One encoder's start-up transfers. */
+struct sdo_job {
+	struct hc_canopen *co;
+	struct hc_can *can;
+	const struct hc_encoder_cfg *c;
+	struct hc_error *err;
+};
+
+static int sdo_failed(struct sdo_job *x, int rc, int download, uint16_t index, uint8_t sub,
+		      const char *what, uint32_t value, uint32_t abort)
+{
+	const struct hc_encoder_cfg *c = x->c;
+	char val[24] = "";
+
+	if (download)
+		snprintf(val, sizeof(val), " = %u", value);
 	if (rc == -ETIMEDOUT)
-		return hc_error_set(err, rc,
-				    "encoder %s (node %d): no SDO answer to the upload of %04Xh:00 "
-				    "(%s) within %d ms: is the node on the bus with that node id?",
-				    c->joint, c->node_id, index, what, co->cfg.sdo_timeout_ms);
+		return hc_error_set(
+		    x->err, rc,
+		    "encoder %s (node %d): no SDO answer to the %s of %04Xh:%02X "
+		    "(%s)%s within %d ms: is the node on the bus with that node id?",
+		    c->joint, c->node_id, download ? "download" : "upload", index, sub, what, val,
+		    x->co->cfg.sdo_timeout_ms);
 	if (rc == -EPROTO)
-		return hc_error_set(err, rc,
-				    "encoder %s (node %d): SDO upload of %04Xh:00 (%s) aborted, "
+		return hc_error_set(x->err, rc,
+				    "encoder %s (node %d): SDO %s of %04Xh:%02X (%s)%s aborted, "
 				    "code 0x%08X: %s",
-				    c->joint, c->node_id, index, what, abort,
-				    hc_co_sdo_abort_name(abort));
+				    c->joint, c->node_id, download ? "download" : "upload", index,
+				    sub, what, val, abort, hc_co_sdo_abort_name(abort));
+	return hc_error_set(x->err, rc, "encoder %s (node %d): SDO %s of %04Xh:%02X: %s", c->joint,
+			    c->node_id, download ? "download" : "upload", index, sub,
+			    strerror(-rc));
+}
+
+static int up(struct sdo_job *x, uint16_t index, uint8_t sub, const char *what, uint32_t *v)
+{
+	uint32_t abort = 0;
+	int rc = hc_canopen_sdo_upload(x->co, x->can, x->c->node_id, index, sub,
+				       x->co->cfg.sdo_timeout_ms, v, &abort);
+
+	return rc < 0 ? sdo_failed(x, rc, 0, index, sub, what, 0, abort) : 0;
+}
+
+static int down(struct sdo_job *x, uint16_t index, uint8_t sub, const char *what, uint32_t v,
+		int size)
+{
+	uint32_t abort = 0;
+	int rc = hc_canopen_sdo_download(x->co, x->can, x->c->node_id, index, sub, v, size,
+					 x->co->cfg.sdo_timeout_ms, &abort);
+
+	return rc < 0 ? sdo_failed(x, rc, 1, index, sub, what, v, abort) : 0;
+}
+
+/* Read index:sub back after writing want to it. */
+static int read_back(struct sdo_job *x, uint16_t index, uint8_t sub, const char *what,
+		     uint32_t want, uint32_t mask)
+{
+	uint32_t v = 0;
+	int rc = up(x, index, sub, what, &v);
+
 	if (rc < 0)
-		return hc_error_set(err, rc, "encoder %s (node %d): SDO upload of %04Xh:00: %s",
-				    c->joint, c->node_id, index, strerror(-rc));
+		return rc;
+	if ((v & mask) != (want & mask))
+		return hc_error_set(x->err, -EIO,
+				    "encoder %s (node %d): %04Xh:%02X (%s) reads back 0x%X after "
+				    "0x%X was written to it",
+				    x->c->joint, x->c->node_id, index, sub, what, v, want);
+	return 0;
+}
+
+static int check_value(struct sdo_job *x, uint16_t index, uint8_t sub, const char *what,
+		       uint64_t want, int line, const char *key)
+{
+	const struct hc_encoder_cfg *c = x->c;
+	uint32_t v = 0;
+	int rc = up(x, index, sub, what, &v);
+
+	if (rc < 0)
+		return rc;
 	if (v != want)
-		return hc_error_set(err, -EINVAL,
+		return hc_error_set(x->err, -EINVAL,
 				    "encoder %s (node %d): %s %04Xh = %u, but the config (line %d) "
 				    "says %s = %llu",
-				    c->joint, c->node_id, what, index, v, c->line, key,
+				    c->joint, c->node_id, what, index, v, line, key,
 				    (unsigned long long)want);
+	return 0;
+}
+
+/* 1000h: CiA 406, and the kind of encoder the [encoder] section describes. */
+static int check_device_type(struct sdo_job *x, struct co_joint *j)
+{
+	const struct hc_encoder_cfg *c = x->c;
+	uint32_t t, type;
+	const char *want;
+	int rc, ok, line;
+
+	rc = up(x, HC_CO_OBJ_DEVICE_TYPE, 0, "device type", &j->id.device_type);
+	if (rc < 0)
+		return rc;
+	t = j->id.device_type;
+	type = t >> 16;
+	if (c->prismatic) {
+		ok = type == HC_CIA406_LINEAR || type == HC_CIA406_LINEAR_CYC;
+		want = "a linear encoder (counts_per_m)";
+		line = c->line_scale;
+	} else if (c->multiturn > 1) {
+		ok = type == HC_CIA406_MULTI_TURN || type == HC_CIA406_SINGLE_ETC;
+		want = "a multi-turn rotary encoder (multiturn > 1)";
+		line = c->line_multiturn;
+	} else {
+		ok = type == HC_CIA406_SINGLE_TURN;
+		want = "a single-turn rotary encoder (multiturn = 1)";
+		line = c->line_multiturn;
+	}
+	if ((t & 0xffff) != HC_CO_PROFILE_406)
+		return hc_error_set(
+		    x->err, -EINVAL,
+		    "encoder %s (node %d): device type 1000h = 0x%08X: device "
+		    "profile %u, not CiA 406 (encoders): is node_id (line %d) right?",
+		    c->joint, c->node_id, t, t & 0xffff, c->line_node);
+	if (!ok)
+		return hc_error_set(
+		    x->err, -EINVAL,
+		    "encoder %s (node %d): device type 1000h = 0x%08X (%s), but the "
+		    "config (line %d) describes %s",
+		    c->joint, c->node_id, t, hc_co_device_type_name(t), line, want);
+	return 0;
+}
+
+/* 1018h:00-04; sub-indices 02h-04h are optional (CiA 301). */
+static int read_identity(struct sdo_job *x, struct co_joint *j)
+{
+	static const char *const what[] = {"identity: highest sub-index", "vendor-ID",
+					   "product code", "revision number", "serial number"};
+	uint32_t n = 0, v[5] = {0};
+	uint8_t k;
+	int rc = up(x, HC_CO_OBJ_IDENTITY, 0, what[0], &n);
+
+	if (rc < 0)
+		return rc;
+	for (k = 1; k <= 4 && k <= n; k++) {
+		rc = up(x, HC_CO_OBJ_IDENTITY, k, what[k], &v[k]);
+		if (rc < 0)
+			return rc;
+	}
+	j->id.vendor_id = v[1];
+	j->id.product_code = v[2];
+	j->id.revision = v[3];
+	j->id.serial = v[4];
+	j->id.read = 1;
+	return 0;
+}
+
+/* 6001h/6002h, or 6005h:01 for a linear encoder. */
+static int check_scale(struct sdo_job *x)
+{
+	const struct hc_encoder_cfg *c = x->c;
+	uint32_t step = 0;
+	int rc;
+
+	if (c->prismatic) {
+		rc = up(x, HC_CO_OBJ_LINEAR_STEP, 1, "measuring step", &step);
+		if (rc < 0)
+			return rc;
+		if (step == 0 || fabs((double)step * c->counts_per_unit / 1e9 - 1.0) > 1e-9)
+			return hc_error_set(
+			    x->err, -EINVAL,
+			    "encoder %s (node %d): measuring step 6005h:01 = %u nm "
+			    "(%.10g counts per metre), but the config (line %d) says "
+			    "counts_per_m = %.10g (a step of %.6g nm)",
+			    c->joint, c->node_id, step, step ? 1e9 / step : 0.0, c->line_scale,
+			    c->counts_per_unit, 1e9 / c->counts_per_unit);
+		return 0;
+	}
+	rc = check_value(x, HC_CO_OBJ_RESOLUTION, 0, "resolution (counts per revolution)",
+			 (uint64_t)c->counts_per_unit, c->line_scale, "counts_per_rev");
+	if (rc < 0 || c->range > UINT32_MAX)
+		return rc;
+	return check_value(x, HC_CO_OBJ_RANGE, 0, "total measuring range (counts)", c->range,
+			   c->line_multiturn, "counts_per_rev * multiturn");
+}
+
+/* 1017h and the TPDO, in CiA 301's order for changing a PDO, each read back. */
+static int configure(struct sdo_job *x)
+{
+	const struct hc_encoder_cfg *c = x->c;
+	uint16_t comm = (uint16_t)HC_CO_OBJ_TPDO_COMM(c->tpdo);
+	uint16_t map = (uint16_t)HC_CO_OBJ_TPDO_MAP(c->tpdo);
+	uint32_t old = 0, want, n = 0, first = 0;
+	char w_cob[32], w_type[40], w_n[48], w_map[40];
+	int rc;
+
+	snprintf(w_cob, sizeof(w_cob), "TPDO%d COB-ID", c->tpdo);
+	snprintf(w_type, sizeof(w_type), "TPDO%d transmission type", c->tpdo);
+	snprintf(w_n, sizeof(w_n), "TPDO%d number of mapped objects", c->tpdo);
+	snprintf(w_map, sizeof(w_map), "TPDO%d first mapped object", c->tpdo);
+	if ((rc = down(x, HC_CO_OBJ_HEARTBEAT, 0, "producer heartbeat time",
+		       (uint32_t)c->heartbeat_ms, 2)) < 0 ||
+	    (rc = read_back(x, HC_CO_OBJ_HEARTBEAT, 0, "producer heartbeat time",
+			    (uint32_t)c->heartbeat_ms, 0xffff)) < 0)
+		return rc;
+	if ((rc = up(x, comm, 1, w_cob, &old)) < 0)
+		return rc;
+	/* keep the node's "no RTR" bit: a node without RTR support refuses to clear it */
+	want = (uint32_t)HC_CO_TPDO(c->tpdo, c->node_id) | (old & HC_CO_COBID_NO_RTR);
+	if ((rc = down(x, comm, 1, w_cob, want | HC_CO_COBID_INVALID, 4)) < 0 ||
+	    (rc = down(x, comm, 2, w_type, HC_CO_TT_SYNC, 1)) < 0)
+		return rc;
+	if (c->map_tpdo && ((rc = down(x, map, 0, w_n, 0, 1)) < 0 ||
+			    (rc = down(x, map, 1, w_map, HC_CO_MAP_POSITION, 4)) < 0 ||
+			    (rc = down(x, map, 0, w_n, 1, 1)) < 0))
+		return rc;
+	if ((rc = down(x, comm, 1, w_cob, want, 4)) < 0 ||
+	    (rc = read_back(x, comm, 1, w_cob, want, ~HC_CO_COBID_NO_RTR)) < 0 ||
+	    (rc = read_back(x, comm, 2, w_type, HC_CO_TT_SYNC, 0xff)) < 0 ||
+	    (rc = up(x, map, 0, w_n, &n)) < 0 ||
+	    (n >= 1 && (rc = up(x, map, 1, w_map, &first)) < 0))
+		return rc;
+	if (n < 1 || first != HC_CO_MAP_POSITION)
+		return hc_error_set(x->err, -EINVAL,
+				    "encoder %s (node %d): TPDO%d maps %u objects, the first "
+				    "0x%08X, but the master reads 6004h (0x%08X) at byte 0: set "
+				    "map_tpdo = yes in [encoder %s] (line %d)",
+				    c->joint, c->node_id, c->tpdo, n, first, HC_CO_MAP_POSITION,
+				    c->joint, c->line);
+	return 0;
+}
+
+static int startup_node(struct hc_canopen *co, struct hc_can *can, struct co_joint *j,
+			struct hc_error *err)
+{
+	struct sdo_job x = {.co = co, .can = can, .c = &j->cfg, .err = err};
+	int rc;
+
+	if (!j->cfg.check_sdo && !j->cfg.configure)
+		return 0;
+	if (j->cfg.configure && co->cfg.nmt_start) {
+		/* PDO parameters are written in pre-operational (CiA 301 7.3.2) */
+		struct can_frame f;
+		hc_co_nmt_frame(&f, HC_NMT_ENTER_PREOP, j->cfg.node_id);
+		rc = hc_can_send(can, &f);
+		if (rc < 0)
+			return hc_error_set(err, rc,
+					    "encoder %s (node %d): sending NMT pre-operational: %s",
+					    j->cfg.joint, j->cfg.node_id, strerror(-rc));
+	}
+	if ((j->cfg.check_sdo && (rc = check_device_type(&x, j)) < 0) ||
+	    (!j->cfg.check_sdo &&
+	     (rc = up(&x, HC_CO_OBJ_DEVICE_TYPE, 0, "device type", &j->id.device_type)) < 0) ||
+	    (rc = read_identity(&x, j)) < 0)
+		return rc;
+	if (j->cfg.check_sdo && (rc = check_scale(&x)) < 0)
+		return rc;
+	if (j->cfg.configure && (rc = configure(&x)) < 0)
+		return rc;
 	return 0;
 }
 
@@ -428,20 +685,11 @@ int hc_canopen_startup(struct hc_canopen *co, struct hc_can *can, struct hc_erro
 	int i, rc;
 
 	for (i = 0; i < co->n; i++) {
-		const struct hc_encoder_cfg *c = &co->j[i].cfg;
-		if (c->kind != HC_ENC_CANOPEN || !c->check_sdo)
+		if (co->j[i].cfg.kind != HC_ENC_CANOPEN)
 			continue;
-		rc = check_object(co, can, c, HC_CO_OBJ_RESOLUTION, (uint64_t)c->counts_per_unit,
-				  "resolution (counts per revolution)", "counts_per_rev", err);
+		rc = startup_node(co, can, &co->j[i], err);
 		if (rc < 0)
 			return rc;
-		if (c->range <= UINT32_MAX) {
-			rc = check_object(co, can, c, HC_CO_OBJ_RANGE, c->range,
-					  "total measuring range (counts)",
-					  "counts_per_rev * multiturn", err);
-			if (rc < 0)
-				return rc;
-		}
 	}
 	if (co->cfg.nmt_start)
 		for (i = 0; i < co->n; i++) {

@@ -147,4 +147,6 @@ void hc_encoder_canopen_defaults(struct hc_encoder_cfg *c, const char *joint, in
 	c->min = -INFINITY;
 	c->max = INFINITY;
 	c->heartbeat_timeout_ms = 100;
+	c->configure = 1;
+	c->heartbeat_ms = 25;
 }

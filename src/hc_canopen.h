@@ -1,8 +1,10 @@
-/* A minimal CANopen (CiA 301) master for absolute encoders (CiA 406): NMT start of the
- * configured nodes, a SYNC producer (driven by the acquisition thread, src/acq.c), the
+/* A minimal CANopen (CiA 301) master for absolute encoders (CiA 406): start-up over SDO
+ * (expedited) that checks each node against its [encoder] section (1000h device type,
+ * 6001h/6002h or 6005h), reads its identity (1018h) and configures what the master relies on
+ * (1017h heartbeat, the TPDO on every SYNC, optionally its mapping; docs/can.md), NMT start of
+ * the configured nodes, a SYNC producer (driven by the acquisition thread, src/acq.c), the
  * position value 6004h decoded from the configured TPDO, a heartbeat consumer with a timeout
- * per node, EMCY counted, and SDO expedited upload at start-up that checks resolution 6001h and
- * range 6002h against the config. Raw-mapped (non-CANopen) encoders go through the same path.
+ * per node, EMCY counted. Raw-mapped (non-CANopen) encoders go through the same path.
  *
  * The frame builders and parsers are pure (hc_canopen_frame.h). The master keeps preallocated
  * state only: after hc_canopen_create() nothing allocates. */
@@ -57,6 +59,16 @@ struct hc_canopen_bus {
 	uint64_t unexpected;	    /* frames that no configured object explains */
 };
 
+/* What a node said about itself at start-up. */
+struct hc_co_identity {
+	int read;	       /* 1: start-up read 1000h and 1018h */
+	uint32_t device_type;  /* 1000h */
+	uint32_t vendor_id;    /* 1018h:01 */
+	uint32_t product_code; /* 1018h:02; 0 when the node has no such sub-index */
+	uint32_t revision;     /* 1018h:03; likewise */
+	uint32_t serial;       /* 1018h:04; likewise */
+};
+
 struct hc_canopen;
 
 /* Build a master for the configured encoders. NULL on error (err says why). Init only. */
@@ -68,16 +80,31 @@ void hc_canopen_destroy(struct hc_canopen *co);
  * Returns the count written (at most max) or -ENOSPC. Init only. */
 int hc_canopen_filters(const struct hc_canopen *co, struct can_filter *out, int max);
 
-/* Start-up, blocking up to sdo_timeout_ms per request: for every CANopen encoder with
- * check_sdo, upload 6001h and 6002h and compare with counts_per_rev and counts_per_rev *
- * multiturn (a mismatch names the joint, the node and both values; an abort names its code);
- * then NMT start of each configured node when nmt_start. 0 or negative errno. Init only. */
+/* Start-up, blocking up to sdo_timeout_ms per request, for every CANopen encoder in turn:
+ *   check_sdo or configure: read 1000h (CiA 406, and the type the config describes: rotary
+ *     single-turn, multi-turn, linear) and 1018h:00-04 (hc_canopen_identity);
+ *   check_sdo: rotary 6001h against counts_per_rev and 6002h against counts_per_rev *
+ *     multiturn, linear 6005h:01 (nm) against counts_per_m;
+ *   configure: NMT pre-operational (when nmt_start), write 1017h = heartbeat_ms, then the
+ *     TPDO as CiA 301 orders it: 1800h:01 disabled, 1800h:02 = 1 (every SYNC), with map_tpdo
+ *     1A00h:00 = 0, 1A00h:01 = 6004h:00/32, 1A00h:00 = 1, then 1800h:01 enabled; read each
+ *     back, and the mapping (6004h must be first);
+ * then NMT start of each configured node when nmt_start. A mismatch names the joint, the
+ * node, both values and the config line of the key; an abort names the object and its code.
+ * 0 or negative errno. Init only. */
 int hc_canopen_startup(struct hc_canopen *co, struct hc_can *can, struct hc_error *err);
+
+/* Encoder i's 1000h and 1018h as start-up read them (read = 0 when it did not). Any thread
+ * once start-up returned: they do not change after. */
+void hc_canopen_identity(const struct hc_canopen *co, int i, struct hc_co_identity *out);
 
 /* One SDO expedited upload, blocking up to timeout_ms (frames for other objects are fed to
  * hc_canopen_rx meanwhile). 0, -ETIMEDOUT, or -EPROTO with *abort set. Init only. */
 int hc_canopen_sdo_upload(struct hc_canopen *co, struct hc_can *can, int node, uint16_t index,
 			  uint8_t sub, int timeout_ms, uint32_t *value, uint32_t *abort);
+/* One SDO expedited download of size 1..4 bytes, likewise. Init only. */
+int hc_canopen_sdo_download(struct hc_canopen *co, struct hc_can *can, int node, uint16_t index,
+			    uint8_t sub, uint32_t value, int size, int timeout_ms, uint32_t *abort);
 
 /* SYNC number sync is about to go out; mono_ns and real_ns are the clocks read just before
  * sending it (CLOCK_MONOTONIC, CLOCK_REALTIME). Joints still waiting for the previous one count

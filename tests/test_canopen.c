@@ -285,6 +285,7 @@ START_TEST(reboot_after_startup_restarts_node)
 
 	two_encoders(&c);
 	c.enc[0].check_sdo = c.enc[1].check_sdo = 0;
+	c.enc[0].configure = c.enc[1].configure = 0; /* no SDO at all */
 	co = hc_canopen_create(&c, &err);
 	snprintf(o.name, sizeof(o.name), "%s", bus);
 	can = hc_can_open(&o, NULL, 0, &err);
@@ -397,6 +398,7 @@ START_TEST(startup_resolution_mismatch_named)
 
 	two_encoders(&c);
 	c.enc[0].line = 12;
+	c.enc[0].line_scale = 14; /* the key's line, not the section's */
 	setup_open(&s, &c);
 	s.nt.node[0] = node(2, 8192, 8192, 20); /* the config says 4096 */
 	s.nt.node[1] = node(3, 8192, 8192 * 16, 20);
@@ -404,7 +406,7 @@ START_TEST(startup_resolution_mismatch_named)
 	node_thread_start(&s.nt, s.bus);
 	ck_assert_int_eq(hc_canopen_startup(s.co, s.can, &err), -EINVAL);
 	ck_assert_msg(strstr(err.msg, "encoder q2 (node 2): resolution (counts per revolution) "
-				      "6001h = 8192, but the config (line 12) says counts_per_rev "
+				      "6001h = 8192, but the config (line 14) says counts_per_rev "
 				      "= 4096"),
 		      "%s", err.msg);
 	setup_close(&s);
@@ -447,7 +449,7 @@ START_TEST(startup_silent_node_times_out)
 	node_thread_start(&s.nt, s.bus);
 	ck_assert_int_eq(hc_canopen_startup(s.co, s.can, &err), -ETIMEDOUT);
 	ck_assert_msg(strstr(err.msg, "encoder q2 (node 2): no SDO answer to the upload of "
-				      "6001h:00") &&
+				      "1000h:00 (device type)") &&
 			  strstr(err.msg, "within 100 ms"),
 		      "%s", err.msg);
 	setup_close(&s);
@@ -723,7 +725,7 @@ START_TEST(config_raw_range_must_fit_width)
 		       "[encoder q3]\ncan_id = 0x1a0\nwidth_bits = 12\ncounts_per_rev = 8192\n");
 
 	ck_assert_int_lt(parse_conf(t, &c, &err), 0);
-	ck_assert_msg(strstr(err.msg, "t.conf:16: [encoder q3] counts_per_rev * multiturn = 8192 "
+	ck_assert_msg(strstr(err.msg, "t.conf:18: [encoder q3] counts_per_rev * multiturn = 8192 "
 				      "does not fit width_bits = 12"),
 		      "%s", err.msg);
 	free(t);

@@ -52,13 +52,23 @@ struct hc_encoder_cfg {
 	double offset;		  /* rad or m, added after direction and scale */
 	int direction;		  /* 1 or -1 */
 	int unwrap;		  /* 1: continuous value across wraps; 0: value from raw alone */
-	int check_sdo;		  /* CANopen rotary: check 6001h/6002h at start-up */
+	int check_sdo;		  /* CANopen: check 1000h and 6001h/6002h or 6005h at start-up */
 	double min, max;	  /* joint limits (rad or m, +-inf): place the first sample */
 	int heartbeat_timeout_ms; /* CANopen: heartbeat; raw: frame age before "stale" */
+	int configure;		  /* CANopen: write 1017h and the TPDO at start-up (docs/can.md) */
+	int heartbeat_ms;	  /* CANopen: the producer heartbeat time written to 1017h */
+	int map_tpdo;		  /* CANopen: also write the TPDO's mapping (6004h alone) */
+	/* config lines of the keys the start-up checks name (the section's when not given) */
+	int line_scale;	    /* counts_per_rev or counts_per_m */
+	int line_multiturn; /* multiturn */
+	int line_heartbeat; /* heartbeat_ms */
+	int line_tpdo;	    /* tpdo */
+	int line_node;	    /* node_id */
 };
 
 /* Fill c for a CANopen node with 6004h in TPDO tpdo (helper for tests and the simulated
- * cell); scale/offset keys keep their defaults (direction 1, unwrap on). Any thread. */
+ * cell); the other keys keep their defaults (direction 1, unwrap on, configure on with a
+ * 25 ms heartbeat, 100 ms timeout). Any thread. */
 void hc_encoder_canopen_defaults(struct hc_encoder_cfg *c, const char *joint, int node_id,
 				 double counts_per_rev, uint32_t multiturn);
 

@@ -21,6 +21,11 @@ struct hc_sim_joint_cfg {
 	double offset;	    /* constant: link minus encoder, rad or m */
 	double sigma;	    /* per-move error the encoder does not see, 1 sigma */
 	double servo_sigma; /* where the servo stops around the target (seen), 1 sigma */
+	/* the simulated encoder node at power-on (src/sim/hc_canopen_node.h) */
+	int encoder_heartbeat_ms;    /* 1017h; -1: a quarter of the [encoder] timeout */
+	int encoder_tpdo_type;	     /* 1800h:02: 1 (every SYNC), 254 or 255 (event timer) */
+	int encoder_event_timer_ms;  /* 1800h:05 */
+	int encoder_map_error_first; /* 1A00h: 1001h then 6004h (the position at byte 1) */
 };
 
 struct hc_sim_sensor_cfg {

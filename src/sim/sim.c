@@ -127,6 +127,22 @@ static void on_sync(void *ctx, struct hc_co_node *node, uint32_t sync_count)
 		}
 }
 
+/* An SDO upload of 6004h or an event-timer TPDO: the joint's position at this moment. */
+static void sample_now(void *ctx, struct hc_co_node *node)
+{
+	struct hc_sim *s = ctx;
+	struct hc_sim_pose p;
+	int i;
+
+	for (i = 0; i < s->n_nodes; i++)
+		if (s->nodes[i] == node) {
+			const struct hc_encoder_cfg *e = &s->cfg.can.enc[s->enc_of_node[i]];
+			hc_sim_robot_pose(s->robot, mono_ns(), &p);
+			hc_co_node_set_position(node,
+						hc_sim_encoder_counts(e, p.q_enc[e->joint_index]));
+		}
+}
+
 static void *can_main(void *arg)
 {
 	struct hc_sim *s = arg;
@@ -172,17 +188,43 @@ static int encoders_start(struct hc_sim *s, struct hc_error *err)
 					    "%s:%d: [encoder %s]: range %" PRIu64
 					    " counts does not fit 6002h (UNSIGNED32)",
 					    s->cfg.path, e->line, e->joint, e->range);
+		const struct hc_sim_joint_cfg *sj = &s->cfg.sim.joint[e->joint_index];
 		nc.node_id = e->node_id;
 		nc.tpdo = e->tpdo;
-		nc.resolution = (uint32_t)e->counts_per_unit;
-		nc.range = (uint32_t)e->range;
-		nc.heartbeat_ms =
-		    e->heartbeat_timeout_ms / 4 > 10 ? e->heartbeat_timeout_ms / 4 : 10;
+		if (e->prismatic) {
+			/* a CiA 406 linear encoder states its step in nm (6005h:01) */
+			double step = 1e9 / e->counts_per_unit;
+			nc.linear = 1;
+			nc.step_nm = (uint32_t)nearbyint(step);
+			if (nc.step_nm == 0 || fabs(nc.step_nm / step - 1.0) > 1e-9)
+				return hc_error_set(err, -EINVAL,
+						    "%s:%d: [encoder %s]: counts_per_m = %g is a "
+						    "step of %g nm: the simulated linear encoder "
+						    "has a whole number of nm (6005h:01)",
+						    s->cfg.path, e->line_scale, e->joint,
+						    e->counts_per_unit, step);
+		} else {
+			nc.resolution = (uint32_t)e->counts_per_unit;
+			nc.range = (uint32_t)e->range;
+		}
+		nc.heartbeat_ms = sj->encoder_heartbeat_ms >= 0	     ? sj->encoder_heartbeat_ms
+				  : e->heartbeat_timeout_ms / 4 > 10 ? e->heartbeat_timeout_ms / 4
+								     : 10;
+		nc.tpdo_type = sj->encoder_tpdo_type;
+		nc.event_timer_ms = sj->encoder_event_timer_ms;
+		if (sj->encoder_map_error_first) {
+			nc.n_map = 2;
+			nc.map[0] = 0x10010008u;
+			nc.map[1] = HC_CO_MAP_POSITION;
+		}
 		nc.autostart = !cc->nmt_start;
 		s->nodes[i] = hc_co_node_create(&nc);
 		if (!s->nodes[i])
-			return hc_error_set(err, -EINVAL, "[encoder %s]: node %d: bad node config",
-					    e->joint, e->node_id);
+			return hc_error_set(err, -EINVAL,
+					    "[encoder %s]: node %d: bad node config (is [sim joint "
+					    "%s] encoder_tpdo_type 1-240, 254 or 255?)",
+					    e->joint, e->node_id, e->joint);
+		hc_co_node_set_sampler(s->nodes[i], sample_now, s);
 		s->enc_of_node[i] = i;
 		s->n_nodes++;
 		filt[nf].can_id = (canid_t)HC_CO_SDO_RX(e->node_id);
