@@ -437,7 +437,7 @@ static int sdo_failed(struct sdo_job *x, int rc, int download, uint16_t index, u
 	char val[24] = "";
 
 	if (download)
-		snprintf(val, sizeof(val), " = %u", value);
+		snprintf(val, sizeof(val), value > 0xffff ? " = 0x%08X" : " = %u", value);
 	if (rc == -ETIMEDOUT)
 		return hc_error_set(
 		    x->err, rc,

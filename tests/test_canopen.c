@@ -534,6 +534,388 @@ START_TEST(node_emulator_frames)
 }
 END_TEST
 
+/* One SDO request and the one answer it must get. */
+static void exchange(struct hc_co_node *n, const char *req, const char *ans)
+{
+	struct can_frame in = frame_of(req), out[4];
+
+	ck_assert_msg(hc_co_node_handle(n, &in, out, 4) == 1, "no answer to %s", req);
+	expect_frame(&out[0], ans);
+}
+
+/* A segmented upload of index:sub, reassembled. */
+static void upload_segmented(struct hc_co_node *n, uint16_t index, char *buf, size_t len)
+{
+	struct can_frame in, out[4];
+	size_t at = 0;
+	int t = 0, last = 0;
+
+	hc_co_sdo_upload_request(&in, 5, index, 0);
+	ck_assert_int_eq(hc_co_node_handle(n, &in, out, 4), 1);
+	ck_assert_uint_eq(out[0].data[0], 0x41); /* segmented, size indicated */
+	while (!last) {
+		int k;
+		memset(&in, 0, sizeof(in));
+		in.can_id = 0x605;
+		in.can_dlc = 8;
+		in.data[0] = (uint8_t)(0x60 | t << 4);
+		ck_assert_int_eq(hc_co_node_handle(n, &in, out, 4), 1);
+		ck_assert_uint_eq(out[0].data[0] & 0xf0, t << 4);
+		k = 7 - ((out[0].data[0] >> 1) & 7);
+		last = out[0].data[0] & 1;
+		ck_assert_uint_lt(at + (size_t)k, len);
+		memcpy(buf + at, &out[0].data[1], (size_t)k);
+		at += (size_t)k;
+		t ^= 1;
+	}
+	buf[at] = '\0';
+}
+
+static int sampled;
+static void sample_fixed(void *ctx, struct hc_co_node *n)
+{
+	(void)ctx;
+	sampled++;
+	hc_co_node_set_position(n, 0x1234 + (uint32_t)sampled);
+}
+
+START_TEST(node_object_dictionary)
+{
+	struct hc_co_node *n = node(5, 4096, 4096 * 4, 50);
+	struct can_frame in, out[4];
+	char name[64];
+
+	hc_co_node_boot(n, 0, out, 4);
+	/* CiA 301 objects: device type (multi-turn), error register, heartbeat, identity */
+	exchange(n, "605#4000100000000000", "585#4300100096010200");
+	exchange(n, "605#4001100000000000", "585#4F01100000000000");
+	exchange(n, "605#4017100000000000", "585#4B17100032000000");
+	exchange(n, "605#4018100000000000", "585#4F18100004000000");
+	exchange(n, "605#4018100100000000", "585#4318100100000000");
+	exchange(n, "605#4018100200000000", "585#4318100202000604");
+	exchange(n, "605#4018100300000000", "585#4318100300000100");
+	exchange(n, "605#4018100400000000", "585#4318100405004348");
+	exchange(n, "605#4018100500000000", "585#8018100511000906");
+	/* the TPDO: COB-ID 0x185, every SYNC, 6004h alone; TPDO2's objects do not exist */
+	exchange(n, "605#4000180000000000", "585#4F00180005000000");
+	exchange(n, "605#4000180100000000", "585#4300180185010000");
+	exchange(n, "605#4000180200000000", "585#4F00180201000000");
+	exchange(n, "605#4000180400000000", "585#8000180411000906");
+	exchange(n, "605#4000180500000000", "585#4B00180500000000");
+	exchange(n, "605#4001180100000000", "585#8001180100000206");
+	exchange(n, "605#40001A0000000000", "585#4F001A0001000000");
+	exchange(n, "605#40001A0100000000", "585#43001A0120000460");
+	/* CiA 406: 6001h, 6002h on a rotary node; no 6005h */
+	exchange(n, "605#4002600000000000", "585#4302600000400000");
+	exchange(n, "605#4005600000000000", "585#8005600000000206");
+	/* 6004h is the joint's position when it is read, before any SYNC */
+	hc_co_node_set_sampler(n, sample_fixed, NULL);
+	sampled = 0;
+	exchange(n, "605#4004600000000000", "585#4304600035120000");
+	ck_assert_int_eq(sampled, 1);
+	/* segmented upload of the device name; a wrong toggle is aborted */
+	upload_segmented(n, 0x1008, name, sizeof(name));
+	ck_assert_str_eq(name, "headcal simulated CiA 406 encoder");
+	exchange(n, "605#4008100000000000", "585#4108100021000000");
+	exchange(n, "605#7000000000000000", "585#8008100000000305");
+	/* writes: read-only objects, wrong length, block transfers */
+	exchange(n, "605#2301600000100000", "585#8001600002000106");
+	exchange(n, "605#2317100014000000", "585#8017100012000706");
+	exchange(n, "605#C000100000000000", "585#8000100001000405");
+	/* 1017h: expedited, then segmented (2 bytes in one segment) */
+	exchange(n, "605#2B17100014000000", "585#6017100000000000");
+	ck_assert_int_eq(hc_co_node_heartbeat_ms(n), 20);
+	exchange(n, "605#2117100002000000", "585#6017100000000000");
+	exchange(n, "605#0B64000000000000", "585#2000000000000000");
+	ck_assert_int_eq(hc_co_node_heartbeat_ms(n), 100);
+	/* the PDO's order: its COB-ID changes only while disabled, its mapping likewise */
+	exchange(n, "605#2300180185020000", "585#8000180130000906");
+	exchange(n, "605#2F001A0000000000", "585#80001A0000000106");
+	exchange(n, "605#2300180185010080", "585#6000180100000000"); /* disable */
+	exchange(n, "605#23001A0108000110", "585#80001A0100000106"); /* 00h first */
+	exchange(n, "605#2F001A0000000000", "585#60001A0000000000");
+	exchange(n, "605#23001A0120000360", "585#80001A0141000406"); /* 6003h: not mappable */
+	exchange(n, "605#23001A0108000110", "585#60001A0100000000"); /* 1001h:00, 8 bits */
+	exchange(n, "605#23001A0220000460", "585#60001A0200000000"); /* 6004h:00, 32 bits */
+	exchange(n, "605#2F001A0003000000", "585#80001A0041000406"); /* entry 3 is empty */
+	exchange(n, "605#2F001A0002000000", "585#60001A0000000000");
+	exchange(n, "605#2300180185020080", "585#6000180100000000");
+	exchange(n, "605#2300180185020000", "585#6000180100000000"); /* enable on 0x285 */
+	exchange(n, "605#2F00180203000000", "585#6000180200000000"); /* every 3rd SYNC */
+	exchange(n, "605#2F001802F5000000", "585#8000180230000906"); /* 245: reserved */
+	/* operational: the PDO's objects refuse writes; 1017h does not */
+	in = frame_of("000#0105");
+	hc_co_node_handle(n, &in, out, 4);
+	exchange(n, "605#2F00180201000000", "585#8000180222000008");
+	exchange(n, "605#2B17100032000000", "585#6017100000000000");
+	hc_co_node_set_sampler(n, NULL, NULL);
+	hc_co_node_set_position(n, 0x1234);
+	in = frame_of("080#");
+	ck_assert_int_eq(hc_co_node_handle(n, &in, out, 4), 0);
+	ck_assert_int_eq(hc_co_node_handle(n, &in, out, 4), 0);
+	ck_assert_int_eq(hc_co_node_handle(n, &in, out, 4), 1);
+	expect_frame(&out[0], "285#0034120000");
+	/* a reset restores the power-on values */
+	in = frame_of("000#8205");
+	ck_assert_int_eq(hc_co_node_handle(n, &in, out, 4), 1);
+	exchange(n, "605#4000180100000000", "585#4300180185010000");
+	exchange(n, "605#40001A0000000000", "585#4F001A0001000000");
+	hc_co_node_destroy(n);
+}
+END_TEST
+
+START_TEST(node_heartbeat_and_event_timer)
+{
+	struct hc_co_node_cfg nc;
+	struct hc_co_node *n;
+	struct can_frame in, out[4];
+
+	/* as encoders ship: no heartbeat, TPDO on a 100 ms event timer */
+	hc_co_node_factory_cfg(&nc, 7, 0);
+	n = hc_co_node_create(&nc);
+	ck_assert_ptr_nonnull(n);
+	hc_co_node_boot(n, 0, out, 4);
+	ck_assert_int_eq(hc_co_node_tick(n, 0, out, 4), 0);
+	ck_assert(hc_co_node_next_due(n) == INT64_MAX); /* pre-operational, no heartbeat */
+	/* the heartbeat follows 1017h from the write on */
+	exchange(n, "607#2B17100014000000", "587#6017100000000000");
+	ck_assert(hc_co_node_next_due(n) == 0);
+	ck_assert_int_eq(hc_co_node_tick(n, 10 * MS, out, 4), 0);
+	ck_assert(hc_co_node_next_due(n) == 30 * MS);
+	ck_assert_int_eq(hc_co_node_tick(n, 30 * MS, out, 4), 1);
+	expect_frame(&out[0], "707#7F");
+	/* operational: a TPDO every 100 ms without SYNC, none on SYNC */
+	in = frame_of("000#0107");
+	hc_co_node_handle(n, &in, out, 4);
+	hc_co_node_set_sampler(n, sample_fixed, NULL);
+	sampled = 0;
+	ck_assert_int_eq(hc_co_node_tick(n, 40 * MS, out, 4), 0);
+	in = frame_of("080#");
+	ck_assert_int_eq(hc_co_node_handle(n, &in, out, 4), 0);
+	ck_assert_int_eq(hc_co_node_tick(n, 139 * MS, out, 4), 1); /* the heartbeat at 130 */
+	expect_frame(&out[0], "707#05");
+	ck_assert_int_eq(hc_co_node_tick(n, 140 * MS, out, 4), 1);
+	expect_frame(&out[0], "187#35120000"); /* sampled at that moment */
+	/* heartbeat off again */
+	exchange(n, "607#2B17100000000000", "587#6017100000000000");
+	ck_assert_int_eq(hc_co_node_tick(n, 141 * MS, out, 4), 0);
+	ck_assert(hc_co_node_next_due(n) == 240 * MS);
+	hc_co_node_destroy(n);
+
+	/* a linear encoder: its own device type and 6005h, no 6001h/6002h */
+	hc_co_node_factory_cfg(&nc, 8, 1);
+	n = hc_co_node_create(&nc);
+	hc_co_node_boot(n, 0, out, 4);
+	exchange(n, "608#4000100000000000", "588#4300100096010800");
+	exchange(n, "608#4005600000000000", "588#4F05600001000000");
+	exchange(n, "608#4005600100000000", "588#43056001E8030000");
+	exchange(n, "608#4001600000000000", "588#8001600000000206");
+	exchange(n, "608#4002600000000000", "588#8002600000000206");
+	hc_co_node_destroy(n);
+}
+END_TEST
+
+static struct hc_co_node *factory_node(int id, uint32_t res, uint32_t range)
+{
+	struct hc_co_node_cfg nc;
+	struct hc_co_node *n;
+
+	hc_co_node_factory_cfg(&nc, id, 0);
+	nc.resolution = res;
+	nc.range = range;
+	n = hc_co_node_create(&nc);
+	ck_assert_ptr_nonnull(n);
+	return n;
+}
+
+/* Feed what arrives for ms milliseconds, sending a SYNC every 10 ms. */
+static void run_syncs(struct setup *s, int ms)
+{
+	int64_t end = mono() + ms * MS, next = 0;
+	uint32_t sync = 0;
+
+	while (mono() < end) {
+		struct pollfd p = {.fd = hc_can_fd(s->can), .events = POLLIN};
+		struct hc_can_rx rx;
+		if (mono() >= next) {
+			struct can_frame f;
+			hc_co_sync_frame(&f);
+			hc_canopen_sync_sent(s->co, ++sync, mono(), 0);
+			hc_can_send(s->can, &f);
+			next = mono() + 10 * MS;
+		}
+		hc_can_flush(s->can);
+		poll(&p, 1, 5);
+		while (hc_can_recv(s->can, &rx) == 1)
+			hc_canopen_rx(s->co, &rx, mono());
+		hc_canopen_tick(s->co, mono());
+	}
+}
+
+START_TEST(startup_configures_factory_nodes)
+{
+	struct hc_can_cfg c;
+	struct setup s = {0};
+	struct hc_error err = {0};
+	struct hc_joint_state q2, q3;
+	struct hc_co_identity id;
+
+	two_encoders(&c);
+	c.enc[1].heartbeat_ms = 12;
+	setup_open(&s, &c);
+	s.nt.node[0] = factory_node(2, 4096, 4096);
+	s.nt.node[1] = factory_node(3, 8192, 8192 * 16);
+	s.nt.n = 2;
+	node_thread_start(&s.nt, s.bus);
+	ck_assert_msg(hc_canopen_startup(s.co, s.can, &err) == 0, "%s", err.msg);
+	run_syncs(&s, 300);
+	hc_canopen_joint(s.co, 0, &q2);
+	hc_canopen_joint(s.co, 1, &q3);
+	/* heartbeats (25 and 12 ms, from off) and TPDOs on SYNC (from a 100 ms event timer) */
+	ck_assert_msg(q2.flags & HC_JS_HEARTBEAT, "q2 flags 0x%x", q2.flags);
+	ck_assert_msg(q3.flags & HC_JS_HEARTBEAT, "q3 flags 0x%x", q3.flags);
+	ck_assert_int_eq(q2.nmt_state, HC_NMT_OPERATIONAL);
+	ck_assert_uint_gt(q2.samples, 10);
+	ck_assert_uint_gt(q3.samples, 10);
+	hc_canopen_identity(s.co, 0, &id);
+	ck_assert_int_eq(id.read, 1);
+	ck_assert_uint_eq(id.device_type, 0x00010196);
+	ck_assert_uint_eq(id.product_code, 0x04060001);
+	ck_assert_uint_eq(id.revision, 0x00010000);
+	ck_assert_uint_eq(id.serial, 0x48430002);
+	hc_canopen_identity(s.co, 1, &id);
+	ck_assert_uint_eq(id.device_type, 0x00020196);
+	ck_assert_int_eq(node_thread_stop(&s.nt), 0);
+	s.nt.n = 0;
+	hc_can_close(s.can);
+	hc_canopen_destroy(s.co);
+	remove_bus(s.bus);
+}
+END_TEST
+
+START_TEST(startup_maps_the_tpdo_when_asked)
+{
+	struct hc_can_cfg c;
+	struct hc_error err = {0};
+	struct hc_co_node_cfg nc;
+	int map;
+
+	for (map = 0; map <= 1; map++) {
+		struct setup s = {0};
+		two_encoders(&c);
+		c.n_encoders = 1;
+		c.enc[0].map_tpdo = map;
+		c.enc[0].line = 12;
+		setup_open(&s, &c);
+		hc_co_node_factory_cfg(&nc, 2, 0);
+		nc.resolution = nc.range = 4096;
+		nc.n_map = 2; /* the error register first: the position at byte 1 */
+		nc.map[0] = 0x10010008;
+		nc.map[1] = HC_CO_MAP_POSITION;
+		s.nt.node[0] = hc_co_node_create(&nc);
+		s.nt.n = 1;
+		node_thread_start(&s.nt, s.bus);
+		if (!map) {
+			ck_assert_int_eq(hc_canopen_startup(s.co, s.can, &err), -EINVAL);
+			ck_assert_msg(strstr(err.msg,
+					     "encoder q2 (node 2): TPDO1 maps 2 objects, the "
+					     "first 0x10010008") &&
+					  strstr(err.msg, "set map_tpdo = yes in [encoder q2] "
+							  "(line 12)"),
+				      "%s", err.msg);
+		} else {
+			ck_assert_msg(hc_canopen_startup(s.co, s.can, &err) == 0, "%s", err.msg);
+		}
+		setup_close(&s);
+	}
+}
+END_TEST
+
+START_TEST(startup_device_type_and_linear_step_checked)
+{
+	struct hc_can_cfg c;
+	struct setup s = {0}, t = {0};
+	struct hc_error err = {0};
+	struct hc_co_node_cfg nc;
+
+	/* the config says single-turn (multiturn = 1 at line 15); the node is multi-turn */
+	two_encoders(&c);
+	c.n_encoders = 1;
+	c.enc[0].line_multiturn = 15;
+	setup_open(&s, &c);
+	s.nt.node[0] = node(2, 4096, 4096 * 16, 20);
+	s.nt.n = 1;
+	node_thread_start(&s.nt, s.bus);
+	ck_assert_int_eq(hc_canopen_startup(s.co, s.can, &err), -EINVAL);
+	ck_assert_msg(strstr(err.msg, "encoder q2 (node 2): device type 1000h = 0x00020196 (CiA "
+				      "406 multi-turn absolute rotary encoder), but the config "
+				      "(line 15) describes a single-turn rotary encoder"),
+		      "%s", err.msg);
+	setup_close(&s);
+
+	/* a linear encoder: 6005h:01 = 500 nm, the config says 1e6 counts per metre */
+	two_encoders(&c);
+	c.n_encoders = 1;
+	c.enc[0].prismatic = 1;
+	c.enc[0].counts_per_unit = 1e6;
+	c.enc[0].multiturn = 0;
+	c.enc[0].range = 0;
+	c.enc[0].line_scale = 31;
+	memset(&err, 0, sizeof(err));
+	setup_open(&t, &c);
+	hc_co_node_factory_cfg(&nc, 2, 1);
+	nc.step_nm = 500;
+	t.nt.node[0] = hc_co_node_create(&nc);
+	t.nt.n = 1;
+	node_thread_start(&t.nt, t.bus);
+	ck_assert_int_eq(hc_canopen_startup(t.co, t.can, &err), -EINVAL);
+	ck_assert_msg(strstr(err.msg, "encoder q2 (node 2): measuring step 6005h:01 = 500 nm "
+				      "(2000000 counts per metre), but the config (line 31) says "
+				      "counts_per_m = 1000000 (a step of 1000 nm)"),
+		      "%s", err.msg);
+	setup_close(&t);
+}
+END_TEST
+
+START_TEST(startup_refusal_named)
+{
+	struct hc_can_cfg c;
+	struct setup s = {0};
+	struct hc_error err = {0};
+	struct hc_co_node_cfg nc;
+
+	/* a PLC started the node and the master does not send NMT: the PDO cannot change */
+	two_encoders(&c);
+	c.n_encoders = 1;
+	c.nmt_start = 0;
+	setup_open(&s, &c);
+	hc_co_node_factory_cfg(&nc, 2, 0);
+	nc.resolution = nc.range = 4096;
+	nc.autostart = 1;
+	s.nt.node[0] = hc_co_node_create(&nc);
+	s.nt.n = 1;
+	node_thread_start(&s.nt, s.bus);
+	ck_assert_int_eq(hc_canopen_startup(s.co, s.can, &err), -EPROTO);
+	ck_assert_msg(strstr(err.msg, "encoder q2 (node 2): SDO download of 1800h:01 (TPDO1 "
+				      "COB-ID) = 0x80000182 aborted, code 0x08000022: data cannot "
+				      "be transferred or stored to the application because of the "
+				      "present device state"),
+		      "%s", err.msg);
+	setup_close(&s);
+	/* configure = no: the same node passes the checks alone */
+	memset(&s, 0, sizeof(s));
+	memset(&err, 0, sizeof(err));
+	c.enc[0].configure = 0;
+	setup_open(&s, &c);
+	nc.tpdo_type = 1;
+	s.nt.node[0] = hc_co_node_create(&nc);
+	s.nt.n = 1;
+	node_thread_start(&s.nt, s.bus);
+	ck_assert_msg(hc_canopen_startup(s.co, s.can, &err) == 0, "%s", err.msg);
+	setup_close(&s);
+}
+END_TEST
+
 /* ---- config ---- */
 
 static const char *conf = "[robot]\n"		    /* 1 */
@@ -627,7 +1009,17 @@ START_TEST(config_parses)
 	ck_assert_double_eq_tol(e->offset, -12.5 * DEG, 1e-15);
 	ck_assert_double_eq_tol(e->max, 140 * DEG, 1e-15);
 	ck_assert_int_eq(e->line, 12);
+	/* the start-up's defaults, and the lines its messages name */
+	ck_assert_int_eq(e->check_sdo, 1);
+	ck_assert_int_eq(e->configure, 1);
+	ck_assert_int_eq(e->heartbeat_ms, 25);
+	ck_assert_int_eq(e->map_tpdo, 0);
+	ck_assert_int_eq(e->line_node, 13);
+	ck_assert_int_eq(e->line_scale, 14);
+	ck_assert_int_eq(e->line_multiturn, 14);
+	ck_assert_int_eq(e->line_heartbeat, 12);
 	e = &c.enc[1];
+	ck_assert_int_eq(e->line_scale, 21);
 	ck_assert_int_eq(e->kind, HC_ENC_RAW);
 	ck_assert_int_eq(e->prismatic, 1);
 	ck_assert_uint_eq(e->map.can_id, 0x1a0);
@@ -662,6 +1054,13 @@ END_TEST
 
 START_TEST(config_errors_name_file_and_line)
 {
+	/* the configuring keys: CANopen only, the heartbeat inside its timeout */
+	expect_error("signed = yes\n", "signed = yes\nconfigure = no\n",
+		     "t.conf:21: [encoder q1] configure is for a CANopen encoder (node_id)");
+	expect_error("node_id = 2\n", "node_id = 2\nheartbeat_ms = 100\n",
+		     "t.conf:14: [encoder q2] heartbeat_ms = 100 is not below "
+		     "heartbeat_timeout_ms = 100");
+	expect_error("node_id = 2\n", "node_id = 2\nmap_tpdo = maybe\n", "t.conf:14:");
 	expect_error("interface = can0\n", "", "t.conf:9: [can] missing 'interface'");
 	expect_error("interface = can0", "backend = local",
 		     "t.conf:10: [can] backend = local needs 'bus'");
@@ -787,6 +1186,8 @@ static Suite *suite(void)
 
 	tcase_add_test(t, recorded_session);
 	tcase_add_test(t, node_emulator_frames);
+	tcase_add_test(t, node_object_dictionary);
+	tcase_add_test(t, node_heartbeat_and_event_timer);
 	tcase_add_test(b, local_bus_semantics);
 	tcase_add_test(b, reboot_after_startup_restarts_node);
 	tcase_add_test(b, startup_checks_and_starts);
@@ -794,6 +1195,10 @@ static Suite *suite(void)
 	tcase_add_test(b, startup_range_mismatch_named);
 	tcase_add_test(b, startup_silent_node_times_out);
 	tcase_add_test(b, sdo_abort_code_named);
+	tcase_add_test(b, startup_configures_factory_nodes);
+	tcase_add_test(b, startup_maps_the_tpdo_when_asked);
+	tcase_add_test(b, startup_device_type_and_linear_step_checked);
+	tcase_add_test(b, startup_refusal_named);
 	tcase_set_timeout(b, 30);
 	tcase_add_test(cfg, config_parses);
 	tcase_add_test(cfg, config_local_backend);
