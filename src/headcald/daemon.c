@@ -946,6 +946,7 @@ static int open_can(struct hcd *d, struct hc_error *err)
 	rc = hc_canopen_startup(d->co, d->can, err);
 	if (rc < 0)
 		return rc;
+	hcd_log_encoders(d);
 	hc_acq_cfg_from_can(&ac, c);
 	d->acq = hc_acq_create(&ac, d->can, d->co, err);
 	if (!d->acq)

@@ -105,6 +105,8 @@ int64_t hcd_utime(void);
 /* Build the evaluation input from the cycle's record, run it, and make the JSON result.
  * 0, or a negative errno with err (the evaluation's refusal). */
 int hcd_compute(struct hcd *d, struct hc_error *err);
+/* Log each CANopen encoder's identity as start-up read it (1000h, 1018h). */
+void hcd_log_encoders(const struct hcd *d);
 /* Publish the last computed result as headcal_result_t. */
 void hcd_publish_result(struct hcd *d);
 /* Plan the axes asked into d->plan and the cycle's plan event. */

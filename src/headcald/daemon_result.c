@@ -208,6 +208,57 @@ static int64_t sensor_raw(const struct hcd *d, int a, double axis_m)
 	return llround((c->direction * axis_m - c->fmt.offset) / c->fmt.scale);
 }
 
+/* ---- the encoders a result was measured with (1000h, 1018h: src/hc_canopen.h) ---- */
+
+void hcd_log_encoders(const struct hcd *d)
+{
+	int i;
+
+	for (i = 0; d->co && i < hc_canopen_joint_count(d->co); i++) {
+		struct hc_co_identity id;
+		hc_canopen_identity(d->co, i, &id);
+		if (id.read)
+			hc_log(HC_LOG_INFO,
+			       "encoder %s: %s, vendor 0x%08X, product 0x%08X, revision 0x%08X, "
+			       "serial 0x%08X",
+			       hc_canopen_joint_name(d->co, i), hc_co_device_type_name(id.device_type),
+			       id.vendor_id, id.product_code, id.revision, id.serial);
+	}
+}
+
+static struct json_object *jhex(uint32_t v)
+{
+	char buf[12];
+
+	snprintf(buf, sizeof(buf), "0x%08X", v);
+	return json_object_new_string(buf);
+}
+
+static struct json_object *encoders_json(const struct hcd *d)
+{
+	struct json_object *a = json_object_new_array();
+	int i;
+
+	for (i = 0; d->co && i < hc_canopen_joint_count(d->co); i++) {
+		struct hc_co_identity id;
+		struct json_object *e;
+		hc_canopen_identity(d->co, i, &id);
+		if (!id.read)
+			continue;
+		e = json_object_new_object();
+		json_object_object_add(e, "joint",
+				       json_object_new_string(hc_canopen_joint_name(d->co, i)));
+		json_object_object_add(e, "node_id", json_object_new_int(d->cfg.can.enc[i].node_id));
+		json_object_object_add(e, "device_type", jhex(id.device_type));
+		json_object_object_add(e, "vendor_id", jhex(id.vendor_id));
+		json_object_object_add(e, "product_code", jhex(id.product_code));
+		json_object_object_add(e, "revision", jhex(id.revision));
+		json_object_object_add(e, "serial", jhex(id.serial));
+		json_object_array_add(a, e);
+	}
+	return a;
+}
+
 int hcd_compute(struct hcd *d, struct hc_error *err)
 {
 	const struct hc_robot *r = &d->cfg.robot;
@@ -260,6 +311,7 @@ int hcd_compute(struct hcd *d, struct hc_error *err)
 	json_object_object_add(o, "version", json_object_new_string(HEADCAL_VERSION));
 	json_object_object_add(o, "frame", json_object_new_string("robot-nominal"));
 	json_object_object_add(o, "frame_note", json_object_new_string(HC_EVAL_FRAME_NOTE));
+	json_object_object_add(o, "encoders", encoders_json(d));
 	json_object_object_add(
 	    o, "duration_s",
 	    json_object_new_double((rec->finished_ns ? rec->finished_ns : hcd_mono_ns()) / 1e9 -

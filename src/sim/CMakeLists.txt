@@ -12,3 +12,14 @@ add_library(headcal_sim STATIC
             sim_session.c)  # the cell and headcald together (demo, e2e tests)
 target_include_directories(headcal_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(headcal_sim PUBLIC headcal_core)
+
+# The simulated encoder's EDS files, written from the node's object dictionary (one source),
+# installed for CANopen tools in /usr/share/headcal/ (docs/can.md).
+add_executable(headcal_eds canopen_eds.c)
+target_link_libraries(headcal_eds PRIVATE headcal_sim)
+set(HEADCAL_EDS_FILES ${CMAKE_CURRENT_BINARY_DIR}/headcal-encoder-rotary.eds
+                      ${CMAKE_CURRENT_BINARY_DIR}/headcal-encoder-linear.eds)
+add_custom_command(OUTPUT ${HEADCAL_EDS_FILES} COMMAND headcal_eds ${CMAKE_CURRENT_BINARY_DIR}
+                   DEPENDS headcal_eds COMMENT "EDS files of the simulated encoder")
+add_custom_target(headcal_eds_files ALL DEPENDS ${HEADCAL_EDS_FILES})
+install(FILES ${HEADCAL_EDS_FILES} DESTINATION ${CMAKE_INSTALL_DATADIR}/headcal)

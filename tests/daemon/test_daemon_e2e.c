@@ -219,6 +219,10 @@ static void make_cell_named(struct cell *c, const char *motion, const char *mode
 					     port_x,
 					     "port = 15021",
 					     port_y,
+					     /* q3's node as encoders ship: the daemon configures it */
+					     "[sim joint q3]\n",
+					     "[sim joint q3]\nencoder_heartbeat_ms = 0\n"
+					     "encoder_tpdo_type = 254\nencoder_event_timer_ms = 100\n",
 					     NULL};
 		write_edited(c->dconf, text, subst);
 	}
@@ -430,6 +434,18 @@ static void check_result(struct cell *c, int expect_results)
 		ck_assert(json_object_object_get_ex(t, "head_offset_m", &h));
 		txt = json_object_get_double(json_object_array_get_idx(h, 0));
 		tyt = json_object_get_double(json_object_array_get_idx(h, 1));
+	}
+	{
+		/* the result names the encoders it was measured with (1018h) */
+		struct json_object *a, *e, *v;
+		ck_assert(json_object_object_get_ex(r, "encoders", &a));
+		ck_assert_int_ge(json_object_array_length(a), 3);
+		e = json_object_array_get_idx(a, 0);
+		ck_assert(json_object_object_get_ex(e, "serial", &v));
+		ck_assert_msg(!strncmp(json_object_get_string(v), "0x4843", 6), "serial %s",
+			      json_object_get_string(v));
+		ck_assert(json_object_object_get_ex(e, "device_type", &v));
+		ck_assert_str_eq(json_object_get_string(v) + 6, "0196");
 	}
 	fprintf(stderr, "tx %.7f (true %.7f, sigma %.2g), ty %.7f (true %.7f, sigma %.2g)\n", tx,
 		txt, sx, ty, tyt, sy);
