@@ -221,8 +221,9 @@ void hcd_log_encoders(const struct hcd *d)
 			hc_log(HC_LOG_INFO,
 			       "encoder %s: %s, vendor 0x%08X, product 0x%08X, revision 0x%08X, "
 			       "serial 0x%08X",
-			       hc_canopen_joint_name(d->co, i), hc_co_device_type_name(id.device_type),
-			       id.vendor_id, id.product_code, id.revision, id.serial);
+			       hc_canopen_joint_name(d->co, i),
+			       hc_co_device_type_name(id.device_type), id.vendor_id,
+			       id.product_code, id.revision, id.serial);
 	}
 }
 
@@ -248,7 +249,8 @@ static struct json_object *encoders_json(const struct hcd *d)
 		e = json_object_new_object();
 		json_object_object_add(e, "joint",
 				       json_object_new_string(hc_canopen_joint_name(d->co, i)));
-		json_object_object_add(e, "node_id", json_object_new_int(d->cfg.can.enc[i].node_id));
+		json_object_object_add(e, "node_id",
+				       json_object_new_int(d->cfg.can.enc[i].node_id));
 		json_object_object_add(e, "device_type", jhex(id.device_type));
 		json_object_object_add(e, "vendor_id", jhex(id.vendor_id));
 		json_object_object_add(e, "product_code", jhex(id.product_code));

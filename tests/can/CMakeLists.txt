@@ -16,3 +16,21 @@ foreach(part layer master enobufs)
   set_tests_properties(vcan_can_${part} PROPERTIES LABELS "vcan;faults" TIMEOUT 1800
                        FIXTURES_REQUIRED vcan_cache)
 endforeach()
+
+# The master against nodes of an independent CANopen stack (python-canopen, which
+# scripts/setup installs in its test environment), and the simulated nodes against a
+# python-canopen master reading them through their EDS: tests/can/canopen_peers.py.
+add_executable(co_master co_master.c)
+target_link_libraries(co_master PRIVATE headcal_core)
+set(HEADCAL_TEST_PYTHON /opt/headcal-test/venv/bin/python3
+    CACHE FILEPATH "A python3 with python-canopen (scripts/setup makes it)")
+add_test(NAME vcan_canopen_master
+         COMMAND ${HEADCAL_RUN_IN_VM} --timeout 600 ${HEADCAL_TEST_PYTHON}
+                 ${CMAKE_CURRENT_SOURCE_DIR}/canopen_peers.py master
+                 $<TARGET_FILE:co_master>)
+add_test(NAME vcan_canopen_nodes
+         COMMAND ${HEADCAL_RUN_IN_VM} --timeout 600 ${HEADCAL_TEST_PYTHON}
+                 ${CMAKE_CURRENT_SOURCE_DIR}/canopen_peers.py nodes
+                 $<TARGET_FILE:can_node> ${PROJECT_BINARY_DIR}/src/sim)
+set_tests_properties(vcan_canopen_master vcan_canopen_nodes PROPERTIES LABELS vcan TIMEOUT 700
+                     FIXTURES_REQUIRED vcan_cache)

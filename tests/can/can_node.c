@@ -1,10 +1,13 @@
 /* can_node: CiA 406 encoders emulated in their own process, for the vcan tests, the bench and
- * by hand. Each node's position follows base + step * (SYNC number), so a test knows exactly
- * what it must decode. Prints "READY <pid>" on stdout once its socket is open; SIGTERM or
- * SIGINT stops it (through a signalfd).
+ * by hand. Each node's position follows base + step * (SYNC number), whenever it is sent or
+ * read, so a test knows exactly what it must decode. Prints "READY <pid>" on stdout once its
+ * socket is open; SIGTERM or SIGINT stops it (through a signalfd).
  *
- *   can_node [--local BUSDIR | --if IFACE] [--hb MS] [--autostart]
+ *   can_node [--local BUSDIR | --if IFACE] [--hb MS] [--autostart] [--factory]
  *            --node ID:RESOLUTION:RANGE:BASE:STEP [--node ...]
+ *            [--linear-node ID:STEP_NM:BASE:STEP]
+ *   --factory  power on as encoders ship (hc_co_node_factory_cfg, the EDS's defaults):
+ *              heartbeat off, TPDO on a 100 ms event timer; --hb is then ignored
  *            [--stop-heartbeat NODE:SYNC] [--stop-tpdo NODE:SYNC] [--garble NODE:SYNC]
  *            [--rt PRIO]   (SCHED_FIFO, best effort: real encoders answer in microseconds)
  */
@@ -59,10 +62,20 @@ static void on_sync(void *ctx, struct hc_co_node *n, uint32_t sync)
 	hc_co_node_set_faults(n, f);
 }
 
+static void sample(void *ctx, struct hc_co_node *n)
+{
+	struct plan *p = plan_of(hc_co_node_id(n));
+
+	(void)ctx;
+	if (p)
+		hc_co_node_set_position(n, p->base + p->step * hc_co_node_syncs(n));
+}
+
 static int usage(void)
 {
 	fprintf(stderr, "usage: can_node [--local BUSDIR | --if IFACE] [--hb MS] [--autostart] "
-			"--node ID:RES:RANGE:BASE:STEP ... [--stop-heartbeat NODE:SYNC] "
+			"[--factory] --node ID:RES:RANGE:BASE:STEP ... [--linear-node "
+			"ID:STEP_NM:BASE:STEP] [--stop-heartbeat NODE:SYNC] "
 			"[--stop-tpdo NODE:SYNC] [--garble NODE:SYNC]\n");
 	return 2;
 }
@@ -92,13 +105,17 @@ int main(int argc, char **argv)
 	struct hc_error err = {0};
 	struct hc_can *can;
 	sigset_t mask;
-	int hb = 20, autostart = 0, i, sfd, rc;
+	int hb = 20, autostart = 0, factory = 0, i, sfd, rc;
 
 	snprintf(o.name, sizeof(o.name), "vcan0");
 	for (i = 1; i < argc; i++) {
 		const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
 		if (!strcmp(a, "--autostart")) {
 			autostart = 1;
+			continue;
+		}
+		if (!strcmp(a, "--factory")) {
+			factory = 1;
 			continue;
 		}
 		if (!v)
@@ -125,6 +142,15 @@ int main(int argc, char **argv)
 			nc[nplans] = (struct hc_co_node_cfg){
 			    .node_id = p->id, .tpdo = 1, .resolution = res, .range = range};
 			nplans++;
+		} else if (!strcmp(a, "--linear-node")) {
+			struct plan *p = &plans[nplans];
+			unsigned step_nm;
+			if (nplans == MAX_NODES ||
+			    sscanf(v, "%d:%u:%u:%u", &p->id, &step_nm, &p->base, &p->step) != 4)
+				return usage();
+			nc[nplans] = (struct hc_co_node_cfg){
+			    .node_id = p->id, .tpdo = 1, .linear = 1, .step_nm = step_nm};
+			nplans++;
 		} else if (!strcmp(a, "--stop-heartbeat")) {
 			if (fault_arg(v, 0) < 0)
 				return usage();
@@ -143,12 +169,20 @@ int main(int argc, char **argv)
 	for (i = 0; i < nplans; i++) {
 		nc[i].heartbeat_ms = hb;
 		nc[i].autostart = autostart;
+		if (factory) {
+			struct hc_co_node_cfg f;
+			hc_co_node_factory_cfg(&f, nc[i].node_id, nc[i].linear);
+			nc[i].heartbeat_ms = f.heartbeat_ms;
+			nc[i].tpdo_type = f.tpdo_type;
+			nc[i].event_timer_ms = f.event_timer_ms;
+		}
 		nodes[i] = hc_co_node_create(&nc[i]);
 		if (!nodes[i]) {
 			fprintf(stderr, "can_node: bad node %d\n", nc[i].node_id);
 			return 2;
 		}
 		hc_co_node_set_position(nodes[i], plans[i].base);
+		hc_co_node_set_sampler(nodes[i], sample, NULL);
 	}
 	sigemptyset(&mask);
 	sigaddset(&mask, SIGTERM);

@@ -203,27 +203,16 @@ static void make_cell_named(struct cell *c, const char *motion, const char *mode
 	snprintf(port_x, sizeof(port_x), "port = %d", port);
 	snprintf(port_y, sizeof(port_y), "port = %d", port + 1);
 	{
-		const char *const subst[] = {"bus = /tmp/headcal-cell/can",
-					     bus_line,
-					     "state_dir = /tmp/headcal-cell/state",
-					     state_line,
-					     "truth_file = /tmp/headcal-cell/truth.json",
-					     truth_line,
-					     "[motion]\nmode = lcm",
-					     motion_line,
-					     "[cycle]\nmode = hold",
-					     mode_line,
-					     "name = cell1",
-					     name_line,
-					     "port = 15020",
-					     port_x,
-					     "port = 15021",
-					     port_y,
-					     /* q3's node as encoders ship: the daemon configures it */
-					     "[sim joint q3]\n",
-					     "[sim joint q3]\nencoder_heartbeat_ms = 0\n"
-					     "encoder_tpdo_type = 254\nencoder_event_timer_ms = 100\n",
-					     NULL};
+		const char *const subst[] = {
+		    "bus = /tmp/headcal-cell/can", bus_line, "state_dir = /tmp/headcal-cell/state",
+		    state_line, "truth_file = /tmp/headcal-cell/truth.json", truth_line,
+		    "[motion]\nmode = lcm", motion_line, "[cycle]\nmode = hold", mode_line,
+		    "name = cell1", name_line, "port = 15020", port_x, "port = 15021", port_y,
+		    /* q3's node as encoders ship: the daemon configures it */
+		    "[sim joint q3]\n",
+		    "[sim joint q3]\nencoder_heartbeat_ms = 0\n"
+		    "encoder_tpdo_type = 254\nencoder_event_timer_ms = 100\n",
+		    NULL};
 		write_edited(c->dconf, text, subst);
 	}
 	free(text);
