@@ -715,6 +715,65 @@ START_TEST(node_heartbeat_and_event_timer)
 }
 END_TEST
 
+/* The EDS written from the table says what the node answers: every [XXXX] and [XXXXsubN]
+ * section's DefaultValue against an SDO upload from a node of the same config. */
+static void eds_agrees(int linear)
+{
+	struct hc_co_node_cfg nc;
+	struct hc_co_node *n;
+	char *text = NULL, *line, *save = NULL;
+	size_t len = 0;
+	unsigned index = 0, sub = 0;
+	int in_obj = 0, checked = 0;
+	FILE *f = open_memstream(&text, &len);
+	struct can_frame out[4];
+
+	hc_co_node_factory_cfg(&nc, 9, linear);
+	ck_assert_int_eq(hc_co_node_write_eds(f, &nc, "t.eds"), 0);
+	fclose(f);
+	n = hc_co_node_create(&nc);
+	hc_co_node_boot(n, 0, out, 4);
+	for (line = strtok_r(text, "\n", &save); line; line = strtok_r(NULL, "\n", &save)) {
+		if (line[0] == '[') { /* [1000], [1018sub4]; not [FileInfo] and the like */
+			char tail[8] = "";
+			sub = 0;
+			in_obj = strspn(line + 1, "0123456789ABCDEF") == 4 &&
+				 sscanf(line, "[%4x%7s", &index, tail) == 2 &&
+				 (!strcmp(tail, "]") || sscanf(tail, "sub%x]", &sub) == 1);
+			continue;
+		}
+		if (in_obj && !strncmp(line, "DefaultValue=", 13)) {
+			const char *v = line + 13;
+			struct can_frame in;
+			struct hc_sdo_answer a;
+			uint32_t want;
+			if (!strncmp(v, "$NODEID+", 8))
+				want = (uint32_t)strtoul(v + 8, NULL, 0) + 9;
+			else if (v[0] == '0' && v[1] == 'x')
+				want = (uint32_t)strtoul(v, NULL, 0);
+			else
+				continue; /* strings: the segmented upload test reads them */
+			hc_co_sdo_upload_request(&in, 9, (uint16_t)index, (uint8_t)sub);
+			ck_assert_int_eq(hc_co_node_handle(n, &in, out, 4), 1);
+			ck_assert_int_eq(hc_co_sdo_parse(&out[0], &a), 0);
+			ck_assert_msg(!a.aborted && a.value == want,
+				      "%04Xh:%02X: node 0x%X (abort 0x%08X), EDS %s", index, sub,
+				      a.value, a.abort_code, v);
+			checked++;
+		}
+	}
+	ck_assert_int_ge(checked, 24);
+	hc_co_node_destroy(n);
+	free(text);
+}
+
+START_TEST(node_eds_agrees_with_its_answers)
+{
+	eds_agrees(0);
+	eds_agrees(1);
+}
+END_TEST
+
 static struct hc_co_node *factory_node(int id, uint32_t res, uint32_t range)
 {
 	struct hc_co_node_cfg nc;
@@ -1188,6 +1247,7 @@ static Suite *suite(void)
 	tcase_add_test(t, node_emulator_frames);
 	tcase_add_test(t, node_object_dictionary);
 	tcase_add_test(t, node_heartbeat_and_event_timer);
+	tcase_add_test(t, node_eds_agrees_with_its_answers);
 	tcase_add_test(b, local_bus_semantics);
 	tcase_add_test(b, reboot_after_startup_restarts_node);
 	tcase_add_test(b, startup_checks_and_starts);
