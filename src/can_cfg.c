@@ -544,12 +544,14 @@ int hc_can_cfg_parse(struct hc_ini *ini, const struct hc_robot *robot, struct hc
 						    file, key_line(ini, i, "node_id"), name,
 						    e->node_id, o->joint, o->line);
 			if (o->map.can_id == e->map.can_id)
-				return hc_error_set(err, -EINVAL,
-						    "%s:%d: [%s]: CAN id 0x%x is already used by "
-						    "[encoder %s] (line %d)",
-						    file, e->line, name,
-						    e->map.can_id & CAN_EFF_MASK, o->joint,
-						    o->line);
+				return hc_error_set(
+				    err, -EINVAL,
+				    "%s:%d: [%s]: CAN id 0x%x is already used by "
+				    "[encoder %s] (line %d)",
+				    file,
+				    key_line(ini, i,
+					     e->kind == HC_ENC_CANOPEN ? "node_id" : "can_id"),
+				    name, e->map.can_id & CAN_EFF_MASK, o->joint, o->line);
 		}
 		out->n_encoders++;
 	}

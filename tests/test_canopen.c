@@ -1162,7 +1162,7 @@ START_TEST(config_errors_name_file_and_line)
 	expect_error("can_id = 0x1a0", "can_id = 0x12345\nextended = no",
 		     "t.conf:17: [encoder q1] can_id = 0x12345 does not fit 11 bits");
 	expect_error("can_id = 0x1a0", "can_id = 0x182",
-		     "t.conf:16: [encoder q1]: CAN id 0x182 is already used by [encoder q2] (line "
+		     "t.conf:17: [encoder q1]: CAN id 0x182 is already used by [encoder q2] (line "
 		     "12)");
 	expect_error("[encoder q1]\ncan_id = 0x1a0\nwidth_bits = 24\nendian = big\nsigned = "
 		     "yes\ncounts_per_m = 1e5\ndirection = -1\n",
