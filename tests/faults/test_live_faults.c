@@ -695,8 +695,12 @@ static void cell_start(struct cell *c, const struct hc_cfg_override *extra, int 
 	atomic_store(&q1_pos, c->cfg.planner.height);
 	atomic_store(&q1_faults, 0);
 	{
+		/* q1 is prismatic: a CiA 406 linear encoder, its step (6005h:01) in nm */
 		struct hc_co_node_cfg nc = {.node_id = q1_enc->node_id,
 					    .tpdo = q1_enc->tpdo,
+					    .linear = q1_enc->prismatic,
+					    .step_nm =
+						(uint32_t)(1e9 / q1_enc->counts_per_unit + 0.5),
 					    .resolution = (uint32_t)q1_enc->counts_per_unit,
 					    .range = (uint32_t)q1_enc->range,
 					    .heartbeat_ms = q1_enc->heartbeat_timeout_ms / 4,
