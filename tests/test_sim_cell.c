@@ -36,16 +36,27 @@ static int64_t mono_ns(void)
 	return (int64_t)ts.tv_sec * 1000000000LL + ts.tv_nsec;
 }
 
-static struct hc_sim *cell(void)
+/* The example cell; factory: its encoder nodes power on as encoders ship (heartbeat off,
+ * TPDO on a 100 ms event timer, 1001h mapped before 6004h) and the master is to map them. */
+static struct hc_sim *cell_as(int factory)
 {
 	struct hc_error err = {0};
 	char path[512];
 	struct hc_sim_opts o = {0};
 	struct hc_sim *s;
 	const char *src = getenv("HEADCAL_SOURCE_DIR");
+	int i;
 
 	snprintf(path, sizeof(path), "%s/examples/cell.conf", src ? src : HEADCAL_SOURCE_DIR);
 	ck_assert_msg(hc_config_load(path, &cfg, &err) == 0, "%s", err.msg);
+	for (i = 0; factory && i < cfg.can.n_encoders; i++) {
+		struct hc_sim_joint_cfg *sj = &cfg.sim.joint[cfg.can.enc[i].joint_index];
+		sj->encoder_heartbeat_ms = 0;
+		sj->encoder_tpdo_type = 254;
+		sj->encoder_event_timer_ms = 100;
+		sj->encoder_map_error_first = 1;
+		cfg.can.enc[i].map_tpdo = 1;
+	}
 	snprintf(dir, sizeof(dir), "/tmp/test_sim_cell_XXXXXX");
 	ck_assert_ptr_nonnull(mkdtemp(dir));
 	snprintf(cfg.can.bus, sizeof(cfg.can.bus), "%s/can", dir);
@@ -54,6 +65,11 @@ static struct hc_sim *cell(void)
 	s = hc_sim_create(&cfg, &o, &err);
 	ck_assert_msg(s != NULL, "%s", err.msg);
 	return s;
+}
+
+static struct hc_sim *cell(void)
+{
+	return cell_as(0);
 }
 
 /* Move the simulated robot to q (encoder values) and wait until it is in position. */
@@ -139,7 +155,7 @@ static void move_reading_bus(struct hc_sim *s, const double *q, struct hc_canope
 
 START_TEST(encoder_frames_decode_to_seen_values)
 {
-	struct hc_sim *s = cell();
+	struct hc_sim *s = cell_as(_i);
 	struct hc_error err = {0};
 	struct hc_canopen *co = hc_canopen_create(&cfg.can, &err);
 	struct can_filter f[32];
@@ -154,7 +170,18 @@ START_TEST(encoder_frames_decode_to_seen_values)
 	snprintf(o.name, sizeof(o.name), "%s", cfg.can.bus);
 	can = hc_can_open(&o, f, n, &err);
 	ck_assert_msg(can != NULL, "%s", err.msg);
-	/* start-up checks 6001h/6002h against the config over SDO, then NMT start */
+	/* 6004h is the joint's position when read, before any SYNC (the robot is at rest) */
+	for (i = 0; i < hc_canopen_joint_count(co); i++) {
+		const struct hc_encoder_cfg *e = &cfg.can.enc[i];
+		struct hc_sim_pose p;
+		uint32_t v = 0, abort = 0;
+		ck_assert_int_eq(
+		    hc_canopen_sdo_upload(co, can, e->node_id, 0x6004, 0, 2000, &v, &abort), 0);
+		hc_sim_robot_pose(hc_sim_robot(s), mono_ns(), &p);
+		ck_assert_uint_eq(v, hc_sim_encoder_counts(e, p.q_enc[e->joint_index]));
+	}
+	/* start-up checks 1000h, 6001h/6002h or 6005h against the config over SDO, configures
+	 * the nodes (from their factory defaults when _i is 1), then NMT start */
 	ck_assert_msg(hc_canopen_startup(co, can, &err) == 0, "%s", err.msg);
 	for (k = 0; k < 3; k++) {
 		struct hc_sim_pose p0, p;
@@ -382,7 +409,7 @@ int main(void)
 		return EXIT_FAILURE;
 	}
 	tcase_set_timeout(tc, 60);
-	tcase_add_test(tc, encoder_frames_decode_to_seen_values);
+	tcase_add_loop_test(tc, encoder_frames_decode_to_seen_values, 0, 2);
 	tcase_add_test(tc, libmodbus_reads_the_contact);
 	tcase_add_test(tc, controller_answers_over_lcm);
 	suite_add_tcase(s, tc);
