@@ -659,7 +659,7 @@ static int startup_node(struct hc_canopen *co, struct hc_can *can, struct co_joi
 	if (!j->cfg.check_sdo && !j->cfg.configure)
 		return 0;
 	if (j->cfg.configure && co->cfg.nmt_start) {
-		/* PDO parameters are written in pre-operational (CiA 301 7.3.2) */
+		/* PDO parameters are written in pre-operational (CiA 301; docs/can.md) */
 		struct can_frame f;
 		hc_co_nmt_frame(&f, HC_NMT_ENTER_PREOP, j->cfg.node_id);
 		rc = hc_can_send(can, &f);

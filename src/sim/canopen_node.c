@@ -368,7 +368,7 @@ static uint32_t od_value(const struct hc_co_node *n, const struct od_entry *e)
 	return 0;
 }
 
-/* CiA 301 7.3.5: COB-IDs no PDO may use. */
+/* The COB-IDs CiA 301 restricts: no PDO may use them. */
 static int restricted_cob_id(uint32_t id)
 {
 	return id == 0 || (id >= 0x001 && id <= 0x07f) || (id >= 0x101 && id <= 0x180) ||
@@ -402,7 +402,7 @@ static uint32_t od_write(struct hc_co_node *n, const struct od_entry *e, const u
 			return HC_SDO_ABORT_INVALID_VALUE;
 		if (!(v & HC_CO_COBID_INVALID) && restricted_cob_id(v & 0x7ff))
 			return HC_SDO_ABORT_INVALID_VALUE;
-		/* bits 0-29 change only while the PDO does not exist (CiA 301 7.5.2.35) */
+		/* bits 0-29 change only while the PDO does not exist (CiA 301; docs/can.md) */
 		if (valid && !(v & HC_CO_COBID_INVALID) && (v & 0x7ff) != (n->cob_id & 0x7ff))
 			return HC_SDO_ABORT_INVALID_VALUE;
 		n->cob_id = v;
@@ -426,7 +426,7 @@ static uint32_t od_write(struct hc_co_node *n, const struct od_entry *e, const u
 		n->tpdo_restart = 1;
 		return 0;
 	case 0x1A0000:
-		/* the mapping changes only while the PDO is disabled (CiA 301 7.5.2.36) */
+		/* the mapping changes only while the PDO is disabled (CiA 301; docs/can.md) */
 		if (valid)
 			return HC_SDO_ABORT_UNSUPPORTED;
 		if (v > HC_CO_NODE_MAP_MAX)
