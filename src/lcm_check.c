@@ -1,3 +1,5 @@
+/* Checks an LCM message's bytes against its type's wire layout before lcm-gen's decoder sees
+ * them, so a malformed datagram is refused instead of crashing or leaking (hc_lcm_check.h). */
 #include "hc_lcm_check.h"
 
 #include <errno.h>
@@ -66,6 +68,7 @@ int hc_lcm_check(const char *layout, const void *buf, size_t len)
 			continue;
 		case 'a':
 		case 'D':
+		case 'Q':
 			if (count < 0)
 				return -EINVAL;
 			need = (size_t)count * (*layout == 'a' ? 1 : 8);

@@ -21,17 +21,10 @@
 
 #include "can_frames.h"
 #include "can_node_thread.h"
+#include "hc_clock.h"
 
 #define DEG (M_PI / 180.0)
 #define MS  1000000LL
-
-static int64_t mono(void)
-{
-	struct timespec t;
-
-	clock_gettime(CLOCK_MONOTONIC, &t);
-	return (int64_t)t.tv_sec * 1000000000LL + t.tv_nsec;
-}
 
 /* q2: node 2, 4096 counts single-turn; q3: node 3, 8192 x 16 turns, direction -1. */
 static void two_encoders(struct hc_can_cfg *c)
@@ -208,10 +201,10 @@ static struct hc_can *local(const char *bus, const struct can_filter *f, int n, 
 
 static int recv_within(struct hc_can *c, struct hc_can_rx *rx, int ms)
 {
-	int64_t deadline = mono() + ms * MS;
+	int64_t deadline = hc_clock_mono_ns() + ms * MS;
 	int rc;
 
-	while ((rc = hc_can_recv(c, rx)) == 0 && mono() < deadline) {
+	while ((rc = hc_can_recv(c, rx)) == 0 && hc_clock_mono_ns() < deadline) {
 		struct pollfd p = {.fd = hc_can_fd(c), .events = POLLIN};
 		poll(&p, 1, 50);
 	}
@@ -373,17 +366,17 @@ START_TEST(startup_checks_and_starts)
 	node_thread_start(&s.nt, s.bus);
 	ck_assert_msg(hc_canopen_startup(s.co, s.can, &err) == 0, "%s", err.msg);
 	/* both nodes report operational in their heartbeats */
-	deadline = mono() + 5000 * MS;
+	deadline = hc_clock_mono_ns() + 5000 * MS;
 	do {
 		struct pollfd p = {.fd = hc_can_fd(s.can), .events = POLLIN};
 		struct hc_can_rx rx;
 		poll(&p, 1, 100);
 		while (hc_can_recv(s.can, &rx) == 1)
-			hc_canopen_rx(s.co, &rx, mono());
+			hc_canopen_rx(s.co, &rx, hc_clock_mono_ns());
 		hc_canopen_joint(s.co, 0, &q2);
 		hc_canopen_joint(s.co, 1, &q3);
 	} while ((q2.nmt_state != HC_NMT_OPERATIONAL || q3.nmt_state != HC_NMT_OPERATIONAL) &&
-		 mono() < deadline);
+		 hc_clock_mono_ns() < deadline);
 	ck_assert_int_eq(q2.nmt_state, HC_NMT_OPERATIONAL);
 	ck_assert_int_eq(q3.nmt_state, HC_NMT_OPERATIONAL);
 	setup_close(&s);
@@ -790,24 +783,24 @@ static struct hc_co_node *factory_node(int id, uint32_t res, uint32_t range)
 /* Feed what arrives for ms milliseconds, sending a SYNC every 10 ms. */
 static void run_syncs(struct setup *s, int ms)
 {
-	int64_t end = mono() + ms * MS, next = 0;
+	int64_t end = hc_clock_mono_ns() + ms * MS, next = 0;
 	uint32_t sync = 0;
 
-	while (mono() < end) {
+	while (hc_clock_mono_ns() < end) {
 		struct pollfd p = {.fd = hc_can_fd(s->can), .events = POLLIN};
 		struct hc_can_rx rx;
-		if (mono() >= next) {
+		if (hc_clock_mono_ns() >= next) {
 			struct can_frame f;
 			hc_co_sync_frame(&f);
-			hc_canopen_sync_sent(s->co, ++sync, mono(), 0);
+			hc_canopen_sync_sent(s->co, ++sync, hc_clock_mono_ns(), 0);
 			hc_can_send(s->can, &f);
-			next = mono() + 10 * MS;
+			next = hc_clock_mono_ns() + 10 * MS;
 		}
 		hc_can_flush(s->can);
 		poll(&p, 1, 5);
 		while (hc_can_recv(s->can, &rx) == 1)
-			hc_canopen_rx(s->co, &rx, mono());
-		hc_canopen_tick(s->co, mono());
+			hc_canopen_rx(s->co, &rx, hc_clock_mono_ns());
+		hc_canopen_tick(s->co, hc_clock_mono_ns());
 	}
 }
 

@@ -18,17 +18,10 @@
 
 #include "hc_can.h"
 #include "hc_canopen.h"
+#include "hc_clock.h"
 #include <headcal/hc_config.h>
 
 #define MS 1000000LL
-
-static int64_t ns(clockid_t c)
-{
-	struct timespec t;
-
-	clock_gettime(c, &t);
-	return (int64_t)t.tv_sec * 1000000000LL + t.tv_nsec;
-}
 
 int main(int argc, char **argv)
 {
@@ -79,13 +72,13 @@ int main(int argc, char **argv)
 	printf("STARTED\n");
 	fflush(stdout);
 	period = (int64_t)(cfg.can.sync_period_ms * 1e6);
-	next = ns(CLOCK_MONOTONIC);
+	next = hc_clock_mono_ns();
 	for (s = 1; s <= nsync; s++) {
 		struct can_frame sync;
 		int64_t end;
 
 		hc_co_sync_frame(&sync);
-		hc_canopen_sync_sent(co, (uint32_t)s, ns(CLOCK_MONOTONIC), ns(CLOCK_REALTIME));
+		hc_canopen_sync_sent(co, (uint32_t)s, hc_clock_mono_ns(), hc_clock_utime() * 1000);
 		hc_can_send(can, &sync);
 		next += period;
 		end = next;
@@ -93,12 +86,12 @@ int main(int argc, char **argv)
 			struct pollfd p = {.fd = hc_can_fd(can), .events = POLLIN};
 			struct hc_can_rx rx;
 			struct can_frame tx;
-			int64_t left = end - ns(CLOCK_MONOTONIC);
+			int64_t left = end - hc_clock_mono_ns();
 			int j;
 
 			hc_can_flush(can);
 			while (hc_can_recv(can, &rx) == 1) {
-				j = hc_canopen_rx(co, &rx, ns(CLOCK_MONOTONIC));
+				j = hc_canopen_rx(co, &rx, hc_clock_mono_ns());
 				if (j >= 0) {
 					struct hc_joint_state st;
 					hc_canopen_joint(co, j, &st);
@@ -108,7 +101,7 @@ int main(int argc, char **argv)
 			}
 			while (hc_canopen_next_tx(co, &tx))
 				hc_can_send(can, &tx);
-			hc_canopen_tick(co, ns(CLOCK_MONOTONIC));
+			hc_canopen_tick(co, hc_clock_mono_ns());
 			if (left <= 0)
 				break;
 			poll(&p, 1, (int)((left + MS - 1) / MS));

@@ -1,4 +1,4 @@
-# libFuzzer targets (issue 7). Only with -DHEADCAL_FUZZ=ON and clang, in a build dir of their
+# libFuzzer targets. Only with -DHEADCAL_FUZZ=ON and clang, in a build dir of their
 # own: scripts/fuzz configures it (CC=clang CXX=clang++ -DHEADCAL_FUZZ=ON -DHEADCAL_SANITIZE=ON)
 # and builds the target headcal_fuzz only. The core library and the generated LCM code get
 # libFuzzer's coverage instrumentation here; HEADCAL_SANITIZE adds ASan + UBSan to everything.
@@ -21,7 +21,8 @@ target_include_directories(headcal_fuzz_core PUBLIC ${PROJECT_SOURCE_DIR}/includ
                                                     ${PROJECT_BINARY_DIR}/include ${PROJECT_SOURCE_DIR}/src)
 target_compile_options(headcal_fuzz_core PRIVATE -fsanitize=fuzzer-no-link)
 target_link_libraries(headcal_fuzz_core PUBLIC headcal_lcmtypes PkgConfig::INIH PkgConfig::JSONC
-                      PkgConfig::MODBUS PkgConfig::LCM PkgConfig::SYSTEMD Threads::Threads m)
+                      PkgConfig::MODBUS PkgConfig::LCM PkgConfig::SYSTEMD PkgConfig::SODIUM
+                      Threads::Threads m)
 if(TARGET headcal_lcmtypes)
   target_compile_options(headcal_lcmtypes PRIVATE -fsanitize=fuzzer-no-link)
 endif()
