@@ -200,6 +200,8 @@ static void cell_start(struct cell *c, struct hc_acq_cfg *acfg, struct hc_acq_rt
 	cc.enc[1].joint_index = 2;
 	cc.enc[1].direction = -1;
 	cc.enc[1].heartbeat_timeout_ms = 60;
+	/* start-up writes the nodes' heartbeat (1017h): the 20 ms the nodes are made with */
+	cc.enc[0].heartbeat_ms = cc.enc[1].heartbeat_ms = 20;
 
 	c->bus = make_bus();
 	c->co = hc_canopen_create(&cc, &err);

@@ -387,6 +387,8 @@ static void vcan_cfg(struct hc_can_cfg *c, int hb_ms)
 	c->enc[1].joint_index = 2;
 	c->enc[1].direction = -1;
 	c->enc[1].heartbeat_timeout_ms = hb_ms;
+	/* start-up writes 1017h: the 50 ms can_node is started with (--hb 50) */
+	c->enc[0].heartbeat_ms = c->enc[1].heartbeat_ms = 50;
 }
 
 struct master {
