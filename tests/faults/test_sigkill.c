@@ -5,7 +5,7 @@
  * a whole JSON object under its final name (a half-written one may only exist under the
  * store's hidden temporary name), the daemon must come up again on the same state and, at the
  * end, calibrate. The seed is printed; HEADCAL_FAULTS_SEED and HEADCAL_FAULTS_RUNS change it
- * and the number of kills. */
+ * and the number of kills (50; the soak of docs/reliability.md runs 1000). */
 #define _GNU_SOURCE /* nftw, pidfd syscalls */
 #include <check.h>
 #include <dirent.h>
@@ -28,20 +28,24 @@
 #include <headcal/hc_sim.h>
 #include <headcal/hc_store.h>
 
+/* The cell's motion sped up with the [sim] motion keys (examples/cell.conf: 180 deg/s, the
+ * slide 200 mm/s, ringing that decays in 80 ms) and the daemon's settle time shortened to
+ * match, so that a calibration takes about 2 s: the kills land in the cycle, not in its
+ * waits, and a soak of 1000 kills (docs/reliability.md) runs in about 1.5 hours. */
 static const struct hc_cfg_override fast[] = {
-    {"sim", "speed_deg_s", "360"},
-    {"sim", "accel_deg_s2", "3000"},
-    {"cycle", "repeats", "2"},
-    {"can", "heartbeat_timeout_ms", "5000"},
+    {"sim", "speed_deg_s", "3600"},  {"sim", "accel_deg_s2", "100000"},
+    {"sim", "speed_mm_s", "2000"},   {"sim", "accel_mm_s2", "100000"},
+    {"sim", "settle_tau_s", "0.01"}, {"cycle", "settle_time_s", "0.05"},
+    {"cycle", "repeats", "2"},	     {"can", "heartbeat_timeout_ms", "5000"},
 };
 #define NFAST ((int)(sizeof(fast) / sizeof(fast[0])))
 
 static int runs(void)
 {
 	const char *env = getenv("HEADCAL_FAULTS_RUNS");
-	int n = env ? atoi(env) : 15;
+	int n = env ? atoi(env) : 50;
 
-	return n > 0 ? n : 15;
+	return n > 0 ? n : 50;
 }
 
 static int rm_one(const char *path, const struct stat *st, int flag, struct FTW *ftw)
@@ -128,8 +132,10 @@ static int whole_json_object(int dirfd, const char *name, char *why, size_t whyl
 	return ok;
 }
 
-/* Every visible file of the state directory is a whole result; returns their number. */
-static int check_state_dir(const char *dir, int *tmp_left)
+/* Counts the state directory's results; every one must be a whole JSON object (each that is
+ * not is named on stderr and counted in *bad), and the store's temporary files are counted in
+ * *tmp. Returns the number of whole results. */
+static int check_state_dir(const char *dir, int *tmp, int *bad)
 {
 	DIR *d = opendir(dir);
 	struct dirent *e;
@@ -143,13 +149,16 @@ static int check_state_dir(const char *dir, int *tmp_left)
 		if (!strcmp(e->d_name, ".") || !strcmp(e->d_name, ".."))
 			continue;
 		if (e->d_name[0] == '.') { /* the store's temporary name: never read as a result */
-			(*tmp_left)++;
+			(*tmp)++;
 			continue;
 		}
 		if (len < 6 || strcmp(e->d_name + len - 5, ".json"))
 			continue; /* not a result (the store lists only NAME.json) */
-		ck_assert_msg(whole_json_object(dirfd(d), e->d_name, why, sizeof(why)), "%s/%s",
-			      dir, why);
+		if (!whole_json_object(dirfd(d), e->d_name, why, sizeof(why))) {
+			fprintf(stderr, "sigkill: corrupt or partial: %s/%s\n", dir, why);
+			(*bad)++;
+			continue;
+		}
 		n++;
 	}
 	closedir(d);
@@ -184,7 +193,8 @@ START_TEST(sigkill_at_random_moments)
 	const char *env = getenv("HEADCAL_FAULTS_SEED");
 	unsigned seed = env ? (unsigned)strtoul(env, NULL, 0) : 20261213u;
 	int nruns = runs();
-	int i, stored, tmp_left = 0, mid_cycle = 0, before_kill = 0, kills = 0;
+	int i, stored, tmp_seen = 0, tmp_left = 0, bad = 0, mid_cycle = 0, before_kill = 0;
+	int kills = 0, calibrations = 0, completed = 0;
 	double t0, took;
 	json_object *res;
 	struct hc_store *store;
@@ -199,8 +209,10 @@ START_TEST(sigkill_at_random_moments)
 	took = now_s() - t0;
 	ck_assert_msg(res != NULL, "first calibration: %s", err.msg);
 	json_object_put(res);
+	calibrations++;
+	completed++;
 	fprintf(stderr, "sigkill: one calibration takes %.1f s\n", took);
-	before_kill = check_state_dir(hc_session_path(s, "state"), &tmp_left);
+	before_kill = check_state_dir(hc_session_path(s, "state"), &tmp_seen, &bad);
 	ck_assert_int_eq(before_kill, 1);
 
 	for (i = 0; i < nruns; i++) {
@@ -219,13 +231,16 @@ START_TEST(sigkill_at_random_moments)
 		else
 			k.delay_s = took * 1.15 * rand() / ((double)RAND_MAX + 1);
 		ck_assert_int_eq(pthread_create(&th, NULL, kill_later, &k), 0);
+		/* every restart is followed by a calibration: this one, killed at its moment */
 		res = hc_session_calibrate(s, &run, &err);
+		calibrations++;
 		pthread_join(th, NULL);
 		close(k.pidfd);
 		ck_assert_msg(k.fired, "run %d: the daemon was gone before the kill", i);
 		kills++;
 		if (res) {
 			json_object_put(res);
+			completed++;
 		} else {
 			/* the kill ended it, not a fault, a rejection or a timeout */
 			ck_assert_msg(err.code == -ECHILD,
@@ -234,7 +249,9 @@ START_TEST(sigkill_at_random_moments)
 				      i, err.msg);
 			mid_cycle++;
 		}
-		n = check_state_dir(hc_session_path(s, "state"), &tmp_left);
+		/* a temporary file may be there until the restarted daemon opens the store */
+		n = check_state_dir(hc_session_path(s, "state"), &tmp_seen, &bad);
+		ck_assert_msg(bad == 0, "run %d: corrupt or partial results (listed above)", i);
 		/* nothing stored before is lost; at most the one being saved is added */
 		ck_assert_msg(n >= before_kill && n <= before_kill + 1,
 			      "run %d: %d results, %d before", i, n, before_kill);
@@ -248,14 +265,27 @@ START_TEST(sigkill_at_random_moments)
 	res = hc_session_calibrate(s, &run, &err);
 	ck_assert_msg(res != NULL, "after %d kills: %s", kills, err.msg);
 	json_object_put(res);
-	stored = check_state_dir(hc_session_path(s, "state"), &tmp_left);
+	calibrations++;
+	completed++;
+	stored = check_state_dir(hc_session_path(s, "state"), &tmp_left, &bad);
 	ck_assert_int_eq(stored, before_kill + 1);
 	store = hc_store_open(hc_session_path(s, "state"), &err);
 	ck_assert_msg(store != NULL, "%s", err.msg);
 	ck_assert_int_eq(hc_store_list(store, ent, 64, NULL, NULL, &err), stored);
 	hc_store_close(store);
-	fprintf(stderr, "sigkill: %d kills, %d mid-cycle; %d results, %d temporary files left\n",
-		kills, mid_cycle, stored, tmp_left);
+	fprintf(
+	    stderr,
+	    "sigkill: %d kills (%d mid-cycle), %d calibrations (%d completed), %d results "
+	    "stored, %d corrupt or partial, %d temporary files left (%d seen between a kill and "
+	    "the restart)\n",
+	    kills, mid_cycle, calibrations, completed, stored, bad, tmp_left, tmp_seen);
+	ck_assert_int_eq(bad, 0);
+	/* the store removes a save's leftover when it opens: none may stay */
+	ck_assert_int_eq(tmp_left, 0);
+	/* every completed calibration stored its result; one killed between its save and its
+	 * answer may have stored one too */
+	ck_assert_int_ge(stored, completed);
+	ck_assert_int_le(stored, calibrations);
 	/* the spread must have reached into the cycle at least once */
 	ck_assert_int_gt(mid_cycle, 0);
 	hc_session_stop(s);
@@ -276,9 +306,9 @@ int main(void)
 		fprintf(stderr, "sigkill: %s\n", err.msg);
 		return EXIT_FAILURE;
 	}
-	/* a calibration, a kill and a restart take about 10 s here: a generous limit that
+	/* a calibration, a kill and a restart take about 4 s here: a generous limit that
 	 * grows with HEADCAL_FAULTS_RUNS */
-	tcase_set_timeout(tc, 120 + 40 * runs());
+	tcase_set_timeout(tc, 120 + 15 * runs());
 	tcase_add_test(tc, sigkill_at_random_moments);
 	suite_add_tcase(su, tc);
 	sr = srunner_create(su);
