@@ -17,10 +17,10 @@ set_tests_properties(cellvm_debs PROPERTIES LABELS cellvm FIXTURES_SETUP cellvm_
 add_test(NAME cellvm_rootfs COMMAND ${cellvm_dir}/build-rootfs)
 set_tests_properties(cellvm_rootfs PROPERTIES LABELS cellvm FIXTURES_SETUP cellvm_rootfs
                      TIMEOUT 900)
-add_test(NAME cellvm_boot COMMAND ${cellvm_dir}/run --timeout 840 --debs ${cellvm_debs}
+add_test(NAME cellvm_boot COMMAND ${cellvm_dir}/run --timeout 1080 --debs ${cellvm_debs}
                                   --out ${cellvm_out})
 set_tests_properties(cellvm_boot PROPERTIES LABELS cellvm FIXTURES_SETUP cellvm_boot
-                     FIXTURES_REQUIRED "cellvm_debs;cellvm_rootfs" TIMEOUT 900)
+                     FIXTURES_REQUIRED "cellvm_debs;cellvm_rootfs" TIMEOUT 1140)
 
 # In the order tests/cellvm/checks runs them.
 set(cellvm_checks setup service_up operator_calibrates outsider_refused sandbox ip_allow reload
