@@ -30,8 +30,9 @@
 
 /* The cell's motion sped up with the [sim] motion keys (examples/cell.conf: 180 deg/s, the
  * slide 200 mm/s, ringing that decays in 80 ms) and the daemon's settle time shortened to
- * match, so that a calibration takes about 2 s: the kills land in the cycle, not in its
- * waits, and a soak of 1000 kills (docs/reliability.md) runs in about 1.5 hours. */
+ * match, so that a calibration takes about 3 s (12 s with the example's motion): the kills land
+ * in the cycle, not in its waits, and a soak of 1000 kills (docs/reliability.md) runs in
+ * about an hour. */
 static const struct hc_cfg_override fast[] = {
     {"sim", "speed_deg_s", "3600"},  {"sim", "accel_deg_s2", "100000"},
     {"sim", "speed_mm_s", "2000"},   {"sim", "accel_mm_s2", "100000"},
