@@ -48,6 +48,7 @@ add_subdirectory(daemon)   # headcald against the simulated cell (integration)
 add_subdirectory(e2e)      # whole calibrations end to end
 add_subdirectory(faults)   # fault injection against the running daemon
 add_subdirectory(security) # trusted control: the operator socket, the authenticated link
+add_subdirectory(cellvm)   # the packages and the service under systemd in a VM (as root)
 add_subdirectory(systemd)  # the unit, verified and scored offline
 add_subdirectory(sanitize) # sanitizer exceptions for third-party code
 add_subdirectory(fuzz)     # libFuzzer targets (HEADCAL_FUZZ=ON only)
