@@ -9,3 +9,20 @@ foreach(f ${files})
     file(WRITE ${f} "${fixed}")
   endif()
 endforeach()
+
+# It also starts a byte array as "" (a str in Python 3), which encode() cannot write
+# (bytearray of a str needs an encoding): a fresh message with a byte array, the link tag of
+# move_request_t and move_status_t, would not encode. Start them as b"".
+file(GLOB files ${DIR}/headcal/*.py)
+foreach(f ${files})
+  file(READ ${f} text)
+  string(REGEX MATCHALL "bytearray\\(self\\.[A-Za-z0-9_]+\\[:" uses "${text}")
+  set(fixed "${text}")
+  foreach(u ${uses})
+    string(REGEX REPLACE "bytearray\\(self\\.([A-Za-z0-9_]+)\\[:" "\\1" name "${u}")
+    string(REPLACE "self.${name} = \"\"\n" "self.${name} = b\"\"\n" fixed "${fixed}")
+  endforeach()
+  if(NOT fixed STREQUAL text)
+    file(WRITE ${f} "${fixed}")
+  endif()
+endforeach()
