@@ -74,6 +74,9 @@ struct Eval {
 	AD rout[NMAX], rin[NMAX];
 	double w[NMAX];	 // the pair's signed sine
 	bool live[NMAX]; // u1 and u2 both non-zero here
+	AD wsing;	 // the waist: sigma mu - sin(margin) >= 0
+	double mu;	 // the waist's signed sine (0 with the flange on the waist axis)
+	AD wrs;		 // the wrist: |z_wa x z_wb| - sin(margin) >= 0
 	double p[3];
 };
 
@@ -88,6 +91,12 @@ struct Problem {
 	int npairs;
 	Pair pair[NMAX];
 	double sigma[NMAX];
+	bool waist; // a waist (joint wk about the base z line) with a shoulder (joint wn) across it
+	int wk, wn;
+	double wsigma;
+	bool wrist; // joint wa's axis and the end link's (wb) can turn parallel: a wrist
+	int wa, wb;
+	bool arm; // the six-joint class of arm_point(): the station set as curves, no search
 	double lscale, escale;
 	Mode mode;
 	double sgn[NMAX + 1]; // MAXIMISE: fixed signs of the terms
@@ -155,6 +164,24 @@ void evaluate(Problem &P, const double *x)
 			dn = -dn;
 		E.rout[k] = ((n1 + n2) - ns - P.cfg->reach_margin) / L;
 		E.rin[k] = (ns - dn - P.cfg->reach_margin) / L;
+	}
+	if (P.waist) {
+		const V3 zw = f.R[P.wk].col(2), nz = f.R[P.wn].col(2), v = p - f.o[P.wk];
+		const V3 rr = v - zw * zw.dot(v);
+		const AD nr = rr.norm();
+		if (nr.value() > 1e-12 * L) {
+			const AD mu = rr.cross(nz).dot(zw) / nr;
+			E.mu = mu.value();
+			E.wsing = P.wsigma * mu - std::sin(P.cfg->singularity_margin);
+		} else {
+			// the flange on the waist axis: singular, and no direction to leave it by
+			E.mu = 0.0;
+			E.wsing = AD(-std::sin(P.cfg->singularity_margin));
+		}
+	}
+	if (P.wrist) {
+		const V3 za = f.R[P.wa].col(2), zb = f.R[P.wb].col(2);
+		E.wrs = za.cross(zb).norm() - std::sin(P.cfg->singularity_margin);
 	}
 }
 
@@ -239,7 +266,7 @@ int n_ineq(const Problem &P)
 	if (P.mode == MINIMISE && P.cfg->metric != HC_METRIC_RMS)
 		n += 2 * P.nt;
 	if (P.use_sing)
-		n += P.npairs;
+		n += P.npairs + (P.waist ? 1 : 0) + (P.wrist ? 1 : 0);
 	if (P.use_reach)
 		n += 2 * P.npairs;
 	return n;
@@ -274,9 +301,14 @@ void inequalities(unsigned, double *res, unsigned, const double *x, double *grad
 			}
 		}
 	}
-	if (P.use_sing)
+	if (P.use_sing) {
 		for (int k = 0; k < P.npairs; k++)
 			emit(P.ev.sing[k], -1.0, 0.0, -1);
+		if (P.waist)
+			emit(P.ev.wsing, -1.0, 0.0, -1);
+		if (P.wrist)
+			emit(P.ev.wrs, -1.0, 0.0, -1);
+	}
 	if (P.use_reach)
 		for (int k = 0; k < P.npairs; k++) {
 			emit(P.ev.rout[k], -1.0, 0.0, -1);
@@ -297,6 +329,10 @@ double violation(Problem &P, const double *x)
 		if (P.use_reach)
 			v = std::max(v, std::max(-P.ev.rout[k].value(), -P.ev.rin[k].value()));
 	}
+	if (P.use_sing && P.waist)
+		v = std::max(v, -P.ev.wsing.value());
+	if (P.use_sing && P.wrist)
+		v = std::max(v, -P.ev.wrs.value());
 	return v;
 }
 
@@ -313,6 +349,7 @@ double metric_at(const Problem &P, const double *x)
 struct Local {
 	double q[NMAX];
 	double sigma[NMAX];
+	double wsigma;
 	double error;
 };
 
@@ -446,6 +483,7 @@ std::vector<Local> multistart(Problem &P, int starts, unsigned seed,
 		evaluate(P, x);
 		for (int k = 0; k < P.npairs; k++)
 			P.sigma[k] = P.ev.w[k] >= 0 ? 1.0 : -1.0;
+		P.wsigma = P.ev.mu >= 0 ? 1.0 : -1.0;
 		if (P.mode == MAXIMISE) {
 			double fsum = 0.0;
 			for (int k = 0; k < P.m; k++) {
@@ -493,6 +531,7 @@ std::vector<Local> multistart(Problem &P, int starts, unsigned seed,
 		Local l;
 		std::copy(x, x + P.m, l.q);
 		std::copy(P.sigma, P.sigma + P.npairs, l.sigma);
+		l.wsigma = P.wsigma;
 		l.error = metric_at(P, x);
 		add_distinct(P, found, l);
 	}
@@ -588,6 +627,7 @@ void fill_station(Problem &P, const Local &l, struct hc_station *st)
 	std::copy(l.q, l.q + P.m, st->q);
 	choose_last(P, st->q, &st->q_turned);
 	std::copy(l.sigma, l.sigma + P.npairs, P.sigma);
+	P.wsigma = l.wsigma;
 	P.ev.valid = false;
 	evaluate(P, st->q);
 	st->s = P.axis == HC_AXIS_X ? P.ev.p[0] : P.ev.p[1];
@@ -616,6 +656,24 @@ void fill_station(Problem &P, const Local &l, struct hc_station *st)
 		if (P.use_reach && std::fabs(P.ev.rin[k].value()) < ACTIVE_TOL)
 			add("reach margin from the inner hole (" + jn + ")");
 	}
+	if (P.waist) {
+		const auto jn =
+		    std::string("joints ") + P.r->joint[P.wk].name + "-" + P.r->joint[P.wn].name;
+		if (std::fabs(P.ev.mu) < 1e-6)
+			st->singular = 1;
+		if (P.use_sing && std::fabs(P.ev.wsing.value()) < ACTIVE_TOL)
+			add("singularity margin (waist " + jn + ": |sin| >= sin " +
+			    fmt_limit(P.r->joint[P.wn], P.cfg->singularity_margin) + ")");
+	}
+	if (P.wrist) {
+		const auto jn =
+		    std::string("joints ") + P.r->joint[P.wa].name + "-" + P.r->joint[P.wb].name;
+		if (P.ev.wrs.value() + std::sin(P.cfg->singularity_margin) < 1e-6)
+			st->singular = 1;
+		if (P.use_sing && std::fabs(P.ev.wrs.value()) < ACTIVE_TOL)
+			add("singularity margin (wrist " + jn + ": |sin| >= sin " +
+			    fmt_limit(P.r->joint[P.wb], P.cfg->singularity_margin) + ")");
+	}
 	if (at_axis_end(P)) {
 		st->singular = 1;
 		add("reach boundary along the axis (singular: the admissible set folds back)");
@@ -641,6 +699,305 @@ void fill_station(Problem &P, const Local &l, struct hc_station *st)
 			why = "stationary point of the axis error";
 	}
 	std::snprintf(st->decided_by, sizeof(st->decided_by), "%s", why.c_str());
+}
+
+// --- The six-joint class: the station set as curves, enumerated rather than searched ---
+//
+// For a 6R chain with joints 2 and 3 parallel (alpha2 = 0), joint 2 across joint 1
+// (sin alpha1 != 0, a2 != 0) and sin alpha4, sin alpha5 != 0 (docs/planner-chain.md, "The
+// six-joint class"), every station (flange on the axis at the height, joint 6's axis vertical)
+// is fixed by t = phi2 + phi3 (phi_i = theta_i + q_i) and four bits: the sign sigma of joint 6's
+// axis, the wrist branch b (the sign of phi5), the shoulder branch c (phi2 = asin or pi - asin)
+// and the half axis (q1, up to pi). Given t, joint 6's axis fixes phi5 (a cosine) and then phi4
+// (an angle in the plane); the flange then lies, in joint 1's frame, on a circle of phi2, whose
+// height fixes sin phi2, and the flange's direction about the waist fixes q1. So the station
+// set is 16 curves of one angle each, and the planner scans them all, refines every point where
+// a limit or margin starts or stops holding by bisection and every extremum of the error by
+// golden section: every branch at every station is visited, whatever the seed.
+
+bool arm_class(const struct hc_robot *r)
+{
+	if (r->n_joints != 6)
+		return false;
+	for (int k = 0; k < 6; k++)
+		if (r->joint[k].type != HC_JOINT_REVOLUTE)
+			return false;
+	const struct hc_joint *J = r->joint;
+	return std::fabs(std::sin(J[1].alpha)) < 1e-12 && std::cos(J[1].alpha) > 0 &&
+	       std::fabs(std::sin(J[0].alpha)) > 1e-6 && std::fabs(J[1].a) > 1e-9 &&
+	       std::fabs(std::sin(J[3].alpha)) > 1e-6 && std::fabs(std::sin(J[4].alpha)) > 1e-6;
+}
+
+// The station pose at t on branch br (bit 0: sigma, 1: b, 2: c): q[1..4] (q[0], q[5] = 0),
+// the flange's distance rho from the waist axis and its direction ang about it at phi1 = 0.
+// false where the branch does not exist at t.
+bool arm_point(const struct hc_robot *r, double h, double t, int br, double *q, double *rho,
+	       double *ang)
+{
+	const struct hc_joint *J = r->joint;
+	const double sigma = br & 1 ? -1.0 : 1.0, b = br & 2 ? -1.0 : 1.0;
+	const bool c = !(br & 4);
+	const double ca1 = std::cos(J[0].alpha), sa1 = std::sin(J[0].alpha);
+	const double ca3 = std::cos(J[2].alpha), sa3 = std::sin(J[2].alpha);
+	const double ca4 = std::cos(J[3].alpha), sa4 = std::sin(J[3].alpha);
+	const double ca5 = std::cos(J[4].alpha), sa5 = std::sin(J[4].alpha);
+	const double ct = std::cos(t), st = std::sin(t);
+	// joint 6's axis in frame 1 is sigma Rx(-alpha1) e_z = sigma (0, sa1, ca1); in frame 3,
+	// w = sigma Rx(-alpha3) Rz(-t) (0, sa1, ca1)
+	const double g1 = sa1 * ct, g2 = ca1;
+	const double w0 = sigma * sa1 * st, w1 = sigma * (ca3 * g1 + sa3 * g2),
+		     w2 = sigma * (-sa3 * g1 + ca3 * g2);
+	// Rz(phi4) Rx(alpha4) Rz(phi5) Rx(alpha5) e_z = w: the z row gives cos phi5
+	double c5 = (ca4 * ca5 - w2) / (sa4 * sa5);
+	if (!(std::fabs(c5) <= 1.0 + 1e-12))
+		return false;
+	c5 = std::min(1.0, std::max(-1.0, c5));
+	const double phi5 = b * std::acos(c5), s5 = std::sin(phi5);
+	const double vx = sa5 * s5, vy = -ca4 * sa5 * c5 - sa4 * ca5,
+		     vz = -sa4 * sa5 * c5 + ca4 * ca5;
+	const double phi4 = std::atan2(w1, w0) - std::atan2(vy, vx);
+	const double c4 = std::cos(phi4), s4 = std::sin(phi4);
+	// the flange in frame 3: Rz(phi4) [(a4, 0, d4) + Rx(alpha4) Rz(phi5) (a5, 0, d5) + d6 v]
+	const double ax = J[4].a * c5, ay = J[4].a * s5, az = J[4].d;
+	const double px = J[3].a + ax + J[5].d * vx, py = ca4 * ay - sa4 * az + J[5].d * vy,
+		     pz = J[3].d + sa4 * ay + ca4 * az + J[5].d * vz;
+	const double f0 = c4 * px - s4 * py, f1 = s4 * px + c4 * py, f2 = pz;
+	// in frame 1 without link 2: K = (a3 cos t, a3 sin t, d2 + d3) + Rz(t) Rx(alpha3) f
+	const double e1 = ca3 * f1 - sa3 * f2, e2 = sa3 * f1 + ca3 * f2;
+	const double K0 = J[2].a * ct + ct * f0 - st * e1, K1 = J[2].a * st + st * f0 + ct * e1,
+		     K2 = J[1].d + J[2].d + e2;
+	// the flange's height: d1 + sa1 (a2 sin phi2 + K1) + ca1 K2 = h
+	double s2 = (h - J[0].d - sa1 * K1 - ca1 * K2) / (J[1].a * sa1);
+	if (!(std::fabs(s2) <= 1.0 + 1e-12))
+		return false;
+	s2 = std::min(1.0, std::max(-1.0, s2));
+	const double phi2 = c ? std::asin(s2) : M_PI - std::asin(s2);
+	const double F0 = J[0].a + J[1].a * std::cos(phi2) + K0;
+	const double F1 = ca1 * (J[1].a * s2 + K1) - sa1 * K2;
+	*rho = std::hypot(F0, F1);
+	*ang = std::atan2(F1, F0);
+	q[0] = 0.0;
+	q[1] = phi2 - J[1].theta;
+	q[2] = t - phi2 - J[2].theta;
+	q[3] = phi4 - J[3].theta;
+	q[4] = phi5 - J[4].theta;
+	q[5] = 0.0;
+	return true;
+}
+
+// The representative of a revolute joint's value inside its limits nearest to 0 (so a joint
+// of +-360 deg reports 30 deg rather than -330), or q itself when none is.
+double representative(const struct hc_joint &j, double q)
+{
+	if (j.type != HC_JOINT_REVOLUTE)
+		return q;
+	const double r = std::remainder(q, 2 * M_PI);
+	double best = q, bd = HUGE_VAL;
+	for (int k = -2; k <= 2; k++) {
+		const double v = r + 2 * M_PI * k;
+		if (v >= j.min && v <= j.max && std::fabs(v) < bd) {
+			best = v;
+			bd = std::fabs(v);
+		}
+	}
+	return bd < HUGE_VAL ? best : hc_joint_wrap(&j, q);
+}
+
+// Margins, the limits of joints 2..m and the error at q, in double precision (the same terms
+// as evaluate()). w gets each pair's signed sine, *mu the waist's.
+bool margins_ok(const Problem &P, const double *q, double *err, double *w, double *mu)
+{
+	hc::DhFrames<double> f;
+	hc::dh_frames(P.r, q, f);
+	const Eigen::Vector3d p = hc::dh_flange(P.r, f);
+	const double L = P.lscale;
+	double sum = 0.0, asum = 0.0, sq = 0.0;
+	for (int k = 0; k < P.m; k++) {
+		const Eigen::Vector3d col = hc::dh_column(P.r, f, k, p);
+		const double c = (P.axis == HC_AXIS_X ? col[0] : col[1]) * P.r->joint[k].error;
+		sum += c;
+		asum += std::fabs(c);
+		sq += c * c;
+	}
+	*err = P.cfg->metric == HC_METRIC_PATENT  ? std::fabs(sum)
+	       : P.cfg->metric == HC_METRIC_WORST ? asum
+						  : std::sqrt(sq);
+	const double sm = std::sin(P.cfg->singularity_margin);
+	bool ok = true;
+	for (int k = 0; k < P.npairs; k++) {
+		const int i = P.pair[k].i, j = P.pair[k].j;
+		const Eigen::Vector3d zh = f.R[j].col(2);
+		const Eigen::Vector3d v1 = f.o[j] - f.o[i], v2 = p - f.o[j];
+		const Eigen::Vector3d u1 = v1 - zh * zh.dot(v1), u2 = v2 - zh * zh.dot(v2);
+		const double n1 = u1.norm(), n2 = u2.norm();
+		w[k] = 0.0;
+		if (!(n1 > 1e-12 * L && n2 > 1e-12 * L))
+			continue;
+		w[k] = u1.cross(u2).dot(zh) / (n1 * n2);
+		const double ns = (u1 + u2).norm();
+		if (P.use_sing && std::fabs(w[k]) < sm)
+			ok = false;
+		if (P.use_reach && ((n1 + n2) - ns < P.cfg->reach_margin ||
+				    ns - std::fabs(n1 - n2) < P.cfg->reach_margin))
+			ok = false;
+	}
+	*mu = 1.0;
+	if (P.waist) {
+		const Eigen::Vector3d zw = f.R[P.wk].col(2), nz = f.R[P.wn].col(2),
+				      v = p - f.o[P.wk];
+		const Eigen::Vector3d rr = v - zw * zw.dot(v);
+		const double nr = rr.norm();
+		*mu = nr > 1e-12 * L ? rr.cross(nz).dot(zw) / nr : 0.0;
+		if (P.use_sing && std::fabs(*mu) < sm)
+			ok = false;
+	}
+	if (P.wrist && P.use_sing && f.R[P.wa].col(2).cross(f.R[P.wb].col(2)).norm() < sm)
+		ok = false;
+	for (int k = 1; k < P.m && P.use_limits; k++)
+		if (P.limited[k] && !hc_joint_admissible(&P.r->joint[k], q[k], 0.0))
+			ok = false;
+	return ok;
+}
+
+struct ArmPt {
+	bool ex, ok; // the branch exists at t; margins and joints 2..m hold
+	double q[NMAX], ang, err, w[NMAX], mu;
+};
+
+void arm_eval(const Problem &P, double t, int br, ArmPt &a)
+{
+	double rho;
+	a.ex = arm_point(P.r, P.cfg->height, t, br, a.q, &rho, &a.ang);
+	a.ok = false;
+	if (!a.ex)
+		return;
+	// the error along the axis needs the arm turned onto it (either half: the same error)
+	const double target = P.axis == HC_AXIS_X ? 0.0 : M_PI / 2;
+	a.q[0] = target - a.ang - P.r->joint[0].theta;
+	a.ok = margins_ok(P, a.q, &a.err, a.w, &a.mu);
+}
+
+// q1 putting the flange on the half axis `half` (+1, -1), its representative in the limits.
+double arm_q1(const Problem &P, const ArmPt &a, int half)
+{
+	const double target =
+	    P.axis == HC_AXIS_X ? (half > 0 ? 0.0 : M_PI) : (half > 0 ? M_PI / 2 : -M_PI / 2);
+	return representative(P.r->joint[0], target - a.ang - P.r->joint[0].theta);
+}
+
+bool arm_admissible(const Problem &P, const ArmPt &a, int half)
+{
+	if (!a.ex || !a.ok)
+		return false;
+	return !P.use_limits || !P.limited[0] ||
+	       hc_joint_admissible(&P.r->joint[0], arm_q1(P, a, half), 0.0);
+}
+
+constexpr int ARM_GRID = 512;	    // samples of t per curve
+constexpr double ARM_T_TOL = 1e-13; // rad: refinement of boundaries and extrema in t
+
+void arm_sweep(const Problem &P, std::vector<Local> &out)
+{
+	const int N = ARM_GRID;
+	const double h = 2 * M_PI / N;
+	std::vector<ArmPt> g((size_t)N);
+	auto tk = [&](int k) { return -M_PI + h * k; };
+	for (int br = 0; br < 8; br++) {
+		for (int k = 0; k < N; k++)
+			arm_eval(P, tk(k), br, g[(size_t)k]);
+		for (int half = 1; half >= -1; half -= 2) {
+			auto adm = [&](const ArmPt &a) { return arm_admissible(P, a, half); };
+			auto keep = [&](const ArmPt &a) {
+				Local l;
+				std::fill(l.q, l.q + NMAX, 0.0);
+				l.q[0] = arm_q1(P, a, half);
+				for (int k = 1; k < P.m; k++)
+					l.q[k] = representative(P.r->joint[k], a.q[k]);
+				for (int k = 0; k < P.npairs; k++)
+					l.sigma[k] = a.w[k] >= 0 ? 1.0 : -1.0;
+				l.wsigma = a.mu >= 0 ? 1.0 : -1.0;
+				l.error = a.err;
+				out.push_back(l);
+			};
+			// golden section for the least (sgn = 1) or largest (-1) error on [lo, hi],
+			// inadmissible points counting as worse than any
+			auto golden = [&](double lo, double hi, double sgn) {
+				const double r = 0.5 * (std::sqrt(5.0) - 1.0);
+				ArmPt a1, a2;
+				auto val = [&](double t, ArmPt &a) {
+					arm_eval(P, t, br, a);
+					return adm(a) ? sgn * a.err : HUGE_VAL;
+				};
+				double x1 = hi - r * (hi - lo), x2 = lo + r * (hi - lo);
+				double f1 = val(x1, a1), f2 = val(x2, a2);
+				while (hi - lo > ARM_T_TOL) {
+					if (f1 <= f2) {
+						hi = x2;
+						x2 = x1;
+						f2 = f1;
+						a2 = a1;
+						x1 = hi - r * (hi - lo);
+						f1 = val(x1, a1);
+					} else {
+						lo = x1;
+						x1 = x2;
+						f1 = f2;
+						a1 = a2;
+						x2 = lo + r * (hi - lo);
+						f2 = val(x2, a2);
+					}
+				}
+				const ArmPt &a = f1 <= f2 ? a1 : a2;
+				if (adm(a))
+					keep(a);
+			};
+			std::vector<char> ok((size_t)N);
+			int n_ok = 0;
+			for (int k = 0; k < N; k++)
+				n_ok += ok[(size_t)k] = adm(g[(size_t)k]);
+			if (n_ok == 0)
+				continue;
+			auto at = [&](int k) -> const ArmPt & {
+				return g[(size_t)((k % N + N) % N)];
+			};
+			auto okk = [&](int k) { return ok[(size_t)((k % N + N) % N)] != 0; };
+			for (int k = 0; k < N; k++) {
+				// a limit or margin starts or stops holding between k and k + 1
+				if (okk(k) != okk(k + 1)) {
+					double in = tk(k), outt = tk(k) + h;
+					if (!okk(k))
+						std::swap(in, outt);
+					for (int it = 0;
+					     it < 60 && std::fabs(outt - in) > ARM_T_TOL; it++) {
+						const double mid = 0.5 * (in + outt);
+						ArmPt a;
+						arm_eval(P, mid, br, a);
+						(adm(a) ? in : outt) = mid;
+					}
+					ArmPt a;
+					arm_eval(P, in, br, a);
+					if (adm(a))
+						keep(a);
+					// an extremum between the end and the next sample inside
+					const double next = okk(k) ? tk(k) - h : tk(k) + 2 * h;
+					if (okk(k) ? okk(k - 1) : okk(k + 2)) {
+						golden(std::min(in, next), std::max(in, next), 1.0);
+						golden(std::min(in, next), std::max(in, next),
+						       -1.0);
+					}
+				}
+				if (!okk(k - 1) || !okk(k) || !okk(k + 1))
+					continue;
+				const double e0 = at(k - 1).err, e1 = at(k).err, e2 = at(k + 1).err;
+				if (e1 <= e0 && e1 <= e2)
+					golden(tk(k) - h, tk(k) + h, 1.0);
+				if (e1 >= e0 && e1 >= e2)
+					golden(tk(k) - h, tk(k) + h, -1.0);
+			}
+		}
+	}
+	for (auto &l : out)
+		l.error = metric_at(P, l.q);
 }
 
 bool structurally_vertical(const struct hc_robot *r, std::mt19937_64 &rng)
@@ -693,6 +1050,78 @@ void find_pairs(Problem &P, std::mt19937_64 &rng)
 	}
 }
 
+// Is joint k's axis the base z line at every pose (a waist: turning it turns the whole arm)?
+bool on_base_z(const struct hc_robot *r, int k, std::mt19937_64 &rng)
+{
+	if (r->joint[k].type != HC_JOINT_REVOLUTE)
+		return false;
+	for (int t = 0; t < 4; t++) {
+		double q[NMAX], z[3 * (NMAX + 1)], o[3 * (NMAX + 1)];
+		for (int i = 0; i < r->n_joints; i++)
+			q[i] = std::uniform_real_distribution<double>(-1.0, 1.0)(rng);
+		hc_dh_axes(r, q, z, o);
+		if (std::hypot(z[3 * k], z[3 * k + 1]) > 1e-12 ||
+		    std::hypot(o[3 * k], o[3 * k + 1]) > 1e-12)
+			return false;
+	}
+	return true;
+}
+
+// The waist and its shoulder: the first revolute joint about the base z line, and the next
+// revolute joint, when its axis is perpendicular to the waist's at every pose (a six-joint
+// arm; a SCARA's next joint is parallel and has its elbow pair instead).
+void find_waist(Problem &P, std::mt19937_64 &rng)
+{
+	const struct hc_robot *r = P.r;
+	P.waist = false;
+	for (int k = 0; k < P.m; k++) {
+		if (!on_base_z(r, k, rng))
+			continue;
+		int j = k + 1;
+		while (j < P.m && r->joint[j].type != HC_JOINT_REVOLUTE)
+			j++;
+		if (j >= P.m)
+			return;
+		bool perp = true;
+		for (int t = 0; t < 8 && perp; t++) {
+			double q[NMAX], z[3 * (NMAX + 1)], o[3 * (NMAX + 1)];
+			for (int i = 0; i < P.n; i++)
+				q[i] = std::uniform_real_distribution<double>(-M_PI, M_PI)(rng);
+			hc_dh_axes(r, q, z, o);
+			const Eigen::Map<Eigen::Vector3d> zk(z + 3 * k), zj(z + 3 * j);
+			perp = std::fabs(zk.dot(zj)) < 1e-9;
+		}
+		if (perp) {
+			P.waist = true;
+			P.wk = k;
+			P.wn = j;
+		}
+		return;
+	}
+}
+
+// The wrist: the end link (joint n) and joint n-2, both revolute, when their axes are not
+// parallel by construction (a six-joint arm's joints 4 and 6; a SCARA's are). Where they turn
+// parallel the wrist is singular: joint n-2 and the end link then turn the head alike.
+void find_wrist(Problem &P, std::mt19937_64 &rng)
+{
+	const struct hc_robot *r = P.r;
+	P.wrist = false;
+	const int a = P.n - 3, b = P.n - 1;
+	if (a < 0 || r->joint[a].type != HC_JOINT_REVOLUTE)
+		return;
+	for (int t = 0; t < 8 && !P.wrist; t++) {
+		double q[NMAX], z[3 * (NMAX + 1)], o[3 * (NMAX + 1)];
+		for (int i = 0; i < P.n; i++)
+			q[i] = std::uniform_real_distribution<double>(-M_PI, M_PI)(rng);
+		hc_dh_axes(r, q, z, o);
+		const Eigen::Map<Eigen::Vector3d> za(z + 3 * a), zb(z + 3 * b);
+		P.wrist = za.cross(zb).norm() > 1e-9;
+	}
+	P.wa = a;
+	P.wb = b;
+}
+
 void set_bounds(Problem &P)
 {
 	for (int k = 0; k < P.m; k++) {
@@ -738,13 +1167,16 @@ int configure(Problem &P, const struct hc_robot *r, const struct hc_planner_cfg 
 	P.vertical = !structurally_vertical(r, rng);
 	P.neq = P.vertical ? 4 : 2;
 	find_pairs(P, rng);
+	find_waist(P, rng);
+	find_wrist(P, rng);
+	P.arm = arm_class(r);
 	return 0;
 }
 
 void apply_flags(Problem &P, bool limits, bool sing, bool reach)
 {
 	P.use_limits = limits;
-	P.use_sing = sing && P.cfg->singularity_margin > 0 && P.npairs > 0;
+	P.use_sing = sing && P.cfg->singularity_margin > 0 && (P.npairs > 0 || P.waist || P.wrist);
 	P.use_reach = reach && P.cfg->reach_margin > 0 && P.npairs > 0;
 	set_bounds(P);
 }
@@ -794,21 +1226,34 @@ void add_half_turns(Problem &P, std::vector<Local> &found)
 				continue;
 			x[k] = v;
 			std::copy(found[i].sigma, found[i].sigma + P.npairs, P.sigma);
+			P.wsigma = found[i].wsigma;
 			if (!solve(P, x, true))
 				continue;
 			Local l;
 			std::copy(x, x + P.m, l.q);
 			std::copy(P.sigma, P.sigma + P.npairs, l.sigma);
+			l.wsigma = P.wsigma;
 			l.error = metric_at(P, x);
 			add_distinct(P, found, l);
 		}
 }
 
+// Is any pose admissible under the flags P has now?
+bool any_admissible(Problem &P, int starts, unsigned seed)
+{
+	set_mode(P, MINIMISE);
+	if (P.arm) {
+		std::vector<Local> c;
+		arm_sweep(P, c);
+		return !c.empty();
+	}
+	return !multistart(P, starts, seed).empty();
+}
+
 bool feasible_with(Problem &P, bool limits, bool sing, bool reach, int starts, unsigned seed)
 {
 	apply_flags(P, limits, sing, reach);
-	set_mode(P, MINIMISE);
-	return !multistart(P, starts, seed).empty();
+	return any_admissible(P, starts, seed);
 }
 
 // Why nothing admissible meets the axis: relax the constraint families in turn.
@@ -838,10 +1283,9 @@ void diagnose(Problem &P, int starts, unsigned seed, char *reason, size_t len)
 			Problem Q = P;
 			Q.r = &rr;
 			apply_flags(Q, true, false, false);
-			set_mode(Q, MINIMISE);
 			(void)lo;
 			(void)hi;
-			if (!multistart(Q, starts, seed).empty()) {
+			if (any_admissible(Q, starts, seed)) {
 				if (!names.empty())
 					names += " or ";
 				names += std::string("joint ") + j.name;
@@ -862,7 +1306,7 @@ void diagnose(Problem &P, int starts, unsigned seed, char *reason, size_t len)
 									      : "any one of them");
 		return;
 	}
-	const bool sing = P.cfg->singularity_margin > 0 && P.npairs > 0;
+	const bool sing = P.cfg->singularity_margin > 0 && (P.npairs > 0 || P.waist || P.wrist);
 	const bool reach = P.cfg->reach_margin > 0 && P.npairs > 0;
 	const bool ok_sing = sing && feasible_with(P, true, true, false, starts, seed);
 	const bool ok_reach = reach && feasible_with(P, true, false, true, starts, seed);
@@ -924,8 +1368,16 @@ int plan_chain(const struct hc_robot *rin, const struct hc_planner_cfg *cfg, enu
 
 	apply_flags(P, true, true, true);
 	set_mode(P, MINIMISE);
-	std::vector<Local> best = multistart(P, starts, seed);
-	add_half_turns(P, best);
+	std::vector<Local> best, cands;
+	if (P.arm) {
+		// every branch of every station, no starts (arm_sweep); distinct poses only
+		arm_sweep(P, cands);
+		for (const auto &l : cands)
+			add_distinct(P, best, l);
+	} else {
+		best = multistart(P, starts, seed);
+		add_half_turns(P, best);
+	}
 	if (best.empty()) {
 		out->reachable = 0;
 		diagnose(P, starts, seed, out->reason, sizeof(out->reason));
@@ -971,9 +1423,10 @@ int plan_chain(const struct hc_robot *rin, const struct hc_planner_cfg *cfg, enu
 	out->optimum = out->equivalent[0];
 
 	set_mode(P, MAXIMISE);
-	// the worst point: fresh starts, plus every local minimum found above (they lie on every
-	// branch of the admissible set the first pass met)
-	std::vector<Local> worst = multistart(P, 2 * starts, seed + 1, &best);
+	// the worst point: for the six-joint class the largest of the sweep's candidates (every
+	// local maximum and boundary point); otherwise fresh starts, plus every local minimum
+	// found above (they lie on every branch of the admissible set the first pass met)
+	std::vector<Local> worst = P.arm ? best : multistart(P, 2 * starts, seed + 1, &best);
 	if (!worst.empty()) {
 		const Local *w = &worst.front();
 		for (const auto &l : worst)

@@ -292,18 +292,57 @@ static void pair_terms(const struct hc_robot *r, const double *q, int i, int j, 
 	*rin = ns - fabs(n1 - n2);
 }
 
+/* The elbow pairs of the six-joint arms here (0-based joints, written down from their
+ * geometry, not asked of the planner): joints 2-3, and for the UR5 also 3-4. */
+static int arm_pairs(const struct hc_robot *r, int pair[][2])
+{
+	int n = 0;
+	pair[n][0] = 1;
+	pair[n++][1] = 2;
+	if (!strcmp(r->name, "ur5")) {
+		pair[n][0] = 2;
+		pair[n++][1] = 3;
+	}
+	return n;
+}
+
+/* The waist margin of docs/planner-chain.md: the sine of the angle between the flange's
+ * horizontal position and joint 2's axis (0 with the flange on the waist axis). */
+static double waist_sine(const struct hc_robot *r, const double *q)
+{
+	double z[3 * (HC_MAX_JOINTS + 1)], o[3 * (HC_MAX_JOINTS + 1)], p[3];
+	hc_dh_axes(r, q, z, o);
+	hc_robot_flange(r, q, p);
+	const double rr = hypot(p[0], p[1]);
+	return rr > 1e-12 ? fabs(p[0] * z[4] - p[1] * z[3]) / rr : 0.0;
+}
+
 static int admissible(const struct hc_robot *r, const struct hc_planner_cfg *cfg, double *q,
 		      double tol)
 {
 	double w, ro, ri;
+	int pair[4][2];
+	const int np = arm_pairs(r, pair);
 	for (int k = 0; k < r->n_joints - 1; k++) {
 		q[k] = hc_joint_wrap(&r->joint[k], q[k]);
 		if (!hc_joint_admissible(&r->joint[k], q[k], tol))
 			return 0;
 	}
-	pair_terms(r, q, 1, 2, &w, &ro, &ri);
-	return fabs(w) >= sin(cfg->singularity_margin) - tol && ro >= cfg->reach_margin - tol &&
-	       ri >= cfg->reach_margin - tol;
+	for (int k = 0; k < np; k++) {
+		pair_terms(r, q, pair[k][0], pair[k][1], &w, &ro, &ri);
+		if (fabs(w) < sin(cfg->singularity_margin) - tol || ro < cfg->reach_margin - tol ||
+		    ri < cfg->reach_margin - tol)
+			return 0;
+	}
+	if (waist_sine(r, q) < sin(cfg->singularity_margin) - tol)
+		return 0;
+	/* the wrist: joints 4 and 6 not within the margin of parallel */
+	double z[3 * (HC_MAX_JOINTS + 1)], o[3 * (HC_MAX_JOINTS + 1)];
+	hc_dh_axes(r, q, z, o);
+	const double *a = z + 9, *b = z + 15;
+	const double cx[3] = {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
+			      a[0] * b[1] - a[1] * b[0]};
+	return norm3(cx) >= sin(cfg->singularity_margin) - tol;
 }
 
 /* The four conditions of a station (flange on the axis at the height, end-link axis vertical)
@@ -330,6 +369,33 @@ static void residual(const struct hc_robot *r, const struct hc_planner_cfg *cfg,
 	}
 }
 
+/* Gauss-Jordan elimination with partial pivoting of the n x (n + 1) row-major system A: the
+ * solution is A[a][n] / A[a][a] afterwards. 0 when a pivot is below tiny. */
+static int gauss_jordan(int n, double *A, double tiny)
+{
+	const int w = n + 1;
+	for (int c = 0; c < n; c++) {
+		int pv = c;
+		for (int a = c + 1; a < n; a++)
+			if (fabs(A[a * w + c]) > fabs(A[pv * w + c]))
+				pv = a;
+		if (fabs(A[pv * w + c]) < tiny)
+			return 0;
+		for (int b = 0; b < w; b++) {
+			const double t = A[c * w + b];
+			A[c * w + b] = A[pv * w + b];
+			A[pv * w + b] = t;
+		}
+		for (int a = 0; a < n; a++)
+			if (a != c) {
+				const double f = A[a * w + c] / A[c * w + c];
+				for (int b = c; b < w; b++)
+					A[a * w + b] -= f * A[c * w + b];
+			}
+	}
+	return 1;
+}
+
 /* Gauss-Newton projection onto the station manifold (minimum-norm steps). */
 static int project(const struct hc_robot *r, const struct hc_planner_cfg *cfg, enum hc_axis ax,
 		   double *q)
@@ -348,25 +414,8 @@ static int project(const struct hc_robot *r, const struct hc_planner_cfg *cfg, e
 			}
 			A[a][4] = res[a];
 		}
-		for (int c = 0; c < 4; c++) { /* Gauss-Jordan with partial pivoting */
-			int pv = c;
-			for (int a = c + 1; a < 4; a++)
-				if (fabs(A[a][c]) > fabs(A[pv][c]))
-					pv = a;
-			if (fabs(A[pv][c]) < 1e-14)
-				return 0;
-			for (int b = 0; b < 5; b++) {
-				const double t = A[c][b];
-				A[c][b] = A[pv][b];
-				A[pv][b] = t;
-			}
-			for (int a = 0; a < 4; a++)
-				if (a != c) {
-					const double f = A[a][c] / A[c][c];
-					for (int b = c; b < 5; b++)
-						A[a][b] -= f * A[c][b];
-				}
-		}
+		if (!gauss_jordan(4, &A[0][0], 1e-14))
+			return 0;
 		for (int k = 0; k < m; k++) {
 			double d = 0;
 			for (int a = 0; a < 4; a++)
@@ -411,14 +460,37 @@ static void check_station(const struct hc_robot *r, const struct hc_planner_cfg 
 	ck_assert(st->decided_by[0] != '\0');
 }
 
+/* The least and largest error over the admissible poses that n random joint vectors project
+ * onto (the station manifold); returns how many were admissible. */
+static int sample_errors(const struct hc_robot *r, const struct hc_planner_cfg *cfg,
+			 enum hc_axis ax, int n, double *best, double *worst)
+{
+	int feasible = 0;
+	*best = INFINITY;
+	*worst = 0;
+	for (int t = 0; t < n; t++) {
+		double q[HC_MAX_JOINTS] = {0};
+		for (int k = 0; k < r->n_joints - 1; k++)
+			q[k] = urand(fmax(r->joint[k].min, -2 * M_PI),
+				     fmin(r->joint[k].max, 2 * M_PI));
+		if (!project(r, cfg, ax, q) || !admissible(r, cfg, q, 0))
+			continue;
+		const double e = error_at(r, cfg, ax, q);
+		feasible++;
+		*best = fmin(*best, e);
+		*worst = fmax(*worst, e);
+	}
+	return feasible;
+}
+
 START_TEST(arm6_plan_beats_dense_sampling)
 {
 	struct hc_config c;
 	const enum hc_axis ax = (enum hc_axis)(_i % 2);
 	struct hc_axis_plan p;
 	struct hc_error err = {0};
-	double best = INFINITY, worst = 0;
-	int feasible = 0;
+	double best, worst;
+	int feasible;
 
 	load("arm6.conf", &c);
 	c.planner.metric = (enum hc_metric)(_i / 2);
@@ -432,17 +504,7 @@ START_TEST(arm6_plan_beats_dense_sampling)
 		check_station(r, &c.planner, ax, &p.equivalent[k]);
 
 	rng_state = 0xfeedULL + (unsigned)_i;
-	for (int t = 0; t < 20000; t++) {
-		double q[HC_MAX_JOINTS] = {0};
-		for (int k = 0; k < r->n_joints - 1; k++)
-			q[k] = urand(r->joint[k].min, r->joint[k].max);
-		if (!project(r, &c.planner, ax, q) || !admissible(r, &c.planner, q, 0))
-			continue;
-		const double e = error_at(r, &c.planner, ax, q);
-		feasible++;
-		best = fmin(best, e);
-		worst = fmax(worst, e);
-	}
+	feasible = sample_errors(r, &c.planner, ax, 20000, &best, &worst);
 	fprintf(
 	    stderr,
 	    "arm6 axis %s metric %s: plan %.6g um (worst %.6g um), sampling %.6g um (worst %.6g) "
@@ -452,6 +514,218 @@ START_TEST(arm6_plan_beats_dense_sampling)
 	ck_assert_int_gt(feasible, 1000);
 	ck_assert_double_le(p.optimum.error, best + 1e-12);
 	ck_assert_double_ge(p.worst.error, worst - 1e-12);
+}
+END_TEST
+
+/* --- published six-joint arms: every equivalent pose, whatever the seed --- */
+
+/* One Newton solve of the square station system at s: flange at s on the axis at the height,
+ * joint 6's axis vertical (five equations in joints 1-5). 1 when it converges. */
+static int station_newton(const struct hc_robot *r, const struct hc_planner_cfg *cfg,
+			  enum hc_axis ax, double s, double *q)
+{
+	const int m = r->n_joints - 1, al = ax == HC_AXIS_X ? 0 : 1;
+	for (int it = 0; it < 30; it++) {
+		double p[3], J[3 * HC_MAX_JOINTS], z[3 * (HC_MAX_JOINTS + 1)],
+		    o[3 * (HC_MAX_JOINTS + 1)], A[5][6];
+		hc_robot_flange(r, q, p);
+		hc_robot_jacobian(r, q, J);
+		hc_dh_axes(r, q, z, o);
+		const double *ze = z + 3 * m;
+		const double res[5] = {p[al] - s, p[1 - al], p[2] - cfg->height, ze[0], ze[1]};
+		double rn = 0;
+		for (int a = 0; a < 5; a++)
+			rn += fabs(res[a]);
+		if (rn < 1e-13)
+			return 1;
+		for (int k = 0; k < m; k++) {
+			const double *zk = z + 3 * k;
+			A[0][k] = J[3 * k + al];
+			A[1][k] = J[3 * k + 1 - al];
+			A[2][k] = J[3 * k + 2];
+			A[3][k] = zk[1] * ze[2] - zk[2] * ze[1];
+			A[4][k] = zk[2] * ze[0] - zk[0] * ze[2];
+		}
+		for (int a = 0; a < 5; a++)
+			A[a][5] = res[a];
+		if (!gauss_jordan(5, &A[0][0], 1e-13))
+			return 0;
+		double step = 0;
+		for (int k = 0; k < 5; k++)
+			step = fmax(step, fabs(A[k][5] / A[k][k]));
+		const double damp =
+		    step > 0.5 ? 0.5 / step : 1.0; /* keep far starts from flying off */
+		for (int k = 0; k < 5; k++)
+			q[k] -= damp * A[k][5] / A[k][k];
+	}
+	return 0;
+}
+
+static int same_mod_2pi(const double *a, const double *b, int m)
+{
+	for (int k = 0; k < m; k++)
+		if (fabs(remainder(a[k] - b[k], 2 * M_PI)) > 1e-6)
+			return 0;
+	return 1;
+}
+
+/* The independent count: every admissible pose at +-s (each |s| the plan lists) with the
+ * optimum's error, from 4000 random starts of station_newton per station. */
+static int dense_count(const struct hc_robot *r, const struct hc_planner_cfg *cfg, enum hc_axis ax,
+		       const struct hc_axis_plan *p)
+{
+	double found[64][HC_MAX_JOINTS], done[HC_PLAN_MAX_EQUIV];
+	int nf = 0, nd = 0;
+	const double e0 = p->optimum.error, tie = 1e-6 * e0 + 1e-16;
+	for (int e = 0; e < p->n_equivalent; e++) {
+		int seen = 0;
+		for (int d = 0; d < nd; d++)
+			seen |= fabs(done[d] - fabs(p->equivalent[e].s)) < 1e-9;
+		if (seen)
+			continue;
+		done[nd++] = fabs(p->equivalent[e].s);
+		for (int sg = -1; sg <= 1; sg += 2)
+			for (int t = 0; t < 4000; t++) {
+				double q[HC_MAX_JOINTS] = {0};
+				for (int k = 0; k < r->n_joints - 1; k++)
+					q[k] = urand(-M_PI, M_PI);
+				if (!station_newton(r, cfg, ax, sg * fabs(p->equivalent[e].s), q) ||
+				    !admissible(r, cfg, q, 1e-9))
+					continue;
+				if (fabs(error_at(r, cfg, ax, q) - e0) > tie)
+					continue;
+				int dup = 0;
+				for (int f = 0; f < nf && !dup; f++)
+					dup = same_mod_2pi(found[f], q, r->n_joints - 1);
+				if (!dup && nf < 64)
+					memcpy(found[nf++], q, sizeof(found[0]));
+			}
+	}
+	return nf;
+}
+
+static const char *const six_axis[] = {"arm6.conf", "ur5.conf", "irb120.conf"};
+
+/* For each arm and axis: the same equivalent poses for seeds 1-5 (and starts 6 or 200), each
+ * a checked station, as many as the dense solve finds; none of 20000 projected admissible
+ * poses below the optimum or above the worst point. */
+START_TEST(six_axis_arms_list_every_equivalent)
+{
+	struct hc_config c;
+	const enum hc_axis ax = (enum hc_axis)(_i % 2);
+	struct hc_axis_plan p, first;
+	struct hc_error err = {0};
+
+	load(six_axis[_i / 2], &c);
+	const struct hc_robot *r = &c.robot;
+	for (int seed = 1; seed <= 7; seed++) {
+		c.planner.seed = seed <= 5 ? seed : 1;
+		c.planner.starts = seed == 6 ? 6 : seed == 7 ? 200 : 48;
+		ck_assert_int_eq(hc_plan_chain(r, &c.planner, ax, &p, &err), 0);
+		ck_assert_msg(p.reachable, "%s: %s", r->name, p.reason);
+		check_station(r, &c.planner, ax, &p.optimum);
+		check_station(r, &c.planner, ax, &p.worst);
+		for (int k = 0; k < p.n_equivalent; k++) {
+			check_station(r, &c.planner, ax, &p.equivalent[k]);
+			ck_assert_double_eq_tol(p.equivalent[k].error, p.optimum.error,
+						1e-6 * p.optimum.error);
+			for (int l = 0; l < k; l++)
+				ck_assert(!same_mod_2pi(p.equivalent[k].q, p.equivalent[l].q,
+							r->n_joints - 1));
+		}
+		if (seed == 1) {
+			first = p;
+			continue;
+		}
+		ck_assert_int_eq(p.n_equivalent, first.n_equivalent);
+		for (int k = 0; k < p.n_equivalent; k++)
+			ck_assert(same_station(r, &p.equivalent[k], &first.equivalent[k]));
+	}
+
+	rng_state = 0xabcdefULL + (unsigned)_i;
+	const int dense = dense_count(r, &c.planner, ax, &first);
+	double best, worst;
+	const int feasible = sample_errors(r, &c.planner, ax, 20000, &best, &worst);
+	fprintf(stderr,
+		"%s axis %s: optimum s %+.6f m %.6g um [%s], %d equivalent (dense solve %d), worst "
+		"%.6g um; sampling %.6g .. %.6g um over %d poses\n",
+		r->name, hc_axis_name(ax), first.optimum.s, first.optimum.error * 1e6,
+		first.optimum.decided_by, first.n_equivalent, dense, first.worst.error * 1e6,
+		best * 1e6, worst * 1e6, feasible);
+	ck_assert_int_eq(dense, first.n_equivalent);
+	ck_assert_int_gt(feasible, 300); /* the IRB 120's limits keep most projections out */
+	ck_assert_double_le(first.optimum.error, best + 1e-12);
+	ck_assert_double_ge(first.worst.error, worst - 1e-12);
+	/* no singular plan by default */
+	ck_assert_int_eq(first.optimum.singular, 0);
+}
+END_TEST
+
+static void mat_mul(const double A[4][4], const double B[4][4], double C[4][4])
+{
+	double T[4][4];
+	for (int i = 0; i < 4; i++)
+		for (int j = 0; j < 4; j++) {
+			T[i][j] = 0;
+			for (int k = 0; k < 4; k++)
+				T[i][j] += A[i][k] * B[k][j];
+		}
+	memcpy(C, T, sizeof(T));
+}
+
+/* examples/irb120.conf is ROS-Industrial's URDF (irb120_3_58_macro.xacro) written as DH: the
+ * URDF's chain (a translation, then a turn about a fixed axis, per joint) gives the same flange
+ * and joint 6 axis at random poses; and examples/ur5.conf puts the UR5's flange where its
+ * published zero pose has it. */
+START_TEST(published_arms_match_their_sources)
+{
+	static const double org[6][3] = {{0, 0, 0},    {0, 0, 0.29},  {0, 0, 0.27},
+					 {0, 0, 0.07}, {0.302, 0, 0}, {0.072, 0, 0}};
+	static const int axis[6] = {2, 1, 1, 0, 1, 0}; /* z y y x y x */
+	struct hc_config c;
+
+	load("irb120.conf", &c);
+	rng_state = 0x120ULL;
+	for (int t = 0; t < 100; t++) {
+		double q[6], T[4][4] = {{1, 0, 0, 0}, {0, 1, 0, 0}, {0, 0, 1, 0}, {0, 0, 0, 1}};
+		double p[3], z[3 * (HC_MAX_JOINTS + 1)], o[3 * (HC_MAX_JOINTS + 1)];
+		for (int k = 0; k < 6; k++)
+			q[k] = urand(-M_PI, M_PI);
+		for (int k = 0; k < 6; k++) {
+			double A[4][4] = {{1, 0, 0, org[k][0]},
+					  {0, 1, 0, org[k][1]},
+					  {0, 0, 1, org[k][2]},
+					  {0, 0, 0, 1}};
+			const int a = axis[k], b = (a + 1) % 3, d = (a + 2) % 3;
+			A[b][b] = A[d][d] = cos(q[k]);
+			A[d][b] = sin(q[k]);
+			A[b][d] = -sin(q[k]);
+			mat_mul(T, A, T);
+		}
+		hc_robot_flange(&c.robot, q, p);
+		hc_dh_axes(&c.robot, q, z, o);
+		for (int k = 0; k < 3; k++) {
+			ck_assert_double_eq_tol(p[k], T[k][3], 1e-12);
+			ck_assert_double_eq_tol(z[15 + k], T[k][0],
+						1e-12); /* joint 6 turns about x */
+		}
+		ck_assert_double_eq_tol(c.robot.joint[0].max / DEG, 165, 1e-9);
+		ck_assert_double_eq_tol(c.robot.joint[2].min / DEG, -110, 1e-9);
+		ck_assert_double_eq_tol(c.robot.joint[2].max / DEG, 70, 1e-9);
+		ck_assert_double_eq_tol(c.robot.joint[5].max / DEG, 400, 1e-9);
+	}
+
+	load("ur5.conf", &c);
+	{
+		const double q[6] = {0};
+		double p[3];
+		hc_robot_flange(&c.robot, q, p);
+		ck_assert_double_eq_tol(p[0], -(0.425 + 0.39225), 1e-12);
+		ck_assert_double_eq_tol(p[1], -(0.10915 + 0.0823), 1e-12);
+		ck_assert_double_eq_tol(p[2], 0.089159 - 0.09465, 1e-12);
+		for (int k = 0; k < 6; k++)
+			ck_assert_double_eq_tol(c.robot.joint[k].max / DEG, 360, 1e-9);
+	}
 }
 END_TEST
 
@@ -555,7 +829,9 @@ static Suite *plan_chain_suite(void)
 	tcase_add_test(tc, worked_example_matches_exact_planner);
 	tcase_add_test(tc, random_scaras_match_exact_planner);
 	tcase_add_test(tc, no_margin_gives_singular_stretched_pose);
-	tcase_add_loop_test(tc, arm6_plan_beats_dense_sampling, 0, 6); /* 2 axes x 3 metrics */
+	tcase_add_loop_test(tc, arm6_plan_beats_dense_sampling, 0, 6);	    /* 2 axes x 3 metrics */
+	tcase_add_loop_test(tc, six_axis_arms_list_every_equivalent, 0, 6); /* 3 arms x 2 axes */
+	tcase_add_test(tc, published_arms_match_their_sources);
 	tcase_add_test(tc, unreachable_axis_has_a_reason);
 	tcase_add_test(tc, plan_axis_dispatches_on_kind);
 	tcase_add_test(tc, plan_is_deterministic);
