@@ -78,6 +78,7 @@ struct Eval {
 	double mu;	 // the waist's signed sine (0 with the flange on the waist axis)
 	AD wrs;		 // the wrist: |z_wa x z_wb| - sin(margin) >= 0
 	double p[3];
+	AD ps; // the flange's coordinate along the axis
 };
 
 struct Problem {
@@ -127,6 +128,7 @@ void evaluate(Problem &P, const double *x)
 	const V3 p = hc::dh_flange(P.r, f);
 	for (int k = 0; k < 3; k++)
 		E.p[k] = p[k].value();
+	E.ps = P.axis == HC_AXIS_X ? p[0] : p[1];
 
 	for (int k = 0; k < P.m; k++) {
 		const V3 col = hc::dh_column(P.r, f, k, p);
@@ -621,6 +623,81 @@ bool at_axis_end(const Problem &P)
 	return (A.transpose() * y - g).norm() < 1e-7 * gn;
 }
 
+// The pose evaluated in P.ev: is it singular (an elbow pair stretched or folded or on a reach
+// boundary, the flange on the waist axis or at its singular direction, the wrist's axes
+// parallel, an end of the axis), which margins are active (within ACTIVE_TOL: "active"), and
+// the first that fails (by more than FEAS_TOL: "failed", when given).
+bool describe(Problem &P, std::string *active, std::string *failed)
+{
+	bool singular = false;
+	const double sm = std::sin(P.cfg->singularity_margin);
+	auto add = [&](std::string *to, const std::string &s) {
+		if (!to || (to == failed && !to->empty()))
+			return;
+		if (!to->empty())
+			*to += ", ";
+		*to += s;
+	};
+	auto num = [](double v) {
+		char b[32];
+		std::snprintf(b, sizeof(b), "%.3g", v);
+		return std::string(b);
+	};
+	for (int k = 0; k < P.npairs; k++) {
+		const auto jn = std::string("joints ") + P.r->joint[P.pair[k].i].name + "-" +
+				P.r->joint[P.pair[k].j].name;
+		const std::string m = "singularity margin (" + jn + ": |sin| >= sin " +
+				      fmt_limit(P.r->joint[P.pair[k].j], P.cfg->singularity_margin);
+		if (std::fabs(P.ev.w[k]) < 1e-6 ||
+		    (P.ev.live[k] &&
+		     (P.ev.rout[k].value() * P.lscale + P.cfg->reach_margin < 1e-9 ||
+		      P.ev.rin[k].value() * P.lscale + P.cfg->reach_margin < 1e-9)))
+			singular = true;
+		if (P.use_sing && std::fabs(P.ev.sing[k].value()) < ACTIVE_TOL)
+			add(active, m + ")");
+		if (P.use_sing && P.ev.live[k] && std::fabs(P.ev.w[k]) < sm - FEAS_TOL)
+			add(failed, m + ", here " + num(std::fabs(P.ev.w[k])) + ")");
+		if (P.use_reach && std::fabs(P.ev.rout[k].value()) < ACTIVE_TOL)
+			add(active, "reach margin from full reach (" + jn + ")");
+		if (P.use_reach && std::fabs(P.ev.rin[k].value()) < ACTIVE_TOL)
+			add(active, "reach margin from the inner hole (" + jn + ")");
+		if (P.use_reach && P.ev.live[k] && P.ev.rout[k].value() < -FEAS_TOL)
+			add(failed, "reach margin from full reach (" + jn + ")");
+		if (P.use_reach && P.ev.live[k] && P.ev.rin[k].value() < -FEAS_TOL)
+			add(failed, "reach margin from the inner hole (" + jn + ")");
+	}
+	if (P.waist) {
+		const auto jn =
+		    std::string("joints ") + P.r->joint[P.wk].name + "-" + P.r->joint[P.wn].name;
+		const std::string m = "singularity margin (waist " + jn + ": |sin| >= sin " +
+				      fmt_limit(P.r->joint[P.wn], P.cfg->singularity_margin);
+		if (std::fabs(P.ev.mu) < 1e-6)
+			singular = true;
+		if (P.use_sing && std::fabs(P.ev.wsing.value()) < ACTIVE_TOL)
+			add(active, m + ")");
+		if (P.use_sing && std::fabs(P.ev.mu) < sm - FEAS_TOL)
+			add(failed, m + ", here " + num(std::fabs(P.ev.mu)) + ")");
+	}
+	if (P.wrist) {
+		const auto jn =
+		    std::string("joints ") + P.r->joint[P.wa].name + "-" + P.r->joint[P.wb].name;
+		const std::string m = "singularity margin (wrist " + jn + ": |sin| >= sin " +
+				      fmt_limit(P.r->joint[P.wb], P.cfg->singularity_margin);
+		if (P.ev.wrs.value() + sm < 1e-6)
+			singular = true;
+		if (P.use_sing && std::fabs(P.ev.wrs.value()) < ACTIVE_TOL)
+			add(active, m + ")");
+		if (P.use_sing && P.ev.wrs.value() < -FEAS_TOL)
+			add(failed, m + ", here " + num(P.ev.wrs.value() + sm) + ")");
+	}
+	if (at_axis_end(P)) {
+		singular = true;
+		add(active,
+		    "reach boundary along the axis (singular: the admissible set folds back)");
+	}
+	return singular;
+}
+
 void fill_station(Problem &P, const Local &l, struct hc_station *st)
 {
 	std::memset(st, 0, sizeof(*st));
@@ -633,51 +710,13 @@ void fill_station(Problem &P, const Local &l, struct hc_station *st)
 	st->s = P.axis == HC_AXIS_X ? P.ev.p[0] : P.ev.p[1];
 	st->elbow = 0;
 	st->error = l.error;
-	st->singular = 0;
 	std::string why;
 	auto add = [&](const std::string &s) {
 		if (!why.empty())
 			why += ", ";
 		why += s;
 	};
-	for (int k = 0; k < P.npairs; k++) {
-		const auto jn = std::string("joints ") + P.r->joint[P.pair[k].i].name + "-" +
-				P.r->joint[P.pair[k].j].name;
-		if (std::fabs(P.ev.w[k]) < 1e-6 ||
-		    (P.ev.live[k] &&
-		     (P.ev.rout[k].value() * P.lscale + P.cfg->reach_margin < 1e-9 ||
-		      P.ev.rin[k].value() * P.lscale + P.cfg->reach_margin < 1e-9)))
-			st->singular = 1;
-		if (P.use_sing && std::fabs(P.ev.sing[k].value()) < ACTIVE_TOL)
-			add("singularity margin (" + jn + ": |sin| >= sin " +
-			    fmt_limit(P.r->joint[P.pair[k].j], P.cfg->singularity_margin) + ")");
-		if (P.use_reach && std::fabs(P.ev.rout[k].value()) < ACTIVE_TOL)
-			add("reach margin from full reach (" + jn + ")");
-		if (P.use_reach && std::fabs(P.ev.rin[k].value()) < ACTIVE_TOL)
-			add("reach margin from the inner hole (" + jn + ")");
-	}
-	if (P.waist) {
-		const auto jn =
-		    std::string("joints ") + P.r->joint[P.wk].name + "-" + P.r->joint[P.wn].name;
-		if (std::fabs(P.ev.mu) < 1e-6)
-			st->singular = 1;
-		if (P.use_sing && std::fabs(P.ev.wsing.value()) < ACTIVE_TOL)
-			add("singularity margin (waist " + jn + ": |sin| >= sin " +
-			    fmt_limit(P.r->joint[P.wn], P.cfg->singularity_margin) + ")");
-	}
-	if (P.wrist) {
-		const auto jn =
-		    std::string("joints ") + P.r->joint[P.wa].name + "-" + P.r->joint[P.wb].name;
-		if (P.ev.wrs.value() + std::sin(P.cfg->singularity_margin) < 1e-6)
-			st->singular = 1;
-		if (P.use_sing && std::fabs(P.ev.wrs.value()) < ACTIVE_TOL)
-			add("singularity margin (wrist " + jn + ": |sin| >= sin " +
-			    fmt_limit(P.r->joint[P.wb], P.cfg->singularity_margin) + ")");
-	}
-	if (at_axis_end(P)) {
-		st->singular = 1;
-		add("reach boundary along the axis (singular: the admissible set folds back)");
-	}
+	st->singular = describe(P, &why, nullptr);
 	for (int k = 0; k < P.m; k++) {
 		if (!P.limited[k])
 			continue;
@@ -1328,16 +1367,22 @@ void diagnose(Problem &P, int starts, unsigned seed, char *reason, size_t len)
 		    P.cfg->singularity_margin * 180.0 / M_PI, P.cfg->reach_margin, axn);
 }
 
+// The robot as a DH chain: itself, or a SCARA rewritten into dh.
+const struct hc_robot *as_chain(const struct hc_robot *rin, struct hc_robot *dh)
+{
+	if (rin->kind == HC_KIN_SCARA)
+		hc_scara_as_dh(rin, dh);
+	else
+		*dh = *rin;
+	return dh;
+}
+
 int plan_chain(const struct hc_robot *rin, const struct hc_planner_cfg *cfg, enum hc_axis axis,
 	       struct hc_axis_plan *out, struct hc_error *err)
 {
 	struct hc_robot dh;
 	const bool scara = rin->kind == HC_KIN_SCARA;
-	if (scara)
-		hc_scara_as_dh(rin, &dh);
-	else
-		dh = *rin;
-	const struct hc_robot *r = &dh;
+	const struct hc_robot *r = as_chain(rin, &dh);
 
 	std::memset(out, 0, sizeof(*out));
 	out->axis = axis;
@@ -1446,7 +1491,156 @@ int plan_chain(const struct hc_robot *rin, const struct hc_planner_cfg *cfg, enu
 	return 0;
 }
 
+// --- One station near a given pose (hc_chain_station) ---
+
+constexpr double CONT_STEP = 2e-3; // of the chain's length: continuation step along the axis
+
+// Gauss-Newton with minimum-norm steps onto the equalities and s(q) = s: the nearest pose to x
+// on the same branch. false when it does not converge (beyond the branch's end, a fold).
+bool newton_to(Problem &P, double s, double *x)
+{
+	// fixed sizes, the unused rows and columns zero (an identity block in G)
+	const int rows = P.neq + 1;
+	for (int it = 0; it < 40; it++) {
+		P.ev.valid = false;
+		evaluate(P, x);
+		Eigen::Matrix<double, 5, NMAX> A = Eigen::Matrix<double, 5, NMAX>::Zero();
+		Eigen::Matrix<double, 5, 1> F = Eigen::Matrix<double, 5, 1>::Zero();
+		for (int e = 0; e < rows; e++) {
+			const AD &a = e < P.neq ? P.ev.eq[e] : P.ev.ps;
+			const double sc = e < P.neq ? 1.0 : 1.0 / P.lscale;
+			F[e] = (e < P.neq ? a.value() : a.value() - s) * sc;
+			for (int k = 0; k < P.m; k++)
+				A(e, k) = a.derivatives()[k] * sc;
+		}
+		if (F.cwiseAbs().maxCoeff() < 1e-14)
+			return true;
+		Eigen::Matrix<double, 5, 5> G = A * A.transpose();
+		for (int e = 0; e < 5; e++)
+			G(e, e) += e < rows ? 1e-14 : 1.0;
+		const Eigen::Matrix<double, 5, 1> y = G.ldlt().solve(F);
+		Eigen::Matrix<double, NMAX, 1> dx = A.transpose() * y;
+		const double big = dx.cwiseAbs().maxCoeff();
+		if (!std::isfinite(big))
+			return false;
+		if (big > 0.2)
+			dx *= 0.2 / big; // a short step: stay on the branch
+		for (int k = 0; k < P.m; k++)
+			x[k] -= dx[k];
+	}
+	return false;
+}
+
+int chain_station(const struct hc_robot *rin, const struct hc_planner_cfg *cfg, enum hc_axis axis,
+		  double s, const double *q_seed, struct hc_station *st, int *admissible, char *why,
+		  size_t whylen)
+{
+	struct hc_robot dh;
+	const bool scara = rin->kind == HC_KIN_SCARA;
+	const struct hc_robot *r = as_chain(rin, &dh);
+	auto say = [&](const std::string &m) {
+		if (why && whylen)
+			std::snprintf(why, whylen, "%s", m.c_str());
+	};
+	std::memset(st, 0, sizeof(*st));
+	*admissible = 0;
+	say("");
+	if (r->n_joints < 2 || r->n_joints > HC_MAX_JOINTS ||
+	    r->joint[r->n_joints - 1].type != HC_JOINT_REVOLUTE || !std::isfinite(s))
+		return -EINVAL;
+	Problem P{};
+	configure(P, r, cfg, axis, (unsigned)cfg->seed);
+	apply_flags(P, true, true, true);
+	set_mode(P, MINIMISE);
+
+	double x[NMAX] = {0};
+	std::copy(q_seed, q_seed + P.m, x);
+	P.ev.valid = false;
+	evaluate(P, x);
+	for (int k = 0; k < P.npairs; k++)
+		P.sigma[k] = P.ev.w[k] >= 0 ? 1.0 : -1.0;
+	P.wsigma = P.ev.mu >= 0 ? 1.0 : -1.0;
+	// continuation from the seed's own coordinate to s, in short steps, each solved from the
+	// last: the pose stays on the seed's branch
+	const double s0 = P.ev.ps.value(), step = CONT_STEP * P.lscale;
+	if (!newton_to(P, s0, x)) {
+		say("the seed pose cannot be put on the " + std::string(hc_axis_name(axis)) +
+		    " axis at the measuring height (is it a station of this robot?)");
+		return -EDOM;
+	}
+	const int n = (int)std::ceil(std::fabs(s - s0) / step);
+	double done = s0;
+	for (int i = 1; i <= n; i++) {
+		const double target = s0 + (s - s0) * i / n;
+		double y[NMAX];
+		std::copy(x, x + P.m, y);
+		if (!newton_to(P, target, y)) {
+			char b[HC_PLAN_TEXT_MAX];
+			std::snprintf(
+			    b, sizeof(b),
+			    "s = %.6f m is out of reach from the seed: its branch of the %s "
+			    "axis ends between s = %.6f and %.6f m",
+			    s, hc_axis_name(axis), done, target);
+			say(b);
+			return -EDOM;
+		}
+		std::copy(y, y + P.m, x);
+		done = target;
+	}
+
+	// the end link: the seed's end-link angle (the head turned as at the seed), its value
+	// nearest the seed's; the second reading's value q +- pi inside the limits
+	const struct hc_joint &last = r->joint[P.n - 1];
+	double T[16], q[NMAX] = {0};
+	std::copy(q_seed, q_seed + P.n, q);
+	hc_dh_fk(r, q, T);
+	const double theta_seed = std::atan2(T[1], T[0]);
+	std::copy(x, x + P.m, q);
+	q[P.n - 1] = 0.0;
+	hc_dh_fk(r, q, T);
+	const double sz = T[10] >= 0 ? 1.0 : -1.0, theta0 = std::atan2(T[1], T[0]);
+	const double v = sz * (theta_seed - theta0);
+	q[P.n - 1] = q_seed[P.n - 1] + std::remainder(v - q_seed[P.n - 1], 2 * M_PI);
+	std::copy(q, q + P.n, st->q);
+	const double up = q[P.n - 1] + M_PI, down = q[P.n - 1] - M_PI;
+	st->q_turned = up <= last.max ? up : down;
+
+	P.ev.valid = false;
+	evaluate(P, x);
+	st->s = P.ev.ps.value();
+	st->error = metric_at(P, x);
+	st->elbow = scara ? (st->q[HC_Q3] >= 0 ? 1 : -1) : 0;
+	std::string active, failed;
+	st->singular = describe(P, &active, &failed);
+	for (int k = 0; k < P.n && failed.empty(); k++) {
+		const struct hc_joint &j = r->joint[k];
+		const double tol = j.type == HC_JOINT_REVOLUTE ? 1e-9 : 1e-9 * P.lscale;
+		if (st->q[k] < j.min - tol || st->q[k] > j.max + tol)
+			failed = std::string("joint ") + j.name + " = " + fmt_limit(j, st->q[k]) +
+				 " is outside its limits [" + fmt_limit(j, j.min) + ", " +
+				 fmt_limit(j, j.max) + "]";
+	}
+	if (failed.empty() && (st->q_turned < last.min - 1e-9 || st->q_turned > last.max + 1e-9))
+		failed = std::string("the 180-degree turn leaves joint ") + last.name + "'s limits";
+	*admissible = failed.empty();
+	say(failed);
+	return 0;
+}
+
 } // namespace
+
+extern "C" int hc_chain_station(const struct hc_robot *r, const struct hc_planner_cfg *cfg,
+				enum hc_axis axis, double s, const double *q_seed,
+				struct hc_station *st, int *admissible, char *why, size_t whylen)
+{
+	if (!r || !cfg || !q_seed || !st || !admissible || (axis != HC_AXIS_X && axis != HC_AXIS_Y))
+		return -EINVAL;
+	try {
+		return chain_station(r, cfg, axis, s, q_seed, st, admissible, why, whylen);
+	} catch (...) {
+		return -ENOMEM;
+	}
+}
 
 extern "C" int hc_plan_chain(const struct hc_robot *r, const struct hc_planner_cfg *cfg,
 			     enum hc_axis axis, struct hc_axis_plan *out, struct hc_error *err)

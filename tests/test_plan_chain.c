@@ -334,6 +334,8 @@ static int admissible(const struct hc_robot *r, const struct hc_planner_cfg *cfg
 		    ri < cfg->reach_margin - tol)
 			return 0;
 	}
+	if (r->n_joints != 6) /* the waist and the wrist: the six-joint arms */
+		return 1;
 	if (waist_sine(r, q) < sin(cfg->singularity_margin) - tol)
 		return 0;
 	/* the wrist: joints 4 and 6 not within the margin of parallel */
@@ -729,6 +731,166 @@ START_TEST(published_arms_match_their_sources)
 }
 END_TEST
 
+/* --- hc_chain_station: the approach and departure poses --- */
+
+/* The pose hc_chain_station gives: on the axis at s, at the height, joint 6 vertical; its
+ * admissibility as the test's own check sees it. */
+static void check_on_axis(const struct hc_robot *r, const struct hc_planner_cfg *cfg,
+			  enum hc_axis ax, double s, const struct hc_station *st, int adm)
+{
+	double p[3], z[3 * (HC_MAX_JOINTS + 1)], o[3 * (HC_MAX_JOINTS + 1)], q[HC_MAX_JOINTS];
+	const int n = r->n_joints;
+	memcpy(q, st->q, sizeof(q));
+	hc_robot_flange(r, q, p);
+	ck_assert_double_eq_tol(p[ax == HC_AXIS_X ? 0 : 1], s, 1e-12);
+	ck_assert_double_eq_tol(st->s, s, 1e-12);
+	ck_assert_double_le_tol(fabs(p[ax == HC_AXIS_X ? 1 : 0]), 0.0, 1e-12);
+	ck_assert_double_eq_tol(p[2], cfg->height, 1e-12);
+	hc_dh_axes(r, q, z, o);
+	ck_assert_double_le_tol(hypot(z[3 * (n - 1)], z[3 * (n - 1) + 1]), 0.0, 1e-12);
+	ck_assert_double_eq_tol(error_at(r, cfg, ax, q), st->error, 1e-15);
+	ck_assert_double_eq_tol(fabs(st->q_turned - st->q[n - 1]), M_PI, 1e-12);
+	int inside = 1;
+	for (int k = 0; k < n; k++)
+		inside &= q[k] >= r->joint[k].min - 1e-9 && q[k] <= r->joint[k].max + 1e-9;
+	inside &= st->q_turned >= r->joint[n - 1].min - 1e-9 &&
+		  st->q_turned <= r->joint[n - 1].max + 1e-9;
+	/* admissible() may wrap a joint into its limits; the station may not (no unwinding) */
+	const int ok = inside && admissible(r, cfg, q, 1e-9);
+	const int strict = inside && admissible(r, cfg, q, -1e-8);
+	ck_assert_msg(adm == ok || adm == strict, "%s: admissible %d, the test's check %d", r->name,
+		      adm, ok);
+}
+
+static double joint_move(const struct hc_robot *r, const double *a, const double *b)
+{
+	double d = 0;
+	for (int k = 0; k < r->n_joints; k++)
+		d = fmax(d, fabs(a[k] - b[k]));
+	return d;
+}
+
+/* From each planned optimum (and worst point) of the arms: a back-off of 1 mm either way is on
+ * the axis, on the station's branch (every joint within a few degrees, no unwinding; two
+ * half steps land on the same pose) and its way back lands on the station itself; or, where
+ * the branch ends within the back-off (arm6's inner hole |s| >= d3 lies 0.6 mm inside its
+ * optimum), it is refused with where. 0 mm returns the station. */
+START_TEST(chain_station_backs_off_along_the_branch)
+{
+	static const char *const cfgs[] = {"arm6.conf", "ur5.conf", "irb120.conf",
+					   "scara1-dh.conf"};
+	struct hc_config c;
+	const enum hc_axis ax = (enum hc_axis)(_i % 2);
+	struct hc_axis_plan p;
+	struct hc_error err = {0};
+	char why[HC_PLAN_TEXT_MAX];
+
+	load(cfgs[_i / 2], &c);
+	const struct hc_robot *r = &c.robot;
+	ck_assert_int_eq(hc_plan_chain(r, &c.planner, ax, &p, &err), 0);
+	ck_assert(p.reachable);
+	const struct hc_station *from[2] = {&p.optimum, &p.worst};
+	for (int f = 0; f < 2; f++) {
+		const struct hc_station *st0 = from[f];
+		struct hc_station st, half, back;
+		int adm, moved = 0;
+		ck_assert_int_eq(hc_chain_station(r, &c.planner, ax, st0->s, st0->q, &st, &adm, why,
+						  sizeof(why)),
+				 0);
+		ck_assert_msg(adm, "%s: the station itself: %s", r->name, why);
+		ck_assert_double_le(joint_move(r, st.q, st0->q), 1e-9);
+		ck_assert_double_eq_tol(st.error, st0->error, 1e-15);
+		ck_assert_double_eq_tol(st.q_turned, st0->q_turned, 1e-9);
+		for (int sg = -1; sg <= 1; sg += 2) {
+			const double s = st0->s + sg * 0.001;
+			const int rc = hc_chain_station(r, &c.planner, ax, s, st0->q, &st, &adm,
+							why, sizeof(why));
+			if (rc == -EDOM) {
+				ck_assert_msg(strstr(why, "ends between"), "%s", why);
+				continue;
+			}
+			ck_assert_int_eq(rc, 0);
+			moved++;
+			check_on_axis(r, &c.planner, ax, s, &st, adm);
+			ck_assert_msg(adm || why[0], "%s: inadmissible without a reason", r->name);
+			ck_assert_msg(joint_move(r, st.q, st0->q) < 5 * DEG,
+				      "%s: a 1 mm back-off moves a joint by %g deg", r->name,
+				      joint_move(r, st.q, st0->q) / DEG);
+			ck_assert_int_eq(hc_chain_station(r, &c.planner, ax, st0->s + sg * 0.0005,
+							  st0->q, &half, &adm, why, sizeof(why)),
+					 0);
+			ck_assert_int_eq(hc_chain_station(r, &c.planner, ax, s, half.q, &back, &adm,
+							  why, sizeof(why)),
+					 0);
+			ck_assert_double_le(joint_move(r, back.q, st.q), 1e-8);
+			ck_assert_int_eq(hc_chain_station(r, &c.planner, ax, st0->s, st.q, &back,
+							  &adm, why, sizeof(why)),
+					 0);
+			ck_assert_double_le(joint_move(r, back.q, st0->q), 1e-8);
+		}
+		ck_assert_int_ge(moved, 1);
+	}
+}
+END_TEST
+
+/* Out of reach: refused with where the branch ends; a limit crossed by the back-off named;
+ * bad input refused. */
+START_TEST(chain_station_refuses_with_a_reason)
+{
+	struct hc_config c;
+	struct hc_axis_plan p;
+	struct hc_station st;
+	struct hc_error err = {0};
+	char why[HC_PLAN_TEXT_MAX];
+	int adm = 1;
+
+	load("arm6.conf", &c);
+	ck_assert_int_eq(hc_plan_chain(&c.robot, &c.planner, HC_AXIS_X, &p, &err), 0);
+	ck_assert_int_eq(hc_chain_station(&c.robot, &c.planner, HC_AXIS_X, 5.0, p.optimum.q, &st,
+					  &adm, why, sizeof(why)),
+			 -EDOM);
+	ck_assert_int_eq(adm, 0);
+	ck_assert_msg(strstr(why, "out of reach") && strstr(why, "ends between"), "%s", why);
+	/* arm6's optimum sits on the waist margin, 0.57 mm outside the inner hole: 0.3 mm inward
+	 * fails that margin */
+	int failed = 0;
+	for (int sg = -1; sg <= 1; sg += 2) {
+		ck_assert_int_eq(hc_chain_station(&c.robot, &c.planner, HC_AXIS_X,
+						  p.optimum.s + sg * 0.0003, p.optimum.q, &st, &adm,
+						  why, sizeof(why)),
+				 0);
+		if (!adm) {
+			failed++;
+			ck_assert_msg(strstr(why, "waist"), "%s", why);
+		}
+	}
+	ck_assert_int_eq(failed, 1);
+
+	/* the IRB 120's y optimum sits on joint 2's upper limit: one side crosses it */
+	load("irb120.conf", &c);
+	ck_assert_int_eq(hc_plan_chain(&c.robot, &c.planner, HC_AXIS_Y, &p, &err), 0);
+	failed = 0;
+	for (int sg = -1; sg <= 1; sg += 2) {
+		ck_assert_int_eq(hc_chain_station(&c.robot, &c.planner, HC_AXIS_Y,
+						  p.optimum.s + sg * 0.002, p.optimum.q, &st, &adm,
+						  why, sizeof(why)),
+				 0);
+		if (!adm) {
+			failed++;
+			ck_assert_msg(strstr(why, "joint 2"), "%s", why);
+		}
+	}
+	ck_assert_int_eq(failed, 1);
+
+	ck_assert_int_eq(hc_chain_station(&c.robot, &c.planner, (enum hc_axis)3, 0.1, p.optimum.q,
+					  &st, &adm, why, sizeof(why)),
+			 -EINVAL);
+	ck_assert_int_eq(hc_chain_station(&c.robot, &c.planner, HC_AXIS_X, NAN, p.optimum.q, &st,
+					  &adm, why, sizeof(why)),
+			 -EINVAL);
+}
+END_TEST
+
 START_TEST(unreachable_axis_has_a_reason)
 {
 	struct hc_config c;
@@ -832,6 +994,8 @@ static Suite *plan_chain_suite(void)
 	tcase_add_loop_test(tc, arm6_plan_beats_dense_sampling, 0, 6);	    /* 2 axes x 3 metrics */
 	tcase_add_loop_test(tc, six_axis_arms_list_every_equivalent, 0, 6); /* 3 arms x 2 axes */
 	tcase_add_test(tc, published_arms_match_their_sources);
+	tcase_add_loop_test(tc, chain_station_backs_off_along_the_branch, 0, 8);
+	tcase_add_test(tc, chain_station_refuses_with_a_reason);
 	tcase_add_test(tc, unreachable_axis_has_a_reason);
 	tcase_add_test(tc, plan_axis_dispatches_on_kind);
 	tcase_add_test(tc, plan_is_deterministic);

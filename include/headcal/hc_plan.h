@@ -78,6 +78,22 @@ int hc_scara_station(const struct hc_robot *r, const struct hc_planner_cfg *cfg,
 		     double s, int elbow, struct hc_station *st, int *admissible, char *why,
 		     size_t whylen);
 
+/* The pose of a chain (DH, or a SCARA through hc_scara_as_dh) with the flange (the end-link
+ * axis) at s on the axis at the measuring height and, as in hc_plan_chain, the end-link axis
+ * vertical: the one reached from q_seed (every joint, e.g. a station's q) by moving along the
+ * axis, on q_seed's branch, so a short back-off from a station moves every joint a little
+ * (the approach and departure poses of the cycle). The end link keeps q_seed's end-link angle,
+ * at the value nearest q_seed's; q_turned is that value + pi, or - pi when + pi leaves the
+ * limits. Fills s, q, error (cfg->metric), singular, elbow (SCARA: the sign of q3; DH: 0);
+ * decided_by is left empty. *admissible: every joint inside its limits as it stands (no
+ * wrapping: the path from q_seed is continuous), the turn, and every margin of hc_plan_chain
+ * (*why, when given, names the first that fails). 0; -EDOM when s cannot be reached along the
+ * seed's branch (beyond the reach or a fold of the branch; *why says where it ends); -EINVAL
+ * on bad input. Init only (allocates nothing, but is not bounded in time). */
+int hc_chain_station(const struct hc_robot *r, const struct hc_planner_cfg *cfg, enum hc_axis axis,
+		     double s, const double *q_seed, struct hc_station *st, int *admissible,
+		     char *why, size_t whylen);
+
 #ifdef __cplusplus
 }
 #endif
