@@ -1284,7 +1284,11 @@ bool any_admissible(Problem &P, int starts, unsigned seed)
 	if (P.arm) {
 		std::vector<Local> c;
 		arm_sweep(P, c);
-		return !c.empty();
+		if (!c.empty())
+			return true;
+		if (P.use_sing && P.waist && P.wrist)
+			return false;
+		// else the singular continua, which the curves only cross at points (plan_chain)
 	}
 	return !multistart(P, starts, seed).empty();
 }
@@ -1414,14 +1418,21 @@ int plan_chain(const struct hc_robot *rin, const struct hc_planner_cfg *cfg, enu
 	apply_flags(P, true, true, true);
 	set_mode(P, MINIMISE);
 	std::vector<Local> best, cands;
+	// without the waist and wrist margins the singular continua (the flange on the waist
+	// axis: any q1; joints 4 and 6 aligned: any q4) are stations too, which the curves only
+	// cross at points: the multistart searches them as well
+	const bool sweep_only = P.arm && P.use_sing && P.waist && P.wrist;
 	if (P.arm) {
 		// every branch of every station, no starts (arm_sweep); distinct poses only
 		arm_sweep(P, cands);
 		for (const auto &l : cands)
 			add_distinct(P, best, l);
-	} else {
-		best = multistart(P, starts, seed);
-		add_half_turns(P, best);
+	}
+	if (!sweep_only) {
+		std::vector<Local> ms = multistart(P, starts, seed);
+		add_half_turns(P, ms);
+		for (const auto &l : ms)
+			add_distinct(P, best, l);
 	}
 	if (best.empty()) {
 		out->reachable = 0;
@@ -1471,7 +1482,9 @@ int plan_chain(const struct hc_robot *rin, const struct hc_planner_cfg *cfg, enu
 	// the worst point: for the six-joint class the largest of the sweep's candidates (every
 	// local maximum and boundary point); otherwise fresh starts, plus every local minimum
 	// found above (they lie on every branch of the admissible set the first pass met)
-	std::vector<Local> worst = P.arm ? best : multistart(P, 2 * starts, seed + 1, &best);
+	std::vector<Local> worst = sweep_only ? best : multistart(P, 2 * starts, seed + 1, &best);
+	if (P.arm && !sweep_only)
+		worst.insert(worst.end(), best.begin(), best.end());
 	if (!worst.empty()) {
 		const Local *w = &worst.front();
 		for (const auto &l : worst)

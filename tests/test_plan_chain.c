@@ -663,6 +663,30 @@ START_TEST(six_axis_arms_list_every_equivalent)
 }
 END_TEST
 
+/* Without the singularity margin the IRB 120's best station is singular, the flange on the
+ * waist axis (any q1 keeps it there): a continuum the curves only touch, found by the
+ * multistart that then runs too, reported as singular. */
+START_TEST(no_margin_six_axis_singular_continuum)
+{
+	struct hc_config c;
+	struct hc_axis_plan p;
+	struct hc_error err = {0};
+	double best, worst;
+
+	load("irb120.conf", &c);
+	c.planner.singularity_margin = 0;
+	ck_assert_int_eq(hc_plan_chain(&c.robot, &c.planner, HC_AXIS_X, &p, &err), 0);
+	ck_assert(p.reachable);
+	check_station(&c.robot, &c.planner, HC_AXIS_X, &p.optimum);
+	ck_assert_double_le_tol(fabs(p.optimum.s), 0.0, 1e-9);
+	ck_assert_int_eq(p.optimum.singular, 1);
+	rng_state = 0x5eedULL;
+	sample_errors(&c.robot, &c.planner, HC_AXIS_X, 20000, &best, &worst);
+	ck_assert_double_le(p.optimum.error, best + 1e-12);
+	ck_assert_double_ge(p.worst.error, worst - 1e-12);
+}
+END_TEST
+
 static void mat_mul(const double A[4][4], const double B[4][4], double C[4][4])
 {
 	double T[4][4];
@@ -994,6 +1018,7 @@ static Suite *plan_chain_suite(void)
 	tcase_add_loop_test(tc, arm6_plan_beats_dense_sampling, 0, 6);	    /* 2 axes x 3 metrics */
 	tcase_add_loop_test(tc, six_axis_arms_list_every_equivalent, 0, 6); /* 3 arms x 2 axes */
 	tcase_add_test(tc, published_arms_match_their_sources);
+	tcase_add_test(tc, no_margin_six_axis_singular_continuum);
 	tcase_add_loop_test(tc, chain_station_backs_off_along_the_branch, 0, 8);
 	tcase_add_test(tc, chain_station_refuses_with_a_reason);
 	tcase_add_test(tc, unreachable_axis_has_a_reason);
