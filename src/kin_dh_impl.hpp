@@ -45,6 +45,52 @@ template <typename S> void dh_frames(const struct hc_robot *r, const S *q, DhFra
 	}
 }
 
+// The constant part of a chain, computed once (the model of a model/data split): every
+// alpha's cosine and sine, so that frames from given joint cosines and sines need no
+// trigonometry at all.
+struct DhModel {
+	int n;
+	double ca[HC_MAX_JOINTS], sa[HC_MAX_JOINTS], a[HC_MAX_JOINTS], d[HC_MAX_JOINTS];
+	double theta[HC_MAX_JOINTS];
+	bool prismatic[HC_MAX_JOINTS];
+};
+
+inline void dh_model(const struct hc_robot *r, DhModel &m)
+{
+	m.n = r->n_joints;
+	for (int i = 0; i < m.n; i++) {
+		const struct hc_joint &j = r->joint[i];
+		m.ca[i] = std::cos(j.alpha);
+		m.sa[i] = std::sin(j.alpha);
+		m.a[i] = j.a;
+		m.d[i] = j.d;
+		m.theta[i] = j.theta;
+		m.prismatic[i] = j.type == HC_JOINT_PRISMATIC;
+	}
+}
+
+// Frames from the cosine ct[i] and sine st[i] of each joint's angle theta_i (+ q_i when
+// revolute) and, for a prismatic joint, its extension dq[i] (dq may be null without one).
+// R[i+1] = R[i] A_i column by column: with u = ct R0 + st R1 and v = ct R1 - st R0 (R's
+// columns), A's columns give (u, ca v + sa R2, ca R2 - sa v).
+inline void dh_frames_cs(const DhModel &m, const double *ct, const double *st, const double *dq,
+			 DhFrames<double> &f)
+{
+	f.n = m.n;
+	f.R[0].setIdentity();
+	f.o[0].setZero();
+	for (int i = 0; i < m.n; i++) {
+		const Mat3<double> &R = f.R[i];
+		const Vec3<double> u = ct[i] * R.col(0) + st[i] * R.col(1);
+		const Vec3<double> v = ct[i] * R.col(1) - st[i] * R.col(0);
+		const double d = m.d[i] + (m.prismatic[i] ? dq[i] : 0.0);
+		f.o[i + 1] = f.o[i] + m.a[i] * u + d * R.col(2);
+		f.R[i + 1].col(0) = u;
+		f.R[i + 1].col(1) = m.ca[i] * v + m.sa[i] * R.col(2);
+		f.R[i + 1].col(2) = m.ca[i] * R.col(2) - m.sa[i] * v;
+	}
+}
+
 // Position Jacobian column of joint i at the base-frame point p.
 template <typename S>
 Vec3<S> dh_column(const struct hc_robot *r, const DhFrames<S> &f, int i, const Vec3<S> &p)

@@ -98,6 +98,7 @@ struct Problem {
 	bool wrist; // joint wa's axis and the end link's (wb) can turn parallel: a wrist
 	int wa, wb;
 	bool arm; // the six-joint class of arm_point(): the station set as curves, no search
+	hc::DhModel model;
 	double lscale, escale;
 	Mode mode;
 	double sgn[NMAX + 1]; // MAXIMISE: fixed signs of the terms
@@ -770,16 +771,14 @@ bool arm_class(const struct hc_robot *r)
 // The station pose at t on branch br (bit 0: sigma, 1: b, 2: c): q[1..4] (q[0], q[5] = 0),
 // the flange's distance rho from the waist axis and its direction ang about it at phi1 = 0.
 // false where the branch does not exist at t.
-bool arm_point(const struct hc_robot *r, double h, double t, int br, double *q, double *rho,
-	       double *ang)
+bool arm_point(const struct hc_robot *r, const hc::DhModel &M, double h, double t, int br,
+	       double *q, double *rho, double *ang, double *cph, double *sph)
 {
 	const struct hc_joint *J = r->joint;
 	const double sigma = br & 1 ? -1.0 : 1.0, b = br & 2 ? -1.0 : 1.0;
 	const bool c = !(br & 4);
-	const double ca1 = std::cos(J[0].alpha), sa1 = std::sin(J[0].alpha);
-	const double ca3 = std::cos(J[2].alpha), sa3 = std::sin(J[2].alpha);
-	const double ca4 = std::cos(J[3].alpha), sa4 = std::sin(J[3].alpha);
-	const double ca5 = std::cos(J[4].alpha), sa5 = std::sin(J[4].alpha);
+	const double ca1 = M.ca[0], sa1 = M.sa[0], ca3 = M.ca[2], sa3 = M.sa[2];
+	const double ca4 = M.ca[3], sa4 = M.sa[3], ca5 = M.ca[4], sa5 = M.sa[4];
 	const double ct = std::cos(t), st = std::sin(t);
 	// joint 6's axis in frame 1 is sigma Rx(-alpha1) e_z = sigma (0, sa1, ca1); in frame 3,
 	// w = sigma Rx(-alpha3) Rz(-t) (0, sa1, ca1)
@@ -791,11 +790,14 @@ bool arm_point(const struct hc_robot *r, double h, double t, int br, double *q, 
 	if (!(std::fabs(c5) <= 1.0 + 1e-12))
 		return false;
 	c5 = std::min(1.0, std::max(-1.0, c5));
-	const double phi5 = b * std::acos(c5), s5 = std::sin(phi5);
+	const double phi5 = b * std::acos(c5), s5 = b * std::sqrt(std::max(0.0, 1.0 - c5 * c5));
 	const double vx = sa5 * s5, vy = -ca4 * sa5 * c5 - sa4 * ca5,
 		     vz = -sa4 * sa5 * c5 + ca4 * ca5;
-	const double phi4 = std::atan2(w1, w0) - std::atan2(vy, vx);
-	const double c4 = std::cos(phi4), s4 = std::sin(phi4);
+	// phi4 turns (vx, vy) onto (w0, w1), two vectors of the same length
+	const double nv = vx * vx + vy * vy;
+	const double c4 = nv > 0 ? (w0 * vx + w1 * vy) / nv : 1.0;
+	const double s4 = nv > 0 ? (w1 * vx - w0 * vy) / nv : 0.0;
+	const double phi4 = std::atan2(s4, c4);
 	// the flange in frame 3: Rz(phi4) [(a4, 0, d4) + Rx(alpha4) Rz(phi5) (a5, 0, d5) + d6 v]
 	const double ax = J[4].a * c5, ay = J[4].a * s5, az = J[4].d;
 	const double px = J[3].a + ax + J[5].d * vx, py = ca4 * ay - sa4 * az + J[5].d * vy,
@@ -811,7 +813,8 @@ bool arm_point(const struct hc_robot *r, double h, double t, int br, double *q, 
 		return false;
 	s2 = std::min(1.0, std::max(-1.0, s2));
 	const double phi2 = c ? std::asin(s2) : M_PI - std::asin(s2);
-	const double F0 = J[0].a + J[1].a * std::cos(phi2) + K0;
+	const double c2 = (c ? 1.0 : -1.0) * std::sqrt(std::max(0.0, 1.0 - s2 * s2));
+	const double F0 = J[0].a + J[1].a * c2 + K0;
 	const double F1 = ca1 * (J[1].a * s2 + K1) - sa1 * K2;
 	*rho = std::hypot(F0, F1);
 	*ang = std::atan2(F1, F0);
@@ -821,6 +824,13 @@ bool arm_point(const struct hc_robot *r, double h, double t, int br, double *q, 
 	q[3] = phi4 - J[3].theta;
 	q[4] = phi5 - J[4].theta;
 	q[5] = 0.0;
+	// the joints' cosines and sines; for joint 1 those of ang (arm_eval turns it onto the axis)
+	cph[0] = *rho > 0 ? F0 / *rho : 1.0, sph[0] = *rho > 0 ? F1 / *rho : 0.0;
+	cph[1] = c2, sph[1] = s2;
+	cph[2] = ct * c2 + st * s2, sph[2] = st * c2 - ct * s2; // t - phi2
+	cph[3] = c4, sph[3] = s4;
+	cph[4] = c5, sph[4] = s5;
+	cph[5] = std::cos(M.theta[5]), sph[5] = std::sin(M.theta[5]);
 	return true;
 }
 
@@ -844,10 +854,9 @@ double representative(const struct hc_joint &j, double q)
 
 // Margins, the limits of joints 2..m and the error at q, in double precision (the same terms
 // as evaluate()). w gets each pair's signed sine, *mu the waist's.
-bool margins_ok(const Problem &P, const double *q, double *err, double *w, double *mu)
+bool margins_ok(const Problem &P, const double *q, const hc::DhFrames<double> &f, double *err,
+		double *w, double *mu)
 {
-	hc::DhFrames<double> f;
-	hc::dh_frames(P.r, q, f);
 	const Eigen::Vector3d p = hc::dh_flange(P.r, f);
 	const double L = P.lscale;
 	double sum = 0.0, asum = 0.0, sq = 0.0;
@@ -905,15 +914,22 @@ struct ArmPt {
 
 void arm_eval(const Problem &P, double t, int br, ArmPt &a)
 {
-	double rho;
-	a.ex = arm_point(P.r, P.cfg->height, t, br, a.q, &rho, &a.ang);
+	double rho, cph[NMAX], sph[NMAX];
+	a.ex = arm_point(P.r, P.model, P.cfg->height, t, br, a.q, &rho, &a.ang, cph, sph);
 	a.ok = false;
 	if (!a.ex)
 		return;
-	// the error along the axis needs the arm turned onto it (either half: the same error)
+	// the error along the axis needs the arm turned onto it (either half: the same error):
+	// phi1 = target - ang
 	const double target = P.axis == HC_AXIS_X ? 0.0 : M_PI / 2;
 	a.q[0] = target - a.ang - P.r->joint[0].theta;
-	a.ok = margins_ok(P, a.q, &a.err, a.w, &a.mu);
+	const double ca = cph[0], sa = sph[0];
+	const double cT = P.axis == HC_AXIS_X ? 1.0 : 0.0, sT = P.axis == HC_AXIS_X ? 0.0 : 1.0;
+	cph[0] = cT * ca + sT * sa;
+	sph[0] = sT * ca - cT * sa;
+	hc::DhFrames<double> f;
+	hc::dh_frames_cs(P.model, cph, sph, nullptr, f);
+	a.ok = margins_ok(P, a.q, f, &a.err, a.w, &a.mu);
 }
 
 // q1 putting the flange on the half axis `half` (+1, -1), its representative in the limits.
@@ -933,7 +949,8 @@ bool arm_admissible(const Problem &P, const ArmPt &a, int half)
 }
 
 constexpr int ARM_GRID = 512;	    // samples of t per curve
-constexpr double ARM_T_TOL = 1e-13; // rad: refinement of boundaries and extrema in t
+constexpr double ARM_T_TOL = 1e-13; // rad: refinement of boundaries in t
+constexpr double ARM_X_TOL = 1e-9;  // rad: of extrema (flat there, or a kink of the metric)
 
 void arm_sweep(const Problem &P, std::vector<Local> &out)
 {
@@ -969,7 +986,7 @@ void arm_sweep(const Problem &P, std::vector<Local> &out)
 				};
 				double x1 = hi - r * (hi - lo), x2 = lo + r * (hi - lo);
 				double f1 = val(x1, a1), f2 = val(x2, a2);
-				while (hi - lo > ARM_T_TOL) {
+				while (hi - lo > ARM_X_TOL) {
 					if (f1 <= f2) {
 						hi = x2;
 						x2 = x1;
@@ -1209,6 +1226,7 @@ int configure(Problem &P, const struct hc_robot *r, const struct hc_planner_cfg 
 	find_waist(P, rng);
 	find_wrist(P, rng);
 	P.arm = arm_class(r);
+	hc::dh_model(r, P.model);
 	return 0;
 }
 
