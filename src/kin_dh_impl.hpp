@@ -23,6 +23,40 @@ template <typename S> struct DhFrames {
 	Vec3<S> o[HC_MAX_JOINTS + 1];
 };
 
+// cos and sin of a link twist, exact for the usual multiples of 90 degrees (the config's
+// 90 deg becomes pi/2 to the last bit, whose cosine is 6e-17, not 0), and without a call to
+// the library for them.
+inline void twist_cs(double alpha, double *c, double *s)
+{
+	const double q = alpha / (M_PI / 2);
+	const double k = std::nearbyint(q);
+	if (q == k && std::fabs(k) <= 4) {
+		static const double cs[4][2] = {{1, 0}, {0, 1}, {-1, 0}, {0, -1}};
+		const int i = ((int)k % 4 + 4) % 4;
+		*c = cs[i][0];
+		*s = cs[i][1];
+		return;
+	}
+	*c = std::cos(alpha);
+	*s = std::sin(alpha);
+}
+
+// One link: R[i+1] = R[i] A with A = Rz(th) Rx(alpha), column by column: with u = ct R0 + st R1
+// and v = ct R1 - st R0 (R's columns), A's columns give (u, ca v + sa R2, ca R2 - sa v); the
+// origin moves by a u + d R2.
+template <typename S>
+void dh_link(DhFrames<S> &f, int i, const S &ct, const S &st, double ca, double sa, double a,
+	     const S &d)
+{
+	const Mat3<S> &R = f.R[i];
+	const Vec3<S> u = R.col(0) * ct + R.col(1) * st;
+	const Vec3<S> v = R.col(1) * ct - R.col(0) * st;
+	f.o[i + 1] = f.o[i] + u * S(a) + R.col(2) * d;
+	f.R[i + 1].col(0) = u;
+	f.R[i + 1].col(1) = v * S(ca) + R.col(2) * S(sa);
+	f.R[i + 1].col(2) = R.col(2) * S(ca) - v * S(sa);
+}
+
 template <typename S> void dh_frames(const struct hc_robot *r, const S *q, DhFrames<S> &f)
 {
 	using std::cos;
@@ -35,13 +69,9 @@ template <typename S> void dh_frames(const struct hc_robot *r, const S *q, DhFra
 		const bool rev = jt.type == HC_JOINT_REVOLUTE;
 		const S th = rev ? S(jt.theta + q[i]) : S(jt.theta);
 		const S d = rev ? S(jt.d) : S(jt.d + q[i]);
-		const S ct = cos(th), st = sin(th);
-		const double ca = std::cos(jt.alpha), sa = std::sin(jt.alpha);
-		Mat3<S> A;
-		A << ct, -st * ca, st * sa, st, ct * ca, -ct * sa, S(0.0), S(sa), S(ca);
-		const Vec3<S> t(jt.a * ct, jt.a * st, d);
-		f.o[i + 1] = f.o[i] + f.R[i] * t;
-		f.R[i + 1] = f.R[i] * A;
+		double ca, sa;
+		twist_cs(jt.alpha, &ca, &sa);
+		dh_link(f, i, S(cos(th)), S(sin(th)), ca, sa, jt.a, d);
 	}
 }
 
@@ -60,8 +90,7 @@ inline void dh_model(const struct hc_robot *r, DhModel &m)
 	m.n = r->n_joints;
 	for (int i = 0; i < m.n; i++) {
 		const struct hc_joint &j = r->joint[i];
-		m.ca[i] = std::cos(j.alpha);
-		m.sa[i] = std::sin(j.alpha);
+		twist_cs(j.alpha, &m.ca[i], &m.sa[i]);
 		m.a[i] = j.a;
 		m.d[i] = j.d;
 		m.theta[i] = j.theta;
@@ -70,25 +99,17 @@ inline void dh_model(const struct hc_robot *r, DhModel &m)
 }
 
 // Frames from the cosine ct[i] and sine st[i] of each joint's angle theta_i (+ q_i when
-// revolute) and, for a prismatic joint, its extension dq[i] (dq may be null without one).
-// R[i+1] = R[i] A_i column by column: with u = ct R0 + st R1 and v = ct R1 - st R0 (R's
-// columns), A's columns give (u, ca v + sa R2, ca R2 - sa v).
+// revolute) and, for a prismatic joint, its extension dq[i] (dq may be null without one): no
+// trigonometry at all.
 inline void dh_frames_cs(const DhModel &m, const double *ct, const double *st, const double *dq,
 			 DhFrames<double> &f)
 {
 	f.n = m.n;
 	f.R[0].setIdentity();
 	f.o[0].setZero();
-	for (int i = 0; i < m.n; i++) {
-		const Mat3<double> &R = f.R[i];
-		const Vec3<double> u = ct[i] * R.col(0) + st[i] * R.col(1);
-		const Vec3<double> v = ct[i] * R.col(1) - st[i] * R.col(0);
-		const double d = m.d[i] + (m.prismatic[i] ? dq[i] : 0.0);
-		f.o[i + 1] = f.o[i] + m.a[i] * u + d * R.col(2);
-		f.R[i + 1].col(0) = u;
-		f.R[i + 1].col(1) = m.ca[i] * v + m.sa[i] * R.col(2);
-		f.R[i + 1].col(2) = m.ca[i] * R.col(2) - m.sa[i] * v;
-	}
+	for (int i = 0; i < m.n; i++)
+		dh_link(f, i, ct[i], st[i], m.ca[i], m.sa[i], m.a[i],
+			m.d[i] + (m.prismatic[i] ? dq[i] : 0.0));
 }
 
 // Position Jacobian column of joint i at the base-frame point p.

@@ -541,6 +541,17 @@ std::vector<Local> multistart(Problem &P, int starts, unsigned seed,
 	return found;
 }
 
+// The end link's value for the second reading: v + pi, or v - pi where + pi leaves the limits
+// (without limits: towards 0).
+double turn_of(const struct hc_joint &j, double v)
+{
+	if (!std::isfinite(j.min) && !std::isfinite(j.max))
+		return v <= 0 ? v + M_PI : v - M_PI;
+	if (!std::isfinite(j.max))
+		return v - M_PI >= j.min ? v - M_PI : v + M_PI;
+	return v + M_PI <= j.max ? v + M_PI : v - M_PI;
+}
+
 // The last joint: the end-link angle (x of the last frame against base x) 0 when the turn
 // allows it, else the nearest value that does; the 180-degree turn (q_n + pi or q_n - pi) inside
 // the limits too, in *turned (the SCARA planner's rule). false when the range is narrower than
@@ -557,14 +568,7 @@ bool choose_last(const Problem &P, double *q, double *turned)
 	if (!std::isfinite(j.min) || !std::isfinite(j.max) || j.max - j.min >= 2 * M_PI) {
 		const double v = hc_joint_wrap(&j, target);
 		q[P.n - 1] = v;
-		if (std::isfinite(j.max) && !std::isfinite(j.min))
-			*turned = v + M_PI <= j.max ? v + M_PI : v - M_PI;
-		else if (std::isfinite(j.min) && !std::isfinite(j.max))
-			*turned = v - M_PI >= j.min ? v - M_PI : v + M_PI;
-		else if (std::isfinite(j.max))
-			*turned = v + M_PI <= j.max ? v + M_PI : v - M_PI;
-		else
-			*turned = v <= 0 ? v + M_PI : v - M_PI;
+		*turned = turn_of(j, v);
 		return true;
 	}
 	if (j.max - j.min < M_PI - 1e-12)
@@ -1633,8 +1637,7 @@ int chain_station(const struct hc_robot *rin, const struct hc_planner_cfg *cfg, 
 	const double v = sz * (theta_seed - theta0);
 	q[P.n - 1] = q_seed[P.n - 1] + std::remainder(v - q_seed[P.n - 1], 2 * M_PI);
 	std::copy(q, q + P.n, st->q);
-	const double up = q[P.n - 1] + M_PI, down = q[P.n - 1] - M_PI;
-	st->q_turned = up <= last.max ? up : down;
+	st->q_turned = turn_of(last, q[P.n - 1]);
 
 	P.ev.valid = false;
 	evaluate(P, x);

@@ -83,10 +83,11 @@ int hc_scara_station(const struct hc_robot *r, const struct hc_planner_cfg *cfg,
  * vertical: the one reached from q_seed (every joint, e.g. a station's q) by moving along the
  * axis, on q_seed's branch, so a short back-off from a station moves every joint a little
  * (the approach and departure poses of the cycle). The end link keeps q_seed's end-link angle,
- * at the value nearest q_seed's; q_turned is that value + pi, or - pi when + pi leaves the
- * limits. Fills s, q, error (cfg->metric), singular, elbow (SCARA: the sign of q3; DH: 0);
- * decided_by is left empty. *admissible: every joint inside its limits as it stands (no
- * wrapping: the path from q_seed is continuous), the turn, and every margin of hc_plan_chain
+ * at the value nearest q_seed's; q_turned is that value +- pi by hc_plan_chain's rule (+ pi
+ * unless it leaves the limits; without limits, towards 0). Fills s, q, error (cfg->metric),
+ * singular, elbow (SCARA: the sign of q3; DH: 0); decided_by is left empty. *admissible: every
+ * joint inside its limits as it stands (no wrapping: the path from q_seed is continuous), the turn,
+ * and every margin of hc_plan_chain
  * (*why, when given, names the first that fails). 0; -EDOM when s cannot be reached along the
  * seed's branch (beyond the reach or a fold of the branch; *why says where it ends); -EINVAL
  * on bad input. Init only (allocates nothing, but is not bounded in time). */
