@@ -75,6 +75,7 @@ struct Eval {
 	double w[NMAX];	 // the pair's signed sine
 	bool live[NMAX]; // u1 and u2 both non-zero here
 	AD wsing;	 // the waist: sigma mu - sin(margin) >= 0
+	AD wreach;	 // and its distance: sigma (r x n).z - reach_margin >= 0 (scaled)
 	double mu;	 // the waist's signed sine (0 with the flange on the waist axis)
 	AD wrs;		 // the wrist: |z_wa x z_wb| - sin(margin) >= 0
 	double p[3];
@@ -172,8 +173,10 @@ void evaluate(Problem &P, const double *x)
 		const V3 zw = f.R[P.wk].col(2), nz = f.R[P.wn].col(2), v = p - f.o[P.wk];
 		const V3 rr = v - zw * zw.dot(v);
 		const AD nr = rr.norm();
+		const AD un = rr.cross(nz).dot(zw); // the flange's distance from the singular set
+		E.wreach = (P.wsigma * un - P.cfg->reach_margin) / L;
 		if (nr.value() > 1e-12 * L) {
-			const AD mu = rr.cross(nz).dot(zw) / nr;
+			const AD mu = un / nr;
 			E.mu = mu.value();
 			E.wsing = P.wsigma * mu - std::sin(P.cfg->singularity_margin);
 		} else {
@@ -271,7 +274,7 @@ int n_ineq(const Problem &P)
 	if (P.use_sing)
 		n += P.npairs + (P.waist ? 1 : 0) + (P.wrist ? 1 : 0);
 	if (P.use_reach)
-		n += 2 * P.npairs;
+		n += 2 * P.npairs + (P.waist ? 1 : 0);
 	return n;
 }
 
@@ -312,11 +315,14 @@ void inequalities(unsigned, double *res, unsigned, const double *x, double *grad
 		if (P.wrist)
 			emit(P.ev.wrs, -1.0, 0.0, -1);
 	}
-	if (P.use_reach)
+	if (P.use_reach) {
 		for (int k = 0; k < P.npairs; k++) {
 			emit(P.ev.rout[k], -1.0, 0.0, -1);
 			emit(P.ev.rin[k], -1.0, 0.0, -1);
 		}
+		if (P.waist)
+			emit(P.ev.wreach, -1.0, 0.0, -1);
+	}
 }
 
 // Largest violation of the equalities and margins at x (scaled units), bounds excluded.
@@ -334,6 +340,8 @@ double violation(Problem &P, const double *x)
 	}
 	if (P.use_sing && P.waist)
 		v = std::max(v, -P.ev.wsing.value());
+	if (P.use_reach && P.waist)
+		v = std::max(v, -P.ev.wreach.value());
 	if (P.use_sing && P.wrist)
 		v = std::max(v, -P.ev.wrs.value());
 	return v;
@@ -682,6 +690,11 @@ bool describe(Problem &P, std::string *active, std::string *failed)
 			add(active, m + ")");
 		if (P.use_sing && std::fabs(P.ev.mu) < sm - FEAS_TOL)
 			add(failed, m + ", here " + num(std::fabs(P.ev.mu)) + ")");
+		const std::string d = "reach margin from the waist's singular set (" + jn + ")";
+		if (P.use_reach && std::fabs(P.ev.wreach.value()) < ACTIVE_TOL)
+			add(active, d);
+		if (P.use_reach && P.ev.wreach.value() < -FEAS_TOL)
+			add(failed, d);
 	}
 	if (P.wrist) {
 		const auto jn =
@@ -899,8 +912,11 @@ bool margins_ok(const Problem &P, const double *q, const hc::DhFrames<double> &f
 				      v = p - f.o[P.wk];
 		const Eigen::Vector3d rr = v - zw * zw.dot(v);
 		const double nr = rr.norm();
-		*mu = nr > 1e-12 * L ? rr.cross(nz).dot(zw) / nr : 0.0;
+		const double un = rr.cross(nz).dot(zw);
+		*mu = nr > 1e-12 * L ? un / nr : 0.0;
 		if (P.use_sing && std::fabs(*mu) < sm)
+			ok = false;
+		if (P.use_reach && std::fabs(un) < P.cfg->reach_margin)
 			ok = false;
 	}
 	if (P.wrist && P.use_sing && f.R[P.wa].col(2).cross(f.R[P.wb].col(2)).norm() < sm)
@@ -1238,7 +1254,7 @@ void apply_flags(Problem &P, bool limits, bool sing, bool reach)
 {
 	P.use_limits = limits;
 	P.use_sing = sing && P.cfg->singularity_margin > 0 && (P.npairs > 0 || P.waist || P.wrist);
-	P.use_reach = reach && P.cfg->reach_margin > 0 && P.npairs > 0;
+	P.use_reach = reach && P.cfg->reach_margin > 0 && (P.npairs > 0 || P.waist);
 	set_bounds(P);
 }
 
@@ -1308,7 +1324,7 @@ bool any_admissible(Problem &P, int starts, unsigned seed)
 		arm_sweep(P, c);
 		if (!c.empty())
 			return true;
-		if (P.use_sing && P.waist && P.wrist)
+		if (P.use_sing && P.use_reach && P.waist && P.wrist)
 			return false;
 		// else the singular continua, which the curves only cross at points (plan_chain)
 	}
@@ -1372,7 +1388,7 @@ void diagnose(Problem &P, int starts, unsigned seed, char *reason, size_t len)
 		return;
 	}
 	const bool sing = P.cfg->singularity_margin > 0 && (P.npairs > 0 || P.waist || P.wrist);
-	const bool reach = P.cfg->reach_margin > 0 && P.npairs > 0;
+	const bool reach = P.cfg->reach_margin > 0 && (P.npairs > 0 || P.waist);
 	const bool ok_sing = sing && feasible_with(P, true, true, false, starts, seed);
 	const bool ok_reach = reach && feasible_with(P, true, false, true, starts, seed);
 	if (sing && !ok_sing)
@@ -1440,10 +1456,11 @@ int plan_chain(const struct hc_robot *rin, const struct hc_planner_cfg *cfg, enu
 	apply_flags(P, true, true, true);
 	set_mode(P, MINIMISE);
 	std::vector<Local> best, cands;
-	// without the waist and wrist margins the singular continua (the flange on the waist
-	// axis: any q1; joints 4 and 6 aligned: any q4) are stations too, which the curves only
-	// cross at points: the multistart searches them as well
-	const bool sweep_only = P.arm && P.use_sing && P.waist && P.wrist;
+	// without the waist and wrist margins (singularity and reach) the singular continua (the
+	// flange on the waist axis: any q1; joints 4 and 6 aligned: any q4) and the poses near
+	// them are stations too, which the curves only cross at points: the multistart searches
+	// them as well
+	const bool sweep_only = P.arm && P.use_sing && P.use_reach && P.waist && P.wrist;
 	if (P.arm) {
 		// every branch of every station, no starts (arm_sweep); distinct poses only
 		arm_sweep(P, cands);

@@ -306,15 +306,17 @@ static int arm_pairs(const struct hc_robot *r, int pair[][2])
 	return n;
 }
 
-/* The waist margin of docs/planner-chain.md: the sine of the angle between the flange's
- * horizontal position and joint 2's axis (0 with the flange on the waist axis). */
-static double waist_sine(const struct hc_robot *r, const double *q)
+/* The waist margins of docs/planner-chain.md: the sine of the angle between the flange's
+ * horizontal position and joint 2's axis (0 with the flange on the waist axis), and the
+ * flange's distance |u| from the singular set. */
+static double waist_sine(const struct hc_robot *r, const double *q, double *u)
 {
 	double z[3 * (HC_MAX_JOINTS + 1)], o[3 * (HC_MAX_JOINTS + 1)], p[3];
 	hc_dh_axes(r, q, z, o);
 	hc_robot_flange(r, q, p);
 	const double rr = hypot(p[0], p[1]);
-	return rr > 1e-12 ? fabs(p[0] * z[4] - p[1] * z[3]) / rr : 0.0;
+	*u = fabs(p[0] * z[4] - p[1] * z[3]);
+	return rr > 1e-12 ? *u / rr : 0.0;
 }
 
 static int admissible(const struct hc_robot *r, const struct hc_planner_cfg *cfg, double *q,
@@ -336,7 +338,9 @@ static int admissible(const struct hc_robot *r, const struct hc_planner_cfg *cfg
 	}
 	if (r->n_joints != 6) /* the waist and the wrist: the six-joint arms */
 		return 1;
-	if (waist_sine(r, q) < sin(cfg->singularity_margin) - tol)
+	double u;
+	if (waist_sine(r, q, &u) < sin(cfg->singularity_margin) - tol ||
+	    u < cfg->reach_margin - tol)
 		return 0;
 	/* the wrist: joints 4 and 6 not within the margin of parallel */
 	double z[3 * (HC_MAX_JOINTS + 1)], o[3 * (HC_MAX_JOINTS + 1)];
@@ -663,8 +667,8 @@ START_TEST(six_axis_arms_list_every_equivalent)
 }
 END_TEST
 
-/* Without the singularity margin the IRB 120's best station is singular, the flange on the
- * waist axis (any q1 keeps it there): a continuum the curves only touch, found by the
+/* Without the singularity and reach margins the IRB 120's best station is singular, the flange on
+ * the waist axis (any q1 keeps it there): a continuum the curves only touch, found by the
  * multistart that then runs too, reported as singular. */
 START_TEST(no_margin_six_axis_singular_continuum)
 {
@@ -675,6 +679,7 @@ START_TEST(no_margin_six_axis_singular_continuum)
 
 	load("irb120.conf", &c);
 	c.planner.singularity_margin = 0;
+	c.planner.reach_margin = 0;
 	ck_assert_int_eq(hc_plan_chain(&c.robot, &c.planner, HC_AXIS_X, &p, &err), 0);
 	ck_assert(p.reachable);
 	check_station(&c.robot, &c.planner, HC_AXIS_X, &p.optimum);
