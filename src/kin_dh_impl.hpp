@@ -28,17 +28,18 @@ template <typename S> struct DhFrames {
 // the library for them.
 inline void twist_cs(double alpha, double *c, double *s)
 {
-	const double q = alpha / (M_PI / 2);
-	const double k = std::nearbyint(q);
-	if (q == k && std::fabs(k) <= 4) {
-		static const double cs[4][2] = {{1, 0}, {0, 1}, {-1, 0}, {0, -1}};
-		const int i = ((int)k % 4 + 4) % 4;
-		*c = cs[i][0];
-		*s = cs[i][1];
-		return;
+	if (alpha == 0.0) {
+		*c = 1.0, *s = 0.0;
+	} else if (alpha == M_PI / 2) {
+		*c = 0.0, *s = 1.0;
+	} else if (alpha == -M_PI / 2) {
+		*c = 0.0, *s = -1.0;
+	} else if (alpha == M_PI || alpha == -M_PI) {
+		*c = -1.0, *s = 0.0;
+	} else {
+		*c = std::cos(alpha);
+		*s = std::sin(alpha);
 	}
-	*c = std::cos(alpha);
-	*s = std::sin(alpha);
 }
 
 // One link: R[i+1] = R[i] A with A = Rz(th) Rx(alpha), column by column: with u = ct R0 + st R1
@@ -57,14 +58,16 @@ void dh_link(DhFrames<S> &f, int i, const S &ct, const S &st, double ca, double 
 	f.R[i + 1].col(2) = R.col(2) * S(ca) - v * S(sa);
 }
 
-template <typename S> void dh_frames(const struct hc_robot *r, const S *q, DhFrames<S> &f)
+// Frames 0..links (links <= n; dh_frames: all of them).
+template <typename S>
+void dh_frames_upto(const struct hc_robot *r, const S *q, DhFrames<S> &f, int links)
 {
 	using std::cos;
 	using std::sin;
 	f.n = r->n_joints;
 	f.R[0].setIdentity();
 	f.o[0].setZero();
-	for (int i = 0; i < r->n_joints; i++) {
+	for (int i = 0; i < links; i++) {
 		const struct hc_joint &jt = r->joint[i];
 		const bool rev = jt.type == HC_JOINT_REVOLUTE;
 		const S th = rev ? S(jt.theta + q[i]) : S(jt.theta);
@@ -73,6 +76,11 @@ template <typename S> void dh_frames(const struct hc_robot *r, const S *q, DhFra
 		twist_cs(jt.alpha, &ca, &sa);
 		dh_link(f, i, S(cos(th)), S(sin(th)), ca, sa, jt.a, d);
 	}
+}
+
+template <typename S> void dh_frames(const struct hc_robot *r, const S *q, DhFrames<S> &f)
+{
+	dh_frames_upto(r, q, f, r->n_joints);
 }
 
 // The constant part of a chain, computed once (the model of a model/data split): every

@@ -1,4 +1,6 @@
 // Flange position and Jacobian for either kinematics kind.
+#include "kin_dh_impl.hpp"
+
 #include <headcal/hc_kin.h>
 
 extern "C" void hc_robot_flange(const struct hc_robot *r, const double *q, double p[3])
@@ -22,6 +24,13 @@ extern "C" void hc_robot_jacobian(const struct hc_robot *r, const double *q, dou
 		hc_scara_jacobian(r, q, axis, J);
 		return;
 	}
-	const double p_end[3] = {-r->joint[r->n_joints - 1].a, 0.0, 0.0};
-	hc_dh_jacobian(r, q, p_end, J);
+	// the flange o_{n-1} + d_n z_{n-1} needs no frame n (nor its joint's cosine and sine)
+	hc::DhFrames<double> f;
+	const int n = r->n_joints;
+	const struct hc_joint &last = r->joint[n - 1];
+	hc::dh_frames_upto(r, q, f, n - 1);
+	const double d = last.d + (last.type == HC_JOINT_PRISMATIC ? q[n - 1] : 0.0);
+	const Eigen::Vector3d p = f.o[n - 1] + d * f.R[n - 1].col(2);
+	for (int i = 0; i < n; i++)
+		Eigen::Map<Eigen::Vector3d>(J + 3 * i) = hc::dh_column(r, f, i, p);
 }
