@@ -17,3 +17,22 @@ target_compile_definitions(bench_calibration PRIVATE
                            HEADCAL_BENCH_HEADCAL="$<TARGET_FILE:headcal>"
                            HEADCAL_BENCH_HEADCALD="$<TARGET_FILE:headcald>")
 add_dependencies(bench_calibration headcal headcald)
+# Optional: the position Jacobian against Pinocchio's (bench/planner.md). Pinocchio's header
+# and library are looked for on CMAKE_PREFIX_PATH (e.g. the cmeel.prefix of PyPI's `pin`;
+# its CMake package would insist on every optional dependency of its own); it is no dependency
+# of the product, and without it this bench is simply not built.
+find_path(PINOCCHIO_INCLUDE_DIR pinocchio/multibody.hpp)
+find_library(PINOCCHIO_LIBRARY pinocchio_default)
+if(PINOCCHIO_INCLUDE_DIR AND PINOCCHIO_LIBRARY)
+  add_executable(bench_jacobian bench_jacobian.cpp)
+  target_include_directories(bench_jacobian SYSTEM PRIVATE ${PINOCCHIO_INCLUDE_DIR})
+  target_link_libraries(bench_jacobian PRIVATE headcal_core ${PINOCCHIO_LIBRARY})
+  target_compile_definitions(bench_jacobian PRIVATE BOOST_MPL_CFG_NO_PREPROCESSED_HEADERS
+                             BOOST_MPL_LIMIT_LIST_SIZE=30 BOOST_MPL_LIMIT_VECTOR_SIZE=30)
+  get_filename_component(pinocchio_libdir ${PINOCCHIO_LIBRARY} DIRECTORY)
+  set_target_properties(bench_jacobian PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}
+                        BUILD_RPATH ${pinocchio_libdir})
+  message(STATUS "bench_jacobian: Pinocchio found (${PINOCCHIO_LIBRARY})")
+else()
+  message(STATUS "bench_jacobian: Pinocchio not found, not built (optional)")
+endif()

@@ -97,14 +97,15 @@ static double scara_scan(const struct hc_config *c, double best[2], long *steps)
 	return now() - t0;
 }
 
-/* One Newton solve of the square station system in q[0..n-2] at axis coordinate s. */
+/* One Newton solve of the square station system in q[0..n-2] at axis coordinate s, at most
+ * iters iterations, each step at most 0.5 rad (far starts). */
 static int newton(const struct hc_robot *r, const struct hc_planner_cfg *cfg, int ax, double s,
-		  double *q)
+		  double *q, int iters)
 {
 	const int m = r->n_joints - 1;
 	if (m != 5)
 		return -1;
-	for (int it = 0; it < 8; it++) {
+	for (int it = 0; it < iters; it++) {
 		double p[3], J[3 * HC_MAX_JOINTS], z[3 * (HC_MAX_JOINTS + 1)],
 		    o[3 * (HC_MAX_JOINTS + 1)];
 		double A[5][6];
@@ -145,46 +146,156 @@ static int newton(const struct hc_robot *r, const struct hc_planner_cfg *cfg, in
 						A[a][b] -= f * A[col][b];
 				}
 		}
+		double big = 0;
 		for (int k = 0; k < 5; k++)
-			q[k] -= A[k][5] / A[k][k];
+			big = fmax(big, fabs(A[k][5] / A[k][k]));
+		const double damp = big > 0.5 ? 0.5 / big : 1.0;
+		for (int k = 0; k < 5; k++)
+			q[k] -= damp * A[k][5] / A[k][k];
 	}
 	return -1;
 }
 
-/* Continuation from a station at 1 um steps, `steps` each way; returns the wall time and the
- * number of steps done (a branch can end early at the reach or a singularity). */
-static double arm_scan(const struct hc_config *c, int ax, const struct hc_station *seed, long steps,
-		       long *done, double *best)
+/* Admissibility as docs/planner-chain.md defines it, written here from the geometry: every
+ * limit of joints 1-5 (mod 360 deg), the elbow pairs (consecutive joints with alpha = 0: their
+ * sine and both reach terms), the waist (joint 2's axis against the flange's direction from
+ * the base z axis: the sine, and the distance across that axis) and the wrist (joints 4 and 6 not
+ * within the margin of parallel). */
+static int admissible(const struct hc_robot *r, const struct hc_planner_cfg *cfg, const double *q)
 {
-	const double t0 = now();
+	double z[3 * (HC_MAX_JOINTS + 1)], o[3 * (HC_MAX_JOINTS + 1)], p[3];
+	const double sm = sin(cfg->singularity_margin);
+	for (int k = 0; k < r->n_joints - 1; k++)
+		if (!hc_joint_admissible(&r->joint[k], q[k], 0))
+			return 0;
+	hc_dh_axes(r, q, z, o);
+	hc_robot_flange(r, q, p);
+	for (int i = 0; i + 1 < r->n_joints - 1; i++) {
+		if (fabs(sin(r->joint[i].alpha)) > 1e-12)
+			continue;
+		/* joints i and i + 1 (0-based) are parallel: axes z_i, z_{i+1} through o_i, o_{i+1}
+		 */
+		const double *zh = z + 3 * (i + 1), *oi = o + 3 * i, *oj = o + 3 * (i + 1);
+		double u1[3], u2[3], d1 = 0, d2 = 0;
+		for (int k = 0; k < 3; k++) {
+			d1 += zh[k] * (oj[k] - oi[k]);
+			d2 += zh[k] * (p[k] - oj[k]);
+		}
+		for (int k = 0; k < 3; k++) {
+			u1[k] = oj[k] - oi[k] - d1 * zh[k];
+			u2[k] = p[k] - oj[k] - d2 * zh[k];
+		}
+		const double n1 = hypot(hypot(u1[0], u1[1]), u1[2]);
+		const double n2 = hypot(hypot(u2[0], u2[1]), u2[2]);
+		const double ns = hypot(hypot(u1[0] + u2[0], u1[1] + u2[1]), u1[2] + u2[2]);
+		if (n1 < 1e-12 || n2 < 1e-12)
+			continue;
+		const double w = ((u1[1] * u2[2] - u1[2] * u2[1]) * zh[0] +
+				  (u1[2] * u2[0] - u1[0] * u2[2]) * zh[1] +
+				  (u1[0] * u2[1] - u1[1] * u2[0]) * zh[2]) /
+				 (n1 * n2);
+		if (fabs(w) < sm || n1 + n2 - ns < cfg->reach_margin ||
+		    ns - fabs(n1 - n2) < cfg->reach_margin)
+			return 0;
+	}
+	const double rr = hypot(p[0], p[1]), u = fabs(p[0] * z[4] - p[1] * z[3]);
+	if (rr < 1e-12 || u / rr < sm || u < cfg->reach_margin)
+		return 0;
+	const double *a = z + 9, *b = z + 15;
+	const double cx = a[1] * b[2] - a[2] * b[1], cy = a[2] * b[0] - a[0] * b[2],
+		     cz = a[0] * b[1] - a[1] * b[0];
+	return hypot(hypot(cx, cy), cz) >= sm;
+}
+
+static double arm_error(const struct hc_config *c, int ax, const double *q)
+{
+	double J[3 * HC_MAX_JOINTS];
 	const double a[3] = {ax == 0, ax == 1, 0};
-	for (int dir = -1; dir <= 1; dir += 2) {
-		double q[HC_MAX_JOINTS];
-		memcpy(q, seed->q, sizeof(q));
-		for (long i = 1; i <= steps; i++) {
-			double J[3 * HC_MAX_JOINTS];
-			double qs[HC_MAX_JOINTS];
-			int rc = -1;
-			memcpy(qs, q, sizeof(qs));
-			/* at a fold of the branch (d s / d q along it = 0) Newton's matrix is
-			 * singular: retry from a slightly moved pose before calling it the end */
-			for (int t = 0; t < 4 && rc < 0; t++) {
-				memcpy(q, qs, sizeof(qs));
-				for (int k = 0; k < c->robot.n_joints - 1 && t > 0; k++)
-					q[k] += 1e-4 * t * ((k + t) % 2 ? 1 : -1);
-				rc =
-				    newton(&c->robot, &c->planner, ax, seed->s + dir * i * 1e-6, q);
+	hc_robot_jacobian(&c->robot, q, J);
+	return hc_axis_error(&c->robot, J, a, c->planner.metric);
+}
+
+#define MAX_BRANCHES 64
+
+static int new_branch(double (*br)[HC_MAX_JOINTS], int nb, const double *q)
+{
+	for (int b = 0; b < nb; b++) {
+		int same = 1;
+		for (int k = 0; k < 5 && same; k++)
+			same = fabs(remainder(br[b][k] - q[k], 2 * M_PI)) < 1e-6;
+		if (same)
+			return 0;
+	}
+	return 1;
+}
+
+/* Brute force of one axis: s from -L to L (L the chain's length) in steps of ds; at every
+ * 25th step 64 random starts of the Newton solve join the branches already followed (each
+ * continued from its last pose); every admissible pose's error counts. Then the best point's
+ * branch is followed at 1 um steps for 2 ds either way. Returns the wall time; *best the least
+ * admissible error, *evals the Newton solves. */
+static double arm_scan(const struct hc_config *c, int ax, double ds, double *best, long *evals)
+{
+	const struct hc_robot *r = &c->robot;
+	double L = 0, br[MAX_BRANCHES][HC_MAX_JOINTS], bq[HC_MAX_JOINTS] = {0}, bs = 0;
+	unsigned long long x = 0x9e3779b97f4a7c15ULL;
+	int nb = 0;
+	const double t0 = now();
+	for (int k = 0; k < r->n_joints; k++)
+		L += fabs(r->joint[k].a) + fabs(r->joint[k].d);
+	*best = INFINITY;
+	*evals = 0;
+	const long steps = (long)(2 * L / ds);
+	for (long i = 0; i <= steps; i++) {
+		const double s = -L + i * ds;
+		int kept = 0;
+		for (int b = 0; b < nb; b++) {
+			(*evals)++;
+			if (newton(r, &c->planner, ax, s, br[b], 8) == 0 &&
+			    new_branch(br, kept, br[b]))
+				memcpy(br[kept++], br[b], sizeof(br[0]));
+		}
+		nb = kept;
+		for (int t = 0; i % 25 == 0 && t < 64; t++) {
+			double q[HC_MAX_JOINTS] = {0};
+			for (int k = 0; k < 5; k++) {
+				x ^= x >> 12, x ^= x << 25, x ^= x >> 27;
+				q[k] = -M_PI + 2 * M_PI *
+						   (double)((x * 2685821657736338717ULL) >> 11) *
+						   0x1.0p-53;
 			}
-			if (rc < 0)
-				break;
-			(*done)++;
-			int ok = 1;
-			for (int k = 0; k < c->robot.n_joints - 1; k++)
-				ok &= hc_joint_admissible(&c->robot.joint[k], q[k], 0);
-			hc_robot_jacobian(&c->robot, q, J);
-			const double e = hc_axis_error(&c->robot, J, a, c->planner.metric);
-			if (ok && e < *best)
+			(*evals)++;
+			if (nb < MAX_BRANCHES && newton(r, &c->planner, ax, s, q, 40) == 0 &&
+			    new_branch(br, nb, q))
+				memcpy(br[nb++], q, sizeof(q));
+		}
+		for (int b = 0; b < nb; b++) {
+			double q[HC_MAX_JOINTS] = {0};
+			memcpy(q, br[b], sizeof(q));
+			for (int k = 0; k < 5; k++)
+				q[k] = hc_joint_wrap(&r->joint[k], q[k]);
+			if (!admissible(r, &c->planner, q))
+				continue;
+			const double e = arm_error(c, ax, q);
+			if (e < *best) {
 				*best = e;
+				bs = s;
+				memcpy(bq, br[b], sizeof(bq));
+			}
+		}
+	}
+	for (int dir = -1; dir <= 1 && isfinite(*best); dir += 2) {
+		double q[HC_MAX_JOINTS];
+		memcpy(q, bq, sizeof(q));
+		for (long i = 1; i <= (long)(2 * ds / 1e-6); i++) {
+			(*evals)++;
+			if (newton(r, &c->planner, ax, bs + dir * i * 1e-6, q, 8) < 0)
+				break;
+			double w[HC_MAX_JOINTS] = {0};
+			for (int k = 0; k < 5; k++)
+				w[k] = hc_joint_wrap(&r->joint[k], q[k]);
+			if (admissible(r, &c->planner, w))
+				*best = fmin(*best, arm_error(c, ax, w));
 		}
 	}
 	return now() - t0;
@@ -279,13 +390,12 @@ int main(int argc, char **argv)
 
 	const char *dir = argc > 1 ? argv[1] : HEADCAL_SOURCE_DIR "/examples";
 	const int repeats = argc > 2 ? atoi(argv[2]) : 21;
-	struct hc_config sc, scdh, arm;
+	struct hc_config sc, scdh;
 	struct hc_axis_plan ps[2], pa[2];
 	double best[2];
 	long steps;
 
-	if (load(dir, "scara1.conf", &sc) < 0 || load(dir, "scara1-dh.conf", &scdh) < 0 ||
-	    load(dir, "arm6.conf", &arm) < 0)
+	if (load(dir, "scara1.conf", &sc) < 0 || load(dir, "scara1-dh.conf", &scdh) < 0)
 		return 1;
 
 	const double t_sc = time_plan(&sc, repeats, ps);
@@ -305,23 +415,41 @@ int main(int argc, char **argv)
 	       "(median of %d); optimum x %.6f m %.4f um\n",
 	       scdh.robot.name, scdh.planner.starts, t_dh * 1e3, rep_arm, pd[0].optimum.s,
 	       pd[0].optimum.error * 1e6);
-	const double t_arm = time_plan(&arm, rep_arm, pa);
-	printf("arm %s (%d joints), NLopt planner (%d starts), both axes: %.1f ms (median of %d)\n",
-	       arm.robot.name, arm.robot.n_joints, arm.planner.starts, t_arm * 1e3, rep_arm);
-	double t_cont = 0, best_arm[2] = {INFINITY, INFINITY};
-	long done = 0;
-	const long stretch = 2000000; /* 2 m each way from each seed, or the branch's end */
-	for (int ax = 0; ax < 2; ax++) {
-		printf("  optimum %s %.6f m %.4f um (%d equivalent), worst %.4f um\n",
-		       hc_axis_name((enum hc_axis)ax), pa[ax].optimum.s, pa[ax].optimum.error * 1e6,
-		       pa[ax].n_equivalent, pa[ax].worst.error * 1e6);
-		t_cont += arm_scan(&arm, ax, &pa[ax].optimum, stretch, &done, &best_arm[ax]);
-		t_cont += arm_scan(&arm, ax, &pa[ax].worst, stretch, &done, &best_arm[ax]);
+
+	/* six-joint arms: the enumerating planner against the multistart on the same arm (alpha2
+	 * set to 1e-11 rad takes it out of the enumerated class, changing its geometry by 1e-11)
+	 * and against the brute-force scan */
+	static const char *const arms[] = {"arm6.conf", "ur5.conf", "irb120.conf"};
+	const double ds = argc > 3 ? atof(argv[3]) : 2e-4;
+	for (int a = 0; a < 3; a++) {
+		struct hc_config arm, ms;
+		if (load(dir, arms[a], &arm) < 0)
+			return 1;
+		ms = arm;
+		ms.robot.joint[1].alpha = 1e-11;
+		const double t_arm = time_plan(&arm, repeats, pa);
+		const double t_ms = time_plan(&ms, rep_arm, pd);
+		printf("arm %s (%d joints, metric %s): planner both axes %.2f ms (median of %d); "
+		       "multistart (%d starts) %.1f ms (median of %d); ratio %.0f\n",
+		       arm.robot.name, arm.robot.n_joints, hc_metric_name(arm.planner.metric),
+		       t_arm * 1e3, repeats, ms.planner.starts, t_ms * 1e3, rep_arm, t_ms / t_arm);
+		for (int ax = 0; ax < 2; ax++) {
+			double best;
+			long evals;
+			const double t_scan = arm_scan(&arm, ax, ds, &best, &evals);
+			printf(
+			    "  %s: optimum %+.6f m %.4f um (%d equivalent; multistart %.4f um, %d "
+			    "equivalent), worst %.4f um (multistart %.4f um)\n",
+			    hc_axis_name((enum hc_axis)ax), pa[ax].optimum.s,
+			    pa[ax].optimum.error * 1e6, pa[ax].n_equivalent,
+			    pd[ax].optimum.error * 1e6, pd[ax].n_equivalent,
+			    pa[ax].worst.error * 1e6, pd[ax].worst.error * 1e6);
+			printf(
+			    "     scan (%.1f mm steps, %ld Newton solves, %.1f s): best %.4f um; "
+			    "planner / scan - 1 = %+.3f %%\n",
+			    ds * 1e3, evals, t_scan, best * 1e6,
+			    100 * (pa[ax].optimum.error / best - 1));
+		}
 	}
-	printf("  1 um continuation scan along the seeded branches: %ld steps in %.2f s (%.2f us "
-	       "per step); scan / planner = %.0f\n",
-	       done, t_cont, t_cont / (double)done * 1e6, t_cont / t_arm);
-	printf("  scan's best admissible (limits only): x %.4f um, y %.4f um\n", best_arm[0] * 1e6,
-	       best_arm[1] * 1e6);
 	return 0;
 }
