@@ -74,7 +74,12 @@ struct Eval {
 	AD rout[NMAX], rin[NMAX];
 	double w[NMAX];	 // the pair's signed sine
 	bool live[NMAX]; // u1 and u2 both non-zero here
+	AD wsing;	 // the waist: sigma mu - sin(margin) >= 0
+	AD wreach;	 // and its distance: sigma (r x n).z - reach_margin >= 0 (scaled)
+	double mu;	 // the waist's signed sine (0 with the flange on the waist axis)
+	AD wrs;		 // the wrist: |z_wa x z_wb| - sin(margin) >= 0
 	double p[3];
+	AD ps; // the flange's coordinate along the axis
 };
 
 struct Problem {
@@ -88,6 +93,13 @@ struct Problem {
 	int npairs;
 	Pair pair[NMAX];
 	double sigma[NMAX];
+	bool waist; // a waist (joint wk about the base z line) with a shoulder (joint wn) across it
+	int wk, wn;
+	double wsigma;
+	bool wrist; // joint wa's axis and the end link's (wb) can turn parallel: a wrist
+	int wa, wb;
+	bool arm; // the six-joint class of arm_point(): the station set as curves, no search
+	hc::DhModel model;
 	double lscale, escale;
 	Mode mode;
 	double sgn[NMAX + 1]; // MAXIMISE: fixed signs of the terms
@@ -118,6 +130,7 @@ void evaluate(Problem &P, const double *x)
 	const V3 p = hc::dh_flange(P.r, f);
 	for (int k = 0; k < 3; k++)
 		E.p[k] = p[k].value();
+	E.ps = P.axis == HC_AXIS_X ? p[0] : p[1];
 
 	for (int k = 0; k < P.m; k++) {
 		const V3 col = hc::dh_column(P.r, f, k, p);
@@ -155,6 +168,26 @@ void evaluate(Problem &P, const double *x)
 			dn = -dn;
 		E.rout[k] = ((n1 + n2) - ns - P.cfg->reach_margin) / L;
 		E.rin[k] = (ns - dn - P.cfg->reach_margin) / L;
+	}
+	if (P.waist) {
+		const V3 zw = f.R[P.wk].col(2), nz = f.R[P.wn].col(2), v = p - f.o[P.wk];
+		const V3 rr = v - zw * zw.dot(v);
+		const AD nr = rr.norm();
+		const AD un = rr.cross(nz).dot(zw); // the flange's distance from the singular set
+		E.wreach = (P.wsigma * un - P.cfg->reach_margin) / L;
+		if (nr.value() > 1e-12 * L) {
+			const AD mu = un / nr;
+			E.mu = mu.value();
+			E.wsing = P.wsigma * mu - std::sin(P.cfg->singularity_margin);
+		} else {
+			// the flange on the waist axis: singular, and no direction to leave it by
+			E.mu = 0.0;
+			E.wsing = AD(-std::sin(P.cfg->singularity_margin));
+		}
+	}
+	if (P.wrist) {
+		const V3 za = f.R[P.wa].col(2), zb = f.R[P.wb].col(2);
+		E.wrs = za.cross(zb).norm() - std::sin(P.cfg->singularity_margin);
 	}
 }
 
@@ -239,9 +272,9 @@ int n_ineq(const Problem &P)
 	if (P.mode == MINIMISE && P.cfg->metric != HC_METRIC_RMS)
 		n += 2 * P.nt;
 	if (P.use_sing)
-		n += P.npairs;
+		n += P.npairs + (P.waist ? 1 : 0) + (P.wrist ? 1 : 0);
 	if (P.use_reach)
-		n += 2 * P.npairs;
+		n += 2 * P.npairs + (P.waist ? 1 : 0);
 	return n;
 }
 
@@ -274,14 +307,22 @@ void inequalities(unsigned, double *res, unsigned, const double *x, double *grad
 			}
 		}
 	}
-	if (P.use_sing)
+	if (P.use_sing) {
 		for (int k = 0; k < P.npairs; k++)
 			emit(P.ev.sing[k], -1.0, 0.0, -1);
-	if (P.use_reach)
+		if (P.waist)
+			emit(P.ev.wsing, -1.0, 0.0, -1);
+		if (P.wrist)
+			emit(P.ev.wrs, -1.0, 0.0, -1);
+	}
+	if (P.use_reach) {
 		for (int k = 0; k < P.npairs; k++) {
 			emit(P.ev.rout[k], -1.0, 0.0, -1);
 			emit(P.ev.rin[k], -1.0, 0.0, -1);
 		}
+		if (P.waist)
+			emit(P.ev.wreach, -1.0, 0.0, -1);
+	}
 }
 
 // Largest violation of the equalities and margins at x (scaled units), bounds excluded.
@@ -297,6 +338,12 @@ double violation(Problem &P, const double *x)
 		if (P.use_reach)
 			v = std::max(v, std::max(-P.ev.rout[k].value(), -P.ev.rin[k].value()));
 	}
+	if (P.use_sing && P.waist)
+		v = std::max(v, -P.ev.wsing.value());
+	if (P.use_reach && P.waist)
+		v = std::max(v, -P.ev.wreach.value());
+	if (P.use_sing && P.wrist)
+		v = std::max(v, -P.ev.wrs.value());
 	return v;
 }
 
@@ -313,6 +360,7 @@ double metric_at(const Problem &P, const double *x)
 struct Local {
 	double q[NMAX];
 	double sigma[NMAX];
+	double wsigma;
 	double error;
 };
 
@@ -420,6 +468,7 @@ void add_solution(const Problem &P, const double *x, std::vector<Local> &v)
 	Local l;
 	std::copy(x, x + P.m, l.q);
 	std::copy(P.sigma, P.sigma + P.npairs, l.sigma);
+	l.wsigma = P.wsigma;
 	l.error = metric_at(P, x);
 	add_distinct(P, v, l);
 }
@@ -456,6 +505,7 @@ std::vector<Local> multistart(Problem &P, int starts, unsigned seed,
 		evaluate(P, x);
 		for (int k = 0; k < P.npairs; k++)
 			P.sigma[k] = P.ev.w[k] >= 0 ? 1.0 : -1.0;
+		P.wsigma = P.ev.mu >= 0 ? 1.0 : -1.0;
 		if (P.mode == MAXIMISE) {
 			double fsum = 0.0;
 			for (int k = 0; k < P.m; k++) {
@@ -505,6 +555,17 @@ std::vector<Local> multistart(Problem &P, int starts, unsigned seed,
 	return found;
 }
 
+// The end link's value for the second reading: v + pi, or v - pi where + pi leaves the limits
+// (without limits: towards 0).
+double turn_of(const struct hc_joint &j, double v)
+{
+	if (!std::isfinite(j.min) && !std::isfinite(j.max))
+		return v <= 0 ? v + M_PI : v - M_PI;
+	if (!std::isfinite(j.max))
+		return v - M_PI >= j.min ? v - M_PI : v + M_PI;
+	return v + M_PI <= j.max ? v + M_PI : v - M_PI;
+}
+
 // The last joint: the end-link angle (x of the last frame against base x) 0 when the turn
 // allows it, else the nearest value that does; the 180-degree turn (q_n + pi or q_n - pi) inside
 // the limits too, in *turned (the SCARA planner's rule). false when the range is narrower than
@@ -521,14 +582,7 @@ bool choose_last(const Problem &P, double *q, double *turned)
 	if (!std::isfinite(j.min) || !std::isfinite(j.max) || j.max - j.min >= 2 * M_PI) {
 		const double v = hc_joint_wrap(&j, target);
 		q[P.n - 1] = v;
-		if (std::isfinite(j.max) && !std::isfinite(j.min))
-			*turned = v + M_PI <= j.max ? v + M_PI : v - M_PI;
-		else if (std::isfinite(j.min) && !std::isfinite(j.max))
-			*turned = v - M_PI >= j.min ? v - M_PI : v + M_PI;
-		else if (std::isfinite(j.max))
-			*turned = v + M_PI <= j.max ? v + M_PI : v - M_PI;
-		else
-			*turned = v <= 0 ? v + M_PI : v - M_PI;
+		*turned = turn_of(j, v);
 		return true;
 	}
 	if (j.max - j.min < M_PI - 1e-12)
@@ -588,44 +642,105 @@ bool at_axis_end(const Problem &P)
 	return (A.transpose() * y - g).norm() < 1e-7 * gn;
 }
 
+// The pose evaluated in P.ev: is it singular (an elbow pair stretched or folded or on a reach
+// boundary, the flange on the waist axis or at its singular direction, the wrist's axes
+// parallel, an end of the axis), which margins are active (within ACTIVE_TOL: "active"), and
+// the first that fails (by more than FEAS_TOL: "failed", when given).
+bool describe(Problem &P, std::string *active, std::string *failed)
+{
+	bool singular = false;
+	const double sm = std::sin(P.cfg->singularity_margin);
+	auto add = [&](std::string *to, const std::string &s) {
+		if (!to || (to == failed && !to->empty()))
+			return;
+		if (!to->empty())
+			*to += ", ";
+		*to += s;
+	};
+	auto num = [](double v) {
+		char b[32];
+		std::snprintf(b, sizeof(b), "%.3g", v);
+		return std::string(b);
+	};
+	for (int k = 0; k < P.npairs; k++) {
+		const auto jn = std::string("joints ") + P.r->joint[P.pair[k].i].name + "-" +
+				P.r->joint[P.pair[k].j].name;
+		const std::string m = "singularity margin (" + jn + ": |sin| >= sin " +
+				      fmt_limit(P.r->joint[P.pair[k].j], P.cfg->singularity_margin);
+		if (std::fabs(P.ev.w[k]) < 1e-6 ||
+		    (P.ev.live[k] &&
+		     (P.ev.rout[k].value() * P.lscale + P.cfg->reach_margin < 1e-9 ||
+		      P.ev.rin[k].value() * P.lscale + P.cfg->reach_margin < 1e-9)))
+			singular = true;
+		if (P.use_sing && std::fabs(P.ev.sing[k].value()) < ACTIVE_TOL)
+			add(active, m + ")");
+		if (P.use_sing && P.ev.live[k] && std::fabs(P.ev.w[k]) < sm - FEAS_TOL)
+			add(failed, m + ", here " + num(std::fabs(P.ev.w[k])) + ")");
+		if (P.use_reach && std::fabs(P.ev.rout[k].value()) < ACTIVE_TOL)
+			add(active, "reach margin from full reach (" + jn + ")");
+		if (P.use_reach && std::fabs(P.ev.rin[k].value()) < ACTIVE_TOL)
+			add(active, "reach margin from the inner hole (" + jn + ")");
+		if (P.use_reach && P.ev.live[k] && P.ev.rout[k].value() < -FEAS_TOL)
+			add(failed, "reach margin from full reach (" + jn + ")");
+		if (P.use_reach && P.ev.live[k] && P.ev.rin[k].value() < -FEAS_TOL)
+			add(failed, "reach margin from the inner hole (" + jn + ")");
+	}
+	if (P.waist) {
+		const auto jn =
+		    std::string("joints ") + P.r->joint[P.wk].name + "-" + P.r->joint[P.wn].name;
+		const std::string m = "singularity margin (waist " + jn + ": |sin| >= sin " +
+				      fmt_limit(P.r->joint[P.wn], P.cfg->singularity_margin);
+		if (std::fabs(P.ev.mu) < 1e-6)
+			singular = true;
+		if (P.use_sing && std::fabs(P.ev.wsing.value()) < ACTIVE_TOL)
+			add(active, m + ")");
+		if (P.use_sing && std::fabs(P.ev.mu) < sm - FEAS_TOL)
+			add(failed, m + ", here " + num(std::fabs(P.ev.mu)) + ")");
+		const std::string d = "reach margin from the waist's singular set (" + jn + ")";
+		if (P.use_reach && std::fabs(P.ev.wreach.value()) < ACTIVE_TOL)
+			add(active, d);
+		if (P.use_reach && P.ev.wreach.value() < -FEAS_TOL)
+			add(failed, d);
+	}
+	if (P.wrist) {
+		const auto jn =
+		    std::string("joints ") + P.r->joint[P.wa].name + "-" + P.r->joint[P.wb].name;
+		const std::string m = "singularity margin (wrist " + jn + ": |sin| >= sin " +
+				      fmt_limit(P.r->joint[P.wb], P.cfg->singularity_margin);
+		if (P.ev.wrs.value() + sm < 1e-6)
+			singular = true;
+		if (P.use_sing && std::fabs(P.ev.wrs.value()) < ACTIVE_TOL)
+			add(active, m + ")");
+		if (P.use_sing && P.ev.wrs.value() < -FEAS_TOL)
+			add(failed, m + ", here " + num(P.ev.wrs.value() + sm) + ")");
+	}
+	if (at_axis_end(P)) {
+		singular = true;
+		add(active,
+		    "reach boundary along the axis (singular: the admissible set folds back)");
+	}
+	return singular;
+}
+
 void fill_station(Problem &P, const Local &l, struct hc_station *st)
 {
 	std::memset(st, 0, sizeof(*st));
 	std::copy(l.q, l.q + P.m, st->q);
 	choose_last(P, st->q, &st->q_turned);
 	std::copy(l.sigma, l.sigma + P.npairs, P.sigma);
+	P.wsigma = l.wsigma;
 	P.ev.valid = false;
 	evaluate(P, st->q);
 	st->s = P.axis == HC_AXIS_X ? P.ev.p[0] : P.ev.p[1];
 	st->elbow = 0;
 	st->error = l.error;
-	st->singular = 0;
 	std::string why;
 	auto add = [&](const std::string &s) {
 		if (!why.empty())
 			why += ", ";
 		why += s;
 	};
-	for (int k = 0; k < P.npairs; k++) {
-		const auto jn = std::string("joints ") + P.r->joint[P.pair[k].i].name + "-" +
-				P.r->joint[P.pair[k].j].name;
-		if (std::fabs(P.ev.w[k]) < 1e-6 ||
-		    (P.ev.live[k] &&
-		     (P.ev.rout[k].value() * P.lscale + P.cfg->reach_margin < 1e-9 ||
-		      P.ev.rin[k].value() * P.lscale + P.cfg->reach_margin < 1e-9)))
-			st->singular = 1;
-		if (P.use_sing && std::fabs(P.ev.sing[k].value()) < ACTIVE_TOL)
-			add("singularity margin (" + jn + ": |sin| >= sin " +
-			    fmt_limit(P.r->joint[P.pair[k].j], P.cfg->singularity_margin) + ")");
-		if (P.use_reach && std::fabs(P.ev.rout[k].value()) < ACTIVE_TOL)
-			add("reach margin from full reach (" + jn + ")");
-		if (P.use_reach && std::fabs(P.ev.rin[k].value()) < ACTIVE_TOL)
-			add("reach margin from the inner hole (" + jn + ")");
-	}
-	if (at_axis_end(P)) {
-		st->singular = 1;
-		add("reach boundary along the axis (singular: the admissible set folds back)");
-	}
+	st->singular = describe(P, &why, nullptr);
 	for (int k = 0; k < P.m; k++) {
 		if (!P.limited[k])
 			continue;
@@ -647,6 +762,324 @@ void fill_station(Problem &P, const Local &l, struct hc_station *st)
 			why = "stationary point of the axis error";
 	}
 	std::snprintf(st->decided_by, sizeof(st->decided_by), "%s", why.c_str());
+}
+
+// --- The six-joint class: the station set as curves, enumerated rather than searched ---
+//
+// For a 6R chain with joints 2 and 3 parallel (alpha2 = 0), joint 2 across joint 1
+// (sin alpha1 != 0, a2 != 0) and sin alpha4, sin alpha5 != 0 (docs/planner-chain.md, "The
+// six-joint class"), every station (flange on the axis at the height, joint 6's axis vertical)
+// is fixed by t = phi2 + phi3 (phi_i = theta_i + q_i) and four bits: the sign sigma of joint 6's
+// axis, the wrist branch b (the sign of phi5), the shoulder branch c (phi2 = asin or pi - asin)
+// and the half axis (q1, up to pi). Given t, joint 6's axis fixes phi5 (a cosine) and then phi4
+// (an angle in the plane); the flange then lies, in joint 1's frame, on a circle of phi2, whose
+// height fixes sin phi2, and the flange's direction about the waist fixes q1. So the station
+// set is 16 curves of one angle each, and the planner scans them all, refines every point where
+// a limit or margin starts or stops holding by bisection and every extremum of the error by
+// golden section: every branch at every station is visited, whatever the seed.
+
+bool arm_class(const struct hc_robot *r)
+{
+	if (r->n_joints != 6)
+		return false;
+	for (int k = 0; k < 6; k++)
+		if (r->joint[k].type != HC_JOINT_REVOLUTE)
+			return false;
+	const struct hc_joint *J = r->joint;
+	return std::fabs(std::sin(J[1].alpha)) < 1e-12 && std::cos(J[1].alpha) > 0 &&
+	       std::fabs(std::sin(J[0].alpha)) > 1e-6 && std::fabs(J[1].a) > 1e-9 &&
+	       std::fabs(std::sin(J[3].alpha)) > 1e-6 && std::fabs(std::sin(J[4].alpha)) > 1e-6;
+}
+
+// The station pose at t on branch br (bit 0: sigma, 1: b, 2: c): q[1..4] (q[0], q[5] = 0),
+// the flange's distance rho from the waist axis and its direction ang about it at phi1 = 0.
+// false where the branch does not exist at t.
+bool arm_point(const struct hc_robot *r, const hc::DhModel &M, double h, double t, int br,
+	       double *q, double *rho, double *ang, double *cph, double *sph)
+{
+	const struct hc_joint *J = r->joint;
+	const double sigma = br & 1 ? -1.0 : 1.0, b = br & 2 ? -1.0 : 1.0;
+	const bool c = !(br & 4);
+	const double ca1 = M.ca[0], sa1 = M.sa[0], ca3 = M.ca[2], sa3 = M.sa[2];
+	const double ca4 = M.ca[3], sa4 = M.sa[3], ca5 = M.ca[4], sa5 = M.sa[4];
+	const double ct = std::cos(t), st = std::sin(t);
+	// joint 6's axis in frame 1 is sigma Rx(-alpha1) e_z = sigma (0, sa1, ca1); in frame 3,
+	// w = sigma Rx(-alpha3) Rz(-t) (0, sa1, ca1)
+	const double g1 = sa1 * ct, g2 = ca1;
+	const double w0 = sigma * sa1 * st, w1 = sigma * (ca3 * g1 + sa3 * g2),
+		     w2 = sigma * (-sa3 * g1 + ca3 * g2);
+	// Rz(phi4) Rx(alpha4) Rz(phi5) Rx(alpha5) e_z = w: the z row gives cos phi5
+	double c5 = (ca4 * ca5 - w2) / (sa4 * sa5);
+	if (!(std::fabs(c5) <= 1.0 + 1e-12))
+		return false;
+	c5 = std::min(1.0, std::max(-1.0, c5));
+	const double phi5 = b * std::acos(c5), s5 = b * std::sqrt(std::max(0.0, 1.0 - c5 * c5));
+	const double vx = sa5 * s5, vy = -ca4 * sa5 * c5 - sa4 * ca5,
+		     vz = -sa4 * sa5 * c5 + ca4 * ca5;
+	// phi4 turns (vx, vy) onto (w0, w1), two vectors of the same length
+	const double nv = vx * vx + vy * vy;
+	const double c4 = nv > 0 ? (w0 * vx + w1 * vy) / nv : 1.0;
+	const double s4 = nv > 0 ? (w1 * vx - w0 * vy) / nv : 0.0;
+	const double phi4 = std::atan2(s4, c4);
+	// the flange in frame 3: Rz(phi4) [(a4, 0, d4) + Rx(alpha4) Rz(phi5) (a5, 0, d5) + d6 v]
+	const double ax = J[4].a * c5, ay = J[4].a * s5, az = J[4].d;
+	const double px = J[3].a + ax + J[5].d * vx, py = ca4 * ay - sa4 * az + J[5].d * vy,
+		     pz = J[3].d + sa4 * ay + ca4 * az + J[5].d * vz;
+	const double f0 = c4 * px - s4 * py, f1 = s4 * px + c4 * py, f2 = pz;
+	// in frame 1 without link 2: K = (a3 cos t, a3 sin t, d2 + d3) + Rz(t) Rx(alpha3) f
+	const double e1 = ca3 * f1 - sa3 * f2, e2 = sa3 * f1 + ca3 * f2;
+	const double K0 = J[2].a * ct + ct * f0 - st * e1, K1 = J[2].a * st + st * f0 + ct * e1,
+		     K2 = J[1].d + J[2].d + e2;
+	// the flange's height: d1 + sa1 (a2 sin phi2 + K1) + ca1 K2 = h
+	double s2 = (h - J[0].d - sa1 * K1 - ca1 * K2) / (J[1].a * sa1);
+	if (!(std::fabs(s2) <= 1.0 + 1e-12))
+		return false;
+	s2 = std::min(1.0, std::max(-1.0, s2));
+	const double phi2 = c ? std::asin(s2) : M_PI - std::asin(s2);
+	const double c2 = (c ? 1.0 : -1.0) * std::sqrt(std::max(0.0, 1.0 - s2 * s2));
+	const double F0 = J[0].a + J[1].a * c2 + K0;
+	const double F1 = ca1 * (J[1].a * s2 + K1) - sa1 * K2;
+	*rho = std::hypot(F0, F1);
+	*ang = std::atan2(F1, F0);
+	q[0] = 0.0;
+	q[1] = phi2 - J[1].theta;
+	q[2] = t - phi2 - J[2].theta;
+	q[3] = phi4 - J[3].theta;
+	q[4] = phi5 - J[4].theta;
+	q[5] = 0.0;
+	// the joints' cosines and sines; for joint 1 those of ang (arm_eval turns it onto the axis)
+	cph[0] = *rho > 0 ? F0 / *rho : 1.0, sph[0] = *rho > 0 ? F1 / *rho : 0.0;
+	cph[1] = c2, sph[1] = s2;
+	cph[2] = ct * c2 + st * s2, sph[2] = st * c2 - ct * s2; // t - phi2
+	cph[3] = c4, sph[3] = s4;
+	cph[4] = c5, sph[4] = s5;
+	cph[5] = std::cos(M.theta[5]), sph[5] = std::sin(M.theta[5]);
+	return true;
+}
+
+// The representative of a revolute joint's value inside its limits nearest to 0 (so a joint
+// of +-360 deg reports 30 deg rather than -330), or q itself when none is.
+double representative(const struct hc_joint &j, double q)
+{
+	if (j.type != HC_JOINT_REVOLUTE)
+		return q;
+	const double r = std::remainder(q, 2 * M_PI);
+	double best = q, bd = HUGE_VAL;
+	for (int k = -2; k <= 2; k++) {
+		const double v = r + 2 * M_PI * k;
+		if (v >= j.min && v <= j.max && std::fabs(v) < bd) {
+			best = v;
+			bd = std::fabs(v);
+		}
+	}
+	return bd < HUGE_VAL ? best : hc_joint_wrap(&j, q);
+}
+
+// Margins, the limits of joints 2..m and the error at q, in double precision (the same terms
+// as evaluate()). w gets each pair's signed sine, *mu the waist's.
+bool margins_ok(const Problem &P, const double *q, const hc::DhFrames<double> &f, double *err,
+		double *w, double *mu)
+{
+	const Eigen::Vector3d p = hc::dh_flange(P.r, f);
+	const double L = P.lscale;
+	double sum = 0.0, asum = 0.0, sq = 0.0;
+	for (int k = 0; k < P.m; k++) {
+		const Eigen::Vector3d col = hc::dh_column(P.r, f, k, p);
+		const double c = (P.axis == HC_AXIS_X ? col[0] : col[1]) * P.r->joint[k].error;
+		sum += c;
+		asum += std::fabs(c);
+		sq += c * c;
+	}
+	*err = P.cfg->metric == HC_METRIC_PATENT  ? std::fabs(sum)
+	       : P.cfg->metric == HC_METRIC_WORST ? asum
+						  : std::sqrt(sq);
+	const double sm = std::sin(P.cfg->singularity_margin);
+	bool ok = true;
+	for (int k = 0; k < P.npairs; k++) {
+		const int i = P.pair[k].i, j = P.pair[k].j;
+		const Eigen::Vector3d zh = f.R[j].col(2);
+		const Eigen::Vector3d v1 = f.o[j] - f.o[i], v2 = p - f.o[j];
+		const Eigen::Vector3d u1 = v1 - zh * zh.dot(v1), u2 = v2 - zh * zh.dot(v2);
+		const double n1 = u1.norm(), n2 = u2.norm();
+		w[k] = 0.0;
+		if (!(n1 > 1e-12 * L && n2 > 1e-12 * L))
+			continue;
+		w[k] = u1.cross(u2).dot(zh) / (n1 * n2);
+		const double ns = (u1 + u2).norm();
+		if (P.use_sing && std::fabs(w[k]) < sm)
+			ok = false;
+		if (P.use_reach && ((n1 + n2) - ns < P.cfg->reach_margin ||
+				    ns - std::fabs(n1 - n2) < P.cfg->reach_margin))
+			ok = false;
+	}
+	*mu = 1.0;
+	if (P.waist) {
+		const Eigen::Vector3d zw = f.R[P.wk].col(2), nz = f.R[P.wn].col(2),
+				      v = p - f.o[P.wk];
+		const Eigen::Vector3d rr = v - zw * zw.dot(v);
+		const double nr = rr.norm();
+		const double un = rr.cross(nz).dot(zw);
+		*mu = nr > 1e-12 * L ? un / nr : 0.0;
+		if (P.use_sing && std::fabs(*mu) < sm)
+			ok = false;
+		if (P.use_reach && std::fabs(un) < P.cfg->reach_margin)
+			ok = false;
+	}
+	if (P.wrist && P.use_sing && f.R[P.wa].col(2).cross(f.R[P.wb].col(2)).norm() < sm)
+		ok = false;
+	for (int k = 1; k < P.m && P.use_limits; k++)
+		if (P.limited[k] && !hc_joint_admissible(&P.r->joint[k], q[k], 0.0))
+			ok = false;
+	return ok;
+}
+
+struct ArmPt {
+	bool ex, ok; // the branch exists at t; margins and joints 2..m hold
+	double q[NMAX], ang, err, w[NMAX], mu;
+};
+
+void arm_eval(const Problem &P, double t, int br, ArmPt &a)
+{
+	double rho, cph[NMAX], sph[NMAX];
+	a.ex = arm_point(P.r, P.model, P.cfg->height, t, br, a.q, &rho, &a.ang, cph, sph);
+	a.ok = false;
+	if (!a.ex)
+		return;
+	// the error along the axis needs the arm turned onto it (either half: the same error):
+	// phi1 = target - ang
+	const double target = P.axis == HC_AXIS_X ? 0.0 : M_PI / 2;
+	a.q[0] = target - a.ang - P.r->joint[0].theta;
+	const double ca = cph[0], sa = sph[0];
+	const double cT = P.axis == HC_AXIS_X ? 1.0 : 0.0, sT = P.axis == HC_AXIS_X ? 0.0 : 1.0;
+	cph[0] = cT * ca + sT * sa;
+	sph[0] = sT * ca - cT * sa;
+	hc::DhFrames<double> f;
+	hc::dh_frames_cs(P.model, cph, sph, nullptr, f);
+	a.ok = margins_ok(P, a.q, f, &a.err, a.w, &a.mu);
+}
+
+// q1 putting the flange on the half axis `half` (+1, -1), its representative in the limits.
+double arm_q1(const Problem &P, const ArmPt &a, int half)
+{
+	const double target =
+	    P.axis == HC_AXIS_X ? (half > 0 ? 0.0 : M_PI) : (half > 0 ? M_PI / 2 : -M_PI / 2);
+	return representative(P.r->joint[0], target - a.ang - P.r->joint[0].theta);
+}
+
+bool arm_admissible(const Problem &P, const ArmPt &a, int half)
+{
+	if (!a.ex || !a.ok)
+		return false;
+	return !P.use_limits || !P.limited[0] ||
+	       hc_joint_admissible(&P.r->joint[0], arm_q1(P, a, half), 0.0);
+}
+
+constexpr int ARM_GRID = 512;	    // samples of t per curve
+constexpr double ARM_T_TOL = 1e-13; // rad: refinement of boundaries in t
+constexpr double ARM_X_TOL = 1e-9;  // rad: of extrema (flat there, or a kink of the metric)
+
+void arm_sweep(const Problem &P, std::vector<Local> &out)
+{
+	const int N = ARM_GRID;
+	const double h = 2 * M_PI / N;
+	std::vector<ArmPt> g((size_t)N);
+	auto tk = [&](int k) { return -M_PI + h * k; };
+	for (int br = 0; br < 8; br++) {
+		for (int k = 0; k < N; k++)
+			arm_eval(P, tk(k), br, g[(size_t)k]);
+		for (int half = 1; half >= -1; half -= 2) {
+			auto adm = [&](const ArmPt &a) { return arm_admissible(P, a, half); };
+			auto keep = [&](const ArmPt &a) {
+				Local l;
+				std::fill(l.q, l.q + NMAX, 0.0);
+				l.q[0] = arm_q1(P, a, half);
+				for (int k = 1; k < P.m; k++)
+					l.q[k] = representative(P.r->joint[k], a.q[k]);
+				for (int k = 0; k < P.npairs; k++)
+					l.sigma[k] = a.w[k] >= 0 ? 1.0 : -1.0;
+				l.wsigma = a.mu >= 0 ? 1.0 : -1.0;
+				l.error = a.err;
+				out.push_back(l);
+			};
+			// golden section for the least (sgn = 1) or largest (-1) error on [lo, hi],
+			// inadmissible points counting as worse than any
+			auto golden = [&](double lo, double hi, double sgn) {
+				const double r = 0.5 * (std::sqrt(5.0) - 1.0);
+				ArmPt a1, a2;
+				auto val = [&](double t, ArmPt &a) {
+					arm_eval(P, t, br, a);
+					return adm(a) ? sgn * a.err : HUGE_VAL;
+				};
+				double x1 = hi - r * (hi - lo), x2 = lo + r * (hi - lo);
+				double f1 = val(x1, a1), f2 = val(x2, a2);
+				while (hi - lo > ARM_X_TOL) {
+					if (f1 <= f2) {
+						hi = x2;
+						x2 = x1;
+						f2 = f1;
+						a2 = a1;
+						x1 = hi - r * (hi - lo);
+						f1 = val(x1, a1);
+					} else {
+						lo = x1;
+						x1 = x2;
+						f1 = f2;
+						a1 = a2;
+						x2 = lo + r * (hi - lo);
+						f2 = val(x2, a2);
+					}
+				}
+				const ArmPt &a = f1 <= f2 ? a1 : a2;
+				if (adm(a))
+					keep(a);
+			};
+			std::vector<char> ok((size_t)N);
+			int n_ok = 0;
+			for (int k = 0; k < N; k++)
+				n_ok += ok[(size_t)k] = adm(g[(size_t)k]);
+			if (n_ok == 0)
+				continue;
+			auto at = [&](int k) -> const ArmPt & {
+				return g[(size_t)((k % N + N) % N)];
+			};
+			auto okk = [&](int k) { return ok[(size_t)((k % N + N) % N)] != 0; };
+			for (int k = 0; k < N; k++) {
+				// a limit or margin starts or stops holding between k and k + 1
+				if (okk(k) != okk(k + 1)) {
+					double in = tk(k), outt = tk(k) + h;
+					if (!okk(k))
+						std::swap(in, outt);
+					for (int it = 0;
+					     it < 60 && std::fabs(outt - in) > ARM_T_TOL; it++) {
+						const double mid = 0.5 * (in + outt);
+						ArmPt a;
+						arm_eval(P, mid, br, a);
+						(adm(a) ? in : outt) = mid;
+					}
+					ArmPt a;
+					arm_eval(P, in, br, a);
+					if (adm(a))
+						keep(a);
+					// an extremum between the end and the next sample inside
+					const double next = okk(k) ? tk(k) - h : tk(k) + 2 * h;
+					if (okk(k) ? okk(k - 1) : okk(k + 2)) {
+						golden(std::min(in, next), std::max(in, next), 1.0);
+						golden(std::min(in, next), std::max(in, next),
+						       -1.0);
+					}
+				}
+				if (!okk(k - 1) || !okk(k) || !okk(k + 1))
+					continue;
+				const double e0 = at(k - 1).err, e1 = at(k).err, e2 = at(k + 1).err;
+				if (e1 <= e0 && e1 <= e2)
+					golden(tk(k) - h, tk(k) + h, 1.0);
+				if (e1 >= e0 && e1 >= e2)
+					golden(tk(k) - h, tk(k) + h, -1.0);
+			}
+		}
+	}
+	for (auto &l : out)
+		l.error = metric_at(P, l.q);
 }
 
 bool structurally_vertical(const struct hc_robot *r, std::mt19937_64 &rng)
@@ -699,6 +1132,78 @@ void find_pairs(Problem &P, std::mt19937_64 &rng)
 	}
 }
 
+// Is joint k's axis the base z line at every pose (a waist: turning it turns the whole arm)?
+bool on_base_z(const struct hc_robot *r, int k, std::mt19937_64 &rng)
+{
+	if (r->joint[k].type != HC_JOINT_REVOLUTE)
+		return false;
+	for (int t = 0; t < 4; t++) {
+		double q[NMAX], z[3 * (NMAX + 1)], o[3 * (NMAX + 1)];
+		for (int i = 0; i < r->n_joints; i++)
+			q[i] = std::uniform_real_distribution<double>(-1.0, 1.0)(rng);
+		hc_dh_axes(r, q, z, o);
+		if (std::hypot(z[3 * k], z[3 * k + 1]) > 1e-12 ||
+		    std::hypot(o[3 * k], o[3 * k + 1]) > 1e-12)
+			return false;
+	}
+	return true;
+}
+
+// The waist and its shoulder: the first revolute joint about the base z line, and the next
+// revolute joint, when its axis is perpendicular to the waist's at every pose (a six-joint
+// arm; a SCARA's next joint is parallel and has its elbow pair instead).
+void find_waist(Problem &P, std::mt19937_64 &rng)
+{
+	const struct hc_robot *r = P.r;
+	P.waist = false;
+	for (int k = 0; k < P.m; k++) {
+		if (!on_base_z(r, k, rng))
+			continue;
+		int j = k + 1;
+		while (j < P.m && r->joint[j].type != HC_JOINT_REVOLUTE)
+			j++;
+		if (j >= P.m)
+			return;
+		bool perp = true;
+		for (int t = 0; t < 8 && perp; t++) {
+			double q[NMAX], z[3 * (NMAX + 1)], o[3 * (NMAX + 1)];
+			for (int i = 0; i < P.n; i++)
+				q[i] = std::uniform_real_distribution<double>(-M_PI, M_PI)(rng);
+			hc_dh_axes(r, q, z, o);
+			const Eigen::Map<Eigen::Vector3d> zk(z + 3 * k), zj(z + 3 * j);
+			perp = std::fabs(zk.dot(zj)) < 1e-9;
+		}
+		if (perp) {
+			P.waist = true;
+			P.wk = k;
+			P.wn = j;
+		}
+		return;
+	}
+}
+
+// The wrist: the end link (joint n) and joint n-2, both revolute, when their axes are not
+// parallel by construction (a six-joint arm's joints 4 and 6; a SCARA's are). Where they turn
+// parallel the wrist is singular: joint n-2 and the end link then turn the head alike.
+void find_wrist(Problem &P, std::mt19937_64 &rng)
+{
+	const struct hc_robot *r = P.r;
+	P.wrist = false;
+	const int a = P.n - 3, b = P.n - 1;
+	if (a < 0 || r->joint[a].type != HC_JOINT_REVOLUTE)
+		return;
+	for (int t = 0; t < 8 && !P.wrist; t++) {
+		double q[NMAX], z[3 * (NMAX + 1)], o[3 * (NMAX + 1)];
+		for (int i = 0; i < P.n; i++)
+			q[i] = std::uniform_real_distribution<double>(-M_PI, M_PI)(rng);
+		hc_dh_axes(r, q, z, o);
+		const Eigen::Map<Eigen::Vector3d> za(z + 3 * a), zb(z + 3 * b);
+		P.wrist = za.cross(zb).norm() > 1e-9;
+	}
+	P.wa = a;
+	P.wb = b;
+}
+
 void set_bounds(Problem &P)
 {
 	for (int k = 0; k < P.m; k++) {
@@ -744,14 +1249,18 @@ int configure(Problem &P, const struct hc_robot *r, const struct hc_planner_cfg 
 	P.vertical = !structurally_vertical(r, rng);
 	P.neq = P.vertical ? 4 : 2;
 	find_pairs(P, rng);
+	find_waist(P, rng);
+	find_wrist(P, rng);
+	P.arm = arm_class(r);
+	hc::dh_model(r, P.model);
 	return 0;
 }
 
 void apply_flags(Problem &P, bool limits, bool sing, bool reach)
 {
 	P.use_limits = limits;
-	P.use_sing = sing && P.cfg->singularity_margin > 0 && P.npairs > 0;
-	P.use_reach = reach && P.cfg->reach_margin > 0 && P.npairs > 0;
+	P.use_sing = sing && P.cfg->singularity_margin > 0 && (P.npairs > 0 || P.waist || P.wrist);
+	P.use_reach = reach && P.cfg->reach_margin > 0 && (P.npairs > 0 || P.waist);
 	set_bounds(P);
 }
 
@@ -800,17 +1309,33 @@ void add_half_turns(Problem &P, std::vector<Local> &found)
 				continue;
 			x[k] = v;
 			std::copy(found[i].sigma, found[i].sigma + P.npairs, P.sigma);
+			P.wsigma = found[i].wsigma;
 			if (!solve(P, x, true))
 				continue;
 			add_solution(P, x, found);
 		}
 }
 
+// Is any pose admissible under the flags P has now?
+bool any_admissible(Problem &P, int starts, unsigned seed)
+{
+	set_mode(P, MINIMISE);
+	if (P.arm) {
+		std::vector<Local> c;
+		arm_sweep(P, c);
+		if (!c.empty())
+			return true;
+		if (P.use_sing && P.use_reach && P.waist && P.wrist)
+			return false;
+		// else the singular continua, which the curves only cross at points (plan_chain)
+	}
+	return !multistart(P, starts, seed).empty();
+}
+
 bool feasible_with(Problem &P, bool limits, bool sing, bool reach, int starts, unsigned seed)
 {
 	apply_flags(P, limits, sing, reach);
-	set_mode(P, MINIMISE);
-	return !multistart(P, starts, seed).empty();
+	return any_admissible(P, starts, seed);
 }
 
 // Why nothing admissible meets the axis: relax the constraint families in turn.
@@ -840,10 +1365,9 @@ void diagnose(Problem &P, int starts, unsigned seed, char *reason, size_t len)
 			Problem Q = P;
 			Q.r = &rr;
 			apply_flags(Q, true, false, false);
-			set_mode(Q, MINIMISE);
 			(void)lo;
 			(void)hi;
-			if (!multistart(Q, starts, seed).empty()) {
+			if (any_admissible(Q, starts, seed)) {
 				if (!names.empty())
 					names += " or ";
 				names += std::string("joint ") + j.name;
@@ -864,8 +1388,8 @@ void diagnose(Problem &P, int starts, unsigned seed, char *reason, size_t len)
 									      : "any one of them");
 		return;
 	}
-	const bool sing = P.cfg->singularity_margin > 0 && P.npairs > 0;
-	const bool reach = P.cfg->reach_margin > 0 && P.npairs > 0;
+	const bool sing = P.cfg->singularity_margin > 0 && (P.npairs > 0 || P.waist || P.wrist);
+	const bool reach = P.cfg->reach_margin > 0 && (P.npairs > 0 || P.waist);
 	const bool ok_sing = sing && feasible_with(P, true, true, false, starts, seed);
 	const bool ok_reach = reach && feasible_with(P, true, false, true, starts, seed);
 	if (sing && !ok_sing)
@@ -886,16 +1410,22 @@ void diagnose(Problem &P, int starts, unsigned seed, char *reason, size_t len)
 		    P.cfg->singularity_margin * 180.0 / M_PI, P.cfg->reach_margin, axn);
 }
 
+// The robot as a DH chain: itself, or a SCARA rewritten into dh.
+const struct hc_robot *as_chain(const struct hc_robot *rin, struct hc_robot *dh)
+{
+	if (rin->kind == HC_KIN_SCARA)
+		hc_scara_as_dh(rin, dh);
+	else
+		*dh = *rin;
+	return dh;
+}
+
 int plan_chain(const struct hc_robot *rin, const struct hc_planner_cfg *cfg, enum hc_axis axis,
 	       struct hc_axis_plan *out, struct hc_error *err)
 {
 	struct hc_robot dh;
 	const bool scara = rin->kind == HC_KIN_SCARA;
-	if (scara)
-		hc_scara_as_dh(rin, &dh);
-	else
-		dh = *rin;
-	const struct hc_robot *r = &dh;
+	const struct hc_robot *r = as_chain(rin, &dh);
 
 	std::memset(out, 0, sizeof(*out));
 	out->axis = axis;
@@ -926,8 +1456,24 @@ int plan_chain(const struct hc_robot *rin, const struct hc_planner_cfg *cfg, enu
 
 	apply_flags(P, true, true, true);
 	set_mode(P, MINIMISE);
-	std::vector<Local> best = multistart(P, starts, seed);
-	add_half_turns(P, best);
+	std::vector<Local> best, cands;
+	// without the waist and wrist margins (singularity and reach) the singular continua (the
+	// flange on the waist axis: any q1; joints 4 and 6 aligned: any q4) and the poses near
+	// them are stations too, which the curves only cross at points: the multistart searches
+	// them as well
+	const bool sweep_only = P.arm && P.use_sing && P.use_reach && P.waist && P.wrist;
+	if (P.arm) {
+		// every branch of every station, no starts (arm_sweep); distinct poses only
+		arm_sweep(P, cands);
+		for (const auto &l : cands)
+			add_distinct(P, best, l);
+	}
+	if (!sweep_only) {
+		std::vector<Local> ms = multistart(P, starts, seed);
+		add_half_turns(P, ms);
+		for (const auto &l : ms)
+			add_distinct(P, best, l);
+	}
 	if (best.empty()) {
 		out->reachable = 0;
 		diagnose(P, starts, seed, out->reason, sizeof(out->reason));
@@ -973,9 +1519,12 @@ int plan_chain(const struct hc_robot *rin, const struct hc_planner_cfg *cfg, enu
 	out->optimum = out->equivalent[0];
 
 	set_mode(P, MAXIMISE);
-	// the worst point: fresh starts, plus every local minimum found above (they lie on every
-	// branch of the admissible set the first pass met)
-	std::vector<Local> worst = multistart(P, 2 * starts, seed + 1, &best);
+	// the worst point: for the six-joint class the largest of the sweep's candidates (every
+	// local maximum and boundary point); otherwise fresh starts, plus every local minimum
+	// found above (they lie on every branch of the admissible set the first pass met)
+	std::vector<Local> worst = sweep_only ? best : multistart(P, 2 * starts, seed + 1, &best);
+	if (P.arm && !sweep_only)
+		worst.insert(worst.end(), best.begin(), best.end());
 	if (!worst.empty()) {
 		const Local *w = &worst.front();
 		for (const auto &l : worst)
@@ -995,7 +1544,155 @@ int plan_chain(const struct hc_robot *rin, const struct hc_planner_cfg *cfg, enu
 	return 0;
 }
 
+// --- One station near a given pose (hc_chain_station) ---
+
+constexpr double CONT_STEP = 2e-3; // of the chain's length: continuation step along the axis
+
+// Gauss-Newton with minimum-norm steps onto the equalities and s(q) = s: the nearest pose to x
+// on the same branch. false when it does not converge (beyond the branch's end, a fold).
+bool newton_to(Problem &P, double s, double *x)
+{
+	// fixed sizes, the unused rows and columns zero (an identity block in G)
+	const int rows = P.neq + 1;
+	for (int it = 0; it < 40; it++) {
+		P.ev.valid = false;
+		evaluate(P, x);
+		Eigen::Matrix<double, 5, NMAX> A = Eigen::Matrix<double, 5, NMAX>::Zero();
+		Eigen::Matrix<double, 5, 1> F = Eigen::Matrix<double, 5, 1>::Zero();
+		for (int e = 0; e < rows; e++) {
+			const AD &a = e < P.neq ? P.ev.eq[e] : P.ev.ps;
+			const double sc = e < P.neq ? 1.0 : 1.0 / P.lscale;
+			F[e] = (e < P.neq ? a.value() : a.value() - s) * sc;
+			for (int k = 0; k < P.m; k++)
+				A(e, k) = a.derivatives()[k] * sc;
+		}
+		if (F.cwiseAbs().maxCoeff() < 1e-14)
+			return true;
+		Eigen::Matrix<double, 5, 5> G = A * A.transpose();
+		for (int e = 0; e < 5; e++)
+			G(e, e) += e < rows ? 1e-14 : 1.0;
+		const Eigen::Matrix<double, 5, 1> y = G.ldlt().solve(F);
+		Eigen::Matrix<double, NMAX, 1> dx = A.transpose() * y;
+		const double big = dx.cwiseAbs().maxCoeff();
+		if (!std::isfinite(big))
+			return false;
+		if (big > 0.2)
+			dx *= 0.2 / big; // a short step: stay on the branch
+		for (int k = 0; k < P.m; k++)
+			x[k] -= dx[k];
+	}
+	return false;
+}
+
+int chain_station(const struct hc_robot *rin, const struct hc_planner_cfg *cfg, enum hc_axis axis,
+		  double s, const double *q_seed, struct hc_station *st, int *admissible, char *why,
+		  size_t whylen)
+{
+	struct hc_robot dh;
+	const bool scara = rin->kind == HC_KIN_SCARA;
+	const struct hc_robot *r = as_chain(rin, &dh);
+	auto say = [&](const std::string &m) {
+		if (why && whylen)
+			std::snprintf(why, whylen, "%s", m.c_str());
+	};
+	std::memset(st, 0, sizeof(*st));
+	*admissible = 0;
+	say("");
+	if (r->n_joints < 2 || r->n_joints > HC_MAX_JOINTS ||
+	    r->joint[r->n_joints - 1].type != HC_JOINT_REVOLUTE || !std::isfinite(s))
+		return -EINVAL;
+	Problem P{};
+	configure(P, r, cfg, axis, (unsigned)cfg->seed);
+	apply_flags(P, true, true, true);
+	set_mode(P, MINIMISE);
+
+	double x[NMAX] = {0};
+	std::copy(q_seed, q_seed + P.m, x);
+	P.ev.valid = false;
+	evaluate(P, x);
+	for (int k = 0; k < P.npairs; k++)
+		P.sigma[k] = P.ev.w[k] >= 0 ? 1.0 : -1.0;
+	P.wsigma = P.ev.mu >= 0 ? 1.0 : -1.0;
+	// continuation from the seed's own coordinate to s, in short steps, each solved from the
+	// last: the pose stays on the seed's branch
+	const double s0 = P.ev.ps.value(), step = CONT_STEP * P.lscale;
+	if (!newton_to(P, s0, x)) {
+		say("the seed pose cannot be put on the " + std::string(hc_axis_name(axis)) +
+		    " axis at the measuring height (is it a station of this robot?)");
+		return -EDOM;
+	}
+	const int n = (int)std::ceil(std::fabs(s - s0) / step);
+	double done = s0;
+	for (int i = 1; i <= n; i++) {
+		const double target = s0 + (s - s0) * i / n;
+		double y[NMAX];
+		std::copy(x, x + P.m, y);
+		if (!newton_to(P, target, y)) {
+			char b[HC_PLAN_TEXT_MAX];
+			std::snprintf(
+			    b, sizeof(b),
+			    "s = %.6f m is out of reach from the seed: its branch of the %s "
+			    "axis ends between s = %.6f and %.6f m",
+			    s, hc_axis_name(axis), done, target);
+			say(b);
+			return -EDOM;
+		}
+		std::copy(y, y + P.m, x);
+		done = target;
+	}
+
+	// the end link: the seed's end-link angle (the head turned as at the seed), its value
+	// nearest the seed's; the second reading's value q +- pi inside the limits
+	const struct hc_joint &last = r->joint[P.n - 1];
+	double T[16], q[NMAX] = {0};
+	std::copy(q_seed, q_seed + P.n, q);
+	hc_dh_fk(r, q, T);
+	const double theta_seed = std::atan2(T[1], T[0]);
+	std::copy(x, x + P.m, q);
+	q[P.n - 1] = 0.0;
+	hc_dh_fk(r, q, T);
+	const double sz = T[10] >= 0 ? 1.0 : -1.0, theta0 = std::atan2(T[1], T[0]);
+	const double v = sz * (theta_seed - theta0);
+	q[P.n - 1] = q_seed[P.n - 1] + std::remainder(v - q_seed[P.n - 1], 2 * M_PI);
+	std::copy(q, q + P.n, st->q);
+	st->q_turned = turn_of(last, q[P.n - 1]);
+
+	P.ev.valid = false;
+	evaluate(P, x);
+	st->s = P.ev.ps.value();
+	st->error = metric_at(P, x);
+	st->elbow = scara ? (st->q[HC_Q3] >= 0 ? 1 : -1) : 0;
+	std::string active, failed;
+	st->singular = describe(P, &active, &failed);
+	for (int k = 0; k < P.n && failed.empty(); k++) {
+		const struct hc_joint &j = r->joint[k];
+		const double tol = j.type == HC_JOINT_REVOLUTE ? 1e-9 : 1e-9 * P.lscale;
+		if (st->q[k] < j.min - tol || st->q[k] > j.max + tol)
+			failed = std::string("joint ") + j.name + " = " + fmt_limit(j, st->q[k]) +
+				 " is outside its limits [" + fmt_limit(j, j.min) + ", " +
+				 fmt_limit(j, j.max) + "]";
+	}
+	if (failed.empty() && (st->q_turned < last.min - 1e-9 || st->q_turned > last.max + 1e-9))
+		failed = std::string("the 180-degree turn leaves joint ") + last.name + "'s limits";
+	*admissible = failed.empty();
+	say(failed);
+	return 0;
+}
+
 } // namespace
+
+extern "C" int hc_chain_station(const struct hc_robot *r, const struct hc_planner_cfg *cfg,
+				enum hc_axis axis, double s, const double *q_seed,
+				struct hc_station *st, int *admissible, char *why, size_t whylen)
+{
+	if (!r || !cfg || !q_seed || !st || !admissible || (axis != HC_AXIS_X && axis != HC_AXIS_Y))
+		return -EINVAL;
+	try {
+		return chain_station(r, cfg, axis, s, q_seed, st, admissible, why, whylen);
+	} catch (...) {
+		return -ENOMEM;
+	}
+}
 
 extern "C" int hc_plan_chain(const struct hc_robot *r, const struct hc_planner_cfg *cfg,
 			     enum hc_axis axis, struct hc_axis_plan *out, struct hc_error *err)
