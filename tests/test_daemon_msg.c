@@ -9,6 +9,8 @@
 
 #include <lcmtypes/headcal_cycle_status_t.h>
 
+#include <headcal/hc_kin.h>
+
 #include "daemon_msg.h"
 
 #define MS 1000000LL
@@ -774,6 +776,69 @@ START_TEST(reload_other_robot)
 }
 END_TEST
 
+/* The approach pose: approach_m back along the axis from the station, on its branch, inside
+ * every limit, a small move from the station; for a SCARA and for a six-joint DH arm. */
+static void approach_of(const char *example, double approach_m)
+{
+	static struct hc_config cfg;
+	struct hc_axis_plan plan;
+	struct hc_error err = {0};
+	char path[600], why[256];
+	double q[HC_MAX_JOINTS], p[3], p0[3];
+	int a, j, rc;
+
+	snprintf(path, sizeof(path), "%s/examples/%s", getenv("HEADCAL_SOURCE_DIR"), example);
+	ck_assert_msg(hc_config_load(path, &cfg, &err) == 0, "%s", err.msg);
+	for (a = 0; a < 2; a++) {
+		const struct hc_station *st = &plan.optimum;
+		double sgn;
+
+		ck_assert_msg(
+		    hc_plan_axis(&cfg.robot, &cfg.planner, (enum hc_axis)a, &plan, &err) == 0, "%s",
+		    err.msg);
+		ck_assert(plan.reachable);
+		sgn = st->s < 0 ? -1 : 1;
+		rc = hcd_approach_pose(&cfg.robot, &cfg.planner, a, st, approach_m, q, why,
+				       sizeof(why));
+		ck_assert_msg(rc == 0, "%s axis %d: %s", example, a, why);
+		hc_robot_flange(&cfg.robot, q, p);
+		hc_robot_flange(&cfg.robot, st->q, p0);
+		/* on the axis, approach_m nearer the base, at the station's height */
+		ck_assert_msg(fabs(p[a] - (st->s - sgn * approach_m)) < 1e-7,
+			      "%s axis %d: %.9f, want %.9f", example, a, p[a],
+			      st->s - sgn * approach_m);
+		ck_assert_msg(fabs(p[1 - a]) < 1e-7, "%s: %.3g off the axis", example, p[1 - a]);
+		ck_assert_msg(fabs(p[2] - p0[2]) < 1e-7, "%s: height %.9f, station %.9f", example,
+			      p[2], p0[2]);
+		ck_assert_msg(
+		    hc_robot_check_target(&cfg.robot, q, cfg.robot.n_joints, why, sizeof(why)) == 0,
+		    "%s: %s", example, why);
+		for (j = 0; j < cfg.robot.n_joints; j++)
+			ck_assert_msg(fabs(q[j] - st->q[j]) < 0.5, "%s: joint %d moves %.3f rad",
+				      example, j, q[j] - st->q[j]);
+		ck_assert_double_eq(q[cfg.robot.n_joints - 1], st->q[cfg.robot.n_joints - 1]);
+		/* none asked: the station itself; beyond the reach: refused, saying so */
+		ck_assert_int_eq(
+		    hcd_approach_pose(&cfg.robot, &cfg.planner, a, st, 0, q, why, sizeof(why)), 0);
+		ck_assert_mem_eq(q, st->q, sizeof(double) * (size_t)cfg.robot.n_joints);
+		ck_assert_int_lt(
+		    hcd_approach_pose(&cfg.robot, &cfg.planner, a, st, -5.0, q, why, sizeof(why)),
+		    0);
+		ck_assert_msg(strstr(why, "the approach pose -5000.0 mm from the station is not "
+					  "admissible"),
+			      "%s", why);
+	}
+}
+
+START_TEST(approach_pose_scara_and_chain)
+{
+	approach_of("cell.conf", 0.015);
+	/* the six-joint optima lie near the base end of their branch: approached from outside */
+	approach_of("arm6.conf", -0.010);
+	approach_of("ur5.conf", -0.015);
+}
+END_TEST
+
 int main(void)
 {
 	Suite *s = suite_create("daemon_msg");
@@ -794,6 +859,7 @@ int main(void)
 	tcase_add_test(tc, reload_same_file);
 	tcase_add_test(tc, reload_needs_restart);
 	tcase_add_test(tc, reload_other_robot);
+	tcase_add_test(tc, approach_pose_scara_and_chain);
 	suite_add_tcase(s, tc);
 	sr = srunner_create(s);
 	srunner_run_all(sr, CK_ENV);

@@ -92,25 +92,11 @@ void hcd_plan(struct hcd *d, unsigned axes, struct hc_cycle_event *ev)
 			continue;
 		}
 		memcpy(cp->q_approach, p->optimum.q, sizeof(cp->q_approach));
-		if (r->kind == HC_KIN_SCARA && d->cfg.cycle.approach_m != 0) {
-			struct hc_station st;
-			double sgn = p->optimum.s < 0 ? -1 : 1;
-			double s_app = p->optimum.s - sgn * d->cfg.cycle.approach_m;
-			int adm = 0;
-
-			rc = hc_scara_station(r, &d->cfg.planner, (enum hc_axis)a, s_app,
-					      p->optimum.elbow, &st, &adm, why, sizeof(why));
-			if (rc < 0 || !adm) {
-				cp->reachable = 0;
-				snprintf(cp->reason, sizeof(cp->reason),
-					 "the approach pose %.1f mm from the station is not "
-					 "admissible: %s",
-					 d->cfg.cycle.approach_m * 1e3, why);
-				continue;
-			}
-			memcpy(cp->q_approach, st.q, sizeof(cp->q_approach));
-			/* the end link keeps the station's angle while approaching */
-			cp->q_approach[r->n_joints - 1] = p->optimum.q[r->n_joints - 1];
+		if (hcd_approach_pose(r, &d->cfg.planner, a, &p->optimum, d->cfg.cycle.approach_m,
+				      cp->q_approach, why, sizeof(why)) < 0) {
+			cp->reachable = 0;
+			snprintf(cp->reason, sizeof(cp->reason), "%s", why);
+			continue;
 		}
 	}
 }
