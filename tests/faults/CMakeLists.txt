@@ -39,5 +39,8 @@ add_test(NAME live_faults
          COMMAND unshare -rn sh -c
                  "ip link set lo up && ip route add 224.0.0.0/4 dev lo && exec \"$0\""
                  $<TARGET_FILE:test_live_faults>)
-set_tests_properties(live_faults PROPERTIES LABELS "faults;integration" TIMEOUT 600 ENVIRONMENT
+# Also security: it is the relay that answers the daemon's signed requests and checks that old
+# and future answers are dropped and counted, and a probe that never reads back retracted stops
+# everything (docs/security.md).
+set_tests_properties(live_faults PROPERTIES LABELS "faults;integration;security" TIMEOUT 600 ENVIRONMENT
                      "CK_VERBOSITY=normal;CK_DEFAULT_TIMEOUT=240;HEADCAL_BIN=$<TARGET_FILE:headcal>;HEADCALD_BIN=$<TARGET_FILE:headcald>;HEADCAL_SOURCE_DIR=${PROJECT_SOURCE_DIR};LCM_DEFAULT_URL=udpm://239.255.76.67:7667?ttl=0")
