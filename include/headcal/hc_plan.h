@@ -58,9 +58,11 @@ int hc_plan_axis(const struct hc_robot *r, const struct hc_planner_cfg *cfg, enu
 int hc_plan_scara(const struct hc_robot *r, const struct hc_planner_cfg *cfg, enum hc_axis axis,
 		  struct hc_axis_plan *out, struct hc_error *err);
 
-/* The numerical planner for any chain (NLopt SLSQP on smooth epigraph forms of the metrics,
- * exact gradients, Latin-hypercube multistart; docs/planner-chain.md). Works for a DH robot and
- * for a SCARA (rewritten with hc_scara_as_dh). Fills optimum, equivalent[] (the SCARA planner's
+/* The numerical planner for any chain (docs/planner-chain.md): for six-joint arms with joints
+ * 2 and 3 parallel every station enumerated as 16 curves of one angle (no seed: every
+ * equivalent pose listed); for other chains NLopt SLSQP on smooth epigraph forms of the
+ * metrics, exact gradients, Latin-hypercube multistart. Works for a DH robot and for a SCARA
+ * (rewritten with hc_scara_as_dh). Fills optimum, equivalent[] (the SCARA planner's
  * order: positive half axis, elbow +1, larger |s|), worst, q_turned, singular, decided_by, or
  * reachable = 0 and reason; elbow = 0 for DH; has_analytic = 0, n_intervals = 0. 0, or -EINVAL
  * (bad chain: fewer than 2 joints, a prismatic last joint), -ENOMEM. Init only (allocates). */
