@@ -2,7 +2,7 @@
 # entry per case of the threat model, each in its own private network namespace (the harness
 # makes it; root: other users, veth). Label: security.
 add_executable(test_security test_security.c)
-target_link_libraries(test_security PRIVATE headcal_sim PkgConfig::CHECK)
+target_link_libraries(test_security PRIVATE headcal_test_harness)
 add_dependencies(test_security headcal headcald)
 foreach(case control lcm link replay)
   add_test(NAME security_${case} COMMAND test_security)

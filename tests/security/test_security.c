@@ -49,15 +49,11 @@
 #include "hc_lcm_check.h"
 #include "hc_sim_session.h"
 
+#include "../harness.h"
+
 #define DEG	(M_PI / 180)
 #define NOBODY	65534
 #define MAX_REQ 256
-
-static const char *source_dir(void)
-{
-	const char *d = getenv("HEADCAL_SOURCE_DIR");
-	return d ? d : HEADCAL_SOURCE_DIR;
-}
 
 /* Quicker than the demo's robot, as in tests/e2e. */
 static const struct hc_cfg_override fast[] = {
@@ -70,31 +66,12 @@ static const struct hc_cfg_override fast[] = {
 
 static struct hc_session *start(const char *tag, const struct hc_cfg_override *extra, int n)
 {
-	struct hc_cfg_override ov[24];
-	struct hc_session_opts o = {0};
-	struct hc_error err = {0};
+	char name[64], work[256];
 	struct hc_session *s;
-	char path[512], work[256];
-	int i, k = 0;
 
-	snprintf(work, sizeof(work), "/tmp/headcal-sec-%s-XXXXXX", tag);
-	ck_assert_ptr_nonnull(mkdtemp(work));
+	snprintf(name, sizeof(name), "headcal-sec-%s", tag);
+	s = harness_session(name, fast, NFAST, extra, n, 120000, work, sizeof(work));
 	chmod(work, 0755); /* other users reach the control socket and the config */
-	snprintf(path, sizeof(path), "%s/examples/cell.conf", source_dir());
-	for (i = 0; i < NFAST; i++)
-		ov[k++] = fast[i];
-	for (i = 0; i < n; i++)
-		ov[k++] = extra[i];
-	o.config = path;
-	o.workdir = work;
-	o.overrides = ov;
-	o.n_overrides = k;
-	o.headcal = getenv("HEADCAL_BIN");
-	o.headcald = getenv("HEADCALD_BIN");
-	o.ready_timeout_ms = 120000;
-	o.stop_fd = -1;
-	s = hc_session_start(&o, &err);
-	ck_assert_msg(s != NULL, "%s", err.msg);
 	return s;
 }
 
