@@ -341,7 +341,14 @@ START_TEST(publisher_copies_the_message)
 		lcm_handle_timeout(hc_lcmpub_lcm(p), 10);
 	ck_assert_int_eq(g.n, NMSG);
 	ck_assert_msg(g.ok, "%s", g.why);
-	hc_lcmpub_get_stats(p, &st);
+	/* memq:// delivers inside the publisher thread's send: the last message can be here
+	 * before that thread has counted it sent */
+	for (tries = 0; tries < 1000; tries++) {
+		hc_lcmpub_get_stats(p, &st);
+		if (st.sent == NMSG)
+			break;
+		usleep(1000);
+	}
 	ck_assert_uint_eq(st.sent, NMSG);
 	ck_assert_uint_eq(st.queued, NMSG);
 	ck_assert_uint_eq(st.failed, 0);
