@@ -363,8 +363,11 @@ START_TEST(heartbeat_loss_within_timeout)
 	cell_stop(&c);
 	ck_assert_msg(detected, "heartbeat loss never detected");
 	/* the last heartbeat came at most one heartbeat period (20 ms) before the fault; the
-	 * master flags it 60 ms after that, seen at the next publication (5 ms) */
-	ck_assert_msg(detected - fault >= (60 - 20) * MS && detected - fault <= (60 + 5 + 50) * MS,
+	 * master flags it 60 ms after that, seen at the next publication (5 ms). The fault's time
+	 * and the node's heartbeat timer are read on different threads: 2 ms of slack below (a
+	 * loaded package build saw 39.9 ms) */
+	ck_assert_msg(detected - fault >= (60 - 20 - 2) * MS &&
+			  detected - fault <= (60 + 5 + 50) * MS,
 		      "detected %.1f ms after the fault", (detected - fault) / 1e6);
 }
 END_TEST
