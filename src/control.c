@@ -236,7 +236,10 @@ int hc_control_listen(const char *path, gid_t gid, struct hc_error *err)
 		close(fd);
 		return hc_error_set(err, rc, "control socket %s: bind: %s", path, strerror(-rc));
 	}
-	if (chown(path, (uid_t)-1, gid) < 0 || chmod(path, 0660) < 0) {
+	/* the socket has the daemon's group already when that is the operator group (the unit's
+	 * Group=headcal): no chown then, which its SystemCallFilter=~@privileged forbids */
+	if ((stat(path, &st) < 0 || (st.st_gid != gid && chown(path, (uid_t)-1, gid) < 0)) ||
+	    chmod(path, 0660) < 0) {
 		rc = -errno;
 		close(fd);
 		unlink(path);
