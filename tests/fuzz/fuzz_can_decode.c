@@ -74,7 +74,9 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 	    (node < 1 || node > 127 || state < 0 || state > 0x7f))
 		abort();
 	if (hc_co_sdo_parse(&f, &a) == 0) {
-		if (a.node < 1 || a.node > 127 || (!a.aborted && (a.size < 1 || a.size > 4)))
+		/* an upload carries 1..4 bytes; a download answer and an abort none */
+		if (a.node < 1 || a.node > 127 ||
+		    (!a.aborted && !a.downloaded && (a.size < 1 || a.size > 4)))
 			abort();
 		(void)hc_co_sdo_abort_name(a.abort_code);
 	}
