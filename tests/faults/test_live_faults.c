@@ -617,7 +617,7 @@ static const char *ask_lcm(struct cell *c, int64_t id, int cmd, int8_t axis)
 			a = c->ans[i].msg;
 			break;
 		}
-	fprintf(stderr, "LCM command %lld: %s\n", (long long)id, a);
+	fprintf(stderr, "LCM command %lld: %s\n", (long long)id, a ? a : "(no answer)");
 	return a;
 }
 
