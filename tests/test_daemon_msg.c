@@ -843,6 +843,8 @@ int main(void)
 {
 	Suite *s = suite_create("daemon_msg");
 	TCase *tc = tcase_create("core");
+
+	tcase_set_timeout(tc, 60); /* the approach poses plan six-joint arms: slow under ASan */
 	SRunner *sr;
 	int failed;
 
