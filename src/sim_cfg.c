@@ -181,6 +181,44 @@ static const struct hc_cfg_key sim_keys[] = {
      .help = "where the ground truth is written (JSON); empty: nowhere"},
 };
 
+/* The simulated encoder node's power-on settings, the same keys for both kinds of joint (what
+ * real encoders ship with, so that the master's configuring is tested: docs/can.md). */
+#define ENCODER_NODE_KEYS                                                                          \
+	{.name = "encoder_heartbeat_ms",                                                           \
+	 .type = HC_CFG_INT,                                                                       \
+	 .offset = offsetof(struct hc_sim_joint_cfg, encoder_heartbeat_ms),                        \
+	 .def = -1,                                                                                \
+	 .min = -1,                                                                                \
+	 .max = 65535,                                                                             \
+	 .present_offset = NOKEY,                                                                  \
+	 .help = "the encoder node's heartbeat (1017h) at power-on, ms; 0: off, as many ship; "    \
+		 "-1: a quarter of its [encoder] heartbeat_timeout_ms"},                           \
+	    {.name = "encoder_tpdo_type",                                                          \
+	     .type = HC_CFG_INT,                                                                   \
+	     .offset = offsetof(struct hc_sim_joint_cfg, encoder_tpdo_type),                       \
+	     .def = 1,                                                                             \
+	     .min = 1,                                                                             \
+	     .max = 255,                                                                           \
+	     .present_offset = NOKEY,                                                              \
+	     .help =                                                                               \
+		 "its TPDO transmission type (1800h:02) at power-on: 1-240 every n-th SYNC, 254 "  \
+		 "or 255 on the event timer"},                                                     \
+	    {.name = "encoder_event_timer_ms",                                                     \
+	     .type = HC_CFG_INT,                                                                   \
+	     .offset = offsetof(struct hc_sim_joint_cfg, encoder_event_timer_ms),                  \
+	     .def = 0,                                                                             \
+	     .min = 0,                                                                             \
+	     .max = 65535,                                                                         \
+	     .present_offset = NOKEY,                                                              \
+	     .help = "its TPDO event timer (1800h:05) at power-on, ms"},                           \
+	{                                                                                          \
+		.name = "encoder_map_error_first", .type = HC_CFG_BOOL,                            \
+		.offset = offsetof(struct hc_sim_joint_cfg, encoder_map_error_first), .def = 0,    \
+		.present_offset = NOKEY,                                                           \
+		.help = "its TPDO maps 1001h before 6004h at power-on (the master needs map_tpdo " \
+			"= yes)"                                                                   \
+	}
+
 static const struct hc_cfg_key joint_rev_keys[] = {
     {.name = "offset_deg",
      .type = HC_CFG_DOUBLE,
@@ -208,38 +246,7 @@ static const struct hc_cfg_key joint_rev_keys[] = {
      .scale = DEG,
      .present_offset = NOKEY,
      .help = "where the servo stops around the target (the encoder sees it), 1 sigma, deg"},
-    {.name = "encoder_heartbeat_ms",
-     .type = HC_CFG_INT,
-     .offset = offsetof(struct hc_sim_joint_cfg, encoder_heartbeat_ms),
-     .def = -1,
-     .min = -1,
-     .max = 65535,
-     .present_offset = NOKEY,
-     .help = "the encoder node's heartbeat (1017h) at power-on, ms; 0: off, as many ship; "
-	     "-1: a quarter of its [encoder] heartbeat_timeout_ms"},
-    {.name = "encoder_tpdo_type",
-     .type = HC_CFG_INT,
-     .offset = offsetof(struct hc_sim_joint_cfg, encoder_tpdo_type),
-     .def = 1,
-     .min = 1,
-     .max = 255,
-     .present_offset = NOKEY,
-     .help = "its TPDO transmission type (1800h:02) at power-on: 1-240 every n-th SYNC, 254 "
-	     "or 255 on the event timer"},
-    {.name = "encoder_event_timer_ms",
-     .type = HC_CFG_INT,
-     .offset = offsetof(struct hc_sim_joint_cfg, encoder_event_timer_ms),
-     .def = 0,
-     .min = 0,
-     .max = 65535,
-     .present_offset = NOKEY,
-     .help = "its TPDO event timer (1800h:05) at power-on, ms"},
-    {.name = "encoder_map_error_first",
-     .type = HC_CFG_BOOL,
-     .offset = offsetof(struct hc_sim_joint_cfg, encoder_map_error_first),
-     .def = 0,
-     .present_offset = NOKEY,
-     .help = "its TPDO maps 1001h before 6004h at power-on (the master needs map_tpdo = yes)"},
+    ENCODER_NODE_KEYS,
 };
 
 static const struct hc_cfg_key joint_pri_keys[] = {
@@ -269,38 +276,7 @@ static const struct hc_cfg_key joint_pri_keys[] = {
      .scale = 1e-3,
      .present_offset = NOKEY,
      .help = "where the servo stops around the target, 1 sigma, mm"},
-    {.name = "encoder_heartbeat_ms",
-     .type = HC_CFG_INT,
-     .offset = offsetof(struct hc_sim_joint_cfg, encoder_heartbeat_ms),
-     .def = -1,
-     .min = -1,
-     .max = 65535,
-     .present_offset = NOKEY,
-     .help = "the encoder node's heartbeat (1017h) at power-on, ms; 0: off, as many ship; "
-	     "-1: a quarter of its [encoder] heartbeat_timeout_ms"},
-    {.name = "encoder_tpdo_type",
-     .type = HC_CFG_INT,
-     .offset = offsetof(struct hc_sim_joint_cfg, encoder_tpdo_type),
-     .def = 1,
-     .min = 1,
-     .max = 255,
-     .present_offset = NOKEY,
-     .help = "its TPDO transmission type (1800h:02) at power-on: 1-240 every n-th SYNC, 254 "
-	     "or 255 on the event timer"},
-    {.name = "encoder_event_timer_ms",
-     .type = HC_CFG_INT,
-     .offset = offsetof(struct hc_sim_joint_cfg, encoder_event_timer_ms),
-     .def = 0,
-     .min = 0,
-     .max = 65535,
-     .present_offset = NOKEY,
-     .help = "its TPDO event timer (1800h:05) at power-on, ms"},
-    {.name = "encoder_map_error_first",
-     .type = HC_CFG_BOOL,
-     .offset = offsetof(struct hc_sim_joint_cfg, encoder_map_error_first),
-     .def = 0,
-     .present_offset = NOKEY,
-     .help = "its TPDO maps 1001h before 6004h at power-on (the master needs map_tpdo = yes)"},
+    ENCODER_NODE_KEYS,
 };
 
 _Static_assert(N(joint_rev_keys) == N(joint_pri_keys), "one count for both joint tables");
