@@ -686,7 +686,7 @@ START_TEST(link_messages)
 	struct calib c;
 	double forged_t = 0;
 	int64_t old_before = 0, old_after = 0;
-	int stage = 0, i, forged_idx = -1;
+	int stage = 0, i;
 
 	ck_assert_msg(hc_link_key_load(hc_session_path(s, "key"), &key, &err) == 0, "%s", err.msg);
 	wrong = key;
@@ -708,7 +708,6 @@ START_TEST(link_messages)
 			forge_status(&w, &key, q->session, q->seq + 7, HEADCAL_MOVE_STATUS_T_DONE);
 			forge_status(&w, &key, q->session, q->seq, HEADCAL_MOVE_STATUS_T_DONE);
 			forged_t = hc_clock_mono_s();
-			forged_idx = 0;
 			/* and move requests to the controller: unsigned, under another key, and a
 			 * replay of the daemon's own first one, each sending q2 to 100 deg */
 			forge_request(&w, NULL, q, q->seq + 1, 100 * DEG);
@@ -747,7 +746,6 @@ START_TEST(link_messages)
 		      "the next move went %.3f s after the forged DONE, %.3f s before the robot "
 		      "arrived",
 		      w.req[1].t - forged_t, w.done_t[0] - w.req[1].t);
-	(void)forged_idx;
 
 	/* what the daemon dropped, by reason: exactly what was forged */
 	fresh_status(&w);
