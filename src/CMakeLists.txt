@@ -15,7 +15,7 @@ set(HEADCAL_EVAL_SOURCES eval.c accuracy.c accuracy_cfg.c accuracy_out.c)
 # config.c. sim_cfg.c is the [sim] sections' schema: part of the file format every program
 # validates (the simulated cell that runs them is src/sim/).
 set(HEADCAL_CONFIG_SOURCES ini.c config.c cycle_cfg.c daemon_cfg.c sensor_cfg.c can_cfg.c
-                           sim_cfg.c error.c log.c)
+                           sim_cfg.c error.c log.c verify_cfg.c)
 
 # Field I/O: CAN behind two backends (SocketCAN, a local bus for kernels without CAN), the
 # encoders' decoding, the CANopen master and its frames, the real-time acquisition thread,
@@ -25,7 +25,7 @@ set(HEADCAL_IO_SOURCES can.c can_socketcan.c can_local.c encoder.c canopen_frame
 
 # The measurement cycle (a pure state machine), the result store, LCM publishing off the
 # event loop and checked decoding of what comes in.
-set(HEADCAL_CYCLE_SOURCES cycle.c store.c lcmpub.c lcm_check.c)
+set(HEADCAL_CYCLE_SOURCES cycle.c store.c lcmpub.c lcm_check.c history.c)
 
 # The authenticated link to the robot controller (HMAC-SHA256 through libsodium).
 set(HEADCAL_LINK_SOURCES link.c)

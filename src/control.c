@@ -61,10 +61,12 @@ int hc_control_parse_request(const char *line, size_t len, struct hc_control_req
 			out->command = !strcmp(c, "start")     ? HC_CONTROL_START
 				       : !strcmp(c, "abort")   ? HC_CONTROL_ABORT
 				       : !strcmp(c, "confirm") ? HC_CONTROL_CONFIRM
+				       : !strcmp(c, "verify")  ? HC_CONTROL_VERIFY
 							       : 0;
 			if (!out->command)
 				rc = bad(why, whylen, "%s",
-					 "command must be \"start\", \"abort\" or \"confirm\"");
+					 "command must be \"start\", \"abort\", \"confirm\" or "
+					 "\"verify\"");
 		} else if (!strcmp(key, "repeats")) {
 			int64_t v = json_object_get_int64(val);
 			if (!json_object_is_type(val, json_type_int) || v < 0 || v > 100)
@@ -103,6 +105,16 @@ int hc_control_parse_request(const char *line, size_t len, struct hc_control_req
 				}
 				out->axes[out->n_axes++] = ax;
 			}
+		} else if (!strcmp(key, "tolerance_um")) {
+			double v = json_object_get_double(val);
+			if (!(json_object_is_type(val, json_type_int) ||
+			      json_object_is_type(val, json_type_double)) ||
+			    !(v >= 0 && v <= 100000))
+				rc =
+				    bad(why, whylen, "%s",
+					"tolerance_um must be a number, 0 (the default) to 100000");
+			else
+				out->tolerance_um = v;
 		} else if (!strcmp(key, "follow")) {
 			if (!json_object_is_type(val, json_type_boolean))
 				rc = bad(why, whylen, "%s", "follow must be true or false");
@@ -119,9 +131,14 @@ int hc_control_parse_request(const char *line, size_t len, struct hc_control_req
 	json_object_put(o);
 	if (rc == 0 && !out->command)
 		rc = bad(why, whylen, "%s", "the request has no command");
-	if (rc == 0 && out->command != HC_CONTROL_START &&
+	if (rc == 0 && out->command != HC_CONTROL_START && out->command != HC_CONTROL_VERIFY &&
 	    (out->repeats || out->mode || out->n_axes || out->follow))
 		rc = bad(why, whylen, "%s", "only start takes axes, repeats, mode and follow");
+	if (rc == 0 && out->command == HC_CONTROL_VERIFY && out->mode)
+		rc = bad(why, whylen, "%s",
+			 "verify takes no mode: a check measures as the calibration did");
+	if (rc == 0 && out->command != HC_CONTROL_VERIFY && out->tolerance_um)
+		rc = bad(why, whylen, "%s", "only verify takes tolerance_um");
 	if (rc)
 		memset(out, 0, sizeof(*out));
 	return rc;
@@ -129,13 +146,23 @@ int hc_control_parse_request(const char *line, size_t len, struct hc_control_req
 
 int hc_control_format_request(const struct hc_control_request *r, char *buf, size_t len)
 {
-	static const char *const commands[] = {"", "start", "abort", "confirm"};
+	static const char *const commands[] = {"", "start", "abort", "confirm", "verify"};
 	static const char *const modes[] = {"default", "hold", "reapproach"};
 	int n;
 
-	if (r->command < HC_CONTROL_START || r->command > HC_CONTROL_CONFIRM)
+	if (r->command < HC_CONTROL_START || r->command > HC_CONTROL_VERIFY)
 		return -EINVAL;
-	if (r->command != HC_CONTROL_START) {
+	if (r->command == HC_CONTROL_VERIFY) {
+		char axes[32] = "";
+		int i;
+		for (i = 0; i < r->n_axes && i < 2; i++)
+			snprintf(axes + strlen(axes), sizeof(axes) - strlen(axes), "%s\"%c\"",
+				 i ? "," : "", r->axes[i] ? 'y' : 'x');
+		n = snprintf(buf, len,
+			     "{\"command\":\"verify\",\"axes\":[%s],\"repeats\":%d,"
+			     "\"tolerance_um\":%.17g,\"follow\":%s}\n",
+			     axes, r->repeats, r->tolerance_um, r->follow ? "true" : "false");
+	} else if (r->command != HC_CONTROL_START) {
 		n = snprintf(buf, len, "{\"command\":\"%s\"}\n", commands[r->command]);
 	} else {
 		char axes[32] = "";

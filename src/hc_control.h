@@ -7,11 +7,14 @@
  * The protocol is JSON, one object per line (at most HC_CONTROL_LINE_MAX bytes):
  *   client:  {"command":"start","axes":["x","y"],"repeats":2,"mode":"hold","follow":true}
  *            {"command":"abort"}   {"command":"confirm"}
+ *            {"command":"verify","axes":["x"],"repeats":1,"tolerance_um":5,"follow":true}
  *   daemon:  {"answer":"accepted","message":"accepted: ...","request_id":N}
  *            {"answer":"rejected","message":"rejected: ..."}
  *            {"status":{"state":"moving","step":3,"num_steps":20,"progress":0.15,
  *                       "message":"..."}}            (followed starts, on every change)
  *            {"end":"done","result":"ID"}  or  {"end":"fault","fault":"MOTION","message":"..."}
+ *            a check's end also carries "verify":{"reference":"ID","passed":true,
+ *            "quantities":[{"name":"tx","difference_m":..,"tolerance_m":..,"within":true}]}
  * docs/daemon.md describes it. The codecs are pure and allocate only through json-c; the socket
  * functions are init only (listen) or non-blocking (accept, peer). */
 #ifndef HC_CONTROL_H
@@ -34,16 +37,19 @@ enum hc_control_command {
 	HC_CONTROL_START = 1,
 	HC_CONTROL_ABORT = 2,
 	HC_CONTROL_CONFIRM = 3,
+	HC_CONTROL_VERIFY = 4, /* a short check of the last full calibration (a start's keys
+				* but mode, and tolerance_um) */
 };
 
 /* The modes and axes as the command carries them: the values of lcmtypes/command_t.lcm. */
 struct hc_control_request {
 	enum hc_control_command command;
-	int repeats; /* 0: the configured default */
-	int mode;    /* 0 default, 1 hold, 2 reapproach (command_t's MODE_*) */
-	int n_axes;  /* 0: the configured axes */
-	int axes[2]; /* 0 x, 1 y (command_t's AXIS_*) */
-	int follow;  /* a start: stream its progress and end on this connection */
+	int repeats;	     /* 0: the configured default */
+	int mode;	     /* 0 default, 1 hold, 2 reapproach (command_t's MODE_*) */
+	int n_axes;	     /* 0: the configured axes */
+	int axes[2];	     /* 0 x, 1 y (command_t's AXIS_*) */
+	int follow;	     /* a start: stream its progress and end on this connection */
+	double tolerance_um; /* verify: what a difference may be; 0: the configured */
 };
 
 /* Parse one request line (without its newline). 0, or -EINVAL with why saying what is wrong

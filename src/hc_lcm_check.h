@@ -38,10 +38,10 @@ extern "C" {
  * 'D' a double array, 'Q' an int64 array, 'S' a string array, each of the last count.
  * test_lcm_check checks each layout against lcm-gen's encoder; a change to the .lcm file must
  * change it here too. */
-#define HC_LCM_LAYOUT_COMMAND	   "hqsqbibna"		    /* lcmtypes/command_t.lcm */
-#define HC_LCM_LAYOUT_MOVE_STATUS  "hqsqqqbsna"		    /* lcmtypes/move_status_t.lcm */
-#define HC_LCM_LAYOUT_MOVE_REQUEST "hqsqqqNSDna"	    /* lcmtypes/move_request_t.lcm */
-#define HC_LCM_LAYOUT_CYCLE_STATUS "hqsqbsiidbibdNSDswsNSQ" /* lcmtypes/cycle_status_t.lcm */
+#define HC_LCM_LAYOUT_COMMAND	   "hqsqbibna"		     /* lcmtypes/command_t.lcm */
+#define HC_LCM_LAYOUT_MOVE_STATUS  "hqsqqqbsna"		     /* lcmtypes/move_status_t.lcm */
+#define HC_LCM_LAYOUT_MOVE_REQUEST "hqsqqqNSDna"	     /* lcmtypes/move_request_t.lcm */
+#define HC_LCM_LAYOUT_CYCLE_STATUS "hqsqbsiidbibdNSDswsNSQs" /* lcmtypes/cycle_status_t.lcm */
 
 /* 0 when buf holds exactly one message of that layout; -EBADMSG (too short, a bad length,
  * an unterminated string, trailing bytes) or -EINVAL (a bad layout) otherwise. */

@@ -103,6 +103,7 @@ static int flat_cycle_status(struct hc_lcmpub_bump *b, void *dst)
 	STR(b, m->warning);
 	STRS(b, m->counter_name, m->num_counters);
 	ARR(b, m->counter, m->num_counters);
+	STR(b, m->drift);
 	return b->rc;
 }
 
@@ -185,6 +186,11 @@ static int flat_result(struct hc_lcmpub_bump *b, void *dst)
 		ARR(b, a->theta1, a->num_repeats);
 		ARR(b, a->theta2, a->num_repeats);
 	}
+	STR(b, m->kind);
+	STR(b, m->reference_id);
+	STRS(b, m->checked_name, m->num_checked);
+	ARR(b, m->difference, m->num_checked);
+	ARR(b, m->tolerance, m->num_checked);
 	return b->rc;
 }
 

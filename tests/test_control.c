@@ -54,6 +54,21 @@ START_TEST(requests_parse)
 	ck_assert_int_eq(parse("{\"command\":\"start\"}", &r, why), 0);
 	ck_assert(r.n_axes == 0 && r.repeats == 0 && r.mode == 0 && !r.follow);
 	ck_assert_int_eq(hc_control_format_request(&r, buf, 8), -ENOSPC);
+	/* a check: a start's axes, pairs and follow, and its own tolerance */
+	ck_assert_int_eq(parse("{\"command\":\"verify\",\"axes\":[\"x\"],\"repeats\":2,"
+			       "\"tolerance_um\":7.5,\"follow\":true}",
+			       &r, why),
+			 0);
+	ck_assert_int_eq(r.command, HC_CONTROL_VERIFY);
+	ck_assert(r.n_axes == 1 && r.axes[0] == 0 && r.repeats == 2 && r.follow);
+	ck_assert_double_eq(r.tolerance_um, 7.5);
+	ck_assert_int_gt(hc_control_format_request(&r, buf, sizeof(buf)), 0);
+	*strchr(buf, '\n') = '\0';
+	{
+		struct hc_control_request r2;
+		ck_assert_int_eq(parse(buf, &r2, why), 0);
+		ck_assert_mem_eq(&r, &r2, sizeof(r));
+	}
 }
 END_TEST
 
@@ -82,6 +97,10 @@ START_TEST(bad_requests_refused_with_reason)
 	    {"{\"command\":\"start\",\"user\":\"root\"}", "unknown key \"user\""},
 	    {"{\"command\":\"abort\",\"repeats\":2}", "only start takes"},
 	    {"{\"command\":\"confirm\",\"follow\":true}", "only start takes"},
+	    {"{\"command\":\"verify\",\"mode\":\"hold\"}", "verify takes no mode"},
+	    {"{\"command\":\"verify\",\"tolerance_um\":-1}", "tolerance_um must be"},
+	    {"{\"command\":\"verify\",\"tolerance_um\":\"5\"}", "tolerance_um must be"},
+	    {"{\"command\":\"start\",\"tolerance_um\":5}", "only verify takes"},
 	};
 	struct hc_control_request r;
 	char why[128], big[HC_CONTROL_LINE_MAX + 16];

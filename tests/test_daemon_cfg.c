@@ -283,6 +283,8 @@ START_TEST(publisher_copies_the_message)
 		m.message = message;
 		m.frame_note = (char *)"";
 		m.requested_by = (char *)"alice";
+		m.kind = (char *)"calibration";
+		m.reference_id = (char *)"";
 		m.num_axes = 2;
 		m.axes = axes;
 		for (i = 0; i < 2; i++) {

@@ -164,7 +164,8 @@ START_TEST(layouts_of_other_types)
 					    .target = target,
 					    .message = "to the station",
 					    .fault = 0,
-					    .warning = ""};
+					    .warning = "",
+					    .drift = ""};
 		headcal_move_request_t r2;
 		headcal_cycle_status_t c2;
 

@@ -149,7 +149,9 @@ START_TEST(cycle_status)
 	m.message = "jog to the x station and confirm";
 	m.fault = HEADCAL_CYCLE_STATUS_T_FAULT_NONE;
 	m.warning = "";
+	m.drift = "registration_x,ty";
 	ROUND_TRIP(headcal_cycle_status_t, &m, &d);
+	ck_assert_str_eq(d.drift, "registration_x,ty");
 	ck_assert_int_eq(d.request_id, 99);
 	ck_assert_int_eq(d.state, HEADCAL_CYCLE_STATUS_T_STATE_WAIT_CONFIRM);
 	ck_assert_str_eq(d.state_name, "wait_confirm");
@@ -251,6 +253,8 @@ START_TEST(result)
 {
 	headcal_result_axis_t axes[2];
 	headcal_result_t m = {0}, d;
+	char *checked[] = {(char *)"tx", (char *)"registration_x"};
+	double diff[] = {1e-6, -2.5e-6}, tol[] = {3e-6, 4e-6};
 	int i;
 
 	fill_result_axis(&axes[0], HEADCAL_RESULT_AXIS_T_AXIS_X);
@@ -276,7 +280,21 @@ START_TEST(result)
 	m.requested_by = (char *)"alice";
 	m.num_axes = 2;
 	m.axes = axes;
+	m.kind = (char *)"verify";
+	m.reference_id = (char *)"20261212T080000Z-000";
+	m.passed = 1;
+	m.num_checked = 2;
+	m.checked_name = checked;
+	m.difference = diff;
+	m.tolerance = tol;
 	ROUND_TRIP(headcal_result_t, &m, &d);
+	ck_assert_str_eq(d.kind, "verify");
+	ck_assert_str_eq(d.reference_id, m.reference_id);
+	ck_assert_int_eq(d.passed, 1);
+	ck_assert_int_eq(d.num_checked, 2);
+	ck_assert_str_eq(d.checked_name[1], "registration_x");
+	ck_assert_double_eq(d.difference[1], -2.5e-6);
+	ck_assert_double_eq(d.tolerance[0], 3e-6);
 	ck_assert_str_eq(d.id, m.id);
 	ck_assert_int_eq(d.mode, HEADCAL_RESULT_T_MODE_REAPPROACH);
 	ck_assert_int_eq(d.motion, HEADCAL_RESULT_T_MOTION_MANUAL);

@@ -16,6 +16,7 @@
 #include <headcal/hc_robot.h>
 #include <headcal/hc_sensor.h>
 #include <headcal/hc_sim_cfg.h>
+#include <headcal/hc_verify_cfg.h>
 
 #ifdef __cplusplus
 extern "C" {
@@ -33,6 +34,7 @@ struct hc_config {
 	struct hc_sim_cfg sim;		 /* [sim ...]: the simulated cell (the daemon ignores it) */
 	struct hc_cycle_cfg cycle;	 /* [cycle], [motion] */
 	struct hc_daemon_cfg daemon;	 /* [daemon], [lcm] */
+	struct hc_verify_cfg verify;	 /* [verify]: headcal verify and history */
 };
 
 /* Load and validate path into cfg. 0, or a negative errno with err naming file:line. */

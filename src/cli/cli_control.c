@@ -65,7 +65,35 @@ static void draw(const char *state, double progress, const char *message, int tt
 	fflush(stdout);
 }
 
-/* Follow a started calibration on its connection to the end: 0 stored, 1 otherwise. */
+/* A check's verdict, as its end line carries it: the table, and the exit status. */
+static int verdict(struct json_object *vf)
+{
+	struct json_object *x, *qs;
+	int passed = json_object_object_get_ex(vf, "passed", &x) && json_object_get_boolean(x);
+	size_t i;
+
+	printf("check of calibration %s:\n",
+	       json_object_object_get_ex(vf, "reference", &x) ? json_object_get_string(x) : "?");
+	printf("  %-16s %12s %12s\n", "quantity", "diff um", "tol um");
+	if (json_object_object_get_ex(vf, "quantities", &qs))
+		for (i = 0; i < json_object_array_length(qs); i++) {
+			struct json_object *q = json_object_array_get_idx(qs, i), *n, *df, *t, *w;
+			if (!json_object_object_get_ex(q, "name", &n) ||
+			    !json_object_object_get_ex(q, "difference_m", &df) ||
+			    !json_object_object_get_ex(q, "tolerance_m", &t) ||
+			    !json_object_object_get_ex(q, "within", &w))
+				continue;
+			printf("  %-16s %12.3f %12.3f%s\n", json_object_get_string(n),
+			       json_object_get_double(df) * 1e6, json_object_get_double(t) * 1e6,
+			       json_object_get_boolean(w) ? "" : "  OUT OF TOLERANCE");
+		}
+	printf("%s\n", passed ? "passed: the calibration holds"
+			      : "FAILED: out of tolerance (calibrate again: headcal start)");
+	return passed ? HC_EXIT_OK : HC_EXIT_TOLERANCE;
+}
+
+/* Follow a started calibration on its connection to the end: 0 stored, 1 otherwise (a check:
+ * 0 within tolerance, 4 out of it). */
 static int follow(int fd, int quiet)
 {
 	char line[HC_CONTROL_LINE_MAX], last[256] = "";
@@ -110,6 +138,11 @@ static int follow(int fd, int quiet)
 				printf("result %s\n", json_object_get_string(x));
 			else if (!ok)
 				fprintf(stderr, "headcal: %s\n", msg);
+			if (ok && json_object_object_get_ex(o, "verify", &x)) {
+				int rc = verdict(x);
+				json_object_put(o);
+				return rc;
+			}
 			json_object_put(o);
 			return ok ? HC_EXIT_OK : HC_EXIT_FAIL;
 		}

@@ -1,7 +1,8 @@
 /* The headcal command's subcommands: each is int hc_cli_<name>(int argc, char **argv), argv[0]
  * being the subcommand's name, returning the process exit status. Exit status convention:
  * 0 success, 1 runtime failure, 2 usage or config error, 3 "the job cannot be done" (for
- * example an unreachable axis). The table in src/cli/main.c lists them. */
+ * example an unreachable axis), 4 a check out of tolerance (headcal verify). The table in
+ * src/cli/main.c lists them. */
 #ifndef HC_CLI_H
 #define HC_CLI_H
 
@@ -14,7 +15,8 @@ enum {
 	HC_EXIT_FAIL = 1,
 	HC_EXIT_USAGE = 2,
 	HC_EXIT_UNREACHABLE = 3,
-	HC_EXIT_NOPERM = 77, /* sysexits' EX_NOPERM: not a member of the operator group */
+	HC_EXIT_TOLERANCE = 4, /* headcal verify: the check is out of tolerance */
+	HC_EXIT_NOPERM = 77,   /* sysexits' EX_NOPERM: not a member of the operator group */
 };
 
 struct hc_cli_command {
@@ -39,6 +41,9 @@ int hc_cli_show(int argc, char **argv);
 int hc_cli_sim(int argc, char **argv);
 int hc_cli_demo(int argc, char **argv);
 int hc_cli_keygen(int argc, char **argv);
+/* headcal verify: a short check of the last calibration; headcal history: results over time. */
+int hc_cli_verify(int argc, char **argv);
+int hc_cli_history(int argc, char **argv);
 
 /* Shared by the subcommands that talk to headcald (src/cli/cli_lcm.c). */
 struct hc_config;
@@ -46,8 +51,9 @@ struct hc_config;
 int hc_cli_load_config(const char *path, struct hc_config *cfg);
 /* Send a request over headcald's control socket (socket_path NULL: the config's) and print the
  * answer; a followed start draws its progress (unless quiet) to the end. Exit status: 0
- * accepted (a followed start: a result was stored), 1 rejected, no daemon or a fault, 77 not a
- * member of the operator group (src/cli/cli_control.c). */
+ * accepted (a followed start: a result was stored), 1 rejected, no daemon or a fault, 4 a
+ * followed check (verify) out of tolerance, 77 not a member of the operator group
+ * (src/cli/cli_control.c). */
 struct hc_control_request;
 int hc_cli_control(const struct hc_config *cfg, const char *socket_path,
 		   const struct hc_control_request *r, int quiet);

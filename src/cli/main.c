@@ -19,6 +19,8 @@ static const struct hc_cli_command commands[] = {
     {"keygen", hc_cli_keygen, "write a new key for the robot-controller link"},
     {"results", hc_cli_results, "list the stored calibrations"},
     {"show", hc_cli_show, "show one stored calibration (ID or latest)"},
+    {"verify", hc_cli_verify, "check that the last calibration still holds"},
+    {"history", hc_cli_history, "calibrations and checks over time, with drift"},
     {NULL, NULL, NULL},
 };
 

@@ -8,7 +8,7 @@ add_library(headcald_msg STATIC daemon_msg.c)
 target_include_directories(headcald_msg PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(headcald_msg PUBLIC headcal_core)
 
-add_executable(headcald main.c daemon.c daemon_control.c daemon_result.c)
+add_executable(headcald main.c daemon.c daemon_control.c daemon_result.c daemon_verify.c)
 target_link_libraries(headcald PRIVATE headcald_msg headcal_core)
 install(TARGETS headcald DESTINATION ${CMAKE_INSTALL_SBINDIR}) # a daemon: sbin only
 set_target_properties(headcald PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

@@ -88,6 +88,7 @@ static void publish_status(struct hcd *d, int64_t request_id, const char *messag
 	msg.num_counters = HCD_COUNTERS;
 	msg.counter_name = (char **)hcd_counter_names;
 	msg.counter = d->counters;
+	msg.drift = d->drift;
 	if (hc_lcmpub_publish(d->pub, d->ch_status, &hc_lcmpub_cycle_status, &msg) < 0)
 		hc_log_limited(&d->rl_pub, HC_LOG_WARNING, "status not published: LCM ring full");
 	d->last_status_pub = hc_clock_mono_ns();
@@ -392,6 +393,7 @@ static void do_store(struct hcd *d)
 		snprintf(ev.msg, sizeof(ev.msg), "result %s stored", d->result_id);
 		hc_log(HC_LOG_NOTICE, "result %s stored in %s", d->result_id,
 		       hc_store_dir(d->store));
+		hcd_drift_update(d);
 	} else {
 		snprintf(ev.msg, sizeof(ev.msg), "%.180s", err.msg);
 		hc_log(HC_LOG_ERR, "%.180s", err.msg);
@@ -444,6 +446,7 @@ static void execute(struct hcd *d, const struct hc_cycle_actions *out)
 		}
 		case HC_ACT_PLAN:
 			hcd_plan(d, a->u.plan.axes, &ev);
+			hcd_verify_plan(d, &ev);
 			hcd_publish_plan(d, hc_cycle_record(d->cycle)->request_id);
 			ev.now_ns = hc_clock_mono_ns();
 			queue_event(d, &ev);
@@ -1103,6 +1106,7 @@ struct hcd *hcd_create(const struct hc_config *cfg, struct hc_error *err)
 	d->store = hc_store_open(cfg->daemon.state_dir, err);
 	if (!d->store)
 		goto fail;
+	hcd_drift_update(d); /* what headcal status shows from the start */
 
 	for (i = 0; i < 2; i++) {
 		int s;

@@ -118,7 +118,7 @@ static void accept_all(struct hcd *d)
 
 static void handle_request(struct hcd *d, struct hcd_conn *c)
 {
-	static const char *const names[] = {"", "start", "abort", "confirm"};
+	static const char *const names[] = {"", "start", "abort", "confirm", "verify"};
 	struct hcd_intake_ctx ctx = {.robot = d->cfg.robot.name, .stopping = d->stop_requested};
 	struct hc_control_request q;
 	struct hc_cycle_event ev;
@@ -138,14 +138,29 @@ static void handle_request(struct hcd *d, struct hcd_conn *c)
 	memset(&cmd, 0, sizeof(cmd));
 	cmd.robot = d->cfg.robot.name;
 	cmd.request_id = ++d->next_request_id;
-	cmd.type = q.command == HC_CONTROL_START   ? HCD_CMD_START
-		   : q.command == HC_CONTROL_ABORT ? HCD_CMD_ABORT
-						   : HCD_CMD_CONFIRM;
+	cmd.type = q.command == HC_CONTROL_START    ? HCD_CMD_START
+		   : q.command == HC_CONTROL_ABORT  ? HCD_CMD_ABORT
+		   : q.command == HC_CONTROL_VERIFY ? HCD_CMD_START
+						    : HCD_CMD_CONFIRM;
 	cmd.repeats = q.repeats;
 	cmd.mode = q.mode;
 	cmd.n_axes = q.n_axes;
 	for (i = 0; i < q.n_axes; i++)
 		cmd.axes[i] = q.axes[i];
+	if (q.command == HC_CONTROL_VERIFY) {
+		/* stopping or busy: the intake and the cycle refuse it, in their words, and a
+		 * check running keeps what it checks against */
+		if (!d->stop_requested && !hc_cycle_busy(d->cycle) &&
+		    hcd_verify_prepare(d, &q, &cmd, why, sizeof(why)) < 0) {
+			hcd_answer(answer, sizeof(answer), 0, why);
+			hc_log(HC_LOG_NOTICE, "command %lld (verify) %s", (long long)cmd.request_id,
+			       answer);
+			conn_reply(c, 0, answer, cmd.request_id);
+			conn_close(c);
+			return;
+		}
+		cmd.type = HCD_CMD_START;
+	}
 	c->request_id = cmd.request_id;
 	c->type = cmd.type;
 	c->follow = cmd.type == HCD_CMD_START && q.follow;
@@ -275,10 +290,13 @@ void hcd_control_status(struct hcd *d)
 			int ok = st.fault == HC_FAULT_NONE;
 			json_object_object_add(o, "end",
 					       json_object_new_string(ok ? "done" : "fault"));
-			if (ok)
+			if (ok) {
+				struct json_object *vf = hcd_verify_end(d, c->request_id);
 				json_object_object_add(o, "result",
 						       json_object_new_string(d->result_id));
-			else
+				if (vf)
+					json_object_object_add(o, "verify", vf);
+			} else
 				json_object_object_add(
 				    o, "fault", json_object_new_string(hc_fault_name(st.fault)));
 			json_object_object_add(o, "message", json_object_new_string(st.msg));

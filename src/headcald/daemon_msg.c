@@ -265,6 +265,7 @@ void hcd_reload_apply(struct hc_config *run, const struct hc_config *next,
 	run->daemon.joints_hz = next->daemon.joints_hz;
 	run->daemon.status_hz = next->daemon.status_hz;
 	run->daemon.stall_ms = next->daemon.stall_ms;
+	run->verify = next->verify;
 }
 
 int hcd_approach_pose(const struct hc_robot *r, const struct hc_planner_cfg *pc, int axis,

@@ -118,8 +118,8 @@ struct hcd_reload {
  * thread. */
 void hcd_reload_check(const struct hc_config *run, struct hc_config *next, struct hcd_reload *r);
 /* Apply to the running config what hcd_reload_check() allowed: the robot (if r->robot), the
- * planner, the cycle, and the log level, live-state and status rates and stall limit of
- * [daemon]. After the cycle took next->cycle. Any thread. */
+ * planner, the cycle, the log level, live-state and status rates and stall limit of
+ * [daemon], and [verify]. After the cycle took next->cycle. Any thread. */
 void hcd_reload_apply(struct hc_config *run, const struct hc_config *next,
 		      const struct hcd_reload *r);
 

@@ -23,6 +23,7 @@
 #include "hc_log.h"
 #include "hc_modbus.h"
 #include <headcal/hc_plan.h>
+#include "hc_history.h"
 #include "hc_store.h"
 
 #include <lcmtypes/headcal_command_t.h>
@@ -150,6 +151,16 @@ struct hcd {
 
 	struct hcd_seen seen; /* the last command ids and their answers (daemon_msg.h) */
 
+	/* a short check (headcal verify): the calibration it checks (daemon_verify.c) */
+	struct hcd_verify {
+		int64_t request_id; /* of its start (0: none asked) */
+		double tolerance_m; /* 0: 3 combined sigma */
+		struct hc_hist_point ref;
+		struct hc_hist_compare cmp; /* the last check's comparison */
+	} verify;
+	/* the newest result's quantities outside headcal history's control limits ("": none) */
+	char drift[128];
+
 	struct hc_ratelimit rl_enc, rl_cmd, rl_pub;
 };
 
@@ -181,6 +192,23 @@ void hcd_control_answer(struct hcd *d, int64_t request_id, int ok, const char *a
 void hcd_control_status(struct hcd *d);
 /* Close every connection (stopping). */
 void hcd_control_close(struct hcd *d);
+
+/* --- short checks and drift (daemon_verify.c) --- */
+/* A verify request: find the last full calibration, and make cmd (whose request_id is set)
+ * the start that checks it: its mode, the axes asked or configured, the pairs. 0, or a
+ * negative errno with why (no calibration, an axis it did not measure). */
+int hcd_verify_prepare(struct hcd *d, const struct hc_control_request *q, struct hcd_cmd *cmd,
+		       char *why, size_t len);
+/* Is the cycle's current (or last) run a check? */
+int hcd_verifying(const struct hcd *d);
+/* A check's plan: its stations must be the calibration's (else the plan fails). */
+void hcd_verify_plan(struct hcd *d, struct hc_cycle_event *ev);
+/* Mark the computed result with its kind; a check's also with its comparison. */
+void hcd_verify_result(struct hcd *d);
+/* A check's verdict for the end line of its connection (the caller puts it), or NULL. */
+struct json_object *hcd_verify_end(const struct hcd *d, int64_t request_id);
+/* Hold the newest stored result against the first calibration: d->drift. */
+void hcd_drift_update(struct hcd *d);
 
 /* The end-link angle (SCARA: q2 + q3 + q4; DH: rotation of the last frame about z0). */
 double hcd_end_angle(const struct hc_robot *r, const double *q);

@@ -402,6 +402,7 @@ int hcd_compute(struct hcd *d, struct hc_error *err)
 		json_object_array_add(axes, ao);
 	}
 	json_object_object_add(o, "axes", axes);
+	hcd_verify_result(d);
 	return 0;
 }
 
@@ -415,6 +416,8 @@ void hcd_publish_result(struct hcd *d)
 	double q[2][HC_MAX_JOINTS], s1[2][HC_EVAL_MAX_PAIRS], s2[2][HC_EVAL_MAX_PAIRS];
 	double th1[2][HC_EVAL_MAX_PAIRS], th2[2][HC_EVAL_MAX_PAIRS];
 	int64_t raw1[2][HC_EVAL_MAX_PAIRS], raw2[2][HC_EVAL_MAX_PAIRS];
+	char *checked[HC_HIST_MAX_Q];
+	double diff[HC_HIST_MAX_Q], tol[HC_HIST_MAX_Q];
 	headcal_result_t msg;
 	int a, j, k, n = 0;
 
@@ -484,6 +487,25 @@ void hcd_publish_result(struct hcd *d)
 	}
 	msg.num_axes = n;
 	msg.axes = axes;
+	msg.kind = "calibration";
+	msg.reference_id = "";
+	if (hcd_verifying(d)) {
+		const struct hc_hist_compare *c = &d->verify.cmp;
+		for (k = 0; k < c->n; k++) {
+			checked[k] = (char *)c->d[k].name;
+			diff[k] = c->d[k].difference;
+			tol[k] = c->d[k].tolerance;
+		}
+		msg.kind = "verify";
+		msg.reference_id = (char *)d->verify.ref.id;
+		msg.passed = c->passed;
+		msg.num_checked = c->n;
+		msg.checked_name = checked;
+		msg.difference = diff;
+		msg.tolerance = tol;
+		msg.message = c->passed ? "check: within tolerance of the calibration"
+					: "check: OUT OF TOLERANCE of the calibration";
+	}
 	if (hc_lcmpub_publish(d->pub, d->ch_result, &hc_lcmpub_result, &msg) < 0)
 		hc_log(HC_LOG_WARNING, "result %s not published on LCM (ring full or too large)",
 		       d->result_id);

@@ -32,6 +32,11 @@ for t in types:
         ok = ok and msg.axes[0].curve_error == (1e-6, 2e-6, 3e-6)
     if t == "result_t":
         ok = ok and msg.axes[0].sensor_id == "y0" and msg.axes[0].raw2 == (30000, -29900)
+        ok = ok and msg.kind == "verify" and msg.reference_id == "20261212T080000Z-000"
+        ok = ok and msg.passed is False and list(msg.checked_name) == ["registration_y", "ty"]
+        ok = ok and list(msg.difference) == [-7.5e-6, 0.25e-6] and list(msg.tolerance) == [4e-6, 3e-6]
+    if t == "cycle_status_t":
+        ok = ok and msg.drift == "registration_x"
     if t == "joint_state_t":
         ok = ok and list(msg.name) == ["q1", "q2", "q3", "q4"] and msg.valid[2] is False
     print(("ok  " if ok else "FAIL") + f" {t}: {len(data)} bytes")

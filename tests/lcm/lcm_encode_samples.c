@@ -54,26 +54,35 @@ int main(int argc, char **argv)
 	headcal_joint_state_t js = {UTIME, "scara1", 17, 123456, 4, names, q, q, valid};
 	headcal_sensor_reading_t sr = {UTIME, "scara1", "x0", 0, 1.5e-4, 1, 150};
 	char *counter_names[] = {"link_bad_tag", "lcm_commands_refused"};
+	char *checked_names[] = {"registration_y", "ty"};
+	double differences[] = {-7.5e-6, 0.25e-6}, tolerances[] = {4e-6, 3e-6};
 	int64_t counters[] = {3, 1};
-	headcal_cycle_status_t cs = {UTIME,	"scara1", 9,  6,
-				     "reading", 4,	  26, 4.0 / 26,
-				     1,		2,	  1,  0.499543,
-				     4,		names,	  q,  "reading x0",
-				     0,		"",	  2,  counter_names,
-				     counters};
+	headcal_cycle_status_t cs = {UTIME,	"scara1",
+				     9,		6,
+				     "reading", 4,
+				     26,	4.0 / 26,
+				     1,		2,
+				     1,		0.499543,
+				     4,		names,
+				     q,		"reading x0",
+				     0,		"",
+				     2,		counter_names,
+				     counters,	"registration_x"};
 	headcal_plan_axis_t pa = {0, 1,	       "boundary", 0.499543, 1, 4,     names,
 				  q, 1.827e-6, 0.22361,	   34.91e-6, 3, curve, curve};
 	headcal_plan_t pl = {UTIME, "scara1", 9, 0, 1, &pa};
 	headcal_result_axis_t ra = {1,	  "y0", 0.499543, 4,  names, q,	  1e-4, 1e-6, 2e-6, 0.03,
 				    3e-7, 4e-7, 2,	  s1, s2,    raw, raw,	q,    q};
-	headcal_result_t rs = {UTIME, "scara1", "20261213-scara1",
-			       9,     1,	1,
-			       1,     "",	0.03,
-			       0.01,  1e-6,	1e-6,
-			       3e-7,  3e-7,	5e-7,
-			       2e-7,  1,	"sensor axes",
-			       1,     &ra,	"alice",
-			       1000};
+	headcal_result_t rs = {UTIME,	    "scara1",  "20261213-scara1",
+			       9,	    1,	       1,
+			       1,	    "",	       0.03,
+			       0.01,	    1e-6,      1e-6,
+			       3e-7,	    3e-7,      5e-7,
+			       2e-7,	    1,	       "sensor axes",
+			       1,	    &ra,       "alice",
+			       1000,	    "verify",  "20261212T080000Z-000",
+			       0,	    2,	       checked_names,
+			       differences, tolerances};
 	headcal_command_t cm = {UTIME, "scara1", 9, 1, 3, 2, 2, axes};
 	uint8_t tag[32];
 	for (int k = 0; k < 32; k++)

@@ -1,0 +1,75 @@
+/* Results over time: the quantities a stored result carries (head offset, registrations) with
+ * their predicted 1 sigma, and the comparison of two results that both `headcal verify` (a
+ * check against the last full calibration) and `headcal history` (every result against the
+ * first calibration: the control limits, drift) make. Pure functions on the JSON documents
+ * of src/store.c (docs/daemon.md describes their keys); they do no I/O and never log. Any
+ * thread. */
+#ifndef HC_HISTORY_H
+#define HC_HISTORY_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include <json-c/json.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define HC_HIST_MAX_Q	 6
+#define HC_HIST_NAME_MAX 24
+#define HC_HIST_ID_MAX	 32
+
+/* One quantity of a result: "tx", "ty" (the head offset, when both axes solved it),
+ * "registration_x", "registration_y" (where each sensor's zero lies), and "offset_x" or
+ * "offset_y" (the head offset's component along an axis, when only that axis was measured). */
+struct hc_hist_quantity {
+	char name[HC_HIST_NAME_MAX];
+	double value, sigma; /* m */
+};
+
+/* What a stored result says for the history. */
+struct hc_hist_point {
+	char id[HC_HIST_ID_MAX];
+	int64_t utime;			/* us since the epoch */
+	int verify;			/* a check ("kind": "verify"), else a calibration */
+	char reference[HC_HIST_ID_MAX]; /* a check: the calibration it checked */
+	int passed;			/* a check: its verdict (1, 0); -1 for a calibration */
+	double station[2];		/* m, per axis; NAN when that axis was not measured */
+	int n;
+	struct hc_hist_quantity q[HC_HIST_MAX_Q];
+};
+
+/* Read a stored result. 0, or -EINVAL when it is not one (no id, no offset or axes). */
+int hc_hist_point_from_json(struct json_object *result, struct hc_hist_point *p);
+
+/* The quantity called name in p, or NULL. */
+const struct hc_hist_quantity *hc_hist_find(const struct hc_hist_point *p, const char *name);
+
+/* One quantity of a comparison. */
+struct hc_hist_diff {
+	char name[HC_HIST_NAME_MAX];
+	double value, reference; /* m */
+	double difference;	 /* value - reference, m */
+	double tolerance;	 /* m: tol_m, or 3 * sqrt(sigma^2 + reference sigma^2) */
+	int within;		 /* |difference| <= tolerance */
+};
+
+struct hc_hist_compare {
+	int n; /* the quantities both results carry */
+	struct hc_hist_diff d[HC_HIST_MAX_Q];
+	int passed; /* every one within (0 when none is shared) */
+};
+
+/* Compare p with ref, quantity by quantity, over those both carry: a difference is within
+ * tol_m when tol_m > 0, else within 3 times the combined predicted 1 sigma of the two. */
+void hc_hist_compare(const struct hc_hist_point *ref, const struct hc_hist_point *p, double tol_m,
+		     struct hc_hist_compare *out);
+
+/* The names of the quantities out of tolerance, comma-separated ("" when none). */
+void hc_hist_flags(const struct hc_hist_compare *c, char *buf, size_t len);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

@@ -1,0 +1,429 @@
+/* Results over time (hc_history.h) and `headcal history` through its entry point: the
+ * quantities read from stored results, the comparison that headcal verify judges a check by
+ * and that flags drift, the [verify] section's errors with file:line, and the table, JSON
+ * and plot of a state directory this test writes (a drift included). */
+#include <check.h>
+#include <errno.h>
+#include <fcntl.h>
+#include <json-c/json.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include <headcal/hc_config.h>
+
+#include "hc_cli.h"
+#include "hc_history.h"
+#include "hc_store.h"
+
+static char dir[64];
+
+static const char *robot = "[robot]\nname = scara1\nkinematics = scara\nl2_m = 0.30\n"
+			   "l3_m = 0.20\n[joint q2]\nmin_deg = -140\nmax_deg = 140\n"
+			   "error_deg = 0.01\n[joint q3]\nmin_deg = -150\nmax_deg = 150\n"
+			   "error_deg = 0.01\n";
+
+static char *slurp(const char *path)
+{
+	FILE *f = fopen(path, "rb");
+	char *buf;
+	long n;
+
+	ck_assert_ptr_nonnull(f);
+	fseek(f, 0, SEEK_END);
+	n = ftell(f);
+	fseek(f, 0, SEEK_SET);
+	buf = calloc(1, (size_t)n + 1);
+	ck_assert_int_eq(fread(buf, 1, (size_t)n, f), n);
+	fclose(f);
+	return buf;
+}
+
+/* Run a subcommand with stdout and stderr captured into *out and *err. */
+static int run(int (*cmd)(int, char **), char **out, char **err, int argc, ...)
+{
+	char *argv[16], opath[128], epath[128];
+	int so = dup(1), se = dup(2), fo, fe, rc, i;
+	va_list ap;
+
+	va_start(ap, argc);
+	for (i = 0; i < argc; i++)
+		argv[i] = va_arg(ap, char *);
+	va_end(ap);
+	argv[argc] = NULL;
+	snprintf(opath, sizeof(opath), "%s/out", dir);
+	snprintf(epath, sizeof(epath), "%s/err", dir);
+	fflush(stdout);
+	fflush(stderr);
+	fo = open(opath, O_WRONLY | O_CREAT | O_TRUNC, 0644);
+	fe = open(epath, O_WRONLY | O_CREAT | O_TRUNC, 0644);
+	dup2(fo, 1);
+	dup2(fe, 2);
+	optind = 0; /* getopt afresh for every run */
+	rc = cmd(argc, argv);
+	fflush(stdout);
+	fflush(stderr);
+	dup2(so, 1);
+	dup2(se, 2);
+	close(fo);
+	close(fe);
+	close(so);
+	close(se);
+	*out = slurp(opath);
+	*err = slurp(epath);
+	return rc;
+}
+
+static void setup(void)
+{
+	snprintf(dir, sizeof(dir), "/tmp/hc-history-XXXXXX");
+	ck_assert_ptr_nonnull(mkdtemp(dir));
+}
+
+static void teardown(void)
+{
+	char cmd[128];
+	snprintf(cmd, sizeof(cmd), "rm -rf %s", dir);
+	ck_assert_int_eq(system(cmd), 0);
+}
+
+/* A result as headcald stores it (the keys history reads), values in m. axes: 1 x, 2 y, 3. */
+static struct json_object *result(const char *kind, int axes, double tx, double ty, double sig,
+				  double zx, double zy, double zsig)
+{
+	struct json_object *o = json_object_new_object(), *off = json_object_new_object(),
+			   *arr = json_object_new_array();
+	int a;
+
+	json_object_object_add(o, "robot", json_object_new_string("scara1"));
+	json_object_object_add(o, "kind", json_object_new_string(kind));
+	json_object_object_add(off, "solved", json_object_new_boolean(axes == 3));
+	json_object_object_add(off, "tx_m", json_object_new_double(tx));
+	json_object_object_add(off, "ty_m", json_object_new_double(ty));
+	json_object_object_add(off, "tx_sigma_m", json_object_new_double(sig));
+	json_object_object_add(off, "ty_sigma_m", json_object_new_double(sig));
+	json_object_object_add(o, "offset", off);
+	for (a = 0; a < 2; a++) {
+		struct json_object *x;
+		if (!(axes & (1 << a)))
+			continue;
+		x = json_object_new_object();
+		json_object_object_add(x, "axis", json_object_new_string(a ? "y" : "x"));
+		json_object_object_add(x, "station_m", json_object_new_double(0.4995));
+		json_object_object_add(x, "sensor_zero_m", json_object_new_double(a ? zy : zx));
+		json_object_object_add(x, "sensor_zero_sigma_m", json_object_new_double(zsig));
+		json_object_object_add(x, "offset_component_m",
+				       json_object_new_double(a ? ty : tx));
+		json_object_object_add(x, "offset_component_sigma_m", json_object_new_double(sig));
+		json_object_array_add(arr, x);
+	}
+	json_object_object_add(o, "axes", arr);
+	return o;
+}
+
+START_TEST(quantities_and_comparison)
+{
+	struct json_object *a = result("calibration", 3, 4.02e-3, 2.5e-3, 1e-6, 3e-4, -2e-4, 2e-6);
+	struct json_object *b = result("verify", 3, 4.0215e-3, 2.5e-3, 1e-6, 3e-4, -2e-4, 2e-6);
+	struct json_object *one = result("calibration", 1, 4.02e-3, 0, 1e-6, 3e-4, 0, 2e-6);
+	struct hc_hist_point pa, pb, p1;
+	struct hc_hist_compare c;
+	char flags[64];
+
+	json_object_object_add(a, "id", json_object_new_string("A"));
+	json_object_object_add(b, "id", json_object_new_string("B"));
+	json_object_object_add(one, "id", json_object_new_string("C"));
+	ck_assert_int_eq(hc_hist_point_from_json(a, &pa), 0);
+	ck_assert_int_eq(hc_hist_point_from_json(b, &pb), 0);
+	ck_assert_int_eq(hc_hist_point_from_json(one, &p1), 0);
+	ck_assert_int_eq(pa.verify, 0);
+	ck_assert_int_eq(pa.passed, -1);
+	ck_assert_int_eq(pb.verify, 1);
+	/* both axes: tx, ty and the two registrations; the components say nothing more */
+	ck_assert_int_eq(pa.n, 4);
+	ck_assert_ptr_nonnull(hc_hist_find(&pa, "tx"));
+	ck_assert_ptr_nonnull(hc_hist_find(&pa, "registration_y"));
+	ck_assert_ptr_null(hc_hist_find(&pa, "offset_x"));
+	ck_assert_double_eq_tol(hc_hist_find(&pa, "registration_x")->sigma, 2e-6, 1e-15);
+	/* one axis: its registration and the offset's component along it */
+	ck_assert_int_eq(p1.n, 2);
+	ck_assert_ptr_nonnull(hc_hist_find(&p1, "offset_x"));
+	ck_assert(!isnan(p1.station[0]) && isnan(p1.station[1]));
+
+	/* 3 combined sigma: tx 1.5 um off, 3 * sqrt(2) * 1 um = 4.24 um allowed */
+	hc_hist_compare(&pa, &pb, 0, &c);
+	ck_assert_int_eq(c.n, 4);
+	ck_assert_int_eq(c.passed, 1);
+	ck_assert_str_eq(c.d[0].name, "tx");
+	ck_assert_double_eq_tol(c.d[0].difference, 1.5e-6, 1e-12);
+	ck_assert_double_eq_tol(c.d[0].tolerance, 3 * sqrt(2) * 1e-6, 1e-12);
+	/* a fixed tolerance of 1 um: tx is out, the rest within */
+	hc_hist_compare(&pa, &pb, 1e-6, &c);
+	ck_assert_int_eq(c.passed, 0);
+	ck_assert_int_eq(c.d[0].within, 0);
+	ck_assert_int_eq(c.d[1].within, 1);
+	hc_hist_flags(&c, flags, sizeof(flags));
+	ck_assert_str_eq(flags, "tx");
+	/* nothing shared: no verdict of "passed" */
+	hc_hist_compare(&pb, &p1, 0, &c);
+	ck_assert_int_eq(c.n, 1); /* registration_x only */
+	json_object_put(a);
+	json_object_put(b);
+	json_object_put(one);
+	{
+		struct json_object *bad = json_object_new_object();
+		ck_assert_int_eq(hc_hist_point_from_json(bad, &pa), -EINVAL);
+		json_object_put(bad);
+	}
+}
+END_TEST
+
+static int load(const char *extra, struct hc_config *cfg, struct hc_error *err)
+{
+	char text[2048];
+
+	snprintf(text, sizeof(text), "%s%s", robot, extra);
+	hc_error_clear(err);
+	return hc_config_parse("v.conf", text, strlen(text), cfg, err);
+}
+
+START_TEST(verify_section)
+{
+	static const struct {
+		const char *text, *msg;
+	} bad[] = {
+	    {"[verify]\npairs = 0\n", "v.conf:15"},
+	    {"[verify]\npairs = 101\n", "pairs"},
+	    {"[verify]\ntolerance_um = -1\n", "tolerance_um"},
+	    {"[verify]\naxes = z\n", "axes"},
+	    {"[verify]\nlimit_um = ten\n", "limit_um"},
+	    {"[verify]\npairs = 2\nrepeats = 3\n", "v.conf:16"},
+	};
+	static struct hc_config cfg;
+	struct hc_error err;
+	size_t i;
+
+	ck_assert_int_eq(load("", &cfg, &err), 0);
+	ck_assert_int_eq(cfg.verify.pairs, 1);
+	ck_assert_double_eq(cfg.verify.tolerance_m, 0);
+	ck_assert_int_eq(cfg.verify.axes, HC_VERIFY_AXES_CALIBRATION);
+	ck_assert_uint_eq(hc_verify_cfg_axes(&cfg.verify), 0);
+	ck_assert_int_eq(
+	    load("[verify]\npairs = 3\ntolerance_um = 5\naxes = x,y\nlimit_um = 12.5\n", &cfg,
+		 &err),
+	    0);
+	ck_assert_int_eq(cfg.verify.pairs, 3);
+	ck_assert_double_eq_tol(cfg.verify.tolerance_m, 5e-6, 1e-15);
+	ck_assert_double_eq_tol(cfg.verify.limit_m, 12.5e-6, 1e-15);
+	ck_assert_uint_eq(hc_verify_cfg_axes(&cfg.verify), 3);
+	ck_assert_int_eq(load("[verify]\naxes = y\n", &cfg, &err), 0);
+	ck_assert_uint_eq(hc_verify_cfg_axes(&cfg.verify), 2);
+	for (i = 0; i < sizeof(bad) / sizeof(bad[0]); i++) {
+		ck_assert_msg(load(bad[i].text, &cfg, &err) < 0, "accepted: %s", bad[i].text);
+		ck_assert_msg(strstr(err.msg, bad[i].msg), "'%s': '%s', want '%s'", bad[i].text,
+			      err.msg, bad[i].msg);
+		ck_assert_msg(strstr(err.msg, "v.conf:"), "no file:line in '%s'", err.msg);
+	}
+}
+END_TEST
+
+/* A state directory: a calibration (the baseline), a check within it, a check whose x
+ * registration moved 30 um (drift), and a later calibration within. */
+static void write_store(char *state, size_t len)
+{
+	static const int64_t day = 86400LL * 1000000;
+	const int64_t t0 = 1765500000LL * 1000000; /* 2025-12-12 */
+	struct hc_error err;
+	struct hc_store *s;
+	char id[HC_STORE_ID_MAX];
+	struct json_object *o[4];
+	int i;
+
+	snprintf(state, len, "%s/state", dir);
+	hc_error_clear(&err);
+	s = hc_store_open(state, &err);
+	ck_assert_msg(s != NULL, "%s", err.msg);
+	o[0] = result("calibration", 3, 4.0200e-3, 2.5300e-3, 1e-6, 3.000e-4, -2.000e-4, 2e-6);
+	o[1] = result("verify", 3, 4.0205e-3, 2.5295e-3, 1e-6, 3.002e-4, -2.001e-4, 2e-6);
+	o[2] = result("verify", 3, 4.0203e-3, 2.5302e-3, 1e-6, 3.300e-4, -2.002e-4, 2e-6);
+	o[3] = result("calibration", 3, 4.0199e-3, 2.5301e-3, 1e-6, 2.999e-4, -1.998e-4, 2e-6);
+	for (i = 0; i < 4; i++) {
+		struct json_object *vf = json_object_new_object();
+		json_object_object_add(o[i], "utime", json_object_new_int64(t0 + i * day));
+		json_object_object_add(vf, "reference", json_object_new_string("x"));
+		json_object_object_add(vf, "passed", json_object_new_boolean(i == 1));
+		if (i == 1 || i == 2)
+			json_object_object_add(o[i], "verify", vf);
+		else
+			json_object_put(vf);
+		ck_assert_int_eq(hc_store_save(s, o[i], t0 + i * day, id, sizeof(id), &err), 0);
+		json_object_put(o[i]);
+	}
+	hc_store_close(s);
+}
+
+static struct json_object *entry(struct json_object *root, int i)
+{
+	struct json_object *arr;
+	ck_assert(json_object_object_get_ex(root, "results", &arr));
+	return json_object_array_get_idx(arr, (size_t)i);
+}
+
+START_TEST(history_of_a_state_dir)
+{
+	char state[128], conf[160], png[160], *out, *err;
+	struct json_object *root, *e, *x, *qs;
+	int i, found = 0;
+
+	write_store(state, sizeof(state));
+	ck_assert_int_eq(
+	    run(hc_cli_history, &out, &err, 4, "history", "--state-dir", state, "--json"), 0);
+	root = json_tokener_parse(out);
+	ck_assert_msg(root != NULL, "not JSON: %s", out);
+	ck_assert(json_object_object_get_ex(root, "results", &x));
+	ck_assert_int_eq(json_object_array_length(x), 4);
+	ck_assert(json_object_object_get_ex(root, "baseline", &x));
+	ck_assert_str_eq(json_object_get_string(x),
+			 json_object_get_string(json_object_object_get(entry(root, 0), "id")));
+	/* the baseline, then a check within, then the drift of registration_x only */
+	ck_assert_int_eq(json_object_array_length(json_object_object_get(entry(root, 1), "drift")),
+			 0);
+	e = entry(root, 2);
+	ck_assert_str_eq(json_object_get_string(json_object_object_get(e, "kind")), "verify");
+	x = json_object_object_get(e, "drift");
+	ck_assert_int_eq(json_object_array_length(x), 1);
+	ck_assert_str_eq(json_object_get_string(json_object_array_get_idx(x, 0)), "registration_x");
+	qs = json_object_object_get(e, "quantities");
+	for (i = 0; i < (int)json_object_array_length(qs); i++) {
+		struct json_object *q = json_object_array_get_idx(qs, (size_t)i);
+		if (strcmp(json_object_get_string(json_object_object_get(q, "name")),
+			   "registration_x"))
+			continue;
+		found = 1;
+		ck_assert_double_eq_tol(
+		    json_object_get_double(json_object_object_get(q, "value_m")), 3.3e-4, 1e-12);
+		ck_assert_double_eq_tol(
+		    json_object_get_double(json_object_object_get(q, "sigma_m")), 2e-6, 1e-15);
+		/* 3 combined sigma about the baseline's 300 um */
+		ck_assert_double_eq_tol(
+		    json_object_get_double(json_object_object_get(q, "upper_m")),
+		    3.0e-4 + 3 * sqrt(8) * 1e-6, 1e-12);
+		ck_assert(!json_object_get_boolean(json_object_object_get(q, "within")));
+	}
+	ck_assert(found);
+	ck_assert_int_eq(json_object_array_length(json_object_object_get(entry(root, 3), "drift")),
+			 0);
+	json_object_put(root);
+	free(out);
+	free(err);
+
+	/* the table flags it too */
+	ck_assert_int_eq(run(hc_cli_history, &out, &err, 3, "history", "--state-dir", state), 0);
+	ck_assert_ptr_nonnull(strstr(out, "DRIFT: registration_x"));
+	ck_assert_ptr_nonnull(strstr(out, "baseline"));
+	ck_assert_ptr_nonnull(strstr(out, "*0.3300"));
+	free(out);
+	free(err);
+
+	/* --since leaves out what came before, the baseline stays the first calibration */
+	ck_assert_int_eq(run(hc_cli_history, &out, &err, 6, "history", "--state-dir", state,
+			     "--since", "2025-12-14", "--json"),
+			 0);
+	root = json_tokener_parse(out);
+	ck_assert_ptr_nonnull(root);
+	ck_assert_int_eq(json_object_array_length(json_object_object_get(root, "results")), 2);
+	ck_assert_int_eq(json_object_array_length(json_object_object_get(entry(root, 0), "drift")),
+			 1);
+	json_object_put(root);
+	free(out);
+	free(err);
+	ck_assert_int_eq(run(hc_cli_history, &out, &err, 5, "history", "--state-dir", state,
+			     "--since", "yesterday"),
+			 HC_EXIT_USAGE);
+	free(out);
+	free(err);
+
+	/* [verify] limit_um = 50 widens the limits: no drift then */
+	snprintf(conf, sizeof(conf), "%s/h.conf", dir);
+	{
+		FILE *f = fopen(conf, "w");
+		ck_assert_ptr_nonnull(f);
+		fprintf(f, "%s[verify]\nlimit_um = 50\n", robot);
+		fclose(f);
+	}
+	ck_assert_int_eq(run(hc_cli_history, &out, &err, 6, "history", "--config", conf,
+			     "--state-dir", state, "--json"),
+			 0);
+	root = json_tokener_parse(out);
+	ck_assert_ptr_nonnull(root);
+	ck_assert_double_eq_tol(json_object_get_double(json_object_object_get(root, "limit_m")),
+				50e-6, 1e-15);
+	ck_assert_int_eq(json_object_array_length(json_object_object_get(entry(root, 2), "drift")),
+			 0);
+	json_object_put(root);
+	free(out);
+	free(err);
+
+	/* the plot: a PNG */
+	snprintf(png, sizeof(png), "%s/history.png", dir);
+	ck_assert_int_eq(
+	    run(hc_cli_history, &out, &err, 5, "history", "--state-dir", state, "--plot", png), 0);
+	free(out);
+	free(err);
+	out = slurp(png);
+	ck_assert(!memcmp(out, "\x89PNG", 4));
+	free(out);
+	if (getenv("HEADCAL_KEEP")) {
+		char cmd[256];
+		snprintf(cmd, sizeof(cmd), "cp %s /tmp/headcal-history.png", png);
+		ck_assert_int_eq(system(cmd), 0);
+	}
+}
+END_TEST
+
+START_TEST(history_of_nothing)
+{
+	char state[128], *out, *err;
+
+	snprintf(state, sizeof(state), "%s/empty", dir);
+	ck_assert_int_eq(
+	    run(hc_cli_history, &out, &err, 4, "history", "--state-dir", state, "--json"), 0);
+	ck_assert_ptr_nonnull(strstr(out, "\"results\""));
+	free(out);
+	free(err);
+	ck_assert_int_eq(run(hc_cli_history, &out, &err, 5, "history", "--state-dir", state,
+			     "--plot", "/tmp/never.png"),
+			 HC_EXIT_FAIL);
+	ck_assert_ptr_nonnull(strstr(err, "no calibration"));
+	free(out);
+	free(err);
+}
+END_TEST
+
+static Suite *history_suite(void)
+{
+	Suite *s = suite_create("history");
+	TCase *tc = tcase_create("core");
+
+	tcase_add_checked_fixture(tc, setup, teardown);
+	tcase_add_test(tc, quantities_and_comparison);
+	tcase_add_test(tc, verify_section);
+	tcase_add_test(tc, history_of_a_state_dir);
+	tcase_add_test(tc, history_of_nothing);
+	suite_add_tcase(s, tc);
+	return s;
+}
+
+int main(void)
+{
+	SRunner *sr = srunner_create(history_suite());
+	int failed;
+
+	srunner_run_all(sr, CK_ENV);
+	failed = srunner_ntests_failed(sr);
+	srunner_free(sr);
+	return failed ? EXIT_FAILURE : EXIT_SUCCESS;
+}
