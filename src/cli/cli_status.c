@@ -27,6 +27,8 @@ static void on_status(const lcm_recv_buf_t *rbuf, const char *ch, const headcal_
 	       m->message ? m->message : "");
 	if (m->fault)
 		printf("fault:    %d\n", m->fault);
+	if (m->drift && m->drift[0])
+		printf("drift:    %s outside the control limits (headcal history)\n", m->drift);
 }
 
 HC_LCM_CHECKED_HANDLER(on_status_raw, headcal_cycle_status_t, hc_lcm_decode_cycle_status, on_status,

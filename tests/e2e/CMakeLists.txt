@@ -35,3 +35,12 @@ add_dependencies(e2e_accuracy headcal headcald)
 add_test(NAME e2e_accuracy COMMAND e2e_accuracy)
 set_tests_properties(e2e_accuracy PROPERTIES LABELS "e2e" TIMEOUT 600
                      ENVIRONMENT "${e2e_env};CK_DEFAULT_TIMEOUT=580")
+
+# headcal verify against the running daemon and the cell: a check within tolerance (exit 0),
+# then one after the x gauge's zero moved (exit 4), and headcal history and status flagging it.
+add_executable(e2e_verify e2e_verify.c)
+target_link_libraries(e2e_verify PRIVATE headcal_test_harness)
+add_dependencies(e2e_verify headcal headcald)
+add_test(NAME e2e_verify COMMAND e2e_verify)
+set_tests_properties(e2e_verify PROPERTIES LABELS "e2e" TIMEOUT 300
+                     ENVIRONMENT "${e2e_env};CK_DEFAULT_TIMEOUT=280")
