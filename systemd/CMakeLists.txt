@@ -14,6 +14,8 @@ if(NOT HEADCAL_SYSTEMD_UNITDIR)
 endif()
 
 install(FILES headcald.service DESTINATION ${HEADCAL_SYSTEMD_UNITDIR})
+# the periodic check (headcal verify): shipped, not enabled
+install(FILES headcal-verify.service headcal-verify.timer DESTINATION ${HEADCAL_SYSTEMD_UNITDIR})
 install(FILES headcal.sysusers DESTINATION ${CMAKE_INSTALL_PREFIX}/lib/sysusers.d RENAME headcal.conf)
 install(FILES headcal.tmpfiles DESTINATION ${CMAKE_INSTALL_PREFIX}/lib/tmpfiles.d RENAME headcal.conf)
 install(FILES headcald.conf DESTINATION ${CMAKE_INSTALL_FULL_SYSCONFDIR}/headcal)

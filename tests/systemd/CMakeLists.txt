@@ -8,3 +8,14 @@ if(TARGET headcald AND SYSTEMD_ANALYZE)
                    ${PROJECT_SOURCE_DIR}/systemd/headcald.service)
   set_tests_properties(systemd_unit PROPERTIES LABELS "systemd")
 endif()
+
+# headcal-verify.service (the periodic check's client, at most 3.0 too) and its timer.
+if(TARGET headcal AND SYSTEMD_ANALYZE)
+  add_test(NAME systemd_verify_unit
+           COMMAND ${PROJECT_SOURCE_DIR}/scripts/check-unit --build $<TARGET_FILE_DIR:headcal>
+                   ${PROJECT_SOURCE_DIR}/systemd/headcal-verify.service)
+  add_test(NAME systemd_verify_timer
+           COMMAND ${PROJECT_SOURCE_DIR}/scripts/check-unit --build $<TARGET_FILE_DIR:headcal>
+                   ${PROJECT_SOURCE_DIR}/systemd/headcal-verify.timer)
+  set_tests_properties(systemd_verify_unit systemd_verify_timer PROPERTIES LABELS "systemd")
+endif()
