@@ -74,9 +74,39 @@ describes each.
 *demo*
 	Run a whole calibration against a simulated cell and print the result beside the truth.
 
+*verify* [*--pairs* _N_] [*--tolerance-um* _T_] [*--axes* _x,y_] [*--quiet*] [*--socket* _PATH_]
+	Ask the daemon for a short check that the last full calibration still holds: _N_ pairs of
+	readings per axis (default *[verify] pairs*, 1) at that calibration's stations, in its
+	measuring mode, each quantity (the head offset _tx_, _ty_, the registration of each
+	sensor; with one axis, the head offset's component along it) compared with the
+	calibration. It passes when every difference is within _T_ micrometres (default
+	*[verify] tolerance_um*; 0 or unset: 3 times the combined predicted 1 sigma of the check
+	and the calibration). The axes default to *[verify] axes* (the calibration's). The
+	daemon refuses a check when the stations it plans now differ from the calibration's
+	(the configuration changed: calibrate again). The check is stored and published as a
+	result of kind _verify_, with the differences, the tolerances and the verdict; the
+	command prints them. Exit status 0 passed, 4 out of tolerance, otherwise as *start*.
+	The robot moves: only members of the operator group may ask. *headcal-verify.timer*
+	runs it periodically (shipped disabled).
+
+*history* [*--state-dir* _DIR_] [*--since* _DATE_] [*--json*] [*--plot* _FILE_]
+	List the stored calibrations and checks over time (read from the state directory; the
+	daemon need not run), each quantity with its value and predicted 1 sigma. Each is held
+	against the control limits of the first calibration: its value +- 3 times the combined
+	1 sigma of the two, or +- *[verify] limit_um* when set. A value outside them is marked
+	with *\** and the row flagged DRIFT; *headcal status* and the cycle status on LCM
+	(*drift*) say the same of the newest result. *--since* _DATE_ (UTC: _YYYY-MM-DD_ or
+	_YYYY-MM-DDTHH:MM[:SS]Z_) leaves out older results, not the first calibration's limits.
+	*--json* prints an object: _baseline_ (the first calibration's id), _limit_m_ (null:
+	sigma-based) and _results_, each with _id_, _utime_, _date_, _kind_, _baseline_, (for
+	a check) _reference_ and _passed_, _quantities_ (_name_, _value_m_, _sigma_m_, _lower_m_,
+	_upper_m_, _within_) and _drift_ (the names outside the limits). *--plot* draws each
+	quantity's deviation from the first calibration over time with 1 sigma error bars and
+	the control limits (.png or .svg).
+
 # OPERATORS
 
-*start*, *abort* and *confirm* talk to the daemon's control socket, *[daemon] control_socket*
+*start*, *abort*, *confirm* and *verify* talk to the daemon's control socket, *[daemon] control_socket*
 (default _/run/headcald/control_; *--socket* overrides it), which only members of
 *[daemon] operator_group* (default _headcal_) may open. To let a user start calibrations:
 
@@ -97,6 +127,9 @@ and log in again. The daemon records who asked in every result (*requested_by*).
 
 *3*
 	The job cannot be done, for example an axis with no reachable station.
+
+*4*
+	*verify*: the check is out of tolerance (the calibration no longer holds).
 
 *77*
 	Not allowed (EX_NOPERM): the user is not a member of the operator group that may use

@@ -198,6 +198,30 @@ probe *extend\_coil* and *in\_range\_input*, and the averaging (*samples*,
 	How long *probe\_state* may take to follow the coil, in ms (default 2000). Keep it, with
 	*extend\_settle\_ms*, below *[cycle]* *probe\_timeout\_s*.
 
+# [verify]
+
+The defaults of *headcal verify*, a short check that the last full calibration still holds,
+and the control limits of *headcal history*. The daemon reads the check's keys (a reload
+takes them); *headcal history* reads *limit\_um* from *--config* _FILE_ (or from the
+default file when it is given no *--state-dir*).
+
+*pairs* = _N_
+	Reading pairs per axis of a check, 1 to 100 (default 1; *--pairs*).
+
+*tolerance\_um* = _T_
+	What each quantity of a check may differ from the calibration, in micrometres; 0 (the
+	default) means 3 times the combined predicted 1 sigma of the check and the calibration
+	(*--tolerance-um*).
+
+*axes* = *calibration* | *x* | *y* | *x,y*
+	The axes a check measures (default *calibration*: those the calibration measured;
+	*--axes*). An axis the calibration did not measure is refused.
+
+*limit\_um* = _L_
+	*headcal history*'s control limits: the first calibration's value +- _L_ micrometres;
+	0 (the default) means +- 3 times the combined predicted 1 sigma. The daemon flags the
+	newest result against the same limits in the cycle status (*drift*).
+
 *headcald --check-config* prints every key of these sections with its value and default;
 _/usr/share/headcal/examples/_ shows them in use.
 
