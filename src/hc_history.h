@@ -21,8 +21,9 @@ extern "C" {
 #define HC_HIST_ID_MAX	 32
 
 /* One quantity of a result: "tx", "ty" (the head offset, when both axes solved it),
- * "registration_x", "registration_y" (where each sensor's zero lies), and "offset_x" or
- * "offset_y" (the head offset's component along an axis, when only that axis was measured). */
+ * "registration_x", "registration_y" (where each sensor's zero lies), and "offset_x",
+ * "offset_y" (the head offset's component along each axis measured: what a one-axis check
+ * compares; redundant beside tx and ty). */
 struct hc_hist_quantity {
 	char name[HC_HIST_NAME_MAX];
 	double value, sigma; /* m */
@@ -43,6 +44,9 @@ struct hc_hist_point {
 /* Read a stored result. 0, or -EINVAL when it is not one (no id, no offset or axes). */
 int hc_hist_point_from_json(struct json_object *result, struct hc_hist_point *p);
 
+/* Does p's tx and ty say all that its quantity name says (an offset component)? */
+int hc_hist_redundant(const struct hc_hist_point *p, const char *name);
+
 /* The quantity called name in p, or NULL. */
 const struct hc_hist_quantity *hc_hist_find(const struct hc_hist_point *p, const char *name);
 
@@ -61,8 +65,9 @@ struct hc_hist_compare {
 	int passed; /* every one within (0 when none is shared) */
 };
 
-/* Compare p with ref, quantity by quantity, over those both carry: a difference is within
- * tol_m when tol_m > 0, else within 3 times the combined predicted 1 sigma of the two. */
+/* Compare p with ref, quantity by quantity, over those both carry (an offset component only
+ * when one of them lacks tx, ty): a difference is within tol_m when tol_m > 0, else within 3
+ * times the combined predicted 1 sigma of the two. */
 void hc_hist_compare(const struct hc_hist_point *ref, const struct hc_hist_point *p, double tol_m,
 		     struct hc_hist_compare *out);
 

@@ -81,14 +81,17 @@ int hc_hist_point_from_json(struct json_object *r, struct hc_hist_point *p)
 		snprintf(q, sizeof(q), "registration_%s", name);
 		if (num(a, "sensor_zero_m", &v) == 0 && num(a, "sensor_zero_sigma_m", &s) == 0)
 			add(p, q, v, s);
-		if (hc_hist_find(p, "tx"))
-			continue; /* the head offset is solved: its components say no more */
 		snprintf(q, sizeof(q), "offset_%s", name);
 		if (num(a, "offset_component_m", &v) == 0 &&
 		    num(a, "offset_component_sigma_m", &s) == 0)
 			add(p, q, v, s);
 	}
 	return p->n > 0 ? 0 : -EINVAL;
+}
+
+int hc_hist_redundant(const struct hc_hist_point *p, const char *name)
+{
+	return !strncmp(name, "offset_", 7) && hc_hist_find(p, "tx") && hc_hist_find(p, "ty");
 }
 
 const struct hc_hist_quantity *hc_hist_find(const struct hc_hist_point *p, const char *name)
@@ -111,7 +114,7 @@ void hc_hist_compare(const struct hc_hist_point *ref, const struct hc_hist_point
 	for (i = 0; i < p->n; i++) {
 		const struct hc_hist_quantity *q = &p->q[i], *r = hc_hist_find(ref, q->name);
 		struct hc_hist_diff *d;
-		if (!r)
+		if (!r || (hc_hist_redundant(ref, q->name) && hc_hist_redundant(p, q->name)))
 			continue;
 		d = &out->d[out->n++];
 		snprintf(d->name, sizeof(d->name), "%s", q->name);

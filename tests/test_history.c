@@ -142,11 +142,12 @@ START_TEST(quantities_and_comparison)
 	ck_assert_int_eq(pa.verify, 0);
 	ck_assert_int_eq(pa.passed, -1);
 	ck_assert_int_eq(pb.verify, 1);
-	/* both axes: tx, ty and the two registrations; the components say nothing more */
-	ck_assert_int_eq(pa.n, 4);
+	/* both axes: tx, ty, the two registrations, and the components that tx and ty say */
+	ck_assert_int_eq(pa.n, 6);
 	ck_assert_ptr_nonnull(hc_hist_find(&pa, "tx"));
 	ck_assert_ptr_nonnull(hc_hist_find(&pa, "registration_y"));
-	ck_assert_ptr_null(hc_hist_find(&pa, "offset_x"));
+	ck_assert_ptr_nonnull(hc_hist_find(&pa, "offset_x"));
+	ck_assert(hc_hist_redundant(&pa, "offset_x") && !hc_hist_redundant(&pa, "tx"));
 	ck_assert_double_eq_tol(hc_hist_find(&pa, "registration_x")->sigma, 2e-6, 1e-15);
 	/* one axis: its registration and the offset's component along it */
 	ck_assert_int_eq(p1.n, 2);
@@ -167,9 +168,13 @@ START_TEST(quantities_and_comparison)
 	ck_assert_int_eq(c.d[1].within, 1);
 	hc_hist_flags(&c, flags, sizeof(flags));
 	ck_assert_str_eq(flags, "tx");
-	/* nothing shared: no verdict of "passed" */
+	/* a one-axis check against a two-axis calibration: its registration and the offset's
+	 * component along its axis */
 	hc_hist_compare(&pb, &p1, 0, &c);
-	ck_assert_int_eq(c.n, 1); /* registration_x only */
+	ck_assert_int_eq(c.n, 2);
+	ck_assert_str_eq(c.d[0].name, "registration_x");
+	ck_assert_str_eq(c.d[1].name, "offset_x");
+	ck_assert_double_eq_tol(c.d[1].difference, -1.5e-6, 1e-12);
 	json_object_put(a);
 	json_object_put(b);
 	json_object_put(one);

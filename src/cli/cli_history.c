@@ -130,7 +130,8 @@ static unsigned shown_quantities(const struct row *rows, int n, int from)
 
 	for (i = from; i < n; i++)
 		for (q = 0; q < NORDER; q++)
-			if (hc_hist_find(&rows[i].p, order[q]))
+			if (hc_hist_find(&rows[i].p, order[q]) &&
+			    !hc_hist_redundant(&rows[i].p, order[q]))
 				m |= 1u << q;
 	return m;
 }
@@ -216,7 +217,10 @@ static void print_json(const struct row *rows, int n, int from, double limit_m)
 		for (q = 0; q < r->p.n; q++) {
 			const struct hc_hist_quantity *x = &r->p.q[q];
 			const struct hc_hist_diff *d = diff_of(r, x->name);
-			struct json_object *j = json_object_new_object();
+			struct json_object *j;
+			if (hc_hist_redundant(&r->p, x->name))
+				continue;
+			j = json_object_new_object();
 			json_object_object_add(j, "name", json_object_new_string(x->name));
 			json_object_object_add(j, "value_m", json_object_new_double(x->value));
 			json_object_object_add(j, "sigma_m", json_object_new_double(x->sigma));

@@ -412,8 +412,13 @@ static void execute(struct hcd *d, const struct hc_cycle_actions *out)
 
 		switch (a->type) {
 		case HC_ACT_REPLY: {
-			char msg[HCD_ANSWER_MAX];
-			hcd_answer(msg, sizeof(msg), a->u.reply.ok, a->msg);
+			char msg[HCD_ANSWER_MAX], what[HC_CYCLE_MSG_MAX];
+			if (a->u.reply.ok && d->verify.request_id == a->u.reply.request_id)
+				snprintf(what, sizeof(what), "check of calibration %s: %.180s",
+					 d->verify.ref.id, a->msg);
+			else
+				snprintf(what, sizeof(what), "%s", a->msg);
+			hcd_answer(msg, sizeof(msg), a->u.reply.ok, what);
 			hc_log(a->u.reply.ok ? HC_LOG_INFO : HC_LOG_NOTICE, "command %lld %s",
 			       (long long)a->u.reply.request_id, msg);
 			hcd_seen_answer(&d->seen, a->u.reply.request_id, msg);

@@ -2,8 +2,10 @@
  * headcal history on what they stored. A calibration, then a check at its stations (exit 0,
  * stored and published as kind "verify", every quantity within 3 combined sigma), then the
  * sensor gauge_x's zero moved 30 um in the daemon's config (a knocked sensor, as the daemon
- * sees it) and a second check (exit 4, registration_x out of tolerance), which history and
- * headcal status flag as drift. The harness puts itself in a private network namespace. */
+ * sees it) and a second check of x alone (exit 4, registration_x out of tolerance, the head
+ * offset's x component within), which history and headcal status flag as drift; a check
+ * before any calibration, and one after the planner's margin changed the stations, are
+ * refused. The harness puts itself in a private network namespace. */
 #include <check.h>
 #include <math.h>
 #include <stdio.h>
@@ -90,6 +92,12 @@ START_TEST(verify_pass_then_out_of_tolerance)
 	double t0 = harness_now_s(), t_check;
 	int rc, i;
 
+	/* nothing to check yet */
+	rc = cli(s, "verify0", "verify", NULL, NULL);
+	out = out_of(s, "verify0");
+	ck_assert_msg(rc == 1 && strstr(out, "no calibration"), "exit %d\n%s", rc, out);
+	free(out);
+
 	cal = hc_session_calibrate(s, &run, &err);
 	ck_assert_msg(cal != NULL, "%s (logs in %s)", err.msg, hc_session_path(s, "dir"));
 	ck_assert_str_eq(harness_json_str(cal, "kind"), "calibration");
@@ -141,7 +149,7 @@ START_TEST(verify_pass_then_out_of_tolerance)
 		ck_assert_int_eq(rename(tmp, conf), 0);
 	}
 	ck_assert_msg(hc_session_restart_daemon(s, &err) == 0, "%s", err.msg);
-	rc = cli(s, "verify2", "verify", "--pairs", "1");
+	rc = cli(s, "verify2", "verify", "--axes", "x");
 	out = out_of(s, "verify2");
 	ck_assert_msg(rc == 4, "headcal verify after the knock: exit %d, want 4\n%s", rc, out);
 	ck_assert_ptr_nonnull(strstr(out, "OUT OF TOLERANCE"));
@@ -154,8 +162,11 @@ START_TEST(verify_pass_then_out_of_tolerance)
 		      "registration_x moved %.3f um, want -30",
 		      harness_json_num(x, "difference_m", NULL) * 1e6);
 	ck_assert(json_object_object_get_ex(x, "within", &vf) && !json_object_get_boolean(vf));
-	ck_assert(json_object_object_get_ex(quantity(chk, "registration_y"), "within", &vf) &&
+	/* x alone: the head offset's component along x, compared with the calibration's */
+	ck_assert(json_object_object_get_ex(quantity(chk, "offset_x"), "within", &vf) &&
 		  json_object_get_boolean(vf));
+	ck_assert(json_object_object_get_ex(chk, "verify", &vf) &&
+		  json_object_array_length(json_object_object_get(vf, "quantities")) == 2);
 	json_object_put(chk);
 
 	/* history: three results, the last flagged; headcal status says so too */
@@ -179,6 +190,19 @@ START_TEST(verify_pass_then_out_of_tolerance)
 	out = out_of(s, "status");
 	ck_assert_msg(rc == 0 && strstr(out, "drift:    registration_x"),
 		      "headcal status: exit %d\n%s", rc, out);
+	free(out);
+
+	/* another singularity margin moves the stations: a check there is refused */
+	{
+		const struct hc_cfg_override margin[] = {
+		    {"planner", "singularity_margin_deg", "8"}};
+		ck_assert_msg(hc_cfg_rewrite(conf, tmp, margin, 1, &err) == 0, "%s", err.msg);
+		ck_assert_int_eq(rename(tmp, conf), 0);
+	}
+	ck_assert_msg(hc_session_restart_daemon(s, &err) == 0, "%s", err.msg);
+	rc = cli(s, "verify3", "verify", NULL, NULL);
+	out = out_of(s, "verify3");
+	ck_assert_msg(rc == 1 && strstr(out, "run a full calibration"), "exit %d\n%s", rc, out);
 	free(out);
 	json_object_put(cal);
 	hc_session_stop(s);
