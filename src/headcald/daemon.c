@@ -393,7 +393,7 @@ static void do_store(struct hcd *d)
 		snprintf(ev.msg, sizeof(ev.msg), "result %s stored", d->result_id);
 		hc_log(HC_LOG_NOTICE, "result %s stored in %s", d->result_id,
 		       hc_store_dir(d->store));
-		hcd_drift_update(d);
+		hcd_history_stored(d);
 	} else {
 		snprintf(ev.msg, sizeof(ev.msg), "%.180s", err.msg);
 		hc_log(HC_LOG_ERR, "%.180s", err.msg);
@@ -1111,7 +1111,7 @@ struct hcd *hcd_create(const struct hc_config *cfg, struct hc_error *err)
 	d->store = hc_store_open(cfg->daemon.state_dir, err);
 	if (!d->store)
 		goto fail;
-	hcd_drift_update(d); /* what headcal status shows from the start */
+	hcd_history_open(d); /* and what headcal status shows from the start */
 
 	for (i = 0; i < 2; i++) {
 		int s;

@@ -158,6 +158,12 @@ struct hcd {
 		struct hc_hist_point ref;
 		struct hc_hist_compare cmp; /* the last check's comparison */
 	} verify;
+	/* the first and the newest full calibration in the store (daemon_verify.c) */
+	struct hcd_history {
+		int have_base, have_last_cal;
+		struct hc_hist_point base, last_cal;
+		int last_cal_mode; /* enum hcd_cmd_mode of last_cal */
+	} hist;
 	/* the newest result's quantities outside headcal history's control limits ("": none) */
 	char drift[128];
 
@@ -207,8 +213,11 @@ void hcd_verify_plan(struct hcd *d, struct hc_cycle_event *ev);
 void hcd_verify_result(struct hcd *d);
 /* A check's verdict for the end line of its connection (the caller puts it), or NULL. */
 struct json_object *hcd_verify_end(const struct hcd *d, int64_t request_id);
-/* Hold the newest stored result against the first calibration: d->drift. */
-void hcd_drift_update(struct hcd *d);
+/* Read the store once (init only): its first and newest calibrations, and the drift of its
+ * newest result (d->drift). */
+void hcd_history_open(struct hcd *d);
+/* The result d->result was stored: the newest calibration (when it is one), its drift. */
+void hcd_history_stored(struct hcd *d);
 
 /* The end-link angle (SCARA: q2 + q3 + q4; DH: rotation of the last frame about z0). */
 double hcd_end_angle(const struct hc_robot *r, const double *q);

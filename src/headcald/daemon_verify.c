@@ -2,7 +2,9 @@
  * the last full calibration, with its measuring mode and the [verify] defaults, whose result
  * is compared with that calibration (hc_history.h) and stored as kind "verify"; after every
  * stored result, and at start, the newest result is held against the first calibration with
- * headcal history's control limits, and what lies outside them goes into the cycle status. */
+ * headcal history's control limits, and what lies outside them goes into the cycle status.
+ * The store is read once, at start; after that the daemon keeps the first and the newest
+ * calibration from what it stores itself, so nothing here reads every result again. */
 #include "daemon_private.h"
 
 #include <errno.h>
@@ -52,20 +54,76 @@ static int load_point(struct hcd *d, const char *id, struct hc_hist_point *p, in
 	return rc;
 }
 
-/* The newest (newest != 0) or the oldest full calibration in the store. */
-static int find_calibration(struct hcd *d, int newest, struct hc_hist_point *p, int *mode)
+/* The newest (newest != 0) or the oldest full calibration of the n entries e. */
+static int find_calibration(struct hcd *d, const struct hc_store_entry *e, int n, int newest,
+			    struct hc_hist_point *p, int *mode)
 {
-	struct hc_store_entry *e;
-	int n, i, rc = -ENOENT;
+	int i;
 
-	e = list_all(d, &n);
-	for (i = 0; i < n && rc < 0; i++) {
-		const char *id = e[newest ? n - 1 - i : i].id;
-		if (load_point(d, id, p, mode) == 0 && !p->verify)
-			rc = 0;
+	for (i = 0; i < n; i++)
+		if (load_point(d, e[newest ? n - 1 - i : i].id, p, mode) == 0 && !p->verify)
+			return 0;
+	return -ENOENT;
+}
+
+/* What a result says for the drift: the newest against the first calibration. */
+static void drift_of(struct hcd *d, const struct hc_hist_point *p)
+{
+	struct hcd_history *h = &d->hist;
+	struct hc_hist_compare c;
+	char flags[sizeof(d->drift)] = "";
+
+	if (h->have_base && strcmp(h->base.id, p->id)) {
+		hc_hist_compare(&h->base, p, d->cfg.verify.limit_m, &c);
+		hc_hist_flags(&c, flags, sizeof(flags));
 	}
+	if (strcmp(flags, d->drift) && flags[0])
+		hc_log(HC_LOG_WARNING,
+		       "drift: %s of result %s outside the control limits of calibration %s "
+		       "(headcal history)",
+		       flags, p->id, h->base.id);
+	snprintf(d->drift, sizeof(d->drift), "%s", flags);
+}
+
+void hcd_history_open(struct hcd *d)
+{
+	struct hcd_history *h = &d->hist;
+	struct hc_hist_point last;
+	struct hc_store_entry *e;
+	int n, i;
+
+	/* one look at the store at start: the results after it are the daemon's own */
+	memset(h, 0, sizeof(*h));
+	e = list_all(d, &n);
+	h->have_base = find_calibration(d, e, n, 0, &h->base, NULL) == 0;
+	h->have_last_cal = find_calibration(d, e, n, 1, &h->last_cal, &h->last_cal_mode) == 0;
+	for (i = n - 1; i >= 0; i--)
+		if (load_point(d, e[i].id, &last, NULL) == 0) {
+			drift_of(d, &last);
+			break;
+		}
 	free(e);
-	return rc;
+}
+
+void hcd_history_stored(struct hcd *d)
+{
+	struct hcd_history *h = &d->hist;
+	struct hc_hist_point p;
+
+	if (!d->result || hc_hist_point_from_json(d->result, &p) < 0)
+		return;
+	if (!p.verify) {
+		h->last_cal = p;
+		h->last_cal_mode = hc_cycle_record(d->cycle)->mode == HC_EVAL_REAPPROACH
+				       ? HCD_MODE_REAPPROACH
+				       : HCD_MODE_HOLD;
+		h->have_last_cal = 1;
+		if (!h->have_base) {
+			h->base = p;
+			h->have_base = 1;
+		}
+	}
+	drift_of(d, &p);
 }
 
 int hcd_verify_prepare(struct hcd *d, const struct hc_control_request *q, struct hcd_cmd *cmd,
@@ -73,15 +131,16 @@ int hcd_verify_prepare(struct hcd *d, const struct hc_control_request *q, struct
 {
 	struct hcd_verify *v = &d->verify;
 	unsigned have = 0, want = 0;
-	int mode = HCD_MODE_HOLD, a, i;
+	int a, i;
 
 	memset(v, 0, sizeof(*v));
-	if (find_calibration(d, 1, &v->ref, &mode) < 0) {
+	if (!d->hist.have_last_cal) {
 		snprintf(why, len,
 			 "there is no calibration in %s to verify: run headcal start first",
 			 hc_store_dir(d->store));
 		return -ENOENT;
 	}
+	v->ref = d->hist.last_cal;
 	for (a = 0; a < 2; a++)
 		if (!isnan(v->ref.station[a]))
 			have |= HC_AXIS_MASK(a);
@@ -97,7 +156,7 @@ int hcd_verify_prepare(struct hcd *d, const struct hc_control_request *q, struct
 		return -EINVAL;
 	}
 	cmd->type = HCD_CMD_START;
-	cmd->mode = mode;
+	cmd->mode = d->hist.last_cal_mode;
 	cmd->repeats = q->repeats ? q->repeats : d->cfg.verify.pairs;
 	cmd->n_axes = 0;
 	for (a = 0; a < 2; a++)
@@ -205,31 +264,4 @@ struct json_object *hcd_verify_end(const struct hcd *d, int64_t request_id)
 	}
 	json_object_object_add(vf, "quantities", qs);
 	return vf;
-}
-
-void hcd_drift_update(struct hcd *d)
-{
-	struct hc_hist_point first, last;
-	struct hc_hist_compare c;
-	struct hc_store_entry *e;
-	char flags[sizeof(d->drift)];
-	int n, i, have_last = 0;
-
-	e = list_all(d, &n);
-	for (i = n - 1; i >= 0 && !have_last; i--)
-		have_last = load_point(d, e[i].id, &last, NULL) == 0;
-	free(e);
-	flags[0] = '\0';
-	if (have_last && find_calibration(d, 0, &first, NULL) == 0 && strcmp(first.id, last.id)) {
-		hc_hist_compare(&first, &last, d->cfg.verify.limit_m, &c);
-		hc_hist_flags(&c, flags, sizeof(flags));
-	}
-	if (strcmp(flags, d->drift)) {
-		if (flags[0])
-			hc_log(HC_LOG_WARNING,
-			       "drift: %s of result %s outside the control limits of calibration "
-			       "%s (headcal history)",
-			       flags, last.id, first.id);
-		snprintf(d->drift, sizeof(d->drift), "%s", flags);
-	}
 }

@@ -204,6 +204,12 @@ START_TEST(verify_pass_then_out_of_tolerance)
 	out = out_of(s, "verify3");
 	ck_assert_msg(rc == 1 && strstr(out, "run a full calibration"), "exit %d\n%s", rc, out);
 	free(out);
+	/* the restarted daemon read the drift back from the store */
+	rc = cli(s, "status2", "status", NULL, NULL);
+	out = out_of(s, "status2");
+	ck_assert_msg(rc == 0 && strstr(out, "drift:    registration_x"),
+		      "headcal status after a restart: exit %d\n%s", rc, out);
+	free(out);
 	json_object_put(cal);
 	hc_session_stop(s);
 	fprintf(stderr, "e2e_verify: %.1f s in all\n", harness_now_s() - t0);
