@@ -23,14 +23,17 @@ robot to the equipment the sensors are fixed to.
 
 It reads the joint encoders over CAN (SocketCAN, CANopen CiA 406), the sensors over Modbus
 (libmodbus, TCP or RTU), and publishes the joint state, the sensor readings, the cycle status,
-the plan and the result over LCM. Commands (start, abort, confirm) arrive on its control
+the plan and the result over LCM. Commands (start, abort, confirm, verify) arrive on its control
 socket, from *headcal*(1), and only from members of the operator group; each is logged with
 the user, uid and pid the kernel names, and the result records who asked. On LCM, start and
 confirm are refused; an abort is obeyed only where *[lcm] commands = abort*. In *lcm* motion
 mode every move request is signed with the key of *[motion] key_file* and every move status
 checked (docs/security.md), every target is checked against the joint limits before it is
 sent, and after every move the daemon waits until the encoders show the robot at the target.
-Each result is also stored as one JSON file in the state directory.
+Each result is also stored as one JSON file in the state directory. A check (*headcal verify*)
+is a short calibration at the stations of the newest full one, stored as a result of kind
+_verify_ with its comparison; the newest result's drift from the first calibration is in the
+cycle status (*drift*).
 
 *headcald* is normally started by systemd (*headcald.service*). It logs to standard error with
 syslog level prefixes, which journald reads: *journalctl -u headcald*.
