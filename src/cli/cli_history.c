@@ -250,21 +250,19 @@ static void print_json(const struct row *rows, int n, int from, double limit_m)
 
 /* One panel: the quantity's deviation from the baseline with 1 sigma error bars, and the
  * control limits about it. */
-static void plot_quantity(const struct row *rows, int n, int from, int base, const char *name)
+static void plot_quantity(const struct row *rows, int n, int from, int base, const char *name,
+			  int key, PLFLT t0, PLFLT t1)
 {
 	const struct hc_hist_quantity *b = hc_hist_find(&rows[base].p, name);
-	PLFLT t0 = 1e300, t1 = -1e300, lo = 0, hi = 0;
+	PLFLT lo = 0, hi = 0;
 	char title[128];
 	int i;
 
 	for (i = from; i < n; i++) {
 		const struct hc_hist_quantity *x = hc_hist_find(&rows[i].p, name);
 		const struct hc_hist_diff *d = diff_of(&rows[i], name);
-		double t = rows[i].p.utime / 1e6;
 		if (!x)
 			continue;
-		t0 = fmin(t0, t);
-		t1 = fmax(t1, t);
 		lo = fmin(lo, (x->value - b->value - x->sigma) * 1e6);
 		hi = fmax(hi, (x->value - b->value + x->sigma) * 1e6);
 		if (d) {
@@ -272,27 +270,21 @@ static void plot_quantity(const struct row *rows, int n, int from, int base, con
 			hi = fmax(hi, d->tolerance * 1e6);
 		}
 	}
-	if (t1 - t0 < 3600) { /* one point, or an hour: an hour either side */
-		t0 -= 3600;
-		t1 += 3600;
-	}
 	{
-		PLFLT pad = (t1 - t0) * 0.05, ypad = (hi - lo) * 0.15 + 0.1;
-		t0 -= pad;
-		t1 += pad;
+		PLFLT ypad = (hi - lo) * 0.15 + 0.1;
 		lo -= ypad;
 		hi += ypad;
 	}
 	pladv(0);
-	plvsta();
+	plvpor(0.09, 0.97, 0.16, 0.80);
 	plcol0(1);
 	plwind(t0, t1, lo, hi);
-	pltimefmt(t1 - t0 > 3 * 86400 ? "%Y-%m-%d" : "%m-%d %H:%M");
+	pltimefmt(t1 - t0 > 3 * 86400 ? "%Y-%m-%d" : t1 - t0 > 7200 ? "%m-%d %H:%M" : "%H:%M:%S");
 	plbox("bcnstd", 0, 0, "bcnstv", 0, 0);
 	snprintf(title, sizeof(title), "%s: deviation from %.4f mm (calibration %s)", name,
 		 b->value * 1e3, rows[base].p.id);
 	plmtex("t", 2.2, 0.5, 0.5, title);
-	plmtex("l", 3.0, 0.5, 0.5, "#gmm");
+	plmtex("l", 5.0, 0.5, 0.5, "#gmm");
 	/* the baseline, and the control limits as they stand at each result (dashed) */
 	plcol0(6);
 	pljoin(t0, 0, t1, 0);
@@ -341,11 +333,14 @@ static void plot_quantity(const struct row *rows, int n, int from, int base, con
 		plssym(0, 1.3);
 		plpoin(1, &t, &y, rows[i].p.verify ? 6 : 4);
 	}
-	/* the key above the frame, clear of the data and the limits */
-	plcol0(1);
-	plmtex("t", 0.6, 0.0, 0.0, "circle: calibration, square: check, bar: 1 sigma");
-	plcol0(3);
-	plmtex("t", 0.6, 1.0, 1.0, "dashed: control limits; red: outside them");
+	/* the key above the first frame, clear of the data and the limits */
+	if (key) {
+		plcol0(1);
+		plmtex("t", 0.6, 0.0, 0.0,
+		       "circle: calibration, square: check, bar: 1 sigma; times UTC");
+		plcol0(3);
+		plmtex("t", 0.6, 1.0, 1.0, "dashed: control limits; red: outside them");
+	}
 }
 
 static int plot(const char *path, const struct row *rows, int n, int from)
@@ -353,6 +348,7 @@ static int plot(const char *path, const struct row *rows, int n, int from)
 	const char *dot = strrchr(path, '.');
 	unsigned m = shown_quantities(rows, n, from);
 	int base = -1, i, q, panels = 0;
+	PLFLT t0 = 1e300, t1 = -1e300, pad;
 
 	for (i = 0; i < n; i++)
 		if (rows[i].baseline)
@@ -386,9 +382,18 @@ static int plot(const char *path, const struct row *rows, int n, int from)
 	plscol0(3, 214, 39, 40);
 	plscol0(6, 170, 170, 170);
 	plstar(1, panels);
-	for (q = 0; q < NORDER; q++)
+	/* one time axis for every panel, a little room either side (a minute at least: one
+	 * result, a quick check) */
+	for (i = from; i < n; i++) {
+		t0 = fmin(t0, rows[i].p.utime / 1e6);
+		t1 = fmax(t1, rows[i].p.utime / 1e6);
+	}
+	pad = fmax((t1 - t0) * 0.05, 60);
+	t0 -= pad;
+	t1 += pad;
+	for (q = 0, i = 0; q < NORDER; q++)
 		if ((m & (1u << q)) && hc_hist_find(&rows[base].p, order[q]))
-			plot_quantity(rows, n, from, base, order[q]);
+			plot_quantity(rows, n, from, base, order[q], i++ == 0, t0, t1);
 	plend();
 	return HC_EXIT_OK;
 }
