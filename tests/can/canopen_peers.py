@@ -238,6 +238,9 @@ node_id = 3
 counts_per_m = {cpm}
 map_tpdo = yes
 heartbeat_ms = 60
+[motion]
+# q3 has no encoder here: this master only reads, it never checks a move
+mode = manual
 """
 
 
