@@ -48,6 +48,7 @@ static const struct hc_cfg_override model[] = {
     {"cycle", "mode", "hold"},
     {"cycle", "settle_time_s", "0.1"},
     {"can", "heartbeat_timeout_ms", "5000"},
+    {"can", "sdo_timeout_ms", "3000"},
     /* no constant errors, no servo scatter: the predictor's model (see above) */
     {"sim", "l2_error_mm", "0"},
     {"sim", "l3_error_mm", "0"},

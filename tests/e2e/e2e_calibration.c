@@ -30,6 +30,7 @@ static const struct hc_cfg_override fast[] = {
     /* a loaded test host can hold a process off the CPU for a second: no false heartbeat
      * losses */
     {"can", "heartbeat_timeout_ms", "5000"},
+    {"can", "sdo_timeout_ms", "3000"},
 };
 #define NFAST ((int)(sizeof(fast) / sizeof(fast[0])))
 

@@ -739,6 +739,7 @@ static void cell_start(struct cell *c, const struct hc_cfg_override *extra, int 
 		const struct hc_cfg_override def[] = {
 		    {"can", "bus", bus},
 		    {"can", "heartbeat_timeout_ms", "5000"},
+		    {"can", "sdo_timeout_ms", "3000"},
 		    {"daemon", "state_dir", c->state_dir},
 		    {"daemon", "stall_ms", "5000"},
 		    {"daemon", "encoder_grace_ms", "3000"},

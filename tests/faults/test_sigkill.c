@@ -36,10 +36,11 @@
  * in the cycle, not in its waits, and a soak of 1000 kills (docs/reliability.md) runs in
  * about an hour. */
 static const struct hc_cfg_override fast[] = {
-    {"sim", "speed_deg_s", "3600"},  {"sim", "accel_deg_s2", "100000"},
-    {"sim", "speed_mm_s", "2000"},   {"sim", "accel_mm_s2", "100000"},
-    {"sim", "settle_tau_s", "0.01"}, {"cycle", "settle_time_s", "0.05"},
-    {"cycle", "repeats", "2"},	     {"can", "heartbeat_timeout_ms", "5000"},
+    {"sim", "speed_deg_s", "3600"},    {"sim", "accel_deg_s2", "100000"},
+    {"sim", "speed_mm_s", "2000"},     {"sim", "accel_mm_s2", "100000"},
+    {"sim", "settle_tau_s", "0.01"},   {"cycle", "settle_time_s", "0.05"},
+    {"cycle", "repeats", "2"},	       {"can", "heartbeat_timeout_ms", "5000"},
+    {"can", "sdo_timeout_ms", "3000"},
 };
 #define NFAST ((int)(sizeof(fast) / sizeof(fast[0])))
 

@@ -57,10 +57,9 @@
 
 /* Quicker than the demo's robot, as in tests/e2e. */
 static const struct hc_cfg_override fast[] = {
-    {"sim", "speed_deg_s", "360"},
-    {"sim", "accel_deg_s2", "3000"},
-    {"cycle", "repeats", "1"},
-    {"can", "heartbeat_timeout_ms", "5000"},
+    {"sim", "speed_deg_s", "360"},     {"sim", "accel_deg_s2", "3000"},
+    {"cycle", "repeats", "1"},	       {"can", "heartbeat_timeout_ms", "5000"},
+    {"can", "sdo_timeout_ms", "3000"},
 };
 #define NFAST ((int)(sizeof(fast) / sizeof(fast[0])))
 
