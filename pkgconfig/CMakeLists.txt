@@ -24,7 +24,8 @@ set(HEADCAL_PUBLIC_HEADERS
     hc_cycle_cfg.h  # [cycle], [motion]
     hc_daemon_cfg.h # [daemon], [lcm], channel names
     hc_sim_cfg.h    # [sim]
-    hc_link.h)      # the authenticated robot-controller link: keys, tags, freshness
+    hc_link.h       # the authenticated robot-controller link: keys, tags, freshness
+    hc_export.h)    # [export]: the tool frame in the controllers' conventions
 list(TRANSFORM HEADCAL_PUBLIC_HEADERS PREPEND ${PROJECT_SOURCE_DIR}/include/headcal/)
 install(FILES ${HEADCAL_PUBLIC_HEADERS} ${PROJECT_BINARY_DIR}/include/headcal/hc_paths.h
         DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/headcal)

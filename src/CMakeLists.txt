@@ -10,6 +10,9 @@ set(HEADCAL_BASE_SOURCES clock.c rng.c)
 set(HEADCAL_KIN_SOURCES kin_robot.cpp kin_scara.cpp kin_dh.cpp kin_error.cpp robot_cfg.c)
 set(HEADCAL_PLAN_SOURCES plan.c plan_scara.cpp plan_chain.cpp plan_out.c plan_plot.c)
 set(HEADCAL_EVAL_SOURCES eval.c accuracy.c accuracy_cfg.c accuracy_out.c)
+# The calibrated tool frame in the controllers' conventions ([export]), and re-solving a
+# stored calibration from its readings.
+list(APPEND HEADCAL_EVAL_SOURCES export.c export_cfg.c replay.c)
 
 # The config file: one table-driven parser per module's sections, read in one pass by
 # config.c. sim_cfg.c is the [sim] sections' schema: part of the file format every program

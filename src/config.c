@@ -90,6 +90,8 @@ static int parse_modules(struct hc_ini *ini, struct hc_config *cfg, struct hc_er
 	if (rc == 0)
 		rc = hc_daemon_cfg_parse(ini, &cfg->daemon, err);
 	if (rc == 0)
+		rc = hc_export_cfg_parse(ini, &cfg->export_cfg, err);
+	if (rc == 0)
 		rc = hc_ini_check_all_used(ini, err);
 	if (rc == 0)
 		rc = check_motion_encoders(ini, cfg, err);
@@ -135,6 +137,7 @@ void hc_config_print(FILE *out, const struct hc_config *cfg)
 		hc_sim_cfg_print(out, &cfg->robot, &cfg->sensors, &cfg->sim);
 	hc_cycle_cfg_print(out, &cfg->cycle);
 	hc_daemon_cfg_print(out, &cfg->daemon);
+	hc_export_cfg_print(out, &cfg->export_cfg);
 }
 
 int hc_config_check_motion(const struct hc_config *cfg, struct hc_error *err)

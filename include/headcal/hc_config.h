@@ -12,6 +12,7 @@
 #include <headcal/hc_cycle_cfg.h>
 #include <headcal/hc_daemon_cfg.h>
 #include <headcal/hc_error.h>
+#include <headcal/hc_export.h>
 #include <headcal/hc_paths.h>
 #include <headcal/hc_robot.h>
 #include <headcal/hc_sensor.h>
@@ -33,6 +34,7 @@ struct hc_config {
 	struct hc_sim_cfg sim;		 /* [sim ...]: the simulated cell (the daemon ignores it) */
 	struct hc_cycle_cfg cycle;	 /* [cycle], [motion] */
 	struct hc_daemon_cfg daemon;	 /* [daemon], [lcm] */
+	struct hc_export_cfg export_cfg; /* [export], [tool] orientation: headcal export */
 };
 
 /* Load and validate path into cfg. 0, or a negative errno with err naming file:line. */

@@ -10,7 +10,9 @@ add_library(headcal_cli STATIC
             cli_keygen.c   # keygen
             cli_status.c   # status
             cli_watch.c    # watch
-            cli_results.c) # results, show
+            cli_results.c  # results, show
+            cli_export.c   # export
+            cli_replay.c)  # replay
 target_include_directories(headcal_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(headcal_cli PUBLIC headcal_sim headcal_core)
 

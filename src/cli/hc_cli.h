@@ -39,6 +39,9 @@ int hc_cli_show(int argc, char **argv);
 int hc_cli_sim(int argc, char **argv);
 int hc_cli_demo(int argc, char **argv);
 int hc_cli_keygen(int argc, char **argv);
+/* headcal export and headcal replay: a stored result into a controller, and re-solved. */
+int hc_cli_export(int argc, char **argv);
+int hc_cli_replay(int argc, char **argv);
 
 /* Shared by the subcommands that talk to headcald (src/cli/cli_lcm.c). */
 struct hc_config;

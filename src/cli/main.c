@@ -19,6 +19,8 @@ static const struct hc_cli_command commands[] = {
     {"keygen", hc_cli_keygen, "write a new key for the robot-controller link"},
     {"results", hc_cli_results, "list the stored calibrations"},
     {"show", hc_cli_show, "show one stored calibration (ID or latest)"},
+    {"export", hc_cli_export, "write a calibration's tool frame in a controller's format"},
+    {"replay", hc_cli_replay, "re-solve a calibration from its recorded readings"},
     {NULL, NULL, NULL},
 };
 

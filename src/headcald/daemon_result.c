@@ -330,6 +330,13 @@ int hcd_compute(struct hcd *d, struct hc_error *err)
 	json_object_object_add(off, "conditioning", jd(res->conditioning));
 	json_object_object_add(off, "nominal_tx_m", json_object_new_double(r->tool[0]));
 	json_object_object_add(off, "nominal_ty_m", json_object_new_double(r->tool[1]));
+	{
+		/* var tx, cov(tx, ty), var ty: headcal export turns them into the flange frame */
+		struct json_object *cv = json_object_new_array();
+		for (k = 0; k < 3; k++)
+			json_object_array_add(cv, jd(res->predicted.t_cov[k]));
+		json_object_object_add(off, "t_cov_m2", cv);
+	}
 	json_object_object_add(o, "offset", off);
 	{
 		double rmax = 0, rsum = 0;
@@ -399,6 +406,17 @@ int hcd_compute(struct hcd *d, struct hc_error *err)
 			json_object_array_add(rd, p);
 		}
 		json_object_object_add(ao, "readings", rd);
+		if (d->sensor_of_axis[a] >= 0) {
+			/* the decoding the readings were made with: headcal replay undoes it */
+			const struct hc_sensor_cfg *sc =
+			    &d->cfg.sensors.sensor[d->sensor_of_axis[a]];
+			json_object_object_add(ao, "sensor_scale",
+					       json_object_new_double(sc->fmt.scale));
+			json_object_object_add(ao, "sensor_offset_m",
+					       json_object_new_double(sc->fmt.offset));
+			json_object_object_add(ao, "sensor_direction",
+					       json_object_new_int(sc->direction));
+		}
 		json_object_array_add(axes, ao);
 	}
 	json_object_object_add(o, "axes", axes);
