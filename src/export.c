@@ -11,7 +11,7 @@
 
 #define DEG (M_PI / 180.0)
 
-static const char *const format_names[HC_EXPORT_COUNT] = {"kuka", "abb",  "fanuc", "ur",
+static const char *const format_names[HC_EXPORT_COUNT] = {"kuka", "abb", "fanuc", "ur",
 							  "urdf", "ros", "json"};
 
 int hc_export_format_parse(const char *name)
@@ -112,8 +112,8 @@ void hc_rot_to_rotvec(const double R[9], double v[3])
 
 /* ---- the frame ---- */
 
-void hc_export_frame_make(const struct hc_export_cfg *cfg, const double t[3],
-			  const double t_cov[3], struct hc_export_frame *out)
+void hc_export_frame_make(const struct hc_export_cfg *cfg, const double t[3], const double t_cov[3],
+			  struct hc_export_frame *out)
 {
 	double Ref[9], Ret[9], d[3], C[9] = {0}, RC[9];
 	int i, j, k;
@@ -211,8 +211,8 @@ static void header(FILE *out, enum hc_export_format f, const struct hc_export_me
 	fprintf(out, "%s1 sigma: %s%s\n", st->open, sig, st->close);
 }
 
-static int write_json(FILE *out, const struct hc_export_cfg *cfg,
-		      const struct hc_export_meta *m, const struct hc_export_frame *fr)
+static int write_json(FILE *out, const struct hc_export_cfg *cfg, const struct hc_export_meta *m,
+		      const struct hc_export_frame *fr)
 {
 	struct json_object *o = json_object_new_object(), *a;
 	const struct style *st = &styles[HC_EXPORT_JSON];
@@ -240,8 +240,8 @@ static int write_json(FILE *out, const struct hc_export_cfg *cfg,
 	json_object_object_add(o, "translation_m", a);
 	a = json_object_new_array();
 	for (i = 0; i < 3; i++)
-		json_object_array_add(a, isfinite(fr->sigma[i]) ? json_object_new_double(fr->sigma[i])
-								: NULL);
+		json_object_array_add(
+		    a, isfinite(fr->sigma[i]) ? json_object_new_double(fr->sigma[i]) : NULL);
 	json_object_object_add(o, "translation_sigma_m", a);
 	a = json_object_new_array();
 	for (i = 0; i < 4; i++)
@@ -301,8 +301,8 @@ int hc_export_write(FILE *out, enum hc_export_format f, const struct hc_export_c
 			p[1] * mm, p[2] * mm, rpy[0] / DEG, rpy[1] / DEG, rpy[2] / DEG);
 		break;
 	case HC_EXPORT_UR:
-		fprintf(out, "p[%.9f, %.9f, %.9f, %.9f, %.9f, %.9f]\n", p[0], p[1], p[2], v[0], v[1],
-			v[2]);
+		fprintf(out, "p[%.9f, %.9f, %.9f, %.9f, %.9f, %.9f]\n", p[0], p[1], p[2], v[0],
+			v[1], v[2]);
 		break;
 	case HC_EXPORT_URDF:
 		fprintf(out,

@@ -23,6 +23,8 @@ struct hc_replay {
 	int n_pairs[2];
 	double scale_ratio[2]; /* new sensor scale / recorded one per axis (1: unchanged) */
 	int redecoded[2];      /* the readings were decoded again with the config's sensor */
+	int have_sensor[2];    /* the config's sensor of the axis: */
+	double sensor[2][3];   /* its scale, offset (m) and direction: the replay's decoding */
 	char note[512];	       /* what the replay could not take from the record, or "" */
 };
 

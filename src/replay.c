@@ -80,8 +80,7 @@ static int joints(struct json_object *o, const struct hc_robot *r, double *q)
 }
 
 /* The config's sensor for an axis: by the recorded name, else the one on that axis. */
-static const struct hc_sensor_cfg *axis_sensor(const struct hc_config *cfg, const char *name,
-					       int a)
+static const struct hc_sensor_cfg *axis_sensor(const struct hc_config *cfg, const char *name, int a)
 {
 	int i = hc_sensor_cfg_find(&cfg->sensors, name);
 
@@ -130,7 +129,8 @@ int hc_replay_run(struct json_object *result, const struct hc_config *cfg, struc
 		     "from an LCM log: readings decoded again from the raw counts (rounded to a "
 		     "count), each pair's axis point from the first reading's joints");
 	if (strcmp(str(result, "robot"), r->name))
-		note(rp, "the result is of robot '%s', the config's is another", str(result, "robot"));
+		note(rp, "the result is of robot '%s', the config's is another",
+		     str(result, "robot"));
 	if (!strcmp(mode, "hold"))
 		rp->in.mode = HC_EVAL_HOLD;
 	else if (!strcmp(mode, "reapproach"))
@@ -164,12 +164,20 @@ int hc_replay_run(struct json_object *result, const struct hc_config *cfg, struc
 		rec[1] = num(get(ao, "sensor_offset_m"));
 		rec[2] = num(get(ao, "sensor_direction"));
 		if (!s)
-			note(rp, "axis %s: the config has no sensor for it: readings as recorded", an);
+			note(rp, "axis %s: the config has no sensor for it: readings as recorded",
+			     an);
 		else if (!isfinite(rec[0]) && !from_log)
 			note(rp,
-			     "axis %s: the result does not record its sensor's decoding: readings as "
+			     "axis %s: the result does not record its sensor's decoding: readings "
+			     "as "
 			     "recorded",
 			     an);
+		if (s) {
+			rp->have_sensor[a] = 1;
+			rp->sensor[a][0] = s->fmt.scale;
+			rp->sensor[a][1] = s->fmt.offset;
+			rp->sensor[a][2] = s->direction;
+		}
 		rp->scale_ratio[a] =
 		    s && isfinite(rec[0]) && rec[0] != 0 ? s->fmt.scale / rec[0] : 1.0;
 		for (k = 0; k < np; k++) {
@@ -187,7 +195,8 @@ int hc_replay_run(struct json_object *result, const struct hc_config *cfg, struc
 				if (pr->u[sd] != u)
 					rp->redecoded[a] = 1;
 				if (from_log) {
-					/* the message keeps the angles, not every reading's joints */
+					/* the message keeps the angles, not every reading's joints
+					 */
 					snprintf(key, sizeof(key), "theta%d_rad", sd + 1);
 					pr->theta[sd] = num(get(p, key));
 					snprintf(key, sizeof(key), "axis%d_m", sd + 1);
@@ -212,7 +221,8 @@ int hc_replay_run(struct json_object *result, const struct hc_config *cfg, struc
 		ax->n_pairs = (int)np;
 		rp->n_pairs[a] = (int)np;
 		{
-			double Ja[3 * HC_MAX_JOINTS], Jh[3 * HC_MAX_JOINTS], av[3] = {a == 0, a == 1, 0};
+			double Ja[3 * HC_MAX_JOINTS], Jh[3 * HC_MAX_JOINTS],
+			    av[3] = {a == 0, a == 1, 0};
 			hc_robot_jacobian(r, q0, Ja);
 			head_jacobian(r, q0, Jh);
 			hc_eval_station_fill(&ax->station, r, Ja, Jh, av, cfg->cycle.sensor_sigma);
@@ -440,6 +450,13 @@ struct json_object *hc_replay_document(struct json_object *result, const struct 
 			continue;
 		for (k = 0; k < N(axis_q); k++)
 			set_num(ao, axis_q[k].key, value(rp, &axis_q[k], a));
+		if (rp->have_sensor[a]) {
+			/* the readings below are decoded this way now */
+			set_num(ao, "sensor_scale", rp->sensor[a][0]);
+			set_num(ao, "sensor_offset_m", rp->sensor[a][1]);
+			json_object_object_add(ao, "sensor_direction",
+					       json_object_new_int((int)rp->sensor[a][2]));
+		}
 		for (p = 0; rd && p < rp->n_pairs[a]; p++) {
 			struct json_object *po = json_object_array_get_idx(rd, (size_t)p);
 			int s;
@@ -478,10 +495,10 @@ struct json_object *hc_replay_from_lcm(const headcal_result_t *msg, const struct
 	json_object_object_add(o, "utime", json_object_new_int64(msg->utime));
 	json_object_object_add(o, "robot", json_object_new_string(msg->robot ? msg->robot : ""));
 	json_object_object_add(o, "source", json_object_new_string("lcm-log"));
-	json_object_object_add(
-	    o, "mode",
-	    json_object_new_string(msg->mode == HEADCAL_RESULT_T_MODE_REAPPROACH ? "reapproach"
-										 : "hold"));
+	json_object_object_add(o, "mode",
+			       json_object_new_string(msg->mode == HEADCAL_RESULT_T_MODE_REAPPROACH
+							  ? "reapproach"
+							  : "hold"));
 	set_num(off, "tx_m", msg->tx);
 	set_num(off, "ty_m", msg->ty);
 	set_num(off, "tx_sigma_m", msg->tx_sigma);

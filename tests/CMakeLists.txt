@@ -53,6 +53,7 @@ add_subdirectory(cellvm)   # the packages and the service under systemd in a VM 
 add_subdirectory(systemd)  # the unit, verified and scored offline
 add_subdirectory(sanitize) # sanitizer exceptions for third-party code
 add_subdirectory(fuzz)     # libFuzzer targets (HEADCAL_FUZZ=ON only)
+add_subdirectory(export)   # headcal export against SciPy, headcal replay of a demo calibration
 
 # The core depends on no deliverable (CMakeLists.txt, "The architecture").
 add_test(NAME core_layers

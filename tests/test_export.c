@@ -99,8 +99,9 @@ START_TEST(rotation_round_trips)
 				rot_eq(R, R2, 1e-9);
 				hc_rot_to_quat(R, q);
 				ck_assert(q[0] >= 0);
-				ck_assert_double_eq_tol(
-				    q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3], 1, 1e-14);
+				ck_assert_double_eq_tol(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] +
+							    q[3] * q[3],
+							1, 1e-14);
 				hc_rot_from_quat(q, R2);
 				rot_eq(R, R2, 1e-12);
 				hc_rot_to_rotvec(R, v);
@@ -236,7 +237,8 @@ START_TEST(formats_parse_back)
 
 	s = written(HC_EXPORT_ABB, &c, &fr);
 	bd = body(s, "!");
-	ck_assert_int_eq(sscanf(bd, "PERS tooldata tHeadcal:=[TRUE,[[%lf,%lf,%lf],[%lf,%lf,%lf,%lf]]",
+	ck_assert_int_eq(sscanf(bd,
+				"PERS tooldata tHeadcal:=[TRUE,[[%lf,%lf,%lf],[%lf,%lf,%lf,%lf]]",
 				&x, &y, &z, &q[0], &q[1], &q[2], &q[3]),
 			 7);
 	ck_assert_double_eq_tol(z, 87.5, 1e-6);
@@ -245,9 +247,8 @@ START_TEST(formats_parse_back)
 
 	s = written(HC_EXPORT_UR, &c, &fr);
 	bd = body(s, "#");
-	ck_assert_int_eq(sscanf(bd, "p[%lf, %lf, %lf, %lf, %lf, %lf]", &x, &y, &z, &v[0], &v[1],
-				&v[2]),
-			 6);
+	ck_assert_int_eq(
+	    sscanf(bd, "p[%lf, %lf, %lf, %lf, %lf, %lf]", &x, &y, &z, &v[0], &v[1], &v[2]), 6);
 	ck_assert_double_eq_tol(x, 0.00401974, 1e-9);
 	{
 		double th = sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]), h = th / 2;
@@ -260,9 +261,9 @@ START_TEST(formats_parse_back)
 	ck_assert_ptr_nonnull(strstr(s, "<!-- headcal tool frame"));
 	bd = strstr(s, "<origin xyz=\"");
 	ck_assert_ptr_nonnull(bd);
-	ck_assert_int_eq(sscanf(bd, "<origin xyz=\"%lf %lf %lf\" rpy=\"%lf %lf %lf\"", &x, &y, &z,
-				&a, &b, &cc),
-			 6);
+	ck_assert_int_eq(
+	    sscanf(bd, "<origin xyz=\"%lf %lf %lf\" rpy=\"%lf %lf %lf\"", &x, &y, &z, &a, &b, &cc),
+	    6);
 	ck_assert_double_eq_tol(a, 10 * DEG, 1e-9);
 	ck_assert_double_eq_tol(cc, 30 * DEG, 1e-9);
 	ck_assert_ptr_nonnull(strstr(s, "<parent link=\"flange\"/>"));
@@ -270,9 +271,9 @@ START_TEST(formats_parse_back)
 	s = written(HC_EXPORT_ROS, &c, &fr);
 	bd = strstr(s, "rotation: {");
 	ck_assert_ptr_nonnull(bd);
-	ck_assert_int_eq(sscanf(bd, "rotation: {x: %lf, y: %lf, z: %lf, w: %lf}", &q[1], &q[2],
-				&q[3], &q[0]),
-			 4);
+	ck_assert_int_eq(
+	    sscanf(bd, "rotation: {x: %lf, y: %lf, z: %lf, w: %lf}", &q[1], &q[2], &q[3], &q[0]),
+	    4);
 	hc_rot_from_quat(q, R);
 	rot_eq(R, fr.R, 1e-8);
 

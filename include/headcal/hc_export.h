@@ -59,8 +59,8 @@ struct hc_export_frame {
 
 /* The tool frame from the end-link head offset t (tx, ty calibrated, tz nominal), the
  * covariance of (tx, ty) (var tx, cov, var ty; NAN entries: not known) and the mapping. */
-void hc_export_frame_make(const struct hc_export_cfg *cfg, const double t[3],
-			  const double t_cov[3], struct hc_export_frame *out);
+void hc_export_frame_make(const struct hc_export_cfg *cfg, const double t[3], const double t_cov[3],
+			  struct hc_export_frame *out);
 
 enum hc_export_format {
 	HC_EXPORT_KUKA = 0,

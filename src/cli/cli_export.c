@@ -89,10 +89,11 @@ int hc_cli_export(int argc, char **argv)
 		case 'f':
 			fmt = hc_export_format_parse(optarg);
 			if (fmt < 0) {
-				fprintf(stderr,
-					"headcal export: unknown format '%s' (kuka, abb, fanuc, ur, "
-					"urdf, ros, json)\n",
-					optarg);
+				fprintf(
+				    stderr,
+				    "headcal export: unknown format '%s' (kuka, abb, fanuc, ur, "
+				    "urdf, ros, json)\n",
+				    optarg);
 				return HC_EXIT_USAGE;
 			}
 			break;

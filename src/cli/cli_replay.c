@@ -95,9 +95,8 @@ static struct json_object *as_json(struct json_object *result, const struct hc_r
 		struct json_object *e = json_object_new_object();
 		double d = diff(&q[i]);
 		json_object_object_add(e, "name", json_object_new_string(q[i].name));
-		json_object_object_add(e, "stored",
-				       isfinite(q[i].old_v) ? json_object_new_double(q[i].old_v)
-							    : NULL);
+		json_object_object_add(
+		    e, "stored", isfinite(q[i].old_v) ? json_object_new_double(q[i].old_v) : NULL);
 		json_object_object_add(e, "replayed",
 				       isfinite(q[i].new_v) ? json_object_new_double(q[i].new_v)
 							    : NULL);
@@ -137,8 +136,7 @@ static int replay_one(struct json_object *result, const struct hc_config *cfg,
 		struct json_object *doc =
 		    hc_replay_document(result, &rp, str(result, "id"), cfg->path, now_us());
 		if (!doc || hc_store_save(store, doc, now_us(), id, sizeof(id), &err) < 0) {
-			fprintf(stderr, "headcal replay: %s\n",
-				doc ? err.msg : "out of memory");
+			fprintf(stderr, "headcal replay: %s\n", doc ? err.msg : "out of memory");
 			json_object_put(doc);
 			return HC_EXIT_FAIL;
 		}
@@ -213,12 +211,10 @@ static struct json_object *read_json_file(const char *path)
 
 int hc_cli_replay(int argc, char **argv)
 {
-	static const struct option longopts[] = {{"config", required_argument, NULL, 'c'},
-						 {"state-dir", required_argument, NULL, 's'},
-						 {"json", no_argument, NULL, 'j'},
-						 {"store", no_argument, NULL, 'S'},
-						 {"help", no_argument, NULL, 'h'},
-						 {NULL, 0, NULL, 0}};
+	static const struct option longopts[] = {
+	    {"config", required_argument, NULL, 'c'}, {"state-dir", required_argument, NULL, 's'},
+	    {"json", no_argument, NULL, 'j'},	      {"store", no_argument, NULL, 'S'},
+	    {"help", no_argument, NULL, 'h'},	      {NULL, 0, NULL, 0}};
 	static struct hc_config cfg;
 	struct opts op = {0};
 	struct hc_store *store = NULL;
@@ -287,9 +283,9 @@ int hc_cli_replay(int argc, char **argv)
 					    ? json_object_array_get_idx(json_out, 0)
 					    : json_out;
 		if (json_object_array_length(json_out) > 0)
-			printf("%s\n", json_object_to_json_string_ext(
-					   o, JSON_C_TO_STRING_PRETTY |
-						  JSON_C_TO_STRING_NOSLASHESCAPE));
+			printf("%s\n",
+			       json_object_to_json_string_ext(
+				   o, JSON_C_TO_STRING_PRETTY | JSON_C_TO_STRING_NOSLASHESCAPE));
 	}
 	json_object_put(json_out);
 	json_object_put(result);
