@@ -23,9 +23,12 @@ struct json_object *hc_axis_plan_json(const struct hc_robot *r, const struct hc_
 void hc_axis_plan_print(FILE *out, const struct hc_robot *r, const struct hc_planner_cfg *cfg,
 			const struct hc_axis_plan *p);
 
-/* Plot the error along each planned axis (both elbow branches, admissible stretches marked,
- * optimum, worst point and zeros annotated) to a PNG or SVG chosen by the file's extension.
- * SCARA robots. 0 or a negative errno with err set. */
+/* Plot the error along each planned axis to a PNG or SVG chosen by the file's extension: a
+ * SCARA's two elbow branches (elbow -1 dashed over elbow +1, and a note where they coincide),
+ * a chain's branches through the optimum, its equivalent stations and the worst point (traced
+ * with hc_chain_station); admissible stretches thick, the rest thin grey, optimum, worst point
+ * and analytic zeros labelled inside the box, the legend above it. 0 or a negative errno with
+ * err set. */
 int hc_plan_plot(const char *path, const struct hc_robot *r, const struct hc_planner_cfg *cfg,
 		 const struct hc_axis_plan *plans, int nplans, struct hc_error *err);
 
