@@ -187,9 +187,14 @@ static void sigma_text(const struct style *st, const struct hc_export_frame *fr,
 	int i;
 
 	buf[0] = '\0';
-	for (i = 0; i < 3 && n < len; i++)
-		n += (size_t)snprintf(buf + n, len - n, "%s%c %.4g %s", i ? ", " : "", xyz[i],
-				      fr->sigma[i] * st->len, st->unit);
+	for (i = 0; i < 3 && n < len; i++) {
+		if (fr->sigma[i] > 0)
+			n += (size_t)snprintf(buf + n, len - n, "%s%c %.4g %s", i ? ", " : "",
+					      xyz[i], fr->sigma[i] * st->len, st->unit);
+		else
+			n += (size_t)snprintf(buf + n, len - n, "%s%c not calibrated",
+					      i ? ", " : "", xyz[i]);
+	}
 	if (n < len)
 		snprintf(buf + n, len - n,
 			 " (tx, ty calibrated; [tool] z_m and the orientation are nominal, "
@@ -268,21 +273,35 @@ static int write_json(FILE *out, const struct hc_export_cfg *cfg, const struct h
 	return rc;
 }
 
+/* Below what the text format prints: 0, so that no "-0.000000" appears. */
+static void tidy(double *v, int n, double tiny)
+{
+	int i;
+
+	for (i = 0; i < n; i++)
+		if (fabs(v[i]) < tiny)
+			v[i] = 0.0;
+}
+
 int hc_export_write(FILE *out, enum hc_export_format f, const struct hc_export_cfg *cfg,
 		    const struct hc_export_meta *m, const struct hc_export_frame *fr)
 {
 	int n = m->tool_number > 0 ? m->tool_number : cfg->tool_number;
 	const char *name = m->name ? m->name : cfg->tool_name;
-	const double *p = fr->p;
-	double rpy[3], q[4], v[3], mm = 1e3;
+	double rpy[3], q[4], v[3], p[3], mm = 1e3;
 
 	if ((unsigned)f >= HC_EXPORT_COUNT)
 		return -EINVAL;
 	if (f == HC_EXPORT_JSON)
 		return write_json(out, cfg, m, fr);
+	memcpy(p, fr->p, sizeof(p));
 	hc_rot_to_rpy(fr->R, rpy);
 	hc_rot_to_quat(fr->R, q);
 	hc_rot_to_rotvec(fr->R, v);
+	tidy(p, 3, 5e-13);
+	tidy(rpy, 3, 5e-13);
+	tidy(q, 4, 5e-13);
+	tidy(v, 3, 5e-13);
 	header(out, f, m, fr);
 	switch (f) {
 	case HC_EXPORT_KUKA:

@@ -68,6 +68,29 @@ describes each.
 *show* [_ID_|*latest*]
 	Show one stored calibration.
 
+*export* [*--config* _FILE_] [*--state-dir* _D_] *--format* _FORMAT_ [*--tool* _N_] [*--name* _NAME_] _ID_|*latest*
+	Write a stored calibration's tool frame (the calibrated head offset, with the nominal
+	*[tool] z\_m* and orientation) in one controller's flange frame and convention, to
+	stdout. _FORMAT_: *kuka* (*$TOOL\_DATA[*_N_*]*, mm, deg, A about z, B about y, C about
+	x), *abb* (a *PERS tooldata*, mm, quaternion q1 = w), *fanuc* (*UTOOL[*_N_*]* X Y Z W P
+	R, mm, deg, fixed axes), *ur* (*p[x, y, z, rx, ry, rz]*, m, rotation vector), *urdf* (a
+	fixed joint, m, rpy), *ros* (a static transform in YAML, m, quaternion x y z w) or
+	*json*. Every output opens with a comment in its own syntax naming the calibration id,
+	the robot, the date, the units and convention and the 1 sigma of each coordinate. The
+	mapping from the end-link frame to the flange frame is the config's *[export]* section
+	(_docs/export.md_); without *--config* the default config is read when it exists, else
+	the identity is used. Exit status 3 when the result did not solve the head offset.
+
+*replay* [*--config* _FILE_] [*--state-dir* _D_] [*--json*] [*--store*] _ID_|*latest*|_RESULT.json_|_LOG.lcm_
+	Re-solve a calibration from the readings it recorded, with this config's sensor
+	decoding (*scale*, *offset\_m*, *direction*), kinematics and joint errors, by the
+	daemon's own evaluation; print every stored quantity beside the replayed one and their
+	difference (*--json*: as JSON). With the config the result was made with the two agree
+	to 1e-12. A result is never changed: *--store* saves the replay as a new result with
+	*replay\_of* naming the old one. From an *lcm-logger* log every *result\_t* message is
+	replayed; a log keeps raw counts rounded to a count and only each axis's first joint
+	angles, so a replay of a log agrees only to that rounding.
+
 *sim* *--config* _FILE_
 	Run a simulated cell (encoders on CAN, sensors on Modbus TCP, a controller on LCM).
 

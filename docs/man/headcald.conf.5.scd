@@ -55,6 +55,40 @@ end link); with *dh* kinematics every joint is described.
 	The nominal head offset in the end-link frame, in metres (default 0). The calibration
 	measures the true *x* and *y*.
 
+*roll\_deg*, *pitch\_deg*, *yaw\_deg*
+	The tool frame's orientation in the end-link frame, in degrees (default 0): about the
+	fixed x, then y, then z axis (R = Rz(yaw) Ry(pitch) Rx(roll)). Nominal: only
+	*headcal export* uses it.
+
+# [export]
+
+What *headcal export* needs to write the tool frame in a controller's flange frame
+(_docs/export.md_). The flange frame is given in the end-link frame that the encoders and
+the kinematic model define.
+
+*flange\_x\_m*, *flange\_y\_m*, *flange\_z\_m*
+	The flange frame's origin in the end-link frame, m (default 0).
+
+*flange\_roll\_deg*, *flange\_pitch\_deg*, *flange\_yaw\_deg*
+	The flange frame's axes in the end-link frame, degrees, as in *[tool]* (default 0: the
+	identity). A flange whose z points against the end-link z is *flange\_roll\_deg = 180*;
+	a flange turned about the end-link axis is *flange\_yaw\_deg*.
+
+*tool\_number* = _N_
+	The _N_ of *$TOOL\_DATA[*_N_*]* (kuka) and *UTOOL[*_N_*]* (fanuc), 1 to 99 (default 1);
+	*--tool* overrides it.
+
+*tool\_name* = _NAME_
+	The ABB tooldata and URDF joint name, an identifier (default *tHeadcal*); *--name*
+	overrides it.
+
+*parent\_frame*, *child\_frame* = _NAME_
+	The URDF links and the ROS frame ids (defaults *flange* and *headcal\_tool*).
+
+*mass\_kg*, *cog\_x\_m*, *cog\_y\_m*, *cog\_z\_m*
+	ABB's load data: the tool's mass (default 0.1 kg; it must be above 0) and centre of
+	gravity in the flange frame (default 0).
+
 # [planner]
 
 *metric* = *patent* | *worst* | *rms*
