@@ -437,8 +437,11 @@ struct json_object *hc_replay_document(struct json_object *result, const struct 
 	json_object_object_add(doc, "replay_of", json_object_new_string(replay_of));
 	json_object_object_add(doc, "replay_config", json_object_new_string(config_path));
 	off = get(doc, "offset");
-	if (off)
-		json_object_object_add(off, "solved", json_object_new_boolean(rp->res.t_solved));
+	if (!off || !json_object_is_type(off, json_type_object)) {
+		off = json_object_new_object();
+		json_object_object_add(doc, "offset", off);
+	}
+	json_object_object_add(off, "solved", json_object_new_boolean(rp->res.t_solved));
 	for (k = 0; k < N(top_q); k++)
 		set_num(off, top_q[k].key, value(rp, &top_q[k], -1));
 	for (k = 0; k < N(res_q); k++)

@@ -10,7 +10,8 @@ set(HEADCAL_CORE_SUITES
 # Against the simulated cell or its encoder node (the CANopen master, the acquisition thread).
 set(HEADCAL_SIM_SUITES test_sim test_sim_cell test_canopen test_acq)
 # Through the CLI's subcommands too (plan and map, accuracy).
-set(HEADCAL_CLI_SUITES test_cli_plan test_accuracy)
+set(HEADCAL_CLI_SUITES test_cli_plan test_accuracy
+    test_replay)
 
 function(headcal_unit_suite name)
   add_executable(${name} ${name}.c)

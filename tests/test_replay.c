@@ -1,0 +1,294 @@
+/* headcal replay's core (src/hc_replay.h) on a record made from the measurement model with a
+ * known head offset and registration (hc_eval.h): the offset and the sensor zeros recovered,
+ * a changed sensor decoding applied from the recorded one, the replayed document, and an
+ * lcm-logger log of the result message replayed through `headcal replay`. */
+#include <check.h>
+#include <errno.h>
+#include <lcm/eventlog.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include <headcal/hc_config.h>
+#include <headcal/hc_kin.h>
+#include "hc_cli.h"
+#include "hc_replay.h"
+#include <lcmtypes/headcal_result_t.h>
+
+#define DEG (M_PI / 180.0)
+
+static const double T[2] = {0.004019, 0.002470}, Z[2] = {0.4995424, 0.4995441};
+static struct hc_config cfg;
+static char conf[4096];
+
+static void load(void)
+{
+	struct hc_error err;
+	const char *src = getenv("HEADCAL_SOURCE_DIR");
+
+	snprintf(conf, sizeof(conf), "%s/examples/cell.conf", src ? src : "..");
+	hc_error_clear(&err);
+	ck_assert_msg(hc_config_load(conf, &cfg, &err) == 0, "%s", err.msg);
+}
+
+static struct json_object *jq(const double *q)
+{
+	struct json_object *o = json_object_new_object();
+	int j;
+
+	for (j = 0; j < cfg.robot.n_joints; j++)
+		json_object_object_add(o, cfg.robot.joint[j].name, json_object_new_double(q[j]));
+	return o;
+}
+
+/* Readings from the model u = A + (R(theta) t)_a - z_a, two pairs per axis, each turn a little
+ * off pi and the arm a little off between the two readings. */
+static struct json_object *record(double q_out[2][2][2][HC_MAX_JOINTS])
+{
+	static const double q23[2][2] = {{-2.0, 5.0}, {88.0, 5.0}};
+	struct json_object *o = json_object_new_object(), *axes = json_object_new_array();
+	int a, k, s;
+
+	json_object_object_add(o, "id", json_object_new_string("20261217T101010Z-000"));
+	json_object_object_add(o, "robot", json_object_new_string("cell1"));
+	json_object_object_add(o, "mode", json_object_new_string("hold"));
+	for (a = 0; a < 2; a++) {
+		struct json_object *ao = json_object_new_object(), *rd = json_object_new_array();
+		json_object_object_add(ao, "axis", json_object_new_string(a ? "y" : "x"));
+		json_object_object_add(ao, "sensor", json_object_new_string(a ? "gauge_y" : "gauge_x"));
+		json_object_object_add(ao, "sensor_scale", json_object_new_double(1e-7));
+		json_object_object_add(ao, "sensor_offset_m", json_object_new_double(-0.006));
+		json_object_object_add(ao, "sensor_direction", json_object_new_int(1));
+		for (k = 0; k < 2; k++) {
+			struct json_object *p = json_object_new_object();
+			for (s = 0; s < 2; s++) {
+				double *q = q_out[a][k][s], f[3], th, u;
+				char key[8];
+				memset(q, 0, sizeof(double) * HC_MAX_JOINTS);
+				q[1] = q23[a][0] * DEG + (s ? 3e-8 : 0) + k * 1e-8;
+				q[2] = q23[a][1] * DEG - (s ? 2e-8 : 0);
+				q[3] = -(q23[a][0] + q23[a][1]) * DEG + (s ? M_PI + 0.002 : 0);
+				hc_robot_flange(&cfg.robot, q, f);
+				th = hc_replay_end_angle(&cfg.robot, q);
+				u = f[a] +
+				    (a ? T[0] * sin(th) + T[1] * cos(th) : T[0] * cos(th) - T[1] * sin(th)) -
+				    Z[a];
+				snprintf(key, sizeof(key), "u%d_m", s + 1);
+				json_object_object_add(p, key, json_object_new_double(u));
+				snprintf(key, sizeof(key), "q%d", s + 1);
+				json_object_object_add(p, key, jq(q));
+			}
+			json_object_array_add(rd, p);
+		}
+		json_object_object_add(ao, "readings", rd);
+		json_object_array_add(axes, ao);
+	}
+	json_object_object_add(o, "axes", axes);
+	return o;
+}
+
+START_TEST(recovers_the_model)
+{
+	static struct hc_replay rp;
+	static double q[2][2][2][HC_MAX_JOINTS];
+	struct hc_replay_quantity qs[HC_REPLAY_MAX_QUANTITIES];
+	struct json_object *o, *doc;
+	struct hc_error err;
+	int n;
+
+	load();
+	o = record(q);
+	hc_error_clear(&err);
+	ck_assert_msg(hc_replay_run(o, &cfg, &rp, &err) == 0, "%s", err.msg);
+	ck_assert_double_eq_tol(rp.res.t[0], T[0], 1e-12);
+	ck_assert_double_eq_tol(rp.res.t[1], T[1], 1e-12);
+	ck_assert_double_eq_tol(rp.res.axis[0].sensor_zero.mean, Z[0], 1e-12);
+	ck_assert_double_eq_tol(rp.res.axis[1].sensor_zero.mean, Z[1], 1e-12);
+	ck_assert(!rp.redecoded[0] && !rp.redecoded[1]);
+	ck_assert_str_eq(rp.note, "");
+	n = hc_replay_compare(o, &rp, qs, HC_REPLAY_MAX_QUANTITIES);
+	ck_assert_int_ge(n, 30);
+	ck_assert_str_eq(qs[0].name, "offset.tx_m");
+	ck_assert(isnan(qs[0].old_v)); /* the record keeps no tx: old values are absent */
+
+	/* the replayed document: the values and the marks, no id */
+	doc = hc_replay_document(o, &rp, "20261217T101010Z-000", conf, 42);
+	ck_assert_ptr_nonnull(doc);
+	ck_assert(!json_object_object_get_ex(doc, "id", NULL));
+	ck_assert_str_eq(json_object_get_string(json_object_object_get(doc, "replay_of")),
+			 "20261217T101010Z-000");
+	ck_assert_double_eq(
+	    json_object_get_double(json_object_object_get(json_object_object_get(doc, "offset"),
+							  "tx_m")),
+	    rp.res.t[0]);
+	/* replaying the document gives the document */
+	{
+		static struct hc_replay rp2;
+		ck_assert(hc_replay_run(doc, &cfg, &rp2, &err) == 0);
+		n = hc_replay_compare(doc, &rp2, qs, HC_REPLAY_MAX_QUANTITIES);
+		while (n-- > 0)
+			ck_assert_msg(isnan(qs[n].old_v) ? isnan(qs[n].new_v)
+							 : fabs(qs[n].new_v - qs[n].old_v) <= 1e-12,
+				      "%s: %g vs %g", qs[n].name, qs[n].old_v, qs[n].new_v);
+	}
+	json_object_put(doc);
+
+	/* recorded with another decoding (scale 1.25e-7, direction -1): decoded again */
+	{
+		struct json_object *ax = json_object_array_get_idx(json_object_object_get(o, "axes"), 0);
+		static struct hc_replay rp3;
+		json_object_object_add(ax, "sensor_scale", json_object_new_double(1.25e-7));
+		json_object_object_add(ax, "sensor_direction", json_object_new_int(-1));
+		ck_assert(hc_replay_run(o, &cfg, &rp3, &err) == 0);
+		ck_assert(rp3.redecoded[0] && !rp3.redecoded[1]);
+		ck_assert_double_eq_tol(rp3.scale_ratio[0], 0.8, 1e-15);
+		/* u' = d'((d u - off) / s * s' + off): the x half-difference is -0.8 times */
+		ck_assert_double_eq_tol(rp3.res.axis[0].half_diff.mean,
+					-0.8 * rp.res.axis[0].half_diff.mean, 1e-15);
+	}
+	json_object_put(o);
+}
+END_TEST
+
+START_TEST(refuses_what_is_missing)
+{
+	static struct hc_replay rp;
+	static double q[2][2][2][HC_MAX_JOINTS];
+	struct json_object *o;
+	struct hc_error err;
+
+	load();
+	o = json_object_new_object();
+	hc_error_clear(&err);
+	ck_assert_int_eq(hc_replay_run(o, &cfg, &rp, &err), -EINVAL);
+	json_object_put(o);
+	o = record(q);
+	json_object_object_del(json_object_array_get_idx(
+				   json_object_object_get(json_object_array_get_idx(
+							      json_object_object_get(o, "axes"), 1),
+							  "readings"),
+				   0),
+			       "q2");
+	hc_error_clear(&err);
+	ck_assert_int_eq(hc_replay_run(o, &cfg, &rp, &err), -EINVAL);
+	ck_assert_ptr_nonnull(strstr(err.msg, "axis y pair 1"));
+	json_object_put(o);
+}
+END_TEST
+
+START_TEST(lcm_log)
+{
+	static double q[2][2][2][HC_MAX_JOINTS];
+	static struct hc_replay rp;
+	struct json_object *o, *from;
+	headcal_result_axis_t axes[2];
+	headcal_result_t msg;
+	double s1[2][2], s2[2][2], th1[2][2], th2[2][2];
+	int64_t r1[2][2], r2[2][2];
+	char *names[4] = {"q1", "q2", "q3", "q4"};
+	char path[] = "/tmp/test-replay-XXXXXX";
+	lcm_eventlog_t *log;
+	lcm_eventlog_event_t ev;
+	struct hc_error err;
+	int a, k, len, fd, rc;
+	void *buf;
+
+	load();
+	o = record(q);
+	memset(&msg, 0, sizeof(msg));
+	msg.robot = "cell1";
+	msg.id = "20261217T101010Z-000";
+	msg.mode = HEADCAL_RESULT_T_MODE_HOLD;
+	msg.message = "";
+	msg.frame_note = "";
+	msg.requested_by = "";
+	msg.num_axes = 2;
+	msg.axes = axes;
+	for (a = 0; a < 2; a++) {
+		struct json_object *rd = json_object_object_get(
+		    json_object_array_get_idx(json_object_object_get(o, "axes"), (size_t)a),
+		    "readings");
+		memset(&axes[a], 0, sizeof(axes[a]));
+		axes[a].axis = (int8_t)a;
+		axes[a].sensor_id = a ? "gauge_y" : "gauge_x";
+		axes[a].num_joints = 4;
+		axes[a].joint_name = names;
+		axes[a].q = q[a][0][0];
+		axes[a].num_repeats = 2;
+		for (k = 0; k < 2; k++) {
+			struct json_object *p = json_object_array_get_idx(rd, (size_t)k);
+			s1[a][k] = json_object_get_double(json_object_object_get(p, "u1_m"));
+			s2[a][k] = json_object_get_double(json_object_object_get(p, "u2_m"));
+			r1[a][k] = llround((s1[a][k] + 0.006) / 1e-7);
+			r2[a][k] = llround((s2[a][k] + 0.006) / 1e-7);
+			th1[a][k] = hc_replay_end_angle(&cfg.robot, q[a][k][0]);
+			th2[a][k] = hc_replay_end_angle(&cfg.robot, q[a][k][1]);
+		}
+		axes[a].s1 = s1[a], axes[a].s2 = s2[a], axes[a].raw1 = r1[a], axes[a].raw2 = r2[a];
+		axes[a].theta1 = th1[a], axes[a].theta2 = th2[a];
+	}
+	len = headcal_result_t_encoded_size(&msg);
+	buf = malloc((size_t)len);
+	ck_assert_int_eq(headcal_result_t_encode(buf, 0, len, &msg), len);
+	fd = mkstemp(path);
+	ck_assert_int_ge(fd, 0);
+	close(fd);
+	log = lcm_eventlog_create(path, "w");
+	ck_assert_ptr_nonnull(log);
+	memset(&ev, 0, sizeof(ev));
+	ev.channel = "HEADCAL_CELL1_RESULT";
+	ev.channellen = (int32_t)strlen(ev.channel);
+	ev.data = buf;
+	ev.datalen = len;
+	ck_assert_int_eq(lcm_eventlog_write_event(log, &ev), 0);
+	ev.channel = "HEADCAL_CELL1_STATUS"; /* other messages are passed over */
+	ev.channellen = (int32_t)strlen(ev.channel);
+	ck_assert_int_eq(lcm_eventlog_write_event(log, &ev), 0);
+	lcm_eventlog_destroy(log);
+
+	/* the message's record: the raw counts round to 0.1 um, the arm moved 1e-8 rad */
+	from = hc_replay_from_lcm(&msg, &cfg);
+	hc_error_clear(&err);
+	ck_assert_msg(hc_replay_run(from, &cfg, &rp, &err) == 0, "%s", err.msg);
+	ck_assert_double_eq_tol(rp.res.t[0], T[0], 1e-7);
+	ck_assert_double_eq_tol(rp.res.t[1], T[1], 1e-7);
+	ck_assert(rp.redecoded[0] || rp.redecoded[1]);
+	ck_assert_ptr_nonnull(strstr(rp.note, "LCM log"));
+	json_object_put(from);
+
+	/* and through the command */
+	{
+		char *argv[] = {"replay", "--config", conf, "--json", path, NULL};
+		rc = hc_cli_replay(5, argv);
+		ck_assert_int_eq(rc, 0);
+	}
+	{
+		char *argv[] = {"replay", "--config", conf, "/nonexistent/x.lcm", NULL};
+		rc = hc_cli_replay(4, argv);
+		ck_assert_int_eq(rc, HC_EXIT_FAIL);
+	}
+	unlink(path);
+	free(buf);
+	json_object_put(o);
+}
+END_TEST
+
+int main(void)
+{
+	Suite *s = suite_create("replay");
+	TCase *tc = tcase_create("replay");
+	SRunner *sr;
+	int failed;
+
+	tcase_add_test(tc, recovers_the_model);
+	tcase_add_test(tc, refuses_what_is_missing);
+	tcase_add_test(tc, lcm_log);
+	suite_add_tcase(s, tc);
+	sr = srunner_create(s);
+	srunner_run_all(sr, CK_ENV);
+	failed = srunner_ntests_failed(sr);
+	srunner_free(sr);
+	return failed ? EXIT_FAILURE : EXIT_SUCCESS;
+}
