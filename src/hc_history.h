@@ -37,6 +37,8 @@ struct hc_hist_point {
 	char reference[HC_HIST_ID_MAX]; /* a check: the calibration it checked */
 	int passed;			/* a check: its verdict (1, 0); -1 for a calibration */
 	double station[2];		/* m, per axis; NAN when that axis was not measured */
+	int replay;			/* a replay (headcal replay --store) of replay_of */
+	char replay_of[HC_HIST_ID_MAX];
 	int n;
 	struct hc_hist_quantity q[HC_HIST_MAX_Q];
 };

@@ -58,6 +58,11 @@ int hc_hist_point_from_json(struct json_object *r, struct hc_hist_point *p)
 				p->passed = json_object_get_boolean(y);
 		}
 	}
+	if (json_object_object_get_ex(r, "replay_of", &x) &&
+	    json_object_is_type(x, json_type_string)) {
+		p->replay = 1;
+		snprintf(p->replay_of, sizeof(p->replay_of), "%s", json_object_get_string(x));
+	}
 	if (!json_object_object_get_ex(r, "offset", &off) ||
 	    !json_object_object_get_ex(r, "axes", &axes) ||
 	    !json_object_is_type(axes, json_type_array))

@@ -5,11 +5,13 @@ set(HEADCAL_CORE_SUITES
     test_kin_scara test_kin_dh test_plan_scara test_plan_chain test_eval test_config
     test_config_corpus test_daemon_cfg test_sensor_cfg test_sensor_decode test_can_decode
     test_cycle test_store test_log test_lcm_check test_lcmtypes test_link test_control
-    test_clock test_rng)
+    test_clock test_rng
+    test_export)
 # Against the simulated cell or its encoder node (the CANopen master, the acquisition thread).
 set(HEADCAL_SIM_SUITES test_sim test_sim_cell test_canopen test_acq)
 # Through the CLI's subcommands too (plan and map, accuracy).
-set(HEADCAL_CLI_SUITES test_cli_plan test_accuracy test_history)
+set(HEADCAL_CLI_SUITES test_cli_plan test_accuracy
+    test_replay test_history)
 
 function(headcal_unit_suite name)
   add_executable(${name} ${name}.c)
@@ -52,6 +54,7 @@ add_subdirectory(cellvm)   # the packages and the service under systemd in a VM 
 add_subdirectory(systemd)  # the unit, verified and scored offline
 add_subdirectory(sanitize) # sanitizer exceptions for third-party code
 add_subdirectory(fuzz)     # libFuzzer targets (HEADCAL_FUZZ=ON only)
+add_subdirectory(export)   # headcal export against SciPy, headcal replay of a demo calibration
 
 # The core depends on no deliverable (CMakeLists.txt, "The architecture").
 add_test(NAME core_layers

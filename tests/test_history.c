@@ -236,7 +236,8 @@ START_TEST(verify_section)
 END_TEST
 
 /* A state directory: a calibration (the baseline), a check within it, a check whose x
- * registration moved 30 um (drift), and a later calibration within. */
+ * registration moved 30 um (drift), a later calibration within, and a replay of the first
+ * (headcal replay --store: a copy marked replay_of). */
 static void write_store(char *state, size_t len)
 {
 	static const int64_t day = 86400LL * 1000000;
@@ -244,7 +245,7 @@ static void write_store(char *state, size_t len)
 	struct hc_error err;
 	struct hc_store *s;
 	char id[HC_STORE_ID_MAX];
-	struct json_object *o[4];
+	struct json_object *o[5];
 	int i;
 
 	snprintf(state, len, "%s/state", dir);
@@ -255,7 +256,9 @@ static void write_store(char *state, size_t len)
 	o[1] = result("verify", 3, 4.0205e-3, 2.5295e-3, 1e-6, 3.002e-4, -2.001e-4, 2e-6);
 	o[2] = result("verify", 3, 4.0203e-3, 2.5302e-3, 1e-6, 3.300e-4, -2.002e-4, 2e-6);
 	o[3] = result("calibration", 3, 4.0199e-3, 2.5301e-3, 1e-6, 2.999e-4, -1.998e-4, 2e-6);
-	for (i = 0; i < 4; i++) {
+	o[4] = result("calibration", 3, 4.0201e-3, 2.5300e-3, 1e-6, 3.000e-4, -2.000e-4, 2e-6);
+	json_object_object_add(o[4], "replay_of", json_object_new_string("20251212T004000Z-000"));
+	for (i = 0; i < 5; i++) {
 		struct json_object *vf = json_object_new_object();
 		json_object_object_add(o[i], "utime", json_object_new_int64(t0 + i * day));
 		json_object_object_add(vf, "reference", json_object_new_string("x"));
@@ -289,7 +292,7 @@ START_TEST(history_of_a_state_dir)
 	root = json_tokener_parse(out);
 	ck_assert_msg(root != NULL, "not JSON: %s", out);
 	ck_assert(json_object_object_get_ex(root, "results", &x));
-	ck_assert_int_eq(json_object_array_length(x), 4);
+	ck_assert_int_eq(json_object_array_length(x), 5);
 	ck_assert(json_object_object_get_ex(root, "baseline", &x));
 	ck_assert_str_eq(json_object_get_string(x),
 			 json_object_get_string(json_object_object_get(entry(root, 0), "id")));
@@ -321,6 +324,12 @@ START_TEST(history_of_a_state_dir)
 	ck_assert(found);
 	ck_assert_int_eq(json_object_array_length(json_object_object_get(entry(root, 3), "drift")),
 			 0);
+	/* a replay is listed as one, compared like the rest, never the baseline */
+	e = entry(root, 4);
+	ck_assert_str_eq(json_object_get_string(json_object_object_get(e, "kind")), "replay");
+	ck_assert_str_eq(json_object_get_string(json_object_object_get(e, "replay_of")),
+			 "20251212T004000Z-000");
+	ck_assert(!json_object_get_boolean(json_object_object_get(e, "baseline")));
 	json_object_put(root);
 	free(out);
 	free(err);
@@ -339,7 +348,7 @@ START_TEST(history_of_a_state_dir)
 			 0);
 	root = json_tokener_parse(out);
 	ck_assert_ptr_nonnull(root);
-	ck_assert_int_eq(json_object_array_length(json_object_object_get(root, "results")), 2);
+	ck_assert_int_eq(json_object_array_length(json_object_object_get(root, "results")), 3);
 	ck_assert_int_eq(json_object_array_length(json_object_object_get(entry(root, 0), "drift")),
 			 1);
 	json_object_put(root);

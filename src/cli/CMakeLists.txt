@@ -11,6 +11,8 @@ add_library(headcal_cli STATIC
             cli_status.c   # status
             cli_watch.c    # watch
             cli_results.c  # results, show
+            cli_export.c   # export
+            cli_replay.c   # replay
             cli_verify.c   # verify
             cli_history.c) # history
 target_include_directories(headcal_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

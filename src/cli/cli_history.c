@@ -94,7 +94,7 @@ static struct row *load_rows(struct hc_store *s, double limit_m, int *n)
 		if (!o)
 			continue;
 		if (hc_hist_point_from_json(o, &rows[k].p) == 0) {
-			if (base < 0 && !rows[k].p.verify) {
+			if (base < 0 && !rows[k].p.verify && !rows[k].p.replay) {
 				base = k;
 				rows[k].baseline = 1;
 			}
@@ -110,6 +110,12 @@ static struct row *load_rows(struct hc_store *s, double limit_m, int *n)
 		}
 	*n = k;
 	return rows;
+}
+
+/* What the table and the JSON call a result: a replay is not a new measurement. */
+static const char *kind_of(const struct hc_hist_point *p)
+{
+	return p->replay ? "replay" : p->verify ? "verify" : "calibration";
 }
 
 static const struct hc_hist_diff *diff_of(const struct row *r, const char *name)
@@ -161,7 +167,7 @@ static void print_table(const struct row *rows, int n, int from, double limit_m)
 		const struct row *r = &rows[i];
 		char date[32], cell[64];
 		utc(r->p.utime, date, sizeof(date));
-		printf("%-21s %-11s %-20s", r->p.id, r->p.verify ? "verify" : "calibration", date);
+		printf("%-21s %-11s %-20s", r->p.id, kind_of(&r->p), date);
 		for (q = 0; q < NORDER; q++) {
 			const struct hc_hist_quantity *x;
 			const struct hc_hist_diff *d;
@@ -205,8 +211,10 @@ static void print_json(const struct row *rows, int n, int from, double limit_m)
 		json_object_object_add(e, "id", json_object_new_string(r->p.id));
 		json_object_object_add(e, "utime", json_object_new_int64(r->p.utime));
 		json_object_object_add(e, "date", json_object_new_string(date));
-		json_object_object_add(
-		    e, "kind", json_object_new_string(r->p.verify ? "verify" : "calibration"));
+		json_object_object_add(e, "kind", json_object_new_string(kind_of(&r->p)));
+		if (r->p.replay)
+			json_object_object_add(e, "replay_of",
+					       json_object_new_string(r->p.replay_of));
 		if (r->p.verify) {
 			json_object_object_add(e, "reference",
 					       json_object_new_string(r->p.reference));

@@ -41,6 +41,9 @@ int hc_cli_show(int argc, char **argv);
 int hc_cli_sim(int argc, char **argv);
 int hc_cli_demo(int argc, char **argv);
 int hc_cli_keygen(int argc, char **argv);
+/* headcal export and headcal replay: a stored result into a controller, and re-solved. */
+int hc_cli_export(int argc, char **argv);
+int hc_cli_replay(int argc, char **argv);
 /* headcal verify: a short check of the last calibration; headcal history: results over time. */
 int hc_cli_verify(int argc, char **argv);
 int hc_cli_history(int argc, char **argv);

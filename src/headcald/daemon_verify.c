@@ -54,14 +54,16 @@ static int load_point(struct hcd *d, const char *id, struct hc_hist_point *p, in
 	return rc;
 }
 
-/* The newest (newest != 0) or the oldest full calibration of the n entries e. */
+/* The newest (newest != 0) or the oldest full calibration of the n entries e: a measurement,
+ * not a check, nor a replay of one (headcal replay --store: the same readings again). */
 static int find_calibration(struct hcd *d, const struct hc_store_entry *e, int n, int newest,
 			    struct hc_hist_point *p, int *mode)
 {
 	int i;
 
 	for (i = 0; i < n; i++)
-		if (load_point(d, e[newest ? n - 1 - i : i].id, p, mode) == 0 && !p->verify)
+		if (load_point(d, e[newest ? n - 1 - i : i].id, p, mode) == 0 && !p->verify &&
+		    !p->replay)
 			return 0;
 	return -ENOENT;
 }
