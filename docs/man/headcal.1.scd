@@ -121,8 +121,8 @@ describes each.
 	(*drift*) say the same of the newest result. *--since* _DATE_ (UTC: _YYYY-MM-DD_ or
 	_YYYY-MM-DDTHH:MM[:SS]Z_) leaves out older results, not the first calibration's limits.
 	*--json* prints an object: _baseline_ (the first calibration's id), _limit_m_ (null:
-	sigma-based) and _results_, each with _id_, _utime_, _date_, _kind_, _baseline_, (for
-	a check) _reference_ and _passed_, _quantities_ (_name_, _value_m_, _sigma_m_, _lower_m_,
+	sigma-based) and _results_, each with _id_, _utime_, _date_, _kind_ (_calibration_,
+	_verify_, or _replay_ with _replay_of_), _baseline_, (for a check) _reference_ and _passed_, _quantities_ (_name_, _value_m_, _sigma_m_, _lower_m_,
 	_upper_m_, _within_) and _drift_ (the names outside the limits). *--plot* draws each
 	quantity's deviation from the first calibration over time with 1 sigma error bars and
 	the control limits (.png or .svg).
