@@ -76,27 +76,115 @@ static double encoder_lsb(const struct hc_accuracy_cfg *m)
 	return m->encoder_bits > 0 ? 2 * M_PI / ldexp(1.0, m->encoder_bits) : 0.0;
 }
 
-/* A fresh per-move error on q2, q3, q4 (q1, the z slide, is not modelled). */
-static void draw_move(struct rng *g, const struct hc_accuracy_cfg *m, double e[4])
+/* --- The robot, either kind. A SCARA models q2, q3, q4 (q1, the z slide, carries no error);
+ * a DH chain every joint. Joint vectors are HC_MAX_JOINTS long. --- */
+
+#define NJ HC_MAX_JOINTS
+
+static int is_chain(const struct hc_robot *r)
 {
-	e[HC_Q1] = 0;
-	e[HC_Q2] = m->move_sigma[0] * rng_gauss(g);
-	e[HC_Q3] = m->move_sigma[1] * rng_gauss(g);
-	e[HC_Q4] = m->move_sigma[2] * rng_gauss(g);
+	return r->kind == HC_KIN_DH;
+}
+
+/* Does the model give joint j errors (per-move, offsets, quantisation)? */
+static int modelled(const struct hc_robot *r, int j)
+{
+	return is_chain(r) ? j < r->n_joints : j >= HC_Q2 && j <= HC_Q4;
+}
+
+/* 1 sigma of joint j's per-move error. */
+static double joint_sigma(const struct hc_robot *r, const struct hc_accuracy_cfg *m, int j)
+{
+	if (!is_chain(r))
+		return j >= HC_Q2 && j <= HC_Q4 ? m->move_sigma[j - HC_Q2] : 0.0;
+	if (j >= r->n_joints)
+		return 0.0;
+	if (m->move_chain_set && r->joint[j].type == HC_JOINT_REVOLUTE)
+		return m->move_chain;
+	return r->joint[j].error;
+}
+
+/* The end link's joint (the one that turns). */
+static int last_joint(const struct hc_robot *r)
+{
+	return is_chain(r) ? r->n_joints - 1 : HC_Q4;
+}
+
+/* The end-link angle as the daemon reads it from the encoders: SCARA q2 + q3 + q4; a chain,
+ * the last frame's x axis against base x. */
+static double end_angle(const struct hc_robot *r, const double *q)
+{
+	double T[16];
+
+	if (!is_chain(r))
+		return q[HC_Q2] + q[HC_Q3] + q[HC_Q4];
+	hc_dh_fk(r, q, T);
+	return atan2(T[1], T[0]);
+}
+
+/* +1 when the end link's axis points up at q (a SCARA's always does), -1 when down: then the
+ * head's offset in the base plane is R(theta) (tx, -ty) and the evaluation, whose model is
+ * R(theta) t, solves for (tx, -ty), as the daemon handles it. */
+static int handedness(const struct hc_robot *r, const double *q)
+{
+	double T[16];
+
+	if (!is_chain(r))
+		return 1;
+	hc_dh_fk(r, q, T);
+	return T[10] < 0 ? -1 : 1;
+}
+
+/* Head point in the base frame. */
+static void head_of(const struct hc_robot *r, const double *q, double p[3])
+{
+	double T[16];
+	const double *t = r->tool;
+	int i;
+
+	if (!is_chain(r)) {
+		hc_scara_head(r, q, p);
+		return;
+	}
+	hc_dh_fk(r, q, T);
+	for (i = 0; i < 3; i++)
+		p[i] = T[12 + i] + T[i] * t[0] + T[4 + i] * t[1] + T[8 + i] * t[2];
+}
+
+/* End-link axis point (the flange) in the base frame: x, y (and z for a chain). */
+static void axis_of(const struct hc_robot *r, const double *q, double p[3])
+{
+	if (!is_chain(r)) {
+		hc_scara_axis(r, q, p);
+		p[2] = q[HC_Q1];
+		return;
+	}
+	hc_robot_flange(r, q, p);
+}
+
+/* A fresh per-move error on every modelled joint. */
+static void draw_move(struct rng *g, const struct hc_robot *r, const struct hc_accuracy_cfg *m,
+		      double e[NJ])
+{
+	int j;
+
+	for (j = 0; j < NJ; j++)
+		e[j] = modelled(r, j) ? joint_sigma(r, m, j) * rng_gauss(g) : 0.0;
 }
 
 /* The link is at the commanded pose plus what the encoders do not see (the per-move error
- * and the constant offset); the encoders read the rest, quantised. */
-static void true_and_encoder(struct rng *g, const struct hc_accuracy_cfg *m, const double qc[4],
-			     const double e[4], const double off[4], double qt[4], double qe[4])
+ * and the constant offset); the encoders read the rest, quantised (revolute joints). */
+static void true_and_encoder(struct rng *g, const struct hc_robot *r,
+			     const struct hc_accuracy_cfg *m, const double qc[NJ],
+			     const double e[NJ], const double off[NJ], double qt[NJ], double qe[NJ])
 {
 	const double lsb = encoder_lsb(m);
 	int j;
 
-	for (j = 0; j < 4; j++) {
+	for (j = 0; j < NJ; j++) {
 		qt[j] = qc[j] + e[j] + off[j];
 		qe[j] = qt[j] - e[j] - off[j];
-		if (j != HC_Q1 && lsb > 0)
+		if (modelled(r, j) && r->joint[j].type == HC_JOINT_REVOLUTE && lsb > 0)
 			qe[j] += lsb * (rng_uniform(g) - 0.5);
 	}
 }
@@ -110,13 +198,24 @@ static double sensor_read(struct rng *g, const struct hc_accuracy_cfg *m, double
 	return v;
 }
 
-/* The commanded pose of the second reading: q4 turned by half a turn, either way, inside the
- * q4 limits. 0 or -EDOM. */
-static int turned(const struct hc_robot *r, const double q[4], double q2[4])
+/* The commanded pose of the second reading: the end link turned by half a turn, either way,
+ * inside its limits (a SCARA's q4 is wrapped as the daemon does). 0 or -EDOM. */
+static int turned(const struct hc_robot *r, const double *q, double *q2)
 {
-	const struct hc_joint *j4 = &r->joint[HC_Q4];
+	const int n = last_joint(r);
+	const struct hc_joint *j4 = &r->joint[n];
 
-	memcpy(q2, q, 4 * sizeof(double));
+	memcpy(q2, q, NJ * sizeof(double));
+	if (is_chain(r)) {
+		/* no wrapping: the target is sent as it is (hc_robot_check_target) */
+		if (q[n] + M_PI <= j4->max + 1e-9)
+			q2[n] = q[n] + M_PI;
+		else if (q[n] - M_PI >= j4->min - 1e-9)
+			q2[n] = q[n] - M_PI;
+		else
+			return -EDOM;
+		return 0;
+	}
 	if (hc_joint_admissible(j4, q[HC_Q4] + M_PI, 1e-9)) {
 		q2[HC_Q4] = q[HC_Q4] + M_PI;
 		return 0;
@@ -131,41 +230,42 @@ static int turned(const struct hc_robot *r, const double q[4], double q2[4])
 /* The pair of readings as the daemon gets it: the sensor value as a coordinate along +a, and
  * the end-link angle and nominal axis coordinate from the encoders. */
 static void reading(struct rng *g, const struct hc_robot *r, const struct hc_accuracy_cfg *m, int a,
-		    const double qc[4], const double e[4], const double off[4], double sensor_zero,
-		    struct hc_eval_pair *p, int i)
+		    const double qc[NJ], const double e[NJ], const double off[NJ],
+		    double sensor_zero, struct hc_eval_pair *p, int i)
 {
-	double qt[4], qe[4], head[3], xy[2];
+	double qt[NJ], qe[NJ], head[3], xy[3];
 
-	true_and_encoder(g, m, qc, e, off, qt, qe);
-	hc_scara_head(r, qt, head);
+	true_and_encoder(g, r, m, qc, e, off, qt, qe);
+	head_of(r, qt, head);
 	p->u[i] = hc_eval_axis_coord(sensor_read(g, m, head[a] - sensor_zero), 1, 1.0);
-	p->theta[i] = qe[HC_Q2] + qe[HC_Q3] + qe[HC_Q4];
-	hc_scara_axis(r, qe, xy);
+	p->theta[i] = end_angle(r, qe);
+	axis_of(r, qe, xy);
 	p->axis[i] = xy[a];
 }
 
 /* One rotation measurement on axis a at commanded pose qc. */
 static void measure_axis(struct rng *g, const struct hc_robot *r, const struct hc_accuracy_cfg *m,
-			 enum hc_acc_mode mode, int a, const double qc[4], const double off[4],
+			 enum hc_acc_mode mode, int a, const double qc[NJ], const double off[NJ],
 			 struct hc_eval_pair *p, double *axis_nominal, double *sensor_zero)
 {
-	double qc2[4], e1[4], e2[4], xy[2];
+	double qc2[NJ], e1[NJ], e2[NJ], xy[3];
+	const int n = last_joint(r);
 
-	hc_scara_axis(r, qc, xy);
+	axis_of(r, qc, xy);
 	*axis_nominal = xy[a];
 	/* The sensor's zero is somewhere within one step of the nominal head position: that
 	 * dithers the rounding as a real mounting does. */
 	*sensor_zero = xy[a] + m->sensor_resolution * rng_uniform(g);
 
-	draw_move(g, m, e1);
+	draw_move(g, r, m, e1);
 	reading(g, r, m, a, qc, e1, off, *sensor_zero, p, 0);
 	turned(r, qc, qc2); /* checked when the stations were made */
 	if (mode == HC_ACC_HOLD) {
-		/* only q4 moved: the arm's error stays, the end link's is new */
+		/* only the end link moved: the arm's error stays, the end link's is new */
 		memcpy(e2, e1, sizeof(e2));
-		e2[HC_Q4] = m->move_sigma[2] * rng_gauss(g);
+		e2[n] = joint_sigma(r, m, n) * rng_gauss(g);
 	} else {
-		draw_move(g, m, e2);
+		draw_move(g, r, m, e2);
 	}
 	reading(g, r, m, a, qc2, e2, off, *sensor_zero, p, 1);
 }
@@ -189,6 +289,94 @@ static int set_end_link_angle(const struct hc_robot *r, double angle, struct hc_
 		return hc_error_set(err, -EDOM,
 				    "%s: the q4 limits do not allow the half turn from %.3f deg",
 				    what, q4 / DEG);
+	return 0;
+}
+
+/* A chain: the end link's joint set so that the end-link angle (the daemon's end_angle) is
+ * angle; the angle moves with the joint, or against it when the end-link axis points down. */
+static int chain_end_link_angle(const struct hc_robot *r, double angle, struct hc_station *st,
+				const char *what, struct hc_error *err)
+{
+	const int n = last_joint(r);
+	const struct hc_joint *jn = &r->joint[n];
+	double T[16], q2[NJ], v;
+
+	hc_dh_fk(r, st->q, T);
+	v = st->q[n] + (T[10] >= 0 ? 1.0 : -1.0) * remainder(angle - atan2(T[1], T[0]), 2 * M_PI);
+	v = hc_joint_wrap(jn, v);
+	if (!hc_joint_admissible(jn, v, 1e-9))
+		return hc_error_set(
+		    err, -EDOM,
+		    "%s: joint %s = %.3f deg for end-link angle %.3f deg is outside "
+		    "its limits",
+		    what, jn->name, v / DEG, angle / DEG);
+	st->q[n] = v;
+	if (turned(r, st->q, q2) < 0)
+		return hc_error_set(err, -EDOM,
+				    "%s: the limits of joint %s do not allow the half turn from "
+				    "%.3f deg",
+				    what, jn->name, v / DEG);
+	st->q_turned = q2[n];
+	return 0;
+}
+
+/* A chain's middle station: the optimum's branch walked along the axis with hc_chain_station
+ * (each step seeded by the last pose) until a limit or margin fails on either side, the ends
+ * refined by bisection, and the pose at the middle of that stretch. */
+#define WALK_STEP  0.005 /* m */
+#define WALK_STEPS 600
+
+static int chain_walk_end(const struct hc_robot *r, const struct hc_planner_cfg *plan,
+			  enum hc_axis axis, const struct hc_station *from, double dir, double *end,
+			  struct hc_station *end_st)
+{
+	struct hc_station good = *from, st;
+	double s_good = from->s, s_bad = NAN;
+	int i, adm, k;
+
+	for (i = 0; i < WALK_STEPS; i++) {
+		double s = s_good + dir * WALK_STEP;
+		if (hc_chain_station(r, plan, axis, s, good.q, &st, &adm, NULL, 0) < 0 || !adm) {
+			s_bad = s;
+			break;
+		}
+		good = st;
+		s_good = st.s;
+	}
+	for (k = 0; k < 30 && isfinite(s_bad); k++) {
+		double s = 0.5 * (s_good + s_bad);
+		if (hc_chain_station(r, plan, axis, s, good.q, &st, &adm, NULL, 0) == 0 && adm) {
+			good = st;
+			s_good = s;
+		} else {
+			s_bad = s;
+		}
+	}
+	*end = s_good;
+	*end_st = good;
+	return 0;
+}
+
+static int chain_middle_station(const struct hc_robot *r, const struct hc_planner_cfg *plan,
+				enum hc_axis axis, const struct hc_station *o,
+				struct hc_station *out, struct hc_error *err)
+{
+	struct hc_station lo_st, hi_st;
+	double lo, hi, mid;
+	char why[HC_PLAN_TEXT_MAX] = "";
+	int adm = 0, rc;
+
+	chain_walk_end(r, plan, axis, o, -1, &lo, &lo_st);
+	chain_walk_end(r, plan, axis, o, +1, &hi, &hi_st);
+	mid = 0.5 * (lo + hi);
+	/* from the optimum's own pose along the branch to the middle */
+	rc = hc_chain_station(r, plan, axis, mid, o->q, out, &adm, why, sizeof(why));
+	if (rc < 0 || !adm)
+		return hc_error_set(err, rc < 0 ? rc : -EDOM,
+				    "%s0 axis: the middle of [%.6f, %.6f] m is not admissible: %s",
+				    hc_axis_name(axis), lo, hi, why);
+	snprintf(out->decided_by, sizeof(out->decided_by),
+		 "middle of the admissible stretch [%.6f, %.6f] m of the optimum's branch", lo, hi);
 	return 0;
 }
 
@@ -273,6 +461,176 @@ static int four_point_elbow(const struct hc_robot *r, const double P[2], int elb
 	return 0;
 }
 
+/* A chain's 4-point pose: the head at (P + w) in the plane, the flange at the measuring height,
+ * the end-link axis vertical and the end-link angle phi. Damped Gauss-Newton with
+ * minimum-norm steps (forward-difference Jacobian) from q, which it overwrites. 0, or -EDOM
+ * when it does not converge. */
+static void chain_residual(const struct hc_robot *r, const double *q, const double P[2], double phi,
+			   double height, double f[6])
+{
+	double T[16], head[3], fl[3];
+
+	hc_dh_fk(r, q, T);
+	head_of(r, q, head);
+	hc_robot_flange(r, q, fl);
+	f[0] = head[0] - P[0];
+	f[1] = head[1] - P[1];
+	f[2] = fl[2] - height;
+	f[3] = T[8];
+	f[4] = T[9];
+	f[5] = remainder(atan2(T[1], T[0]) - phi, 2 * M_PI);
+}
+
+static int chain_touch_pose(const struct hc_robot *r, const double P[2], double phi, double height,
+			    double *q)
+{
+	const int n = r->n_joints;
+	int it, i, j, k;
+
+	for (it = 0; it < 60; it++) {
+		double f[6], A[6][NJ], G[6][7], y[6], big = 0, h = 1e-7;
+
+		chain_residual(r, q, P, phi, height, f);
+		for (i = 0; i < 6; i++)
+			big = fabs(f[i]) > big ? fabs(f[i]) : big;
+		if (big < 1e-13)
+			return 0;
+		for (j = 0; j < n; j++) {
+			double qq[NJ], fj[6];
+			memcpy(qq, q, sizeof(qq));
+			qq[j] += h;
+			chain_residual(r, qq, P, phi, height, fj);
+			for (i = 0; i < 6; i++)
+				A[i][j] = (fj[i] - f[i]) / h;
+		}
+		/* (A A^T + lambda I) y = f, dq = A^T y */
+		for (i = 0; i < 6; i++) {
+			for (k = 0; k < 6; k++) {
+				double sum = i == k ? 1e-12 : 0;
+				for (j = 0; j < n; j++)
+					sum += A[i][j] * A[k][j];
+				G[i][k] = sum;
+			}
+			G[i][6] = f[i];
+		}
+		for (k = 0; k < 6; k++) {
+			int piv = k;
+			for (i = k + 1; i < 6; i++)
+				if (fabs(G[i][k]) > fabs(G[piv][k]))
+					piv = i;
+			for (j = 0; j < 7 && piv != k; j++) {
+				double t = G[k][j];
+				G[k][j] = G[piv][j];
+				G[piv][j] = t;
+			}
+			if (G[k][k] == 0)
+				return -EDOM;
+			for (i = k + 1; i < 6; i++) {
+				double c = G[i][k] / G[k][k];
+				for (j = k; j < 7; j++)
+					G[i][j] -= c * G[k][j];
+			}
+		}
+		for (k = 5; k >= 0; k--) {
+			double sum = G[k][6];
+			for (j = k + 1; j < 6; j++)
+				sum -= G[k][j] * y[j];
+			y[k] = sum / G[k][k];
+		}
+		big = 0;
+		for (j = 0; j < n; j++) {
+			double d = 0;
+			for (i = 0; i < 6; i++)
+				d += A[i][j] * y[i];
+			A[0][j] = d; /* reuse row 0 for the step */
+			big = fabs(d) > big ? fabs(d) : big;
+		}
+		if (!isfinite(big))
+			return -EDOM;
+		for (j = 0; j < n; j++)
+			q[j] -= A[0][j] * (big > 0.2 ? 0.2 / big : 1.0);
+	}
+	return -EDOM;
+}
+
+/* The chain's four 4-point poses from the middle x0 station, each seeded by the last. 0, or
+ * -EDOM with err set when one cannot be reached or leaves the limits. */
+static int chain_four_point(const struct hc_robot *r, const struct hc_station *mid,
+			    struct hc_acc_stations *out, struct hc_error *err)
+{
+	double q[NJ], fl[3];
+	int i, j;
+
+	memcpy(q, mid->q, sizeof(q));
+	hc_robot_flange(r, q, fl);
+	out->four_point[0] = fl[0];
+	out->four_point[1] = fl[1];
+	for (i = 0; i < 4; i++) {
+		if (chain_touch_pose(r, out->four_point, i * M_PI / 2, fl[2], q) < 0)
+			return hc_error_set(err, -EDOM,
+					    "4-point method: the head cannot touch (%.6f, %.6f) m "
+					    "from end-link angle %d deg",
+					    fl[0], fl[1], 90 * i);
+		for (j = 0; j < r->n_joints; j++) {
+			const struct hc_joint *jj = &r->joint[j];
+			if (jj->type == HC_JOINT_REVOLUTE)
+				q[j] = hc_joint_wrap(jj, q[j]);
+			if (q[j] < jj->min - 1e-9 || q[j] > jj->max + 1e-9)
+				return hc_error_set(
+				    err, -EDOM,
+				    "4-point method: touching (%.6f, %.6f) m from end-link angle "
+				    "%d deg puts joint %s outside its limits",
+				    fl[0], fl[1], 90 * i, jj->name);
+		}
+		memcpy(out->four_point_q[i], q, sizeof(q));
+	}
+	return 0;
+}
+
+static int chain_stations(const struct hc_robot *r, const struct hc_planner_cfg *plan,
+			  const struct hc_accuracy_cfg *model, struct hc_acc_stations *out,
+			  struct hc_error *err)
+{
+	struct hc_axis_plan *p = calloc(1, sizeof(*p));
+	int a, k, rc = 0;
+
+	if (!p)
+		return hc_error_set(err, -ENOMEM, "accuracy: out of memory");
+	for (a = 0; a < 2 && rc == 0; a++) {
+		char what[64];
+
+		rc = hc_plan_chain(r, plan, (enum hc_axis)a, p, err);
+		if (rc < 0)
+			break;
+		if (!p->reachable) {
+			rc = hc_error_set(err, -EDOM, "%s0 axis unreachable: %s",
+					  hc_axis_name((enum hc_axis)a), p->reason);
+			break;
+		}
+		out->st[HC_ACC_OPTIMUM][a] = p->optimum;
+		out->st[HC_ACC_WORST][a] = p->worst;
+		rc = chain_middle_station(r, plan, (enum hc_axis)a, &p->optimum,
+					  &out->st[HC_ACC_MIDDLE][a], err);
+		for (k = 0; k < HC_ACC_N_STATIONS && rc == 0; k++) {
+			snprintf(what, sizeof(what), "%s0 axis, %s station",
+				 hc_axis_name((enum hc_axis)a), hc_acc_station_name(k));
+			rc = chain_end_link_angle(r, model->angle[a], &out->st[k][a], what, err);
+		}
+	}
+	free(p);
+	if (rc < 0)
+		return rc;
+	for (k = 0; k < HC_ACC_N_STATIONS; k++)
+		if (handedness(r, out->st[k][0].q) != handedness(r, out->st[k][1].q))
+			return hc_error_set(
+			    err, -EDOM,
+			    "%s stations: the end link's axis points up on one axis "
+			    "and down on the other; the head offset has no common "
+			    "frame",
+			    hc_acc_station_name(k));
+	return chain_four_point(r, &out->st[HC_ACC_MIDDLE][HC_AXIS_X], out, err);
+}
+
 int hc_accuracy_stations(const struct hc_robot *r, const struct hc_planner_cfg *plan,
 			 const struct hc_accuracy_cfg *model, struct hc_acc_stations *out,
 			 struct hc_error *err)
@@ -282,9 +640,12 @@ int hc_accuracy_stations(const struct hc_robot *r, const struct hc_planner_cfg *
 	double xy[2];
 
 	memset(out, 0, sizeof(*out));
-	if (r->kind != HC_KIN_SCARA)
+	if (r->kind != HC_KIN_SCARA &&
+	    (r->kind != HC_KIN_DH || r->n_joints < 2 || r->n_joints > HC_MAX_JOINTS ||
+	     r->joint[r->n_joints - 1].type != HC_JOINT_REVOLUTE))
 		return hc_error_set(err, -EINVAL,
-				    "accuracy: only kinematics = scara is modelled (robot '%s')",
+				    "accuracy: robot '%s' is neither a SCARA nor a DH chain whose "
+				    "last joint is revolute",
 				    r->name);
 	if (fabs(cos(model->angle[0] - model->angle[1])) < HC_EVAL_DEFAULT_MIN_CONDITIONING)
 		return hc_error_set(err, -EINVAL,
@@ -293,6 +654,8 @@ int hc_accuracy_stations(const struct hc_robot *r, const struct hc_planner_cfg *
 				    "daemon cannot solve it (keep |cos(difference)| >= %.2f)",
 				    model->angle[0] / DEG, model->angle[1] / DEG,
 				    HC_EVAL_DEFAULT_MIN_CONDITIONING);
+	if (is_chain(r))
+		return chain_stations(r, plan, model, out, err);
 	p = calloc(1, sizeof(*p));
 	if (!p)
 		return hc_error_set(err, -ENOMEM, "accuracy: out of memory");
@@ -457,16 +820,22 @@ static void stat_of(const float *v, int n, double *scratch, struct hc_acc_stat *
 
 static int rotation_trial(const struct hc_robot *r, const struct hc_accuracy_cfg *m,
 			  const struct hc_acc_stations *st, uint64_t seed, int trial, int row,
-			  const double off[4], struct hc_eval_input *in, struct hc_eval_result *res,
-			  struct samples *smp, int n, struct hc_error *err)
+			  const double off[NJ], struct hc_eval_input *in,
+			  struct hc_eval_result *res, struct samples *smp, int n,
+			  struct hc_error *err)
 {
 	const int k = row / HC_ACC_N_MODES, mode = row % HC_ACC_N_MODES;
 	double nominal[2], zero[2];
 	struct rng g;
 	int a, rc;
 
+	const int hand = handedness(r, st->st[k][0].q);
+	double t_est[2];
+
 	rng_seed(&g, seed, STREAM_ROWS + (uint64_t)row, (uint64_t)trial);
 	in->mode = mode == HC_ACC_HOLD ? HC_EVAL_HOLD : HC_EVAL_REAPPROACH;
+	in->tool_prior[0] = r->tool[0];
+	in->tool_prior[1] = hand * r->tool[1];
 	for (a = 0; a < 2; a++) {
 		in->axis[a].n_pairs = 1;
 		measure_axis(&g, r, m, (enum hc_acc_mode)mode, a, st->st[k][a].q, off,
@@ -476,49 +845,73 @@ static int rotation_trial(const struct hc_robot *r, const struct hc_accuracy_cfg
 	if (rc < 0)
 		return rc;
 	for (a = 0; a < 2; a++) {
-		/* the quantity each half-difference measures, at the commanded end-link angle */
+		/* the quantity each half-difference measures, at the commanded end-link angle
+		 * (a chain: the head's offset from the flange along a at the commanded pose) */
 		const double *q = st->st[k][a].q;
-		const double th = q[HC_Q2] + q[HC_Q3] + q[HC_Q4];
-		const double truth = a == 0 ? cos(th) * r->tool[0] - sin(th) * r->tool[1]
-					    : sin(th) * r->tool[0] + cos(th) * r->tool[1];
+		const double th = is_chain(r) ? end_angle(r, q) : q[HC_Q2] + q[HC_Q3] + q[HC_Q4];
+		double truth = a == 0 ? cos(th) * r->tool[0] - sin(th) * r->tool[1]
+				      : sin(th) * r->tool[0] + cos(th) * r->tool[1];
+		if (is_chain(r)) {
+			double h[3], f[3];
+			head_of(r, q, h);
+			axis_of(r, q, f);
+			truth = h[a] - f[a];
+		}
 
 		smp->axis[a * n + trial] = res->axis[a].half_sum.mean + zero[a] - nominal[a];
 		smp->hd[a * n + trial] = res->axis[a].half_diff.mean - truth;
 	}
-	smp->head[trial] = hypot(res->t[0] - r->tool[0], res->t[1] - r->tool[1]);
-	smp->t[trial] = res->t[0] - r->tool[0];
-	smp->t[n + trial] = res->t[1] - r->tool[1];
+	t_est[0] = res->t[0];
+	t_est[1] = hand * res->t[1];
+	smp->head[trial] = hypot(t_est[0] - r->tool[0], t_est[1] - r->tool[1]);
+	smp->t[trial] = t_est[0] - r->tool[0];
+	smp->t[n + trial] = t_est[1] - r->tool[1];
 	return 0;
 }
 
 static void four_point_trial(const struct hc_robot *r, const struct hc_accuracy_cfg *m,
 			     const struct hc_acc_stations *st, int elbow, uint64_t seed, int trial,
-			     const double off[4], struct samples *smp, int n)
+			     const double off[NJ], struct samples *smp, int n)
 {
 	const double *P = st->four_point;
-	const double height = st->st[HC_ACC_MIDDLE][HC_AXIS_X].q[HC_Q1];
+	double height = st->st[HC_ACC_MIDDLE][HC_AXIS_X].q[HC_Q1];
 	double c[4][2], theta[4], t[2] = {0, 0}, Pe[2] = {0, 0};
 	struct rng g;
 	int i;
 
+	if (is_chain(r)) {
+		double fl[3];
+		hc_robot_flange(r, st->st[HC_ACC_MIDDLE][HC_AXIS_X].q, fl);
+		height = fl[2];
+	}
 	rng_seed(&g, seed, STREAM_FOUR_POINT, (uint64_t)trial);
 	for (i = 0; i < 4; i++) {
-		double w[2], qt[4], qe[4], qc[4], e[4];
+		double w[2], qt[NJ] = {0}, qe[NJ], qc[NJ], e[NJ], xy[3];
 		int j;
 
 		w[0] = m->touch * rng_gauss(&g);
 		w[1] = m->touch * rng_gauss(&g);
 		/* the operator brings the real tip to the point: the true pose touches it */
-		four_point_pose(r, P, w, i * M_PI / 2, elbow, height, qt);
-		draw_move(&g, m, e);
+		if (is_chain(r)) {
+			const double Pw[2] = {P[0] + w[0], P[1] + w[1]};
+			memcpy(qt, st->four_point_q[i], sizeof(qt));
+			chain_touch_pose(r, Pw, i * M_PI / 2, height, qt);
+		} else {
+			four_point_pose(r, P, w, i * M_PI / 2, elbow, height, qt);
+		}
+		draw_move(&g, r, m, e);
 		/* the encoders read the true joints minus what they do not see */
-		for (j = 0; j < 4; j++)
+		for (j = 0; j < NJ; j++)
 			qc[j] = qt[j] - e[j] - off[j];
-		true_and_encoder(&g, m, qc, e, off, qt, qe);
-		hc_scara_axis(r, qe, c[i]);
-		theta[i] = qe[HC_Q2] + qe[HC_Q3] + qe[HC_Q4];
+		true_and_encoder(&g, r, m, qc, e, off, qt, qe);
+		axis_of(r, qe, xy);
+		c[i][0] = xy[0];
+		c[i][1] = xy[1];
+		theta[i] = end_angle(r, qe);
 	}
 	hc_four_point_solve(4, (const double(*)[2])c, theta, t, Pe);
+	if (is_chain(r))
+		t[1] *= handedness(r, st->four_point_q[0]);
 	smp->head[trial] = hypot(t[0] - r->tool[0], t[1] - r->tool[1]);
 	smp->point[trial] = hypot(Pe[0] - P[0], Pe[1] - P[1]);
 	smp->t[trial] = t[0] - r->tool[0];
@@ -537,16 +930,25 @@ static void predict(const struct hc_robot *r, const struct hc_accuracy_cfg *m,
 	struct hc_eval_prediction pr;
 	struct hc_robot rm = *r;
 	const int n_pairs[2] = {1, 1};
-	double theta[2], Ja[12], Jh[12];
+	double theta[2], Ja[3 * NJ], Jh[3 * NJ], Jh1[3 * NJ];
 	int a;
 
-	for (a = HC_Q2; a <= HC_Q4; a++)
-		rm.joint[a].error = m->move_sigma[a - HC_Q2];
-	rm.joint[HC_Q1].error = 0;
+	for (a = 0; a < r->n_joints; a++)
+		rm.joint[a].error = modelled(r, a) ? joint_sigma(r, m, a) : 0.0;
 	for (a = 0; a < 2; a++) {
 		const double *q = st->st[o->station][a].q;
 		const double dir[3] = {a == 0, a == 1, 0};
 
+		if (is_chain(r)) {
+			/* the head's Jacobian at both readings: a tool z offset does not turn */
+			double q1[NJ];
+			turned(r, q, q1);
+			hc_dh_jacobian(&rm, q, rm.tool, Jh);
+			hc_dh_jacobian(&rm, q1, rm.tool, Jh1);
+			hc_eval_station_fill_turn(&es[a], &rm, Jh, Jh1, dir, sigma_u);
+			theta[a] = end_angle(r, q);
+			continue;
+		}
 		hc_scara_jacobian(&rm, q, zero, Ja);
 		hc_scara_jacobian(&rm, q, rm.tool, Jh);
 		hc_eval_station_fill(&es[a], &rm, Ja, Jh, dir, sigma_u);
@@ -580,10 +982,12 @@ int hc_accuracy_simulate(const struct hc_robot *r, const struct hc_accuracy_cfg 
 	if (trials < 1 || trials > HC_ACC_MAX_TRIALS)
 		return hc_error_set(err, -EINVAL, "accuracy: trials must be in [1, %d] (got %d)",
 				    HC_ACC_MAX_TRIALS, trials);
-	if (r->kind != HC_KIN_SCARA)
-		return hc_error_set(err, -EINVAL, "accuracy: only kinematics = scara is modelled");
-	elbow = four_point_elbow(r, st->four_point, st->st[HC_ACC_MIDDLE][HC_AXIS_X].elbow,
-				 st->st[HC_ACC_MIDDLE][HC_AXIS_X].q[HC_Q1]);
+	if (r->kind != HC_KIN_SCARA && r->kind != HC_KIN_DH)
+		return hc_error_set(err, -EINVAL, "accuracy: unknown kinematics");
+	elbow = is_chain(r)
+		    ? 1
+		    : four_point_elbow(r, st->four_point, st->st[HC_ACC_MIDDLE][HC_AXIS_X].elbow,
+				       st->st[HC_ACC_MIDDLE][HC_AXIS_X].q[HC_Q1]);
 	if (!elbow)
 		return hc_error_set(err, -EDOM, "4-point method: the point cannot be touched");
 	buf = malloc(sizeof(float) * per_row * HC_ACC_MAX_ROWS);
@@ -606,13 +1010,14 @@ int hc_accuracy_simulate(const struct hc_robot *r, const struct hc_accuracy_cfg 
 	}
 
 	for (i = 0; i < trials; i++) {
-		double off[4] = {0, 0, 0, 0};
+		double off[NJ] = {0};
 		struct rng g;
 
 		/* one robot per trial: its constant offsets are shared by every row */
 		rng_seed(&g, seed, STREAM_ROBOT, (uint64_t)i);
-		for (a = HC_Q2; a <= HC_Q4; a++)
-			off[a] = m->offset_sigma * rng_gauss(&g);
+		for (a = 0; a < NJ; a++)
+			if (modelled(r, a) && r->joint[a].type == HC_JOINT_REVOLUTE)
+				off[a] = m->offset_sigma * rng_gauss(&g);
 		for (row = 0; row < HC_ACC_N_ROTATION_ROWS && rc == 0; row++)
 			rc = rotation_trial(r, m, st, seed, i, row, off, in, res, &smp[row], trials,
 					    err);

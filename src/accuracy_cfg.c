@@ -117,6 +117,16 @@ static const struct hc_cfg_key accuracy_keys[] = {
      .max = 2147483647,
      .present_offset = NOKEY,
      .help = "seed of the random streams (--seed)"},
+    {.name = "move_sigma_chain_deg",
+     .type = HC_CFG_DOUBLE,
+     .offset = offsetof(struct hc_accuracy_cfg, move_chain),
+     .def = 0.005,
+     .min = 0,
+     .max = 10,
+     .scale = DEG,
+     .present_offset = offsetof(struct hc_accuracy_cfg, move_chain_set),
+     .help = "DH chains: 1 sigma of every revolute joint's per-move error, deg; absent: each "
+	     "joint's [joint N] error_deg"},
 };
 
 int hc_accuracy_parse(struct hc_ini *ini, struct hc_accuracy_cfg *cfg, struct hc_error *err)

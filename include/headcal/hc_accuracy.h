@@ -32,6 +32,11 @@ struct hc_accuracy_cfg {
 	double touch;		  /* 4-point method: 1 sigma per coordinate of a touch, m */
 	int trials;		  /* default trial count */
 	int seed;		  /* default seed */
+	/* DH chains (kinematics = dh): the per-move error of every revolute joint, rad, when
+	 * move_chain_set; otherwise each joint's [joint N] error (as the daemon's prediction
+	 * reads it). move_sigma[] is the SCARA's. */
+	double move_chain;
+	int move_chain_set;
 };
 
 /* Read [accuracy] (absent: the defaults) and claim it. 0 or -EINVAL with err naming file:line.
@@ -98,6 +103,8 @@ struct hc_acc_row {
 struct hc_acc_stations {
 	struct hc_station st[HC_ACC_N_STATIONS][2]; /* [station kind][axis x, y] */
 	double four_point[2];			    /* the touched point P, base frame, m */
+	/* DH chains: the 4-point poses (end-link angles 0, 90, 180, 270 deg), every joint */
+	double four_point_q[4][HC_MAX_JOINTS];
 };
 
 struct hc_accuracy_result {
@@ -113,8 +120,10 @@ struct hc_accuracy_result {
  * run then fails with -ECANCELED). */
 typedef int (*hc_accuracy_progress_fn)(void *user, int done, int total);
 
-/* Find the stations on both axes with the planner (SCARA). 0; -EDOM with err naming the axis
- * and the planner's reason when an axis is unreachable; -EINVAL for other kinematics. */
+/* Find the stations on both axes with the planner (SCARA: hc_plan_scara; DH chain:
+ * hc_plan_chain, the middle station found by walking the optimum's branch along the axis with
+ * hc_chain_station). 0; -EDOM with err naming the axis and the planner's reason when an axis
+ * is unreachable, or when the 4-point poses cannot be reached; -EINVAL on a bad model. */
 int hc_accuracy_stations(const struct hc_robot *r, const struct hc_planner_cfg *plan,
 			 const struct hc_accuracy_cfg *model, struct hc_acc_stations *out,
 			 struct hc_error *err);
