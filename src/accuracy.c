@@ -359,7 +359,7 @@ static int chain_walk_end(const struct hc_robot *r, const struct hc_planner_cfg 
 
 static int chain_middle_station(const struct hc_robot *r, const struct hc_planner_cfg *plan,
 				enum hc_axis axis, const struct hc_station *o,
-				struct hc_station *out, struct hc_error *err)
+				struct hc_station *out, double stretch[2], struct hc_error *err)
 {
 	struct hc_station lo_st, hi_st;
 	double lo, hi, mid;
@@ -369,6 +369,8 @@ static int chain_middle_station(const struct hc_robot *r, const struct hc_planne
 	chain_walk_end(r, plan, axis, o, -1, &lo, &lo_st);
 	chain_walk_end(r, plan, axis, o, +1, &hi, &hi_st);
 	mid = 0.5 * (lo + hi);
+	stretch[0] = lo;
+	stretch[1] = hi;
 	/* from the optimum's own pose along the branch to the middle */
 	rc = hc_chain_station(r, plan, axis, mid, o->q, out, &adm, why, sizeof(why));
 	if (rc < 0 || !adm)
@@ -553,38 +555,72 @@ static int chain_touch_pose(const struct hc_robot *r, const double P[2], double 
 	return -EDOM;
 }
 
-/* The chain's four 4-point poses from the middle x0 station, each seeded by the last. 0, or
- * -EDOM with err set when one cannot be reached or leaves the limits. */
-static int chain_four_point(const struct hc_robot *r, const struct hc_station *mid,
-			    struct hc_acc_stations *out, struct hc_error *err)
+/* The chain's four 4-point poses touching the flange point of pose q0, each seeded by the
+ * last. 0, or -EDOM with why set when one cannot be reached or leaves the limits. */
+static int chain_four_point_at(const struct hc_robot *r, const double *q0,
+			       struct hc_acc_stations *out, char *why, size_t len)
 {
 	double q[NJ], fl[3];
 	int i, j;
 
-	memcpy(q, mid->q, sizeof(q));
+	memcpy(q, q0, sizeof(q));
 	hc_robot_flange(r, q, fl);
 	out->four_point[0] = fl[0];
 	out->four_point[1] = fl[1];
 	for (i = 0; i < 4; i++) {
-		if (chain_touch_pose(r, out->four_point, i * M_PI / 2, fl[2], q) < 0)
-			return hc_error_set(err, -EDOM,
-					    "4-point method: the head cannot touch (%.6f, %.6f) m "
-					    "from end-link angle %d deg",
-					    fl[0], fl[1], 90 * i);
+		if (chain_touch_pose(r, out->four_point, i * M_PI / 2, fl[2], q) < 0) {
+			snprintf(why, len,
+				 "the head cannot touch (%.6f, %.6f) m from end-link angle %d deg",
+				 fl[0], fl[1], 90 * i);
+			return -EDOM;
+		}
 		for (j = 0; j < r->n_joints; j++) {
 			const struct hc_joint *jj = &r->joint[j];
 			if (jj->type == HC_JOINT_REVOLUTE)
 				q[j] = hc_joint_wrap(jj, q[j]);
-			if (q[j] < jj->min - 1e-9 || q[j] > jj->max + 1e-9)
-				return hc_error_set(
-				    err, -EDOM,
-				    "4-point method: touching (%.6f, %.6f) m from end-link angle "
-				    "%d deg puts joint %s outside its limits",
-				    fl[0], fl[1], 90 * i, jj->name);
+			if (q[j] < jj->min - 1e-9 || q[j] > jj->max + 1e-9) {
+				snprintf(why, len,
+					 "touching (%.6f, %.6f) m from end-link angle %d deg puts "
+					 "joint %s outside its limits",
+					 fl[0], fl[1], 90 * i, jj->name);
+				return -EDOM;
+			}
 		}
 		memcpy(out->four_point_q[i], q, sizeof(q));
 	}
 	return 0;
+}
+
+/* The point P: the middle x0 station's flange, as for a SCARA; when the four poses cannot
+ * touch it (a chain's inner hole, a limit), points further along the optimum's stretch, from
+ * the middle outwards. */
+static int chain_four_point(const struct hc_robot *r, const struct hc_planner_cfg *plan,
+			    const struct hc_station *mid, double lo, double hi,
+			    struct hc_acc_stations *out, struct hc_error *err)
+{
+	static const double f[] = {0, 0.25, -0.25, 0.5, -0.5, 0.75, -0.75};
+	char why[HC_PLAN_TEXT_MAX] = "", first[HC_PLAN_TEXT_MAX] = "";
+	size_t k;
+
+	for (k = 0; k < sizeof(f) / sizeof(f[0]); k++) {
+		struct hc_station st;
+		int adm = 0;
+
+		if (k == 0)
+			st = *mid;
+		else if (hc_chain_station(r, plan, HC_AXIS_X, mid->s + f[k] * 0.5 * (hi - lo),
+					  mid->q, &st, &adm, NULL, 0) < 0 ||
+			 !adm)
+			continue;
+		if (chain_four_point_at(r, st.q, out, why, sizeof(why)) == 0)
+			return 0;
+		if (k == 0)
+			snprintf(first, sizeof(first), "%s", why);
+	}
+	return hc_error_set(err, -EDOM,
+			    "4-point method: %s, nor any other point of the x0 stretch [%.6f, "
+			    "%.6f] m",
+			    first, lo, hi);
 }
 
 static int chain_stations(const struct hc_robot *r, const struct hc_planner_cfg *plan,
@@ -592,6 +628,7 @@ static int chain_stations(const struct hc_robot *r, const struct hc_planner_cfg 
 			  struct hc_error *err)
 {
 	struct hc_axis_plan *p = calloc(1, sizeof(*p));
+	double stretch[2][2] = {{0, 0}, {0, 0}};
 	int a, k, rc = 0;
 
 	if (!p)
@@ -610,7 +647,7 @@ static int chain_stations(const struct hc_robot *r, const struct hc_planner_cfg 
 		out->st[HC_ACC_OPTIMUM][a] = p->optimum;
 		out->st[HC_ACC_WORST][a] = p->worst;
 		rc = chain_middle_station(r, plan, (enum hc_axis)a, &p->optimum,
-					  &out->st[HC_ACC_MIDDLE][a], err);
+					  &out->st[HC_ACC_MIDDLE][a], stretch[a], err);
 		for (k = 0; k < HC_ACC_N_STATIONS && rc == 0; k++) {
 			snprintf(what, sizeof(what), "%s0 axis, %s station",
 				 hc_axis_name((enum hc_axis)a), hc_acc_station_name(k));
@@ -628,7 +665,8 @@ static int chain_stations(const struct hc_robot *r, const struct hc_planner_cfg 
 			    "and down on the other; the head offset has no common "
 			    "frame",
 			    hc_acc_station_name(k));
-	return chain_four_point(r, &out->st[HC_ACC_MIDDLE][HC_AXIS_X], out, err);
+	return chain_four_point(r, plan, &out->st[HC_ACC_MIDDLE][HC_AXIS_X], stretch[0][0],
+				stretch[0][1], out, err);
 }
 
 int hc_accuracy_stations(const struct hc_robot *r, const struct hc_planner_cfg *plan,
@@ -919,7 +957,8 @@ static void four_point_trial(const struct hc_robot *r, const struct hc_accuracy_
 }
 
 /* The daemon's predicted uncertainty for a row, from the same model: the robot's joint errors
- * replaced by the per-move sigmas, a reading's noise with its rounding (step^2 / 12). */
+ * replaced by the per-move sigmas, a reading's noise with its rounding (step^2 / 12), the
+ * encoders' quantisation (lsb^2 / 12 per revolute joint and reading). */
 static void predict(const struct hc_robot *r, const struct hc_accuracy_cfg *m,
 		    const struct hc_acc_stations *st, struct hc_acc_row *o)
 {
@@ -939,6 +978,9 @@ static void predict(const struct hc_robot *r, const struct hc_accuracy_cfg *m,
 		const double *q = st->st[o->station][a].q;
 		const double dir[3] = {a == 0, a == 1, 0};
 
+		double dtheta[NJ] = {0}, s_enc[NJ] = {0}, h[3], f[3], offset[2];
+		int j;
+
 		if (is_chain(r)) {
 			/* the head's Jacobian at both readings: a tool z offset does not turn */
 			double q1[NJ];
@@ -946,13 +988,29 @@ static void predict(const struct hc_robot *r, const struct hc_accuracy_cfg *m,
 			hc_dh_jacobian(&rm, q, rm.tool, Jh);
 			hc_dh_jacobian(&rm, q1, rm.tool, Jh1);
 			hc_eval_station_fill_turn(&es[a], &rm, Jh, Jh1, dir, sigma_u);
+			hc_robot_jacobian(&rm, q, Ja);
 			theta[a] = end_angle(r, q);
-			continue;
+		} else {
+			hc_scara_jacobian(&rm, q, zero, Ja);
+			hc_scara_jacobian(&rm, q, rm.tool, Jh);
+			hc_eval_station_fill(&es[a], &rm, Ja, Jh, dir, sigma_u);
+			theta[a] = q[HC_Q2] + q[HC_Q3] + q[HC_Q4];
 		}
-		hc_scara_jacobian(&rm, q, zero, Ja);
-		hc_scara_jacobian(&rm, q, rm.tool, Jh);
-		hc_eval_station_fill(&es[a], &rm, Ja, Jh, dir, sigma_u);
-		theta[a] = q[HC_Q2] + q[HC_Q3] + q[HC_Q4];
+		/* the encoders' quantisation: uniform, lsb^2 / 12 */
+		for (j = 0; j < r->n_joints; j++) {
+			double qq[NJ];
+			if (!modelled(r, j) || r->joint[j].type != HC_JOINT_REVOLUTE)
+				continue;
+			s_enc[j] = encoder_lsb(m) / sqrt(12.0);
+			memcpy(qq, q, sizeof(qq));
+			qq[j] += 1e-7;
+			dtheta[j] = remainder(end_angle(r, qq) - theta[a], 2 * M_PI) / 1e-7;
+		}
+		head_of(r, q, h);
+		axis_of(r, q, f);
+		offset[0] = h[0] - f[0];
+		offset[1] = h[1] - f[1];
+		hc_eval_station_encoders(&es[a], Ja, dtheta, offset, dir, s_enc);
 	}
 	hc_eval_predict(o->mode == HC_ACC_HOLD ? HC_EVAL_HOLD : HC_EVAL_REAPPROACH, es, n_pairs,
 			theta, &pr);

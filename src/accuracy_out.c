@@ -38,29 +38,54 @@ static json_object *stat_um(const struct hc_acc_stat *s, int signed_too)
 	return o;
 }
 
-static json_object *station_json(const struct hc_station *st)
+/* 1 sigma of joint j's per-move error in the model (rad or m), as src/accuracy.c uses it. */
+static double model_sigma(const struct hc_robot *r, const struct hc_accuracy_cfg *m, int j)
+{
+	if (r->kind != HC_KIN_DH)
+		return j >= HC_Q2 && j <= HC_Q4 ? m->move_sigma[j - HC_Q2] : 0.0;
+	if (m->move_chain_set && r->joint[j].type == HC_JOINT_REVOLUTE)
+		return m->move_chain;
+	return r->joint[j].error;
+}
+
+static int n_station_joints(const struct hc_robot *r)
+{
+	return r->kind == HC_KIN_DH ? r->n_joints : 4;
+}
+
+static json_object *station_json(const struct hc_robot *r, const struct hc_station *st)
 {
 	json_object *o = json_object_new_object(), *q = json_object_new_array();
 	int j;
 
 	json_object_object_add(o, "s_m", num(st->s, 9));
 	json_object_object_add(o, "elbow", json_object_new_int(st->elbow));
-	for (j = 0; j < 4; j++)
-		json_object_array_add(q, num(j == HC_Q1 ? st->q[j] : st->q[j] / DEG, 9));
-	json_object_object_add(o, "q", q); /* q1 in m, q2..q4 in deg */
+	/* SCARA: q1 in m, q2..q4 in deg; a chain: every joint, revolute in deg, prismatic in m */
+	for (j = 0; j < n_station_joints(r); j++)
+		json_object_array_add(
+		    q, num(r->joint[j].type == HC_JOINT_PRISMATIC ? st->q[j] : st->q[j] / DEG, 9));
+	json_object_object_add(o, "q", q);
 	json_object_object_add(o, "planned_error_um", num(st->error / UM, 6));
 	json_object_object_add(o, "decided_by", json_object_new_string(st->decided_by));
 	return o;
 }
 
-static json_object *model_json(const struct hc_accuracy_cfg *m)
+static json_object *model_json(const struct hc_robot *r, const struct hc_accuracy_cfg *m)
 {
 	json_object *o = json_object_new_object(), *a = json_object_new_array();
 	int j;
 
-	for (j = 0; j < 3; j++)
-		json_object_array_add(a, num(m->move_sigma[j] / DEG, 6));
-	json_object_object_add(o, "move_sigma_deg", a); /* q2, q3, q4 */
+	/* SCARA: q2, q3, q4; a chain: every joint (a prismatic one's in m) */
+	if (r->kind == HC_KIN_DH)
+		for (j = 0; j < r->n_joints; j++)
+			json_object_array_add(
+			    a, num(model_sigma(r, m, j) /
+				       (r->joint[j].type == HC_JOINT_PRISMATIC ? 1.0 : DEG),
+				   6));
+	else
+		for (j = 0; j < 3; j++)
+			json_object_array_add(a, num(m->move_sigma[j] / DEG, 6));
+	json_object_object_add(o, "move_sigma_deg", a);
 	json_object_object_add(o, "encoder_bits", json_object_new_int(m->encoder_bits));
 	json_object_object_add(o, "offset_sigma_deg", num(m->offset_sigma / DEG, 6));
 	json_object_object_add(o, "sensor_noise_um", num(m->sensor_noise / UM, 6));
@@ -83,12 +108,12 @@ int hc_accuracy_write_json(FILE *out, const struct hc_robot *r,
 	json_object_object_add(root, "seed", json_object_new_int64((int64_t)res->seed));
 	json_object_object_add(root, "robot", json_object_new_string(r->name));
 	json_object_object_add(root, "frame", json_object_new_string(HC_EVAL_FRAME_NOTE));
-	json_object_object_add(root, "model", model_json(&res->model));
+	json_object_object_add(root, "model", model_json(r, &res->model));
 	for (i = 0; i < HC_ACC_N_STATIONS; i++) {
 		json_object *s = json_object_new_object();
 		for (a = 0; a < 2; a++)
 			json_object_object_add(s, hc_axis_name((enum hc_axis)a),
-					       station_json(&res->stations.st[i][a]));
+					       station_json(r, &res->stations.st[i][a]));
 		json_object_object_add(stations, hc_acc_station_name(i), s);
 	}
 	json_object_object_add(root, "stations", stations);
@@ -176,6 +201,41 @@ static double ratio(double a, double b)
 	return b > 0 ? a / b : INFINITY;
 }
 
+/* The table's head for a chain: the model per joint, and every joint of each station. */
+static void chain_header(FILE *out, const struct hc_robot *r, const struct hc_accuracy_result *res)
+{
+	const struct hc_accuracy_cfg *m = &res->model;
+	int i, a, j;
+
+	fprintf(out, "accuracy of robot %s (DH chain, %d joints), %d trials, seed %llu\n", r->name,
+		r->n_joints, res->trials, (unsigned long long)res->seed);
+	fprintf(out, "model: per-move error");
+	for (j = 0; j < r->n_joints; j++)
+		fprintf(out, "%s%.4g", j ? "/" : " ",
+			model_sigma(r, m, j) /
+			    (r->joint[j].type == HC_JOINT_PRISMATIC ? 1e-3 : DEG));
+	fprintf(out,
+		" (joints 1-%d, deg or mm, 1 sigma), encoders %d bit,\n       constant offsets "
+		"%.4g deg, sensor noise %.3g um, steps %.3g um, 4-point touch %.3g um;\n       "
+		"head offset (%.4g, %.4g, %.4g) mm\n",
+		r->n_joints, m->encoder_bits, m->offset_sigma / DEG, m->sensor_noise / UM,
+		m->sensor_resolution / UM, m->touch / UM, r->tool[0] * 1e3, r->tool[1] * 1e3,
+		r->tool[2] * 1e3);
+	fprintf(out, "\nstations (the flange on the axis; joints in deg or m):\n");
+	for (i = 0; i < HC_ACC_N_STATIONS; i++)
+		for (a = 0; a < 2; a++) {
+			const struct hc_station *st = &res->stations.st[i][a];
+			fprintf(out, "  %-8s %s = %+.4f m (", a ? "" : hc_acc_station_name(i),
+				hc_axis_name((enum hc_axis)a), clean(st->s, 1e-4));
+			for (j = 0; j < r->n_joints; j++)
+				fprintf(out, "%s%.3f", j ? " " : "",
+					r->joint[j].type == HC_JOINT_PRISMATIC
+					    ? clean(st->q[j], 1e-6)
+					    : clean(st->q[j] / DEG, 1e-3));
+			fprintf(out, ")\n");
+		}
+}
+
 void hc_accuracy_write_table(FILE *out, const struct hc_robot *r,
 			     const struct hc_accuracy_result *res)
 {
@@ -183,26 +243,34 @@ void hc_accuracy_write_table(FILE *out, const struct hc_robot *r,
 	const struct hc_acc_row *oh, *wh, *orp, *wr;
 	int i, a;
 
-	fprintf(out,
-		"accuracy of robot %s (SCARA l2 = %.4g m, l3 = %.4g m), %d trials, seed %llu\n",
-		r->name, r->l2, r->l3, res->trials, (unsigned long long)res->seed);
-	fprintf(out,
-		"model: per-move error %.4g/%.4g/%.4g deg (q2/q3/q4, 1 sigma), encoders %d bit, "
-		"constant offsets %.4g deg,\n       sensor noise %.3g um, steps %.3g um, "
-		"4-point touch %.3g um; head offset (%.4g, %.4g) mm\n",
-		m->move_sigma[0] / DEG, m->move_sigma[1] / DEG, m->move_sigma[2] / DEG,
-		m->encoder_bits, m->offset_sigma / DEG, m->sensor_noise / UM,
-		m->sensor_resolution / UM, m->touch / UM, r->tool[0] * 1e3, r->tool[1] * 1e3);
-	fprintf(out, "\nstations (end-link axis on the axis; q2, q3 in deg):\n");
-	for (i = 0; i < HC_ACC_N_STATIONS; i++) {
-		fprintf(out, "  %-8s", hc_acc_station_name(i));
-		for (a = 0; a < 2; a++) {
-			const struct hc_station *st = &res->stations.st[i][a];
-			fprintf(out, "  %s = %+.4f m (q2 %+8.3f, q3 %+8.3f)",
-				hc_axis_name((enum hc_axis)a), clean(st->s, 1e-4),
-				clean(st->q[HC_Q2] / DEG, 1e-3), clean(st->q[HC_Q3] / DEG, 1e-3));
+	if (r->kind == HC_KIN_DH) {
+		chain_header(out, r, res);
+	} else {
+		fprintf(
+		    out,
+		    "accuracy of robot %s (SCARA l2 = %.4g m, l3 = %.4g m), %d trials, seed %llu\n",
+		    r->name, r->l2, r->l3, res->trials, (unsigned long long)res->seed);
+		fprintf(out,
+			"model: per-move error %.4g/%.4g/%.4g deg (q2/q3/q4, 1 sigma), encoders %d "
+			"bit, "
+			"constant offsets %.4g deg,\n       sensor noise %.3g um, steps %.3g um, "
+			"4-point touch %.3g um; head offset (%.4g, %.4g) mm\n",
+			m->move_sigma[0] / DEG, m->move_sigma[1] / DEG, m->move_sigma[2] / DEG,
+			m->encoder_bits, m->offset_sigma / DEG, m->sensor_noise / UM,
+			m->sensor_resolution / UM, m->touch / UM, r->tool[0] * 1e3,
+			r->tool[1] * 1e3);
+		fprintf(out, "\nstations (end-link axis on the axis; q2, q3 in deg):\n");
+		for (i = 0; i < HC_ACC_N_STATIONS; i++) {
+			fprintf(out, "  %-8s", hc_acc_station_name(i));
+			for (a = 0; a < 2; a++) {
+				const struct hc_station *st = &res->stations.st[i][a];
+				fprintf(out, "  %s = %+.4f m (q2 %+8.3f, q3 %+8.3f)",
+					hc_axis_name((enum hc_axis)a), clean(st->s, 1e-4),
+					clean(st->q[HC_Q2] / DEG, 1e-3),
+					clean(st->q[HC_Q3] / DEG, 1e-3));
+			}
+			fputc('\n', out);
 		}
-		fputc('\n', out);
 	}
 	fprintf(out, "  4-point  the point P = (%.4f, %.4f) m, touched from 0, 90, 180, 270 deg\n",
 		clean(res->stations.four_point[0], 1e-4), clean(res->stations.four_point[1], 1e-4));

@@ -111,8 +111,25 @@ void hc_eval_station_fill_turn(struct hc_eval_station *st, const struct hc_robot
 	}
 }
 
+void hc_eval_station_encoders(struct hc_eval_station *st, const double *J_axis,
+			      const double *dtheta, const double offset[2], const double a[3],
+			      const double *sigma_enc)
+{
+	/* d (R(theta) t) / d theta is the offset turned by 90 degrees */
+	const double perp = a[0] * -offset[1] + a[1] * offset[0];
+	int j;
+
+	for (j = 0; j < st->n_joints && j < HC_MAX_JOINTS; j++) {
+		const double *c = J_axis + 3 * j;
+		st->ea[j] = a[0] * c[0] + a[1] * c[1] + a[2] * c[2];
+		st->et[j] = dtheta[j] * perp;
+		st->sigma_enc[j] = sigma_enc[j];
+	}
+}
+
 /* Variances of one axis's mean corrected half-difference and mean registration over n pairs.
- * A reading's error is sum_j (ja_j + s jt_j) e_j + noise, s = +1 before and -1 after the
+ * A reading's error is sum_j (ja_j + s jt_j) e_j + sum_j (ea_j + s et_j) d_j + noise (d: the
+ * encoders' own errors, fresh at every reading), s = +1 before and -1 after the
  * turn (the offset term changes sign with the turn, the axis term does not). In hold mode
  * the arm joints keep one error for the whole station: it cancels from the half-difference
  * through ja, survives through jt (it turns the offset), and is not averaged down. */
@@ -130,6 +147,9 @@ static void axis_variance(enum hc_eval_mode mode, const struct hc_eval_station *
 		} else {
 			per_pair += (st->ja[j] * st->ja[j] + st->jt[j] * st->jt[j]) * s2 / 2.0;
 		}
+		/* the encoders' own error is fresh at every reading */
+		per_pair += (st->ea[j] * st->ea[j] + st->et[j] * st->et[j]) * st->sigma_enc[j] *
+			    st->sigma_enc[j] / 2.0;
 	}
 	*var_d = common_d + per_pair / n;
 	*var_z = common_z + per_pair / n;

@@ -14,6 +14,7 @@
 #include "hc_cli.h"
 #include <headcal/hc_ini.h>
 #include <headcal/hc_kin.h>
+#include <headcal/hc_plan.h>
 #include <headcal/hc_robot.h>
 
 #define DEG (M_PI / 180.0)
@@ -291,6 +292,159 @@ START_TEST(agrees_with_the_daemons_prediction)
 }
 END_TEST
 
+/* --- DH chains: the six-joint arms of examples/ --- */
+
+static char *slurp_example(const char *name)
+{
+	char path[512];
+	FILE *f;
+	char *text;
+	long n;
+
+	snprintf(path, sizeof(path), "%s/examples/%s", HEADCAL_SOURCE_DIR, name);
+	f = fopen(path, "rb");
+	ck_assert_msg(f != NULL, "%s", path);
+	fseek(f, 0, SEEK_END);
+	n = ftell(f);
+	rewind(f);
+	text = calloc(1, (size_t)n + 1);
+	ck_assert_int_eq(fread(text, 1, (size_t)n, f), (size_t)n);
+	fclose(f);
+	return text;
+}
+
+static void load_example(const char *name, struct setup *s)
+{
+	char *text = slurp_example(name);
+	load(text, s);
+	free(text);
+}
+
+/* The chain's Monte Carlo (true kinematics, the daemon's evaluation) against the daemon's
+ * predicted uncertainty from the same model, every station and mode, as for the SCARA: with a
+ * tool z offset (80 mm in both examples) the head's Jacobian at both readings is what makes
+ * them agree (hc_eval_station_fill_turn), and the encoders' quantisation is in. */
+static void chain_agrees(const char *example)
+{
+	struct setup s;
+	struct hc_accuracy_result *res;
+	int k, a;
+
+	load_example(example, &s);
+	ck_assert_int_eq(s.r.kind, HC_KIN_DH);
+	ck_assert(s.r.tool[2] != 0);
+	res = run(&s, 10000, 5);
+	for (k = 0; k < HC_ACC_N_ROTATION_ROWS; k++) {
+		const struct hc_acc_row *r = &res->row[k];
+		for (a = 0; a < 2; a++) {
+			ck_assert_msg(fabs(r->t[a].sd / r->predicted_t[a] - 1) < 0.06,
+				      "%s row %d t%c: MC %g um, predicted %g um", example, k,
+				      "xy"[a], r -> t[a].sd / UM, r->predicted_t[a] / UM);
+			ck_assert_msg(fabs(r->axis[a].sd / r->predicted_axis[a] - 1) < 0.06,
+				      "%s row %d axis %c: MC %g um, predicted %g um", example, k,
+				      "xy"[a], r -> axis[a].sd / UM, r->predicted_axis[a] / UM);
+			ck_assert_msg(
+			    fabs(r->half_diff[a].sd / r->predicted_half_diff[a] - 1) < 0.06,
+			    "%s row %d half-difference %c: MC %g um, predicted %g um", example, k,
+			    "xy"[a], r -> half_diff[a].sd / UM, r->predicted_half_diff[a] / UM);
+			/* no bias: the handedness of a down-pointing flange is undone */
+			ck_assert_msg(fabs(r->t[a].bias) < 5 * r->t[a].sd / sqrt(10000.0),
+				      "%s row %d t%c bias %g um", example, k, "xy"[a],
+				      r -> t[a].bias / UM);
+		}
+	}
+	free(res);
+}
+
+START_TEST(chain_agrees_with_the_daemons_prediction)
+{
+	chain_agrees("arm6.conf");
+	chain_agrees("ur5.conf");
+}
+END_TEST
+
+/* Without errors a chain's rows are exact, at end-link angles 0/0 and 30/-20 deg, and every
+ * station is the planner's (optimum, worst) or admissible on the optimum's branch (middle). */
+START_TEST(chain_exact_and_stations)
+{
+	static const double angles[][2] = {{0, 0}, {30, -20}};
+	struct setup s;
+	size_t k;
+	int i, a;
+
+	for (k = 0; k < sizeof(angles) / sizeof(angles[0]); k++) {
+		struct hc_accuracy_result *res;
+		struct hc_axis_plan *p = calloc(1, sizeof(*p));
+		struct hc_error err;
+
+		load_example("arm6.conf", &s);
+		no_errors(&s.m);
+		s.m.move_chain = 0;
+		s.m.move_chain_set = 1;
+		s.m.angle[0] = angles[k][0] * DEG;
+		s.m.angle[1] = angles[k][1] * DEG;
+		res = run(&s, 30, 3);
+		for (i = 0; i < res->n_rows; i++) {
+			ck_assert_msg(res->row[i].head_offset.max < 1e-9, "row %d head %g", i,
+				      res->row[i].head_offset.max);
+			if (res->row[i].method == HC_ACC_ROTATION) {
+				ck_assert_msg(res->row[i].axis_position.max < 1e-9,
+					      "row %d axis %g", i, res->row[i].axis_position.max);
+				ck_assert(res->row[i].half_diff[0].max < 1e-9);
+				ck_assert(res->row[i].half_diff[1].max < 1e-9);
+			} else {
+				ck_assert(res->row[i].point.max < 1e-9);
+			}
+		}
+		for (a = 0; a < 2; a++) {
+			const struct hc_station *mid = &res->stations.st[HC_ACC_MIDDLE][a];
+			struct hc_station st;
+			int adm = 0;
+
+			ck_assert_int_eq(hc_plan_chain(&s.r, &s.p, (enum hc_axis)a, p, &err), 0);
+			ck_assert_double_eq_tol(res->stations.st[HC_ACC_OPTIMUM][a].s, p->optimum.s,
+						1e-12);
+			ck_assert_double_eq_tol(res->stations.st[HC_ACC_WORST][a].s, p->worst.s,
+						1e-12);
+			ck_assert(strstr(mid->decided_by, "middle of the admissible stretch"));
+			ck_assert_int_eq(hc_chain_station(&s.r, &s.p, (enum hc_axis)a, mid->s,
+							  mid->q, &st, &adm, NULL, 0),
+					 0);
+			ck_assert(adm);
+			for (i = 0; i < HC_ACC_N_STATIONS; i++) {
+				/* the end-link angle as the daemon reads it */
+				double T[16];
+				hc_dh_fk(&s.r, res->stations.st[i][a].q, T);
+				ck_assert_double_eq_tol(
+				    remainder(atan2(T[1], T[0]) - s.m.angle[a], 2 * M_PI), 0, 1e-9);
+			}
+		}
+		free(p);
+		free(res);
+	}
+}
+END_TEST
+
+/* The patent's point on a six-joint arm (default model, the [joint] errors): the axis position
+ * is better at the optimum than at the worst point, the 4-point method worse than the rotation
+ * at the optimum. */
+START_TEST(chain_optimum_beats_worst)
+{
+	struct setup s;
+	struct hc_accuracy_result *res;
+	const struct hc_acc_row *oh, *wh;
+
+	load_example("arm6.conf", &s);
+	res = run(&s, 4000, 2);
+	oh = row(res, HC_ACC_OPTIMUM, HC_ACC_HOLD);
+	wh = row(res, HC_ACC_WORST, HC_ACC_HOLD);
+	ck_assert_msg(wh->axis_position.p95 > 2 * oh->axis_position.p95, "%g vs %g",
+		      wh->axis_position.p95 / UM, oh->axis_position.p95 / UM);
+	ck_assert(res->row[HC_ACC_FOUR_POINT_ROW].head_offset.p95 > 2 * oh->head_offset.p95);
+	free(res);
+}
+END_TEST
+
 START_TEST(four_point_solve)
 {
 	const double t[2] = {0.03, -0.012}, P[2] = {0.31, 0.07};
@@ -477,10 +631,12 @@ START_TEST(progress_and_other_kinematics)
 	ck_assert_int_eq(hc_accuracy_run(&s.r, &s.p, &s.m, 10, 1, NULL, NULL, res, &err), -EINVAL);
 	ck_assert_msg(strstr(err.msg, "cannot solve"), "%s", err.msg);
 	s.m.angle[1] = 0;
-	s.r.kind = HC_KIN_DH;
+	/* a chain whose end link slides cannot turn the head */
+	load_example("arm6.conf", &s);
+	s.r.joint[s.r.n_joints - 1].type = HC_JOINT_PRISMATIC;
 	hc_error_clear(&err);
 	ck_assert_int_eq(hc_accuracy_run(&s.r, &s.p, &s.m, 10, 1, NULL, NULL, res, &err), -EINVAL);
-	ck_assert_msg(strstr(err.msg, "only kinematics = scara"), "%s", err.msg);
+	ck_assert_msg(strstr(err.msg, "last joint is revolute"), "%s", err.msg);
 	free(res);
 }
 END_TEST
@@ -545,6 +701,24 @@ START_TEST(cli_exit_codes)
 	fclose(f);
 	ck_assert(memcmp(magic, "\x89PNG\r\n\x1a\n", 8) == 0);
 	ck_assert_int_eq(cli(out, "--config", conf, "--trials", "300", "--offsets-deg", "0.01"), 0);
+	{
+		/* a six-joint arm: the same JSON, every joint of a station, every joint's sigma */
+		char arm6[512];
+		json_object *root, *st, *rows;
+		snprintf(arm6, sizeof(arm6), "%s/examples/arm6.conf", HEADCAL_SOURCE_DIR);
+		ck_assert_int_eq(cli(out, "--config", arm6, "--trials", "200", "--json", NULL), 0);
+		root = json_object_from_file(out);
+		ck_assert_ptr_nonnull(root);
+		st = get(get(get(root, "stations", json_type_object), "optimum", json_type_object),
+			 "x", json_type_object);
+		ck_assert_int_eq(json_object_array_length(get(st, "q", json_type_array)), 6);
+		ck_assert_int_eq(json_object_array_length(get(get(root, "model", json_type_object),
+							      "move_sigma_deg", json_type_array)),
+				 6);
+		rows = get(root, "rows", json_type_array);
+		ck_assert_int_eq(json_object_array_length(rows), 7);
+		json_object_put(root);
+	}
 
 	ck_assert_int_eq(cli(out, "--config", bad, NULL, NULL, NULL, NULL), HC_EXIT_USAGE);
 	ck_assert_int_eq(cli(out, "--config", "/nonexistent/x.conf", NULL, NULL, NULL, NULL),
@@ -577,6 +751,9 @@ int main(void)
 	tcase_add_test(tc, sensor_noise_statistics);
 	tcase_add_test(tc, axis_error_is_the_analytic_one);
 	tcase_add_test(tc, agrees_with_the_daemons_prediction);
+	tcase_add_test(tc, chain_agrees_with_the_daemons_prediction);
+	tcase_add_test(tc, chain_exact_and_stations);
+	tcase_add_test(tc, chain_optimum_beats_worst);
 	tcase_add_test(tc, four_point_solve);
 	tcase_add_test(tc, config_section);
 	tcase_add_test(tc, json_shape);

@@ -58,6 +58,13 @@ struct hc_eval_station {
 	double sigma_q[HC_MAX_JOINTS]; /* joint error, read as 1 sigma, rad or m */
 	int turn_joint;		       /* the joint that turns (the end link): moves in hold mode */
 	double sigma_u;		       /* noise of one averaged sensor reading, 1 sigma, m */
+	/* The encoders' own reading error (quantisation), fresh at every reading: how joint j's
+	 * encoder error moves what the evaluation computes from the encoders (the end-link axis
+	 * coordinate, and the head offset turned by the end-link angle), and its 1 sigma. All
+	 * zero (none) unless hc_eval_station_encoders fills them. */
+	double ea[HC_MAX_JOINTS];	 /* a . J_axis column j */
+	double et[HC_MAX_JOINTS];	 /* d theta / d q_j times d (R(theta) t)_a / d theta */
+	double sigma_enc[HC_MAX_JOINTS]; /* rad or m */
 };
 
 struct hc_eval_axis_input {
@@ -152,6 +159,14 @@ void hc_eval_station_fill(struct hc_eval_station *st, const struct hc_robot *r,
 void hc_eval_station_fill_turn(struct hc_eval_station *st, const struct hc_robot *r,
 			       const double *J_head0, const double *J_head1, const double a[3],
 			       double sigma_u);
+
+/* Add the encoders' reading error to a filled station: J_axis (3 x n) of the end-link axis
+ * point, dtheta[j] = d theta / d q_j of the end-link angle, offset[2] the head's offset from
+ * the end-link axis in the base plane at the first reading, a the unit axis, sigma_enc[j]
+ * each encoder's 1 sigma (a uniform quantisation step q: q / sqrt(12)). Any thread. */
+void hc_eval_station_encoders(struct hc_eval_station *st, const double *J_axis,
+			      const double *dtheta, const double offset[2], const double a[3],
+			      const double *sigma_enc);
 
 /* Predicted uncertainty of the results for n_pairs[] pairs per axis at end-link angles
  * theta[] (an axis with n_pairs 0 or no station gives NAN). Any thread. */
