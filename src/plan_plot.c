@@ -2,11 +2,13 @@
  * elbow branches with the optimum, the worst point and what is inadmissible, and the workspace
  * map of the axis error. */
 #include <headcal/hc_kin.h>
+#include <headcal/hc_plan.h>
 #include <headcal/hc_plan_out.h>
 
 #include <errno.h>
 #include <math.h>
 #include <plplot/plplot.h>
+#include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -169,6 +171,456 @@ static double map_error(const struct hc_robot *r, const struct hc_planner_cfg *c
 	return best;
 }
 
+/* --- The map of a DH chain. The stations at the measuring height with the end-link axis
+ * vertical are found along the x0 axis by walking every branch with hc_chain_station; a chain's
+ * first revolute joint turns the whole arm about the base z axis (standard DH: joint 1 turns
+ * about z0; only prismatic joints along z0 may come first), so turning it by phi carries the
+ * pose at s on x0 to the point (s cos phi, s sin phi) of the plane, its flange Jacobian turned by
+ * phi: the error along a there is the error along Rz(-phi) a at s. A point is admissible when
+ * the pose at s is (every limit and margin but the waist's) and the turned waist angle is
+ * inside the waist's limits. --- */
+
+#define MAP_MAX_CURVES	16
+#define MAP_MAX_SAMPLES 1500
+
+struct map_curve {
+	int n;
+	double s[MAP_MAX_SAMPLES];
+	double q[MAP_MAX_SAMPLES][HC_MAX_JOINTS];
+	double J[MAP_MAX_SAMPLES][3 * HC_MAX_JOINTS]; /* flange Jacobian */
+	unsigned char adm[MAP_MAX_SAMPLES];	      /* every limit and margin but the waist's */
+};
+
+struct chain_map {
+	struct hc_robot free_waist; /* the waist unlimited: the walk is not cut by its limits */
+	int waist;		    /* the joint that turns the arm about z0 */
+	double sgn;		    /* +1: it turns the arm counter-clockwise seen from above */
+	int n_curves;
+	struct map_curve c[MAP_MAX_CURVES];
+	double smax; /* largest |s| reached */
+};
+
+/* The waist: the first revolute joint, its axis the base z line at random poses (prismatic
+ * joints before it slide along z0). -1 when the chain has none. */
+static int find_waist(const struct hc_robot *r, double *sgn)
+{
+	double z[3 * (HC_MAX_JOINTS + 1)], o[3 * (HC_MAX_JOINTS + 1)], q[HC_MAX_JOINTS];
+	int k, t, j;
+
+	for (k = 0; k < r->n_joints && r->joint[k].type != HC_JOINT_REVOLUTE; k++)
+		;
+	if (k == r->n_joints)
+		return -1;
+	for (t = 0; t < 5; t++) {
+		for (j = 0; j < r->n_joints; j++)
+			q[j] = 0.37 * (t + 1) * (j + 1) - 1.1 * t;
+		hc_dh_axes(r, q, z, o);
+		if (fabs(z[3 * k]) > 1e-9 || fabs(z[3 * k + 1]) > 1e-9 || fabs(o[3 * k]) > 1e-9 ||
+		    fabs(o[3 * k + 1]) > 1e-9)
+			return -1;
+		for (j = 0; j < k; j++)
+			if (fabs(z[3 * j]) > 1e-9 || fabs(z[3 * j + 1]) > 1e-9)
+				return -1;
+	}
+	*sgn = z[3 * k + 2] > 0 ? 1.0 : -1.0;
+	return k;
+}
+
+static void curve_add(struct chain_map *m, struct map_curve *c, const struct hc_station *st,
+		      int adm)
+{
+	if (c->n >= MAP_MAX_SAMPLES)
+		return;
+	c->s[c->n] = st->s;
+	memcpy(c->q[c->n], st->q, sizeof(c->q[0]));
+	hc_robot_jacobian(&m->free_waist, st->q, c->J[c->n]);
+	c->adm[c->n] = (unsigned char)adm;
+	if (fabs(st->s) > m->smax)
+		m->smax = fabs(st->s);
+	c->n++;
+}
+
+/* Walk the branch of seed along x0 in steps of h both ways until it ends, into a curve sorted
+ * by s. */
+static void walk_curve(struct chain_map *m, const struct hc_planner_cfg *cfg,
+		       const struct hc_station *seed, double h, struct map_curve *c)
+{
+	static struct hc_station back[MAP_MAX_SAMPLES / 2];
+	struct hc_station cur = *seed, st;
+	int nb = 0, i, adm;
+
+	/* backwards first, kept aside, then reversed in */
+	while (nb < MAP_MAX_SAMPLES / 2 - 1 &&
+	       hc_chain_station(&m->free_waist, cfg, HC_AXIS_X, cur.s - h, cur.q, &st, &adm, NULL,
+				0) == 0) {
+		back[nb++] = st;
+		cur = st;
+	}
+	c->n = 0;
+	for (i = nb - 1; i >= 0; i--) {
+		char why[8];
+		int a = 0;
+		hc_chain_station(&m->free_waist, cfg, HC_AXIS_X, back[i].s, back[i].q, &st, &a, why,
+				 sizeof(why));
+		curve_add(m, c, &back[i], a);
+	}
+	if (hc_chain_station(&m->free_waist, cfg, HC_AXIS_X, seed->s, seed->q, &st, &adm, NULL,
+			     0) == 0)
+		curve_add(m, c, &st, adm);
+	cur = *seed;
+	while (c->n < MAP_MAX_SAMPLES && hc_chain_station(&m->free_waist, cfg, HC_AXIS_X, cur.s + h,
+							  cur.q, &st, &adm, NULL, 0) == 0) {
+		curve_add(m, c, &st, adm);
+		cur = st;
+	}
+}
+
+/* Is the pose at s on some curve already (the same branch walked from another seed)? */
+static int on_known_curve(const struct chain_map *m, const struct hc_robot *r,
+			  const struct hc_station *st)
+{
+	int k, i, j;
+
+	for (k = 0; k < m->n_curves; k++)
+		for (i = 0; i < m->c[k].n; i++) {
+			int same = fabs(m->c[k].s[i] - st->s) < 1e-3;
+			for (j = 0; same && j < r->n_joints - 1; j++) {
+				double d = m->c[k].q[i][j] - st->q[j];
+				if (r->joint[j].type == HC_JOINT_REVOLUTE)
+					d = remainder(d, 2 * M_PI);
+				same = fabs(d) < 2e-2;
+			}
+			if (same)
+				return 1;
+		}
+	return 0;
+}
+
+static int chain_map_build(struct chain_map *m, const struct hc_robot *r,
+			   const struct hc_planner_cfg *cfg, struct hc_error *err)
+{
+	struct hc_axis_plan *p = calloc(1, sizeof(*p));
+	struct hc_station seeds[HC_PLAN_MAX_EQUIV + 2 + 32];
+	double reach = 0, h;
+	int ns = 0, i, j, rc;
+	uint64_t x = 0x9e3779b97f4a7c15ULL;
+
+	if (!p)
+		return hc_error_set(err, -ENOMEM, "out of memory");
+	memset(m, 0, sizeof(*m));
+	m->waist = find_waist(r, &m->sgn);
+	if (m->waist < 0) {
+		free(p);
+		return hc_error_set(err, -ENOTSUP,
+				    "the map of a dh chain needs a first revolute joint that turns "
+				    "the arm about the base z axis");
+	}
+	m->free_waist = *r;
+	m->free_waist.joint[m->waist].min = -INFINITY;
+	m->free_waist.joint[m->waist].max = INFINITY;
+	for (j = 0; j < r->n_joints; j++)
+		reach += fabs(r->joint[j].a) + fabs(r->joint[j].d);
+	h = reach / 600;
+	/* seeds: the planner's stations of x0, then poses found from pseudo-random joints */
+	rc = hc_plan_chain(&m->free_waist, cfg, HC_AXIS_X, p, err);
+	if (rc == 0 && p->reachable) {
+		for (i = 0; i < p->n_equivalent; i++)
+			seeds[ns++] = p->equivalent[i];
+		seeds[ns++] = p->worst;
+	}
+	free(p);
+	for (i = 0; i < 32; i++) {
+		double q[HC_MAX_JOINTS], fl[3];
+		int adm;
+		for (j = 0; j < r->n_joints; j++) {
+			const struct hc_joint *jj = &r->joint[j];
+			double lo = isfinite(jj->min) ? jj->min : -M_PI;
+			double hi = isfinite(jj->max) ? jj->max : M_PI;
+			x ^= x << 13, x ^= x >> 7, x ^= x << 17;
+			q[j] = lo + (hi - lo) * (double)(x >> 11) / 9007199254740992.0;
+		}
+		hc_robot_flange(r, q, fl);
+		if (hc_chain_station(&m->free_waist, cfg, HC_AXIS_X, fabs(fl[0]) + fabs(fl[1]), q,
+				     &seeds[ns], &adm, NULL, 0) == 0)
+			ns++;
+	}
+	for (i = 0; i < ns && m->n_curves < MAP_MAX_CURVES; i++) {
+		if (on_known_curve(m, r, &seeds[i]))
+			continue;
+		walk_curve(m, cfg, &seeds[i], h, &m->c[m->n_curves]);
+		if (m->c[m->n_curves].n > 1)
+			m->n_curves++;
+	}
+	if (m->n_curves == 0)
+		return hc_error_set(err, -EDOM,
+				    "no pose puts the flange on the x0 axis at the measuring "
+				    "height with the end-link axis vertical");
+	return 0;
+}
+
+/* The error along the base direction a at the point (rho cos phi, rho sin phi) from curve c's
+ * sample nearest s = sign * rho, the arm turned by the waist; NAN when not admissible. */
+static double chain_cell(const struct chain_map *m, const struct hc_robot *r,
+			 const struct hc_planner_cfg *cfg, const struct map_curve *c, double s,
+			 double phi, const double a[3], double tol)
+{
+	const struct hc_joint *w = &r->joint[m->waist];
+	int lo = 0, hi = c->n - 1, i;
+	double ar[3], qw;
+
+	if (s < c->s[0] - tol || s > c->s[c->n - 1] + tol)
+		return NAN;
+	while (hi - lo > 1) {
+		int mid = (lo + hi) / 2;
+		if (c->s[mid] <= s)
+			lo = mid;
+		else
+			hi = mid;
+	}
+	i = fabs(c->s[lo] - s) <= fabs(c->s[hi] - s) ? lo : hi;
+	if (fabs(c->s[i] - s) > tol || !c->adm[i])
+		return NAN;
+	qw = c->q[i][m->waist] + m->sgn * phi;
+	if (!hc_joint_admissible(w, qw, 1e-9))
+		return NAN;
+	ar[0] = cos(phi) * a[0] + sin(phi) * a[1];
+	ar[1] = -sin(phi) * a[0] + cos(phi) * a[1];
+	ar[2] = a[2];
+	if (hi > lo && c->adm[lo] && c->adm[hi] && s >= c->s[lo] && s <= c->s[hi] &&
+	    c->s[hi] > c->s[lo]) {
+		/* between two admissible samples: the Jacobian interpolated */
+		double J[3 * HC_MAX_JOINTS], f = (s - c->s[lo]) / (c->s[hi] - c->s[lo]);
+		int k;
+		for (k = 0; k < 3 * r->n_joints; k++)
+			J[k] = (1 - f) * c->J[lo][k] + f * c->J[hi][k];
+		return hc_axis_error(r, J, ar, cfg->metric);
+	}
+	return hc_axis_error(r, c->J[i], ar, cfg->metric);
+}
+
+/* The least error over every curve (best branch), NAN if none is admissible there. */
+static double chain_map_error(const struct chain_map *m, const struct hc_robot *r,
+			      const struct hc_planner_cfg *cfg, double x, double y,
+			      const double a[3], double tol)
+{
+	const double rho = hypot(x, y), phi = atan2(y, x);
+	double best = NAN;
+	int k, sg;
+
+	for (k = 0; k < m->n_curves; k++)
+		for (sg = 0; sg < 2; sg++) {
+			/* (x, y) is s = rho turned by phi, or s = -rho turned by phi + pi */
+			double e = chain_cell(m, r, cfg, &m->c[k], sg ? -rho : rho,
+					      sg ? phi + M_PI : phi, a, tol);
+			if (!isnan(e) && (isnan(best) || e < best))
+				best = e;
+		}
+	return best;
+}
+
+int hc_map_errors(const struct hc_robot *r, const struct hc_planner_cfg *cfg, enum hc_axis axis,
+		  const double (*xy)[2], int n, double *e, struct hc_error *err)
+{
+	const double a[3] = {axis == HC_AXIS_X, axis == HC_AXIS_Y, 0};
+	int i;
+
+	if (r->kind == HC_KIN_DH) {
+		struct chain_map *m = calloc(1, sizeof(*m));
+		double reach = 0;
+		int rc, j;
+		if (!m)
+			return hc_error_set(err, -ENOMEM, "out of memory");
+		rc = chain_map_build(m, r, cfg, err);
+		for (j = 0; j < r->n_joints; j++)
+			reach += fabs(r->joint[j].a) + fabs(r->joint[j].d);
+		for (i = 0; rc == 0 && i < n; i++)
+			e[i] = chain_map_error(m, r, cfg, xy[i][0], xy[i][1], a, reach / 600);
+		free(m);
+		return rc;
+	}
+	for (i = 0; i < n; i++)
+		e[i] = map_error(r, cfg, xy[i][0], xy[i][1], a);
+	return 0;
+}
+
+static void map_colours(void)
+{
+	/* viridis anchors: perceptually even, readable in grey */
+	PLFLT pos[] = {0, 0.25, 0.5, 0.75, 1};
+	PLFLT rr[] = {0.267, 0.229, 0.128, 0.369, 0.993};
+	PLFLT gg[] = {0.005, 0.322, 0.567, 0.789, 0.906};
+	PLFLT bb[] = {0.329, 0.546, 0.551, 0.383, 0.144};
+	plscmap1n(256);
+	plscmap1l(1, 5, pos, rr, gg, bb, NULL);
+}
+
+/* The colour scale beside a map drawn in the viewport (0.16, 0.80) x (y0, y1) of the subpage: a
+ * gradient image of its own with the values on the right. */
+static void map_colorbar(double zmax, double y0, double y1)
+{
+	PLFLT **g = NULL;
+	int i;
+
+	plAlloc2dGrid(&g, 2, 256);
+	if (!g)
+		return;
+	for (i = 0; i < 256; i++)
+		g[0][i] = g[1][i] = zmax * i / 255.0;
+	plvpor(0.83, 0.86, y0 + 0.05 * (y1 - y0), y1 - 0.05 * (y1 - y0));
+	plwind(0, 1, 0, zmax);
+	plimagefr((PLFLT_MATRIX)g, 2, 256, 0, 1, 0, zmax, 0, zmax, 0, zmax, NULL, NULL);
+	plcol0(1);
+	plbox("bc", 0, 0, "bcmstv", 0, 0);
+	plmtex("b", 2.0, 0.5, 0.5, "#gmm");
+	plFree2dGrid(g, 2, 256);
+}
+
+/* One axis's profile: the error along axis k at the points s of that axis, every branch,
+ * admissible stretches thick, the rest grey; the planner's optimum and worst point. */
+static void chain_profile(const struct chain_map *m, const struct hc_robot *r,
+			  const struct hc_planner_cfg *cfg, int k, double lim)
+{
+	const double a[3] = {k == 0, k == 1, 0};
+	const double phi = k == 0 ? 0 : M_PI / 2;
+	struct hc_axis_plan *p = calloc(1, sizeof(*p));
+	struct hc_error err;
+	double emax = 0;
+	char title[160], label[96];
+	int c, i;
+
+	for (c = 0; c < m->n_curves; c++)
+		for (i = 0; i < m->c[c].n; i++) {
+			double e = hc_axis_error(r, m->c[c].J[i], (const double[3]){1, 0, 0},
+						 cfg->metric) *
+				   1e6;
+			if (e > emax)
+				emax = e;
+		}
+	if (!(emax > 0))
+		emax = 1;
+	plcol0(1);
+	plenv(-lim, lim, 0, emax * 1.6, 0, 0);
+	snprintf(title, sizeof(title), "%s: error along %s0 on the %s0 axis (%s metric)", r->name,
+		 k ? "y" : "x", k ? "y" : "x", hc_metric_name(cfg->metric));
+	snprintf(label, sizeof(label), "flange on %s0 at z0 = %.3f m, s [m]", k ? "y" : "x",
+		 cfg->height);
+	pllab(label, "error along the axis [#gmm]", title);
+	for (c = 0; c < m->n_curves; c++) {
+		const struct map_curve *cv = &m->c[c];
+		for (i = 1; i < cv->n; i++) {
+			/* the pose at s on x0 turned by phi is the pose at s on axis k */
+			double e0 = hc_axis_error(r, cv->J[i - 1], (const double[3]){1, 0, 0},
+						  cfg->metric) *
+				    1e6;
+			double e1 =
+			    hc_axis_error(r, cv->J[i], (const double[3]){1, 0, 0}, cfg->metric) *
+			    1e6;
+			int adm = !isnan(chain_cell(m, r, cfg, cv, cv->s[i - 1], phi, a, 1e-9)) &&
+				  !isnan(chain_cell(m, r, cfg, cv, cv->s[i], phi, a, 1e-9));
+			plcol0(adm ? 2 + c % 2 : 6);
+			plwidth(adm ? 3.0 : 1.0);
+			pljoin(cv->s[i - 1], e0, cv->s[i], e1);
+		}
+	}
+	plwidth(1.0);
+	if (p && hc_plan_chain(r, cfg, (enum hc_axis)k, p, &err) == 0 && p->reachable) {
+		PLFLT x = p->optimum.s, y = p->optimum.error * 1e6;
+		plcol0(4);
+		plssym(0, 2.0);
+		plpoin(1, &x, &y, 17);
+		snprintf(label, sizeof(label), " optimum %.4f m, %.2f #gmm", x, y);
+		plptex(x, y + emax * 0.06, 1, 0,
+		       x > 0.3 * lim	? 1.0
+		       : x < -0.3 * lim ? 0.0
+					: 0.5,
+		       label);
+		x = p->worst.s;
+		y = p->worst.error * 1e6;
+		plcol0(5);
+		plpoin(1, &x, &y, 17);
+		snprintf(label, sizeof(label), "worst %.4f m, %.2f #gmm", x, y);
+		plptex(x, y + emax * 0.06, 1, 0,
+		       x > 0.3 * lim	? 1.0
+		       : x < -0.3 * lim ? 0.0
+					: 0.5,
+		       label);
+	}
+	free(p);
+	plcol0(1);
+	plmtex("t", -1.5, 0.02, 0.0, "thick: admissible (blue, red: the branches)");
+	plcol0(6);
+	plmtex("t", -3.0, 0.02, 0.0, "grey: outside limits or margins");
+}
+
+static int chain_map_plot(const char *path, const char *dev, const struct hc_robot *r,
+			  const struct hc_planner_cfg *cfg, int grid, struct hc_error *err)
+{
+	const double axes[2][3] = {{1, 0, 0}, {0, 1, 0}};
+	struct chain_map *m = calloc(1, sizeof(*m));
+	PLFLT **z = NULL;
+	double lim, tol;
+	int rc, k, i, j;
+
+	if (!m)
+		return hc_error_set(err, -ENOMEM, "out of memory");
+	rc = chain_map_build(m, r, cfg, err);
+	if (rc < 0) {
+		free(m);
+		return rc;
+	}
+	lim = m->smax * 1.05;
+	tol = 2 * lim / grid;
+	plAlloc2dGrid(&z, grid, grid);
+	if (!z) {
+		free(m);
+		return hc_error_set(err, -ENOMEM, "out of memory");
+	}
+	plsdev(dev);
+	plsfnam(path);
+	plsetopt("geometry", "1400x1120");
+	plscol0(0, 255, 255, 255);
+	plscol0(1, 0, 0, 0);
+	plscol0(2, 31, 119, 180);
+	plscol0(3, 214, 39, 40);
+	plscol0(4, 44, 160, 44);
+	plscol0(5, 148, 103, 189);
+	plscol0(6, 170, 170, 170);
+	plstar(2, 2);
+	map_colours();
+	for (k = 0; k < 2; k++)
+		chain_profile(m, r, cfg, k, lim);
+	for (k = 0; k < 2; k++) {
+		char title[160];
+		double zmax = 0;
+		for (i = 0; i < grid; i++)
+			for (j = 0; j < grid; j++) {
+				double x = -lim + 2 * lim * (i + 0.5) / grid;
+				double y = -lim + 2 * lim * (j + 0.5) / grid;
+				double e = chain_map_error(m, r, cfg, x, y, axes[k], tol) * 1e6;
+				z[i][j] = isnan(e) ? 1e30 : e;
+				if (!isnan(e) && e > zmax)
+					zmax = e;
+			}
+		if (!(zmax > 0))
+			zmax = 1;
+		plcol0(1);
+		pladv(0);
+		plvpor(0.16, 0.80, 0.12, 0.9);
+		plwind(-lim, lim, -lim, lim);
+		plbox("bcnst", 0, 0, "bcnstv", 0, 0);
+		snprintf(title, sizeof(title), "%s: error along %s0 [#gmm], best branch", r->name,
+			 k == 0 ? "x" : "y");
+		pllab("x0 [m] (flange)", "y0 [m]", title);
+		plimagefr((PLFLT_MATRIX)z, grid, grid, -lim, lim, -lim, lim, 0, zmax, 0, zmax, NULL,
+			  NULL);
+		map_colorbar(zmax, 0.12, 0.9);
+	}
+	plend();
+	plFree2dGrid(z, grid, grid);
+	free(m);
+	return 0;
+}
+
 int hc_map_plot(const char *path, const struct hc_robot *r, const struct hc_planner_cfg *cfg,
 		int grid, struct hc_error *err)
 {
@@ -179,25 +631,16 @@ int hc_map_plot(const char *path, const struct hc_robot *r, const struct hc_plan
 	double zmax = 0;
 	int rc, k, i, j;
 
-	if (r->kind != HC_KIN_SCARA)
-		return hc_error_set(err, -ENOTSUP,
-				    "%s: the workspace map is drawn for scara robots", path);
 	rc = device_for(path, &dev, err);
 	if (rc < 0)
 		return rc;
+	if (r->kind == HC_KIN_DH)
+		return chain_map_plot(path, dev, r, cfg, grid, err);
 	plAlloc2dGrid(&z, grid, grid);
 	if (!z)
 		return hc_error_set(err, -ENOMEM, "out of memory");
 	begin(dev, path, 2);
-	{
-		/* viridis anchors: perceptually even, readable in grey */
-		PLFLT pos[] = {0, 0.25, 0.5, 0.75, 1};
-		PLFLT rr[] = {0.267, 0.229, 0.128, 0.369, 0.993};
-		PLFLT gg[] = {0.005, 0.322, 0.567, 0.789, 0.906};
-		PLFLT bb[] = {0.329, 0.546, 0.551, 0.383, 0.144};
-		plscmap1n(256);
-		plscmap1l(1, 5, pos, rr, gg, bb, NULL);
-	}
+	map_colours();
 	for (k = 0; k < 2; k++) {
 		char title[128];
 		zmax = 0;
@@ -214,7 +657,7 @@ int hc_map_plot(const char *path, const struct hc_robot *r, const struct hc_plan
 			zmax = 1;
 		plcol0(1);
 		pladv(0);
-		plvpor(0.14, 0.78, 0.14, 0.9);
+		plvpor(0.16, 0.80, 0.14, 0.9);
 		plwind(-reach, reach, -reach, reach);
 		plbox("bcnst", 0, 0, "bcnstv", 0, 0);
 		snprintf(title, sizeof(title), "%s: error along %s0 [#gmm], best elbow", r->name,
@@ -223,19 +666,7 @@ int hc_map_plot(const char *path, const struct hc_robot *r, const struct hc_plan
 		/* unreachable cells (1e30) lie above zmax and are left blank */
 		plimagefr((PLFLT_MATRIX)z, grid, grid, -reach, reach, -reach, reach, 0, zmax, 0,
 			  zmax, NULL, NULL);
-		{
-			PLFLT cw, ch, vals[] = {0, zmax}, ticks[] = {0};
-			PLINT nvals[] = {2}, subticks[] = {0};
-			PLINT lopt[] = {PL_COLORBAR_LABEL_BOTTOM};
-			const char *lab[] = {"#gmm"};
-			const char *aopt[] = {"bcvtm"};
-			const PLFLT *vv[] = {vals};
-
-			plcol0(1);
-			plcolorbar(&cw, &ch, PL_COLORBAR_GRADIENT, PL_POSITION_RIGHT, 0.02, 0, 0.04,
-				   0.8, 0, 1, 0, 0, 0, 0, 0, 1, lopt, lab, 1, aopt, ticks, subticks,
-				   nvals, (PLFLT_MATRIX)vv);
-		}
+		map_colorbar(zmax, 0.14, 0.9);
 	}
 	plend();
 	plFree2dGrid(z, grid, grid);

@@ -11,6 +11,8 @@
 #include <unistd.h>
 
 #include "hc_cli.h"
+#include <headcal/hc_config.h>
+#include <headcal/hc_plan_out.h>
 
 static const char *example = "[robot]\nname = scara1\nkinematics = scara\nl2_m = 0.30\n"
 			     "l3_m = 0.20\n[joint q2]\nmin_deg = -140\nmax_deg = 140\n"
@@ -293,6 +295,102 @@ START_TEST(plots)
 }
 END_TEST
 
+/* The map of a DH chain (stations walked along x0, turned about the waist) is the exact SCARA
+ * map when the chain is that SCARA written in DH (examples/scara1-dh.conf against
+ * examples/scara1.conf): the same error where both are admissible, the same admissible set
+ * but for cells at its boundary. */
+static struct hc_config *load_example(const char *name)
+{
+	char path[512];
+	struct hc_config *cfg = calloc(1, sizeof(*cfg));
+	struct hc_error e;
+
+	snprintf(path, sizeof(path), "%s/examples/%s", HEADCAL_SOURCE_DIR, name);
+	ck_assert_ptr_nonnull(cfg);
+	ck_assert_msg(hc_config_load(path, cfg, &e) == 0, "%s", e.msg);
+	return cfg;
+}
+
+START_TEST(chain_map_is_the_scara_map)
+{
+	enum { N = 41 };
+	static double xy[N * N][2], es[N * N], ed[N * N];
+	struct hc_config *sc = load_example("scara1.conf"), *dh = load_example("scara1-dh.conf");
+	struct hc_error e;
+	int a, i, both = 0, differ = 0;
+
+	ck_assert_int_eq(dh->robot.kind, HC_KIN_DH);
+	for (i = 0; i < N * N; i++) {
+		xy[i][0] = -0.5 + 1.0 * (i / N) / (N - 1) + 1e-4;
+		xy[i][1] = -0.5 + 1.0 * (i % N) / (N - 1) + 1e-4;
+	}
+	for (a = 0; a < 2; a++) {
+		ck_assert_int_eq(hc_map_errors(&sc->robot, &sc->planner, (enum hc_axis)a,
+					       (const double(*)[2])xy, N * N, es, &e),
+				 0);
+		ck_assert_msg(hc_map_errors(&dh->robot, &dh->planner, (enum hc_axis)a,
+					    (const double(*)[2])xy, N * N, ed, &e) == 0,
+			      "%s", e.msg);
+		for (i = 0; i < N * N; i++) {
+			if (isnan(es[i]) != isnan(ed[i])) {
+				differ++;
+				continue;
+			}
+			if (isnan(es[i]))
+				continue;
+			both++;
+			ck_assert_msg(fabs(ed[i] - es[i]) <= 0.01 * es[i] + 0.05e-6,
+				      "axis %d at (%.4f, %.4f): chain %g um, scara %g um", a,
+				      xy[i][0], xy[i][1], ed[i] * 1e6, es[i] * 1e6);
+		}
+	}
+	ck_assert_msg(both > N * N / 2, "%d points admissible in both", both);
+	ck_assert_msg(differ < both / 20, "%d of %d points admissible in one map only", differ,
+		      both);
+	free(sc);
+	free(dh);
+}
+END_TEST
+
+/* `headcal map` for six-joint arms: the PNG, and a chain whose first joint does not turn the
+ * arm about the base z axis is refused (exit 1, the reason on stderr). */
+START_TEST(chain_map_plot)
+{
+	char path[512], png[128], bad[128], *out, *err, *text;
+	int rc;
+
+	snprintf(path, sizeof(path), "%s/examples/arm6.conf", HEADCAL_SOURCE_DIR);
+	snprintf(png, sizeof(png), "%s/arm6-map.png", dir);
+	rc = run(hc_cli_map, &out, &err, 7, "map", "--config", path, "--plot", png, "--grid", "60");
+	ck_assert_msg(rc == 0, "%s", err);
+	assert_png(png);
+	free(out);
+	free(err);
+	/* arm6 with a slide for its waist: the first revolute joint (2) turns about a horizontal
+	 * axis */
+	text = slurp(path);
+	snprintf(bad, sizeof(bad), "%s/slide.conf", dir);
+	{
+		FILE *f = fopen(bad, "w");
+		const char *k1 = strstr(text, "[joint 1]"), *k2 = strstr(text, "[joint 2]");
+		ck_assert_ptr_nonnull(f);
+		ck_assert(k1 && k2);
+		fwrite(text, 1, (size_t)(k1 - text), f);
+		fputs("[joint 1]\ntype = prismatic\na_m = 0\nalpha_deg = 90\nd_m = 0.6718\n"
+		      "theta_deg = 0\nmin_m = -0.1\nmax_m = 0.1\n\n",
+		      f);
+		fputs(k2, f);
+		fclose(f);
+	}
+	free(text);
+	rc = run(hc_cli_map, &out, &err, 7, "map", "--config", bad, "--plot", png, "--grid", "20");
+	ck_assert_int_eq(rc, 1);
+	ck_assert_msg(strstr(err, "base z axis"), "%s", err);
+	free(out);
+	free(err);
+}
+END_TEST
+
 int main(void)
 {
 	Suite *s = suite_create("cli_plan");
@@ -307,6 +405,8 @@ int main(void)
 	tcase_add_test(tc, unreachable_exits_3);
 	tcase_add_test(tc, usage_and_config_errors_exit_2);
 	tcase_add_test(tc, plots);
+	tcase_add_test(tc, chain_map_is_the_scara_map);
+	tcase_add_test(tc, chain_map_plot);
 	suite_add_tcase(s, tc);
 	sr = srunner_create(s);
 	srunner_run_all(sr, CK_ENV);

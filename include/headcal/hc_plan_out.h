@@ -30,9 +30,19 @@ int hc_plan_plot(const char *path, const struct hc_robot *r, const struct hc_pla
 		 const struct hc_axis_plan *plans, int nplans, struct hc_error *err);
 
 /* Map of the error along x0 and along y0 over the reachable workspace (the best admissible
- * elbow at each point), to a PNG or SVG. SCARA robots. 0 or a negative errno. */
+ * elbow at each point), to a PNG or SVG. SCARA robots. 0 or a negative errno. DH chains: the
+ * error along each axis on that axis (every branch of stations at the measuring height with
+ * the end-link axis vertical, docs/planner-chain.md) above the two maps of the plane at that
+ * height (the flange's position; the best admissible branch). */
 int hc_map_plot(const char *path, const struct hc_robot *r, const struct hc_planner_cfg *cfg,
 		int grid, struct hc_error *err);
+
+/* The numbers of the map: the error along axis at each of the n points xy[i] (the end-link
+ * axis, base frame, m) of the measuring plane, the least over the admissible branches, NAN
+ * where none is; e holds n values, m. 0, or a negative errno with err set (-ENOTSUP: a chain
+ * without a first revolute joint about the base z axis). Init only (allocates). */
+int hc_map_errors(const struct hc_robot *r, const struct hc_planner_cfg *cfg, enum hc_axis axis,
+		  const double (*xy)[2], int n, double *e, struct hc_error *err);
 
 #ifdef __cplusplus
 }
