@@ -470,14 +470,14 @@ static int four_point_elbow(const struct hc_robot *r, const double P[2], int elb
 static void chain_residual(const struct hc_robot *r, const double *q, const double P[2], double phi,
 			   double height, double f[6])
 {
-	double T[16], head[3], fl[3];
+	const double *t = r->tool, an = r->joint[r->n_joints - 1].a;
+	double T[16];
 
+	/* one forward kinematics: the head is T tool, the flange o_n - a_n x_n (hc_kin.h) */
 	hc_dh_fk(r, q, T);
-	head_of(r, q, head);
-	hc_robot_flange(r, q, fl);
-	f[0] = head[0] - P[0];
-	f[1] = head[1] - P[1];
-	f[2] = fl[2] - height;
+	f[0] = T[12] + T[0] * t[0] + T[4] * t[1] + T[8] * t[2] - P[0];
+	f[1] = T[13] + T[1] * t[0] + T[5] * t[1] + T[9] * t[2] - P[1];
+	f[2] = T[14] - an * T[2] - height;
 	f[3] = T[8];
 	f[4] = T[9];
 	f[5] = remainder(atan2(T[1], T[0]) - phi, 2 * M_PI);
