@@ -1,5 +1,6 @@
 /* Benchmark of `headcal accuracy`: wall time of the planner's stations and of the Monte Carlo
- * (20,000 trials by default) for a config, best and median of several runs.
+ * (20,000 trials by default) for a config, best and median of several runs; a SCARA or a DH
+ * chain (examples/arm6.conf).
  * usage: bench_accuracy [CONFIG] [TRIALS] [RUNS]   (default: examples/scara-325-275.conf) */
 #include <headcal/hc_accuracy.h>
 #include <headcal/hc_config.h>
@@ -59,7 +60,8 @@ int main(int argc, char **argv)
 		t[i] = now() - t0;
 	}
 	qsort(t, (size_t)runs, sizeof(double), cmp);
-	printf("config %s\n", path);
+	printf("config %s (%s, %d joints)\n", path,
+	       cfg->robot.kind == HC_KIN_DH ? "dh chain" : "scara", cfg->robot.n_joints);
 	printf("stations (planner, both axes, 4-point check): %.3f ms\n", 1e3 * t_st);
 	printf("monte carlo: %d trials x %d rows (%d readings, %d eval runs, %d 4-point solves)\n",
 	       trials, res->n_rows, trials * (HC_ACC_N_ROTATION_ROWS * 4 + 4),

@@ -26,7 +26,11 @@ describes each.
 	status 3 when an axis has no reachable station.
 
 *map* *--config* _FILE_ *--plot* _FILE_ [*--grid* _N_]
-	Draw the axis error over the reachable workspace (.png or .svg).
+	Draw the axis error over the reachable workspace (.png or .svg). For a DH chain
+	(*kinematics = dh*) the plane is the measuring height, with the end-link axis vertical,
+	and the figure also shows the error along each base axis on that axis, every branch of
+	stations, the planner's optimum and worst point. Exit status 1 for a chain whose first
+	revolute joint does not turn the arm about the base z axis.
 
 *accuracy* *--config* _FILE_ [*--trials* _N_] [*--seed* _S_] [*--json*] [*--plot* _FILE_] [*--offsets-deg* _SIGMA_]
 	Predict how accurate a calibration will be: a Monte Carlo of the whole measurement
@@ -34,7 +38,10 @@ describes each.
 	evaluation) under the error model of the *[accuracy]* section, for the optimum, the
 	worst point and the middle of the admissible stretch, in hold and reapproach modes, and
 	the classic 4-point method for comparison. *--offsets-deg* adds constant joint offsets
-	of that sigma. Exit status 3 when an axis is unreachable.
+	of that sigma. SCARA robots and DH chains (a chain's per-move joint errors are its
+	*[joint N]* *error_deg*, or *[accuracy]* *move_sigma_chain_deg* for every revolute
+	joint). Exit status 3 when an axis is unreachable (or the 4-point poses cannot be
+	reached), 2 for a config error.
 
 *start* [*--axes* _x,y_] [*--repeats* _N_] [*--mode* _hold_|_reapproach_] [*--wait*] [*--socket* _PATH_]
 	Start a calibration of the given axes (default: the configured ones), with _N_ pairs of
