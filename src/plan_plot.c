@@ -484,9 +484,10 @@ static void chain_profile(const struct chain_map *m, const struct hc_robot *r,
 	const double phi = k == 0 ? 0 : M_PI / 2;
 	struct hc_axis_plan *p = calloc(1, sizeof(*p));
 	struct hc_error err;
+	static const double x0[3] = {1, 0, 0};
 	double emax = 0;
 	char title[160], label[96];
-	int c, i;
+	int c, i, mir, pass;
 
 	for (c = 0; c < m->n_curves; c++)
 		for (i = 0; i < m->c[c].n; i++) {
@@ -505,23 +506,30 @@ static void chain_profile(const struct chain_map *m, const struct hc_robot *r,
 	snprintf(label, sizeof(label), "flange on %s0 at z0 = %.3f m, s [m]", k ? "y" : "x",
 		 cfg->height);
 	pllab(label, "error along the axis [#gmm]", title);
-	for (c = 0; c < m->n_curves; c++) {
-		const struct map_curve *cv = &m->c[c];
-		for (i = 1; i < cv->n; i++) {
-			/* the pose at s on x0 turned by phi is the pose at s on axis k */
-			double e0 = hc_axis_error(r, cv->J[i - 1], (const double[3]){1, 0, 0},
-						  cfg->metric) *
-				    1e6;
-			double e1 =
-			    hc_axis_error(r, cv->J[i], (const double[3]){1, 0, 0}, cfg->metric) *
-			    1e6;
-			int adm = !isnan(chain_cell(m, r, cfg, cv, cv->s[i - 1], phi, a, 1e-9)) &&
-				  !isnan(chain_cell(m, r, cfg, cv, cv->s[i], phi, a, 1e-9));
-			plcol0(adm ? 2 + c % 2 : 6);
-			plwidth(adm ? 3.0 : 1.0);
-			pljoin(cv->s[i - 1], e0, cv->s[i], e1);
-		}
-	}
+	/* grey first, so that the admissible stretches are drawn over it */
+	for (pass = 0; pass < 2; pass++)
+		for (c = 0; c < m->n_curves; c++)
+			for (mir = 0; mir < 2; mir++) {
+				/* the pose at s on x0 turned by phi is the pose at s on axis k;
+				 * turned by phi + pi, the pose at -s */
+				const struct map_curve *cv = &m->c[c];
+				const double ph = phi + mir * M_PI, sg = mir ? -1 : 1;
+				for (i = 1; i < cv->n; i++) {
+					double e0 =
+					    hc_axis_error(r, cv->J[i - 1], x0, cfg->metric) * 1e6;
+					double e1 =
+					    hc_axis_error(r, cv->J[i], x0, cfg->metric) * 1e6;
+					int adm = !isnan(chain_cell(m, r, cfg, cv, cv->s[i - 1], ph,
+								    a, 1e-9)) &&
+						  !isnan(chain_cell(m, r, cfg, cv, cv->s[i], ph, a,
+								    1e-9));
+					if (adm != pass)
+						continue;
+					plcol0(adm ? 2 + c % 2 : 6);
+					plwidth(adm ? 3.0 : 1.0);
+					pljoin(sg * cv->s[i - 1], e0, sg * cv->s[i], e1);
+				}
+			}
 	plwidth(1.0);
 	if (p && hc_plan_chain(r, cfg, (enum hc_axis)k, p, &err) == 0 && p->reachable) {
 		PLFLT x = p->optimum.s, y = p->optimum.error * 1e6;
@@ -529,7 +537,8 @@ static void chain_profile(const struct chain_map *m, const struct hc_robot *r,
 		plssym(0, 2.0);
 		plpoin(1, &x, &y, 17);
 		snprintf(label, sizeof(label), " optimum %.4f m, %.2f #gmm", x, y);
-		plptex(x, y + emax * 0.06, 1, 0,
+		/* below the least error there is room */
+		plptex(x, y > 0.12 * emax ? y - 0.1 * emax : y + emax * 0.06, 1, 0,
 		       x > 0.3 * lim	? 1.0
 		       : x < -0.3 * lim ? 0.0
 					: 0.5,

@@ -139,7 +139,9 @@ static const char map_usage[] =
     "\n"
     "Draw the error along x0 and along y0 over the whole reachable workspace (best admissible\n"
     "elbow at each point): where the robot is most accurate along each axis, and so where\n"
-    "precise work should happen.\n";
+    "precise work should happen. For a DH chain: over the plane at [planner] height_m with\n"
+    "the end-link axis vertical (best admissible branch), below the error along each axis on\n"
+    "that axis.\n";
 
 int hc_cli_map(int argc, char **argv)
 {
