@@ -154,5 +154,8 @@ void hc_accuracy_defaults(struct hc_accuracy_cfg *cfg)
 
 void hc_accuracy_print(FILE *out, const struct hc_accuracy_cfg *cfg)
 {
-	hc_cfg_print(out, "accuracy", accuracy_keys, N(accuracy_keys), cfg);
+	/* move_sigma_chain_deg (the table's last key) only when given: absent, a chain's joints
+	 * keep their own errors, and a printed default read back would replace them */
+	hc_cfg_print(out, "accuracy", accuracy_keys,
+		     N(accuracy_keys) - (cfg->move_chain_set ? 0 : 1), cfg);
 }

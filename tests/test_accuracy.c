@@ -508,6 +508,32 @@ START_TEST(config_section)
 	snprintf(text, sizeof(text), "%s[accuracy]\nnoise = 1\n", worked);
 	ck_assert_int_lt(parse(text, &s, &err), 0);
 	ck_assert_msg(strstr(err.msg, "t.conf:22: [accuracy] unknown key 'noise'"), "%s", err.msg);
+	{
+		/* a chain's per-move sigma: absent, not printed (a printed default read back would
+		 * replace the joints' own errors); given, printed and read back */
+		char *buf = NULL;
+		size_t len = 0;
+		FILE *f;
+
+		load(worked, &s);
+		ck_assert_int_eq(s.m.move_chain_set, 0);
+		f = open_memstream(&buf, &len);
+		hc_accuracy_print(f, &s.m);
+		fclose(f);
+		ck_assert(strstr(buf, "move_sigma_chain_deg") == NULL);
+		free(buf);
+		snprintf(text, sizeof(text), "%s[accuracy]\nmove_sigma_chain_deg = 0.002\n",
+			 worked);
+		load(text, &s);
+		ck_assert_int_eq(s.m.move_chain_set, 1);
+		ck_assert_double_eq_tol(s.m.move_chain, 0.002 * DEG, 1e-15);
+		buf = NULL;
+		f = open_memstream(&buf, &len);
+		hc_accuracy_print(f, &s.m);
+		fclose(f);
+		ck_assert(strstr(buf, "move_sigma_chain_deg = 0.002") != NULL);
+		free(buf);
+	}
 }
 END_TEST
 
