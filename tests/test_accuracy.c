@@ -11,6 +11,7 @@
 #include <unistd.h>
 
 #include <headcal/hc_accuracy.h>
+#include <headcal/hc_eval.h>
 #include "hc_cli.h"
 #include <headcal/hc_ini.h>
 #include <headcal/hc_kin.h>
@@ -355,6 +356,44 @@ static void chain_agrees(const char *example)
 	}
 	free(res);
 }
+
+/* For a SCARA the head's Jacobians at both readings give what hc_eval_station_fill gives
+ * (the turn reverses the whole head offset); for arm6's 80 mm tool z they do not. */
+START_TEST(station_fill_turn)
+{
+	struct setup s;
+	struct hc_eval_station a, b;
+	double q[HC_MAX_JOINTS] = {0.01, -0.3, 1.1, 0.4}, q1[HC_MAX_JOINTS], Ja[24], J0[24], J1[24];
+	const double dir[3] = {0.6, 0.8, 0};
+	int j, differ = 0;
+
+	load(worked, &s);
+	memcpy(q1, q, sizeof(q1));
+	q1[HC_Q4] += M_PI;
+	hc_scara_jacobian(&s.r, q, (const double[3]){0, 0, 0}, Ja);
+	hc_scara_jacobian(&s.r, q, s.r.tool, J0);
+	hc_scara_jacobian(&s.r, q1, s.r.tool, J1);
+	hc_eval_station_fill(&a, &s.r, Ja, J0, dir, 1e-7);
+	hc_eval_station_fill_turn(&b, &s.r, J0, J1, dir, 1e-7);
+	for (j = 0; j < 4; j++) {
+		ck_assert_double_eq_tol(a.ja[j], b.ja[j], 1e-15);
+		ck_assert_double_eq_tol(a.jt[j], b.jt[j], 1e-15);
+		ck_assert_double_eq(a.sigma_q[j], b.sigma_q[j]);
+	}
+	load_example("arm6.conf", &s);
+	q[0] = 0.3, q[1] = -0.4, q[2] = 2.2, q[3] = 0.1, q[4] = 1.0, q[5] = -1.5;
+	memcpy(q1, q, sizeof(q1));
+	q1[5] += M_PI;
+	hc_robot_jacobian(&s.r, q, Ja);
+	hc_dh_jacobian(&s.r, q, s.r.tool, J0);
+	hc_dh_jacobian(&s.r, q1, s.r.tool, J1);
+	hc_eval_station_fill(&a, &s.r, Ja, J0, dir, 1e-7);
+	hc_eval_station_fill_turn(&b, &s.r, J0, J1, dir, 1e-7);
+	for (j = 0; j < 5; j++)
+		differ += fabs(a.ja[j] - b.ja[j]) > 1e-3;
+	ck_assert_int_gt(differ, 0);
+}
+END_TEST
 
 START_TEST(chain_agrees_with_the_daemons_prediction)
 {
@@ -777,6 +816,7 @@ int main(void)
 	tcase_add_test(tc, sensor_noise_statistics);
 	tcase_add_test(tc, axis_error_is_the_analytic_one);
 	tcase_add_test(tc, agrees_with_the_daemons_prediction);
+	tcase_add_test(tc, station_fill_turn);
 	tcase_add_test(tc, chain_agrees_with_the_daemons_prediction);
 	tcase_add_test(tc, chain_exact_and_stations);
 	tcase_add_test(tc, chain_optimum_beats_worst);
