@@ -601,6 +601,7 @@ static int chain_four_point(const struct hc_robot *r, const struct hc_planner_cf
 	static const double f[] = {0, 0.25, -0.25, 0.5, -0.5, 0.75, -0.75};
 	char why[HC_PLAN_TEXT_MAX] = "", first[HC_PLAN_TEXT_MAX] = "";
 	size_t k;
+	int i;
 
 	for (k = 0; k < sizeof(f) / sizeof(f[0]); k++) {
 		struct hc_station st;
@@ -617,9 +618,15 @@ static int chain_four_point(const struct hc_robot *r, const struct hc_planner_cf
 		if (k == 0)
 			snprintf(first, sizeof(first), "%s", why);
 	}
+	/* then the other x0 stations' flanges */
+	for (i = 0; i < 2; i++) {
+		const struct hc_station *st = &out->st[i == 0 ? HC_ACC_OPTIMUM : HC_ACC_WORST][0];
+		if (chain_four_point_at(r, st->q, out, why, sizeof(why)) == 0)
+			return 0;
+	}
 	return hc_error_set(err, -EDOM,
 			    "4-point method: %s, nor any other point of the x0 stretch [%.6f, "
-			    "%.6f] m",
+			    "%.6f] m, nor the optimum's or the worst point's",
 			    first, lo, hi);
 }
 
