@@ -1035,7 +1035,8 @@ START_TEST(commands_out_of_order)
 	assert_answer(&c, HC_CONTROL_CONFIRM,
 		      "rejected: no manual step is waiting for a confirm (idle)");
 	first = ask_line(&c, "{\"command\":\"dance\"}", NULL);
-	ck_assert_str_eq(first, "rejected: command must be \"start\", \"abort\" or \"confirm\"");
+	ck_assert_str_eq(first, "rejected: command must be \"start\", \"abort\", \"confirm\" or "
+				"\"verify\"");
 	first = ask_line(&c, "{\"command\":\"start\",\"axes\":[\"z\"]}", NULL);
 	ck_assert_str_eq(first, "rejected: an axis is \"x\" or \"y\"");
 	/* one command a connection: a second one behind the first is never executed */
