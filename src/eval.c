@@ -91,6 +91,26 @@ void hc_eval_station_fill(struct hc_eval_station *st, const struct hc_robot *r,
 	}
 }
 
+void hc_eval_station_fill_turn(struct hc_eval_station *st, const struct hc_robot *r,
+			       const double *J_head0, const double *J_head1, const double a[3],
+			       double sigma_u)
+{
+	int j;
+
+	memset(st, 0, sizeof(*st));
+	st->n_joints = r->n_joints;
+	st->turn_joint = r->n_joints - 1;
+	st->sigma_u = sigma_u;
+	for (j = 0; j < r->n_joints && j < HC_MAX_JOINTS; j++) {
+		const double *h0 = J_head0 + 3 * j, *h1 = J_head1 + 3 * j;
+		const double u0 = a[0] * h0[0] + a[1] * h0[1] + a[2] * h0[2];
+		const double u1 = a[0] * h1[0] + a[1] * h1[1] + a[2] * h1[2];
+		st->ja[j] = 0.5 * (u0 + u1);
+		st->jt[j] = 0.5 * (u0 - u1);
+		st->sigma_q[j] = r->joint[j].error;
+	}
+}
+
 /* Variances of one axis's mean corrected half-difference and mean registration over n pairs.
  * A reading's error is sum_j (ja_j + s jt_j) e_j + noise, s = +1 before and -1 after the
  * turn (the offset term changes sign with the turn, the axis term does not). In hold mode

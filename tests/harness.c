@@ -317,6 +317,14 @@ struct hc_session *harness_session(const char *name, const struct hc_cfg_overrid
 				   const struct hc_cfg_override *b, int nb, int ready_timeout_ms,
 				   char *work, size_t len)
 {
+	return harness_session_of("cell.conf", name, a, na, b, nb, ready_timeout_ms, work, len);
+}
+
+struct hc_session *harness_session_of(const char *example, const char *name,
+				      const struct hc_cfg_override *a, int na,
+				      const struct hc_cfg_override *b, int nb, int ready_timeout_ms,
+				      char *work, size_t len)
+{
 	struct hc_cfg_override ov[64];
 	struct hc_session_opts o = {0};
 	struct hc_error err = {0};
@@ -330,7 +338,7 @@ struct hc_session *harness_session(const char *name, const struct hc_cfg_overrid
 	ck_assert_ptr_nonnull(mkdtemp(dir));
 	if (work)
 		snprintf(work, len, "%s", dir);
-	snprintf(path, sizeof(path), "%s/examples/cell.conf", src ? src : HEADCAL_SOURCE_DIR);
+	snprintf(path, sizeof(path), "%s/examples/%s", src ? src : HEADCAL_SOURCE_DIR, example);
 	for (i = 0; i < na; i++)
 		ov[k++] = a[i];
 	for (i = 0; i < nb; i++)

@@ -97,6 +97,11 @@ void harness_remove_dir(const char *dir);
 struct hc_session *harness_session(const char *name, const struct hc_cfg_override *a, int na,
 				   const struct hc_cfg_override *b, int nb, int ready_timeout_ms,
 				   char *work, size_t len);
+/* The same on another of the source tree's examples (example: "arm6-cell.conf"). */
+struct hc_session *harness_session_of(const char *example, const char *name,
+				      const struct hc_cfg_override *a, int na,
+				      const struct hc_cfg_override *b, int nb, int ready_timeout_ms,
+				      char *work, size_t len);
 
 /* ---- the daemon's trusted control (docs/security.md) ---- */
 

@@ -11,6 +11,7 @@
 #include <headcal/hc_config.h>
 #include <headcal/hc_can_cfg.h>
 #include <headcal/hc_ini.h>
+#include <headcal/hc_kin.h>
 #include "hc_sim_session.h"
 
 #define DEG (M_PI / 180.0)
@@ -377,6 +378,74 @@ START_TEST(robot_errors_unseen)
 }
 END_TEST
 
+/* A six-joint arm (examples/arm6-cell.conf): the head where the true chain's forward kinematics
+ * put it, the end-link axis its flange, and the sixth joint's half turn swinging the head
+ * about that axis. */
+START_TEST(chain_robot_pose)
+{
+	static struct hc_config cfg;
+	struct hc_error err = {0};
+	struct hc_sim_robot *r;
+	struct hc_sim_pose p0, p1;
+	struct hc_robot tr;
+	char path[600];
+	double q0[6] = {85 * DEG, -19 * DEG, 135 * DEG, 0, 63 * DEG, -95 * DEG}, q[6], T[16];
+	double flange[3], d0[2], d1[2];
+	int64_t t = 1000000000LL, done;
+	int j;
+
+	snprintf(path, sizeof(path), "%s/examples/arm6-cell.conf", HEADCAL_SOURCE_DIR);
+	ck_assert_msg(hc_config_load(path, &cfg, &err) == 0, "%s", err.msg);
+	ck_assert_int_eq(cfg.robot.kind, HC_KIN_DH);
+	ck_assert_int_eq(cfg.robot.n_joints, 6);
+	r = hc_sim_robot_create(&cfg.robot, &cfg.sim, q0, t);
+	ck_assert_ptr_nonnull(r);
+	hc_sim_robot_true_model(r, &tr);
+	ck_assert_double_eq_tol(tr.tool[0], 0.00402, 1e-12); /* [sim] head_x_mm, not [tool] */
+	hc_sim_robot_pose(r, t, &p0);
+	ck_assert_int_eq(p0.n, 6);
+	for (j = 0; j < 6; j++) { /* the link is off the encoder by the offset and its error */
+		double e = p0.q_link[j] - p0.q_enc[j] - cfg.sim.joint[j].offset;
+		ck_assert(fabs(e) < 6 * cfg.sim.joint[j].sigma);
+	}
+	hc_dh_fk(&tr, p0.q_link, T);
+	hc_robot_flange(&tr, p0.q_link, flange);
+	for (j = 0; j < 3; j++) {
+		ck_assert_double_eq_tol(p0.axis[j], flange[j], 1e-12);
+		ck_assert_double_eq_tol(
+		    p0.head[j], T[12 + j] + T[j] * 0.00402 + T[4 + j] * 0.00247 + T[8 + j] * 0.080,
+		    1e-12);
+	}
+	ck_assert(T[10] < -0.99); /* the flange faces down: the head about 80 mm below it */
+	ck_assert_double_eq_tol(p0.axis[2] - p0.head[2], 0.080, 1e-4);
+	/* the half turn of the sixth joint: the head swings to the other side of the axis */
+	memcpy(q, q0, sizeof(q));
+	q[5] += M_PI;
+	done = hc_sim_robot_move(r, q, 1u << 5, t);
+	ck_assert(done > t);
+	hc_sim_robot_pose(r, done + 1, &p1);
+	ck_assert_int_eq(p1.moving, 0);
+	for (j = 0; j < 5; j++) /* only the sixth joint moved */
+		ck_assert_double_eq(p1.q_link[j], p0.q_link[j]);
+	for (j = 0; j < 2; j++) {
+		d0[j] = p0.head[j] - p0.axis[j];
+		d1[j] = p1.head[j] - p1.axis[j];
+		ck_assert_double_eq_tol(p1.axis[j], p0.axis[j], 1e-12);
+		/* the turn keeps the stylus's 80 mm along the (here slightly tilted) flange axis;
+		 * tolerance: 0.01 deg per-move error x 4.7 mm, and the servo's stop */
+		ck_assert_double_eq_tol(d1[j], -d0[j] + 2 * 0.080 * T[8 + j], 1e-6);
+	}
+	ck_assert_double_eq_tol(hypot(d0[0] - 0.080 * T[8], d0[1] - 0.080 * T[9]),
+				hypot(0.00402, 0.00247), 1e-5);
+	hc_sim_robot_destroy(r);
+	/* a SCARA has four joints */
+	cfg.robot.kind = HC_KIN_SCARA;
+	errno = 0;
+	ck_assert_ptr_null(hc_sim_robot_create(&cfg.robot, &cfg.sim, q0, t));
+	ck_assert_int_eq(errno, EINVAL);
+}
+END_TEST
+
 START_TEST(config_rewrite)
 {
 	char src[] = "/tmp/test_sim_rw_XXXXXX", dst[64];
@@ -425,6 +494,7 @@ int main(void)
 	tcase_add_test(tc, truth_roundtrip);
 	tcase_add_test(tc, robot_errors_unseen);
 	tcase_add_test(tc, config_rewrite);
+	tcase_add_test(tc, chain_robot_pose);
 	suite_add_tcase(s, tc);
 	sr = srunner_create(s);
 	srunner_run_all(sr, CK_ENV);

@@ -142,6 +142,17 @@ void hc_eval_station_fill(struct hc_eval_station *st, const struct hc_robot *r,
 			  const double *J_axis, const double *J_head, const double a[3],
 			  double sigma_u);
 
+/* The same from the head's Jacobians at both readings' poses (J_head0 before the turn,
+ * J_head1 after it; 3 x n, column-major): a reading's sensitivity to joint j is split into the
+ * part both readings share, a . (J_head0 + J_head1)_j / 2, and the part the turn reverses,
+ * a . (J_head0 - J_head1)_j / 2. Exact for any chain: hc_eval_station_fill assumes the turn
+ * reverses the whole head offset from the end-link axis, which holds for a SCARA but not for
+ * a chain whose joints tilt the end-link axis while the head sits off the flange along it
+ * (a tool z offset: that part of the offset does not turn). Any thread. */
+void hc_eval_station_fill_turn(struct hc_eval_station *st, const struct hc_robot *r,
+			       const double *J_head0, const double *J_head1, const double a[3],
+			       double sigma_u);
+
 /* Predicted uncertainty of the results for n_pairs[] pairs per axis at end-link angles
  * theta[] (an axis with n_pairs 0 or no station gives NAN). Any thread. */
 void hc_eval_predict(enum hc_eval_mode mode, const struct hc_eval_station st[2],

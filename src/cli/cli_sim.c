@@ -19,9 +19,10 @@ static void usage(FILE *out)
 	fprintf(out,
 		"usage: headcal sim --config FILE [--truth FILE] [--ready-fd FD] [--lcm-url URL]\n"
 		"                   [--quiet]\n\n"
-		"Run a simulated cell: a SCARA with its true geometry, CANopen encoders on the\n"
-		"configured CAN bus, Modbus TCP sensors and a controller answering move requests\n"
-		"over LCM. The [sim] sections of FILE describe how it differs from the nominal\n"
+		"Run a simulated cell: the configured robot (a SCARA or any DH chain) with its\n"
+		"true geometry, a CANopen encoder per joint on the configured CAN bus, Modbus TCP\n"
+		"sensors and a controller answering move requests over LCM. The [sim] sections of "
+		"FILE describe how it differs from the nominal\n"
 		"robot; the rest is the daemon's own config.\n\n"
 		"  --config FILE   the cell's config (the daemon's, with [sim] sections)\n"
 		"  --truth FILE    write the ground truth there (JSON; default [sim] truth_file)\n"

@@ -184,5 +184,8 @@ void hcd_control_close(struct hcd *d);
 
 /* The end-link angle (SCARA: q2 + q3 + q4; DH: rotation of the last frame about z0). */
 double hcd_end_angle(const struct hc_robot *r, const double *q);
+/* +1 when the end link's axis points up at q (a SCARA's always), -1 when down: then the
+ * head's offset in the base plane is R(theta) (tx, -ty). Any thread. */
+int hcd_end_handedness(const struct hc_robot *r, const double *q);
 
 #endif

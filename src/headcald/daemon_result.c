@@ -20,6 +20,20 @@ double hcd_end_angle(const struct hc_robot *r, const double *q)
 	return atan2(T[1], T[0]);
 }
 
+/* +1 when the end link's own axis points up at q (its frame turns counter-clockwise seen
+ * from above: a SCARA's always does), -1 when it points down (a six-axis arm's flange facing
+ * the table). Pointing down, the head's offset in the base plane is R(theta) (tx, -ty): the
+ * evaluation (src/hc_eval.h: R(theta) t) then solves for (tx, -ty). */
+int hcd_end_handedness(const struct hc_robot *r, const double *q)
+{
+	double T[16];
+
+	if (r->kind == HC_KIN_SCARA)
+		return 1;
+	hc_dh_fk(r, q, T);
+	return T[10] < 0 ? -1 : 1;
+}
+
 static void head_jacobian(const struct hc_robot *r, const double *q, double *J)
 {
 	if (r->kind == HC_KIN_SCARA)
@@ -240,12 +254,25 @@ int hcd_compute(struct hcd *d, struct hc_error *err)
 	static struct hc_eval_input in; /* 10 kB: one, reused (event-loop thread only) */
 	struct hc_eval_result *res = &d->eval;
 	struct json_object *o, *axes, *off;
-	int a, k, s, rc;
+	int a, k, s, rc, hand;
 
 	memset(&in, 0, sizeof(in));
 	in.mode = rec->mode;
+	for (a = 0, hand = 0; a < 2; a++) {
+		int h;
+		if (rec->n_pairs[a] <= 0)
+			continue;
+		h = hcd_end_handedness(r, rec->reading[a][0][0].q);
+		if (hand && h != hand)
+			return hc_error_set(err, -EDOM,
+					    "the end link's axis points up at one station and down "
+					    "at the other: the head offset has no common frame");
+		hand = h;
+	}
+	if (!hand)
+		hand = 1;
 	in.tool_prior[0] = r->tool[0];
-	in.tool_prior[1] = r->tool[1];
+	in.tool_prior[1] = hand * r->tool[1];
 	for (a = 0; a < 2; a++) {
 		struct hc_eval_axis_input *ax = &in.axis[a];
 		double Ja[3 * HC_MAX_JOINTS], Jh[3 * HC_MAX_JOINTS], av[3] = {a == 0, a == 1, 0};
@@ -260,18 +287,32 @@ int hcd_compute(struct hcd *d, struct hc_error *err)
 				ax->pair[k].theta[s] = hcd_end_angle(r, rd->q);
 				ax->pair[k].axis[s] = p[a];
 			}
-		if (ax->n_pairs > 0) {
+		if (ax->n_pairs > 0 && r->kind == HC_KIN_SCARA) {
 			const double *q0 = rec->reading[a][0][0].q;
 			hc_robot_jacobian(r, q0, Ja);
 			head_jacobian(r, q0, Jh);
 			hc_eval_station_fill(&ax->station, r, Ja, Jh, av,
 					     d->cfg.cycle.sensor_sigma);
+		} else if (ax->n_pairs > 0) {
+			/* a chain: the head's Jacobian before and after the turn, since the part of
+			 * the offset along the end-link axis (the tool's z) does not turn while
+			 * the joints that tilt that axis move it */
+			double Jh1[3 * HC_MAX_JOINTS];
+			head_jacobian(r, rec->reading[a][0][0].q, Jh);
+			head_jacobian(r, rec->reading[a][0][1].q, Jh1);
+			hc_eval_station_fill_turn(&ax->station, r, Jh, Jh1, av,
+						  d->cfg.cycle.sensor_sigma);
 		}
 	}
 	hc_error_clear(err);
 	rc = hc_eval_run(&in, res, err);
 	if (rc < 0)
 		return rc;
+	if (hand < 0) { /* back from (tx, -ty) to the end-link frame's (tx, ty) */
+		res->t[1] = -res->t[1];
+		res->ty.mean = -res->ty.mean;
+		res->predicted.t_cov[1] = -res->predicted.t_cov[1];
+	}
 
 	json_object_put(d->result);
 	d->result = o = json_object_new_object();

@@ -1,9 +1,9 @@
-/* The simulated cell (`headcal sim`): a SCARA whose true geometry differs from the nominal one,
- * its joint encoders as CiA 406 CANopen nodes on the configured CAN bus, its displacement
- * sensors as Modbus servers with a contact model, its controller answering move requests over
- * LCM, and its ground truth in a file. It speaks the same frames, registers and messages as
- * the real devices, through the same encoding code (hc_canopen_node.h, hc_sensor_server.h,
- * the LCM types), so the daemon under test cannot tell it from a cell.
+/* The simulated cell (`headcal sim`): a SCARA or any DH chain whose true geometry differs from
+ * the nominal one, its joint encoders as CiA 406 CANopen nodes on the configured CAN bus, its
+ * displacement sensors as Modbus servers with a contact model, its controller answering move
+ * requests over LCM, and its ground truth in a file. It speaks the same frames, registers and
+ * messages as the real devices, through the same encoding code (hc_canopen_node.h,
+ * hc_sensor_server.h, the LCM types), so the daemon under test cannot tell it from a cell.
  *
  * Model (per joint j, rad or m):
  *   q_enc(t)  where the encoder is: a velocity-limited move to the target plus a servo error
@@ -13,8 +13,9 @@
  *             Gaussian, drawn afresh at every commanded move of that joint and taken up
  *             during the move. Neither is seen by the encoder.
  *   counts    the encoder reports q_enc quantised to its resolution ([encoder q] section).
- *   head      true kinematics (l2 + l2_error, l3 + l3_error) at q_link, plus the true head
- *             offset in the end link's own frame.
+ *   head      true kinematics at q_link (a SCARA: l2 + l2_error, l3 + l3_error; a chain: its
+ *             nominal DH parameters, hc_dh_fk, its offsets being the joints'), plus the true
+ *             head offset in the end link's own frame.
  *   sensor    reading = how far the head surface pushes the probe along the sensor axis,
  *             within the stroke, while the probe is extended and the head is on its face;
  *             Gaussian noise; otherwise "no target" (the in-range input reads 0).
@@ -123,7 +124,8 @@ struct hc_sim_pose {
 struct hc_sim_robot;
 
 /* A robot at rest at q0 (encoder values). nominal is the daemon's model; the true one follows
- * from cfg. NULL on bad input (errno EINVAL; a SCARA only) or no memory. Init only. */
+ * from cfg. NULL on bad input (errno EINVAL: a SCARA of 4 joints or a DH chain) or no memory.
+ * Init only. */
 struct hc_sim_robot *hc_sim_robot_create(const struct hc_robot *nominal,
 					 const struct hc_sim_cfg *cfg, const double *q0,
 					 int64_t now_ns);
@@ -169,7 +171,7 @@ struct hc_sim_truth {
 	double head_link[3]; /* true head offset in the end link's own frame, m */
 	double head[2];	     /* the same in the end-link frame the encoders define, m */
 	double head_radius;
-	double l2, l3; /* true link lengths, m */
+	double l2, l3; /* true link lengths, m (a SCARA's; NaN for a chain) */
 	double l2_nominal, l3_nominal;
 	int n_joints;
 	char joint_name[HC_MAX_JOINTS][16];

@@ -1,4 +1,5 @@
-/* The simulated cell: encoders on CAN, sensors on Modbus, the controller on LCM, the truth. */
+/* The simulated cell (a SCARA or any DH chain): encoders on CAN, sensors on Modbus, the
+ * controller on LCM, the truth. */
 #include "hc_lcm_check.h"
 #include "hc_clock.h"
 #include "hc_canopen.h"
@@ -255,20 +256,57 @@ static void sensor_coil(void *user, int extended)
 	c->extended = extended;
 }
 
-/* Where a sensor goes: at the planned station of its axis, beyond the head, facing it, the
- * probe at mid-stroke around the end-link axis (or at the configured position). */
+/* The true end-link axis level with the head at the links' q: for a chain, the flange plus the
+ * head's offset along the last joint's axis (the part of the offset the turn does not swing
+ * round, a tool z); a SCARA's axis in the plane. */
+static void true_axis_at_head(const struct hc_sim *s, const double *q_link, double p[3])
+{
+	const struct hc_robot *r = &s->cfg.robot;
+	const struct hc_joint *last = &r->joint[r->n_joints - 1];
+	struct hc_robot truth;
+	double T[16], head[3], z[3], h = 0;
+	int j;
+
+	hc_sim_robot_true_model(s->robot, &truth);
+	hc_robot_flange(&truth, q_link, p);
+	if (r->kind == HC_KIN_SCARA)
+		return;
+	hc_dh_fk(&truth, q_link, T);
+	for (j = 0; j < 3; j++) {
+		head[j] = T[12 + j] + T[j] * truth.tool[0] + T[4 + j] * truth.tool[1] +
+			  T[8 + j] * truth.tool[2];
+		/* z_{n-1}, about which the last joint turns: frame n's y and z by its alpha */
+		z[j] = T[4 + j] * sin(last->alpha) + T[8 + j] * cos(last->alpha);
+	}
+	for (j = 0; j < 3; j++)
+		h += (head[j] - p[j]) * z[j];
+	for (j = 0; j < 3; j++)
+		p[j] += h * z[j];
+}
+
+/* Which side of the head a sensor sits on for a station at s: beyond the head when the cycle
+ * approaches from the base side (approach_mm > 0, the SCARA's case), on the base side when it
+ * approaches from further out (approach_mm < 0: a station at the base end of its branch). */
+static int sensor_side(const struct hc_sim *s, double station_s)
+{
+	int side = station_s >= 0 ? 1 : -1;
+
+	return s->cfg.cycle.approach_m < 0 ? -side : side;
+}
+
+/* Where a sensor goes: at the planned station of its axis, facing the head from the side the
+ * cycle does not approach from, the probe at mid-stroke around the end-link axis (or at the
+ * configured position). */
 static int sensor_place(struct hc_sim *s, int i, struct hc_error *err)
 {
 	const struct hc_sensor_cfg *sc = &s->cfg.sensors.sensor[i];
 	const struct hc_sim_sensor_cfg *xc = &s->cfg.sim.sensor[i];
 	struct hc_sim_truth_sensor *t = &s->truth.sensor[i];
 	struct sensor_ctx *c = &s->sctx[i];
-	struct hc_robot truth;
 	struct hc_axis_plan plan;
 	int a = sc->axis == HC_AXIS_X ? 0 : 1, side = 1, j, rc;
-	double mid = NAN, q_link[HC_MAX_JOINTS], xy_nom[2], xy_true[2];
+	double mid = NAN, q_link[HC_MAX_JOINTS], p_nom[3], p_true[3];
 
-	hc_sim_robot_true_model(s->robot, &truth);
 	memcpy(t->name, sc->name, sizeof(t->name)); /* both HC_SENSOR_NAME_MAX */
 	t->name[sizeof(t->name) - 1] = '\0';
 	t->axis = sc->axis;
@@ -282,14 +320,16 @@ static int sensor_place(struct hc_sim *s, int i, struct hc_error *err)
 		memcpy(t->q_station, plan.optimum.q, sizeof(t->q_station));
 		for (j = 0; j < s->cfg.robot.n_joints; j++)
 			q_link[j] = plan.optimum.q[j] + s->cfg.sim.joint[j].offset;
-		hc_scara_axis(&s->cfg.robot, plan.optimum.q, xy_nom);
-		hc_scara_axis(&truth, q_link, xy_true);
-		side = plan.optimum.s >= 0 ? 1 : -1;
-		mid = xy_true[a] + side * s->cfg.sim.head_radius;
+		/* the end-link axis point (a SCARA's hc_scara_axis and q1): nominal, the flange
+		 * the daemon's evaluation takes; true, level with the head */
+		hc_robot_flange(&s->cfg.robot, plan.optimum.q, p_nom);
+		true_axis_at_head(s, q_link, p_true);
+		side = sensor_side(s, plan.optimum.s);
+		mid = p_true[a] + side * s->cfg.sim.head_radius;
 	}
 	if (xc->position_given) {
 		mid = xc->position;
-		side = mid >= 0 ? 1 : -1;
+		side = sensor_side(s, mid);
 	} else if (!plan.reachable) {
 		return hc_error_set(err, -EDOM,
 				    "[sensor %s]: axis %s has no admissible station (%s); give "
@@ -302,7 +342,7 @@ static int sensor_place(struct hc_sim *s, int i, struct hc_error *err)
 	t->tip = c->contact.tip;
 	t->zero = hc_sim_contact_zero(&c->contact);
 	if (plan.reachable)
-		t->zero_nominal = t->zero + (xy_nom[a] - xy_true[a]);
+		t->zero_nominal = t->zero + (p_nom[a] - p_true[a]);
 	return 0;
 }
 
@@ -555,16 +595,21 @@ static void truth_fill(struct hc_sim *s)
 	snprintf(t->robot, sizeof(t->robot), "%s", r->name);
 	t->seed = s->cfg.sim.seed;
 	memcpy(t->head_link, s->cfg.sim.head, sizeof(t->head_link));
-	/* theta = q2 + q3 + q4: the encoders see it short by the constant offsets' sum */
-	for (j = HC_Q2; j <= HC_Q4; j++)
+	/* theta = q2 + q3 + q4: the encoders see it short by the constant offsets' sum (a
+	 * chain's: truth_head_chain, once its station is known) */
+	for (j = HC_Q2; j <= HC_Q4 && r->kind == HC_KIN_SCARA; j++)
 		sum += s->cfg.sim.joint[j].offset;
 	t->head[0] = cos(sum) * t->head_link[0] - sin(sum) * t->head_link[1];
 	t->head[1] = sin(sum) * t->head_link[0] + cos(sum) * t->head_link[1];
 	t->head_radius = s->cfg.sim.head_radius;
-	t->l2_nominal = r->l2;
-	t->l3_nominal = r->l3;
-	t->l2 = r->l2 + s->cfg.sim.l2_error;
-	t->l3 = r->l3 + s->cfg.sim.l3_error;
+	if (r->kind == HC_KIN_SCARA) {
+		t->l2_nominal = r->l2;
+		t->l3_nominal = r->l3;
+		t->l2 = r->l2 + s->cfg.sim.l2_error;
+		t->l3 = r->l3 + s->cfg.sim.l3_error;
+	} else { /* a chain has no l2, l3: its geometry errors are the joints' offsets */
+		t->l2_nominal = t->l3_nominal = t->l2 = t->l3 = NAN;
+	}
 	t->n_joints = r->n_joints;
 	for (j = 0; j < r->n_joints; j++) {
 		snprintf(t->joint_name[j], sizeof(t->joint_name[j]), "%s", r->joint[j].name);
@@ -573,15 +618,57 @@ static void truth_fill(struct hc_sim *s)
 	}
 }
 
-/* Where the robot starts: joints at 0 (the elbow at 90 deg, away from the sensors), inside
- * their limits. */
+/* A chain's head offset in the end-link frame the encoders define: the true head offset from
+ * the true end-link axis (the true chain at q + offsets), in the nominal last frame at the
+ * encoders' q. A SCARA's is its offsets' sum exactly; a chain's depends a little on the pose
+ * (offsets of joints that tilt the end link), so it is taken at the first planned station (q0 when
+ * none). */
+static void truth_head_chain(struct hc_sim *s, const double *q0)
+{
+	const struct hc_robot *r = &s->cfg.robot;
+	const struct hc_joint *last = &r->joint[r->n_joints - 1];
+	const double *q = q0;
+	struct hc_robot truth;
+	double q_link[HC_MAX_JOINTS], Tn[16], Tt[16], d[3], z[3], h = 0;
+	int i, j;
+
+	for (i = 0; i < s->truth.n_sensors; i++)
+		if (isfinite(s->truth.sensor[i].station_s)) {
+			q = s->truth.sensor[i].q_station;
+			break;
+		}
+	hc_sim_robot_true_model(s->robot, &truth);
+	for (j = 0; j < r->n_joints; j++)
+		q_link[j] = q[j] + s->cfg.sim.joint[j].offset;
+	hc_dh_fk(r, q, Tn);
+	hc_dh_fk(&truth, q_link, Tt);
+	for (j = 0; j < 3; j++) { /* the true head offset in the base frame */
+		d[j] =
+		    Tt[j] * truth.tool[0] + Tt[4 + j] * truth.tool[1] + Tt[8 + j] * truth.tool[2];
+		z[j] = Tt[4 + j] * sin(last->alpha) + Tt[8 + j] * cos(last->alpha);
+	}
+	/* what the turn swings round: the offset across the true last joint's axis z_{n-1} (a
+	 * tool z along it stays, and goes into the sensors' zeros: true_axis_at_head) */
+	for (j = 0; j < 3; j++)
+		h += d[j] * z[j];
+	for (j = 0; j < 3; j++)
+		d[j] -= h * z[j];
+	for (i = 0; i < 2; i++) /* in the nominal last frame: its axes are Tn's columns */
+		s->truth.head[i] = Tn[4 * i] * d[0] + Tn[4 * i + 1] * d[1] + Tn[4 * i + 2] * d[2];
+}
+
+/* Where the robot starts: joints at 0 (a SCARA's elbow at 90 deg, away from the sensors),
+ * inside their limits. */
 static void home(const struct hc_config *cfg, double *q)
 {
-	int j;
+	int j, scara = cfg->robot.kind == HC_KIN_SCARA;
 
 	for (j = 0; j < cfg->robot.n_joints; j++) {
 		const struct hc_joint *jt = &cfg->robot.joint[j];
-		double v = j == HC_Q1 ? cfg->planner.height : j == HC_Q3 ? M_PI / 2 : 0;
+		double v = !scara	? 0
+			   : j == HC_Q1 ? cfg->planner.height
+			   : j == HC_Q3 ? M_PI / 2
+					: 0;
 
 		if (v < jt->min || v > jt->max)
 			v = isfinite(jt->min) && isfinite(jt->max) ? 0.5 * (jt->min + jt->max)
@@ -599,10 +686,10 @@ struct hc_sim *hc_sim_create(const struct hc_config *cfg, const struct hc_sim_op
 	const char *truth_path;
 	int rc;
 
-	if (cfg->robot.kind != HC_KIN_SCARA) {
+	if (cfg->robot.kind != HC_KIN_SCARA && (cfg->sim.l2_error != 0 || cfg->sim.l3_error != 0)) {
 		hc_error_set(err, -EINVAL,
-			     "%s: the simulated cell is a SCARA ([robot] kinematics "
-			     "= scara)",
+			     "%s: [sim] l2_error_mm and l3_error_mm are a SCARA's link lengths; a "
+			     "chain's true geometry is its [sim joint N] offsets",
 			     cfg->path);
 		return NULL;
 	}
@@ -628,6 +715,8 @@ struct hc_sim *hc_sim_create(const struct hc_config *cfg, const struct hc_sim_op
 		rc = encoders_start(s, err);
 	if (rc < 0)
 		goto fail;
+	if (cfg->robot.kind != HC_KIN_SCARA)
+		truth_head_chain(s, q0);
 	truth_path = opts && opts->truth_path ? opts->truth_path : cfg->sim.truth_file;
 	if (truth_path && *truth_path && hc_sim_truth_write(truth_path, &s->truth, err) < 0)
 		goto fail;

@@ -1,6 +1,6 @@
-/* The simulated robot: per-joint velocity-limited moves with overshoot, the errors between
- * encoder and link, and the true pose. One mutex: the controller moves it, the encoder and
- * sensor threads sample it. */
+/* The simulated robot (a SCARA or any DH chain): per-joint velocity-limited moves with
+ * overshoot, the errors between encoder and link, and the true pose. One mutex: the controller
+ * moves it, the encoder and sensor threads sample it. */
 #include <headcal/hc_kin.h>
 #include "hc_sim.h"
 
@@ -30,7 +30,9 @@ struct hc_sim_robot *hc_sim_robot_create(const struct hc_robot *nominal,
 	struct hc_sim_robot *r;
 	int j;
 
-	if (nominal->kind != HC_KIN_SCARA || nominal->n_joints != 4) {
+	if (nominal->n_joints < 1 || nominal->n_joints > HC_MAX_JOINTS ||
+	    (nominal->kind == HC_KIN_SCARA && nominal->n_joints != 4) ||
+	    (nominal->kind != HC_KIN_SCARA && nominal->kind != HC_KIN_DH)) {
 		errno = EINVAL;
 		return NULL;
 	}
@@ -63,8 +65,12 @@ void hc_sim_robot_destroy(struct hc_sim_robot *r)
 void hc_sim_robot_true_model(const struct hc_sim_robot *r, struct hc_robot *out)
 {
 	*out = r->nominal;
-	out->l2 += r->cfg.l2_error;
-	out->l3 += r->cfg.l3_error;
+	if (r->nominal.kind == HC_KIN_SCARA) {
+		out->l2 += r->cfg.l2_error;
+		out->l3 += r->cfg.l3_error;
+	}
+	/* a chain's true geometry differs by its joints' offsets (applied to q_link) and the
+	 * head */
 	memcpy(out->tool, r->cfg.head, sizeof(out->tool));
 }
 
@@ -146,7 +152,7 @@ void hc_sim_robot_stop(struct hc_sim_robot *r, int64_t now_ns)
 
 void hc_sim_robot_pose(struct hc_sim_robot *r, int64_t now_ns, struct hc_sim_pose *out)
 {
-	double xy[2];
+	double xy[2], T[16];
 	int j;
 
 	memset(out, 0, sizeof(*out));
@@ -161,11 +167,21 @@ void hc_sim_robot_pose(struct hc_sim_robot *r, int64_t now_ns, struct hc_sim_pos
 			out->moving = 1;
 	}
 	pthread_mutex_unlock(&r->lock);
-	hc_scara_head(&r->truth, out->q_link, out->head);
-	hc_scara_axis(&r->truth, out->q_link, xy);
-	out->axis[0] = xy[0];
-	out->axis[1] = xy[1];
-	out->axis[2] = out->q_link[HC_Q1];
+	if (r->truth.kind == HC_KIN_SCARA) {
+		hc_scara_head(&r->truth, out->q_link, out->head);
+		hc_scara_axis(&r->truth, out->q_link, xy);
+		out->axis[0] = xy[0];
+		out->axis[1] = xy[1];
+		out->axis[2] = out->q_link[HC_Q1];
+		return;
+	}
+	/* a chain: the head where the true forward kinematics put it, the tool in the last
+	 * frame */
+	hc_dh_fk(&r->truth, out->q_link, T);
+	for (j = 0; j < 3; j++)
+		out->head[j] = T[12 + j] + T[j] * r->truth.tool[0] + T[4 + j] * r->truth.tool[1] +
+			       T[8 + j] * r->truth.tool[2];
+	hc_robot_flange(&r->truth, out->q_link, out->axis);
 }
 
 unsigned long hc_sim_robot_moves(struct hc_sim_robot *r)

@@ -8,7 +8,8 @@ add_dependencies(e2e_calibration headcal headcald)
 
 set(e2e_env "CK_VERBOSITY=normal;CK_DEFAULT_TIMEOUT=280;HEADCAL_SOURCE_DIR=${PROJECT_SOURCE_DIR}"
             "HEADCAL_BIN=$<TARGET_FILE:headcal>;HEADCALD_BIN=$<TARGET_FILE:headcald>")
-foreach(case lcm_hold lcm_reapproach manual_hold manual_reapproach restart two_cells)
+foreach(case lcm_hold lcm_reapproach manual_hold manual_reapproach restart two_cells
+             arm6_lcm_hold arm6_lcm_reapproach arm6_manual_hold arm6_manual_reapproach)
   add_test(NAME e2e_${case} COMMAND e2e_calibration)
   set_tests_properties(e2e_${case} PROPERTIES LABELS "e2e" TIMEOUT 300
                        ENVIRONMENT "${e2e_env};CK_RUN_CASE=${case}")

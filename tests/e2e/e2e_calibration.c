@@ -4,7 +4,8 @@
  * (lcm; manual, where this test is the operator: it jogs the robot through its controller to
  * the published target and confirms) and both measuring modes; its results must survive a
  * restart; two cells with two robot names on one LCM network must calibrate at the same time
- * without cross-talk. The harness puts itself in a private network namespace first. */
+ * without cross-talk; the six-joint arm's cell (examples/arm6-cell.conf) calibrates the same way
+ * in every mode. The harness puts itself in a private network namespace first. */
 #include <check.h>
 #include <errno.h>
 #include <math.h>
@@ -33,13 +34,19 @@ static const struct hc_cfg_override fast[] = {
 };
 #define NFAST ((int)(sizeof(fast) / sizeof(fast[0])))
 
-static struct hc_session *start(const char *tag, const struct hc_cfg_override *extra, int n)
+static struct hc_session *start_of(const char *example, const char *tag,
+				   const struct hc_cfg_override *extra, int n)
 {
 	char name[64];
 
 	snprintf(name, sizeof(name), "headcal-e2e-%s", tag);
 	/* generous: the VM runs 10 to 20 times slower */
-	return harness_session(name, fast, NFAST, extra, n, 600000, NULL, 0);
+	return harness_session_of(example, name, fast, NFAST, extra, n, 600000, NULL, 0);
+}
+
+static struct hc_session *start(const char *tag, const struct hc_cfg_override *extra, int n)
+{
+	return start_of("cell.conf", tag, extra, n);
 }
 
 /* The result agrees with the truth within 3 predicted sigma: head offset and sensor zeros. */
@@ -75,10 +82,10 @@ static void check_against_truth(json_object *res, const struct hc_sim_truth *t)
 	ck_assert_int_eq(zeros, 2);
 }
 
-static void calibrate(const char *tag, const char *motion, int mode)
+static void calibrate_of(const char *example, const char *tag, const char *motion, int mode)
 {
 	struct hc_cfg_override ov[] = {{"motion", "mode", motion}};
-	struct hc_session *s = start(tag, ov, 1);
+	struct hc_session *s = start_of(example, tag, ov, 1);
 	struct hc_session_run run = {.mode = mode, .operator_jogs = !strcmp(motion, "manual")};
 	struct hc_error err = {0};
 	json_object *res = hc_session_calibrate(s, &run, &err);
@@ -90,6 +97,11 @@ static void calibrate(const char *tag, const char *motion, int mode)
 	check_against_truth(res, hc_session_truth(s));
 	json_object_put(res);
 	hc_session_stop(s);
+}
+
+static void calibrate(const char *tag, const char *motion, int mode)
+{
+	calibrate_of("cell.conf", tag, motion, mode);
 }
 
 START_TEST(lcm_hold)
@@ -113,6 +125,33 @@ END_TEST
 START_TEST(manual_reapproach)
 {
 	calibrate("manual-reapproach", "manual", HC_EVAL_REAPPROACH);
+}
+END_TEST
+
+/* The six-joint arm's cell (examples/arm6-cell.conf): the same calibration of a DH chain, its
+ * stations at the base end of their branches (approached from further out), the turn its
+ * sixth joint's, its flange facing down. */
+START_TEST(arm6_lcm_hold)
+{
+	calibrate_of("arm6-cell.conf", "arm6-lcm-hold", "lcm", HC_EVAL_HOLD);
+}
+END_TEST
+
+START_TEST(arm6_lcm_reapproach)
+{
+	calibrate_of("arm6-cell.conf", "arm6-lcm-reapproach", "lcm", HC_EVAL_REAPPROACH);
+}
+END_TEST
+
+START_TEST(arm6_manual_hold)
+{
+	calibrate_of("arm6-cell.conf", "arm6-manual-hold", "manual", HC_EVAL_HOLD);
+}
+END_TEST
+
+START_TEST(arm6_manual_reapproach)
+{
+	calibrate_of("arm6-cell.conf", "arm6-manual-reapproach", "manual", HC_EVAL_REAPPROACH);
 }
 END_TEST
 
@@ -221,10 +260,17 @@ int main(void)
 	struct {
 		const char *name;
 		const TTest *test;
-	} cases[] = {{"lcm_hold", lcm_hold},	   {"lcm_reapproach", lcm_reapproach},
-		     {"manual_hold", manual_hold}, {"manual_reapproach", manual_reapproach},
-		     {"restart", restart},	   {"two_cells", two_cells},
-		     {"vcan_hold", vcan_hold}};
+	} cases[] = {{"lcm_hold", lcm_hold},
+		     {"lcm_reapproach", lcm_reapproach},
+		     {"manual_hold", manual_hold},
+		     {"manual_reapproach", manual_reapproach},
+		     {"restart", restart},
+		     {"two_cells", two_cells},
+		     {"vcan_hold", vcan_hold},
+		     {"arm6_lcm_hold", arm6_lcm_hold},
+		     {"arm6_lcm_reapproach", arm6_lcm_reapproach},
+		     {"arm6_manual_hold", arm6_manual_hold},
+		     {"arm6_manual_reapproach", arm6_manual_reapproach}};
 	size_t i;
 	int failed;
 
