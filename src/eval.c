@@ -115,7 +115,8 @@ void hc_eval_station_fill_turn(struct hc_eval_station *st, const struct hc_robot
  * A reading's error is sum_j (ja_j + s jt_j) e_j + noise, s = +1 before and -1 after the
  * turn (the offset term changes sign with the turn, the axis term does not). In hold mode
  * the arm joints keep one error for the whole station: it cancels from the half-difference
- * through ja, survives through jt (it turns the offset), and is not averaged down. */
+ * through ja, survives through jt (it turns the offset), and is not averaged down; so does, in
+ * reapproach mode, a joint in held_mask (the approach does not move it). */
 static void axis_variance(enum hc_eval_mode mode, const struct hc_eval_station *st, int n,
 			  double *var_d, double *var_z)
 {
@@ -124,7 +125,9 @@ static void axis_variance(enum hc_eval_mode mode, const struct hc_eval_station *
 
 	for (j = 0; j < st->n_joints; j++) {
 		double s2 = st->sigma_q[j] * st->sigma_q[j];
-		if (mode == HC_EVAL_HOLD && j != st->turn_joint) {
+		int held = (mode == HC_EVAL_HOLD && j != st->turn_joint) ||
+			   (mode == HC_EVAL_REAPPROACH && ((st->held_mask >> j) & 1u));
+		if (held) {
 			common_d += st->jt[j] * st->jt[j] * s2;
 			common_z += st->ja[j] * st->ja[j] * s2;
 		} else {

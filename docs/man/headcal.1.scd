@@ -69,10 +69,12 @@ describes each.
 	Show one stored calibration.
 
 *sim* *--config* _FILE_
-	Run a simulated cell (encoders on CAN, sensors on Modbus TCP, a controller on LCM).
+	Run a simulated cell (encoders on CAN, sensors on Modbus TCP, a controller on LCM) for
+	the configured robot, a SCARA or any DH chain.
 
 *demo*
 	Run a whole calibration against a simulated cell and print the result beside the truth.
+	*--config* _examples/arm6-cell.conf_ is a six-joint arm's cell.
 
 # OPERATORS
 

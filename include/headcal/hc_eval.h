@@ -58,6 +58,10 @@ struct hc_eval_station {
 	double sigma_q[HC_MAX_JOINTS]; /* joint error, read as 1 sigma, rad or m */
 	int turn_joint;		       /* the joint that turns (the end link): moves in hold mode */
 	double sigma_u;		       /* noise of one averaged sensor reading, 1 sigma, m */
+	/* joints that keep one error for the whole station in reapproach mode too: their
+	 * approach value is the station's, so backing off and coming back does not move them
+	 * (bit j: joint j; 0: every joint moves) */
+	unsigned held_mask;
 };
 
 struct hc_eval_axis_input {

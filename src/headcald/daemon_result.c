@@ -302,6 +302,14 @@ int hcd_compute(struct hcd *d, struct hc_error *err)
 			head_jacobian(r, rec->reading[a][0][1].q, Jh1);
 			hc_eval_station_fill_turn(&ax->station, r, Jh, Jh1, av,
 						  d->cfg.cycle.sensor_sigma);
+			/* a joint the approach does not move (a wrist that keeps its roll
+			 * while the arm backs off along the axis) keeps its error through the
+			 * reapproaches: the controller is sent the same value (the simulated
+			 * cell redraws a joint's error only when its target changes) */
+			for (int j = 0; j < r->n_joints - 1; j++)
+				if (fabs(rec->plan[a].q_approach[j] -
+					 rec->plan[a].q_station[0][j]) <= 1e-12)
+					ax->station.held_mask |= 1u << j;
 		}
 	}
 	hc_error_clear(err);

@@ -35,4 +35,11 @@ target_link_libraries(e2e_accuracy PRIVATE headcal_test_harness)
 add_dependencies(e2e_accuracy headcal headcald)
 add_test(NAME e2e_accuracy COMMAND e2e_accuracy)
 set_tests_properties(e2e_accuracy PROPERTIES LABELS "e2e" TIMEOUT 600
-                     ENVIRONMENT "${e2e_env};CK_DEFAULT_TIMEOUT=580")
+                     ENVIRONMENT "${e2e_env};CK_DEFAULT_TIMEOUT=580;CK_RUN_CASE=agrees_with_predictor")
+# The same for reapproach and the worst station, the SCARA's against the predictor and the
+# six-joint arm's against the daemon's own sigmas (12 calibrations each).
+foreach(case scara_reapproach scara_worst_hold scara_worst_reapproach arm6_hold arm6_reapproach)
+  add_test(NAME e2e_accuracy_${case} COMMAND e2e_accuracy)
+  set_tests_properties(e2e_accuracy_${case} PROPERTIES LABELS "e2e" TIMEOUT 600
+                       ENVIRONMENT "${e2e_env};CK_DEFAULT_TIMEOUT=580;CK_RUN_CASE=${case}")
+endforeach()

@@ -18,7 +18,23 @@
  * 0.002 for the test. With N = 24 the interval is about [0.47, 1.78]: a factor 2 in sigma
  * (R = 4 or 0.25) fails it. E2E_ACC_SIGMA_FACTOR=F scales the predictor's joint sigmas and
  * sensor noise by F, to see that by hand. Tx and ty come from different axes' moves, and so do
- * the two zeros: the 2N values of each statistic are independent. */
+ * the two zeros: the 2N values of each statistic are independent.
+ *
+ * The same check, with fewer calibrations (N = 12: the interval is about [0.31, 2.24]), for the
+ * reapproach mode at the optimum (scara_reapproach) and at the worst station in both modes
+ * (scara_worst_hold, scara_worst_reapproach). The daemon measures where its planner puts the
+ * station, so the worst station is made the planner's choice: q3's limits narrowed to
+ * [125, 135] deg, around the worst point's 131.8 deg (docs/method.md, the worked example),
+ * leave an admissible stretch whose best end (q3 = 125 deg) has 99.4 % of the worst point's
+ * axis error; the predictor runs on the same narrowed config, its optimum row. The six-joint
+ * arm (arm6_hold, arm6_reapproach, examples/arm6-cell.conf without constant errors) is checked
+ * the same way against the daemon's own predicted sigmas (the predictor's DH rows are not
+ * this test's), one calibration per cell: its wrist roll (joint 4) is the same at the approach
+ * pose and the station, so it never moves and keeps the error it powered on with for every
+ * calibration of a cell; only a new cell draws a new one. (Its error also reaches both axes'
+ * zeros alike, so the x and y zeros of one calibration are correlated: the interval is then
+ * somewhat narrow for the zeros.) Each prints the rms ratio (observed error / predicted sd)
+ * per quantity. */
 #include <check.h>
 #include <math.h>
 #include <stdio.h>
@@ -45,7 +61,6 @@ static const struct hc_cfg_override model[] = {
     {"sim", "speed_deg_s", "720"},
     {"sim", "accel_deg_s2", "6000"},
     {"cycle", "repeats", "1"},
-    {"cycle", "mode", "hold"},
     {"cycle", "settle_time_s", "0.1"},
     {"can", "heartbeat_timeout_ms", "5000"},
     /* no constant errors, no servo scatter: the predictor's model (see above) */
@@ -70,14 +85,58 @@ static const struct hc_cfg_override model[] = {
 };
 #define NMODEL ((int)(sizeof(model) / sizeof(model[0])))
 
-static struct hc_session *start(int cell)
-{
-	char name[64], seed[16];
-	const struct hc_cfg_override ov[] = {{"sim", "seed", seed}};
+/* The six-joint arm's cell made the daemon's model: quick moves, one pair per axis, no constant
+ * errors, no servo scatter. */
+static const struct hc_cfg_override arm6_model[] = {
+    {"sim", "speed_deg_s", "720"},
+    {"sim", "accel_deg_s2", "6000"},
+    {"cycle", "repeats", "1"},
+    {"cycle", "settle_time_s", "0.1"},
+    {"can", "heartbeat_timeout_ms", "5000"},
+    {"sim", "head_x_mm", "4.0"},
+    {"sim", "head_y_mm", "2.5"},
+    {"sim joint 1", "offset_deg", "0"},
+    {"sim joint 2", "offset_deg", "0"},
+    {"sim joint 3", "offset_deg", "0"},
+    {"sim joint 4", "offset_deg", "0"},
+    {"sim joint 5", "offset_deg", "0"},
+    {"sim joint 6", "offset_deg", "0"},
+    {"sim joint 1", "servo_sigma_deg", "0"},
+    {"sim joint 2", "servo_sigma_deg", "0"},
+    {"sim joint 3", "servo_sigma_deg", "0"},
+    {"sim joint 4", "servo_sigma_deg", "0"},
+    {"sim joint 5", "servo_sigma_deg", "0"},
+    {"sim joint 6", "servo_sigma_deg", "0"},
+};
 
-	snprintf(name, sizeof(name), "headcal-e2e-acc%d", cell);
+/* The SCARA's worst station as the planner's choice (see above). */
+static const struct hc_cfg_override worst[] = {
+    {"joint q3", "min_deg", "125"},
+    {"joint q3", "max_deg", "135"},
+};
+
+struct acc_case {
+	const char *tag;
+	const char *example; /* examples/... */
+	const struct hc_cfg_override *model, *extra;
+	int n_model, n_extra;
+	enum hc_eval_mode mode;
+	int n_cells, n_per_cell;
+	int predictor; /* 1: hc_accuracy_run's optimum row; 0: the daemon's own sigmas */
+};
+
+static struct hc_session *start(const struct acc_case *c, int cell)
+{
+	char name[64], seed[16], mode[16];
+	struct hc_cfg_override ov[8] = {{"sim", "seed", seed}, {"cycle", "mode", mode}};
+	int i, n = 2;
+
+	snprintf(name, sizeof(name), "headcal-e2e-acc%s%d", c->tag, cell);
 	snprintf(seed, sizeof(seed), "%d", 101 + cell);
-	return harness_session(name, model, NMODEL, ov, 1, 120000, NULL, 0);
+	snprintf(mode, sizeof(mode), "%s", hc_eval_mode_name(c->mode));
+	for (i = 0; i < c->n_extra && n < 8; i++)
+		ov[n++] = c->extra[i];
+	return harness_session_of(c->example, name, c->model, c->n_model, ov, n, 120000, NULL, 0);
 }
 
 /* Chi-square(k) quantile at the standard normal quantile z (Wilson-Hilferty), divided by k. */
@@ -88,9 +147,9 @@ static double chi2_ratio(int k, double z)
 	return w * w * w;
 }
 
-START_TEST(agrees_with_predictor)
+static void run_case(const struct acc_case *cs)
 {
-	/* e[q][i]: error i of quantity q (tx, ty, zero x, zero y), m */
+	/* e[q][i]: error i of quantity q (tx, ty, zero x, zero y), m; dsig: the daemon's sigma */
 	static double e[4][N_CAL], dsig[4][N_CAL];
 	static struct hc_accuracy_result pred;
 	static const char *const qname[4] = {"tx", "ty", "zero x", "zero y"};
@@ -99,15 +158,16 @@ START_TEST(agrees_with_predictor)
 	const struct hc_acc_row *row;
 	double sd[4], r[2], lo, hi, f = 1;
 	const char *fs = getenv("E2E_ACC_SIGMA_FACTOR");
-	int c, i, k, q, n = 0;
+	int c, i, k, q, n = 0, n_cal = cs->n_cells * cs->n_per_cell;
 
+	ck_assert(n_cal <= N_CAL);
 	if (fs)
 		f = atof(fs);
-	for (c = 0; c < N_CELLS; c++) {
-		struct hc_session *s = start(c);
+	for (c = 0; c < cs->n_cells; c++) {
+		struct hc_session *s = start(cs, c);
 		const struct hc_sim_truth *t = hc_session_truth(s);
 
-		if (c == 0) {
+		if (c == 0 && cs->predictor) {
 			/* the predictor on the same derived config the cell and the daemon run */
 			const struct hc_config *cfg = hc_session_config(s);
 			acc = cfg->accuracy;
@@ -118,8 +178,8 @@ START_TEST(agrees_with_predictor)
 						      NULL, NULL, &pred, &err) == 0,
 				      "%s", err.msg);
 		}
-		for (i = 0; i < N_PER_CELL; i++, n++) {
-			struct hc_session_run run = {.mode = HC_EVAL_HOLD};
+		for (i = 0; i < cs->n_per_cell; i++, n++) {
+			struct hc_session_run run = {.mode = (int)cs->mode};
 			json_object *res = hc_session_calibrate(s, &run, &err), *axes;
 
 			ck_assert_msg(res != NULL, "%s (logs in %s)", err.msg,
@@ -155,45 +215,128 @@ START_TEST(agrees_with_predictor)
 		hc_session_stop(s);
 	}
 
-	row = &pred.row[HC_ACC_OPTIMUM * HC_ACC_N_MODES + HC_ACC_HOLD];
-	sd[0] = row->t[0].sd;
-	sd[1] = row->t[1].sd;
-	sd[2] = row->axis[0].sd;
-	sd[3] = row->axis[1].sd;
+	if (cs->predictor) {
+		row = &pred.row[HC_ACC_OPTIMUM * HC_ACC_N_MODES +
+				(cs->mode == HC_EVAL_HOLD ? HC_ACC_HOLD : HC_ACC_REAPPROACH)];
+		sd[0] = row->t[0].sd;
+		sd[1] = row->t[1].sd;
+		sd[2] = row->axis[0].sd;
+		sd[3] = row->axis[1].sd;
+	} else { /* the daemon's own: its first calibration's (the station is the same) */
+		row = NULL;
+		for (q = 0; q < 4; q++)
+			sd[q] = dsig[q][0] * f;
+	}
+	printf("%s (%s, %s):\n", cs->tag, cs->example, hc_eval_mode_name(cs->mode));
 	for (q = 0; q < 4; q++) {
 		double ss = 0;
-		for (i = 0; i < N_CAL; i++)
+		for (i = 0; i < n_cal; i++)
 			ss += e[q][i] * e[q][i];
-		printf("%-6s: cell rms %.3f um over %d, predictor sd %.3f um (bias %+.3f), "
-		       "daemon's sigma %.3f um\n",
-		       qname[q], sqrt(ss / N_CAL) * 1e6, N_CAL, sd[q] * 1e6,
-		       (q < 2 ? row->t[q].bias : row->axis[q - 2].bias) * 1e6, dsig[q][0] * 1e6);
+		printf("%-6s: cell rms %.3f um over %d, %s sd %.3f um", qname[q],
+		       sqrt(ss / n_cal) * 1e6, n_cal, row ? "predictor" : "daemon's", sd[q] * 1e6);
+		if (row)
+			printf(" (bias %+.3f)",
+			       (q < 2 ? row->t[q].bias : row->axis[q - 2].bias) * 1e6);
+		printf(", daemon's sigma %.3f um, ratio %.3f\n", dsig[q][0] * 1e6,
+		       sqrt(ss / n_cal) / sd[q]);
 	}
-	lo = chi2_ratio(2 * N_CAL, -Z_TAIL);
-	hi = chi2_ratio(2 * N_CAL, Z_TAIL);
+	lo = chi2_ratio(2 * n_cal, -Z_TAIL);
+	hi = chi2_ratio(2 * n_cal, Z_TAIL);
 	for (k = 0; k < 2; k++) {
 		double s2 = 0;
 		for (q = 2 * k; q < 2 * k + 2; q++)
-			for (i = 0; i < N_CAL; i++)
+			for (i = 0; i < n_cal; i++)
 				s2 += (e[q][i] / sd[q]) * (e[q][i] / sd[q]);
-		r[k] = s2 / (2 * N_CAL);
+		r[k] = s2 / (2 * n_cal);
 		printf("%s: mean (error / predicted sd)^2 = %.3f (rms ratio %.3f), "
 		       "interval [%.3f, %.3f] for %d values\n",
-		       k ? "sensor zeros" : "head offset", r[k], sqrt(r[k]), lo, hi, 2 * N_CAL);
+		       k ? "sensor zeros" : "head offset", r[k], sqrt(r[k]), lo, hi, 2 * n_cal);
 	}
 	ck_assert_msg(r[0] >= lo && r[0] <= hi,
 		      "head offset: mean (error/sd)^2 %.3f outside [%.3f, %.3f]", r[0], lo, hi);
 	ck_assert_msg(r[1] >= lo && r[1] <= hi,
 		      "sensor zeros: mean (error/sd)^2 %.3f outside [%.3f, %.3f]", r[1], lo, hi);
 }
+
+START_TEST(agrees_with_predictor)
+{
+	const struct acc_case c = {"", "cell.conf",  model,   NULL,	  NMODEL,
+				   0,  HC_EVAL_HOLD, N_CELLS, N_PER_CELL, 1};
+	run_case(&c);
+}
+END_TEST
+
+START_TEST(scara_reapproach)
+{
+	const struct acc_case c = {"r", "cell.conf",	    model, NULL, NMODEL,
+				   0,	HC_EVAL_REAPPROACH, 2,	   6,	 1};
+	run_case(&c);
+}
+END_TEST
+
+START_TEST(scara_worst_hold)
+{
+	const struct acc_case c = {"wh", "cell.conf",  model, worst, NMODEL,
+				   2,	 HC_EVAL_HOLD, 2,     6,     1};
+	run_case(&c);
+}
+END_TEST
+
+START_TEST(scara_worst_reapproach)
+{
+	const struct acc_case c = {"wr", "cell.conf",	     model, worst, NMODEL,
+				   2,	 HC_EVAL_REAPPROACH, 2,	    6,	   1};
+	run_case(&c);
+}
+END_TEST
+
+START_TEST(arm6_hold)
+{
+	const struct acc_case c = {"ah",
+				   "arm6-cell.conf",
+				   arm6_model,
+				   NULL,
+				   (int)(sizeof(arm6_model) / sizeof(arm6_model[0])),
+				   0,
+				   HC_EVAL_HOLD,
+				   12,
+				   1,
+				   0};
+	run_case(&c);
+}
+END_TEST
+
+START_TEST(arm6_reapproach)
+{
+	const struct acc_case c = {"ar",
+				   "arm6-cell.conf",
+				   arm6_model,
+				   NULL,
+				   (int)(sizeof(arm6_model) / sizeof(arm6_model[0])),
+				   0,
+				   HC_EVAL_REAPPROACH,
+				   12,
+				   1,
+				   0};
+	run_case(&c);
+}
 END_TEST
 
 int main(void)
 {
 	Suite *s = suite_create("e2e_accuracy");
-	TCase *tc = tcase_create("agrees_with_predictor");
+	struct {
+		const char *name;
+		const TTest *test;
+	} cases[] = {{"agrees_with_predictor", agrees_with_predictor},
+		     {"scara_reapproach", scara_reapproach},
+		     {"scara_worst_hold", scara_worst_hold},
+		     {"scara_worst_reapproach", scara_worst_reapproach},
+		     {"arm6_hold", arm6_hold},
+		     {"arm6_reapproach", arm6_reapproach}};
 	struct hc_error err = {0};
 	SRunner *sr;
+	size_t i;
 	int failed;
 
 	setvbuf(stdout, NULL, _IOLBF, 0); /* the figures survive a failing check */
@@ -201,8 +344,11 @@ int main(void)
 		fprintf(stderr, "e2e: %s\n", err.msg);
 		return EXIT_FAILURE;
 	}
-	tcase_add_test(tc, agrees_with_predictor);
-	suite_add_tcase(s, tc);
+	for (i = 0; i < sizeof(cases) / sizeof(cases[0]); i++) {
+		TCase *tc = tcase_create(cases[i].name);
+		tcase_add_test(tc, cases[i].test);
+		suite_add_tcase(s, tc);
+	}
 	sr = srunner_create(s);
 	srunner_run_all(sr, CK_ENV);
 	failed = srunner_ntests_failed(sr);
