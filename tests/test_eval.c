@@ -417,6 +417,54 @@ START_TEST(prediction_orders_stations)
 }
 END_TEST
 
+/* A joint in held_mask keeps one error for the station in reapproach mode: predicted as in hold
+ * mode (not averaged over the pairs, cancelled from the half-difference through ja); the
+ * other joints as in reapproach mode. */
+START_TEST(held_joint_in_reapproach)
+{
+	struct hc_robot r = robot(0.01);
+	double t[2] = {0.03, 0.01}, ax[3] = {1, 0, 0}, Ja[12], Jh[12];
+	double q[4] = {0, -20 * DEG, 60 * DEG, -30 * DEG};
+	struct hc_eval_station st[2], one[2];
+	struct hc_eval_prediction pr, ph, pm, p1r, p1h;
+	int n[2] = {4, 0}, j;
+	double th[2] = {0, 0};
+
+	jacobians(q, t, Ja, Jh);
+	hc_eval_station_fill(&st[0], &r, Ja, Jh, ax, 0.2e-6);
+	st[1] = st[0];
+	hc_eval_predict(HC_EVAL_REAPPROACH, st, n, th, &pr);
+	hc_eval_predict(HC_EVAL_HOLD, st, n, th, &ph);
+	st[0].held_mask = 1u << HC_Q3;
+	hc_eval_predict(HC_EVAL_REAPPROACH, st, n, th, &pm);
+	/* the same as the sum of q3 alone in hold mode and the rest alone in reapproach mode */
+	one[0] = st[0];
+	one[0].held_mask = 0;
+	one[0].sigma_u = 0;
+	for (j = 0; j < 4; j++)
+		if (j != HC_Q3)
+			one[0].sigma_q[j] = 0;
+	one[1] = one[0];
+	hc_eval_predict(HC_EVAL_HOLD, one, n, th, &p1h);
+	one[0] = st[0];
+	one[0].held_mask = 0;
+	one[0].sigma_q[HC_Q3] = 0;
+	one[1] = one[0];
+	hc_eval_predict(HC_EVAL_REAPPROACH, one, n, th, &p1r);
+	ck_assert_double_eq_tol(pm.zero[0] * pm.zero[0],
+				p1h.zero[0] * p1h.zero[0] + p1r.zero[0] * p1r.zero[0], 1e-24);
+	ck_assert_double_eq_tol(pm.offset[0] * pm.offset[0],
+				p1h.offset[0] * p1h.offset[0] + p1r.offset[0] * p1r.offset[0],
+				1e-24);
+	/* q3 moves the axis: held, its error stays in the zero and leaves the half-difference */
+	ck_assert(pm.zero[0] > pr.zero[0]);
+	ck_assert(pm.offset[0] < pr.offset[0]);
+	/* hold mode does not read the mask */
+	hc_eval_predict(HC_EVAL_HOLD, st, n, th, &pm);
+	ck_assert_double_eq(pm.zero[0], ph.zero[0]);
+}
+END_TEST
+
 int main(void)
 {
 	Suite *s = suite_create("eval");
@@ -435,6 +483,7 @@ int main(void)
 	tcase_add_test(tc, uncertainty_reapproach_general);
 	tcase_add_test(tc, uncertainty_hold_general);
 	tcase_add_test(tc, prediction_orders_stations);
+	tcase_add_test(tc, held_joint_in_reapproach);
 	suite_add_tcase(s, tc);
 	sr = srunner_create(s);
 	srunner_run_all(sr, CK_ENV);
