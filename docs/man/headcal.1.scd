@@ -26,7 +26,11 @@ describes each.
 	status 3 when an axis has no reachable station.
 
 *map* *--config* _FILE_ *--plot* _FILE_ [*--grid* _N_]
-	Draw the axis error over the reachable workspace (.png or .svg).
+	Draw the axis error over the reachable workspace (.png or .svg). For a DH chain
+	(*kinematics = dh*) the plane is the measuring height, with the end-link axis vertical,
+	and the figure also shows the error along each base axis on that axis, every branch of
+	stations, the planner's optimum and worst point. Exit status 1 for a chain whose first
+	revolute joint does not turn the arm about the base z axis.
 
 *accuracy* *--config* _FILE_ [*--trials* _N_] [*--seed* _S_] [*--json*] [*--plot* _FILE_] [*--offsets-deg* _SIGMA_]
 	Predict how accurate a calibration will be: a Monte Carlo of the whole measurement
@@ -34,7 +38,10 @@ describes each.
 	evaluation) under the error model of the *[accuracy]* section, for the optimum, the
 	worst point and the middle of the admissible stretch, in hold and reapproach modes, and
 	the classic 4-point method for comparison. *--offsets-deg* adds constant joint offsets
-	of that sigma. Exit status 3 when an axis is unreachable.
+	of that sigma. SCARA robots and DH chains (a chain's per-move joint errors are its
+	*[joint N]* *error_deg*, or *[accuracy]* *move_sigma_chain_deg* for every revolute
+	joint). Exit status 3 when an axis is unreachable (or the 4-point poses cannot be
+	reached), 2 for a config error.
 
 *start* [*--axes* _x,y_] [*--repeats* _N_] [*--mode* _hold_|_reapproach_] [*--wait*] [*--socket* _PATH_]
 	Start a calibration of the given axes (default: the configured ones), with _N_ pairs of
@@ -67,6 +74,29 @@ describes each.
 
 *show* [_ID_|*latest*]
 	Show one stored calibration.
+
+*export* [*--config* _FILE_] [*--state-dir* _D_] *--format* _FORMAT_ [*--tool* _N_] [*--name* _NAME_] _ID_|*latest*
+	Write a stored calibration's tool frame (the calibrated head offset, with the nominal
+	*[tool] z\_m* and orientation) in one controller's flange frame and convention, to
+	stdout. _FORMAT_: *kuka* (*$TOOL\_DATA[*_N_*]*, mm, deg, A about z, B about y, C about
+	x), *abb* (a *PERS tooldata*, mm, quaternion q1 = w), *fanuc* (*UTOOL[*_N_*]* X Y Z W P
+	R, mm, deg, fixed axes), *ur* (*p[x, y, z, rx, ry, rz]*, m, rotation vector), *urdf* (a
+	fixed joint, m, rpy), *ros* (a static transform in YAML, m, quaternion x y z w) or
+	*json*. Every output opens with a comment in its own syntax naming the calibration id,
+	the robot, the date, the units and convention and the 1 sigma of each coordinate. The
+	mapping from the end-link frame to the flange frame is the config's *[export]* section
+	(_docs/export.md_); without *--config* the default config is read when it exists, else
+	the identity is used. Exit status 3 when the result did not solve the head offset.
+
+*replay* [*--config* _FILE_] [*--state-dir* _D_] [*--json*] [*--store*] _ID_|*latest*|_RESULT.json_|_LOG.lcm_
+	Re-solve a calibration from the readings it recorded, with this config's sensor
+	decoding (*scale*, *offset\_m*, *direction*), kinematics and joint errors, by the
+	daemon's own evaluation; print every stored quantity beside the replayed one and their
+	difference (*--json*: as JSON). With the config the result was made with the two agree
+	to 1e-12. A result is never changed: *--store* saves the replay as a new result with
+	*replay\_of* naming the old one. From an *lcm-logger* log every *result\_t* message is
+	replayed; a log keeps raw counts rounded to a count and only each axis's first joint
+	angles, so a replay of a log agrees only to that rounding.
 
 *sim* *--config* _FILE_
 	Run a simulated cell (encoders on CAN, sensors on Modbus TCP, a controller on LCM) for

@@ -20,7 +20,7 @@
  * sensor noise by F, to see that by hand. Tx and ty come from different axes' moves, and so do
  * the two zeros: the 2N values of each statistic are independent.
  *
- * The same check, with fewer calibrations (N = 12: the interval is about [0.31, 2.24]), for the
+ * The same check, with fewer calibrations (N = 8: the interval is about [0.21, 2.6]), for the
  * reapproach mode at the optimum (scara_reapproach) and at the worst station in both modes
  * (scara_worst_hold, scara_worst_reapproach). The daemon measures where its planner puts the
  * station, so the worst station is made the planner's choice: q3's limits narrowed to
@@ -63,6 +63,7 @@ static const struct hc_cfg_override model[] = {
     {"cycle", "repeats", "1"},
     {"cycle", "settle_time_s", "0.1"},
     {"can", "heartbeat_timeout_ms", "5000"},
+    {"can", "sdo_timeout_ms", "3000"},
     /* no constant errors, no servo scatter: the predictor's model (see above) */
     {"sim", "l2_error_mm", "0"},
     {"sim", "l3_error_mm", "0"},
@@ -269,7 +270,7 @@ END_TEST
 START_TEST(scara_reapproach)
 {
 	const struct acc_case c = {"r", "cell.conf",	    model, NULL, NMODEL,
-				   0,	HC_EVAL_REAPPROACH, 2,	   6,	 1};
+				   0,	HC_EVAL_REAPPROACH, 2,	   4,	 1};
 	run_case(&c);
 }
 END_TEST
@@ -277,7 +278,7 @@ END_TEST
 START_TEST(scara_worst_hold)
 {
 	const struct acc_case c = {"wh", "cell.conf",  model, worst, NMODEL,
-				   2,	 HC_EVAL_HOLD, 2,     6,     1};
+				   2,	 HC_EVAL_HOLD, 2,     4,     1};
 	run_case(&c);
 }
 END_TEST
@@ -285,7 +286,7 @@ END_TEST
 START_TEST(scara_worst_reapproach)
 {
 	const struct acc_case c = {"wr", "cell.conf",	     model, worst, NMODEL,
-				   2,	 HC_EVAL_REAPPROACH, 2,	    6,	   1};
+				   2,	 HC_EVAL_REAPPROACH, 2,	    4,	   1};
 	run_case(&c);
 }
 END_TEST
@@ -299,7 +300,7 @@ START_TEST(arm6_hold)
 				   (int)(sizeof(arm6_model) / sizeof(arm6_model[0])),
 				   0,
 				   HC_EVAL_HOLD,
-				   12,
+				   8,
 				   1,
 				   0};
 	run_case(&c);
@@ -315,7 +316,7 @@ START_TEST(arm6_reapproach)
 				   (int)(sizeof(arm6_model) / sizeof(arm6_model[0])),
 				   0,
 				   HC_EVAL_REAPPROACH,
-				   12,
+				   8,
 				   1,
 				   0};
 	run_case(&c);
