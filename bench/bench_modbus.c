@@ -191,6 +191,65 @@ static double median(double *v, int n)
 
 #define MODES  4
 #define ROUNDS 200
+#define LAT_N  5000
+
+/* The time of one reading, request to result, alternating a bare read and a layered one on
+ * the same connection to the server (load hits both alike): what the layer adds to a single
+ * reading, free of how the machine's load spreads over a round. Percentiles of each. */
+static void latency(struct hc_modbus *m, int port, int n)
+{
+	static double v[2][LAT_N];
+	static const double pct[] = {0, 10, 50, 90};
+	modbus_t *ctx = modbus_new_tcp("127.0.0.1", port);
+	uint16_t r[2];
+	int k, i, p;
+
+	if (!ctx || modbus_connect(ctx) < 0) {
+		fprintf(stderr, "bench_modbus: connect: %s\n", modbus_strerror(errno));
+		exit(1);
+	}
+	modbus_set_response_timeout(ctx, 1, 0);
+	for (k = 0; k < n; k++) {
+		struct pollfd pf = {.fd = hc_modbus_fd(m), .events = POLLIN};
+		struct hc_modbus_result res;
+		double t0 = now_s();
+
+		if (modbus_read_registers(ctx, 100, 2, r) != 2) {
+			fprintf(stderr, "bench_modbus: read: %s\n", modbus_strerror(errno));
+			exit(1);
+		}
+		v[0][k] = now_s() - t0;
+		t0 = now_s();
+		if (hc_modbus_submit(m, &(struct hc_modbus_request){.samples = 1}) < 0)
+			exit(1);
+		while (!hc_modbus_result(m, &res))
+			if (poll(&pf, 1, 5000) <= 0) {
+				fprintf(stderr, "bench_modbus: no completion\n");
+				exit(1);
+			}
+		v[1][k] = now_s() - t0;
+	}
+	modbus_close(ctx);
+	modbus_free(ctx);
+	printf("one reading, request to result, %d alternating pairs (us):\n", n);
+	printf("  %-42s", "");
+	for (p = 0; p < 4; p++)
+		printf(" %5s%-3.0f", "p", pct[p]);
+	printf("\n");
+	for (i = 0; i < 2; i++) {
+		qsort(v[i], (size_t)n, sizeof(double), cmp);
+		printf("  %-42s", i ? "layer, 1 reading/request" : "bare libmodbus loop");
+		for (p = 0; p < 4; p++)
+			printf(" %8.1f", v[i][(int)(pct[p] / 100 * (n - 1))] * 1e6);
+		printf("\n");
+	}
+	printf("  %-42s", "layer - bare");
+	for (p = 0; p < 4; p++) {
+		int q = (int)(pct[p] / 100 * (n - 1));
+		printf(" %8.1f", (v[1][q] - v[0][q]) * 1e6);
+	}
+	printf("\n");
+}
 
 int main(int argc, char **argv)
 {
@@ -236,6 +295,7 @@ int main(int argc, char **argv)
 		rate[2][k] = layered(m, n, 1, 32);
 		rate[3][k] = layered(m, n, 100, 1);
 	}
+	latency(m, port, LAT_N);
 	rss2 = rss_kb("VmRSS:");
 	printf("Modbus TCP reads/s, 127.0.0.1, simulated sensor in another process, %d reads x %d "
 	       "rounds\n",

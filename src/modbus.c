@@ -355,7 +355,8 @@ static void do_sample(struct job *j, int samples)
 	const struct hc_sensor_cfg *s = j->s;
 	int words = hc_reg_type_words(s->fmt.type);
 	double v[HC_SENSOR_SAMPLES_MAX];
-	char what[96];
+	int idx = (int)(s - j->b->owner->cfg.sensor);
+	const char *what = j->b->owner->what_regs[idx];
 	int i, rc;
 
 	for (i = 0; i < samples; i++) {
@@ -368,9 +369,7 @@ static void do_sample(struct job *j, int samples)
 			return;
 		}
 		if (s->in_range_input >= 0) {
-			snprintf(what, sizeof(what), "read discrete input %d (in range)",
-				 s->in_range_input);
-			j->what = what;
+			j->what = j->b->owner->what_in_range[idx];
 			if (transact(j, XFER_INPUT_BIT, s->in_range_input, 1, NULL, &bit, 0) < 0)
 				return;
 			if (!bit) {
@@ -381,11 +380,6 @@ static void do_sample(struct job *j, int samples)
 				return;
 			}
 		}
-		snprintf(what, sizeof(what), "read %s register%s %d%s", hc_reg_kind_name(s->reg),
-			 words > 1 ? "s" : "", s->address, words > 1 ? "-" : "");
-		if (words > 1)
-			snprintf(what + strlen(what), sizeof(what) - strlen(what), "%d",
-				 s->address + 1);
 		j->what = what;
 		if (transact(j, XFER_REGS, s->address, words, regs, NULL, 0) < 0)
 			return;
@@ -514,14 +508,32 @@ static void *bus_main(void *arg)
 		m->done_count++;
 		b->stats.connected = b->connected;
 		b->stats.backoff_ms = b->backoff_ms;
-		/* written under the lock: the counter is nonzero exactly while results wait */
+		pthread_mutex_unlock(&m->lock);
+		/* after the unlock, so that the woken caller does not find the lock taken. The
+		 * counter is zeroed only under the lock with no result waiting, and every result
+		 * is written after it was queued: results never wait with the counter at zero; a
+		 * counter left nonzero with none waiting is a spurious wake-up (result gives 0) */
 		if (write(m->efd, &one, sizeof(one)) < 0) {
 			/* cannot fail for a counter far below its limit */
 		}
-		pthread_mutex_unlock(&m->lock);
 	}
 	bus_close(b);
 	return NULL;
+}
+
+static void name_transactions(struct hc_modbus *m, int i)
+{
+	const struct hc_sensor_cfg *s = &m->cfg.sensor[i];
+	int words = hc_reg_type_words(s->fmt.type);
+
+	if (words > 1)
+		snprintf(m->what_regs[i], sizeof(m->what_regs[i]), "read %s registers %d-%d",
+			 hc_reg_kind_name(s->reg), s->address, s->address + words - 1);
+	else
+		snprintf(m->what_regs[i], sizeof(m->what_regs[i]), "read %s register %d",
+			 hc_reg_kind_name(s->reg), s->address);
+	snprintf(m->what_in_range[i], sizeof(m->what_in_range[i]),
+		 "read discrete input %d (in range)", s->in_range_input);
 }
 
 static void endpoint(struct hc_modbus_bus *b)
@@ -549,6 +561,8 @@ struct hc_modbus *hc_modbus_create(const struct hc_sensors_cfg *cfg, struct hc_e
 	}
 	m->cfg = *cfg;
 	m->efd = -1;
+	for (i = 0; i < cfg->n_sensors && i < HC_SENSOR_MAX; i++)
+		name_transactions(m, i);
 	pthread_mutex_init(&m->lock, NULL);
 	pthread_condattr_init(&ca);
 	pthread_condattr_setclock(&ca, CLOCK_MONOTONIC);
@@ -655,9 +669,11 @@ int hc_modbus_submit(struct hc_modbus *m, const struct hc_modbus_request *req)
 		b->queue[(b->head + b->count) % HC_MODBUS_QUEUE_DEPTH] = *req;
 		b->count++;
 		m->outstanding++;
-		pthread_cond_signal(&b->cond);
 	}
 	pthread_mutex_unlock(&m->lock);
+	/* after the unlock: a bus thread woken under the lock would only block again on it */
+	if (rc == 0)
+		pthread_cond_signal(&b->cond);
 	return rc;
 }
 

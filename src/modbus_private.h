@@ -37,6 +37,9 @@ struct hc_modbus {
 	struct hc_modbus_result *done; /* completion ring */
 	int done_head, done_count, done_cap;
 	int outstanding; /* submitted, result not yet taken; <= done_cap so the ring never fills */
+	/* each sensor's sample transactions named for messages, once at create time: a reading
+	 * formats nothing unless it fails */
+	char what_regs[HC_SENSOR_MAX][64], what_in_range[HC_SENSOR_MAX][48];
 	struct hc_modbus_bus bus[HC_MODBUS_BUS_MAX];
 };
 
