@@ -71,6 +71,64 @@ const char *hc_motion_mode_name(enum hc_motion_mode m)
 	return m == HC_MOTION_LCM ? "lcm" : m == HC_MOTION_MANUAL ? "manual" : "?";
 }
 
+const char *hc_cycle_stop_name(enum hc_cycle_stop s)
+{
+	static const char *const names[HC_STOP_COUNT] = {"fixed", "target", "max-repeats", "floor"};
+	return s >= 0 && s < HC_STOP_COUNT ? names[s] : "?";
+}
+
+/* The larger of the prediction and the observed scatter's standard error: either alone can
+ * be too hopeful (a model that misses an error, a few pairs that agree by chance); adding
+ * them would count the noise both describe twice. */
+static double combine(double predicted, double observed)
+{
+	if (isnan(observed))
+		return NAN;
+	return isnan(predicted) || observed > predicted ? observed : predicted;
+}
+
+void hc_cycle_axis_sigma(const struct hc_cycle_record *rec, int axis, int n, double *sigma_offset,
+			 double *sigma_zero, double *floor_sigma)
+{
+	const struct hc_cycle_axis_plan *p = &rec->plan[axis];
+	const struct hc_eval_station *st = &p->station;
+	double d[HC_EVAL_MAX_PAIRS], z[HC_EVAL_MAX_PAIRS], theta[2] = {0, 0};
+	struct hc_eval_station sts[2];
+	struct hc_eval_prediction pr, fl;
+	struct hc_eval_stats sd, sz;
+	int np[2] = {0, 0}, k, i, j;
+
+	if (n > HC_EVAL_MAX_PAIRS)
+		n = HC_EVAL_MAX_PAIRS;
+	/* per pair, the half-difference and the registration (up to a constant), the readings
+	 * corrected to first order for where the encoders put the end-link axis (st->ja): in
+	 * reapproach mode the arm comes back a little elsewhere every time, and the registration
+	 * takes that out, so its scatter must not count it */
+	for (k = 0; k < n; k++) {
+		double u[2], ax[2] = {0, 0};
+		for (i = 0; i < 2; i++) {
+			const struct hc_cycle_reading *r = &rec->reading[axis][k][i];
+			u[i] = r->value;
+			for (j = 0; j < st->n_joints && j < HC_MAX_JOINTS; j++)
+				if (j != st->turn_joint)
+					ax[i] += st->ja[j] * (r->q[j] - p->q_station[i][j]);
+		}
+		d[k] = ((u[0] - u[1]) - (ax[0] - ax[1])) / 2.0;
+		z[k] = (ax[0] + ax[1]) / 2.0 - (u[0] + u[1]) / 2.0;
+	}
+	hc_eval_stats(d, n, &sd);
+	hc_eval_stats(z, n, &sz);
+	memset(sts, 0, sizeof(sts));
+	sts[axis] = *st;
+	np[axis] = n > 0 ? n : 1;
+	hc_eval_predict(rec->mode, sts, np, theta, &pr);
+	np[axis] = 1 << 30; /* what no number of pairs averages down */
+	hc_eval_predict(rec->mode, sts, np, theta, &fl);
+	*sigma_offset = combine(pr.offset[axis], n >= 2 ? sd.std / sqrt(n) : NAN);
+	*sigma_zero = combine(pr.zero[axis], n >= 2 ? sz.std / sqrt(n) : NAN);
+	*floor_sigma = fl.offset[axis] > fl.zero[axis] ? fl.offset[axis] : fl.zero[axis];
+}
+
 static int check_cfg(const struct hc_cycle_cfg *c, struct hc_error *err)
 {
 	int j;
@@ -85,6 +143,11 @@ static int check_cfg(const struct hc_cycle_cfg *c, struct hc_error *err)
 	if (c->repeats < 1 || c->repeats > HC_EVAL_MAX_PAIRS)
 		return hc_error_set(err, -EINVAL, "cycle: repeats %d (1..%d)", c->repeats,
 				    HC_EVAL_MAX_PAIRS);
+	if (!(c->target_sigma >= 0) ||
+	    (c->target_sigma > 0 && (c->max_repeats < 2 || c->max_repeats > HC_EVAL_MAX_PAIRS)))
+		return hc_error_set(err, -EINVAL,
+				    "cycle: target sigma %g m, max repeats %d (2..%d)",
+				    c->target_sigma, c->max_repeats, HC_EVAL_MAX_PAIRS);
 	if (c->samples < 1 || c->read_retries < 0)
 		return hc_error_set(err, -EINVAL, "cycle: samples %d, read retries %d", c->samples,
 				    c->read_retries);
@@ -477,22 +540,53 @@ static void settled(struct hc_cycle *c, struct hc_cycle_actions *out)
 	}
 }
 
+/* A pair of the axis is complete: has the axis enough? Fixed repeats: when all are taken. With
+ * an accuracy target (docs/daemon.md, "Stopping at an accuracy"): when the combined sigma of both
+ * the half-difference and the registration is within it, when the prediction says no number of
+ * pairs can get there, or at max_repeats (rec.repeats). */
+static int axis_done(struct hc_cycle *c, int axis)
+{
+	double t = c->rec.target_sigma, so, sz, fl;
+	enum hc_cycle_stop why;
+
+	if (!(t > 0))
+		return c->pair >= c->rec.repeats;
+	hc_cycle_axis_sigma(&c->rec, axis, c->pair, &so, &sz, &fl);
+	c->rec.sigma_offset[axis] = so;
+	c->rec.sigma_zero[axis] = sz;
+	if (so <= t && sz <= t)
+		why = HC_STOP_TARGET;
+	else if (c->pair >= 2 && fl > t)
+		why = HC_STOP_FLOOR;
+	else if (c->pair >= c->rec.repeats)
+		why = HC_STOP_MAX_REPEATS;
+	else
+		return 0;
+	c->rec.stop[axis] = why;
+	return 1;
+}
+
 /* The reading (and the probe's retraction) is done: next reading, next axis or compute. */
 static void after_read(struct hc_cycle *c, struct hc_cycle_actions *out)
 {
 	int axis = cur_axis(c);
 
+	int more = 1;
+
 	c->readings_done++;
 	if (++c->side == 2) {
 		c->side = 0;
 		c->rec.n_pairs[axis] = ++c->pair;
+		more = !axis_done(c, axis);
 	}
-	if (c->pair < c->rec.repeats) {
+	if (more) {
 		begin_reading(c, out);
 		return;
 	}
+	/* the pairs an accuracy stop did not need leave the progress */
+	c->readings_total -= 2 * (c->rec.repeats - c->pair);
 	c->side = 0;
-	c->pair = c->rec.repeats - 1;
+	c->pair--;
 	issue_move(c, out, HC_MOVE_DEPART, c->rec.plan[axis].q_approach);
 }
 
@@ -542,7 +636,11 @@ static void on_start(struct hc_cycle *c, const struct hc_cycle_event *ev,
 		     struct hc_cycle_actions *out)
 {
 	unsigned axes = ev->u.start.axes ? ev->u.start.axes : HC_AXES_ALL;
-	int repeats = ev->u.start.repeats ? ev->u.start.repeats : c->cfg.repeats;
+	/* an accuracy target applies when the start leaves the repeats to the config */
+	int adaptive = !ev->u.start.repeats && c->cfg.target_sigma > 0;
+	int repeats = ev->u.start.repeats ? ev->u.start.repeats
+		      : adaptive	  ? c->cfg.max_repeats
+					  : c->cfg.repeats;
 	int mode = ev->u.start.mode < 0 ? (int)c->cfg.mode : ev->u.start.mode;
 	int64_t id = ev->u.start.request_id;
 	double ratio, dist;
@@ -575,6 +673,9 @@ static void on_start(struct hc_cycle *c, const struct hc_cycle_event *ev,
 	memset(&c->rec, 0, sizeof(c->rec));
 	c->rec.axes = axes;
 	c->rec.repeats = repeats;
+	c->rec.target_sigma = adaptive ? c->cfg.target_sigma : 0.0;
+	c->rec.sigma_offset[0] = c->rec.sigma_offset[1] = NAN;
+	c->rec.sigma_zero[0] = c->rec.sigma_zero[1] = NAN;
 	c->rec.mode = (enum hc_eval_mode)mode;
 	c->rec.motion = c->cfg.motion;
 	c->rec.request_id = id;
@@ -590,11 +691,18 @@ static void on_start(struct hc_cycle *c, const struct hc_cycle_event *ev,
 	c->fault = HC_FAULT_NONE;
 	c->last_ok = 0;
 	c->move_out = 0;
-	reply(out, id, 1, "started: axes %s, %d repeats, %s",
-	      axes == HC_AXES_ALL	       ? "x,y"
-	      : axes & HC_AXIS_MASK(HC_AXIS_X) ? "x"
-					       : "y",
-	      repeats, hc_eval_mode_name(c->rec.mode));
+	if (adaptive)
+		reply(out, id, 1, "started: axes %s, 2 to %d repeats until %.3f um, %s",
+		      axes == HC_AXES_ALL	       ? "x,y"
+		      : axes & HC_AXIS_MASK(HC_AXIS_X) ? "x"
+						       : "y",
+		      repeats, c->cfg.target_sigma * 1e6, hc_eval_mode_name(c->rec.mode));
+	else
+		reply(out, id, 1, "started: axes %s, %d repeats, %s",
+		      axes == HC_AXES_ALL	       ? "x,y"
+		      : axes & HC_AXIS_MASK(HC_AXIS_X) ? "x"
+						       : "y",
+		      repeats, hc_eval_mode_name(c->rec.mode));
 	if (!pre_retract_next(c, out))
 		start_planning(c, out);
 }

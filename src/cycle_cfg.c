@@ -22,6 +22,8 @@ struct cycle_user {
 	double move_s, confirm_s, manual_tol_rad, manual_tol_m, approach_m;
 	char key_file[HC_CYCLE_PATH_MAX];
 	int authenticate;
+	double target_sigma;
+	int max_repeats;
 };
 
 #define D(field) offsetof(struct cycle_user, field)
@@ -143,6 +145,24 @@ static const struct hc_cfg_key cycle_keys[] = {
      .max = 600,
      .present_offset = NOKEY,
      .help = "computing and storing the result may take this, s"},
+    {.name = "target_sigma_um",
+     .type = HC_CFG_DOUBLE,
+     .offset = D(target_sigma),
+     .def = 0,
+     .min = 0,
+     .max = 1e4,
+     .scale = 1e-6,
+     .present_offset = NOKEY,
+     .help = "stop repeating pairs when each axis's half-difference and registration are "
+	     "known to this (1 sigma, predicted and observed), um; 0: always `repeats` pairs"},
+    {.name = "max_repeats",
+     .type = HC_CFG_INT,
+     .offset = D(max_repeats),
+     .def = 10,
+     .min = 2,
+     .max = HC_EVAL_MAX_PAIRS,
+     .present_offset = NOKEY,
+     .help = "with target_sigma_um: pairs per axis at most"},
 };
 
 static const struct hc_cfg_key motion_keys[] = {
@@ -259,6 +279,8 @@ int hc_cycle_cfg_parse(struct hc_ini *ini, const struct hc_robot *r, struct hc_c
 	cfg->approach_m = u.approach_m;
 	snprintf(cfg->key_file, sizeof(cfg->key_file), "%s", u.key_file);
 	cfg->authenticate = u.authenticate;
+	cfg->target_sigma = u.target_sigma;
+	cfg->max_repeats = u.max_repeats;
 	hc_ini_get(ini, hc_ini_find_section(ini, "motion"), "mode", &cfg->mode_line);
 	{
 		int line = 0;
@@ -301,6 +323,8 @@ void hc_cycle_cfg_print(FILE *out, const struct hc_cycle_cfg *cfg)
 	    .manual_tol_m = cfg->manual_tol_m,
 	    .approach_m = cfg->approach_m,
 	    .authenticate = cfg->authenticate,
+	    .target_sigma = cfg->target_sigma,
+	    .max_repeats = cfg->max_repeats,
 	};
 
 	snprintf(u.key_file, sizeof(u.key_file), "%s", cfg->key_file);

@@ -84,6 +84,10 @@ struct hc_cycle_axis_plan {
 	double predicted_error;		    /* the planner's axis error there, m */
 	double q_approach[HC_MAX_JOINTS];   /* approach (and depart) pose */
 	double q_station[2][HC_MAX_JOINTS]; /* before and after the turn */
+	/* how each joint's error moves a reading at the station (hc_eval_station_fill); the
+	 * accuracy stop predicts with it and corrects the pairs' scatter for the arm's motion
+	 * through its ja[]. n_joints 0: none (the observed scatter alone decides) */
+	struct hc_eval_station station;
 };
 
 enum hc_cycle_event_type {
@@ -225,6 +229,16 @@ struct hc_cycle_status {
 	char msg[HC_CYCLE_MSG_MAX]; /* a human message: what happens or what went wrong */
 };
 
+/* Why an axis stopped taking pairs. */
+enum hc_cycle_stop {
+	HC_STOP_FIXED = 0,   /* the repeats asked for (no accuracy target) */
+	HC_STOP_TARGET,	     /* the target sigma was reached */
+	HC_STOP_MAX_REPEATS, /* max_repeats pairs taken, the target not reached */
+	HC_STOP_FLOOR,	     /* the predicted floor (errors repeats do not average, hold
+			      * mode's arm joints) is above the target: more pairs cannot reach it */
+	HC_STOP_COUNT
+};
+
 /* One reading as the cycle recorded it. */
 struct hc_cycle_reading {
 	double value;  /* m along +a */
@@ -245,6 +259,12 @@ struct hc_cycle_record {
 	struct hc_cycle_axis_plan plan[2];
 	int n_pairs[2]; /* complete pairs */
 	struct hc_cycle_reading reading[2][HC_EVAL_MAX_PAIRS][2];
+	/* the accuracy stop: target (m, 0: fixed repeats), why each axis stopped, and the
+	 * axis's combined 1 sigma (the larger of the predicted one and the observed scatter
+	 * over sqrt(pairs)) of its half-difference and registration when it stopped */
+	double target_sigma;
+	enum hc_cycle_stop stop[2];
+	double sigma_offset[2], sigma_zero[2];
 };
 
 struct hc_cycle;
@@ -279,6 +299,16 @@ int hc_cycle_busy(const struct hc_cycle *c);
 const char *hc_cycle_state_name(enum hc_cycle_state s);
 const char *hc_fault_name(enum hc_fault f);
 const char *hc_motion_mode_name(enum hc_motion_mode m);
+/* "fixed", "target", "max-repeats", "floor". Any thread. */
+const char *hc_cycle_stop_name(enum hc_cycle_stop s);
+
+/* The accuracy an axis has after n complete pairs of rec (hc_cycle_record): the predicted
+ * 1 sigma of its half-difference and registration (hc_eval_predict with the plan's station)
+ * and the observed scatter of both over the pairs, divided by sqrt(n), combined as the larger
+ * of the two; *floor_sigma gets the predicted part repeats cannot average down. NAN where n <
+ * 2 leaves no scatter. Any thread. */
+void hc_cycle_axis_sigma(const struct hc_cycle_record *rec, int axis, int n, double *sigma_offset,
+			 double *sigma_zero, double *floor_sigma);
 
 #ifdef __cplusplus
 }

@@ -233,12 +233,16 @@ static void command(struct sim *s, enum hc_cycle_event_type t, int64_t id)
 	feed(s, &ev);
 }
 
+/* the station sensitivities every plan carries (none unless a test sets them) */
+static struct hc_eval_station plan_station;
+
 static struct hc_cycle_axis_plan plan_of(int axis)
 {
 	struct hc_cycle_axis_plan p;
 	int j;
 
 	memset(&p, 0, sizeof(p));
+	p.station = plan_station;
 	p.reachable = 1;
 	p.station_s = 0.4995;
 	for (j = 0; j < 4; j++) {
@@ -313,9 +317,12 @@ static void answer_probe(struct sim *s, int ok)
 	feed(s, &ev);
 }
 
+/* how far the readings' half-sum walks from pair to pair (the registration's scatter) */
+static double pair_step = 1e-5;
+
 static double value_for(int axis, int pair, int side)
 {
-	return 0.001 * (axis + 1) + 1e-5 * pair + (side ? -0.03 : 0.03);
+	return 0.001 * (axis + 1) + pair_step * pair + (side ? -0.03 : 0.03);
 }
 
 static void answer_sample(struct sim *s, int ok, double spread)
@@ -1467,6 +1474,153 @@ START_TEST(bad_config)
 }
 END_TEST
 
+/* [cycle] target_sigma_um: each axis stops at the target, at the predicted floor or at
+ * max_repeats, and the record says which; a start with its own repeats is fixed. */
+START_TEST(accuracy_stop)
+{
+	struct hc_cycle_cfg cfg = base_cfg();
+	const struct hc_cycle_record *r;
+	struct hc_cycle_status st;
+	struct sim s;
+	int a;
+
+	cfg.has_probe[0] = 0;
+	cfg.target_sigma = 1e-6;
+	cfg.max_repeats = 6;
+	memset(&plan_station, 0, sizeof(plan_station));
+
+	/* pairs that agree: two are enough (the observed scatter alone decides, no station) */
+	pair_step = 1e-7;
+	sim_init(&s, &cfg);
+	start(&s, 0, 0, -1, 1);
+	ck_assert(s.reply_ok);
+	ck_assert_ptr_nonnull(strstr(s.reply_msg, "2 to 6 repeats until 1.000 um"));
+	ck_assert_int_eq(status(&s).readings_total, 2 * 6 * 2);
+	run_to_idle(&s);
+	ck_assert_str_eq(s.trace, "plan approach:x station:x read turn:x read turn:x read turn:x "
+				  "read depart:x approach:y station:y read turn:y read turn:y read "
+				  "turn:y read depart:y compute publish store");
+	r = hc_cycle_record(s.c);
+	st = status(&s);
+	ck_assert_int_eq(st.readings_done, 8);
+	ck_assert_double_eq(st.progress, 1.0);
+	ck_assert_double_eq(r->target_sigma, 1e-6);
+	for (a = 0; a < 2; a++) {
+		ck_assert_int_eq(r->n_pairs[a], 2);
+		ck_assert_int_eq(r->stop[a], HC_STOP_TARGET);
+		ck_assert_double_eq_tol(r->sigma_offset[a], 0, 1e-15);
+		/* std of (0, 1e-7) over sqrt(2) */
+		ck_assert_double_eq_tol(r->sigma_zero[a], 1e-7 / M_SQRT2 / M_SQRT2, 1e-15);
+	}
+	ck_assert_str_eq(hc_cycle_stop_name(r->stop[0]), "target");
+
+	/* a registration that walks 10 um per pair never gets there: max_repeats */
+	pair_step = 1e-5;
+	memset(s.trace, 0, sizeof(s.trace));
+	start(&s, HC_AXIS_MASK(HC_AXIS_Y), 0, -1, 2);
+	run_to_idle(&s);
+	r = hc_cycle_record(s.c);
+	ck_assert_int_eq(r->n_pairs[HC_AXIS_Y], 6);
+	ck_assert_int_eq(r->stop[HC_AXIS_Y], HC_STOP_MAX_REPEATS);
+	ck_assert_double_gt(r->sigma_zero[HC_AXIS_Y], 1e-6);
+	ck_assert_int_eq(status(&s).readings_done, 12);
+
+	/* a start with its own repeats is fixed */
+	start(&s, HC_AXIS_MASK(HC_AXIS_Y), 3, -1, 3);
+	ck_assert_ptr_nonnull(strstr(s.reply_msg, "3 repeats"));
+	run_to_idle(&s);
+	r = hc_cycle_record(s.c);
+	ck_assert_int_eq(r->n_pairs[HC_AXIS_Y], 3);
+	ck_assert_int_eq(r->stop[HC_AXIS_Y], HC_STOP_FIXED);
+	ck_assert_double_eq(r->target_sigma, 0);
+	hc_cycle_destroy(s.c);
+
+	/* the prediction decides when the pairs agree better than the sensor noise says they
+	 * can: sigma_u 2.5 um predicts 2.5 / sqrt(2 n) um for the mean, within 1 um from n = 4 */
+	pair_step = 0;
+	plan_station.n_joints = 4;
+	plan_station.turn_joint = 3;
+	plan_station.sigma_u = 2.5e-6;
+	sim_init(&s, &cfg);
+	start(&s, HC_AXIS_MASK(HC_AXIS_X), 0, -1, 4);
+	run_to_idle(&s);
+	r = hc_cycle_record(s.c);
+	ck_assert_int_eq(r->n_pairs[HC_AXIS_X], 4);
+	ck_assert_int_eq(r->stop[HC_AXIS_X], HC_STOP_TARGET);
+	ck_assert_double_eq_tol(r->sigma_offset[HC_AXIS_X], 2.5e-6 / sqrt(8), 1e-12);
+
+	/* hold mode: an arm joint's error (0.3 m x 0.1 mrad = 30 um on the registration) is
+	 * common to every reading of the station; no number of pairs gets below it */
+	plan_station.ja[1] = 0.3;
+	plan_station.sigma_q[1] = 1e-4;
+	start(&s, HC_AXIS_MASK(HC_AXIS_X), 0, HC_EVAL_HOLD, 5);
+	run_to_idle(&s);
+	r = hc_cycle_record(s.c);
+	ck_assert_int_eq(r->n_pairs[HC_AXIS_X], 2);
+	ck_assert_int_eq(r->stop[HC_AXIS_X], HC_STOP_FLOOR);
+	ck_assert_double_ge(r->sigma_zero[HC_AXIS_X], 3e-5);
+	/* in reapproach mode the same error is fresh per pair: it averages, up to max_repeats */
+	start(&s, HC_AXIS_MASK(HC_AXIS_X), 0, HC_EVAL_REAPPROACH, 6);
+	run_to_idle(&s);
+	r = hc_cycle_record(s.c);
+	ck_assert_int_eq(r->n_pairs[HC_AXIS_X], 6);
+	ck_assert_int_eq(r->stop[HC_AXIS_X], HC_STOP_MAX_REPEATS);
+	hc_cycle_destroy(s.c);
+	memset(&plan_station, 0, sizeof(plan_station));
+	pair_step = 1e-5;
+
+	/* check_cfg: a target needs 2..100 pairs at most */
+	{
+		struct hc_error err;
+		cfg.max_repeats = 1;
+		hc_error_clear(&err);
+		ck_assert_ptr_null(hc_cycle_create(&cfg, &err));
+		ck_assert_ptr_nonnull(strstr(err.msg, "max repeats"));
+		cfg.target_sigma = -1;
+		cfg.max_repeats = 6;
+		ck_assert_ptr_null(hc_cycle_create(&cfg, &err));
+	}
+}
+END_TEST
+
+/* The observed scatter is taken after the first-order correction for where the encoders put
+ * the end-link axis: an arm that comes back 10 um elsewhere each pair, and readings that
+ * follow it, scatter by nothing. */
+START_TEST(accuracy_sigma_corrects_the_arm)
+{
+	static struct hc_cycle_record rec;
+	double so, sz, fl, d[4] = {0, 1e-5, -2e-5, 0.5e-5};
+	int k, i, j;
+
+	memset(&rec, 0, sizeof(rec));
+	rec.mode = HC_EVAL_REAPPROACH;
+	rec.plan[0] = plan_of(0);
+	rec.plan[0].station.n_joints = 4;
+	rec.plan[0].station.turn_joint = 3;
+	rec.plan[0].station.ja[0] = 1.0; /* q1, prismatic: the axis point moves with it */
+	for (k = 0; k < 4; k++)
+		for (i = 0; i < 2; i++) {
+			struct hc_cycle_reading *r = &rec.reading[0][k][i];
+			for (j = 0; j < 4; j++)
+				r->q[j] = rec.plan[0].q_station[i][j];
+			r->q[0] += d[k];
+			r->value = (i ? -0.03 : 0.03) + d[k];
+		}
+	hc_cycle_axis_sigma(&rec, 0, 4, &so, &sz, &fl);
+	ck_assert_double_eq_tol(so, 0, 1e-15);
+	ck_assert_double_eq_tol(sz, 0, 1e-15);
+	ck_assert_double_eq_tol(fl, 0, 1e-15);
+	/* without the station the same pairs scatter by the arm's motion */
+	rec.plan[0].station.n_joints = 0;
+	hc_cycle_axis_sigma(&rec, 0, 4, &so, &sz, &fl);
+	ck_assert_double_eq_tol(so, 0, 1e-15);
+	ck_assert_double_gt(sz, 5e-6);
+	ck_assert(isnan(fl));
+	hc_cycle_axis_sigma(&rec, 0, 1, &so, &sz, &fl);
+	ck_assert(isnan(so) && isnan(sz)); /* one pair: no scatter yet */
+}
+END_TEST
+
 static int parse(const char *text, struct hc_cycle_cfg *cfg, struct hc_error *err)
 {
 	struct hc_robot r;
@@ -1533,6 +1687,12 @@ START_TEST(config_sections)
 	}
 	free(buf);
 
+	ck_assert_double_eq(cfg.target_sigma, 0);
+	ck_assert_int_eq(parse("[cycle]\ntarget_sigma_um = 0.5\nmax_repeats = 8\n", &cfg, &err), 0);
+	ck_assert_double_eq_tol(cfg.target_sigma, 5e-7, 1e-18);
+	ck_assert_int_eq(cfg.max_repeats, 8);
+	ck_assert_int_lt(parse("[cycle]\ntarget_sigma_um = 1\nmax_repeats = 1\n", &cfg, &err), 0);
+	ck_assert_str_eq(err.msg, "c.conf:3: [cycle] max_repeats = 1 is out of range [2, 100]");
 	ck_assert_int_lt(parse("[cycle]\nrepeats = 0\n", &cfg, &err), 0);
 	ck_assert_str_eq(err.msg, "c.conf:2: [cycle] repeats = 0 is out of range [1, 100]");
 	ck_assert_int_lt(parse("[motion]\n\nmode = robot\n", &cfg, &err), 0);
@@ -1576,6 +1736,8 @@ int main(void)
 	tcase_add_test(tc, status_and_progress);
 	tcase_add_test(tc, bad_config);
 	tcase_add_test(tc, config_sections);
+	tcase_add_test(tc, accuracy_stop);
+	tcase_add_test(tc, accuracy_sigma_corrects_the_arm);
 	suite_add_tcase(s, tc);
 	sr = srunner_create(s);
 	srunner_run_all(sr, CK_ENV);

@@ -102,6 +102,20 @@ prismatic).
 *plan\_timeout\_s*, *settle\_timeout\_s*, *probe\_timeout\_s*, *read\_timeout\_s*, *compute\_timeout\_s*
 	How long each step may take; past it the cycle stops with a fault.
 
+*target\_sigma\_um* = _SIGMA_
+	Stop repeating pairs when the accuracy is reached: with a target above 0, a start that
+	does not give its own repeat count takes 2 to *max\_repeats* pairs per axis, and stops an
+	axis once both its half-difference and its registration are known to _SIGMA_ (1 sigma,
+	micrometres): the larger of the predicted 1 sigma (station Jacobians, joint errors,
+	*sensor\_sigma\_um*) and the observed scatter of the pairs over the square root of their
+	number. It stops earlier, target not reached, when the prediction's part that repeats do
+	not average down (in *hold* mode the arm's joint errors) is above _SIGMA_. The result
+	says which (*accuracy.reached*, and per axis *stop*: *target*, *max-repeats* or *floor*).
+	0 (the default): always *repeats* pairs.
+
+*max\_repeats* = _N_
+	With *target\_sigma\_um*: pairs per axis at most (2 to 100, default 10).
+
 # [motion]
 
 *mode* = *lcm* | *manual*

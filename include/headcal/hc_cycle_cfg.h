@@ -48,6 +48,11 @@ struct hc_cycle_cfg {
 	/* every move target is checked against these before the move is asked for */
 	char joint_name[HC_MAX_JOINTS][16];
 	double q_min[HC_MAX_JOINTS], q_max[HC_MAX_JOINTS]; /* rad or m; +-INFINITY: none */
+	/* stop when the accuracy is reached (docs/daemon.md, "Stopping at an accuracy"): with
+	 * target_sigma > 0 a start without its own repeats measures 2 to max_repeats pairs per
+	 * axis, until the axis's half-difference and registration are known to target_sigma */
+	double target_sigma; /* m, 1 sigma; 0: fixed repeats */
+	int max_repeats;     /* pairs per axis at most, when target_sigma > 0 */
 };
 
 /* Config: [cycle] and [motion] sections (table-driven, file:line errors), claiming them; the

@@ -98,6 +98,15 @@ void hcd_plan(struct hcd *d, unsigned axes, struct hc_cycle_event *ev)
 			snprintf(cp->reason, sizeof(cp->reason), "%s", why);
 			continue;
 		}
+		{
+			/* the station's sensitivities, for the cycle's accuracy stop */
+			double Ja[3 * HC_MAX_JOINTS], Jh[3 * HC_MAX_JOINTS];
+			double av[3] = {a == 0, a == 1, 0};
+			hc_robot_jacobian(r, cp->q_station[0], Ja);
+			head_jacobian(r, cp->q_station[0], Jh);
+			hc_eval_station_fill(&cp->station, r, Ja, Jh, av,
+					     d->cfg.cycle.sensor_sigma);
+		}
 	}
 }
 
@@ -332,6 +341,20 @@ int hcd_compute(struct hcd *d, struct hc_error *err)
 	json_object_object_add(off, "nominal_ty_m", json_object_new_double(r->tool[1]));
 	json_object_object_add(o, "offset", off);
 	{
+		/* the accuracy stop ([cycle] target_sigma_um): the target and whether every axis
+		 * measured reached it; each axis says why it stopped */
+		struct json_object *acc = json_object_new_object();
+		int reached = rec->target_sigma > 0;
+		for (a = 0; a < 2; a++)
+			if (rec->n_pairs[a] > 0 && rec->stop[a] != HC_STOP_TARGET)
+				reached = 0;
+		json_object_object_add(
+		    acc, "target_sigma_m",
+		    rec->target_sigma > 0 ? json_object_new_double(rec->target_sigma) : NULL);
+		json_object_object_add(acc, "reached", json_object_new_boolean(reached));
+		json_object_object_add(o, "accuracy", acc);
+	}
+	{
 		double rmax = 0, rsum = 0;
 		int n = 0;
 		for (a = 0; a < 2; a++)
@@ -376,6 +399,11 @@ int hcd_compute(struct hcd *d, struct hc_error *err)
 		json_object_object_add(ao, "fit_residual_max_m", jd(x->fit_resid_max));
 		json_object_object_add(ao, "fit_residual_mean_m", jd(x->fit_resid_mean));
 		json_object_object_add(ao, "turn_error_max_deg", jd(x->turn_error_max / DEG));
+		json_object_object_add(ao, "pairs", json_object_new_int(rec->n_pairs[a]));
+		json_object_object_add(ao, "stop",
+				       json_object_new_string(hc_cycle_stop_name(rec->stop[a])));
+		json_object_object_add(ao, "combined_offset_sigma_m", jd(rec->sigma_offset[a]));
+		json_object_object_add(ao, "combined_zero_sigma_m", jd(rec->sigma_zero[a]));
 		rd = json_object_new_array();
 		for (k = 0; k < rec->n_pairs[a]; k++) {
 			struct json_object *p = json_object_new_object();
@@ -442,6 +470,11 @@ void hcd_publish_result(struct hcd *d)
 	msg.frame_note = HC_EVAL_FRAME_NOTE;
 	msg.requested_by = d->requested_by;
 	msg.requested_uid = d->requested_uid;
+	msg.target_sigma = rec->target_sigma;
+	msg.target_reached = rec->target_sigma > 0;
+	for (a = 0; a < 2; a++)
+		if (rec->n_pairs[a] > 0 && rec->stop[a] != HC_STOP_TARGET)
+			msg.target_reached = 0;
 	for (a = 0; a < 2; a++) {
 		const struct hc_eval_axis_result *x = &res->axis[a];
 		headcal_result_axis_t *y = &axes[n];

@@ -73,7 +73,7 @@ int main(int argc, char **argv)
 			       3e-7,  3e-7,	5e-7,
 			       2e-7,  1,	"sensor axes",
 			       1,     &ra,	"alice",
-			       1000};
+			       1000,  5e-7,	1};
 	headcal_command_t cm = {UTIME, "scara1", 9, 1, 3, 2, 2, axes};
 	uint8_t tag[32];
 	for (int k = 0; k < 32; k++)
