@@ -47,6 +47,12 @@ extern const struct hc_lcmpub_type hc_lcmpub_cycle_status, hc_lcmpub_joint_state
 /* Open the URL with slots preallocated slots; nothing is sent until hc_lcmpub_start() (what is
  * published before is queued). NULL with err. Init only. */
 struct hc_lcmpub *hc_lcmpub_create(const char *url, int slots, struct hc_error *err);
+/* As hc_lcmpub_create(), with slots of slot_bytes each instead of HC_LCMPUB_SLOT_BYTES (at
+ * least HC_LCMPUB_URGENT_BYTES, a multiple of 64): the largest message the caller will
+ * publish, flattened (a larger one is refused with -EMSGSIZE). With memory locked the ring is
+ * resident in full: size it for what is published. NULL with err. Init only. */
+struct hc_lcmpub *hc_lcmpub_create_sized(const char *url, int slots, size_t slot_bytes,
+					 struct hc_error *err);
 /* Start the thread that encodes and sends. 0 or -EAGAIN with err. Init only. */
 int hc_lcmpub_start(struct hc_lcmpub *p, struct hc_error *err);
 /* Send what is queued (up to one second; nothing when never started), stop the thread.

@@ -209,6 +209,8 @@ LCMPUB_TYPE(hc_lcmpub_result, headcal_result_t, flat_result)
 struct hc_lcmpub {
 	lcm_t *lcm;
 	int n;
+	size_t slot_bytes; /* each slot's copy area */
+	size_t enc_bytes;  /* the encode buffer: a slot's and the urgent mailbox's encoding */
 	struct slot *slot;
 	uint8_t *mem;
 	uint8_t *enc;	  /* the thread's encode buffer */
@@ -240,8 +242,8 @@ static void send_slot(struct hc_lcmpub *p, const struct slot *s, atomic_ullong *
 {
 	int len = s->type->encoded_size(s->msg);
 
-	if (len < 0 || len > HC_LCMPUB_SLOT_BYTES ||
-	    s->type->encode(p->enc, 0, HC_LCMPUB_SLOT_BYTES, s->msg) != len ||
+	if (len < 0 || (size_t)len > p->enc_bytes ||
+	    s->type->encode(p->enc, 0, (int)p->enc_bytes, s->msg) != len ||
 	    lcm_publish(p->lcm, s->channel, p->enc, (unsigned)len) < 0)
 		atomic_fetch_add(&p->failed, 1);
 	else
@@ -305,26 +307,45 @@ static void *pub_main(void *arg)
 
 struct hc_lcmpub *hc_lcmpub_create(const char *url, int slots, struct hc_error *err)
 {
-	struct hc_lcmpub *p = calloc(1, sizeof(*p));
+	return hc_lcmpub_create_sized(url, slots, HC_LCMPUB_SLOT_BYTES, err);
+}
+
+struct hc_lcmpub *hc_lcmpub_create_sized(const char *url, int slots, size_t slot_bytes,
+					 struct hc_error *err)
+{
+	struct hc_lcmpub *p;
 	int i;
 
+	if (slots < 1 || slot_bytes < HC_LCMPUB_URGENT_BYTES || slot_bytes % 64 ||
+	    slot_bytes > (size_t)INT32_MAX / 2) {
+		hc_error_set(err, -EINVAL,
+			     "LCM ring: %d slots of %zu bytes (at least %d, a "
+			     "multiple of 64)",
+			     slots, slot_bytes, HC_LCMPUB_URGENT_BYTES);
+		return NULL;
+	}
+	p = calloc(1, sizeof(*p));
 	if (!p) {
 		hc_error_set(err, -ENOMEM, "out of memory");
 		return NULL;
 	}
 	p->wake_fd = -1;
 	p->n = slots;
+	p->slot_bytes = slot_bytes;
+	/* an encoding is at most the flattened copy plus the type's 8-byte hash: a page more
+	 * covers that with room */
+	p->enc_bytes = slot_bytes + 4096;
 	p->slot = calloc((size_t)slots, sizeof(*p->slot));
-	p->mem = malloc((size_t)slots * HC_LCMPUB_SLOT_BYTES); /* aligned for any type */
-	p->enc = malloc(HC_LCMPUB_SLOT_BYTES);
+	p->mem = malloc((size_t)slots * slot_bytes); /* aligned for any type */
+	p->enc = malloc(p->enc_bytes);
 	if (!p->slot || !p->mem || !p->enc) {
 		hc_error_set(err, -ENOMEM, "out of memory for %d LCM slots", slots);
 		goto fail;
 	}
-	memset(p->mem, 0, (size_t)slots * HC_LCMPUB_SLOT_BYTES); /* touch it now */
-	memset(p->enc, 0, HC_LCMPUB_SLOT_BYTES);
+	memset(p->mem, 0, (size_t)slots * slot_bytes); /* touch it now */
+	memset(p->enc, 0, p->enc_bytes);
 	for (i = 0; i < slots; i++)
-		p->slot[i].buf = p->mem + (size_t)i * HC_LCMPUB_SLOT_BYTES;
+		p->slot[i].buf = p->mem + (size_t)i * slot_bytes;
 	p->urg_mem = calloc(3, HC_LCMPUB_URGENT_BYTES); /* calloc touches it */
 	if (!p->urg_mem) {
 		hc_error_set(err, -ENOMEM, "out of memory for the urgent LCM mailbox");
@@ -434,7 +455,7 @@ int hc_lcmpub_publish(struct hc_lcmpub *p, const char *channel, const struct hc_
 		atomic_fetch_add(&p->dropped, 1);
 		return -ENOBUFS;
 	}
-	rc = fill_slot(&p->slot[head % (unsigned)p->n], HC_LCMPUB_SLOT_BYTES, channel, t, msg);
+	rc = fill_slot(&p->slot[head % (unsigned)p->n], p->slot_bytes, channel, t, msg);
 	if (rc < 0)
 		return rc;
 	atomic_store_explicit(&p->head, head + 1, memory_order_release);

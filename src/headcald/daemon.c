@@ -1059,6 +1059,36 @@ static int open_can(struct hcd *d, struct hc_error *err)
 	return 0;
 }
 
+/* The largest message headcald publishes, flattened as the LCM ring copies it (hc_lcmpub.h),
+ * bounded from the config: a result of HC_EVAL_MAX_PAIRS pairs on both axes (a start may ask
+ * for that many) with every string at its longest, then a quarter more and rounded up to
+ * 4 KiB. With memory locked the ring is resident in full, lcm_ring_slots times this
+ * (docs/daemon.md, "Memory"): 64 KiB slots held 4 MiB for messages of a few kB. */
+static size_t lcm_slot_bytes(const struct hc_config *cfg)
+{
+	const size_t str = HC_NAME_MAX + 1, align = 16, nj = (size_t)cfg->robot.n_joints;
+	const size_t pairs = HC_EVAL_MAX_PAIRS;
+	size_t result, status, plan, big;
+
+	/* robot, id, message, requested_by, frame_note; per axis: sensor id, joint names (a
+	 * pointer and a copy each), q, then s1, s2, raw1, raw2, theta1, theta2 */
+	result = sizeof(headcal_result_t) + 4 * str + sizeof(HC_EVAL_FRAME_NOTE) +
+		 2 * (sizeof(headcal_result_axis_t) + HC_SENSOR_NAME_MAX + nj * (8 + 17 + 8) +
+		      6 * pairs * 8) +
+		 32 * align;
+	/* robot, state, message and the rest short; joints; the counters' names and values */
+	status = sizeof(headcal_cycle_status_t) + 6 * str + HC_CYCLE_MSG_MAX + nj * (8 + 17 + 8) +
+		 HCD_COUNTERS * (8 + str + 8) + 32 * align;
+	/* per axis: its note, joint names, q (the daemon sends no error curves) */
+	plan = sizeof(headcal_plan_t) + 2 * str +
+	       2 * (sizeof(headcal_plan_axis_t) + HC_CYCLE_MSG_MAX + nj * (8 + 17 + 8)) +
+	       32 * align;
+	big = result > status ? result : status;
+	big = big > plan ? big : plan;
+	big += big / 4;
+	return (big + 4095) / 4096 * 4096;
+}
+
 struct hcd *hcd_create(const struct hc_config *cfg, struct hc_error *err)
 {
 	struct hcd *d = calloc(1, sizeof(*d));
@@ -1125,11 +1155,12 @@ struct hcd *hcd_create(const struct hc_config *cfg, struct hc_error *err)
 	hc_cycle_probes_unknown(d->cycle); /* a crash may have left one out */
 
 	{
-		/* threads others start for us (LCM's receive thread) get 1 MiB stacks, not 8:
-		 * with mlockall every byte of a stack is locked resident */
+		/* threads others start for us (LCM's receive thread: a select() and a recvmsg()
+		 * into buffers on the heap) get 256 KiB stacks, not 8 MiB: with mlockall every
+		 * byte of a stack is locked resident (docs/daemon.md, "Memory") */
 		pthread_attr_t attr;
 		if (pthread_getattr_default_np(&attr) == 0) {
-			pthread_attr_setstacksize(&attr, 1024 * 1024);
+			pthread_attr_setstacksize(&attr, 256 * 1024);
 			pthread_setattr_default_np(&attr);
 			pthread_attr_destroy(&attr);
 		}
@@ -1150,7 +1181,7 @@ struct hcd *hcd_create(const struct hc_config *cfg, struct hc_error *err)
 		goto fail;
 
 	hc_daemon_lcm_url(&cfg->daemon, d->url, sizeof(d->url));
-	d->pub = hc_lcmpub_create(d->url, cfg->daemon.ring_slots, err);
+	d->pub = hc_lcmpub_create_sized(d->url, cfg->daemon.ring_slots, lcm_slot_bytes(cfg), err);
 	if (!d->pub || hc_lcmpub_start(d->pub, err) < 0)
 		goto fail;
 	d->lcm = lcm_create(d->url);

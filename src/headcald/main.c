@@ -6,6 +6,7 @@
 #include "hc_log.h"
 
 #include <getopt.h>
+#include <malloc.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -72,6 +73,10 @@ int main(int argc, char **argv)
 		hc_config_print(stdout, &cfg);
 		return 0;
 	}
+	/* one malloc arena for every thread: the others allocate nothing after start-up, and
+	 * with memory locked each further arena would hold 132 kB resident (docs/daemon.md,
+	 * "Memory") */
+	mallopt(M_ARENA_MAX, 1);
 	d = hcd_create(&cfg, &err);
 	if (!d) {
 		hc_log(HC_LOG_ERR, "%s", err.msg);
