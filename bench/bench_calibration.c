@@ -4,10 +4,12 @@
  * the daemon's CPU and resident memory while idle.
  *
  *   build/bench_calibration [--config FILE] [--runs N] [--idle S] [--idle-before] [--states]
+ *                           [--smaps]
  *
  * --states adds, per run, where the daemon's own clock says the time went (the result's
  * time_s: seconds in each cycle state, the waiting ones summed); --idle-before also measures
- * the idle window once before the first calibration, on the freshly started daemon.
+ * the idle window once before the first calibration, on the freshly started daemon; --smaps
+ * prints, after the last idle window, where the daemon's resident memory is.
  *
  * It makes its own network namespace (LCM multicast on lo), like the demo. */
 #include <headcal/hc_config.h>
@@ -82,6 +84,71 @@ static int proc_cpu(pid_t pid, double *cpu_s, long *rss_kb, long *hwm_kb)
 	return 0;
 }
 
+/* Where the daemon's resident memory is (--smaps): Rss of /proc/PID/smaps summed per file
+ * (the program, each shared library), for [heap] and [stack], and each anonymous mapping of
+ * 64 kB or more on its own line (the LCM ring, the thread stacks, the malloc arenas); VmLck. */
+static void print_smaps(pid_t pid)
+{
+	char path[64], line[512], name[256] = "";
+	struct {
+		char name[128];
+		long kb;
+	} v[128];
+	long kb, total = 0, listed = 0;
+	int n = 0, i, anon = 0;
+	FILE *f;
+
+	snprintf(path, sizeof(path), "/proc/%d/smaps", (int)pid);
+	f = fopen(path, "r");
+	if (!f)
+		return;
+	while (fgets(line, sizeof(line), f)) {
+		unsigned long lo, hi;
+		char file[256] = "";
+		if (sscanf(line, "%lx-%lx %*s %*s %*s %*s %255s", &lo, &hi, file) >= 2 &&
+		    strchr(line, '-') == line + strcspn(line, "-")) {
+			if (file[0]) {
+				snprintf(name, sizeof(name), "%s", file);
+				anon = 0;
+			} else {
+				snprintf(name, sizeof(name), "anonymous %lu kB mapping",
+					 (hi - lo) / 1024);
+				anon = 1;
+			}
+			continue;
+		}
+		if (sscanf(line, "Rss: %ld kB", &kb) != 1 || kb == 0)
+			continue;
+		total += kb;
+		if (anon && kb < 64)
+			continue;
+		for (i = 0; i < n && (anon || strcmp(v[i].name, name)); i++)
+			;
+		if (i == n && n < 128) {
+			snprintf(v[n].name, sizeof(v[n].name), "%s", name);
+			v[n++].kb = 0;
+		}
+		if (i < n)
+			v[i].kb += kb;
+	}
+	fclose(f);
+	printf("headcald resident memory by mapping (smaps Rss), %ld kB in all:\n", total);
+	for (i = 0; i < n; i++)
+		if (v[i].kb >= 64) {
+			printf("  %7ld kB  %s\n", v[i].kb, v[i].name);
+			listed += v[i].kb;
+		}
+	printf("  %7ld kB  the rest (files under 64 kB, anonymous mappings under 64 kB)\n",
+	       total - listed);
+	snprintf(path, sizeof(path), "/proc/%d/status", (int)pid);
+	f = fopen(path, "r");
+	while (f && fgets(line, sizeof(line), f))
+		if (!strncmp(line, "VmLck:", 6))
+			printf("  %s", line);
+	if (f)
+		fclose(f);
+}
+
 /* The daemon's CPU share over an idle window of idle seconds, and its memory at the end. */
 static void idle_window(const struct hc_session *s, int idle, const char *when)
 {
@@ -98,6 +165,52 @@ static void idle_window(const struct hc_session *s, int idle, const char *when)
 			    "%ld kB\n",
 			    when, 100 * (c1 - c0) / dt, dt, rss1, hwm1);
 	}
+}
+
+/* The accuracy stop ([cycle] target_sigma_um): per axis the pairs taken, why it stopped and
+ * the combined 1 sigma of its half-difference and registration; the head offset's sigma. */
+static void print_accuracy(json_object *res)
+{
+	json_object *acc, *axes, *off, *v;
+	size_t k;
+
+	printf("     accuracy:");
+	if (json_object_object_get_ex(res, "accuracy", &acc)) {
+		double t = json_object_object_get_ex(acc, "target_sigma_m", &v) && v
+			       ? json_object_get_double(v) * 1e6
+			       : 0;
+		json_object_object_get_ex(acc, "reached", &v);
+		if (t > 0)
+			printf(" target %.2f um %s;", t,
+			       json_object_get_boolean(v) ? "reached" : "not reached");
+		else
+			printf(" fixed repeats;");
+	}
+	if (json_object_object_get_ex(res, "axes", &axes))
+		for (k = 0; k < json_object_array_length(axes); k++) {
+			json_object *a = json_object_array_get_idx(axes, k), *x;
+			double so = NAN, sz = NAN;
+			if (json_object_object_get_ex(a, "combined_offset_sigma_m", &x) && x)
+				so = json_object_get_double(x) * 1e6;
+			if (json_object_object_get_ex(a, "combined_zero_sigma_m", &x) && x)
+				sz = json_object_get_double(x) * 1e6;
+			json_object_object_get_ex(a, "axis", &x);
+			printf(" %s", json_object_get_string(x));
+			json_object_object_get_ex(a, "pairs", &x);
+			printf(" %d pairs", json_object_get_int(x));
+			json_object_object_get_ex(a, "stop", &x);
+			printf(" (%s, offset %.3f um, zero %.3f um);", json_object_get_string(x),
+			       so, sz);
+		}
+	if (json_object_object_get_ex(res, "offset", &off)) {
+		double tx = NAN, ty = NAN;
+		if (json_object_object_get_ex(off, "tx_sigma_m", &v) && v)
+			tx = json_object_get_double(v) * 1e6;
+		if (json_object_object_get_ex(off, "ty_sigma_m", &v) && v)
+			ty = json_object_get_double(v) * 1e6;
+		printf(" predicted tx %.3f um, ty %.3f um", tx, ty);
+	}
+	printf("\n");
 }
 
 /* The result's time_s, as the daemon measured it from state change to state change. */
@@ -128,7 +241,7 @@ int main(int argc, char **argv)
 {
 	char cfgpath[512], work[] = "/tmp/headcal-bench-XXXXXX";
 	const char *config = NULL;
-	int runs = 3, idle = 10, idle_before = 0, states = 0, i;
+	int runs = 3, idle = 10, idle_before = 0, states = 0, smaps = 0, i;
 	struct hc_error err = {0};
 	struct hc_session_opts o = {0};
 	struct hc_session *s;
@@ -143,12 +256,14 @@ int main(int argc, char **argv)
 			idle = atoi(argv[++i]);
 		else if (!strcmp(argv[i], "--idle-before"))
 			idle_before = 1;
+		else if (!strcmp(argv[i], "--smaps"))
+			smaps = 1;
 		else if (!strcmp(argv[i], "--states"))
 			states = 1;
 		else {
 			fprintf(stderr,
 				"usage: %s [--config FILE] [--runs N] [--idle S] [--idle-before] "
-				"[--states]\n",
+				"[--states] [--smaps]\n",
 				argv[0]);
 			return 2;
 		}
@@ -215,9 +330,12 @@ int main(int argc, char **argv)
 		    100 * (wall - need) / wall, moves - moves0, readings);
 		if (states)
 			print_states(res);
+		print_accuracy(res);
 		json_object_put(res);
 	}
 	idle_window(s, idle, "");
+	if (smaps)
+		print_smaps(hc_session_pid(s, 1));
 	hc_session_stop(s);
 	return 0;
 }
