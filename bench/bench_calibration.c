@@ -213,6 +213,42 @@ static void print_accuracy(json_object *res)
 	printf("\n");
 }
 
+static double state_s(json_object *res, const char *key)
+{
+	json_object *tm, *v;
+
+	if (json_object_object_get_ex(res, "time_s", &tm) && json_object_object_get_ex(tm, key, &v))
+		return json_object_get_double(v);
+	return 0;
+}
+
+/* Each step's time beyond what the robot and the sensors are asked to wait (--states): the
+ * daemon's per-state clock against the cell's motion log and the configured waits. moving -
+ * motion: from the request to the controller's done, past the controller's own in-position
+ * time (LCM both ways, the controller's status cadence); settling - moves x settle_time: until
+ * the encoders are within tolerance and slow enough, judged at the SYNC rate; extending and
+ * retracting - n x extend_settle_ms: the coil write, the probe's travel and its read-back
+ * polling; reading - the sampling intervals: the Modbus transactions; the rest of the wall
+ * time: the start command, planning, computing, storing and the result's way back. */
+static void print_breakdown(json_object *res, double wall, double motion, int moves, int readings,
+			    double settle_s, double extend_s, double sample_s)
+{
+	double mv = state_s(res, "moving"), st = state_s(res, "settling");
+	double ex = state_s(res, "extending"), re = state_s(res, "retracting");
+	double rd = state_s(res, "reading"), total = state_s(res, "total_s");
+	double own = mv - motion + st - moves * settle_s + ex - extend_s + re - extend_s + rd -
+		     sample_s + wall - total;
+
+	printf("     beyond the waits, ms per step: move request to done %.1f (x%d), settle "
+	       "%.1f (x%d), extend %.1f, retract %.1f, read %.1f (x%d each); outside the states "
+	       "%.0f ms; in all %.2f s = %.1f%% of the wall time\n",
+	       1e3 * (mv - motion) / moves, moves, 1e3 * (st - moves * settle_s) / moves, moves,
+	       readings ? 1e3 * (ex - extend_s) / readings : 0,
+	       readings ? 1e3 * (re - extend_s) / readings : 0,
+	       readings ? 1e3 * (rd - sample_s) / readings : 0, readings, 1e3 * (wall - total), own,
+	       100 * own / wall);
+}
+
 /* The result's time_s, as the daemon measured it from state change to state change. */
 static void print_states(json_object *res)
 {
@@ -328,8 +364,11 @@ int main(int argc, char **argv)
 		    "%4d %9.2f %9.2f %9.2f %9.2f %9.2f %9.2f %7.1f%%   (%d moves, %d readings)\n",
 		    i + 1, wall, motion, settle, probe, sample, wall - need,
 		    100 * (wall - need) / wall, moves - moves0, readings);
-		if (states)
+		if (states) {
 			print_states(res);
+			print_breakdown(res, wall, motion, moves - moves0, readings,
+					(double)cfg->cycle.settle_ns * 1e-9, probe, sample);
+		}
 		print_accuracy(res);
 		json_object_put(res);
 	}
