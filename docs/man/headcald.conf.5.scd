@@ -165,7 +165,9 @@ prismatic).
 
 *encoder\_timeout\_s*, *stall\_ms*, *lcm\_ring\_slots*
 	Start-up wait for the encoders, the silence after which the acquisition thread counts
-	as stalled (the watchdog stops being fed), and the publisher queue length.
+	as stalled (the watchdog stops being fed), and the publisher queue length (64). Each
+	slot holds the largest message the daemon publishes, sized from the robot's joint count
+	(16 KiB for 4 or 6 joints); with memory locked the whole queue is resident.
 
 # [lcm]
 
