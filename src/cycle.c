@@ -33,6 +33,7 @@ struct hc_cycle {
 	const char *pre_why;	 /* why that probe is retracted first */
 	int attempts;
 	int64_t settle_since; /* -1: not within tolerance */
+	int early_probe;      /* extend_while_settling: 0 not asked, 1 asked, 2 extended */
 
 	/* the last encoder snapshot */
 	int have_joints;
@@ -478,6 +479,7 @@ static void move_done(struct hc_cycle *c, struct hc_cycle_actions *out)
 	}
 	c->state = HC_CS_SETTLING;
 	c->settle_since = -1;
+	c->early_probe = 0;
 	setmsg(c, "settling at the %s of axis %s", move_what[c->move_kind],
 	       hc_axis_name(cur_axis(c)));
 	arm(c, out, c->cfg.settle_timeout_ns);
@@ -532,11 +534,43 @@ static void settled(struct hc_cycle *c, struct hc_cycle_actions *out)
 	case HC_MOVE_STATION:
 	case HC_MOVE_TURN:
 		c->attempts = 0;
-		if (c->cfg.has_probe[cur_axis(c)])
+		if (c->early_probe == 2) {
+			start_read(c, out); /* extended while the arm settled */
+		} else if (c->early_probe == 1) {
+			/* asked while settling, not answered yet: wait for it as for any extension
+			 */
+			c->state = HC_CS_EXTENDING;
+			setmsg(c, "extending the probe of axis %s", hc_axis_name(cur_axis(c)));
+			arm(c, out, c->cfg.probe_timeout_ns);
+		} else if (c->cfg.has_probe[cur_axis(c)]) {
 			probe(c, out, 1);
-		else
+		} else {
 			start_read(c, out);
+		}
 		return;
+	}
+}
+
+/* extend_while_settling: at a station the encoders have just come within tolerance (the settle
+ * window starts): ask for the extension now, staying in settling, so that the probe's travel
+ * and extend settle run beside the window. The probe counts as out from here (an abort or a
+ * fault retracts it). */
+static void probe_early(struct hc_cycle *c, struct hc_cycle_actions *out)
+{
+	struct hc_cycle_action *a;
+	int axis = cur_axis(c);
+
+	if (!c->cfg.extend_while_settling || c->early_probe || axis < 0 ||
+	    !c->cfg.has_probe[axis] ||
+	    (c->move_kind != HC_MOVE_STATION && c->move_kind != HC_MOVE_TURN))
+		return;
+	a = push(out, HC_ACT_PROBE, axis);
+	c->probe_out = 1;
+	c->probe_axis = axis;
+	c->early_probe = 1;
+	if (a) {
+		a->u.probe.id = ++c->io_id;
+		a->u.probe.extend = 1;
 	}
 }
 
@@ -838,8 +872,10 @@ static void on_joints(struct hc_cycle *c, const struct hc_cycle_event *ev,
 			c->settle_since = -1;
 			return;
 		}
-		if (c->settle_since < 0)
+		if (c->settle_since < 0) {
 			c->settle_since = ev->now_ns;
+			probe_early(c, out);
+		}
 		if (ev->now_ns - c->settle_since >= c->cfg.settle_ns)
 			settled(c, out);
 	} else if (c->state == HC_CS_READING) {
@@ -917,6 +953,14 @@ static void on_probe(struct hc_cycle *c, const struct hc_cycle_event *ev,
 			snprintf(c->msg + n, sizeof(c->msg) - n, "; probe retraction failed");
 		}
 		go_idle(c, out);
+		return;
+	}
+	if (c->state == HC_CS_SETTLING && c->early_probe == 1) {
+		if (!ev->u.probe.ok || !ev->u.probe.extended)
+			fail(c, out, HC_FAULT_PROBE, "the probe of axis %s did not extend: %s",
+			     hc_axis_name(cur_axis(c)), ev->msg[0] ? ev->msg : "no reason given");
+		else
+			c->early_probe = 2; /* the settle window still decides when to read */
 		return;
 	}
 	if (c->state == HC_CS_EXTENDING) {

@@ -24,6 +24,7 @@ struct cycle_user {
 	int authenticate;
 	double target_sigma;
 	int max_repeats;
+	int extend_while_settling;
 };
 
 #define D(field) offsetof(struct cycle_user, field)
@@ -163,6 +164,13 @@ static const struct hc_cfg_key cycle_keys[] = {
      .max = HC_EVAL_MAX_PAIRS,
      .present_offset = NOKEY,
      .help = "with target_sigma_um: pairs per axis at most"},
+    {.name = "extend_while_settling",
+     .type = HC_CFG_BOOL,
+     .offset = D(extend_while_settling),
+     .def = 0,
+     .present_offset = NOKEY,
+     .help = "extend the probe once the encoders are within tolerance at a station, while "
+	     "the settle window runs (only where a probe may be out while the arm comes to rest)"},
 };
 
 static const struct hc_cfg_key motion_keys[] = {
@@ -281,6 +289,7 @@ int hc_cycle_cfg_parse(struct hc_ini *ini, const struct hc_robot *r, struct hc_c
 	cfg->authenticate = u.authenticate;
 	cfg->target_sigma = u.target_sigma;
 	cfg->max_repeats = u.max_repeats;
+	cfg->extend_while_settling = u.extend_while_settling;
 	hc_ini_get(ini, hc_ini_find_section(ini, "motion"), "mode", &cfg->mode_line);
 	{
 		int line = 0;
@@ -325,6 +334,7 @@ void hc_cycle_cfg_print(FILE *out, const struct hc_cycle_cfg *cfg)
 	    .authenticate = cfg->authenticate,
 	    .target_sigma = cfg->target_sigma,
 	    .max_repeats = cfg->max_repeats,
+	    .extend_while_settling = cfg->extend_while_settling,
 	};
 
 	snprintf(u.key_file, sizeof(u.key_file), "%s", cfg->key_file);

@@ -1583,6 +1583,90 @@ START_TEST(accuracy_stop)
 }
 END_TEST
 
+/* extend_while_settling: the extension is asked when the settle window starts, the reading
+ * waits for both; a late answer is waited for in extending; a failed one faults; an abort
+ * while settling retracts the probe asked for. */
+START_TEST(extend_while_settling)
+{
+	struct hc_cycle_cfg cfg = base_cfg();
+	struct sim s;
+	int64_t t_window;
+
+	cfg.extend_while_settling = 1;
+	sim_init(&s, &cfg);
+	start(&s, HC_AXIS_MASK(HC_AXIS_X), 1, HC_EVAL_HOLD, 1);
+	answer_plan(&s);
+	answer_move(&s); /* approach: no probe while settling there */
+	settle(&s, 2000);
+	ck_assert(!s.probe);
+	ck_assert_int_eq(state(&s), HC_CS_MOVING);
+	answer_move(&s); /* the station */
+	ck_assert_int_eq(state(&s), HC_CS_SETTLING);
+	ck_assert(!s.probe);
+	s.now += 20 * MS;
+	joints(&s); /* within tolerance: the window starts, the extension is asked */
+	t_window = s.now;
+	ck_assert(s.probe);
+	ck_assert(s.probe_extend);
+	ck_assert_int_eq(state(&s), HC_CS_SETTLING);
+	answer_probe(&s, 1);
+	ck_assert_int_eq(state(&s), HC_CS_SETTLING); /* the window still runs */
+	settle(&s, 2000);
+	ck_assert_int_eq(state(&s), HC_CS_READING); /* straight to the reading */
+	ck_assert_int_ge(s.now - t_window, cfg.settle_ns);
+	ck_assert_int_le(s.now - t_window, cfg.settle_ns + 20 * MS);
+	answer_sample(&s, 1, 1e-6);
+	ck_assert_int_eq(state(&s), HC_CS_RETRACTING);
+	answer_probe(&s, 1);
+	/* the turned station: the answer comes after the window */
+	answer_move(&s);
+	settle(&s, 2000);
+	ck_assert(s.probe);
+	ck_assert_int_eq(state(&s), HC_CS_EXTENDING);
+	ck_assert(s.timer_armed);
+	answer_probe(&s, 1);
+	ck_assert_int_eq(state(&s), HC_CS_READING);
+	run_to_idle(&s);
+	ck_assert(status(&s).last_ok);
+	ck_assert_str_eq(s.trace,
+			 "plan approach:x station:x extend read retract turn:x extend read "
+			 "retract depart:x compute publish store");
+
+	/* a failed early extension faults and retracts */
+	start(&s, HC_AXIS_MASK(HC_AXIS_X), 1, HC_EVAL_HOLD, 2);
+	answer_plan(&s);
+	answer_move(&s);
+	settle(&s, 2000);
+	answer_move(&s);
+	s.now += 20 * MS;
+	joints(&s);
+	ck_assert(s.probe);
+	answer_probe(&s, 0);
+	ck_assert_int_eq(status(&s).fault, HC_FAULT_PROBE);
+	ck_assert_int_eq(state(&s), HC_CS_ABORTING);
+	ck_assert(s.probe && !s.probe_extend);
+	answer_probe(&s, 1);
+	ck_assert_int_eq(state(&s), HC_CS_IDLE);
+
+	/* an abort while settling with the extension asked retracts it */
+	start(&s, HC_AXIS_MASK(HC_AXIS_X), 1, HC_EVAL_HOLD, 3);
+	answer_plan(&s);
+	answer_move(&s);
+	settle(&s, 2000);
+	answer_move(&s);
+	s.now += 20 * MS;
+	joints(&s);
+	ck_assert(s.probe && s.probe_extend);
+	command(&s, HC_EV_ABORT, 4);
+	ck_assert_int_eq(state(&s), HC_CS_ABORTING);
+	ck_assert(s.probe && !s.probe_extend);
+	answer_probe(&s, 1);
+	ck_assert_int_eq(state(&s), HC_CS_IDLE);
+	ck_assert_int_eq(status(&s).fault, HC_FAULT_ABORTED);
+	hc_cycle_destroy(s.c);
+}
+END_TEST
+
 /* The observed scatter is taken after the first-order correction for where the encoders put
  * the end-link axis: an arm that comes back 10 um elsewhere each pair, and readings that
  * follow it, scatter by nothing. */
@@ -1738,6 +1822,7 @@ int main(void)
 	tcase_add_test(tc, config_sections);
 	tcase_add_test(tc, accuracy_stop);
 	tcase_add_test(tc, accuracy_sigma_corrects_the_arm);
+	tcase_add_test(tc, extend_while_settling);
 	suite_add_tcase(s, tc);
 	sr = srunner_create(s);
 	srunner_run_all(sr, CK_ENV);

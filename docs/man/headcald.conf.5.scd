@@ -116,6 +116,13 @@ prismatic).
 *max\_repeats* = _N_
 	With *target\_sigma\_um*: pairs per axis at most (2 to 100, default 10).
 
+*extend\_while\_settling* = *yes* | *no*
+	*yes*: at a station, extend the probe as soon as the encoders are within the settle
+	tolerance, while the settle window runs, instead of after it; the reading still waits
+	for both the window and the extension. Only where the sensor and its fixture allow the
+	probe out while the arm comes to rest (its last hundredths of a degree). An abort or a
+	fault in that time retracts the probe (default *no*).
+
 # [motion]
 
 *mode* = *lcm* | *manual*

@@ -53,6 +53,10 @@ struct hc_cycle_cfg {
 	 * axis, until the axis's half-difference and registration are known to target_sigma */
 	double target_sigma; /* m, 1 sigma; 0: fixed repeats */
 	int max_repeats;     /* pairs per axis at most, when target_sigma > 0 */
+	/* extend the probe as soon as the encoders are within tolerance at a station, while
+	 * the settle window runs, instead of after it (where the sensor and the fixture allow
+	 * a probe out while the arm comes to rest) */
+	int extend_while_settling;
 };
 
 /* Config: [cycle] and [motion] sections (table-driven, file:line errors), claiming them; the
