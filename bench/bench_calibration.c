@@ -240,9 +240,12 @@ static void print_breakdown(json_object *res, double wall, double motion, int mo
 		     sample_s + wall - total;
 
 	printf("     beyond the waits, ms per step: move request to done %.1f (x%d), settle "
-	       "%.1f (x%d), extend %.1f, retract %.1f, read %.1f (x%d each); outside the states "
+	       "%.1f (x%d: the arm at rest %.1f after its done, the window closed %.1f late), "
+	       "extend %.1f, retract %.1f, read %.1f (x%d each); outside the states "
 	       "%.0f ms; in all %.2f s = %.1f%% of the wall time\n",
 	       1e3 * (mv - motion) / moves, moves, 1e3 * (st - moves * settle_s) / moves, moves,
+	       1e3 * state_s(res, "settle_rest_s") / moves,
+	       1e3 * state_s(res, "settle_late_s") / moves,
 	       readings ? 1e3 * (ex - extend_s) / readings : 0,
 	       readings ? 1e3 * (re - extend_s) / readings : 0,
 	       readings ? 1e3 * (rd - sample_s) / readings : 0, readings, 1e3 * (wall - total), own,

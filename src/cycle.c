@@ -34,6 +34,8 @@ struct hc_cycle {
 	int attempts;
 	int64_t settle_since; /* -1: not within tolerance */
 	int early_probe;      /* extend_while_settling: 0 not asked, 1 asked, 2 extended */
+	int64_t now_ns;	      /* the event being handled */
+	int64_t settle_enter; /* when settling began (the done) */
 
 	/* the last encoder snapshot */
 	int have_joints;
@@ -479,6 +481,7 @@ static void move_done(struct hc_cycle *c, struct hc_cycle_actions *out)
 	}
 	c->state = HC_CS_SETTLING;
 	c->settle_since = -1;
+	c->settle_enter = c->now_ns;
 	c->early_probe = 0;
 	setmsg(c, "settling at the %s of axis %s", move_what[c->move_kind],
 	       hc_axis_name(cur_axis(c)));
@@ -876,8 +879,15 @@ static void on_joints(struct hc_cycle *c, const struct hc_cycle_event *ev,
 			c->settle_since = ev->now_ns;
 			probe_early(c, out);
 		}
-		if (ev->now_ns - c->settle_since >= c->cfg.settle_ns)
+		if (ev->now_ns - c->settle_since >= c->cfg.settle_ns) {
+			/* where settling went: the arm coming to rest after its done, as the
+			 * encoders saw it, and how far past the window the snapshot that ended
+			 * it came (the judgement's granularity, one SYNC at most) */
+			c->rec.n_settles++;
+			c->rec.settle_rest_ns += c->settle_since - c->settle_enter;
+			c->rec.settle_late_ns += ev->now_ns - c->settle_since - c->cfg.settle_ns;
 			settled(c, out);
+		}
 	} else if (c->state == HC_CS_READING) {
 		j = worst_joint(c, c->q_read_start, c->cfg.tol_rad, c->cfg.tol_m, &ratio, &dist);
 		if (j < 0) {
@@ -1064,6 +1074,7 @@ int hc_cycle_step(struct hc_cycle *c, const struct hc_cycle_event *ev, struct hc
 	enum hc_cycle_state s0 = c->state;
 
 	out->n = 0;
+	c->now_ns = ev->now_ns;
 	hc_cycle_get_status(c, &before);
 	switch (ev->type) {
 	case HC_EV_START:

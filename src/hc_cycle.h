@@ -265,6 +265,11 @@ struct hc_cycle_record {
 	double target_sigma;
 	enum hc_cycle_stop stop[2];
 	double sigma_offset[2], sigma_zero[2];
+	/* the settles after the controller's done: how many, the time until the encoders were
+	 * first within tolerance and slow for good (the arm coming to rest), and the time past
+	 * settle_time the snapshot that ended each window came (the judgement's granularity) */
+	int n_settles;
+	int64_t settle_rest_ns, settle_late_ns;
 };
 
 struct hc_cycle;

@@ -434,6 +434,11 @@ START_TEST(hold_two_axes)
 	r = hc_cycle_record(s.c);
 	ck_assert_int_eq(r->request_id, 11);
 	ck_assert_int_eq(r->repeats, 2);
+	/* 12 settles; each window opened on the first snapshot after the done (20 ms later) and
+	 * closed on the snapshot 300 ms after that */
+	ck_assert_int_eq(r->n_settles, 12);
+	ck_assert_int_eq(r->settle_rest_ns, 12 * 20 * MS);
+	ck_assert_int_eq(r->settle_late_ns, 0);
 	for (a = 0; a < 2; a++) {
 		ck_assert_int_eq(r->n_pairs[a], 2);
 		for (k = 0; k < 2; k++)

@@ -325,6 +325,13 @@ int hcd_compute(struct hcd *d, struct hc_error *err)
 					       json_object_new_double(v));
 		}
 		json_object_object_add(tm, "waiting_s", json_object_new_double(wait));
+		/* of settling: the arm coming to rest after its done (as the encoders saw it),
+		 * and the windows' ends past settle_time (the judgement's granularity) */
+		json_object_object_add(tm, "settles", json_object_new_int(rec->n_settles));
+		json_object_object_add(tm, "settle_rest_s",
+				       json_object_new_double(rec->settle_rest_ns / 1e9));
+		json_object_object_add(tm, "settle_late_s",
+				       json_object_new_double(rec->settle_late_ns / 1e9));
 		json_object_object_add(tm, "total_s", json_object_new_double(total));
 		json_object_object_add(o, "time_s", tm);
 	}
