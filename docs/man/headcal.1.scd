@@ -99,10 +99,12 @@ describes each.
 	angles, so a replay of a log agrees only to that rounding.
 
 *sim* *--config* _FILE_
-	Run a simulated cell (encoders on CAN, sensors on Modbus TCP, a controller on LCM).
+	Run a simulated cell (encoders on CAN, sensors on Modbus TCP, a controller on LCM) for
+	the configured robot, a SCARA or any DH chain.
 
 *demo*
 	Run a whole calibration against a simulated cell and print the result beside the truth.
+	*--config* _examples/arm6-cell.conf_ is a six-joint arm's cell.
 
 *verify* [*--pairs* _N_] [*--tolerance-um* _T_] [*--axes* _x,y_] [*--quiet*] [*--socket* _PATH_]
 	Ask the daemon for a short check that the last full calibration still holds: _N_ pairs of

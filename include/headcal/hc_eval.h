@@ -65,6 +65,10 @@ struct hc_eval_station {
 	double ea[HC_MAX_JOINTS];	 /* a . J_axis column j */
 	double et[HC_MAX_JOINTS];	 /* d theta / d q_j times d (R(theta) t)_a / d theta */
 	double sigma_enc[HC_MAX_JOINTS]; /* rad or m */
+	/* joints that keep one error for the whole station in reapproach mode too: their
+	 * approach value is the station's, so backing off and coming back does not move them
+	 * (bit j: joint j; 0: every joint moves) */
+	unsigned held_mask;
 };
 
 struct hc_eval_axis_input {

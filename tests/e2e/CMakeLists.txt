@@ -8,7 +8,8 @@ add_dependencies(e2e_calibration headcal headcald)
 
 set(e2e_env "CK_VERBOSITY=normal;CK_DEFAULT_TIMEOUT=280;HEADCAL_SOURCE_DIR=${PROJECT_SOURCE_DIR}"
             "HEADCAL_BIN=$<TARGET_FILE:headcal>;HEADCALD_BIN=$<TARGET_FILE:headcald>")
-foreach(case lcm_hold lcm_reapproach manual_hold manual_reapproach restart two_cells)
+foreach(case lcm_hold lcm_reapproach manual_hold manual_reapproach restart two_cells
+             arm6_lcm_hold arm6_lcm_reapproach arm6_manual_hold arm6_manual_reapproach)
   add_test(NAME e2e_${case} COMMAND e2e_calibration)
   set_tests_properties(e2e_${case} PROPERTIES LABELS "e2e" TIMEOUT 300
                        ENVIRONMENT "${e2e_env};CK_RUN_CASE=${case}")
@@ -34,7 +35,14 @@ target_link_libraries(e2e_accuracy PRIVATE headcal_test_harness)
 add_dependencies(e2e_accuracy headcal headcald)
 add_test(NAME e2e_accuracy COMMAND e2e_accuracy)
 set_tests_properties(e2e_accuracy PROPERTIES LABELS "e2e" TIMEOUT 600
-                     ENVIRONMENT "${e2e_env};CK_DEFAULT_TIMEOUT=580")
+                     ENVIRONMENT "${e2e_env};CK_DEFAULT_TIMEOUT=580;CK_RUN_CASE=agrees_with_predictor")
+# The same for reapproach and the worst station, the SCARA's against the predictor and the
+# six-joint arm's against the daemon's own sigmas (8 calibrations each, about a minute).
+foreach(case scara_reapproach scara_worst_hold scara_worst_reapproach arm6_hold arm6_reapproach)
+  add_test(NAME e2e_accuracy_${case} COMMAND e2e_accuracy)
+  set_tests_properties(e2e_accuracy_${case} PROPERTIES LABELS "e2e" TIMEOUT 600
+                       ENVIRONMENT "${e2e_env};CK_DEFAULT_TIMEOUT=580;CK_RUN_CASE=${case}")
+endforeach()
 
 # headcal verify against the running daemon and the cell: a check within tolerance (exit 0),
 # then one after the x gauge's zero moved (exit 4), and headcal history and status flagging it.
