@@ -489,18 +489,8 @@ static void *bus_main(void *arg)
 		uint64_t one = 1;
 
 		pthread_mutex_lock(&m->lock);
-		while (!m->stop && b->count == 0) {
-			uint64_t n;
-
-			b->sleeping = 1; /* submit writes the eventfd only then */
-			pthread_mutex_unlock(&m->lock);
-			/* a blocking read of the bus's eventfd, not a condvar: one syscall to
-			 * sleep and take the wake-ups, as cheap as a hand-over gets here */
-			if (read(b->wake, &n, sizeof(n)) < 0) {
-				/* EINTR: look again */
-			}
-			pthread_mutex_lock(&m->lock);
-		}
+		while (!m->stop && b->count == 0)
+			pthread_cond_wait(&b->cond, &m->lock);
 		if (m->stop) {
 			pthread_mutex_unlock(&m->lock);
 			break;
@@ -571,8 +561,6 @@ struct hc_modbus *hc_modbus_create(const struct hc_sensors_cfg *cfg, struct hc_e
 	}
 	m->cfg = *cfg;
 	m->efd = -1;
-	for (i = 0; i < HC_MODBUS_BUS_MAX; i++)
-		m->bus[i].wake = -1;
 	for (i = 0; i < cfg->n_sensors && i < HC_SENSOR_MAX; i++)
 		name_transactions(m, i);
 	pthread_mutex_init(&m->lock, NULL);
@@ -586,14 +574,6 @@ struct hc_modbus *hc_modbus_create(const struct hc_sensors_cfg *cfg, struct hc_e
 		m->done_cap = 1;
 	m->done = calloc((size_t)m->done_cap, sizeof(*m->done));
 	m->efd = eventfd(0, EFD_CLOEXEC | EFD_NONBLOCK);
-	for (i = 0; i < cfg->n_buses && m->efd >= 0; i++) {
-		m->bus[i].wake =
-		    eventfd(0, EFD_CLOEXEC); /* blocking: the bus thread sleeps in it */
-		if (m->bus[i].wake < 0) {
-			close(m->efd);
-			m->efd = -1;
-		}
-	}
 	if (!m->done || m->efd < 0) {
 		hc_error_set(err, m->done ? -errno : -ENOMEM, "modbus: cannot set up: %s",
 			     m->done ? strerror(errno) : "out of memory");
@@ -647,16 +627,9 @@ void hc_modbus_destroy(struct hc_modbus *m)
 		pthread_cond_broadcast(&m->bus[i].cond);
 	pthread_mutex_unlock(&m->lock);
 	for (i = 0; i < HC_MODBUS_BUS_MAX; i++) {
-		if (m->bus[i].started) {
-			uint64_t one = 1;
-			if (write(m->bus[i].wake, &one, sizeof(one)) < 0) {
-				/* cannot fail for a counter far below its limit */
-			}
+		if (m->bus[i].started)
 			pthread_join(m->bus[i].thread, NULL);
-		}
 		pthread_cond_destroy(&m->bus[i].cond);
-		if (m->bus[i].wake >= 0)
-			close(m->bus[i].wake);
 	}
 	pthread_mutex_destroy(&m->lock);
 	if (m->efd >= 0)
@@ -679,7 +652,7 @@ int hc_modbus_submit(struct hc_modbus *m, const struct hc_modbus_request *req)
 {
 	const struct hc_sensor_cfg *s;
 	struct hc_modbus_bus *b;
-	int rc = 0, wake = 0;
+	int rc = 0;
 
 	if (req->sensor < 0 || req->sensor >= m->cfg.n_sensors ||
 	    (unsigned)req->op > HC_MODBUS_RETRACT || req->samples < 0 ||
@@ -696,17 +669,11 @@ int hc_modbus_submit(struct hc_modbus *m, const struct hc_modbus_request *req)
 		b->queue[(b->head + b->count) % HC_MODBUS_QUEUE_DEPTH] = *req;
 		b->count++;
 		m->outstanding++;
-		wake = b->sleeping;
-		b->sleeping = 0;
 	}
 	pthread_mutex_unlock(&m->lock);
 	/* after the unlock: a bus thread woken under the lock would only block again on it */
-	if (wake) {
-		uint64_t one = 1;
-		if (write(b->wake, &one, sizeof(one)) < 0) {
-			/* cannot fail for a counter far below its limit */
-		}
-	}
+	if (rc == 0)
+		pthread_cond_signal(&b->cond);
 	return rc;
 }
 

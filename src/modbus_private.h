@@ -17,9 +17,7 @@ struct hc_modbus_bus {
 	struct hc_modbus_bus_cfg cfg; /* copied at create time */
 	pthread_t thread;
 	int started;
-	pthread_cond_t cond; /* stop, for the bus thread's timed sleeps */
-	int wake;	     /* eventfd: written by submit (and stop) while the bus thread sleeps */
-	int sleeping;	     /* the bus thread is in, or on its way to, read(wake) */
+	pthread_cond_t cond; /* a request arrived, or stop */
 	struct hc_modbus_request queue[HC_MODBUS_QUEUE_DEPTH];
 	int head, count;
 	/* the rest is the bus thread's own, except stats (under owner->lock) */
