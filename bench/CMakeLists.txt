@@ -10,8 +10,11 @@ foreach(name bench_can bench_modbus bench_calibration bench_control)
   add_executable(${name} ${name}.c)
   target_link_libraries(${name} PRIVATE headcal_sim)
 endforeach()
+# The cost of handing work to another thread and back, alone (bench/modbus.md).
+add_executable(bench_handover bench_handover.c)
+target_link_libraries(bench_handover PRIVATE Threads::Threads)
 set_target_properties(bench_plan bench_accuracy bench_can bench_modbus bench_calibration bench_control
-                      PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
+                      bench_handover PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 # bench_calibration and bench_control start this build's headcal (the simulated cell) and
 # headcald.
 foreach(name bench_calibration bench_control)
