@@ -13,6 +13,8 @@ set(HEADCAL_EVAL_SOURCES eval.c accuracy.c accuracy_cfg.c accuracy_out.c)
 # The calibrated tool frame in the controllers' conventions ([export]), and re-solving a
 # stored calibration from its readings.
 list(APPEND HEADCAL_EVAL_SOURCES export.c export_cfg.c replay.c)
+# The solve's input from a cycle's record: headcald's and headcal replay's one builder.
+list(APPEND HEADCAL_EVAL_SOURCES eval_input.c)
 
 # The config file: one table-driven parser per module's sections, read in one pass by
 # config.c. sim_cfg.c is the [sim] sections' schema: part of the file format every program

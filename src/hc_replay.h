@@ -1,8 +1,9 @@
 /* Re-solving a stored calibration from its recorded readings (docs/method.md, "From readings
  * to the answer"; headcal replay): the evaluation input rebuilt from a result document and a
- * config (the sensors' decoding, the kinematics and the joint errors of that config), solved by
- * the daemon's own hc_eval_run, and every stored quantity compared with the new one. Init and
- * event-loop thread only (it allocates JSON). */
+ * config (the sensors' decoding, the kinematics and the joint errors of that config) by the
+ * daemon's own builder (hc_eval_input.h), solved by the daemon's own hc_eval_run, and every
+ * stored quantity compared with the new one. Init and event-loop thread only (it allocates
+ * JSON). */
 #ifndef HC_REPLAY_H
 #define HC_REPLAY_H
 
@@ -33,10 +34,6 @@ struct hc_replay_quantity {
 	char name[64]; /* its JSON path: offset.tx_m, axes.x.sensor_zero_m, ... */
 	double old_v, new_v;
 };
-
-/* The end link's angle about the base z axis (SCARA: q2 + q3 + q4), as the daemon computes it
- * for a reading. Any thread. */
-double hc_replay_end_angle(const struct hc_robot *r, const double *q);
 
 /* Rebuild the input from result (a stored result, or one hc_replay_from_lcm made) with cfg and
  * solve it. 0, or a negative errno with err saying what is missing or why the solve failed. */

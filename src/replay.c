@@ -1,7 +1,9 @@
 /* headcal replay's core: the evaluation input rebuilt from a stored result's record (the
- * readings, the joints of every reading, the sensors' decoding as recorded) and a config, and
- * solved by hc_eval_run, the daemon's own solve. */
+ * readings, the joints of every reading, the sensors' decoding as recorded) and a config by
+ * the daemon's own builder (src/hc_eval_input.h), and solved by hc_eval_run, the daemon's own
+ * solve. */
 #include "hc_replay.h"
+#include "hc_eval_input.h"
 #include <headcal/hc_kin.h>
 
 #include <errno.h>
@@ -14,29 +16,17 @@
 
 #define DEG (M_PI / 180.0)
 
-double hc_replay_end_angle(const struct hc_robot *r, const double *q)
-{
-	double T[16];
-
-	/* the daemon's definition (src/headcald/daemon_result.c) */
-	if (r->kind == HC_KIN_SCARA)
-		return q[HC_Q2] + q[HC_Q3] + q[HC_Q4];
-	hc_dh_fk(r, q, T);
-	return atan2(T[1], T[0]);
-}
-
-static void head_jacobian(const struct hc_robot *r, const double *q, double *J)
-{
-	if (r->kind == HC_KIN_SCARA)
-		hc_scara_jacobian(r, q, r->tool, J);
-	else
-		hc_dh_jacobian(r, q, r->tool, J);
-}
-
 static struct json_object *get(struct json_object *o, const char *key)
 {
 	struct json_object *v = NULL;
 	return o && json_object_object_get_ex(o, key, &v) ? v : NULL;
+}
+
+static struct json_object *json_array_first(struct json_object *a)
+{
+	return a && json_object_is_type(a, json_type_array) && json_object_array_length(a) > 0
+		   ? json_object_array_get_idx(a, 0)
+		   : NULL;
 }
 
 static double num(struct json_object *v)
@@ -121,7 +111,11 @@ int hc_replay_run(struct json_object *result, const struct hc_config *cfg, struc
 	struct json_object *axes = get(result, "axes");
 	int from_log = !strcmp(str(result, "source"), "lcm-log");
 	const char *mode = str(result, "mode");
+	double qf[2][HC_MAX_JOINTS];
+	const double *q_first[2] = {NULL, NULL};
+	enum hc_eval_mode emode;
 	size_t i, n;
+	int hand, rc;
 
 	memset(rp, 0, sizeof(*rp));
 	if (from_log)
@@ -132,16 +126,27 @@ int hc_replay_run(struct json_object *result, const struct hc_config *cfg, struc
 		note(rp, "the result is of robot '%s', the config's is another",
 		     str(result, "robot"));
 	if (!strcmp(mode, "hold"))
-		rp->in.mode = HC_EVAL_HOLD;
+		emode = HC_EVAL_HOLD;
 	else if (!strcmp(mode, "reapproach"))
-		rp->in.mode = HC_EVAL_REAPPROACH;
+		emode = HC_EVAL_REAPPROACH;
 	else
 		return hc_error_set(err, -EINVAL, "the result has no mode (hold or reapproach)");
-	rp->in.tool_prior[0] = r->tool[0];
-	rp->in.tool_prior[1] = r->tool[1];
 	if (!axes || !json_object_is_type(axes, json_type_array))
 		return hc_error_set(err, -EINVAL, "the result keeps no readings (\"axes\")");
 	n = json_object_array_length(axes);
+	/* the first reading's joints of each axis: the frame the solve is made in */
+	for (i = 0; i < n; i++) {
+		struct json_object *ao = json_object_array_get_idx(axes, i);
+		const char *an = str(ao, "axis");
+		int a = !strcmp(an, "x") ? HC_AXIS_X : !strcmp(an, "y") ? HC_AXIS_Y : -1;
+		struct json_object *p = json_array_first(get(ao, "readings"));
+		/* what is missing is said below, axis by axis */
+		if (a >= 0 && joints(from_log ? get(ao, "q_first") : get(p, "q1"), r, qf[a]) == 0)
+			q_first[a] = qf[a];
+	}
+	rc = hc_eval_input_begin(&rp->in, r, emode, q_first, &hand, err);
+	if (rc < 0)
+		return rc;
 	for (i = 0; i < n; i++) {
 		struct json_object *ao = json_object_array_get_idx(axes, i);
 		struct json_object *rd = get(ao, "readings");
@@ -149,8 +154,9 @@ int hc_replay_run(struct json_object *result, const struct hc_config *cfg, struc
 		int a = !strcmp(an, "x") ? HC_AXIS_X : !strcmp(an, "y") ? HC_AXIS_Y : -1;
 		struct hc_eval_axis_input *ax;
 		const struct hc_sensor_cfg *s;
-		double rec[3], q0[HC_MAX_JOINTS];
+		double rec[3], q0[2][HC_MAX_JOINTS], qs[HC_MAX_JOINTS], qa[HC_MAX_JOINTS];
 		size_t k, np;
+		int have_app;
 
 		if (a < 0 || !rd || !json_object_is_type(rd, json_type_array))
 			return hc_error_set(err, -EINVAL, "axis %zu: no axis name or no readings",
@@ -186,7 +192,7 @@ int hc_replay_run(struct json_object *result, const struct hc_config *cfg, struc
 			int sd;
 			for (sd = 0; sd < 2; sd++) {
 				char key[16];
-				double q[HC_MAX_JOINTS], u, raw, flange[3];
+				double q[HC_MAX_JOINTS], u, raw;
 				snprintf(key, sizeof(key), "u%d_m", sd + 1);
 				u = num(get(p, key));
 				snprintf(key, sizeof(key), "raw%d", sd + 1);
@@ -209,29 +215,42 @@ int hc_replay_run(struct json_object *result, const struct hc_config *cfg, struc
 							    "axis %s pair %zu: reading %d has no "
 							    "joint angles for this robot's joints",
 							    an, k + 1, sd + 1);
-				if (k == 0 && sd == 0)
-					memcpy(q0, q, sizeof(q0));
-				hc_robot_flange(r, q, flange);
-				pr->theta[sd] = hc_replay_end_angle(r, q);
-				pr->axis[sd] = flange[a];
+				if (k == 0)
+					memcpy(q0[sd], q, sizeof(q0[sd]));
+				hc_eval_input_reading(&rp->in, r, a, (int)k, sd, q, pr->u[sd]);
 			}
 		}
-		if (from_log && joints(get(ao, "q_first"), r, q0) < 0)
+		if (from_log && !q_first[a])
 			return hc_error_set(err, -EINVAL, "axis %s: no joint angles", an);
+		if (from_log) {
+			/* the message keeps the first reading's joints: the second's is the
+			 * end link turned by what the angles say (up to a full turn: the same
+			 * pose) */
+			memcpy(q0[0], qf[a], sizeof(q0[0]));
+			memcpy(q0[1], qf[a], sizeof(q0[1]));
+			q0[1][r->n_joints - 1] +=
+			    hand * (ax->pair[0].theta[1] - ax->pair[0].theta[0]);
+		}
 		ax->n_pairs = (int)np;
 		rp->n_pairs[a] = (int)np;
-		{
-			double Ja[3 * HC_MAX_JOINTS], Jh[3 * HC_MAX_JOINTS],
-			    av[3] = {a == 0, a == 1, 0};
-			hc_robot_jacobian(r, q0, Ja);
-			head_jacobian(r, q0, Jh);
-			hc_eval_station_fill(&ax->station, r, Ja, Jh, av, cfg->cycle.sensor_sigma);
-		}
+		have_app = joints(get(ao, "q_station"), r, qs) == 0 &&
+			   joints(get(ao, "q_approach"), r, qa) == 0;
+		if (!have_app && r->kind != HC_KIN_SCARA && emode == HC_EVAL_REAPPROACH)
+			note(rp,
+			     "axis %s: the result does not record the station and approach poses: "
+			     "every joint moves between the readings in the prediction",
+			     an);
+		hc_eval_input_station(&rp->in, r, a, q0[0], q0[1], have_app ? qs : NULL,
+				      have_app ? qa : NULL, cfg->cycle.sensor_sigma);
 	}
 	for (i = 0; i < 2; i++)
 		if (rp->scale_ratio[i] == 0)
 			rp->scale_ratio[i] = 1.0;
-	return hc_eval_run(&rp->in, &rp->res, err);
+	rc = hc_eval_run(&rp->in, &rp->res, err);
+	if (rc < 0)
+		return rc;
+	hc_eval_result_unmirror(&rp->res, hand);
+	return 0;
 }
 
 /* ---- the quantities: where each is stored, and its value in a hc_eval_result ---- */

@@ -14,6 +14,7 @@
 #include <headcal/hc_config.h>
 #include <headcal/hc_kin.h>
 #include "hc_cli.h"
+#include "hc_eval_input.h"
 #include "hc_replay.h"
 #include <lcmtypes/headcal_result_t.h>
 
@@ -72,7 +73,7 @@ static struct json_object *record(double q_out[2][2][2][HC_MAX_JOINTS])
 				q[2] = q23[a][1] * DEG - (s ? 2e-8 : 0);
 				q[3] = -(q23[a][0] + q23[a][1]) * DEG + (s ? M_PI + 0.002 : 0);
 				hc_robot_flange(&cfg.robot, q, f);
-				th = hc_replay_end_angle(&cfg.robot, q);
+				th = hc_eval_end_angle(&cfg.robot, q);
 				u = f[a] +
 				    (a ? T[0] * sin(th) + T[1] * cos(th)
 				       : T[0] * cos(th) - T[1] * sin(th)) -
@@ -225,8 +226,8 @@ START_TEST(lcm_log)
 			s2[a][k] = json_object_get_double(json_object_object_get(p, "u2_m"));
 			r1[a][k] = llround((s1[a][k] + 0.006) / 1e-7);
 			r2[a][k] = llround((s2[a][k] + 0.006) / 1e-7);
-			th1[a][k] = hc_replay_end_angle(&cfg.robot, q[a][k][0]);
-			th2[a][k] = hc_replay_end_angle(&cfg.robot, q[a][k][1]);
+			th1[a][k] = hc_eval_end_angle(&cfg.robot, q[a][k][0]);
+			th2[a][k] = hc_eval_end_angle(&cfg.robot, q[a][k][1]);
 		}
 		axes[a].s1 = s1[a], axes[a].s2 = s2[a], axes[a].raw1 = r1[a], axes[a].raw2 = r2[a];
 		axes[a].theta1 = th1[a], axes[a].theta2 = th2[a];

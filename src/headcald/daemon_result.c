@@ -1,6 +1,7 @@
 /* headcald: planning the stations, and turning the cycle's record into the result (the
  * evaluation, the JSON document that is stored, the LCM messages). */
 #include "daemon_private.h"
+#include "hc_eval_input.h"
 #include <headcal/hc_kin.h>
 
 #include <errno.h>
@@ -10,36 +11,15 @@
 
 #define DEG (M_PI / 180.0)
 
+/* the solve's input builder's definitions (src/hc_eval_input.h), for the daemon's callers */
 double hcd_end_angle(const struct hc_robot *r, const double *q)
 {
-	double T[16];
-
-	if (r->kind == HC_KIN_SCARA)
-		return q[HC_Q2] + q[HC_Q3] + q[HC_Q4];
-	hc_dh_fk(r, q, T);
-	return atan2(T[1], T[0]);
+	return hc_eval_end_angle(r, q);
 }
 
-/* +1 when the end link's own axis points up at q (its frame turns counter-clockwise seen
- * from above: a SCARA's always does), -1 when it points down (a six-axis arm's flange facing
- * the table). Pointing down, the head's offset in the base plane is R(theta) (tx, -ty): the
- * evaluation (src/hc_eval.h: R(theta) t) then solves for (tx, -ty). */
 int hcd_end_handedness(const struct hc_robot *r, const double *q)
 {
-	double T[16];
-
-	if (r->kind == HC_KIN_SCARA)
-		return 1;
-	hc_dh_fk(r, q, T);
-	return T[10] < 0 ? -1 : 1;
-}
-
-static void head_jacobian(const struct hc_robot *r, const double *q, double *J)
-{
-	if (r->kind == HC_KIN_SCARA)
-		hc_scara_jacobian(r, q, r->tool, J);
-	else
-		hc_dh_jacobian(r, q, r->tool, J);
+	return hc_eval_end_handedness(r, q);
 }
 
 /* The pose after the turn: the end joint half a turn on, within its limits. */
@@ -254,73 +234,32 @@ int hcd_compute(struct hcd *d, struct hc_error *err)
 	static struct hc_eval_input in; /* 10 kB: one, reused (event-loop thread only) */
 	struct hc_eval_result *res = &d->eval;
 	struct json_object *o, *axes, *off;
+	const double *q_first[2];
 	int a, k, s, rc, hand;
 
-	memset(&in, 0, sizeof(in));
-	in.mode = rec->mode;
-	for (a = 0, hand = 0; a < 2; a++) {
-		int h;
-		if (rec->n_pairs[a] <= 0)
-			continue;
-		h = hcd_end_handedness(r, rec->reading[a][0][0].q);
-		if (hand && h != hand)
-			return hc_error_set(err, -EDOM,
-					    "the end link's axis points up at one station and down "
-					    "at the other: the head offset has no common frame");
-		hand = h;
-	}
-	if (!hand)
-		hand = 1;
-	in.tool_prior[0] = r->tool[0];
-	in.tool_prior[1] = hand * r->tool[1];
+	for (a = 0; a < 2; a++)
+		q_first[a] = rec->n_pairs[a] > 0 ? rec->reading[a][0][0].q : NULL;
+	rc = hc_eval_input_begin(&in, r, rec->mode, q_first, &hand, err);
+	if (rc < 0)
+		return rc;
 	for (a = 0; a < 2; a++) {
 		struct hc_eval_axis_input *ax = &in.axis[a];
-		double Ja[3 * HC_MAX_JOINTS], Jh[3 * HC_MAX_JOINTS], av[3] = {a == 0, a == 1, 0};
 
 		ax->n_pairs = rec->n_pairs[a];
 		for (k = 0; k < ax->n_pairs; k++)
-			for (s = 0; s < 2; s++) {
-				const struct hc_cycle_reading *rd = &rec->reading[a][k][s];
-				double p[3];
-				hc_robot_flange(r, rd->q, p);
-				ax->pair[k].u[s] = rd->value;
-				ax->pair[k].theta[s] = hcd_end_angle(r, rd->q);
-				ax->pair[k].axis[s] = p[a];
-			}
-		if (ax->n_pairs > 0 && r->kind == HC_KIN_SCARA) {
-			const double *q0 = rec->reading[a][0][0].q;
-			hc_robot_jacobian(r, q0, Ja);
-			head_jacobian(r, q0, Jh);
-			hc_eval_station_fill(&ax->station, r, Ja, Jh, av,
-					     d->cfg.cycle.sensor_sigma);
-		} else if (ax->n_pairs > 0) {
-			/* a chain: the head's Jacobian before and after the turn, since the part of
-			 * the offset along the end-link axis (the tool's z) does not turn while
-			 * the joints that tilt that axis move it */
-			double Jh1[3 * HC_MAX_JOINTS];
-			head_jacobian(r, rec->reading[a][0][0].q, Jh);
-			head_jacobian(r, rec->reading[a][0][1].q, Jh1);
-			hc_eval_station_fill_turn(&ax->station, r, Jh, Jh1, av,
-						  d->cfg.cycle.sensor_sigma);
-			/* a joint the approach does not move (a wrist that keeps its roll
-			 * while the arm backs off along the axis) keeps its error through the
-			 * reapproaches: the controller is sent the same value (the simulated
-			 * cell redraws a joint's error only when its target changes) */
-			for (int j = 0; j < r->n_joints - 1; j++)
-				if (fabs(rec->plan[a].q_approach[j] -
-					 rec->plan[a].q_station[0][j]) <= 1e-12)
-					ax->station.held_mask |= 1u << j;
-		}
+			for (s = 0; s < 2; s++)
+				hc_eval_input_reading(&in, r, a, k, s, rec->reading[a][k][s].q,
+						      rec->reading[a][k][s].value);
+		if (ax->n_pairs > 0)
+			hc_eval_input_station(&in, r, a, rec->reading[a][0][0].q,
+					      rec->reading[a][0][1].q, rec->plan[a].q_station[0],
+					      rec->plan[a].q_approach, d->cfg.cycle.sensor_sigma);
 	}
 	hc_error_clear(err);
 	rc = hc_eval_run(&in, res, err);
 	if (rc < 0)
 		return rc;
-	if (hand < 0) { /* back from (tx, -ty) to the end-link frame's (tx, ty) */
-		res->t[1] = -res->t[1];
-		res->ty.mean = -res->ty.mean;
-		res->predicted.t_cov[1] = -res->predicted.t_cov[1];
-	}
+	hc_eval_result_unmirror(res, hand);
 
 	json_object_put(d->result);
 	d->result = o = json_object_new_object();
@@ -415,6 +354,8 @@ int hcd_compute(struct hcd *d, struct hc_error *err)
 		json_object_object_add(ao, "planned_error_m",
 				       json_object_new_double(rec->plan[a].predicted_error));
 		json_object_object_add(ao, "q_station", jq(r, rec->plan[a].q_station[0]));
+		/* the approach pose: headcal replay rebuilds held_mask from it */
+		json_object_object_add(ao, "q_approach", jq(r, rec->plan[a].q_approach));
 		json_object_object_add(ao, "end_angle_rad", jd(x->theta));
 		json_object_object_add(ao, "axis_nominal_m", jd(x->axis_nominal));
 		json_object_object_add(ao, "half_difference_m", jd(x->half_diff.mean));
