@@ -4,6 +4,7 @@
 #include <headcal/hc_accuracy.h>
 #include <headcal/hc_eval.h>
 #include <headcal/hc_kin.h>
+#include "hc_eval_input.h"
 #include "hc_rng.h"
 
 #include <errno.h>
@@ -245,11 +246,13 @@ static void reading(struct rng *g, const struct hc_robot *r, const struct hc_acc
 
 /* One rotation measurement on axis a at commanded pose qc. */
 static void measure_axis(struct rng *g, const struct hc_robot *r, const struct hc_accuracy_cfg *m,
-			 enum hc_acc_mode mode, int a, const double qc[NJ], const double off[NJ],
-			 struct hc_eval_pair *p, double *axis_nominal, double *sensor_zero)
+			 enum hc_acc_mode mode, int a, const double qc[NJ], unsigned held,
+			 const double off[NJ], struct hc_eval_pair *p, double *axis_nominal,
+			 double *sensor_zero)
 {
 	double qc2[NJ], e1[NJ], e2[NJ], xy[3];
 	const int n = last_joint(r);
+	int j;
 
 	axis_of(r, qc, xy);
 	*axis_nominal = xy[a];
@@ -265,9 +268,46 @@ static void measure_axis(struct rng *g, const struct hc_robot *r, const struct h
 		memcpy(e2, e1, sizeof(e2));
 		e2[n] = joint_sigma(r, m, n) * rng_gauss(g);
 	} else {
+		/* every joint the approach moves has a new error; one it does not (held, the
+		 * daemon's held_mask) keeps its own, as the simulated cell keeps it */
 		draw_move(g, r, m, e2);
+		for (j = 0; j < NJ; j++)
+			if ((held >> j) & 1u)
+				e2[j] = e1[j];
 	}
 	reading(g, r, m, a, qc2, e2, off, *sensor_zero, p, 1);
+}
+
+/* The joints the cycle's approach does not move at a chain's station on axis a (the daemon's
+ * held_mask, src/hc_eval_input.h): the approach pose as headcald finds it, the station's branch
+ * continued along the axis by the [cycle] approach_mm default (10 mm) towards the base, or away
+ * from it when that cannot be reached; which joints stay put does not depend on the distance
+ * or the side (arm6: the wrist roll, either way). 0 for a SCARA (the daemon's rule), or when
+ * neither side is reachable. */
+#define ACC_APPROACH_M 0.010
+
+static unsigned approach_held(const struct hc_robot *r, const struct hc_station *st, int a)
+{
+	struct hc_planner_cfg pc;
+	struct hc_station ap;
+	double fl[3], sgn = st->s < 0 ? -1 : 1;
+	int k, adm = 0;
+
+	if (!is_chain(r))
+		return 0;
+	memset(&pc, 0, sizeof(pc));
+	hc_robot_flange(r, st->q, fl);
+	pc.height = fl[2];
+	for (k = 0; k < 2; k++) {
+		double s_app = st->s - (k ? -1 : 1) * sgn * ACC_APPROACH_M;
+		if (hc_chain_station(r, &pc, (enum hc_axis)a, s_app, st->q, &ap, &adm, NULL, 0) ==
+		    0) {
+			/* the end link keeps the station's angle while approaching */
+			ap.q[r->n_joints - 1] = st->q[r->n_joints - 1];
+			return hc_eval_held_mask(r, st->q, ap.q);
+		}
+	}
+	return 0;
 }
 
 /* --- Stations --- */
@@ -864,10 +904,10 @@ static void stat_of(const float *v, int n, double *scratch, struct hc_acc_stat *
 /* --- The run --- */
 
 static int rotation_trial(const struct hc_robot *r, const struct hc_accuracy_cfg *m,
-			  const struct hc_acc_stations *st, uint64_t seed, int trial, int row,
-			  const double off[NJ], struct hc_eval_input *in,
-			  struct hc_eval_result *res, struct samples *smp, int n,
-			  struct hc_error *err)
+			  const struct hc_acc_stations *st, const unsigned (*held)[2],
+			  uint64_t seed, int trial, int row, const double off[NJ],
+			  struct hc_eval_input *in, struct hc_eval_result *res, struct samples *smp,
+			  int n, struct hc_error *err)
 {
 	const int k = row / HC_ACC_N_MODES, mode = row % HC_ACC_N_MODES;
 	double nominal[2], zero[2];
@@ -883,7 +923,7 @@ static int rotation_trial(const struct hc_robot *r, const struct hc_accuracy_cfg
 	in->tool_prior[1] = hand * r->tool[1];
 	for (a = 0; a < 2; a++) {
 		in->axis[a].n_pairs = 1;
-		measure_axis(&g, r, m, (enum hc_acc_mode)mode, a, st->st[k][a].q, off,
+		measure_axis(&g, r, m, (enum hc_acc_mode)mode, a, st->st[k][a].q, held[k][a], off,
 			     &in->axis[a].pair[0], &nominal[a], &zero[a]);
 	}
 	rc = hc_eval_run(in, res, err);
@@ -967,7 +1007,8 @@ static void four_point_trial(const struct hc_robot *r, const struct hc_accuracy_
  * replaced by the per-move sigmas, a reading's noise with its rounding (step^2 / 12), the
  * encoders' quantisation (lsb^2 / 12 per revolute joint and reading). */
 static void predict(const struct hc_robot *r, const struct hc_accuracy_cfg *m,
-		    const struct hc_acc_stations *st, struct hc_acc_row *o)
+		    const struct hc_acc_stations *st, const unsigned (*held)[2],
+		    struct hc_acc_row *o)
 {
 	static const double zero[3] = {0, 0, 0};
 	const double sigma_u = sqrt(m->sensor_noise * m->sensor_noise +
@@ -1018,6 +1059,7 @@ static void predict(const struct hc_robot *r, const struct hc_accuracy_cfg *m,
 		offset[0] = h[0] - f[0];
 		offset[1] = h[1] - f[1];
 		hc_eval_station_encoders(&es[a], Ja, dtheta, offset, dir, s_enc);
+		es[a].held_mask = held[o->station][a];
 	}
 	hc_eval_predict(o->mode == HC_ACC_HOLD ? HC_EVAL_HOLD : HC_EVAL_REAPPROACH, es, n_pairs,
 			theta, &pr);
@@ -1042,6 +1084,7 @@ int hc_accuracy_simulate(const struct hc_robot *r, const struct hc_accuracy_cfg 
 	const size_t per_row = 8 * n; /* head n, axis 2n, hd 2n, t 2n, point n */
 	int elbow, i, row, a, rc = 0;
 	const int step = trials >= 100 ? trials / 100 : 1;
+	unsigned held[HC_ACC_N_STATIONS][2];
 
 	memset(out, 0, sizeof(*out));
 	if (trials < 1 || trials > HC_ACC_MAX_TRIALS)
@@ -1065,6 +1108,9 @@ int hc_accuracy_simulate(const struct hc_robot *r, const struct hc_accuracy_cfg 
 	}
 	in->tool_prior[0] = r->tool[0];
 	in->tool_prior[1] = r->tool[1];
+	for (i = 0; i < HC_ACC_N_STATIONS; i++)
+		for (a = 0; a < 2; a++)
+			held[i][a] = approach_held(r, &st->st[i][a], a);
 	for (row = 0; row < HC_ACC_MAX_ROWS; row++) {
 		float *b = buf + per_row * (size_t)row;
 		smp[row].head = b;
@@ -1084,8 +1130,8 @@ int hc_accuracy_simulate(const struct hc_robot *r, const struct hc_accuracy_cfg 
 			if (modelled(r, a) && r->joint[a].type == HC_JOINT_REVOLUTE)
 				off[a] = m->offset_sigma * rng_gauss(&g);
 		for (row = 0; row < HC_ACC_N_ROTATION_ROWS && rc == 0; row++)
-			rc = rotation_trial(r, m, st, seed, i, row, off, in, res, &smp[row], trials,
-					    err);
+			rc = rotation_trial(r, m, st, (const unsigned(*)[2])held, seed, i, row, off,
+					    in, res, &smp[row], trials, err);
 		if (rc < 0)
 			goto out;
 		four_point_trial(r, m, st, elbow, seed, i, off, &smp[HC_ACC_FOUR_POINT_ROW],
@@ -1127,7 +1173,7 @@ int hc_accuracy_simulate(const struct hc_robot *r, const struct hc_accuracy_cfg 
 			stat_of(s->hd + (size_t)a * n, trials, scratch, &o->half_diff[a]);
 			stat_of(s->t + (size_t)a * n, trials, scratch, &o->t[a]);
 		}
-		predict(r, m, st, o);
+		predict(r, m, st, (const unsigned(*)[2])held, o);
 	}
 out:
 	free(buf);

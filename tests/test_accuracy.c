@@ -13,6 +13,7 @@
 #include <headcal/hc_accuracy.h>
 #include <headcal/hc_eval.h>
 #include "hc_cli.h"
+#include "hc_eval_input.h"
 #include <headcal/hc_ini.h>
 #include <headcal/hc_kin.h>
 #include <headcal/hc_plan.h>
@@ -467,6 +468,103 @@ END_TEST
 /* The patent's point on a six-joint arm (default model, the [joint] errors): the axis position
  * is better at the optimum than at the worst point, the 4-point method worse than the rotation
  * at the optimum. */
+/* A six-joint arm in reapproach mode: the wrist roll the approach does not move keeps its
+ * error through the reapproaches. The predictor's reapproach rows are the daemon's own
+ * prediction (hcd_compute's builder, hc_eval_input_station, on the approach pose as headcald
+ * finds it for examples/arm6-cell.conf's approach_mm = -15: the station's branch continued
+ * along the axis), as its hold rows are; the held joint changes that prediction (the test can
+ * fail), and the Monte Carlo, which keeps the held joint's error, agrees with it. */
+START_TEST(chain_reapproach_is_the_daemons)
+{
+	const double approach_m = -0.015, noise = 0.2 * UM;
+	struct setup s;
+	struct hc_acc_stations st;
+	struct hc_accuracy_result *res;
+	struct hc_error err;
+	int k, a, mode, changed = 0;
+
+	load_example("arm6.conf", &s);
+	no_errors(&s.m);
+	s.m.sensor_noise = noise;
+	s.m.move_chain_set = 0; /* every joint's [joint N] error, as the daemon reads it */
+	hc_error_clear(&err);
+	ck_assert_msg(hc_accuracy_stations(&s.r, &s.p, &s.m, &st, &err) == 0, "%s", err.msg);
+	res = run(&s, 10000, 11);
+	for (k = 0; k < HC_ACC_N_STATIONS; k++) {
+		static struct hc_eval_input in, fresh;
+		const double *qf[2] = {st.st[k][0].q, st.st[k][1].q};
+		double theta[2];
+		const int n_pairs[2] = {1, 1};
+		int hand;
+
+		ck_assert_int_eq(
+		    hc_eval_input_begin(&in, &s.r, HC_EVAL_REAPPROACH, qf, &hand, &err), 0);
+		ck_assert_int_eq(hand, -1); /* the flange faces down */
+		for (a = 0; a < 2; a++) {
+			const struct hc_station *o = &st.st[k][a];
+			double q1[HC_MAX_JOINTS], qa[HC_MAX_JOINTS];
+			struct hc_station ap;
+			int adm = 0, n = s.r.n_joints;
+
+			memcpy(q1, o->q, sizeof(q1));
+			q1[n - 1] = o->q_turned;
+			/* headcald's approach pose (hcd_approach_pose) */
+			ck_assert_int_eq(hc_chain_station(&s.r, &s.p, (enum hc_axis)a,
+							  o->s - (o->s < 0 ? -1 : 1) * approach_m,
+							  o->q, &ap, &adm, NULL, 0),
+					 0);
+			memcpy(qa, ap.q, sizeof(qa));
+			qa[n - 1] = o->q[n - 1];
+			hc_eval_input_station(&in, &s.r, a, o->q, q1, o->q, qa, noise);
+			ck_assert_msg(in.axis[a].station.held_mask == 1u << 3,
+				      "%s %c: held 0x%x, the wrist roll expected",
+				      hc_acc_station_name(k), "xy"[a],
+				      in.axis[a].station.held_mask);
+			theta[a] = hc_eval_end_angle(&s.r, o->q);
+		}
+		fresh = in;
+		fresh.axis[0].station.held_mask = fresh.axis[1].station.held_mask = 0;
+		for (mode = 0; mode < HC_ACC_N_MODES; mode++) {
+			const struct hc_acc_row *r = row(res, k, (enum hc_acc_mode)mode);
+			const enum hc_eval_mode em = mode ? HC_EVAL_REAPPROACH : HC_EVAL_HOLD;
+			struct hc_eval_station es[2] = {in.axis[0].station, in.axis[1].station};
+			struct hc_eval_station ef[2] = {fresh.axis[0].station,
+							fresh.axis[1].station};
+			struct hc_eval_prediction pd, pf;
+
+			hc_eval_predict(em, es, n_pairs, theta, &pd);
+			hc_eval_predict(em, ef, n_pairs, theta, &pf);
+			for (a = 0; a < 2; a++) {
+				ck_assert_msg(fabs(r->predicted_t[a] / pd.t[a] - 1) < 1e-6,
+					      "%s %s t%c: predictor %g um, daemon %g um",
+					      hc_acc_station_name(k), hc_acc_mode_name(mode),
+					      "xy"[a], r -> predicted_t[a] / UM, pd.t[a] / UM);
+				ck_assert_msg(fabs(r->predicted_axis[a] / pd.zero[a] - 1) < 1e-6,
+					      "%s %s zero %c: predictor %g um, daemon %g um",
+					      hc_acc_station_name(k), hc_acc_mode_name(mode),
+					      "xy"[a], r -> predicted_axis[a] / UM,
+					      pd.zero[a] / UM);
+				ck_assert_msg(fabs(r->t[a].sd / r->predicted_t[a] - 1) < 0.06,
+					      "%s %s t%c: MC %g um, predicted %g um",
+					      hc_acc_station_name(k), hc_acc_mode_name(mode),
+					      "xy"[a], r -> t[a].sd / UM, r->predicted_t[a] / UM);
+				ck_assert_msg(fabs(r->axis[a].sd / r->predicted_axis[a] - 1) < 0.06,
+					      "%s %s zero %c: MC %g um, predicted %g um",
+					      hc_acc_station_name(k), hc_acc_mode_name(mode),
+					      "xy"[a], r -> axis[a].sd / UM,
+					      r->predicted_axis[a] / UM);
+				if (mode == HC_ACC_REAPPROACH &&
+				    (fabs(pf.t[a] / pd.t[a] - 1) > 0.05 ||
+				     fabs(pf.zero[a] / pd.zero[a] - 1) > 0.05))
+					changed++;
+			}
+		}
+	}
+	ck_assert_msg(changed > 0, "the held wrist roll changes no reapproach prediction by 5 %%");
+	free(res);
+}
+END_TEST
+
 START_TEST(chain_optimum_beats_worst)
 {
 	struct setup s;
@@ -818,6 +916,7 @@ int main(void)
 	tcase_add_test(tc, agrees_with_the_daemons_prediction);
 	tcase_add_test(tc, station_fill_turn);
 	tcase_add_test(tc, chain_agrees_with_the_daemons_prediction);
+	tcase_add_test(tc, chain_reapproach_is_the_daemons);
 	tcase_add_test(tc, chain_exact_and_stations);
 	tcase_add_test(tc, chain_optimum_beats_worst);
 	tcase_add_test(tc, four_point_solve);
