@@ -111,29 +111,17 @@ static int last_joint(const struct hc_robot *r)
 	return is_chain(r) ? r->n_joints - 1 : HC_Q4;
 }
 
-/* The end-link angle as the daemon reads it from the encoders: SCARA q2 + q3 + q4; a chain,
- * the last frame's x axis against base x. */
+/* The end-link angle as the daemon reads it from the encoders (SCARA q2 + q3 + q4; a chain,
+ * the last frame's x axis against base x), and the sign of the end link's axis (+1 up, -1
+ * down: the evaluation then solves for (tx, -ty)): the daemon's own (src/hc_eval_input.h). */
 static double end_angle(const struct hc_robot *r, const double *q)
 {
-	double T[16];
-
-	if (!is_chain(r))
-		return q[HC_Q2] + q[HC_Q3] + q[HC_Q4];
-	hc_dh_fk(r, q, T);
-	return atan2(T[1], T[0]);
+	return hc_eval_end_angle(r, q);
 }
 
-/* +1 when the end link's axis points up at q (a SCARA's always does), -1 when down: then the
- * head's offset in the base plane is R(theta) (tx, -ty) and the evaluation, whose model is
- * R(theta) t, solves for (tx, -ty), as the daemon handles it. */
 static int handedness(const struct hc_robot *r, const double *q)
 {
-	double T[16];
-
-	if (!is_chain(r))
-		return 1;
-	hc_dh_fk(r, q, T);
-	return T[10] < 0 ? -1 : 1;
+	return hc_eval_end_handedness(r, q);
 }
 
 /* Head point in the base frame. */
