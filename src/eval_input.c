@@ -88,11 +88,10 @@ void hc_eval_input_reading(struct hc_eval_input *in, const struct hc_robot *r, i
 	p->axis[s] = f[a];
 }
 
-void hc_eval_input_station(struct hc_eval_input *in, const struct hc_robot *r, int a,
+void hc_eval_station_build(struct hc_eval_station *st, const struct hc_robot *r, int a,
 			   const double *q0, const double *q1, const double *q_station,
 			   const double *q_approach, double sigma_u)
 {
-	struct hc_eval_station *st = &in->axis[a].station;
 	double Ja[3 * HC_MAX_JOINTS], Jh[3 * HC_MAX_JOINTS], av[3] = {a == 0, a == 1, 0};
 
 	if (r->kind == HC_KIN_SCARA) {
@@ -110,6 +109,13 @@ void hc_eval_input_station(struct hc_eval_input *in, const struct hc_robot *r, i
 	/* a joint the approach does not move (a wrist that keeps its roll while the arm backs
 	 * off along the axis) keeps its error through the reapproaches */
 	st->held_mask = hc_eval_held_mask(r, q_station, q_approach);
+}
+
+void hc_eval_input_station(struct hc_eval_input *in, const struct hc_robot *r, int a,
+			   const double *q0, const double *q1, const double *q_station,
+			   const double *q_approach, double sigma_u)
+{
+	hc_eval_station_build(&in->axis[a].station, r, a, q0, q1, q_station, q_approach, sigma_u);
 }
 
 void hc_eval_result_unmirror(struct hc_eval_result *res, int hand)

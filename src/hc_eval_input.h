@@ -44,10 +44,16 @@ int hc_eval_input_begin(struct hc_eval_input *in, const struct hc_robot *r, enum
 void hc_eval_input_reading(struct hc_eval_input *in, const struct hc_robot *r, int a, int k, int s,
 			   const double *q, double u);
 
-/* The station of axis a for the prediction: q0 and q1 the first pair's joints before and after
- * the turn, q_station and q_approach the planned station and approach poses (q_approach NULL
- * when not known: every joint moves in reapproach mode), sigma_u one reading's noise. Any
- * thread. */
+/* A station's sensitivities on axis a for the prediction: q0 and q1 the joints before and after
+ * the turn (a reading's, or the planned ones), q_station and q_approach the planned station and
+ * approach poses (q_approach NULL when not known: every joint moves in reapproach mode),
+ * sigma_u one reading's noise. A SCARA: hc_eval_station_fill at q0; a chain:
+ * hc_eval_station_fill_turn and held_mask. Any thread. */
+void hc_eval_station_build(struct hc_eval_station *st, const struct hc_robot *r, int a,
+			   const double *q0, const double *q1, const double *q_station,
+			   const double *q_approach, double sigma_u);
+
+/* The same into in's axis a. Any thread. */
 void hc_eval_input_station(struct hc_eval_input *in, const struct hc_robot *r, int a,
 			   const double *q0, const double *q1, const double *q_station,
 			   const double *q_approach, double sigma_u);
