@@ -207,6 +207,8 @@ START_TEST(lcm_log)
 	msg.message = "";
 	msg.frame_note = "";
 	msg.requested_by = "";
+	msg.kind = "calibration";
+	msg.reference_id = "";
 	msg.num_axes = 2;
 	msg.axes = axes;
 	for (a = 0; a < 2; a++) {

@@ -88,6 +88,7 @@ static void publish_status(struct hcd *d, int64_t request_id, const char *messag
 	msg.num_counters = HCD_COUNTERS;
 	msg.counter_name = (char **)hcd_counter_names;
 	msg.counter = d->counters;
+	msg.drift = d->drift;
 	if (hc_lcmpub_publish(d->pub, d->ch_status, &hc_lcmpub_cycle_status, &msg) < 0)
 		hc_log_limited(&d->rl_pub, HC_LOG_WARNING, "status not published: LCM ring full");
 	d->last_status_pub = hc_clock_mono_ns();
@@ -392,6 +393,7 @@ static void do_store(struct hcd *d)
 		snprintf(ev.msg, sizeof(ev.msg), "result %s stored", d->result_id);
 		hc_log(HC_LOG_NOTICE, "result %s stored in %s", d->result_id,
 		       hc_store_dir(d->store));
+		hcd_history_stored(d);
 	} else {
 		snprintf(ev.msg, sizeof(ev.msg), "%.180s", err.msg);
 		hc_log(HC_LOG_ERR, "%.180s", err.msg);
@@ -410,8 +412,13 @@ static void execute(struct hcd *d, const struct hc_cycle_actions *out)
 
 		switch (a->type) {
 		case HC_ACT_REPLY: {
-			char msg[HCD_ANSWER_MAX];
-			hcd_answer(msg, sizeof(msg), a->u.reply.ok, a->msg);
+			char msg[HCD_ANSWER_MAX], what[HC_CYCLE_MSG_MAX];
+			if (a->u.reply.ok && d->verify.request_id == a->u.reply.request_id)
+				snprintf(what, sizeof(what), "check of calibration %s: %.180s",
+					 d->verify.ref.id, a->msg);
+			else
+				snprintf(what, sizeof(what), "%s", a->msg);
+			hcd_answer(msg, sizeof(msg), a->u.reply.ok, what);
 			hc_log(a->u.reply.ok ? HC_LOG_INFO : HC_LOG_NOTICE, "command %lld %s",
 			       (long long)a->u.reply.request_id, msg);
 			hcd_seen_answer(&d->seen, a->u.reply.request_id, msg);
@@ -444,6 +451,7 @@ static void execute(struct hcd *d, const struct hc_cycle_actions *out)
 		}
 		case HC_ACT_PLAN:
 			hcd_plan(d, a->u.plan.axes, &ev);
+			hcd_verify_plan(d, &ev);
 			hcd_publish_plan(d, hc_cycle_record(d->cycle)->request_id);
 			ev.now_ns = hc_clock_mono_ns();
 			queue_event(d, &ev);
@@ -1059,6 +1067,36 @@ static int open_can(struct hcd *d, struct hc_error *err)
 	return 0;
 }
 
+/* The largest message headcald publishes, flattened as the LCM ring copies it (hc_lcmpub.h),
+ * bounded from the config: a result of HC_EVAL_MAX_PAIRS pairs on both axes (a start may ask
+ * for that many) with every string at its longest, then a quarter more and rounded up to
+ * 4 KiB. With memory locked the ring is resident in full, lcm_ring_slots times this
+ * (docs/daemon.md, "Memory"): 64 KiB slots held 4 MiB for messages of a few kB. */
+static size_t lcm_slot_bytes(const struct hc_config *cfg)
+{
+	const size_t str = HC_NAME_MAX + 1, align = 16, nj = (size_t)cfg->robot.n_joints;
+	const size_t pairs = HC_EVAL_MAX_PAIRS;
+	size_t result, status, plan, big;
+
+	/* robot, id, message, requested_by, frame_note; per axis: sensor id, joint names (a
+	 * pointer and a copy each), q, then s1, s2, raw1, raw2, theta1, theta2 */
+	result = sizeof(headcal_result_t) + 4 * str + sizeof(HC_EVAL_FRAME_NOTE) +
+		 2 * (sizeof(headcal_result_axis_t) + HC_SENSOR_NAME_MAX + nj * (8 + 17 + 8) +
+		      6 * pairs * 8) +
+		 32 * align;
+	/* robot, state, message and the rest short; joints; the counters' names and values */
+	status = sizeof(headcal_cycle_status_t) + 6 * str + HC_CYCLE_MSG_MAX + nj * (8 + 17 + 8) +
+		 HCD_COUNTERS * (8 + str + 8) + 32 * align;
+	/* per axis: its note, joint names, q (the daemon sends no error curves) */
+	plan = sizeof(headcal_plan_t) + 2 * str +
+	       2 * (sizeof(headcal_plan_axis_t) + HC_CYCLE_MSG_MAX + nj * (8 + 17 + 8)) +
+	       32 * align;
+	big = result > status ? result : status;
+	big = big > plan ? big : plan;
+	big += big / 4;
+	return (big + 4095) / 4096 * 4096;
+}
+
 struct hcd *hcd_create(const struct hc_config *cfg, struct hc_error *err)
 {
 	struct hcd *d = calloc(1, sizeof(*d));
@@ -1103,6 +1141,7 @@ struct hcd *hcd_create(const struct hc_config *cfg, struct hc_error *err)
 	d->store = hc_store_open(cfg->daemon.state_dir, err);
 	if (!d->store)
 		goto fail;
+	hcd_history_open(d); /* and what headcal status shows from the start */
 
 	for (i = 0; i < 2; i++) {
 		int s;
@@ -1125,11 +1164,12 @@ struct hcd *hcd_create(const struct hc_config *cfg, struct hc_error *err)
 	hc_cycle_probes_unknown(d->cycle); /* a crash may have left one out */
 
 	{
-		/* threads others start for us (LCM's receive thread) get 1 MiB stacks, not 8:
-		 * with mlockall every byte of a stack is locked resident */
+		/* threads others start for us (LCM's receive thread: a select() and a recvmsg()
+		 * into buffers on the heap) get 256 KiB stacks, not 8 MiB: with mlockall every
+		 * byte of a stack is locked resident (docs/daemon.md, "Memory") */
 		pthread_attr_t attr;
 		if (pthread_getattr_default_np(&attr) == 0) {
-			pthread_attr_setstacksize(&attr, 1024 * 1024);
+			pthread_attr_setstacksize(&attr, 256 * 1024);
 			pthread_setattr_default_np(&attr);
 			pthread_attr_destroy(&attr);
 		}
@@ -1150,7 +1190,7 @@ struct hcd *hcd_create(const struct hc_config *cfg, struct hc_error *err)
 		goto fail;
 
 	hc_daemon_lcm_url(&cfg->daemon, d->url, sizeof(d->url));
-	d->pub = hc_lcmpub_create(d->url, cfg->daemon.ring_slots, err);
+	d->pub = hc_lcmpub_create_sized(d->url, cfg->daemon.ring_slots, lcm_slot_bytes(cfg), err);
 	if (!d->pub || hc_lcmpub_start(d->pub, err) < 0)
 		goto fail;
 	d->lcm = lcm_create(d->url);
