@@ -92,15 +92,10 @@ void hcd_plan(struct hcd *d, unsigned axes, struct hc_cycle_event *ev)
 			snprintf(cp->reason, sizeof(cp->reason), "%s", why);
 			continue;
 		}
-		{
-			/* the station's sensitivities, for the cycle's accuracy stop */
-			double Ja[3 * HC_MAX_JOINTS], Jh[3 * HC_MAX_JOINTS];
-			double av[3] = {a == 0, a == 1, 0};
-			hc_robot_jacobian(r, cp->q_station[0], Ja);
-			head_jacobian(r, cp->q_station[0], Jh);
-			hc_eval_station_fill(&cp->station, r, Ja, Jh, av,
-					     d->cfg.cycle.sensor_sigma);
-		}
+		/* the station's sensitivities, for the cycle's accuracy stop: as hcd_compute's
+		 * prediction builds them (a chain: the turn's Jacobians and held_mask) */
+		hc_eval_station_build(&cp->station, r, a, cp->q_station[0], cp->q_station[1],
+				      cp->q_station[0], cp->q_approach, d->cfg.cycle.sensor_sigma);
 	}
 }
 
