@@ -155,6 +155,92 @@ START_TEST(recovers_the_model)
 }
 END_TEST
 
+/* A six-joint arm whose flange faces down (examples/arm6-cell.conf, its optimum stations): the
+ * readings from the true head point (the chain's forward kinematics with the configured tool,
+ * z offset included), reapproach mode. The replay solves in the mirrored frame and turns it
+ * back: tx, ty are the tool's, not (tx, -ty); the wrist roll, which the recorded approach pose
+ * leaves where the station has it, is held (held_mask), and without the approach pose every
+ * joint moves and the note says so. */
+static struct json_object *chain_record(const struct hc_config *c, int with_approach)
+{
+	static const double qd[2][6] = {{85.0, -18.972, 135.562, 0.0, 63.410, -95.0},
+					{-5.0, -18.972, 135.562, 0.0, 63.410, -185.0}};
+	struct json_object *o = json_object_new_object(), *axes = json_object_new_array();
+	const struct hc_robot *r = &c->robot;
+	int a, k, s, j;
+
+	json_object_object_add(o, "robot", json_object_new_string(r->name));
+	json_object_object_add(o, "mode", json_object_new_string("reapproach"));
+	for (a = 0; a < 2; a++) {
+		struct json_object *ao = json_object_new_object(), *rd = json_object_new_array();
+		double qs[HC_MAX_JOINTS] = {0}, qa[HC_MAX_JOINTS];
+		for (j = 0; j < 6; j++)
+			qs[j] = qd[a][j] * DEG;
+		memcpy(qa, qs, sizeof(qa));
+		qa[0] += 0.01, qa[1] -= 0.02, qa[2] += 0.03, qa[4] -= 0.01; /* not the roll */
+		json_object_object_add(ao, "axis", json_object_new_string(a ? "y" : "x"));
+		json_object_object_add(ao, "sensor",
+				       json_object_new_string(a ? "gauge_y" : "gauge_x"));
+		json_object_object_add(ao, "q_station", jq(qs));
+		if (with_approach)
+			json_object_object_add(ao, "q_approach", jq(qa));
+		for (k = 0; k < 2; k++) {
+			struct json_object *p = json_object_new_object();
+			for (s = 0; s < 2; s++) {
+				double q[HC_MAX_JOINTS], T4[16], h[3];
+				char key[8];
+				memcpy(q, qs, sizeof(q));
+				q[1] += k * 2e-8 - s * 1e-8;
+				q[5] += s ? M_PI + 0.002 : 0;
+				hc_dh_fk(r, q, T4);
+				for (j = 0; j < 3; j++)
+					h[j] = T4[12 + j] + T4[j] * r->tool[0] +
+					       T4[4 + j] * r->tool[1] + T4[8 + j] * r->tool[2];
+				snprintf(key, sizeof(key), "u%d_m", s + 1);
+				json_object_object_add(p, key, json_object_new_double(h[a] - Z[a]));
+				snprintf(key, sizeof(key), "q%d", s + 1);
+				json_object_object_add(p, key, jq(q));
+			}
+			json_object_array_add(rd, p);
+		}
+		json_object_object_add(ao, "readings", rd);
+		json_object_array_add(axes, ao);
+	}
+	json_object_object_add(o, "axes", axes);
+	return o;
+}
+
+START_TEST(chain_flange_down)
+{
+	static struct hc_replay rp;
+	struct json_object *o;
+	struct hc_error err;
+	const char *src = getenv("HEADCAL_SOURCE_DIR");
+	int a, w;
+
+	snprintf(conf, sizeof(conf), "%s/examples/arm6-cell.conf", src ? src : "..");
+	hc_error_clear(&err);
+	ck_assert_msg(hc_config_load(conf, &cfg, &err) == 0, "%s", err.msg);
+	ck_assert_int_eq(cfg.robot.n_joints, 6);
+	for (w = 1; w >= 0; w--) {
+		o = chain_record(&cfg, w);
+		ck_assert_msg(hc_replay_run(o, &cfg, &rp, &err) == 0, "%s", err.msg);
+		/* the end-link frame's (tx, ty), not the mirrored (tx, -ty) */
+		ck_assert_msg(fabs(rp.res.t[0] - cfg.robot.tool[0]) < 1e-9, "tx %.12g",
+			      rp.res.t[0]);
+		ck_assert_msg(fabs(rp.res.t[1] - cfg.robot.tool[1]) < 1e-9, "ty %.12g",
+			      rp.res.t[1]);
+		for (a = 0; a < 2; a++) {
+			ck_assert_uint_eq(rp.in.axis[a].station.held_mask, w ? 1u << 3 : 0u);
+			ck_assert(isfinite(rp.res.predicted.t[a]));
+		}
+		ck_assert(w ? strstr(rp.note, "approach") == NULL
+			    : strstr(rp.note, "approach poses") != NULL);
+		json_object_put(o);
+	}
+}
+END_TEST
+
 START_TEST(refuses_what_is_missing)
 {
 	static struct hc_replay rp;
@@ -290,6 +376,7 @@ int main(void)
 	tcase_add_test(tc, recovers_the_model);
 	tcase_add_test(tc, refuses_what_is_missing);
 	tcase_add_test(tc, lcm_log);
+	tcase_add_test(tc, chain_flange_down);
 	suite_add_tcase(s, tc);
 	sr = srunner_create(s);
 	srunner_run_all(sr, CK_ENV);
