@@ -44,6 +44,17 @@ static struct json_object *jq(const double *q)
 	return o;
 }
 
+/* Reading s of a pair: its value and its joints. */
+static void add_reading(struct json_object *p, int s, double u, const double *q)
+{
+	char key[8];
+
+	snprintf(key, sizeof(key), "u%d_m", s + 1);
+	json_object_object_add(p, key, json_object_new_double(u));
+	snprintf(key, sizeof(key), "q%d", s + 1);
+	json_object_object_add(p, key, jq(q));
+}
+
 /* Readings from the model u = A + (R(theta) t)_a - z_a, two pairs per axis, each turn a little
  * off pi and the arm a little off between the two readings. */
 static struct json_object *record(double q_out[2][2][2][HC_MAX_JOINTS])
@@ -67,7 +78,6 @@ static struct json_object *record(double q_out[2][2][2][HC_MAX_JOINTS])
 			struct json_object *p = json_object_new_object();
 			for (s = 0; s < 2; s++) {
 				double *q = q_out[a][k][s], f[3], th, u;
-				char key[8];
 				memset(q, 0, sizeof(double) * HC_MAX_JOINTS);
 				q[1] = q23[a][0] * DEG + (s ? 3e-8 : 0) + k * 1e-8;
 				q[2] = q23[a][1] * DEG - (s ? 2e-8 : 0);
@@ -78,10 +88,7 @@ static struct json_object *record(double q_out[2][2][2][HC_MAX_JOINTS])
 				    (a ? T[0] * sin(th) + T[1] * cos(th)
 				       : T[0] * cos(th) - T[1] * sin(th)) -
 				    Z[a];
-				snprintf(key, sizeof(key), "u%d_m", s + 1);
-				json_object_object_add(p, key, json_object_new_double(u));
-				snprintf(key, sizeof(key), "q%d", s + 1);
-				json_object_object_add(p, key, jq(q));
+				add_reading(p, s, u, q);
 			}
 			json_object_array_add(rd, p);
 		}
@@ -188,7 +195,6 @@ static struct json_object *chain_record(const struct hc_config *c, int with_appr
 			struct json_object *p = json_object_new_object();
 			for (s = 0; s < 2; s++) {
 				double q[HC_MAX_JOINTS], T4[16], h[3];
-				char key[8];
 				memcpy(q, qs, sizeof(q));
 				q[1] += k * 2e-8 - s * 1e-8;
 				q[5] += s ? M_PI + 0.002 : 0;
@@ -196,10 +202,7 @@ static struct json_object *chain_record(const struct hc_config *c, int with_appr
 				for (j = 0; j < 3; j++)
 					h[j] = T4[12 + j] + T4[j] * r->tool[0] +
 					       T4[4 + j] * r->tool[1] + T4[8 + j] * r->tool[2];
-				snprintf(key, sizeof(key), "u%d_m", s + 1);
-				json_object_object_add(p, key, json_object_new_double(h[a] - Z[a]));
-				snprintf(key, sizeof(key), "q%d", s + 1);
-				json_object_object_add(p, key, jq(q));
+				add_reading(p, s, h[a] - Z[a], q);
 			}
 			json_object_array_add(rd, p);
 		}
