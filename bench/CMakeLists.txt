@@ -38,3 +38,11 @@ if(PINOCCHIO_INCLUDE_DIR AND PINOCCHIO_LIBRARY)
 else()
   message(STATUS "bench_jacobian: Pinocchio not found, not built (optional)")
 endif()
+# bench_scale: N simulated cells, each headcald + headcal sim in its own network namespace,
+# calibrating at once against a lone one (bench/scale.md).
+add_executable(bench_scale bench_scale.c)
+target_link_libraries(bench_scale PRIVATE headcal_sim)
+set_target_properties(bench_scale PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
+target_compile_definitions(bench_scale PRIVATE HEADCAL_BENCH_HEADCAL="$<TARGET_FILE:headcal>"
+                                               HEADCAL_BENCH_HEADCALD="$<TARGET_FILE:headcald>")
+add_dependencies(bench_scale headcal headcald)
