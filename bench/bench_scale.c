@@ -16,10 +16,12 @@
  *
  * Each cell runs in a child process of its own, which makes its namespace with
  * hc_sim_private_net and drives its session; the parent only measures, from /proc. */
+#define _GNU_SOURCE /* nftw */
 #include <headcal/hc_config.h>
 #include "hc_sim_session.h"
 
 #include <errno.h>
+#include <ftw.h>
 #include <json-c/json.h>
 #include <math.h>
 #include <signal.h>
@@ -174,6 +176,14 @@ static void say(int fd, const char *fmt, ...)
 		_exit(2);
 }
 
+static int remove_one(const char *path, const struct stat *st, int flag, struct FTW *ftw)
+{
+	(void)st;
+	(void)flag;
+	(void)ftw;
+	return remove(path) < 0 ? -1 : 0;
+}
+
 /* The child: its own namespace and session, then calibrations on request until 'q' or EOF. */
 static int cell_main(int index, const char *config, int cmd, int res)
 {
@@ -181,6 +191,7 @@ static int cell_main(int index, const char *config, int cmd, int res)
 	struct hc_error err = {0};
 	struct hc_session_opts o = {0};
 	struct hc_session *s;
+	int failed = 0;
 	char c;
 
 	if (hc_sim_private_net(&err) < 0 || !mkdtemp(work)) {
@@ -208,7 +219,8 @@ static int cell_main(int index, const char *config, int cmd, int res)
 		r = hc_session_calibrate(s, &run, &err);
 		wall = now_s() - t0;
 		if (!r) {
-			say(res, "E cell %d: %s\n", index, err.msg);
+			say(res, "E cell %d: %s (logs kept in %s)\n", index, err.msg, work);
+			failed = 1;
 			continue;
 		}
 		if (json_object_object_get_ex(r, "duration_s", &v))
@@ -223,6 +235,8 @@ static int cell_main(int index, const char *config, int cmd, int res)
 		say(res, "C %.4f %.4f %d\n", duration, wall, readings);
 	}
 	hc_session_stop(s);
+	if (!failed) /* its work directory goes with it; a failed cell's logs stay */
+		nftw(work, remove_one, 16, FTW_DEPTH | FTW_PHYS);
 	return 0;
 }
 
