@@ -4,6 +4,10 @@
  * against a lone cell's measured in the same run, and each idle daemon's CPU and memory.
  *
  *   build/bench_scale [--cells N] [--idle S] [--config FILE] [--limit R]
+ *                     [--set SECTION.KEY=VALUE]...
+ *
+ * --set overrides a key of every cell's config (e.g. can.rt_priority=0: the acquisition
+ * thread at SCHED_OTHER, as an unprivileged user gets it).
  *
  * Phases: cell 1 alone calibrates (the lone reference, before); the other cells start and all
  * idle for S seconds (each daemon's utime + stime from /proc over the window, as % of one
@@ -34,6 +38,30 @@
 #include <unistd.h>
 
 #define MAX_CELLS 32
+#define MAX_SETS  16
+
+/* the --set overrides, given to every cell's session */
+static struct hc_cfg_override sets[MAX_SETS];
+static char set_text[MAX_SETS][256];
+static int n_sets;
+
+/* Split "SECTION.KEY=VALUE" into sets[]. 0, or -1 when malformed or too many. */
+static int add_set(const char *arg)
+{
+	char *t, *dot, *eq;
+
+	if (n_sets == MAX_SETS || strlen(arg) >= sizeof(set_text[0]))
+		return -1;
+	t = set_text[n_sets];
+	snprintf(t, sizeof(set_text[0]), "%s", arg);
+	dot = strchr(t, '.');
+	eq = strchr(t, '=');
+	if (!dot || !eq || dot > eq || dot == t || eq == dot + 1)
+		return -1;
+	*dot = *eq = '\0';
+	sets[n_sets++] = (struct hc_cfg_override){t, dot + 1, eq + 1};
+	return 0;
+}
 
 struct cell {
 	pid_t child;   /* the process that runs the session */
@@ -201,6 +229,8 @@ static int cell_main(int index, const char *config, int cmd, int res)
 	o.config = config;
 	o.workdir = work;
 	o.stop_fd = -1;
+	o.overrides = sets;
+	o.n_overrides = n_sets;
 	o.headcal = HEADCAL_BENCH_HEADCAL; /* this build's programs (bench/CMakeLists.txt) */
 	o.headcald = HEADCAL_BENCH_HEADCALD;
 	o.ready_timeout_ms = 120000; /* N cells start on two cores */
@@ -349,6 +379,8 @@ int main(int argc, char **argv)
 			config = argv[++i];
 		else if (!strcmp(argv[i], "--limit") && i + 1 < argc)
 			limit = atof(argv[++i]);
+		else if (!strcmp(argv[i], "--set") && i + 1 < argc && add_set(argv[i + 1]) == 0)
+			i++;
 		else
 			n = 0;
 	}
@@ -356,6 +388,7 @@ int main(int argc, char **argv)
 		fprintf(stderr,
 			"usage: %s [--cells N (1..%d, 8)] [--idle S (30)] [--config FILE "
 			"(examples/cell.conf)] [--limit R (1.10)]\n"
+			"       [--set SECTION.KEY=VALUE]... (every cell's config)\n"
 			"exit status 0: every concurrent calibration within R x a lone one's, "
 			"1: not, 2: usage or a cell failed\n",
 			argv[0], MAX_CELLS);
@@ -369,6 +402,8 @@ int main(int argc, char **argv)
 	loadavg(la, sizeof(la));
 	printf("config %s, %d cells, idle window %d s, %ld CPUs, load average %s\n", config, n,
 	       idle, sysconf(_SC_NPROCESSORS_ONLN), la);
+	for (i = 0; i < n_sets; i++)
+		printf("set [%s] %s = %s\n", sets[i].section, sets[i].key, sets[i].value);
 
 	/* 1. the lone reference, before */
 	if (cell_start(&cells[0], 1, config) < 0 || cell_ready(&cells[0], 1) < 0)
