@@ -4,10 +4,11 @@
  * against a lone cell's measured in the same run, and each idle daemon's CPU and memory.
  *
  *   build/bench_scale [--cells N] [--idle S] [--config FILE] [--limit R]
- *                     [--set SECTION.KEY=VALUE]...
+ *                     [--set SECTION.KEY=VALUE]... [--states]
  *
  * --set overrides a key of every cell's config (e.g. can.rt_priority=0: the acquisition
- * thread at SCHED_OTHER, as an unprivileged user gets it).
+ * thread at SCHED_OTHER, as an unprivileged user gets it). --states adds, per calibration,
+ * where the daemon's clock says its time went (the result's time_s, seconds per cycle state).
  *
  * Phases: cell 1 alone calibrates (the lone reference, before); the other cells start and all
  * idle for S seconds (each daemon's utime + stime from /proc over the window, as % of one
@@ -82,6 +83,7 @@ struct calib {
 	double wall;	 /* start to result, from the outside */
 	double cpu_d, cpu_s;
 	int readings;
+	char states[1024]; /* the result's time_s, as JSON */
 };
 
 static double now_s(void)
@@ -191,7 +193,7 @@ static int read_line(int fd, char *buf, size_t len)
 static void say(int fd, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
 static void say(int fd, const char *fmt, ...)
 {
-	char buf[512];
+	char buf[2048];
 	va_list ap;
 	int n;
 
@@ -243,7 +245,8 @@ static int cell_main(int index, const char *config, int cmd, int res)
 	while (read(cmd, &c, 1) == 1 && c == 'c') {
 		struct hc_session_run run = {.mode = -1};
 		double t0 = now_s(), wall, duration = NAN;
-		json_object *r, *v, *axes;
+		json_object *r, *v, *axes, *tm;
+		const char *states = "{}";
 		int readings = 0, k;
 
 		r = hc_session_calibrate(s, &run, &err);
@@ -261,8 +264,10 @@ static int cell_main(int index, const char *config, int cmd, int res)
 				if (json_object_object_get_ex(a, "readings", &rd))
 					readings += 2 * (int)json_object_array_length(rd);
 			}
+		if (json_object_object_get_ex(r, "time_s", &tm))
+			states = json_object_to_json_string_ext(tm, JSON_C_TO_STRING_PLAIN);
+		say(res, "C %.4f %.4f %d %s\n", duration, wall, readings, states);
 		json_object_put(r);
-		say(res, "C %.4f %.4f %d\n", duration, wall, readings);
 	}
 	hc_session_stop(s);
 	if (!failed) /* its work directory goes with it; a failed cell's logs stay */
@@ -326,10 +331,27 @@ static void cell_stop(struct cell *c)
 	c->child = 0;
 }
 
+/* One line of where the daemon's clock says the calibration's time went (its time_s). */
+static void print_states(const char *who, const struct calib *c)
+{
+	json_object *tm = json_tokener_parse(c->states);
+
+	printf("  %s time_s:", who);
+	if (tm && json_object_is_type(tm, json_type_object)) {
+		json_object_object_foreach(tm, key, val)
+		{
+			if (json_object_get_double(val) > 0)
+				printf(" %s %.3f", key, json_object_get_double(val));
+		}
+	}
+	printf("\n");
+	json_object_put(tm);
+}
+
 /* Ask cells first..last-1 to calibrate at once and collect their answers. 0, or -1. */
 static int calibrate(struct cell *cells, int first, int last, struct calib *out, double *busy)
 {
-	char line[512];
+	char line[2048];
 	double b0, t0, b1, t1;
 	int i, rc = 0;
 
@@ -343,8 +365,8 @@ static int calibrate(struct cell *cells, int first, int last, struct calib *out,
 			return -1;
 	for (i = first; i < last; i++) {
 		if (read_line(cells[i].res, line, sizeof(line)) < 0 ||
-		    sscanf(line, "C %lf %lf %d", &out[i].duration, &out[i].wall,
-			   &out[i].readings) != 3) {
+		    sscanf(line, "C %lf %lf %d %1023[^\n]", &out[i].duration, &out[i].wall,
+			   &out[i].readings, out[i].states) != 4) {
 			fprintf(stderr, "bench_scale: %s\n",
 				line[0] == 'E' ? line + 2 : "a cell exited");
 			rc = -1;
@@ -367,7 +389,7 @@ int main(int argc, char **argv)
 	double ref, worst = 0, busy, b0, t0, b1, t1;
 	char cfgpath[512], la[64];
 	const char *config = NULL;
-	int n = 8, idle = 30, i, rc = 0;
+	int n = 8, idle = 30, states = 0, i, rc = 0;
 	double limit = 1.10, t_idle;
 
 	for (i = 1; i < argc; i++) {
@@ -379,6 +401,8 @@ int main(int argc, char **argv)
 			config = argv[++i];
 		else if (!strcmp(argv[i], "--limit") && i + 1 < argc)
 			limit = atof(argv[++i]);
+		else if (!strcmp(argv[i], "--states"))
+			states = 1;
 		else if (!strcmp(argv[i], "--set") && i + 1 < argc && add_set(argv[i + 1]) == 0)
 			i++;
 		else
@@ -388,7 +412,7 @@ int main(int argc, char **argv)
 		fprintf(stderr,
 			"usage: %s [--cells N (1..%d, 8)] [--idle S (30)] [--config FILE "
 			"(examples/cell.conf)] [--limit R (1.10)]\n"
-			"       [--set SECTION.KEY=VALUE]... (every cell's config)\n"
+			"       [--set SECTION.KEY=VALUE]... (every cell's config) [--states]\n"
 			"exit status 0: every concurrent calibration within R x a lone one's, "
 			"1: not, 2: usage or a cell failed\n",
 			argv[0], MAX_CELLS);
@@ -481,6 +505,15 @@ int main(int argc, char **argv)
 		       i + 1, par[i].duration, par[i].wall, r, 100 * par[i].cpu_d / par[i].duration,
 		       100 * par[i].cpu_s / par[i].duration, idle_cpu_d[i], idle_cpu_s[i], rss[i],
 		       lck[i]);
+	}
+	if (states) {
+		print_states("lone before", &lone1[0]);
+		print_states("lone after", &lone2[0]);
+		for (i = 0; i < n; i++) {
+			char who[32];
+			snprintf(who, sizeof(who), "cell %d", i + 1);
+			print_states(who, &par[i]);
+		}
 	}
 	printf("worst ratio %.3f, limit %.2f: %s\n", worst, limit,
 	       worst <= limit ? "the goal holds" : "the goal does NOT hold");
