@@ -21,11 +21,12 @@
  *
  * Each cell runs in a child process of its own, which makes its namespace with
  * hc_sim_private_net and drives its session; the parent only measures, from /proc. */
-#define _GNU_SOURCE /* nftw */
+#define _GNU_SOURCE /* nftw, pipe2 */
 #include <headcal/hc_config.h>
 #include "hc_sim_session.h"
 
 #include <errno.h>
+#include <fcntl.h>
 #include <ftw.h>
 #include <json-c/json.h>
 #include <math.h>
@@ -279,7 +280,8 @@ static int cell_start(struct cell *c, int index, const char *config)
 {
 	int to[2], from[2];
 
-	if (pipe(to) < 0 || pipe(from) < 0)
+	/* close-on-exec: no cell's headcald or sim holds another cell's pipe open */
+	if (pipe2(to, O_CLOEXEC) < 0 || pipe2(from, O_CLOEXEC) < 0)
 		return -errno;
 	fflush(stdout);
 	c->child = fork();
