@@ -91,11 +91,49 @@ void hc_eval_station_fill(struct hc_eval_station *st, const struct hc_robot *r,
 	}
 }
 
+void hc_eval_station_fill_turn(struct hc_eval_station *st, const struct hc_robot *r,
+			       const double *J_head0, const double *J_head1, const double a[3],
+			       double sigma_u)
+{
+	int j;
+
+	memset(st, 0, sizeof(*st));
+	st->n_joints = r->n_joints;
+	st->turn_joint = r->n_joints - 1;
+	st->sigma_u = sigma_u;
+	for (j = 0; j < r->n_joints && j < HC_MAX_JOINTS; j++) {
+		const double *h0 = J_head0 + 3 * j, *h1 = J_head1 + 3 * j;
+		const double u0 = a[0] * h0[0] + a[1] * h0[1] + a[2] * h0[2];
+		const double u1 = a[0] * h1[0] + a[1] * h1[1] + a[2] * h1[2];
+		st->ja[j] = 0.5 * (u0 + u1);
+		st->jt[j] = 0.5 * (u0 - u1);
+		st->sigma_q[j] = r->joint[j].error;
+	}
+}
+
+void hc_eval_station_encoders(struct hc_eval_station *st, const double *J_axis,
+			      const double *dtheta, const double offset[2], const double a[3],
+			      const double *sigma_enc)
+{
+	/* d (R(theta) t) / d theta is the offset turned by 90 degrees */
+	const double perp = a[0] * -offset[1] + a[1] * offset[0];
+	int j;
+
+	for (j = 0; j < st->n_joints && j < HC_MAX_JOINTS; j++) {
+		const double *c = J_axis + 3 * j;
+		st->ea[j] = a[0] * c[0] + a[1] * c[1] + a[2] * c[2];
+		st->et[j] = dtheta[j] * perp;
+		st->sigma_enc[j] = sigma_enc[j];
+	}
+}
+
 /* Variances of one axis's mean corrected half-difference and mean registration over n pairs.
- * A reading's error is sum_j (ja_j + s jt_j) e_j + noise, s = +1 before and -1 after the
+ * A reading's error is sum_j (ja_j + s jt_j) e_j + sum_j (ea_j + s et_j) d_j + noise (d: the
+ * encoders' own errors, fresh at every reading), s = +1 before and -1 after the
  * turn (the offset term changes sign with the turn, the axis term does not). In hold mode
  * the arm joints keep one error for the whole station: it cancels from the half-difference
- * through ja, survives through jt (it turns the offset), and is not averaged down. */
+ * through ja, survives through jt (it turns the offset), and is not averaged down; so does, in
+ * reapproach mode, a joint in held_mask (the approach does not move it). */
 static void axis_variance(enum hc_eval_mode mode, const struct hc_eval_station *st, int n,
 			  double *var_d, double *var_z)
 {
@@ -104,12 +142,17 @@ static void axis_variance(enum hc_eval_mode mode, const struct hc_eval_station *
 
 	for (j = 0; j < st->n_joints; j++) {
 		double s2 = st->sigma_q[j] * st->sigma_q[j];
-		if (mode == HC_EVAL_HOLD && j != st->turn_joint) {
+		int held = (mode == HC_EVAL_HOLD && j != st->turn_joint) ||
+			   (mode == HC_EVAL_REAPPROACH && ((st->held_mask >> j) & 1u));
+		if (held) {
 			common_d += st->jt[j] * st->jt[j] * s2;
 			common_z += st->ja[j] * st->ja[j] * s2;
 		} else {
 			per_pair += (st->ja[j] * st->ja[j] + st->jt[j] * st->jt[j]) * s2 / 2.0;
 		}
+		/* the encoders' own error is fresh at every reading */
+		per_pair += (st->ea[j] * st->ea[j] + st->et[j] * st->et[j]) * st->sigma_enc[j] *
+			    st->sigma_enc[j] / 2.0;
 	}
 	*var_d = common_d + per_pair / n;
 	*var_z = common_z + per_pair / n;

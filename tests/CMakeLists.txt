@@ -11,7 +11,7 @@ set(HEADCAL_CORE_SUITES
 set(HEADCAL_SIM_SUITES test_sim test_sim_cell test_canopen test_acq)
 # Through the CLI's subcommands too (plan and map, accuracy).
 set(HEADCAL_CLI_SUITES test_cli_plan test_accuracy
-    test_replay)
+    test_replay test_history)
 
 function(headcal_unit_suite name)
   add_executable(${name} ${name}.c)

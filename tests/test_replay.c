@@ -57,7 +57,8 @@ static struct json_object *record(double q_out[2][2][2][HC_MAX_JOINTS])
 	for (a = 0; a < 2; a++) {
 		struct json_object *ao = json_object_new_object(), *rd = json_object_new_array();
 		json_object_object_add(ao, "axis", json_object_new_string(a ? "y" : "x"));
-		json_object_object_add(ao, "sensor", json_object_new_string(a ? "gauge_y" : "gauge_x"));
+		json_object_object_add(ao, "sensor",
+				       json_object_new_string(a ? "gauge_y" : "gauge_x"));
 		json_object_object_add(ao, "sensor_scale", json_object_new_double(1e-7));
 		json_object_object_add(ao, "sensor_offset_m", json_object_new_double(-0.006));
 		json_object_object_add(ao, "sensor_direction", json_object_new_int(1));
@@ -73,7 +74,8 @@ static struct json_object *record(double q_out[2][2][2][HC_MAX_JOINTS])
 				hc_robot_flange(&cfg.robot, q, f);
 				th = hc_replay_end_angle(&cfg.robot, q);
 				u = f[a] +
-				    (a ? T[0] * sin(th) + T[1] * cos(th) : T[0] * cos(th) - T[1] * sin(th)) -
+				    (a ? T[0] * sin(th) + T[1] * cos(th)
+				       : T[0] * cos(th) - T[1] * sin(th)) -
 				    Z[a];
 				snprintf(key, sizeof(key), "u%d_m", s + 1);
 				json_object_object_add(p, key, json_object_new_double(u));
@@ -119,10 +121,9 @@ START_TEST(recovers_the_model)
 	ck_assert(!json_object_object_get_ex(doc, "id", NULL));
 	ck_assert_str_eq(json_object_get_string(json_object_object_get(doc, "replay_of")),
 			 "20261217T101010Z-000");
-	ck_assert_double_eq(
-	    json_object_get_double(json_object_object_get(json_object_object_get(doc, "offset"),
-							  "tx_m")),
-	    rp.res.t[0]);
+	ck_assert_double_eq(json_object_get_double(json_object_object_get(
+				json_object_object_get(doc, "offset"), "tx_m")),
+			    rp.res.t[0]);
 	/* replaying the document gives the document */
 	{
 		static struct hc_replay rp2;
@@ -137,7 +138,8 @@ START_TEST(recovers_the_model)
 
 	/* recorded with another decoding (scale 1.25e-7, direction -1): decoded again */
 	{
-		struct json_object *ax = json_object_array_get_idx(json_object_object_get(o, "axes"), 0);
+		struct json_object *ax =
+		    json_object_array_get_idx(json_object_object_get(o, "axes"), 0);
 		static struct hc_replay rp3;
 		json_object_object_add(ax, "sensor_scale", json_object_new_double(1.25e-7));
 		json_object_object_add(ax, "sensor_direction", json_object_new_int(-1));
@@ -165,12 +167,12 @@ START_TEST(refuses_what_is_missing)
 	ck_assert_int_eq(hc_replay_run(o, &cfg, &rp, &err), -EINVAL);
 	json_object_put(o);
 	o = record(q);
-	json_object_object_del(json_object_array_get_idx(
-				   json_object_object_get(json_object_array_get_idx(
-							      json_object_object_get(o, "axes"), 1),
-							  "readings"),
-				   0),
-			       "q2");
+	json_object_object_del(
+	    json_object_array_get_idx(
+		json_object_object_get(
+		    json_object_array_get_idx(json_object_object_get(o, "axes"), 1), "readings"),
+		0),
+	    "q2");
 	hc_error_clear(&err);
 	ck_assert_int_eq(hc_replay_run(o, &cfg, &rp, &err), -EINVAL);
 	ck_assert_ptr_nonnull(strstr(err.msg, "axis y pair 1"));
@@ -204,6 +206,8 @@ START_TEST(lcm_log)
 	msg.message = "";
 	msg.frame_note = "";
 	msg.requested_by = "";
+	msg.kind = "calibration";
+	msg.reference_id = "";
 	msg.num_axes = 2;
 	msg.axes = axes;
 	for (a = 0; a < 2; a++) {

@@ -26,7 +26,11 @@ describes each.
 	status 3 when an axis has no reachable station.
 
 *map* *--config* _FILE_ *--plot* _FILE_ [*--grid* _N_]
-	Draw the axis error over the reachable workspace (.png or .svg).
+	Draw the axis error over the reachable workspace (.png or .svg). For a DH chain
+	(*kinematics = dh*) the plane is the measuring height, with the end-link axis vertical,
+	and the figure also shows the error along each base axis on that axis, every branch of
+	stations, the planner's optimum and worst point. Exit status 1 for a chain whose first
+	revolute joint does not turn the arm about the base z axis.
 
 *accuracy* *--config* _FILE_ [*--trials* _N_] [*--seed* _S_] [*--json*] [*--plot* _FILE_] [*--offsets-deg* _SIGMA_]
 	Predict how accurate a calibration will be: a Monte Carlo of the whole measurement
@@ -34,7 +38,10 @@ describes each.
 	evaluation) under the error model of the *[accuracy]* section, for the optimum, the
 	worst point and the middle of the admissible stretch, in hold and reapproach modes, and
 	the classic 4-point method for comparison. *--offsets-deg* adds constant joint offsets
-	of that sigma. Exit status 3 when an axis is unreachable.
+	of that sigma. SCARA robots and DH chains (a chain's per-move joint errors are its
+	*[joint N]* *error_deg*, or *[accuracy]* *move_sigma_chain_deg* for every revolute
+	joint). Exit status 3 when an axis is unreachable (or the 4-point poses cannot be
+	reached), 2 for a config error.
 
 *start* [*--axes* _x,y_] [*--repeats* _N_] [*--mode* _hold_|_reapproach_] [*--wait*] [*--socket* _PATH_]
 	Start a calibration of the given axes (default: the configured ones), with _N_ pairs of
@@ -92,14 +99,46 @@ describes each.
 	angles, so a replay of a log agrees only to that rounding.
 
 *sim* *--config* _FILE_
-	Run a simulated cell (encoders on CAN, sensors on Modbus TCP, a controller on LCM).
+	Run a simulated cell (encoders on CAN, sensors on Modbus TCP, a controller on LCM) for
+	the configured robot, a SCARA or any DH chain.
 
 *demo*
 	Run a whole calibration against a simulated cell and print the result beside the truth.
+	*--config* _examples/arm6-cell.conf_ is a six-joint arm's cell.
+
+*verify* [*--pairs* _N_] [*--tolerance-um* _T_] [*--axes* _x,y_] [*--quiet*] [*--socket* _PATH_]
+	Ask the daemon for a short check that the last full calibration still holds: _N_ pairs of
+	readings per axis (default *[verify] pairs*, 1) at that calibration's stations, in its
+	measuring mode, each quantity (the head offset _tx_, _ty_, the registration of each
+	sensor; with one axis, the head offset's component along it) compared with the
+	calibration. It passes when every difference is within _T_ micrometres (default
+	*[verify] tolerance_um*; 0 or unset: 3 times the combined predicted 1 sigma of the check
+	and the calibration). The axes default to *[verify] axes* (the calibration's). The
+	daemon refuses a check when the stations it plans now differ from the calibration's
+	(the configuration changed: calibrate again). The check is stored and published as a
+	result of kind _verify_, with the differences, the tolerances and the verdict; the
+	command prints them. Exit status 0 passed, 4 out of tolerance, otherwise as *start*.
+	The robot moves: only members of the operator group may ask. *headcal-verify.timer*
+	runs it periodically (shipped disabled).
+
+*history* [*--state-dir* _DIR_] [*--since* _DATE_] [*--json*] [*--plot* _FILE_]
+	List the stored calibrations and checks over time (read from the state directory; the
+	daemon need not run), each quantity with its value and predicted 1 sigma. Each is held
+	against the control limits of the first calibration: its value +- 3 times the combined
+	1 sigma of the two, or +- *[verify] limit_um* when set. A value outside them is marked
+	with *\** and the row flagged DRIFT; *headcal status* and the cycle status on LCM
+	(*drift*) say the same of the newest result. *--since* _DATE_ (UTC: _YYYY-MM-DD_ or
+	_YYYY-MM-DDTHH:MM[:SS]Z_) leaves out older results, not the first calibration's limits.
+	*--json* prints an object: _baseline_ (the first calibration's id), _limit_m_ (null:
+	sigma-based) and _results_, each with _id_, _utime_, _date_, _kind_ (_calibration_,
+	_verify_, or _replay_ with _replay_of_), _baseline_, (for a check) _reference_ and _passed_, _quantities_ (_name_, _value_m_, _sigma_m_, _lower_m_,
+	_upper_m_, _within_) and _drift_ (the names outside the limits). *--plot* draws each
+	quantity's deviation from the first calibration over time with 1 sigma error bars and
+	the control limits (.png or .svg).
 
 # OPERATORS
 
-*start*, *abort* and *confirm* talk to the daemon's control socket, *[daemon] control_socket*
+*start*, *abort*, *confirm* and *verify* talk to the daemon's control socket, *[daemon] control_socket*
 (default _/run/headcald/control_; *--socket* overrides it), which only members of
 *[daemon] operator_group* (default _headcal_) may open. To let a user start calibrations:
 
@@ -120,6 +159,9 @@ and log in again. The daemon records who asked in every result (*requested_by*).
 
 *3*
 	The job cannot be done, for example an axis with no reachable station.
+
+*4*
+	*verify*: the check is out of tolerance (the calibration no longer holds).
 
 *77*
 	Not allowed (EX_NOPERM): the user is not a member of the operator group that may use

@@ -136,6 +136,27 @@ prismatic).
 *plan\_timeout\_s*, *settle\_timeout\_s*, *probe\_timeout\_s*, *read\_timeout\_s*, *compute\_timeout\_s*
 	How long each step may take; past it the cycle stops with a fault.
 
+*target\_sigma\_um* = _SIGMA_
+	Stop repeating pairs when the accuracy is reached: with a target above 0, a start that
+	does not give its own repeat count takes 2 to *max\_repeats* pairs per axis, and stops an
+	axis once both its half-difference and its registration are known to _SIGMA_ (1 sigma,
+	micrometres): the larger of the predicted 1 sigma (station Jacobians, joint errors,
+	*sensor\_sigma\_um*) and the observed scatter of the pairs over the square root of their
+	number. It stops earlier, target not reached, when the prediction's part that repeats do
+	not average down (in *hold* mode the arm's joint errors) is above _SIGMA_. The result
+	says which (*accuracy.reached*, and per axis *stop*: *target*, *max-repeats* or *floor*).
+	0 (the default): always *repeats* pairs.
+
+*max\_repeats* = _N_
+	With *target\_sigma\_um*: pairs per axis at most (2 to 100, default 10).
+
+*extend\_while\_settling* = *yes* | *no*
+	*yes*: at a station, extend the probe as soon as the encoders are within the settle
+	tolerance, while the settle window runs, instead of after it; the reading still waits
+	for both the window and the extension. Only where the sensor and its fixture allow the
+	probe out while the arm comes to rest (its last hundredths of a degree). An abort or a
+	fault in that time retracts the probe (default *no*).
+
 # [motion]
 
 *mode* = *lcm* | *manual*
@@ -185,7 +206,9 @@ prismatic).
 
 *encoder\_timeout\_s*, *stall\_ms*, *lcm\_ring\_slots*
 	Start-up wait for the encoders, the silence after which the acquisition thread counts
-	as stalled (the watchdog stops being fed), and the publisher queue length.
+	as stalled (the watchdog stops being fed), and the publisher queue length (64). Each
+	slot holds the largest message the daemon publishes, sized from the robot's joint count
+	(16 KiB for 4 or 6 joints); with memory locked the whole queue is resident.
 
 # [lcm]
 
@@ -231,6 +254,30 @@ probe *extend\_coil* and *in\_range\_input*, and the averaging (*samples*,
 *probe\_timeout\_ms* = _MS_
 	How long *probe\_state* may take to follow the coil, in ms (default 2000). Keep it, with
 	*extend\_settle\_ms*, below *[cycle]* *probe\_timeout\_s*.
+
+# [verify]
+
+The defaults of *headcal verify*, a short check that the last full calibration still holds,
+and the control limits of *headcal history*. The daemon reads the check's keys (a reload
+takes them); *headcal history* reads *limit\_um* from *--config* _FILE_ (or from the
+default file when it is given no *--state-dir*).
+
+*pairs* = _N_
+	Reading pairs per axis of a check, 1 to 100 (default 1; *--pairs*).
+
+*tolerance\_um* = _T_
+	What each quantity of a check may differ from the calibration, in micrometres; 0 (the
+	default) means 3 times the combined predicted 1 sigma of the check and the calibration
+	(*--tolerance-um*).
+
+*axes* = *calibration* | *x* | *y* | *x,y*
+	The axes a check measures (default *calibration*: those the calibration measured;
+	*--axes*). An axis the calibration did not measure is refused.
+
+*limit\_um* = _L_
+	*headcal history*'s control limits: the first calibration's value +- _L_ micrometres;
+	0 (the default) means +- 3 times the combined predicted 1 sigma. The daemon flags the
+	newest result against the same limits in the cycle status (*drift*).
 
 *headcald --check-config* prints every key of these sections with its value and default;
 _/usr/share/headcal/examples/_ shows them in use.

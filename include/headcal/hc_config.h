@@ -17,6 +17,7 @@
 #include <headcal/hc_robot.h>
 #include <headcal/hc_sensor.h>
 #include <headcal/hc_sim_cfg.h>
+#include <headcal/hc_verify_cfg.h>
 
 #ifdef __cplusplus
 extern "C" {
@@ -35,6 +36,7 @@ struct hc_config {
 	struct hc_cycle_cfg cycle;	 /* [cycle], [motion] */
 	struct hc_daemon_cfg daemon;	 /* [daemon], [lcm] */
 	struct hc_export_cfg export_cfg; /* [export], [tool] orientation: headcal export */
+	struct hc_verify_cfg verify;	 /* [verify]: headcal verify and history */
 };
 
 /* Load and validate path into cfg. 0, or a negative errno with err naming file:line. */

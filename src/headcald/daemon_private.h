@@ -23,6 +23,7 @@
 #include "hc_log.h"
 #include "hc_modbus.h"
 #include <headcal/hc_plan.h>
+#include "hc_history.h"
 #include "hc_store.h"
 
 #include <lcmtypes/headcal_command_t.h>
@@ -150,6 +151,22 @@ struct hcd {
 
 	struct hcd_seen seen; /* the last command ids and their answers (daemon_msg.h) */
 
+	/* a short check (headcal verify): the calibration it checks (daemon_verify.c) */
+	struct hcd_verify {
+		int64_t request_id; /* of its start (0: none asked) */
+		double tolerance_m; /* 0: 3 combined sigma */
+		struct hc_hist_point ref;
+		struct hc_hist_compare cmp; /* the last check's comparison */
+	} verify;
+	/* the first and the newest full calibration in the store (daemon_verify.c) */
+	struct hcd_history {
+		int have_base, have_last_cal;
+		struct hc_hist_point base, last_cal;
+		int last_cal_mode; /* enum hcd_cmd_mode of last_cal */
+	} hist;
+	/* the newest result's quantities outside headcal history's control limits ("": none) */
+	char drift[128];
+
 	struct hc_ratelimit rl_enc, rl_cmd, rl_pub;
 };
 
@@ -182,7 +199,30 @@ void hcd_control_status(struct hcd *d);
 /* Close every connection (stopping). */
 void hcd_control_close(struct hcd *d);
 
+/* --- short checks and drift (daemon_verify.c) --- */
+/* A verify request: find the last full calibration, and make cmd (whose request_id is set)
+ * the start that checks it: its mode, the axes asked or configured, the pairs. 0, or a
+ * negative errno with why (no calibration, an axis it did not measure). */
+int hcd_verify_prepare(struct hcd *d, const struct hc_control_request *q, struct hcd_cmd *cmd,
+		       char *why, size_t len);
+/* Is the cycle's current (or last) run a check? */
+int hcd_verifying(const struct hcd *d);
+/* A check's plan: its stations must be the calibration's (else the plan fails). */
+void hcd_verify_plan(struct hcd *d, struct hc_cycle_event *ev);
+/* Mark the computed result with its kind; a check's also with its comparison. */
+void hcd_verify_result(struct hcd *d);
+/* A check's verdict for the end line of its connection (the caller puts it), or NULL. */
+struct json_object *hcd_verify_end(const struct hcd *d, int64_t request_id);
+/* Read the store once (init only): its first and newest calibrations, and the drift of its
+ * newest result (d->drift). */
+void hcd_history_open(struct hcd *d);
+/* The result d->result was stored: the newest calibration (when it is one), its drift. */
+void hcd_history_stored(struct hcd *d);
+
 /* The end-link angle (SCARA: q2 + q3 + q4; DH: rotation of the last frame about z0). */
 double hcd_end_angle(const struct hc_robot *r, const double *q);
+/* +1 when the end link's axis points up at q (a SCARA's always), -1 when down: then the
+ * head's offset in the base plane is R(theta) (tx, -ty). Any thread. */
+int hcd_end_handedness(const struct hc_robot *r, const double *q);
 
 #endif

@@ -20,6 +20,20 @@ double hcd_end_angle(const struct hc_robot *r, const double *q)
 	return atan2(T[1], T[0]);
 }
 
+/* +1 when the end link's own axis points up at q (its frame turns counter-clockwise seen
+ * from above: a SCARA's always does), -1 when it points down (a six-axis arm's flange facing
+ * the table). Pointing down, the head's offset in the base plane is R(theta) (tx, -ty): the
+ * evaluation (src/hc_eval.h: R(theta) t) then solves for (tx, -ty). */
+int hcd_end_handedness(const struct hc_robot *r, const double *q)
+{
+	double T[16];
+
+	if (r->kind == HC_KIN_SCARA)
+		return 1;
+	hc_dh_fk(r, q, T);
+	return T[10] < 0 ? -1 : 1;
+}
+
 static void head_jacobian(const struct hc_robot *r, const double *q, double *J)
 {
 	if (r->kind == HC_KIN_SCARA)
@@ -97,6 +111,15 @@ void hcd_plan(struct hcd *d, unsigned axes, struct hc_cycle_event *ev)
 			cp->reachable = 0;
 			snprintf(cp->reason, sizeof(cp->reason), "%s", why);
 			continue;
+		}
+		{
+			/* the station's sensitivities, for the cycle's accuracy stop */
+			double Ja[3 * HC_MAX_JOINTS], Jh[3 * HC_MAX_JOINTS];
+			double av[3] = {a == 0, a == 1, 0};
+			hc_robot_jacobian(r, cp->q_station[0], Ja);
+			head_jacobian(r, cp->q_station[0], Jh);
+			hc_eval_station_fill(&cp->station, r, Ja, Jh, av,
+					     d->cfg.cycle.sensor_sigma);
 		}
 	}
 }
@@ -240,12 +263,25 @@ int hcd_compute(struct hcd *d, struct hc_error *err)
 	static struct hc_eval_input in; /* 10 kB: one, reused (event-loop thread only) */
 	struct hc_eval_result *res = &d->eval;
 	struct json_object *o, *axes, *off;
-	int a, k, s, rc;
+	int a, k, s, rc, hand;
 
 	memset(&in, 0, sizeof(in));
 	in.mode = rec->mode;
+	for (a = 0, hand = 0; a < 2; a++) {
+		int h;
+		if (rec->n_pairs[a] <= 0)
+			continue;
+		h = hcd_end_handedness(r, rec->reading[a][0][0].q);
+		if (hand && h != hand)
+			return hc_error_set(err, -EDOM,
+					    "the end link's axis points up at one station and down "
+					    "at the other: the head offset has no common frame");
+		hand = h;
+	}
+	if (!hand)
+		hand = 1;
 	in.tool_prior[0] = r->tool[0];
-	in.tool_prior[1] = r->tool[1];
+	in.tool_prior[1] = hand * r->tool[1];
 	for (a = 0; a < 2; a++) {
 		struct hc_eval_axis_input *ax = &in.axis[a];
 		double Ja[3 * HC_MAX_JOINTS], Jh[3 * HC_MAX_JOINTS], av[3] = {a == 0, a == 1, 0};
@@ -260,18 +296,40 @@ int hcd_compute(struct hcd *d, struct hc_error *err)
 				ax->pair[k].theta[s] = hcd_end_angle(r, rd->q);
 				ax->pair[k].axis[s] = p[a];
 			}
-		if (ax->n_pairs > 0) {
+		if (ax->n_pairs > 0 && r->kind == HC_KIN_SCARA) {
 			const double *q0 = rec->reading[a][0][0].q;
 			hc_robot_jacobian(r, q0, Ja);
 			head_jacobian(r, q0, Jh);
 			hc_eval_station_fill(&ax->station, r, Ja, Jh, av,
 					     d->cfg.cycle.sensor_sigma);
+		} else if (ax->n_pairs > 0) {
+			/* a chain: the head's Jacobian before and after the turn, since the part of
+			 * the offset along the end-link axis (the tool's z) does not turn while
+			 * the joints that tilt that axis move it */
+			double Jh1[3 * HC_MAX_JOINTS];
+			head_jacobian(r, rec->reading[a][0][0].q, Jh);
+			head_jacobian(r, rec->reading[a][0][1].q, Jh1);
+			hc_eval_station_fill_turn(&ax->station, r, Jh, Jh1, av,
+						  d->cfg.cycle.sensor_sigma);
+			/* a joint the approach does not move (a wrist that keeps its roll
+			 * while the arm backs off along the axis) keeps its error through the
+			 * reapproaches: the controller is sent the same value (the simulated
+			 * cell redraws a joint's error only when its target changes) */
+			for (int j = 0; j < r->n_joints - 1; j++)
+				if (fabs(rec->plan[a].q_approach[j] -
+					 rec->plan[a].q_station[0][j]) <= 1e-12)
+					ax->station.held_mask |= 1u << j;
 		}
 	}
 	hc_error_clear(err);
 	rc = hc_eval_run(&in, res, err);
 	if (rc < 0)
 		return rc;
+	if (hand < 0) { /* back from (tx, -ty) to the end-link frame's (tx, ty) */
+		res->t[1] = -res->t[1];
+		res->ty.mean = -res->ty.mean;
+		res->predicted.t_cov[1] = -res->predicted.t_cov[1];
+	}
 
 	json_object_put(d->result);
 	d->result = o = json_object_new_object();
@@ -316,6 +374,13 @@ int hcd_compute(struct hcd *d, struct hc_error *err)
 					       json_object_new_double(v));
 		}
 		json_object_object_add(tm, "waiting_s", json_object_new_double(wait));
+		/* of settling: the arm coming to rest after its done (as the encoders saw it),
+		 * and the windows' ends past settle_time (the judgement's granularity) */
+		json_object_object_add(tm, "settles", json_object_new_int(rec->n_settles));
+		json_object_object_add(tm, "settle_rest_s",
+				       json_object_new_double(rec->settle_rest_ns / 1e9));
+		json_object_object_add(tm, "settle_late_s",
+				       json_object_new_double(rec->settle_late_ns / 1e9));
 		json_object_object_add(tm, "total_s", json_object_new_double(total));
 		json_object_object_add(o, "time_s", tm);
 	}
@@ -338,6 +403,20 @@ int hcd_compute(struct hcd *d, struct hc_error *err)
 		json_object_object_add(off, "t_cov_m2", cv);
 	}
 	json_object_object_add(o, "offset", off);
+	{
+		/* the accuracy stop ([cycle] target_sigma_um): the target and whether every axis
+		 * measured reached it; each axis says why it stopped */
+		struct json_object *acc = json_object_new_object();
+		int reached = rec->target_sigma > 0;
+		for (a = 0; a < 2; a++)
+			if (rec->n_pairs[a] > 0 && rec->stop[a] != HC_STOP_TARGET)
+				reached = 0;
+		json_object_object_add(
+		    acc, "target_sigma_m",
+		    rec->target_sigma > 0 ? json_object_new_double(rec->target_sigma) : NULL);
+		json_object_object_add(acc, "reached", json_object_new_boolean(reached));
+		json_object_object_add(o, "accuracy", acc);
+	}
 	{
 		double rmax = 0, rsum = 0;
 		int n = 0;
@@ -383,6 +462,11 @@ int hcd_compute(struct hcd *d, struct hc_error *err)
 		json_object_object_add(ao, "fit_residual_max_m", jd(x->fit_resid_max));
 		json_object_object_add(ao, "fit_residual_mean_m", jd(x->fit_resid_mean));
 		json_object_object_add(ao, "turn_error_max_deg", jd(x->turn_error_max / DEG));
+		json_object_object_add(ao, "pairs", json_object_new_int(rec->n_pairs[a]));
+		json_object_object_add(ao, "stop",
+				       json_object_new_string(hc_cycle_stop_name(rec->stop[a])));
+		json_object_object_add(ao, "combined_offset_sigma_m", jd(rec->sigma_offset[a]));
+		json_object_object_add(ao, "combined_zero_sigma_m", jd(rec->sigma_zero[a]));
 		rd = json_object_new_array();
 		for (k = 0; k < rec->n_pairs[a]; k++) {
 			struct json_object *p = json_object_new_object();
@@ -420,6 +504,7 @@ int hcd_compute(struct hcd *d, struct hc_error *err)
 		json_object_array_add(axes, ao);
 	}
 	json_object_object_add(o, "axes", axes);
+	hcd_verify_result(d);
 	return 0;
 }
 
@@ -433,6 +518,8 @@ void hcd_publish_result(struct hcd *d)
 	double q[2][HC_MAX_JOINTS], s1[2][HC_EVAL_MAX_PAIRS], s2[2][HC_EVAL_MAX_PAIRS];
 	double th1[2][HC_EVAL_MAX_PAIRS], th2[2][HC_EVAL_MAX_PAIRS];
 	int64_t raw1[2][HC_EVAL_MAX_PAIRS], raw2[2][HC_EVAL_MAX_PAIRS];
+	char *checked[HC_HIST_MAX_Q];
+	double diff[HC_HIST_MAX_Q], tol[HC_HIST_MAX_Q];
 	headcal_result_t msg;
 	int a, j, k, n = 0;
 
@@ -460,6 +547,11 @@ void hcd_publish_result(struct hcd *d)
 	msg.frame_note = HC_EVAL_FRAME_NOTE;
 	msg.requested_by = d->requested_by;
 	msg.requested_uid = d->requested_uid;
+	msg.target_sigma = rec->target_sigma;
+	msg.target_reached = rec->target_sigma > 0;
+	for (a = 0; a < 2; a++)
+		if (rec->n_pairs[a] > 0 && rec->stop[a] != HC_STOP_TARGET)
+			msg.target_reached = 0;
 	for (a = 0; a < 2; a++) {
 		const struct hc_eval_axis_result *x = &res->axis[a];
 		headcal_result_axis_t *y = &axes[n];
@@ -502,6 +594,25 @@ void hcd_publish_result(struct hcd *d)
 	}
 	msg.num_axes = n;
 	msg.axes = axes;
+	msg.kind = "calibration";
+	msg.reference_id = "";
+	if (hcd_verifying(d)) {
+		const struct hc_hist_compare *c = &d->verify.cmp;
+		for (k = 0; k < c->n; k++) {
+			checked[k] = (char *)c->d[k].name;
+			diff[k] = c->d[k].difference;
+			tol[k] = c->d[k].tolerance;
+		}
+		msg.kind = "verify";
+		msg.reference_id = (char *)d->verify.ref.id;
+		msg.passed = c->passed;
+		msg.num_checked = c->n;
+		msg.checked_name = checked;
+		msg.difference = diff;
+		msg.tolerance = tol;
+		msg.message = c->passed ? "check: within tolerance of the calibration"
+					: "check: OUT OF TOLERANCE of the calibration";
+	}
 	if (hc_lcmpub_publish(d->pub, d->ch_result, &hc_lcmpub_result, &msg) < 0)
 		hc_log(HC_LOG_WARNING, "result %s not published on LCM (ring full or too large)",
 		       d->result_id);
