@@ -305,7 +305,7 @@ static int set_end_link_angle(const struct hc_robot *r, double angle, struct hc_
 {
 	const struct hc_joint *j4 = &r->joint[HC_Q4];
 	double q4 = hc_joint_wrap(j4, angle - st->q[HC_Q2] - st->q[HC_Q3]);
-	double q2[4];
+	double q2[NJ];
 
 	if (!hc_joint_admissible(j4, q4, 1e-9))
 		return hc_error_set(err, -EDOM,
