@@ -38,7 +38,8 @@ set_tests_properties(e2e_accuracy PROPERTIES LABELS "e2e" TIMEOUT 600
                      ENVIRONMENT "${e2e_env};CK_DEFAULT_TIMEOUT=580;CK_RUN_CASE=agrees_with_predictor")
 # The same for reapproach and the worst station, the SCARA's against the predictor and the
 # six-joint arm's against the daemon's own sigmas (8 calibrations each, about a minute).
-foreach(case scara_reapproach scara_worst_hold scara_worst_reapproach arm6_hold arm6_reapproach)
+foreach(case scara_reapproach scara_worst_hold scara_worst_reapproach arm6_hold arm6_reapproach
+             arm6_worst_hold)
   add_test(NAME e2e_accuracy_${case} COMMAND e2e_accuracy)
   set_tests_properties(e2e_accuracy_${case} PROPERTIES LABELS "e2e" TIMEOUT 600
                        ENVIRONMENT "${e2e_env};CK_DEFAULT_TIMEOUT=580;CK_RUN_CASE=${case}")

@@ -33,8 +33,15 @@
  * pose and the station, so it never moves and keeps the error it powered on with for every
  * calibration of a cell; only a new cell draws a new one. (Its error also reaches both axes'
  * zeros alike, so the x and y zeros of one calibration are correlated: the interval is then
- * somewhat narrow for the zeros.) Each prints the rms ratio (observed error / predicted sd)
- * per quantity. */
+ * somewhat narrow for the zeros.) The arm's worst station (arm6_worst_hold) is made the
+ * planner's choice the same way as the SCARA's: joint 3's limits narrowed to [170, 182] deg,
+ * around the worst point's 176.35 deg (s = 0.505 m, 51.69 um on both axes), and joint 2's to
+ * [5, 25] deg around its 15.01 deg, which leaves the worst point's own curve only (the other
+ * shoulder branch reaches q3 = 170 deg at q2 = -76 deg, s = 0.361 m, 31.3 um); the planner's
+ * optimum is then that stretch's inner end, q3 = 170 deg, s = 0.4629 m, 51.50 um: 99.6 % of the
+ * worst point's error on each axis (`headcal plan`), and the approach pose 15 mm further out
+ * lies on the same stretch. Each prints the rms ratio (observed error / predicted sd) per
+ * quantity. */
 #include <check.h>
 #include <math.h>
 #include <stdio.h>
@@ -114,6 +121,14 @@ static const struct hc_cfg_override arm6_model[] = {
 static const struct hc_cfg_override worst[] = {
     {"joint q3", "min_deg", "125"},
     {"joint q3", "max_deg", "135"},
+};
+
+/* The six-joint arm's worst station as the planner's choice (see above). */
+static const struct hc_cfg_override arm6_worst[] = {
+    {"joint 2", "min_deg", "5"},
+    {"joint 2", "max_deg", "25"},
+    {"joint 3", "min_deg", "170"},
+    {"joint 3", "max_deg", "182"},
 };
 
 struct acc_case {
@@ -323,6 +338,22 @@ START_TEST(arm6_reapproach)
 }
 END_TEST
 
+START_TEST(arm6_worst_hold)
+{
+	const struct acc_case c = {"awh",
+				   "arm6-cell.conf",
+				   arm6_model,
+				   arm6_worst,
+				   (int)(sizeof(arm6_model) / sizeof(arm6_model[0])),
+				   (int)(sizeof(arm6_worst) / sizeof(arm6_worst[0])),
+				   HC_EVAL_HOLD,
+				   8,
+				   1,
+				   0};
+	run_case(&c);
+}
+END_TEST
+
 int main(void)
 {
 	Suite *s = suite_create("e2e_accuracy");
@@ -334,7 +365,8 @@ int main(void)
 		     {"scara_worst_hold", scara_worst_hold},
 		     {"scara_worst_reapproach", scara_worst_reapproach},
 		     {"arm6_hold", arm6_hold},
-		     {"arm6_reapproach", arm6_reapproach}};
+		     {"arm6_reapproach", arm6_reapproach},
+		     {"arm6_worst_hold", arm6_worst_hold}};
 	struct hc_error err = {0};
 	SRunner *sr;
 	size_t i;
