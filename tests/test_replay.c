@@ -14,6 +14,7 @@
 #include <headcal/hc_config.h>
 #include <headcal/hc_kin.h>
 #include "hc_cli.h"
+#include "hc_eval_input.h"
 #include "hc_replay.h"
 #include <lcmtypes/headcal_result_t.h>
 
@@ -43,6 +44,17 @@ static struct json_object *jq(const double *q)
 	return o;
 }
 
+/* Reading s of a pair: its value and its joints. */
+static void add_reading(struct json_object *p, int s, double u, const double *q)
+{
+	char key[8];
+
+	snprintf(key, sizeof(key), "u%d_m", s + 1);
+	json_object_object_add(p, key, json_object_new_double(u));
+	snprintf(key, sizeof(key), "q%d", s + 1);
+	json_object_object_add(p, key, jq(q));
+}
+
 /* Readings from the model u = A + (R(theta) t)_a - z_a, two pairs per axis, each turn a little
  * off pi and the arm a little off between the two readings. */
 static struct json_object *record(double q_out[2][2][2][HC_MAX_JOINTS])
@@ -66,21 +78,17 @@ static struct json_object *record(double q_out[2][2][2][HC_MAX_JOINTS])
 			struct json_object *p = json_object_new_object();
 			for (s = 0; s < 2; s++) {
 				double *q = q_out[a][k][s], f[3], th, u;
-				char key[8];
 				memset(q, 0, sizeof(double) * HC_MAX_JOINTS);
 				q[1] = q23[a][0] * DEG + (s ? 3e-8 : 0) + k * 1e-8;
 				q[2] = q23[a][1] * DEG - (s ? 2e-8 : 0);
 				q[3] = -(q23[a][0] + q23[a][1]) * DEG + (s ? M_PI + 0.002 : 0);
 				hc_robot_flange(&cfg.robot, q, f);
-				th = hc_replay_end_angle(&cfg.robot, q);
+				th = hc_eval_end_angle(&cfg.robot, q);
 				u = f[a] +
 				    (a ? T[0] * sin(th) + T[1] * cos(th)
 				       : T[0] * cos(th) - T[1] * sin(th)) -
 				    Z[a];
-				snprintf(key, sizeof(key), "u%d_m", s + 1);
-				json_object_object_add(p, key, json_object_new_double(u));
-				snprintf(key, sizeof(key), "q%d", s + 1);
-				json_object_object_add(p, key, jq(q));
+				add_reading(p, s, u, q);
 			}
 			json_object_array_add(rd, p);
 		}
@@ -151,6 +159,88 @@ START_TEST(recovers_the_model)
 					-0.8 * rp.res.axis[0].half_diff.mean, 1e-15);
 	}
 	json_object_put(o);
+}
+END_TEST
+
+/* A six-joint arm whose flange faces down (examples/arm6-cell.conf, its optimum stations): the
+ * readings from the true head point (the chain's forward kinematics with the configured tool,
+ * z offset included), reapproach mode. The replay solves in the mirrored frame and turns it
+ * back: tx, ty are the tool's, not (tx, -ty); the wrist roll, which the recorded approach pose
+ * leaves where the station has it, is held (held_mask), and without the approach pose every
+ * joint moves and the note says so. */
+static struct json_object *chain_record(const struct hc_config *c, int with_approach)
+{
+	static const double qd[2][6] = {{85.0, -18.972, 135.562, 0.0, 63.410, -95.0},
+					{-5.0, -18.972, 135.562, 0.0, 63.410, -185.0}};
+	struct json_object *o = json_object_new_object(), *axes = json_object_new_array();
+	const struct hc_robot *r = &c->robot;
+	int a, k, s, j;
+
+	json_object_object_add(o, "robot", json_object_new_string(r->name));
+	json_object_object_add(o, "mode", json_object_new_string("reapproach"));
+	for (a = 0; a < 2; a++) {
+		struct json_object *ao = json_object_new_object(), *rd = json_object_new_array();
+		double qs[HC_MAX_JOINTS] = {0}, qa[HC_MAX_JOINTS];
+		for (j = 0; j < 6; j++)
+			qs[j] = qd[a][j] * DEG;
+		memcpy(qa, qs, sizeof(qa));
+		qa[0] += 0.01, qa[1] -= 0.02, qa[2] += 0.03, qa[4] -= 0.01; /* not the roll */
+		json_object_object_add(ao, "axis", json_object_new_string(a ? "y" : "x"));
+		json_object_object_add(ao, "sensor",
+				       json_object_new_string(a ? "gauge_y" : "gauge_x"));
+		json_object_object_add(ao, "q_station", jq(qs));
+		if (with_approach)
+			json_object_object_add(ao, "q_approach", jq(qa));
+		for (k = 0; k < 2; k++) {
+			struct json_object *p = json_object_new_object();
+			for (s = 0; s < 2; s++) {
+				double q[HC_MAX_JOINTS], T4[16], h[3];
+				memcpy(q, qs, sizeof(q));
+				q[1] += k * 2e-8 - s * 1e-8;
+				q[5] += s ? M_PI + 0.002 : 0;
+				hc_dh_fk(r, q, T4);
+				for (j = 0; j < 3; j++)
+					h[j] = T4[12 + j] + T4[j] * r->tool[0] +
+					       T4[4 + j] * r->tool[1] + T4[8 + j] * r->tool[2];
+				add_reading(p, s, h[a] - Z[a], q);
+			}
+			json_object_array_add(rd, p);
+		}
+		json_object_object_add(ao, "readings", rd);
+		json_object_array_add(axes, ao);
+	}
+	json_object_object_add(o, "axes", axes);
+	return o;
+}
+
+START_TEST(chain_flange_down)
+{
+	static struct hc_replay rp;
+	struct json_object *o;
+	struct hc_error err;
+	const char *src = getenv("HEADCAL_SOURCE_DIR");
+	int a, w;
+
+	snprintf(conf, sizeof(conf), "%s/examples/arm6-cell.conf", src ? src : "..");
+	hc_error_clear(&err);
+	ck_assert_msg(hc_config_load(conf, &cfg, &err) == 0, "%s", err.msg);
+	ck_assert_int_eq(cfg.robot.n_joints, 6);
+	for (w = 1; w >= 0; w--) {
+		o = chain_record(&cfg, w);
+		ck_assert_msg(hc_replay_run(o, &cfg, &rp, &err) == 0, "%s", err.msg);
+		/* the end-link frame's (tx, ty), not the mirrored (tx, -ty) */
+		ck_assert_msg(fabs(rp.res.t[0] - cfg.robot.tool[0]) < 1e-9, "tx %.12g",
+			      rp.res.t[0]);
+		ck_assert_msg(fabs(rp.res.t[1] - cfg.robot.tool[1]) < 1e-9, "ty %.12g",
+			      rp.res.t[1]);
+		for (a = 0; a < 2; a++) {
+			ck_assert_uint_eq(rp.in.axis[a].station.held_mask, w ? 1u << 3 : 0u);
+			ck_assert(isfinite(rp.res.predicted.t[a]));
+		}
+		ck_assert(w ? strstr(rp.note, "approach") == NULL
+			    : strstr(rp.note, "approach poses") != NULL);
+		json_object_put(o);
+	}
 }
 END_TEST
 
@@ -227,8 +317,8 @@ START_TEST(lcm_log)
 			s2[a][k] = json_object_get_double(json_object_object_get(p, "u2_m"));
 			r1[a][k] = llround((s1[a][k] + 0.006) / 1e-7);
 			r2[a][k] = llround((s2[a][k] + 0.006) / 1e-7);
-			th1[a][k] = hc_replay_end_angle(&cfg.robot, q[a][k][0]);
-			th2[a][k] = hc_replay_end_angle(&cfg.robot, q[a][k][1]);
+			th1[a][k] = hc_eval_end_angle(&cfg.robot, q[a][k][0]);
+			th2[a][k] = hc_eval_end_angle(&cfg.robot, q[a][k][1]);
 		}
 		axes[a].s1 = s1[a], axes[a].s2 = s2[a], axes[a].raw1 = r1[a], axes[a].raw2 = r2[a];
 		axes[a].theta1 = th1[a], axes[a].theta2 = th2[a];
@@ -289,6 +379,7 @@ int main(void)
 	tcase_add_test(tc, recovers_the_model);
 	tcase_add_test(tc, refuses_what_is_missing);
 	tcase_add_test(tc, lcm_log);
+	tcase_add_test(tc, chain_flange_down);
 	suite_add_tcase(s, tc);
 	sr = srunner_create(s);
 	srunner_run_all(sr, CK_ENV);
