@@ -47,7 +47,7 @@ static struct json_object *jq(const double *q)
 /* Reading s of a pair: its value and its joints. */
 static void add_reading(struct json_object *p, int s, double u, const double *q)
 {
-	char key[8];
+	char key[16];
 
 	snprintf(key, sizeof(key), "u%d_m", s + 1);
 	json_object_object_add(p, key, json_object_new_double(u));
