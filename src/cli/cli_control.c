@@ -6,6 +6,8 @@
 
 #include "hc_control.h"
 
+#include <lcmtypes/headcal_command_t.h>
+
 #include <errno.h>
 #include <getopt.h>
 #include <json-c/json.h>
@@ -179,16 +181,41 @@ int hc_cli_control(const struct hc_config *cfg, const char *socket_path,
 	return rc;
 }
 
+int hc_cli_parse_axes(const char *s, int *axes)
+{
+	int n = 0;
+	char buf[32], *tok, *save = NULL;
+
+	snprintf(buf, sizeof(buf), "%s", s);
+	for (tok = strtok_r(buf, ",", &save); tok; tok = strtok_r(NULL, ",", &save)) {
+		int a = !strcmp(tok, "x")   ? HEADCAL_COMMAND_T_AXIS_X
+			: !strcmp(tok, "y") ? HEADCAL_COMMAND_T_AXIS_Y
+					    : -1;
+		if (a < 0 || n == 2 || (n == 1 && axes[0] == a))
+			return -1;
+		axes[n++] = a;
+	}
+	return n;
+}
+
+int hc_cli_request(const char *config_path, const char *socket_path,
+		   const struct hc_control_request *r, int quiet)
+{
+	static struct hc_config cfg;
+	int rc = hc_cli_load_config(config_path, &cfg);
+
+	return rc ? rc : hc_cli_control(&cfg, socket_path, r, quiet);
+}
+
 static int plain_command(int argc, char **argv, const char *name, enum hc_control_command command)
 {
 	static const struct option opts[] = {{"config", required_argument, NULL, 'c'},
 					     {"socket", required_argument, NULL, 's'},
 					     {"help", no_argument, NULL, 'h'},
 					     {NULL, 0, NULL, 0}};
-	static struct hc_config cfg;
 	const char *path = NULL, *sock = NULL;
 	struct hc_control_request r = {.command = command};
-	int c, rc;
+	int c;
 
 	while ((c = getopt_long(argc, argv, "c:s:h", opts, NULL)) != -1) {
 		if (c == 'c') {
@@ -204,10 +231,7 @@ static int plain_command(int argc, char **argv, const char *name, enum hc_contro
 	}
 	if (optind < argc)
 		return HC_EXIT_USAGE;
-	rc = hc_cli_load_config(path, &cfg);
-	if (rc)
-		return rc;
-	return hc_cli_control(&cfg, sock, &r, 1);
+	return hc_cli_request(path, sock, &r, 1);
 }
 
 int hc_cli_abort(int argc, char **argv)

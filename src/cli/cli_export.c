@@ -22,22 +22,6 @@ static const char usage_text[] =
     "ur, urdf, ros, json. The mapping from the end-link frame to the flange frame is the\n"
     "config's [export] section (default: the identity). See docs/export.md.\n";
 
-static double num(struct json_object *o, const char *key)
-{
-	struct json_object *v;
-	return o && json_object_object_get_ex(o, key, &v) &&
-		       (json_object_is_type(v, json_type_double) ||
-			json_object_is_type(v, json_type_int))
-		   ? json_object_get_double(v)
-		   : NAN;
-}
-
-static const char *str(struct json_object *o, const char *key)
-{
-	struct json_object *v;
-	return json_object_object_get_ex(o, key, &v) ? json_object_get_string(v) : "";
-}
-
 /* The [export] defaults, for a machine without a config file. */
 static int default_export(struct hc_export_cfg *ec)
 {
@@ -68,8 +52,6 @@ int hc_cli_export(int argc, char **argv)
 	struct hc_export_meta meta;
 	struct hc_export_frame fr;
 	struct json_object *o, *off, *cov;
-	struct hc_store *s;
-	struct hc_error err;
 	int c, fmt = -1, tool = 0, rc, have_cfg = 0;
 	double t[3], t_cov[3];
 	char date[32];
@@ -140,37 +122,29 @@ int hc_cli_export(int argc, char **argv)
 	}
 	if (!dir)
 		dir = HC_STORE_DEFAULT_DIR;
-	hc_error_clear(&err);
-	s = hc_store_open(dir, &err);
-	if (!s) {
-		fprintf(stderr, "headcal: %s\n", err.msg);
+	o = hc_cli_load_result(dir, argv[optind]);
+	if (!o)
 		return HC_EXIT_FAIL;
-	}
-	o = hc_store_load(s, argv[optind], &err);
-	hc_store_close(s);
-	if (!o) {
-		fprintf(stderr, "headcal: %s\n", err.msg);
-		return HC_EXIT_FAIL;
-	}
 	json_object_object_get_ex(o, "offset", &off);
-	t[0] = num(off, "tx_m");
-	t[1] = num(off, "ty_m");
+	t[0] = hc_cli_json_num(off, "tx_m");
+	t[1] = hc_cli_json_num(off, "ty_m");
 	t[2] = have_cfg ? cfg.robot.tool[2] : 0.0;
 	if (!json_object_get_boolean(json_object_object_get(off, "solved")) || !isfinite(t[0]) ||
 	    !isfinite(t[1])) {
 		fprintf(stderr,
 			"headcal export: %s did not solve the head offset (one axis measured?): "
 			"nothing to export\n",
-			str(o, "id"));
+			hc_cli_json_str(o, "id"));
 		json_object_put(o);
 		return HC_EXIT_UNREACHABLE;
 	}
-	if (have_cfg && strcmp(str(o, "robot"), cfg.robot.name))
+	if (have_cfg && strcmp(hc_cli_json_str(o, "robot"), cfg.robot.name))
 		fprintf(stderr, "headcal export: warning: %s is of robot '%s', %s describes '%s'\n",
-			str(o, "id"), str(o, "robot"), cfg.path, cfg.robot.name);
-	t_cov[0] = pow(num(off, "tx_sigma_m"), 2);
+			hc_cli_json_str(o, "id"), hc_cli_json_str(o, "robot"), cfg.path,
+			cfg.robot.name);
+	t_cov[0] = pow(hc_cli_json_num(off, "tx_sigma_m"), 2);
 	t_cov[1] = NAN;
-	t_cov[2] = pow(num(off, "ty_sigma_m"), 2);
+	t_cov[2] = pow(hc_cli_json_num(off, "ty_sigma_m"), 2);
 	if (json_object_object_get_ex(off, "t_cov_m2", &cov) &&
 	    json_object_array_length(cov) == 3) {
 		int k;
@@ -186,8 +160,8 @@ int hc_cli_export(int argc, char **argv)
 	gmtime_r(&when, &tm);
 	strftime(date, sizeof(date), "%Y-%m-%dT%H:%M:%SZ", &tm);
 	memset(&meta, 0, sizeof(meta));
-	meta.id = str(o, "id");
-	meta.robot = str(o, "robot");
+	meta.id = hc_cli_json_str(o, "id");
+	meta.robot = hc_cli_json_str(o, "robot");
 	meta.date = date;
 	meta.config = cfg_used;
 	meta.tool_number = tool;

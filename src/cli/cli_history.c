@@ -418,7 +418,6 @@ int hc_cli_history(int argc, char **argv)
 	static struct hc_config cfg;
 	const char *path = NULL, *dir = NULL, *plotfile = NULL;
 	int64_t since = 0;
-	struct hc_error err;
 	struct hc_store *s;
 	struct row *rows;
 	int c, json = 0, n, from, rc = HC_EXIT_OK;
@@ -472,12 +471,9 @@ int hc_cli_history(int argc, char **argv)
 		if (!dir)
 			dir = cfg.daemon.state_dir;
 	}
-	hc_error_clear(&err);
-	s = hc_store_open(dir, &err);
-	if (!s) {
-		fprintf(stderr, "headcal: %s\n", err.msg);
+	s = hc_cli_open_store(dir);
+	if (!s)
 		return HC_EXIT_FAIL;
-	}
 	rows = load_rows(s, cfg.verify.limit_m, &n);
 	hc_store_close(s);
 	if (n < 0)

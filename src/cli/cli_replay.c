@@ -253,11 +253,9 @@ int hc_cli_replay(int argc, char **argv)
 		op.dir = cfg.daemon.state_dir;
 	hc_error_clear(&err);
 	if (!strcmp(src, "latest") || hc_store_valid_id(src) || op.store) {
-		store = hc_store_open(op.dir, &err);
-		if (!store) {
-			fprintf(stderr, "headcal: %s\n", err.msg);
+		store = hc_cli_open_store(op.dir);
+		if (!store)
 			return HC_EXIT_FAIL;
-		}
 	}
 	if (op.json)
 		json_out = json_object_new_array();

@@ -10,7 +10,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-static double num(struct json_object *o, const char *path)
+double hc_cli_json_num(struct json_object *o, const char *path)
 {
 	char buf[128], *tok, *save = NULL;
 	struct json_object *v = o;
@@ -25,10 +25,38 @@ static double num(struct json_object *o, const char *path)
 		   : NAN;
 }
 
-static const char *str(struct json_object *o, const char *key)
+const char *hc_cli_json_str(struct json_object *o, const char *key)
 {
 	struct json_object *v;
 	return json_object_object_get_ex(o, key, &v) ? json_object_get_string(v) : "";
+}
+
+struct hc_store *hc_cli_open_store(const char *dir)
+{
+	struct hc_error err;
+	struct hc_store *s;
+
+	hc_error_clear(&err);
+	s = hc_store_open(dir, &err);
+	if (!s)
+		fprintf(stderr, "headcal: %s\n", err.msg);
+	return s;
+}
+
+struct json_object *hc_cli_load_result(const char *dir, const char *id)
+{
+	struct hc_store *s = hc_cli_open_store(dir);
+	struct hc_error err;
+	struct json_object *o;
+
+	if (!s)
+		return NULL;
+	hc_error_clear(&err);
+	o = hc_store_load(s, id, &err);
+	hc_store_close(s);
+	if (!o)
+		fprintf(stderr, "headcal: %s\n", err.msg);
+	return o;
 }
 
 static void on_skip(void *ctx, const char *file, const char *why)
@@ -38,8 +66,9 @@ static void on_skip(void *ctx, const char *file, const char *why)
 	fprintf(stderr, "headcal: skipped %s\n", why);
 }
 
-/* Parse --config/--state-dir; open the store. */
-static struct hc_store *open_store(int argc, char **argv, const char *usage, int *rc, int *json)
+/* Parse --config/--state-dir: the state directory, or NULL with the exit status in *rc (-1:
+ * --help). */
+static const char *state_dir(int argc, char **argv, const char *usage, int *rc, int *json)
 {
 	static const struct option opts[] = {{"config", required_argument, NULL, 'c'},
 					     {"state-dir", required_argument, NULL, 's'},
@@ -48,8 +77,6 @@ static struct hc_store *open_store(int argc, char **argv, const char *usage, int
 					     {NULL, 0, NULL, 0}};
 	static struct hc_config cfg;
 	const char *path = NULL, *dir = NULL;
-	struct hc_error err;
-	struct hc_store *s;
 	int c;
 
 	*rc = 0;
@@ -75,13 +102,7 @@ static struct hc_store *open_store(int argc, char **argv, const char *usage, int
 			return NULL;
 		dir = cfg.daemon.state_dir;
 	}
-	hc_error_clear(&err);
-	s = hc_store_open(dir, &err);
-	if (!s) {
-		fprintf(stderr, "headcal: %s\n", err.msg);
-		*rc = HC_EXIT_FAIL;
-	}
-	return s;
+	return dir;
 }
 
 int hc_cli_results(int argc, char **argv)
@@ -89,14 +110,18 @@ int hc_cli_results(int argc, char **argv)
 	struct hc_store_entry *e;
 	struct hc_error err;
 	struct hc_store *s;
+	const char *dir;
 	int rc, n, i;
 
-	s = open_store(argc, argv,
-		       "usage: headcal results [--config FILE | --state-dir DIR]\n\n"
-		       "List the stored calibrations, oldest first.\n",
-		       &rc, NULL);
-	if (!s)
+	dir = state_dir(argc, argv,
+			"usage: headcal results [--config FILE | --state-dir DIR]\n\n"
+			"List the stored calibrations, oldest first.\n",
+			&rc, NULL);
+	if (!dir)
 		return rc < 0 ? HC_EXIT_OK : rc;
+	s = hc_cli_open_store(dir);
+	if (!s)
+		return HC_EXIT_FAIL;
 	hc_error_clear(&err);
 	n = hc_store_list(s, NULL, 0, NULL, NULL, &err);
 	if (n < 0) {
@@ -112,10 +137,16 @@ int hc_cli_results(int argc, char **argv)
 		struct json_object *o = hc_store_load(s, e[i].id, NULL);
 		if (!o)
 			continue;
-		printf("%-21s %-10s %-10s %10.4f %10.4f %9.2f %9.2f\n", e[i].id, str(o, "robot"),
-		       str(o, "mode"), num(o, "offset.tx_m") * 1e3, num(o, "offset.ty_m") * 1e3,
-		       fmax(num(o, "offset.tx_sigma_m"), num(o, "offset.ty_sigma_m")) * 1e6,
-		       fmax(num(o, "offset.tx_scatter_m"), num(o, "offset.ty_scatter_m")) * 1e6);
+		printf("%-21s %-10s %-10s %10.4f %10.4f %9.2f %9.2f\n", e[i].id,
+		       hc_cli_json_str(o, "robot"), hc_cli_json_str(o, "mode"),
+		       hc_cli_json_num(o, "offset.tx_m") * 1e3,
+		       hc_cli_json_num(o, "offset.ty_m") * 1e3,
+		       fmax(hc_cli_json_num(o, "offset.tx_sigma_m"),
+			    hc_cli_json_num(o, "offset.ty_sigma_m")) *
+			   1e6,
+		       fmax(hc_cli_json_num(o, "offset.tx_scatter_m"),
+			    hc_cli_json_num(o, "offset.ty_scatter_m")) *
+			   1e6);
 		json_object_put(o);
 	}
 	if (n == 0)
@@ -128,51 +159,51 @@ int hc_cli_results(int argc, char **argv)
 int hc_cli_show(int argc, char **argv)
 {
 	struct json_object *o, *axes;
-	struct hc_error err;
-	struct hc_store *s;
-	const char *id;
+	const char *dir, *id;
 	int rc, json = 0;
 	size_t i;
 
-	s = open_store(
+	dir = state_dir(
 	    argc, argv,
 	    "usage: headcal show [--config FILE | --state-dir DIR] [--json] [ID|latest]\n", &rc,
 	    &json);
-	if (!s)
+	if (!dir)
 		return rc < 0 ? HC_EXIT_OK : rc;
 	id = optind < argc ? argv[optind] : "latest";
-	hc_error_clear(&err);
-	o = hc_store_load(s, id, &err);
-	hc_store_close(s);
-	if (!o) {
-		fprintf(stderr, "headcal: %s\n", err.msg);
+	o = hc_cli_load_result(dir, id);
+	if (!o)
 		return HC_EXIT_FAIL;
-	}
 	if (json) {
 		printf("%s\n", json_object_to_json_string_ext(
 				   o, JSON_C_TO_STRING_PRETTY | JSON_C_TO_STRING_NOSLASHESCAPE));
 		json_object_put(o);
 		return HC_EXIT_OK;
 	}
-	printf("calibration %s of robot %s (%s, motion %s)\n", str(o, "id"), str(o, "robot"),
-	       str(o, "mode"), str(o, "motion"));
+	printf("calibration %s of robot %s (%s, motion %s)\n", hc_cli_json_str(o, "id"),
+	       hc_cli_json_str(o, "robot"), hc_cli_json_str(o, "mode"),
+	       hc_cli_json_str(o, "motion"));
 	printf("head offset in the end-link frame:\n");
 	printf("  tx = %9.4f mm  +- %.2f um (1 sigma predicted), scatter %.2f um\n",
-	       num(o, "offset.tx_m") * 1e3, num(o, "offset.tx_sigma_m") * 1e6,
-	       num(o, "offset.tx_scatter_m") * 1e6);
+	       hc_cli_json_num(o, "offset.tx_m") * 1e3,
+	       hc_cli_json_num(o, "offset.tx_sigma_m") * 1e6,
+	       hc_cli_json_num(o, "offset.tx_scatter_m") * 1e6);
 	printf("  ty = %9.4f mm  +- %.2f um (1 sigma predicted), scatter %.2f um\n",
-	       num(o, "offset.ty_m") * 1e3, num(o, "offset.ty_sigma_m") * 1e6,
-	       num(o, "offset.ty_scatter_m") * 1e6);
+	       hc_cli_json_num(o, "offset.ty_m") * 1e3,
+	       hc_cli_json_num(o, "offset.ty_sigma_m") * 1e6,
+	       hc_cli_json_num(o, "offset.ty_scatter_m") * 1e6);
 	if (json_object_object_get_ex(o, "axes", &axes))
 		for (i = 0; i < json_object_array_length(axes); i++) {
 			struct json_object *a = json_object_array_get_idx(axes, i);
 			printf("axis %s (sensor %s) at %.4f mm: sensor zero at %.4f mm +- %.2f um, "
 			       "half-sum %.4f mm, max residual %.2f um\n",
-			       str(a, "axis"), str(a, "sensor"), num(a, "station_m") * 1e3,
-			       num(a, "sensor_zero_m") * 1e3, num(a, "sensor_zero_sigma_m") * 1e6,
-			       num(a, "half_sum_m") * 1e3, num(a, "fit_residual_max_m") * 1e6);
+			       hc_cli_json_str(a, "axis"), hc_cli_json_str(a, "sensor"),
+			       hc_cli_json_num(a, "station_m") * 1e3,
+			       hc_cli_json_num(a, "sensor_zero_m") * 1e3,
+			       hc_cli_json_num(a, "sensor_zero_sigma_m") * 1e6,
+			       hc_cli_json_num(a, "half_sum_m") * 1e3,
+			       hc_cli_json_num(a, "fit_residual_max_m") * 1e6);
 		}
-	printf("frame: %s\n", str(o, "frame_note"));
+	printf("frame: %s\n", hc_cli_json_str(o, "frame_note"));
 	json_object_put(o);
 	return HC_EXIT_OK;
 }

@@ -11,23 +11,6 @@
 #include <stdlib.h>
 #include <string.h>
 
-static int parse_axes(const char *s, int *axes)
-{
-	int n = 0;
-	char buf[32], *tok, *save = NULL;
-
-	snprintf(buf, sizeof(buf), "%s", s);
-	for (tok = strtok_r(buf, ",", &save); tok; tok = strtok_r(NULL, ",", &save)) {
-		int a = !strcmp(tok, "x")   ? HEADCAL_COMMAND_T_AXIS_X
-			: !strcmp(tok, "y") ? HEADCAL_COMMAND_T_AXIS_Y
-					    : -1;
-		if (a < 0 || n == 2 || (n == 1 && axes[0] == a))
-			return -1;
-		axes[n++] = a;
-	}
-	return n;
-}
-
 int hc_cli_start(int argc, char **argv)
 {
 	static const struct option opts[] = {
@@ -35,12 +18,11 @@ int hc_cli_start(int argc, char **argv)
 	    {"repeats", required_argument, NULL, 'n'}, {"mode", required_argument, NULL, 'm'},
 	    {"wait", no_argument, NULL, 'w'},	       {"socket", required_argument, NULL, 's'},
 	    {"help", no_argument, NULL, 'h'},	       {NULL, 0, NULL, 0}};
-	static struct hc_config cfg;
 	const char *path = NULL, *sock = NULL;
 	int c, axes[2], n_axes = 0, repeats = 0, mode = HEADCAL_COMMAND_T_MODE_DEFAULT, wait = 0;
 	struct hc_control_request r;
 	char *end;
-	int rc, i;
+	int i;
 
 	while ((c = getopt_long(argc, argv, "c:a:n:m:ws:h", opts, NULL)) != -1) {
 		switch (c) {
@@ -48,7 +30,7 @@ int hc_cli_start(int argc, char **argv)
 			path = optarg;
 			break;
 		case 'a':
-			n_axes = parse_axes(optarg, axes);
+			n_axes = hc_cli_parse_axes(optarg, axes);
 			if (n_axes < 0) {
 				fprintf(stderr, "headcal start: --axes x, y or x,y\n");
 				return HC_EXIT_USAGE;
@@ -93,9 +75,6 @@ int hc_cli_start(int argc, char **argv)
 	}
 	if (optind < argc)
 		return HC_EXIT_USAGE;
-	rc = hc_cli_load_config(path, &cfg);
-	if (rc)
-		return rc;
 	memset(&r, 0, sizeof(r));
 	r.command = HC_CONTROL_START;
 	r.repeats = repeats;
@@ -104,5 +83,5 @@ int hc_cli_start(int argc, char **argv)
 	for (i = 0; i < n_axes; i++)
 		r.axes[i] = axes[i];
 	r.follow = wait;
-	return hc_cli_control(&cfg, sock, &r, 0);
+	return hc_cli_request(path, sock, &r, 0);
 }

@@ -11,21 +11,6 @@
 #include <stdlib.h>
 #include <string.h>
 
-static int parse_axes(const char *s, int *axes)
-{
-	int n = 0;
-	char buf[32], *tok, *save = NULL;
-
-	snprintf(buf, sizeof(buf), "%s", s);
-	for (tok = strtok_r(buf, ",", &save); tok; tok = strtok_r(NULL, ",", &save)) {
-		int a = !strcmp(tok, "x") ? 0 : !strcmp(tok, "y") ? 1 : -1;
-		if (a < 0 || n == 2 || (n == 1 && axes[0] == a))
-			return -1;
-		axes[n++] = a;
-	}
-	return n;
-}
-
 int hc_cli_verify(int argc, char **argv)
 {
 	static const struct option opts[] = {{"config", required_argument, NULL, 'c'},
@@ -36,10 +21,9 @@ int hc_cli_verify(int argc, char **argv)
 					     {"quiet", no_argument, NULL, 'q'},
 					     {"help", no_argument, NULL, 'h'},
 					     {NULL, 0, NULL, 0}};
-	static struct hc_config cfg;
 	const char *path = NULL, *sock = NULL;
 	struct hc_control_request r = {.command = HC_CONTROL_VERIFY, .follow = 1};
-	int c, rc, quiet = 0;
+	int c, quiet = 0;
 	char *end;
 
 	while ((c = getopt_long(argc, argv, "c:n:t:a:s:qh", opts, NULL)) != -1) {
@@ -63,7 +47,7 @@ int hc_cli_verify(int argc, char **argv)
 			}
 			break;
 		case 'a':
-			r.n_axes = parse_axes(optarg, r.axes);
+			r.n_axes = hc_cli_parse_axes(optarg, r.axes);
 			if (r.n_axes < 0) {
 				fprintf(stderr, "headcal verify: --axes x, y or x,y\n");
 				return HC_EXIT_USAGE;
@@ -95,8 +79,5 @@ int hc_cli_verify(int argc, char **argv)
 	}
 	if (optind < argc)
 		return HC_EXIT_USAGE;
-	rc = hc_cli_load_config(path, &cfg);
-	if (rc)
-		return rc;
-	return hc_cli_control(&cfg, sock, &r, quiet);
+	return hc_cli_request(path, sock, &r, quiet);
 }

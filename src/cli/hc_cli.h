@@ -64,6 +64,27 @@ int hc_cli_control(const struct hc_config *cfg, const char *socket_path,
  * Exit status: 0 the cycle stored a result, 1 it faulted or the daemon went silent. */
 int hc_cli_follow(const struct hc_config *cfg, long long request_id, int quiet, double timeout_s);
 
+/* Shared by the subcommands that read the state directory (src/cli/cli_results.c). */
+struct json_object;
+struct hc_store;
+/* Open the store at dir: the store, or NULL with the error named on stderr. */
+struct hc_store *hc_cli_open_store(const char *dir);
+/* The stored result id ("latest": the newest) in the store at dir: the document (put it), or
+ * NULL with the error named on stderr. */
+struct json_object *hc_cli_load_result(const char *dir, const char *id);
+/* The number at o's dotted path ("offset.tx_m"; o may be NULL), NAN when missing or no number. */
+double hc_cli_json_num(struct json_object *o, const char *path);
+/* The string at o.key, "" when missing. */
+const char *hc_cli_json_str(struct json_object *o, const char *key);
+
+/* Shared by the subcommands that send headcald a request (src/cli/cli_control.c). */
+/* "x", "y" or "x,y" into axes[2] (HEADCAL_COMMAND_T_AXIS_*): how many, or -1 when malformed. */
+int hc_cli_parse_axes(const char *s, int *axes);
+/* Load the config at config_path (NULL: the default) and send r as hc_cli_control does: its
+ * exit status, or HC_EXIT_USAGE when the config does not load. */
+int hc_cli_request(const char *config_path, const char *socket_path,
+		   const struct hc_control_request *r, int quiet);
+
 #ifdef __cplusplus
 }
 #endif
