@@ -658,6 +658,42 @@ static int chain_four_point(const struct hc_robot *r, const struct hc_planner_cf
 			    first, lo, hi);
 }
 
+/* Plan axis a (the chain's planner or the SCARA's) into p and take its optimum and worst
+ * stations. */
+static int plan_axis(const struct hc_robot *r, const struct hc_planner_cfg *plan, int chain,
+		     enum hc_axis a, struct hc_axis_plan *p, struct hc_acc_stations *out,
+		     struct hc_error *err)
+{
+	int rc = chain ? hc_plan_chain(r, plan, a, p, err) : hc_plan_scara(r, plan, a, p, err);
+
+	if (rc < 0)
+		return rc;
+	if (!p->reachable)
+		return hc_error_set(err, -EDOM, "%s0 axis unreachable: %s", hc_axis_name(a),
+				    p->reason);
+	out->st[HC_ACC_OPTIMUM][a] = p->optimum;
+	out->st[HC_ACC_WORST][a] = p->worst;
+	return 0;
+}
+
+typedef int (*end_link_angle_fn)(const struct hc_robot *r, double angle, struct hc_station *st,
+				 const char *what, struct hc_error *err);
+
+/* Turn every station of axis a to the end-link angle with set, each error naming the station. */
+static int turn_stations(const struct hc_robot *r, double angle, enum hc_axis a,
+			 end_link_angle_fn set, struct hc_acc_stations *out, struct hc_error *err)
+{
+	char what[64];
+	int k, rc = 0;
+
+	for (k = 0; k < HC_ACC_N_STATIONS && rc == 0; k++) {
+		snprintf(what, sizeof(what), "%s0 axis, %s station", hc_axis_name(a),
+			 hc_acc_station_name(k));
+		rc = set(r, angle, &out->st[k][a], what, err);
+	}
+	return rc;
+}
+
 static int chain_stations(const struct hc_robot *r, const struct hc_planner_cfg *plan,
 			  const struct hc_accuracy_cfg *model, struct hc_acc_stations *out,
 			  struct hc_error *err)
@@ -669,25 +705,14 @@ static int chain_stations(const struct hc_robot *r, const struct hc_planner_cfg 
 	if (!p)
 		return hc_error_set(err, -ENOMEM, "accuracy: out of memory");
 	for (a = 0; a < 2 && rc == 0; a++) {
-		char what[64];
-
-		rc = hc_plan_chain(r, plan, (enum hc_axis)a, p, err);
+		rc = plan_axis(r, plan, 1, (enum hc_axis)a, p, out, err);
 		if (rc < 0)
 			break;
-		if (!p->reachable) {
-			rc = hc_error_set(err, -EDOM, "%s0 axis unreachable: %s",
-					  hc_axis_name((enum hc_axis)a), p->reason);
-			break;
-		}
-		out->st[HC_ACC_OPTIMUM][a] = p->optimum;
-		out->st[HC_ACC_WORST][a] = p->worst;
 		rc = chain_middle_station(r, plan, (enum hc_axis)a, &p->optimum,
 					  &out->st[HC_ACC_MIDDLE][a], stretch[a], err);
-		for (k = 0; k < HC_ACC_N_STATIONS && rc == 0; k++) {
-			snprintf(what, sizeof(what), "%s0 axis, %s station",
-				 hc_axis_name((enum hc_axis)a), hc_acc_station_name(k));
-			rc = chain_end_link_angle(r, model->angle[a], &out->st[k][a], what, err);
-		}
+		if (rc == 0)
+			rc = turn_stations(r, model->angle[a], (enum hc_axis)a,
+					   chain_end_link_angle, out, err);
 	}
 	free(p);
 	if (rc < 0)
@@ -733,24 +758,13 @@ int hc_accuracy_stations(const struct hc_robot *r, const struct hc_planner_cfg *
 	if (!p)
 		return hc_error_set(err, -ENOMEM, "accuracy: out of memory");
 	for (a = 0; a < 2 && rc == 0; a++) {
-		char what[64];
-
-		rc = hc_plan_scara(r, plan, (enum hc_axis)a, p, err);
+		rc = plan_axis(r, plan, 0, (enum hc_axis)a, p, out, err);
 		if (rc < 0)
 			break;
-		if (!p->reachable) {
-			rc = hc_error_set(err, -EDOM, "%s0 axis unreachable: %s",
-					  hc_axis_name((enum hc_axis)a), p->reason);
-			break;
-		}
-		out->st[HC_ACC_OPTIMUM][a] = p->optimum;
-		out->st[HC_ACC_WORST][a] = p->worst;
 		rc = middle_station(r, plan, p, &out->st[HC_ACC_MIDDLE][a], err);
-		for (int k = 0; k < HC_ACC_N_STATIONS && rc == 0; k++) {
-			snprintf(what, sizeof(what), "%s0 axis, %s station",
-				 hc_axis_name((enum hc_axis)a), hc_acc_station_name(k));
-			rc = set_end_link_angle(r, model->angle[a], &out->st[k][a], what, err);
-		}
+		if (rc == 0)
+			rc = turn_stations(r, model->angle[a], (enum hc_axis)a, set_end_link_angle,
+					   out, err);
 	}
 	free(p);
 	if (rc < 0)

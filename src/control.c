@@ -144,6 +144,17 @@ int hc_control_parse_request(const char *line, size_t len, struct hc_control_req
 	return rc;
 }
 
+/* r's axes as the JSON array's inside: "x", "y" or "x","y". */
+static void axes_text(const struct hc_control_request *r, char *axes, size_t len)
+{
+	int i;
+
+	axes[0] = '\0';
+	for (i = 0; i < r->n_axes && i < 2; i++)
+		snprintf(axes + strlen(axes), len - strlen(axes), "%s\"%c\"", i ? "," : "",
+			 r->axes[i] ? 'y' : 'x');
+}
+
 int hc_control_format_request(const struct hc_control_request *r, char *buf, size_t len)
 {
 	static const char *const commands[] = {"", "start", "abort", "confirm", "verify"};
@@ -153,11 +164,8 @@ int hc_control_format_request(const struct hc_control_request *r, char *buf, siz
 	if (r->command < HC_CONTROL_START || r->command > HC_CONTROL_VERIFY)
 		return -EINVAL;
 	if (r->command == HC_CONTROL_VERIFY) {
-		char axes[32] = "";
-		int i;
-		for (i = 0; i < r->n_axes && i < 2; i++)
-			snprintf(axes + strlen(axes), sizeof(axes) - strlen(axes), "%s\"%c\"",
-				 i ? "," : "", r->axes[i] ? 'y' : 'x');
+		char axes[32];
+		axes_text(r, axes, sizeof(axes));
 		n = snprintf(buf, len,
 			     "{\"command\":\"verify\",\"axes\":[%s],\"repeats\":%d,"
 			     "\"tolerance_um\":%.17g,\"follow\":%s}\n",
@@ -165,11 +173,8 @@ int hc_control_format_request(const struct hc_control_request *r, char *buf, siz
 	} else if (r->command != HC_CONTROL_START) {
 		n = snprintf(buf, len, "{\"command\":\"%s\"}\n", commands[r->command]);
 	} else {
-		char axes[32] = "";
-		int i;
-		for (i = 0; i < r->n_axes && i < 2; i++)
-			snprintf(axes + strlen(axes), sizeof(axes) - strlen(axes), "%s\"%c\"",
-				 i ? "," : "", r->axes[i] ? 'y' : 'x');
+		char axes[32];
+		axes_text(r, axes, sizeof(axes));
 		n = snprintf(buf, len,
 			     "{\"command\":\"start\",\"axes\":[%s],\"repeats\":%d,\"mode\":\"%s\","
 			     "\"follow\":%s}\n",

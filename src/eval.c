@@ -72,9 +72,8 @@ static double turn_eps(const struct hc_eval_pair *p)
 	return remainder(p->theta[1] - p->theta[0] - M_PI, 2 * M_PI);
 }
 
-void hc_eval_station_fill(struct hc_eval_station *st, const struct hc_robot *r,
-			  const double *J_axis, const double *J_head, const double a[3],
-			  double sigma_u)
+/* st zeroed, then r's joints and their errors, the turning joint (the last) and sigma_u. */
+static void station_begin(struct hc_eval_station *st, const struct hc_robot *r, double sigma_u)
 {
 	int j;
 
@@ -82,12 +81,22 @@ void hc_eval_station_fill(struct hc_eval_station *st, const struct hc_robot *r,
 	st->n_joints = r->n_joints;
 	st->turn_joint = r->n_joints - 1;
 	st->sigma_u = sigma_u;
+	for (j = 0; j < r->n_joints && j < HC_MAX_JOINTS; j++)
+		st->sigma_q[j] = r->joint[j].error;
+}
+
+void hc_eval_station_fill(struct hc_eval_station *st, const struct hc_robot *r,
+			  const double *J_axis, const double *J_head, const double a[3],
+			  double sigma_u)
+{
+	int j;
+
+	station_begin(st, r, sigma_u);
 	for (j = 0; j < r->n_joints && j < HC_MAX_JOINTS; j++) {
 		const double *ca = J_axis + 3 * j, *ch = J_head + 3 * j;
 		st->ja[j] = a[0] * ca[0] + a[1] * ca[1] + a[2] * ca[2];
 		st->jt[j] =
 		    a[0] * (ch[0] - ca[0]) + a[1] * (ch[1] - ca[1]) + a[2] * (ch[2] - ca[2]);
-		st->sigma_q[j] = r->joint[j].error;
 	}
 }
 
@@ -97,17 +106,13 @@ void hc_eval_station_fill_turn(struct hc_eval_station *st, const struct hc_robot
 {
 	int j;
 
-	memset(st, 0, sizeof(*st));
-	st->n_joints = r->n_joints;
-	st->turn_joint = r->n_joints - 1;
-	st->sigma_u = sigma_u;
+	station_begin(st, r, sigma_u);
 	for (j = 0; j < r->n_joints && j < HC_MAX_JOINTS; j++) {
 		const double *h0 = J_head0 + 3 * j, *h1 = J_head1 + 3 * j;
 		const double u0 = a[0] * h0[0] + a[1] * h0[1] + a[2] * h0[2];
 		const double u1 = a[0] * h1[0] + a[1] * h1[1] + a[2] * h1[2];
 		st->ja[j] = 0.5 * (u0 + u1);
 		st->jt[j] = 0.5 * (u0 - u1);
-		st->sigma_q[j] = r->joint[j].error;
 	}
 }
 

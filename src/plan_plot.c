@@ -778,6 +778,48 @@ static void chain_profile(const struct chain_map *m, const struct hc_robot *r,
 	plmtex("t", -3.0, 0.02, 0.0, "grey: outside limits or margins");
 }
 
+/* What a panel of the error maps draws: the error along a at (x, y), of the chain's map m
+ * (within tol) or, m NULL, of the SCARA. */
+struct map_cell {
+	const struct chain_map *m;
+	const struct hc_robot *r;
+	const struct hc_planner_cfg *cfg;
+	const double *a;
+	double tol;
+};
+
+/* One panel of the error maps: the error [um] over the square [-lim, lim]^2, grid cells a side
+ * (into z), as an image with its colour bar, the viewport's bottom at bottom. */
+static void map_panel(PLFLT **z, int grid, double lim, const struct map_cell *c, double bottom,
+		      const char *xlab, const char *title)
+{
+	double zmax = 0;
+	int i, j;
+
+	for (i = 0; i < grid; i++)
+		for (j = 0; j < grid; j++) {
+			double x = -lim + 2 * lim * (i + 0.5) / grid;
+			double y = -lim + 2 * lim * (j + 0.5) / grid;
+			double e = (c->m ? chain_map_error(c->m, c->r, c->cfg, x, y, c->a, c->tol)
+					 : map_error(c->r, c->cfg, x, y, c->a)) *
+				   1e6;
+			z[i][j] = isnan(e) ? 1e30 : e;
+			if (!isnan(e) && e > zmax)
+				zmax = e;
+		}
+	if (!(zmax > 0))
+		zmax = 1;
+	plcol0(1);
+	pladv(0);
+	plvpor(0.16, 0.80, bottom, 0.9);
+	plwind(-lim, lim, -lim, lim);
+	plbox("bcnst", 0, 0, "bcnstv", 0, 0);
+	pllab(xlab, "y0 [m]", title);
+	/* unreachable cells (1e30) lie above zmax and are left blank */
+	plimagefr((PLFLT_MATRIX)z, grid, grid, -lim, lim, -lim, lim, 0, zmax, 0, zmax, NULL, NULL);
+	map_colorbar(zmax, bottom, 0.9);
+}
+
 static int chain_map_plot(const char *path, const char *dev, const struct hc_robot *r,
 			  const struct hc_planner_cfg *cfg, int grid, struct hc_error *err)
 {
@@ -785,7 +827,7 @@ static int chain_map_plot(const char *path, const char *dev, const struct hc_rob
 	struct chain_map *m = calloc(1, sizeof(*m));
 	PLFLT **z = NULL;
 	double lim, tol;
-	int rc, k, i, j;
+	int rc, k;
 
 	if (!m)
 		return hc_error_set(err, -ENOMEM, "out of memory");
@@ -816,30 +858,12 @@ static int chain_map_plot(const char *path, const char *dev, const struct hc_rob
 	for (k = 0; k < 2; k++)
 		chain_profile(m, r, cfg, k, lim);
 	for (k = 0; k < 2; k++) {
+		const struct map_cell c = {m, r, cfg, axes[k], tol};
 		char title[160];
-		double zmax = 0;
-		for (i = 0; i < grid; i++)
-			for (j = 0; j < grid; j++) {
-				double x = -lim + 2 * lim * (i + 0.5) / grid;
-				double y = -lim + 2 * lim * (j + 0.5) / grid;
-				double e = chain_map_error(m, r, cfg, x, y, axes[k], tol) * 1e6;
-				z[i][j] = isnan(e) ? 1e30 : e;
-				if (!isnan(e) && e > zmax)
-					zmax = e;
-			}
-		if (!(zmax > 0))
-			zmax = 1;
-		plcol0(1);
-		pladv(0);
-		plvpor(0.16, 0.80, 0.12, 0.9);
-		plwind(-lim, lim, -lim, lim);
-		plbox("bcnst", 0, 0, "bcnstv", 0, 0);
+
 		snprintf(title, sizeof(title), "%s: error along %s0 [#gmm], best branch", r->name,
 			 k == 0 ? "x" : "y");
-		pllab("x0 [m] (flange)", "y0 [m]", title);
-		plimagefr((PLFLT_MATRIX)z, grid, grid, -lim, lim, -lim, lim, 0, zmax, 0, zmax, NULL,
-			  NULL);
-		map_colorbar(zmax, 0.12, 0.9);
+		map_panel(z, grid, lim, &c, 0.12, "x0 [m] (flange)", title);
 	}
 	plend();
 	plFree2dGrid(z, grid, grid);
@@ -854,8 +878,7 @@ int hc_map_plot(const char *path, const struct hc_robot *r, const struct hc_plan
 	const double axes[2][3] = {{1, 0, 0}, {0, 1, 0}};
 	const char *dev;
 	PLFLT **z = NULL;
-	double zmax = 0;
-	int rc, k, i, j;
+	int rc, k;
 
 	rc = device_for(path, &dev, err);
 	if (rc < 0)
@@ -868,31 +891,12 @@ int hc_map_plot(const char *path, const struct hc_robot *r, const struct hc_plan
 	begin(dev, path, 2);
 	map_colours();
 	for (k = 0; k < 2; k++) {
+		const struct map_cell c = {NULL, r, cfg, axes[k], 0};
 		char title[128];
-		zmax = 0;
-		for (i = 0; i < grid; i++)
-			for (j = 0; j < grid; j++) {
-				double x = -reach + 2 * reach * (i + 0.5) / grid;
-				double y = -reach + 2 * reach * (j + 0.5) / grid;
-				double e = map_error(r, cfg, x, y, axes[k]) * 1e6;
-				z[i][j] = isnan(e) ? 1e30 : e;
-				if (!isnan(e) && e > zmax)
-					zmax = e;
-			}
-		if (!(zmax > 0))
-			zmax = 1;
-		plcol0(1);
-		pladv(0);
-		plvpor(0.16, 0.80, 0.14, 0.9);
-		plwind(-reach, reach, -reach, reach);
-		plbox("bcnst", 0, 0, "bcnstv", 0, 0);
+
 		snprintf(title, sizeof(title), "%s: error along %s0 [#gmm], best elbow", r->name,
 			 k == 0 ? "x" : "y");
-		pllab("x0 [m]", "y0 [m]", title);
-		/* unreachable cells (1e30) lie above zmax and are left blank */
-		plimagefr((PLFLT_MATRIX)z, grid, grid, -reach, reach, -reach, reach, 0, zmax, 0,
-			  zmax, NULL, NULL);
-		map_colorbar(zmax, 0.14, 0.9);
+		map_panel(z, grid, reach, &c, 0.14, "x0 [m]", title);
 	}
 	plend();
 	plFree2dGrid(z, grid, grid);

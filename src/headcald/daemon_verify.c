@@ -198,12 +198,43 @@ void hcd_verify_plan(struct hcd *d, struct hc_cycle_event *ev)
 	}
 }
 
+/* The check's verdict: the reference, passed and each quantity's difference, tolerance and
+ * whether within; full (the result's "verify"): also the tolerance asked for and each value
+ * and reference value. */
+static struct json_object *verdict(const struct hcd_verify *v, int full)
+{
+	struct json_object *vf = json_object_new_object(), *qs = json_object_new_array();
+	int i;
+
+	json_object_object_add(vf, "reference", json_object_new_string(v->ref.id));
+	if (full && v->tolerance_m > 0)
+		json_object_object_add(vf, "tolerance_m", json_object_new_double(v->tolerance_m));
+	else if (full)
+		json_object_object_add(vf, "tolerance_m", NULL);
+	json_object_object_add(vf, "passed", json_object_new_boolean(v->cmp.passed));
+	for (i = 0; i < v->cmp.n; i++) {
+		const struct hc_hist_diff *x = &v->cmp.d[i];
+		struct json_object *e = json_object_new_object();
+		json_object_object_add(e, "name", json_object_new_string(x->name));
+		if (full) {
+			json_object_object_add(e, "value_m", json_object_new_double(x->value));
+			json_object_object_add(e, "reference_m",
+					       json_object_new_double(x->reference));
+		}
+		json_object_object_add(e, "difference_m", json_object_new_double(x->difference));
+		json_object_object_add(e, "tolerance_m", json_object_new_double(x->tolerance));
+		json_object_object_add(e, "within", json_object_new_boolean(x->within));
+		json_object_array_add(qs, e);
+	}
+	json_object_object_add(vf, "quantities", qs);
+	return vf;
+}
+
 void hcd_verify_result(struct hcd *d)
 {
 	struct hcd_verify *v = &d->verify;
-	struct json_object *o = d->result, *vf, *qs;
+	struct json_object *o = d->result;
 	struct hc_hist_point p;
-	int i;
 
 	if (!o)
 		return;
@@ -218,27 +249,7 @@ void hcd_verify_result(struct hcd *d)
 	if (hc_hist_point_from_json(o, &p) == 0)
 		hc_hist_compare(&v->ref, &p, v->tolerance_m, &v->cmp);
 	json_object_object_del(o, "id");
-	vf = json_object_new_object();
-	json_object_object_add(vf, "reference", json_object_new_string(v->ref.id));
-	if (v->tolerance_m > 0)
-		json_object_object_add(vf, "tolerance_m", json_object_new_double(v->tolerance_m));
-	else
-		json_object_object_add(vf, "tolerance_m", NULL);
-	json_object_object_add(vf, "passed", json_object_new_boolean(v->cmp.passed));
-	qs = json_object_new_array();
-	for (i = 0; i < v->cmp.n; i++) {
-		const struct hc_hist_diff *x = &v->cmp.d[i];
-		struct json_object *e = json_object_new_object();
-		json_object_object_add(e, "name", json_object_new_string(x->name));
-		json_object_object_add(e, "value_m", json_object_new_double(x->value));
-		json_object_object_add(e, "reference_m", json_object_new_double(x->reference));
-		json_object_object_add(e, "difference_m", json_object_new_double(x->difference));
-		json_object_object_add(e, "tolerance_m", json_object_new_double(x->tolerance));
-		json_object_object_add(e, "within", json_object_new_boolean(x->within));
-		json_object_array_add(qs, e);
-	}
-	json_object_object_add(vf, "quantities", qs);
-	json_object_object_add(o, "verify", vf);
+	json_object_object_add(o, "verify", verdict(v, 1));
 	hc_log(HC_LOG_NOTICE, "check of calibration %s: %s", v->ref.id,
 	       v->cmp.passed ? "within tolerance" : "OUT OF TOLERANCE");
 }
@@ -246,24 +257,8 @@ void hcd_verify_result(struct hcd *d)
 struct json_object *hcd_verify_end(const struct hcd *d, int64_t request_id)
 {
 	const struct hcd_verify *v = &d->verify;
-	struct json_object *vf, *qs;
-	int i;
 
 	if (!v->request_id || request_id != v->request_id)
 		return NULL;
-	vf = json_object_new_object();
-	json_object_object_add(vf, "reference", json_object_new_string(v->ref.id));
-	json_object_object_add(vf, "passed", json_object_new_boolean(v->cmp.passed));
-	qs = json_object_new_array();
-	for (i = 0; i < v->cmp.n; i++) {
-		const struct hc_hist_diff *x = &v->cmp.d[i];
-		struct json_object *e = json_object_new_object();
-		json_object_object_add(e, "name", json_object_new_string(x->name));
-		json_object_object_add(e, "difference_m", json_object_new_double(x->difference));
-		json_object_object_add(e, "tolerance_m", json_object_new_double(x->tolerance));
-		json_object_object_add(e, "within", json_object_new_boolean(x->within));
-		json_object_array_add(qs, e);
-	}
-	json_object_object_add(vf, "quantities", qs);
-	return vf;
+	return verdict(v, 0);
 }
