@@ -40,6 +40,10 @@ endforeach()
 # log and a notify socket each, one reader thread for every notify socket, stop by PID.
 add_library(headcal_test_harness STATIC harness.c)
 target_link_libraries(headcal_test_harness PUBLIC headcal_sim PkgConfig::CHECK Threads::Threads)
+# The CLI suites that capture a subcommand's output (harness_capture).
+foreach(t test_cli_plan test_history)
+  target_link_libraries(${t} PRIVATE headcal_test_harness)
+endforeach()
 
 # Harnesses with rules of their own. vcan first: it defines the VM fixture the others use.
 add_subdirectory(vcan)     # SocketCAN in a QEMU VM (label vcan)

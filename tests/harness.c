@@ -12,6 +12,7 @@
 #include <poll.h>
 #include <pthread.h>
 #include <signal.h>
+#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -55,6 +56,42 @@ char *harness_slurp(const char *path, size_t *len)
 	if (len)
 		*len = (size_t)n;
 	return buf;
+}
+
+int harness_capture(const char *dir, int (*cmd)(int, char **), char **out, char **err, int argc,
+		    ...)
+{
+	char *argv[16], opath[128], epath[128];
+	int so = dup(1), se = dup(2), fo, fe, rc, i;
+	va_list ap;
+
+	ck_assert_int_lt(argc, 16);
+	va_start(ap, argc);
+	for (i = 0; i < argc; i++)
+		argv[i] = va_arg(ap, char *);
+	va_end(ap);
+	argv[argc] = NULL;
+	snprintf(opath, sizeof(opath), "%s/out", dir);
+	snprintf(epath, sizeof(epath), "%s/err", dir);
+	fflush(stdout);
+	fflush(stderr);
+	fo = open(opath, O_WRONLY | O_CREAT | O_TRUNC, 0644);
+	fe = open(epath, O_WRONLY | O_CREAT | O_TRUNC, 0644);
+	dup2(fo, 1);
+	dup2(fe, 2);
+	optind = 0; /* getopt afresh for every run */
+	rc = cmd(argc, argv);
+	fflush(stdout);
+	fflush(stderr);
+	dup2(so, 1);
+	dup2(se, 2);
+	close(fo);
+	close(fe);
+	close(so);
+	close(se);
+	*out = harness_slurp(opath, NULL);
+	*err = harness_slurp(epath, NULL);
+	return rc;
 }
 
 static int remove_one(const char *path, const struct stat *st, int flag, struct FTW *ftw)

@@ -48,6 +48,12 @@ const char *harness_bin(const char *name);
 /* The whole file, NUL-terminated (free it); its length in len when not NULL. */
 char *harness_slurp(const char *path, size_t *len);
 
+/* Run cmd (a CLI subcommand, src/cli/hc_cli.h) on the argc arguments that follow, getopt
+ * started afresh, with stdout and stderr captured in dir/out and dir/err: what it returned,
+ * and what it wrote in *out and *err (free them). */
+int harness_capture(const char *dir, int (*cmd)(int, char **), char **out, char **err, int argc,
+		    ...);
+
 /* Prepare p (zeroed first) for a process called name: its log is dir/name.log and, with
  * notify, its notify socket dir/name.notify, bound now and drained from now on by the reader
  * thread (started on first use). on_notify and user are set afterwards, before the start. */

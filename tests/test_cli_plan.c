@@ -1,15 +1,14 @@
 /* `headcal plan` and `headcal map` end to end through their entry points: the JSON contract,
  * exit statuses, error messages, and the plots. */
 #include <check.h>
-#include <fcntl.h>
 #include <json-c/json.h>
 #include <math.h>
-#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
 
+#include "harness.h"
 #include "hc_cli.h"
 #include <headcal/hc_config.h>
 #include <headcal/hc_plan_out.h>
@@ -28,56 +27,6 @@ static void write_file(const char *path, const char *text)
 	ck_assert_ptr_nonnull(f);
 	fputs(text, f);
 	fclose(f);
-}
-
-static char *slurp(const char *path)
-{
-	FILE *f = fopen(path, "rb");
-	char *buf;
-	long n;
-
-	ck_assert_ptr_nonnull(f);
-	fseek(f, 0, SEEK_END);
-	n = ftell(f);
-	fseek(f, 0, SEEK_SET);
-	buf = calloc(1, (size_t)n + 1);
-	ck_assert_int_eq(fread(buf, 1, (size_t)n, f), n);
-	fclose(f);
-	return buf;
-}
-
-/* Run a subcommand with stdout and stderr captured into *out and *err. */
-static int run(int (*cmd)(int, char **), char **out, char **err, int argc, ...)
-{
-	char *argv[16], opath[128], epath[128];
-	int so = dup(1), se = dup(2), fo, fe, rc, i;
-	va_list ap;
-
-	va_start(ap, argc);
-	for (i = 0; i < argc; i++)
-		argv[i] = va_arg(ap, char *);
-	va_end(ap);
-	argv[argc] = NULL;
-	snprintf(opath, sizeof(opath), "%s/out", dir);
-	snprintf(epath, sizeof(epath), "%s/err", dir);
-	fflush(stdout);
-	fflush(stderr);
-	fo = open(opath, O_WRONLY | O_CREAT | O_TRUNC, 0644);
-	fe = open(epath, O_WRONLY | O_CREAT | O_TRUNC, 0644);
-	dup2(fo, 1);
-	dup2(fe, 2);
-	rc = cmd(argc, argv);
-	fflush(stdout);
-	fflush(stderr);
-	dup2(so, 1);
-	dup2(se, 2);
-	close(fo);
-	close(fe);
-	close(so);
-	close(se);
-	*out = slurp(opath);
-	*err = slurp(epath);
-	return rc;
 }
 
 static void setup(void)
@@ -120,7 +69,7 @@ START_TEST(worked_example_json)
 
 	snprintf(path, sizeof(path), "%s/scara1.conf", dir);
 	write_file(path, example);
-	rc = run(hc_cli_plan, &out, &err, 4, "plan", "--config", path, "--json");
+	rc = harness_capture(dir, hc_cli_plan, &out, &err, 4, "plan", "--config", path, "--json");
 	ck_assert_msg(rc == 0, "exit %d, stderr: %s", rc, err);
 	root = json_tokener_parse(out);
 	ck_assert_ptr_nonnull(root);
@@ -165,7 +114,8 @@ START_TEST(worked_example_json)
 	free(out);
 	free(err);
 
-	rc = run(hc_cli_plan, &out, &err, 6, "plan", "--config", path, "--axis", "y", "--json");
+	rc = harness_capture(dir, hc_cli_plan, &out, &err, 6, "plan", "--config", path, "--axis",
+			     "y", "--json");
 	ck_assert_int_eq(rc, 0);
 	root = json_tokener_parse(out);
 	ck_assert(json_object_object_get_ex(root, "axes", &axes));
@@ -185,7 +135,7 @@ START_TEST(human_output)
 
 	snprintf(path, sizeof(path), "%s/scara1.conf", dir);
 	write_file(path, example);
-	rc = run(hc_cli_plan, &out, &err, 3, "plan", "--config", path);
+	rc = harness_capture(dir, hc_cli_plan, &out, &err, 3, "plan", "--config", path);
 	ck_assert_int_eq(rc, 0);
 	ck_assert_msg(strstr(out, "s = +0.499543 m") && strstr(out, "error 1.827 um"), "%s", out);
 	ck_assert_msg(strstr(out, "q2 = -2.000 deg") && strstr(out, "q3 = 5.000 deg"), "%s", out);
@@ -209,7 +159,7 @@ START_TEST(unreachable_exits_3)
 	memcpy(strstr(text, "max_deg = 150"), "max_deg = 002", 13);
 	write_file(path, text);
 	free(text);
-	rc = run(hc_cli_plan, &out, &err, 4, "plan", "--config", path, "--json");
+	rc = harness_capture(dir, hc_cli_plan, &out, &err, 4, "plan", "--config", path, "--json");
 	ck_assert_int_eq(rc, 3);
 	root = json_tokener_parse(out);
 	ck_assert_ptr_nonnull(root);
@@ -230,7 +180,8 @@ START_TEST(usage_and_config_errors_exit_2)
 	char path[128], *out, *err, *text;
 	int rc;
 
-	rc = run(hc_cli_plan, &out, &err, 3, "plan", "--config", "/nonexistent/h.conf");
+	rc = harness_capture(dir, hc_cli_plan, &out, &err, 3, "plan", "--config",
+			     "/nonexistent/h.conf");
 	ck_assert_int_eq(rc, 2);
 	ck_assert_msg(strstr(err, "/nonexistent/h.conf: cannot open"), "%s", err);
 	free(out);
@@ -240,17 +191,18 @@ START_TEST(usage_and_config_errors_exit_2)
 	memcpy(strstr(text, "l2_m = 0.30"), "l2_m = -.30", 11);
 	write_file(path, text);
 	free(text);
-	rc = run(hc_cli_plan, &out, &err, 3, "plan", "--config", path);
+	rc = harness_capture(dir, hc_cli_plan, &out, &err, 3, "plan", "--config", path);
 	ck_assert_int_eq(rc, 2);
 	ck_assert_msg(strstr(err, "bad.conf:4: [robot] l2_m"), "%s", err);
 	ck_assert_str_eq(out, "");
 	free(out);
 	free(err);
-	rc = run(hc_cli_plan, &out, &err, 5, "plan", "--config", path, "--axis", "z");
+	rc = harness_capture(dir, hc_cli_plan, &out, &err, 5, "plan", "--config", path, "--axis",
+			     "z");
 	ck_assert_int_eq(rc, 2);
 	free(out);
 	free(err);
-	rc = run(hc_cli_plan, &out, &err, 1, "plan");
+	rc = harness_capture(dir, hc_cli_plan, &out, &err, 1, "plan");
 	ck_assert_int_eq(rc, 2);
 	free(out);
 	free(err);
@@ -259,7 +211,7 @@ END_TEST
 
 static void assert_png(const char *path)
 {
-	char *data = slurp(path);
+	char *data = harness_slurp(path, NULL);
 	ck_assert_msg(!memcmp(data, "\x89PNG", 4), "%s is not a PNG", path);
 	free(data);
 }
@@ -274,20 +226,22 @@ START_TEST(plots)
 	snprintf(svg, sizeof(svg), "%s/plan.svg", dir);
 	snprintf(map, sizeof(map), "%s/map.png", dir);
 	write_file(path, example);
-	rc = run(hc_cli_plan, &out, &err, 5, "plan", "--config", path, "--plot", png);
+	rc = harness_capture(dir, hc_cli_plan, &out, &err, 5, "plan", "--config", path, "--plot",
+			     png);
 	ck_assert_msg(rc == 0, "%s", err);
 	assert_png(png);
 	free(out);
 	free(err);
-	rc =
-	    run(hc_cli_plan, &out, &err, 7, "plan", "--config", path, "--axis", "x", "--plot", svg);
+	rc = harness_capture(dir, hc_cli_plan, &out, &err, 7, "plan", "--config", path, "--axis",
+			     "x", "--plot", svg);
 	ck_assert_msg(rc == 0, "%s", err);
-	data = slurp(svg);
+	data = harness_slurp(svg, NULL);
 	ck_assert(strstr(data, "<svg") != NULL);
 	free(data);
 	free(out);
 	free(err);
-	rc = run(hc_cli_map, &out, &err, 7, "map", "--config", path, "--plot", map, "--grid", "60");
+	rc = harness_capture(dir, hc_cli_map, &out, &err, 7, "map", "--config", path, "--plot", map,
+			     "--grid", "60");
 	ck_assert_msg(rc == 0, "%s", err);
 	assert_png(map);
 	free(out);
@@ -361,14 +315,15 @@ START_TEST(chain_map_plot)
 
 	snprintf(path, sizeof(path), "%s/examples/arm6.conf", HEADCAL_SOURCE_DIR);
 	snprintf(png, sizeof(png), "%s/arm6-map.png", dir);
-	rc = run(hc_cli_map, &out, &err, 7, "map", "--config", path, "--plot", png, "--grid", "60");
+	rc = harness_capture(dir, hc_cli_map, &out, &err, 7, "map", "--config", path, "--plot", png,
+			     "--grid", "60");
 	ck_assert_msg(rc == 0, "%s", err);
 	assert_png(png);
 	free(out);
 	free(err);
 	/* arm6 with a slide for its waist: the first revolute joint (2) turns about a horizontal
 	 * axis */
-	text = slurp(path);
+	text = harness_slurp(path, NULL);
 	snprintf(bad, sizeof(bad), "%s/slide.conf", dir);
 	{
 		FILE *f = fopen(bad, "w");
@@ -383,7 +338,8 @@ START_TEST(chain_map_plot)
 		fclose(f);
 	}
 	free(text);
-	rc = run(hc_cli_map, &out, &err, 7, "map", "--config", bad, "--plot", png, "--grid", "20");
+	rc = harness_capture(dir, hc_cli_map, &out, &err, 7, "map", "--config", bad, "--plot", png,
+			     "--grid", "20");
 	ck_assert_int_eq(rc, 1);
 	ck_assert_msg(strstr(err, "base z axis"), "%s", err);
 	free(out);

@@ -4,10 +4,8 @@
  * and plot of a state directory this test writes (a drift included). */
 #include <check.h>
 #include <errno.h>
-#include <fcntl.h>
 #include <json-c/json.h>
 #include <math.h>
-#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -15,6 +13,7 @@
 
 #include <headcal/hc_config.h>
 
+#include "harness.h"
 #include "hc_cli.h"
 #include "hc_history.h"
 #include "hc_store.h"
@@ -25,57 +24,6 @@ static const char *robot = "[robot]\nname = scara1\nkinematics = scara\nl2_m = 0
 			   "l3_m = 0.20\n[joint q2]\nmin_deg = -140\nmax_deg = 140\n"
 			   "error_deg = 0.01\n[joint q3]\nmin_deg = -150\nmax_deg = 150\n"
 			   "error_deg = 0.01\n";
-
-static char *slurp(const char *path)
-{
-	FILE *f = fopen(path, "rb");
-	char *buf;
-	long n;
-
-	ck_assert_ptr_nonnull(f);
-	fseek(f, 0, SEEK_END);
-	n = ftell(f);
-	fseek(f, 0, SEEK_SET);
-	buf = calloc(1, (size_t)n + 1);
-	ck_assert_int_eq(fread(buf, 1, (size_t)n, f), n);
-	fclose(f);
-	return buf;
-}
-
-/* Run a subcommand with stdout and stderr captured into *out and *err. */
-static int run(int (*cmd)(int, char **), char **out, char **err, int argc, ...)
-{
-	char *argv[16], opath[128], epath[128];
-	int so = dup(1), se = dup(2), fo, fe, rc, i;
-	va_list ap;
-
-	va_start(ap, argc);
-	for (i = 0; i < argc; i++)
-		argv[i] = va_arg(ap, char *);
-	va_end(ap);
-	argv[argc] = NULL;
-	snprintf(opath, sizeof(opath), "%s/out", dir);
-	snprintf(epath, sizeof(epath), "%s/err", dir);
-	fflush(stdout);
-	fflush(stderr);
-	fo = open(opath, O_WRONLY | O_CREAT | O_TRUNC, 0644);
-	fe = open(epath, O_WRONLY | O_CREAT | O_TRUNC, 0644);
-	dup2(fo, 1);
-	dup2(fe, 2);
-	optind = 0; /* getopt afresh for every run */
-	rc = cmd(argc, argv);
-	fflush(stdout);
-	fflush(stderr);
-	dup2(so, 1);
-	dup2(se, 2);
-	close(fo);
-	close(fe);
-	close(so);
-	close(se);
-	*out = slurp(opath);
-	*err = slurp(epath);
-	return rc;
-}
 
 static void setup(void)
 {
@@ -287,8 +235,9 @@ START_TEST(history_of_a_state_dir)
 	int i, found = 0;
 
 	write_store(state, sizeof(state));
-	ck_assert_int_eq(
-	    run(hc_cli_history, &out, &err, 4, "history", "--state-dir", state, "--json"), 0);
+	ck_assert_int_eq(harness_capture(dir, hc_cli_history, &out, &err, 4, "history",
+					 "--state-dir", state, "--json"),
+			 0);
 	root = json_tokener_parse(out);
 	ck_assert_msg(root != NULL, "not JSON: %s", out);
 	ck_assert(json_object_object_get_ex(root, "results", &x));
@@ -335,7 +284,9 @@ START_TEST(history_of_a_state_dir)
 	free(err);
 
 	/* the table flags it too */
-	ck_assert_int_eq(run(hc_cli_history, &out, &err, 3, "history", "--state-dir", state), 0);
+	ck_assert_int_eq(
+	    harness_capture(dir, hc_cli_history, &out, &err, 3, "history", "--state-dir", state),
+	    0);
 	ck_assert_ptr_nonnull(strstr(out, "DRIFT: registration_x"));
 	ck_assert_ptr_nonnull(strstr(out, "baseline"));
 	ck_assert_ptr_nonnull(strstr(out, "*0.3300"));
@@ -343,8 +294,8 @@ START_TEST(history_of_a_state_dir)
 	free(err);
 
 	/* --since leaves out what came before, the baseline stays the first calibration */
-	ck_assert_int_eq(run(hc_cli_history, &out, &err, 6, "history", "--state-dir", state,
-			     "--since", "2025-12-14", "--json"),
+	ck_assert_int_eq(harness_capture(dir, hc_cli_history, &out, &err, 6, "history",
+					 "--state-dir", state, "--since", "2025-12-14", "--json"),
 			 0);
 	root = json_tokener_parse(out);
 	ck_assert_ptr_nonnull(root);
@@ -354,8 +305,8 @@ START_TEST(history_of_a_state_dir)
 	json_object_put(root);
 	free(out);
 	free(err);
-	ck_assert_int_eq(run(hc_cli_history, &out, &err, 5, "history", "--state-dir", state,
-			     "--since", "yesterday"),
+	ck_assert_int_eq(harness_capture(dir, hc_cli_history, &out, &err, 5, "history",
+					 "--state-dir", state, "--since", "yesterday"),
 			 HC_EXIT_USAGE);
 	free(out);
 	free(err);
@@ -368,8 +319,8 @@ START_TEST(history_of_a_state_dir)
 		fprintf(f, "%s[verify]\nlimit_um = 50\n", robot);
 		fclose(f);
 	}
-	ck_assert_int_eq(run(hc_cli_history, &out, &err, 6, "history", "--config", conf,
-			     "--state-dir", state, "--json"),
+	ck_assert_int_eq(harness_capture(dir, hc_cli_history, &out, &err, 6, "history", "--config",
+					 conf, "--state-dir", state, "--json"),
 			 0);
 	root = json_tokener_parse(out);
 	ck_assert_ptr_nonnull(root);
@@ -383,11 +334,12 @@ START_TEST(history_of_a_state_dir)
 
 	/* the plot: a PNG */
 	snprintf(png, sizeof(png), "%s/history.png", dir);
-	ck_assert_int_eq(
-	    run(hc_cli_history, &out, &err, 5, "history", "--state-dir", state, "--plot", png), 0);
+	ck_assert_int_eq(harness_capture(dir, hc_cli_history, &out, &err, 5, "history",
+					 "--state-dir", state, "--plot", png),
+			 0);
 	free(out);
 	free(err);
-	out = slurp(png);
+	out = harness_slurp(png, NULL);
 	ck_assert(!memcmp(out, "\x89PNG", 4));
 	free(out);
 	if (getenv("HEADCAL_KEEP")) {
@@ -403,13 +355,14 @@ START_TEST(history_of_nothing)
 	char state[128], *out, *err;
 
 	snprintf(state, sizeof(state), "%s/empty", dir);
-	ck_assert_int_eq(
-	    run(hc_cli_history, &out, &err, 4, "history", "--state-dir", state, "--json"), 0);
+	ck_assert_int_eq(harness_capture(dir, hc_cli_history, &out, &err, 4, "history",
+					 "--state-dir", state, "--json"),
+			 0);
 	ck_assert_ptr_nonnull(strstr(out, "\"results\""));
 	free(out);
 	free(err);
-	ck_assert_int_eq(run(hc_cli_history, &out, &err, 5, "history", "--state-dir", state,
-			     "--plot", "/tmp/never.png"),
+	ck_assert_int_eq(harness_capture(dir, hc_cli_history, &out, &err, 5, "history",
+					 "--state-dir", state, "--plot", "/tmp/never.png"),
 			 HC_EXIT_FAIL);
 	ck_assert_ptr_nonnull(strstr(err, "no calibration"));
 	free(out);
