@@ -2,6 +2,7 @@
  * worst one, statistics against their analytic values, the 4-point solve, [accuracy] config,
  * the JSON shape, and the CLI's exit codes. */
 #include <check.h>
+#include "harness_suite.h"
 #include <errno.h>
 #include <json-c/json.h>
 #include <math.h>
@@ -904,8 +905,6 @@ int main(void)
 {
 	Suite *s = suite_create("accuracy");
 	TCase *tc = tcase_create("core");
-	SRunner *sr;
-	int failed;
 
 	tcase_set_timeout(tc, 120);
 	tcase_add_test(tc, same_seed_same_numbers);
@@ -926,9 +925,5 @@ int main(void)
 	tcase_add_test(tc, progress_and_other_kinematics);
 	tcase_add_test(tc, cli_exit_codes);
 	suite_add_tcase(s, tc);
-	sr = srunner_create(s);
-	srunner_run_all(sr, CK_ENV);
-	failed = srunner_ntests_failed(sr);
-	srunner_free(sr);
-	return failed ? EXIT_FAILURE : EXIT_SUCCESS;
+	return harness_run_suite(s);
 }

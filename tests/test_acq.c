@@ -3,6 +3,7 @@
  * (malloc and friends are interposed in this binary and count calls made while the thread's
  * loop runs), and a clear report when real-time rights are missing. */
 #include <check.h>
+#include "harness_suite.h"
 #include <errno.h>
 #include <math.h>
 #include <poll.h>
@@ -434,11 +435,5 @@ static Suite *suite(void)
 
 int main(void)
 {
-	SRunner *sr = srunner_create(suite());
-	int failed;
-
-	srunner_run_all(sr, CK_ENV);
-	failed = srunner_ntests_failed(sr);
-	srunner_free(sr);
-	return failed ? 1 : 0;
+	return harness_run_suite(suite());
 }

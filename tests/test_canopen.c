@@ -2,6 +2,7 @@
  * frames), its start-up (SDO checks, NMT start) against the CiA 406 node emulator on a local
  * bus, the emulator itself, and the [can]/[encoder] config errors with file:line. */
 #include <check.h>
+#include "harness_suite.h"
 #include <errno.h>
 #include <math.h>
 #include <poll.h>
@@ -1267,11 +1268,5 @@ static Suite *suite(void)
 
 int main(void)
 {
-	SRunner *sr = srunner_create(suite());
-	int failed;
-
-	srunner_run_all(sr, CK_ENV);
-	failed = srunner_ntests_failed(sr);
-	srunner_free(sr);
-	return failed ? 1 : 0;
+	return harness_run_suite(suite());
 }

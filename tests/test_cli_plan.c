@@ -1,6 +1,7 @@
 /* `headcal plan` and `headcal map` end to end through their entry points: the JSON contract,
  * exit statuses, error messages, and the plots. */
 #include <check.h>
+#include "harness_suite.h"
 #include <json-c/json.h>
 #include <math.h>
 #include <stdio.h>
@@ -351,8 +352,6 @@ int main(void)
 {
 	Suite *s = suite_create("cli_plan");
 	TCase *tc = tcase_create("core");
-	SRunner *sr;
-	int failed;
 
 	tcase_add_checked_fixture(tc, setup, teardown);
 	tcase_set_timeout(tc, 60);
@@ -364,9 +363,5 @@ int main(void)
 	tcase_add_test(tc, chain_map_is_the_scara_map);
 	tcase_add_test(tc, chain_map_plot);
 	suite_add_tcase(s, tc);
-	sr = srunner_create(s);
-	srunner_run_all(sr, CK_ENV);
-	failed = srunner_ntests_failed(sr);
-	srunner_free(sr);
-	return failed ? EXIT_FAILURE : EXIT_SUCCESS;
+	return harness_run_suite(s);
 }

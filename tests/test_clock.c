@@ -2,6 +2,7 @@
  * period carries into tv_sec and keeps tv_nsec in [0, 1e9) for either sign, and the readers
  * agree with clock_gettime. */
 #include <check.h>
+#include "harness_suite.h"
 #include <stdlib.h>
 #include <time.h>
 
@@ -77,16 +78,10 @@ int main(void)
 {
 	Suite *s = suite_create("clock");
 	TCase *tc = tcase_create("core");
-	SRunner *sr;
-	int failed;
 
 	tcase_add_test(tc, timespec_and_ns);
 	tcase_add_test(tc, deadline_increment);
 	tcase_add_test(tc, readers_agree);
 	suite_add_tcase(s, tc);
-	sr = srunner_create(s);
-	srunner_run_all(sr, CK_ENV);
-	failed = srunner_ntests_failed(sr);
-	srunner_free(sr);
-	return failed ? EXIT_FAILURE : EXIT_SUCCESS;
+	return harness_run_suite(s);
 }

@@ -1,5 +1,6 @@
 /* Config parsing: the INI layer (lines, duplicates, junk) and the robot/planner tables. */
 #include <check.h>
+#include "harness_suite.h"
 #include <errno.h>
 #include <math.h>
 #include <stdlib.h>
@@ -389,8 +390,6 @@ int main(void)
 {
 	Suite *s = suite_create("config");
 	TCase *tc = tcase_create("core");
-	SRunner *sr;
-	int failed;
 
 	tcase_add_test(tc, example_parses);
 	tcase_add_test(tc, errors_name_file_and_line);
@@ -402,9 +401,5 @@ int main(void)
 	tcase_add_test(tc, lcm_needs_every_encoder);
 	tcase_add_test(tc, probe_read_back_within_the_cycle_timeout);
 	suite_add_tcase(s, tc);
-	sr = srunner_create(s);
-	srunner_run_all(sr, CK_ENV);
-	failed = srunner_ntests_failed(sr);
-	srunner_free(sr);
-	return failed ? EXIT_FAILURE : EXIT_SUCCESS;
+	return harness_run_suite(s);
 }

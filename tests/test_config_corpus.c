@@ -10,6 +10,7 @@
  * The whole path runs, as headcald --check-config runs it: hc_config_parse (memory) and
  * hc_config_load (the corpus files). */
 #include <check.h>
+#include "harness_suite.h"
 #include <dirent.h>
 #include <errno.h>
 #include <stdarg.h>
@@ -677,12 +678,6 @@ static Suite *suite(void)
 
 int main(void)
 {
-	SRunner *r = srunner_create(suite());
-	int failed;
-
 	atexit(report);
-	srunner_run_all(r, CK_ENV);
-	failed = srunner_ntests_failed(r);
-	srunner_free(r);
-	return failed ? EXIT_FAILURE : EXIT_SUCCESS;
+	return harness_run_suite(suite());
 }

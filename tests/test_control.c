@@ -3,6 +3,7 @@
  * kernel, and a user outside the group cannot connect. */
 #define _GNU_SOURCE /* accept4 */
 #include <check.h>
+#include "harness_suite.h"
 #include <errno.h>
 #include <fcntl.h>
 #include <grp.h>
@@ -303,17 +304,11 @@ int main(void)
 {
 	Suite *s = suite_create("control");
 	TCase *tc = tcase_create("core");
-	SRunner *sr;
-	int failed;
 
 	tcase_add_test(tc, requests_parse);
 	tcase_add_test(tc, bad_requests_refused_with_reason);
 	tcase_add_test(tc, socket_mode_group_peer_and_ask);
 	tcase_add_test(tc, outsider_refused_member_admitted);
 	suite_add_tcase(s, tc);
-	sr = srunner_create(s);
-	srunner_run_all(sr, CK_ENV);
-	failed = srunner_ntests_failed(sr);
-	srunner_free(sr);
-	return failed ? EXIT_FAILURE : EXIT_SUCCESS;
+	return harness_run_suite(s);
 }

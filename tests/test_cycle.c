@@ -1,6 +1,7 @@
 /* The measurement cycle's state machine: every transition, driven by events written here and
  * checked through the actions it returns. No threads, sockets or clocks. */
 #include <check.h>
+#include "harness_suite.h"
 #include <errno.h>
 #include <math.h>
 #include <stdio.h>
@@ -1795,8 +1796,6 @@ int main(void)
 {
 	Suite *s = suite_create("cycle");
 	TCase *tc = tcase_create("core");
-	SRunner *sr;
-	int failed;
 
 	tcase_add_test(tc, hold_two_axes);
 	tcase_add_test(tc, reapproach_mode);
@@ -1829,9 +1828,5 @@ int main(void)
 	tcase_add_test(tc, accuracy_sigma_corrects_the_arm);
 	tcase_add_test(tc, extend_while_settling);
 	suite_add_tcase(s, tc);
-	sr = srunner_create(s);
-	srunner_run_all(sr, CK_ENV);
-	failed = srunner_ntests_failed(sr);
-	srunner_free(sr);
-	return failed ? EXIT_FAILURE : EXIT_SUCCESS;
+	return harness_run_suite(s);
 }

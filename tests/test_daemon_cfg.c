@@ -1,6 +1,7 @@
 /* The daemon's own modules: [daemon]/[lcm] config, LCM URL and channel names, the logger's
  * levels and rate limit, and the LCM publisher ring (through LCM's in-process memq://). */
 #include <check.h>
+#include "harness_suite.h"
 #include <errno.h>
 #include <fcntl.h>
 #include <lcm/lcm.h>
@@ -563,8 +564,6 @@ int main(void)
 {
 	Suite *s = suite_create("daemon_cfg");
 	TCase *tc = tcase_create("core");
-	SRunner *sr;
-	int failed;
 
 	tcase_add_test(tc, config);
 	tcase_add_test(tc, channels);
@@ -575,9 +574,5 @@ int main(void)
 	tcase_add_test(tc, publisher_stop_goes_out_on_a_full_ring);
 	tcase_add_test(tc, publisher_latest_stop_wins);
 	suite_add_tcase(s, tc);
-	sr = srunner_create(s);
-	srunner_run_all(sr, CK_ENV);
-	failed = srunner_ntests_failed(sr);
-	srunner_free(sr);
-	return failed ? EXIT_FAILURE : EXIT_SUCCESS;
+	return harness_run_suite(s);
 }

@@ -2,6 +2,7 @@
  * command intake's refusals word for word and its events field by field, the answers kept
  * for resent commands, the status words, and what a reload applies. No sockets, no LCM. */
 #include <check.h>
+#include "harness_suite.h"
 #include <errno.h>
 #include <math.h>
 #include <stdlib.h>
@@ -845,9 +846,6 @@ int main(void)
 	TCase *tc = tcase_create("core");
 
 	tcase_set_timeout(tc, 60); /* the approach poses plan six-joint arms: slow under ASan */
-	SRunner *sr;
-	int failed;
-
 	tcase_add_test(tc, intake_refusals);
 	tcase_add_test(tc, intake_sensors_and_stop);
 	tcase_add_test(tc, intake_other_robot);
@@ -863,9 +861,5 @@ int main(void)
 	tcase_add_test(tc, reload_other_robot);
 	tcase_add_test(tc, approach_pose_scara_and_chain);
 	suite_add_tcase(s, tc);
-	sr = srunner_create(s);
-	srunner_run_all(sr, CK_ENV);
-	failed = srunner_ntests_failed(sr);
-	srunner_free(sr);
-	return failed ? EXIT_FAILURE : EXIT_SUCCESS;
+	return harness_run_suite(s);
 }

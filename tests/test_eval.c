@@ -2,6 +2,7 @@
  * predicted uncertainty against a Monte Carlo of a SCARA simulated here (its own forward
  * kinematics, the "truth" the daemon never sees). */
 #include <check.h>
+#include "harness_suite.h"
 #include <errno.h>
 #include <math.h>
 #include <stdlib.h>
@@ -469,8 +470,6 @@ int main(void)
 {
 	Suite *s = suite_create("eval");
 	TCase *tc = tcase_create("core");
-	SRunner *sr;
-	int failed;
 
 	tcase_set_timeout(tc, 60);
 	tcase_add_test(tc, stats_and_halves);
@@ -485,9 +484,5 @@ int main(void)
 	tcase_add_test(tc, prediction_orders_stations);
 	tcase_add_test(tc, held_joint_in_reapproach);
 	suite_add_tcase(s, tc);
-	sr = srunner_create(s);
-	srunner_run_all(sr, CK_ENV);
-	failed = srunner_ntests_failed(sr);
-	srunner_free(sr);
-	return failed ? EXIT_FAILURE : EXIT_SUCCESS;
+	return harness_run_suite(s);
 }

@@ -2,6 +2,7 @@
  * lock, the quaternion sign), the tool frame in the flange frame, and every format parsed back
  * (the cross-check against an independent library is tests/export/export_scipy.py). */
 #include <check.h>
+#include "harness_suite.h"
 #include <errno.h>
 #include <math.h>
 #include <stdio.h>
@@ -297,8 +298,6 @@ int main(void)
 {
 	Suite *s = suite_create("export");
 	TCase *tc = tcase_create("export");
-	SRunner *sr;
-	int failed;
 
 	tcase_add_test(tc, config_defaults_and_errors);
 	tcase_add_test(tc, rotation_round_trips);
@@ -306,9 +305,5 @@ int main(void)
 	tcase_add_test(tc, frame_mapping);
 	tcase_add_test(tc, formats_parse_back);
 	suite_add_tcase(s, tc);
-	sr = srunner_create(s);
-	srunner_run_all(sr, CK_ENV);
-	failed = srunner_ntests_failed(sr);
-	srunner_free(sr);
-	return failed ? EXIT_FAILURE : EXIT_SUCCESS;
+	return harness_run_suite(s);
 }

@@ -3,6 +3,7 @@
  * and that flags drift, the [verify] section's errors with file:line, and the table, JSON
  * and plot of a state directory this test writes (a drift included). */
 #include <check.h>
+#include "harness_suite.h"
 #include <errno.h>
 #include <json-c/json.h>
 #include <math.h>
@@ -386,11 +387,5 @@ static Suite *history_suite(void)
 
 int main(void)
 {
-	SRunner *sr = srunner_create(history_suite());
-	int failed;
-
-	srunner_run_all(sr, CK_ENV);
-	failed = srunner_ntests_failed(sr);
-	srunner_free(sr);
-	return failed ? EXIT_FAILURE : EXIT_SUCCESS;
+	return harness_run_suite(history_suite());
 }

@@ -1,6 +1,7 @@
 /* DH chain kinematics: FK, the analytic Jacobian against central differences of the FK, the
  * SCARA written as DH against the SCARA kinematics, and no heap allocation in steady state. */
 #include <check.h>
+#include "harness_suite.h"
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -342,11 +343,5 @@ static Suite *kin_dh_suite(void)
 
 int main(void)
 {
-	SRunner *sr = srunner_create(kin_dh_suite());
-	int failed;
-
-	srunner_run_all(sr, CK_ENV);
-	failed = srunner_ntests_failed(sr);
-	srunner_free(sr);
-	return failed ? EXIT_FAILURE : EXIT_SUCCESS;
+	return harness_run_suite(kin_dh_suite());
 }

@@ -1,6 +1,7 @@
 /* SCARA kinematics: Jacobian against central differences, IK round trips on both branches,
  * and the closed-form on-axis error against the Jacobian metrics. */
 #include <check.h>
+#include "harness_suite.h"
 #include <errno.h>
 #include <math.h>
 #include <stdlib.h>
@@ -256,8 +257,6 @@ int main(void)
 {
 	Suite *s = suite_create("kin_scara");
 	TCase *tc = tcase_create("core");
-	SRunner *sr;
-	int failed;
 
 	tcase_add_test(tc, forward_known_poses);
 	tcase_add_test(tc, jacobian_matches_differences);
@@ -267,9 +266,5 @@ int main(void)
 	tcase_add_test(tc, axis_error_closed_form);
 	tcase_add_test(tc, axis_error_peak);
 	suite_add_tcase(s, tc);
-	sr = srunner_create(s);
-	srunner_run_all(sr, CK_ENV);
-	failed = srunner_ntests_failed(sr);
-	srunner_free(sr);
-	return failed ? EXIT_FAILURE : EXIT_SUCCESS;
+	return harness_run_suite(s);
 }

@@ -4,6 +4,7 @@
  * a NUL inside a string, a negative or oversized array count, truncation at every byte,
  * trailing bytes), and a refused message leaves the output zeroed. */
 #include <check.h>
+#include "harness_suite.h"
 #include <errno.h>
 #include <stdlib.h>
 #include <string.h>
@@ -257,8 +258,6 @@ int main(void)
 {
 	Suite *s = suite_create("lcm_check");
 	TCase *t = tcase_create("check");
-	SRunner *r;
-	int failed;
 
 	tcase_add_test(t, real_messages_pass_and_decode);
 	tcase_add_test(t, bad_strings_refused);
@@ -266,9 +265,5 @@ int main(void)
 	tcase_add_test(t, layouts_of_other_types);
 	tcase_add_test(t, checked_handler_over_memq);
 	suite_add_tcase(s, t);
-	r = srunner_create(s);
-	srunner_run_all(r, CK_ENV);
-	failed = srunner_ntests_failed(r);
-	srunner_free(r);
-	return failed ? EXIT_FAILURE : EXIT_SUCCESS;
+	return harness_run_suite(s);
 }

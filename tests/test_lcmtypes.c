@@ -1,6 +1,7 @@
 /* LCM message types: every type encodes and decodes back to the same fields, its deep copy
  * encodes to the same bytes, and a truncated or foreign buffer is refused. */
 #include <check.h>
+#include "harness_suite.h"
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -429,11 +430,5 @@ static Suite *lcmtypes_suite(void)
 
 int main(void)
 {
-	SRunner *sr = srunner_create(lcmtypes_suite());
-	int failed;
-
-	srunner_run_all(sr, CK_ENV);
-	failed = srunner_ntests_failed(sr);
-	srunner_free(sr);
-	return failed ? EXIT_FAILURE : EXIT_SUCCESS;
+	return harness_run_suite(lcmtypes_suite());
 }

@@ -2,6 +2,7 @@
  * any change to a message, the freshness rules of the daemon's and the controller's side, and
  * key files. */
 #include <check.h>
+#include "harness_suite.h"
 #include <errno.h>
 #include <json-c/json.h>
 #include <stdio.h>
@@ -425,8 +426,6 @@ int main(void)
 {
 	Suite *s = suite_create("link");
 	TCase *tc = tcase_create("core");
-	SRunner *sr;
-	int failed;
 
 	tcase_add_test(tc, vector_request_and_status);
 	tcase_add_test(tc, vector_is_the_one_documented);
@@ -435,9 +434,5 @@ int main(void)
 	tcase_add_test(tc, controller_side);
 	tcase_add_test(tc, key_files);
 	suite_add_tcase(s, tc);
-	sr = srunner_create(s);
-	srunner_run_all(sr, CK_ENV);
-	failed = srunner_ntests_failed(sr);
-	srunner_free(sr);
-	return failed ? EXIT_FAILURE : EXIT_SUCCESS;
+	return harness_run_suite(s);
 }

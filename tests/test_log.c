@@ -2,6 +2,7 @@
  * level filter; the rate limit's burst and its "suppressed" line. */
 #define _GNU_SOURCE
 #include <check.h>
+#include "harness_suite.h"
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -103,15 +104,9 @@ int main(void)
 {
 	Suite *s = suite_create("log");
 	TCase *tc = tcase_create("core");
-	SRunner *sr;
-	int failed;
 
 	tcase_add_test(tc, network_text_stays_in_its_line);
 	tcase_add_test(tc, level_and_rate_limit);
 	suite_add_tcase(s, tc);
-	sr = srunner_create(s);
-	srunner_run_all(sr, CK_ENV);
-	failed = srunner_ntests_failed(sr);
-	srunner_free(sr);
-	return failed ? EXIT_FAILURE : EXIT_SUCCESS;
+	return harness_run_suite(s);
 }

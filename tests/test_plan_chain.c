@@ -2,6 +2,7 @@
  * (the worked example and random robots), the six-joint arm against a dense random sampling of
  * its admissible poses, unreachable axes, the singular stretched pose, and hc_plan_axis. */
 #include <check.h>
+#include "harness_suite.h"
 #include <errno.h>
 #include <math.h>
 #include <stdio.h>
@@ -1036,11 +1037,5 @@ static Suite *plan_chain_suite(void)
 
 int main(void)
 {
-	SRunner *sr = srunner_create(plan_chain_suite());
-	int failed;
-
-	srunner_run_all(sr, CK_ENV);
-	failed = srunner_ntests_failed(sr);
-	srunner_free(sr);
-	return failed ? EXIT_FAILURE : EXIT_SUCCESS;
+	return harness_run_suite(plan_chain_suite());
 }

@@ -4,6 +4,7 @@
  * uses its own admissibility test built from the public primitives (IK, joint limits,
  * Jacobian), not the planner's. */
 #include <check.h>
+#include "harness_suite.h"
 #include <errno.h>
 #include <math.h>
 #include <stdlib.h>
@@ -716,8 +717,6 @@ int main(void)
 {
 	Suite *s = suite_create("plan_scara");
 	TCase *tc = tcase_create("core");
-	SRunner *sr;
-	int failed;
 
 	tcase_set_timeout(tc, 120);
 	tcase_add_test(tc, worked_example_x);
@@ -730,9 +729,5 @@ int main(void)
 	tcase_add_test(tc, limits_beyond_180);
 	tcase_add_test(tc, random_robots_against_scan);
 	suite_add_tcase(s, tc);
-	sr = srunner_create(s);
-	srunner_run_all(sr, CK_ENV);
-	failed = srunner_ntests_failed(sr);
-	srunner_free(sr);
-	return failed ? EXIT_FAILURE : EXIT_SUCCESS;
+	return harness_run_suite(s);
 }

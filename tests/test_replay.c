@@ -3,6 +3,7 @@
  * a changed sensor decoding applied from the recorded one, the replayed document, and an
  * lcm-logger log of the result message replayed through `headcal replay`. */
 #include <check.h>
+#include "harness_suite.h"
 #include <errno.h>
 #include <lcm/eventlog.h>
 #include <math.h>
@@ -373,17 +374,11 @@ int main(void)
 {
 	Suite *s = suite_create("replay");
 	TCase *tc = tcase_create("replay");
-	SRunner *sr;
-	int failed;
 
 	tcase_add_test(tc, recovers_the_model);
 	tcase_add_test(tc, refuses_what_is_missing);
 	tcase_add_test(tc, lcm_log);
 	tcase_add_test(tc, chain_flange_down);
 	suite_add_tcase(s, tc);
-	sr = srunner_create(s);
-	srunner_run_all(sr, CK_ENV);
-	failed = srunner_ntests_failed(sr);
-	srunner_free(sr);
-	return failed ? EXIT_FAILURE : EXIT_SUCCESS;
+	return harness_run_suite(s);
 }

@@ -3,6 +3,7 @@
  * very draws they gave before the generator had one home (src/accuracy.c and
  * src/sim/sim_model.c each had a copy): the accuracy figures and the tests depend on them. */
 #include <check.h>
+#include "harness_suite.h"
 #include <stdlib.h>
 
 #include "hc_rng.h"
@@ -79,17 +80,11 @@ int main(void)
 {
 	Suite *s = suite_create("rng");
 	TCase *tc = tcase_create("core");
-	SRunner *sr;
-	int failed;
 
 	tcase_add_test(tc, reference_vectors);
 	tcase_add_test(tc, predictor_draws_unchanged);
 	tcase_add_test(tc, cell_draws_unchanged);
 	tcase_add_test(tc, uniform_range);
 	suite_add_tcase(s, tc);
-	sr = srunner_create(s);
-	srunner_run_all(sr, CK_ENV);
-	failed = srunner_ntests_failed(sr);
-	srunner_free(sr);
-	return failed ? EXIT_FAILURE : EXIT_SUCCESS;
+	return harness_run_suite(s);
 }

@@ -1,6 +1,7 @@
 /* [modbus NAME] and [sensor NAME] config: the example snippet, defaults, and every mistake
  * named with file:line. */
 #include <check.h>
+#include "harness_suite.h"
 #include <errno.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -330,8 +331,6 @@ int main(void)
 {
 	Suite *s = suite_create("sensor_cfg");
 	TCase *tc = tcase_create("cfg");
-	SRunner *sr;
-	int failed;
 
 	tcase_add_test(tc, base_parses_with_defaults);
 	tcase_add_test(tc, word_order_names);
@@ -340,9 +339,5 @@ int main(void)
 	tcase_add_test(tc, no_sensors_is_fine);
 	tcase_add_test(tc, probe_state_keys);
 	suite_add_tcase(s, tc);
-	sr = srunner_create(s);
-	srunner_run_all(sr, CK_ENV);
-	failed = srunner_ntests_failed(sr);
-	srunner_free(sr);
-	return failed ? EXIT_FAILURE : EXIT_SUCCESS;
+	return harness_run_suite(s);
 }

@@ -2,6 +2,7 @@
  * by hand and against libmodbus's own float getters; encoding round trips; stroke and NaN;
  * sample statistics and the spread limit. */
 #include <check.h>
+#include "harness_suite.h"
 #include <errno.h>
 #include <math.h>
 #include <stdlib.h>
@@ -240,8 +241,6 @@ int main(void)
 {
 	Suite *s = suite_create("sensor_decode");
 	TCase *tc = tcase_create("decode");
-	SRunner *sr;
-	int failed;
 
 	tcase_add_test(tc, words);
 	tcase_add_test(tc, sixteen_bit_sign_and_wrap);
@@ -254,9 +253,5 @@ int main(void)
 	tcase_add_test(tc, stats_and_spread);
 	tcase_add_test(tc, names);
 	suite_add_tcase(s, tc);
-	sr = srunner_create(s);
-	srunner_run_all(sr, CK_ENV);
-	failed = srunner_ntests_failed(sr);
-	srunner_free(sr);
-	return failed ? EXIT_FAILURE : EXIT_SUCCESS;
+	return harness_run_suite(s);
 }

@@ -1,6 +1,7 @@
 /* The simulated cell's models: motion profile, encoder counts (through the shared decoder),
  * probe contact, the random generator, the [sim] config and the truth file. */
 #include <check.h>
+#include "harness_suite.h"
 #include <errno.h>
 #include <math.h>
 #include <stdio.h>
@@ -482,8 +483,6 @@ int main(void)
 {
 	Suite *s = suite_create("sim");
 	TCase *tc = tcase_create("models");
-	SRunner *sr;
-	int failed;
 
 	tcase_add_test(tc, profile_limits_and_settle);
 	tcase_add_test(tc, counts_decode_back);
@@ -496,9 +495,5 @@ int main(void)
 	tcase_add_test(tc, config_rewrite);
 	tcase_add_test(tc, chain_robot_pose);
 	suite_add_tcase(s, tc);
-	sr = srunner_create(s);
-	srunner_run_all(sr, CK_ENV);
-	failed = srunner_ntests_failed(sr);
-	srunner_free(sr);
-	return failed ? EXIT_FAILURE : EXIT_SUCCESS;
+	return harness_run_suite(s);
 }

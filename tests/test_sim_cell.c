@@ -3,6 +3,7 @@
  * read by a bare libmodbus client, its controller answering move requests over LCM multicast.
  * The suite runs in a private network namespace with a multicast route on lo. */
 #include <check.h>
+#include "harness_suite.h"
 #include <errno.h>
 #include <math.h>
 #include <poll.h>
@@ -445,9 +446,7 @@ int main(void)
 {
 	Suite *s = suite_create("sim_cell");
 	TCase *tc = tcase_create("peers");
-	SRunner *sr;
 	struct hc_error err = {0};
-	int failed;
 
 	if (hc_sim_private_net(&err) < 0) {
 		fprintf(stderr, "test_sim_cell: %s\n", err.msg);
@@ -458,9 +457,5 @@ int main(void)
 	tcase_add_test(tc, libmodbus_reads_the_contact);
 	tcase_add_test(tc, controller_answers_over_lcm);
 	suite_add_tcase(s, tc);
-	sr = srunner_create(s);
-	srunner_run_all(sr, CK_ENV);
-	failed = srunner_ntests_failed(sr);
-	srunner_free(sr);
-	return failed ? EXIT_FAILURE : EXIT_SUCCESS;
+	return harness_run_suite(s);
 }

@@ -3,6 +3,7 @@
  * modes of what it writes whatever the umask. */
 #define _GNU_SOURCE
 #include <check.h>
+#include "harness_suite.h"
 #include <errno.h>
 #include <fcntl.h>
 #include <sched.h>
@@ -434,8 +435,6 @@ int main(void)
 {
 	Suite *s = suite_create("store");
 	TCase *tc = tcase_create("core");
-	SRunner *sr;
-	int failed;
 
 	tcase_set_timeout(tc, 120);
 	tcase_add_test(tc, save_list_load);
@@ -444,9 +443,5 @@ int main(void)
 	tcase_add_test(tc, sigkill_during_save);
 	tcase_add_test(tc, modes_whatever_the_umask);
 	suite_add_tcase(s, tc);
-	sr = srunner_create(s);
-	srunner_run_all(sr, CK_ENV);
-	failed = srunner_ntests_failed(sr);
-	srunner_free(sr);
-	return failed ? EXIT_FAILURE : EXIT_SUCCESS;
+	return harness_run_suite(s);
 }

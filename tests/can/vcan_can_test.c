@@ -3,6 +3,7 @@
  * changes go through ip(8), queues through tc(8). Usage: vcan_can_test PATH-TO-can_node.
  * CK_RUN_CASE=layer|master|enobufs selects a part. */
 #include <check.h>
+#include "../harness_suite.h"
 #include <errno.h>
 #include <math.h>
 #include <poll.h>
@@ -869,17 +870,10 @@ static Suite *suite(void)
 
 int main(int argc, char **argv)
 {
-	SRunner *sr;
-	int failed;
-
 	if (argc != 2) {
 		fprintf(stderr, "usage: vcan_can_test PATH-TO-can_node\n");
 		return 2;
 	}
 	node_prog = argv[1];
-	sr = srunner_create(suite());
-	srunner_run_all(sr, CK_ENV);
-	failed = srunner_ntests_failed(sr);
-	srunner_free(sr);
-	return failed ? 1 : 0;
+	return harness_run_suite(suite());
 }

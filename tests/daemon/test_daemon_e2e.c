@@ -4,6 +4,7 @@
  * modes and both measuring modes; results survive a restart; SIGTERM mid-cycle ends in a safe
  * abort and STOPPING=1. Processes are stopped by PID. */
 #include <check.h>
+#include "../harness_suite.h"
 #include <math.h>
 #include <signal.h>
 #include <stdio.h>
@@ -510,8 +511,6 @@ int main(void)
 {
 	Suite *s = suite_create("daemon_e2e");
 	TCase *tc = tcase_create("e2e");
-	SRunner *sr;
-	int failed;
 
 	tcase_set_timeout(tc, 300);
 	if (getenv("HEADCAL_E2E_ONLY")) { /* one test, by name, for debugging */
@@ -528,9 +527,5 @@ int main(void)
 		tcase_add_test(tc, two_cells);
 	}
 	suite_add_tcase(s, tc);
-	sr = srunner_create(s);
-	srunner_run_all(sr, CK_ENV);
-	failed = srunner_ntests_failed(sr);
-	srunner_free(sr);
-	return failed ? EXIT_FAILURE : EXIT_SUCCESS;
+	return harness_run_suite(s);
 }

@@ -7,6 +7,7 @@
  * without cross-talk; the six-joint arm's cell (examples/arm6-cell.conf) calibrates the same way
  * in every mode. The harness puts itself in a private network namespace first. */
 #include <check.h>
+#include "../harness_suite.h"
 #include <errno.h>
 #include <math.h>
 #include <pthread.h>
@@ -256,7 +257,6 @@ END_TEST
 int main(void)
 {
 	Suite *s = suite_create("e2e");
-	SRunner *sr;
 	struct hc_error err = {0};
 	struct {
 		const char *name;
@@ -273,7 +273,6 @@ int main(void)
 		     {"arm6_manual_hold", arm6_manual_hold},
 		     {"arm6_manual_reapproach", arm6_manual_reapproach}};
 	size_t i;
-	int failed;
 
 	/* one network of its own, before any thread: real multicast on lo, nobody else's (under
 	 * tests/vcan/run-in-vm the harness made one already, with vcan0 in it) */
@@ -286,9 +285,5 @@ int main(void)
 		tcase_add_test(tc, cases[i].test);
 		suite_add_tcase(s, tc);
 	}
-	sr = srunner_create(s);
-	srunner_run_all(sr, CK_ENV);
-	failed = srunner_ntests_failed(sr);
-	srunner_free(sr);
-	return failed ? EXIT_FAILURE : EXIT_SUCCESS;
+	return harness_run_suite(s);
 }

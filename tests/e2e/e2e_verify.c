@@ -7,6 +7,7 @@
  * before any calibration, and one after the planner's margin changed the stations, are
  * refused. The harness puts itself in a private network namespace. */
 #include <check.h>
+#include "../harness_suite.h"
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -221,8 +222,6 @@ int main(void)
 	Suite *s = suite_create("e2e_verify");
 	TCase *tc = tcase_create("verify");
 	struct hc_error err = {0};
-	SRunner *sr;
-	int failed;
 
 	if (hc_sim_private_net(&err) < 0) {
 		fprintf(stderr, "e2e_verify: %s\n", err.msg);
@@ -230,9 +229,5 @@ int main(void)
 	}
 	tcase_add_test(tc, verify_pass_then_out_of_tolerance);
 	suite_add_tcase(s, tc);
-	sr = srunner_create(s);
-	srunner_run_all(sr, CK_ENV);
-	failed = srunner_ntests_failed(sr);
-	srunner_free(sr);
-	return failed ? EXIT_FAILURE : EXIT_SUCCESS;
+	return harness_run_suite(s);
 }

@@ -11,6 +11,7 @@
  * examples/cell.conf, each telling its readiness on its own notify socket; processes stopped by
  * PID. */
 #include <check.h>
+#include "../harness_suite.h"
 #include <errno.h>
 #include <stdatomic.h>
 #include <stdio.h>
@@ -357,15 +358,9 @@ int main(void)
 {
 	Suite *s = suite_create("lcm_faults");
 	TCase *t = tcase_create("daemon");
-	SRunner *r;
-	int failed;
 
 	tcase_add_test(t, malformed_datagrams_survived);
 	tcase_set_timeout(t, 240);
 	suite_add_tcase(s, t);
-	r = srunner_create(s);
-	srunner_run_all(r, CK_ENV);
-	failed = srunner_ntests_failed(r);
-	srunner_free(r);
-	return failed ? EXIT_FAILURE : EXIT_SUCCESS;
+	return harness_run_suite(s);
 }

@@ -24,6 +24,7 @@
  * is moved to an unused node id. Processes are started and stopped by PID (hc_proc_*). */
 #define _GNU_SOURCE /* accept4 */
 #include <check.h>
+#include "../harness_suite.h"
 #include <errno.h>
 #include <fcntl.h>
 #include <math.h>
@@ -1280,8 +1281,6 @@ int main(void)
 {
 	Suite *s = suite_create("live_faults");
 	TCase *t = tcase_create("daemon");
-	SRunner *r;
-	int failed;
 
 	tcase_add_test(t, move_never_answered);
 	tcase_add_test(t, move_failed);
@@ -1294,9 +1293,5 @@ int main(void)
 	tcase_add_test(t, encoder_tpdos_stop);
 	tcase_set_timeout(t, 240);
 	suite_add_tcase(s, t);
-	r = srunner_create(s);
-	srunner_run_all(r, CK_ENV);
-	failed = srunner_ntests_failed(r);
-	srunner_free(r);
-	return failed ? EXIT_FAILURE : EXIT_SUCCESS;
+	return harness_run_suite(s);
 }

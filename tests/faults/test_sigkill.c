@@ -8,6 +8,7 @@
  * and the number of kills (50; the soak of docs/reliability.md runs 1000). */
 #define _GNU_SOURCE /* pidfd syscalls */
 #include <check.h>
+#include "../harness_suite.h"
 #include <dirent.h>
 #include <errno.h>
 #include <fcntl.h>
@@ -270,8 +271,6 @@ int main(void)
 	struct hc_error err = {0};
 	Suite *su = suite_create("sigkill");
 	TCase *tc = tcase_create("sigkill");
-	SRunner *sr;
-	int failed;
 
 	if (hc_sim_private_net(&err) < 0) {
 		fprintf(stderr, "sigkill: %s\n", err.msg);
@@ -282,9 +281,5 @@ int main(void)
 	tcase_set_timeout(tc, 120 + 15 * runs());
 	tcase_add_test(tc, sigkill_at_random_moments);
 	suite_add_tcase(su, tc);
-	sr = srunner_create(su);
-	srunner_run_all(sr, CK_ENV);
-	failed = srunner_ntests_failed(sr);
-	srunner_free(sr);
-	return failed ? EXIT_FAILURE : EXIT_SUCCESS;
+	return harness_run_suite(su);
 }

@@ -11,6 +11,7 @@
  * accept a new calibration (aborted at once).
  * Processes are stopped by PID; the work directory goes unless HEADCAL_KEEP is set. */
 #include <check.h>
+#include "../harness_suite.h"
 #include <dirent.h>
 #include <errno.h>
 #include <stdatomic.h>
@@ -409,8 +410,6 @@ int main(void)
 	struct hc_error err = {0};
 	Suite *su = suite_create("watchdog");
 	TCase *tc = tcase_create("watchdog");
-	SRunner *sr;
-	int failed;
 
 	if (hc_sim_private_net(&err) < 0) {
 		fprintf(stderr, "watchdog: %s\n", err.msg);
@@ -419,9 +418,5 @@ int main(void)
 	tcase_set_timeout(tc, 240);
 	tcase_add_test(tc, watchdog_stops_while_acq_stalls);
 	suite_add_tcase(su, tc);
-	sr = srunner_create(su);
-	srunner_run_all(sr, CK_ENV);
-	failed = srunner_ntests_failed(sr);
-	srunner_free(sr);
-	return failed ? EXIT_FAILURE : EXIT_SUCCESS;
+	return harness_run_suite(su);
 }

@@ -2,6 +2,7 @@
  * on a socat pty pair; values cross-checked with mbpoll. Timeouts, exception responses, noisy
  * readings, coil and discrete input, and a server that disappears and comes back. */
 #include <check.h>
+#include "../harness_suite.h"
 #include <errno.h>
 #include <math.h>
 #include <poll.h>
@@ -419,8 +420,6 @@ int main(void)
 {
 	Suite *s = suite_create("modbus_pymodbus");
 	TCase *tcp = tcase_create("tcp"), *rtu = tcase_create("rtu");
-	SRunner *sr;
-	int failed;
 
 	tcase_set_timeout(tcp, 60);
 	tcase_set_timeout(rtu, 60);
@@ -434,9 +433,5 @@ int main(void)
 	tcase_add_test(rtu, rtu_timeout_late_reply_discarded);
 	suite_add_tcase(s, tcp);
 	suite_add_tcase(s, rtu);
-	sr = srunner_create(s);
-	srunner_run_all(sr, CK_ENV);
-	failed = srunner_ntests_failed(sr);
-	srunner_free(sr);
-	return failed ? EXIT_FAILURE : EXIT_SUCCESS;
+	return harness_run_suite(s);
 }

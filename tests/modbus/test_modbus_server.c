@@ -2,6 +2,7 @@
  * client, by mbpoll and by our own client (hc_modbus); and our client's retries, reconnect
  * backoff and fault reports driven by the faults the server injects. */
 #include <check.h>
+#include "../harness_suite.h"
 #include <errno.h>
 #include <math.h>
 #include <poll.h>
@@ -703,8 +704,6 @@ int main(void)
 {
 	Suite *s = suite_create("modbus_server");
 	TCase *tc = tcase_create("server");
-	SRunner *sr;
-	int failed;
 
 	tcase_set_timeout(tc, 60);
 	tcase_add_test(tc, every_type_and_order_round_trips);
@@ -722,9 +721,5 @@ int main(void)
 	tcase_add_test(tc, rtu_on_pty);
 	tcase_add_test(tc, fault_strings);
 	suite_add_tcase(s, tc);
-	sr = srunner_create(s);
-	srunner_run_all(sr, CK_ENV);
-	failed = srunner_ntests_failed(sr);
-	srunner_free(sr);
-	return failed ? EXIT_FAILURE : EXIT_SUCCESS;
+	return harness_run_suite(s);
 }

@@ -15,6 +15,7 @@
  * Needs root (users, network namespaces, veth). */
 #define _GNU_SOURCE
 #include <check.h>
+#include "../harness_suite.h"
 #include <errno.h>
 #include <fcntl.h>
 #include <grp.h>
@@ -851,8 +852,6 @@ int main(void)
 {
 	Suite *s = suite_create("security");
 	struct hc_error err = {0};
-	SRunner *sr;
-	int failed;
 	struct {
 		const char *name;
 		const TTest *test;
@@ -874,9 +873,5 @@ int main(void)
 		tcase_add_test(tc, cases[i].test);
 		suite_add_tcase(s, tc);
 	}
-	sr = srunner_create(s);
-	srunner_run_all(sr, CK_ENV);
-	failed = srunner_ntests_failed(sr);
-	srunner_free(sr);
-	return failed ? EXIT_FAILURE : EXIT_SUCCESS;
+	return harness_run_suite(s);
 }
