@@ -1592,6 +1592,19 @@ END_TEST
 /* extend_while_settling: the extension is asked when the settle window starts, the reading
  * waits for both; a late answer is waited for in extending; a failed one faults; an abort
  * while settling retracts the probe asked for. */
+/* Start a one-axis hold calibration (request id) and take it to its first station: the approach
+ * settled, the station reached and 20 ms there with the encoders read, the extension asked. */
+static void to_first_station(struct sim *s, int64_t id)
+{
+	start(s, HC_AXIS_MASK(HC_AXIS_X), 1, HC_EVAL_HOLD, id);
+	answer_plan(s);
+	answer_move(s);
+	settle(s, 2000);
+	answer_move(s);
+	s->now += 20 * MS;
+	joints(s);
+}
+
 START_TEST(extend_while_settling)
 {
 	struct hc_cycle_cfg cfg = base_cfg();
@@ -1639,13 +1652,7 @@ START_TEST(extend_while_settling)
 			 "retract depart:x compute publish store");
 
 	/* a failed early extension faults and retracts */
-	start(&s, HC_AXIS_MASK(HC_AXIS_X), 1, HC_EVAL_HOLD, 2);
-	answer_plan(&s);
-	answer_move(&s);
-	settle(&s, 2000);
-	answer_move(&s);
-	s.now += 20 * MS;
-	joints(&s);
+	to_first_station(&s, 2);
 	ck_assert(s.probe);
 	answer_probe(&s, 0);
 	ck_assert_int_eq(status(&s).fault, HC_FAULT_PROBE);
@@ -1655,13 +1662,7 @@ START_TEST(extend_while_settling)
 	ck_assert_int_eq(state(&s), HC_CS_IDLE);
 
 	/* an abort while settling with the extension asked retracts it */
-	start(&s, HC_AXIS_MASK(HC_AXIS_X), 1, HC_EVAL_HOLD, 3);
-	answer_plan(&s);
-	answer_move(&s);
-	settle(&s, 2000);
-	answer_move(&s);
-	s.now += 20 * MS;
-	joints(&s);
+	to_first_station(&s, 3);
 	ck_assert(s.probe && s.probe_extend);
 	command(&s, HC_EV_ABORT, 4);
 	ck_assert_int_eq(state(&s), HC_CS_ABORTING);
