@@ -676,6 +676,16 @@ static int plan_axis(const struct hc_robot *r, const struct hc_planner_cfg *plan
 	return 0;
 }
 
+/* The 4-point method cannot be done on this robot here: say why and go on without its row. */
+static int four_point_impossible(struct hc_acc_stations *out, struct hc_error *err)
+{
+	out->four_point_impossible = 1;
+	snprintf(out->four_point_why, sizeof(out->four_point_why), "%s", err->msg);
+	err->code = 0;
+	err->msg[0] = '\0';
+	return 0;
+}
+
 typedef int (*end_link_angle_fn)(const struct hc_robot *r, double angle, struct hc_station *st,
 				 const char *what, struct hc_error *err);
 
@@ -725,8 +735,9 @@ static int chain_stations(const struct hc_robot *r, const struct hc_planner_cfg 
 			    "and down on the other; the head offset has no common "
 			    "frame",
 			    hc_acc_station_name(k));
-	return chain_four_point(r, plan, &out->st[HC_ACC_MIDDLE][HC_AXIS_X], stretch[0][0],
-				stretch[0][1], out, err);
+	rc = chain_four_point(r, plan, &out->st[HC_ACC_MIDDLE][HC_AXIS_X], stretch[0][0],
+			      stretch[0][1], out, err);
+	return rc == -EDOM ? four_point_impossible(out, err) : rc;
 }
 
 int hc_accuracy_stations(const struct hc_robot *r, const struct hc_planner_cfg *plan,
@@ -773,12 +784,13 @@ int hc_accuracy_stations(const struct hc_robot *r, const struct hc_planner_cfg *
 	out->four_point[0] = xy[0];
 	out->four_point[1] = xy[1];
 	if (!four_point_elbow(r, out->four_point, out->st[HC_ACC_MIDDLE][HC_AXIS_X].elbow,
-			      out->st[HC_ACC_MIDDLE][HC_AXIS_X].q[HC_Q1]))
-		return hc_error_set(
-		    err, -EDOM,
-		    "4-point method: the point (%.6f, %.6f) m cannot be touched from "
-		    "end-link angles 0, 90, 180, 270 deg within the joint limits",
-		    xy[0], xy[1]);
+			      out->st[HC_ACC_MIDDLE][HC_AXIS_X].q[HC_Q1])) {
+		hc_error_set(err, -EDOM,
+			     "4-point method: the point (%.6f, %.6f) m cannot be touched from "
+			     "end-link angles 0, 90, 180, 270 deg within the joint limits",
+			     xy[0], xy[1]);
+		return four_point_impossible(out, err);
+	}
 	return 0;
 }
 
@@ -1084,7 +1096,7 @@ int hc_accuracy_simulate(const struct hc_robot *r, const struct hc_accuracy_cfg 
 	struct hc_eval_result *res = NULL;
 	const size_t n = (size_t)trials;
 	const size_t per_row = 8 * n; /* head n, axis 2n, hd 2n, t 2n, point n */
-	int elbow, i, row, a, rc = 0;
+	int elbow, i, row, a, n_rows, rc = 0;
 	const int step = trials >= 100 ? trials / 100 : 1;
 	unsigned held[HC_ACC_N_STATIONS][2];
 
@@ -1094,7 +1106,8 @@ int hc_accuracy_simulate(const struct hc_robot *r, const struct hc_accuracy_cfg 
 				    HC_ACC_MAX_TRIALS, trials);
 	if (r->kind != HC_KIN_SCARA && r->kind != HC_KIN_DH)
 		return hc_error_set(err, -EINVAL, "accuracy: unknown kinematics");
-	elbow = is_chain(r)
+	n_rows = st->four_point_impossible ? HC_ACC_N_ROTATION_ROWS : HC_ACC_MAX_ROWS;
+	elbow = is_chain(r) || st->four_point_impossible
 		    ? 1
 		    : four_point_elbow(r, st->four_point, st->st[HC_ACC_MIDDLE][HC_AXIS_X].elbow,
 				       st->st[HC_ACC_MIDDLE][HC_AXIS_X].q[HC_Q1]);
@@ -1136,8 +1149,9 @@ int hc_accuracy_simulate(const struct hc_robot *r, const struct hc_accuracy_cfg 
 					    in, res, &smp[row], trials, err);
 		if (rc < 0)
 			goto out;
-		four_point_trial(r, m, st, elbow, seed, i, off, &smp[HC_ACC_FOUR_POINT_ROW],
-				 trials);
+		if (!st->four_point_impossible)
+			four_point_trial(r, m, st, elbow, seed, i, off, &smp[HC_ACC_FOUR_POINT_ROW],
+					 trials);
 		if (progress && ((i + 1) % step == 0 || i + 1 == trials) &&
 		    progress(user, i + 1, trials)) {
 			rc = hc_error_set(err, -ECANCELED, "accuracy: stopped after %d trials",
@@ -1150,8 +1164,8 @@ int hc_accuracy_simulate(const struct hc_robot *r, const struct hc_accuracy_cfg 
 	out->seed = seed;
 	out->model = *m;
 	out->stations = *st;
-	out->n_rows = HC_ACC_MAX_ROWS;
-	for (row = 0; row < HC_ACC_MAX_ROWS; row++) {
+	out->n_rows = n_rows;
+	for (row = 0; row < n_rows; row++) {
 		struct hc_acc_row *o = &out->row[row];
 		struct samples *s = &smp[row];
 

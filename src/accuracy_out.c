@@ -117,9 +117,16 @@ int hc_accuracy_write_json(FILE *out, const struct hc_robot *r,
 		json_object_object_add(stations, hc_acc_station_name(i), s);
 	}
 	json_object_object_add(root, "stations", stations);
-	json_object_array_add(p, num(res->stations.four_point[0], 9));
-	json_object_array_add(p, num(res->stations.four_point[1], 9));
-	json_object_object_add(root, "four_point_point_m", p);
+	if (res->stations.four_point_impossible) {
+		json_object_put(p);
+		json_object_object_add(root, "four_point_point_m", NULL);
+		json_object_object_add(root, "four_point_impossible",
+				       json_object_new_string(res->stations.four_point_why));
+	} else {
+		json_object_array_add(p, num(res->stations.four_point[0], 9));
+		json_object_array_add(p, num(res->stations.four_point[1], 9));
+		json_object_object_add(root, "four_point_point_m", p);
+	}
 
 	for (i = 0; i < res->n_rows; i++) {
 		const struct hc_acc_row *row = &res->row[i];
@@ -272,8 +279,15 @@ void hc_accuracy_write_table(FILE *out, const struct hc_robot *r,
 			fputc('\n', out);
 		}
 	}
-	fprintf(out, "  4-point  the point P = (%.4f, %.4f) m, touched from 0, 90, 180, 270 deg\n",
-		clean(res->stations.four_point[0], 1e-4), clean(res->stations.four_point[1], 1e-4));
+	if (res->stations.four_point_impossible)
+		fprintf(out, "  4-point  not possible on this robot: %s\n",
+			res->stations.four_point_why);
+	else
+		fprintf(out,
+			"  4-point  the point P = (%.4f, %.4f) m, touched from 0, 90, 180, 270 "
+			"deg\n",
+			clean(res->stations.four_point[0], 1e-4),
+			clean(res->stations.four_point[1], 1e-4));
 
 	fprintf(out, "\n%-11s %-8s %-11s %21s   %21s\n", "", "", "", "head offset |t_est-t|",
 		"axis position (x, y)");
@@ -321,12 +335,17 @@ void hc_accuracy_write_table(FILE *out, const struct hc_robot *r,
 		fprintf(out,
 			"\nThe optimum gives the axis position (the registration to the sensors) "
 			"%.1fx better than the\nworst point (p95, hold). The head offset: hold "
-			"%.1fx, reapproach %.1fx (worst/optimum, p95);\nagainst the 4-point method "
-			"%.1fx better (p95, optimum, hold).\n",
+			"%.1fx, reapproach %.1fx (worst/optimum, p95)",
 			ratio(wh->axis_position.p95, oh->axis_position.p95),
 			ratio(wh->head_offset.p95, oh->head_offset.p95),
-			ratio(wr->head_offset.p95, orp->head_offset.p95),
-			ratio(fp->head_offset.p95, oh->head_offset.p95));
+			ratio(wr->head_offset.p95, orp->head_offset.p95));
+		if (res->n_rows > HC_ACC_FOUR_POINT_ROW)
+			fprintf(
+			    out,
+			    ";\nagainst the 4-point method %.1fx better (p95, optimum, hold).\n",
+			    ratio(fp->head_offset.p95, oh->head_offset.p95));
+		else
+			fprintf(out, ".\n");
 	}
 }
 

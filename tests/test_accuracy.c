@@ -404,6 +404,37 @@ START_TEST(chain_agrees_with_the_daemons_prediction)
 }
 END_TEST
 
+/* The IRB 120's x0 stretch is short and joint 2's limit keeps the head from touching any
+ * point of it from the four end-link angles: the run goes on without the 4-point row, says
+ * why, and its rotation rows still agree with the daemon's prediction. */
+START_TEST(no_four_point_on_the_irb120)
+{
+	struct setup s;
+	struct hc_accuracy_result *res = calloc(1, sizeof(*res));
+	struct hc_error err;
+	int k, a;
+
+	load_example("irb120.conf", &s);
+	hc_error_clear(&err);
+	ck_assert_msg(hc_accuracy_run(&s.r, &s.p, &s.m, 4000, 3, NULL, NULL, res, &err) == 0, "%s",
+		      err.msg);
+	ck_assert_int_eq(res->n_rows, HC_ACC_N_ROTATION_ROWS);
+	ck_assert(res->stations.four_point_impossible);
+	ck_assert_msg(strstr(res->stations.four_point_why, "4-point method: ") &&
+			  strstr(res->stations.four_point_why, "joint"),
+		      "%s", res->stations.four_point_why);
+	for (k = 0; k < HC_ACC_N_ROTATION_ROWS; k++) {
+		ck_assert_int_eq(res->row[k].method, HC_ACC_ROTATION);
+		for (a = 0; a < 2; a++)
+			ck_assert_msg(fabs(res->row[k].t[a].sd / res->row[k].predicted_t[a] - 1) <
+					  0.08,
+				      "row %d t%c: MC %g um, predicted %g um", k, "xy"[a],
+				      res -> row[k].t[a].sd / UM, res->row[k].predicted_t[a] / UM);
+	}
+	free(res);
+}
+END_TEST
+
 /* Without errors a chain's rows are exact, at end-link angles 0/0 and 30/-20 deg, and every
  * station is the planner's (optimum, worst) or admissible on the optimum's branch (middle). */
 START_TEST(chain_exact_and_stations)
@@ -918,6 +949,7 @@ int main(void)
 	tcase_add_test(tc, chain_reapproach_is_the_daemons);
 	tcase_add_test(tc, chain_exact_and_stations);
 	tcase_add_test(tc, chain_optimum_beats_worst);
+	tcase_add_test(tc, no_four_point_on_the_irb120);
 	tcase_add_test(tc, four_point_solve);
 	tcase_add_test(tc, config_section);
 	tcase_add_test(tc, json_shape);

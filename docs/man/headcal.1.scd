@@ -40,8 +40,9 @@ describes each.
 	the classic 4-point method for comparison. *--offsets-deg* adds constant joint offsets
 	of that sigma. SCARA robots and DH chains (a chain's per-move joint errors are its
 	*[joint N]* *error_deg*, or *[accuracy]* *move_sigma_chain_deg* for every revolute
-	joint). Exit status 3 when an axis is unreachable (or the 4-point poses cannot be
-	reached), 2 for a config error.
+	joint). Exit status 3 when an axis is unreachable, 2 for a config error. When the
+	4-point poses cannot be reached on the robot, its row is left out and the output says
+	why.
 
 *start* [*--axes* _x,y_] [*--repeats* _N_] [*--mode* _hold_|_reapproach_] [*--wait*] [*--socket* _PATH_]
 	Start a calibration of the given axes (default: the configured ones), with _N_ pairs of

@@ -105,6 +105,11 @@ struct hc_acc_stations {
 	double four_point[2];			    /* the touched point P, base frame, m */
 	/* DH chains: the 4-point poses (end-link angles 0, 90, 180, 270 deg), every joint */
 	double four_point_q[4][HC_MAX_JOINTS];
+	/* non-zero when no point near the x0 stations can be touched from the four end-link
+	 * angles within the joint limits: the rotation rows are simulated, the 4-point row is
+	 * not, and four_point_why says why */
+	int four_point_impossible;
+	char four_point_why[HC_ERROR_MSG_MAX];
 };
 
 struct hc_accuracy_result {
@@ -123,7 +128,8 @@ typedef int (*hc_accuracy_progress_fn)(void *user, int done, int total);
 /* Find the stations on both axes with the planner (SCARA: hc_plan_scara; DH chain:
  * hc_plan_chain, the middle station found by walking the optimum's branch along the axis with
  * hc_chain_station). 0; -EDOM with err naming the axis and the planner's reason when an axis
- * is unreachable, or when the 4-point poses cannot be reached; -EINVAL on a bad model. */
+ * is unreachable; -EINVAL on a bad model. 4-point poses that cannot be reached are not an
+ * error: out->four_point_impossible is set with the reason, and the run leaves that row out. */
 int hc_accuracy_stations(const struct hc_robot *r, const struct hc_planner_cfg *plan,
 			 const struct hc_accuracy_cfg *model, struct hc_acc_stations *out,
 			 struct hc_error *err);
