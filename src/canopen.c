@@ -423,21 +423,25 @@ struct sdo_job {
 	struct hc_error *err;
 };
 
+#define SDO_UPLOAD_TRIES 3 /* see up() */
+
 static int sdo_failed(struct sdo_job *x, int rc, int download, uint16_t index, uint8_t sub,
 		      const char *what, uint32_t value, uint32_t abort)
 {
 	const struct hc_encoder_cfg *c = x->c;
-	char val[24] = "";
+	char val[24] = "", tries[24] = "";
 
+	if (!download)
+		snprintf(tries, sizeof(tries), ", asked %d times", SDO_UPLOAD_TRIES);
 	if (download)
 		snprintf(val, sizeof(val), value > 0xffff ? " = 0x%08X" : " = %u", value);
 	if (rc == -ETIMEDOUT)
 		return hc_error_set(
 		    x->err, rc,
 		    "encoder %s (node %d): no SDO answer to the %s of %04Xh:%02X "
-		    "(%s)%s within %d ms: is the node on the bus with that node id?",
+		    "(%s)%s within %d ms%s: is the node on the bus with that node id?",
 		    c->joint, c->node_id, download ? "download" : "upload", index, sub, what, val,
-		    x->co->cfg.sdo_timeout_ms);
+		    x->co->cfg.sdo_timeout_ms, tries);
 	if (rc == -EPROTO)
 		return hc_error_set(x->err, rc,
 				    "encoder %s (node %d): SDO %s of %04Xh:%02X (%s)%s aborted, "
@@ -449,12 +453,20 @@ static int sdo_failed(struct sdo_job *x, int rc, int download, uint16_t index, u
 			    strerror(-rc));
 }
 
+/* A read changes nothing on the node, so an upload that got no answer is asked again: one lost
+ * frame (a node still booting, a full receive queue) must not stop the daemon's start. */
+#define SDO_UPLOAD_TRIES 3
+#define STR_(x)		 #x
+#define STR(x)		 STR_(x)
+
 static int up(struct sdo_job *x, uint16_t index, uint8_t sub, const char *what, uint32_t *v)
 {
 	uint32_t abort = 0;
-	int rc = hc_canopen_sdo_upload(x->co, x->can, x->c->node_id, index, sub,
-				       x->co->cfg.sdo_timeout_ms, v, &abort);
+	int rc = -ETIMEDOUT, k;
 
+	for (k = 0; k < SDO_UPLOAD_TRIES && rc == -ETIMEDOUT; k++)
+		rc = hc_canopen_sdo_upload(x->co, x->can, x->c->node_id, index, sub,
+					   x->co->cfg.sdo_timeout_ms, v, &abort);
 	return rc < 0 ? sdo_failed(x, rc, 0, index, sub, what, 0, abort) : 0;
 }
 

@@ -9,6 +9,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 #include <time.h>
 
 #include <linux/can/error.h>
@@ -433,6 +434,7 @@ START_TEST(startup_silent_node_times_out)
 	struct hc_can_cfg c;
 	struct setup s = {0};
 	struct hc_error err = {0};
+	int64_t t0;
 
 	two_encoders(&c);
 	c.sdo_timeout_ms = 100;
@@ -441,10 +443,13 @@ START_TEST(startup_silent_node_times_out)
 	hc_co_node_set_faults(s.nt.node[0], HC_NODE_FAULT_NO_SDO);
 	s.nt.n = 1;
 	node_thread_start(&s.nt, s.bus);
+	t0 = hc_clock_mono_ns();
 	ck_assert_int_eq(hc_canopen_startup(s.co, s.can, &err), -ETIMEDOUT);
+	/* the read of 1000h:00 was asked three times, 100 ms each, before it gave up */
+	ck_assert_int_ge(hc_clock_mono_ns() - t0, 300 * 1000000LL);
 	ck_assert_msg(strstr(err.msg, "encoder q2 (node 2): no SDO answer to the upload of "
 				      "1000h:00 (device type)") &&
-			  strstr(err.msg, "within 100 ms"),
+			  strstr(err.msg, "within 100 ms, asked 3 times"),
 		      "%s", err.msg);
 	setup_close(&s);
 }
