@@ -681,8 +681,7 @@ static int four_point_impossible(struct hc_acc_stations *out, struct hc_error *e
 {
 	out->four_point_impossible = 1;
 	snprintf(out->four_point_why, sizeof(out->four_point_why), "%s", err->msg);
-	err->code = 0;
-	err->msg[0] = '\0';
+	hc_error_clear(err);
 	return 0;
 }
 
