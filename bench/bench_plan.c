@@ -211,7 +211,8 @@ static double arm_error(const struct hc_config *c, int ax, const double *q)
 {
 	double J[3 * HC_MAX_JOINTS];
 	const double a[3] = {ax == 0, ax == 1, 0};
-	hc_robot_jacobian(&c->robot, q, J);
+	/* at the measuring point, as the planner judges it (docs/method.md) */
+	hc_robot_axis_point_jacobian(&c->robot, q, J);
 	return hc_axis_error(&c->robot, J, a, c->planner.metric);
 }
 

@@ -34,3 +34,46 @@ extern "C" void hc_robot_jacobian(const struct hc_robot *r, const double *q, dou
 	for (int i = 0; i < n; i++)
 		Eigen::Map<Eigen::Vector3d>(J + 3 * i) = hc::dh_column(r, f, i, p);
 }
+
+extern "C" double hc_robot_head_height(const struct hc_robot *r)
+{
+	if (r->kind == HC_KIN_SCARA)
+		return r->tool[2];
+	// the last joint turns about z_{n-1}; in frame n that axis is (0, sin alpha_n, cos alpha_n)
+	double ca, sa;
+	hc::twist_cs(r->joint[r->n_joints - 1].alpha, &ca, &sa);
+	return r->tool[1] * sa + r->tool[2] * ca;
+}
+
+extern "C" void hc_robot_axis_point(const struct hc_robot *r, const double *q, double p[3])
+{
+	if (r->kind == HC_KIN_SCARA) {
+		hc_scara_axis(r, q, p);
+		p[2] = q[HC_Q1] + r->tool[2];
+		return;
+	}
+	hc::DhFrames<double> f;
+	const int n = r->n_joints;
+	const struct hc_joint &last = r->joint[n - 1];
+	hc::dh_frames_upto(r, q, f, n - 1);
+	const double d = last.d + (last.type == HC_JOINT_PRISMATIC ? q[n - 1] : 0.0);
+	Eigen::Map<Eigen::Vector3d> out(p);
+	out = f.o[n - 1] + (d + hc_robot_head_height(r)) * f.R[n - 1].col(2);
+}
+
+extern "C" void hc_robot_axis_point_jacobian(const struct hc_robot *r, const double *q, double *J)
+{
+	if (r->kind == HC_KIN_SCARA) {
+		const double axis[3] = {0.0, 0.0, r->tool[2]};
+		hc_scara_jacobian(r, q, axis, J);
+		return;
+	}
+	hc::DhFrames<double> f;
+	const int n = r->n_joints;
+	const struct hc_joint &last = r->joint[n - 1];
+	hc::dh_frames_upto(r, q, f, n - 1);
+	const double d = last.d + (last.type == HC_JOINT_PRISMATIC ? q[n - 1] : 0.0);
+	const Eigen::Vector3d p = f.o[n - 1] + (d + hc_robot_head_height(r)) * f.R[n - 1].col(2);
+	for (int i = 0; i < n; i++)
+		Eigen::Map<Eigen::Vector3d>(J + 3 * i) = hc::dh_column(r, f, i, p);
+}

@@ -24,7 +24,10 @@
 //                fixed per start from the start's own sign, which keeps the constraint smooth;
 //                the multistart visits both branches.
 //
-// Objective: the metrics are non-smooth (absolute values), so each is written as a smooth
+// Objective: the error terms c_j are those of the measuring point, the end-link axis's point
+// level with the head (hc_robot_head_height() from the flange along the last joint's axis;
+// docs/method.md, "Which point the planner judges"), which the last joint does not move either.
+// The metrics are non-smooth (absolute values), so each is written as a smooth
 // problem with the same minimisers: patent |sum c_j| -> epigraph min t, -t <= sum c_j <= t;
 // worst sum |c_j| -> min sum t_j, -t_j <= c_j <= t_j; rms -> min sum c_j^2. SLSQP then meets
 // active constraints (margins, limits) to rounding, which the 10 um / 0.001 deg agreement with
@@ -101,6 +104,7 @@ struct Problem {
 	bool arm; // the six-joint class of arm_point(): the station set as curves, no search
 	hc::DhModel model;
 	double lscale, escale;
+	double head_h; // hc_robot_head_height: the judged point, this far along the end-link axis
 	Mode mode;
 	double sgn[NMAX + 1]; // MAXIMISE: fixed signs of the terms
 	int nt;		      // epigraph variables
@@ -132,8 +136,11 @@ void evaluate(Problem &P, const double *x)
 		E.p[k] = p[k].value();
 	E.ps = P.axis == HC_AXIS_X ? p[0] : p[1];
 
+	// the error is judged at the end-link axis's point at the head's height (docs/method.md,
+	// "Which point the planner judges"); the constraints hold the flange
+	const V3 pm = p + V3(f.R[P.n - 1].col(2)) * AD(P.head_h);
 	for (int k = 0; k < P.m; k++) {
-		const V3 col = hc::dh_column(P.r, f, k, p);
+		const V3 col = hc::dh_column(P.r, f, k, pm);
 		AD c = col[0] * axis_sel(P, 0) + col[1] * axis_sel(P, 1);
 		E.c[k] = c * (P.r->joint[k].error / P.escale);
 	}
@@ -353,7 +360,7 @@ double metric_at(const Problem &P, const double *x)
 	double q[NMAX] = {0}, J[3 * NMAX];
 	const double a[3] = {axis_sel(P, 0), axis_sel(P, 1), 0.0};
 	std::copy(x, x + P.m, q);
-	hc_robot_jacobian(P.r, q, J);
+	hc_robot_axis_point_jacobian(P.r, q, J);
 	return hc_axis_error(P.r, J, a, P.cfg->metric);
 }
 
@@ -881,10 +888,11 @@ bool margins_ok(const Problem &P, const double *q, const hc::DhFrames<double> &f
 		double *w, double *mu)
 {
 	const Eigen::Vector3d p = hc::dh_flange(P.r, f);
+	const Eigen::Vector3d pm = p + P.head_h * f.R[P.n - 1].col(2);
 	const double L = P.lscale;
 	double sum = 0.0, asum = 0.0, sq = 0.0;
 	for (int k = 0; k < P.m; k++) {
-		const Eigen::Vector3d col = hc::dh_column(P.r, f, k, p);
+		const Eigen::Vector3d col = hc::dh_column(P.r, f, k, pm);
 		const double c = (P.axis == HC_AXIS_X ? col[0] : col[1]) * P.r->joint[k].error;
 		sum += c;
 		asum += std::fabs(c);
@@ -1236,6 +1244,7 @@ int configure(Problem &P, const struct hc_robot *r, const struct hc_planner_cfg 
 	P.axis = axis;
 	P.n = r->n_joints;
 	P.m = P.n - 1;
+	P.head_h = hc_robot_head_height(r);
 	double L = 0.0, esum = 0.0;
 	for (int k = 0; k < P.n; k++)
 		L += std::fabs(r->joint[k].a) + std::fabs(r->joint[k].d);

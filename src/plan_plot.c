@@ -404,7 +404,7 @@ struct map_curve {
 	int n;
 	double s[MAP_MAX_SAMPLES];
 	double q[MAP_MAX_SAMPLES][HC_MAX_JOINTS];
-	double J[MAP_MAX_SAMPLES][3 * HC_MAX_JOINTS]; /* flange Jacobian */
+	double J[MAP_MAX_SAMPLES][3 * HC_MAX_JOINTS]; /* the measuring point's Jacobian */
 	unsigned char adm[MAP_MAX_SAMPLES];	      /* every limit and margin but the waist's */
 };
 
@@ -450,7 +450,7 @@ static void curve_add(struct chain_map *m, struct map_curve *c, const struct hc_
 		return;
 	c->s[c->n] = st->s;
 	memcpy(c->q[c->n], st->q, sizeof(c->q[0]));
-	hc_robot_jacobian(&m->free_waist, st->q, c->J[c->n]);
+	hc_robot_axis_point_jacobian(&m->free_waist, st->q, c->J[c->n]);
 	c->adm[c->n] = (unsigned char)adm;
 	if (fabs(st->s) > m->smax)
 		m->smax = fabs(st->s);

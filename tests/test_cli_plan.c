@@ -147,6 +147,38 @@ START_TEST(human_output)
 }
 END_TEST
 
+/* A six-joint arm with its head 80 mm below the flange: the errors are the measuring point's
+ * and the output says so (29.070 um at the optimum on the worst metric; the flange's own
+ * 14.198 um would be the old figure), the JSON gives head_height_m. */
+START_TEST(arm_output_names_the_measuring_point)
+{
+	char path[512], *out, *err;
+	struct json_object *root, *v;
+	int rc;
+
+	snprintf(path, sizeof(path), "%s/examples/arm6.conf", HEADCAL_SOURCE_DIR);
+	rc = harness_capture(dir, hc_cli_plan, &out, &err, 5, "plan", "--config", path, "--axis",
+			     "x");
+	ck_assert_msg(rc == 0, "%s", err);
+	ck_assert_msg(strstr(out, "errors at the measuring point: the end-link axis 80.0 mm from "
+				  "the flange"),
+		      "%s", out);
+	ck_assert_msg(strstr(out, "s = +0.150623 m  error 29.070 um"), "%s", out);
+	ck_assert_msg(strstr(out, "error 109.345 um"), "%s", out);
+	free(out);
+	free(err);
+	rc = harness_capture(dir, hc_cli_plan, &out, &err, 6, "plan", "--config", path, "--axis",
+			     "x", "--json");
+	ck_assert_msg(rc == 0, "%s", err);
+	root = json_tokener_parse(out);
+	ck_assert(root && json_object_object_get_ex(root, "head_height_m", &v));
+	ck_assert_double_eq_tol(json_object_get_double(v), 0.080, 1e-15);
+	json_object_put(root);
+	free(out);
+	free(err);
+}
+END_TEST
+
 START_TEST(unreachable_exits_3)
 {
 	char path[128], *out, *err, *text;
@@ -357,6 +389,7 @@ int main(void)
 	tcase_set_timeout(tc, 60);
 	tcase_add_test(tc, worked_example_json);
 	tcase_add_test(tc, human_output);
+	tcase_add_test(tc, arm_output_names_the_measuring_point);
 	tcase_add_test(tc, unreachable_exits_3);
 	tcase_add_test(tc, usage_and_config_errors_exit_2);
 	tcase_add_test(tc, plots);

@@ -288,6 +288,86 @@ START_TEST(flange_lies_on_last_axis)
 }
 END_TEST
 
+/* The measuring point (docs/method.md, "Which point the planner judges"): on the last joint's
+ * axis, level with the head (the head's foot on that axis, any twist alpha_n), the end link's
+ * turn moving it not at all, its Jacobian the central differences of its position; the SCARA's
+ * and the SCARA-as-DH's agree, and for a SCARA its x and y columns are the flange's. */
+START_TEST(axis_point_is_the_heads_foot_on_the_last_axis)
+{
+	rng_state = 0x5eedULL;
+	for (int trial = 0; trial < 200; trial++) {
+		struct hc_robot r;
+		double q[HC_MAX_JOINTS], p[3], head[3], f[3], J[3 * HC_MAX_JOINTS];
+		double z[3 * (HC_MAX_JOINTS + 1)], o[3 * (HC_MAX_JOINTS + 1)];
+		const int n = 4 + trial % 3;
+		const double h = 1e-6;
+
+		random_chain(&r, n);
+		r.joint[n - 1].type = HC_JOINT_REVOLUTE;
+		random_q(&r, q);
+		hc_robot_axis_point(&r, q, p);
+		hc_robot_flange(&r, q, f);
+		fk_point(&r, q, r.tool, head);
+		hc_dh_axes(&r, q, z, o);
+		const double *zn = z + 3 * (n - 1);
+		/* p = f + h zn, and head - p is perpendicular to the axis */
+		const double hh = hc_robot_head_height(&r);
+		double along = 0;
+		for (int k = 0; k < 3; k++) {
+			ck_assert_double_eq_tol(p[k], f[k] + hh * zn[k], 1e-14);
+			along += (head[k] - p[k]) * zn[k];
+		}
+		ck_assert_double_le_tol(fabs(along), 0.0, 1e-14);
+		/* turning the end link leaves it where it is */
+		double qt[HC_MAX_JOINTS], pt[3];
+		memcpy(qt, q, sizeof(qt));
+		qt[n - 1] += 2.0;
+		hc_robot_axis_point(&r, qt, pt);
+		for (int k = 0; k < 3; k++)
+			ck_assert_double_eq_tol(pt[k], p[k], 1e-14);
+		hc_robot_axis_point_jacobian(&r, q, J);
+		for (int j = 0; j < n; j++) {
+			double qp[HC_MAX_JOINTS], qm[HC_MAX_JOINTS], pp[3], pm[3];
+			memcpy(qp, q, sizeof(qp));
+			memcpy(qm, q, sizeof(qm));
+			qp[j] += h;
+			qm[j] -= h;
+			hc_robot_axis_point(&r, qp, pp);
+			hc_robot_axis_point(&r, qm, pm);
+			for (int k = 0; k < 3; k++)
+				ck_assert_double_eq_tol(J[3 * j + k], (pp[k] - pm[k]) / (2 * h), 1e-8);
+		}
+	}
+	for (int trial = 0; trial < 50; trial++) {
+		struct hc_robot s, d;
+		double q[4], ps[3], pd[3], Js[12], Jd[12], Jf[12];
+		memset(&s, 0, sizeof(s));
+		s.kind = HC_KIN_SCARA;
+		s.n_joints = 4;
+		s.l2 = urand(0.1, 0.5);
+		s.l3 = urand(0.1, 0.5);
+		for (int k = 0; k < 3; k++)
+			s.tool[k] = urand(-0.1, 0.1);
+		hc_scara_as_dh(&s, &d);
+		q[0] = urand(-0.3, 0.3);
+		for (int i = 1; i < 4; i++)
+			q[i] = urand(-M_PI, M_PI);
+		hc_robot_axis_point(&s, q, ps);
+		hc_robot_axis_point(&d, q, pd);
+		hc_robot_axis_point_jacobian(&s, q, Js);
+		hc_robot_axis_point_jacobian(&d, q, Jd);
+		hc_robot_jacobian(&s, q, Jf);
+		for (int k = 0; k < 3; k++)
+			ck_assert_double_eq_tol(ps[k], pd[k], 1e-14);
+		for (int k = 0; k < 12; k++) {
+			ck_assert_double_eq_tol(Js[k], Jd[k], 1e-14);
+			if (k % 3 != 2)
+				ck_assert_double_eq_tol(Js[k], Jf[k], 1e-15);
+		}
+	}
+}
+END_TEST
+
 #ifdef COUNT_MALLOC
 START_TEST(no_allocation_in_steady_state)
 {
@@ -316,6 +396,9 @@ START_TEST(no_allocation_in_steady_state)
 		hc_robot_flange(&r, q, p);
 		hc_robot_jacobian(&r, q, J);
 		e += hc_axis_error(&r, J, a, HC_METRIC_RMS);
+		hc_robot_axis_point(&r, q, p);
+		hc_robot_axis_point_jacobian(&r, q, J);
+		e += hc_axis_error(&r, J, a, HC_METRIC_RMS);
 	}
 	counting = 0;
 	ck_assert_int_eq(n_alloc, 0);
@@ -334,6 +417,7 @@ static Suite *kin_dh_suite(void)
 	tcase_add_test(tc, planar_chain_closed_form);
 	tcase_add_test(tc, scara_as_dh_matches_scara);
 	tcase_add_test(tc, flange_lies_on_last_axis);
+	tcase_add_test(tc, axis_point_is_the_heads_foot_on_the_last_axis);
 #ifdef COUNT_MALLOC
 	tcase_add_test(tc, no_allocation_in_steady_state);
 #endif

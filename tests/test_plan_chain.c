@@ -438,7 +438,7 @@ static double error_at(const struct hc_robot *r, const struct hc_planner_cfg *cf
 {
 	double J[3 * HC_MAX_JOINTS];
 	const double a[3] = {ax == HC_AXIS_X, ax == HC_AXIS_Y, 0};
-	hc_robot_jacobian(r, q, J);
+	hc_robot_axis_point_jacobian(r, q, J);
 	return hc_axis_error(r, J, a, cfg->metric);
 }
 
@@ -500,7 +500,11 @@ START_TEST(arm6_plan_beats_dense_sampling)
 	int feasible;
 
 	load("arm6.conf", &c);
-	c.planner.metric = (enum hc_metric)(_i / 2);
+	c.planner.metric = (enum hc_metric)(_i / 2 % 3);
+	/* the head 80 mm below the flange (the file's), level with it, or 250 mm below: the
+	 * error is judged at the end-link axis's point at the head's height */
+	if (_i >= 6)
+		c.robot.tool[2] = _i >= 12 ? 0.25 : 0.0;
 	const struct hc_robot *r = &c.robot;
 	ck_assert_int_eq(r->n_joints, 6);
 	ck_assert_int_eq(hc_plan_chain(r, &c.planner, ax, &p, &err), 0);
@@ -514,9 +518,10 @@ START_TEST(arm6_plan_beats_dense_sampling)
 	feasible = sample_errors(r, &c.planner, ax, 20000, &best, &worst);
 	fprintf(
 	    stderr,
-	    "arm6 axis %s metric %s: plan %.6g um (worst %.6g um), sampling %.6g um (worst %.6g) "
-	    "over %d admissible poses\n",
-	    hc_axis_name(ax), hc_metric_name(c.planner.metric), p.optimum.error * 1e6,
+	    "arm6 axis %s metric %s head %g mm: plan %.6g um (worst %.6g um), sampling %.6g um "
+	    "(worst %.6g) over %d admissible poses\n",
+	    hc_axis_name(ax), hc_metric_name(c.planner.metric), r->tool[2] * 1e3,
+	    p.optimum.error * 1e6,
 	    p.worst.error * 1e6, best * 1e6, worst * 1e6, feasible);
 	ck_assert_int_gt(feasible, 1000);
 	ck_assert_double_le(p.optimum.error, best + 1e-12);
@@ -896,8 +901,10 @@ START_TEST(chain_station_refuses_with_a_reason)
 	}
 	ck_assert_int_eq(failed, 1);
 
-	/* the IRB 120's y optimum sits on joint 2's upper limit: one side crosses it */
+	/* with its head level with the flange the IRB 120's y optimum sits on joint 2's upper
+	 * limit: one side crosses it (with the file's 80 mm head the waist margin decides) */
 	load("irb120.conf", &c);
+	c.robot.tool[2] = 0.0;
 	ck_assert_int_eq(hc_plan_chain(&c.robot, &c.planner, HC_AXIS_Y, &p, &err), 0);
 	failed = 0;
 	for (int sg = -1; sg <= 1; sg += 2) {
@@ -1021,7 +1028,7 @@ static Suite *plan_chain_suite(void)
 	tcase_add_test(tc, worked_example_matches_exact_planner);
 	tcase_add_test(tc, random_scaras_match_exact_planner);
 	tcase_add_test(tc, no_margin_gives_singular_stretched_pose);
-	tcase_add_loop_test(tc, arm6_plan_beats_dense_sampling, 0, 6);	    /* 2 axes x 3 metrics */
+	tcase_add_loop_test(tc, arm6_plan_beats_dense_sampling, 0, 18); /* 2 axes x 3 metrics x 3 heads */
 	tcase_add_loop_test(tc, six_axis_arms_list_every_equivalent, 0, 6); /* 3 arms x 2 axes */
 	tcase_add_test(tc, published_arms_match_their_sources);
 	tcase_add_test(tc, no_margin_six_axis_singular_continuum);

@@ -21,9 +21,11 @@ describes each.
 
 *plan* *--config* _FILE_ [*--axis* _x_|_y_] [*--json*] [*--plot* _FILE_]
 	Find the measuring stations on the base axes: where the error along the axis caused by
-	the joint errors is smallest, within the joint limits and margins. Prints a report, or
-	JSON with *--json*; *--plot* draws the error along each axis (.png or .svg). Exit
-	status 3 when an axis has no reachable station.
+	the joint errors is smallest, within the joint limits and margins. The error is that of
+	the measuring point: the end-link axis's point level with the head (*[tool]* z_m from
+	the flange; JSON head_height_m), whose error the half-sum of a pair carries. Prints a
+	report, or JSON with *--json*; *--plot* draws the error along each axis (.png or .svg).
+	Exit status 3 when an axis has no reachable station.
 
 *map* *--config* _FILE_ *--plot* _FILE_ [*--grid* _N_]
 	Draw the axis error over the reachable workspace (.png or .svg). For a DH chain

@@ -58,6 +58,21 @@ void hc_robot_flange(const struct hc_robot *r, const double *q, double p[3]);
 /* Jacobian of the flange (3 x n_joints, column-major). Real-time safe. */
 void hc_robot_jacobian(const struct hc_robot *r, const double *q, double *J);
 
+/* The head's height along the end link's axis: how far from the flange, along the last
+ * joint's axis, the point of that axis at the head's level lies (the tool's component along
+ * it; the tool is given in the last frame, so a last twist alpha_n gives ty sin alpha_n +
+ * tz cos alpha_n). SCARA: tool z. Any thread. */
+double hc_robot_head_height(const struct hc_robot *r);
+
+/* The measuring point: the end-link axis's point at the head's height, flange + h z_axis
+ * (docs/method.md, "Which point the planner judges"). The half-sum of a pair of readings
+ * carries the arm's error there, whatever the head's sideways offset, so this is the point
+ * whose error along the axis the planner minimises. Its position and Jacobian (3 x n_joints,
+ * column-major). The same as the flange's for a SCARA (every joint axis vertical) and for a
+ * head level with the flange. Real-time safe. */
+void hc_robot_axis_point(const struct hc_robot *r, const double *q, double p[3]);
+void hc_robot_axis_point_jacobian(const struct hc_robot *r, const double *q, double *J);
+
 /* Error along the unit vector a of the point whose Jacobian is J (3 x n), for the joints'
  * error values of r, under metric m (see enum hc_metric). Real-time safe. */
 double hc_axis_error(const struct hc_robot *r, const double *J, const double a[3],

@@ -2,6 +2,7 @@
  * axis error, from the config alone (no daemon). */
 #include "hc_cli.h"
 #include <headcal/hc_config.h>
+#include <headcal/hc_kin.h>
 #include <headcal/hc_plan.h>
 #include <headcal/hc_plan_out.h>
 
@@ -110,6 +111,9 @@ int hc_cli_plan(int argc, char **argv)
 		json_object_object_add(root, "robot", json_object_new_string(cfg->robot.name));
 		json_object_object_add(root, "metric",
 				       json_object_new_string(hc_metric_name(cfg->planner.metric)));
+		/* the errors are those of the end-link axis's point this far from the flange */
+		json_object_object_add(root, "head_height_m",
+				       json_object_new_double(hc_robot_head_height(&cfg->robot)));
 		for (i = 0; i < naxes; i++)
 			json_object_array_add(arr, hc_axis_plan_json(&cfg->robot, &plans[i]));
 		json_object_object_add(root, "axes", arr);
@@ -117,8 +121,14 @@ int hc_cli_plan(int argc, char **argv)
 							      JSON_C_TO_STRING_NOSLASHESCAPE));
 		json_object_put(root);
 	} else {
-		printf("robot %s (%s), joint errors from %s\n\n", cfg->robot.name,
+		double h = hc_robot_head_height(&cfg->robot);
+		printf("robot %s (%s), joint errors from %s\n", cfg->robot.name,
 		       cfg->robot.kind == HC_KIN_SCARA ? "scara" : "dh chain", cfg->path);
+		if (cfg->robot.kind != HC_KIN_SCARA && h != 0)
+			printf("errors at the measuring point: the end-link axis %.1f mm from the "
+			       "flange, level with the head ([tool])\n",
+			       h * 1e3);
+		printf("\n");
 		for (i = 0; i < naxes; i++)
 			hc_axis_plan_print(stdout, &cfg->robot, &cfg->planner, &plans[i]);
 	}

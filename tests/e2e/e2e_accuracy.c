@@ -35,11 +35,13 @@
  * zeros alike, so the x and y zeros of one calibration are correlated: the interval is then
  * somewhat narrow for the zeros.) The arm's worst station (arm6_worst_hold) is made the
  * planner's choice the same way as the SCARA's: joint 3's limits narrowed to [170, 182] deg,
- * around the worst point's 176.35 deg (s = 0.505 m, 51.69 um on both axes), and joint 2's to
- * [5, 25] deg around its 15.01 deg, which leaves the worst point's own curve only (the other
- * shoulder branch reaches q3 = 170 deg at q2 = -76 deg, s = 0.361 m, 31.3 um); the planner's
- * optimum is then that stretch's inner end, q3 = 170 deg, s = 0.4629 m, 51.50 um: 99.6 % of the
- * worst point's error on each axis (`headcal plan`), and the approach pose 15 mm further out
+ * around the worst point's 178.81 deg (s = 0.5206 m, 64.38 um on both axes at the measuring
+ * point, 80 mm below the flange), and joint 2's to [5, 25] deg around its 14.65 deg, which
+ * leaves the worst point's own curve only (the other shoulder branch reaches q3 = 170 deg at
+ * q2 = -76 deg, s = 0.361 m); the planner's optimum is then that stretch's inner end, q3 = 170
+ * deg, s = 0.4629 m, 64.01 um: 99.4 % of the worst point's error on each axis (`headcal plan`;
+ * judged at the flange, as before 2026-12-17: the same station, 51.50 of 51.69 um), and the
+ * approach pose 15 mm further out
  * lies on the same stretch. Each prints the rms ratio (observed error / predicted sd) per
  * quantity. */
 #include <check.h>
