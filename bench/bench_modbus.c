@@ -19,6 +19,7 @@
 
 #include <modbus/modbus.h>
 
+#include "hc_clock.h"
 #include "hc_modbus.h"
 #include "modbus_private.h"
 #include "hc_sensor_server.h"
@@ -198,7 +199,10 @@ static double median(double *v, int n)
  * reading, free of how the machine's load spreads over a round. Percentiles of each. */
 static void latency(struct hc_modbus *m, int port, int n)
 {
-	static double v[2][LAT_N];
+	static double v[2][LAT_N], part[3][LAT_N];
+	static const char *const part_name[3] = {
+	    "  submit -> bus thread starts", "  the transaction on the bus thread",
+	    "  bus thread done -> caller has it"};
 	static const double pct[] = {0, 10, 50, 90};
 	modbus_t *ctx = modbus_new_tcp("127.0.0.1", port);
 	uint16_t r[2];
@@ -228,6 +232,11 @@ static void latency(struct hc_modbus *m, int port, int n)
 				exit(1);
 			}
 		v[1][k] = now_s() - t0;
+		/* where the layered reading's time goes, by the bus thread's own stamps: the
+		 * hand-over to the bus thread, the transaction there, the hand-over back */
+		part[0][k] = hc_clock_ts_ns(&res.t_start) * 1e-9 - t0;
+		part[1][k] = (hc_clock_ts_ns(&res.t_end) - hc_clock_ts_ns(&res.t_start)) * 1e-9;
+		part[2][k] = t0 + v[1][k] - hc_clock_ts_ns(&res.t_end) * 1e-9;
 	}
 	modbus_close(ctx);
 	modbus_free(ctx);
@@ -249,6 +258,13 @@ static void latency(struct hc_modbus *m, int port, int n)
 		printf(" %8.1f", (v[1][q] - v[0][q]) * 1e6);
 	}
 	printf("\n");
+	for (i = 0; i < 3; i++) {
+		qsort(part[i], (size_t)n, sizeof(double), cmp);
+		printf("  %-42s", part_name[i]);
+		for (p = 0; p < 4; p++)
+			printf(" %8.1f", part[i][(int)(pct[p] / 100 * (n - 1))] * 1e6);
+		printf("\n");
+	}
 }
 
 int main(int argc, char **argv)
