@@ -351,6 +351,45 @@ START_TEST(history_of_a_state_dir)
 }
 END_TEST
 
+/* headcal results and show say what each stored result is: a calibration, a check that passed
+ * or failed against its reference, a replay of another result. */
+START_TEST(results_and_show_name_the_kind)
+{
+	char state[128], *out, *err, *line;
+	static const char *const want[] = {"calibration", "verify-pass", "verify-FAIL", "calibration",
+					   "replay"};
+	int i;
+
+	write_store(state, sizeof(state));
+	ck_assert_int_eq(harness_capture(dir, hc_cli_results, &out, &err, 3, "results",
+					 "--state-dir", state),
+			 0);
+	ck_assert_msg(strstr(out, "KIND"), "%s", out);
+	line = strchr(out, '\n');
+	for (i = 0; i < 5; i++) {
+		char *row, *end;
+		size_t n, k = strlen(want[i]);
+		ck_assert_ptr_nonnull(line);
+		row = line + 1;
+		end = strchr(row, '\n');
+		ck_assert_ptr_nonnull(end);
+		*end = '\0';
+		n = strlen(row);
+		ck_assert_msg(n > k && !strcmp(row + n - k, want[i]) && row[n - k - 1] == ' ',
+			      "row %d: '%s', want kind %s", i, row, want[i]);
+		line = end;
+	}
+	free(out);
+	free(err);
+	ck_assert_int_eq(harness_capture(dir, hc_cli_show, &out, &err, 4, "show", "--state-dir",
+					 state, "latest"),
+			 0);
+	ck_assert_msg(strstr(out, ": replay of 20251212T004000Z-000"), "%s", out);
+	free(out);
+	free(err);
+}
+END_TEST
+
 START_TEST(history_of_nothing)
 {
 	char state[128], *out, *err;
@@ -380,6 +419,7 @@ static Suite *history_suite(void)
 	tcase_add_test(tc, quantities_and_comparison);
 	tcase_add_test(tc, verify_section);
 	tcase_add_test(tc, history_of_a_state_dir);
+	tcase_add_test(tc, results_and_show_name_the_kind);
 	tcase_add_test(tc, history_of_nothing);
 	suite_add_tcase(s, tc);
 	return s;

@@ -73,10 +73,12 @@ describes each.
 	Follow the cycle live, with a progress bar.
 
 *results*
-	List the stored calibrations.
+	List the stored results, oldest first; the last column, KIND, says what each is: a
+	*calibration*, a check (*verify-pass*, *verify-FAIL*) or a *replay*.
 
 *show* [_ID_|*latest*]
-	Show one stored calibration.
+	Show one stored result; a check names its reference and verdict, a replay the result it
+	re-solved.
 
 *export* [*--config* _FILE_] [*--state-dir* _D_] *--format* _FORMAT_ [*--tool* _N_] [*--name* _NAME_] _ID_|*latest*
 	Write a stored calibration's tool frame (the calibrated head offset, with the nominal

@@ -105,6 +105,35 @@ static const char *state_dir(int argc, char **argv, const char *usage, int *rc, 
 	return dir;
 }
 
+/* What a stored result is: a calibration, a check (headcal verify) that passed or failed
+ * against its reference, or a replay (headcal replay --store) of another result. Short
+ * (the results table's KIND column) or in words (show's first line). */
+static const char *result_kind(struct json_object *o, int words, char *buf, size_t len)
+{
+	struct json_object *vf, *x;
+	const char *kind = hc_cli_json_str(o, "kind");
+
+	if (json_object_object_get_ex(o, "replay_of", &x)) {
+		if (!words)
+			return "replay";
+		snprintf(buf, len, "replay of %s", json_object_get_string(x));
+		return buf;
+	}
+	if (strcmp(kind, "verify") != 0)
+		return "calibration";
+	if (json_object_object_get_ex(o, "verify", &vf)) {
+		int passed = json_object_object_get_ex(vf, "passed", &x) &&
+			     json_object_get_boolean(x);
+		if (words)
+			snprintf(buf, len, "check against %s: %s", hc_cli_json_str(vf, "reference"),
+				 passed ? "passed" : "OUT OF TOLERANCE");
+		else
+			snprintf(buf, len, "verify-%s", passed ? "pass" : "FAIL");
+		return buf;
+	}
+	return "verify";
+}
+
 int hc_cli_results(int argc, char **argv)
 {
 	struct hc_store_entry *e;
@@ -131,13 +160,14 @@ int hc_cli_results(int argc, char **argv)
 	}
 	e = calloc((size_t)n + 1, sizeof(*e));
 	n = hc_store_list(s, e, n, on_skip, NULL, &err);
-	printf("%-21s %-10s %-10s %10s %10s %9s %9s\n", "ID", "ROBOT", "MODE", "TX_MM", "TY_MM",
-	       "SIGMA_UM", "SCAT_UM");
+	printf("%-21s %-10s %-10s %10s %10s %9s %9s  %s\n", "ID", "ROBOT", "MODE", "TX_MM",
+	       "TY_MM", "SIGMA_UM", "SCAT_UM", "KIND");
 	for (i = 0; i < n; i++) {
 		struct json_object *o = hc_store_load(s, e[i].id, NULL);
+		char kb[64];
 		if (!o)
 			continue;
-		printf("%-21s %-10s %-10s %10.4f %10.4f %9.2f %9.2f\n", e[i].id,
+		printf("%-21s %-10s %-10s %10.4f %10.4f %9.2f %9.2f  %s\n", e[i].id,
 		       hc_cli_json_str(o, "robot"), hc_cli_json_str(o, "mode"),
 		       hc_cli_json_num(o, "offset.tx_m") * 1e3,
 		       hc_cli_json_num(o, "offset.ty_m") * 1e3,
@@ -146,7 +176,8 @@ int hc_cli_results(int argc, char **argv)
 			   1e6,
 		       fmax(hc_cli_json_num(o, "offset.tx_scatter_m"),
 			    hc_cli_json_num(o, "offset.ty_scatter_m")) *
-			   1e6);
+			   1e6,
+		       result_kind(o, 0, kb, sizeof(kb)));
 		json_object_put(o);
 	}
 	if (n == 0)
@@ -179,9 +210,15 @@ int hc_cli_show(int argc, char **argv)
 		json_object_put(o);
 		return HC_EXIT_OK;
 	}
-	printf("calibration %s of robot %s (%s, motion %s)\n", hc_cli_json_str(o, "id"),
-	       hc_cli_json_str(o, "robot"), hc_cli_json_str(o, "mode"),
-	       hc_cli_json_str(o, "motion"));
+	{
+		char kb[HC_STORE_ID_MAX + 64];
+		const char *k = result_kind(o, 1, kb, sizeof(kb));
+		int cal = !strcmp(k, "calibration");
+		printf("%s %s of robot %s (%s, motion %s)%s%s\n", cal ? "calibration" : "result",
+		       hc_cli_json_str(o, "id"), hc_cli_json_str(o, "robot"),
+		       hc_cli_json_str(o, "mode"), hc_cli_json_str(o, "motion"), cal ? "" : ": ",
+		       cal ? "" : k);
+	}
 	printf("head offset in the end-link frame:\n");
 	printf("  tx = %9.4f mm  +- %.2f um (1 sigma predicted), scatter %.2f um\n",
 	       hc_cli_json_num(o, "offset.tx_m") * 1e3,
