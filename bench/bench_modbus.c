@@ -200,9 +200,9 @@ static double median(double *v, int n)
 static void latency(struct hc_modbus *m, int port, int n)
 {
 	static double v[2][LAT_N], part[3][LAT_N];
-	static const char *const part_name[3] = {
-	    "  submit -> bus thread starts", "  the transaction on the bus thread",
-	    "  bus thread done -> caller has it"};
+	static const char *const part_name[3] = {"  submit -> bus thread starts",
+						 "  the transaction on the bus thread",
+						 "  bus thread done -> caller has it"};
 	static const double pct[] = {0, 10, 50, 90};
 	modbus_t *ctx = modbus_new_tcp("127.0.0.1", port);
 	uint16_t r[2];

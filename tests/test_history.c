@@ -356,14 +356,14 @@ END_TEST
 START_TEST(results_and_show_name_the_kind)
 {
 	char state[128], *out, *err, *line;
-	static const char *const want[] = {"calibration", "verify-pass", "verify-FAIL", "calibration",
-					   "replay"};
+	static const char *const want[] = {"calibration", "verify-pass", "verify-FAIL",
+					   "calibration", "replay"};
 	int i;
 
 	write_store(state, sizeof(state));
-	ck_assert_int_eq(harness_capture(dir, hc_cli_results, &out, &err, 3, "results",
-					 "--state-dir", state),
-			 0);
+	ck_assert_int_eq(
+	    harness_capture(dir, hc_cli_results, &out, &err, 3, "results", "--state-dir", state),
+	    0);
 	ck_assert_msg(strstr(out, "KIND"), "%s", out);
 	line = strchr(out, '\n');
 	for (i = 0; i < 5; i++) {

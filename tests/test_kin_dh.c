@@ -335,7 +335,8 @@ START_TEST(axis_point_is_the_heads_foot_on_the_last_axis)
 			hc_robot_axis_point(&r, qp, pp);
 			hc_robot_axis_point(&r, qm, pm);
 			for (int k = 0; k < 3; k++)
-				ck_assert_double_eq_tol(J[3 * j + k], (pp[k] - pm[k]) / (2 * h), 1e-8);
+				ck_assert_double_eq_tol(J[3 * j + k], (pp[k] - pm[k]) / (2 * h),
+							1e-8);
 		}
 	}
 	for (int trial = 0; trial < 50; trial++) {

@@ -516,13 +516,11 @@ START_TEST(arm6_plan_beats_dense_sampling)
 
 	rng_state = 0xfeedULL + (unsigned)_i;
 	feasible = sample_errors(r, &c.planner, ax, 20000, &best, &worst);
-	fprintf(
-	    stderr,
-	    "arm6 axis %s metric %s head %g mm: plan %.6g um (worst %.6g um), sampling %.6g um "
-	    "(worst %.6g) over %d admissible poses\n",
-	    hc_axis_name(ax), hc_metric_name(c.planner.metric), r->tool[2] * 1e3,
-	    p.optimum.error * 1e6,
-	    p.worst.error * 1e6, best * 1e6, worst * 1e6, feasible);
+	fprintf(stderr,
+		"arm6 axis %s metric %s head %g mm: plan %.6g um (worst %.6g um), sampling %.6g um "
+		"(worst %.6g) over %d admissible poses\n",
+		hc_axis_name(ax), hc_metric_name(c.planner.metric), r->tool[2] * 1e3,
+		p.optimum.error * 1e6, p.worst.error * 1e6, best * 1e6, worst * 1e6, feasible);
 	ck_assert_int_gt(feasible, 1000);
 	ck_assert_double_le(p.optimum.error, best + 1e-12);
 	ck_assert_double_ge(p.worst.error, worst - 1e-12);
@@ -1028,7 +1026,8 @@ static Suite *plan_chain_suite(void)
 	tcase_add_test(tc, worked_example_matches_exact_planner);
 	tcase_add_test(tc, random_scaras_match_exact_planner);
 	tcase_add_test(tc, no_margin_gives_singular_stretched_pose);
-	tcase_add_loop_test(tc, arm6_plan_beats_dense_sampling, 0, 18); /* 2 axes x 3 metrics x 3 heads */
+	tcase_add_loop_test(tc, arm6_plan_beats_dense_sampling, 0,
+			    18); /* 2 axes x 3 metrics x 3 heads */
 	tcase_add_loop_test(tc, six_axis_arms_list_every_equivalent, 0, 6); /* 3 arms x 2 axes */
 	tcase_add_test(tc, published_arms_match_their_sources);
 	tcase_add_test(tc, no_margin_six_axis_singular_continuum);

@@ -122,8 +122,8 @@ static const char *result_kind(struct json_object *o, int words, char *buf, size
 	if (strcmp(kind, "verify") != 0)
 		return "calibration";
 	if (json_object_object_get_ex(o, "verify", &vf)) {
-		int passed = json_object_object_get_ex(vf, "passed", &x) &&
-			     json_object_get_boolean(x);
+		int passed =
+		    json_object_object_get_ex(vf, "passed", &x) && json_object_get_boolean(x);
 		if (words)
 			snprintf(buf, len, "check against %s: %s", hc_cli_json_str(vf, "reference"),
 				 passed ? "passed" : "OUT OF TOLERANCE");
@@ -160,8 +160,8 @@ int hc_cli_results(int argc, char **argv)
 	}
 	e = calloc((size_t)n + 1, sizeof(*e));
 	n = hc_store_list(s, e, n, on_skip, NULL, &err);
-	printf("%-21s %-10s %-10s %10s %10s %9s %9s  %s\n", "ID", "ROBOT", "MODE", "TX_MM",
-	       "TY_MM", "SIGMA_UM", "SCAT_UM", "KIND");
+	printf("%-21s %-10s %-10s %10s %10s %9s %9s  %s\n", "ID", "ROBOT", "MODE", "TX_MM", "TY_MM",
+	       "SIGMA_UM", "SCAT_UM", "KIND");
 	for (i = 0; i < n; i++) {
 		struct json_object *o = hc_store_load(s, e[i].id, NULL);
 		char kb[64];
