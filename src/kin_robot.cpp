@@ -1,7 +1,32 @@
-// Flange position and Jacobian for either kinematics kind.
+// Flange position and Jacobian for either kinematics kind, and the measuring point's.
 #include "kin_dh_impl.hpp"
 
 #include <headcal/hc_kin.h>
+
+namespace
+{
+
+// Frames 0..n-1 and the point of the last joint's axis `along` past the flange, o_{n-1} +
+// (d_n + along) z_{n-1}: the flange needs no frame n (nor its joint's cosine and sine).
+Eigen::Vector3d last_axis_point(const struct hc_robot *r, const double *q, double along,
+				hc::DhFrames<double> &f)
+{
+	const int n = r->n_joints;
+	const struct hc_joint &last = r->joint[n - 1];
+	hc::dh_frames_upto(r, q, f, n - 1);
+	const double d = last.d + (last.type == HC_JOINT_PRISMATIC ? q[n - 1] : 0.0);
+	return f.o[n - 1] + (d + along) * f.R[n - 1].col(2);
+}
+
+// The position Jacobian of the base-frame point p (3 x n, column-major).
+void columns(const struct hc_robot *r, const hc::DhFrames<double> &f, const Eigen::Vector3d &p,
+	     double *J)
+{
+	for (int i = 0; i < r->n_joints; i++)
+		Eigen::Map<Eigen::Vector3d>(J + 3 * i) = hc::dh_column(r, f, i, p);
+}
+
+} // namespace
 
 extern "C" void hc_robot_flange(const struct hc_robot *r, const double *q, double p[3])
 {
@@ -24,15 +49,8 @@ extern "C" void hc_robot_jacobian(const struct hc_robot *r, const double *q, dou
 		hc_scara_jacobian(r, q, axis, J);
 		return;
 	}
-	// the flange o_{n-1} + d_n z_{n-1} needs no frame n (nor its joint's cosine and sine)
 	hc::DhFrames<double> f;
-	const int n = r->n_joints;
-	const struct hc_joint &last = r->joint[n - 1];
-	hc::dh_frames_upto(r, q, f, n - 1);
-	const double d = last.d + (last.type == HC_JOINT_PRISMATIC ? q[n - 1] : 0.0);
-	const Eigen::Vector3d p = f.o[n - 1] + d * f.R[n - 1].col(2);
-	for (int i = 0; i < n; i++)
-		Eigen::Map<Eigen::Vector3d>(J + 3 * i) = hc::dh_column(r, f, i, p);
+	columns(r, f, last_axis_point(r, q, 0.0, f), J);
 }
 
 extern "C" double hc_robot_head_height(const struct hc_robot *r)
@@ -53,12 +71,7 @@ extern "C" void hc_robot_axis_point(const struct hc_robot *r, const double *q, d
 		return;
 	}
 	hc::DhFrames<double> f;
-	const int n = r->n_joints;
-	const struct hc_joint &last = r->joint[n - 1];
-	hc::dh_frames_upto(r, q, f, n - 1);
-	const double d = last.d + (last.type == HC_JOINT_PRISMATIC ? q[n - 1] : 0.0);
-	Eigen::Map<Eigen::Vector3d> out(p);
-	out = f.o[n - 1] + (d + hc_robot_head_height(r)) * f.R[n - 1].col(2);
+	Eigen::Map<Eigen::Vector3d>{p} = last_axis_point(r, q, hc_robot_head_height(r), f);
 }
 
 extern "C" void hc_robot_axis_point_jacobian(const struct hc_robot *r, const double *q, double *J)
@@ -69,11 +82,5 @@ extern "C" void hc_robot_axis_point_jacobian(const struct hc_robot *r, const dou
 		return;
 	}
 	hc::DhFrames<double> f;
-	const int n = r->n_joints;
-	const struct hc_joint &last = r->joint[n - 1];
-	hc::dh_frames_upto(r, q, f, n - 1);
-	const double d = last.d + (last.type == HC_JOINT_PRISMATIC ? q[n - 1] : 0.0);
-	const Eigen::Vector3d p = f.o[n - 1] + (d + hc_robot_head_height(r)) * f.R[n - 1].col(2);
-	for (int i = 0; i < n; i++)
-		Eigen::Map<Eigen::Vector3d>(J + 3 * i) = hc::dh_column(r, f, i, p);
+	columns(r, f, last_axis_point(r, q, hc_robot_head_height(r), f), J);
 }

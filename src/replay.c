@@ -5,6 +5,7 @@
 #include "hc_replay.h"
 #include "hc_eval_input.h"
 #include <headcal/hc_kin.h>
+#include <headcal/hc_plan.h>
 
 #include <errno.h>
 #include <math.h>
@@ -102,6 +103,41 @@ static double redecode(double u, double raw_given, const double rec[3],
 		return u;
 	}
 	return s->direction * (raw * s->fmt.scale + s->fmt.offset);
+}
+
+/* A chain's record without its station and approach poses (an LCM log keeps neither, nor
+ * does a result stored before they were): the config's plan gives them as headcald found them
+ * (hc_plan_axis, hc_approach_pose), when its station is where the record's first reading has
+ * the flange, within REPLAY_STATION_TOL_M along the axis and across it (the approach is 10 mm or
+ * more: any other station is not the planned one). 1 with qs and qa set, and a note. */
+#define REPLAY_STATION_TOL_M 0.5e-3
+
+static int planned_poses(struct hc_replay *rp, const struct hc_config *cfg, int a,
+			 const double *q_first, double *qs, double *qa)
+{
+	struct hc_axis_plan plan;
+	struct hc_error e;
+	char why[HC_PLAN_TEXT_MAX];
+	double f[3];
+
+	hc_error_clear(&e);
+	if (hc_plan_axis(&cfg->robot, &cfg->planner, (enum hc_axis)a, &plan, &e) < 0 ||
+	    !plan.reachable)
+		return 0;
+	hc_robot_flange(&cfg->robot, q_first, f);
+	if (fabs(f[a] - plan.optimum.s) > REPLAY_STATION_TOL_M ||
+	    fabs(f[1 - a]) > REPLAY_STATION_TOL_M)
+		return 0;
+	if (hc_approach_pose(&cfg->robot, &cfg->planner, (enum hc_axis)a, &plan.optimum,
+			     cfg->cycle.approach_m, qa, why, sizeof(why)) < 0)
+		return 0;
+	memcpy(qs, plan.optimum.q, sizeof(plan.optimum.q));
+	snprintf(why, sizeof(why),
+		 "axis %s: the station and approach poses from the config's plan (the record has "
+		 "none; its first reading is %.3f mm from the planned station)",
+		 a ? "y" : "x", fabs(f[a] - plan.optimum.s) * 1e3);
+	note(rp, "%s", why);
+	return 1;
 }
 
 int hc_replay_run(struct json_object *result, const struct hc_config *cfg, struct hc_replay *rp,
@@ -235,6 +271,8 @@ int hc_replay_run(struct json_object *result, const struct hc_config *cfg, struc
 		rp->n_pairs[a] = (int)np;
 		have_app = joints(get(ao, "q_station"), r, qs) == 0 &&
 			   joints(get(ao, "q_approach"), r, qa) == 0;
+		if (!have_app && r->kind != HC_KIN_SCARA && emode == HC_EVAL_REAPPROACH)
+			have_app = planned_poses(rp, cfg, a, from_log ? qf[a] : q0[0], qs, qa);
 		if (!have_app && r->kind != HC_KIN_SCARA && emode == HC_EVAL_REAPPROACH)
 			note(rp,
 			     "axis %s: the result does not record the station and approach poses: "

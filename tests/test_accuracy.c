@@ -540,7 +540,7 @@ START_TEST(chain_reapproach_is_the_daemons)
 
 			memcpy(q1, o->q, sizeof(q1));
 			q1[n - 1] = o->q_turned;
-			/* headcald's approach pose (hcd_approach_pose) */
+			/* headcald's approach pose (hc_approach_pose) */
 			ck_assert_int_eq(hc_chain_station(&s.r, &s.p, (enum hc_axis)a,
 							  o->s - (o->s < 0 ? -1 : 1) * approach_m,
 							  o->q, &ap, &adm, NULL, 0),

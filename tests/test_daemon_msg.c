@@ -799,8 +799,8 @@ static void approach_of(const char *example, double approach_m)
 		    err.msg);
 		ck_assert(plan.reachable);
 		sgn = st->s < 0 ? -1 : 1;
-		rc = hcd_approach_pose(&cfg.robot, &cfg.planner, a, st, approach_m, q, why,
-				       sizeof(why));
+		rc = hc_approach_pose(&cfg.robot, &cfg.planner, (enum hc_axis)a, st, approach_m, q,
+				      why, sizeof(why));
 		ck_assert_msg(rc == 0, "%s axis %d: %s", example, a, why);
 		hc_robot_flange(&cfg.robot, q, p);
 		hc_robot_flange(&cfg.robot, st->q, p0);
@@ -819,12 +819,13 @@ static void approach_of(const char *example, double approach_m)
 				      example, j, q[j] - st->q[j]);
 		ck_assert_double_eq(q[cfg.robot.n_joints - 1], st->q[cfg.robot.n_joints - 1]);
 		/* none asked: the station itself; beyond the reach: refused, saying so */
-		ck_assert_int_eq(
-		    hcd_approach_pose(&cfg.robot, &cfg.planner, a, st, 0, q, why, sizeof(why)), 0);
+		ck_assert_int_eq(hc_approach_pose(&cfg.robot, &cfg.planner, (enum hc_axis)a, st, 0,
+						  q, why, sizeof(why)),
+				 0);
 		ck_assert_mem_eq(q, st->q, sizeof(double) * (size_t)cfg.robot.n_joints);
-		ck_assert_int_lt(
-		    hcd_approach_pose(&cfg.robot, &cfg.planner, a, st, -5.0, q, why, sizeof(why)),
-		    0);
+		ck_assert_int_lt(hc_approach_pose(&cfg.robot, &cfg.planner, (enum hc_axis)a, st,
+						  -5.0, q, why, sizeof(why)),
+				 0);
 		ck_assert_msg(strstr(why, "the approach pose -5000.0 mm from the station is not "
 					  "admissible"),
 			      "%s", why);

@@ -226,8 +226,12 @@ START_TEST(chain_flange_down)
 	hc_error_clear(&err);
 	ck_assert_msg(hc_config_load(conf, &cfg, &err) == 0, "%s", err.msg);
 	ck_assert_int_eq(cfg.robot.n_joints, 6);
-	for (w = 1; w >= 0; w--) {
-		o = chain_record(&cfg, w);
+	/* w 1: the record has the approach pose; 0: it has not, and the config's plan gives it;
+	 * -1: neither, the config's station having moved (a wider margin) */
+	for (w = 1; w >= -1; w--) {
+		if (w < 0)
+			cfg.planner.singularity_margin = 10 * DEG;
+		o = chain_record(&cfg, w > 0);
 		ck_assert_msg(hc_replay_run(o, &cfg, &rp, &err) == 0, "%s", err.msg);
 		/* the end-link frame's (tx, ty), not the mirrored (tx, -ty) */
 		ck_assert_msg(fabs(rp.res.t[0] - cfg.robot.tool[0]) < 1e-9, "tx %.12g",
@@ -235,11 +239,22 @@ START_TEST(chain_flange_down)
 		ck_assert_msg(fabs(rp.res.t[1] - cfg.robot.tool[1]) < 1e-9, "ty %.12g",
 			      rp.res.t[1]);
 		for (a = 0; a < 2; a++) {
-			ck_assert_uint_eq(rp.in.axis[a].station.held_mask, w ? 1u << 3 : 0u);
+			ck_assert_uint_eq(rp.in.axis[a].station.held_mask, w >= 0 ? 1u << 3 : 0u);
 			ck_assert(isfinite(rp.res.predicted.t[a]));
 		}
-		ck_assert(w ? strstr(rp.note, "approach") == NULL
-			    : strstr(rp.note, "approach poses") != NULL);
+		if (w > 0)
+			ck_assert_msg(strstr(rp.note, "approach") == NULL, "%s", rp.note);
+		else if (w == 0)
+			ck_assert_msg(strstr(rp.note,
+					     "axis x: the station and approach poses from the "
+					     "config's plan") &&
+					  strstr(rp.note, "axis y: the station and approach poses"),
+				      "%s", rp.note);
+		else
+			ck_assert_msg(strstr(rp.note, "does not record the station and approach "
+						      "poses") &&
+					  !strstr(rp.note, "config's plan"),
+				      "%s", rp.note);
 		json_object_put(o);
 	}
 }

@@ -97,6 +97,16 @@ int hc_chain_station(const struct hc_robot *r, const struct hc_planner_cfg *cfg,
 		     double s, const double *q_seed, struct hc_station *st, int *admissible,
 		     char *why, size_t whylen);
 
+/* The pose approach_m from station along its axis, towards the base (negative: away from it),
+ * on the station's branch (SCARA: its elbow; a chain: continued from its pose, hc_chain_station),
+ * the end link at the station's angle: where the cycle approaches from and departs to (headcald,
+ * and headcal replay for a record without it). q gets every joint. 0 (approach_m 0: the
+ * station itself), or a negative errno with why naming the limit or margin that fails. Init
+ * only. */
+int hc_approach_pose(const struct hc_robot *r, const struct hc_planner_cfg *cfg, enum hc_axis axis,
+		     const struct hc_station *station, double approach_m, double *q, char *why,
+		     size_t len);
+
 #ifdef __cplusplus
 }
 #endif

@@ -267,36 +267,3 @@ void hcd_reload_apply(struct hc_config *run, const struct hc_config *next,
 	run->daemon.stall_ms = next->daemon.stall_ms;
 	run->verify = next->verify;
 }
-
-int hcd_approach_pose(const struct hc_robot *r, const struct hc_planner_cfg *pc, int axis,
-		      const struct hc_station *station, double approach_m, double *q, char *why,
-		      size_t len)
-{
-	struct hc_station st;
-	double sgn = station->s < 0 ? -1 : 1;
-	double s_app = station->s - sgn * approach_m;
-	char sub[HC_PLAN_TEXT_MAX] = "";
-	int adm = 0, rc;
-
-	memcpy(q, station->q, sizeof(station->q));
-	if (approach_m == 0)
-		return 0;
-	/* the same branch as the station, backed off along the sensor axis: a SCARA's elbow, a
-	 * chain's pose continued from the station's */
-	if (r->kind == HC_KIN_SCARA)
-		rc = hc_scara_station(r, pc, (enum hc_axis)axis, s_app, station->elbow, &st, &adm,
-				      sub, sizeof(sub));
-	else
-		rc = hc_chain_station(r, pc, (enum hc_axis)axis, s_app, station->q, &st, &adm, sub,
-				      sizeof(sub));
-	if (rc < 0 || !adm) {
-		snprintf(why, len,
-			 "the approach pose %.1f mm from the station is not admissible: %s",
-			 approach_m * 1e3, sub[0] ? sub : strerror(-rc));
-		return rc < 0 ? rc : -EDOM;
-	}
-	memcpy(q, st.q, sizeof(st.q));
-	/* the end link keeps the station's angle while approaching */
-	q[r->n_joints - 1] = station->q[r->n_joints - 1];
-	return 0;
-}

@@ -123,15 +123,4 @@ void hcd_reload_check(const struct hc_config *run, struct hc_config *next, struc
 void hcd_reload_apply(struct hc_config *run, const struct hc_config *next,
 		      const struct hcd_reload *r);
 
-/* --- the approach pose --- */
-
-/* The pose approach_m from station along its axis, towards the base (negative: away from it),
- * on the station's branch (SCARA: its elbow; a chain: continued from its pose, hc_chain_station),
- * the end link at the station's angle: where the cycle approaches from and departs to. q gets
- * every joint. 0 (approach_m 0: the station itself), or a negative errno with why naming the
- * limit or margin that fails. Init only (it plans). */
-int hcd_approach_pose(const struct hc_robot *r, const struct hc_planner_cfg *pc, int axis,
-		      const struct hc_station *station, double approach_m, double *q, char *why,
-		      size_t len);
-
 #endif

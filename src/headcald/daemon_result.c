@@ -86,8 +86,9 @@ void hcd_plan(struct hcd *d, unsigned axes, struct hc_cycle_event *ev)
 			continue;
 		}
 		memcpy(cp->q_approach, p->optimum.q, sizeof(cp->q_approach));
-		if (hcd_approach_pose(r, &d->cfg.planner, a, &p->optimum, d->cfg.cycle.approach_m,
-				      cp->q_approach, why, sizeof(why)) < 0) {
+		if (hc_approach_pose(r, &d->cfg.planner, (enum hc_axis)a, &p->optimum,
+				     d->cfg.cycle.approach_m, cp->q_approach, why,
+				     sizeof(why)) < 0) {
 			cp->reachable = 0;
 			snprintf(cp->reason, sizeof(cp->reason), "%s", why);
 			continue;
