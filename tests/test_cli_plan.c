@@ -386,7 +386,8 @@ int main(void)
 	TCase *tc = tcase_create("core");
 
 	tcase_add_checked_fixture(tc, setup, teardown);
-	tcase_set_timeout(tc, 60);
+	/* the chain maps take 1 s each here, 20 to 60 s under ASan on a loaded machine */
+	tcase_set_timeout(tc, 240);
 	tcase_add_test(tc, worked_example_json);
 	tcase_add_test(tc, human_output);
 	tcase_add_test(tc, arm_output_names_the_measuring_point);
