@@ -271,9 +271,8 @@ int hc_replay_run(struct json_object *result, const struct hc_config *cfg, struc
 		rp->n_pairs[a] = (int)np;
 		have_app = joints(get(ao, "q_station"), r, qs) == 0 &&
 			   joints(get(ao, "q_approach"), r, qa) == 0;
-		if (!have_app && r->kind != HC_KIN_SCARA && emode == HC_EVAL_REAPPROACH)
-			have_app = planned_poses(rp, cfg, a, from_log ? qf[a] : q0[0], qs, qa);
-		if (!have_app && r->kind != HC_KIN_SCARA && emode == HC_EVAL_REAPPROACH)
+		if (!have_app && r->kind != HC_KIN_SCARA && emode == HC_EVAL_REAPPROACH &&
+		    !(have_app = planned_poses(rp, cfg, a, from_log ? qf[a] : q0[0], qs, qa)))
 			note(rp,
 			     "axis %s: the result does not record the station and approach poses: "
 			     "every joint moves between the readings in the prediction",

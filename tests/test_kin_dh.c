@@ -114,6 +114,39 @@ static void fk_point(const struct hc_robot *r, const double *q, const double p_e
 		p[k] = T[12 + k] + T[k] * p_end[0] + T[4 + k] * p_end[1] + T[8 + k] * p_end[2];
 }
 
+/* The head point (the configured tool in the last frame), through hc_dh_fk. */
+static void head_point(const struct hc_robot *r, const double *q, double p[3])
+{
+	fk_point(r, q, r->tool, p);
+}
+
+/* J (3 x n) against central differences of pos(q), step 1e-6, within 1e-8. */
+static void assert_central_differences(const struct hc_robot *r, const double *q,
+				       void (*pos)(const struct hc_robot *, const double *,
+						   double[3]),
+				       const double *J, int trial)
+{
+	const double h = 1e-6;
+
+	for (int j = 0; j < r->n_joints; j++) {
+		double qp[HC_MAX_JOINTS], qm[HC_MAX_JOINTS], pp[3], pm[3];
+		memcpy(qp, q, sizeof(qp));
+		memcpy(qm, q, sizeof(qm));
+		qp[j] += h;
+		qm[j] -= h;
+		pos(r, qp, pp);
+		pos(r, qm, pm);
+		for (int k = 0; k < 3; k++) {
+			const double fd = (pp[k] - pm[k]) / (2 * h);
+			ck_assert_msg(fabs(fd - J[3 * j + k]) < 1e-8,
+				      "trial %d n %d joint %d (%s) row %d: J %.12g fd %.12g", trial,
+				      r->n_joints, j,
+				      r->joint[j].type == HC_JOINT_REVOLUTE ? "rev" : "prism", k,
+				      J[3 * j + k], fd);
+		}
+	}
+}
+
 START_TEST(jacobian_matches_central_differences)
 {
 	rng_state = 0x9e3779b97f4a7c15ULL;
@@ -121,28 +154,11 @@ START_TEST(jacobian_matches_central_differences)
 		struct hc_robot r;
 		double q[HC_MAX_JOINTS], J[3 * HC_MAX_JOINTS];
 		const int n = 4 + trial % 3;
-		const double h = 1e-6;
 
 		random_chain(&r, n);
 		random_q(&r, q);
 		hc_dh_jacobian(&r, q, r.tool, J);
-		for (int j = 0; j < n; j++) {
-			double qp[HC_MAX_JOINTS], qm[HC_MAX_JOINTS], pp[3], pm[3];
-			memcpy(qp, q, sizeof(q));
-			memcpy(qm, q, sizeof(q));
-			qp[j] += h;
-			qm[j] -= h;
-			fk_point(&r, qp, r.tool, pp);
-			fk_point(&r, qm, r.tool, pm);
-			for (int k = 0; k < 3; k++) {
-				const double fd = (pp[k] - pm[k]) / (2 * h);
-				ck_assert_msg(
-				    fabs(fd - J[3 * j + k]) < 1e-8,
-				    "trial %d n %d joint %d (%s) row %d: J %.12g fd %.12g", trial,
-				    n, j, r.joint[j].type == HC_JOINT_REVOLUTE ? "rev" : "prism", k,
-				    J[3 * j + k], fd);
-			}
-		}
+		assert_central_differences(&r, q, head_point, J, trial);
 	}
 }
 END_TEST
@@ -300,7 +316,6 @@ START_TEST(axis_point_is_the_heads_foot_on_the_last_axis)
 		double q[HC_MAX_JOINTS], p[3], head[3], f[3], J[3 * HC_MAX_JOINTS];
 		double z[3 * (HC_MAX_JOINTS + 1)], o[3 * (HC_MAX_JOINTS + 1)];
 		const int n = 4 + trial % 3;
-		const double h = 1e-6;
 
 		random_chain(&r, n);
 		r.joint[n - 1].type = HC_JOINT_REVOLUTE;
@@ -326,18 +341,7 @@ START_TEST(axis_point_is_the_heads_foot_on_the_last_axis)
 		for (int k = 0; k < 3; k++)
 			ck_assert_double_eq_tol(pt[k], p[k], 1e-14);
 		hc_robot_axis_point_jacobian(&r, q, J);
-		for (int j = 0; j < n; j++) {
-			double qp[HC_MAX_JOINTS], qm[HC_MAX_JOINTS], pp[3], pm[3];
-			memcpy(qp, q, sizeof(qp));
-			memcpy(qm, q, sizeof(qm));
-			qp[j] += h;
-			qm[j] -= h;
-			hc_robot_axis_point(&r, qp, pp);
-			hc_robot_axis_point(&r, qm, pm);
-			for (int k = 0; k < 3; k++)
-				ck_assert_double_eq_tol(J[3 * j + k], (pp[k] - pm[k]) / (2 * h),
-							1e-8);
-		}
+		assert_central_differences(&r, q, hc_robot_axis_point, J, trial);
 	}
 	for (int trial = 0; trial < 50; trial++) {
 		struct hc_robot s, d;
