@@ -3,7 +3,8 @@
 headcald sends signed move_request_t on HEADCAL_<ROBOT>_MOVE_REQUEST and takes only signed,
 fresh move_status_t on HEADCAL_<ROBOT>_MOVE_STATUS (docs/security.md). This bridge checks
 every request with headcal.link.Controller, hands the targets to the robot, and signs every
-status it sends back; while idle it announces its nonce twice a second.
+status it sends back; while idle it announces its nonce twice a second, and it draws a new one
+each time it goes idle (a move done, a stop taken). A stop is taken whatever nonce it carries.
 
 The Robot class is the part a site writes for its controller (a vendor SDK, a PLC, ROS):
 start a joint move, stop, and say whether the last move is done. Run it with LCM's Python
@@ -49,10 +50,11 @@ class Bridge:
         self.key = key
         self.robot = robot
         self.publish = publish
-        self.ctrl = link.Controller()
+        self.ctrl = link.Controller(robot_name)  # checks the robot name too
         self.channel = "HEADCAL_" + robot_name.upper().replace("-", "_") + "_MOVE_STATUS"
         self.pending = 0  # the seq of the move in progress
         self.dropped = {}
+        self.malformed = 0  # datagrams that do not decode
         self.next_announce = 0.0
 
     def status(self, seq, status, message=""):
@@ -63,15 +65,20 @@ class Bridge:
         self.publish(self.channel, link.sign(self.key, m).encode())
 
     def on_request(self, data):
-        req = headcal.move_request_t.decode(data)
-        if req.robot != self.name:
+        try:
+            req = headcal.move_request_t.decode(data)
+        except Exception:  # anyone can send on LCM: a bad datagram must not end the stop path
+            self.malformed += 1
             return
-        verdict = self.ctrl.check(self.key, req)  # tag, nonce, seq: or why not
+        verdict = self.ctrl.check(self.key, req)  # robot, tag, nonce, seq: or why not
+        if verdict == link.OTHER_ROBOT:
+            return  # another robot's request on a shared channel name
         if verdict != link.OK:
             self.dropped[verdict] = self.dropped.get(verdict, 0) + 1
             return  # never answered: a forged or replayed request gets nothing
         if req.num_joints == 0:  # a stop: answer it, so the daemon stops repeating it
             self.robot.stop()
+            self.ctrl.idle()  # idle: a new nonce, which the answers below carry
             if self.pending:
                 self.status(self.pending, headcal.move_status_t.FAILED, "stopped")
             self.pending = 0
@@ -91,6 +98,7 @@ class Bridge:
     def tick(self, now):
         """Call often (every 10-50 ms): done moves, and the idle announcement."""
         if self.pending and self.robot.done():
+            self.ctrl.idle()  # idle: a new nonce, which the DONE carries
             self.status(self.pending, headcal.move_status_t.DONE)
             self.pending = 0
         if not self.pending and now >= self.next_announce:

@@ -7,9 +7,10 @@ nonce while idle:
 
     import headcal, headcal.link as link
     key = link.load_key("/etc/headcal/link.key")
-    ctrl = link.Controller()
+    ctrl = link.Controller("scara1")          # the robot's name in headcald's config
     verdict = ctrl.check(key, request)        # "ok", or why it is refused
     status = headcal.move_status_t(); ...; ctrl.stamp(status); link.sign(key, status)
+    ctrl.idle()                               # on going idle (a move done, a stop taken)
 
 Only the standard library (hmac, hashlib, secrets) is used besides the message types.
 """
@@ -26,8 +27,8 @@ KEY_LEN = 32
 TAG_LEN = 32
 CONTEXT = b"headcal-link-1"
 
-OK, BAD_TAG, OTHER_SESSION, STALE_NONCE, OLD_SEQ, FUTURE_SEQ = (
-    "ok", "bad tag", "other session", "stale nonce", "old seq", "future seq")
+OK, BAD_TAG, OTHER_SESSION, STALE_NONCE, OLD_SEQ, FUTURE_SEQ, OTHER_ROBOT = (
+    "ok", "bad tag", "other session", "stale nonce", "old seq", "future seq", "other robot")
 
 
 def random64():
@@ -81,30 +82,43 @@ def verify(key, msg):
 
 
 class Controller:
-    """The controller's side: its nonce, the daemon session it follows, the last seq taken."""
+    """The controller's side: its robot, its nonce, the daemon session it follows, the last seq
+    taken."""
 
-    def __init__(self):
+    def __init__(self, robot):
+        self.robot = robot
         self.nonce = random64()
         self.session = 0
         self.last_seq = 0
 
     def check(self, key, req):
-        """OK, or why the request is refused. A valid tag, our nonce, and a seq above the last
-        of the same session; a new session carrying our nonce is followed, and a new nonce is
-        drawn so that nothing of the session left behind can be replayed."""
+        """OK, or why the request is refused. Another robot's is OTHER_ROBOT (ignore it). In
+        the session followed: a seq above the last, and our nonce, except for a stop (no
+        joints), taken whatever nonce it carries (a stop cannot move the robot). Another
+        session: our nonce and a seq above 0; it is followed, and a new nonce is drawn so that
+        nothing of the session left behind can be replayed."""
+        if req.robot != self.robot:
+            return OTHER_ROBOT
         if not verify(key, req):
             return BAD_TAG
-        if req.nonce != self.nonce:
-            return STALE_NONCE
-        if req.session == self.session:
+        if self.session and req.session == self.session:
+            if req.num_joints > 0 and (req.nonce != self.nonce or not self.nonce):
+                return STALE_NONCE
             if req.seq <= self.last_seq:
                 return OLD_SEQ
             self.last_seq = req.seq
             return OK
+        if req.nonce != self.nonce or not self.nonce:
+            return STALE_NONCE
         if req.seq <= 0:
             return OLD_SEQ
         self.session, self.last_seq, self.nonce = req.session, req.seq, random64()
         return OK
+
+    def idle(self):
+        """Going idle (a move done, a stop taken): a new nonce, which the status saying so
+        carries, so that a request recorded but never delivered is refused from now on."""
+        self.nonce = random64()
 
     def stamp(self, status):
         status.session, status.nonce = self.session, self.nonce
@@ -112,17 +126,25 @@ class Controller:
 
 
 class Daemon:
-    """The daemon's side: its session and the controller's nonce learnt from it."""
+    """The daemon's side: its robot, its session and the controller's nonce learnt from it."""
 
-    def __init__(self):
+    def __init__(self, robot):
+        self.robot = robot
         self.session = random64()
         self.peer_nonce = 0
+        self.followed = False
 
     def check(self, key, status, outstanding):
-        """OK, or why a move status is dropped (outstanding: the seq in flight, 0 for none)."""
+        """OK, or why a move status is dropped (outstanding: the seq in flight, 0 for none).
+        An announcement teaches the nonce only until the controller follows our session (an
+        answer of ours was taken); from then on only answers do."""
+        if status.robot != self.robot:
+            return OTHER_ROBOT
         if not verify(key, status):
             return BAD_TAG
         if status.status == move_status_t.IDLE and status.seq == 0:
+            if self.followed:
+                return OK if status.session == self.session else OTHER_SESSION
             if status.nonce:  # whichever session it follows: only the nonce (never 0)
                 self.peer_nonce = status.nonce
             return OK
@@ -134,7 +156,13 @@ class Daemon:
             return FUTURE_SEQ
         if status.nonce:
             self.peer_nonce = status.nonce
+        self.followed = True
         return OK
+
+    def relearn(self):
+        """The controller seems to have lost our session (a request went unanswered): the next
+        announcement teaches its nonce again, whatever session it names."""
+        self.followed = False
 
     def stamp(self, req):
         req.session, req.nonce = self.session, self.peer_nonce

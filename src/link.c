@@ -227,25 +227,48 @@ const char *hc_link_verdict_name(enum hc_link_verdict v)
 	    [HC_LINK_STALE_NONCE] = "stale nonce",
 	    [HC_LINK_OLD_SEQ] = "old seq",
 	    [HC_LINK_FUTURE_SEQ] = "future seq",
+	    [HC_LINK_OTHER_ROBOT] = "other robot",
 	};
 	return (unsigned)v < HC_LINK_VERDICTS ? names[v] : "?";
 }
 
-int hc_link_daemon_init(struct hc_link_daemon *d)
+static int set_robot(char *dst, const char *robot)
+{
+	size_t n = robot ? strlen(robot) : 0;
+
+	if (n >= HC_LINK_ROBOT_MAX)
+		return -ENAMETOOLONG;
+	memcpy(dst, robot ? robot : "", n + 1);
+	return 0;
+}
+
+static int same_robot(const char *ours, const char *theirs)
+{
+	return theirs && !strcmp(ours, theirs);
+}
+
+int hc_link_daemon_init(struct hc_link_daemon *d, const char *robot)
 {
 	memset(d, 0, sizeof(*d));
+	if (set_robot(d->robot, robot) < 0)
+		return -ENAMETOOLONG;
 	return hc_link_random(&d->session);
 }
 
 enum hc_link_verdict hc_link_daemon_check(struct hc_link_daemon *d, const struct hc_link_key *key,
 					  const headcal_move_status_t *m, int64_t outstanding)
 {
+	if (!same_robot(d->robot, m->robot))
+		return HC_LINK_OTHER_ROBOT;
 	if (hc_link_verify_status(key, m) < 0)
 		return HC_LINK_BAD_TAG;
 	if (m->status == HEADCAL_MOVE_STATUS_T_IDLE && m->seq == 0) {
-		/* whichever session it follows: an announcement only teaches the nonce, and a
-		 * replayed one teaches a stale nonce that the controller refuses (nothing moves)
-		 * until the next genuine one */
+		/* before the controller follows us, whichever session it names (the daemon's
+		 * previous run, or none): a replayed one teaches a stale nonce, which the
+		 * controller refuses until the next genuine one. Once it follows us the nonce
+		 * comes only from the answers to our requests, which no replay can be. */
+		if (d->followed)
+			return m->session == d->session ? HC_LINK_OK : HC_LINK_OTHER_SESSION;
 		if (m->nonce)
 			d->peer_nonce = m->nonce;
 		return HC_LINK_OK;
@@ -258,7 +281,13 @@ enum hc_link_verdict hc_link_daemon_check(struct hc_link_daemon *d, const struct
 		return HC_LINK_FUTURE_SEQ;
 	if (m->nonce) /* 0 is never drawn: a status that says 0 teaches nothing */
 		d->peer_nonce = m->nonce;
+	d->followed = 1;
 	return HC_LINK_OK;
+}
+
+void hc_link_daemon_relearn(struct hc_link_daemon *d)
+{
+	d->followed = 0;
 }
 
 void hc_link_daemon_stamp(const struct hc_link_daemon *d, headcal_move_request_t *m)
@@ -267,9 +296,11 @@ void hc_link_daemon_stamp(const struct hc_link_daemon *d, headcal_move_request_t
 	m->nonce = d->peer_nonce;
 }
 
-int hc_link_ctrl_init(struct hc_link_ctrl *c)
+int hc_link_ctrl_init(struct hc_link_ctrl *c, const char *robot)
 {
 	memset(c, 0, sizeof(*c));
+	if (set_robot(c->robot, robot) < 0)
+		return -ENAMETOOLONG;
 	return hc_link_random(&c->nonce);
 }
 
@@ -278,16 +309,21 @@ enum hc_link_verdict hc_link_ctrl_check(struct hc_link_ctrl *c, const struct hc_
 {
 	int64_t fresh;
 
+	if (!same_robot(c->robot, m->robot))
+		return HC_LINK_OTHER_ROBOT;
 	if (hc_link_verify_request(key, m) < 0)
 		return HC_LINK_BAD_TAG;
-	if (m->nonce != c->nonce)
-		return HC_LINK_STALE_NONCE;
-	if (m->session == c->session) {
+	if (m->session == c->session && c->session != 0) {
+		/* a stop of the session we follow is taken whatever nonce it carries */
+		if (m->num_joints > 0 && (m->nonce != c->nonce || c->nonce == 0))
+			return HC_LINK_STALE_NONCE;
 		if (m->seq <= c->last_seq)
 			return HC_LINK_OLD_SEQ;
 		c->last_seq = m->seq;
 		return HC_LINK_OK;
 	}
+	if (m->nonce != c->nonce || c->nonce == 0)
+		return HC_LINK_STALE_NONCE;
 	if (m->seq <= 0)
 		return HC_LINK_OLD_SEQ;
 	/* a new daemon session: follow it, and leave nothing of the old one replayable */
@@ -297,6 +333,15 @@ enum hc_link_verdict hc_link_ctrl_check(struct hc_link_ctrl *c, const struct hc_
 	c->last_seq = m->seq;
 	c->nonce = fresh;
 	return HC_LINK_OK;
+}
+
+int hc_link_ctrl_idle(struct hc_link_ctrl *c)
+{
+	int rc = hc_link_random(&c->nonce);
+
+	if (rc < 0)
+		c->nonce = 0; /* never the old one */
+	return rc;
 }
 
 void hc_link_ctrl_stamp(const struct hc_link_ctrl *c, headcal_move_status_t *m)

@@ -452,13 +452,13 @@ int harness_control(const char *path, const struct hc_control_request *q, char *
 	return harness_control_line(path, line, msg, len, id);
 }
 
-void harness_link_open(struct harness_link *l, const char *key_file)
+void harness_link_open(struct harness_link *l, const char *key_file, const char *robot)
 {
 	struct hc_error err = {0};
 
 	memset(l, 0, sizeof(*l));
 	ck_assert_msg(hc_link_key_load(key_file, &l->key, &err) == 0, "%s", err.msg);
-	ck_assert_int_eq(hc_link_daemon_init(&l->d), 0);
+	ck_assert_int_eq(hc_link_daemon_init(&l->d, robot), 0);
 }
 
 enum hc_link_verdict harness_link_heard(struct harness_link *l, const headcal_move_status_t *m,

@@ -138,8 +138,8 @@ struct harness_link {
 	uint8_t tag[HC_LINK_TAG_LEN];
 };
 
-/* Load the key at key_file and draw a session. Asserts. */
-void harness_link_open(struct harness_link *l, const char *key_file);
+/* Load the key at key_file and draw a session for robot. Asserts. */
+void harness_link_open(struct harness_link *l, const char *key_file, const char *robot);
 
 /* A status from the controller, checked against the request seq outstanding (0: none): its
  * verdict; an authenticated one (announcements too) teaches the controller's nonce. */

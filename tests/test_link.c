@@ -228,17 +228,28 @@ START_TEST(tag_covers_every_field)
 }
 END_TEST
 
-static void request(headcal_move_request_t *m, int64_t session, int64_t nonce, int64_t seq,
-		    uint8_t *tag, const struct hc_link_key *key)
+static char *q2_name[] = {"q2"};
+static double q2_far[] = {1.7};
+
+/* A move of q2 (joints: 1) or a stop (joints: 0). */
+static void request_n(headcal_move_request_t *m, int64_t session, int64_t nonce, int64_t seq,
+		      int joints, uint8_t *tag, const struct hc_link_key *key)
 {
 	memset(m, 0, sizeof(*m));
 	m->robot = "scara1";
 	m->session = session;
 	m->nonce = nonce;
 	m->seq = seq;
+	if (joints) {
+		m->num_joints = 1;
+		m->joint_name = q2_name;
+		m->target = q2_far;
+	}
 	if (key)
 		ck_assert_int_eq(hc_link_sign_request(key, m, tag), 0);
 }
+#define request(m, session, nonce, seq, tag, key)  request_n(m, session, nonce, seq, 1, tag, key)
+#define stop_req(m, session, nonce, seq, tag, key) request_n(m, session, nonce, seq, 0, tag, key)
 
 static void status(headcal_move_status_t *m, int64_t session, int64_t nonce, int64_t seq, int8_t st,
 		   uint8_t *tag, const struct hc_link_key *key)
@@ -264,7 +275,7 @@ START_TEST(daemon_side)
 	const int8_t DONE = HEADCAL_MOVE_STATUS_T_DONE, IDLE = HEADCAL_MOVE_STATUS_T_IDLE;
 
 	other.k[0] ^= 1;
-	ck_assert_int_eq(hc_link_daemon_init(&d), 0);
+	ck_assert_int_eq(hc_link_daemon_init(&d, "scara1"), 0);
 	ck_assert(d.session > 0);
 	ck_assert(d.peer_nonce == 0);
 	/* the controller's announcement teaches its nonce, before any session (0) or in ours */
@@ -314,6 +325,165 @@ START_TEST(daemon_side)
 }
 END_TEST
 
+/* Once the controller follows the daemon's session (an answer of that session was taken),
+ * announcements teach nothing: a replayed old one (another session, or none) is dropped, one
+ * of our session cannot change the nonce either; only answers do. Until the daemon decides the
+ * controller lost its session (hc_link_daemon_relearn). */
+START_TEST(daemon_followed_ignores_announcements)
+{
+	struct hc_link_key key = test_key();
+	struct hc_link_daemon d;
+	headcal_move_status_t s;
+	uint8_t tag[HC_LINK_TAG_LEN];
+	const int8_t DONE = HEADCAL_MOVE_STATUS_T_DONE, IDLE = HEADCAL_MOVE_STATUS_T_IDLE;
+
+	ck_assert_int_eq(hc_link_daemon_init(&d, "scara1"), 0);
+	ck_assert(!d.followed);
+	/* the start: the controller still follows the previous run (session 77) */
+	status(&s, 77, 1111, 0, IDLE, tag, &key);
+	ck_assert_int_eq(hc_link_daemon_check(&d, &key, &s, 0), HC_LINK_OK);
+	ck_assert(d.peer_nonce == 1111 && !d.followed);
+	/* the first request (a stop, seq 1) is answered: followed, the new nonce learnt */
+	status(&s, d.session, 2222, 1, DONE, tag, &key);
+	ck_assert_int_eq(hc_link_daemon_check(&d, &key, &s, 1), HC_LINK_OK);
+	ck_assert(d.peer_nonce == 2222 && d.followed);
+	/* the old announcement replayed: dropped, the nonce stays */
+	status(&s, 77, 1111, 0, IDLE, tag, &key);
+	ck_assert_int_eq(hc_link_daemon_check(&d, &key, &s, 2), HC_LINK_OTHER_SESSION);
+	status(&s, 0, 1111, 0, IDLE, tag, &key);
+	ck_assert_int_eq(hc_link_daemon_check(&d, &key, &s, 0), HC_LINK_OTHER_SESSION);
+	ck_assert(d.peer_nonce == 2222);
+	/* one of our own session, recorded before the controller went idle again */
+	status(&s, d.session, 1999, 0, IDLE, tag, &key);
+	ck_assert_int_eq(hc_link_daemon_check(&d, &key, &s, 0), HC_LINK_OK);
+	ck_assert(d.peer_nonce == 2222);
+	/* answers still teach */
+	status(&s, d.session, 3333, 2, DONE, tag, &key);
+	ck_assert_int_eq(hc_link_daemon_check(&d, &key, &s, 2), HC_LINK_OK);
+	ck_assert(d.peer_nonce == 3333);
+	/* the controller restarted (session 0, a new nonce): learnt once the daemon says so */
+	status(&s, 0, 4444, 0, IDLE, tag, &key);
+	ck_assert_int_eq(hc_link_daemon_check(&d, &key, &s, 0), HC_LINK_OTHER_SESSION);
+	ck_assert(d.peer_nonce == 3333);
+	hc_link_daemon_relearn(&d);
+	ck_assert_int_eq(hc_link_daemon_check(&d, &key, &s, 0), HC_LINK_OK);
+	ck_assert(d.peer_nonce == 4444 && !d.followed);
+}
+END_TEST
+
+/* The kit checks the robot: a message of another robot on a shared channel name is
+ * HC_LINK_OTHER_ROBOT, signed or not, and changes nothing. */
+START_TEST(other_robot)
+{
+	struct hc_link_key key = test_key();
+	struct hc_link_daemon d;
+	struct hc_link_ctrl c;
+	headcal_move_status_t s;
+	headcal_move_request_t rq;
+	uint8_t tag[HC_LINK_TAG_LEN];
+	char long_name[HC_LINK_ROBOT_MAX + 1];
+	int64_t n0;
+
+	ck_assert_int_eq(hc_link_daemon_init(&d, "scara1"), 0);
+	ck_assert_int_eq(hc_link_ctrl_init(&c, "scara1"), 0);
+	n0 = c.nonce;
+	status(&s, 0, 4242, 0, HEADCAL_MOVE_STATUS_T_IDLE, NULL, NULL);
+	s.robot = "scara2";
+	ck_assert_int_eq(hc_link_sign_status(&key, &s, tag), 0);
+	ck_assert_int_eq(hc_link_daemon_check(&d, &key, &s, 0), HC_LINK_OTHER_ROBOT);
+	ck_assert(d.peer_nonce == 0);
+	s.robot = NULL;
+	ck_assert_int_eq(hc_link_daemon_check(&d, &key, &s, 0), HC_LINK_OTHER_ROBOT);
+	request(&rq, 100, n0, 1, NULL, NULL);
+	rq.robot = "scara2";
+	ck_assert_int_eq(hc_link_sign_request(&key, &rq, tag), 0);
+	ck_assert_int_eq(hc_link_ctrl_check(&c, &key, &rq), HC_LINK_OTHER_ROBOT);
+	ck_assert(c.session == 0 && c.nonce == n0);
+	rq.robot = "scara1"; /* the tag covers the name: no way round */
+	ck_assert_int_eq(hc_link_ctrl_check(&c, &key, &rq), HC_LINK_BAD_TAG);
+	ck_assert_str_eq(hc_link_verdict_name(HC_LINK_OTHER_ROBOT), "other robot");
+	memset(long_name, 'r', sizeof(long_name) - 1);
+	long_name[sizeof(long_name) - 1] = '\0';
+	ck_assert_int_eq(hc_link_ctrl_init(&c, long_name), -ENAMETOOLONG);
+	ck_assert_int_eq(hc_link_daemon_init(&d, long_name), -ENAMETOOLONG);
+}
+END_TEST
+
+/* A stop of the session the controller follows is taken whatever nonce it carries (a replayed
+ * announcement taught the daemon a stale one); its seq must still be above the last; a stop of
+ * another session still needs the current nonce, and a move always does. */
+START_TEST(controller_stop_any_nonce)
+{
+	struct hc_link_key key = test_key();
+	struct hc_link_ctrl c;
+	headcal_move_request_t rq;
+	uint8_t tag[HC_LINK_TAG_LEN];
+	int64_t n0, n1;
+
+	ck_assert_int_eq(hc_link_ctrl_init(&c, "scara1"), 0);
+	n0 = c.nonce;
+	/* before any session: a stop with a stale nonce is not a way in */
+	stop_req(&rq, 100, n0 + 1, 1, tag, &key);
+	ck_assert_int_eq(hc_link_ctrl_check(&c, &key, &rq), HC_LINK_STALE_NONCE);
+	stop_req(&rq, 100, n0, 1, tag, &key);
+	ck_assert_int_eq(hc_link_ctrl_check(&c, &key, &rq), HC_LINK_OK);
+	n1 = c.nonce;
+	ck_assert(c.session == 100 && n1 != n0);
+	request(&rq, 100, n1, 2, tag, &key);
+	ck_assert_int_eq(hc_link_ctrl_check(&c, &key, &rq), HC_LINK_OK);
+	/* the daemon learnt the stale n0 from a replayed announcement: its stop is taken */
+	stop_req(&rq, 100, n0, 3, tag, &key);
+	ck_assert_int_eq(hc_link_ctrl_check(&c, &key, &rq), HC_LINK_OK);
+	ck_assert(c.last_seq == 3 && c.nonce == n1);
+	stop_req(&rq, 100, 0, 4, tag, &key);
+	ck_assert_int_eq(hc_link_ctrl_check(&c, &key, &rq), HC_LINK_OK);
+	/* but not twice, nor an older one */
+	ck_assert_int_eq(hc_link_ctrl_check(&c, &key, &rq), HC_LINK_OLD_SEQ);
+	stop_req(&rq, 100, n1, 2, tag, &key);
+	ck_assert_int_eq(hc_link_ctrl_check(&c, &key, &rq), HC_LINK_OLD_SEQ);
+	/* a move with that nonce: refused */
+	request(&rq, 100, n0, 5, tag, &key);
+	ck_assert_int_eq(hc_link_ctrl_check(&c, &key, &rq), HC_LINK_STALE_NONCE);
+	/* another session's stop with a stale nonce: refused, the session stays */
+	stop_req(&rq, 200, n0, 1, tag, &key);
+	ck_assert_int_eq(hc_link_ctrl_check(&c, &key, &rq), HC_LINK_STALE_NONCE);
+	ck_assert(c.session == 100);
+	/* unsigned: refused */
+	stop_req(&rq, 100, n1, 9, NULL, NULL);
+	ck_assert_int_eq(hc_link_ctrl_check(&c, &key, &rq), HC_LINK_BAD_TAG);
+}
+END_TEST
+
+/* A request recorded but never delivered (seq above the last taken, the current nonce) is
+ * dead once the controller has gone idle (hc_link_ctrl_idle draws a new nonce), and once a
+ * later stop was taken (its seq is old). */
+START_TEST(controller_idle_new_nonce)
+{
+	struct hc_link_key key = test_key();
+	struct hc_link_ctrl c;
+	headcal_move_request_t rq, lost;
+	uint8_t tag[HC_LINK_TAG_LEN], ltag[HC_LINK_TAG_LEN];
+	int64_t n1;
+
+	ck_assert_int_eq(hc_link_ctrl_init(&c, "scara1"), 0);
+	stop_req(&rq, 100, c.nonce, 1, tag, &key);
+	ck_assert_int_eq(hc_link_ctrl_check(&c, &key, &rq), HC_LINK_OK);
+	n1 = c.nonce;
+	request(&lost, 100, n1, 2, ltag, &key); /* never delivered */
+	ck_assert_int_eq(hc_link_ctrl_idle(&c), 0);
+	ck_assert(c.nonce != n1 && c.nonce != 0 && c.session == 100 && c.last_seq == 1);
+	ck_assert_int_eq(hc_link_ctrl_check(&c, &key, &lost), HC_LINK_STALE_NONCE);
+	/* the daemon's next move carries the new nonce (the idle status said it) */
+	request(&rq, 100, c.nonce, 3, tag, &key);
+	ck_assert_int_eq(hc_link_ctrl_check(&c, &key, &rq), HC_LINK_OK);
+	/* a stop after a lost request: the lost one is old even without the idle period */
+	request(&lost, 100, c.nonce, 4, ltag, &key);
+	stop_req(&rq, 100, c.nonce, 5, tag, &key);
+	ck_assert_int_eq(hc_link_ctrl_check(&c, &key, &rq), HC_LINK_OK);
+	ck_assert_int_eq(hc_link_ctrl_check(&c, &key, &lost), HC_LINK_OLD_SEQ);
+}
+END_TEST
+
 START_TEST(controller_side)
 {
 	struct hc_link_key key = test_key();
@@ -323,7 +493,7 @@ START_TEST(controller_side)
 	int64_t n0, n1;
 	int k;
 
-	ck_assert_int_eq(hc_link_ctrl_init(&c), 0);
+	ck_assert_int_eq(hc_link_ctrl_init(&c, "scara1"), 0);
 	n0 = c.nonce;
 	ck_assert(n0 > 0 && c.session == 0);
 	/* a daemon session A: its first request carries our nonce; we follow A, new nonce */
@@ -352,7 +522,7 @@ START_TEST(controller_side)
 	for (k = 0; k < 3; k++)
 		ck_assert_int_eq(hc_link_ctrl_check(&c, &key, &recorded[k]), HC_LINK_STALE_NONCE);
 	/* a restarted controller (new nonce) takes none of B's requests either */
-	ck_assert_int_eq(hc_link_ctrl_init(&c), 0);
+	ck_assert_int_eq(hc_link_ctrl_init(&c, "scara1"), 0);
 	ck_assert_int_eq(hc_link_ctrl_check(&c, &key, &rq), HC_LINK_STALE_NONCE);
 }
 END_TEST
@@ -432,6 +602,10 @@ int main(void)
 	tcase_add_test(tc, tag_covers_every_field);
 	tcase_add_test(tc, daemon_side);
 	tcase_add_test(tc, controller_side);
+	tcase_add_test(tc, daemon_followed_ignores_announcements);
+	tcase_add_test(tc, other_robot);
+	tcase_add_test(tc, controller_stop_any_nonce);
+	tcase_add_test(tc, controller_idle_new_nonce);
 	tcase_add_test(tc, key_files);
 	suite_add_tcase(s, tc);
 	return harness_run_suite(s);

@@ -376,7 +376,7 @@ START_TEST(controller_answers_over_lcm)
 	headcal_move_status_t_subscription_t *sub =
 	    headcal_move_status_t_subscribe(lcm, "HEADCAL_CELL1_MOVE_STATUS", on_status, &st);
 	r.stop = eventfd(0, EFD_CLOEXEC);
-	ck_assert_int_eq(hc_link_daemon_init(&st.link), 0);
+	ck_assert_int_eq(hc_link_daemon_init(&st.link, "cell1"), 0);
 	{
 		struct hc_error err = {0};
 		ck_assert_int_eq(hc_link_key_load(cfg.cycle.key_file, &st.key, &err), 0);

@@ -64,48 +64,74 @@ enum hc_link_verdict {
 	HC_LINK_STALE_NONCE,   /* a request carrying another controller nonce than ours */
 	HC_LINK_OLD_SEQ,       /* a seq already answered or done */
 	HC_LINK_FUTURE_SEQ,    /* a status for a seq not yet sent */
+	HC_LINK_OTHER_ROBOT,   /* a message naming another robot (a shared channel): ignore it */
 	HC_LINK_VERDICTS
 };
 const char *hc_link_verdict_name(enum hc_link_verdict v);
 
-/* The daemon's side: its session (random per start) and the controller's nonce, learnt from
- * the latest authenticated status. */
+#define HC_LINK_ROBOT_MAX 64 /* with its NUL; HC_NAME_MAX of hc_robot.h */
+
+/* The daemon's side: its robot, its session (random per start) and the controller's nonce. */
 struct hc_link_daemon {
+	char robot[HC_LINK_ROBOT_MAX];
 	int64_t session;
 	int64_t peer_nonce; /* 0: no authenticated status heard yet (do not send) */
+	int followed;	    /* a status of our session was taken: the controller follows us */
 };
 
-/* Start a session: a fresh random session, no peer nonce. 0 or a negative errno. */
-int hc_link_daemon_init(struct hc_link_daemon *d);
+/* Start a session for robot: a fresh random session, no peer nonce, not followed. 0, or a
+ * negative errno (-ENAMETOOLONG: robot does not fit). Init only. */
+int hc_link_daemon_init(struct hc_link_daemon *d, const char *robot);
 
-/* Check a move status against the outstanding request seq (0: none outstanding). Accepted:
- * a valid tag, d's session, and seq == outstanding; an announcement (status IDLE, seq 0) with
- * a valid tag is accepted whatever session it names (the controller may still follow the
- * daemon's previous run), and only teaches the nonce. On HC_LINK_OK the controller's nonce is
- * learnt. Any thread (one at a time per d). */
+/* Check a move status against the outstanding request seq (0: none outstanding). A status of
+ * another robot is HC_LINK_OTHER_ROBOT (before the tag is checked: ignore it). Accepted: a
+ * valid tag, d's session, and seq == outstanding; it teaches the nonce it carries, and that
+ * the controller follows d's session. An announcement (status IDLE, seq 0) with a valid tag
+ * teaches the nonce only until the controller follows d's session (it may still follow the
+ * daemon's previous run, or none): from then on an announcement teaches nothing, and one of
+ * another session is HC_LINK_OTHER_SESSION, so a replayed old one cannot change the nonce.
+ * Any thread (one at a time per d). */
 enum hc_link_verdict hc_link_daemon_check(struct hc_link_daemon *d, const struct hc_link_key *key,
 					  const headcal_move_status_t *m, int64_t outstanding);
+
+/* The controller seems to have lost d's session (it restarted: a request of d's went
+ * unanswered for a while): the next announcement teaches its nonce again, whatever session
+ * it names. Any thread (one at a time per d). */
+void hc_link_daemon_relearn(struct hc_link_daemon *d);
 
 /* Fill a request's session and nonce from d before signing it. */
 void hc_link_daemon_stamp(const struct hc_link_daemon *d, headcal_move_request_t *m);
 
-/* The controller's side: its nonce, the daemon session it follows and the last seq taken. */
+/* The controller's side: its robot, its nonce, the daemon session it follows and the last seq
+ * taken. */
 struct hc_link_ctrl {
+	char robot[HC_LINK_ROBOT_MAX];
 	int64_t nonce;
 	int64_t session;  /* 0: none yet */
 	int64_t last_seq; /* of that session */
 };
 
-/* A fresh random nonce, no session. 0 or a negative errno. */
-int hc_link_ctrl_init(struct hc_link_ctrl *c);
+/* A fresh random nonce for robot, no session. 0, or a negative errno (-ENAMETOOLONG). Init
+ * only. */
+int hc_link_ctrl_init(struct hc_link_ctrl *c, const char *robot);
 
-/* Check a move request. Accepted: a valid tag, the controller's current nonce, and a seq
- * above the last one of the same session. A request of another session (the daemon started
- * again) is accepted when it carries the current nonce; the controller then follows that
- * session and draws a new nonce, so no request of the session it left can be replayed. On
- * HC_LINK_OK, c is updated. Any thread (one at a time per c). */
+/* Check a move request. A request of another robot is HC_LINK_OTHER_ROBOT (before the tag is
+ * checked: ignore it). Accepted: a valid tag, and
+ * - in the session the controller follows, a seq above the last one taken, and the current
+ *   nonce; a stop (no joints) whatever nonce it carries: a stop cannot move the robot, and a
+ *   nonce the daemon was taught by a replayed announcement must not keep it from stopping;
+ * - of another session (the daemon started again), the current nonce and a seq above 0; the
+ *   controller then follows that session and draws a new nonce, so no request of the session
+ *   it left can be replayed.
+ * On HC_LINK_OK, c is updated. Any thread (one at a time per c). */
 enum hc_link_verdict hc_link_ctrl_check(struct hc_link_ctrl *c, const struct hc_link_key *key,
 					const headcal_move_request_t *m);
+
+/* The controller goes idle (a move done, a stop taken): draw a new nonce, which the status
+ * saying so carries, so that a request recorded but never delivered is refused from now on.
+ * 0, or a negative errno (the nonce is then 0 and takes nothing but stops, which a controller
+ * without randomness should do). Any thread (one at a time per c). */
+int hc_link_ctrl_idle(struct hc_link_ctrl *c);
 
 /* Fill a status's session and nonce from c before signing it. */
 void hc_link_ctrl_stamp(const struct hc_link_ctrl *c, headcal_move_status_t *m);

@@ -621,7 +621,7 @@ static void on_move_status(const lcm_recv_buf_t *rbuf, const char *channel,
 
 	(void)rbuf;
 	(void)channel;
-	if (!m->robot || strcmp(m->robot, d->cfg.robot.name))
+	if (!d->authenticate && (!m->robot || strcmp(m->robot, d->cfg.robot.name)))
 		return;
 	if (d->authenticate) {
 		/* checked against the seq it names when that is one the daemon expects answers
@@ -634,6 +634,8 @@ static void on_move_status(const lcm_recv_buf_t *rbuf, const char *channel,
 				   (d->stop_pending && m->seq == d->stop_wire)))
 			expect = m->seq;
 		v = hc_link_daemon_check(&d->link, &d->key, m, expect);
+		if (v == HC_LINK_OTHER_ROBOT)
+			return; /* another robot's, on a shared channel name */
 		if (v != HC_LINK_OK) {
 			d->counters[HCD_C_LINK_BAD_TAG + (v - HC_LINK_BAD_TAG)]++;
 			hc_log_limited(&d->rl_cmd, HC_LOG_WARNING,
@@ -1177,7 +1179,7 @@ struct hcd *hcd_create(const struct hc_config *cfg, struct hc_error *err)
 	/* the robot-controller link: the key, and this run's session */
 	if (cfg->cycle.motion == HC_MOTION_LCM) {
 		d->authenticate = cfg->cycle.authenticate;
-		if (hc_link_daemon_init(&d->link) < 0) {
+		if (hc_link_daemon_init(&d->link, cfg->robot.name) < 0) {
 			hc_error_set(err, -EIO, "getrandom: no session for the controller link");
 			goto fail;
 		}

@@ -423,6 +423,13 @@ static void announce(struct hc_sim *s, int64_t now)
 		publish_status(s, 0, HEADCAL_MOVE_STATUS_T_IDLE, "");
 }
 
+/* The controller goes idle (a move done, a stop taken): a new nonce (docs/security.md). */
+static void go_idle(struct hc_sim *s)
+{
+	if (s->authenticate && hc_link_ctrl_idle(&s->link) < 0)
+		logf_(s, 3, "getrandom: no new nonce; only stops are taken until the next");
+}
+
 /* Is the request the daemon's own, fresh, and for this session? Counted and logged when not. */
 static int request_trusted(struct hc_sim *s, const headcal_move_request_t *m)
 {
@@ -430,10 +437,12 @@ static int request_trusted(struct hc_sim *s, const headcal_move_request_t *m)
 	long n;
 
 	if (!s->authenticate)
-		return 1;
+		return strcmp(m->robot, s->cfg.robot.name) == 0;
 	v = s->have_key ? hc_link_ctrl_check(&s->link, &s->key, m) : HC_LINK_BAD_TAG;
 	if (v == HC_LINK_OK)
 		return 1;
+	if (v == HC_LINK_OTHER_ROBOT)
+		return 0; /* another robot's request on a shared channel name */
 	n = ++s->dropped[v];
 	if (n <= 20 || n % 100 == 0)
 		logf_(s, 5, "move request %" PRId64 " dropped (%s; %ld so far)%s", m->seq,
@@ -465,12 +474,13 @@ static void on_move_request(const lcm_recv_buf_t *rbuf, const char *channel,
 
 	(void)rbuf;
 	(void)channel;
-	if (strcmp(m->robot, r->name) != 0)
-		return; /* another robot's request on a shared channel name */
 	if (!request_trusted(s, m))
 		return;
 	if (m->num_joints == 0) { /* a stop request: answered, so the daemon knows it took */
 		hc_sim_robot_stop(s->robot, now);
+		/* idle from here: a new nonce, which the answers below carry (anything recorded
+		 * but not delivered before is refused from now on) */
+		go_idle(s);
 		if (s->pending && s->pending_seq != m->seq) {
 			snprintf(why, sizeof(why), "stopped by request %" PRId64, m->seq);
 			publish_status(s, s->pending_seq, HEADCAL_MOVE_STATUS_T_FAILED, why);
@@ -534,6 +544,7 @@ static void on_timer(struct hc_sim *s)
 		return;
 	if (s->pending && hc_clock_mono_ns() >= s->pending_done_ns) {
 		s->pending = 0;
+		go_idle(s);
 		publish_status(s, s->pending_seq, HEADCAL_MOVE_STATUS_T_DONE, "");
 	}
 }
@@ -562,7 +573,7 @@ static int controller_start(struct hc_sim *s, const char *url, struct hc_error *
 		return hc_error_set(err, -errno, "timerfd: %s", strerror(errno));
 	/* the same key and rules as the daemon's ([motion] key_file, authenticate) */
 	s->authenticate = s->cfg.cycle.authenticate;
-	if (hc_link_ctrl_init(&s->link) < 0)
+	if (hc_link_ctrl_init(&s->link, s->cfg.robot.name) < 0)
 		return hc_error_set(err, -EIO, "getrandom: no nonce for the controller");
 	if (s->cfg.cycle.key_file[0]) {
 		int rc = hc_link_key_load(s->cfg.cycle.key_file, &s->key, err);

@@ -539,7 +539,7 @@ struct json_object *hc_session_calibrate(struct hc_session *s, const struct hc_s
 	sub_result = headcal_result_t_subscribe(f.lcm, ch, on_result, &f);
 	hc_channel(ch, sizeof(ch), s->cfg->robot.name, "MOVE_STATUS");
 	sub_move = lcm_subscribe(f.lcm, ch, on_move_raw, &f);
-	if (hc_link_daemon_init(&f.link) < 0) {
+	if (hc_link_daemon_init(&f.link, s->cfg->robot.name) < 0) {
 		hc_error_set(err, -EIO, "getrandom: no session for the operator's jogs");
 		lcm_destroy(f.lcm);
 		return NULL;

@@ -347,7 +347,7 @@ START_TEST(manual_hold)
 	{
 		char key[300];
 		snprintf(key, sizeof(key), "%s/link.key", c.dir);
-		harness_link_open(&o.link, key);
+		harness_link_open(&o.link, key, "cell1");
 	}
 	ck_assert_int_eq(run_cli(&c, 10, "confirm", NULL, NULL, NULL), 1); /* nothing pending */
 	ck_assert_int_eq(run_cli(&c, 10, "start", NULL, NULL, NULL), 0);

@@ -780,8 +780,8 @@ static void cell_start(struct cell *c, const struct hc_cfg_override *extra, int 
 	ck_assert_msg(hc_cfg_rewrite(c->dconf, c->sconf, ov + n - 4, 4, &err) == 0, "%s", err.msg);
 	ck_assert_msg(hc_config_load(c->dconf, &c->cfg, &err) == 0, "%s", err.msg);
 	ck_assert_msg(hc_link_key_load(c->cfg.cycle.key_file, &c->key, &err) == 0, "%s", err.msg);
-	ck_assert_int_eq(hc_link_ctrl_init(&c->ctl), 0);
-	harness_link_open(&c->up, c->cfg.cycle.key_file);
+	ck_assert_int_eq(hc_link_ctrl_init(&c->ctl, "cell1"), 0);
+	harness_link_open(&c->up, c->cfg.cycle.key_file, "cellsim");
 
 	hc_channel(c->ch_cmd, sizeof(c->ch_cmd), "cell1", "COMMAND");
 	hc_channel(c->ch_status, sizeof(c->ch_status), "cell1", "STATUS");

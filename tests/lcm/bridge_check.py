@@ -35,7 +35,7 @@ class FakeRobot(bridge_mod.Robot):
 
 robot = FakeRobot()
 b = bridge_mod.Bridge("scara1", key, robot, publish)
-daemon = link.Daemon()
+daemon = link.Daemon("scara1")
 passed = failed = 0
 
 
@@ -79,10 +79,13 @@ check("a request is accepted and moving, both fresh for the daemon",
       and all(v == link.OK for _, v in a))
 check("the robot got the targets", robot.target == {"q2": 0.1, "q3": 0.2})
 robot.arrived = True
+n_moving = b.ctrl.nonce
 b.tick(1.0)
 a = answers(1)
 check("done once there", [s.status for s, _ in a] == [headcal.move_status_t.DONE] and
       a[0][1] == link.OK)
+check("idle: a new nonce, carried by the DONE", b.ctrl.nonce != n_moving and
+      a[0][0].nonce == b.ctrl.nonce and daemon.peer_nonce == b.ctrl.nonce)
 
 b.on_request(first)  # a replay of the daemon's own request
 b.on_request(request(2, {"q2": 1.7}, k=bytes(32)))  # under another key
@@ -107,5 +110,38 @@ check("a stop is answered done, the move it ends failed",
       [(s.seq, s.status) for s, _ in a] == [(4, headcal.move_status_t.FAILED),
                                              (5, headcal.move_status_t.DONE)]
       and a[1][1] == link.OK and robot.target is None)
+
+# a replayed announcement (the first one, recorded) during a move: the stop still stops it
+b.on_request(request(6, {"q2": 0.5}))
+answers(6)
+
+daemon.peer_nonce = n_moving  # what a replayed old announcement would have taught
+b.on_request(request(7, {}))
+a = answers(7)
+check("a stop with a stale nonce stops the move, answered",
+      [(s.seq, s.status) for s, _ in a] == [(6, headcal.move_status_t.FAILED),
+                                             (7, headcal.move_status_t.DONE)]
+      and a[1][1] == link.OK and robot.target is None)
+
+# a request recorded but never delivered, replayed after the stop and an idle period
+lost = request(8, {"q2": 1.7})
+b.on_request(request(9, {}))  # the daemon's stop (taken: seq 8 is old from now on)
+answers(9)
+b.on_request(lost)
+check("an undelivered request replayed after the stop moves nothing",
+      answers(0) == [] and robot.target is None)
+
+# another robot's request, and datagrams that do not decode: ignored, the bridge goes on
+other = headcal.move_request_t.decode(request(10, {"q2": 0.1}))
+other.robot = "scara2"
+link.sign(key, other)
+b.on_request(other.encode())
+for junk in (b"", b"\x00" * 7, b"garbage that is not a move request", request(11, {})[:20]):
+    b.on_request(junk)
+check("malformed datagrams are counted and ignored", b.malformed == 4 and answers(0) == [])
+b.on_request(request(12, {}))
+check("and the next stop is still answered",
+      [(s.seq, s.status, v) for s, v in answers(12)] ==
+      [(12, headcal.move_status_t.DONE, link.OK)])
 print(f"{passed} passed, {failed} failed")
 sys.exit(1 if failed else 0)

@@ -45,26 +45,86 @@ for field, value in (("seq", 8), ("session", 1), ("nonce", 1), ("robot", "scara2
 check("another key", not link.verify(bytes(32), headcal.move_request_t.decode(r.encode())))
 
 # freshness, as in C
-ctrl, dmn = link.Controller(), link.Daemon()
-ann = ctrl.stamp(headcal.move_status_t())
-ann.status, ann.seq, ann.message, ann.robot = headcal.move_status_t.IDLE, 0, "", "scara1"
-link.sign(key, ann)
-check("the daemon learns the nonce", dmn.check(key, ann, 0) == link.OK and
-      dmn.peer_nonce == ctrl.nonce)
-req = dmn.stamp(headcal.move_request_t())
-req.robot, req.seq, req.num_joints, req.joint_name, req.target = "scara1", 1, 0, [], []
-link.sign(key, req)
+ctrl, dmn = link.Controller("scara1"), link.Daemon("scara1")
+
+
+def announcement(c, nonce=None):
+    a = c.stamp(headcal.move_status_t())
+    a.status, a.seq, a.message, a.robot = headcal.move_status_t.IDLE, 0, "", "scara1"
+    if nonce is not None:
+        a.nonce = nonce
+    return link.sign(key, a)
+
+
+def request_of(d, seq, joints=1, nonce=None):
+    q = d.stamp(headcal.move_request_t())
+    q.robot, q.seq = "scara1", seq
+    q.joint_name, q.target = (["q2"], [1.7]) if joints else ([], [])
+    q.num_joints = len(q.joint_name)
+    if nonce is not None:
+        q.nonce = nonce
+    return link.sign(key, q)
+
+
+def answer(c, seq, status=headcal.move_status_t.DONE):
+    st = c.stamp(headcal.move_status_t())
+    st.robot, st.seq, st.status, st.message = "scara1", seq, status, ""
+    return link.sign(key, st)
+
+
+old_ann = announcement(ctrl)
+check("the daemon learns the nonce", dmn.check(key, old_ann, 0) == link.OK and
+      dmn.peer_nonce == ctrl.nonce and not dmn.followed)
+req = request_of(dmn, 1)
 n0 = ctrl.nonce
 check("a new session is followed", ctrl.check(key, req) == link.OK and ctrl.nonce != n0)
 check("its replay is refused", ctrl.check(key, req) == link.STALE_NONCE)
-st = ctrl.stamp(headcal.move_status_t())
-st.robot, st.seq, st.status, st.message = "scara1", 1, headcal.move_status_t.DONE, ""
-link.sign(key, st)
-check("the answer to the outstanding seq", dmn.check(key, st, 1) == link.OK)
+st = answer(ctrl, 1)
+check("the answer to the outstanding seq", dmn.check(key, st, 1) == link.OK and
+      dmn.peer_nonce == ctrl.nonce and dmn.followed)
 check("an old seq", dmn.check(key, st, 2) == link.OLD_SEQ)
 check("a future seq", dmn.check(key, st, 0) == link.OLD_SEQ)
-other = link.Daemon()
+other = link.Daemon("scara1")
 check("another session", other.check(key, st, 1) == link.OTHER_SESSION)
+
+# once followed, a replayed announcement teaches nothing; a stop goes through any nonce
+check("a replayed old announcement is dropped once followed",
+      dmn.check(key, old_ann, 0) == link.OTHER_SESSION and dmn.peer_nonce == ctrl.nonce)
+check("one of our session changes nothing either",
+      dmn.check(key, announcement(ctrl, nonce=5), 0) == link.OK and dmn.peer_nonce == ctrl.nonce)
+check("a stop with a stale nonce is taken in the followed session",
+      ctrl.check(key, request_of(dmn, 2, joints=0, nonce=n0)) == link.OK)
+check("not twice", ctrl.check(key, request_of(dmn, 2, joints=0, nonce=n0)) == link.OLD_SEQ)
+check("a move with a stale nonce is not",
+      ctrl.check(key, request_of(dmn, 3, nonce=n0)) == link.STALE_NONCE)
+check("nor another session's stop",
+      ctrl.check(key, request_of(other, 1, joints=0, nonce=n0)) == link.STALE_NONCE)
+
+# an idle period: a new nonce; a request recorded but never delivered is refused after it
+lost = request_of(dmn, 4)
+n1 = ctrl.nonce
+ctrl.idle()
+check("idle draws a new nonce", ctrl.nonce != n1)
+check("the undelivered request is refused after it", ctrl.check(key, lost) == link.STALE_NONCE)
+
+# the controller restarted: relearn
+restarted = link.Controller("scara1")
+ann = announcement(restarted)
+check("a restarted controller's announcement is dropped while followed",
+      dmn.check(key, ann, 0) == link.OTHER_SESSION)
+dmn.relearn()
+check("and learnt once the daemon relearns", dmn.check(key, ann, 0) == link.OK and
+      dmn.peer_nonce == restarted.nonce)
+
+# the robot name
+r2 = request_of(dmn, 9)
+r2.robot = "scara2"
+link.sign(key, r2)
+check("another robot's request", ctrl.check(key, r2) == link.OTHER_ROBOT)
+a2 = announcement(restarted)
+a2.robot = "scara2"
+link.sign(key, a2)
+check("another robot's status", dmn.check(key, a2, 0) == link.OTHER_ROBOT)
 
 print(f"{passed} passed, {failed} failed")
 sys.exit(1 if failed else 0)
