@@ -1,5 +1,6 @@
 /* LCM publishing off the event loop: each message is flattened into a preallocated ring slot,
  * and a publisher thread encodes and sends it (hc_lcmpub.h). */
+#define _GNU_SOURCE /* pthread_setname_np */
 #include "hc_lcmpub.h"
 
 #include <errno.h>
@@ -395,6 +396,7 @@ int hc_lcmpub_start(struct hc_lcmpub *p, struct hc_error *err)
 	if (rc)
 		return hc_error_set(err, -rc, "cannot start the LCM publisher thread: %s",
 				    strerror(rc));
+	pthread_setname_np(p->th, "headcal-pub"); /* ps, top, and tests that hold it */
 	p->started = 1;
 	return 0;
 }

@@ -217,15 +217,17 @@ static void send_move(struct hcd *d, uint32_t cycle_seq, const double *target, i
 	msg.joint_name = names;
 	msg.target = q;
 	if (d->authenticate) {
-		if (!d->link.peer_nonce) {
+		if (!d->link.peer_nonce || d->stop_pending) {
 			/* the controller announces itself twice a second: a move asked for
 			 * before the first announcement (just after the start) waits for it,
-			 * for a while (nonce_tick) */
+			 * for a while (nonce_tick); one asked while a stop is unanswered waits
+			 * for its answer, which carries the nonce the controller drew on going
+			 * idle (the session's first request is a stop) */
 			if (!d->nonce_wait_since)
 				d->nonce_wait_since = hc_clock_mono_ns();
 			d->nonce_wait_seq = cycle_seq;
-			hc_log(HC_LOG_INFO, "move %u waits for the controller's announcement",
-			       cycle_seq);
+			hc_log(HC_LOG_INFO, "move %u waits for the controller's %s", cycle_seq,
+			       d->link.peer_nonce ? "answer to the stop" : "announcement");
 			return;
 		}
 		hc_link_daemon_stamp(&d->link, &msg);
@@ -245,76 +247,90 @@ static void send_move(struct hcd *d, uint32_t cycle_seq, const double *target, i
 	d->move_cycle_seq = cycle_seq;
 	d->move_nonce = msg.nonce;
 	d->move_taken = 0;
+	d->move_sent = hc_clock_mono_ns();
 }
 
-/* Send a stop (a request without joints), now and again from on_tick until the controller
- * answers it or the encoders show the robot at rest. */
+/* Send a stop (a request without joints) through the publisher's urgent mailbox, which no
+ * full ring refuses, and again from stop_tick until the controller answers it (or a later
+ * request): pending before it is published, so that a stop that could not be sent is sent
+ * again too. Every stop has a seq of its own. */
 static void send_stop(struct hcd *d, int again)
 {
 	headcal_move_request_t m = {.utime = hc_clock_utime(), .robot = d->cfg.robot.name};
 	uint8_t tag[HC_LINK_TAG_LEN];
 	int64_t now = hc_clock_mono_ns();
+	int rc;
 
-	m.seq = d->wire_seq + 1;
-	if (d->authenticate) {
-		hc_link_daemon_stamp(&d->link, &m);
-		if (hc_link_sign_request(&d->key, &m, tag) < 0)
-			return;
-	}
-	if (hc_lcmpub_publish(d->pub, d->ch_move_req, &hc_lcmpub_move_request, &m) < 0) {
-		hc_log_limited(&d->rl_pub, HC_LOG_ERR,
-			       "stop request not queued: LCM ring full; "
-			       "trying again");
-		d->stop_sent = now; /* on_tick tries again */
-		return;
-	}
-	d->wire_seq = m.seq;
-	d->moved = 0;
 	if (!d->stop_pending) {
 		d->stop_pending = 1;
 		d->stop_since = now;
+		d->stop_relearn = 0;
 	}
-	d->stop_wire = m.seq;
 	d->stop_sent = now;
+	d->moved = 0;
+	m.seq = d->wire_seq + 1;
+	d->wire_seq = d->stop_wire = m.seq; /* one that fails is not sent: the next one is */
+	if (d->authenticate) {
+		hc_link_daemon_stamp(&d->link, &m);
+		if (hc_link_sign_request(&d->key, &m, tag) < 0) {
+			hc_log_limited(&d->rl_stop, HC_LOG_ERR,
+				       "stop request %lld could not be signed; trying again",
+				       (long long)m.seq);
+			return;
+		}
+	}
+	rc = hc_lcmpub_publish_urgent(d->pub, d->ch_move_req, &hc_lcmpub_move_request, &m);
+	if (rc < 0) {
+		hc_log_limited(&d->rl_stop, HC_LOG_ERR,
+			       "stop request %lld not sent: %s; trying again", (long long)m.seq,
+			       strerror(-rc));
+		return;
+	}
 	if (again)
 		d->counters[HCD_C_STOPS_REPEATED]++;
-	hc_log(again ? HC_LOG_NOTICE : HC_LOG_INFO, "stop requested (seq %lld)%s", (long long)m.seq,
-	       again ? ": not answered yet, the robot not at rest" : "");
+	if (!again)
+		hc_log(HC_LOG_INFO, "stop requested (seq %lld)", (long long)m.seq);
+	else if (now - d->stop_since < 1000000000LL)
+		hc_log(HC_LOG_NOTICE, "stop requested again (seq %lld): not answered yet",
+		       (long long)m.seq);
+	else
+		hc_log_limited(&d->rl_stop, HC_LOG_WARNING,
+			       "stop requested again (seq %lld): not answered for %.1f s (is the "
+			       "robot controller running, with the same key?)",
+			       (long long)m.seq, (now - d->stop_since) / 1e9);
 }
 
-/* Has every joint with an encoder stood still (below the settling speed) since the stop? */
-static int at_rest(const struct hcd *d)
-{
-	const struct hc_robot *r = &d->cfg.robot;
-	int j;
-
-	if (!d->have_snap || hc_clock_mono_ns() - d->last_snap_mono > 100000000LL)
-		return 0;
-	for (j = 0; j < r->n_joints; j++) {
-		double lim = r->joint[j].type == HC_JOINT_PRISMATIC ? d->cfg.cycle.speed_m
-								    : d->cfg.cycle.speed_rad;
-		if (!((d->cfg.cycle.encoder_mask >> j) & 1u))
-			continue;
-		if (!((d->valid >> j) & 1u) || fabs(d->qd[j]) > lim)
-			return 0;
-	}
-	return 1;
-}
-
+/* An unanswered stop is sent again, every 250 ms for the first 2 s, then every 2 s, until
+ * the controller answers one (or a later request): the encoders at rest are no answer, since
+ * a stop the controller never took leaves its last request replayable. After 1 s without an
+ * answer the controller may have lost the daemon's session (it restarted), and its nonce is
+ * learnt again from the next announcement. */
 static void stop_tick(struct hcd *d, int64_t now)
 {
+	int64_t since, every;
+
 	if (!d->stop_pending)
 		return;
-	if (now - d->stop_since > 300000000LL && at_rest(d)) {
-		hc_log(HC_LOG_NOTICE,
-		       "stop %lld not answered, but the encoders show the robot at "
-		       "rest",
-		       (long long)d->stop_wire);
-		d->stop_pending = 0;
-		return;
+	since = now - d->stop_since;
+	every = since < 2000000000LL ? 250000000LL : 2000000000LL;
+	if (d->authenticate && since > 1000000000LL && !d->stop_relearn) {
+		d->stop_relearn = 1;
+		hc_link_daemon_relearn(&d->link);
 	}
-	if (now - d->stop_sent > 250000000LL)
+	if (now - d->stop_sent >= every)
 		send_stop(d, 1);
+}
+
+/* A move the controller has not taken 1 s after it went out (its nonce drawn again while the
+ * daemon did not hear it, or a restarted controller): the next announcement teaches the nonce
+ * again, and on_move_status sends the move under it. */
+static void move_tick(struct hcd *d, int64_t now)
+{
+	if (d->authenticate && d->move_wire && !d->move_taken && d->move_sent &&
+	    now - d->move_sent > 1000000000LL) {
+		d->move_sent = 0; /* once per request */
+		hc_link_daemon_relearn(&d->link);
+	}
 }
 
 /* A move that waited 1.5 s (three announcements) for the controller fails. */
@@ -327,10 +343,16 @@ static void nonce_tick(struct hcd *d, int64_t now)
 	d->nonce_wait_since = 0;
 	ev.u.move.seq = d->nonce_wait_seq;
 	ev.u.move.status = HC_MOVE_FAILED;
-	snprintf(ev.msg, sizeof(ev.msg),
-		 "the robot controller has not announced itself: no authenticated status on %.60s "
-		 "(is it running, with the same key?)",
-		 d->ch_move_status);
+	if (d->link.peer_nonce)
+		snprintf(ev.msg, sizeof(ev.msg),
+			 "the robot controller has not answered the stop (seq %lld) on %.60s (is "
+			 "it running, with the same key?)",
+			 (long long)d->stop_wire, d->ch_move_status);
+	else
+		snprintf(ev.msg, sizeof(ev.msg),
+			 "the robot controller has not announced itself: no authenticated status "
+			 "on %.60s (is it running, with the same key?)",
+			 d->ch_move_status);
 	hc_log(HC_LOG_ERR, "move %u not sent: %s", d->nonce_wait_seq, ev.msg);
 	hcd_feed(d, &ev);
 }
@@ -645,7 +667,14 @@ static void on_move_status(const lcm_recv_buf_t *rbuf, const char *channel,
 		}
 	}
 	if (m->seq == 0 && m->status == HEADCAL_MOVE_STATUS_T_IDLE) {
-		if (d->nonce_wait_since && d->link.peer_nonce) { /* the move that waited */
+		/* the session's first request is a stop: the controller follows this session
+		 * before anything moves, and stops it whatever nonce a replay teaches us */
+		if (d->authenticate && d->link.peer_nonce && d->wire_seq == 0) {
+			send_stop(d, 0);
+			return;
+		}
+		if (d->nonce_wait_since && d->link.peer_nonce &&
+		    !d->stop_pending) { /* the move that waited */
 			d->nonce_wait_since = 0;
 			send_move(d, d->nonce_wait_seq, d->target, d->target_n,
 				  "sent once the controller announced itself");
@@ -667,13 +696,20 @@ static void on_move_status(const lcm_recv_buf_t *rbuf, const char *channel,
 	if (m->seq <= 0 || m->status < HEADCAL_MOVE_STATUS_T_ACCEPTED ||
 	    m->status > HEADCAL_MOVE_STATUS_T_FAILED)
 		return; /* nothing we know */
-	if (d->stop_pending && m->seq == d->stop_wire) {
-		hc_log(HC_LOG_INFO, "stop (seq %lld) answered: %s", (long long)m->seq,
+	if (d->stop_pending && m->seq >= d->stop_wire) {
+		/* the controller took the stop, or a request after it: nothing before it can
+		 * be taken any more */
+		hc_log(HC_LOG_INFO, "stop (seq %lld) answered%s: %s", (long long)d->stop_wire,
+		       m->seq > d->stop_wire ? " by a later request's status" : "",
 		       m->status == HEADCAL_MOVE_STATUS_T_FAILED ? "failed" : "done");
-		if (m->status == HEADCAL_MOVE_STATUS_T_DONE ||
-		    m->status == HEADCAL_MOVE_STATUS_T_FAILED)
-			d->stop_pending = 0;
-		return;
+		d->stop_pending = 0;
+		if (d->nonce_wait_since && d->link.peer_nonce) { /* the move that waited */
+			d->nonce_wait_since = 0;
+			send_move(d, d->nonce_wait_seq, d->target, d->target_n,
+				  "sent once the controller answered the stop");
+		}
+		if (m->seq == d->stop_wire)
+			return;
 	}
 	if (!d->move_wire || m->seq != d->move_wire)
 		return; /* a superseded move's answer, or another's */
@@ -914,6 +950,7 @@ static void on_tick(struct hcd *d)
 		return;
 	d->ticks++;
 	stop_tick(d, now);
+	move_tick(d, now);
 	nonce_tick(d, now);
 	if (!d->ready)
 		return; /* live state and status start with READY=1 */
@@ -1115,6 +1152,7 @@ struct hcd *hcd_create(const struct hc_config *cfg, struct hc_error *err)
 	d->rl_enc = (struct hc_ratelimit){.interval_ns = 10000000000LL, .burst = 5};
 	d->rl_cmd = (struct hc_ratelimit){.interval_ns = 10000000000LL, .burst = 10};
 	d->rl_pub = (struct hc_ratelimit){.interval_ns = 10000000000LL, .burst = 3};
+	d->rl_stop = (struct hc_ratelimit){.interval_ns = 60000000000LL, .burst = 3};
 	hc_log_set_level(cfg->daemon.log_level);
 	hc_channel(d->ch_status, sizeof(d->ch_status), cfg->robot.name, "STATUS");
 	hc_channel(d->ch_joints, sizeof(d->ch_joints), cfg->robot.name, "JOINTS");

@@ -46,7 +46,7 @@ enum hcd_counter {
 	HCD_C_LINK_STALE_NONCE,
 	HCD_C_LINK_OLD_SEQ,
 	HCD_C_LINK_FUTURE_SEQ,
-	HCD_C_STOPS_REPEATED,  /* a stop sent again: not answered yet, the robot not at rest */
+	HCD_C_STOPS_REPEATED,  /* a stop sent again: not answered yet */
 	HCD_C_CONTROL_REFUSED, /* control-socket peers outside the operator group */
 	HCD_C_TARGETS_REFUSED, /* moves not sent: a target outside the joint limits */
 	HCD_COUNTERS
@@ -94,13 +94,17 @@ struct hcd {
 	uint32_t move_cycle_seq;  /* its seq in the cycle's numbering */
 	int64_t move_nonce;	  /* the controller nonce it carried */
 	int move_taken;		  /* the controller answered it */
+	int64_t move_sent;	  /* when it went out (monotonic ns) */
 	int64_t prev_move_wire;	  /* the last move a stop superseded: its answers are expected */
 	int moved;		  /* a move went out since the last stop: a fault stops the robot,
 				   * even when that move was answered (done, failed) */
-	int stop_pending;	  /* a stop not yet answered */
-	int64_t nonce_wait_since; /* a move waits for the controller's first announcement */
+	int stop_pending;	  /* a stop not yet answered with its seq or a later one: it is
+				   * sent again (the session's first request is one) */
+	int64_t nonce_wait_since; /* a move waits for the controller's first announcement, or
+				   * for the answer to the stop before it */
 	uint32_t nonce_wait_seq;  /* its seq in the cycle's numbering (target: target[]) */
 	int64_t stop_wire, stop_since, stop_sent;
+	int stop_relearn; /* the stop went unanswered so long that the nonce is learnt again */
 	int64_t counters[HCD_COUNTERS];
 
 	/* the operator's control socket */
@@ -168,6 +172,7 @@ struct hcd {
 	char drift[128];
 
 	struct hc_ratelimit rl_enc, rl_cmd, rl_pub;
+	struct hc_ratelimit rl_stop; /* stops repeated, unanswered (the controller gone) */
 };
 
 /* Build the evaluation input from the cycle's record, run it, and make the JSON result.

@@ -12,6 +12,12 @@
  *            limits is ever published
  *   replay   a whole recorded calibration played back (lcm-logplayer) into a fresh daemon and
  *            cell moves nothing and stores nothing
+ *   stop_replay  a move begins, an old announcement is replayed: headcal abort stops the robot
+ *            as soon as without the replay (both times printed)
+ *   stop_urgent  the daemon's LCM ring filled by a flood of refused commands (each publishes a
+ *            status), then headcal abort: the stop goes out and is answered
+ *   undelivered  a move request signed for the daemon's session but never delivered, replayed
+ *            after the stop and an idle period, moves nothing
  * Needs root (users, network namespaces, veth). */
 #define _GNU_SOURCE
 #include <check.h>
@@ -28,6 +34,8 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <dirent.h>
+#include <sys/ptrace.h>
 #include <sys/socket.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
@@ -139,6 +147,14 @@ struct watch {
 	int have_q;
 	double q2_max;
 	int64_t ctrl_nonce; /* the controller's, from its latest status */
+	/* the daemon's latest request (stops too), and what the stop cases time */
+	int64_t last_seq, session;
+	int64_t moving_seq; /* the latest move the controller said MOVING for */
+	double stop_mark;   /* stop_done_t: the first stop answer after this time */
+	double stop_done_t;
+	int record_ann; /* keep the next announcement's bytes */
+	uint8_t ann[1024];
+	int ann_len;
 };
 
 static void on_status(const lcm_recv_buf_t *rb, const char *ch, const headcal_cycle_status_t *m,
@@ -181,6 +197,10 @@ static void on_request(const lcm_recv_buf_t *rb, const char *ch, const headcal_m
 	(void)ch;
 	if (m->utime == 1)
 		return; /* the test's own forgeries, looped back */
+	if (m->seq > w->last_seq) {
+		w->last_seq = m->seq;
+		w->session = m->session;
+	}
 	if (m->num_joints == 0) {
 		w->n_stop++;
 		return;
@@ -213,8 +233,20 @@ static void on_move_status(const lcm_recv_buf_t *rb, const char *ch, const headc
 	(void)ch;
 	if (m->utime != 1)
 		w->ctrl_nonce = m->nonce; /* public: any status says it */
+	if (m->status == HEADCAL_MOVE_STATUS_T_IDLE && m->seq == 0 && w->record_ann &&
+	    m->utime != 1) {
+		int n = headcal_move_status_t_encode(w->ann, 0, sizeof(w->ann), m);
+		if (n > 0) {
+			w->ann_len = n;
+			w->record_ann = 0;
+		}
+	}
+	if (m->status == HEADCAL_MOVE_STATUS_T_MOVING)
+		w->moving_seq = m->seq;
 	if (m->status != HEADCAL_MOVE_STATUS_T_DONE)
 		return;
+	if (w->stop_mark > 0 && !w->stop_done_t && m->message && !strcmp(m->message, "stopped"))
+		w->stop_done_t = hc_clock_mono_s(); /* the controller's answer to a stop */
 	/* the controller's own (the test's forgeries say utime 1) */
 	for (i = 0; i < w->n_req; i++)
 		if (w->req[i].seq == m->seq && !w->done_t[i] && m->utime != 1)
@@ -848,6 +880,349 @@ START_TEST(replay)
 }
 END_TEST
 
+/* ---- stops: a replayed announcement, a full ring, a request never delivered ---- */
+
+/* Slower than `fast`: the first move lasts seconds, so that an abort lands in its middle. */
+static struct hc_session *start_slow(const char *tag, const struct hc_cfg_override *extra, int n)
+{
+	struct hc_cfg_override ov[NFAST + 2];
+	char name[64], work[256];
+	struct hc_session *s;
+	int i, k = 0;
+
+	for (i = 0; i < NFAST; i++)
+		if (strcmp(fast[i].section, "sim"))
+			ov[k++] = fast[i];
+	ov[k++] = (struct hc_cfg_override){"sim", "speed_deg_s", "15"};
+	ov[k++] = (struct hc_cfg_override){"sim", "accel_deg_s2", "300"};
+	snprintf(name, sizeof(name), "headcal-sec-%s", tag);
+	s = harness_session(name, ov, k, extra, n, 120000, work, sizeof(work));
+	chmod(work, 0755);
+	return s;
+}
+
+/* `headcal abort` as an operator (nobody in the operator group), not waited for. */
+static pid_t abort_async(struct hc_session *s, const char *out)
+{
+	const char *bin = getenv("HEADCAL_BIN");
+	char *argv[] = {(char *)bin, "abort", "--config", (char *)hc_session_path(s, "config"),
+			NULL};
+	gid_t gid = (gid_t)atoi(hc_session_config(s)->daemon.operator_group);
+	pid_t pid;
+
+	ck_assert_ptr_nonnull(bin);
+	pid = fork();
+	ck_assert_int_ge(pid, 0);
+	if (pid == 0) {
+		gid_t groups[1] = {gid};
+		int fd = open(out, O_WRONLY | O_CREAT | O_TRUNC, 0644);
+		if (fd < 0 || dup2(fd, 1) < 0 || dup2(fd, 2) < 0)
+			_exit(120);
+		if (setgroups(1, groups) < 0 || setgid(NOBODY) < 0 || setuid(NOBODY) < 0)
+			_exit(121);
+		execv(argv[0], argv);
+		_exit(122);
+	}
+	return pid;
+}
+
+static void abort_reap(pid_t pid, const char *out)
+{
+	int st;
+
+	ck_assert_int_eq(waitpid(pid, &st, 0), pid);
+	if (!WIFEXITED(st) || WEXITSTATUS(st) != 0) {
+		char *t = slurp(out);
+		ck_abort_msg("headcal abort: exit %d: %s", WEXITSTATUS(st), t);
+	}
+}
+
+/* Until the controller says MOVING for a move of the calibration c (60 s at most). */
+static void wait_moving(struct watch *w, struct calib *c)
+{
+	double t0 = hc_clock_mono_s();
+
+	w->moving_seq = 0;
+	while (!w->moving_seq && !c->done && hc_clock_mono_s() - t0 < 60)
+		lcm_handle_timeout(w->lcm, 10);
+	ck_assert_msg(w->moving_seq, "no move began");
+}
+
+/* headcal abort while a move is under way: the seconds until the controller answered a stop
+ * (its DONE "stopped"); limit when it never did. */
+static double abort_and_time(struct hc_session *s, struct watch *w, double limit)
+{
+	char out[600];
+	double t0;
+	pid_t pid;
+
+	snprintf(out, sizeof(out), "%s/abort.out", hc_session_path(s, "dir"));
+	w->stop_done_t = 0;
+	t0 = w->stop_mark = hc_clock_mono_s();
+	pid = abort_async(s, out);
+	while (!w->stop_done_t && hc_clock_mono_s() - t0 < limit)
+		lcm_handle_timeout(w->lcm, 5);
+	abort_reap(pid, out);
+	return w->stop_done_t ? w->stop_done_t - t0 : limit;
+}
+
+/* The joints stand still (after the stop had 0.3 s to take). */
+static void assert_still(struct watch *w)
+{
+	double q0[8];
+	int j;
+
+	watch_for(w, 0.3);
+	memcpy(q0, w->q, sizeof(q0));
+	watch_for(w, 0.7);
+	for (j = 0; j < w->cfg->robot.n_joints && j < 8; j++)
+		ck_assert_msg(fabs(w->q[j] - q0[j]) < 0.05 * DEG,
+			      "joint %d still moves after the stop: %.3f deg in 0.7 s", j + 1,
+			      (w->q[j] - q0[j]) / DEG);
+}
+
+START_TEST(stop_replay)
+{
+	struct hc_session *s = start_slow("stop-replay", NULL, 0);
+	struct watch w;
+	struct calib c;
+	double t_plain, t_replay, t0;
+	int64_t other0, other1;
+	char ch[128];
+
+	watch_open(&w, hc_session_config(s));
+	/* an announcement from before any calibration: its nonce is stale by the time of the
+	 * second move below (the controller draws a new one on every idle period) */
+	w.record_ann = 1;
+	t0 = hc_clock_mono_s();
+	while (!w.ann_len && hc_clock_mono_s() - t0 < 5)
+		lcm_handle_timeout(w.lcm, 20);
+	ck_assert_msg(w.ann_len > 0, "no announcement from the controller in 5 s");
+
+	/* without a replay */
+	calib_start(&c, s, HC_AXIS_MASK(HC_AXIS_X));
+	wait_moving(&w, &c);
+	watch_for(&w, 0.3);
+	t_plain = abort_and_time(s, &w, 15);
+	ck_assert_msg(t_plain < 15, "the stop was never answered, even without a replay");
+	assert_still(&w);
+	calib_wait(&c, &w);
+	ck_assert_msg(c.res == NULL && strstr(c.err.msg, "abort"), "%s", c.err.msg);
+
+	/* the same with the old announcement replayed once the move has begun */
+	fresh_status(&w);
+	other0 = counter(&w, "link_other_session");
+	calib_start(&c, s, HC_AXIS_MASK(HC_AXIS_X));
+	wait_moving(&w, &c);
+	channel(&w, "MOVE_STATUS", ch, sizeof(ch));
+	for (int k = 0; k < 3; k++)
+		ck_assert_int_eq(lcm_publish(w.lcm, ch, w.ann, w.ann_len), 0);
+	watch_for(&w, 0.3);
+	t_replay = abort_and_time(s, &w, 15);
+	fprintf(stderr,
+		"stop_replay: headcal abort to the controller's answer to the stop: %.3f s "
+		"without the replay, %.3f s with it%s\n",
+		t_plain, t_replay, t_replay >= 15 ? " (never answered)" : "");
+	ck_assert_msg(t_replay < t_plain + 0.5,
+		      "the replayed announcement delayed the stop: %.3f s, %.3f s without it",
+		      t_replay, t_plain);
+	assert_still(&w);
+	calib_wait(&c, &w);
+	ck_assert_msg(c.res == NULL && strstr(c.err.msg, "abort"), "%s", c.err.msg);
+	fresh_status(&w);
+	other1 = counter(&w, "link_other_session");
+	fprintf(stderr, "stop_replay: announcements of another session dropped: %lld\n",
+		(long long)(other1 - other0));
+	watch_close(&w);
+	hc_session_stop(s);
+}
+END_TEST
+
+/* Refused start commands on LCM, as fast as they go: each refusal publishes a status. */
+struct flood {
+	const struct hc_config *cfg;
+	lcm_t *lcm;
+	pthread_t th;
+	int stop;
+	long sent;
+};
+
+static void *flood_main(void *arg)
+{
+	struct flood *f = arg;
+	headcal_command_t m = {.robot = (char *)f->cfg->robot.name,
+			       .command = HEADCAL_COMMAND_T_START};
+	char ch[128];
+	int64_t id = 500000;
+
+	hc_channel(ch, sizeof(ch), f->cfg->robot.name, "COMMAND");
+	while (!__atomic_load_n(&f->stop, __ATOMIC_ACQUIRE)) {
+		m.utime = hc_clock_utime();
+		m.request_id = id++;
+		headcal_command_t_publish(f->lcm, ch, &m);
+		f->sent++;
+	}
+	return NULL;
+}
+
+/* The daemon's thread named comm (/proc/PID/task/TID/comm), or -1. */
+static pid_t daemon_thread(pid_t pid, const char *comm)
+{
+	char path[384], name[32];
+	struct dirent *e;
+	pid_t tid = -1;
+	DIR *d;
+
+	snprintf(path, sizeof(path), "/proc/%d/task", (int)pid);
+	d = opendir(path);
+	ck_assert_ptr_nonnull(d);
+	while (tid < 0 && (e = readdir(d))) {
+		FILE *f;
+		if (e->d_name[0] == '.')
+			continue;
+		snprintf(path, sizeof(path), "/proc/%d/task/%s/comm", (int)pid, e->d_name);
+		f = fopen(path, "r");
+		if (f && fgets(name, sizeof(name), f)) {
+			name[strcspn(name, "\n")] = '\0';
+			if (!strcmp(name, comm))
+				tid = (pid_t)atoi(e->d_name);
+		}
+		if (f)
+			fclose(f);
+	}
+	closedir(d);
+	return tid;
+}
+
+START_TEST(stop_urgent)
+{
+	struct hc_cfg_override ov[] = {{"daemon", "lcm_ring_slots", "4"}};
+	struct hc_session *s = start_slow("stop-urgent", ov, 1);
+	const char *dlog = hc_session_path(s, "headcald.log");
+	struct flood f = {.cfg = hc_session_config(s)};
+	char url[320], out[600];
+	struct watch w;
+	struct calib c;
+	double t0, t_thaw = -1, t_stop = -1;
+	int answered0, st;
+	pid_t pid, pub;
+
+	watch_open(&w, hc_session_config(s));
+	fresh_status(&w);
+	calib_start(&c, s, HC_AXIS_MASK(HC_AXIS_X));
+	wait_moving(&w, &c);
+	/* the publisher thread held (as a loaded machine may hold it), so that the flood fills
+	 * the ring for certain: each refused command publishes a status */
+	pub = daemon_thread(hc_session_pid(s, 1), "headcal-pub");
+	ck_assert_msg(pub > 0, "no publisher thread (headcal-pub) in headcald %d",
+		      (int)hc_session_pid(s, 1));
+	ck_assert_int_eq(ptrace(PTRACE_SEIZE, pub, 0, 0), 0);
+	ck_assert_int_eq(ptrace(PTRACE_INTERRUPT, pub, 0, 0), 0);
+	ck_assert_int_eq(waitpid(pub, &st, __WALL), pub);
+	hc_daemon_lcm_url(&f.cfg->daemon, url, sizeof(url));
+	f.lcm = lcm_create(url);
+	ck_assert_ptr_nonnull(f.lcm);
+	ck_assert_int_eq(pthread_create(&f.th, NULL, flood_main, &f), 0);
+	t0 = hc_clock_mono_s();
+	while (!count_in(dlog, "LCM ring full") && hc_clock_mono_s() - t0 < 10)
+		usleep(20000);
+	ck_assert_msg(count_in(dlog, "LCM ring full") > 0,
+		      "the flood (%ld commands) did not fill the daemon's ring in 10 s", f.sent);
+	/* an abort in the flood, the ring full: the stop is taken all the same, and goes out
+	 * first once the thread runs again */
+	answered0 = count_in(dlog, ") answered");
+	snprintf(out, sizeof(out), "%s/abort.out", hc_session_path(s, "dir"));
+	t0 = hc_clock_mono_s();
+	pid = abort_async(s, out);
+	abort_reap(pid, out);
+	usleep(300000);
+	ck_assert_int_eq(ptrace(PTRACE_DETACH, pub, 0, 0), 0);
+	t_thaw = hc_clock_mono_s() - t0;
+	while (hc_clock_mono_s() - t0 < 10) {
+		if (count_in(dlog, ") answered") > answered0) {
+			t_stop = hc_clock_mono_s() - t0;
+			break;
+		}
+		usleep(10000);
+	}
+	__atomic_store_n(&f.stop, 1, __ATOMIC_RELEASE);
+	pthread_join(f.th, NULL);
+	lcm_destroy(f.lcm);
+	fprintf(stderr,
+		"stop_urgent: %ld refused commands sent; headcal abort answered with the ring "
+		"full, the publisher running again %.3f s later; the stop answered %.3f s after "
+		"headcal abort%s\n",
+		f.sent, t_thaw, t_stop, t_stop < 0 ? " (never)" : "");
+	ck_assert_msg(t_stop >= 0, "the stop was not answered in 10 s (see %s)", dlog);
+	ck_assert_msg(t_stop < t_thaw + 1.0, "the stop was answered %.3f s after the thread ran",
+		      t_stop - t_thaw);
+	assert_still(&w);
+	calib_wait(&c, &w);
+	ck_assert_msg(c.res == NULL && strstr(c.err.msg, "abort"), "%s", c.err.msg);
+	watch_close(&w);
+	hc_session_stop(s);
+}
+END_TEST
+
+START_TEST(undelivered)
+{
+	struct hc_session *s = start_slow("undelivered", NULL, 0);
+	const char *slog = hc_session_path(s, "sim.log");
+	struct hc_link_key key;
+	struct hc_error err = {0};
+	struct watch w;
+	struct calib c;
+	char *names[] = {"q2"};
+	double target[1], q0[8], t;
+	uint8_t tag[HC_LINK_TAG_LEN], lost[1024];
+	int n, stale0, j;
+	char ch[128];
+
+	ck_assert_msg(hc_link_key_load(hc_session_path(s, "key"), &key, &err) == 0, "%s", err.msg);
+	watch_open(&w, hc_session_config(s));
+	fresh_status(&w);
+	calib_start(&c, s, HC_AXIS_MASK(HC_AXIS_X));
+	wait_moving(&w, &c);
+	{
+		/* what a lost datagram leaves behind: a move request as the daemon signs it (its
+		 * session, the controller's nonce of the moment, a seq above every one sent),
+		 * recorded but never delivered: q2 40 degrees away */
+		headcal_move_request_t m = {.utime = hc_clock_utime(),
+					    .robot = (char *)w.cfg->robot.name,
+					    .session = w.session,
+					    .nonce = w.ctrl_nonce,
+					    .seq = w.last_seq + 100,
+					    .num_joints = 1,
+					    .joint_name = names,
+					    .target = target};
+		target[0] = w.q[1] > 0 ? w.q[1] - 40 * DEG : w.q[1] + 40 * DEG;
+		ck_assert_int_eq(hc_link_sign_request(&key, &m, tag), 0);
+		n = headcal_move_request_t_encode(lost, 0, sizeof(lost), &m);
+		ck_assert_int_gt(n, 0);
+	}
+	t = abort_and_time(s, &w, 15);
+	ck_assert_msg(t < 15, "the stop was never answered");
+	calib_wait(&c, &w);
+	ck_assert_ptr_null(c.res);
+	watch_for(&w, 1.5); /* an idle period: the controller announces */
+	memcpy(q0, w.q, sizeof(q0));
+	stale0 = count_in(slog, "dropped (stale nonce");
+	channel(&w, "MOVE_REQUEST", ch, sizeof(ch));
+	for (int k = 0; k < 3; k++)
+		ck_assert_int_eq(lcm_publish(w.lcm, ch, lost, n), 0);
+	watch_for(&w, 2.0);
+	for (j = 0; j < w.cfg->robot.n_joints && j < 8; j++)
+		ck_assert_msg(fabs(w.q[j] - q0[j]) < 0.05 * DEG,
+			      "the undelivered request moved joint %d by %.2f deg", j + 1,
+			      (w.q[j] - q0[j]) / DEG);
+	fprintf(stderr, "undelivered: the replayed request dropped %d times as stale\n",
+		count_in(slog, "dropped (stale nonce") - stale0);
+	ck_assert_int_ge(count_in(slog, "dropped (stale nonce") - stale0, 1);
+	watch_close(&w);
+	hc_session_stop(s);
+}
+END_TEST
+
 int main(void)
 {
 	Suite *s = suite_create("security");
@@ -855,8 +1230,10 @@ int main(void)
 	struct {
 		const char *name;
 		const TTest *test;
-	} cases[] = {
-	    {"control", control}, {"lcm", lcm}, {"link", link_messages}, {"replay", replay}};
+	} cases[] = {{"control", control},	   {"lcm", lcm},
+		     {"link", link_messages},	   {"replay", replay},
+		     {"stop_replay", stop_replay}, {"stop_urgent", stop_urgent},
+		     {"undelivered", undelivered}};
 	size_t i;
 
 	if (geteuid() != 0) {
