@@ -12,8 +12,8 @@
  *            limits is ever published
  *   replay   a whole recorded calibration played back (lcm-logplayer) into a fresh daemon and
  *            cell moves nothing and stores nothing
- *   stop_replay  a move begins, an old announcement is replayed: headcal abort stops the robot
- *            as soon as without the replay (both times printed)
+ *   stop_replay  a move begins, an announcement of the daemon's previous run is replayed:
+ *            headcal abort stops the robot as soon as without the replay (both times printed)
  *   stop_urgent  the daemon's LCM ring filled by a flood of refused commands (each publishes a
  *            status), then headcal abort: the stop goes out and is answered
  *   undelivered  a move request signed for the daemon's session but never delivered, replayed
@@ -990,14 +990,19 @@ START_TEST(stop_replay)
 	int64_t other0, other1;
 	char ch[128];
 
+	struct hc_error err = {0};
+
 	watch_open(&w, hc_session_config(s));
-	/* an announcement from before any calibration: its nonce is stale by the time of the
-	 * second move below (the controller draws a new one on every idle period) */
+	/* an announcement of the daemon's previous run: it names that run's session, and its
+	 * nonce is stale once the daemon started again (the controller draws a new one when it
+	 * follows a new session, and on every idle period) */
 	w.record_ann = 1;
 	t0 = hc_clock_mono_s();
 	while (!w.ann_len && hc_clock_mono_s() - t0 < 5)
 		lcm_handle_timeout(w.lcm, 20);
 	ck_assert_msg(w.ann_len > 0, "no announcement from the controller in 5 s");
+	ck_assert_msg(hc_session_restart_daemon(s, &err) == 0, "%s", err.msg);
+	watch_for(&w, 1.0);
 
 	/* without a replay */
 	calib_start(&c, s, HC_AXIS_MASK(HC_AXIS_X));
@@ -1033,6 +1038,8 @@ START_TEST(stop_replay)
 	other1 = counter(&w, "link_other_session");
 	fprintf(stderr, "stop_replay: announcements of another session dropped: %lld\n",
 		(long long)(other1 - other0));
+	ck_assert_msg(other1 - other0 >= 3, "the replayed announcement was not dropped as another "
+					    "session's");
 	watch_close(&w);
 	hc_session_stop(s);
 }
