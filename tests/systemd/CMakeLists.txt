@@ -17,5 +17,10 @@ if(TARGET headcal AND SYSTEMD_ANALYZE)
   add_test(NAME systemd_verify_timer
            COMMAND ${PROJECT_SOURCE_DIR}/scripts/check-unit --build $<TARGET_FILE_DIR:headcal>
                    ${PROJECT_SOURCE_DIR}/systemd/headcal-verify.timer)
-  set_tests_properties(systemd_verify_unit systemd_verify_timer PROPERTIES LABELS "systemd")
+  # ... against the tree's own headcald.service, not one the host may have installed
+  add_test(NAME systemd_verify_host_unit_ignored
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/host-unit-ignored ${PROJECT_SOURCE_DIR}
+                   $<TARGET_FILE_DIR:headcal>)
+  set_tests_properties(systemd_verify_unit systemd_verify_timer systemd_verify_host_unit_ignored
+                       PROPERTIES LABELS "systemd")
 endif()
