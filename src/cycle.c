@@ -269,6 +269,22 @@ static struct hc_cycle_action *push(struct hc_cycle_actions *out, enum hc_cycle_
 	return a;
 }
 
+_Static_assert(HC_ERROR_MSG_MAX <= HC_CYCLE_TEXT_MAX, "a module's message fits an event whole");
+
+void hc_cycle_event_text(struct hc_cycle_event *ev, const char *text)
+{
+	static const char cut[] = "...";
+	size_t n = text ? strlen(text) : 0;
+
+	if (n < sizeof(ev->msg)) {
+		memcpy(ev->msg, text ? text : "", n + 1);
+		return;
+	}
+	n = sizeof(ev->msg) - sizeof(cut);
+	memcpy(ev->msg, text, n);
+	memcpy(ev->msg + n, cut, sizeof(cut));
+}
+
 static void setmsg(struct hc_cycle *c, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
 static void setmsg(struct hc_cycle *c, const char *fmt, ...)
 {

@@ -31,7 +31,14 @@
 extern "C" {
 #endif
 
-#define HC_CYCLE_MSG_MAX     256
+/* A fault's text reaches the user whole (the log line, cycle_status on LCM, the control
+ * socket's status): an event brings a text of at most HC_CYCLE_TEXT_MAX - 1 characters (a
+ * sensor's or the planner's message, HC_ERROR_MSG_MAX, always fits; a robot controller's
+ * longer text is cut by hc_cycle_event_text(), marked), and the cycle's own messages have room
+ * for that text and the words it puts around it (which axis, pair and reading; a retraction
+ * that failed too). */
+#define HC_CYCLE_TEXT_MAX    640
+#define HC_CYCLE_MSG_MAX     1024
 #define HC_CYCLE_MAX_ACTIONS 12
 #define HC_AXIS_MASK(a)	     (1u << (a))
 #define HC_AXES_ALL	     (HC_AXIS_MASK(HC_AXIS_X) | HC_AXIS_MASK(HC_AXIS_Y))
@@ -155,7 +162,7 @@ struct hc_cycle_event {
 			enum hc_fault code;
 		} fault;
 	} u;
-	char msg[HC_CYCLE_MSG_MAX]; /* a message that comes with the event (reason, error) */
+	char msg[HC_CYCLE_TEXT_MAX]; /* a message that comes with the event (reason, error) */
 };
 
 enum hc_cycle_action_type {
@@ -296,6 +303,11 @@ int hc_cycle_step(struct hc_cycle *c, const struct hc_cycle_event *ev,
 
 /* The current status (for publishing and the CLI). Event-loop thread. */
 void hc_cycle_get_status(const struct hc_cycle *c, struct hc_cycle_status *st);
+
+/* Set ev->msg to text (NULL: empty): whole when it fits (every text headcal's own modules
+ * make does), else its start and "...", so that what failed and where, which a message names
+ * first, stays. Real-time safe. */
+void hc_cycle_event_text(struct hc_cycle_event *ev, const char *text);
 /* The readings of the current (or last) cycle. Event-loop thread. */
 const struct hc_cycle_record *hc_cycle_record(const struct hc_cycle *c);
 /* Is a cycle running (any state but idle)? */

@@ -12,6 +12,10 @@
 extern "C" {
 #endif
 
+/* The longest line written (longer ones are cut): room for a fault's whole message, the cycle's
+ * status (HC_CYCLE_MSG_MAX) with the words the daemon puts before it. */
+#define HC_LOG_LINE_MAX 2048
+
 enum { HC_LOG_ERR = 3, HC_LOG_WARNING = 4, HC_LOG_NOTICE = 5, HC_LOG_INFO = 6, HC_LOG_DEBUG = 7 };
 
 /* Messages above level are dropped (default HC_LOG_INFO). */

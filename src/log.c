@@ -54,7 +54,7 @@ void hc_log_sanitize(char *s)
 
 static void vlog(int level, const char *fmt, va_list ap)
 {
-	char line[1024];
+	char line[HC_LOG_LINE_MAX];
 	int n = 0;
 
 	if (atomic_load(&log_prefix))

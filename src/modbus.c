@@ -436,7 +436,7 @@ static int probe_read_back(struct job *j, int on, int64_t t0_ns)
 		if (sleep_ms(j->b, PROBE_POLL_MS) < 0)
 			return fail(j, HC_SENSOR_E_CONNECT, -ECANCELED, "%s: shutting down", what);
 	}
-	/* short: the daemon passes on the first 150 characters, the sensor's name first */
+	/* the daemon passes the whole text on (hc_cycle.h, HC_CYCLE_TEXT_MAX) */
 	return fail(j, HC_SENSOR_E_PROBE, -ETIMEDOUT,
 		    "probe not read back %s within %.1f s: %s %d reads %d",
 		    on ? "extended" : "retracted", s->probe_timeout_ms / 1e3,

@@ -1205,6 +1205,87 @@ START_TEST(read_retries_and_rejection)
 }
 END_TEST
 
+/* The longest text a sensor's result carries (HC_ERROR_MSG_MAX - 1 characters: the Modbus
+ * client's longest is less, tests/modbus) reaches the fault's status whole, with the cycle's
+ * words before it (what failed: which axis, pair and reading) and after it (the retraction
+ * that failed too). */
+START_TEST(longest_fault_texts_kept)
+{
+	struct hc_cycle_cfg cfg = base_cfg();
+	struct hc_cycle_event ev = {.type = HC_EV_READING};
+	char text[HC_ERROR_MSG_MAX], want[2 * HC_ERROR_MSG_MAX];
+	struct sim s;
+	int k;
+
+	k = snprintf(text, sizeof(text), "sensor 'gauge_x' (bus 'gw_x', rtu /dev/");
+	memset(text + k, 'p', sizeof(text) - 1 - (size_t)k);
+	memcpy(text + sizeof(text) - 1 - strlen(": the cause"), ": the cause",
+	       strlen(": the cause") + 1);
+	ck_assert_uint_eq(strlen(text), HC_ERROR_MSG_MAX - 1);
+	sim_init(&s, &cfg);
+	drive_to(&s, HC_CS_READING);
+	for (k = 0; k <= cfg.read_retries; k++) {
+		ck_assert(s.sample);
+		s.sample = 0;
+		ev.u.reading.id = s.sample_id;
+		ev.u.reading.ok = 0;
+		snprintf(ev.msg, sizeof(ev.msg), "%s", text);
+		feed(&s, &ev);
+	}
+	ck_assert_int_eq(status(&s).fault, HC_FAULT_READ);
+	snprintf(want, sizeof(want), "axis x pair 1 reading 1 rejected: %s", text);
+	ck_assert_str_eq(status(&s).msg, want);
+	ck_assert_int_eq(state(&s), HC_CS_ABORTING);
+	answer_probe(&s, 0);
+	ck_assert_int_eq(state(&s), HC_CS_IDLE);
+	snprintf(want, sizeof(want),
+		 "axis x pair 1 reading 1 rejected: %s; probe retraction failed", text);
+	ck_assert_str_eq(status(&s).msg, want);
+	/* as the daemon passes it on: whole */
+	hc_cycle_event_text(&ev, text);
+	ck_assert_str_eq(ev.msg, text);
+	hc_cycle_event_text(&ev, NULL);
+	ck_assert_str_eq(ev.msg, "");
+	hc_cycle_destroy(s.c);
+}
+END_TEST
+
+/* A robot controller's text has no bound: a longer one than an event carries is cut, and says
+ * so; the fault still names the move, and the controller's first words (what it refused) stay. */
+START_TEST(controller_text_cut_marked)
+{
+	struct hc_cycle_cfg cfg = base_cfg();
+	struct hc_cycle_event ev = {.type = HC_EV_MOVE_STATUS};
+	char text[4000], want[64];
+	const char *msg;
+	struct sim s;
+	uint32_t seq;
+	size_t n;
+
+	memset(text, 'c', sizeof(text) - 1);
+	text[sizeof(text) - 1] = '\0';
+	memcpy(text, "joint 2 limit:", strlen("joint 2 limit:"));
+	sim_init(&s, &cfg);
+	start(&s, 0, 0, -1, 1);
+	answer_plan(&s);
+	ck_assert_int_eq(state(&s), HC_CS_MOVING);
+	seq = s.last_move.u.move.seq;
+	ev.u.move.seq = seq;
+	ev.u.move.status = HC_MOVE_FAILED;
+	hc_cycle_event_text(&ev, text);
+	n = strlen(ev.msg);
+	ck_assert_uint_eq(n, HC_CYCLE_TEXT_MAX - 1);
+	ck_assert_str_eq(ev.msg + n - 3, "...");
+	feed(&s, &ev);
+	ck_assert_int_eq(status(&s).fault, HC_FAULT_MOVE_FAILED);
+	msg = status(&s).msg;
+	snprintf(want, sizeof(want), "move %u failed: joint 2 limit:ccc", seq);
+	ck_assert_msg(!strncmp(msg, want, strlen(want)), "%s", msg);
+	ck_assert_str_eq(msg + strlen(msg) - 4, "c...");
+	hc_cycle_destroy(s.c);
+}
+END_TEST
+
 /* After a start-up nobody knows whether a probe is out (headcald may have been killed with
  * one extended): the first start retracts every configured probe before anything moves, x
  * then y; a failure is a probe fault, and the next start tries again. */
@@ -1815,6 +1896,8 @@ int main(void)
 	tcase_add_test(tc, joint_limits_edges);
 	tcase_add_test(tc, failed_retraction_moves_nothing);
 	tcase_add_test(tc, read_retries_and_rejection);
+	tcase_add_test(tc, longest_fault_texts_kept);
+	tcase_add_test(tc, controller_text_cut_marked);
 	tcase_add_test(tc, probes_unknown_at_startup);
 	tcase_add_test(tc, non_finite_reading);
 	tcase_add_test(tc, moved_during_read);

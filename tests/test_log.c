@@ -8,6 +8,7 @@
 #include <string.h>
 #include <unistd.h>
 
+#include "hc_cycle.h"
 #include "hc_log.h"
 
 /* stderr into a temporary file between capture_begin() and capture_end(), which returns what
@@ -74,6 +75,29 @@ START_TEST(network_text_stays_in_its_line)
 }
 END_TEST
 
+/* The longest fault line headcald writes: "calibration stopped (FAULT): " and a cycle's status
+ * message at its longest (HC_CYCLE_MSG_MAX - 1 characters): whole, its end included. */
+START_TEST(longest_fault_line_whole)
+{
+	char msg[HC_CYCLE_MSG_MAX], want[2 * HC_CYCLE_MSG_MAX], *out;
+	int f, longest = 0;
+
+	for (f = 0; f < HC_FAULT_COUNT; f++)
+		if ((int)strlen(hc_fault_name((enum hc_fault)f)) > longest)
+			longest = (int)strlen(hc_fault_name((enum hc_fault)f));
+	memset(msg, 'm', sizeof(msg) - 1);
+	memcpy(msg + sizeof(msg) - 1 - strlen("; the end"), "; the end", strlen("; the end") + 1);
+	hc_log_set_prefix(1);
+	hc_log_set_level(HC_LOG_DEBUG);
+	capture_begin();
+	hc_log(HC_LOG_ERR, "calibration stopped (%*s): %s", longest, "f", msg);
+	out = capture_end();
+	snprintf(want, sizeof(want), "<3>calibration stopped (%*s): %s\n", longest, "f", msg);
+	ck_assert_str_eq(out, want);
+	free(out);
+}
+END_TEST
+
 START_TEST(level_and_rate_limit)
 {
 	struct hc_ratelimit rl = {.interval_ns = 60000000000LL, .burst = 2};
@@ -107,6 +131,7 @@ int main(void)
 
 	tcase_add_test(tc, network_text_stays_in_its_line);
 	tcase_add_test(tc, level_and_rate_limit);
+	tcase_add_test(tc, longest_fault_line_whole);
 	suite_add_tcase(s, tc);
 	return harness_run_suite(s);
 }

@@ -97,7 +97,7 @@ static void publish_status(struct hcd *d, int64_t request_id, const char *messag
 static void notify_status(struct hcd *d)
 {
 	struct hc_cycle_status st;
-	char line[320];
+	char line[HC_CYCLE_MSG_MAX + 8];
 
 	hc_cycle_get_status(d->cycle, &st);
 	if (st.state == HC_CS_IDLE)
@@ -155,7 +155,7 @@ static void move_failed(struct hcd *d, uint32_t cycle_seq, const char *why)
 	hc_log(HC_LOG_ERR, "move %u not sent: %s", cycle_seq, why);
 	ev.u.move.seq = cycle_seq;
 	ev.u.move.status = HC_MOVE_FAILED;
-	snprintf(ev.msg, sizeof(ev.msg), "%.150s", why);
+	hc_cycle_event_text(&ev, why);
 	queue_event(d, &ev);
 }
 
@@ -395,8 +395,8 @@ static void do_store(struct hcd *d)
 		       hc_store_dir(d->store));
 		hcd_history_stored(d);
 	} else {
-		snprintf(ev.msg, sizeof(ev.msg), "%.180s", err.msg);
-		hc_log(HC_LOG_ERR, "%.180s", err.msg);
+		hc_cycle_event_text(&ev, err.msg);
+		hc_log(HC_LOG_ERR, "%s", err.msg);
 	}
 	queue_event(d, &ev);
 }
@@ -489,7 +489,7 @@ static void execute(struct hcd *d, const struct hc_cycle_actions *out)
 			ev.type = HC_EV_COMPUTED;
 			ev.u.done.ok = hcd_compute(d, &err) == 0;
 			if (!ev.u.done.ok)
-				snprintf(ev.msg, sizeof(ev.msg), "%.180s", err.msg);
+				hc_cycle_event_text(&ev, err.msg);
 			queue_event(d, &ev);
 			break;
 		case HC_ACT_PUBLISH_RESULT:
@@ -682,8 +682,8 @@ static void on_move_status(const lcm_recv_buf_t *rbuf, const char *channel,
 			   : m->status == HEADCAL_MOVE_STATUS_T_DONE   ? HC_MOVE_DONE
 								       : HC_MOVE_FAILED;
 	if (ev.u.move.status == HC_MOVE_DONE || ev.u.move.status == HC_MOVE_FAILED)
-		d->move_wire = 0; /* answered: a repeat of it is old from now on */
-	snprintf(ev.msg, sizeof(ev.msg), "%.150s", m->message ? m->message : "");
+		d->move_wire = 0;	      /* answered: a repeat of it is old from now on */
+	hc_cycle_event_text(&ev, m->message); /* the controller's words */
 	hcd_feed(d, &ev);
 }
 
@@ -829,7 +829,7 @@ static void on_modbus(struct hcd *d)
 			hc_lcmpub_publish(d->pub, d->ch_sensors, &hc_lcmpub_sensor_reading, &m);
 		}
 		if (res.status < 0) {
-			snprintf(ev.msg, sizeof(ev.msg), "%.150s", res.msg);
+			hc_cycle_event_text(&ev, res.msg);
 			hc_log_limited(&d->rl_enc, HC_LOG_WARNING, "%s", res.msg);
 		}
 		hcd_feed(d, &ev);

@@ -143,7 +143,7 @@ struct hcd {
 	struct hc_eval_result eval;
 	struct json_object *result;
 	char result_id[HC_STORE_ID_MAX];
-	char last_status_line[320];
+	char last_status_line[HC_CYCLE_MSG_MAX + 8]; /* the STATUS= line last sent */
 	/* where the time of the cycle goes (s per state), for the result and the benchmark */
 	double state_s[HC_CS_COUNT];
 	int64_t state_since;

@@ -65,8 +65,7 @@ void hcd_plan(struct hcd *d, unsigned axes, struct hc_cycle_event *ev)
 		rc = hc_plan_axis(r, &d->cfg.planner, (enum hc_axis)a, p, &err);
 		if (rc < 0) {
 			ev->u.planned.ok = 0;
-			snprintf(ev->msg, sizeof(ev->msg), "axis %s: %.180s", hc_axis_name(a),
-				 err.msg);
+			snprintf(ev->msg, sizeof(ev->msg), "axis %s: %s", hc_axis_name(a), err.msg);
 			return;
 		}
 		d->have_plan[a] = 1;

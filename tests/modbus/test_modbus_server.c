@@ -10,6 +10,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include <modbus/modbus.h>
 
@@ -282,6 +283,72 @@ START_TEST(delay_beyond_timeout_is_retried)
 		      "%s", r.msg);
 	hc_modbus_destroy(m);
 	hc_sensor_server_destroy(srv);
+}
+END_TEST
+
+/* The longest fault text the client makes: the sensor's and the bus's names, the serial port's
+ * path (the longest a config line takes) and the numbers at the longest the config allows, and
+ * the longest cause (a reading outside the stroke, of a float32 scaled to 1e44 m). All of it
+ * stays in the result: what failed and where. */
+START_TEST(longest_fault_text_keeps_what_and_where)
+{
+	char sensor[HC_SENSOR_NAME_MAX], bus[HC_SENSOR_NAME_MAX], dir[32], device[256];
+	char text[2048], want[1024];
+	const char *tail = " mm (raw 3e+38) is outside the stroke -10000.000000..0.000000 mm";
+	struct ptypair pp;
+	struct hc_sensors_cfg cfg;
+	struct hc_sensor_server *srv;
+	struct hc_modbus_result r;
+	struct hc_error err;
+	struct hc_modbus *m;
+	size_t n, line;
+
+	memset(sensor, 'S', sizeof(sensor) - 1);
+	sensor[sizeof(sensor) - 1] = '\0';
+	memset(bus, 'B', sizeof(bus) - 1);
+	bus[sizeof(bus) - 1] = '\0';
+	ck_assert_int_eq(ptypair_start(&pp), 0);
+	/* the client's port: a link to the pty with the longest path "device=PATH" fits in a
+	 * config line (inih's INI_MAX_LINE, newline included) */
+	snprintf(dir, sizeof(dir), "/tmp/hc-long-XXXXXX");
+	ck_assert_ptr_nonnull(mkdtemp(dir));
+	line = 200 - 1 - strlen("device=") - 1;
+	n = (size_t)snprintf(device, sizeof(device), "%s/", dir);
+	memset(device + n, 'd', line - n);
+	device[line] = '\0';
+	ck_assert_int_eq(symlink(pp.b, device), 0);
+	snprintf(text, sizeof(text),
+		 "[modbus %s]\ntype = rtu\ndevice=%s\nbaud = 4000000\nparity = even\n"
+		 "stop_bits = 2\nretries = 0\n"
+		 "[sensor %s]\nbus = %s\nunit_id = 247\nregister = input\naddress = 65534\n"
+		 "type = float32\nscale = 1e6\noffset_m = -100\naxis = x\nstroke_m = 10\n"
+		 "stroke_min_m = -10\n",
+		 bus, device, sensor, bus);
+	ck_assert_msg(cfg_from_text(text, &cfg, &err) == 0, "%s", err.msg);
+	ck_assert_str_eq(cfg.bus[0].device, device);
+	snprintf(cfg.bus[0].device, sizeof(cfg.bus[0].device), "%s", pp.a);
+	srv = serve(&cfg, 0);
+	snprintf(cfg.bus[0].device, sizeof(cfg.bus[0].device), "%s", device);
+	hc_error_clear(&err);
+	m = hc_modbus_create(&cfg, &err);
+	ck_assert_msg(m != NULL, "%s", err.msg);
+	atomic_store(&position, 3e44); /* raw 3e38, below float32's largest */
+	ck_assert_int_eq(mb_run(m, 0, HC_MODBUS_SAMPLE, 0, &r), 0);
+	ck_assert_int_eq(r.fault, HC_SENSOR_E_STROKE);
+	n = strlen(r.msg);
+	ck_assert_msg(n < sizeof(r.msg) - 1, "%zu characters, cut: %s", n, r.msg);
+	snprintf(want, sizeof(want),
+		 "sensor '%s' (bus '%s', rtu %s 4000000 8E2, unit 247): read input registers "
+		 "65534-65535: reading ",
+		 sensor, bus, device);
+	ck_assert_msg(strncmp(r.msg, want, strlen(want)) == 0, "%s\nwant %s", r.msg, want);
+	ck_assert_msg(n > strlen(tail) && !strcmp(r.msg + n - strlen(tail), tail), "%s", r.msg);
+	fprintf(stderr, "the longest sensor fault text: %zu characters\n", n);
+	hc_modbus_destroy(m);
+	hc_sensor_server_destroy(srv);
+	ptypair_stop(&pp);
+	unlink(device);
+	rmdir(dir);
 }
 END_TEST
 
@@ -703,7 +770,7 @@ END_TEST
 int main(void)
 {
 	Suite *s = suite_create("modbus_server");
-	TCase *tc = tcase_create("server");
+	TCase *tc = tcase_create("server"), *texts = tcase_create("texts");
 
 	tcase_set_timeout(tc, 60);
 	tcase_add_test(tc, every_type_and_order_round_trips);
@@ -721,5 +788,7 @@ int main(void)
 	tcase_add_test(tc, rtu_on_pty);
 	tcase_add_test(tc, fault_strings);
 	suite_add_tcase(s, tc);
+	tcase_add_test(texts, longest_fault_text_keeps_what_and_where);
+	suite_add_tcase(s, texts);
 	return harness_run_suite(s);
 }
