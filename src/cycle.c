@@ -274,15 +274,18 @@ _Static_assert(HC_ERROR_MSG_MAX <= HC_CYCLE_TEXT_MAX, "a module's message fits a
 void hc_cycle_event_text(struct hc_cycle_event *ev, const char *text)
 {
 	static const char cut[] = "...";
-	size_t n = text ? strlen(text) : 0;
+	size_t n = text ? strlen(text) : 0, i;
 
 	if (n < sizeof(ev->msg)) {
 		memcpy(ev->msg, text ? text : "", n + 1);
-		return;
+	} else {
+		n = sizeof(ev->msg) - sizeof(cut);
+		memcpy(ev->msg, text, n);
+		memcpy(ev->msg + n, cut, sizeof(cut));
 	}
-	n = sizeof(ev->msg) - sizeof(cut);
-	memcpy(ev->msg, text, n);
-	memcpy(ev->msg + n, cut, sizeof(cut));
+	for (i = 0; ev->msg[i]; i++)
+		if ((unsigned char)ev->msg[i] < 0x20 || ev->msg[i] == 0x7f)
+			ev->msg[i] = '?';
 }
 
 static void setmsg(struct hc_cycle *c, const char *fmt, ...) __attribute__((format(printf, 2, 3)));

@@ -1246,6 +1246,8 @@ START_TEST(longest_fault_texts_kept)
 	ck_assert_str_eq(ev.msg, text);
 	hc_cycle_event_text(&ev, NULL);
 	ck_assert_str_eq(ev.msg, "");
+	hc_cycle_event_text(&ev, "a\nb\x1b[2J\x7f");
+	ck_assert_str_eq(ev.msg, "a?b?[2J?");
 	hc_cycle_destroy(s.c);
 }
 END_TEST

@@ -39,6 +39,12 @@ static void conn_close(struct hcd_conn *c)
 	c->fd = -1;
 }
 
+/* The end of a calibration is one line: the status message JSON-escaped (at most two characters
+ * for one: '/' and '"' are escaped, control characters never reach it, hc_cycle_event_text)
+ * beside a few short fields. A line too long would be dropped, and the client left waiting. */
+_Static_assert(2 * HC_CYCLE_MSG_MAX + 512 <= HC_CONTROL_LINE_MAX,
+	       "a status with the longest message fits one control line");
+
 /* One line to the client; a full socket drops it (the next status says as much). */
 static int conn_send(struct hcd_conn *c, struct json_object *o)
 {
