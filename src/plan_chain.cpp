@@ -1525,6 +1525,7 @@ int plan_chain(const struct hc_robot *rin, const struct hc_planner_cfg *cfg, enu
 	for (const auto &t : tied)
 		if (out->n_equivalent < HC_PLAN_MAX_EQUIV)
 			out->equivalent[out->n_equivalent++] = t.st;
+	out->n_equivalent_found = (int)tied.size();
 	out->optimum = out->equivalent[0];
 
 	set_mode(P, MAXIMISE);

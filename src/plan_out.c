@@ -45,6 +45,14 @@ struct json_object *hc_station_json(const struct hc_robot *r, const struct hc_st
 	return o;
 }
 
+/* tying stations found beyond those listed */
+static int omitted(const struct hc_axis_plan *p)
+{
+	return p->reachable && p->n_equivalent_found > p->n_equivalent
+		   ? p->n_equivalent_found - p->n_equivalent
+		   : 0;
+}
+
 struct json_object *hc_axis_plan_json(const struct hc_robot *r, const struct hc_axis_plan *p)
 {
 	struct json_object *o = json_object_new_object();
@@ -60,6 +68,12 @@ struct json_object *hc_axis_plan_json(const struct hc_robot *r, const struct hc_
 		for (i = 0; i < p->n_equivalent; i++)
 			json_object_array_add(eq, hc_station_json(r, &p->equivalent[i]));
 		json_object_object_add(o, "equivalent", eq);
+		/* more ties than a plan lists: how many, and how many were left out */
+		json_object_object_add(o, "equivalent_found",
+				       json_object_new_int(p->n_equivalent_found > p->n_equivalent
+							       ? p->n_equivalent_found
+							       : p->n_equivalent));
+		json_object_object_add(o, "equivalent_omitted", json_object_new_int(omitted(p)));
 		json_object_object_add(o, "worst", hc_station_json(r, &p->worst));
 		json_object_object_add(o, "singular_optimum",
 				       json_object_new_boolean(p->optimum.singular));
@@ -122,6 +136,11 @@ void hc_axis_plan_print(FILE *out, const struct hc_robot *r, const struct hc_pla
 				continue;
 			print_station(out, r, "equivalent", e);
 		}
+		if (omitted(p) > 0)
+			fprintf(
+			    out,
+			    "  %d equivalent stations found, the first %d listed: %d not listed\n",
+			    p->n_equivalent_found, p->n_equivalent, omitted(p));
 		print_station(out, r, "worst", &p->worst);
 		if (p->optimum.error > 0)
 			fprintf(out,

@@ -525,6 +525,20 @@ bool same_pose(const struct hc_station &a, const struct hc_station &b, double le
 	       std::fabs(std::remainder(a.q[HC_Q3] - b.q[HC_Q3], 2.0 * M_PI)) <= 1e-9;
 }
 
+// Whether a tie (error <= limit) met before scans[*bs].st[i], in the order the equivalent
+// stations are taken (branches in order, each from its last point), has the pose of st: an
+// unlisted tie is counted once.
+bool tie_seen_before(const branch_scan *scans, const branch_scan *bs, int i, double limit,
+		     const struct hc_station &st, double len)
+{
+	for (const branch_scan *b = scans; b <= bs; b++)
+		for (int k = b->n - 1; k >= (b == bs ? i + 1 : 0); k--)
+			if (b->point_ok[k] && b->st[k].error <= limit &&
+			    same_pose(b->st[k], st, len))
+				return true;
+	return false;
+}
+
 int setup(const struct hc_robot *r, const struct hc_planner_cfg *cfg, enum hc_axis axis, ctx *c,
 	  const char *who, struct hc_error *err)
 {
@@ -672,8 +686,14 @@ extern "C" int hc_plan_scara(const struct hc_robot *r, const struct hc_planner_c
 			bool dup = false;
 			for (int e = 0; e < out->n_equivalent; e++)
 				dup = dup || same_pose(out->equivalent[e], st, 1e-12 * c.rmax);
-			if (dup || out->n_equivalent >= HC_PLAN_MAX_EQUIV)
+			if (!dup && out->n_equivalent >= HC_PLAN_MAX_EQUIV)
+				dup = tie_seen_before(scans, &bs, i, emin + tie_min, st,
+						      1e-12 * c.rmax);
+			if (dup)
 				continue;
+			out->n_equivalent_found++;
+			if (out->n_equivalent >= HC_PLAN_MAX_EQUIV)
+				continue; // counted, not listed
 			struct hc_station *eq = &out->equivalent[out->n_equivalent++];
 			*eq = st;
 			source_text(c, bs.c[i].src, eq->decided_by, sizeof(eq->decided_by));

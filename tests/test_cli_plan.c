@@ -12,6 +12,7 @@
 #include "harness.h"
 #include "hc_cli.h"
 #include <headcal/hc_config.h>
+#include <headcal/hc_plan.h>
 #include <headcal/hc_plan_out.h>
 
 static const char *example = "[robot]\nname = scara1\nkinematics = scara\nl2_m = 0.30\n"
@@ -174,6 +175,76 @@ START_TEST(arm_output_names_the_measuring_point)
 	ck_assert(root && json_object_object_get_ex(root, "head_height_m", &v));
 	ck_assert_double_eq_tol(json_object_get_double(v), 0.080, 1e-15);
 	json_object_put(root);
+	free(out);
+	free(err);
+}
+END_TEST
+
+/* More equivalent stations than a plan lists (HC_PLAN_MAX_EQUIV): examples/arm6.conf with no
+ * joint error, so that every admissible station ties at zero. The plan lists the first ones and
+ * says, in the JSON and in the text, how many it found and left out. */
+START_TEST(equivalents_beyond_the_list_said)
+{
+	char src[512], path[128], *text, *p, *out, *err;
+	struct json_object *root, *axes, *x, *v;
+	int rc, listed, found, omitted;
+	FILE *f;
+	long len;
+
+	snprintf(src, sizeof(src), "%s/examples/arm6.conf", HEADCAL_SOURCE_DIR);
+	f = fopen(src, "r");
+	ck_assert_ptr_nonnull(f);
+	fseek(f, 0, SEEK_END);
+	len = ftell(f);
+	rewind(f);
+	text = calloc(1, (size_t)len + 1);
+	ck_assert_int_eq(fread(text, 1, (size_t)len, f), (size_t)len);
+	fclose(f);
+	for (p = strstr(text, "error_deg = "); p; p = strstr(p, "error_deg = ")) {
+		p += strlen("error_deg = ");
+		for (*p++ = '0'; *p && *p != ' ' && *p != '\n'; p++)
+			*p = ' ';
+	}
+	snprintf(path, sizeof(path), "%s/arm6-exact.conf", dir);
+	write_file(path, text);
+	free(text);
+
+	rc = harness_capture(dir, hc_cli_plan, &out, &err, 6, "plan", "--config", path, "--axis",
+			     "x", "--json");
+	ck_assert_msg(rc == 0, "exit %d: %s", rc, err);
+	root = json_tokener_parse(out);
+	ck_assert(root && json_object_object_get_ex(root, "axes", &axes));
+	x = json_object_array_get_idx(axes, 0);
+	ck_assert(json_object_object_get_ex(x, "equivalent", &v));
+	listed = (int)json_object_array_length(v);
+	ck_assert_int_eq(listed, HC_PLAN_MAX_EQUIV);
+	ck_assert_msg(json_object_object_get_ex(x, "equivalent_found", &v), "no equivalent_found");
+	found = json_object_get_int(v);
+	ck_assert_msg(json_object_object_get_ex(x, "equivalent_omitted", &v),
+		      "no equivalent_omitted");
+	omitted = json_object_get_int(v);
+	ck_assert_int_gt(omitted, 0);
+	ck_assert_int_eq(found, listed + omitted);
+	json_object_put(root);
+	free(out);
+	free(err);
+
+	rc = harness_capture(dir, hc_cli_plan, &out, &err, 5, "plan", "--config", path, "--axis",
+			     "x");
+	ck_assert_msg(rc == 0, "exit %d: %s", rc, err);
+	snprintf(src, sizeof(src),
+		 "%d equivalent stations found, the first %d listed: %d not listed", found,
+		 HC_PLAN_MAX_EQUIV, omitted);
+	ck_assert_msg(strstr(out, src), "no '%s' in the text output", src);
+	free(out);
+	free(err);
+
+	/* a plan that lists every one says nothing of it */
+	snprintf(src, sizeof(src), "%s/examples/arm6.conf", HEADCAL_SOURCE_DIR);
+	rc = harness_capture(dir, hc_cli_plan, &out, &err, 5, "plan", "--config", src, "--axis",
+			     "x");
+	ck_assert_msg(rc == 0, "exit %d: %s", rc, err);
+	ck_assert_msg(!strstr(out, "not listed"), "examples/arm6.conf: a station not listed");
 	free(out);
 	free(err);
 }
@@ -391,6 +462,7 @@ int main(void)
 	tcase_add_test(tc, worked_example_json);
 	tcase_add_test(tc, human_output);
 	tcase_add_test(tc, arm_output_names_the_measuring_point);
+	tcase_add_test(tc, equivalents_beyond_the_list_said);
 	tcase_add_test(tc, unreachable_exits_3);
 	tcase_add_test(tc, usage_and_config_errors_exit_2);
 	tcase_add_test(tc, plots);

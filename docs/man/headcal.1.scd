@@ -25,7 +25,9 @@ describes each.
 	the measuring point: the end-link axis's point level with the head (*[tool]* z_m from
 	the flange; JSON head_height_m), whose error the half-sum of a pair carries. Prints a
 	report, or JSON with *--json*; *--plot* draws the error along each axis (.png or .svg).
-	Exit status 3 when an axis has no reachable station.
+	Stations that tie with the optimum are listed, at most 16 per axis; when more tie, the
+	report says how many were found and not listed (JSON equivalent_found and
+	equivalent_omitted). Exit status 3 when an axis has no reachable station.
 
 *map* *--config* _FILE_ *--plot* _FILE_ [*--grid* _N_]
 	Draw the axis error over the reachable workspace (.png or .svg). For a DH chain

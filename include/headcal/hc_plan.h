@@ -32,6 +32,9 @@ struct hc_axis_plan {
 	struct hc_station optimum;     /* the least error; one of equivalent[] */
 	int n_equivalent;	       /* every optimum tying with it (mirror elbow, half axes) */
 	struct hc_station equivalent[HC_PLAN_MAX_EQUIV];
+	/* the tying stations found: n_equivalent, or more when they did not all fit in
+	 * equivalent[] (the first HC_PLAN_MAX_EQUIV in the order of preference are listed) */
+	int n_equivalent_found;
 	struct hc_station worst; /* the largest error on the admissible set */
 	/* SCARA analytic points (docs/method.md), as distances |s| along the axis. */
 	int has_analytic;

@@ -16,7 +16,8 @@ struct json_object;
 /* One station as {"s_m", "elbow", "q": {name: deg|m}, "error_m", ...}. */
 struct json_object *hc_station_json(const struct hc_robot *r, const struct hc_station *st);
 /* One axis plan as in `headcal plan --json` ("axis", "reachable", "optimum", "equivalent",
- * "worst", "analytic", or "reason" when unreachable). */
+ * "equivalent_found", "equivalent_omitted", "worst", "analytic", or "reason" when
+ * unreachable). */
 struct json_object *hc_axis_plan_json(const struct hc_robot *r, const struct hc_axis_plan *p);
 
 /* The human report of one axis plan. */
