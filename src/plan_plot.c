@@ -99,6 +99,93 @@ static void point_label(double x, double y, double xmin, double xmax, double yma
 	plptex(x, y + dy, 1, 0, just, text);
 }
 
+/* A legend's entries: lines (a branch, what is inadmissible) or symbols (the points). */
+#define LEGEND_MAX (MAX_CURVES + 4)
+struct legend {
+	int n;
+	PLINT opt[LEGEND_MAX], tcol[LEGEND_MAX], lcol[LEGEND_MAX], lsty[LEGEND_MAX];
+	PLINT scol[LEGEND_MAX], snum[LEGEND_MAX];
+	PLFLT lw[LEGEND_MAX], ssc[LEGEND_MAX];
+	const char *text[LEGEND_MAX], *sym[LEGEND_MAX];
+};
+
+static void legend_line(struct legend *l, const char *text, int col, int style, double width)
+{
+	int i = l->n++;
+
+	l->opt[i] = PL_LEGEND_LINE, l->text[i] = text, l->tcol[i] = 1;
+	l->lcol[i] = col, l->lsty[i] = style, l->lw[i] = width;
+	l->scol[i] = 1, l->snum[i] = 0, l->sym[i] = "", l->ssc[i] = 1;
+}
+
+static void legend_symbol(struct legend *l, const char *text, int col, const char *sym)
+{
+	int i = l->n++;
+
+	l->opt[i] = PL_LEGEND_SYMBOL, l->text[i] = text, l->tcol[i] = 1;
+	l->lcol[i] = 1, l->lsty[i] = 1, l->lw[i] = 1;
+	l->scol[i] = col, l->snum[i] = 1, l->sym[i] = sym, l->ssc[i] = 1.4;
+}
+
+#define LEGEND_ROWS 4	 /* what the band between the title and the box holds */
+#define LEGEND_GAP  0.03 /* between the two legends, a fraction of the box's width */
+#define LEGEND_LIFT 0.07 /* from the box's top to the legends' lowest row */
+
+/* Draw l with its top-left (side < 0) or top-right (side > 0) corner at the box's edge, top at
+ * LEGEND_LIFT + top above the box; ink 0 draws it in the background colour, on a subpage
+ * where nothing is drawn yet: only its size (*w, *h, fractions of the box) is wanted. */
+static void legend_draw(const struct legend *l, int side, int ncol, double scale, double top,
+			int ink, PLFLT *w, PLFLT *h)
+{
+	PLINT tcol[LEGEND_MAX], lcol[LEGEND_MAX], scol[LEGEND_MAX];
+	int i;
+
+	for (i = 0; i < l->n; i++) {
+		tcol[i] = ink ? l->tcol[i] : 0;
+		lcol[i] = ink ? l->lcol[i] : 0;
+		scol[i] = ink ? l->scol[i] : 0;
+	}
+	plcol0(ink ? 1 : 0);
+	pllegend(w, h, PL_LEGEND_NONE,
+		 PL_POSITION_TOP | PL_POSITION_INSIDE | PL_POSITION_VIEWPORT |
+		     (side < 0 ? PL_POSITION_LEFT : PL_POSITION_RIGHT),
+		 0.0, -(LEGEND_LIFT + top), 0.06, 0, 0, 1, (l->n + ncol - 1) / ncol, ncol, l->n,
+		 l->opt, 0.6, scale, 1.9, 0.0, tcol, l->text, NULL, NULL, NULL, NULL, lcol, l->lsty,
+		 l->lw, scol, l->ssc, l->snum, l->sym);
+	plcol0(1);
+}
+
+/* The legend above the box: the lines at its left edge, the points at its right, both inside
+ * the box's width so that no text runs off the figure (an arm's three branches once pushed
+ * "outside limits or margins" past the right edge). Measured first (PLplot gives a legend's
+ * size only by drawing it, here in the background colour): one column of lines, or two,
+ * then smaller text, until both fit side by side in LEGEND_ROWS rows. Call it before anything
+ * else is drawn on the subpage. */
+static void legends_above(const struct legend *lines, const struct legend *points)
+{
+	PLFLT wl = 0, hl = 0, wp = 0, hp = 0;
+	double scale;
+	int ncol = 1;
+
+	for (scale = 0.85; scale > 0.5; scale -= 0.05) {
+		for (ncol = 1; ncol <= 2; ncol++) {
+			if ((lines->n + ncol - 1) / ncol > LEGEND_ROWS)
+				continue;
+			legend_draw(lines, -1, ncol, scale, 0, 0, &wl, &hl);
+			legend_draw(points, 1, 1, scale, 0, 0, &wp, &hp);
+			if (wl + wp + LEGEND_GAP <= 1.0)
+				goto fits;
+		}
+	}
+	scale += 0.05; /* nothing fitted: the smallest text tried, two columns */
+	ncol = 2;
+fits : {
+	double top = hl > hp ? hl : hp;
+	legend_draw(lines, -1, ncol, scale, top, 1, &wl, &hl);
+	legend_draw(points, 1, 1, scale, top, 1, &wp, &hp);
+}
+}
+
 /* Do two curves coincide (within 0.5% of the scale) over a stretch both are admissible on? */
 static int coincide(const struct curve *a, const struct curve *b, double emax)
 {
@@ -136,6 +223,28 @@ static void plot_curves(const struct hc_robot *r, const struct hc_planner_cfg *c
 	plschr(0, 0.72);
 	plvpor(0.15, 0.96, 0.13, 0.68); /* the top third: title and legend, off the curves */
 	plwind(smin, smax, 0, ymax);
+	/* the legend, above the box */
+	{
+		struct legend lines = {0}, points = {0};
+		static char sametext[96];
+
+		if (same && nc > 1)
+			snprintf(sametext, sizeof(sametext), "%s dashed on %s: they coincide there",
+				 names[1], names[0]);
+		for (b = 0; b < nc; b++)
+			legend_line(&lines, names[b], colour[b], b > 0 ? 2 : 1, b == 0 ? 5.0 : 2.5);
+		legend_line(&lines, "outside limits or margins", 6, 1, 1.0);
+		legend_symbol(&points, "optimum", 4, "#(850)");
+		legend_symbol(&points, "worst admissible", 5, "#(850)");
+		if (p->has_analytic)
+			legend_symbol(&points, "analytic zeros", 7, "#(227)");
+		legends_above(&lines, &points);
+		if (same && nc > 1) {
+			/* say so where the eye looks for the missing branch */
+			plcol0(3);
+			plmtex("t", 0.7, 0.5, 0.5, sametext);
+		}
+	}
 	plcol0(1);
 	plbox("bcnst", 0, 0, "bcnstv", 0, 0);
 	snprintf(title, sizeof(title), "%s: error along %s0 (%s metric)", r->name,
@@ -175,54 +284,6 @@ static void plot_curves(const struct hc_robot *r, const struct hc_planner_cfg *c
 		snprintf(label, sizeof(label), "worst %.5f m: %.2f #gmm", p->worst.s, y);
 		point_label(x, y, smin, smax, ymax, 0, label);
 		plssym(0, 1.0);
-	}
-
-	/* the legend, above the box */
-	{
-		PLINT opt[MAX_CURVES + 4], tcol[MAX_CURVES + 4], lcol[MAX_CURVES + 4];
-		PLINT lsty[MAX_CURVES + 4], scol[MAX_CURVES + 4], snum[MAX_CURVES + 4];
-		PLFLT lw[MAX_CURVES + 4], ssc[MAX_CURVES + 4], lgw, lgh;
-		const char *text[MAX_CURVES + 4], *sym[MAX_CURVES + 4];
-		static char sametext[96];
-		int n = 0;
-
-		if (same && nc > 1)
-			snprintf(sametext, sizeof(sametext), "%s dashed on %s: they coincide there",
-				 names[1], names[0]);
-		for (b = 0; b < nc; b++, n++) {
-			opt[n] = PL_LEGEND_LINE;
-			text[n] = names[b];
-			lcol[n] = colour[b];
-			lsty[n] = b > 0 ? 2 : 1;
-			lw[n] = b == 0 ? 5.0 : 2.5;
-		}
-		opt[n] = PL_LEGEND_LINE, text[n] = "outside limits or margins", lcol[n] = 6;
-		lsty[n] = 1, lw[n] = 1.0, n++;
-		opt[n] = PL_LEGEND_SYMBOL, text[n] = "optimum", scol[n] = 4, snum[n] = 1;
-		sym[n] = "#(850)", ssc[n] = 1.4, n++;
-		opt[n] = PL_LEGEND_SYMBOL, text[n] = "worst admissible", scol[n] = 5, snum[n] = 1;
-		sym[n] = "#(850)", ssc[n] = 1.4, n++;
-		if (p->has_analytic) {
-			opt[n] = PL_LEGEND_SYMBOL, text[n] = "analytic zeros", scol[n] = 7;
-			snum[n] = 1, sym[n] = "#(227)", ssc[n] = 1.4, n++;
-		}
-		for (i = 0; i < n; i++) {
-			tcol[i] = 1;
-			if (opt[i] == PL_LEGEND_LINE)
-				scol[i] = 1, snum[i] = 0, sym[i] = "", ssc[i] = 1;
-			else
-				lcol[i] = 1, lsty[i] = 1, lw[i] = 1;
-		}
-		plcol0(1);
-		/* one column: the branches and what is inadmissible; another: the points */
-		pllegend(&lgw, &lgh, PL_LEGEND_NONE, PL_POSITION_TOP | PL_POSITION_OUTSIDE, 0.0,
-			 0.07, 0.06, 0, 0, 1, (n + 1) / 2, 2, n, opt, 0.6, 0.85, 1.9, 0.0, tcol,
-			 text, NULL, NULL, NULL, NULL, lcol, lsty, lw, scol, ssc, snum, sym);
-		if (same && nc > 1) {
-			/* say so where the eye looks for the missing branch */
-			plcol0(3);
-			plmtex("t", 0.7, 0.5, 0.5, sametext);
-		}
 	}
 }
 
@@ -688,7 +749,8 @@ static void map_colorbar(double zmax, double y0, double y1)
 	plimagefr((PLFLT_MATRIX)g, 2, 256, 0, 1, 0, zmax, 0, zmax, 0, zmax, NULL, NULL);
 	plcol0(1);
 	plbox("bc", 0, 0, "bcmstv", 0, 0);
-	plmtex("b", 2.0, 0.5, 0.5, "#gmm");
+	/* the unit above the bar: below it, it ran into the map's last x tick label */
+	plmtex("t", 1.0, 0.5, 0.5, "#gmm");
 	plFree2dGrid(g, 2, 256);
 }
 
@@ -718,8 +780,9 @@ static void chain_profile(const struct chain_map *m, const struct hc_robot *r,
 		emax = 1;
 	plcol0(1);
 	plenv(-lim, lim, 0, emax * 1.6, 0, 0);
-	snprintf(title, sizeof(title), "%s: error along %s0 on the %s0 axis (%s metric)", r->name,
-		 k ? "y" : "x", k ? "y" : "x", hc_metric_name(cfg->metric));
+	/* the x label says the stations are on that axis; a longer title ran off the page */
+	snprintf(title, sizeof(title), "%s: error along %s0 (%s metric)", r->name, k ? "y" : "x",
+		 hc_metric_name(cfg->metric));
 	snprintf(label, sizeof(label), "flange on %s0 at z0 = %.3f m, s [m]", k ? "y" : "x",
 		 cfg->height);
 	pllab(label, "error along the axis [#gmm]", title);
@@ -742,8 +805,10 @@ static void chain_profile(const struct chain_map *m, const struct hc_robot *r,
 								    1e-9));
 					if (adm != pass)
 						continue;
+					/* the second branch narrower, on the first where a half
+					 * turn maps one onto the other: both stay visible */
 					plcol0(adm ? 2 + c % 2 : 6);
-					plwidth(adm ? 3.0 : 1.0);
+					plwidth(adm ? (c % 2 ? 2.0 : 4.5) : 1.0);
 					pljoin(sg * cv->s[i - 1], e0, sg * cv->s[i], e1);
 				}
 			}
@@ -788,6 +853,11 @@ struct map_cell {
 	double tol;
 };
 
+/* The maps' bottom and top edges, fractions of the panel: the x label below and the title above
+ * keep 10 pixels from the page's edge (at 0.12 a chain map's "x0 [m] (flange)" ran off it). */
+#define MAP_BOTTOM 0.16
+#define MAP_TOP	   0.88 /* and the title above it as far from the top */
+
 /* One panel of the error maps: the error [um] over the square [-lim, lim]^2, grid cells a side
  * (into z), as an image with its colour bar, the viewport's bottom at bottom. */
 static void map_panel(PLFLT **z, int grid, double lim, const struct map_cell *c, double bottom,
@@ -811,13 +881,13 @@ static void map_panel(PLFLT **z, int grid, double lim, const struct map_cell *c,
 		zmax = 1;
 	plcol0(1);
 	pladv(0);
-	plvpor(0.16, 0.80, bottom, 0.9);
+	plvpor(0.18, 0.80, bottom, MAP_TOP); /* the y label clear of the left edge */
 	plwind(-lim, lim, -lim, lim);
 	plbox("bcnst", 0, 0, "bcnstv", 0, 0);
 	pllab(xlab, "y0 [m]", title);
 	/* unreachable cells (1e30) lie above zmax and are left blank */
 	plimagefr((PLFLT_MATRIX)z, grid, grid, -lim, lim, -lim, lim, 0, zmax, 0, zmax, NULL, NULL);
-	map_colorbar(zmax, bottom, 0.9);
+	map_colorbar(zmax, bottom, MAP_TOP);
 }
 
 static int chain_map_plot(const char *path, const char *dev, const struct hc_robot *r,
@@ -863,7 +933,7 @@ static int chain_map_plot(const char *path, const char *dev, const struct hc_rob
 
 		snprintf(title, sizeof(title), "%s: error along %s0 [#gmm], best branch", r->name,
 			 k == 0 ? "x" : "y");
-		map_panel(z, grid, lim, &c, 0.12, "x0 [m] (flange)", title);
+		map_panel(z, grid, lim, &c, MAP_BOTTOM, "x0 [m] (flange)", title);
 	}
 	plend();
 	plFree2dGrid(z, grid, grid);
@@ -896,7 +966,7 @@ int hc_map_plot(const char *path, const struct hc_robot *r, const struct hc_plan
 
 		snprintf(title, sizeof(title), "%s: error along %s0 [#gmm], best elbow", r->name,
 			 k == 0 ? "x" : "y");
-		map_panel(z, grid, reach, &c, 0.14, "x0 [m]", title);
+		map_panel(z, grid, reach, &c, MAP_BOTTOM, "x0 [m]", title);
 	}
 	plend();
 	plFree2dGrid(z, grid, grid);

@@ -44,6 +44,9 @@ target_link_libraries(headcal_test_harness PUBLIC headcal_sim PkgConfig::CHECK T
 foreach(t test_cli_plan test_history)
   target_link_libraries(${t} PRIVATE headcal_test_harness)
 endforeach()
+# test_cli_plan reads the plots' pixels back (libpng).
+find_package(PNG REQUIRED)
+target_link_libraries(test_cli_plan PRIVATE PNG::PNG)
 
 # Harnesses with rules of their own. vcan first: it defines the VM fixture the others use.
 add_subdirectory(vcan)     # SocketCAN in a QEMU VM (label vcan)

@@ -3,6 +3,7 @@
 #include <check.h>
 #include "harness_suite.h"
 #include <json-c/json.h>
+#include <png.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -353,6 +354,75 @@ START_TEST(plots)
 }
 END_TEST
 
+/* Nothing a plot draws runs off its page: no ink within 8 pixels of a panel's edge, where text
+ * the page cuts would end (examples/arm6.conf's legend once lost "outside limits or margins"
+ * past the right edge, a chain map its x label past the bottom and its titles past the
+ * sides); every label keeps at least 10 pixels from it. Panels of 700 x 560 pixels: the plan
+ * plot and a SCARA's map have two side by side, a chain's map two rows of two. */
+static void assert_margins_clear(const char *png, int cols, int rows)
+{
+	png_image im;
+	unsigned char *px;
+	int x, y, w, h, ink = 0, fx = -1, fy = -1;
+
+	memset(&im, 0, sizeof(im));
+	im.version = PNG_IMAGE_VERSION;
+	ck_assert_msg(png_image_begin_read_from_file(&im, png), "%s: %s", png, im.message);
+	im.format = PNG_FORMAT_RGB;
+	px = malloc(PNG_IMAGE_SIZE(im));
+	ck_assert_ptr_nonnull(px);
+	ck_assert_msg(png_image_finish_read(&im, NULL, px, 0, NULL), "%s: %s", png, im.message);
+	w = (int)im.width / cols;
+	h = (int)im.height / rows;
+	ck_assert_int_eq(w * cols, (int)im.width);
+	ck_assert_int_eq(h * rows, (int)im.height);
+	for (y = 0; y < (int)im.height; y++)
+		for (x = 0; x < (int)im.width; x++) {
+			const unsigned char *p = px + 3 * ((size_t)y * im.width + (size_t)x);
+			int edge = x % w < 8 || x % w >= w - 8 || y % h < 8 || y % h >= h - 8;
+			if (edge && (p[0] < 200 || p[1] < 200 || p[2] < 200)) {
+				if (!ink++)
+					fx = x, fy = y;
+			}
+		}
+	free(px);
+	png_image_free(&im);
+	ck_assert_msg(!ink, "%s: %d pixels drawn at a panel's edge, the first at (%d, %d)", png,
+		      ink, fx, fy);
+}
+
+START_TEST(plots_stay_on_the_page)
+{
+	/* the arms with three branches on an axis (three legend lines), and the SCARA */
+	static const char *const plan[] = {"arm6", "ur5", "irb120", "cell", "scara1-dh"};
+	static const char *const map[] = {"arm6", "scara1-dh", "irb120", "cell"};
+	char conf[512], png[160], *out, *err;
+	size_t i;
+	int rc;
+
+	for (i = 0; i < sizeof(plan) / sizeof(plan[0]); i++) {
+		snprintf(conf, sizeof(conf), "%s/examples/%s.conf", HEADCAL_SOURCE_DIR, plan[i]);
+		snprintf(png, sizeof(png), "%s/plan-%s.png", dir, plan[i]);
+		rc = harness_capture(dir, hc_cli_plan, &out, &err, 5, "plan", "--config", conf,
+				     "--plot", png);
+		ck_assert_msg(rc == 0, "%s: exit %d: %s", conf, rc, err);
+		free(out);
+		free(err);
+		assert_margins_clear(png, 2, 1);
+	}
+	for (i = 0; i < sizeof(map) / sizeof(map[0]); i++) {
+		snprintf(conf, sizeof(conf), "%s/examples/%s.conf", HEADCAL_SOURCE_DIR, map[i]);
+		snprintf(png, sizeof(png), "%s/map-%s.png", dir, map[i]);
+		rc = harness_capture(dir, hc_cli_map, &out, &err, 5, "map", "--config", conf,
+				     "--plot", png);
+		ck_assert_msg(rc == 0, "%s: exit %d: %s", conf, rc, err);
+		free(out);
+		free(err);
+		assert_margins_clear(png, 2, strcmp(map[i], "cell") ? 2 : 1);
+	}
+}
+END_TEST
+
 /* The map of a DH chain (stations walked along x0, turned about the waist) is the exact SCARA
  * map when the chain is that SCARA written in DH (examples/scara1-dh.conf against
  * examples/scara1.conf): the same error where both are admissible, the same admissible set
@@ -466,6 +536,7 @@ int main(void)
 	tcase_add_test(tc, unreachable_exits_3);
 	tcase_add_test(tc, usage_and_config_errors_exit_2);
 	tcase_add_test(tc, plots);
+	tcase_add_test(tc, plots_stay_on_the_page);
 	tcase_add_test(tc, chain_map_is_the_scara_map);
 	tcase_add_test(tc, chain_map_plot);
 	suite_add_tcase(s, tc);
