@@ -127,13 +127,16 @@ static void legend_symbol(struct legend *l, const char *text, int col, const cha
 	l->scol[i] = col, l->snum[i] = 1, l->sym[i] = sym, l->ssc[i] = 1.4;
 }
 
-#define LEGEND_ROWS 4	 /* what the band between the title and the box holds */
-#define LEGEND_GAP  0.03 /* between the two legends, a fraction of the box's width */
-#define LEGEND_LIFT 0.07 /* from the box's top to the legends' lowest row */
+#define LEGEND_ROWS  4	  /* rows of full-size text the band between title and box holds */
+#define LEGEND_GAP   0.03 /* between the two legends, a fraction of the box's width */
+#define LEGEND_LIFT  0.07 /* from the box's top to the legends' lowest row */
+#define LEGEND_SCALE 0.85 /* full-size legend text */
+#define PLOT_SCALE   0.72 /* the plot's own text (plot_curves) */
 
 /* Draw l with its top-left (side < 0) or top-right (side > 0) corner at the box's edge, top at
- * LEGEND_LIFT + top above the box; ink 0 draws it in the background colour, on a subpage
- * where nothing is drawn yet: only its size (*w, *h, fractions of the box) is wanted. */
+ * LEGEND_LIFT + top above the box, its text at scale (its rows and gaps shrink with it); ink 0
+ * draws it in the background colour, on a subpage where nothing is drawn yet: only its size
+ * (*w, *h, fractions of the box) is wanted. */
 static void legend_draw(const struct legend *l, int side, int ncol, double scale, double top,
 			int ink, PLFLT *w, PLFLT *h)
 {
@@ -146,30 +149,35 @@ static void legend_draw(const struct legend *l, int side, int ncol, double scale
 		scol[i] = ink ? l->scol[i] : 0;
 	}
 	plcol0(ink ? 1 : 0);
+	plschr(0, PLOT_SCALE * scale / LEGEND_SCALE); /* pllegend's rows and gaps */
 	pllegend(w, h, PL_LEGEND_NONE,
 		 PL_POSITION_TOP | PL_POSITION_INSIDE | PL_POSITION_VIEWPORT |
 		     (side < 0 ? PL_POSITION_LEFT : PL_POSITION_RIGHT),
 		 0.0, -(LEGEND_LIFT + top), 0.06, 0, 0, 1, (l->n + ncol - 1) / ncol, ncol, l->n,
 		 l->opt, 0.6, scale, 1.9, 0.0, tcol, l->text, NULL, NULL, NULL, NULL, lcol, l->lsty,
 		 l->lw, scol, l->ssc, l->snum, l->sym);
+	plschr(0, PLOT_SCALE);
 	plcol0(1);
 }
 
 /* The legend above the box: the lines at its left edge, the points at its right, both inside
  * the box's width so that no text runs off the figure (an arm's three branches once pushed
  * "outside limits or margins" past the right edge). Measured first (PLplot gives a legend's
- * size only by drawing it, here in the background colour): one column of lines, or two,
- * then smaller text, until both fit side by side in LEGEND_ROWS rows. Call it before anything
- * else is drawn on the subpage. */
+ * size only by drawing it, here in the background colour): full-size text in one column of
+ * lines, or more, then smaller text (which takes more rows), until both fit side by side in
+ * the band above the box. Call it before anything else is drawn on the subpage. */
 static void legends_above(const struct legend *lines, const struct legend *points)
 {
 	PLFLT wl = 0, hl = 0, wp = 0, hp = 0;
 	double scale;
 	int ncol = 1;
 
-	for (scale = 0.85; scale > 0.5; scale -= 0.05) {
-		for (ncol = 1; ncol <= 2; ncol++) {
-			if ((lines->n + ncol - 1) / ncol > LEGEND_ROWS)
+	for (scale = LEGEND_SCALE; scale > 0.4; scale -= 0.05) {
+		for (ncol = 1; ncol <= 3; ncol++) {
+			int rows = (lines->n + ncol - 1) / ncol;
+			if (points->n > rows)
+				rows = points->n;
+			if (rows * scale > LEGEND_ROWS * LEGEND_SCALE + 1e-9)
 				continue;
 			legend_draw(lines, -1, ncol, scale, 0, 0, &wl, &hl);
 			legend_draw(points, 1, 1, scale, 0, 0, &wp, &hp);
@@ -177,8 +185,8 @@ static void legends_above(const struct legend *lines, const struct legend *point
 				goto fits;
 		}
 	}
-	scale += 0.05; /* nothing fitted: the smallest text tried, two columns */
-	ncol = 2;
+	scale += 0.05; /* nothing fitted: the smallest text tried, three columns */
+	ncol = 3;
 fits : {
 	double top = hl > hp ? hl : hp;
 	legend_draw(lines, -1, ncol, scale, top, 1, &wl, &hl);
@@ -220,7 +228,7 @@ static void plot_curves(const struct hc_robot *r, const struct hc_planner_cfg *c
 		same |= coincide(&c[0], &c[b], emax);
 
 	pladv(0);
-	plschr(0, 0.72);
+	plschr(0, PLOT_SCALE);
 	plvpor(0.15, 0.96, 0.13, 0.68); /* the top third: title and legend, off the curves */
 	plwind(smin, smax, 0, ymax);
 	/* the legend, above the box */
@@ -253,7 +261,7 @@ static void plot_curves(const struct hc_robot *r, const struct hc_planner_cfg *c
 	pllab(label, "error along the axis [#gmm]", "");
 	plschr(0, 0.85);
 	plmtex("t", 9.2, 0.5, 0.5, title);
-	plschr(0, 0.72);
+	plschr(0, PLOT_SCALE);
 
 	/* inadmissible first, then the branches, the first solid and wide, the others dashed
 	 * and narrower on top: where they coincide both stay visible */

@@ -181,34 +181,34 @@ START_TEST(arm_output_names_the_measuring_point)
 }
 END_TEST
 
-/* More equivalent stations than a plan lists (HC_PLAN_MAX_EQUIV): examples/arm6.conf with no
- * joint error, so that every admissible station ties at zero. The plan lists the first ones and
- * says, in the JSON and in the text, how many it found and left out. */
-START_TEST(equivalents_beyond_the_list_said)
+/* examples/arm6.conf with every error_deg = 0, in dir: every admissible station ties. */
+static void arm6_exact(char *path, size_t len)
 {
-	char src[512], path[128], *text, *p, *out, *err;
-	struct json_object *root, *axes, *x, *v;
-	int rc, listed, found, omitted;
-	FILE *f;
-	long len;
+	char src[512], *text, *p;
 
 	snprintf(src, sizeof(src), "%s/examples/arm6.conf", HEADCAL_SOURCE_DIR);
-	f = fopen(src, "r");
-	ck_assert_ptr_nonnull(f);
-	fseek(f, 0, SEEK_END);
-	len = ftell(f);
-	rewind(f);
-	text = calloc(1, (size_t)len + 1);
-	ck_assert_int_eq(fread(text, 1, (size_t)len, f), (size_t)len);
-	fclose(f);
+	text = harness_slurp(src, NULL);
+	ck_assert_ptr_nonnull(text);
 	for (p = strstr(text, "error_deg = "); p; p = strstr(p, "error_deg = ")) {
 		p += strlen("error_deg = ");
 		for (*p++ = '0'; *p && *p != ' ' && *p != '\n'; p++)
 			*p = ' ';
 	}
-	snprintf(path, sizeof(path), "%s/arm6-exact.conf", dir);
+	snprintf(path, len, "%s/arm6-exact.conf", dir);
 	write_file(path, text);
 	free(text);
+}
+
+/* More equivalent stations than a plan lists (HC_PLAN_MAX_EQUIV): examples/arm6.conf with no
+ * joint error, so that every admissible station ties at zero. The plan lists the first ones and
+ * says, in the JSON and in the text, how many it found and left out. */
+START_TEST(equivalents_beyond_the_list_said)
+{
+	char src[512], path[128], *out, *err;
+	struct json_object *root, *axes, *x, *v;
+	int rc, listed, found, omitted;
+
+	arm6_exact(path, sizeof(path));
 
 	rc = harness_capture(dir, hc_cli_plan, &out, &err, 6, "plan", "--config", path, "--axis",
 			     "x", "--json");
@@ -410,6 +410,15 @@ START_TEST(plots_stay_on_the_page)
 		free(err);
 		assert_margins_clear(png, 2, 1);
 	}
+	/* six branches on each axis: the legend's longest */
+	arm6_exact(conf, sizeof(conf));
+	snprintf(png, sizeof(png), "%s/plan-arm6-exact.png", dir);
+	rc = harness_capture(dir, hc_cli_plan, &out, &err, 5, "plan", "--config", conf, "--plot",
+			     png);
+	ck_assert_msg(rc == 0, "%s: exit %d: %s", conf, rc, err);
+	free(out);
+	free(err);
+	assert_margins_clear(png, 2, 1);
 	for (i = 0; i < sizeof(map) / sizeof(map[0]); i++) {
 		snprintf(conf, sizeof(conf), "%s/examples/%s.conf", HEADCAL_SOURCE_DIR, map[i]);
 		snprintf(png, sizeof(png), "%s/map-%s.png", dir, map[i]);
