@@ -3,6 +3,7 @@
 #include <check.h>
 #include "harness_suite.h"
 #include <json-c/json.h>
+#include <png.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -12,6 +13,7 @@
 #include "harness.h"
 #include "hc_cli.h"
 #include <headcal/hc_config.h>
+#include <headcal/hc_plan.h>
 #include <headcal/hc_plan_out.h>
 
 static const char *example = "[robot]\nname = scara1\nkinematics = scara\nl2_m = 0.30\n"
@@ -179,6 +181,76 @@ START_TEST(arm_output_names_the_measuring_point)
 }
 END_TEST
 
+/* examples/arm6.conf with every error_deg = 0, in dir: every admissible station ties. */
+static void arm6_exact(char *path, size_t len)
+{
+	char src[512], *text, *p;
+
+	snprintf(src, sizeof(src), "%s/examples/arm6.conf", HEADCAL_SOURCE_DIR);
+	text = harness_slurp(src, NULL);
+	ck_assert_ptr_nonnull(text);
+	for (p = strstr(text, "error_deg = "); p; p = strstr(p, "error_deg = ")) {
+		p += strlen("error_deg = ");
+		for (*p++ = '0'; *p && *p != ' ' && *p != '\n'; p++)
+			*p = ' ';
+	}
+	snprintf(path, len, "%s/arm6-exact.conf", dir);
+	write_file(path, text);
+	free(text);
+}
+
+/* More equivalent stations than a plan lists (HC_PLAN_MAX_EQUIV): examples/arm6.conf with no
+ * joint error, so that every admissible station ties at zero. The plan lists the first ones and
+ * says, in the JSON and in the text, how many it found and left out. */
+START_TEST(equivalents_beyond_the_list_said)
+{
+	char src[512], path[128], *out, *err;
+	struct json_object *root, *axes, *x, *v;
+	int rc, listed, found, omitted;
+
+	arm6_exact(path, sizeof(path));
+
+	rc = harness_capture(dir, hc_cli_plan, &out, &err, 6, "plan", "--config", path, "--axis",
+			     "x", "--json");
+	ck_assert_msg(rc == 0, "exit %d: %s", rc, err);
+	root = json_tokener_parse(out);
+	ck_assert(root && json_object_object_get_ex(root, "axes", &axes));
+	x = json_object_array_get_idx(axes, 0);
+	ck_assert(json_object_object_get_ex(x, "equivalent", &v));
+	listed = (int)json_object_array_length(v);
+	ck_assert_int_eq(listed, HC_PLAN_MAX_EQUIV);
+	ck_assert_msg(json_object_object_get_ex(x, "equivalent_found", &v), "no equivalent_found");
+	found = json_object_get_int(v);
+	ck_assert_msg(json_object_object_get_ex(x, "equivalent_omitted", &v),
+		      "no equivalent_omitted");
+	omitted = json_object_get_int(v);
+	ck_assert_int_gt(omitted, 0);
+	ck_assert_int_eq(found, listed + omitted);
+	json_object_put(root);
+	free(out);
+	free(err);
+
+	rc = harness_capture(dir, hc_cli_plan, &out, &err, 5, "plan", "--config", path, "--axis",
+			     "x");
+	ck_assert_msg(rc == 0, "exit %d: %s", rc, err);
+	snprintf(src, sizeof(src),
+		 "%d equivalent stations found, the first %d listed: %d not listed", found,
+		 HC_PLAN_MAX_EQUIV, omitted);
+	ck_assert_msg(strstr(out, src), "no '%s' in the text output", src);
+	free(out);
+	free(err);
+
+	/* a plan that lists every one says nothing of it */
+	snprintf(src, sizeof(src), "%s/examples/arm6.conf", HEADCAL_SOURCE_DIR);
+	rc = harness_capture(dir, hc_cli_plan, &out, &err, 5, "plan", "--config", src, "--axis",
+			     "x");
+	ck_assert_msg(rc == 0, "exit %d: %s", rc, err);
+	ck_assert_msg(!strstr(out, "not listed"), "examples/arm6.conf: a station not listed");
+	free(out);
+	free(err);
+}
+END_TEST
+
 START_TEST(unreachable_exits_3)
 {
 	char path[128], *out, *err, *text;
@@ -279,6 +351,84 @@ START_TEST(plots)
 	assert_png(map);
 	free(out);
 	free(err);
+}
+END_TEST
+
+/* Nothing a plot draws runs off its page: no ink within 8 pixels of a panel's edge, where text
+ * the page cuts would end (examples/arm6.conf's legend once lost "outside limits or margins"
+ * past the right edge, a chain map its x label past the bottom and its titles past the
+ * sides); every label keeps at least 10 pixels from it. Panels of 700 x 560 pixels: the plan
+ * plot and a SCARA's map have two side by side, a chain's map two rows of two. */
+static void assert_margins_clear(const char *png, int cols, int rows)
+{
+	png_image im;
+	unsigned char *px;
+	int x, y, w, h, ink = 0, fx = -1, fy = -1;
+
+	memset(&im, 0, sizeof(im));
+	im.version = PNG_IMAGE_VERSION;
+	ck_assert_msg(png_image_begin_read_from_file(&im, png), "%s: %s", png, im.message);
+	im.format = PNG_FORMAT_RGB;
+	px = malloc(PNG_IMAGE_SIZE(im));
+	ck_assert_ptr_nonnull(px);
+	ck_assert_msg(png_image_finish_read(&im, NULL, px, 0, NULL), "%s: %s", png, im.message);
+	w = (int)im.width / cols;
+	h = (int)im.height / rows;
+	ck_assert_int_eq(w * cols, (int)im.width);
+	ck_assert_int_eq(h * rows, (int)im.height);
+	for (y = 0; y < (int)im.height; y++)
+		for (x = 0; x < (int)im.width; x++) {
+			const unsigned char *p = px + 3 * ((size_t)y * im.width + (size_t)x);
+			int edge = x % w < 8 || x % w >= w - 8 || y % h < 8 || y % h >= h - 8;
+			if (edge && (p[0] < 200 || p[1] < 200 || p[2] < 200)) {
+				if (!ink++)
+					fx = x, fy = y;
+			}
+		}
+	free(px);
+	png_image_free(&im);
+	ck_assert_msg(!ink, "%s: %d pixels drawn at a panel's edge, the first at (%d, %d)", png,
+		      ink, fx, fy);
+}
+
+START_TEST(plots_stay_on_the_page)
+{
+	/* the arms with three branches on an axis (three legend lines), and the SCARA */
+	static const char *const plan[] = {"arm6", "ur5", "irb120", "cell", "scara1-dh"};
+	static const char *const map[] = {"arm6", "scara1-dh", "irb120", "cell"};
+	char conf[512], png[160], *out, *err;
+	size_t i;
+	int rc;
+
+	for (i = 0; i < sizeof(plan) / sizeof(plan[0]); i++) {
+		snprintf(conf, sizeof(conf), "%s/examples/%s.conf", HEADCAL_SOURCE_DIR, plan[i]);
+		snprintf(png, sizeof(png), "%s/plan-%s.png", dir, plan[i]);
+		rc = harness_capture(dir, hc_cli_plan, &out, &err, 5, "plan", "--config", conf,
+				     "--plot", png);
+		ck_assert_msg(rc == 0, "%s: exit %d: %s", conf, rc, err);
+		free(out);
+		free(err);
+		assert_margins_clear(png, 2, 1);
+	}
+	/* six branches on each axis: the legend's longest */
+	arm6_exact(conf, sizeof(conf));
+	snprintf(png, sizeof(png), "%s/plan-arm6-exact.png", dir);
+	rc = harness_capture(dir, hc_cli_plan, &out, &err, 5, "plan", "--config", conf, "--plot",
+			     png);
+	ck_assert_msg(rc == 0, "%s: exit %d: %s", conf, rc, err);
+	free(out);
+	free(err);
+	assert_margins_clear(png, 2, 1);
+	for (i = 0; i < sizeof(map) / sizeof(map[0]); i++) {
+		snprintf(conf, sizeof(conf), "%s/examples/%s.conf", HEADCAL_SOURCE_DIR, map[i]);
+		snprintf(png, sizeof(png), "%s/map-%s.png", dir, map[i]);
+		rc = harness_capture(dir, hc_cli_map, &out, &err, 5, "map", "--config", conf,
+				     "--plot", png);
+		ck_assert_msg(rc == 0, "%s: exit %d: %s", conf, rc, err);
+		free(out);
+		free(err);
+		assert_margins_clear(png, 2, strcmp(map[i], "cell") ? 2 : 1);
+	}
 }
 END_TEST
 
@@ -391,9 +541,11 @@ int main(void)
 	tcase_add_test(tc, worked_example_json);
 	tcase_add_test(tc, human_output);
 	tcase_add_test(tc, arm_output_names_the_measuring_point);
+	tcase_add_test(tc, equivalents_beyond_the_list_said);
 	tcase_add_test(tc, unreachable_exits_3);
 	tcase_add_test(tc, usage_and_config_errors_exit_2);
 	tcase_add_test(tc, plots);
+	tcase_add_test(tc, plots_stay_on_the_page);
 	tcase_add_test(tc, chain_map_is_the_scara_map);
 	tcase_add_test(tc, chain_map_plot);
 	suite_add_tcase(s, tc);
