@@ -383,37 +383,54 @@ START_TEST(seen_table)
 	const char *a;
 
 	ck_assert_ptr_nonnull(t);
-	/* a new id is recorded without an answer; its repeat finds it */
-	ck_assert_ptr_null(hcd_seen_check(t, 20));
-	a = hcd_seen_check(t, 20);
+	/* looking up records nothing: only an executed command is kept */
+	ck_assert_ptr_null(hcd_seen_check(t, 20, HCD_CMD_START));
+	ck_assert_ptr_null(hcd_seen_check(t, 20, HCD_CMD_START));
+	ck_assert_int_eq(t->n, 0);
+	/* executed: its repeat finds it, without an answer until the cycle gives one */
+	hcd_seen_record(t, 20, HCD_CMD_START);
+	a = hcd_seen_check(t, 20, HCD_CMD_START);
 	ck_assert_ptr_nonnull(a);
 	ck_assert_str_eq(a, "");
 	hcd_seen_answer(t, 20, "accepted: started: axes x, 2 repeats, hold");
-	ck_assert_str_eq(hcd_seen_check(t, 20), "accepted: started: axes x, 2 repeats, hold");
+	ck_assert_str_eq(hcd_seen_check(t, 20, HCD_CMD_START),
+			 "accepted: started: axes x, 2 repeats, hold");
 	ck_assert_int_eq(t->n, 1);
-	/* the last answer kept wins (a reply after a refusal cannot happen, but it is so) */
-	hcd_seen_answer(t, 20, "rejected: later");
-	ck_assert_str_eq(hcd_seen_check(t, 20), "rejected: later");
-	/* an answer to an id never seen is dropped */
+	/* the id alone is not the command: another type under the same id is new */
+	ck_assert_ptr_null(hcd_seen_check(t, 20, HCD_CMD_CONFIRM));
+	hcd_seen_record(t, 20, HCD_CMD_CONFIRM);
+	ck_assert_str_eq(hcd_seen_check(t, 20, HCD_CMD_CONFIRM), "");
+	hcd_seen_answer(t, 20, "rejected: nothing to confirm"); /* the newest entry of id 20 */
+	ck_assert_str_eq(hcd_seen_check(t, 20, HCD_CMD_CONFIRM), "rejected: nothing to confirm");
+	ck_assert_str_eq(hcd_seen_check(t, 20, HCD_CMD_START),
+			 "accepted: started: axes x, 2 repeats, hold");
+	ck_assert_int_eq(t->n, 2);
+	/* an answer to an id never recorded is dropped */
 	hcd_seen_answer(t, 21, "accepted: aborting");
-	ck_assert_ptr_null(hcd_seen_check(t, 21));
-	ck_assert_str_eq(hcd_seen_check(t, 21), "");
+	ck_assert_ptr_null(hcd_seen_check(t, 21, HCD_CMD_START));
 	ck_assert_int_eq(t->n, 2);
 	/* negative ids are ids like any other */
-	ck_assert_ptr_null(hcd_seen_check(t, -5));
-	ck_assert_ptr_nonnull(hcd_seen_check(t, -5));
+	hcd_seen_record(t, -5, HCD_CMD_START);
+	ck_assert_ptr_nonnull(hcd_seen_check(t, -5, HCD_CMD_START));
+
+	/* an abort is never kept, nor found: each one is executed (it is idempotent) */
+	hcd_seen_record(t, 30, HCD_CMD_ABORT);
+	ck_assert_int_eq(t->n, 3);
+	ck_assert_ptr_null(hcd_seen_check(t, 30, HCD_CMD_ABORT));
+	ck_assert_ptr_null(hcd_seen_check(t, 20, HCD_CMD_ABORT)); /* an executed start's id */
 
 	/* id 0 is never remembered: every command 0 is executed and answered afresh */
-	ck_assert_ptr_null(hcd_seen_check(t, 0));
-	hcd_seen_answer(t, 0, "accepted: aborting");
-	ck_assert_ptr_null(hcd_seen_check(t, 0));
+	hcd_seen_record(t, 0, HCD_CMD_START);
+	ck_assert_ptr_null(hcd_seen_check(t, 0, HCD_CMD_START));
+	hcd_seen_answer(t, 0, "accepted: started");
+	ck_assert_ptr_null(hcd_seen_check(t, 0, HCD_CMD_START));
 	ck_assert_int_eq(t->n, 3);
 
 	/* an answer longer than the table keeps is cut, terminated */
 	memset(answer, 'a', sizeof(answer) - 1);
 	answer[sizeof(answer) - 1] = '\0';
 	hcd_seen_answer(t, -5, answer);
-	ck_assert_uint_eq(strlen(hcd_seen_check(t, -5)), HCD_ANSWER_MAX - 1);
+	ck_assert_uint_eq(strlen(hcd_seen_check(t, -5, HCD_CMD_START)), HCD_ANSWER_MAX - 1);
 	free(t);
 }
 END_TEST
@@ -426,32 +443,132 @@ START_TEST(seen_overflow)
 
 	ck_assert_ptr_nonnull(t);
 	for (id = 1; id <= HCD_SEEN_IDS; id++) {
-		ck_assert_ptr_null(hcd_seen_check(t, id));
+		ck_assert_ptr_null(hcd_seen_check(t, id, HCD_CMD_START));
+		hcd_seen_record(t, id, HCD_CMD_START);
 		snprintf(answer, sizeof(answer), "accepted: %lld", (long long)id);
 		hcd_seen_answer(t, id, answer);
 	}
 	ck_assert_int_eq(t->n, HCD_SEEN_IDS);
 	for (id = 1; id <= HCD_SEEN_IDS; id++)
-		ck_assert_ptr_nonnull(hcd_seen_check(t, id));
+		ck_assert_ptr_nonnull(hcd_seen_check(t, id, HCD_CMD_START));
 	/* one more: the oldest is forgotten, the others keep their answers */
-	ck_assert_ptr_null(hcd_seen_check(t, 100));
+	hcd_seen_record(t, 100, HCD_CMD_START);
 	ck_assert_int_eq(t->n, HCD_SEEN_IDS);
-	ck_assert_str_eq(hcd_seen_check(t, 100), "");
+	ck_assert_str_eq(hcd_seen_check(t, 100, HCD_CMD_START), "");
+	ck_assert_ptr_null(hcd_seen_check(t, 1, HCD_CMD_START));
 	for (id = 2; id <= HCD_SEEN_IDS; id++) {
 		snprintf(answer, sizeof(answer), "accepted: %lld", (long long)id);
-		ck_assert_str_eq(hcd_seen_check(t, id), answer);
+		ck_assert_str_eq(hcd_seen_check(t, id, HCD_CMD_START), answer);
 	}
 	hcd_seen_answer(t, 100, "rejected: one hundred");
-	ck_assert_str_eq(hcd_seen_check(t, 100), "rejected: one hundred");
-	/* the forgotten id is new again (and pushes out id 2) */
-	ck_assert_ptr_null(hcd_seen_check(t, 1));
-	ck_assert_str_eq(hcd_seen_check(t, 3), "accepted: 3");
-	/* looking an id up does not refresh it: first in, first out */
-	ck_assert_ptr_null(hcd_seen_check(t, 2));
-	ck_assert_ptr_null(hcd_seen_check(t, 3));
-	ck_assert_str_eq(hcd_seen_check(t, 100), "rejected: one hundred");
-	ck_assert_str_eq(hcd_seen_check(t, 1), "");
+	ck_assert_str_eq(hcd_seen_check(t, 100, HCD_CMD_START), "rejected: one hundred");
+	/* the forgotten id is new again, and pushes out id 2; first in, first out */
+	hcd_seen_record(t, 1, HCD_CMD_START);
+	ck_assert_ptr_null(hcd_seen_check(t, 2, HCD_CMD_START));
+	ck_assert_str_eq(hcd_seen_check(t, 3, HCD_CMD_START), "accepted: 3");
+	ck_assert_str_eq(hcd_seen_check(t, 1, HCD_CMD_START), "");
 	ck_assert_int_eq(t->n, HCD_SEEN_IDS);
+	free(t);
+}
+END_TEST
+
+/* The intake of commands on LCM (hcd_lcm_intake) for one command: its verdict, its reason. */
+static enum hcd_lcm_verdict lcm_in(struct hcd_seen *t, enum hc_lcm_commands policy, int type,
+				   int64_t id, char *why)
+{
+	struct hcd_intake_ctx ctx = ctx_both();
+	struct hcd_cmd c = {.robot = "cell1", .request_id = id, .type = type};
+	struct hc_cycle_event ev;
+	const char *answer = "x";
+	enum hcd_lcm_verdict v;
+
+	memset(why, 0x5a, HC_CYCLE_MSG_MAX);
+	v = hcd_lcm_intake(&ctx, policy, t, &c, &ev, &answer, why, HC_CYCLE_MSG_MAX);
+	ck_assert_ptr_nonnull(memchr(why, '\0', HC_CYCLE_MSG_MAX));
+	if (v == HCD_LCM_EXECUTE) {
+		ck_assert_int_eq(ev.type, type == HCD_CMD_ABORT ? HC_EV_ABORT : HC_EV_CONFIRM);
+		ck_assert_int_eq(ev.u.command.request_id, id);
+	}
+	if (v == HCD_LCM_REPEAT)
+		ck_assert_ptr_nonnull(answer);
+	else
+		ck_assert_ptr_null(answer);
+	return v;
+}
+
+START_TEST(lcm_policy)
+{
+	struct hcd_seen *t = calloc(1, sizeof(*t));
+	char why[HC_CYCLE_MSG_MAX];
+
+	ck_assert_ptr_nonnull(t);
+	/* commands = none: nothing on LCM is executed, each refusal is counted */
+	ck_assert_int_eq(lcm_in(t, HC_LCM_COMMANDS_NONE, HCD_CMD_ABORT, 1, why), HCD_LCM_POLICY);
+	ck_assert_str_eq(why, "aborts on LCM are off ([lcm] commands = none): use headcal abort");
+	ck_assert_int_eq(lcm_in(t, HC_LCM_COMMANDS_NONE, HCD_CMD_START, 2, why), HCD_LCM_POLICY);
+	ck_assert_str_eq(why, "start and confirm are taken only on the control socket (headcal "
+			      "start, headcal confirm)");
+	/* commands = abort: only an abort */
+	ck_assert_int_eq(lcm_in(t, HC_LCM_COMMANDS_ABORT, HCD_CMD_CONFIRM, 3, why), HCD_LCM_POLICY);
+	ck_assert_int_eq(lcm_in(t, HC_LCM_COMMANDS_ABORT, HCD_CMD_ABORT, 4, why), HCD_LCM_EXECUTE);
+	/* the intake's own refusals come first, and are not counted as the policy's */
+	ck_assert_int_eq(lcm_in(t, HC_LCM_COMMANDS_ABORT, 9, 5, why), HCD_LCM_REFUSED);
+	ck_assert_str_eq(why, "unknown command");
+	/* the refused ones left nothing in the table */
+	ck_assert_int_eq(t->n, 0);
+	/* an executed command in the table (none on LCM today: only aborts are executed there,
+	 * and they are not kept) is answered again from it, before any refusal */
+	hcd_seen_record(t, 50, HCD_CMD_START);
+	hcd_seen_answer(t, 50, "accepted: started");
+	{
+		struct hcd_intake_ctx ctx = ctx_both();
+		struct hcd_cmd c = start_cmd(50);
+		struct hc_cycle_event ev;
+		const char *answer = NULL;
+		ck_assert_int_eq(hcd_lcm_intake(&ctx, HC_LCM_COMMANDS_ABORT, t, &c, &ev, &answer,
+						why, sizeof(why)),
+				 HCD_LCM_REPEAT);
+		ck_assert_str_eq(answer, "accepted: started");
+	}
+	free(t);
+}
+END_TEST
+
+/* With [lcm] commands = abort, a sender who sends refused starts and confirms under the ids
+ * the HMI will use next (the ids are in every public status) cannot make the HMI's abort
+ * "seen before": it is executed, every time it is sent (docs/security.md, "An abort on LCM
+ * is never suppressed"). */
+START_TEST(lcm_abort_not_suppressed)
+{
+	struct hcd_seen *t = calloc(1, sizeof(*t));
+	char why[HC_CYCLE_MSG_MAX];
+	int64_t id;
+
+	ck_assert_ptr_nonnull(t);
+	/* the HMI's next ids, fewer than the table holds */
+	for (id = 1000; id < 1000 + HCD_SEEN_IDS / 2; id++) {
+		ck_assert_int_ne(lcm_in(t, HC_LCM_COMMANDS_ABORT, HCD_CMD_START, id, why),
+				 HCD_LCM_EXECUTE);
+		ck_assert_int_ne(lcm_in(t, HC_LCM_COMMANDS_ABORT, HCD_CMD_CONFIRM, id, why),
+				 HCD_LCM_EXECUTE);
+		ck_assert_int_ne(lcm_in(t, HC_LCM_COMMANDS_ABORT, 7, id, why), HCD_LCM_EXECUTE);
+	}
+	for (id = 1000; id < 1000 + HCD_SEEN_IDS / 2; id++)
+		ck_assert_msg(lcm_in(t, HC_LCM_COMMANDS_ABORT, HCD_CMD_ABORT, id, why) ==
+				  HCD_LCM_EXECUTE,
+			      "the abort %lld was suppressed by refused commands under its id",
+			      (long long)id);
+	/* an abort resent under its own id is executed again (it is idempotent) */
+	ck_assert_int_eq(lcm_in(t, HC_LCM_COMMANDS_ABORT, HCD_CMD_ABORT, 1000, why),
+			 HCD_LCM_EXECUTE);
+	ck_assert_int_eq(lcm_in(t, HC_LCM_COMMANDS_ABORT, HCD_CMD_ABORT, 1000, why),
+			 HCD_LCM_EXECUTE);
+	/* and a refused command resent is refused again, not answered from the table */
+	ck_assert_int_eq(lcm_in(t, HC_LCM_COMMANDS_ABORT, HCD_CMD_START, 1000, why),
+			 HCD_LCM_POLICY);
+	ck_assert_int_eq(lcm_in(t, HC_LCM_COMMANDS_ABORT, HCD_CMD_CONFIRM, 1000, why),
+			 HCD_LCM_POLICY);
+	ck_assert_int_eq(t->n, 0);
 	free(t);
 }
 END_TEST
@@ -855,6 +972,8 @@ int main(void)
 	tcase_add_test(tc, answers);
 	tcase_add_test(tc, seen_table);
 	tcase_add_test(tc, seen_overflow);
+	tcase_add_test(tc, lcm_policy);
+	tcase_add_test(tc, lcm_abort_not_suppressed);
 	tcase_add_test(tc, status_states_and_faults);
 	tcase_add_test(tc, status_words);
 	tcase_add_test(tc, reload_same_file);

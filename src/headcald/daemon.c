@@ -537,8 +537,7 @@ static void reject(struct hcd *d, int64_t id, const char *why)
 
 	hcd_answer(msg, sizeof(msg), 0, why);
 	hc_log_limited(&d->rl_cmd, HC_LOG_NOTICE, "command %lld %s", (long long)id, msg);
-	hcd_seen_answer(&d->seen, id, msg);
-	publish_status(d, id, msg);
+	publish_status(d, id, msg); /* not kept: a refused command resent is refused again */
 }
 
 /* headcal_command_t in the words of the intake (daemon_msg.h): codes it does not name -1. */
@@ -574,41 +573,33 @@ static void on_command(const lcm_recv_buf_t *rbuf, const char *channel, const he
 	struct hc_cycle_event ev;
 	const char *answer;
 	char why[HC_CYCLE_MSG_MAX];
-	int rc;
 
 	(void)rbuf;
 	(void)channel;
 	ctx.sensor_of_axis[0] = d->sensor_of_axis[0];
 	ctx.sensor_of_axis[1] = d->sensor_of_axis[1];
 	command_from_lcm(m, &cmd);
-	rc = hcd_intake(&ctx, &cmd, &ev, why, sizeof(why));
-	if (rc == -ENOENT) {
+	switch (hcd_lcm_intake(&ctx, d->cfg.daemon.lcm_commands, &d->seen, &cmd, &ev, &answer, why,
+			       sizeof(why))) {
+	case HCD_LCM_OTHER_ROBOT:
 		hc_log_limited(&d->rl_cmd, HC_LOG_NOTICE, "%s", why);
 		return;
-	}
-	if ((answer = hcd_seen_check(&d->seen, cmd.request_id))) {
-		/* a resend (its answer was lost) or a late duplicate: not executed again, the
-		 * first answer repeated */
+	case HCD_LCM_REPEAT:
+		/* a resend (its answer was lost) or a late duplicate of an executed command: not
+		 * executed again, the first answer repeated */
 		hc_log(HC_LOG_DEBUG, "command %lld seen before: not executed again, answer '%s'",
 		       (long long)cmd.request_id, answer);
 		if (answer[0])
 			publish_status(d, cmd.request_id, answer);
 		return;
-	}
-	if (rc < 0) {
+	case HCD_LCM_POLICY:
+		d->counters[HCD_C_LCM_REFUSED]++;
+		/* fall through */
+	case HCD_LCM_REFUSED:
 		reject(d, cmd.request_id, why);
 		return;
-	}
-	/* LCM is monitoring: anyone on the network, or a recorded log, can send there. Only an
-	 * abort, where [lcm] commands = abort says so (docs/security.md). */
-	if (cmd.type != HCD_CMD_ABORT || d->cfg.daemon.lcm_commands != HC_LCM_COMMANDS_ABORT) {
-		d->counters[HCD_C_LCM_REFUSED]++;
-		reject(d, cmd.request_id,
-		       cmd.type == HCD_CMD_ABORT
-			   ? "aborts on LCM are off ([lcm] commands = none): use headcal abort"
-			   : "start and confirm are taken only on the control socket (headcal "
-			     "start, headcal confirm)");
-		return;
+	case HCD_LCM_EXECUTE:
+		break;
 	}
 	hcd_feed(d, &ev);
 }

@@ -91,25 +91,35 @@ void hcd_answer(char *buf, size_t len, int ok, const char *msg)
 	snprintf(buf, len, "%s: %s", ok ? "accepted" : "rejected", msg);
 }
 
-const char *hcd_seen_check(struct hcd_seen *t, int64_t id)
+const char *hcd_seen_check(const struct hcd_seen *t, int64_t id, int type)
 {
 	int i;
 
-	if (id == 0)
-		return NULL; /* a sender that does not number its commands: each one is new */
+	if (id == 0 || type == HCD_CMD_ABORT)
+		return NULL; /* each one is new: a sender that does not number, and every abort */
 	for (i = 0; i < t->n; i++)
-		if (t->id[i] == id)
+		if (t->id[i] == id && t->type[i] == type)
 			return t->answer[i];
+	return NULL;
+}
+
+void hcd_seen_record(struct hcd_seen *t, int64_t id, int type)
+{
+	int i;
+
+	if (id == 0 || type == HCD_CMD_ABORT)
+		return;
 	if (t->n < HCD_SEEN_IDS) {
 		i = t->n++;
 	} else {
 		memmove(t->id, t->id + 1, sizeof(t->id[0]) * (HCD_SEEN_IDS - 1));
+		memmove(t->type, t->type + 1, sizeof(t->type[0]) * (HCD_SEEN_IDS - 1));
 		memmove(t->answer, t->answer + 1, sizeof(t->answer[0]) * (HCD_SEEN_IDS - 1));
 		i = HCD_SEEN_IDS - 1;
 	}
 	t->id[i] = id;
+	t->type[i] = type;
 	t->answer[i][0] = '\0';
-	return NULL;
 }
 
 void hcd_seen_answer(struct hcd_seen *t, int64_t id, const char *answer)
@@ -123,6 +133,38 @@ void hcd_seen_answer(struct hcd_seen *t, int64_t id, const char *answer)
 			snprintf(t->answer[i], sizeof(t->answer[i]), "%s", answer);
 			return;
 		}
+}
+
+enum hcd_lcm_verdict hcd_lcm_intake(const struct hcd_intake_ctx *ctx, enum hc_lcm_commands policy,
+				    struct hcd_seen *seen, const struct hcd_cmd *cmd,
+				    struct hc_cycle_event *ev, const char **answer, char *why,
+				    size_t len)
+{
+	int rc = hcd_intake(ctx, cmd, ev, why, len);
+	const char *a;
+
+	*answer = NULL;
+	if (rc == -ENOENT)
+		return HCD_LCM_OTHER_ROBOT;
+	/* an executed command resent: its first answer, even where it would now be refused */
+	if ((a = hcd_seen_check(seen, cmd->request_id, cmd->type))) {
+		*answer = a;
+		return HCD_LCM_REPEAT;
+	}
+	if (rc < 0)
+		return HCD_LCM_REFUSED;
+	/* LCM is monitoring: anyone on the network, or a recorded log, can send there. Only an
+	 * abort, where [lcm] commands = abort says so (docs/security.md). */
+	if (cmd->type != HCD_CMD_ABORT || policy != HC_LCM_COMMANDS_ABORT) {
+		refuse(why, len,
+		       cmd->type == HCD_CMD_ABORT
+			   ? "aborts on LCM are off ([lcm] commands = none): use headcal abort"
+			   : "start and confirm are taken only on the control socket (headcal "
+			     "start, headcal confirm)");
+		return HCD_LCM_POLICY;
+	}
+	hcd_seen_record(seen, cmd->request_id, cmd->type);
+	return HCD_LCM_EXECUTE;
 }
 
 int8_t hcd_status_state(enum hc_cycle_state s, enum hc_move_kind move)

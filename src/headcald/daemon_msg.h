@@ -10,6 +10,7 @@
 #include <stdint.h>
 
 #include <headcal/hc_config.h>
+#include <headcal/hc_daemon_cfg.h>
 #include <headcal/hc_plan.h>
 
 #include "hc_cycle.h"
@@ -57,22 +58,50 @@ void hcd_answer(char *buf, size_t len, int ok, const char *msg);
 
 /* --- the answers kept for resent commands --- */
 
-/* The last HCD_SEEN_IDS command ids and their answers: a repeat (a resend after a lost
- * answer, a late duplicate) gets the same answer again and is not executed twice. Zeroed is
- * empty. */
+/* The last HCD_SEEN_IDS commands executed (handed to the cycle), by id and type, and their
+ * answers: a repeat (a resend after a lost answer, a late duplicate) gets the same answer again
+ * and is not executed twice. Only executed commands are kept: a refused one is refused again
+ * when it is resent, so that a sender who sends refused commands under the ids another sender
+ * will use cannot make those commands "seen before" (the ids are public: every answer in the
+ * status echoes its id). An abort is never kept (it is idempotent, and a stop must never be
+ * suppressed), nor id 0. Zeroed is empty. */
 struct hcd_seen {
 	int64_t id[HCD_SEEN_IDS];
+	int type[HCD_SEEN_IDS]; /* enum hcd_cmd_type */
 	char answer[HCD_SEEN_IDS][HCD_ANSWER_MAX];
 	int n;
 };
 
-/* Has command id been seen? Its answer ("" while it has none), or NULL when it is new: then it
- * is recorded, the oldest id forgotten when the table is full. Id 0 is never recorded (NULL
- * every time). Any thread (the caller's table). */
-const char *hcd_seen_check(struct hcd_seen *t, int64_t id);
-/* Keep the answer to command id for its repeats; nothing when id is not in the table. Any
- * thread (the caller's table). */
+/* Was command id of this type executed already? Its answer ("" while it has none), or NULL:
+ * it is new (an abort and id 0 always are). Records nothing. Any thread (the caller's
+ * table). */
+const char *hcd_seen_check(const struct hcd_seen *t, int64_t id, int type);
+/* Record command id of this type as executed, the oldest forgotten when the table is full;
+ * nothing for an abort or id 0. Any thread (the caller's table). */
+void hcd_seen_record(struct hcd_seen *t, int64_t id, int type);
+/* Keep the answer to command id (the newest entry of that id: the cycle answers a command
+ * while it executes it) for its repeats; nothing when id is not in the table. Any thread (the
+ * caller's table). */
 void hcd_seen_answer(struct hcd_seen *t, int64_t id, const char *answer);
+
+/* --- commands on LCM --- */
+
+/* What the daemon does with a command that came on the LCM COMMAND channel. */
+enum hcd_lcm_verdict {
+	HCD_LCM_EXECUTE = 0, /* feed ev to the cycle: it is recorded in the table */
+	HCD_LCM_REPEAT,	     /* executed before: *answer is its answer ("" none yet), sent again */
+	HCD_LCM_REFUSED,     /* refused by the intake: why is the reason, answer it */
+	HCD_LCM_POLICY,	     /* refused by [lcm] commands (count it): why is the reason */
+	HCD_LCM_OTHER_ROBOT, /* not for this robot: not answered, why is the line to log */
+};
+
+/* The intake of a command on LCM: the intake's checks (hcd_intake), the [lcm] commands policy
+ * (only an abort, and only with commands = abort: docs/security.md), then the table of executed
+ * commands. Any thread (the caller's table). */
+enum hcd_lcm_verdict hcd_lcm_intake(const struct hcd_intake_ctx *ctx, enum hc_lcm_commands policy,
+				    struct hcd_seen *seen, const struct hcd_cmd *cmd,
+				    struct hc_cycle_event *ev, const char **answer, char *why,
+				    size_t len);
 
 /* --- status words --- */
 
