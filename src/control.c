@@ -204,14 +204,23 @@ int hc_control_group(const char *name, gid_t *gid, struct hc_error *err)
 	return 0;
 }
 
+void hc_control_user_name(uid_t uid, char *name, size_t len)
+{
+	struct passwd pw, *res = NULL;
+	char buf[4096];
+
+	if (getpwuid_r(uid, &pw, buf, sizeof(buf), &res) == 0 && res)
+		snprintf(name, len, "%s", res->pw_name);
+	else
+		snprintf(name, len, "%u", (unsigned)uid);
+}
+
 int hc_control_peer(int fd, gid_t gid, struct hc_control_peer *out)
 {
 	struct ucred cr;
 	socklen_t len = sizeof(cr);
 	gid_t groups[256];
 	socklen_t glen = sizeof(groups);
-	struct passwd pw, *res = NULL;
-	char buf[4096];
 
 	memset(out, 0, sizeof(*out));
 	if (getsockopt(fd, SOL_SOCKET, SO_PEERCRED, &cr, &len) < 0)
@@ -219,10 +228,8 @@ int hc_control_peer(int fd, gid_t gid, struct hc_control_peer *out)
 	out->pid = cr.pid;
 	out->uid = cr.uid;
 	out->gid = cr.gid;
-	if (getpwuid_r(cr.uid, &pw, buf, sizeof(buf), &res) == 0 && res)
-		snprintf(out->user, sizeof(out->user), "%s", res->pw_name);
-	else
-		snprintf(out->user, sizeof(out->user), "%u", (unsigned)cr.uid);
+	/* the number: a name may need NSS (LDAP), which the caller looks up where it may block */
+	snprintf(out->user, sizeof(out->user), "%u", (unsigned)cr.uid);
 	out->in_group = cr.uid == 0 || cr.gid == gid;
 	/* the groups the peer held when it connected, from the kernel (Linux 4.13) */
 	if (!out->in_group && getsockopt(fd, SOL_SOCKET, SO_PEERGROUPS, groups, &glen) == 0) {

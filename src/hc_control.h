@@ -67,12 +67,17 @@ struct hc_control_peer {
 	pid_t pid;
 	uid_t uid;
 	gid_t gid;
-	char user[HC_CONTROL_NAME_MAX]; /* the uid's name, or the number when it has none */
+	char user[HC_CONTROL_NAME_MAX]; /* the uid as a number (hc_control_user_name names it) */
 	int in_group; /* uid 0, or the operator group is its gid or one of its groups */
 };
 
-/* The peer of fd, and whether it belongs to group gid. 0 or a negative errno. */
+/* The peer of fd, and whether it belongs to group gid, from the kernel alone (SO_PEERCRED,
+ * SO_PEERGROUPS): no name service is asked, so it never blocks. 0 or a negative errno. */
 int hc_control_peer(int fd, gid_t gid, struct hc_control_peer *out);
+
+/* The name of uid (getpwuid_r), or its number when it has none. May block for as long as the
+ * name service takes (LDAP, sssd): not on an event loop. Any thread. */
+void hc_control_user_name(uid_t uid, char *name, size_t len);
 
 /* The gid of a group name (numeric allowed). 0, or -ENOENT with err naming the group. */
 int hc_control_group(const char *name, gid_t *gid, struct hc_error *err);

@@ -5,6 +5,7 @@
 #include <check.h>
 #include "harness_suite.h"
 #include <errno.h>
+#include <pwd.h>
 #include <fcntl.h>
 #include <grp.h>
 #include <pthread.h>
@@ -209,7 +210,18 @@ START_TEST(socket_mode_group_peer_and_ask)
 		ck_assert_int_eq(peer.pid, getpid());
 		ck_assert_int_eq(peer.uid, getuid());
 		ck_assert_int_eq(peer.in_group, 1);
-		ck_assert_str_ne(peer.user, "");
+		/* the kernel's word only: the name (NSS, perhaps LDAP) is the caller's to look up
+		 * where it may wait */
+		snprintf(msg, sizeof(msg), "%u", (unsigned)getuid());
+		ck_assert_str_eq(peer.user, msg);
+		{
+			struct passwd *pw = getpwuid(getuid());
+			char name[HC_CONTROL_NAME_MAX];
+			hc_control_user_name(getuid(), name, sizeof(name));
+			ck_assert_str_eq(name, pw ? pw->pw_name : msg);
+			hc_control_user_name(4242424, name, sizeof(name)); /* no such user */
+			ck_assert_str_eq(name, "4242424");
+		}
 		close(sv[0]);
 		close(sv[1]);
 	}

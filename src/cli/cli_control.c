@@ -15,6 +15,7 @@
 #include <pwd.h>
 #include <stdio.h>
 #include <string.h>
+#include <time.h>
 #include <unistd.h>
 
 static const char *socket_of(const struct hc_config *cfg, const char *given)
@@ -158,12 +159,20 @@ int hc_cli_control(const struct hc_config *cfg, const char *socket_path,
 	const char *path = socket_of(cfg, socket_path);
 	char msg[512];
 	int64_t id = 0;
-	int fd, rc;
+	int fd, rc, tries = 0;
 
-	fd = hc_control_connect(path);
-	if (fd < 0)
-		return connect_failed(cfg, path, fd);
-	rc = hc_control_ask(fd, r, 10000, msg, sizeof(msg), &id);
+	for (;;) {
+		fd = hc_control_connect(path);
+		if (fd < 0)
+			return connect_failed(cfg, path, fd);
+		rc = hc_control_ask(fd, r, 10000, msg, sizeof(msg), &id);
+		/* every slot held (by clients that have not sent their request, which headcald
+		 * closes after 2 s): try again for 3 s; nothing was done */
+		if (rc != 0 || !strstr(msg, "too many connections") || ++tries > 30)
+			break;
+		close(fd);
+		nanosleep(&(struct timespec){.tv_nsec = 100000000L}, NULL);
+	}
 	if (rc < 0) {
 		fprintf(stderr, "headcal: no answer from headcald on %s: %s\n", path,
 			rc == -ETIMEDOUT ? "timed out after 10 s" : strerror(-rc));

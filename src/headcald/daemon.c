@@ -627,7 +627,7 @@ static void on_move_status(const lcm_recv_buf_t *rbuf, const char *channel,
 		v = hc_link_daemon_check(&d->link, &d->key, m, expect);
 		if (v != HC_LINK_OK) {
 			d->counters[HCD_C_LINK_BAD_TAG + (v - HC_LINK_BAD_TAG)]++;
-			hc_log_limited(&d->rl_cmd, HC_LOG_WARNING,
+			hc_log_limited(&d->rl_link, HC_LOG_WARNING,
 				       "move status (seq %lld, status %d) dropped: %s",
 				       (long long)m->seq, m->status, hc_link_verdict_name(v));
 			return;
@@ -702,7 +702,7 @@ static void on_move_status_raw(const lcm_recv_buf_t *rbuf, const char *channel, 
 	headcal_move_status_t m;
 
 	if (hc_lcm_decode_move_status(rbuf->data, rbuf->data_size, &m) < 0) {
-		hc_log_limited(&d->rl_cmd, HC_LOG_NOTICE,
+		hc_log_limited(&d->rl_link, HC_LOG_NOTICE,
 			       "malformed move status on %s (%u bytes): ignored", channel,
 			       rbuf->data_size);
 		return;
@@ -1104,6 +1104,10 @@ struct hcd *hcd_create(const struct hc_config *cfg, struct hc_error *err)
 	d->rl_enc = (struct hc_ratelimit){.interval_ns = 10000000000LL, .burst = 5};
 	d->rl_cmd = (struct hc_ratelimit){.interval_ns = 10000000000LL, .burst = 10};
 	d->rl_pub = (struct hc_ratelimit){.interval_ns = 10000000000LL, .burst = 3};
+	/* each fault path its own budget: a flood of one (junk on the control socket, forged
+	 * move statuses) must not silence the lines of another (an LCM command refused) */
+	d->rl_ctl = (struct hc_ratelimit){.interval_ns = 10000000000LL, .burst = 10};
+	d->rl_link = (struct hc_ratelimit){.interval_ns = 10000000000LL, .burst = 10};
 	hc_log_set_level(cfg->daemon.log_level);
 	hc_channel(d->ch_status, sizeof(d->ch_status), cfg->robot.name, "STATUS");
 	hc_channel(d->ch_joints, sizeof(d->ch_joints), cfg->robot.name, "JOINTS");
@@ -1238,6 +1242,7 @@ void hcd_destroy(struct hcd *d)
 	hc_store_close(d->store);
 	json_object_put(d->result);
 	hcd_control_close(d);
+	hcd_names_stop(d->names);
 	if (d->listen_fd >= 0) {
 		close(d->listen_fd);
 		unlink(d->cfg.daemon.control_socket);

@@ -2,7 +2,9 @@
  * members of the operator group only, one command each through the same intake as every
  * command, the answer on the connection that asked, and a followed start's progress and end.
  * Everything is non-blocking: a client that stops reading loses progress lines, never stalls
- * the loop. */
+ * the loop. No client can hold the socket shut: a connection has HCD_REQUEST_NS to send its
+ * request, the last free slot takes only an abort, a turn of the loop accepts at most
+ * HCD_ACCEPTS_PER_TURN connections, and user names are looked up off the loop. */
 #define _GNU_SOURCE /* accept4 */
 #include "daemon_private.h"
 
@@ -24,6 +26,9 @@ int hcd_control_open(struct hcd *d, struct hc_error *err)
 	if (fd < 0)
 		return fd;
 	d->listen_fd = fd;
+	d->names = hcd_names_start(d->operator_gid, err);
+	if (!d->names)
+		return -ENOMEM;
 	/* unique and rising across restarts: a request id names one command in the logs */
 	d->next_request_id = hc_clock_utime() * 16;
 	hc_log(HC_LOG_INFO, "control socket %s (group %s)", d->cfg.daemon.control_socket,
@@ -77,42 +82,90 @@ int hcd_control_fds(const struct hcd *d, struct pollfd *pfd, int max)
 
 static void read_conn(struct hcd *d, struct hcd_conn *c);
 
+#define TOO_MANY "rejected: too many connections, try again"
+
 static void accept_all(struct hcd *d)
 {
-	for (;;) {
+	int k;
+
+	/* bounded: a connect flood waits in the listen backlog while the rest of the loop (the
+	 * stops, the watchdog) gets its turn */
+	for (k = 0; k < HCD_ACCEPTS_PER_TURN; k++) {
 		struct hcd_conn *c = NULL;
-		int fd = accept4(d->listen_fd, NULL, NULL, SOCK_NONBLOCK | SOCK_CLOEXEC), i;
+		int fd = accept4(d->listen_fd, NULL, NULL, SOCK_NONBLOCK | SOCK_CLOEXEC), i,
+		    n_free = 0;
 
 		if (fd < 0) {
 			if (errno != EAGAIN && errno != EINTR)
-				hc_log_limited(&d->rl_cmd, HC_LOG_WARNING, "control socket: %s",
+				hc_log_limited(&d->rl_ctl, HC_LOG_WARNING, "control socket: %s",
 					       strerror(errno));
 			return;
 		}
-		for (i = 0; i < HCD_CONN && !c; i++)
-			if (d->conn[i].fd < 0)
-				c = &d->conn[i];
+		for (i = 0; i < HCD_CONN; i++)
+			if (d->conn[i].fd < 0) {
+				n_free++;
+				if (!c)
+					c = &d->conn[i];
+			}
 		if (!c) {
 			struct hcd_conn tmp = {.fd = fd};
-			conn_reply(&tmp, 0, "rejected: too many connections, try again", 0);
+			hc_log_limited(&d->rl_ctl, HC_LOG_WARNING,
+				       "control socket: %d connections open: one more refused",
+				       HCD_CONN);
+			conn_reply(&tmp, 0, TOO_MANY, 0);
 			close(fd);
 			continue;
 		}
 		memset(c, 0, sizeof(*c));
 		c->fd = fd;
+		c->since = hc_clock_mono_ns();
+		c->last_slot = n_free == 1;
 		if (hc_control_peer(fd, d->operator_gid, &c->peer) < 0 || !c->peer.in_group) {
 			char msg[256];
 			d->counters[HCD_C_CONTROL_REFUSED]++;
+			hcd_names_get(d->names, c->peer.uid, c->peer.user, sizeof(c->peer.user));
 			snprintf(msg, sizeof(msg),
 				 "rejected: user %s (uid %u) is not in the operator group %s",
 				 c->peer.user, (unsigned)c->peer.uid, d->cfg.daemon.operator_group);
-			hc_log_limited(&d->rl_cmd, HC_LOG_WARNING, "control socket: %s (pid %d)",
+			hc_log_limited(&d->rl_ctl, HC_LOG_WARNING, "control socket: %s (pid %d)",
 				       msg + 10, (int)c->peer.pid);
 			conn_reply(c, 0, msg, 0);
 			conn_close(c);
 			continue;
 		}
+		/* the name from the cache, or the uid until the lookup thread has it */
+		hcd_names_get(d->names, c->peer.uid, c->peer.user, sizeof(c->peer.user));
 		read_conn(d, c); /* a client sends its request with the connect: no second wakeup */
+		if (c->fd >= 0 && c->last_slot && !c->request_id) {
+			/* the last slot waits for nobody: an abort that brings its request comes in
+			 */
+			hc_log_limited(
+			    &d->rl_ctl, HC_LOG_NOTICE,
+			    "control socket: user %s (uid %u, pid %d) took the last free "
+			    "slot (kept for an abort) without a request: refused",
+			    c->peer.user, (unsigned)c->peer.uid, (int)c->peer.pid);
+			conn_reply(c, 0, TOO_MANY, 0);
+			conn_close(c);
+		}
+	}
+}
+
+/* Connections that did not send their request in time are closed. */
+static void expire(struct hcd *d, int64_t now)
+{
+	int i;
+
+	for (i = 0; i < HCD_CONN; i++) {
+		struct hcd_conn *c = &d->conn[i];
+		if (c->fd < 0 || c->request_id || now - c->since < HCD_REQUEST_NS)
+			continue;
+		hc_log_limited(&d->rl_ctl, HC_LOG_NOTICE,
+			       "control socket: user %s (uid %u, pid %d) sent no request within "
+			       "%.0f s: closed",
+			       c->peer.user, (unsigned)c->peer.uid, (int)c->peer.pid,
+			       HCD_REQUEST_NS / 1e9);
+		conn_reply(c, 0, "rejected: no request within 2 s", 0);
+		conn_close(c);
 	}
 }
 
@@ -128,10 +181,20 @@ static void handle_request(struct hcd *d, struct hcd_conn *c)
 
 	if (hc_control_parse_request(c->buf, c->len, &q, why, sizeof(why)) < 0) {
 		hcd_answer(answer, sizeof(answer), 0, why);
-		hc_log_limited(&d->rl_cmd, HC_LOG_NOTICE,
+		hc_log_limited(&d->rl_ctl, HC_LOG_NOTICE,
 			       "control socket: from user %s (uid %u, pid %d): %s", c->peer.user,
 			       (unsigned)c->peer.uid, (int)c->peer.pid, answer);
 		conn_reply(c, 0, answer, 0);
+		conn_close(c);
+		return;
+	}
+	if (c->last_slot && q.command != HC_CONTROL_ABORT) {
+		hc_log_limited(&d->rl_ctl, HC_LOG_NOTICE,
+			       "control socket: user %s (uid %u, pid %d): the last free slot is "
+			       "kept for an abort: %s refused",
+			       c->peer.user, (unsigned)c->peer.uid, (int)c->peer.pid,
+			       names[q.command]);
+		conn_reply(c, 0, TOO_MANY, 0);
 		conn_close(c);
 		return;
 	}
@@ -231,6 +294,7 @@ void hcd_control_ready(struct hcd *d, const struct pollfd *pfd, int n)
 
 	if (n < 1 + HCD_CONN)
 		return;
+	expire(d, hc_clock_mono_ns());
 	if (pfd[0].revents & POLLIN)
 		accept_all(d);
 	for (i = 0; i < HCD_CONN; i++) {
@@ -305,6 +369,15 @@ void hcd_control_status(struct hcd *d)
 		}
 		json_object_put(o);
 	}
+}
+
+const char *hcd_control_requested_by(struct hcd *d)
+{
+	/* named by its number at the start when the lookup thread had not answered yet */
+	if (d->requested_uid >= 0)
+		hcd_names_get(d->names, (uid_t)d->requested_uid, d->requested_by,
+			      sizeof(d->requested_by));
+	return d->requested_by;
 }
 
 void hcd_control_close(struct hcd *d)

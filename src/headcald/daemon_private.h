@@ -35,8 +35,13 @@
 #include <lcmtypes/headcal_result_t.h>
 #include <lcmtypes/headcal_sensor_reading_t.h>
 
-#define HCD_EVQ	 32
-#define HCD_CONN 8 /* control-socket connections at once */
+#define HCD_EVQ 32
+/* The control socket (docs/daemon.md, "The control socket"): connections at once; the last
+ * free slot is kept for an abort, so connections that have not sent their request hold at most
+ * HCD_CONN - 1 */
+#define HCD_CONN	     8
+#define HCD_REQUEST_NS	     2000000000LL /* a connection's time to send its request */
+#define HCD_ACCEPTS_PER_TURN 16		  /* connections accepted per turn of the loop */
 
 /* What the daemon counts and publishes in the cycle status (counter_name[]). */
 enum hcd_counter {
@@ -56,7 +61,9 @@ extern const char *const hcd_counter_names[HCD_COUNTERS];
 /* One connection on the control socket: one command, its answer, a followed start's
  * progress and end. */
 struct hcd_conn {
-	int fd; /* -1: free */
+	int fd;	       /* -1: free */
+	int64_t since; /* accepted (monotonic ns): its request is due HCD_REQUEST_NS later */
+	int last_slot; /* it took the last free slot: an abort only */
 	struct hc_control_peer peer;
 	char buf[HC_CONTROL_LINE_MAX + 1];
 	size_t len;
@@ -110,7 +117,8 @@ struct hcd {
 	int64_t next_request_id;
 	char requested_by[HC_CONTROL_NAME_MAX]; /* who started the calibration */
 	int64_t requested_uid;
-	int sensor_of_axis[2]; /* sensor index, -1 when none */
+	struct hcd_names *names; /* user names, looked up off the loop (daemon_names.c) */
+	int sensor_of_axis[2];	 /* sensor index, -1 when none */
 
 	/* events produced while executing actions, fed after them */
 	struct hc_cycle_event evq[HCD_EVQ];
@@ -167,7 +175,9 @@ struct hcd {
 	/* the newest result's quantities outside headcal history's control limits ("": none) */
 	char drift[128];
 
-	struct hc_ratelimit rl_enc, rl_cmd, rl_pub;
+	/* log rate limits, one per fault path: encoders, LCM commands, the LCM ring, the control
+	 * socket's refusals, the link's dropped move statuses */
+	struct hc_ratelimit rl_enc, rl_cmd, rl_pub, rl_ctl, rl_link;
 };
 
 /* Build the evaluation input from the cycle's record, run it, and make the JSON result.
@@ -198,6 +208,18 @@ void hcd_control_answer(struct hcd *d, int64_t request_id, int ok, const char *a
 void hcd_control_status(struct hcd *d);
 /* Close every connection (stopping). */
 void hcd_control_close(struct hcd *d);
+/* Who started the calibration: the user's name, looked up by now (the number otherwise). */
+const char *hcd_control_requested_by(struct hcd *d);
+
+/* --- user names off the loop (daemon_names.c) --- */
+/* Start the lookup thread; the members of group are looked up first. NULL with err. Init
+ * only. */
+struct hcd_names *hcd_names_start(gid_t group, struct hc_error *err);
+/* The name of uid into name: 1 when it is known, else 0 with the number, and the thread asked
+ * to look it up. Never waits for the name service (a short mutex). Any thread. */
+int hcd_names_get(struct hcd_names *n, uid_t uid, char *name, size_t len);
+/* Stop the thread (NULL is fine); one hung in the name service is left behind. */
+void hcd_names_stop(struct hcd_names *n);
 
 /* --- short checks and drift (daemon_verify.c) --- */
 /* A verify request: find the last full calibration, and make cmd (whose request_id is set)

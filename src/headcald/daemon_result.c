@@ -274,7 +274,8 @@ int hcd_compute(struct hcd *d, struct hc_error *err)
 	{
 		/* who asked, as the kernel named the control socket's peer */
 		struct json_object *who = json_object_new_object();
-		json_object_object_add(who, "user", json_object_new_string(d->requested_by));
+		json_object_object_add(who, "user",
+				       json_object_new_string(hcd_control_requested_by(d)));
 		json_object_object_add(who, "uid", json_object_new_int64(d->requested_uid));
 		json_object_object_add(o, "requested_by", who);
 	}
@@ -482,7 +483,7 @@ void hcd_publish_result(struct hcd *d)
 	msg.ty_scatter = res->ty.std;
 	msg.frame = HEADCAL_RESULT_T_FRAME_ROBOT_NOMINAL;
 	msg.frame_note = HC_EVAL_FRAME_NOTE;
-	msg.requested_by = d->requested_by;
+	msg.requested_by = (char *)hcd_control_requested_by(d);
 	msg.requested_uid = d->requested_uid;
 	msg.target_sigma = rec->target_sigma;
 	msg.target_reached = rec->target_sigma > 0;
