@@ -3,9 +3,13 @@
  *   control  a user outside the operator group is refused (exit 77), a member calibrates and
  *            the result names them; a peer that gets through the socket's mode is refused by
  *            the daemon's own check
+ *   control_hold  8 clients that connect and send nothing do not keep headcal abort out:
+ *            the robot stops; they are closed after 2 s
  *   lcm      start, confirm and abort on LCM refused and counted, or an abort obeyed with
  *            [lcm] commands = abort; a unicast command from a second network namespace
  *            changes nothing
+ *   lcm_abort  with [lcm] commands = abort, refused commands sent under the HMI's next ids
+ *            do not make its abort "seen before": the robot stops
  *   link     move statuses with a bad tag, another session, an old or a future seq dropped
  *            and counted; a forged DONE does not advance the cycle before the encoders do;
  *            forged and replayed move requests do not move the robot; no target outside the
@@ -46,15 +50,17 @@
 #include <headcal/hc_config.h>
 #include <headcal/hc_link.h>
 #include "hc_clock.h"
+#include "hc_control.h"
 #include "hc_cycle.h"
 #include "hc_lcm_check.h"
 #include "hc_sim_session.h"
 
 #include "../harness.h"
 
-#define DEG	(M_PI / 180)
-#define NOBODY	65534
-#define MAX_REQ 256
+#define DEG	   (M_PI / 180)
+#define NOBODY	   65534
+#define MAX_REQ	   256
+#define CONN_SLOTS 8 /* the daemon's control-socket slots (docs/daemon.md) */
 
 /* Quicker than the demo's robot, as in tests/e2e. */
 static const struct hc_cfg_override fast[] = {
@@ -634,6 +640,172 @@ START_TEST(lcm)
 }
 END_TEST
 
+/* ---- lcm_abort: refused commands under the HMI's ids do not suppress its abort ---- */
+
+/* A command on LCM and its answer (a fresh one: an earlier answer under the same id does not
+ * count). */
+static void ask_lcm(struct watch *w, int8_t command, int64_t id, const char *want)
+{
+	w->answered_id = 0;
+	send_command(w, command, id);
+	wait_answer(w, id, want);
+}
+
+/* Until a calibration is moving the robot (a move request is out and the status says so). */
+static void until_moving(struct watch *w, struct calib *c)
+{
+	while ((w->n_req < 1 || w->state == HEADCAL_CYCLE_STATUS_T_STATE_IDLE) && !c->done)
+		lcm_handle_timeout(w->lcm, 20);
+	ck_assert_msg(!c->done, "the calibration ended before it moved: %s", c->err.msg);
+}
+
+/* The calibration was aborted, a stop request went out after stops_before of them, and the
+ * robot is at rest. */
+static void aborted_and_at_rest(struct watch *w, struct calib *c, int stops_before)
+{
+	double q0[8];
+	int j;
+
+	calib_wait(c, w);
+	ck_assert_msg(c->res == NULL, "the calibration ran to its result: the abort was lost");
+	json_object_put(c->res);
+	ck_assert_msg(strstr(c->err.msg, "abort"), "%s", c->err.msg);
+	watch_for(w, 1.0);
+	ck_assert_msg(w->n_stop > stops_before, "no stop request after the abort");
+	memcpy(q0, w->q, sizeof(q0));
+	watch_for(w, 1.0);
+	for (j = 0; j < w->cfg->robot.n_joints && j < 8; j++)
+		ck_assert_msg(fabs(w->q[j] - q0[j]) < 1e-4, "joint %d still moves (%g in 1 s)", j,
+			      w->q[j] - q0[j]);
+}
+
+START_TEST(lcm_abort)
+{
+	struct hc_cfg_override ov[] = {{"lcm", "commands", "abort"}};
+	struct hc_session *s = start("lcm-abort-ids", ov, 1);
+	const int64_t next = 7000; /* the HMI's next ids, which its statuses make public */
+	struct watch w;
+	struct calib c;
+	int64_t id;
+	int stops;
+
+	watch_open(&w, hc_session_config(s));
+	fresh_status(&w);
+	/* another sender on LCM: refused starts and confirms under the HMI's next 8 ids */
+	for (id = next; id < next + 8; id++) {
+		ask_lcm(&w, HEADCAL_COMMAND_T_START, id, "rejected: start and confirm");
+		ask_lcm(&w, HEADCAL_COMMAND_T_CONFIRM, id, "rejected: start and confirm");
+	}
+	calib_start(&c, s, HC_AXIS_MASK(HC_AXIS_X));
+	until_moving(&w, &c);
+	stops = w.n_stop;
+	/* the HMI's abort, under the first of them: obeyed, the robot stops */
+	ask_lcm(&w, HEADCAL_COMMAND_T_ABORT, next, "accepted: aborting");
+	aborted_and_at_rest(&w, &c, stops);
+
+	/* and again, under an id the attacker used last: an abort is never "seen before", not
+	 * even its own resend */
+	calib_start(&c, s, HC_AXIS_MASK(HC_AXIS_X));
+	until_moving(&w, &c);
+	stops = w.n_stop;
+	ask_lcm(&w, HEADCAL_COMMAND_T_ABORT, next + 7, "accepted: aborting");
+	aborted_and_at_rest(&w, &c, stops);
+	ask_lcm(&w, HEADCAL_COMMAND_T_ABORT, next + 7, "rejected: no calibration is running");
+	watch_close(&w);
+	hc_session_stop(s);
+}
+END_TEST
+
+/* ---- control_hold: silent clients cannot hold the control socket shut ---- */
+
+/* Run `headcal ARGS...` as root; its exit status, its output in out. */
+static int run_cli(const char *out, char *const args[])
+{
+	pid_t pid = fork();
+	int st;
+
+	ck_assert_int_ge(pid, 0);
+	if (pid == 0) {
+		int fd = open(out, O_WRONLY | O_CREAT | O_TRUNC, 0644);
+		if (fd < 0 || dup2(fd, 1) < 0 || dup2(fd, 2) < 0)
+			_exit(120);
+		execv(args[0], args);
+		_exit(122);
+	}
+	ck_assert_int_eq(waitpid(pid, &st, 0), pid);
+	return WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+}
+
+START_TEST(control_hold)
+{
+	struct hc_session *s = start("control-hold", NULL, 0);
+	const struct hc_config *cfg = hc_session_config(s);
+	const char *bin = getenv("HEADCAL_BIN");
+	char *abort_argv[] = {(char *)bin, "abort", "--config",
+			      (char *)hc_session_path(s, "config"), NULL};
+	char out[600], line[HC_CONTROL_LINE_MAX], *text;
+	int silent[CONN_SLOTS], k, rc, stops, refused_at_once = 0, closed = 0;
+	struct watch w;
+	struct calib c;
+	double t0, took;
+
+	ck_assert_ptr_nonnull(bin);
+	snprintf(out, sizeof(out), "%s/abort.out", hc_session_path(s, "dir"));
+	watch_open(&w, cfg);
+	calib_start(&c, s, HC_AXIS_MASK(HC_AXIS_X));
+	until_moving(&w, &c);
+
+	/* 8 clients (an operator's, or hung ones) connect and say nothing; one of them sends
+	 * half a request */
+	for (k = 0; k < CONN_SLOTS; k++) {
+		silent[k] = hc_control_connect(cfg->daemon.control_socket);
+		ck_assert_msg(silent[k] >= 0, "connect %d: %s", k, strerror(-silent[k]));
+	}
+	ck_assert_int_eq(send(silent[0], "{\"command\":", 11, MSG_NOSIGNAL), 11);
+	/* the daemon took them in: the last free slot waits for nobody (it is kept for an
+	 * abort), so the last of them is refused at once, the others are held */
+	for (k = 0; k < CONN_SLOTS; k++)
+		if (hc_control_read_line(silent[k], line, sizeof(line),
+					 k == CONN_SLOTS - 1 ? 1000 : 20) > 0) {
+			refused_at_once++;
+			ck_assert_msg(strstr(line, "too many connections"), "%s", line);
+		}
+	watch_for(&w, 0.2);
+
+	/* headcal abort, while the other seven hold their slots: it gets through and the robot
+	 * stops */
+	stops = w.n_stop;
+	t0 = hc_clock_mono_s();
+	rc = run_cli(out, abort_argv);
+	took = hc_clock_mono_s() - t0;
+	text = slurp(out);
+	ck_assert_msg(rc == 0 && strstr(text, "accepted: aborting"),
+		      "headcal abort: exit %d after "
+		      "%.2f s: %s",
+		      rc, took, text);
+	free(text);
+	ck_assert_int_eq(refused_at_once, 1);
+	fprintf(stderr,
+		"control_hold: headcal abort answered in %.2f s beside %d silent "
+		"connections\n",
+		took, CONN_SLOTS - 1);
+	aborted_and_at_rest(&w, &c, stops);
+
+	/* the silent ones (and the half request) were closed after their 2 s, with a word */
+	for (k = 0; k < CONN_SLOTS - 1; k++) {
+		int n = hc_control_read_line(silent[k], line, sizeof(line), 4000);
+		if (n > 0 && strstr(line, "no request within 2 s") &&
+		    hc_control_read_line(silent[k], line, sizeof(line), 1000) == 0)
+			closed++;
+		close(silent[k]);
+	}
+	close(silent[CONN_SLOTS - 1]);
+	ck_assert_int_eq(closed, CONN_SLOTS - 1);
+	watch_close(&w);
+	hc_session_stop(s);
+}
+END_TEST
+
 /* ---- link: forged, replayed and out-of-order move messages ---- */
 
 static void forge_status(struct watch *w, const struct hc_link_key *key, int64_t session,
@@ -855,8 +1027,8 @@ int main(void)
 	struct {
 		const char *name;
 		const TTest *test;
-	} cases[] = {
-	    {"control", control}, {"lcm", lcm}, {"link", link_messages}, {"replay", replay}};
+	} cases[] = {{"control", control},     {"control_hold", control_hold}, {"lcm", lcm},
+		     {"lcm_abort", lcm_abort}, {"link", link_messages},	       {"replay", replay}};
 	size_t i;
 
 	if (geteuid() != 0) {
