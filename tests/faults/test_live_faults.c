@@ -1,11 +1,11 @@
 /* Faults against the running headcald, end to end: the robot controller that never
  * answers a move, answers it with a failure or reports done where the robot never settles;
  * commands out of order and duplicated (on the control socket, one a connection, and an abort
- * on LCM where [lcm] commands = abort), stale and misaddressed move status; the Modbus sensor
- * gateway that goes silent mid-read; an encoder whose heartbeat, or whose TPDOs alone, stop
- * mid-cycle. After each the daemon must be in a safe state (stop requested, probe retracted where
- * it could be), have published the fault code and message on its status channel and logged them,
- * and calibrate again without a restart once the fault has cleared.
+ * on LCM where [lcm] commands = abort, which a resend executes again), stale and misaddressed
+ * move status; the Modbus sensor gateway that goes silent mid-read; an encoder whose heartbeat, or
+ * whose TPDOs alone, stop mid-cycle. After each the daemon must be in a safe state (stop requested,
+ * probe retracted where it could be), have published the fault code and message on its status
+ * channel and logged them, and calibrate again without a restart once the fault has cleared.
  *
  * The peers are real processes and real protocols: headcald and `headcal sim`, real LCM
  * multicast in the network namespace ctest makes, CANopen frames on the local CAN bus, Modbus
@@ -1070,15 +1070,13 @@ START_TEST(commands_out_of_order)
 	assert_answer(&c, HC_CONTROL_START, "rejected: a calibration is already running (");
 	assert_answer(&c, HC_CONTROL_CONFIRM,
 		      "rejected: no manual step is waiting for a confirm (");
-	/* late duplicates of the LCM commands: answered as before, not executed again (the
-	 * abort does not abort) */
+	/* a late duplicate of a refused LCM command: refused again, in the same words, and
+	 * nothing else happens (only executed commands are kept as seen; an abort is never
+	 * deduplicated, so its late duplicate is not sent here: it would abort, below) */
 	wait_first_move(&c);
 	command(&c, 11, HEADCAL_COMMAND_T_START, "cell1", HEADCAL_COMMAND_T_AXIS_X);
-	command(&c, 12, HEADCAL_COMMAND_T_ABORT, "cell1", -1);
 	pump(&c, 1000);
 	ck_assert_int_eq(answers(&c, 11, &first), 2);
-	ck_assert_str_eq(c.ans[c.n_ans - 2].msg, first);
-	ck_assert_int_eq(answers(&c, 12, &first), 2);
 	ck_assert_str_eq(c.ans[c.n_ans - 1].msg, first);
 	ck_assert_msg(wait_end(&c, 60) == HEADCAL_CYCLE_STATUS_T_FAULT_NONE, "%s; see %s",
 		      c.end_msg, c.dlog);
@@ -1099,7 +1097,8 @@ START_TEST(commands_out_of_order)
 	ck_assert_msg(!strncmp(c.end_msg, "aborted by request (", 20), "%s", c.end_msg);
 	assert_stopped(&c, c.last_seq);
 	assert_logged(&c, "calibration stopped (aborted): aborted by request");
-	/* and on LCM, whose resend later is answered again but aborts nothing */
+	/* and on LCM; its resend under the same id later aborts again: an abort is idempotent
+	 * and never deduplicated, so that nobody can make it "seen before" (docs/security.md) */
 	start(&c, CTL_RELAY, 0);
 	wait_first_move(&c);
 	assert_lcm_answer(&c, 32, HEADCAL_COMMAND_T_ABORT, -1, "accepted: aborting");
@@ -1109,9 +1108,9 @@ START_TEST(commands_out_of_order)
 	wait_first_move(&c);
 	assert_lcm_answer(&c, 32, HEADCAL_COMMAND_T_ABORT, -1, "accepted: aborting");
 	ck_assert_int_eq(answers(&c, 32, NULL), 2);
-	ck_assert_msg(wait_end(&c, 120) == HEADCAL_CYCLE_STATUS_T_FAULT_NONE,
-		      "the resent abort aborted: %s; see %s", c.end_msg, c.dlog);
-	ck_assert_msg(strstr(c.end_msg, "calibration done: result") != NULL, "%s", c.end_msg);
+	ck_assert_msg(wait_end(&c, 30) == HEADCAL_CYCLE_STATUS_T_FAULT_ABORTED,
+		      "the resent abort did not abort: %s; see %s", c.end_msg, c.dlog);
+	assert_stopped(&c, c.last_seq);
 	cell_stop(&c);
 }
 END_TEST

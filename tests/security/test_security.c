@@ -60,7 +60,7 @@
 #define DEG	   (M_PI / 180)
 #define NOBODY	   65534
 #define MAX_REQ	   256
-#define CONN_SLOTS 8 /* the daemon's control-socket slots (docs/daemon.md) */
+#define CONN_SLOTS 8 /* the daemon's control-socket slots (docs/security.md) */
 
 /* Quicker than the demo's robot, as in tests/e2e. */
 static const struct hc_cfg_override fast[] = {
@@ -559,6 +559,7 @@ START_TEST(lcm)
 	struct watch w;
 	struct calib c;
 	int64_t refused;
+	int copies = 0;
 
 	/* a unicast datagram from another host's namespace, while the daemon's is the last
 	 * socket bound to the LCM port (the kernel hands a unicast datagram to one socket
@@ -580,15 +581,21 @@ START_TEST(lcm)
 				 "command 2002 rejected: start and confirm") &&
 		       hc_clock_mono_s() - t0 < 10)
 			usleep(50000);
-		ck_assert_msg(count_in(hc_session_path(s, "headcald.log"),
-				       "command 2002 rejected: start and confirm") == 1,
+		usleep(500000); /* the other copies */
+		/* sent three times (a datagram may be lost): each copy that arrived is refused
+		 * and counted (a refused command is not kept as "seen": resent, it is refused
+		 * again) */
+		n = count_in(hc_session_path(s, "headcald.log"),
+			     "command 2002 rejected: start and confirm");
+		ck_assert_msg(n >= 1 && n <= 3,
 			      "the unicast command did not reach the daemon (see %s)",
 			      hc_session_path(s, "headcald.log"));
+		copies = n;
 	}
 	watch_open(&w, hc_session_config(s));
 	fresh_status(&w);
 	refused = counter(&w, "lcm_commands_refused");
-	ck_assert_int_eq(refused, 1);
+	ck_assert_int_eq(refused, copies);
 	ck_assert_int_eq(w.state, HEADCAL_CYCLE_STATUS_T_STATE_IDLE);
 	ck_assert_int_eq(stored_results(hc_session_path(s, "state")), 0);
 
@@ -600,7 +607,7 @@ START_TEST(lcm)
 	watch_for(&w, 1.0);
 	ck_assert_int_eq(w.state, HEADCAL_CYCLE_STATUS_T_STATE_IDLE);
 	fresh_status(&w);
-	ck_assert_int_eq(counter(&w, "lcm_commands_refused"), 3);
+	ck_assert_int_eq(counter(&w, "lcm_commands_refused"), copies + 2);
 
 	watch_for(&w, 1.0);
 	ck_assert_int_eq(w.state, HEADCAL_CYCLE_STATUS_T_STATE_IDLE);
