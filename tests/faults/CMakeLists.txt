@@ -22,12 +22,15 @@ set_tests_properties(faults_sigkill PROPERTIES LABELS "faults;integration" TIMEO
 # The watchdog while the acquisition thread stalls: the test stops that one thread with
 # ptrace and reads the daemon's notify socket as systemd would (needs ptrace of its own child:
 # root, or ptrace_scope 0).
+# slow_nss: a getpwuid_r that waits (a slow LDAP), preloaded into headcald for the connect flood.
+add_library(slow_nss MODULE slow_nss.c)
+target_link_libraries(slow_nss PRIVATE ${CMAKE_DL_LIBS})
 add_executable(test_watchdog test_watchdog.c)
 target_link_libraries(test_watchdog PRIVATE headcal_test_harness)
-add_dependencies(test_watchdog headcald headcal)
+add_dependencies(test_watchdog headcald headcal slow_nss)
 add_test(NAME faults_watchdog COMMAND test_watchdog)
 set_tests_properties(faults_watchdog PROPERTIES LABELS "faults;integration" TIMEOUT 300 ENVIRONMENT
-                     "CK_VERBOSITY=normal;HEADCAL_SOURCE_DIR=${PROJECT_SOURCE_DIR};HEADCAL_BIN=$<TARGET_FILE:headcal>;HEADCALD_BIN=$<TARGET_FILE:headcald>")
+                     "CK_VERBOSITY=normal;HEADCAL_SOURCE_DIR=${PROJECT_SOURCE_DIR};HEADCAL_BIN=$<TARGET_FILE:headcal>;HEADCALD_BIN=$<TARGET_FILE:headcald>;HEADCAL_SLOW_NSS=$<TARGET_FILE:slow_nss>")
 
 # Motion, command, sensor and encoder faults against the running daemon, end to end: the test
 # stands between headcald and the sim as the robot controller (LCM), a Modbus TCP relay and

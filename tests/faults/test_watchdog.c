@@ -8,7 +8,9 @@
  * daemon must log the stall, stop sending WATCHDOG=1 and fault the calibration
  * (FAULT_ENCODER, "the acquisition thread stalled" on LCM). When the thread runs again
  * (PTRACE_DETACH) the daemon must log that, WATCHDOG=1 must come again and the daemon must
- * accept a new calibration (aborted at once).
+ * accept a new calibration (aborted at once). Before that, a connect flood on the control
+ * socket for longer than WatchdogSec=, with a name service that takes 50 ms a lookup
+ * (tests/faults/slow_nss.c, preloaded), must not keep the loop from feeding the watchdog.
  * Processes are stopped by PID; the work directory goes unless HEADCAL_KEEP is set. */
 #include <check.h>
 #include "../harness_suite.h"
@@ -20,6 +22,7 @@
 #include <string.h>
 #include <sys/ptrace.h>
 #include <sys/stat.h>
+#include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -28,6 +31,7 @@
 
 #include <headcal/hc_config.h>
 #include <headcal/hc_daemon_cfg.h>
+#include "hc_control.h"
 #include "hc_sim_session.h"
 
 #include "../harness.h"
@@ -162,6 +166,58 @@ static void release_thread(pid_t tid)
 {
 	ck_assert_msg(ptrace(PTRACE_DETACH, tid, NULL, NULL) == 0, "PTRACE_DETACH: %s",
 		      strerror(errno));
+}
+
+/* ---- a connect flood on the control socket ---- */
+
+#define FLOOD_S	      3.0  /* longer than WatchdogSec here */
+#define SLOW_NSS_MS   "50" /* each user-name lookup (tests/faults/slow_nss.c) */
+#define FLOOD_WORKERS 4
+
+struct flood {
+	pid_t pid[FLOOD_WORKERS];
+	int pipe[2];
+};
+
+/* Processes that connect to path and close, in a loop, for FLOOD_S (as any operator can). */
+static void flood_start(struct flood *f, const char *path)
+{
+	int k;
+
+	ck_assert_int_eq(pipe(f->pipe), 0);
+	for (k = 0; k < FLOOD_WORKERS; k++) {
+		f->pid[k] = fork();
+		ck_assert_int_ge(f->pid[k], 0);
+		if (f->pid[k] == 0) {
+			double end = harness_now_s() + FLOOD_S;
+			long n = 0;
+			while (harness_now_s() < end) {
+				int fd = hc_control_connect(path);
+				if (fd >= 0) {
+					n++;
+					close(fd);
+				}
+			}
+			if (write(f->pipe[1], &n, sizeof(n)) != sizeof(n))
+				_exit(1);
+			_exit(0);
+		}
+	}
+	close(f->pipe[1]);
+}
+
+/* The connections the workers made. */
+static long flood_wait(struct flood *f)
+{
+	long total = 0, n;
+	int k, st;
+
+	for (k = 0; k < FLOOD_WORKERS; k++)
+		ck_assert_int_eq(waitpid(f->pid[k], &st, 0), f->pid[k]);
+	while (read(f->pipe[0], &n, sizeof(n)) == sizeof(n))
+		total += n;
+	close(f->pipe[0]);
+	return total;
 }
 
 /* ---- LCM ---- */
@@ -306,9 +362,15 @@ START_TEST(watchdog_stops_while_acq_stalls)
 	{
 		/* as systemd sets them for a unit with WatchdogSec= */
 		char *argv[] = {d_exe, "--config", conf, NULL};
-		char usec[40];
-		const char *const env[] = {usec, NULL};
+		char usec[40], preload[600];
+		const char *slow = getenv("HEADCAL_SLOW_NSS");
+		/* user names from a slow name service (50 ms a lookup, as a loaded LDAP): the
+		 * connect flood below makes the daemon ask for them */
+		const char *const env[] = {usec, preload, "HEADCAL_SLOW_NSS_MS=" SLOW_NSS_MS, NULL};
+		ck_assert_msg(slow != NULL,
+			      "HEADCAL_SLOW_NSS: the slow_nss module (ctest sets it)");
 		snprintf(usec, sizeof(usec), "WATCHDOG_USEC=%d", WATCHDOG_USEC);
+		snprintf(preload, sizeof(preload), "LD_PRELOAD=%s", slow);
 		harness_start(&dmn, argv, env);
 		ck_assert_msg(harness_wait_ready(&dmn, 60), "headcald did not get ready; see %s",
 			      dmn.log);
@@ -326,6 +388,29 @@ START_TEST(watchdog_stops_while_acq_stalls)
 		      "a %.3f s gap between WATCHDOG=1: systemd would "
 		      "have killed the daemon",
 		      gap);
+
+	/* a connect flood on the control socket for longer than WatchdogSec: the loop still
+	 * gets its turns (a bounded number of accepts each), the watchdog is fed */
+	{
+		struct flood f;
+		double t0 = harness_now_s();
+		long conns;
+		flood_start(&f, control);
+		pump(lcm, FLOOD_S, NULL, NULL);
+		conns = flood_wait(&f);
+		n = feeds_in(t0, t0 + FLOOD_S, &gap);
+		fprintf(stderr,
+			"watchdog: %ld connects in %.1f s on the control socket; %d WATCHDOG=1 "
+			"meanwhile, longest gap %.3f s\n",
+			conns, FLOOD_S, n, gap);
+		ck_assert_msg(gap < WATCHDOG_USEC / 1e6,
+			      "a %.3f s gap between WATCHDOG=1 during a connect flood: systemd "
+			      "would have killed the daemon",
+			      gap);
+		ck_assert_msg(conns >= 100, "the flood made only %ld connections", conns);
+		ck_assert_msg(dmn.proc.pid > 0 && kill(dmn.proc.pid, 0) == 0,
+			      "headcald is gone after the flood; see %s", dmn.log);
+	}
 
 	/* a calibration runs; then its acquisition thread stops */
 	start_cycle(lcm, &w);
