@@ -24,7 +24,7 @@ set_tests_properties(cellvm_boot PROPERTIES LABELS cellvm FIXTURES_SETUP cellvm_
 
 # In the order tests/cellvm/checks runs them.
 set(cellvm_checks setup service_up operator_calibrates outsider_refused sandbox ip_allow reload
-                  journal watchdog sigkill stop_mid upgrade remove_purge)
+                  journal watchdog control_flood sigkill stop_mid upgrade remove_purge)
 foreach(check ${cellvm_checks})
   add_test(NAME cellvm_${check} COMMAND ${cellvm_dir}/result ${cellvm_out} ${check})
   set_tests_properties(cellvm_${check} PROPERTIES LABELS cellvm FIXTURES_REQUIRED cellvm_boot
