@@ -149,7 +149,9 @@ describes each.
 
 	sudo adduser _USER_ headcal
 
-and log in again. The daemon records who asked in every result (*requested_by*).
+and log in again. The daemon records who asked in every result (*requested_by*). When the
+daemon answers "too many connections" (its slots held by clients that have not sent their
+request, which it closes after 2 s), these commands try again for 3 s before they fail.
 
 # EXIT STATUS
 

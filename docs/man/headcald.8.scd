@@ -60,6 +60,11 @@ give a user the right to start, abort and confirm calibrations:
 
 	sudo adduser _USER_ headcal
 
+One connection carries one command. It has 2 s to send it, or it is closed; 8 connections are
+served at once, and the last free one takes only an abort, so clients that connect and say
+nothing cannot keep *headcal abort* out (docs/security.md). User names are looked up off the
+daemon's loop: a journal line may name a user by uid until the name is known.
+
 Status, joints, plans and results stay readable by anyone on LCM; the stored results by the
 group.
 

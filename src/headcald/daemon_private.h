@@ -36,8 +36,8 @@
 #include <lcmtypes/headcal_sensor_reading_t.h>
 
 #define HCD_EVQ 32
-/* The control socket (docs/daemon.md, "The control socket"): connections at once; the last
- * free slot is kept for an abort, so connections that have not sent their request hold at most
+/* The control socket (docs/security.md, "Who may start a calibration"): connections at once; the
+ * last free slot is kept for an abort, so connections that have not sent their request hold at most
  * HCD_CONN - 1 */
 #define HCD_CONN	     8
 #define HCD_REQUEST_NS	     2000000000LL /* a connection's time to send its request */
