@@ -15,7 +15,9 @@
  *            {"end":"done","result":"ID"}  or  {"end":"fault","fault":"MOTION","message":"..."}
  *            a check's end also carries "verify":{"reference":"ID","passed":true,
  *            "quantities":[{"name":"tx","difference_m":..,"tolerance_m":..,"within":true}]}
- * docs/daemon.md describes it. The codecs are pure and allocate only through json-c; the socket
+ * headcald gives a connection 2 s to send its request line and keeps its last free slot for an
+ * abort; it answers "too many connections" otherwise (docs/security.md). docs/daemon.md
+ * describes the rest. The codecs are pure and allocate only through json-c; the socket
  * functions are init only (listen) or non-blocking (accept, peer). */
 #ifndef HC_CONTROL_H
 #define HC_CONTROL_H

@@ -137,7 +137,7 @@ static void accept_all(struct hcd *d)
 		hcd_names_get(d->names, c->peer.uid, c->peer.user, sizeof(c->peer.user));
 		read_conn(d, c); /* a client sends its request with the connect: no second wakeup */
 		if (c->fd >= 0 && c->last_slot && !c->request_id) {
-			/* the last slot waits for nobody: an abort that brings its request comes in
+			/* the last slot waits for nobody: an abort that brings its request gets it
 			 */
 			hc_log_limited(
 			    &d->rl_ctl, HC_LOG_NOTICE,
