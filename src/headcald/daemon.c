@@ -559,8 +559,7 @@ static void reject(struct hcd *d, int64_t id, const char *why)
 
 	hcd_answer(msg, sizeof(msg), 0, why);
 	hc_log_limited(&d->rl_cmd, HC_LOG_NOTICE, "command %lld %s", (long long)id, msg);
-	hcd_seen_answer(&d->seen, id, msg);
-	publish_status(d, id, msg);
+	publish_status(d, id, msg); /* not kept: a refused command resent is refused again */
 }
 
 /* headcal_command_t in the words of the intake (daemon_msg.h): codes it does not name -1. */
@@ -596,41 +595,33 @@ static void on_command(const lcm_recv_buf_t *rbuf, const char *channel, const he
 	struct hc_cycle_event ev;
 	const char *answer;
 	char why[HC_CYCLE_MSG_MAX];
-	int rc;
 
 	(void)rbuf;
 	(void)channel;
 	ctx.sensor_of_axis[0] = d->sensor_of_axis[0];
 	ctx.sensor_of_axis[1] = d->sensor_of_axis[1];
 	command_from_lcm(m, &cmd);
-	rc = hcd_intake(&ctx, &cmd, &ev, why, sizeof(why));
-	if (rc == -ENOENT) {
+	switch (hcd_lcm_intake(&ctx, d->cfg.daemon.lcm_commands, &d->seen, &cmd, &ev, &answer, why,
+			       sizeof(why))) {
+	case HCD_LCM_OTHER_ROBOT:
 		hc_log_limited(&d->rl_cmd, HC_LOG_NOTICE, "%s", why);
 		return;
-	}
-	if ((answer = hcd_seen_check(&d->seen, cmd.request_id))) {
-		/* a resend (its answer was lost) or a late duplicate: not executed again, the
-		 * first answer repeated */
+	case HCD_LCM_REPEAT:
+		/* a resend (its answer was lost) or a late duplicate of an executed command: not
+		 * executed again, the first answer repeated */
 		hc_log(HC_LOG_DEBUG, "command %lld seen before: not executed again, answer '%s'",
 		       (long long)cmd.request_id, answer);
 		if (answer[0])
 			publish_status(d, cmd.request_id, answer);
 		return;
-	}
-	if (rc < 0) {
+	case HCD_LCM_POLICY:
+		d->counters[HCD_C_LCM_REFUSED]++;
+		/* fall through */
+	case HCD_LCM_REFUSED:
 		reject(d, cmd.request_id, why);
 		return;
-	}
-	/* LCM is monitoring: anyone on the network, or a recorded log, can send there. Only an
-	 * abort, where [lcm] commands = abort says so (docs/security.md). */
-	if (cmd.type != HCD_CMD_ABORT || d->cfg.daemon.lcm_commands != HC_LCM_COMMANDS_ABORT) {
-		d->counters[HCD_C_LCM_REFUSED]++;
-		reject(d, cmd.request_id,
-		       cmd.type == HCD_CMD_ABORT
-			   ? "aborts on LCM are off ([lcm] commands = none): use headcal abort"
-			   : "start and confirm are taken only on the control socket (headcal "
-			     "start, headcal confirm)");
-		return;
+	case HCD_LCM_EXECUTE:
+		break;
 	}
 	hcd_feed(d, &ev);
 }
@@ -660,7 +651,7 @@ static void on_move_status(const lcm_recv_buf_t *rbuf, const char *channel,
 			return; /* another robot's, on a shared channel name */
 		if (v != HC_LINK_OK) {
 			d->counters[HCD_C_LINK_BAD_TAG + (v - HC_LINK_BAD_TAG)]++;
-			hc_log_limited(&d->rl_cmd, HC_LOG_WARNING,
+			hc_log_limited(&d->rl_link, HC_LOG_WARNING,
 				       "move status (seq %lld, status %d) dropped: %s",
 				       (long long)m->seq, m->status, hc_link_verdict_name(v));
 			return;
@@ -749,7 +740,7 @@ static void on_move_status_raw(const lcm_recv_buf_t *rbuf, const char *channel, 
 	headcal_move_status_t m;
 
 	if (hc_lcm_decode_move_status(rbuf->data, rbuf->data_size, &m) < 0) {
-		hc_log_limited(&d->rl_cmd, HC_LOG_NOTICE,
+		hc_log_limited(&d->rl_link, HC_LOG_NOTICE,
 			       "malformed move status on %s (%u bytes): ignored", channel,
 			       rbuf->data_size);
 		return;
@@ -1153,6 +1144,10 @@ struct hcd *hcd_create(const struct hc_config *cfg, struct hc_error *err)
 	d->rl_cmd = (struct hc_ratelimit){.interval_ns = 10000000000LL, .burst = 10};
 	d->rl_pub = (struct hc_ratelimit){.interval_ns = 10000000000LL, .burst = 3};
 	d->rl_stop = (struct hc_ratelimit){.interval_ns = 60000000000LL, .burst = 3};
+	/* each fault path its own budget: a flood of one (junk on the control socket, forged
+	 * move statuses) must not silence the lines of another (an LCM command refused) */
+	d->rl_ctl = (struct hc_ratelimit){.interval_ns = 10000000000LL, .burst = 10};
+	d->rl_link = (struct hc_ratelimit){.interval_ns = 10000000000LL, .burst = 10};
 	hc_log_set_level(cfg->daemon.log_level);
 	hc_channel(d->ch_status, sizeof(d->ch_status), cfg->robot.name, "STATUS");
 	hc_channel(d->ch_joints, sizeof(d->ch_joints), cfg->robot.name, "JOINTS");
@@ -1287,6 +1282,7 @@ void hcd_destroy(struct hcd *d)
 	hc_store_close(d->store);
 	json_object_put(d->result);
 	hcd_control_close(d);
+	hcd_names_stop(d->names);
 	if (d->listen_fd >= 0) {
 		close(d->listen_fd);
 		unlink(d->cfg.daemon.control_socket);
