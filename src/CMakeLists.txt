@@ -26,7 +26,7 @@ set(HEADCAL_CONFIG_SOURCES ini.c config.c cycle_cfg.c daemon_cfg.c sensor_cfg.c 
 # encoders' decoding, the CANopen master and its frames, the real-time acquisition thread,
 # the Modbus sensors (libmodbus on a bus thread) and their decoding.
 set(HEADCAL_IO_SOURCES can.c can_socketcan.c can_local.c encoder.c canopen_frame.c canopen.c
-                       acq.c modbus.c sensor_decode.c)
+                       co_reconf.c acq.c modbus.c sensor_decode.c)
 
 # The measurement cycle (a pure state machine), the result store, LCM publishing off the
 # event loop and checked decoding of what comes in.

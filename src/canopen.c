@@ -7,6 +7,7 @@
 #include <errno.h>
 #include <math.h>
 #include <poll.h>
+#include <stdatomic.h>
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
@@ -26,6 +27,9 @@ struct co_joint {
 	int64_t t_sample; /* when the position was taken: its SYNC, or its receive time */
 	int awaiting;	  /* a SYNC is waiting for this joint's TPDO */
 	struct hc_co_identity id;
+	/* boot-ups after start-up (written by the acquisition thread) and the last one the
+	 * reconfiguration thread answered: the node waits for it while they differ */
+	atomic_uint boot, configured;
 };
 
 struct hc_canopen {
@@ -135,6 +139,13 @@ void hc_canopen_sync_sent(struct hc_canopen *co, uint32_t sync, int64_t mono_ns,
 	}
 }
 
+/* Rebooted after start-up and not configured again yet. */
+static int reconf_waiting(const struct co_joint *j)
+{
+	return atomic_load_explicit(&j->boot, memory_order_relaxed) !=
+	       atomic_load_explicit(&j->configured, memory_order_acquire);
+}
+
 static void sample(struct hc_canopen *co, struct co_joint *j, const struct hc_can_rx *rx,
 		   int64_t mono_ns)
 {
@@ -174,6 +185,8 @@ static void sample(struct hc_canopen *co, struct co_joint *j, const struct hc_ca
 		j->awaiting = 0;
 		j->st.flags |= HC_JS_FRESH;
 	}
+	if (reconf_waiting(j)) /* a node that started by itself with its defaults */
+		j->st.flags &= ~HC_JS_VALID;
 	if (j->es.out_of_range)
 		j->st.flags |= HC_JS_OUT_OF_RANGE;
 	else
@@ -227,9 +240,25 @@ int hc_canopen_rx(struct hc_canopen *co, const struct hc_can_rx *rx, int64_t mon
 				j->st.flags |= HC_JS_OPERATIONAL;
 			else
 				j->st.flags &= ~(HC_JS_OPERATIONAL | HC_JS_VALID);
-			/* a reboot (boot-up), or a node still or again pre-operational after our
-			 * NMT start (the frame lost, or the node fell back on an error): start it
-			 * again, at most once per heartbeat; a stopped node is left as it is */
+			if (state == HC_NMT_BOOTUP && co->started) {
+				j->st.boots++;
+				if (j->cfg
+					.configure) /* back with its defaults: see reconf_pending */
+					atomic_store_explicit(
+					    &j->boot,
+					    atomic_load_explicit(&j->boot, memory_order_relaxed) +
+						1,
+					    memory_order_release);
+			}
+			if (reconf_waiting(j)) {
+				j->st.flags |= HC_JS_RECONFIG;
+				j->st.flags &= ~(HC_JS_OPERATIONAL | HC_JS_VALID);
+				continue;
+			}
+			/* a reboot of a node the master does not configure, or a node still or
+			 * again pre-operational after our NMT start (the frame lost, or the node
+			 * fell back on an error): start it again, at most once per heartbeat; a
+			 * stopped node is left as it is */
 			if ((state == HC_NMT_BOOTUP || state == HC_NMT_PREOPERATIONAL) &&
 			    co->started && co->cfg.nmt_start)
 				co->restart[node] = 1;
@@ -286,8 +315,12 @@ void hc_canopen_tick(struct hc_canopen *co, int64_t mono_ns)
 		if (j->cfg.kind == HC_ENC_RAW && co->period_ns > 0 &&
 		    mono_ns - j->last_sample_mono > co->period_ns)
 			j->st.flags &= ~HC_JS_FRESH;
+		if (reconf_waiting(j))
+			j->st.flags |= HC_JS_RECONFIG;
+		else
+			j->st.flags &= ~HC_JS_RECONFIG;
 		if (!j->have_sample || !alive || !(j->st.flags & HC_JS_OPERATIONAL) ||
-		    mono_ns - j->last_sample_mono > tmo)
+		    (j->st.flags & HC_JS_RECONFIG) || mono_ns - j->last_sample_mono > tmo)
 			j->st.flags &= ~HC_JS_VALID;
 		else
 			j->st.flags |= HC_JS_VALID;
@@ -685,6 +718,19 @@ static int startup_node(struct hc_canopen *co, struct hc_can *can, struct co_joi
 	return 0;
 }
 
+static int nmt_start(struct hc_can *can, const struct co_joint *j, struct hc_error *err)
+{
+	struct can_frame f;
+	int rc;
+
+	hc_co_nmt_frame(&f, HC_NMT_START, j->cfg.node_id);
+	rc = hc_can_send(can, &f);
+	if (rc < 0)
+		return hc_error_set(err, rc, "encoder %s (node %d): sending NMT start: %s",
+				    j->cfg.joint, j->cfg.node_id, strerror(-rc));
+	return 0;
+}
+
 int hc_canopen_startup(struct hc_canopen *co, struct hc_can *can, struct hc_error *err)
 {
 	int i, rc;
@@ -697,19 +743,44 @@ int hc_canopen_startup(struct hc_canopen *co, struct hc_can *can, struct hc_erro
 			return rc;
 	}
 	if (co->cfg.nmt_start)
-		for (i = 0; i < co->n; i++) {
-			struct can_frame f;
-			if (co->j[i].cfg.kind != HC_ENC_CANOPEN)
-				continue;
-			hc_co_nmt_frame(&f, HC_NMT_START, co->j[i].cfg.node_id);
-			rc = hc_can_send(can, &f);
-			if (rc < 0)
-				return hc_error_set(
-				    err, rc, "encoder %s (node %d): sending NMT start: %s",
-				    co->j[i].cfg.joint, co->j[i].cfg.node_id, strerror(-rc));
-		}
+		for (i = 0; i < co->n; i++)
+			if (co->j[i].cfg.kind == HC_ENC_CANOPEN &&
+			    (rc = nmt_start(can, &co->j[i], err)) < 0)
+				return rc;
 	hc_can_flush(can);
 	co->started = 1;
 	co->start_mono = hc_clock_mono_ns();
 	return 0;
+}
+
+int hc_canopen_reconfigure(struct hc_canopen *co, struct hc_can *can, int i, struct hc_error *err)
+{
+	struct co_joint *j;
+	int rc;
+
+	if (i < 0 || i >= co->n || co->j[i].cfg.kind != HC_ENC_CANOPEN)
+		return hc_error_set(err, -EINVAL, "CANopen: encoder %d is not a CANopen node", i);
+	j = &co->j[i];
+	rc = startup_node(co, can, j, err);
+	if (rc == 0 && co->cfg.nmt_start)
+		rc = nmt_start(can, j, err);
+	hc_can_flush(can);
+	return rc;
+}
+
+int hc_canopen_reconf_pending(const struct hc_canopen *co, int i, uint32_t *boot)
+{
+	const struct co_joint *j = &co->j[i];
+	unsigned b = atomic_load_explicit(&j->boot, memory_order_acquire);
+
+	if (b == atomic_load_explicit(&j->configured, memory_order_relaxed))
+		return 0;
+	if (boot)
+		*boot = b;
+	return 1;
+}
+
+void hc_canopen_reconf_done(struct hc_canopen *co, int i, uint32_t boot)
+{
+	atomic_store_explicit(&co->j[i].configured, boot, memory_order_release);
 }

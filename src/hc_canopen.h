@@ -33,6 +33,7 @@ extern "C" {
 #define HC_JS_OPERATIONAL  0x08 /* node reports NMT operational (raw: always set) */
 #define HC_JS_OUT_OF_RANGE 0x10 /* last raw value outside the configured range */
 #define HC_JS_EMCY	   0x20 /* an EMCY with a non-zero code is pending */
+#define HC_JS_RECONFIG	   0x40 /* rebooted after start-up: not configured again yet */
 
 struct hc_joint_state {
 	double pos;	    /* rad or m */
@@ -49,6 +50,7 @@ struct hc_joint_state {
 	uint64_t late;	    /* TPDOs that arrived after the next SYNC went out */
 	uint64_t hb_losses; /* heartbeat timeouts seen */
 	uint64_t garbled;   /* frames on the id that did not decode (short dlc, RTR) */
+	uint64_t boots;	    /* boot-ups (0x700+n data 00) seen after start-up: reboots */
 };
 
 /* Bus-level events seen by the master (error frames). */
@@ -120,9 +122,32 @@ int hc_canopen_rx(struct hc_canopen *co, const struct hc_can_rx *rx, int64_t mon
  * safe. */
 void hc_canopen_tick(struct hc_canopen *co, int64_t mono_ns);
 
-/* A frame the master wants sent now (an NMT start for a node that rebooted after start-up):
- * 1 with *out filled, or 0. Call after feeding frames. Real-time safe. */
+/* A frame the master wants sent now (an NMT start for a node that fell back to pre-operational,
+ * or that rebooted and is not configured by the master): 1 with *out filled, or 0. Call after
+ * feeding frames. Real-time safe. */
 int hc_canopen_next_tx(struct hc_canopen *co, struct can_frame *out);
+
+/* ---- configuring a rebooted node again ----
+ *
+ * A node comes back from a power cycle with its makers' defaults. When the master configures
+ * it (configure = yes), its boot-up after start-up is not answered with an NMT start from the
+ * acquisition thread: the joint is marked HC_JS_RECONFIG (never valid) and waits for the
+ * reconfiguration thread (hc_co_reconf.h), which runs the SDO transfers of start-up on a master
+ * of its own, starts the node and calls hc_canopen_reconf_done. Until then the acquisition
+ * master sends it no NMT start, not even on a pre-operational heartbeat. */
+
+/* 1 when encoder i rebooted after start-up and is not configured again yet, with *boot the
+ * number of that boot-up (hand it to hc_canopen_reconf_done); 0 otherwise. Any thread. */
+int hc_canopen_reconf_pending(const struct hc_canopen *co, int i, uint32_t *boot);
+/* Encoder i was configured again and started after its boot-up number boot. A later boot-up
+ * keeps it pending. Any thread. */
+void hc_canopen_reconf_done(struct hc_canopen *co, int i, uint32_t boot);
+/* Configure encoder i again as start-up did (NMT pre-operational, the checks, 1000h and 1018h,
+ * the writes and read-backs), then NMT start when nmt_start; blocking, up to sdo_timeout_ms per
+ * transfer. co must be a master of its own on a CAN handle of its own, not the one the
+ * acquisition thread drives (its SDO state is not shared). Its identity (hc_canopen_identity)
+ * is what the node says now. 0 or negative errno, err as at start-up. Not real-time. */
+int hc_canopen_reconfigure(struct hc_canopen *co, struct hc_can *can, int i, struct hc_error *err);
 
 /* 1 when every SYNC-driven joint has answered the latest SYNC. Real-time safe. */
 int hc_canopen_all_fresh(const struct hc_canopen *co);

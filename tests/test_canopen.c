@@ -16,6 +16,7 @@
 #include "hc_can.h"
 #include "hc_canopen.h"
 #include "hc_canopen_node.h"
+#include "hc_co_reconf.h"
 #include <headcal/hc_can_cfg.h>
 #include <headcal/hc_ini.h>
 #include <headcal/hc_robot.h>
@@ -850,6 +851,127 @@ START_TEST(startup_configures_factory_nodes)
 }
 END_TEST
 
+/* The acquisition side of the loop as src/acq.c runs it: SYNC, frames, the master's own
+ * frames (its NMT starts, counted per node in nmt_starts), the tick. */
+static void run_cycles(struct setup *s, int ms, int *nmt_starts, uint32_t *sync)
+{
+	int64_t end = hc_clock_mono_ns() + ms * MS, next = 0;
+
+	while (hc_clock_mono_ns() < end) {
+		struct pollfd p = {.fd = hc_can_fd(s->can), .events = POLLIN};
+		struct hc_can_rx rx;
+		struct can_frame f;
+		if (hc_clock_mono_ns() >= next) {
+			hc_co_sync_frame(&f);
+			hc_canopen_sync_sent(s->co, ++*sync, hc_clock_mono_ns(), 0);
+			hc_can_send(s->can, &f);
+			next = hc_clock_mono_ns() + 10 * MS;
+		}
+		hc_can_flush(s->can);
+		poll(&p, 1, 5);
+		while (hc_can_recv(s->can, &rx) == 1)
+			hc_canopen_rx(s->co, &rx, hc_clock_mono_ns());
+		while (hc_canopen_next_tx(s->co, &f)) {
+			if (f.can_id == 0 && f.data[0] == HC_NMT_START)
+				nmt_starts[f.data[1] & 0x7f]++;
+			hc_can_send(s->can, &f);
+		}
+		hc_canopen_tick(s->co, hc_clock_mono_ns());
+	}
+}
+
+/* A configured node that reboots with its makers' defaults (an NMT reset here: the emulator
+ * restores its power-on values and sends its boot-up) is marked, never started from the
+ * acquisition side, configured again by the reconfiguration thread over its own endpoint,
+ * then started: its heartbeat and SYNC TPDOs come back. */
+START_TEST(reboot_configures_the_node_again)
+{
+	struct hc_can_cfg c;
+	struct setup s = {0};
+	struct hc_error err = {0};
+	struct hc_can_opts o;
+	struct hc_co_reconf *r;
+	struct hc_co_reconf_result res = {.rc = 1};
+	struct hc_joint_state q2, q3;
+	struct can_frame f;
+	int starts[128] = {0}, k, got = 0;
+	uint32_t sync = 0, boot = 0, v = 99;
+	uint64_t samples;
+
+	two_encoders(&c);
+	c.enc[1].heartbeat_ms = 12;
+	setup_open(&s, &c);
+	s.nt.node[0] = factory_node(2, 4096, 4096);
+	s.nt.node[1] = factory_node(3, 8192, 8192 * 16);
+	s.nt.n = 2;
+	node_thread_start(&s.nt, s.bus);
+	ck_assert_msg(hc_canopen_startup(s.co, s.can, &err) == 0, "%s", err.msg);
+	hc_can_opts_from_cfg(&o, &c);
+	snprintf(o.name, sizeof(o.name), "%s", s.bus);
+	r = hc_co_reconf_create(&c, &o, s.co, &err);
+	ck_assert_msg(r != NULL, "%s", err.msg);
+	run_cycles(&s, 300, starts, &sync);
+	hc_canopen_joint(s.co, 0, &q2);
+	ck_assert_msg((q2.flags & HC_JS_VALID) && (q2.flags & HC_JS_HEARTBEAT), "q2 0x%x",
+		      q2.flags);
+	ck_assert_int_eq(hc_canopen_reconf_pending(s.co, 0, &boot), 0);
+
+	/* node 2 resets: boot-up, heartbeat off, TPDO on its 100 ms event timer again */
+	hc_co_nmt_frame(&f, HC_NMT_RESET_NODE, 2);
+	ck_assert_int_eq(hc_can_send(s.can, &f), 0);
+	for (k = 0; k < 40 && !q2.boots; k++) {
+		run_cycles(&s, 50, starts, &sync);
+		hc_canopen_joint(s.co, 0, &q2);
+	}
+	ck_assert_uint_eq(q2.boots, 1);
+	ck_assert_int_eq(hc_canopen_reconf_pending(s.co, 0, &boot), 1);
+	ck_assert_uint_eq(boot, 1);
+	ck_assert_int_eq(hc_canopen_reconf_pending(s.co, 1, NULL), 0);
+	/* a pre-operational heartbeat while it waits does not start it either */
+	feed(s.co, "702#7F", hc_clock_mono_ns());
+	run_cycles(&s, 300, starts, &sync);
+	hc_canopen_joint(s.co, 0, &q2);
+	ck_assert_msg((q2.flags & HC_JS_RECONFIG) && !(q2.flags & HC_JS_VALID), "q2 0x%x",
+		      q2.flags);
+	ck_assert_int_eq(starts[2], 0);
+	ck_assert_int_eq(hc_canopen_sdo_upload(s.co, s.can, 2, 0x1017, 0, 500, &v, NULL), 0);
+	ck_assert_uint_eq(v, 0); /* its default */
+
+	/* the reconfiguration thread: configured, read back, started */
+	ck_assert_msg(hc_co_reconf_start(r, &err) == 0, "%s", err.msg);
+	for (k = 0; k < 100 && !got; k++) {
+		run_cycles(&s, 50, starts, &sync);
+		got = hc_co_reconf_result(r, &res);
+	}
+	ck_assert_msg(got == 1 && res.rc == 0, "rc %d: %s", res.rc, res.msg);
+	ck_assert_int_eq(res.encoder, 0);
+	ck_assert_uint_eq(res.boot, 1);
+	ck_assert_uint_eq(res.id.serial, 0x48430002);
+	ck_assert_int_eq(hc_canopen_reconf_pending(s.co, 0, NULL), 0);
+	run_cycles(&s, 300, starts, &sync);
+	hc_canopen_joint(s.co, 0, &q2);
+	samples = q2.samples;
+	run_cycles(&s, 300, starts, &sync);
+	hc_canopen_joint(s.co, 0, &q2);
+	hc_canopen_joint(s.co, 1, &q3);
+	ck_assert_msg((q2.flags & HC_JS_VALID) && (q2.flags & HC_JS_HEARTBEAT) &&
+			  !(q2.flags & HC_JS_RECONFIG) && q2.nmt_state == HC_NMT_OPERATIONAL,
+		      "q2 0x%x state %d", q2.flags, q2.nmt_state);
+	ck_assert_msg(q2.samples - samples >= 20, "%llu TPDOs in 300 ms",
+		      (unsigned long long)(q2.samples - samples));
+	ck_assert_uint_eq(q3.boots, 0);
+	ck_assert_int_eq(hc_co_reconf_result(r, &res), 0); /* one attempt, no other */
+	hc_co_reconf_destroy(r);
+	/* what the node holds now: the master's values, not its defaults */
+	ck_assert_int_eq(hc_canopen_sdo_upload(s.co, s.can, 2, 0x1017, 0, 500, &v, NULL), 0);
+	ck_assert_uint_eq(v, (uint32_t)c.enc[0].heartbeat_ms);
+	ck_assert_int_eq(hc_canopen_sdo_upload(s.co, s.can, 2, 0x1800, 2, 500, &v, NULL), 0);
+	ck_assert_uint_eq(v, 1);
+	ck_assert_int_eq(starts[2], 0); /* the reconfiguration thread started it, not this side */
+	setup_close(&s);
+}
+END_TEST
+
 START_TEST(startup_maps_the_tpdo_when_asked)
 {
 	struct hc_can_cfg c;
@@ -1254,6 +1376,7 @@ static Suite *suite(void)
 	tcase_add_test(b, startup_silent_node_times_out);
 	tcase_add_test(b, sdo_abort_code_named);
 	tcase_add_test(b, startup_configures_factory_nodes);
+	tcase_add_test(b, reboot_configures_the_node_again);
 	tcase_add_test(b, startup_maps_the_tpdo_when_asked);
 	tcase_add_test(b, startup_device_type_and_linear_step_checked);
 	tcase_add_test(b, startup_refusal_named);

@@ -722,6 +722,61 @@ static void on_move_status_raw(const lcm_recv_buf_t *rbuf, const char *channel, 
 
 /* --- field I/O in --- */
 
+/* Encoder i sent a boot-up after start-up: it lost power or reset, and came back with its
+ * makers' defaults. A calibration that was running fails at once, whatever the node does
+ * next; the reconfiguration thread configures it again (on_reconf says how that went). */
+static void on_reboot(struct hcd *d, int i, uint64_t boots)
+{
+	const struct hc_encoder_cfg *c = &d->cfg.can.enc[i];
+	char msg[HC_CYCLE_MSG_MAX];
+
+	d->boots[i] = boots;
+	snprintf(msg, sizeof(msg), "encoder of joint %s (node %d) rebooted (boot-up)", c->joint,
+		 c->node_id);
+	hc_log(HC_LOG_WARNING, "%s; %s", msg,
+	       c->configure ? "configuring it again" : "starting it again (configure = no)");
+	if (hc_cycle_busy(d->cycle)) {
+		struct hc_cycle_event f = {.type = HC_EV_FAULT};
+		f.u.fault.code = HC_FAULT_ENCODER;
+		snprintf(f.msg, sizeof(f.msg), "%s", msg);
+		hcd_feed(d, &f);
+	}
+}
+
+static void on_reconf(struct hcd *d)
+{
+	struct hc_co_reconf_result res;
+
+	while (hc_co_reconf_result(d->reconf, &res) == 1) {
+		const struct hc_encoder_cfg *c = &d->cfg.can.enc[res.encoder];
+		struct hc_co_identity was;
+
+		if (res.rc < 0) {
+			hc_log_limited(
+			    &d->rl_enc, HC_LOG_ERR,
+			    "encoder %s (node %d) after its reboot: %s (tried again every "
+			    "%d ms)",
+			    c->joint, c->node_id, res.msg, HC_CO_RECONF_RETRY_MS);
+			continue;
+		}
+		hc_log(HC_LOG_NOTICE,
+		       "encoder %s (node %d) configured again after its reboot and started "
+		       "(%.0f ms)",
+		       c->joint, c->node_id, res.took_ns / 1e6);
+		hc_canopen_identity(d->co, res.encoder, &was);
+		if (was.read &&
+		    (was.vendor_id != res.id.vendor_id || was.product_code != res.id.product_code ||
+		     was.serial != res.id.serial))
+			hc_log(
+			    HC_LOG_WARNING,
+			    "encoder %s (node %d) is another device now: vendor 0x%08X, product "
+			    "0x%08X, serial 0x%08X (at start-up 0x%08X, 0x%08X, 0x%08X); results "
+			    "name the one read at start-up until headcald restarts",
+			    c->joint, c->node_id, res.id.vendor_id, res.id.product_code,
+			    res.id.serial, was.vendor_id, was.product_code, was.serial);
+	}
+}
+
 static void on_snapshot(struct hcd *d)
 {
 	struct hc_cycle_event ev = {.type = HC_EV_JOINTS};
@@ -747,6 +802,8 @@ static void on_snapshot(struct hcd *d)
 	for (i = 0; i < d->snap.n_joints; i++) {
 		int j = d->snap.joint_index[i];
 		const struct hc_joint_state *js = &d->snap.joint[i];
+		if (js->boots != d->boots[i])
+			on_reboot(d, i, js->boots);
 		if (j < 0 || j >= r->n_joints)
 			continue;
 		need |= 1u << j;
@@ -955,8 +1012,8 @@ static void set_tick(struct hcd *d)
 
 int hcd_run(struct hcd *d)
 {
-	struct pollfd pfd[6 + 1 + HCD_CONN];
-	int n = 0, i_sig, i_cyc, i_tick, i_acq, i_lcm, i_mb = -1, i_ctl, n_ctl;
+	struct pollfd pfd[7 + 1 + HCD_CONN];
+	int n = 0, i_sig, i_cyc, i_tick, i_acq, i_lcm, i_mb = -1, i_reconf = -1, i_ctl, n_ctl;
 
 	d->start_mono = hc_clock_mono_ns();
 	set_tick(d);
@@ -967,6 +1024,9 @@ int hcd_run(struct hcd *d)
 	i_lcm = n, pfd[n++] = (struct pollfd){.fd = lcm_get_fileno(d->lcm), .events = POLLIN};
 	if (d->mb)
 		i_mb = n, pfd[n++] = (struct pollfd){.fd = hc_modbus_fd(d->mb), .events = POLLIN};
+	if (d->reconf)
+		i_reconf = n,
+		pfd[n++] = (struct pollfd){.fd = hc_co_reconf_fd(d->reconf), .events = POLLIN};
 	i_ctl = n; /* the control socket and its connections, last: they change */
 
 	for (;;) {
@@ -1010,6 +1070,8 @@ int hcd_run(struct hcd *d)
 			lcm_handle_timeout(d->lcm, 0);
 		if (i_mb >= 0 && (pfd[i_mb].revents & POLLIN))
 			on_modbus(d);
+		if (i_reconf >= 0 && (pfd[i_reconf].revents & POLLIN))
+			on_reconf(d);
 		if (pfd[i_cyc].revents & POLLIN) {
 			uint64_t v;
 			if (read(d->tfd_cycle, &v, sizeof(v)) == sizeof(v)) {
@@ -1055,6 +1117,12 @@ static int open_can(struct hcd *d, struct hc_error *err)
 	if (rc < 0)
 		return rc;
 	hcd_log_encoders(d);
+	/* SDO off the acquisition thread: a rebooted node is configured again from here */
+	d->reconf = hc_co_reconf_create(c, &o, d->co, err);
+	if (!d->reconf && err->code)
+		return err->code;
+	if (d->reconf && (rc = hc_co_reconf_start(d->reconf, err)) < 0)
+		return rc;
 	hc_acq_cfg_from_can(&ac, c);
 	d->acq = hc_acq_create(&ac, d->can, d->co, err);
 	if (!d->acq)
@@ -1231,6 +1299,7 @@ void hcd_destroy(struct hcd *d)
 {
 	if (!d)
 		return;
+	hc_co_reconf_destroy(d->reconf); /* before the master whose marks it reads */
 	hc_acq_destroy(d->acq);
 	hc_can_close(d->can);
 	hc_canopen_destroy(d->co);

@@ -9,6 +9,7 @@
 #include "hc_acq.h"
 #include "hc_can.h"
 #include "hc_canopen.h"
+#include "hc_co_reconf.h"
 #include "hc_clock.h"
 #include <headcal/hc_config.h>
 #include "hc_control.h"
@@ -76,6 +77,7 @@ struct hcd {
 	struct hc_can *can;
 	struct hc_canopen *co;
 	struct hc_acq *acq;
+	struct hc_co_reconf *reconf; /* NULL when the master configures no node */
 	struct hc_modbus *mb;
 	struct hc_lcmpub *pub;
 	lcm_t *lcm;
@@ -124,6 +126,7 @@ struct hcd {
 	uint64_t last_snap_seq;
 	double q[HC_MAX_JOINTS], qd[HC_MAX_JOINTS];
 	unsigned valid;
+	uint64_t boots[HC_CAN_MAX_ENCODERS]; /* reboots seen per encoder (hc_joint_state) */
 	int enc_fault;
 	int64_t invalid_since; /* the encoders are invalid since (0: they are valid) */
 	int ready, stop_requested;
