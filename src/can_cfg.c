@@ -101,7 +101,7 @@ static const struct hc_cfg_key can_keys[] = {
      .offset = offsetof(struct can_stage, c.nmt_start),
      .def = 1,
      .present_offset = NOKEY,
-     .help = "send NMT start to the configured nodes at start-up"},
+     .help = "send NMT start to the configured nodes at start-up and after a reboot"},
     {.name = "error_frames",
      .type = HC_CFG_BOOL,
      .offset = offsetof(struct can_stage, c.error_frames),
@@ -148,8 +148,8 @@ static const struct hc_cfg_key enc_keys[] = {
      .offset = offsetof(struct enc_stage, configure),
      .def = 1,
      .present_offset = offsetof(struct enc_stage, has_configure),
-     .help = "write 1017h and the TPDO (COB-ID, on every SYNC) at start-up; no: a PLC owns "
-	     "the node"},
+     .help = "write 1017h and the TPDO (COB-ID, on every SYNC) at start-up and again after "
+	     "the node reboots; no: a PLC owns the node"},
     {.name = "heartbeat_ms",
      .type = HC_CFG_INT,
      .offset = offsetof(struct enc_stage, hb_ms),

@@ -153,11 +153,16 @@ static void *reconf_main(void *arg)
 
 int hc_co_reconf_start(struct hc_co_reconf *r, struct hc_error *err)
 {
+	pthread_attr_t attr;
 	int rc;
 
 	if (r->running)
 		return hc_error_set(err, -EALREADY, "CANopen reconfiguration: already running");
-	rc = pthread_create(&r->thread, NULL, reconf_main, r);
+	/* a small stack, as the acquisition thread's: with mlockall all of it is resident */
+	pthread_attr_init(&attr);
+	pthread_attr_setstacksize(&attr, 256 * 1024);
+	rc = pthread_create(&r->thread, &attr, reconf_main, r);
+	pthread_attr_destroy(&attr);
 	if (rc)
 		return hc_error_set(err, -rc, "CANopen reconfiguration: pthread_create: %s",
 				    strerror(rc));

@@ -34,3 +34,11 @@ add_test(NAME vcan_canopen_nodes
                  $<TARGET_FILE:can_node> ${PROJECT_BINARY_DIR}/src/sim)
 set_tests_properties(vcan_canopen_master vcan_canopen_nodes PROPERTIES LABELS vcan TIMEOUT 700
                      FIXTURES_REQUIRED vcan_cache)
+
+# headcald against those nodes when they power-cycle: it configures them again
+# (canopen_peers.py reboot).
+add_test(NAME vcan_canopen_reboot
+         COMMAND ${HEADCAL_RUN_IN_VM} --timeout 600 ${HEADCAL_TEST_PYTHON}
+                 ${CMAKE_CURRENT_SOURCE_DIR}/canopen_peers.py reboot $<TARGET_FILE:headcald>)
+set_tests_properties(vcan_canopen_reboot PROPERTIES LABELS vcan TIMEOUT 700
+                     FIXTURES_REQUIRED vcan_cache)

@@ -6,6 +6,11 @@
       encoders ship (heartbeat off or slow, TPDO on an event timer, another mapping): the
       master must configure them, then decode their TPDOs on SYNC; refusals and a wrong
       linear scale must be named.
+  canopen_peers.py reboot HEADCALD
+      headcald against the same factory-default slaves: configured at start, then both lose
+      power and come back with their makers' defaults (boot-up, 1017h and the TPDO reset): the
+      daemon must configure them again (the values read back, heartbeats at the configured
+      period, TPDOs on SYNC, every encoder valid again).
   canopen_peers.py nodes CAN_NODE EDS_DIR
       headcal's simulated encoder nodes (tests/can/can_node.c, --factory) against a
       python-canopen master that loads the EDS files the build wrote: every object read and
@@ -199,6 +204,15 @@ class PyEncoder:
             self.next_event += et / 1000
             self.send("event")
 
+    def power_cycle(self):
+        """Power lost and back: every object at its maker's default, then the boot-up."""
+        self.node.nmt.stop_heartbeat()
+        self.node.data_store.clear()
+        self.next_event, self.div = None, 0
+        held = (self.get(0x1017, None), self.get(0x1800, 1), self.get(0x1800, 2))
+        self.boot()
+        return held
+
     def boot(self, autostart=False):
         self.node.nmt.send_command(0x81)  # initialising: the boot-up message
         self.node.nmt.send_command(0x80)  # pre-operational: the heartbeat starts from 1017h
@@ -355,6 +369,135 @@ def test_master(co_master):
           "(line %d) says counts_per_m = 2000000" % line in p.stdout,
           "a wrong counts_per_m is named against 6005h with the key's line %d" % line)
     close(net, timers, [rot, lin])
+
+
+# ---- reboot: headcald configures nodes again after they power-cycle ----
+
+DAEMON_CONF = MASTER_CONF.format(cpm="1000000") + """[daemon]
+state_dir = {tmp}/state
+control_socket = {tmp}/control.sock
+operator_group = root
+encoder_grace_ms = 0
+[lcm]
+url = memq://
+"""
+
+
+class Log:
+    """headcald's stderr, read on a thread, searched by the checks."""
+
+    def __init__(self, stream):
+        self.lines, self.lock = [], threading.Lock()
+        self.thread = threading.Thread(target=self.run, args=(stream,), daemon=True)
+        self.thread.start()
+
+    def run(self, stream):
+        for line in stream:
+            with self.lock:
+                self.lines.append((time.time(), line.rstrip("\n")))
+
+    def find(self, text, since=0.0):
+        with self.lock:
+            return [l for t, l in self.lines if t >= since and text in l]
+
+    def wait(self, text, since=0.0, timeout=60.0):
+        end = time.time() + timeout
+        while time.time() < end:
+            if self.find(text, since):
+                return True
+            time.sleep(0.05)
+        return False
+
+
+def configured(n, hb, cob):
+    return (n.get(0x1017, None) == hb and n.get(0x1800, 1) == cob and
+            n.get(0x1800, 2) == 1 and n.get(0x1A00, 0) == 1 and n.get(0x1A00, 1) == 0x60040020)
+
+
+def wait_until(cond, timeout):
+    end = time.time() + timeout
+    while time.time() < end:
+        if cond():
+            return True
+        time.sleep(0.05)
+    return cond()
+
+
+def test_reboot(headcald):
+    tmp = tempfile.mkdtemp(prefix="hc-reboot-")
+    os.makedirs(os.path.join(tmp, "state"))
+    conf = os.path.join(tmp, "headcald.conf")
+    with open(conf, "w") as f:
+        f.write(DAEMON_CONF.format(tmp=tmp))
+    net, rec, rot, lin, timers = scenario()
+    want = ((rot, 40, 0x40000182), (lin, 60, 0x40000183))
+    t0 = time.time()
+    proc = subprocess.Popen([headcald, "--config", conf], stdout=subprocess.DEVNULL,
+                            stderr=subprocess.PIPE, text=True)
+    log = Log(proc.stderr)
+    try:
+        check(log.wait("encoders answer; ready", timeout=120),
+              "headcald configured both factory-default nodes and is ready (%.1f s)" % (
+                  time.time() - t0))
+        for n, hb, cob in want:
+            check(configured(n, hb, cob), "node %d configured at start: 1017h = %d, 1800h:01 = "
+                  "0x%X, type 1, 6004h mapped" % (n.node_id, hb, cob))
+        time.sleep(1.0)
+        # both lose power; they come back as they ship
+        t_boot = time.time()
+        held = (rot.power_cycle(), lin.power_cycle())
+        check(held == ((0, 0x40000182, 254), (1000, 0x40000183, 255)),
+              "the rebooted nodes hold their makers' defaults (1017h, 1800h:01, 1800h:02): %s"
+              % str(held))
+        for n, hb, cob in want:
+            ok = wait_until(lambda: configured(n, hb, cob), 60)
+            check(ok, "node %d configured again after its reboot (%.1f s): 1017h = %d, "
+                  "1800h:01 = 0x%X, 1800h:02 = %d, 1A00h = %d x 0x%X" % (
+                      n.node_id, time.time() - t_boot, n.get(0x1017, None),
+                      n.get(0x1800, 1), n.get(0x1800, 2), n.get(0x1A00, 0), n.get(0x1A00, 1)))
+            w = [(i, sub, v) for t, i, sub, v in n.writes if t >= t_boot]
+            check(w and w[0][:2] == (0x1017, 0) and w[-1][:2] == (0x1800, 1) and
+                  not w[-1][2] & 0x80000000 and any(x[:2] == (0x1800, 1) and x[2] & 0x80000000
+                                                    for x in w),
+                  "node %d: written again in start-up's order: %s" % (
+                      n.node_id, ", ".join("%04Xh:%02X=0x%X" % x for x in w)))
+        check(log.wait("every encoder answers again", since=t_boot, timeout=60),
+              "headcald: every encoder answers again")
+        t_ok = time.time()
+        time.sleep(2.0)
+        for can_id, want_ms, n in ((0x702, 40, rot), (0x703, 60, lin)):
+            hb = rec.since(t_ok, can_id)
+            iv = intervals_ms(hb)
+            med = statistics.median(iv) if iv else 0
+            check(0.7 * want_ms <= med <= 1.5 * want_ms and hb and
+                  all(f[2] == b"\x05" for f in hb),
+                  "node %d: heartbeat operational again every %.1f ms (median of %d, want %d)"
+                  % (n.node_id, med, len(iv), want_ms))
+            sent = [x for x in n.sent if x[0] >= t_ok]
+            check(len(sent) >= 20 and all(x[1] == "sync" for x in sent),
+                  "node %d: %d TPDOs in 2 s after, all on headcald's SYNC" % (
+                      n.node_id, len(sent)))
+        for j, node in (("q2", 2), ("q1", 3)):
+            check(log.find("encoder of joint %s (node %d) rebooted (boot-up); configuring it "
+                           "again" % (j, node), since=t_boot),
+                  "headcald logged %s's reboot with its node" % j)
+            check(log.find("encoder %s (node %d) configured again after its reboot" % (j, node),
+                           since=t_boot), "headcald logged %s configured again" % j)
+        late = log.find("heartbeat lost", since=t_ok) + log.find("no valid position", since=t_ok)
+        check(not late, "no encoder fault after that: %s" % late)
+        check(proc.poll() is None, "headcald still runs")
+    finally:
+        if proc.poll() is None:
+            proc.terminate()
+            try:
+                proc.wait(timeout=30)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.wait()
+        log.thread.join(timeout=5)
+        close(net, timers, [rot, lin])
+    print("headcald's log:")
+    sys.stdout.write("".join("  | %s\n" % l for _, l in log.lines[-40:]))
 
 
 # ---- nodes: headcal's simulated nodes against a python-canopen master ----
@@ -523,6 +666,8 @@ def nodes_checks(net, rec, rot, lin):
 def main():
     if len(sys.argv) == 3 and sys.argv[1] == "master":
         test_master(sys.argv[2])
+    elif len(sys.argv) == 3 and sys.argv[1] == "reboot":
+        test_reboot(sys.argv[2])
     elif len(sys.argv) == 4 and sys.argv[1] == "nodes":
         test_nodes(sys.argv[2], sys.argv[3])
     else:
