@@ -131,12 +131,13 @@ static void *reconf_main(void *arg)
 	struct hc_co_reconf *r = arg;
 
 	for (;;) {
-		struct pollfd p[2] = {{.fd = r->stop_fd, .events = POLLIN},
-				      {.fd = hc_can_fd(r->can), .events = POLLIN}};
+		/* not woken by the bus: on the local backend every frame on it reaches every
+		 * endpoint, and what waits between transfers is only drained */
+		struct pollfd p = {.fd = r->stop_fd, .events = POLLIN};
 		uint64_t v;
 		int i;
 
-		if (poll(p, p[1].fd >= 0 ? 2 : 1, RECONF_POLL_MS) < 0 && errno != EINTR)
+		if (poll(&p, 1, RECONF_POLL_MS) < 0 && errno != EINTR)
 			break;
 		if (read(r->stop_fd, &v, sizeof(v)) == sizeof(v))
 			break;

@@ -41,7 +41,9 @@ struct hc_co_reconf *hc_co_reconf_create(const struct hc_can_cfg *cfg, const str
 					 struct hc_canopen *rt, struct hc_error *err);
 /* Start the thread. 0 or negative errno. Init only. */
 int hc_co_reconf_start(struct hc_co_reconf *r, struct hc_error *err);
-/* Stop the thread (within one SDO transfer's timeout) and wait for it. Any thread but its own. */
+/* Stop the thread and wait for it: at once, or at the end of the attempt in progress (at most
+ * start-up's transfers; a silent node ends it after 3 x sdo_timeout_ms). Any thread but its
+ * own. */
 void hc_co_reconf_stop(struct hc_co_reconf *r);
 /* Accepts NULL; stops first. */
 void hc_co_reconf_destroy(struct hc_co_reconf *r);

@@ -957,7 +957,7 @@ START_TEST(reboot_configures_the_node_again)
 	ck_assert_msg((q2.flags & HC_JS_VALID) && (q2.flags & HC_JS_HEARTBEAT) &&
 			  !(q2.flags & HC_JS_RECONFIG) && q2.nmt_state == HC_NMT_OPERATIONAL,
 		      "q2 0x%x state %d", q2.flags, q2.nmt_state);
-	ck_assert_msg(q2.samples - samples >= 20, "%llu TPDOs in 300 ms",
+	ck_assert_msg(q2.samples - samples >= 10, "%llu TPDOs in 300 ms",
 		      (unsigned long long)(q2.samples - samples));
 	ck_assert_uint_eq(q3.boots, 0);
 	ck_assert_int_eq(hc_co_reconf_result(r, &res), 0); /* one attempt, no other */

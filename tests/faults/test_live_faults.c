@@ -3,9 +3,10 @@
  * commands out of order and duplicated (on the control socket, one a connection, and an abort
  * on LCM where [lcm] commands = abort), stale and misaddressed move status; the Modbus sensor
  * gateway that goes silent mid-read; an encoder whose heartbeat, or whose TPDOs alone, stop
- * mid-cycle. After each the daemon must be in a safe state (stop requested, probe retracted where
- * it could be), have published the fault code and message on its status channel and logged them,
- * and calibrate again without a restart once the fault has cleared.
+ * mid-cycle; an encoder that reboots with its makers' defaults. After each the daemon must be
+ * in a safe state (stop requested, probe retracted where it could be), have published the
+ * fault code and message on its status channel and logged them, and calibrate again without a
+ * restart once the fault has cleared.
  *
  * The peers are real processes and real protocols: headcald and `headcal sim`, real LCM
  * multicast in the network namespace ctest makes, CANopen frames on the local CAN bus, Modbus
@@ -50,6 +51,7 @@
 #include <headcal/hc_config.h>
 #include <headcal/hc_daemon_cfg.h>
 #include <headcal/hc_link.h>
+#include "hc_canopen_frame.h"
 #include "hc_sim_session.h"
 
 #include "../can_node_thread.h"
@@ -272,6 +274,7 @@ static struct node_thread q1;
 static const struct hc_encoder_cfg *q1_enc;
 static _Atomic double q1_pos; /* where the sim's q1 is: the last target it was sent */
 static atomic_uint q1_faults; /* HC_NODE_FAULT_* to apply at the next SYNC */
+static int q1_factory;	      /* q1's node powers on as encoders ship: heartbeat off, event timer */
 
 static void q1_on_sync(void *ctx, struct hc_co_node *node, uint32_t count)
 {
@@ -815,6 +818,11 @@ static void cell_start(struct cell *c, const struct hc_cfg_override *extra, int 
 					    .range = (uint32_t)q1_enc->range,
 					    .heartbeat_ms = q1_enc->heartbeat_timeout_ms / 4,
 					    .autostart = !c->cfg.can.nmt_start};
+		if (q1_factory) { /* the daemon must configure it, at start and after a reboot */
+			nc.heartbeat_ms = 0;
+			nc.tpdo_type = 254;
+			nc.event_timer_ms = 100;
+		}
 		memset(&q1, 0, sizeof(q1));
 		q1.node[0] = hc_co_node_create(&nc);
 		ck_assert_ptr_nonnull(q1.node[0]);
@@ -1277,10 +1285,77 @@ START_TEST(encoder_tpdos_stop)
 }
 END_TEST
 
+/* q1's node resets (an NMT reset from another endpoint: the emulator restores its power-on
+ * values, the makers' defaults here, and sends its boot-up) while the robot settles at the x
+ * station: the calibration fails at once naming the node, the robot is stopped and the probe
+ * retracted; the daemon configures the node again by itself (no restart) and calibrates. */
+static void reset_q1(struct cell *c)
+{
+	struct hc_can_opts o = {.backend = HC_CAN_LOCAL};
+	struct hc_error err = {0};
+	struct hc_can *can;
+	struct can_frame f;
+
+	snprintf(o.name, sizeof(o.name), "%s/bus", c->dir);
+	can = hc_can_open(&o, NULL, 0, &err);
+	ck_assert_msg(can != NULL, "%s", err.msg);
+	fprintf(stderr, "the encoder of q1 (node %d) resets\n", q1_enc->node_id);
+	hc_co_nmt_frame(&f, HC_NMT_RESET_NODE, q1_enc->node_id);
+	ck_assert_int_eq(hc_can_send(can, &f), 0);
+	hc_can_close(can);
+}
+
+START_TEST(encoder_reboots)
+{
+	const struct hc_cfg_override ov[] = {
+	    {"can", "heartbeat_timeout_ms", "1500"},
+	    {"daemon", "encoder_grace_ms", "500"},
+	    {"cycle", "repeats", "2"},
+	    {"sensor gauge_x", "samples", "50"},
+	    {"sensor gauge_x", "sample_interval_ms", "20"},
+	};
+	struct cell c;
+	char msg[128], line[192], again[128];
+	double t0;
+	char *log = NULL;
+
+	q1_factory = 1;
+	cell_start(&c, ov, 5);
+	snprintf(msg, sizeof(msg), "encoder of joint q1 (node %d) rebooted (boot-up)",
+		 q1_enc->node_id);
+	snprintf(line, sizeof(line), "calibration stopped (encoder): %s", msg);
+	snprintf(again, sizeof(again), "encoder q1 (node %d) configured again after its reboot",
+		 q1_enc->node_id);
+	c.trig_state = HEADCAL_CYCLE_STATUS_T_STATE_SETTLING;
+	c.trig_axis = HEADCAL_CYCLE_STATUS_T_AXIS_X;
+	c.trig_fn = reset_q1;
+	start(&c, CTL_RELAY, 0);
+	ck_assert_int_eq(wait_end(&c, 60), HEADCAL_CYCLE_STATUS_T_FAULT_ENCODER);
+	ck_assert_str_eq(c.end_msg, msg);
+	assert_logged(&c, line);
+	assert_stopped(&c, c.last_seq);
+	t0 = harness_now_s();
+	do {
+		pump(&c, 200);
+		free(log);
+		log = harness_slurp(c.dlog, NULL);
+	} while (!strstr(log, again) && harness_now_s() - t0 < 15);
+	ck_assert_msg(strstr(log, again), "q1 was not configured again; see %s", c.dlog);
+	free(log);
+	/* its heartbeat is on again (1017h written) and its TPDO on SYNC: with its defaults the
+	 * encoder would be lost after 1.5 s ("every encoder answers again" is logged only after
+	 * a fault of the encoder's own: it was configured within the grace) */
+	calibrate_ok(&c);
+	q1_factory = 0;
+	cell_stop(&c);
+}
+END_TEST
+
 int main(void)
 {
 	Suite *s = suite_create("live_faults");
 	TCase *t = tcase_create("daemon");
+	TCase *r = tcase_create("reboot");
 
 	tcase_add_test(t, move_never_answered);
 	tcase_add_test(t, move_failed);
@@ -1293,5 +1368,9 @@ int main(void)
 	tcase_add_test(t, encoder_tpdos_stop);
 	tcase_set_timeout(t, 240);
 	suite_add_tcase(s, t);
+	/* a case of its own, so that CK_RUN_CASE=reboot runs it alone */
+	tcase_add_test(r, encoder_reboots);
+	tcase_set_timeout(r, 240);
+	suite_add_tcase(s, r);
 	return harness_run_suite(s);
 }
