@@ -241,14 +241,12 @@ int hc_canopen_rx(struct hc_canopen *co, const struct hc_can_rx *rx, int64_t mon
 			else
 				j->st.flags &= ~(HC_JS_OPERATIONAL | HC_JS_VALID);
 			if (state == HC_NMT_BOOTUP && co->started) {
+				unsigned b = atomic_load_explicit(&j->boot, memory_order_relaxed);
 				j->st.boots++;
-				if (j->cfg
-					.configure) /* back with its defaults: see reconf_pending */
-					atomic_store_explicit(
-					    &j->boot,
-					    atomic_load_explicit(&j->boot, memory_order_relaxed) +
-						1,
-					    memory_order_release);
+				/* back with its defaults: see hc_canopen_reconf_pending */
+				if (j->cfg.configure)
+					atomic_store_explicit(&j->boot, b + 1,
+							      memory_order_release);
 			}
 			if (reconf_waiting(j)) {
 				j->st.flags |= HC_JS_RECONFIG;
