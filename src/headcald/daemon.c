@@ -757,7 +757,7 @@ static void on_move_status_raw(const lcm_recv_buf_t *rbuf, const char *channel, 
 static void on_reboot(struct hcd *d, int i, uint64_t boots)
 {
 	const struct hc_encoder_cfg *c = &d->cfg.can.enc[i];
-	char msg[HC_CYCLE_MSG_MAX];
+	char msg[HC_CYCLE_TEXT_MAX];
 
 	d->boots[i] = boots;
 	snprintf(msg, sizeof(msg), "encoder of joint %s (node %d) rebooted (boot-up)", c->joint,
