@@ -14,6 +14,7 @@
  *                       "message":"..."}}            (followed starts, on every change)
  *            {"end":"done","result":"ID"}  or  {"end":"fault","fault":"MOTION","message":"..."}
  *            a check's end also carries "verify":{"reference":"ID","passed":true,
+ *            "sigma_k":3.37,"false_alarm_rate":0.003 (the default tolerance only),
  *            "quantities":[{"name":"tx","difference_m":..,"tolerance_m":..,"within":true}]}
  * docs/daemon.md describes it. The codecs are pure and allocate only through json-c; the socket
  * functions are init only (listen) or non-blocking (accept, peer). */

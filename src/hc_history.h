@@ -20,6 +20,13 @@ extern "C" {
 #define HC_HIST_NAME_MAX 24
 #define HC_HIST_ID_MAX	 32
 
+/* headcal verify's default: the false alarm rate of a whole check of an unchanged cell, all its
+ * quantities together, under Gaussian errors of the predicted sigmas (docs/verify.md). */
+#define HC_VERIFY_FALSE_ALARM 0.003
+
+/* headcal history's control limits: each quantity on its own, this many combined sigma. */
+#define HC_HIST_LIMIT_K 3.0
+
 /* One quantity of a result: "tx", "ty" (the head offset, when both axes solved it),
  * "registration_x", "registration_y" (where each sensor's zero lies), and "offset_x",
  * "offset_y" (the head offset's component along each axis measured: what a one-axis check
@@ -57,7 +64,7 @@ struct hc_hist_diff {
 	char name[HC_HIST_NAME_MAX];
 	double value, reference; /* m */
 	double difference;	 /* value - reference, m */
-	double tolerance;	 /* m: tol_m, or 3 * sqrt(sigma^2 + reference sigma^2) */
+	double tolerance;	 /* m: tol_m, or k * sqrt(sigma^2 + reference sigma^2) */
 	int within;		 /* |difference| <= tolerance */
 };
 
@@ -65,13 +72,23 @@ struct hc_hist_compare {
 	int n; /* the quantities both results carry */
 	struct hc_hist_diff d[HC_HIST_MAX_Q];
 	int passed; /* every one within (0 when none is shared) */
+	double k;   /* the multiple of the combined sigma each tolerance is; 0 with tol_m */
 };
 
+/* The multiple k of the combined 1 sigma that n independent Gaussian quantities each stay
+ * within so that all n together stay within with probability 1 - rate (Sidak): each one's
+ * two-sided rate is 1 - (1 - rate)^(1/n), k its normal quantile (3.37 for 4 quantities at
+ * 0.3 %). NAN unless 0 < rate < 1 and n >= 1. */
+double hc_hist_sidak_k(double rate, int n);
+
 /* Compare p with ref, quantity by quantity, over those both carry (an offset component only
- * when one of them lacks tx, ty): a difference is within tol_m when tol_m > 0, else within 3
- * times the combined predicted 1 sigma of the two. */
+ * when one of them lacks tx, ty): a difference is within tol_m when tol_m > 0, else within k
+ * times the combined predicted 1 sigma of the two, k = hc_hist_sidak_k(rate, out->n) for the
+ * quantities compared, so that the comparison as a whole has the false alarm rate rate
+ * (headcal verify: HC_VERIFY_FALSE_ALARM); rate 0: k = HC_HIST_LIMIT_K for each quantity on
+ * its own (headcal history's control limits). */
 void hc_hist_compare(const struct hc_hist_point *ref, const struct hc_hist_point *p, double tol_m,
-		     struct hc_hist_compare *out);
+		     double rate, struct hc_hist_compare *out);
 
 /* The names of the quantities out of tolerance, comma-separated ("" when none). */
 void hc_hist_flags(const struct hc_hist_compare *c, char *buf, size_t len);

@@ -109,9 +109,29 @@ const struct hc_hist_quantity *hc_hist_find(const struct hc_hist_point *p, const
 	return NULL;
 }
 
-void hc_hist_compare(const struct hc_hist_point *ref, const struct hc_hist_point *p, double tol_m,
-		     struct hc_hist_compare *out)
+double hc_hist_sidak_k(double rate, int n)
 {
+	double each, lo = 0, hi = 40;
+	int i;
+
+	if (!(rate > 0 && rate < 1) || n < 1)
+		return NAN;
+	each = -expm1(log1p(-rate) / n); /* 1 - (1 - rate)^(1/n), without the cancellation */
+	/* P(|z| > k) = erfc(k / sqrt 2) falls with k: halve [0, 40] to the last bit */
+	for (i = 0; i < 200 && hi - lo > 1e-12; i++) {
+		double mid = 0.5 * (lo + hi);
+		if (erfc(mid / M_SQRT2) > each)
+			lo = mid;
+		else
+			hi = mid;
+	}
+	return 0.5 * (lo + hi);
+}
+
+void hc_hist_compare(const struct hc_hist_point *ref, const struct hc_hist_point *p, double tol_m,
+		     double rate, struct hc_hist_compare *out)
+{
+	double combined[HC_HIST_MAX_Q];
 	int i;
 
 	memset(out, 0, sizeof(*out));
@@ -121,13 +141,20 @@ void hc_hist_compare(const struct hc_hist_point *ref, const struct hc_hist_point
 		struct hc_hist_diff *d;
 		if (!r || (hc_hist_redundant(ref, q->name) && hc_hist_redundant(p, q->name)))
 			continue;
+		combined[out->n] = sqrt(q->sigma * q->sigma + r->sigma * r->sigma);
 		d = &out->d[out->n++];
 		snprintf(d->name, sizeof(d->name), "%s", q->name);
 		d->value = q->value;
 		d->reference = r->value;
 		d->difference = q->value - r->value;
-		d->tolerance =
-		    tol_m > 0 ? tol_m : 3 * sqrt(q->sigma * q->sigma + r->sigma * r->sigma);
+	}
+	/* the tolerance once the quantities compared are known: k depends on how many */
+	if (tol_m <= 0)
+		out->k =
+		    rate > 0 ? hc_hist_sidak_k(rate, out->n > 0 ? out->n : 1) : HC_HIST_LIMIT_K;
+	for (i = 0; i < out->n; i++) {
+		struct hc_hist_diff *d = &out->d[i];
+		d->tolerance = tol_m > 0 ? tol_m : out->k * combined[i];
 		d->within = fabs(d->difference) <= d->tolerance;
 		if (!d->within)
 			out->passed = 0;

@@ -20,8 +20,9 @@ static const struct hc_cfg_key verify_keys[] = {
 	{.name = "tolerance_um", .type = HC_CFG_DOUBLE,
 	 .offset = offsetof(struct hc_verify_cfg, tolerance_m), .def = 0, .min = 0, .max = 100000,
 	 .scale = UM, .present_offset = NOKEY,
-	 .help = "what a check may differ from the calibration in every quantity, um; 0: 3 "
-		 "times the combined predicted 1 sigma of the check and the calibration"},
+	 .help = "what a check may differ from the calibration in every quantity, um; 0: k "
+		 "times the combined predicted 1 sigma of the check and the calibration, k for "
+		 "a false alarm rate of 0.3 % for the whole check"},
 	{.name = "axes", .type = HC_CFG_ENUM, .offset = offsetof(struct hc_verify_cfg, axes),
 	 .choices = axes_names, .def = HC_VERIFY_AXES_CALIBRATION, .present_offset = NOKEY,
 	 .help = "calibration | x | y | x,y: the axes a check measures (calibration: those of "

@@ -17,6 +17,7 @@
 #include "harness.h"
 #include "hc_cli.h"
 #include "hc_history.h"
+#include "hc_rng.h"
 #include "hc_store.h"
 
 static char dir[64];
@@ -103,24 +104,34 @@ START_TEST(quantities_and_comparison)
 	ck_assert_ptr_nonnull(hc_hist_find(&p1, "offset_x"));
 	ck_assert(!isnan(p1.station[0]) && isnan(p1.station[1]));
 
-	/* 3 combined sigma: tx 1.5 um off, 3 * sqrt(2) * 1 um = 4.24 um allowed */
-	hc_hist_compare(&pa, &pb, 0, &c);
+	/* a check's default: k combined sigma for a false alarm rate of 0.3 % over the four
+	 * quantities compared, k = 3.37; tx 1.5 um off, 3.37 * sqrt(2) * 1 um = 4.77 um allowed */
+	hc_hist_compare(&pa, &pb, 0, HC_VERIFY_FALSE_ALARM, &c);
 	ck_assert_int_eq(c.n, 4);
 	ck_assert_int_eq(c.passed, 1);
 	ck_assert_str_eq(c.d[0].name, "tx");
 	ck_assert_double_eq_tol(c.d[0].difference, 1.5e-6, 1e-12);
+	ck_assert_double_eq_tol(c.k, hc_hist_sidak_k(HC_VERIFY_FALSE_ALARM, 4), 1e-12);
+	ck_assert_double_eq_tol(c.k, 3.37, 0.005);
+	ck_assert_double_eq_tol(c.d[0].tolerance, c.k * sqrt(2) * 1e-6, 1e-12);
+	/* the history's control limits: 3 combined sigma, each quantity on its own */
+	hc_hist_compare(&pa, &pb, 0, 0, &c);
+	ck_assert_double_eq(c.k, 3);
 	ck_assert_double_eq_tol(c.d[0].tolerance, 3 * sqrt(2) * 1e-6, 1e-12);
 	/* a fixed tolerance of 1 um: tx is out, the rest within */
-	hc_hist_compare(&pa, &pb, 1e-6, &c);
+	hc_hist_compare(&pa, &pb, 1e-6, HC_VERIFY_FALSE_ALARM, &c);
+	ck_assert_double_eq(c.k, 0);
+	ck_assert_double_eq_tol(c.d[1].tolerance, 1e-6, 1e-15);
 	ck_assert_int_eq(c.passed, 0);
 	ck_assert_int_eq(c.d[0].within, 0);
 	ck_assert_int_eq(c.d[1].within, 1);
 	hc_hist_flags(&c, flags, sizeof(flags));
 	ck_assert_str_eq(flags, "tx");
 	/* a one-axis check against a two-axis calibration: its registration and the offset's
-	 * component along its axis */
-	hc_hist_compare(&pb, &p1, 0, &c);
+	 * component along its axis; k for those two */
+	hc_hist_compare(&pb, &p1, 0, HC_VERIFY_FALSE_ALARM, &c);
 	ck_assert_int_eq(c.n, 2);
+	ck_assert_double_eq_tol(c.k, hc_hist_sidak_k(HC_VERIFY_FALSE_ALARM, 2), 1e-12);
 	ck_assert_str_eq(c.d[0].name, "registration_x");
 	ck_assert_str_eq(c.d[1].name, "offset_x");
 	ck_assert_double_eq_tol(c.d[1].difference, -1.5e-6, 1e-12);
@@ -132,6 +143,139 @@ START_TEST(quantities_and_comparison)
 		ck_assert_int_eq(hc_hist_point_from_json(bad, &pa), -EINVAL);
 		json_object_put(bad);
 	}
+}
+END_TEST
+
+/* k from the rate, not a table: erfc(k / sqrt 2), each quantity's two-sided rate, is what
+ * leaves the n of them together the rate asked for */
+START_TEST(sidak_k)
+{
+	int n;
+
+	ck_assert_double_eq_tol(hc_hist_sidak_k(erfc(3 / sqrt(2)), 1), 3, 1e-9);
+	for (n = 1; n <= HC_HIST_MAX_Q; n++) {
+		double k = hc_hist_sidak_k(HC_VERIFY_FALSE_ALARM, n);
+		double all = pow(1 - erfc(k / sqrt(2)), n);
+		ck_assert_double_eq_tol(1 - all, HC_VERIFY_FALSE_ALARM, 1e-9);
+		ck_assert(n == 1 || k > hc_hist_sidak_k(HC_VERIFY_FALSE_ALARM, n - 1));
+	}
+	ck_assert(isnan(hc_hist_sidak_k(0, 4)) && isnan(hc_hist_sidak_k(1, 4)) &&
+		  isnan(hc_hist_sidak_k(0.003, 0)));
+}
+END_TEST
+
+/* ---- the false alarm rate of the verdict, by simulation ---- */
+
+#define MC_CHECKS 100000
+
+/* A standard Gaussian from g (Marsaglia's polar method, as src/accuracy.c makes its own). */
+static double gauss(struct hc_rng *g)
+{
+	double u, v, s;
+
+	do {
+		u = 2 * hc_rng_uniform(g) - 1;
+		v = 2 * hc_rng_uniform(g) - 1;
+		s = u * u + v * v;
+	} while (s >= 1 || s == 0);
+	return u * sqrt(-2 * log(s) / s);
+}
+
+/* The interval [*lo, *hi] that a count of Binomial(n, p) falls outside with probability at
+ * most 1 - conf, half below and half above (exact, from the terms of the distribution). */
+static void binomial_bounds(int n, double p, double conf, int *lo, int *hi)
+{
+	double tail = (1 - conf) / 2, below = 0, lp = log(p), lq = log1p(-p);
+	int k;
+
+	*lo = 0;
+	*hi = n;
+	for (k = 0; k <= n; k++) {
+		double term = exp(lgamma(n + 1.0) - lgamma(k + 1.0) - lgamma(n - k + 1.0) + k * lp +
+				  (n - k) * lq);
+		if (below + term <= tail)
+			*lo = k + 1; /* P(X < k + 1) still within the lower tail */
+		below += term;
+		if (1 - below <= tail) {
+			*hi = k; /* P(X > k) within the upper tail */
+			break;
+		}
+	}
+}
+
+/* checks checks of an unchanged cell: the check and the calibration each a Gaussian draw about
+ * the same true values with the sigmas they predict (the check's from fewer pairs: larger),
+ * judged by the verdict headcal verify uses (tolerance 0, the rate); the number that fail. */
+static int false_alarms(const struct hc_hist_point *cal, const struct hc_hist_point *chk,
+			int checks, uint64_t seed, double rate, struct hc_hist_compare *last)
+{
+	struct hc_hist_point r = *cal, p = *chk;
+	struct hc_rng g;
+	int i, j, failed = 0;
+
+	hc_rng_seed(&g, seed);
+	for (i = 0; i < checks; i++) {
+		for (j = 0; j < r.n; j++)
+			r.q[j].value = cal->q[j].value + cal->q[j].sigma * gauss(&g);
+		for (j = 0; j < p.n; j++)
+			p.q[j].value = chk->q[j].value + chk->q[j].sigma * gauss(&g);
+		hc_hist_compare(&r, &p, 0, rate, last);
+		failed += !last->passed;
+	}
+	return failed;
+}
+
+/* A point of the given axes with every quantity's own sigma: sig[q] * scale. */
+static void mc_point(int axes, double scale, struct hc_hist_point *p)
+{
+	struct json_object *o =
+	    result("calibration", axes, 4.02e-3, 2.5e-3, 1e-6, 3e-4, -2e-4, 2e-6);
+	int j;
+
+	json_object_object_add(o, "id", json_object_new_string("MC"));
+	ck_assert_int_eq(hc_hist_point_from_json(o, p), 0);
+	json_object_put(o);
+	for (j = 0; j < p->n; j++) /* 0.8 to 2.3 um: unlike one another, as in a real cell */
+		p->q[j].sigma = (0.8 + 0.3 * j) * 1e-6 * scale;
+}
+
+/* The stated rate, measured: 100000 checks of an unchanged cell (a fixed seed), the count of
+ * false alarms within the 99.9 % bounds of Binomial(100000, 0.003): both axes (4 quantities
+ * compared of the 6 each carries), one axis (2), a one-axis check of a two-axis calibration
+ * (2). And the default before it (3 sigma each: 1 - 0.9973^4 = 1.07 % for four quantities)
+ * falls outside them. */
+START_TEST(false_alarm_rate_of_an_unchanged_cell)
+{
+	static const struct {
+		int cal_axes, chk_axes, compared;
+	} cases[] = {{3, 3, 4}, {1, 1, 2}, {3, 2, 2}};
+	struct hc_hist_point cal, chk;
+	struct hc_hist_compare c;
+	int lo, hi, i, n;
+
+	binomial_bounds(MC_CHECKS, HC_VERIFY_FALSE_ALARM, 0.999, &lo, &hi);
+	ck_assert(lo > 200 && lo < 300 && hi > 300 && hi < 400);
+	for (i = 0; i < (int)(sizeof(cases) / sizeof(cases[0])); i++) {
+		mc_point(cases[i].cal_axes, 1, &cal);
+		mc_point(cases[i].chk_axes, sqrt(2), &chk); /* 1 pair against 2 */
+		n = false_alarms(&cal, &chk, MC_CHECKS, 20261224u + (uint64_t)i,
+				 HC_VERIFY_FALSE_ALARM, &c);
+		fprintf(stderr,
+			"false alarms, %d quantities compared (k %.3f): %d of %d checks = %.3f %% "
+			"(stated %.1f %%, 99.9 %% bounds %d..%d = %.3f..%.3f %%)\n",
+			c.n, c.k, n, MC_CHECKS, 100.0 * n / MC_CHECKS, 100 * HC_VERIFY_FALSE_ALARM,
+			lo, hi, 100.0 * lo / MC_CHECKS, 100.0 * hi / MC_CHECKS);
+		ck_assert_int_eq(c.n, cases[i].compared);
+		ck_assert_msg(n >= lo && n <= hi, "%d quantities: %d false alarms, not in %d..%d",
+			      c.n, n, lo, hi);
+	}
+	/* the former default, 3 combined sigma for each quantity, on the four-quantity check */
+	mc_point(3, 1, &cal);
+	mc_point(3, sqrt(2), &chk);
+	n = false_alarms(&cal, &chk, MC_CHECKS, 20261224u, 0, &c);
+	fprintf(stderr, "false alarms at 3 sigma each, %d quantities: %d of %d = %.3f %%\n", c.n, n,
+		MC_CHECKS, 100.0 * n / MC_CHECKS);
+	ck_assert_msg(n > hi, "3 sigma each: %d false alarms, expected above %d", n, hi);
 }
 END_TEST
 
@@ -417,6 +561,8 @@ static Suite *history_suite(void)
 
 	tcase_add_checked_fixture(tc, setup, teardown);
 	tcase_add_test(tc, quantities_and_comparison);
+	tcase_add_test(tc, sidak_k);
+	tcase_add_test(tc, false_alarm_rate_of_an_unchanged_cell);
 	tcase_add_test(tc, verify_section);
 	tcase_add_test(tc, history_of_a_state_dir);
 	tcase_add_test(tc, results_and_show_name_the_kind);

@@ -117,8 +117,11 @@ describes each.
 	measuring mode, each quantity (the head offset _tx_, _ty_, the registration of each
 	sensor; with one axis, the head offset's component along it) compared with the
 	calibration. It passes when every difference is within _T_ micrometres (default
-	*[verify] tolerance_um*; 0 or unset: 3 times the combined predicted 1 sigma of the check
-	and the calibration). The axes default to *[verify] axes* (the calibration's). The
+	*[verify] tolerance_um*; 0 or unset: _k_ times the combined predicted 1 sigma of the
+	check and the calibration, _k_ chosen so that a check of an unchanged cell, all its
+	quantities together, fails with a probability of 0.3 % under Gaussian errors: 3.37 for
+	the four quantities of a two-axis check, 3.17 for the two of a one-axis check; see
+	docs/verify.md). The axes default to *[verify] axes* (the calibration's). The
 	daemon refuses a check when the stations it plans now differ from the calibration's
 	(the configuration changed: calibrate again). The check is stored and published as a
 	result of kind _verify_, with the differences, the tolerances and the verdict; the

@@ -22,7 +22,8 @@ enum hc_verify_axes {
 
 struct hc_verify_cfg {
 	int pairs;	    /* reading pairs per axis of a check (--pairs) */
-	double tolerance_m; /* what a difference may be (--tolerance-um); 0: 3 combined sigma */
+	double tolerance_m; /* what a difference may be (--tolerance-um); 0: k combined sigma,
+			     * k for the whole check's false alarm rate (hc_history.h) */
 	int axes;	    /* enum hc_verify_axes (--axes) */
 	double limit_m;	    /* history's control band about the first calibration; 0: 3 sigma */
 };

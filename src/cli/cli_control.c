@@ -70,7 +70,7 @@ static void draw(const char *state, double progress, const char *message, int tt
 /* A check's verdict, as its end line carries it: the table, and the exit status. */
 static int verdict(struct json_object *vf)
 {
-	struct json_object *x, *qs;
+	struct json_object *x, *qs, *fa;
 	int passed = json_object_object_get_ex(vf, "passed", &x) && json_object_get_boolean(x);
 	size_t i;
 
@@ -89,6 +89,12 @@ static int verdict(struct json_object *vf)
 			       json_object_get_double(df) * 1e6, json_object_get_double(t) * 1e6,
 			       json_object_get_boolean(w) ? "" : "  OUT OF TOLERANCE");
 		}
+	/* the default tolerance: what it is, and what it means */
+	if (json_object_object_get_ex(vf, "sigma_k", &x) &&
+	    json_object_object_get_ex(vf, "false_alarm_rate", &fa))
+		printf("  (tolerance %.2f combined sigma each: a false alarm rate of %.2g %% for "
+		       "the whole check)\n",
+		       json_object_get_double(x), json_object_get_double(fa) * 100);
 	printf("%s\n", passed ? "passed: the calibration holds"
 			      : "FAILED: out of tolerance (calibrate again: headcal start)");
 	return passed ? HC_EXIT_OK : HC_EXIT_TOLERANCE;

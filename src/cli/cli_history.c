@@ -105,7 +105,7 @@ static struct row *load_rows(struct hc_store *s, double limit_m, int *n)
 	free(e);
 	for (i = 0; base >= 0 && i < k; i++)
 		if (i != base) {
-			hc_hist_compare(&rows[base].p, &rows[i].p, limit_m, &rows[i].c);
+			hc_hist_compare(&rows[base].p, &rows[i].p, limit_m, 0, &rows[i].c);
 			hc_hist_flags(&rows[i].c, rows[i].drift, sizeof(rows[i].drift));
 		}
 	*n = k;

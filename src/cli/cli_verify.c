@@ -67,8 +67,9 @@ int hc_cli_verify(int argc, char **argv)
 			    "reading\n"
 			    "pairs per axis at its stations, each quantity compared with it "
 			    "(within T um,\n"
-			    "or 3 times the combined predicted 1 sigma). Members of the "
-			    "operator group\n"
+			    "or k times the combined predicted 1 sigma, k for a false alarm "
+			    "rate of 0.3 %%\n"
+			    "for the whole check). Members of the operator group\n"
 			    "only. Exit status 0 within tolerance, 4 out of tolerance, 1 "
 			    "rejected or\n"
 			    "faulted, 77 not allowed. Defaults in [verify] (headcald.conf(5)).\n");

@@ -76,7 +76,7 @@ static void drift_of(struct hcd *d, const struct hc_hist_point *p)
 	char flags[sizeof(d->drift)] = "";
 
 	if (h->have_base && strcmp(h->base.id, p->id)) {
-		hc_hist_compare(&h->base, p, d->cfg.verify.limit_m, &c);
+		hc_hist_compare(&h->base, p, d->cfg.verify.limit_m, 0, &c);
 		hc_hist_flags(&c, flags, sizeof(flags));
 	}
 	if (strcmp(flags, d->drift) && flags[0])
@@ -198,9 +198,10 @@ void hcd_verify_plan(struct hcd *d, struct hc_cycle_event *ev)
 	}
 }
 
-/* The check's verdict: the reference, passed and each quantity's difference, tolerance and
- * whether within; full (the result's "verify"): also the tolerance asked for and each value
- * and reference value. */
+/* The check's verdict: the reference, passed, with the default tolerance its multiple of the
+ * combined sigma and the whole check's false alarm rate, and each quantity's difference,
+ * tolerance and whether within; full (the result's "verify"): also the tolerance asked for and each
+ * value and reference value. */
 static struct json_object *verdict(const struct hcd_verify *v, int full)
 {
 	struct json_object *vf = json_object_new_object(), *qs = json_object_new_array();
@@ -212,6 +213,11 @@ static struct json_object *verdict(const struct hcd_verify *v, int full)
 	else if (full)
 		json_object_object_add(vf, "tolerance_m", NULL);
 	json_object_object_add(vf, "passed", json_object_new_boolean(v->cmp.passed));
+	if (v->cmp.k > 0) { /* the default tolerance: how many sigma, and what that means */
+		json_object_object_add(vf, "sigma_k", json_object_new_double(v->cmp.k));
+		json_object_object_add(vf, "false_alarm_rate",
+				       json_object_new_double(HC_VERIFY_FALSE_ALARM));
+	}
 	for (i = 0; i < v->cmp.n; i++) {
 		const struct hc_hist_diff *x = &v->cmp.d[i];
 		struct json_object *e = json_object_new_object();
@@ -247,7 +253,7 @@ void hcd_verify_result(struct hcd *d)
 	json_object_object_add(o, "id", json_object_new_string(""));
 	memset(&v->cmp, 0, sizeof(v->cmp));
 	if (hc_hist_point_from_json(o, &p) == 0)
-		hc_hist_compare(&v->ref, &p, v->tolerance_m, &v->cmp);
+		hc_hist_compare(&v->ref, &p, v->tolerance_m, HC_VERIFY_FALSE_ALARM, &v->cmp);
 	json_object_object_del(o, "id");
 	json_object_object_add(o, "verify", verdict(v, 1));
 	hc_log(HC_LOG_NOTICE, "check of calibration %s: %s", v->ref.id,

@@ -1,6 +1,7 @@
 /* End to end: headcal verify against the running headcald and the simulated cell, and
  * headcal history on what they stored. A calibration, then a check at its stations (exit 0,
- * stored and published as kind "verify", every quantity within 3 combined sigma), then the
+ * stored and published as kind "verify", every quantity within k combined sigma, k = 3.37 for
+ * a false alarm rate of 0.3 % for the check's four quantities together), then the
  * sensor gauge_x's zero moved 30 um in the daemon's config (a knocked sensor, as the daemon
  * sees it) and a second check of x alone (exit 4, registration_x out of tolerance, the head
  * offset's x component within), which history and headcal status flag as drift; a check
@@ -17,6 +18,7 @@
 #include <json-c/json.h>
 
 #include <headcal/hc_config.h>
+#include "hc_history.h"
 #include "hc_sim_session.h"
 #include "hc_store.h"
 
@@ -109,6 +111,8 @@ START_TEST(verify_pass_then_out_of_tolerance)
 	out = out_of(s, "verify1");
 	ck_assert_msg(rc == 0, "headcal verify: exit %d\n%s", rc, out);
 	ck_assert_ptr_nonnull(strstr(out, "passed"));
+	ck_assert_msg(strstr(out, "3.37 combined sigma each: a false alarm rate of 0.3 %"), "%s",
+		      out);
 	free(out);
 	fprintf(stderr, "e2e_verify: calibration %.1f s, check %.1f s\n", t_check - t0,
 		harness_now_s() - t_check);
@@ -117,11 +121,14 @@ START_TEST(verify_pass_then_out_of_tolerance)
 	ck_assert(json_object_object_get_ex(chk, "verify", &vf));
 	ck_assert_str_eq(harness_json_str(vf, "reference"), harness_json_str(cal, "id"));
 	ck_assert(json_object_object_get_ex(vf, "passed", &x) && json_object_get_boolean(x));
+	ck_assert_double_eq_tol(harness_json_num(vf, "sigma_k", NULL),
+				hc_hist_sidak_k(HC_VERIFY_FALSE_ALARM, 4), 1e-9);
+	ck_assert_double_eq_tol(harness_json_num(vf, "false_alarm_rate", NULL), 0.003, 1e-12);
 	for (i = 0; i < 4; i++) {
 		json_object *q = quantity(chk, names[i]);
 		double d = harness_json_num(q, "difference_m", NULL);
 		double t = harness_json_num(q, "tolerance_m", NULL);
-		/* the tolerance is 3 combined sigma: a few um, not zero, not huge */
+		/* the tolerance is 3.37 combined sigma: a few um, not zero, not huge */
 		ck_assert_msg(t > 0 && t < 30e-6, "%s tolerance %.3f um", names[i], t * 1e6);
 		ck_assert_msg(fabs(d) <= t, "%s differs %.3f um", names[i], d * 1e6);
 	}
