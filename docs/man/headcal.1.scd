@@ -50,8 +50,14 @@ describes each.
 	Start a calibration of the given axes (default: the configured ones), with _N_ pairs of
 	readings per axis. In _hold_ mode only the end link turns between the two readings; in
 	_reapproach_ mode the arm moves away and back. *--wait* follows it to its end on the
-	same connection (exit 0 when a result was stored). Only members of the daemon's
-	operator group may start, abort or confirm (see *OPERATORS* below).
+	same connection (exit 0 when a result was stored). When the daemon goes away before the
+	end (killed, crashed, restarted by systemd: the connection closes and its process is
+	gone), *--wait* says so, waits up to 5 s for a new instance on the socket and says
+	whether one listens, and exits 75: the calibration did not finish and nothing of it is
+	stored half-way (a result is written whole at its end or not at all; *results* lists
+	what is stored); a new instance knows nothing of it, and its first start retracts every
+	probe before anything moves. Only members of the daemon's operator group may start,
+	abort or confirm (see *OPERATORS* below).
 
 *abort* [*--socket* _PATH_]
 	Abort the running calibration: the daemon retracts the probe, stops motion and returns
@@ -70,7 +76,9 @@ describes each.
 	Print the daemon's cycle state once (over LCM: anyone may read it).
 
 *watch*
-	Follow the cycle live, with a progress bar.
+	Follow the cycle live, with a progress bar (over LCM: anyone may), to its end: exit 0
+	when it stored a result, 1 when it stopped on a fault, 75 when the daemon restarted
+	before the end (the new instance's idle status under another request).
 
 *results*
 	List the stored results, oldest first; the last column, KIND, says what each is: a
@@ -170,6 +178,11 @@ and log in again. The daemon records who asked in every result (*requested_by*).
 
 *4*
 	*verify*: the check is out of tolerance (the calibration no longer holds).
+
+*75*
+	*start --wait*, *verify*, *abort*, *confirm*, *watch*: the daemon went away (killed,
+	crashed or restarted) before it answered or before the calibration or check ended
+	(EX_TEMPFAIL: run it again). Nothing of the calibration is stored half-way.
 
 *77*
 	Not allowed (EX_NOPERM): the user is not a member of the operator group that may use

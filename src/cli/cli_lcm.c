@@ -36,6 +36,8 @@ struct answer {
 	char msg[512];
 	/* following */
 	int seen_busy, done, ok, fault;
+	int64_t busy_id; /* the request of the cycle followed (0: not known yet) */
+	int restarted;	 /* an idle status of another request came instead of its end */
 	double last;
 	headcal_cycle_status_t last_status;
 	int quiet, tty;
@@ -60,8 +62,16 @@ static void on_status(const lcm_recv_buf_t *rbuf, const char *ch, const headcal_
 	    (!strncmp(m->message, "accepted:", 9) || !strncmp(m->message, "rejected:", 9)))
 		return; /* somebody else's answer */
 	if (m->state != HEADCAL_CYCLE_STATUS_T_STATE_IDLE) {
-		if (!a->request_id || m->request_id == a->request_id)
+		if (!a->request_id || m->request_id == a->request_id) {
 			a->seen_busy = 1;
+			a->busy_id = m->request_id;
+		}
+	} else if (a->seen_busy && a->busy_id && m->request_id != a->busy_id) {
+		/* a cycle ends idle under its own request id, which stays until the next start:
+		 * idle under another (0) before that is a new instance of the daemon, which knows
+		 * nothing of the cycle followed */
+		a->done = a->restarted = 1;
+		return;
 	} else if (a->seen_busy && (!a->request_id || m->request_id == a->request_id)) {
 		a->done = 1;
 		a->ok = m->fault == HEADCAL_CYCLE_STATUS_T_FAULT_NONE;
@@ -117,6 +127,7 @@ int hc_cli_follow(const struct hc_config *cfg, long long request_id, int quiet, 
 	a.quiet = quiet;
 	a.tty = isatty(STDOUT_FILENO);
 	a.seen_busy = request_id != 0; /* a started cycle: its first idle status ends it */
+	a.busy_id = request_id;
 	hc_channel(ch_status, sizeof(ch_status), cfg->robot.name, "STATUS");
 	sub = lcm_subscribe(l, ch_status, on_status_raw, &a);
 	t0 = a.last = hc_clock_mono_s();
@@ -134,5 +145,15 @@ int hc_cli_follow(const struct hc_config *cfg, long long request_id, int quiet, 
 	if (sub)
 		lcm_unsubscribe(l, sub);
 	lcm_destroy(l);
+	if (a.restarted) {
+		fprintf(
+		    stderr,
+		    "headcal: headcald restarted during the calibration (request %lld): the new "
+		    "instance knows nothing of it. It did not finish: nothing of it is stored "
+		    "half-way (headcal results lists what is stored), and the next start "
+		    "retracts every probe before anything moves\n",
+		    (long long)a.busy_id);
+		return HC_EXIT_DAEMON_GONE;
+	}
 	return a.done && a.ok ? HC_EXIT_OK : HC_EXIT_FAIL;
 }

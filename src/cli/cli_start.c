@@ -67,7 +67,7 @@ int hc_cli_start(int argc, char **argv)
 			       "the\n"
 			       "operator group only); --wait follows it to the end (exit 0 when a "
 			       "result\n"
-			       "was stored).\n");
+			       "was stored, 75 when headcald went away before the end).\n");
 			return HC_EXIT_OK;
 		default:
 			return HC_EXIT_USAGE;

@@ -72,7 +72,8 @@ int hc_cli_verify(int argc, char **argv)
 			    "for the whole check). Members of the operator group\n"
 			    "only. Exit status 0 within tolerance, 4 out of tolerance, 1 "
 			    "rejected or\n"
-			    "faulted, 77 not allowed. Defaults in [verify] (headcald.conf(5)).\n");
+			    "faulted, 75 headcald went away during the check, 77 not allowed.\n"
+			    "Defaults in [verify] (headcald.conf(5)).\n");
 			return HC_EXIT_OK;
 		default:
 			return HC_EXIT_USAGE;

@@ -26,7 +26,9 @@ int hc_cli_watch(int argc, char **argv)
 			printf("usage: headcal watch [--config FILE] [--timeout S]\n\n"
 			       "Follow the running (or the next) calibration to its end: exit 0 "
 			       "when it\n"
-			       "stored a result, 1 when it stopped on a fault.\n");
+			       "stored a result, 1 when it stopped on a fault, 75 when headcald "
+			       "restarted\n"
+			       "before its end.\n");
 			return HC_EXIT_OK;
 		} else {
 			return HC_EXIT_USAGE;

@@ -1,7 +1,8 @@
 /* The headcal command's subcommands: each is int hc_cli_<name>(int argc, char **argv), argv[0]
  * being the subcommand's name, returning the process exit status. Exit status convention:
  * 0 success, 1 runtime failure, 2 usage or config error, 3 "the job cannot be done" (for
- * example an unreachable axis), 4 a check out of tolerance (headcal verify). The table in
+ * example an unreachable axis), 4 a check out of tolerance (headcal verify), 75 headcald went
+ * away (killed, crashed, restarted) before a followed start or check ended. The table in
  * src/cli/main.c lists them. */
 #ifndef HC_CLI_H
 #define HC_CLI_H
@@ -15,8 +16,10 @@ enum {
 	HC_EXIT_FAIL = 1,
 	HC_EXIT_USAGE = 2,
 	HC_EXIT_UNREACHABLE = 3,
-	HC_EXIT_TOLERANCE = 4, /* headcal verify: the check is out of tolerance */
-	HC_EXIT_NOPERM = 77,   /* sysexits' EX_NOPERM: not a member of the operator group */
+	HC_EXIT_TOLERANCE = 4,	  /* headcal verify: the check is out of tolerance */
+	HC_EXIT_DAEMON_GONE = 75, /* sysexits' EX_TEMPFAIL: headcald went away (killed, crashed,
+				   * restarted) before the end; nothing half-stored, try again */
+	HC_EXIT_NOPERM = 77,	  /* sysexits' EX_NOPERM: not a member of the operator group */
 };
 
 struct hc_cli_command {

@@ -19,6 +19,15 @@ add_test(NAME faults_sigkill COMMAND test_sigkill)
 set_tests_properties(faults_sigkill PROPERTIES LABELS "faults;integration" TIMEOUT 900 ENVIRONMENT
                      "CK_VERBOSITY=normal;HEADCAL_SOURCE_DIR=${PROJECT_SOURCE_DIR};HEADCAL_BIN=$<TARGET_FILE:headcal>;HEADCALD_BIN=$<TARGET_FILE:headcald>")
 
+# headcal start --wait and headcal verify when headcald is killed (and restarted) under them:
+# the client notices, says what became of the calibration and exits 75 (headcal(1)).
+add_executable(test_client_restart test_client_restart.c)
+target_link_libraries(test_client_restart PRIVATE headcal_test_harness)
+add_dependencies(test_client_restart headcald headcal)
+add_test(NAME faults_client_restart COMMAND test_client_restart)
+set_tests_properties(faults_client_restart PROPERTIES LABELS "faults;integration" TIMEOUT 300 ENVIRONMENT
+                     "CK_VERBOSITY=normal;HEADCAL_SOURCE_DIR=${PROJECT_SOURCE_DIR};HEADCAL_BIN=$<TARGET_FILE:headcal>;HEADCALD_BIN=$<TARGET_FILE:headcald>")
+
 # The watchdog while the acquisition thread stalls: the test stops that one thread with
 # ptrace and reads the daemon's notify socket as systemd would (needs ptrace of its own child:
 # root, or ptrace_scope 0).
