@@ -111,26 +111,24 @@ static pid_t daemon_listening(const char *path, pid_t old, int timeout_ms)
 
 /* The connection ended before the end line (how: rc, 0 for its end, a negative errno). When the
  * daemon's process is gone: say so, whether a new instance listens, and what became of the
- * calibration, and return HC_EXIT_DAEMON_GONE; else (the daemon still runs) HC_EXIT_FAIL. */
+ * calibration, and return HC_EXIT_DAEMON_GONE; else (it still runs, or nobody can tell: its
+ * pid unknown) HC_EXIT_FAIL. */
 static int connection_ended(struct daemon_end *e, int rc, int answered)
 {
 	const char *what = e->check ? "check" : "calibration";
 	int gone = daemon_exited(e, EXIT_WAIT_MS);
 	pid_t now;
 
-	if (gone == 0) {
+	if (gone <= 0) {
 		fprintf(stderr,
-			"headcal: headcald closed the connection before the end%s%s (it still "
-			"runs: see journalctl -u headcald)\n",
-			rc < 0 ? ": " : "", rc < 0 ? strerror(-rc) : "");
+			"headcal: headcald closed the connection before the end%s%s (%ssee "
+			"journalctl -u headcald)\n",
+			rc < 0 ? ": " : "", rc < 0 ? strerror(-rc) : "",
+			gone == 0 ? "it still runs: " : "");
 		return HC_EXIT_FAIL;
 	}
-	if (e->pid > 0)
-		fprintf(stderr,
-			"headcal: headcald (pid %d) went away (killed, crashed or stopped) ",
-			(int)e->pid);
-	else
-		fprintf(stderr, "headcal: headcald went away ");
+	fprintf(stderr, "headcal: headcald (pid %d) went away (killed, crashed or stopped) ",
+		(int)e->pid);
 	if (!answered)
 		fprintf(stderr, "before it answered the %s\n", e->command);
 	else if (e->state[0])

@@ -30,10 +30,10 @@
 
 /* The cell's motion sped up as in test_sigkill.c: a calibration takes a few seconds. */
 static const struct hc_cfg_override fast[] = {
-    {"sim", "speed_deg_s", "3600"},  {"sim", "accel_deg_s2", "100000"},
-    {"sim", "speed_mm_s", "2000"},   {"sim", "accel_mm_s2", "100000"},
-    {"sim", "settle_tau_s", "0.01"}, {"cycle", "settle_time_s", "0.05"},
-    {"cycle", "repeats", "2"},	     {"can", "heartbeat_timeout_ms", "5000"},
+    {"sim", "speed_deg_s", "3600"},    {"sim", "accel_deg_s2", "100000"},
+    {"sim", "speed_mm_s", "2000"},     {"sim", "accel_mm_s2", "100000"},
+    {"sim", "settle_tau_s", "0.01"},   {"cycle", "settle_time_s", "0.05"},
+    {"cycle", "repeats", "2"},	       {"can", "heartbeat_timeout_ms", "5000"},
     {"can", "sdo_timeout_ms", "3000"},
 };
 #define NFAST ((int)(sizeof(fast) / sizeof(fast[0])))
@@ -155,8 +155,7 @@ static char *client_exit(struct harness_proc *c, double t_kill, const char *what
 	ck_assert_msg(WIFEXITED(st) && WEXITSTATUS(st) == EXIT_DAEMON_GONE,
 		      "%s: exit status %d, want %d\n%s", what, WIFEXITED(st) ? WEXITSTATUS(st) : -1,
 		      EXIT_DAEMON_GONE, out);
-	ck_assert_msg(took < NOTICE_S, "%s: the client took %.1f s to notice\n%s", what, took,
-		      out);
+	ck_assert_msg(took < NOTICE_S, "%s: the client took %.1f s to notice\n%s", what, took, out);
 	return out;
 }
 
@@ -180,8 +179,10 @@ START_TEST(client_of_a_killed_daemon)
 	ck_assert_msg(hc_session_restart_daemon(s, &err) == 0, "restart: %s", err.msg);
 	out = client_exit(&c, t_kill, "start --wait, restarted");
 	fprintf(stderr, "%s", out);
-	snprintf(want, sizeof(want), "headcald (pid %d) went away (killed, crashed or stopped) during the "
-		 "calibration", (int)old);
+	snprintf(want, sizeof(want),
+		 "headcald (pid %d) went away (killed, crashed or stopped) during the "
+		 "calibration",
+		 (int)old);
 	ck_assert_msg(strstr(out, want), "no '%s' in\n%s", want, out);
 	snprintf(want, sizeof(want), "headcald restarted (pid %d now)", (int)hc_session_pid(s, 1));
 	ck_assert_msg(strstr(out, want), "no '%s' in\n%s", want, out);
@@ -219,7 +220,8 @@ START_TEST(client_of_a_killed_daemon)
 	t_kill = kill_daemon_mid_cycle(s, &v);
 	out = client_exit(&v, t_kill, "verify, not restarted");
 	fprintf(stderr, "%s", out);
-	ck_assert_msg(strstr(out, "went away (killed, crashed or stopped) during the check"), "%s", out);
+	ck_assert_msg(strstr(out, "went away (killed, crashed or stopped) during the check"), "%s",
+		      out);
 	ck_assert_msg(strstr(out, "no headcald listens on"), "%s", out);
 	ck_assert_msg(strstr(out, "the check did not finish"), "%s", out);
 	ck_assert_msg(strstr(out, "headcal verify"), "%s", out);
