@@ -52,8 +52,14 @@ describes each.
 	Start a calibration of the given axes (default: the configured ones), with _N_ pairs of
 	readings per axis. In _hold_ mode only the end link turns between the two readings; in
 	_reapproach_ mode the arm moves away and back. *--wait* follows it to its end on the
-	same connection (exit 0 when a result was stored). Only members of the daemon's
-	operator group may start, abort or confirm (see *OPERATORS* below).
+	same connection (exit 0 when a result was stored). When the daemon goes away before the
+	end (killed, crashed, restarted by systemd: the connection closes and its process is
+	gone), *--wait* says so, waits up to 5 s for a new instance on the socket and says
+	whether one listens, and exits 75: the calibration did not finish and nothing of it is
+	stored half-way (a result is written whole at its end or not at all; *results* lists
+	what is stored); a new instance knows nothing of it, and its first start retracts every
+	probe before anything moves. Only members of the daemon's operator group may start,
+	abort or confirm (see *OPERATORS* below).
 
 *abort* [*--socket* _PATH_]
 	Abort the running calibration: the daemon retracts the probe, stops motion and returns
@@ -72,7 +78,9 @@ describes each.
 	Print the daemon's cycle state once (over LCM: anyone may read it).
 
 *watch*
-	Follow the cycle live, with a progress bar.
+	Follow the cycle live, with a progress bar (over LCM: anyone may), to its end: exit 0
+	when it stored a result, 1 when it stopped on a fault, 75 when the daemon restarted
+	before the end (the new instance's idle status under another request).
 
 *results*
 	List the stored results, oldest first; the last column, KIND, says what each is: a
@@ -119,8 +127,11 @@ describes each.
 	measuring mode, each quantity (the head offset _tx_, _ty_, the registration of each
 	sensor; with one axis, the head offset's component along it) compared with the
 	calibration. It passes when every difference is within _T_ micrometres (default
-	*[verify] tolerance_um*; 0 or unset: 3 times the combined predicted 1 sigma of the check
-	and the calibration). The axes default to *[verify] axes* (the calibration's). The
+	*[verify] tolerance_um*; 0 or unset: _k_ times the combined predicted 1 sigma of the
+	check and the calibration, _k_ chosen so that a check of an unchanged cell, all its
+	quantities together, fails with a probability of 0.3 % under Gaussian errors: 3.37 for
+	the four quantities of a two-axis check, 3.17 for the two of a one-axis check; see
+	docs/verify.md). The axes default to *[verify] axes* (the calibration's). The
 	daemon refuses a check when the stations it plans now differ from the calibration's
 	(the configuration changed: calibrate again). The check is stored and published as a
 	result of kind _verify_, with the differences, the tolerances and the verdict; the
@@ -171,6 +182,11 @@ request, which it closes after 2 s), these commands try again for 3 s before the
 
 *4*
 	*verify*: the check is out of tolerance (the calibration no longer holds).
+
+*75*
+	*start --wait*, *verify*, *abort*, *confirm*, *watch*: the daemon went away (killed,
+	crashed or restarted) before it answered or before the calibration or check ended
+	(EX_TEMPFAIL: run it again). Nothing of the calibration is stored half-way.
 
 *77*
 	Not allowed (EX_NOPERM): the user is not a member of the operator group that may use
