@@ -42,12 +42,13 @@ static void hex_of(const uint8_t *b, size_t n, char *out)
 	out[2 * n] = '\0';
 }
 
-int hc_link_key_create(const char *path, struct hc_error *err)
+int hc_link_key_create_for(const char *path, gid_t group, struct hc_error *err)
 {
 	uint8_t k[HC_LINK_KEY_LEN];
 	char text[2 * HC_LINK_KEY_LEN + 2];
+	mode_t mode = group == (gid_t)-1 ? 0600 : 0640;
 	size_t len;
-	int fd, rc = 0;
+	int fd, rc = 0, chown_failed = 0;
 
 	if (getrandom(k, sizeof(k), 0) != (ssize_t)sizeof(k))
 		return hc_error_set(err, errno ? -errno : -EIO, "%s: getrandom: %s", path,
@@ -55,7 +56,7 @@ int hc_link_key_create(const char *path, struct hc_error *err)
 	hex_of(k, sizeof(k), text);
 	len = strlen(text);
 	text[len++] = '\n';
-	fd = open(path, O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0640);
+	fd = open(path, O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0600);
 	if (fd < 0) {
 		rc = -errno;
 		sodium_memzero(k, sizeof(k));
@@ -64,19 +65,32 @@ int hc_link_key_create(const char *path, struct hc_error *err)
 		    err, rc, "%s: cannot create the key file: %s%s", path, strerror(-rc),
 		    rc == -EEXIST ? " (a key is never overwritten: remove it first)" : "");
 	}
-	/* whatever the umask: the key is for the owner and the group that runs the peers */
-	if (fchmod(fd, 0640) < 0 || write(fd, text, len) != (ssize_t)len || fsync(fd) < 0)
+	/* created for the owner alone (0600, or less under the umask); its group and mode are
+	 * set before the key is in it, whatever the umask */
+	if (group != (gid_t)-1 && fchown(fd, (uid_t)-1, group) < 0) {
+		rc = -errno;
+		chown_failed = 1;
+	} else if (fchmod(fd, mode) < 0 || write(fd, text, len) != (ssize_t)len || fsync(fd) < 0) {
 		rc = -(errno ? errno : EIO);
+	}
 	if (close(fd) < 0 && !rc)
 		rc = -errno;
 	sodium_memzero(k, sizeof(k));
 	sodium_memzero(text, sizeof(text));
 	if (rc) {
 		unlink(path);
+		if (chown_failed)
+			return hc_error_set(err, rc, "%s: cannot give the key file to group %u: %s",
+					    path, (unsigned)group, strerror(-rc));
 		return hc_error_set(err, rc, "%s: cannot write the key file: %s", path,
 				    strerror(-rc));
 	}
 	return 0;
+}
+
+int hc_link_key_create(const char *path, struct hc_error *err)
+{
+	return hc_link_key_create_for(path, (gid_t)-1, err);
 }
 
 static int hexval(int c)
@@ -90,30 +104,71 @@ static int hexval(int c)
 	return -1;
 }
 
-int hc_link_key_load(const char *path, struct hc_link_key *key, struct hc_error *err)
+/* Who may read the key: refused unless only the daemon's user (or root, who owns it) and a
+ * group no operator is in can. The checks are on the open file (fstat), so the file checked is
+ * the file read. 0, or -EPERM with err saying what to run. */
+static int key_file_private(const char *path, const struct stat *st, gid_t operator_gid,
+			    struct hc_error *err)
+{
+	unsigned mode = (unsigned)(st->st_mode & 07777);
+	uid_t me = geteuid();
+
+	if (!S_ISREG(st->st_mode))
+		return hc_error_set(err, -EPERM,
+				    "%s: the key file is not a regular file: make one with sudo "
+				    "headcal keygen FILE and name it in [motion] key_file",
+				    path);
+	if (st->st_uid != 0 && st->st_uid != me)
+		return hc_error_set(err, -EPERM,
+				    "%s: the key file belongs to uid %u, neither root nor the "
+				    "daemon's user (uid %u), who could rewrite it: sudo chown root "
+				    "%s",
+				    path, (unsigned)st->st_uid, (unsigned)me, path);
+	if (mode & 0007)
+		return hc_error_set(err, -EPERM,
+				    "%s: the key file is open to other users (mode %04o): sudo "
+				    "chmod o-rwx %s, or make a new one with headcal keygen",
+				    path, mode, path);
+	if (mode & 0020)
+		return hc_error_set(
+		    err, -EPERM,
+		    "%s: the key file is writable by its group %u (mode %04o): sudo "
+		    "chmod g-w %s",
+		    path, (unsigned)st->st_gid, mode, path);
+	if (operator_gid != (gid_t)-1 && st->st_gid == operator_gid && (mode & 0040))
+		return hc_error_set(err, -EPERM,
+				    "%s: the key file is readable by the operator group %u (mode "
+				    "%04o): every operator could sign moves of their own. Give it "
+				    "to the daemon's own group: sudo chgrp " HC_LINK_KEY_GROUP
+				    " %s (or sudo chmod g-r %s where the daemon's user owns it)",
+				    path, (unsigned)operator_gid, mode, path, path);
+	return 0;
+}
+
+int hc_link_key_load_for(const char *path, gid_t operator_gid, struct hc_link_key *key,
+			 struct hc_error *err)
 {
 	char buf[256];
 	struct stat st;
 	ssize_t n;
 	size_t i, digits = 0;
-	int fd, hi = -1;
+	int fd, hi = -1, rc;
 
-	fd = open(path, O_RDONLY | O_CLOEXEC);
+	/* O_NONBLOCK: a FIFO put in its place must not hang the daemon's start */
+	fd = open(path, O_RDONLY | O_CLOEXEC | O_NONBLOCK | O_NOCTTY);
 	if (fd < 0)
 		return hc_error_set(err, -errno, "%s: cannot open the key file: %s", path,
 				    strerror(errno));
 	if (fstat(fd, &st) < 0) {
-		int rc = -errno;
+		rc = -errno;
 		close(fd);
 		return hc_error_set(err, rc, "%s: cannot stat the key file: %s", path,
 				    strerror(-rc));
 	}
-	if (st.st_mode & 0007) {
+	rc = key_file_private(path, &st, operator_gid, err);
+	if (rc < 0) {
 		close(fd);
-		return hc_error_set(err, -EPERM,
-				    "%s: the key file is open to other users (mode %04o): chmod "
-				    "0640 it, or make a new one with headcal keygen",
-				    path, (unsigned)(st.st_mode & 07777));
+		return rc;
 	}
 	n = read(fd, buf, sizeof(buf));
 	close(fd);
@@ -148,6 +203,11 @@ int hc_link_key_load(const char *path, struct hc_link_key *key, struct hc_error 
 				    path);
 	}
 	return 0;
+}
+
+int hc_link_key_load(const char *path, struct hc_link_key *key, struct hc_error *err)
+{
+	return hc_link_key_load_for(path, (gid_t)-1, key, err);
 }
 
 /* HMAC-SHA256(key, context || encoding of the message without its tag). */

@@ -8,7 +8,10 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <fcntl.h>
+#include <grp.h>
 #include <sys/stat.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <headcal/hc_link.h>
@@ -368,12 +371,12 @@ START_TEST(key_files)
 
 	ck_assert_ptr_nonnull(mkdtemp(dir));
 	snprintf(path, sizeof(path), "%s/link.key", dir);
-	old = umask(0); /* the key is 0640 whatever the umask */
+	old = umask(0); /* the key is 0600 whatever the umask */
 	hc_error_clear(&err);
 	ck_assert_int_eq(hc_link_key_create(path, &err), 0);
 	umask(old);
 	ck_assert_int_eq(stat(path, &st), 0);
-	ck_assert_int_eq(st.st_mode & 07777, 0640);
+	ck_assert_int_eq(st.st_mode & 07777, 0600);
 	ck_assert_int_eq(st.st_size, 65);
 	ck_assert_int_eq(hc_link_key_load(path, &k1, &err), 0);
 	/* never overwritten */
@@ -422,6 +425,190 @@ START_TEST(key_files)
 }
 END_TEST
 
+/* Load path after chmod MODE with operator group op: the return, the message in msg. */
+static int load_mode(const char *path, mode_t mode, gid_t op, char *msg, size_t len)
+{
+	struct hc_link_key k;
+	struct hc_error err;
+	int rc;
+
+	ck_assert_int_eq(chmod(path, mode), 0);
+	hc_error_clear(&err);
+	rc = hc_link_key_load_for(path, op, &k, &err);
+	snprintf(msg, len, "%s", err.msg);
+	return rc;
+}
+
+#define REFUSED(path, mode, op, ...)                                                               \
+	do {                                                                                       \
+		const char *want_[] = {__VA_ARGS__};                                               \
+		char m_[512];                                                                      \
+		int rc_ = load_mode(path, mode, op, m_, sizeof(m_));                               \
+		ck_assert_msg(rc_ == -EPERM, "mode %04o, operators %d: %d (%s)", (unsigned)(mode), \
+			      (int)(op), rc_, m_);                                                 \
+		ck_assert_msg(strstr(m_, path), "%s", m_);                                         \
+		for (size_t i_ = 0; i_ < sizeof(want_) / sizeof(want_[0]); i_++)                   \
+			ck_assert_msg(strstr(m_, want_[i_]), "no '%s' in: %s", want_[i_], m_);     \
+	} while (0)
+
+#define ACCEPTED(path, mode, op)                                                                   \
+	do {                                                                                       \
+		char m_[512];                                                                      \
+		int rc_ = load_mode(path, mode, op, m_, sizeof(m_));                               \
+		ck_assert_msg(rc_ == 0, "mode %04o, operators %d: %d (%s)", (unsigned)(mode),      \
+			      (int)(op), rc_, m_);                                                 \
+	} while (0)
+
+/* Every refusal of hc_link_key_load_for, and what it accepts: the key must be the daemon's
+ * alone (docs/security.md, "Keys"). */
+START_TEST(key_file_who_may_read)
+{
+	char dir[] = "/tmp/hc-test-link-XXXXXX", path[256], other[256];
+	const gid_t mine = getegid(), none = (gid_t)-1;
+	const gid_t elsewhere = mine + 4242; /* a group the file does not have */
+	struct hc_link_key k;
+	struct hc_error err;
+	struct stat st;
+
+	ck_assert_ptr_nonnull(mkdtemp(dir));
+	snprintf(path, sizeof(path), "%s/link.key", dir);
+	ck_assert_int_eq(hc_link_key_create(path, &err), 0);
+	ck_assert_int_eq(stat(path, &st), 0);
+	ck_assert_int_eq(st.st_gid, mine); /* the tests below take the file's group as given */
+
+	/* accepted: the owner's alone, or a group no operator is in, read-only or not */
+	ACCEPTED(path, 0600, mine);
+	ACCEPTED(path, 0400, mine);
+	ACCEPTED(path, 0640, elsewhere);
+	ACCEPTED(path, 0440, elsewhere);
+	ACCEPTED(path, 0640, none);
+	/* readable by the operator group: every operator could sign moves */
+	REFUSED(path, 0640, mine, "readable by the operator group", "sudo chgrp headcald");
+	REFUSED(path, 0440, mine, "readable by the operator group", "sudo chgrp headcald");
+	REFUSED(path, 0740, mine, "readable by the operator group");
+	/* the plain loader (a bridge: no operator group) takes it */
+	ck_assert_int_eq(hc_link_key_load(path, &k, &err), 0);
+	/* writable by its group, whichever it is */
+	REFUSED(path, 0620, elsewhere, "writable by its group", "sudo chmod g-w");
+	REFUSED(path, 0660, elsewhere, "writable by its group", "sudo chmod g-w");
+	REFUSED(path, 0620, none, "writable by its group");
+	REFUSED(path, 0620, mine, "writable by its group");
+	/* any bit for others */
+	REFUSED(path, 0604, elsewhere, "open to other users", "sudo chmod o-rwx");
+	REFUSED(path, 0602, elsewhere, "open to other users", "(mode 0602)");
+	REFUSED(path, 0601, none, "open to other users");
+	REFUSED(path, 0644, none, "open to other users");
+	ck_assert_int_eq(chmod(path, 0600), 0);
+
+	/* not a regular file: a directory, a FIFO (opened without blocking) */
+	snprintf(other, sizeof(other), "%s/dir.key", dir);
+	ck_assert_int_eq(mkdir(other, 0700), 0);
+	hc_error_clear(&err);
+	ck_assert_int_eq(hc_link_key_load_for(other, none, &k, &err), -EPERM);
+	ck_assert_msg(strstr(err.msg, "not a regular file") && strstr(err.msg, "headcal keygen"),
+		      "%s", err.msg);
+	rmdir(other);
+	snprintf(other, sizeof(other), "%s/fifo.key", dir);
+	ck_assert_int_eq(mkfifo(other, 0600), 0);
+	hc_error_clear(&err);
+	ck_assert_int_eq(hc_link_key_load_for(other, none, &k, &err), -EPERM);
+	ck_assert_msg(strstr(err.msg, "not a regular file"), "%s", err.msg);
+	unlink(other);
+	/* a symbolic link is followed: what counts is the file read */
+	snprintf(other, sizeof(other), "%s/link-to.key", dir);
+	ck_assert_int_eq(symlink(path, other), 0);
+	ck_assert_int_eq(hc_link_key_load_for(other, mine, &k, &err), 0);
+	ck_assert_int_eq(chmod(path, 0640), 0);
+	ck_assert_int_eq(hc_link_key_load_for(other, mine, &k, &err), -EPERM);
+	ck_assert_int_eq(chmod(path, 0600), 0);
+	unlink(other);
+
+	/* the owner: root or the loading process's user; anyone else could rewrite it */
+	if (geteuid() == 0) {
+		pid_t pid;
+		int status;
+
+		ck_assert_int_eq(chown(path, 65534, (gid_t)-1), 0);
+		REFUSED(path, 0600, none, "belongs to uid 65534", "sudo chown root");
+		ck_assert_int_eq(chown(path, 0, (gid_t)-1), 0);
+		ACCEPTED(path, 0600, none);
+		/* a daemon that is not root: a root-owned key in its group is taken, a key
+		 * owned by another user is not, and one of its own is */
+		ck_assert_int_eq(chown(path, 0, 4243), 0);
+		ck_assert_int_eq(chmod(path, 0640), 0);
+		snprintf(other, sizeof(other), "%s/other.key", dir);
+		ck_assert_int_eq(hc_link_key_create(other, &err), 0);
+		ck_assert_int_eq(chown(other, 65533, 4243), 0);
+		ck_assert_int_eq(chmod(other, 0640), 0);
+		ck_assert_int_eq(chmod(dir, 0755), 0);
+		pid = fork();
+		ck_assert_int_ge(pid, 0);
+		if (pid == 0) {
+			gid_t g = 4243;
+			struct hc_error e2;
+			hc_error_clear(&e2);
+			if (setgroups(1, &g) < 0 || setgid(4244) < 0 || setuid(65534) < 0)
+				_exit(10);
+			if (hc_link_key_load_for(path, 4244, &k, &e2) != 0)
+				_exit(11); /* root's, group 4243: accepted */
+			if (hc_link_key_load_for(path, 4243, &k, &e2) != -EPERM)
+				_exit(12); /* but not when 4243 is the operators' group */
+			hc_error_clear(&e2);
+			if (hc_link_key_load_for(other, 4244, &k, &e2) != -EPERM ||
+			    !strstr(e2.msg, "belongs to uid 65533") ||
+			    !strstr(e2.msg, "daemon's user (uid 65534)"))
+				_exit(13);
+			_exit(0);
+		}
+		ck_assert_int_eq(waitpid(pid, &status, 0), pid);
+		ck_assert_msg(WIFEXITED(status) && WEXITSTATUS(status) == 0,
+			      "as uid 65534: exit %d", WEXITSTATUS(status));
+		unlink(other);
+	} else {
+		fprintf(stderr, "key_file_who_may_read: not root: the owner cases are not run\n");
+	}
+	unlink(path);
+	rmdir(dir);
+}
+END_TEST
+
+/* hc_link_key_create_for: given to a group, mode 0640, whatever the umask; a group that cannot
+ * be given leaves no file. */
+START_TEST(key_file_for_a_group)
+{
+	char dir[] = "/tmp/hc-test-link-XXXXXX", path[256];
+	struct hc_link_key k;
+	struct hc_error err;
+	struct stat st;
+	mode_t old;
+
+	ck_assert_ptr_nonnull(mkdtemp(dir));
+	snprintf(path, sizeof(path), "%s/link.key", dir);
+	old = umask(0077);
+	hc_error_clear(&err);
+	ck_assert_int_eq(hc_link_key_create_for(path, getegid(), &err), 0);
+	umask(old);
+	ck_assert_int_eq(stat(path, &st), 0);
+	ck_assert_int_eq(st.st_mode & 07777, 0640);
+	ck_assert_int_eq(st.st_gid, getegid());
+	ck_assert_int_eq(hc_link_key_load_for(path, getegid() + 1, &k, &err), 0);
+	unlink(path);
+	if (geteuid() != 0) { /* a group we are not in: EPERM, and nothing left */
+		hc_error_clear(&err);
+		ck_assert_int_eq(hc_link_key_create_for(path, 0, &err), -EPERM);
+		ck_assert_ptr_nonnull(strstr(err.msg, "cannot give the key file to group 0"));
+		ck_assert_int_eq(access(path, F_OK), -1);
+	} else {
+		ck_assert_int_eq(hc_link_key_create_for(path, 4243, &err), 0);
+		ck_assert_int_eq(stat(path, &st), 0);
+		ck_assert_int_eq(st.st_gid, 4243);
+		ck_assert_int_eq(st.st_mode & 07777, 0640);
+		unlink(path);
+	}
+	rmdir(dir);
+}
+END_TEST
+
 int main(void)
 {
 	Suite *s = suite_create("link");
@@ -433,6 +620,8 @@ int main(void)
 	tcase_add_test(tc, daemon_side);
 	tcase_add_test(tc, controller_side);
 	tcase_add_test(tc, key_files);
+	tcase_add_test(tc, key_file_who_may_read);
+	tcase_add_test(tc, key_file_for_a_group);
 	suite_add_tcase(s, tc);
 	return harness_run_suite(s);
 }

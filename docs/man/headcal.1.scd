@@ -63,8 +63,14 @@ describes each.
 
 *keygen* _FILE_
 	Write a new random key for the authenticated link between *headcald* and the robot
-	controller: 64 hexadecimal digits, mode 0640, never over an existing file. Name it in
-	*[motion] key_file* and give the same file to the controller's bridge.
+	controller: 64 hexadecimal digits, never over an existing file. Where the group
+	*headcald* exists (the daemon's own, which the package creates and no person is put in)
+	and may be given, that is, as root, the file gets that group and mode 0640: the daemon
+	may read it and the operators (group *headcal*) may not. Otherwise it is the owner's
+	alone, mode 0600. *headcald* and *headcal sim* refuse a key file that is not a regular
+	file, belongs to anyone but root or their own user, is writable by its group, is open to
+	others, or is readable by *[daemon] operator_group*; the error says what to run. Name it
+	in *[motion] key_file* and give the same bytes to the controller's bridge.
 
 *status*
 	Print the daemon's cycle state once (over LCM: anyone may read it).

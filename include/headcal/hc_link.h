@@ -14,6 +14,7 @@
 #define HC_LINK_H
 
 #include <stdint.h>
+#include <sys/types.h>
 
 #include <headcal/hc_error.h>
 
@@ -34,13 +35,28 @@ struct hc_link_key {
 	uint8_t k[HC_LINK_KEY_LEN];
 };
 
-/* Write a new random key to path: 64 hex digits and a newline, mode 0640, never over an
- * existing file. 0, or a negative errno with err naming the path. Init only. */
+/* The group the package gives the daemon, and that no person is put in (systemd/headcal.sysusers):
+ * the key's group, apart from the operators' group that may use the control socket. */
+#define HC_LINK_KEY_GROUP "headcald"
+
+/* Write a new random key to path: 64 hex digits and a newline, never over an existing file.
+ * With group (gid_t)-1 the file is the owner's alone (mode 0600); otherwise it is given to group
+ * (mode 0640), and it is not written when it cannot be (the caller's choice what to do then).
+ * 0, or a negative errno with err naming the path. Init only. */
+int hc_link_key_create_for(const char *path, gid_t group, struct hc_error *err);
+/* The same, mode 0600. */
 int hc_link_key_create(const char *path, struct hc_error *err);
 
 /* Read a key written by hc_link_key_create (or by hand: 64 hex digits, white space around
- * them allowed). Refused when others may read or write it (mode & 0007), or when it is not
- * exactly 32 bytes of hex. 0, or a negative errno with err naming the path. Init only. */
+ * them allowed). Checked on the open file, refused (-EPERM, err saying what to run) when it is
+ * not a regular file, belongs to anyone but root or the calling process's effective user, is
+ * writable by its group, may be read or written by others (mode & 0007), or, operator_gid not
+ * (gid_t)-1, is readable by that group (the daemon's [daemon] operator_group: every operator
+ * could sign moves of their own); -EINVAL when it is not exactly 32 bytes of hex. 0, or a
+ * negative errno with err naming the path. Init only. */
+int hc_link_key_load_for(const char *path, gid_t operator_gid, struct hc_link_key *key,
+			 struct hc_error *err);
+/* The same without an operator group (a controller's bridge, which has none). */
 int hc_link_key_load(const char *path, struct hc_link_key *key, struct hc_error *err);
 
 /* A random non-zero 64-bit value (getrandom): sessions and nonces. 0 or a negative errno. */

@@ -1181,8 +1181,14 @@ struct hcd *hcd_create(const struct hc_config *cfg, struct hc_error *err)
 			hc_error_set(err, -EIO, "getrandom: no session for the controller link");
 			goto fail;
 		}
-		if (d->authenticate && hc_link_key_load(cfg->cycle.key_file, &d->key, err) < 0)
-			goto fail;
+		if (d->authenticate) {
+			/* the key must be the daemon's alone: refused where the operators' group
+			 * (the control socket's) may read it */
+			gid_t operators;
+			if (hc_control_group(cfg->daemon.operator_group, &operators, err) < 0 ||
+			    hc_link_key_load_for(cfg->cycle.key_file, operators, &d->key, err) < 0)
+				goto fail;
+		}
 		if (!d->authenticate)
 			hc_log(HC_LOG_WARNING, "%s", UNAUTHENTICATED);
 	}

@@ -4,6 +4,7 @@
 #include "hc_clock.h"
 #include "hc_canopen.h"
 #include "hc_canopen_node.h"
+#include "hc_control.h"
 #include <headcal/hc_config.h>
 #include <headcal/hc_daemon_cfg.h>
 #include <headcal/hc_kin.h>
@@ -565,7 +566,13 @@ static int controller_start(struct hc_sim *s, const char *url, struct hc_error *
 	if (hc_link_ctrl_init(&s->link) < 0)
 		return hc_error_set(err, -EIO, "getrandom: no nonce for the controller");
 	if (s->cfg.cycle.key_file[0]) {
-		int rc = hc_link_key_load(s->cfg.cycle.key_file, &s->key, err);
+		/* the daemon's rule: not readable by the operators' group (when it exists here) */
+		gid_t operators = (gid_t)-1;
+		struct hc_error ignored;
+		int rc;
+		if (hc_control_group(s->cfg.daemon.operator_group, &operators, &ignored) < 0)
+			operators = (gid_t)-1;
+		rc = hc_link_key_load_for(s->cfg.cycle.key_file, operators, &s->key, err);
 		if (rc < 0)
 			return rc;
 		s->have_key = 1;

@@ -545,7 +545,11 @@ struct json_object *hc_session_calibrate(struct hc_session *s, const struct hc_s
 		return NULL;
 	}
 	if (s->cfg->cycle.key_file[0] && s->cfg->cycle.authenticate) {
-		if (hc_link_key_load(s->cfg->cycle.key_file, &f.key, err) < 0) {
+		gid_t operators = (gid_t)-1;
+		struct hc_error ignored;
+		if (hc_control_group(s->cfg->daemon.operator_group, &operators, &ignored) < 0)
+			operators = (gid_t)-1;
+		if (hc_link_key_load_for(s->cfg->cycle.key_file, operators, &f.key, err) < 0) {
 			lcm_destroy(f.lcm);
 			return NULL;
 		}
