@@ -113,9 +113,9 @@ struct hc_session *harness_session_of(const char *example, const char *name,
 
 /* Rewrite the config at conf in place (hc_cfg_rewrite) with what a test's daemon and sim need
  * since only the control socket takes commands and the controller link is signed: a new link
- * key dir/link.key (mode 0600, the test's own) as [motion] key_file, [daemon] control_socket = dir/control
- * and [daemon] operator_group = the test's own gid, so that the test may connect. The
- * socket's path goes to control (len bytes) when not NULL. */
+ * key dir/link.key (mode 0600: the test's own) as [motion] key_file, [daemon]
+ * control_socket = dir/control and [daemon] operator_group = the test's own gid, so that the
+ * test may connect. The socket's path goes to control (len bytes) when not NULL. */
 void harness_trust(const char *conf, const char *dir, char *control, size_t len);
 
 /* One request line (without its newline) on the daemon's control socket at path, the
