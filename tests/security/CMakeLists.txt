@@ -4,7 +4,7 @@
 add_executable(test_security test_security.c)
 target_link_libraries(test_security PRIVATE headcal_test_harness)
 add_dependencies(test_security headcal headcald)
-foreach(case control lcm link replay)
+foreach(case control lcm link replay key)
   add_test(NAME security_${case} COMMAND test_security)
   set_tests_properties(
     security_${case}

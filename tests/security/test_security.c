@@ -12,6 +12,10 @@
  *            limits is ever published
  *   replay   a whole recorded calibration played back (lcm-logplayer) into a fresh daemon and
  *            cell moves nothing and stores nothing
+ *   key      the link key is the daemon's alone: the daemon does not start with a key that
+ *            a member of the operator group can read (or that its group may write, or that
+ *            another user owns), and its error says what to run; given to a group no operator
+ *            is in, the daemon starts and the operator cannot read it
  * Needs root (users, network namespaces, veth). */
 #define _GNU_SOURCE
 #include <check.h>
@@ -848,6 +852,94 @@ START_TEST(replay)
 }
 END_TEST
 
+/* ---- key: the link key is the daemon's alone ---- */
+
+/* The daemon's log from offset on (what its last start wrote). */
+static char *log_since(const char *path, size_t offset)
+{
+	char *t = slurp(path), *r;
+
+	r = strdup(strlen(t) > offset ? t + offset : "");
+	free(t);
+	return r;
+}
+
+/* Restart the daemon with the key as it is now: the start must fail, and its log name the key
+ * and each of want. */
+static void refused_with(struct hc_session *s, const char *why, const char *const *want, int n)
+{
+	const char *key = hc_session_path(s, "key"), *dlog = hc_session_path(s, "headcald.log");
+	struct hc_error err;
+	struct stat st;
+	char *log;
+	size_t off;
+	int i;
+
+	off = stat(dlog, &st) == 0 ? (size_t)st.st_size : 0;
+	hc_error_clear(&err);
+	ck_assert_msg(hc_session_restart_daemon(s, &err) < 0, "%s: the daemon started", why);
+	log = log_since(dlog, off);
+	ck_assert_msg(strstr(log, key), "%s: the log does not name %s: %s", why, key, log);
+	for (i = 0; i < n; i++)
+		ck_assert_msg(strstr(log, want[i]), "%s: no '%s' in the log: %s", why, want[i],
+			      log);
+	free(log);
+}
+
+START_TEST(key_private)
+{
+	struct hc_session *s = start("key", NULL, 0);
+	const struct hc_config *cfg = hc_session_config(s);
+	const char *key = hc_session_path(s, "key");
+	char out[600], *text;
+	char *cat_key[] = {"/bin/cat", (char *)key, NULL};
+	const gid_t operators = (gid_t)atoi(cfg->daemon.operator_group);
+	const gid_t daemon_only = 4243; /* a group no operator is in: the package's headcald */
+	struct hc_error err;
+	int rc;
+
+	snprintf(out, sizeof(out), "%s/cat.out", hc_session_path(s, "dir"));
+	ck_assert_int_eq(chmod(hc_session_path(s, "dir"), 0755), 0);
+
+	/* the key as the docs said before: root, the operators' group, 0640. A member of the
+	 * group reads it (and could sign moves of their own): the daemon refuses it */
+	ck_assert_int_eq(chown(key, 0, operators), 0);
+	ck_assert_int_eq(chmod(key, 0640), 0);
+	rc = run_as_nobody(operators, 1, out, cat_key);
+	ck_assert_msg(rc == 0, "a member of the operator group cannot read a 0640 key (exit %d)",
+		      rc);
+	{
+		const char *want[] = {"readable by the operator group", "sudo chgrp headcald"};
+		refused_with(s, "readable by the operators", want, 2);
+	}
+	/* writable by its group, whatever group that is */
+	ck_assert_int_eq(chown(key, 0, daemon_only), 0);
+	ck_assert_int_eq(chmod(key, 0660), 0);
+	{
+		const char *want[] = {"writable by its group", "sudo chmod g-w"};
+		refused_with(s, "group-writable", want, 2);
+	}
+	/* another user's: they could rewrite it */
+	ck_assert_int_eq(chown(key, NOBODY, daemon_only), 0);
+	ck_assert_int_eq(chmod(key, 0640), 0);
+	{
+		const char *want[] = {"belongs to uid 65534", "sudo chown root"};
+		refused_with(s, "another user's", want, 2);
+	}
+	/* root's, in a group no operator is in: the daemon starts; the operator cannot read it */
+	ck_assert_int_eq(chown(key, 0, daemon_only), 0);
+	hc_error_clear(&err);
+	ck_assert_msg(hc_session_restart_daemon(s, &err) == 0, "%s", err.msg);
+	rc = run_as_nobody(operators, 1, out, cat_key);
+	text = slurp(out);
+	ck_assert_msg(rc != 0 && strstr(text, "Permission denied"),
+		      "the operator read the key root:%u 0640 (exit %d: %s)", (unsigned)daemon_only,
+		      rc, text);
+	free(text);
+	hc_session_stop(s);
+}
+END_TEST
+
 int main(void)
 {
 	Suite *s = suite_create("security");
@@ -855,8 +947,11 @@ int main(void)
 	struct {
 		const char *name;
 		const TTest *test;
-	} cases[] = {
-	    {"control", control}, {"lcm", lcm}, {"link", link_messages}, {"replay", replay}};
+	} cases[] = {{"control", control},
+		     {"lcm", lcm},
+		     {"link", link_messages},
+		     {"replay", replay},
+		     {"key", key_private}};
 	size_t i;
 
 	if (geteuid() != 0) {
