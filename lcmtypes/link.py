@@ -13,6 +13,7 @@ nonce while idle:
 
 Only the standard library (hmac, hashlib, secrets) is used besides the message types.
 """
+import grp
 import hashlib
 import hmac
 import os
@@ -38,18 +39,58 @@ def random64():
     return v
 
 
-def load_key(path):
-    """The 32-byte key of a key file (64 hex digits, as `headcal keygen` writes it). Refused
-    when other users may read or write the file."""
-    mode = os.stat(path).st_mode
-    if mode & 0o007:
-        raise PermissionError(f"{path}: the key file is open to other users "
-                              f"(mode {stat.S_IMODE(mode):04o})")
-    with open(path) as f:
-        text = "".join(f.read().split())
+def _operator_gid(operator_group):
+    """The gid of the operators' group (a name or a number), or None where it does not exist."""
+    if operator_group is None:
+        return None
+    if isinstance(operator_group, int):
+        return operator_group
+    try:
+        return grp.getgrnam(operator_group).gr_gid
+    except KeyError:
+        return None
+
+
+def load_key(path, operator_group="headcal"):
+    """The 32-byte key of a key file (64 hex digits, as `headcal keygen` writes it), with the
+    C kit's rules, checked on the open file (fstat, so the file checked is the file read):
+    refused (PermissionError, saying what to run) when it is not a regular file, belongs to
+    anyone but root or this process's effective user, is writable by its group, may be used by
+    others, or is readable by operator_group (headcald's [daemon] operator_group, a name or a
+    gid; not checked where that group does not exist, or with None)."""
+    fd = os.open(path, os.O_RDONLY | os.O_CLOEXEC | os.O_NONBLOCK | os.O_NOCTTY)
+    try:
+        st = os.fstat(fd)
+        mode = stat.S_IMODE(st.st_mode)
+        if not stat.S_ISREG(st.st_mode):
+            raise PermissionError(f"{path}: the key file is not a regular file: make one with "
+                                  "sudo headcal keygen FILE")
+        if st.st_uid not in (0, os.geteuid()):
+            raise PermissionError(f"{path}: the key file belongs to uid {st.st_uid}, neither "
+                                  f"root nor this process's user (uid {os.geteuid()}), who "
+                                  f"could rewrite it: sudo chown root {path}")
+        if mode & 0o007:
+            raise PermissionError(f"{path}: the key file is open to other users "
+                                  f"(mode {mode:04o}): sudo chmod o-rwx {path}")
+        if mode & 0o020:
+            raise PermissionError(f"{path}: the key file is writable by its group {st.st_gid} "
+                                  f"(mode {mode:04o}): sudo chmod g-w {path}")
+        gid = _operator_gid(operator_group)
+        if gid is not None and st.st_gid == gid and mode & 0o040:
+            raise PermissionError(f"{path}: the key file is readable by the operator group "
+                                  f"{gid} (mode {mode:04o}): every operator could sign moves "
+                                  f"of their own. Give it to the daemon's own group: sudo "
+                                  f"chgrp headcald {path}")
+        data = os.read(fd, 256)
+    finally:
+        os.close(fd)
+    text = "".join(data.decode("ascii", "replace").split())
     if len(text) != 2 * KEY_LEN:
         raise ValueError(f"{path}: not a headcal key: want 64 hexadecimal digits")
-    return bytes.fromhex(text)
+    try:
+        return bytes.fromhex(text)
+    except ValueError:
+        raise ValueError(f"{path}: not a headcal key: want 64 hexadecimal digits") from None
 
 
 def signed_bytes(msg):

@@ -1,7 +1,9 @@
 """The controller-link kit in Python (headcal.link) against the test vector that the C suite
 (tests/test_link.c) checks too, and the same freshness rules. Usage: link_check.py VECTOR.json"""
 import json
+import os
 import sys
+import tempfile
 
 import headcal
 import headcal.link as link
@@ -65,6 +67,70 @@ check("an old seq", dmn.check(key, st, 2) == link.OLD_SEQ)
 check("a future seq", dmn.check(key, st, 0) == link.OLD_SEQ)
 other = link.Daemon()
 check("another session", other.check(key, st, 1) == link.OTHER_SESSION)
+
+# key files: the C kit's refusals (tests/test_link.c), on the open file
+with tempfile.TemporaryDirectory() as d:
+    path = os.path.join(d, "link.key")
+    with open(path, "w") as f:
+        f.write(v["key"] + "\n")
+    mine = os.stat(path).st_gid
+
+    def loads(mode, operators="headcal"):
+        os.chmod(path, mode)
+        try:
+            return link.load_key(path, operators) == key
+        except PermissionError as e:
+            return str(e)
+
+    def refused(mode, operators, *words):
+        r = loads(mode, operators)
+        return isinstance(r, str) and path in r and all(w in r for w in words)
+
+    check("0600 in the operators' group: taken", loads(0o600, mine) is True)
+    check("0400: taken", loads(0o400, mine) is True)
+    check("0640 in a group no operator is in: taken", loads(0o640, mine + 4242) is True)
+    check("0640 without an operator group (a bridge): taken", loads(0o640, None) is True)
+    check("0640 with an operator group that does not exist here: taken",
+          loads(0o640, "headcal-no-such-group") is True)
+    check("readable by the operator group: refused, saying what to run",
+          refused(0o640, mine, "readable by the operator group", "sudo chgrp headcald"))
+    check("the operator group by name", os.getegid() != mine or
+          refused(0o440, __import__("grp").getgrgid(mine).gr_name, "operator group"))
+    check("writable by its group: refused", refused(0o620, mine + 4242, "writable by its group",
+                                                    "sudo chmod g-w"))
+    for m in (0o604, 0o602, 0o601):
+        check(f"mode {m:04o}: refused", refused(m, None, "open to other users", "chmod o-rwx"))
+    os.chmod(path, 0o600)
+    real_stat = os.stat
+    try:  # checked on the open file: no stat of the path (which a swap could outrun)
+        os.stat = lambda *a, **k: (_ for _ in ()).throw(AssertionError("stat by path"))
+        check("checked with fstat on the opened file", link.load_key(path) == key)
+    finally:
+        os.stat = real_stat
+    os.mkdir(os.path.join(d, "dir.key"), 0o700)
+    fifo = os.path.join(d, "fifo.key")
+    os.mkfifo(fifo, 0o600)
+    for p, what in ((os.path.join(d, "dir.key"), "a directory"), (fifo, "a FIFO")):
+        try:
+            link.load_key(p)
+            check(f"{what}: refused", False)
+        except PermissionError as e:
+            check(f"{what}: refused", "not a regular file" in str(e))
+    if os.geteuid() == 0:
+        os.chown(path, 65534, -1)
+        check("another user's: refused", refused(0o600, None, "belongs to uid 65534",
+                                                  "sudo chown root"))
+        os.chown(path, 0, -1)
+    else:
+        print("(not root: the owner case is not run)")
+    with open(os.path.join(d, "bad.key"), "w") as f:
+        f.write("zz" * 32)
+    os.chmod(os.path.join(d, "bad.key"), 0o600)
+    try:
+        link.load_key(os.path.join(d, "bad.key"))
+        check("not hex: refused", False)
+    except ValueError as e:
+        check("not hex: refused", "64 hexadecimal digits" in str(e))
 
 print(f"{passed} passed, {failed} failed")
 sys.exit(1 if failed else 0)
