@@ -17,13 +17,17 @@ set_tests_properties(cellvm_debs PROPERTIES LABELS cellvm FIXTURES_SETUP cellvm_
 add_test(NAME cellvm_rootfs COMMAND ${cellvm_dir}/build-rootfs)
 set_tests_properties(cellvm_rootfs PROPERTIES LABELS cellvm FIXTURES_SETUP cellvm_rootfs
                      TIMEOUT 900)
+# what an operator holding a link key could send the controller (the key_private check): built
+# here, run in the VM (the installed package's libraries are there)
+add_executable(cellvm_forge forge.c)
+target_link_libraries(cellvm_forge PRIVATE headcal_core)
 add_test(NAME cellvm_boot COMMAND ${cellvm_dir}/run --timeout 1080 --debs ${cellvm_debs}
-                                  --out ${cellvm_out})
+                                  --out ${cellvm_out} --forge $<TARGET_FILE:cellvm_forge>)
 set_tests_properties(cellvm_boot PROPERTIES LABELS cellvm FIXTURES_SETUP cellvm_boot
                      FIXTURES_REQUIRED "cellvm_debs;cellvm_rootfs" TIMEOUT 1140)
 
 # In the order tests/cellvm/checks runs them.
-set(cellvm_checks setup service_up operator_calibrates outsider_refused sandbox ip_allow reload
+set(cellvm_checks setup service_up operator_calibrates outsider_refused key_private sandbox ip_allow reload
                   journal watchdog sigkill stop_mid upgrade remove_purge)
 foreach(check ${cellvm_checks})
   add_test(NAME cellvm_${check} COMMAND ${cellvm_dir}/result ${cellvm_out} ${check})
