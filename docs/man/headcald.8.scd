@@ -63,6 +63,14 @@ give a user the right to start, abort and confirm calibrations:
 Status, joints, plans and results stay readable by anyone on LCM; the stored results by the
 group.
 
+The daemon runs as its own user _headcald_ (the unit's User=), with the operator group as its
+group and the group _headcald_, which no person is put in, as a supplementary one. The link
+key of *[motion] key_file* is root:headcald 0640 (*headcal keygen* as root writes it so): the
+daemon refuses to start with a key the operator group may read, that its group may write, that
+others may use, that belongs to anyone but root or the daemon's user, or that is not a regular
+file, and the error says what to run (docs/security.md, "Keys"). Never put an operator in
+_headcald_.
+
 # SIGNALS
 
 *SIGTERM*, *SIGINT*
