@@ -57,9 +57,9 @@ static void on_status(const lcm_recv_buf_t *rb, const char *ch, const headcal_mo
 		return;
 	printf("cellvm-forge: answer to seq %" PRId64 ": status %d %s\n", m->seq, m->status,
 	       m->message);
-	if (m->seq == 2 && (m->status == HEADCAL_MOVE_STATUS_T_ACCEPTED ||
-			    m->status == HEADCAL_MOVE_STATUS_T_MOVING ||
-			    m->status == HEADCAL_MOVE_STATUS_T_DONE))
+	if (m->seq == 2 &&
+	    (m->status == HEADCAL_MOVE_STATUS_T_ACCEPTED ||
+	     m->status == HEADCAL_MOVE_STATUS_T_MOVING || m->status == HEADCAL_MOVE_STATUS_T_DONE))
 		f->answered = 1;
 }
 
@@ -111,21 +111,30 @@ int main(int argc, char **argv)
 	char url[320], ch_req[128], ch_st[128];
 	lcm_t *lc;
 	int c, j;
-	static const struct option opts[] = {{"config", required_argument, NULL, 'c'},
-					     {"key", required_argument, NULL, 'k'},
-					     {"joint", required_argument, NULL, 'j'},
-					     {"target-deg", required_argument, NULL, 't'},
-					     {"wait", required_argument, NULL, 'w'},
-					     {NULL, 0, NULL, 0}};
+	static const struct option opts[] = {
+	    {"config", required_argument, NULL, 'c'}, {"key", required_argument, NULL, 'k'},
+	    {"joint", required_argument, NULL, 'j'},  {"target-deg", required_argument, NULL, 't'},
+	    {"wait", required_argument, NULL, 'w'},   {NULL, 0, NULL, 0}};
 
 	while ((c = getopt_long(argc, argv, "", opts, NULL)) != -1) {
 		switch (c) {
-		case 'c': config = optarg; break;
-		case 'k': key_file = optarg; break;
-		case 'j': joint = optarg; break;
-		case 't': target_deg = atof(optarg); break;
-		case 'w': wait_s = atof(optarg); break;
-		default: return 2;
+		case 'c':
+			config = optarg;
+			break;
+		case 'k':
+			key_file = optarg;
+			break;
+		case 'j':
+			joint = optarg;
+			break;
+		case 't':
+			target_deg = atof(optarg);
+			break;
+		case 'w':
+			wait_s = atof(optarg);
+			break;
+		default:
+			return 2;
 		}
 	}
 	if (!config || !key_file || !joint || !isfinite(target_deg)) {
@@ -171,7 +180,8 @@ int main(int argc, char **argv)
 		return 2;
 	spin(lc, wait_s, &f, 1);
 	lcm_destroy(lc);
-	printf("cellvm-forge: %s\n", f.answered ? "the controller took the move"
-						: "no answer to the move: the controller dropped it");
+	printf("cellvm-forge: %s\n", f.answered
+					 ? "the controller took the move"
+					 : "no answer to the move: the controller dropped it");
 	return f.answered ? 0 : 3;
 }
