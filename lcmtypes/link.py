@@ -14,6 +14,7 @@ nonce while idle:
 
 Only the standard library (hmac, hashlib, secrets) is used besides the message types.
 """
+import errno
 import grp
 import hashlib
 import hmac
@@ -57,7 +58,8 @@ def load_key(path, operator_group="headcal"):
     C kit's rules, checked on the open file (fstat, so the file checked is the file read):
     refused (PermissionError, saying what to run) when it is not a regular file, belongs to
     anyone but root or this process's effective user, is writable by its group, may be used by
-    others, or is readable by operator_group (headcald's [daemon] operator_group, a name or a
+    others, carries a POSIX ACL (the mode then does not tell who may read it), or is readable
+    by operator_group (headcald's [daemon] operator_group, a name or a
     gid; not checked where that group does not exist, or with None)."""
     fd = os.open(path, os.O_RDONLY | os.O_CLOEXEC | os.O_NONBLOCK | os.O_NOCTTY)
     try:
@@ -82,6 +84,17 @@ def load_key(path, operator_group="headcal"):
                                   f"{gid} (mode {mode:04o}): every operator could sign moves "
                                   f"of their own. Give it to the daemon's own group: sudo "
                                   f"chgrp headcald {path}")
+        try:  # an ACL gives readers the mode bits do not show: refused whatever it grants
+            os.getxattr(fd, "system.posix_acl_access")
+            acl = True
+        except OSError as e:
+            if e.errno not in (errno.ENODATA, errno.ENOTSUP):
+                raise PermissionError(f"{path}: cannot read the key file's ACL: "
+                                      f"{e.strerror}") from None
+            acl = False
+        if acl:
+            raise PermissionError(f"{path}: the key file carries a POSIX ACL, so its mode does "
+                                  f"not tell who may read it: sudo setfacl -b {path}")
         data = os.read(fd, 256)
     finally:
         os.close(fd)

@@ -8,6 +8,7 @@
 #include <string.h>
 #include <sys/random.h>
 #include <sys/stat.h>
+#include <sys/xattr.h>
 #include <unistd.h>
 
 #include <sodium.h>
@@ -145,6 +146,23 @@ static int key_file_private(const char *path, const struct stat *st, gid_t opera
 	return 0;
 }
 
+/* A POSIX ACL (setfacl -m u:alice:r) gives readers the mode bits do not show: a key that
+ * carries one is refused whatever it grants (the key needs none). Checked on the open fd like
+ * the mode; ENODATA (no ACL) and ENOTSUP (a file system without ACLs) are the two ways of
+ * having none. 0, or a negative errno with err saying what to run. */
+static int key_file_no_acl(const char *path, int fd, struct hc_error *err)
+{
+	if (fgetxattr(fd, "system.posix_acl_access", NULL, 0) >= 0)
+		return hc_error_set(err, -EPERM,
+				    "%s: the key file carries a POSIX ACL, so its mode does not "
+				    "tell who may read it: sudo setfacl -b %s",
+				    path, path);
+	if (errno == ENODATA || errno == ENOTSUP)
+		return 0;
+	return hc_error_set(err, -errno, "%s: cannot read the key file's ACL: %s", path,
+			    strerror(errno));
+}
+
 int hc_link_key_load_for(const char *path, gid_t operator_gid, struct hc_link_key *key,
 			 struct hc_error *err)
 {
@@ -166,6 +184,8 @@ int hc_link_key_load_for(const char *path, gid_t operator_gid, struct hc_link_ke
 				    strerror(-rc));
 	}
 	rc = key_file_private(path, &st, operator_gid, err);
+	if (rc == 0)
+		rc = key_file_no_acl(path, fd, err);
 	if (rc < 0) {
 		close(fd);
 		return rc;

@@ -10,8 +10,11 @@
 #include <string.h>
 #include <fcntl.h>
 #include <grp.h>
+#include <endian.h>
+#include <stdint.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
+#include <sys/xattr.h>
 #include <unistd.h>
 
 #include <headcal/hc_link.h>
@@ -779,6 +782,89 @@ START_TEST(key_file_for_a_group)
 }
 END_TEST
 
+/* An access ACL that lets user uid read the file beside its owner: u::rw-, u:uid:r--, g::---,
+ * m::r--, o::--- in the kernel's xattr format (what setfacl -m u:UID:r writes). The mode bits
+ * then read 0640 (the group bits show the mask) whatever the file's group. */
+static int set_acl_reader(int fd, uint32_t uid)
+{
+	struct {
+		uint16_t tag, perm;
+		uint32_t id;
+	} e[] = {{0x01, 6, UINT32_MAX},
+		 {0x02, 4, uid},
+		 {0x04, 0, UINT32_MAX},
+		 {0x10, 4, UINT32_MAX},
+		 {0x20, 0, UINT32_MAX}};
+	uint8_t blob[4 + sizeof(e)];
+	uint32_t v = htole32(2);
+	size_t i, at = 4;
+
+	memcpy(blob, &v, 4);
+	for (i = 0; i < sizeof(e) / sizeof(e[0]); i++) {
+		uint16_t tag = htole16(e[i].tag), perm = htole16(e[i].perm);
+		uint32_t id = htole32(e[i].id);
+		memcpy(blob + at, &tag, 2);
+		memcpy(blob + at + 2, &perm, 2);
+		memcpy(blob + at + 4, &id, 4);
+		at += 8;
+	}
+	return fsetxattr(fd, "system.posix_acl_access", blob, at, 0) < 0 ? -errno : 0;
+}
+
+/* A key that carries an ACL: its mode bits do not tell who may read it (setfacl -m u:alice:r
+ * leaves a root:headcald 0640 key looking right), so it is refused, saying what to run. The
+ * file system must take ACLs: /tmp first, else the working directory (the build tree). */
+START_TEST(key_file_with_an_acl)
+{
+	char tmp[] = "/tmp/hc-test-link-XXXXXX", here[] = "hc-test-link-acl-XXXXXX";
+	char *dirs[] = {tmp, here}, *dir = NULL, path[256], msg[512];
+	const gid_t elsewhere = getegid() + 4242, none = (gid_t)-1;
+	struct hc_link_key k;
+	struct hc_error err;
+	struct stat st;
+	size_t i;
+	int fd, rc = -ENOTSUP;
+
+	for (i = 0; i < 2 && rc < 0; i++) {
+		ck_assert_ptr_nonnull(mkdtemp(dirs[i]));
+		snprintf(path, sizeof(path), "%s/link.key", dirs[i]);
+		ck_assert_int_eq(hc_link_key_create(path, &err), 0);
+		fd = open(path, O_RDONLY);
+		ck_assert_int_ge(fd, 0);
+		rc = set_acl_reader(fd, 65534);
+		close(fd);
+		if (rc < 0) {
+			ck_assert_msg(rc == -ENOTSUP, "%s: fsetxattr: %s", path, strerror(-rc));
+			fprintf(stderr, "key_file_with_an_acl: %s takes no ACLs\n", dirs[i]);
+			unlink(path);
+			rmdir(dirs[i]);
+		} else {
+			dir = dirs[i];
+		}
+	}
+	if (!dir) {
+		fprintf(stderr, "key_file_with_an_acl: NOTE: neither /tmp nor the working "
+				"directory takes ACLs: not run\n");
+		return;
+	}
+	ck_assert_int_eq(stat(path, &st), 0);
+	ck_assert_int_eq(st.st_mode & 07777, 0640); /* what the mode bits say: nothing wrong */
+	hc_error_clear(&err);
+	ck_assert_int_eq(hc_link_key_load_for(path, elsewhere, &k, &err), -EPERM);
+	snprintf(msg, sizeof(msg), "sudo setfacl -b %s", path);
+	ck_assert_msg(strstr(err.msg, path) && strstr(err.msg, "ACL") && strstr(err.msg, msg), "%s",
+		      err.msg);
+	hc_error_clear(&err);
+	ck_assert_int_eq(hc_link_key_load(path, &k, &err), -EPERM); /* a bridge's too */
+	/* setfacl -b: the ACL gone, the same file is taken */
+	ck_assert_int_eq(removexattr(path, "system.posix_acl_access"), 0);
+	ck_assert_int_eq(hc_link_key_load_for(path, elsewhere, &k, &err), 0);
+	ck_assert_int_eq(hc_link_key_load_for(path, none, &k, &err), 0);
+	unlink(path);
+	rmdir(dir);
+}
+END_TEST
+
 int main(void)
 {
 	Suite *s = suite_create("link");
@@ -796,6 +882,7 @@ int main(void)
 	tcase_add_test(tc, key_files);
 	tcase_add_test(tc, key_file_who_may_read);
 	tcase_add_test(tc, key_file_for_a_group);
+	tcase_add_test(tc, key_file_with_an_acl);
 	suite_add_tcase(s, tc);
 	return harness_run_suite(s);
 }

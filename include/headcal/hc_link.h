@@ -50,9 +50,10 @@ int hc_link_key_create(const char *path, struct hc_error *err);
 /* Read a key written by hc_link_key_create (or by hand: 64 hex digits, white space around
  * them allowed). Checked on the open file, refused (-EPERM, err saying what to run) when it is
  * not a regular file, belongs to anyone but root or the calling process's effective user, is
- * writable by its group, may be read or written by others (mode & 0007), or, operator_gid not
- * (gid_t)-1, is readable by that group (the daemon's [daemon] operator_group: every operator
- * could sign moves of their own); -EINVAL when it is not exactly 32 bytes of hex. 0, or a
+ * writable by its group, may be read or written by others (mode & 0007), carries a POSIX ACL
+ * (the mode bits then do not tell who may read it), or, operator_gid not (gid_t)-1, is
+ * readable by that group (the daemon's [daemon] operator_group: every operator could sign
+ * moves of their own); -EINVAL when it is not exactly 32 bytes of hex. 0, or a
  * negative errno with err naming the path. Init only. */
 int hc_link_key_load_for(const char *path, gid_t operator_gid, struct hc_link_key *key,
 			 struct hc_error *err);

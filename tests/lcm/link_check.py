@@ -1,7 +1,10 @@
 """The controller-link kit in Python (headcal.link) against the test vector that the C suite
 (tests/test_link.c) checks too, and the same freshness rules. Usage: link_check.py VECTOR.json"""
+import errno
 import json
 import os
+import stat
+import struct
 import sys
 import tempfile
 
@@ -191,6 +194,45 @@ with tempfile.TemporaryDirectory() as d:
         check("not hex: refused", False)
     except ValueError as e:
         check("not hex: refused", "64 hexadecimal digits" in str(e))
+
+# a key that carries a POSIX ACL (setfacl -m u:65534:r): the mode bits read 0640 and tell
+# nothing; refused, saying what to run. The file system must take ACLs: /tmp first, else the
+# working directory (the build tree).
+ACL = "system.posix_acl_access"
+# u::rw-, u:65534:r--, g::---, m::r--, o::--- in the kernel's format (version 2, tag perm id)
+acl_blob = struct.pack("<I" + "HHI" * 5, 2, 0x01, 6, 0xFFFFFFFF, 0x02, 4, 65534,
+                       0x04, 0, 0xFFFFFFFF, 0x10, 4, 0xFFFFFFFF, 0x20, 0, 0xFFFFFFFF)
+acl_dir = None
+for where in (None, os.getcwd()):
+    d = tempfile.TemporaryDirectory(dir=where)
+    path = os.path.join(d.name, "link.key")
+    fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
+    os.write(fd, (v["key"] + "\n").encode())
+    try:
+        os.setxattr(fd, ACL, acl_blob)
+        acl_dir = d
+        break
+    except OSError as e:
+        if e.errno != errno.ENOTSUP:
+            raise
+        print(f"({d.name} takes no ACLs)")
+        d.cleanup()
+    finally:
+        os.close(fd)
+if acl_dir is None:
+    print("NOTE: neither /tmp nor the working directory takes ACLs: the ACL case is not run")
+else:
+    with acl_dir:
+        check("the ACL shows as mode 0640", stat.S_IMODE(os.stat(path).st_mode) == 0o640)
+        for ops, what in ((os.getegid() + 4242, "with an operator group"), (None, "a bridge's")):
+            try:
+                link.load_key(path, ops)
+                check(f"a key with an ACL, {what}: refused", False)
+            except PermissionError as e:
+                check(f"a key with an ACL, {what}: refused, saying what to run",
+                      path in str(e) and "ACL" in str(e) and f"sudo setfacl -b {path}" in str(e))
+        os.removexattr(path, ACL)
+        check("without the ACL: taken", link.load_key(path, os.getegid() + 4242) == key)
 
 print(f"{passed} passed, {failed} failed")
 sys.exit(1 if failed else 0)
