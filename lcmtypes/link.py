@@ -42,11 +42,14 @@ def random64():
 
 
 def _operator_gid(operator_group):
-    """The gid of the operators' group (a name or a number), or None where it does not exist."""
+    """The gid of the operators' group (a name, a number, or a number written out as in a config
+    file: a number first, as hc_control_group in C), or None where it does not exist."""
     if operator_group is None:
         return None
     if isinstance(operator_group, int):
         return operator_group
+    if operator_group.isascii() and operator_group.isdigit() and int(operator_group) < 2**31 - 1:
+        return int(operator_group)
     try:
         return grp.getgrnam(operator_group).gr_gid
     except KeyError:
@@ -59,8 +62,8 @@ def load_key(path, operator_group="headcal"):
     refused (PermissionError, saying what to run) when it is not a regular file, belongs to
     anyone but root or this process's effective user, is writable by its group, may be used by
     others, carries a POSIX ACL (the mode then does not tell who may read it), or is readable
-    by operator_group (headcald's [daemon] operator_group, a name or a
-    gid; not checked where that group does not exist, or with None)."""
+    by operator_group (headcald's [daemon] operator_group, a name or a gid, also as a string
+    of digits; not checked where that group does not exist, or with None)."""
     fd = os.open(path, os.O_RDONLY | os.O_CLOEXEC | os.O_NONBLOCK | os.O_NOCTTY)
     try:
         st = os.fstat(fd)

@@ -157,6 +157,9 @@ with tempfile.TemporaryDirectory() as d:
           loads(0o640, "headcal-no-such-group") is True)
     check("readable by the operator group: refused, saying what to run",
           refused(0o640, mine, "readable by the operator group", "sudo chgrp headcald"))
+    check("the operator group as a number in a string (as from a config file)",
+          refused(0o640, str(mine), "readable by the operator group"))
+    check("... and another number in a string: taken", loads(0o640, str(mine + 4242)) is True)
     check("the operator group by name", os.getegid() != mine or
           refused(0o440, __import__("grp").getgrgid(mine).gr_name, "operator group"))
     check("writable by its group: refused", refused(0o620, mine + 4242, "writable by its group",
