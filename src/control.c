@@ -241,6 +241,16 @@ int hc_control_peer(int fd, gid_t gid, struct hc_control_peer *out)
 	return 0;
 }
 
+int hc_control_admit(int rc, const struct hc_control_peer *peer, const char *group, char *why,
+		     size_t len)
+{
+	if (rc == 0 && peer->in_group)
+		return 1;
+	snprintf(why, len, "rejected: user %s (uid %u) is not in the operator group %s", peer->user,
+		 (unsigned)peer->uid, group);
+	return 0;
+}
+
 int hc_control_listen(const char *path, gid_t gid, struct hc_error *err)
 {
 	struct sockaddr_un sa = {.sun_family = AF_UNIX};

@@ -78,6 +78,12 @@ struct hc_control_peer {
  * SO_PEERGROUPS): no name service is asked, so it never blocks. 0 or a negative errno. */
 int hc_control_peer(int fd, gid_t gid, struct hc_control_peer *out);
 
+/* Whether a connection's peer may use the socket: rc is what hc_control_peer returned for it
+ * and peer what it filled in (peer->user named by the caller). 1 admitted; 0 refused, with the
+ * answer to send in why ("rejected: ..."). Any thread. */
+int hc_control_admit(int rc, const struct hc_control_peer *peer, const char *group, char *why,
+		     size_t len);
+
 /* The name of uid (getpwuid_r), or its number when it has none. May block for as long as the
  * name service takes (LDAP, sssd): not on an event loop. Any thread. */
 void hc_control_user_name(uid_t uid, char *name, size_t len);

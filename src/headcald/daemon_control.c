@@ -99,7 +99,8 @@ static void accept_all(struct hcd *d)
 	for (k = 0; k < HCD_ACCEPTS_PER_TURN; k++) {
 		struct hcd_conn *c = NULL;
 		int fd = accept4(d->listen_fd, NULL, NULL, SOCK_NONBLOCK | SOCK_CLOEXEC), i,
-		    n_free = 0;
+		    n_free = 0, rc;
+		char msg[256];
 
 		if (fd < 0) {
 			if (errno != EAGAIN && errno != EINTR)
@@ -126,13 +127,12 @@ static void accept_all(struct hcd *d)
 		c->fd = fd;
 		c->since = hc_clock_mono_ns();
 		c->last_slot = n_free == 1;
-		if (hc_control_peer(fd, d->operator_gid, &c->peer) < 0 || !c->peer.in_group) {
-			char msg[256];
-			d->counters[HCD_C_CONTROL_REFUSED]++;
+		rc = hc_control_peer(fd, d->operator_gid, &c->peer);
+		if (rc < 0 || !c->peer.in_group)
 			hcd_names_get(d->names, c->peer.uid, c->peer.user, sizeof(c->peer.user));
-			snprintf(msg, sizeof(msg),
-				 "rejected: user %s (uid %u) is not in the operator group %s",
-				 c->peer.user, (unsigned)c->peer.uid, d->cfg.daemon.operator_group);
+		if (!hc_control_admit(rc, &c->peer, d->cfg.daemon.operator_group, msg,
+				      sizeof(msg))) {
+			d->counters[HCD_C_CONTROL_REFUSED]++;
 			hc_log_limited(&d->rl_ctl, HC_LOG_WARNING, "control socket: %s (pid %d)",
 				       msg + 10, (int)c->peer.pid);
 			conn_reply(c, 0, msg, 0);
