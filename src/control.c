@@ -244,7 +244,13 @@ int hc_control_peer(int fd, gid_t gid, struct hc_control_peer *out)
 int hc_control_admit(int rc, const struct hc_control_peer *peer, const char *group, char *why,
 		     size_t len)
 {
-	if (rc == 0 && peer->in_group)
+	if (rc < 0) { /* peer is zeroed: uid 0 here is nobody, least of all root */
+		snprintf(why, len,
+			 "rejected: the daemon cannot tell who connected (SO_PEERCRED: %s)",
+			 strerror(-rc));
+		return 0;
+	}
+	if (peer->in_group)
 		return 1;
 	snprintf(why, len, "rejected: user %s (uid %u) is not in the operator group %s", peer->user,
 		 (unsigned)peer->uid, group);

@@ -80,7 +80,8 @@ int hc_control_peer(int fd, gid_t gid, struct hc_control_peer *out);
 
 /* Whether a connection's peer may use the socket: rc is what hc_control_peer returned for it
  * and peer what it filled in (peer->user named by the caller). 1 admitted; 0 refused, with the
- * answer to send in why ("rejected: ..."). Any thread. */
+ * answer to send in why ("rejected: ..."): a peer the kernel could not name (rc < 0) is
+ * refused as such, not as the uid 0 its zeroed peer holds. Any thread. */
 int hc_control_admit(int rc, const struct hc_control_peer *peer, const char *group, char *why,
 		     size_t len);
 

@@ -312,6 +312,43 @@ START_TEST(outsider_refused_member_admitted)
 }
 END_TEST
 
+/* Who is refused, in which words: a peer outside the group by its name and uid; one the kernel
+ * could not name (hc_control_peer failed, the peer zeroed) as that, never as "user root
+ * (uid 0)", which it is not known to be. */
+START_TEST(admission_and_its_answer)
+{
+	struct hc_control_peer peer;
+	char why[256];
+	int p[2], sv[2], rc;
+
+	/* a member (root, or the caller's own group) */
+	ck_assert_int_eq(socketpair(AF_UNIX, SOCK_STREAM, 0, sv), 0);
+	rc = hc_control_peer(sv[0], getgid(), &peer);
+	ck_assert_int_eq(hc_control_admit(rc, &peer, "headcal", why, sizeof(why)), 1);
+	close(sv[0]);
+	close(sv[1]);
+	/* an outsider */
+	memset(&peer, 0, sizeof(peer));
+	peer.uid = 4242;
+	snprintf(peer.user, sizeof(peer.user), "alice");
+	ck_assert_int_eq(hc_control_admit(0, &peer, "headcal", why, sizeof(why)), 0);
+	ck_assert_str_eq(why,
+			 "rejected: user alice (uid 4242) is not in the operator group headcal");
+	/* the kernel cannot say who it is: not a socket (SO_PEERCRED fails) */
+	ck_assert_int_eq(pipe(p), 0);
+	rc = hc_control_peer(p[0], getgid(), &peer);
+	ck_assert_int_eq(rc, -ENOTSOCK);
+	ck_assert_int_eq(hc_control_admit(rc, &peer, "headcal", why, sizeof(why)), 0);
+	ck_assert_msg(strncmp(why, "rejected: ", 10) == 0 && strstr(why, "cannot tell who") &&
+			  strstr(why, strerror(ENOTSOCK)),
+		      "%s", why);
+	ck_assert_msg(!strstr(why, "uid 0") && !strstr(why, "root") && !strstr(why, "not in the"),
+		      "%s", why);
+	close(p[0]);
+	close(p[1]);
+}
+END_TEST
+
 int main(void)
 {
 	Suite *s = suite_create("control");
@@ -320,6 +357,7 @@ int main(void)
 	tcase_add_test(tc, requests_parse);
 	tcase_add_test(tc, bad_requests_refused_with_reason);
 	tcase_add_test(tc, socket_mode_group_peer_and_ask);
+	tcase_add_test(tc, admission_and_its_answer);
 	tcase_add_test(tc, outsider_refused_member_admitted);
 	suite_add_tcase(s, tc);
 	return harness_run_suite(s);

@@ -128,13 +128,18 @@ static void accept_all(struct hcd *d)
 		c->since = hc_clock_mono_ns();
 		c->last_slot = n_free == 1;
 		rc = hc_control_peer(fd, d->operator_gid, &c->peer);
-		if (rc < 0 || !c->peer.in_group)
+		if (rc == 0 && !c->peer.in_group)
 			hcd_names_get(d->names, c->peer.uid, c->peer.user, sizeof(c->peer.user));
 		if (!hc_control_admit(rc, &c->peer, d->cfg.daemon.operator_group, msg,
 				      sizeof(msg))) {
 			d->counters[HCD_C_CONTROL_REFUSED]++;
-			hc_log_limited(&d->rl_ctl, HC_LOG_WARNING, "control socket: %s (pid %d)",
-				       msg + 10, (int)c->peer.pid);
+			if (rc < 0) /* no pid either: the peer is unknown */
+				hc_log_limited(&d->rl_ctl, HC_LOG_WARNING, "control socket: %s",
+					       msg + 10);
+			else
+				hc_log_limited(&d->rl_ctl, HC_LOG_WARNING,
+					       "control socket: %s (pid %d)", msg + 10,
+					       (int)c->peer.pid);
 			conn_reply(c, 0, msg, 0);
 			conn_close(c);
 			continue;
