@@ -12,3 +12,9 @@ foreach(case control control_hold lcm lcm_abort link replay stop_replay stop_urg
                ENVIRONMENT
                "CK_RUN_CASE=${case};CK_VERBOSITY=normal;CK_DEFAULT_TIMEOUT=500;HEADCAL_SOURCE_DIR=${PROJECT_SOURCE_DIR};HEADCAL_BIN=$<TARGET_FILE:headcal>;HEADCALD_BIN=$<TARGET_FILE:headcald>")
 endforeach()
+
+# debian/headcal.postinst's key migration on the host (stand-ins for the system it asks): every
+# key a site on the previous release may have ends root:headcald 0640.
+add_test(NAME security_postinst_key COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/postinst-key
+                                            ${PROJECT_SOURCE_DIR})
+set_tests_properties(security_postinst_key PROPERTIES LABELS "security" TIMEOUT 60)
