@@ -67,11 +67,14 @@ int hc_link_key_create_for(const char *path, gid_t group, struct hc_error *err)
 		    rc == -EEXIST ? " (a key is never overwritten: remove it first)" : "");
 	}
 	/* created for the owner alone (0600, or less under the umask); its group and mode are
-	 * set before the key is in it, whatever the umask */
+	 * set before the key is in it, whatever the umask, and an ACL inherited from the
+	 * directory's default ACL is dropped (the loader refuses a key that carries one) */
 	if (group != (gid_t)-1 && fchown(fd, (uid_t)-1, group) < 0) {
 		rc = -errno;
 		chown_failed = 1;
-	} else if (fchmod(fd, mode) < 0 || write(fd, text, len) != (ssize_t)len || fsync(fd) < 0) {
+	} else if ((fremovexattr(fd, "system.posix_acl_access") < 0 && errno != ENODATA &&
+		    errno != ENOTSUP) ||
+		   fchmod(fd, mode) < 0 || write(fd, text, len) != (ssize_t)len || fsync(fd) < 0) {
 		rc = -(errno ? errno : EIO);
 	}
 	if (close(fd) < 0 && !rc)

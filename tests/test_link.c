@@ -782,18 +782,17 @@ START_TEST(key_file_for_a_group)
 }
 END_TEST
 
-/* An access ACL that lets user uid read the file beside its owner: u::rw-, u:uid:r--, g::---,
- * m::r--, o::--- in the kernel's xattr format (what setfacl -m u:UID:r writes). The mode bits
- * then read 0640 (the group bits show the mask) whatever the file's group. */
-static int set_acl_reader(int fd, uint32_t uid)
+/* The ACL name (system.posix_acl_access or _default) on fd in the kernel's xattr format: the
+ * owner perm_owner, user uid perm_uid (the mask the same), the group and others nothing. */
+static int set_acl(int fd, const char *name, uint32_t uid, uint16_t perm_owner, uint16_t perm_uid)
 {
 	struct {
 		uint16_t tag, perm;
 		uint32_t id;
-	} e[] = {{0x01, 6, UINT32_MAX},
-		 {0x02, 4, uid},
+	} e[] = {{0x01, perm_owner, UINT32_MAX},
+		 {0x02, perm_uid, uid},
 		 {0x04, 0, UINT32_MAX},
-		 {0x10, 4, UINT32_MAX},
+		 {0x10, perm_uid, UINT32_MAX},
 		 {0x20, 0, UINT32_MAX}};
 	uint8_t blob[4 + sizeof(e)];
 	uint32_t v = htole32(2);
@@ -808,7 +807,15 @@ static int set_acl_reader(int fd, uint32_t uid)
 		memcpy(blob + at + 4, &id, 4);
 		at += 8;
 	}
-	return fsetxattr(fd, "system.posix_acl_access", blob, at, 0) < 0 ? -errno : 0;
+	return fsetxattr(fd, name, blob, at, 0) < 0 ? -errno : 0;
+}
+
+/* An access ACL that lets user uid read the file beside its owner: u::rw-, u:uid:r--, g::---,
+ * m::r--, o::--- (what setfacl -m u:UID:r writes on a 0600 file). The mode bits then read
+ * 0640 (the group bits show the mask) whatever the file's group. */
+static int set_acl_reader(int fd, uint32_t uid)
+{
+	return set_acl(fd, "system.posix_acl_access", uid, 6, 4);
 }
 
 /* A key that carries an ACL: its mode bits do not tell who may read it (setfacl -m u:alice:r
@@ -861,6 +868,24 @@ START_TEST(key_file_with_an_acl)
 	ck_assert_int_eq(hc_link_key_load_for(path, elsewhere, &k, &err), 0);
 	ck_assert_int_eq(hc_link_key_load_for(path, none, &k, &err), 0);
 	unlink(path);
+	/* headcal keygen in a directory whose default ACL gives a user read: the new key must
+	 * not inherit it (the loader would refuse it), for the owner alone or for a group */
+	fd = open(dir, O_RDONLY | O_DIRECTORY);
+	ck_assert_int_ge(fd, 0);
+	ck_assert_int_eq(set_acl(fd, "system.posix_acl_default", 65534, 7, 5), 0);
+	close(fd);
+	for (i = 0; i < 2; i++) {
+		hc_error_clear(&err);
+		ck_assert_int_eq(hc_link_key_create_for(path, i ? getegid() : none, &err), 0);
+		ck_assert_msg(getxattr(path, "system.posix_acl_access", NULL, 0) < 0 &&
+				  errno == ENODATA,
+			      "keygen %s: the new key inherited the directory's ACL",
+			      i ? "for a group" : "alone");
+		ck_assert_int_eq(stat(path, &st), 0);
+		ck_assert_int_eq(st.st_mode & 07777, i ? 0640 : 0600);
+		ck_assert_int_eq(hc_link_key_load_for(path, elsewhere, &k, &err), 0);
+		unlink(path);
+	}
 	rmdir(dir);
 }
 END_TEST

@@ -42,6 +42,7 @@ struct hc_link_key {
 /* Write a new random key to path: 64 hex digits and a newline, never over an existing file.
  * With group (gid_t)-1 the file is the owner's alone (mode 0600); otherwise it is given to group
  * (mode 0640), and it is not written when it cannot be (the caller's choice what to do then).
+ * An ACL the new file inherits from its directory's default ACL is removed.
  * 0, or a negative errno with err naming the path. Init only. */
 int hc_link_key_create_for(const char *path, gid_t group, struct hc_error *err);
 /* The same, mode 0600. */
