@@ -49,6 +49,9 @@ class Bridge:
         self.name = robot_name
         self.key = key
         self.robot = robot
+        # a bridge that (re)starts follows no daemon session: the daemon's stops reach it only
+        # once the daemon has learnt its new nonce, so whatever the robot was doing ends now
+        robot.stop()
         self.publish = publish
         self.ctrl = link.Controller(robot_name)  # checks the robot name too
         self.channel = "HEADCAL_" + robot_name.upper().replace("-", "_") + "_MOVE_STATUS"
@@ -56,10 +59,15 @@ class Bridge:
         self.dropped = {}
         self.malformed = 0  # datagrams that do not decode
         self.next_announce = 0.0
+        self.last_utime = 0
+        self.nonce_drawn = time.monotonic()  # idle too long: a new nonce (link.IDLE_RENEW_S)
 
     def status(self, seq, status, message=""):
         m = headcal.move_status_t()
-        m.utime = int(time.time() * 1e6)
+        # strictly increasing: the daemon learns a nonce only from a status newer than every
+        # one it took (docs/security.md), so two in the same microsecond would lose one
+        self.last_utime = max(int(time.time() * 1e6), self.last_utime + 1)
+        m.utime = self.last_utime
         m.robot, m.seq, m.status, m.message = self.name, seq, status, message
         self.ctrl.stamp(m)  # the session it follows, its current nonce
         self.publish(self.channel, link.sign(self.key, m).encode())
@@ -76,9 +84,9 @@ class Bridge:
         if verdict != link.OK:
             self.dropped[verdict] = self.dropped.get(verdict, 0) + 1
             return  # never answered: a forged or replayed request gets nothing
-        if req.num_joints == 0:  # a stop: answer it, so the daemon stops repeating it
+        if link.is_stop(req):  # a stop: answer it, so the daemon stops repeating it
             self.robot.stop()
-            self.ctrl.idle()  # idle: a new nonce, which the answers below carry
+            self.idle()  # idle: a new nonce, which the answers below carry
             if self.pending:
                 self.status(self.pending, headcal.move_status_t.FAILED, "stopped")
             self.pending = 0
@@ -98,12 +106,20 @@ class Bridge:
     def tick(self, now):
         """Call often (every 10-50 ms): done moves, and the idle announcement."""
         if self.pending and self.robot.done():
-            self.ctrl.idle()  # idle: a new nonce, which the DONE carries
+            self.idle()  # idle: a new nonce, which the DONE carries
             self.status(self.pending, headcal.move_status_t.DONE)
             self.pending = 0
         if not self.pending and now >= self.next_announce:
             self.next_announce = now + 0.5
+            if time.monotonic() - self.nonce_drawn >= link.IDLE_RENEW_S:
+                self.idle()  # idle for long: a request recorded but not delivered dies
             self.status(0, headcal.move_status_t.IDLE)
+
+    def idle(self):
+        """Going idle, or idle for link.IDLE_RENEW_S: a new nonce. Call it before the first
+        status that says so, which then carries it."""
+        self.nonce_drawn = time.monotonic()
+        self.ctrl.idle()
 
 
 def main():

@@ -27,6 +27,9 @@ from headcal.move_status_t import move_status_t
 KEY_LEN = 32
 TAG_LEN = 32
 CONTEXT = b"headcal-link-1"
+# A controller idle this long draws a new nonce before it announces again (hc_link.h:
+# HC_LINK_IDLE_RENEW_MS): a request recorded but never delivered dies with it.
+IDLE_RENEW_S = 10.0
 
 OK, BAD_TAG, OTHER_SESSION, STALE_NONCE, OLD_SEQ, FUTURE_SEQ, OTHER_ROBOT = (
     "ok", "bad tag", "other session", "stale nonce", "old seq", "future seq", "other robot")
@@ -122,6 +125,12 @@ def verify(key, msg):
     return hmac.compare_digest(tag_of(key, msg), bytes(msg.tag))
 
 
+def is_stop(req):
+    """A stop: a request with no joints. It cannot move the robot; the controller takes one of
+    the session it follows whatever nonce it carries."""
+    return req.num_joints == 0
+
+
 class Controller:
     """The controller's side: its robot, its nonce, the daemon session it follows, the last seq
     taken."""
@@ -143,7 +152,7 @@ class Controller:
         if not verify(key, req):
             return BAD_TAG
         if self.session and req.session == self.session:
-            if req.num_joints > 0 and (req.nonce != self.nonce or not self.nonce):
+            if not is_stop(req) and (req.nonce != self.nonce or not self.nonce):
                 return STALE_NONCE
             if req.seq <= self.last_seq:
                 return OLD_SEQ
@@ -174,19 +183,25 @@ class Daemon:
         self.session = random64()
         self.peer_nonce = 0
         self.followed = False
+        self.newest_utime = 0
 
     def check(self, key, status, outstanding):
         """OK, or why a move status is dropped (outstanding: the seq in flight, 0 for none).
-        An announcement teaches the nonce only until the controller follows our session (an
-        answer of ours was taken); from then on only answers do."""
+        An announcement teaches the nonce when it is newer, by its signed utime, than every
+        status taken (a replayed one is older: OLD_SEQ); once the controller follows our
+        session (an answer of ours was taken), one of another session is OTHER_SESSION. An
+        answer teaches its nonce unless it is older than the newest status taken."""
         if status.robot != self.robot:
             return OTHER_ROBOT
         if not verify(key, status):
             return BAD_TAG
         if status.status == move_status_t.IDLE and status.seq == 0:
-            if self.followed:
-                return OK if status.session == self.session else OTHER_SESSION
-            if status.nonce:  # whichever session it follows: only the nonce (never 0)
+            if self.followed and status.session != self.session:
+                return OTHER_SESSION
+            if status.utime <= self.newest_utime:
+                return OLD_SEQ
+            self.newest_utime = status.utime
+            if status.nonce:  # never 0
                 self.peer_nonce = status.nonce
             return OK
         if status.session != self.session:
@@ -195,20 +210,23 @@ class Daemon:
             return OLD_SEQ
         if status.seq > outstanding:
             return FUTURE_SEQ
-        if status.nonce:
+        if status.nonce and status.utime >= self.newest_utime:
             self.peer_nonce = status.nonce
+        self.newest_utime = max(self.newest_utime, status.utime)
         self.followed = True
         return OK
 
     def relearn(self):
         """The controller seems to have lost our session (a request went unanswered): the next
-        announcement teaches its nonce again, whatever session it names."""
+        announcement teaches its nonce again, whatever session it names and whatever its
+        time."""
         self.followed = False
+        self.newest_utime = 0
 
     def stamp(self, req):
         req.session, req.nonce = self.session, self.peer_nonce
         return req
 
 
-__all__ = ["load_key", "sign", "verify", "signed_bytes", "tag_of", "random64", "Controller",
+__all__ = ["load_key", "sign", "verify", "signed_bytes", "tag_of", "random64", "is_stop", "Controller",
            "Daemon", "move_request_t", "move_status_t"]

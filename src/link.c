@@ -323,12 +323,17 @@ enum hc_link_verdict hc_link_daemon_check(struct hc_link_daemon *d, const struct
 	if (hc_link_verify_status(key, m) < 0)
 		return HC_LINK_BAD_TAG;
 	if (m->status == HEADCAL_MOVE_STATUS_T_IDLE && m->seq == 0) {
-		/* before the controller follows us, whichever session it names (the daemon's
-		 * previous run, or none): a replayed one teaches a stale nonce, which the
-		 * controller refuses until the next genuine one. Once it follows us the nonce
-		 * comes only from the answers to our requests, which no replay can be. */
-		if (d->followed)
-			return m->session == d->session ? HC_LINK_OK : HC_LINK_OTHER_SESSION;
+		/* Once the controller follows us, an announcement of another session teaches
+		 * nothing. Any announcement teaches only when it is newer, by the controller's own
+		 * signed time, than every status taken: a replayed one is older than the genuine
+		 * one heard before it, so it cannot put a stale nonce over a fresh one (the
+		 * controller draws a new nonce while it idles, and names the session it follows).
+		 */
+		if (d->followed && m->session != d->session)
+			return HC_LINK_OTHER_SESSION;
+		if (m->utime <= d->newest_utime)
+			return HC_LINK_OLD_SEQ;
+		d->newest_utime = m->utime;
 		if (m->nonce)
 			d->peer_nonce = m->nonce;
 		return HC_LINK_OK;
@@ -339,15 +344,24 @@ enum hc_link_verdict hc_link_daemon_check(struct hc_link_daemon *d, const struct
 		return HC_LINK_OLD_SEQ; /* nothing is in flight but what was answered */
 	if (m->seq > outstanding)
 		return HC_LINK_FUTURE_SEQ;
-	if (m->nonce) /* 0 is never drawn: a status that says 0 teaches nothing */
-		d->peer_nonce = m->nonce;
+	/* the answer to a request in flight; it teaches its nonce only when it is not older than
+	 * the newest status taken (a replayed answer to a superseded move is) */
+	if (m->nonce && m->utime >= d->newest_utime)
+		d->peer_nonce =
+		    m->nonce; /* 0 is never drawn: a status that says 0 teaches nothing */
+	if (m->utime > d->newest_utime)
+		d->newest_utime = m->utime;
 	d->followed = 1;
 	return HC_LINK_OK;
 }
 
 void hc_link_daemon_relearn(struct hc_link_daemon *d)
 {
+	/* a restarted controller's clock may be behind the old one's: the next announcement is
+	 * taken whatever its time (a replay taken first is put right by the genuine one after it,
+	 * which is newer) */
 	d->followed = 0;
+	d->newest_utime = 0;
 }
 
 void hc_link_daemon_stamp(const struct hc_link_daemon *d, headcal_move_request_t *m)
@@ -375,7 +389,7 @@ enum hc_link_verdict hc_link_ctrl_check(struct hc_link_ctrl *c, const struct hc_
 		return HC_LINK_BAD_TAG;
 	if (m->session == c->session && c->session != 0) {
 		/* a stop of the session we follow is taken whatever nonce it carries */
-		if (m->num_joints > 0 && (m->nonce != c->nonce || c->nonce == 0))
+		if (!hc_link_is_stop(m) && (m->nonce != c->nonce || c->nonce == 0))
 			return HC_LINK_STALE_NONCE;
 		if (m->seq <= c->last_seq)
 			return HC_LINK_OLD_SEQ;

@@ -257,7 +257,10 @@ static void request_n(headcal_move_request_t *m, int64_t session, int64_t nonce,
 static void status(headcal_move_status_t *m, int64_t session, int64_t nonce, int64_t seq, int8_t st,
 		   uint8_t *tag, const struct hc_link_key *key)
 {
+	static int64_t clock_us = 1765587723000000LL; /* the controller's clock: it moves on */
+
 	memset(m, 0, sizeof(*m));
+	m->utime = ++clock_us;
 	m->robot = "scara1";
 	m->message = "";
 	m->session = session;
@@ -336,8 +339,8 @@ START_TEST(daemon_followed_ignores_announcements)
 {
 	struct hc_link_key key = test_key();
 	struct hc_link_daemon d;
-	headcal_move_status_t s;
-	uint8_t tag[HC_LINK_TAG_LEN];
+	headcal_move_status_t s, rec;
+	uint8_t tag[HC_LINK_TAG_LEN], rtag[HC_LINK_TAG_LEN];
 	const int8_t DONE = HEADCAL_MOVE_STATUS_T_DONE, IDLE = HEADCAL_MOVE_STATUS_T_IDLE;
 
 	ck_assert_int_eq(hc_link_daemon_init(&d, "scara1"), 0);
@@ -356,21 +359,87 @@ START_TEST(daemon_followed_ignores_announcements)
 	status(&s, 0, 1111, 0, IDLE, tag, &key);
 	ck_assert_int_eq(hc_link_daemon_check(&d, &key, &s, 0), HC_LINK_OTHER_SESSION);
 	ck_assert(d.peer_nonce == 2222);
-	/* one of our own session, recorded before the controller went idle again */
-	status(&s, d.session, 1999, 0, IDLE, tag, &key);
-	ck_assert_int_eq(hc_link_daemon_check(&d, &key, &s, 0), HC_LINK_OK);
+	/* while idle the controller announces in our session: recorded by someone */
+	status(&rec, d.session, 2222, 0, IDLE, rtag, &key);
+	ck_assert_int_eq(hc_link_daemon_check(&d, &key, &rec, 0), HC_LINK_OK);
 	ck_assert(d.peer_nonce == 2222);
 	/* answers still teach */
 	status(&s, d.session, 3333, 2, DONE, tag, &key);
 	ck_assert_int_eq(hc_link_daemon_check(&d, &key, &s, 2), HC_LINK_OK);
 	ck_assert(d.peer_nonce == 3333);
+	/* the recorded announcement replayed: older than the answer, dropped; the nonce stays */
+	ck_assert_int_eq(hc_link_daemon_check(&d, &key, &rec, 0), HC_LINK_OLD_SEQ);
+	ck_assert(d.peer_nonce == 3333);
+	/* idle for long, the controller drew a new nonce and announces it in our session */
+	status(&s, d.session, 3434, 0, IDLE, tag, &key);
+	ck_assert_int_eq(hc_link_daemon_check(&d, &key, &s, 0), HC_LINK_OK);
+	ck_assert(d.peer_nonce == 3434);
+	/* the ACCEPTED of a move a stop superseded, recorded, then the stop's answer: replayed,
+	 * it is taken (its seq is one the daemon expects answers for) but it is older than the
+	 * newest status, so it teaches nothing */
+	status(&rec, d.session, 3434, 3, HEADCAL_MOVE_STATUS_T_ACCEPTED, rtag, &key);
+	ck_assert_int_eq(hc_link_daemon_check(&d, &key, &rec, 3), HC_LINK_OK);
+	status(&s, d.session, 3535, 4, DONE, tag, &key);
+	ck_assert_int_eq(hc_link_daemon_check(&d, &key, &s, 4), HC_LINK_OK);
+	ck_assert(d.peer_nonce == 3535);
+	ck_assert_int_eq(hc_link_daemon_check(&d, &key, &rec, 3), HC_LINK_OK);
+	ck_assert(d.peer_nonce == 3535);
 	/* the controller restarted (session 0, a new nonce): learnt once the daemon says so */
 	status(&s, 0, 4444, 0, IDLE, tag, &key);
 	ck_assert_int_eq(hc_link_daemon_check(&d, &key, &s, 0), HC_LINK_OTHER_SESSION);
-	ck_assert(d.peer_nonce == 3333);
+	ck_assert(d.peer_nonce == 3535);
 	hc_link_daemon_relearn(&d);
 	ck_assert_int_eq(hc_link_daemon_check(&d, &key, &s, 0), HC_LINK_OK);
 	ck_assert(d.peer_nonce == 4444 && !d.followed);
+}
+END_TEST
+
+/* A replayed announcement cannot put a stale nonce over a fresh one: it is older, by the
+ * controller's signed time, than the genuine one heard before it. Also after the controller
+ * restarted under a moving robot and the daemon learns its nonce again (relearn), with an old
+ * announcement replayed before and after each genuine one: the daemon's stop, stamped with the
+ * nonce it learnt, is taken by the restarted controller. */
+START_TEST(daemon_replayed_announcements_lose)
+{
+	struct hc_link_key key = test_key();
+	struct hc_link_daemon d;
+	struct hc_link_ctrl c2;
+	headcal_move_status_t s, rec;
+	headcal_move_request_t rq;
+	uint8_t tag[HC_LINK_TAG_LEN], rtag[HC_LINK_TAG_LEN], qtag[HC_LINK_TAG_LEN];
+	const int8_t DONE = HEADCAL_MOVE_STATUS_T_DONE, IDLE = HEADCAL_MOVE_STATUS_T_IDLE;
+	int k;
+
+	ck_assert_int_eq(hc_link_daemon_init(&d, "scara1"), 0);
+	status(&rec, 0, 1000, 0, IDLE, rtag, &key); /* recorded long ago */
+	status(&s, 0, 2000, 0, IDLE, tag, &key);    /* the genuine one of today */
+	ck_assert_int_eq(hc_link_daemon_check(&d, &key, &s, 0), HC_LINK_OK);
+	ck_assert(d.peer_nonce == 2000);
+	ck_assert_int_eq(hc_link_daemon_check(&d, &key, &rec, 0), HC_LINK_OLD_SEQ);
+	ck_assert(d.peer_nonce == 2000);
+	status(&s, d.session, 3000, 1, DONE, tag, &key); /* the first stop answered */
+	ck_assert_int_eq(hc_link_daemon_check(&d, &key, &s, 1), HC_LINK_OK);
+	ck_assert(d.followed && d.peer_nonce == 3000);
+
+	/* the controller restarts while the robot moves; the daemon's stop goes unanswered and
+	 * it learns again; the replay comes before and after each announcement */
+	ck_assert_int_eq(hc_link_ctrl_init(&c2, "scara1"), 0);
+	c2.nonce = 5000;
+	hc_link_daemon_relearn(&d);
+	for (k = 0; k < 3; k++) {
+		hc_link_daemon_check(&d, &key, &rec, 0);
+		status(&s, 0, c2.nonce, 0, IDLE, tag, &key);
+		ck_assert_int_eq(hc_link_daemon_check(&d, &key, &s, 0), HC_LINK_OK);
+		ck_assert(d.peer_nonce == 5000);
+		ck_assert_int_eq(hc_link_daemon_check(&d, &key, &rec, 0), HC_LINK_OLD_SEQ);
+		ck_assert(d.peer_nonce == 5000);
+	}
+	stop_req(&rq, 0, 0, 2, NULL, NULL);
+	hc_link_daemon_stamp(&d, &rq);
+	ck_assert_int_eq(hc_link_sign_request(&key, &rq, qtag), 0);
+	ck_assert(hc_link_is_stop(&rq));
+	ck_assert_int_eq(hc_link_ctrl_check(&c2, &key, &rq), HC_LINK_OK);
+	ck_assert(c2.session == d.session);
 }
 END_TEST
 
@@ -790,6 +859,7 @@ int main(void)
 	tcase_add_test(tc, daemon_side);
 	tcase_add_test(tc, controller_side);
 	tcase_add_test(tc, daemon_followed_ignores_announcements);
+	tcase_add_test(tc, daemon_replayed_announcements_lose);
 	tcase_add_test(tc, other_robot);
 	tcase_add_test(tc, controller_stop_any_nonce);
 	tcase_add_test(tc, controller_idle_new_nonce);

@@ -72,6 +72,19 @@ int hc_link_sign_status(const struct hc_link_key *key, headcal_move_status_t *m,
 int hc_link_verify_request(const struct hc_link_key *key, const headcal_move_request_t *m);
 int hc_link_verify_status(const struct hc_link_key *key, const headcal_move_status_t *m);
 
+/* A controller idle this long draws a new nonce (hc_link_ctrl_idle) before it announces again,
+ * so that a request recorded but never delivered is refused after it even when no daemon is
+ * left to stop the session (docs/security.md). */
+#define HC_LINK_IDLE_RENEW_MS 10000
+
+/* A stop: a request with no joints (num_joints == 0). It cannot move the robot; the
+ * controller takes one of the session it follows whatever nonce it carries. The same test in
+ * the kit, the simulated controller and headcal.link. Any thread. */
+static inline int hc_link_is_stop(const headcal_move_request_t *m)
+{
+	return m->num_joints == 0;
+}
+
 /* Why a message was dropped; the daemon and the simulated controller count each. */
 enum hc_link_verdict {
 	HC_LINK_OK = 0,
@@ -91,8 +104,9 @@ const char *hc_link_verdict_name(enum hc_link_verdict v);
 struct hc_link_daemon {
 	char robot[HC_LINK_ROBOT_MAX];
 	int64_t session;
-	int64_t peer_nonce; /* 0: no authenticated status heard yet (do not send) */
-	int followed;	    /* a status of our session was taken: the controller follows us */
+	int64_t peer_nonce;   /* 0: no authenticated status heard yet (do not send) */
+	int followed;	      /* a status of our session was taken: the controller follows us */
+	int64_t newest_utime; /* the controller's time in the newest status taken (0: none) */
 };
 
 /* Start a session for robot: a fresh random session, no peer nonce, not followed. 0, or a
@@ -103,16 +117,18 @@ int hc_link_daemon_init(struct hc_link_daemon *d, const char *robot);
  * another robot is HC_LINK_OTHER_ROBOT (before the tag is checked: ignore it). Accepted: a
  * valid tag, d's session, and seq == outstanding; it teaches the nonce it carries, and that
  * the controller follows d's session. An announcement (status IDLE, seq 0) with a valid tag
- * teaches the nonce only until the controller follows d's session (it may still follow the
- * daemon's previous run, or none): from then on an announcement teaches nothing, and one of
- * another session is HC_LINK_OTHER_SESSION, so a replayed old one cannot change the nonce.
- * Any thread (one at a time per d). */
+ * teaches the nonce when its utime (the controller's signed time) is newer than that of every
+ * status taken, else it is HC_LINK_OLD_SEQ: a replayed one is older than the genuine one heard
+ * before it. Once the controller follows d's session (its answer to one of d's requests was
+ * taken), an announcement of another session is HC_LINK_OTHER_SESSION; one of d's session
+ * teaches the nonce the controller drew while idle. An answer teaches its nonce unless it is
+ * older than the newest status taken. Any thread (one at a time per d). */
 enum hc_link_verdict hc_link_daemon_check(struct hc_link_daemon *d, const struct hc_link_key *key,
 					  const headcal_move_status_t *m, int64_t outstanding);
 
 /* The controller seems to have lost d's session (it restarted: a request of d's went
  * unanswered for a while): the next announcement teaches its nonce again, whatever session
- * it names. Any thread (one at a time per d). */
+ * it names and whatever its time. Any thread (one at a time per d). */
 void hc_link_daemon_relearn(struct hc_link_daemon *d);
 
 /* Fill a request's session and nonce from d before signing it. */

@@ -300,11 +300,30 @@ static void send_stop(struct hcd *d, int again)
 			       (long long)m.seq, (now - d->stop_since) / 1e9);
 }
 
-/* An unanswered stop is sent again, every 250 ms for the first 2 s, then every 2 s, until
- * the controller answers one (or a later request): the encoders at rest are no answer, since
- * a stop the controller never took leaves its last request replayable. After 1 s without an
- * answer the controller may have lost the daemon's session (it restarted), and its nonce is
- * learnt again from the next announcement. */
+/* Has every joint with an encoder stood still (below the settling speed) lately? */
+static int at_rest(const struct hcd *d)
+{
+	const struct hc_robot *r = &d->cfg.robot;
+	int j;
+
+	if (!d->have_snap || hc_clock_mono_ns() - d->last_snap_mono > 100000000LL)
+		return 0;
+	for (j = 0; j < r->n_joints; j++) {
+		double lim = r->joint[j].type == HC_JOINT_PRISMATIC ? d->cfg.cycle.speed_m
+								    : d->cfg.cycle.speed_rad;
+		if (!((d->cfg.cycle.encoder_mask >> j) & 1u))
+			continue;
+		if (!((d->valid >> j) & 1u) || fabs(d->qd[j]) > lim)
+			return 0;
+	}
+	return 1;
+}
+
+/* An unanswered stop is sent again, every 250 ms for the first 2 s and while the encoders show
+ * motion, then every 2 s, until the controller answers one (or a later request): the encoders at
+ * rest are no answer, since a stop the controller never took leaves its last request replayable.
+ * After 1 s without an answer the controller may have lost the daemon's session (it restarted), and
+ * its nonce is learnt again from the next announcement. */
 static void stop_tick(struct hcd *d, int64_t now)
 {
 	int64_t since, every;
@@ -312,7 +331,9 @@ static void stop_tick(struct hcd *d, int64_t now)
 	if (!d->stop_pending)
 		return;
 	since = now - d->stop_since;
-	every = since < 2000000000LL ? 250000000LL : 2000000000LL;
+	/* every 250 ms while the robot may move (anyone can flood LCM, and each stop the
+	 * controller drops costs a period); once the encoders show rest, every 2 s */
+	every = since < 2000000000LL || !at_rest(d) ? 250000000LL : 2000000000LL;
 	if (d->authenticate && since > 1000000000LL && !d->stop_relearn) {
 		d->stop_relearn = 1;
 		hc_link_daemon_relearn(&d->link);
@@ -1064,11 +1085,18 @@ int hcd_run(struct hcd *d)
 
 		n_ctl = hcd_control_fds(d, pfd + i_ctl, 1 + HCD_CONN);
 		n = i_ctl + n_ctl;
-		if (d->stop_requested &&
-		    (!hc_cycle_busy(d->cycle) || hc_clock_mono_ns() > d->stop_deadline)) {
+		/* a stop still unanswered keeps the daemon until the deadline: the controller may
+		 * not have taken it, and a request it never got stays valid until it does */
+		if (d->stop_requested && ((!hc_cycle_busy(d->cycle) && !d->stop_pending) ||
+					  hc_clock_mono_ns() > d->stop_deadline)) {
 			if (hc_cycle_busy(d->cycle))
 				hc_log(HC_LOG_ERR, "stopping before the abort finished: the probe "
 						   "may still be extended");
+			if (d->stop_pending)
+				hc_log(HC_LOG_ERR,
+				       "stopping with the stop request (seq %lld) not answered by "
+				       "the robot controller",
+				       (long long)d->stop_wire);
 			publish_status(d, 0, NULL);
 			hcd_control_status(d);
 			hcd_control_close(d);

@@ -69,6 +69,8 @@ struct hc_sim {
 	struct hc_link_ctrl link;
 	long dropped[HC_LINK_VERDICTS]; /* move requests dropped, by reason */
 	int64_t next_announce_ns;
+	int64_t nonce_drawn_ns; /* when go_idle last drew a nonce */
+	int64_t last_utime;	/* of the last status published */
 	char ch_request[128], ch_status[128];
 	int timerfd;
 	int pending;
@@ -407,28 +409,39 @@ static void publish_status(struct hc_sim *s, int64_t seq, int status, const char
 	};
 	uint8_t tag[HC_LINK_TAG_LEN];
 
+	/* strictly increasing: the daemon learns a nonce only from a status newer than every one
+	 * it took (docs/security.md) */
+	if (m.utime <= s->last_utime)
+		m.utime = s->last_utime + 1;
+	s->last_utime = m.utime;
 	hc_link_ctrl_stamp(&s->link, &m);
 	if (s->have_key && hc_link_sign_status(&s->key, &m, tag) < 0)
 		return;
 	headcal_move_status_t_publish(s->lcm, s->ch_status, &m);
 }
 
+/* The controller goes idle (a move done, a stop taken), or has idled HC_LINK_IDLE_RENEW_MS: a
+ * new nonce (docs/security.md). */
+static void go_idle(struct hc_sim *s)
+{
+	s->nonce_drawn_ns = hc_clock_mono_ns();
+	if (s->authenticate && hc_link_ctrl_idle(&s->link) < 0)
+		logf_(s, 3, "getrandom: no new nonce; only stops are taken until the next");
+}
+
 /* While idle the controller tells its nonce (and the session it follows), twice a second: the
- * daemon sends nothing before it has heard one. */
+ * daemon sends nothing before it has heard one. A nonce idle for HC_LINK_IDLE_RENEW_MS is drawn
+ * again first: a request recorded but never delivered (its daemon gone) dies with it. */
 static void announce(struct hc_sim *s, int64_t now)
 {
 	if (now < s->next_announce_ns)
 		return;
 	s->next_announce_ns = now + 500000000LL;
-	if (!s->pending)
-		publish_status(s, 0, HEADCAL_MOVE_STATUS_T_IDLE, "");
-}
-
-/* The controller goes idle (a move done, a stop taken): a new nonce (docs/security.md). */
-static void go_idle(struct hc_sim *s)
-{
-	if (s->authenticate && hc_link_ctrl_idle(&s->link) < 0)
-		logf_(s, 3, "getrandom: no new nonce; only stops are taken until the next");
+	if (s->pending)
+		return;
+	if (now - s->nonce_drawn_ns >= HC_LINK_IDLE_RENEW_MS * 1000000LL)
+		go_idle(s);
+	publish_status(s, 0, HEADCAL_MOVE_STATUS_T_IDLE, "");
 }
 
 /* Is the request the daemon's own, fresh, and for this session? Counted and logged when not. */
@@ -477,7 +490,7 @@ static void on_move_request(const lcm_recv_buf_t *rbuf, const char *channel,
 	(void)channel;
 	if (!request_trusted(s, m))
 		return;
-	if (m->num_joints == 0) { /* a stop request: answered, so the daemon knows it took */
+	if (hc_link_is_stop(m)) { /* a stop request: answered, so the daemon knows it took */
 		hc_sim_robot_stop(s->robot, now);
 		/* idle from here: a new nonce, which the answers below carry (anything recorded
 		 * but not delivered before is refused from now on) */

@@ -131,6 +131,19 @@ b.on_request(lost)
 check("an undelivered request replayed after the stop moves nothing",
       answers(0) == [] and robot.target is None)
 
+# idle for link.IDLE_RENEW_S: a new nonce before the next announcement, so that a request
+# recorded but never delivered (its daemon gone, no stop to come) dies with it
+lost = request(10, {"q2": 1.7})
+n_idle = b.ctrl.nonce
+b.nonce_drawn -= link.IDLE_RENEW_S
+b.tick(b.next_announce + 0.01)
+a = answers(0, idle=True)
+check("idle for long: a new nonce, announced", b.ctrl.nonce != n_idle and len(a) == 1 and
+      a[0][0].nonce == b.ctrl.nonce and a[0][1] == link.OK)
+b.on_request(lost)
+check("the undelivered request replayed after it moves nothing",
+      answers(0) == [] and robot.target is None)
+
 # another robot's request, and datagrams that do not decode: ignored, the bridge goes on
 other = headcal.move_request_t.decode(request(10, {"q2": 0.1}))
 other.robot = "scara2"

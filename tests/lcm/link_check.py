@@ -50,8 +50,17 @@ check("another key", not link.verify(bytes(32), headcal.move_request_t.decode(r.
 ctrl, dmn = link.Controller("scara1"), link.Daemon("scara1")
 
 
+clock = [1765587723000000]  # the controller's clock: it moves on
+
+
+def now_us():
+    clock[0] += 1
+    return clock[0]
+
+
 def announcement(c, nonce=None):
     a = c.stamp(headcal.move_status_t())
+    a.utime = now_us()
     a.status, a.seq, a.message, a.robot = headcal.move_status_t.IDLE, 0, "", "scara1"
     if nonce is not None:
         a.nonce = nonce
@@ -70,6 +79,7 @@ def request_of(d, seq, joints=1, nonce=None):
 
 def answer(c, seq, status=headcal.move_status_t.DONE):
     st = c.stamp(headcal.move_status_t())
+    st.utime = now_us()
     st.robot, st.seq, st.status, st.message = "scara1", seq, status, ""
     return link.sign(key, st)
 
@@ -92,8 +102,20 @@ check("another session", other.check(key, st, 1) == link.OTHER_SESSION)
 # once followed, a replayed announcement teaches nothing; a stop goes through any nonce
 check("a replayed old announcement is dropped once followed",
       dmn.check(key, old_ann, 0) == link.OTHER_SESSION and dmn.peer_nonce == ctrl.nonce)
-check("one of our session changes nothing either",
-      dmn.check(key, announcement(ctrl, nonce=5), 0) == link.OK and dmn.peer_nonce == ctrl.nonce)
+rec = announcement(ctrl)  # one of our session, recorded
+check("one of our session, newer, is taken",
+      dmn.check(key, rec, 0) == link.OK and dmn.peer_nonce == ctrl.nonce)
+check("replayed after a newer answer, it is old", dmn.check(key, answer(ctrl, 1), 1) == link.OK
+      and dmn.check(key, rec, 0) == link.OLD_SEQ and dmn.peer_nonce == ctrl.nonce)
+nonce_now = ctrl.nonce
+old_rec = announcement(ctrl, nonce=5)  # signed earlier than what follows
+check("the controller, idle for long, draws a new nonce and announces it: learnt",
+      ctrl.idle() is None and dmn.check(key, announcement(ctrl), 0) == link.OK and
+      dmn.peer_nonce == ctrl.nonce != nonce_now)
+check("an older one of our session teaches nothing",
+      dmn.check(key, old_rec, 0) == link.OLD_SEQ and dmn.peer_nonce == ctrl.nonce)
+check("is_stop: no joints", link.is_stop(request_of(dmn, 2, joints=0)) and
+      not link.is_stop(request_of(dmn, 2)))
 check("a stop with a stale nonce is taken in the followed session",
       ctrl.check(key, request_of(dmn, 2, joints=0, nonce=n0)) == link.OK)
 check("not twice", ctrl.check(key, request_of(dmn, 2, joints=0, nonce=n0)) == link.OLD_SEQ)
@@ -117,6 +139,8 @@ check("a restarted controller's announcement is dropped while followed",
 dmn.relearn()
 check("and learnt once the daemon relearns", dmn.check(key, ann, 0) == link.OK and
       dmn.peer_nonce == restarted.nonce)
+check("an announcement of the old controller replayed after it teaches nothing",
+      dmn.check(key, old_ann, 0) == link.OLD_SEQ and dmn.peer_nonce == restarted.nonce)
 
 # the robot name
 r2 = request_of(dmn, 9)

@@ -1408,6 +1408,41 @@ START_TEST(undelivered)
 	fprintf(stderr, "undelivered: the replayed request dropped %d times as stale\n",
 		count_in(slog, "dropped (stale nonce") - stale0);
 	ck_assert_int_ge(count_in(slog, "dropped (stale nonce") - stale0, 1);
+
+	/* the daemon gone (frozen: nothing more comes from it, no stop follows): a request
+	 * recorded for its session and the nonce the controller announces now, replayed once the
+	 * controller has idled HC_LINK_IDLE_RENEW_MS, moves nothing */
+	watch_for(&w, 1.0);
+	ck_assert_int_eq(kill(hc_session_pid(s, 1), SIGSTOP), 0);
+	{
+		headcal_move_request_t m = {.utime = hc_clock_utime(),
+					    .robot = (char *)w.cfg->robot.name,
+					    .session = w.session,
+					    .nonce = w.ctrl_nonce,
+					    .seq = w.last_seq + 200,
+					    .num_joints = 1,
+					    .joint_name = names,
+					    .target = target};
+		target[0] = w.q[1] > 0 ? w.q[1] - 40 * DEG : w.q[1] + 40 * DEG;
+		ck_assert_int_eq(hc_link_sign_request(&key, &m, tag), 0);
+		n = headcal_move_request_t_encode(lost, 0, sizeof(lost), &m);
+		ck_assert_int_gt(n, 0);
+	}
+	watch_for(&w, HC_LINK_IDLE_RENEW_MS / 1000.0 + 1.5);
+	memcpy(q0, w.q, sizeof(q0));
+	stale0 = count_in(slog, "dropped (stale nonce");
+	for (int k = 0; k < 3; k++)
+		ck_assert_int_eq(lcm_publish(w.lcm, ch, lost, n), 0);
+	watch_for(&w, 2.0);
+	for (j = 0; j < w.cfg->robot.n_joints && j < 8; j++)
+		ck_assert_msg(fabs(w.q[j] - q0[j]) < 0.05 * DEG,
+			      "with the daemon gone, the undelivered request moved joint %d by "
+			      "%.2f deg after the controller idled %d ms",
+			      j + 1, (w.q[j] - q0[j]) / DEG, HC_LINK_IDLE_RENEW_MS);
+	fprintf(stderr, "undelivered, daemon gone: the replay dropped %d times as stale\n",
+		count_in(slog, "dropped (stale nonce") - stale0);
+	ck_assert_int_ge(count_in(slog, "dropped (stale nonce") - stale0, 1);
+	ck_assert_int_eq(kill(hc_session_pid(s, 1), SIGCONT), 0);
 	watch_close(&w);
 	hc_session_stop(s);
 }
