@@ -1365,6 +1365,7 @@ START_TEST(undelivered)
 	char *names[] = {"q2"};
 	double target[1], q0[8], t;
 	uint8_t tag[HC_LINK_TAG_LEN], lost[1024];
+	int64_t lost_seq;
 	int n, stale0, j;
 	char ch[128];
 
@@ -1419,7 +1420,7 @@ START_TEST(undelivered)
 					    .robot = (char *)w.cfg->robot.name,
 					    .session = w.session,
 					    .nonce = w.ctrl_nonce,
-					    .seq = w.last_seq + 200,
+					    .seq = lost_seq = w.last_seq + 200,
 					    .num_joints = 1,
 					    .joint_name = names,
 					    .target = target};
@@ -1429,16 +1430,15 @@ START_TEST(undelivered)
 		ck_assert_int_gt(n, 0);
 	}
 	watch_for(&w, HC_LINK_IDLE_RENEW_MS / 1000.0 + 1.5);
-	memcpy(q0, w.q, sizeof(q0));
 	stale0 = count_in(slog, "dropped (stale nonce");
 	for (int k = 0; k < 3; k++)
 		ck_assert_int_eq(lcm_publish(w.lcm, ch, lost, n), 0);
 	watch_for(&w, 2.0);
-	for (j = 0; j < w.cfg->robot.n_joints && j < 8; j++)
-		ck_assert_msg(fabs(w.q[j] - q0[j]) < 0.05 * DEG,
-			      "with the daemon gone, the undelivered request moved joint %d by "
-			      "%.2f deg after the controller idled %d ms",
-			      j + 1, (w.q[j] - q0[j]) / DEG, HC_LINK_IDLE_RENEW_MS);
+	/* the joints come from the frozen daemon: the controller's own word says what moved */
+	ck_assert_msg(w.moving_seq != lost_seq,
+		      "with the daemon gone, the undelivered request (seq %lld) moved the robot "
+		      "after the controller idled %d ms",
+		      (long long)lost_seq, HC_LINK_IDLE_RENEW_MS);
 	fprintf(stderr, "undelivered, daemon gone: the replay dropped %d times as stale\n",
 		count_in(slog, "dropped (stale nonce") - stale0);
 	ck_assert_int_ge(count_in(slog, "dropped (stale nonce") - stale0, 1);
