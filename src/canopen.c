@@ -44,6 +44,7 @@ struct hc_canopen {
 	int64_t period_ns;
 	int started;	      /* start-up done: a boot-up now means a reboot */
 	uint8_t restart[128]; /* nodes waiting for an NMT start */
+	int cancel_fd;	      /* readable: SDO transfers give up (-1: none) */
 	/* the one SDO transfer of start-up */
 	int sdo_node, sdo_pending, sdo_done, sdo_download;
 	uint16_t sdo_index;
@@ -65,6 +66,7 @@ struct hc_canopen *hc_canopen_create(const struct hc_can_cfg *cfg, struct hc_err
 	co->n = cfg->n_encoders;
 	co->period_ns = (int64_t)(cfg->sync_period_ms * 1e6);
 	co->start_mono = hc_clock_mono_ns();
+	co->cancel_fd = -1;
 	for (i = 0; i < co->n; i++) {
 		struct co_joint *j = &co->j[i];
 		j->cfg = cfg->enc[i];
@@ -150,27 +152,34 @@ static void sample(struct hc_canopen *co, struct co_joint *j, const struct hc_ca
 		   int64_t mono_ns)
 {
 	int64_t raw, t, ts = (int64_t)rx->ts.tv_sec * 1000000000LL + rx->ts.tv_nsec;
-	double pos;
-	int late;
+	double pos = j->st.pos;
+	int late, waiting = reconf_waiting(j);
 
 	if (hc_raw_extract(&j->cfg.map, &rx->frame, &raw) < 0) {
 		j->st.garbled++;
 		return;
 	}
-	pos = hc_enc_update(&j->cfg, &j->es, raw);
+	/* a node that started by itself with its defaults while it waits for its configuration:
+	 * its frames are not fed to the decoder (a maker's mapping would step the turn count by
+	 * garbage), which starts afresh from the first one after (see the boot-up in
+	 * hc_canopen_rx) */
+	if (!waiting)
+		pos = hc_enc_update(&j->cfg, &j->es, raw);
 	late = j->cfg.kind == HC_ENC_CANOPEN && co->sync && (rx->flags & HC_CAN_RX_KERNTS) &&
 	       ts < co->sync_real_ns;
 	/* a CiA 406 encoder latches its position at the SYNC it answers: time the sample by
 	 * that SYNC, so a late frame does not fake a speed; free-running ones by receive time */
 	t = j->cfg.kind == HC_ENC_CANOPEN && co->sync ? (late ? co->prev_sync_mono : co->sync_mono)
 						      : ts;
-	if (j->have_sample) {
-		int64_t dt = t - j->t_sample;
-		j->st.vel = dt > 0 ? (pos - j->st.pos) / ((double)dt * 1e-9) : j->st.vel;
+	if (!waiting) {
+		if (j->have_sample) {
+			int64_t dt = t - j->t_sample;
+			j->st.vel = dt > 0 ? (pos - j->st.pos) / ((double)dt * 1e-9) : j->st.vel;
+		}
+		j->t_sample = t;
+		j->have_sample = 1;
+		j->st.pos = pos;
 	}
-	j->t_sample = t;
-	j->have_sample = 1;
-	j->st.pos = pos;
 	j->st.raw = raw;
 	j->st.ts_ns = ts;
 	j->st.mono_ns = mono_ns;
@@ -185,7 +194,7 @@ static void sample(struct hc_canopen *co, struct co_joint *j, const struct hc_ca
 		j->awaiting = 0;
 		j->st.flags |= HC_JS_FRESH;
 	}
-	if (reconf_waiting(j)) /* a node that started by itself with its defaults */
+	if (waiting)
 		j->st.flags &= ~HC_JS_VALID;
 	if (j->es.out_of_range)
 		j->st.flags |= HC_JS_OUT_OF_RANGE;
@@ -240,6 +249,15 @@ int hc_canopen_rx(struct hc_canopen *co, const struct hc_can_rx *rx, int64_t mon
 				j->st.flags |= HC_JS_OPERATIONAL;
 			else
 				j->st.flags &= ~(HC_JS_OPERATIONAL | HC_JS_VALID);
+			if (state == HC_NMT_BOOTUP) {
+				/* it was off: the joint may have moved any number of turns, which a
+				 * single-turn count cannot tell; its next position is decoded as
+				 * at start-up (the turn from the limits), and no speed is taken
+				 * across the outage */
+				j->es.have = 0;
+				j->have_sample = 0;
+				j->st.vel = 0;
+			}
 			if (state == HC_NMT_BOOTUP && co->started) {
 				unsigned b = atomic_load_explicit(&j->boot, memory_order_relaxed);
 				j->st.boots++;
@@ -333,6 +351,10 @@ int hc_canopen_next_tx(struct hc_canopen *co, struct can_frame *out)
 		int node = co->j[i].cfg.node_id;
 		if (co->j[i].cfg.kind == HC_ENC_CANOPEN && co->restart[node]) {
 			co->restart[node] = 0;
+			/* a pre-operational heartbeat before a boot-up in the same batch: the
+			 * reconfiguration thread starts it */
+			if (reconf_waiting(&co->j[i]))
+				continue;
 			hc_co_nmt_frame(out, HC_NMT_START, node);
 			return 1;
 		}
@@ -376,7 +398,16 @@ void hc_canopen_bus(const struct hc_canopen *co, struct hc_canopen_bus *out)
 	*out = co->bus;
 }
 
-/* Send req and wait for the answer to it (an upload's or a download's). */
+/* 1 when the cancel fd is readable (it is left so). */
+static int cancelled(const struct hc_canopen *co)
+{
+	struct pollfd p = {.fd = co->cancel_fd, .events = POLLIN};
+
+	return co->cancel_fd >= 0 && poll(&p, 1, 0) == 1 && (p.revents & POLLIN);
+}
+
+/* Send req and wait for the answer to it (an upload's or a download's); -ECANCELED as soon as
+ * the cancel fd is readable. */
 static int sdo_transfer(struct hc_canopen *co, struct hc_can *can, const struct can_frame *req,
 			int node, uint16_t index, uint8_t sub, int download, int timeout_ms,
 			uint32_t *value, uint32_t *abort)
@@ -389,6 +420,8 @@ static int sdo_transfer(struct hc_canopen *co, struct hc_can *can, const struct 
 	co->sdo_sub = sub;
 	co->sdo_download = download;
 	co->sdo_done = 0;
+	if (cancelled(co))
+		return -ECANCELED;
 	co->sdo_pending = 1;
 	rc = hc_can_send(can, req);
 	if (rc < 0) {
@@ -396,15 +429,23 @@ static int sdo_transfer(struct hc_canopen *co, struct hc_can *can, const struct 
 		return rc;
 	}
 	while (!co->sdo_done) {
-		struct pollfd pfd = {.fd = hc_can_fd(can), .events = POLLIN};
+		struct pollfd pfd[2] = {{.fd = hc_can_fd(can), .events = POLLIN},
+					{.fd = co->cancel_fd, .events = POLLIN}};
 		struct hc_can_rx rx;
 		int64_t left = deadline - hc_clock_mono_ns();
 
 		if (left <= 0)
 			break;
 		hc_can_flush(can);
-		if (pfd.fd >= 0 && poll(&pfd, 1, (int)((left + MS - 1) / MS)) < 0 && errno != EINTR)
+		/* a negative fd is ignored by poll; without a CAN fd only the cancel fd waits */
+		if ((pfd[0].fd >= 0 || pfd[1].fd >= 0) &&
+		    poll(pfd, 2, pfd[0].fd >= 0 ? (int)((left + MS - 1) / MS) : 0) < 0 &&
+		    errno != EINTR)
 			break;
+		if (pfd[1].fd >= 0 && (pfd[1].revents & POLLIN)) {
+			co->sdo_pending = 0;
+			return -ECANCELED;
+		}
 		while ((rc = hc_can_recv(can, &rx)) == 1)
 			hc_canopen_rx(co, &rx, hc_clock_mono_ns());
 	}
@@ -686,8 +727,24 @@ static int configure(struct sdo_job *x)
 	return 0;
 }
 
+/* After a reboot: the device start-up read, or the joint's results would name another one. */
+static int same_device(struct sdo_job *x, const struct co_joint *j,
+		       const struct hc_co_identity *was)
+{
+	if (!was || !was->read ||
+	    (was->vendor_id == j->id.vendor_id && was->product_code == j->id.product_code &&
+	     was->serial == j->id.serial))
+		return 0;
+	return hc_error_set(x->err, -ENODEV,
+			    "encoder %s (node %d) is another device now: vendor-ID 0x%08X, "
+			    "product code 0x%08X, serial number 0x%08X (at start-up 0x%08X, "
+			    "0x%08X, 0x%08X); not configured: restart headcald to take it",
+			    x->c->joint, x->c->node_id, j->id.vendor_id, j->id.product_code,
+			    j->id.serial, was->vendor_id, was->product_code, was->serial);
+}
+
 static int startup_node(struct hc_canopen *co, struct hc_can *can, struct co_joint *j,
-			struct hc_error *err)
+			const struct hc_co_identity *was, struct hc_error *err)
 {
 	struct sdo_job x = {.co = co, .can = can, .c = &j->cfg, .err = err};
 	int rc;
@@ -707,7 +764,7 @@ static int startup_node(struct hc_canopen *co, struct hc_can *can, struct co_joi
 	if ((j->cfg.check_sdo && (rc = check_device_type(&x, j)) < 0) ||
 	    (!j->cfg.check_sdo &&
 	     (rc = up(&x, HC_CO_OBJ_DEVICE_TYPE, 0, "device type", &j->id.device_type)) < 0) ||
-	    (rc = read_identity(&x, j)) < 0)
+	    (rc = read_identity(&x, j)) < 0 || (rc = same_device(&x, j, was)) < 0)
 		return rc;
 	if (j->cfg.check_sdo && (rc = check_scale(&x)) < 0)
 		return rc;
@@ -736,7 +793,7 @@ int hc_canopen_startup(struct hc_canopen *co, struct hc_can *can, struct hc_erro
 	for (i = 0; i < co->n; i++) {
 		if (co->j[i].cfg.kind != HC_ENC_CANOPEN)
 			continue;
-		rc = startup_node(co, can, &co->j[i], err);
+		rc = startup_node(co, can, &co->j[i], NULL, err);
 		if (rc < 0)
 			return rc;
 	}
@@ -751,7 +808,8 @@ int hc_canopen_startup(struct hc_canopen *co, struct hc_can *can, struct hc_erro
 	return 0;
 }
 
-int hc_canopen_reconfigure(struct hc_canopen *co, struct hc_can *can, int i, struct hc_error *err)
+int hc_canopen_reconfigure(struct hc_canopen *co, struct hc_can *can, int i,
+			   const struct hc_co_identity *was, struct hc_error *err)
 {
 	struct co_joint *j;
 	int rc;
@@ -759,7 +817,7 @@ int hc_canopen_reconfigure(struct hc_canopen *co, struct hc_can *can, int i, str
 	if (i < 0 || i >= co->n || co->j[i].cfg.kind != HC_ENC_CANOPEN)
 		return hc_error_set(err, -EINVAL, "CANopen: encoder %d is not a CANopen node", i);
 	j = &co->j[i];
-	rc = startup_node(co, can, j, err);
+	rc = startup_node(co, can, j, was, err);
 	if (rc == 0 && co->cfg.nmt_start)
 		rc = nmt_start(can, j, err);
 	hc_can_flush(can);
@@ -776,6 +834,11 @@ int hc_canopen_reconf_pending(const struct hc_canopen *co, int i, uint32_t *boot
 	if (boot)
 		*boot = b;
 	return 1;
+}
+
+void hc_canopen_set_cancel_fd(struct hc_canopen *co, int fd)
+{
+	co->cancel_fd = fd;
 }
 
 void hc_canopen_reconf_done(struct hc_canopen *co, int i, uint32_t boot)

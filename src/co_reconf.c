@@ -74,6 +74,7 @@ struct hc_co_reconf *hc_co_reconf_create(const struct hc_can_cfg *cfg, const str
 		hc_error_set(err, -errno, "CANopen reconfiguration: eventfd: %s", strerror(errno));
 		goto fail;
 	}
+	hc_canopen_set_cancel_fd(r->co, r->stop_fd); /* a stop ends the attempt in progress */
 	return r;
 fail:
 	if (!err->code)
@@ -107,14 +108,20 @@ static void drain(struct hc_co_reconf *r)
 		hc_canopen_rx(r->co, &rx, hc_clock_mono_ns());
 }
 
-static void attempt(struct hc_co_reconf *r, int i, uint32_t boot)
+/* One attempt for encoder i; -ECANCELED when a stop ended it, else 0. */
+static int attempt(struct hc_co_reconf *r, int i, uint32_t boot)
 {
 	struct hc_co_reconf_result res = {.encoder = i, .boot = boot};
 	struct hc_error err = {0};
+	struct hc_co_identity was;
 	int64_t t0 = hc_clock_mono_ns();
 
-	res.rc = hc_canopen_reconfigure(r->co, r->can, i, &err);
+	/* what start-up read, before the acquisition thread ran: not written since */
+	hc_canopen_identity(r->rt, i, &was);
+	res.rc = hc_canopen_reconfigure(r->co, r->can, i, &was, &err);
 	res.took_ns = hc_clock_mono_ns() - t0;
+	if (res.rc == -ECANCELED)
+		return res.rc; /* stopped: reconf_main sees it next */
 	if (res.rc < 0) {
 		snprintf(res.msg, sizeof(res.msg), "%s", err.msg);
 		r->retry_at[i] = hc_clock_mono_ns() + HC_CO_RECONF_RETRY_MS * MS;
@@ -124,6 +131,7 @@ static void attempt(struct hc_co_reconf *r, int i, uint32_t boot)
 		r->retry_at[i] = 0;
 	}
 	post(r, &res);
+	return 0;
 }
 
 static void *reconf_main(void *arg)
@@ -145,8 +153,8 @@ static void *reconf_main(void *arg)
 		for (i = 0; i < r->n; i++) {
 			uint32_t boot;
 			if (r->configure[i] && hc_canopen_reconf_pending(r->rt, i, &boot) &&
-			    hc_clock_mono_ns() >= r->retry_at[i])
-				attempt(r, i, boot);
+			    hc_clock_mono_ns() >= r->retry_at[i] && attempt(r, i, boot) < 0)
+				break;
 		}
 	}
 	return NULL;

@@ -115,7 +115,10 @@ int hc_canopen_sdo_download(struct hc_canopen *co, struct hc_can *can, int node,
 void hc_canopen_sync_sent(struct hc_canopen *co, uint32_t sync, int64_t mono_ns, int64_t real_ns);
 
 /* Feed one received frame (data or error) handled at mono_ns. Returns the joint index whose
- * position it updated, or -1. Real-time safe. */
+ * position it updated, or -1. A node's boot-up makes its next position decode afresh, as the
+ * first one at start-up (the turn from the limits; no speed across the outage), and the
+ * positions of a node waiting for its reconfiguration (HC_JS_RECONFIG) are not decoded.
+ * Real-time safe. */
 int hc_canopen_rx(struct hc_canopen *co, const struct hc_can_rx *rx, int64_t mono_ns);
 
 /* Age heartbeats and samples at mono_ns (sets/clears HC_JS_HEARTBEAT, HC_JS_VALID). Real-time
@@ -146,8 +149,16 @@ void hc_canopen_reconf_done(struct hc_canopen *co, int i, uint32_t boot);
  * the writes and read-backs), then NMT start when nmt_start; blocking, up to sdo_timeout_ms per
  * transfer. co must be a master of its own on a CAN handle of its own, not the one the
  * acquisition thread drives (its SDO state is not shared). Its identity (hc_canopen_identity)
- * is what the node says now. 0 or negative errno, err as at start-up. Not real-time. */
-int hc_canopen_reconfigure(struct hc_canopen *co, struct hc_can *can, int i, struct hc_error *err);
+ * is what the node says now. was (NULL: not checked): the identity read at start-up; a node
+ * whose vendor-ID, product code or serial number differ from it is another device: it is
+ * neither configured nor started (-ENODEV, err naming both). 0 or negative errno, err as at
+ * start-up; -ECANCELED when the cancel fd became readable. Not real-time. */
+int hc_canopen_reconfigure(struct hc_canopen *co, struct hc_can *can, int i,
+			   const struct hc_co_identity *was, struct hc_error *err);
+/* An fd (an eventfd) whose becoming readable makes the SDO transfers in progress and later ones
+ * give up at once with -ECANCELED; -1 (the default): none. It is polled, never read. Init
+ * only. */
+void hc_canopen_set_cancel_fd(struct hc_canopen *co, int fd);
 
 /* 1 when every SYNC-driven joint has answered the latest SYNC. Real-time safe. */
 int hc_canopen_all_fresh(const struct hc_canopen *co);

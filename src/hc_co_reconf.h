@@ -4,7 +4,8 @@
  * (hc_canopen_reconf_pending, hc_canopen.h) but does no SDO itself. This thread, not real-time,
  * runs start-up's transfers for it on a CAN endpoint and a master of its own
  * (hc_canopen_reconfigure), in pre-operational, then starts it; a node that does not take the
- * configuration is tried again every HC_CO_RECONF_RETRY_MS. It does not log: each attempt's
+ * configuration, or that is another device than at start-up (1018h), is tried again every
+ * HC_CO_RECONF_RETRY_MS. It does not log: each attempt's
  * outcome is queued for the caller's event loop (hc_co_reconf_fd, hc_co_reconf_result). */
 #ifndef HC_CO_RECONF_H
 #define HC_CO_RECONF_H
@@ -41,9 +42,9 @@ struct hc_co_reconf *hc_co_reconf_create(const struct hc_can_cfg *cfg, const str
 					 struct hc_canopen *rt, struct hc_error *err);
 /* Start the thread. 0 or negative errno. Init only. */
 int hc_co_reconf_start(struct hc_co_reconf *r, struct hc_error *err);
-/* Stop the thread and wait for it: at once, or at the end of the attempt in progress (at most
- * start-up's transfers; a silent node ends it after 3 x sdo_timeout_ms). Any thread but its
- * own. */
+/* Stop the thread and wait for it: the attempt in progress gives up at its next SDO wait (its
+ * cancel fd is polled beside the CAN fd), so this returns within milliseconds. Any thread but
+ * its own. */
 void hc_co_reconf_stop(struct hc_co_reconf *r);
 /* Accepts NULL; stops first. */
 void hc_co_reconf_destroy(struct hc_co_reconf *r);

@@ -6,10 +6,12 @@
 #include <errno.h>
 #include <math.h>
 #include <poll.h>
+#include <stdatomic.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+#include <unistd.h>
 
 #include <linux/can/error.h>
 
@@ -972,6 +974,231 @@ START_TEST(reboot_configures_the_node_again)
 }
 END_TEST
 
+/* The joint's position in counts, which the emulated node 2 reports (at a SYNC, for its event
+ * timer, on an SDO upload of 6004h): written by the test, read on the node thread. */
+static _Atomic uint32_t q2_counts;
+
+static void q2_at_sync(void *ctx, struct hc_co_node *n, uint32_t sync)
+{
+	(void)ctx;
+	(void)sync;
+	if (hc_co_node_id(n) == 2)
+		hc_co_node_set_position(n, atomic_load(&q2_counts));
+}
+
+static void q2_sample(void *ctx, struct hc_co_node *n)
+{
+	q2_at_sync(ctx, n, 0);
+}
+
+/* Wait for the reconfiguration thread's next outcome, running the acquisition side. */
+static int next_result(struct setup *s, struct hc_co_reconf *r, int ms, int *starts, uint32_t *sync,
+		       struct hc_co_reconf_result *res)
+{
+	int k;
+
+	for (k = 0; k < ms / 50; k++) {
+		run_cycles(s, 50, starts, sync);
+		if (hc_co_reconf_result(r, res))
+			return 1;
+	}
+	return 0;
+}
+
+/* Review 27 finding 1: a single-turn encoder (4096 counts, limits +-140 deg) is off while its
+ * joint moves from +100 to -100 deg (200 deg, the long way for the count: +1820 counts is
+ * the shorter); while it waits for its configuration, frames from its defaults (here
+ * garbage stepping over a whole turn) arrive. After it is configured again it reads -100 deg
+ * as start-up would, not +260 deg (the old turn count) nor whole turns more. */
+START_TEST(reboot_decodes_the_position_afresh)
+{
+	struct hc_can_cfg c;
+	struct setup s = {0};
+	struct hc_error err = {0};
+	struct hc_can_opts o;
+	struct hc_co_reconf *r;
+	struct hc_co_reconf_result res = {.rc = 1};
+	struct hc_joint_state q2;
+	struct can_frame f;
+	int starts[128] = {0}, k;
+	uint32_t sync = 0;
+
+	two_encoders(&c);
+	c.n_encoders = 1;
+	setup_open(&s, &c);
+	atomic_store(&q2_counts, 1138); /* 100 deg */
+	s.nt.node[0] = factory_node(2, 4096, 4096);
+	hc_co_node_set_sampler(s.nt.node[0], q2_sample, NULL);
+	s.nt.on_sync = q2_at_sync;
+	s.nt.n = 1;
+	node_thread_start(&s.nt, s.bus);
+	ck_assert_msg(hc_canopen_startup(s.co, s.can, &err) == 0, "%s", err.msg);
+	hc_can_opts_from_cfg(&o, &c);
+	snprintf(o.name, sizeof(o.name), "%s", s.bus);
+	r = hc_co_reconf_create(&c, &o, s.co, &err);
+	ck_assert_msg(r != NULL, "%s", err.msg);
+	ck_assert_msg(hc_co_reconf_start(r, &err) == 0, "%s", err.msg);
+	run_cycles(&s, 300, starts, &sync);
+	hc_canopen_joint(s.co, 0, &q2);
+	ck_assert_msg((q2.flags & HC_JS_VALID) && fabs(q2.pos - 100 * DEG) < 0.2 * DEG,
+		      "flags 0x%x pos %.3f deg", q2.flags, q2.pos / DEG);
+
+	/* it resets (its boot-up); the joint is at -100 deg when it answers again */
+	hc_co_nmt_frame(&f, HC_NMT_RESET_NODE, 2);
+	atomic_store(&q2_counts, 4096 - 1138);
+	ck_assert_int_eq(hc_can_send(s.can, &f), 0);
+	/* frames from its defaults while it waits (fed in the batch of its boot-up) */
+	for (k = 0; k < 100 && !q2.boots; k++) {
+		struct hc_can_rx rx;
+		struct pollfd p = {.fd = hc_can_fd(s.can), .events = POLLIN};
+		poll(&p, 1, 10);
+		while (hc_can_recv(s.can, &rx) == 1) {
+			hc_canopen_rx(s.co, &rx, hc_clock_mono_ns());
+			hc_canopen_joint(s.co, 0, &q2);
+			if (q2.boots) {
+				feed(s.co, "182#00000000", hc_clock_mono_ns());
+				feed(s.co, "182#DC050000", hc_clock_mono_ns());
+				feed(s.co, "182#B80B0000", hc_clock_mono_ns());
+				feed(s.co, "182#90010000", hc_clock_mono_ns());
+				break;
+			}
+		}
+	}
+	ck_assert_uint_eq(q2.boots, 1);
+	hc_canopen_joint(s.co, 0, &q2);
+	ck_assert_msg(!(q2.flags & HC_JS_VALID), "flags 0x%x", q2.flags);
+
+	ck_assert_msg(next_result(&s, r, 5000, starts, &sync, &res) && res.rc == 0, "rc %d: %s",
+		      res.rc, res.msg);
+	run_cycles(&s, 300, starts, &sync);
+	hc_canopen_joint(s.co, 0, &q2);
+	ck_assert_msg((q2.flags & HC_JS_VALID) && fabs(q2.pos - -100 * DEG) < 0.2 * DEG,
+		      "after the reboot: flags 0x%x pos %.3f deg, not -100", q2.flags,
+		      q2.pos / DEG);
+	ck_assert_msg(fabs(q2.vel) < 1e-6, "vel %g rad/s", q2.vel);
+	hc_co_reconf_destroy(r);
+	setup_close(&s);
+}
+END_TEST
+
+/* Review 27 findings 2 and 6: a node that went silent after its boot-up (no SDO answer; 3 s
+ * per transfer, asked 3 times): a stop ends the attempt in progress at once. Its
+ * pre-operational heartbeat and its boot-up in one batch send it no NMT start. */
+START_TEST(reconf_stop_ends_the_attempt_at_once)
+{
+	struct hc_can_cfg c;
+	struct setup s = {0};
+	struct hc_error err = {0};
+	struct hc_can_opts o;
+	struct hc_co_reconf *r;
+	struct hc_can *watch;
+	struct hc_can_rx rx;
+	struct can_frame f;
+	int64_t t0, took;
+	int seen = 0;
+
+	two_encoders(&c);
+	c.n_encoders = 1;
+	c.sdo_timeout_ms = 3000;
+	setup_open(&s, &c);
+	s.nt.node[0] = factory_node(2, 4096, 4096);
+	s.nt.n = 1;
+	node_thread_start(&s.nt, s.bus);
+	ck_assert_msg(hc_canopen_startup(s.co, s.can, &err) == 0, "%s", err.msg);
+	ck_assert_int_eq(node_thread_stop(&s.nt), 0); /* gone silent */
+	s.nt.n = 0;
+
+	feed(s.co, "702#7F", hc_clock_mono_ns());
+	feed(s.co, "702#00", hc_clock_mono_ns());
+	ck_assert_int_eq(hc_canopen_next_tx(s.co, &f), 0);
+	ck_assert_int_eq(hc_canopen_reconf_pending(s.co, 0, NULL), 1);
+
+	watch = local(s.bus, NULL, 0, 0);
+	hc_can_opts_from_cfg(&o, &c);
+	snprintf(o.name, sizeof(o.name), "%s", s.bus);
+	r = hc_co_reconf_create(&c, &o, s.co, &err);
+	ck_assert_msg(r != NULL, "%s", err.msg);
+	ck_assert_msg(hc_co_reconf_start(r, &err) == 0, "%s", err.msg);
+	/* the attempt is under way: its first SDO request (1000h:00) is on the bus */
+	while (!seen && recv_within(watch, &rx, 2000) == 1)
+		seen = rx.frame.can_id == (canid_t)HC_CO_SDO_RX(2);
+	ck_assert_msg(seen, "no SDO request from the reconfiguration thread");
+	usleep(100 * 1000);
+	t0 = hc_clock_mono_ns();
+	hc_co_reconf_destroy(r);
+	took = hc_clock_mono_ns() - t0;
+	ck_assert_msg(took < 1000 * MS, "destroy took %.0f ms", took / 1e6);
+	hc_can_close(watch);
+	hc_can_close(s.can);
+	hc_canopen_destroy(s.co);
+	remove_bus(s.bus);
+}
+END_TEST
+
+/* Review 27 finding 3: after the reboot node 2 answers with another serial number (another
+ * device on its node id): not configured, nor started, the joint stays invalid, and it is
+ * tried again. */
+START_TEST(reboot_as_another_device_fails)
+{
+	struct hc_can_cfg c;
+	struct setup s = {0};
+	struct hc_error err = {0};
+	struct hc_can_opts o;
+	struct hc_co_reconf *r;
+	struct hc_co_reconf_result res = {.rc = 1};
+	struct hc_co_node_cfg nc;
+	struct hc_joint_state q2;
+	int starts[128] = {0};
+	uint32_t sync = 0, v = 99;
+
+	two_encoders(&c);
+	c.n_encoders = 1;
+	setup_open(&s, &c);
+	s.nt.node[0] = factory_node(2, 4096, 4096);
+	s.nt.n = 1;
+	node_thread_start(&s.nt, s.bus);
+	ck_assert_msg(hc_canopen_startup(s.co, s.can, &err) == 0, "%s", err.msg);
+	hc_can_opts_from_cfg(&o, &c);
+	snprintf(o.name, sizeof(o.name), "%s", s.bus);
+	r = hc_co_reconf_create(&c, &o, s.co, &err);
+	ck_assert_msg(r != NULL, "%s", err.msg);
+	ck_assert_msg(hc_co_reconf_start(r, &err) == 0, "%s", err.msg);
+	run_cycles(&s, 200, starts, &sync);
+
+	/* another encoder of the same model is fitted: it boots with its own serial */
+	ck_assert_int_eq(node_thread_stop(&s.nt), 0);
+	hc_co_node_factory_cfg(&nc, 2, 0);
+	nc.resolution = nc.range = 4096;
+	nc.serial = 0x48430007;
+	s.nt.node[0] = hc_co_node_create(&nc);
+	ck_assert_ptr_nonnull(s.nt.node[0]);
+	node_thread_start(&s.nt, s.bus);
+
+	ck_assert_msg(next_result(&s, r, 5000, starts, &sync, &res), "no outcome");
+	ck_assert_int_eq(res.rc, -ENODEV);
+	ck_assert_msg(strstr(res.msg, "encoder q2 (node 2) is another device now: vendor-ID "
+				      "0x00000000, product code 0x04060001, serial number "
+				      "0x48430007 (at start-up 0x00000000, 0x04060001, "
+				      "0x48430002)"),
+		      "%s", res.msg);
+	ck_assert_int_eq(hc_canopen_reconf_pending(s.co, 0, NULL), 1);
+	hc_canopen_joint(s.co, 0, &q2);
+	ck_assert_msg(!(q2.flags & HC_JS_VALID) && (q2.flags & HC_JS_RECONFIG), "flags 0x%x",
+		      q2.flags);
+	/* nothing written: its heartbeat is still its default (off), and it was not started */
+	ck_assert_int_eq(hc_canopen_sdo_upload(s.co, s.can, 2, 0x1017, 0, 500, &v, NULL), 0);
+	ck_assert_uint_eq(v, 0);
+	ck_assert_int_eq(hc_co_node_state(s.nt.node[0]), HC_NMT_PREOPERATIONAL);
+	/* tried again a second later, with the same outcome */
+	ck_assert_msg(next_result(&s, r, 3000, starts, &sync, &res), "not tried again");
+	ck_assert_int_eq(res.rc, -ENODEV);
+	hc_canopen_joint(s.co, 0, &q2);
+	ck_assert_msg(!(q2.flags & HC_JS_VALID), "flags 0x%x", q2.flags);
+	hc_co_reconf_destroy(r);
+	setup_close(&s);
+}
+END_TEST
+
 START_TEST(startup_maps_the_tpdo_when_asked)
 {
 	struct hc_can_cfg c;
@@ -1377,6 +1604,9 @@ static Suite *suite(void)
 	tcase_add_test(b, sdo_abort_code_named);
 	tcase_add_test(b, startup_configures_factory_nodes);
 	tcase_add_test(b, reboot_configures_the_node_again);
+	tcase_add_test(b, reboot_decodes_the_position_afresh);
+	tcase_add_test(b, reconf_stop_ends_the_attempt_at_once);
+	tcase_add_test(b, reboot_as_another_device_fails);
 	tcase_add_test(b, startup_maps_the_tpdo_when_asked);
 	tcase_add_test(b, startup_device_type_and_linear_step_checked);
 	tcase_add_test(b, startup_refusal_named);

@@ -799,7 +799,6 @@ static void on_reconf(struct hcd *d)
 
 	while (hc_co_reconf_result(d->reconf, &res) == 1) {
 		const struct hc_encoder_cfg *c = &d->cfg.can.enc[res.encoder];
-		struct hc_co_identity was;
 
 		if (res.rc < 0) {
 			hc_log_limited(
@@ -813,17 +812,8 @@ static void on_reconf(struct hcd *d)
 		       "encoder %s (node %d) configured again after its reboot and started "
 		       "(%.0f ms)",
 		       c->joint, c->node_id, res.took_ns / 1e6);
-		hc_canopen_identity(d->co, res.encoder, &was);
-		if (was.read &&
-		    (was.vendor_id != res.id.vendor_id || was.product_code != res.id.product_code ||
-		     was.serial != res.id.serial))
-			hc_log(
-			    HC_LOG_WARNING,
-			    "encoder %s (node %d) is another device now: vendor 0x%08X, product "
-			    "0x%08X, serial 0x%08X (at start-up 0x%08X, 0x%08X, 0x%08X); results "
-			    "name the one read at start-up until headcald restarts",
-			    c->joint, c->node_id, res.id.vendor_id, res.id.product_code,
-			    res.id.serial, was.vendor_id, was.product_code, was.serial);
+		/* the same device as at start-up (hc_canopen_reconfigure fails on another):
+		 * results keep naming it rightly */
 	}
 }
 
@@ -1176,6 +1166,7 @@ static int open_can(struct hcd *d, struct hc_error *err)
 		return rc;
 	hcd_log_encoders(d);
 	/* SDO off the acquisition thread: a rebooted node is configured again from here */
+	hc_error_clear(err); /* NULL with no error: nothing to configure again */
 	d->reconf = hc_co_reconf_create(c, &o, d->co, err);
 	if (!d->reconf && err->code)
 		return err->code;
