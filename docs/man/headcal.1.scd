@@ -135,7 +135,9 @@ describes each.
 	calibration. It passes when every difference is within _T_ micrometres (default
 	*[verify] tolerance_um*; 0 or unset: _k_ times the combined predicted 1 sigma of the
 	check and the calibration, _k_ chosen so that a check of an unchanged cell, all its
-	quantities together, fails with a probability of 0.3 % under Gaussian errors: 3.37 for
+	quantities together, fails with a probability of at most 0.3 % when the predicted
+	sigmas hold (Gaussian errors of those sigmas; exactly 0.3 % for independent quantities,
+	less for correlated ones such as _tx_ and the registration of the same axis): 3.37 for
 	the four quantities of a two-axis check, 3.17 for the two of a one-axis check; see
 	docs/verify.md). The axes default to *[verify] axes* (the calibration's). The
 	daemon refuses a check when the stations it plans now differ from the calibration's

@@ -269,8 +269,8 @@ default file when it is given no *--state-dir*).
 	What each quantity of a check may differ from the calibration, in micrometres; 0 (the
 	default) means _k_ times the combined predicted 1 sigma of the check and the
 	calibration, _k_ such that a check of an unchanged cell fails with a probability of
-	0.3 % as a whole (3.37 for four quantities, 3.17 for two; *headcal*(1))
-	(*--tolerance-um*).
+	at most 0.3 % as a whole when the predicted sigmas hold (3.37 for four quantities,
+	3.17 for two; *headcal*(1)) (*--tolerance-um*).
 
 *axes* = *calibration* | *x* | *y* | *x,y*
 	The axes a check measures (default *calibration*: those the calibration measured;
