@@ -57,7 +57,8 @@ describes each.
 	gone), *--wait* says so, waits up to 5 s for a new instance on the socket and says
 	whether one listens, and exits 75: the calibration did not finish and nothing of it is
 	stored half-way (a result is written whole at its end or not at all; *results* lists
-	what is stored); a new instance knows nothing of it, and its first start retracts every
+	what is stored; when the last state was _storing_, the result may have been stored
+	whole just before, and it says so); a new instance knows nothing of it, and its first start retracts every
 	probe before anything moves. Only members of the daemon's operator group may start,
 	abort or confirm (see *OPERATORS* below).
 
@@ -86,7 +87,8 @@ describes each.
 *watch*
 	Follow the cycle live, with a progress bar (over LCM: anyone may), to its end: exit 0
 	when it stored a result, 1 when it stopped on a fault, 75 when the daemon restarted
-	before the end (the new instance's idle status under another request).
+	before the end (the new instance's idle status under another request), 1 when no
+	status comes for 15 s (a daemon that stopped and does not come back).
 
 *results*
 	List the stored results, oldest first; the last column, KIND, says what each is: a
@@ -192,9 +194,17 @@ request, which it closes after 2 s), these commands try again for 3 s before the
 	*verify*: the check is out of tolerance (the calibration no longer holds).
 
 *75*
-	*start --wait*, *verify*, *abort*, *confirm*, *watch*: the daemon went away (killed,
-	crashed or restarted) before it answered or before the calibration or check ended
-	(EX_TEMPFAIL: run it again). Nothing of the calibration is stored half-way.
+	The daemon went away (EX_TEMPFAIL: run it again). Nothing of the calibration is stored
+	half-way. Exactly when, for each command:
+	*start*, *verify*, *abort*, *confirm*: the control connection ended before the
+	daemon's answer and its process exited (within 2 s); *start --wait* and *verify* also
+	when it ended after the answer, before the calibration or check ended, and the
+	process is gone (killed, crashed, stopped or restarted), whether or not a new instance
+	listens within the 5 s they wait for one. A connection that ends while the process
+	still runs (or its pid is unknown) gives 1.
+	*watch*: only when the daemon restarted: after a busy status, an idle status of
+	another request (the new instance). A daemon that stops and does not come back gives
+	1, after 15 s without a status ("no status from headcald for 15 s").
 
 *77*
 	Not allowed (EX_NOPERM): the user is not a member of the operator group that may use
