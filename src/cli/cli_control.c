@@ -149,7 +149,16 @@ static int connection_ended(struct daemon_end *e, int rc, int answered)
 		fprintf(stderr,
 			"headcal: no headcald listens on %s now (systemctl status headcald)\n",
 			e->path);
-	if (answered)
+	if (answered && !strcmp(e->state, "storing"))
+		/* the result is written to a temporary file and renamed: the kill may have come
+		 * just after the rename, before the end line */
+		fprintf(stderr,
+			"headcal: the %s was storing its result: it may have been stored (a "
+			"result is written whole or not at all): check headcal results, and if "
+			"it is not listed run it again: headcal %s; the next start retracts "
+			"every probe before anything moves\n",
+			what, e->command);
+	else if (answered)
 		fprintf(
 		    stderr,
 		    "headcal: the %s did not finish: nothing of it is stored half-way (a result "

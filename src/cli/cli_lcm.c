@@ -38,6 +38,7 @@ struct answer {
 	int seen_busy, done, ok, fault;
 	int64_t busy_id; /* the request of the cycle followed (0: not known yet) */
 	int restarted;	 /* an idle status of another request came instead of its end */
+	char state[32];	 /* the last busy state of the cycle followed */
 	double last;
 	headcal_cycle_status_t last_status;
 	int quiet, tty;
@@ -65,6 +66,8 @@ static void on_status(const lcm_recv_buf_t *rbuf, const char *ch, const headcal_
 		if (!a->request_id || m->request_id == a->request_id) {
 			a->seen_busy = 1;
 			a->busy_id = m->request_id;
+			snprintf(a->state, sizeof(a->state), "%s",
+				 m->state_name ? m->state_name : "");
 		}
 	} else if (a->seen_busy && a->busy_id && m->request_id != a->busy_id) {
 		/* a cycle ends idle under its own request id, which stays until the next start:
@@ -145,6 +148,15 @@ int hc_cli_follow(const struct hc_config *cfg, long long request_id, int quiet, 
 	if (sub)
 		lcm_unsubscribe(l, sub);
 	lcm_destroy(l);
+	if (a.restarted && !strcmp(a.state, "storing")) {
+		fprintf(stderr,
+			"headcal: headcald restarted while the calibration (request %lld) was "
+			"storing its result: it may have been stored (a result is written whole "
+			"or not at all): check headcal results, and if it is not listed run it "
+			"again; the next start retracts every probe before anything moves\n",
+			(long long)a.busy_id);
+		return HC_EXIT_DAEMON_GONE;
+	}
 	if (a.restarted) {
 		fprintf(
 		    stderr,
