@@ -46,8 +46,27 @@ static void conn_close(struct hcd_conn *c)
 
 /* The end of a calibration is one line: the status message JSON-escaped (at most two characters
  * for one: '/' and '"' are escaped, control characters never reach it, hc_cycle_event_text)
- * beside a few short fields. A line too long would be dropped, and the client left waiting. */
-_Static_assert(2 * HC_CYCLE_MSG_MAX + 512 <= HC_CONTROL_LINE_MAX,
+ * beside a few short fields, the result's id, and for a check its verify object. A line too
+ * long would be dropped, and the client left waiting. The bounds below count every byte of
+ * those fields: the strings escaped (two bytes a byte at most; ids and quantity names hold no
+ * control characters), a number as json-c writes a double ("%.17g", at most
+ * "-2.2250738585072014e-308", 24 bytes, or ".0" appended to a shorter one), and the keys and
+ * punctuation with room to spare. */
+#define HCD_JSON_DOUBLE_MAX 26
+/* verdict(v, 0) in daemon_verify.c: {"reference":"ID","passed":B,"sigma_k":D,
+ * "false_alarm_rate":D,"quantities":[...]} (78 bytes of keys and punctuation), and per quantity
+ * {"name":"N","difference_m":D,"tolerance_m":D,"within":B}, (58) */
+#define HCD_VERIFY_END_MAX                                                                         \
+	(2 * HC_HIST_ID_MAX + 2 * HCD_JSON_DOUBLE_MAX + 96 +                                       \
+	 HC_HIST_MAX_Q * (2 * HC_HIST_NAME_MAX + 2 * HCD_JSON_DOUBLE_MAX + 64))
+/* {"end":"fault","fault":"NAME","result":"ID","verify":V,"message":"M"}\n: under 128 bytes
+ * beside the result's id, the verify object and the message */
+_Static_assert(2 * HC_CYCLE_MSG_MAX + 2 * HC_STORE_ID_MAX + 128 + HCD_VERIFY_END_MAX <=
+		   HC_CONTROL_LINE_MAX,
+	       "a check's end line with the longest message and verify object fits one control "
+	       "line");
+/* {"status":{"state":"S","step":N,"num_steps":N,"progress":D,"message":"M"}}\n */
+_Static_assert(2 * HC_CYCLE_MSG_MAX + 128 + HCD_JSON_DOUBLE_MAX <= HC_CONTROL_LINE_MAX,
 	       "a status with the longest message fits one control line");
 
 /* One line to the client; a full socket drops it (the next status says as much). */
