@@ -4,14 +4,14 @@
 set(HEADCAL_CORE_SUITES
     test_kin_scara test_kin_dh test_plan_scara test_plan_chain test_eval test_config
     test_config_corpus test_daemon_cfg test_sensor_cfg test_sensor_decode test_can_decode
-    test_cycle test_store test_log test_lcm_check test_lcmtypes test_link test_control
+    test_cycle test_store test_log test_lcm_check test_lcmtypes test_link
     test_clock test_rng
     test_export)
 # Against the simulated cell or its encoder node (the CANopen master, the acquisition thread).
 set(HEADCAL_SIM_SUITES test_sim test_sim_cell test_canopen test_acq)
-# Through the CLI's subcommands too (plan and map, accuracy).
+# Through the CLI's subcommands too (plan and map, accuracy, the control socket's client).
 set(HEADCAL_CLI_SUITES test_cli_plan test_accuracy
-    test_replay test_history)
+    test_replay test_history test_control)
 
 function(headcal_unit_suite name)
   add_executable(${name} ${name}.c)

@@ -8,6 +8,7 @@
 #include <pwd.h>
 #include <fcntl.h>
 #include <grp.h>
+#include <json-c/json.h>
 #include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -17,7 +18,11 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <headcal/hc_config.h>
+
+#include "hc_cli.h"
 #include "hc_control.h"
+#include "hc_cycle.h"
 
 static int parse(const char *line, struct hc_control_request *r, char *why)
 {
@@ -127,7 +132,7 @@ END_TEST
 
 struct server {
 	int lfd;
-	char reply[256];
+	char reply[HC_CONTROL_LINE_MAX];
 	char got[256];
 };
 
@@ -349,6 +354,76 @@ START_TEST(admission_and_its_answer)
 }
 END_TEST
 
+/* headcal's client prints the daemon's longest answer whole: "rejected: " and a reason of
+ * HC_CYCLE_MSG_MAX - 1 bytes (headcald's answer buffer, src/headcald/daemon_msg.h), with
+ * characters JSON escapes ('/', '"') and multi-byte ones, its end marked. */
+START_TEST(longest_answer_printed_whole)
+{
+	char dir[] = "/tmp/hc-test-control-XXXXXX", path[256], out[256];
+	static const char *const piece[] = {"a/b\"c ", "\u00b5m ", "x "};
+	static char want[HC_CYCLE_MSG_MAX + 16], got[2 * HC_CONTROL_LINE_MAX];
+	static struct server s;
+	static struct hc_config cfg;
+	struct hc_control_request r = {.command = HC_CONTROL_ABORT};
+	struct json_object *o;
+	struct hc_error err;
+	pthread_t th;
+	size_t n = 0, i;
+	int fd, saved, rc;
+	FILE *f;
+
+	n = (size_t)snprintf(want, sizeof(want), "rejected: ");
+	for (i = 0; n < 10 + HC_CYCLE_MSG_MAX - 1 - 8; i++)
+		n += (size_t)snprintf(want + n, sizeof(want) - n, "%s", piece[i % 3]);
+	n += (size_t)snprintf(want + n, sizeof(want) - n, " THE END");
+	ck_assert_uint_ge(n, 10 + HC_CYCLE_MSG_MAX - 8);
+	ck_assert_uint_lt(n, sizeof(want));
+
+	ck_assert_ptr_nonnull(mkdtemp(dir));
+	snprintf(path, sizeof(path), "%s/control", dir);
+	snprintf(out, sizeof(out), "%s/out", dir);
+	hc_error_clear(&err);
+	fd = hc_control_listen(path, getgid(), &err);
+	ck_assert_int_ge(fd, 0);
+	memset(&s, 0, sizeof(s));
+	s.lfd = fd;
+	o = json_object_new_object();
+	json_object_object_add(o, "answer", json_object_new_string("rejected"));
+	json_object_object_add(o, "message", json_object_new_string(want));
+	snprintf(s.reply, sizeof(s.reply), "%s\n",
+		 json_object_to_json_string_ext(o, JSON_C_TO_STRING_PLAIN));
+	json_object_put(o);
+	ck_assert_ptr_nonnull(strstr(s.reply, "THE END"));
+	ck_assert_int_eq(pthread_create(&th, NULL, serve_one, &s), 0);
+
+	fflush(stdout);
+	saved = dup(STDOUT_FILENO);
+	f = fopen(out, "w");
+	ck_assert_ptr_nonnull(f);
+	dup2(fileno(f), STDOUT_FILENO);
+	rc = hc_cli_control(&cfg, path, &r, 1);
+	fflush(stdout);
+	dup2(saved, STDOUT_FILENO);
+	close(saved);
+	fclose(f);
+	pthread_join(th, NULL);
+	close(fd);
+
+	ck_assert_int_eq(rc, 1); /* rejected */
+	f = fopen(out, "r");
+	ck_assert_ptr_nonnull(f);
+	n = fread(got, 1, sizeof(got) - 1, f);
+	fclose(f);
+	got[n] = '\0';
+	ck_assert_msg(
+	    n == strlen(want) + 1 && !strncmp(got, want, strlen(want)) && got[n - 1] == '\n',
+	    "printed %zu bytes of %zu: ...%s", n, strlen(want) + 1, n > 40 ? got + n - 40 : got);
+	unlink(out);
+	unlink(path);
+	rmdir(dir);
+}
+END_TEST
+
 int main(void)
 {
 	Suite *s = suite_create("control");
@@ -358,6 +433,7 @@ int main(void)
 	tcase_add_test(tc, bad_requests_refused_with_reason);
 	tcase_add_test(tc, socket_mode_group_peer_and_ask);
 	tcase_add_test(tc, admission_and_its_answer);
+	tcase_add_test(tc, longest_answer_printed_whole);
 	tcase_add_test(tc, outsider_refused_member_admitted);
 	suite_add_tcase(s, tc);
 	return harness_run_suite(s);

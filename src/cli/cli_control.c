@@ -342,7 +342,7 @@ int hc_cli_control(const struct hc_config *cfg, const char *socket_path,
 {
 	const char *path = socket_of(cfg, socket_path);
 	struct daemon_end e;
-	char msg[512];
+	char msg[HC_CONTROL_LINE_MAX]; /* the answer's message fits its line, whatever the reason */
 	int64_t id = 0;
 	int fd, rc, tries = 0;
 
