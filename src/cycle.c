@@ -280,6 +280,10 @@ void hc_cycle_event_text(struct hc_cycle_event *ev, const char *text)
 		memcpy(ev->msg, text ? text : "", n + 1);
 	} else {
 		n = sizeof(ev->msg) - sizeof(cut);
+		/* not inside a UTF-8 sequence (a controller's text may be in any language): back
+		 * off over its continuation bytes, at most 3, so the text stays valid UTF-8 */
+		for (i = 0; i < 3 && n > 0 && ((unsigned char)text[n] & 0xc0) == 0x80; i++)
+			n--;
 		memcpy(ev->msg, text, n);
 		memcpy(ev->msg + n, cut, sizeof(cut));
 	}

@@ -306,8 +306,9 @@ void hc_cycle_get_status(const struct hc_cycle *c, struct hc_cycle_status *st);
 
 /* Set ev->msg to text (NULL: empty): whole when it fits (every text headcal's own modules
  * make does), else its start and "...", so that what failed and where, which a message names
- * first, stays; control characters become '?' (a message is one line, and its JSON on the
- * control socket at most twice its length). Real-time safe. */
+ * first, stays (cut between characters: a UTF-8 text stays valid UTF-8); control characters become
+ * '?' (a message is one line, and its JSON on the control socket at most twice its length).
+ * Real-time safe. */
 void hc_cycle_event_text(struct hc_cycle_event *ev, const char *text);
 /* The readings of the current (or last) cycle. Event-loop thread. */
 const struct hc_cycle_record *hc_cycle_record(const struct hc_cycle *c);

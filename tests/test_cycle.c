@@ -1288,6 +1288,70 @@ START_TEST(controller_text_cut_marked)
 }
 END_TEST
 
+/* The length of the well-formed UTF-8 sequence at s (shortest forms, no surrogates, up to
+ * U+10FFFF), 0 when there is none. */
+static size_t utf8_seq(const unsigned char *s)
+{
+	size_t n, k;
+	unsigned cp;
+
+	if (s[0] < 0x80)
+		return 1;
+	n = (s[0] & 0xe0) == 0xc0 ? 2 : (s[0] & 0xf0) == 0xe0 ? 3 : (s[0] & 0xf8) == 0xf0 ? 4 : 0;
+	if (!n)
+		return 0;
+	cp = s[0] & (0x7f >> n);
+	for (k = 1; k < n; k++) {
+		if ((s[k] & 0xc0) != 0x80)
+			return 0;
+		cp = cp << 6 | (s[k] & 0x3f);
+	}
+	if ((n == 2 && cp < 0x80) || (n == 3 && cp < 0x800) || (n == 4 && cp < 0x10000) ||
+	    (cp >= 0xd800 && cp < 0xe000) || cp > 0x10ffff)
+		return 0;
+	return n;
+}
+
+/* A controller's text in another language, cut: between two characters, wherever the cut
+ * falls in a sequence of 2, 3 or 4 bytes; the text before "..." is its start, whole
+ * characters only, at most 3 bytes shorter than an ASCII one. */
+START_TEST(controller_text_cut_between_characters)
+{
+	static const char *const chars[] = {"\u00b5", "\u20ac", "\U0001F916"}; /* 2, 3, 4 bytes */
+	struct hc_cycle_event ev = {.type = HC_EV_MOVE_STATUS};
+	char text[2000];
+	size_t c, pre, n, k, len;
+
+	for (c = 0; c < sizeof(chars) / sizeof(chars[0]); c++)
+		for (pre = 0; pre < strlen(chars[c]); pre++) {
+			/* pre ASCII bytes, then that character over and over: the cut falls on
+			 * every byte of a sequence in turn */
+			memset(text, 'a', pre);
+			for (len = pre; len + strlen(chars[c]) < sizeof(text);
+			     len += strlen(chars[c]))
+				memcpy(text + len, chars[c], strlen(chars[c]));
+			text[len] = '\0';
+			hc_cycle_event_text(&ev, text);
+			n = strlen(ev.msg);
+			ck_assert_msg(n >= 3 && !strcmp(ev.msg + n - 3, "..."), "%s", ev.msg);
+			n -= 3;
+			ck_assert_msg(n <= HC_CYCLE_TEXT_MAX - 4 && n >= HC_CYCLE_TEXT_MAX - 4 - 3,
+				      "%zu-byte character after %zu: %zu bytes kept",
+				      strlen(chars[c]), pre, n);
+			ck_assert(!memcmp(ev.msg, text, n));
+			for (k = 0; k < n;) {
+				size_t w = utf8_seq((const unsigned char *)ev.msg + k);
+				ck_assert_msg(
+				    w && k + w <= n,
+				    "%zu-byte character after %zu: not UTF-8 at byte %zu of "
+				    "%zu",
+				    strlen(chars[c]), pre, k, n);
+				k += w;
+			}
+		}
+}
+END_TEST
+
 /* After a start-up nobody knows whether a probe is out (headcald may have been killed with
  * one extended): the first start retracts every configured probe before anything moves, x
  * then y; a failure is a probe fault, and the next start tries again. */
@@ -1900,6 +1964,7 @@ int main(void)
 	tcase_add_test(tc, read_retries_and_rejection);
 	tcase_add_test(tc, longest_fault_texts_kept);
 	tcase_add_test(tc, controller_text_cut_marked);
+	tcase_add_test(tc, controller_text_cut_between_characters);
 	tcase_add_test(tc, probes_unknown_at_startup);
 	tcase_add_test(tc, non_finite_reading);
 	tcase_add_test(tc, moved_during_read);
