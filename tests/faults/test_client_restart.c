@@ -42,7 +42,14 @@ static const struct hc_cfg_override fast[] = {
 #define EXIT_DAEMON_GONE 75
 
 /* How long the client may take to notice, counted from the kill: its wait for a new
- * instance (5 s) and a margin for two shared cores. */
+ * instance (5 s) and a margin for two shared cores.
+ * That 5 s (RESTART_WAIT_MS, src/cli/cli_control.c) stays a constant of the client: it is
+ * what an operator waits under systemd (RestartSec=2 s, then the start-up to the socket),
+ * and no test-only knob changes it. The test gives the new instance more room than systemd
+ * does instead: it starts it at once after the kill (no RestartSec), and the client's 5 s
+ * run from the moment it notices, which is after the kill; the new instance listens before
+ * its CAN start-up, well inside that. The test prints when the new instance was ready (an
+ * upper bound of when it listened), and says so when the client missed it. */
 #define NOTICE_S 10.0
 
 /* Start `headcal CMD [--wait] --config CONF` in the background, its output in dir/NAME.log. */
@@ -126,13 +133,19 @@ static int results(struct hc_session *s, int *bad, int *tmp)
 	return n;
 }
 
-/* Kill the daemon once the client reports the robot moving; the time of the kill. */
-static double kill_daemon_mid_cycle(struct hc_session *s, struct harness_proc *c)
+/* Kill the daemon once the client, and the watcher w too when there is one, report the robot
+ * moving: a watcher that has not seen a busy status yet when the daemon goes cannot tell a
+ * restart from a daemon that never started a cycle (under load its first status can come
+ * after the client's). The time of the kill. */
+static double kill_daemon_mid_cycle(struct hc_session *s, struct harness_proc *c,
+				    struct harness_proc *w)
 {
 	pid_t pid = hc_session_pid(s, 1);
 
 	ck_assert_int_gt(pid, 0);
 	ck_assert_msg(wait_output(c, "moving", 120), "the client never reported the robot moving");
+	ck_assert_msg(!w || wait_output(w, "moving", 30), "headcal watch never saw the robot move");
+	ck_assert_msg(!harness_reap(c), "the calibration ended before the kill");
 	ck_assert_int_eq(kill(pid, SIGKILL), 0);
 	return harness_now_s();
 }
@@ -168,15 +181,20 @@ START_TEST(client_of_a_killed_daemon)
 	struct hc_error err = {0};
 	pid_t old = hc_session_pid(s, 1);
 	int bad, tmp, rc;
-	double t_kill;
+	double t_kill, t_ready;
 
 	/* headcal start --wait and headcal watch; the daemon killed while the robot moves, then
 	 * started again */
 	client_start(&w, s, "watch", "watch");
 	client_start(&c, s, "start1", "start");
-	t_kill = kill_daemon_mid_cycle(s, &c);
-	ck_assert_msg(wait_output(&w, "moving", 30), "headcal watch never saw the robot move");
+	t_kill = kill_daemon_mid_cycle(s, &c, &w);
 	ck_assert_msg(hc_session_restart_daemon(s, &err) == 0, "restart: %s", err.msg);
+	/* the client waits RESTART_WAIT_MS (5 s) for a new instance from the moment it notices;
+	 * the new one listens before its CAN start-up, and it is ready by now: an upper bound of
+	 * the time it took, which the client's 5 s must cover */
+	t_ready = harness_now_s() - t_kill;
+	fprintf(stderr, "client_restart: the new instance was ready %.1f s after the kill\n",
+		t_ready);
 	out = client_exit(&c, t_kill, "start --wait, restarted");
 	fprintf(stderr, "%s", out);
 	snprintf(want, sizeof(want),
@@ -185,7 +203,9 @@ START_TEST(client_of_a_killed_daemon)
 		 (int)old);
 	ck_assert_msg(strstr(out, want), "no '%s' in\n%s", want, out);
 	snprintf(want, sizeof(want), "headcald restarted (pid %d now)", (int)hc_session_pid(s, 1));
-	ck_assert_msg(strstr(out, want), "no '%s' in\n%s", want, out);
+	ck_assert_msg(strstr(out, want),
+		      "no '%s' (the new instance was ready %.1f s after the kill) in\n%s", want,
+		      t_ready, out);
 	ck_assert_msg(strstr(out, "the calibration did not finish: nothing of it is stored "
 				  "half-way"),
 		      "%s", out);
@@ -217,7 +237,7 @@ START_TEST(client_of_a_killed_daemon)
 
 	/* headcal verify, the daemon killed while the robot moves and not started again */
 	client_start(&v, s, "verify", "verify");
-	t_kill = kill_daemon_mid_cycle(s, &v);
+	t_kill = kill_daemon_mid_cycle(s, &v, NULL);
 	out = client_exit(&v, t_kill, "verify, not restarted");
 	fprintf(stderr, "%s", out);
 	ck_assert_msg(strstr(out, "went away (killed, crashed or stopped) during the check"), "%s",
