@@ -14,9 +14,13 @@
 
 #include <headcal/hc_config.h>
 
+#include <headcal/hc_kin.h>
+
 #include "harness.h"
 #include "hc_cli.h"
+#include "hc_eval_input.h"
 #include "hc_history.h"
+#include "hc_replay.h"
 #include "hc_rng.h"
 #include "hc_store.h"
 
@@ -276,6 +280,141 @@ START_TEST(false_alarm_rate_of_an_unchanged_cell)
 	fprintf(stderr, "false alarms at 3 sigma each, %d quantities: %d of %d = %.3f %%\n", c.n, n,
 		MC_CHECKS, 100.0 * n / MC_CHECKS);
 	ck_assert_msg(n > hi, "3 sigma each: %d false alarms, expected above %d", n, hi);
+}
+END_TEST
+
+/* ---- the same, through the evaluation ---- */
+
+#define EV_CHECKS 20000
+#define DEG	  (M_PI / 180.0)
+
+/* A record of examples/cell.conf's cell (hold mode, both axes, pairs pairs per axis) whose
+ * head offset is T and whose sensors' zeros lie at Z: each reading from the measurement model
+ * u = A + (R(theta) t)_a - z_a (hc_eval.h) plus the sensor's noise, noise * a Gaussian. */
+static struct json_object *ev_record(const struct hc_config *cfg, int pairs, double noise,
+				     struct hc_rng *g)
+{
+	static const double T[2] = {0.004019, 0.002470}, Z[2] = {0.4995424, 0.4995441};
+	static const double q23[2][2] = {{-2.0, 5.0}, {88.0, 5.0}};
+	struct json_object *o = json_object_new_object(), *axes = json_object_new_array();
+	int a, k, s, j;
+
+	json_object_object_add(o, "robot", json_object_new_string(cfg->robot.name));
+	json_object_object_add(o, "mode", json_object_new_string("hold"));
+	for (a = 0; a < 2; a++) {
+		struct json_object *ao = json_object_new_object(), *rd = json_object_new_array();
+		json_object_object_add(ao, "axis", json_object_new_string(a ? "y" : "x"));
+		json_object_object_add(ao, "sensor",
+				       json_object_new_string(a ? "gauge_y" : "gauge_x"));
+		for (k = 0; k < pairs; k++) {
+			struct json_object *p = json_object_new_object();
+			for (s = 0; s < 2; s++) {
+				struct json_object *jo = json_object_new_object();
+				double q[HC_MAX_JOINTS] = {0}, f[3], th, u;
+				char key[16];
+				q[1] = q23[a][0] * DEG;
+				q[2] = q23[a][1] * DEG;
+				q[3] = -(q23[a][0] + q23[a][1]) * DEG + (s ? M_PI : 0);
+				hc_robot_flange(&cfg->robot, q, f);
+				th = hc_eval_end_angle(&cfg->robot, q);
+				u = f[a] +
+				    (a ? T[0] * sin(th) + T[1] * cos(th)
+				       : T[0] * cos(th) - T[1] * sin(th)) -
+				    Z[a] + noise * gauss(g);
+				snprintf(key, sizeof(key), "u%d_m", s + 1);
+				json_object_object_add(p, key, json_object_new_double(u));
+				for (j = 0; j < cfg->robot.n_joints; j++)
+					json_object_object_add(jo, cfg->robot.joint[j].name,
+							       json_object_new_double(q[j]));
+				snprintf(key, sizeof(key), "q%d", s + 1);
+				json_object_object_add(p, key, jo);
+			}
+			json_object_array_add(rd, p);
+		}
+		json_object_object_add(ao, "readings", rd);
+		json_object_array_add(axes, ao);
+	}
+	json_object_object_add(o, "axes", axes);
+	return o;
+}
+
+/* A calibration or a check of that cell as the history reads it: the record solved by the
+ * daemon's builder and hc_eval_run (hc_replay_run), its result document
+ * (hc_replay_document), read back (hc_hist_point_from_json). */
+static void ev_point(const struct hc_config *cfg, int pairs, double noise, struct hc_rng *g,
+		     const char *id, struct hc_hist_point *p)
+{
+	static struct hc_replay rp;
+	struct json_object *o = ev_record(cfg, pairs, noise, g), *doc;
+	struct hc_error err;
+
+	hc_error_clear(&err);
+	ck_assert_msg(hc_replay_run(o, cfg, &rp, &err) == 0, "%s", err.msg);
+	doc = hc_replay_document(o, &rp, "EV", "cell.conf", 1);
+	ck_assert_ptr_nonnull(doc);
+	json_object_object_add(doc, "id", json_object_new_string(id));
+	ck_assert_int_eq(hc_hist_point_from_json(doc, p), 0);
+	json_object_put(doc);
+	json_object_put(o);
+}
+
+/* checks checks of examples/cell.conf's cell, unchanged: a calibration of 3 pairs per axis and
+ * a check of 1, each from readings with noise (m, 1 sigma) through the evaluation, judged by
+ * the verdict headcal verify uses; the number that fail. The joints are exact (their errors
+ * set to 0 in cfg): the predicted sigmas are the sensors' alone. */
+static int ev_false_alarms(const struct hc_config *cfg, int checks, double noise, uint64_t seed,
+			   struct hc_hist_compare *c)
+{
+	struct hc_hist_point cal, chk;
+	struct hc_rng g;
+	int i, failed = 0;
+
+	hc_rng_seed(&g, seed);
+	for (i = 0; i < checks; i++) {
+		ev_point(cfg, 3, noise, &g, "CAL", &cal);
+		ev_point(cfg, 1, noise, &g, "CHK", &chk);
+		hc_hist_compare(&cal, &chk, 0, HC_VERIFY_FALSE_ALARM, c);
+		failed += !c->passed;
+	}
+	return failed;
+}
+
+/* The false alarm rate through the evaluation itself: simulated readings of an unchanged cell
+ * with the configured sensor noise (sensor_sigma_um), solved as headcald solves them, compared
+ * as headcal verify compares. The four quantities are correlated (tx and the registration of
+ * one axis come from the same readings), so the rate is at most the stated 0.3 % (Sidak):
+ * the count must not exceed the upper 99.9 % bound of Binomial(20000, 0.003). And it can fail:
+ * with a sensor 1.5 times noisier than configured the predicted sigmas are wrong and the
+ * count is far above that bound. */
+START_TEST(false_alarms_through_the_evaluation)
+{
+	static struct hc_config cfg;
+	struct hc_hist_compare c;
+	struct hc_error err;
+	char conf[4096];
+	const char *src = getenv("HEADCAL_SOURCE_DIR");
+	int lo, hi, n, j;
+
+	snprintf(conf, sizeof(conf), "%s/examples/cell.conf", src ? src : "..");
+	hc_error_clear(&err);
+	ck_assert_msg(hc_config_load(conf, &cfg, &err) == 0, "%s", err.msg);
+	for (j = 0; j < cfg.robot.n_joints; j++)
+		cfg.robot.joint[j].error = 0;
+	binomial_bounds(EV_CHECKS, HC_VERIFY_FALSE_ALARM, 0.999, &lo, &hi);
+	n = ev_false_alarms(&cfg, EV_CHECKS, cfg.cycle.sensor_sigma, 20261224u, &c);
+	fprintf(stderr,
+		"through the evaluation, %d quantities compared (k %.3f, sensor %.2f um): %d of %d "
+		"checks = %.3f %% (stated at most %.1f %%, upper 99.9 %% bound %d = %.3f %%)\n",
+		c.n, c.k, cfg.cycle.sensor_sigma * 1e6, n, EV_CHECKS, 100.0 * n / EV_CHECKS,
+		100 * HC_VERIFY_FALSE_ALARM, hi, 100.0 * hi / EV_CHECKS);
+	ck_assert_int_eq(c.n, 4);
+	ck_assert_msg(n <= hi, "%d false alarms through the evaluation, above %d", n, hi);
+	n = ev_false_alarms(&cfg, EV_CHECKS / 4, 1.5 * cfg.cycle.sensor_sigma, 20261225u, &c);
+	fprintf(stderr, "the sensor 1.5 times noisier than configured: %d of %d checks = %.3f %%\n",
+		n, EV_CHECKS / 4, 400.0 * n / EV_CHECKS);
+	binomial_bounds(EV_CHECKS / 4, HC_VERIFY_FALSE_ALARM, 0.999, &lo, &hi);
+	ck_assert_msg(n > hi, "a noisier sensor: only %d false alarms of %d, not above %d", n,
+		      EV_CHECKS / 4, hi);
 }
 END_TEST
 
@@ -560,9 +699,11 @@ static Suite *history_suite(void)
 	TCase *tc = tcase_create("core");
 
 	tcase_add_checked_fixture(tc, setup, teardown);
+	tcase_set_timeout(tc, 30); /* the simulations take 2 s or so; a loaded machine more */
 	tcase_add_test(tc, quantities_and_comparison);
 	tcase_add_test(tc, sidak_k);
 	tcase_add_test(tc, false_alarm_rate_of_an_unchanged_cell);
+	tcase_add_test(tc, false_alarms_through_the_evaluation);
 	tcase_add_test(tc, verify_section);
 	tcase_add_test(tc, history_of_a_state_dir);
 	tcase_add_test(tc, results_and_show_name_the_kind);
