@@ -8,6 +8,7 @@
 #include <pwd.h>
 #include <fcntl.h>
 #include <grp.h>
+#include <poll.h>
 #include <json-c/json.h>
 #include <pthread.h>
 #include <stdio.h>
@@ -424,6 +425,108 @@ START_TEST(longest_answer_printed_whole)
 }
 END_TEST
 
+/* A daemon that goes away while it stores a result: its answer and a "storing" status, then
+ * its process exits (a child here, the socket's peer) and a new one listens on the same path
+ * (this process). The client must say that the result may have been stored, not that the
+ * calibration did not finish, and that headcald restarted; exit 75. */
+struct relisten {
+	pid_t child;
+	const char *path;
+	int fd;
+};
+
+static void *relisten_after_exit(void *arg)
+{
+	struct relisten *rl = arg;
+	struct hc_error err;
+	int st;
+
+	waitpid(rl->child, &st, 0);
+	hc_error_clear(&err);
+	rl->fd = hc_control_listen(rl->path, getgid(), &err);
+	return NULL;
+}
+
+START_TEST(gone_while_storing_may_have_stored)
+{
+	char dir[] = "/tmp/hc-test-control-XXXXXX", path[256], out[256], want[128], c;
+	static char got[8192];
+	static struct hc_config cfg;
+	struct hc_control_request r = {.command = HC_CONTROL_START, .follow = 1};
+	struct relisten rl = {.fd = -1};
+	pthread_t th;
+	int ready[2], fd, saved, rc;
+	size_t n;
+	FILE *f;
+
+	ck_assert_ptr_nonnull(mkdtemp(dir));
+	snprintf(path, sizeof(path), "%s/control", dir);
+	snprintf(out, sizeof(out), "%s/err", dir);
+	ck_assert_int_eq(pipe(ready), 0);
+	rl.child = fork();
+	ck_assert_int_ge(rl.child, 0);
+	if (rl.child == 0) {
+		static const char lines[] =
+		    "{\"answer\":\"accepted\",\"message\":\"accepted: calibrating\","
+		    "\"request_id\":7}\n"
+		    "{\"status\":{\"state\":\"storing\",\"step\":4,\"num_steps\":4,"
+		    "\"progress\":0.95,\"message\":\"storing the result\"}}\n";
+		struct hc_error err;
+		char line[HC_CONTROL_LINE_MAX];
+		int lfd, cfd = -1;
+		hc_error_clear(&err);
+		lfd = hc_control_listen(path, getgid(), &err);
+		(void)!write(ready[1], "r", 1);
+		if (lfd >= 0) { /* the listening socket is non-blocking */
+			struct pollfd p = {.fd = lfd, .events = POLLIN};
+			if (poll(&p, 1, 5000) == 1)
+				cfd = accept(lfd, NULL, NULL);
+		}
+		if (cfd >= 0 && hc_control_read_line(cfd, line, sizeof(line), 5000) > 0)
+			(void)!write(cfd, lines, sizeof(lines) - 1);
+		_exit(0); /* killed while storing */
+	}
+	ck_assert_int_eq(read(ready[0], &c, 1), 1);
+	rl.path = path;
+	ck_assert_int_eq(pthread_create(&th, NULL, relisten_after_exit, &rl), 0);
+
+	fflush(stderr);
+	saved = dup(STDERR_FILENO);
+	f = fopen(out, "w");
+	ck_assert_ptr_nonnull(f);
+	dup2(fileno(f), STDERR_FILENO);
+	rc = hc_cli_control(&cfg, path, &r, 1);
+	fflush(stderr);
+	dup2(saved, STDERR_FILENO);
+	close(saved);
+	fclose(f);
+	pthread_join(th, NULL);
+
+	f = fopen(out, "r");
+	ck_assert_ptr_nonnull(f);
+	n = fread(got, 1, sizeof(got) - 1, f);
+	fclose(f);
+	got[n] = '\0';
+	ck_assert_msg(rc == 75, "exit %d:\n%s", rc, got);
+	ck_assert_msg(strstr(got, "storing at step 4 of 4"), "%s", got);
+	snprintf(want, sizeof(want), "headcald restarted (pid %d now)", (int)getpid());
+	ck_assert_msg(strstr(got, want), "no '%s' in\n%s", want, got);
+	ck_assert_msg(strstr(got, "the calibration was storing its result: it may have been "
+				  "stored") &&
+			  strstr(got, "check headcal results"),
+		      "%s", got);
+	ck_assert_msg(!strstr(got, "did not finish"), "%s", got);
+	fd = rl.fd;
+	ck_assert_int_ge(fd, 0);
+	close(fd);
+	close(ready[0]);
+	close(ready[1]);
+	unlink(out);
+	unlink(path);
+	rmdir(dir);
+}
+END_TEST
+
 int main(void)
 {
 	Suite *s = suite_create("control");
@@ -434,6 +537,7 @@ int main(void)
 	tcase_add_test(tc, socket_mode_group_peer_and_ask);
 	tcase_add_test(tc, admission_and_its_answer);
 	tcase_add_test(tc, longest_answer_printed_whole);
+	tcase_add_test(tc, gone_while_storing_may_have_stored);
 	tcase_add_test(tc, outsider_refused_member_admitted);
 	suite_add_tcase(s, tc);
 	return harness_run_suite(s);
