@@ -362,11 +362,16 @@ START_TEST(watchdog_stops_while_acq_stalls)
 	{
 		/* as systemd sets them for a unit with WatchdogSec= */
 		char *argv[] = {d_exe, "--config", conf, NULL};
-		char usec[40], preload[600];
-		const char *slow = getenv("HEADCAL_SLOW_NSS");
+		char usec[40], preload[600], asan[1024];
+		const char *slow = getenv("HEADCAL_SLOW_NSS"), *ao = getenv("ASAN_OPTIONS");
 		/* user names from a slow name service (50 ms a lookup, as a loaded LDAP): the
-		 * connect flood below makes the daemon ask for them */
-		const char *const env[] = {usec, preload, "HEADCAL_SLOW_NSS_MS=" SLOW_NSS_MS, NULL};
+		 * connect flood below makes the daemon ask for them. A sanitized headcald wants
+		 * its ASan runtime first among the libraries: the preloaded module, built without
+		 * it, comes first, which ASan allows once told (scripts/sanitize) */
+		const char *const env[] = {usec, preload, "HEADCAL_SLOW_NSS_MS=" SLOW_NSS_MS, asan,
+					   NULL};
+		snprintf(asan, sizeof(asan), "ASAN_OPTIONS=%s%sverify_asan_link_order=0",
+			 ao ? ao : "", ao && *ao ? ":" : "");
 		ck_assert_msg(slow != NULL,
 			      "HEADCAL_SLOW_NSS: the slow_nss module (ctest sets it)");
 		snprintf(usec, sizeof(usec), "WATCHDOG_USEC=%d", WATCHDOG_USEC);
