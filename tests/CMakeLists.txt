@@ -17,7 +17,9 @@ function(headcal_unit_suite name)
   add_executable(${name} ${name}.c)
   target_link_libraries(${name} PRIVATE ${ARGN} PkgConfig::CHECK)
   add_test(NAME ${name} COMMAND ${name})
-  set_tests_properties(${name} PROPERTIES LABELS "unit" ENVIRONMENT
+  # a hung suite must not eat CI's time: the longest, test_plan_chain, takes about 6 min
+  # under the sanitizers
+  set_tests_properties(${name} PROPERTIES LABELS "unit" TIMEOUT 900 ENVIRONMENT
                        "CK_VERBOSITY=normal;CK_FORK=yes;HEADCAL_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
 endfunction()
 foreach(t ${HEADCAL_CORE_SUITES})
@@ -69,4 +71,4 @@ add_test(NAME core_layers
                  $<TARGET_FILE:headcal_sim> $<TARGET_FILE:headcal_cli>
                  $<TARGET_OBJECTS:headcald> $<TARGET_FILE:headcald_msg>
          COMMAND_EXPAND_LISTS)
-set_tests_properties(core_layers PROPERTIES LABELS "unit")
+set_tests_properties(core_layers PROPERTIES LABELS "unit" TIMEOUT 120)

@@ -4,7 +4,7 @@ if(HEADCAL_LCM_JAR)
   add_test(NAME lcm_spy_headless
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/spy-finds-types ${PROJECT_SOURCE_DIR}/scripts/headcal-spy
                    ${PROJECT_SOURCE_DIR}/lcmtypes)
-  set_tests_properties(lcm_spy_headless PROPERTIES LABELS "lcm" ENVIRONMENT
+  set_tests_properties(lcm_spy_headless PROPERTIES LABELS "lcm" TIMEOUT 120 ENVIRONMENT
                        "HEADCAL_LCMTYPES_JAR=${HEADCAL_LCM_JAR}")
 endif()
 
@@ -17,7 +17,7 @@ if(HEADCAL_DEBIAN_PYTHON3)
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/with-samples $<TARGET_FILE:lcm_encode_samples>
                    ${HEADCAL_DEBIAN_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/decode_samples.py @DIR@
                    ${PROJECT_SOURCE_DIR}/lcmtypes)
-  set_tests_properties(lcm_c_to_python PROPERTIES LABELS "lcm" ENVIRONMENT
+  set_tests_properties(lcm_c_to_python PROPERTIES LABELS "lcm" TIMEOUT 120 ENVIRONMENT
                        "PYTHONPATH=${PROJECT_BINARY_DIR}/lcmtypes/python")
 endif()
 
@@ -26,13 +26,13 @@ if(HEADCAL_DEBIAN_PYTHON3)
   add_test(NAME lcm_link_python
            COMMAND ${HEADCAL_DEBIAN_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/link_check.py
                    ${CMAKE_CURRENT_SOURCE_DIR}/link-vector.json)
-  set_tests_properties(lcm_link_python PROPERTIES LABELS "lcm;security" ENVIRONMENT
+  set_tests_properties(lcm_link_python PROPERTIES LABELS "lcm;security" TIMEOUT 120 ENVIRONMENT
                        "PYTHONPATH=${PROJECT_BINARY_DIR}/lcmtypes/python")
   # The worked bridge of docs/bridge.md against the daemon's rules.
   add_test(NAME lcm_bridge_example
            COMMAND ${HEADCAL_DEBIAN_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/bridge_check.py
                    ${PROJECT_SOURCE_DIR}/examples)
-  set_tests_properties(lcm_bridge_example PROPERTIES LABELS "lcm;security" ENVIRONMENT
+  set_tests_properties(lcm_bridge_example PROPERTIES LABELS "lcm;security" TIMEOUT 120 ENVIRONMENT
                        "PYTHONPATH=${PROJECT_BINARY_DIR}/lcmtypes/python")
 endif()
 
@@ -44,5 +44,5 @@ if(HEADCAL_LCM_JAR AND Java_JAVA_EXECUTABLE)
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/with-samples $<TARGET_FILE:lcm_encode_samples>
                    ${Java_JAVA_EXECUTABLE} -cp ${HEADCAL_LCM_JAR}:${HEADCAL_LCM_JAR_CLASSPATH}
                    ${CMAKE_CURRENT_SOURCE_DIR}/DecodeSamples.java @DIR@ ${samples})
-  set_tests_properties(lcm_c_to_java PROPERTIES LABELS "lcm")
+  set_tests_properties(lcm_c_to_java PROPERTIES LABELS "lcm" TIMEOUT 120)
 endif()

@@ -6,7 +6,7 @@ if(TARGET headcald AND SYSTEMD_ANALYZE)
   add_test(NAME systemd_unit
            COMMAND ${PROJECT_SOURCE_DIR}/scripts/check-unit --build $<TARGET_FILE_DIR:headcald>
                    ${PROJECT_SOURCE_DIR}/systemd/headcald.service)
-  set_tests_properties(systemd_unit PROPERTIES LABELS "systemd")
+  set_tests_properties(systemd_unit PROPERTIES LABELS "systemd" TIMEOUT 120)
 endif()
 
 # headcal-verify.service (the periodic check's client, at most 3.0 too) and its timer.
@@ -22,5 +22,5 @@ if(TARGET headcal AND SYSTEMD_ANALYZE)
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/host-unit-ignored ${PROJECT_SOURCE_DIR}
                    $<TARGET_FILE_DIR:headcal>)
   set_tests_properties(systemd_verify_unit systemd_verify_timer systemd_verify_host_unit_ignored
-                       PROPERTIES LABELS "systemd")
+                       PROPERTIES LABELS "systemd" TIMEOUT 120)
 endif()
