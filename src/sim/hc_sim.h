@@ -197,6 +197,12 @@ struct hc_sim;
 
 /* Bring the cell up: place the sensors, start the Modbus servers, the encoder nodes on the
  * CAN bus and the controller on LCM, and write the truth. NULL with err. Init only. */
+/* The config's [motion] key_file under the daemon's rules (hc_link_key_load_for), the
+ * operators' group refused where it exists on this machine: the simulated controller's and the
+ * harness's key. 0, or a negative errno with err naming the file. Init only. */
+struct hc_link_key;
+int hc_sim_key_load(const struct hc_config *cfg, struct hc_link_key *key, struct hc_error *err);
+
 struct hc_sim *hc_sim_create(const struct hc_config *cfg, const struct hc_sim_opts *opts,
 			     struct hc_error *err);
 /* Serve until stop_fd (a signalfd, eventfd or pipe) becomes readable. 0 or a negative errno.

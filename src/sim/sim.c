@@ -398,6 +398,17 @@ static int sensors_start(struct hc_sim *s, struct hc_error *err)
 
 /* ---- controller ---- */
 
+int hc_sim_key_load(const struct hc_config *cfg, struct hc_link_key *key, struct hc_error *err)
+{
+	/* the daemon's rule: not readable by the operators' group (when it exists here) */
+	gid_t operators = (gid_t)-1;
+	struct hc_error ignored;
+
+	if (hc_control_group(cfg->daemon.operator_group, &operators, &ignored) < 0)
+		operators = (gid_t)-1;
+	return hc_link_key_load_for(cfg->cycle.key_file, operators, key, err);
+}
+
 static void publish_status(struct hc_sim *s, int64_t seq, int status, const char *msg)
 {
 	headcal_move_status_t m = {
@@ -590,13 +601,7 @@ static int controller_start(struct hc_sim *s, const char *url, struct hc_error *
 	if (hc_link_ctrl_init(&s->link, s->cfg.robot.name) < 0)
 		return hc_error_set(err, -EIO, "getrandom: no nonce for the controller");
 	if (s->cfg.cycle.key_file[0]) {
-		/* the daemon's rule: not readable by the operators' group (when it exists here) */
-		gid_t operators = (gid_t)-1;
-		struct hc_error ignored;
-		int rc;
-		if (hc_control_group(s->cfg.daemon.operator_group, &operators, &ignored) < 0)
-			operators = (gid_t)-1;
-		rc = hc_link_key_load_for(s->cfg.cycle.key_file, operators, &s->key, err);
+		int rc = hc_sim_key_load(&s->cfg, &s->key, err);
 		if (rc < 0)
 			return rc;
 		s->have_key = 1;

@@ -8,6 +8,7 @@
 #include <headcal/hc_daemon_cfg.h>
 #include <headcal/hc_link.h>
 #include "hc_control.h"
+#include "hc_sim.h"
 #include "hc_sim_session.h"
 #include "hc_store.h"
 
@@ -545,11 +546,7 @@ struct json_object *hc_session_calibrate(struct hc_session *s, const struct hc_s
 		return NULL;
 	}
 	if (s->cfg->cycle.key_file[0] && s->cfg->cycle.authenticate) {
-		gid_t operators = (gid_t)-1;
-		struct hc_error ignored;
-		if (hc_control_group(s->cfg->daemon.operator_group, &operators, &ignored) < 0)
-			operators = (gid_t)-1;
-		if (hc_link_key_load_for(s->cfg->cycle.key_file, operators, &f.key, err) < 0) {
+		if (hc_sim_key_load(s->cfg, &f.key, err) < 0) {
 			lcm_destroy(f.lcm);
 			return NULL;
 		}
